@@ -1,0 +1,26 @@
+# marc_add_gtest(<target> LABEL <label> SOURCES <src...> LIBS <libs...> [TIMEOUT <s>])
+# One GoogleTest binary; every TEST is its own ctest entry (gtest_discover_tests),
+# labelled so `ctest -L unit|integration|system|soak` selects a level.
+function(marc_add_gtest target)
+  cmake_parse_arguments(ARG "" "LABEL;TIMEOUT" "SOURCES;LIBS" ${ARGN})
+  if(NOT ARG_LABEL)
+    set(ARG_LABEL unit)
+  endif()
+  if(NOT ARG_TIMEOUT)
+    set(ARG_TIMEOUT 120)
+  endif()
+  add_executable(${target} ${ARG_SOURCES})
+  target_link_libraries(${target} PRIVATE ${ARG_LIBS} GTest::gtest GTest::gtest_main GTest::gmock
+                        marc::warnings)
+  gtest_discover_tests(${target}
+    DISCOVERY_TIMEOUT 60
+    PROPERTIES LABELS ${ARG_LABEL} TIMEOUT ${ARG_TIMEOUT}
+               ENVIRONMENT "MARC_SOURCE_DIR=${PROJECT_SOURCE_DIR};MARC_BIN_DIR=${CMAKE_BINARY_DIR}/bin")
+endfunction()
+
+# marc_add_benchmark(<target> SOURCES <src...> LIBS <libs...>): Google Benchmark binary in bin/.
+function(marc_add_benchmark target)
+  cmake_parse_arguments(ARG "" "" "SOURCES;LIBS" ${ARGN})
+  add_executable(${target} ${ARG_SOURCES})
+  target_link_libraries(${target} PRIVATE ${ARG_LIBS} benchmark::benchmark marc::warnings)
+endfunction()

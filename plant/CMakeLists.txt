@@ -1,0 +1,1 @@
+# The world (no DDS). Written by the plant work (issue 3).

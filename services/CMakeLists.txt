@@ -1,0 +1,11 @@
+# services/: the bus layer and its vendor backends, the agents' brains (plain libraries, no DDS),
+# the processes, and the `marc` CLI.
+set(_dirs brains)
+if(MARC_BUILD_DDS)
+  list(APPEND _dirs bus apps marc)
+endif()
+foreach(dir ${_dirs})
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
+    add_subdirectory(${dir})
+  endif()
+endforeach()
