@@ -9,7 +9,8 @@ find_package(nlohmann_json REQUIRED)
 add_library(marc_brains_monitor
   src/wavelet.cpp
   src/fuzzy_art.cpp
-  src/monitor.cpp)
+  src/monitor.cpp
+  src/synthetic.cpp)
 add_library(marc::brains_monitor ALIAS marc_brains_monitor)
 target_include_directories(marc_brains_monitor PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_compile_features(marc_brains_monitor PUBLIC cxx_std_20)

@@ -1,0 +1,161 @@
+#include "marc/brains/monitor.hpp"
+
+#include <algorithm>
+#include <cassert>
+#include <cmath>
+#include <stdexcept>
+
+namespace marc::brains {
+
+ChannelFeatures::ChannelFeatures(std::size_t n, bool detrend, NoiseEstimator estimator,
+                                 FeatureKind kind)
+    : detrend_(detrend),
+      kind_(kind),
+      denoiser_(n, 4, estimator, Extension::kSymmetric),
+      dwt_(n, 4, Extension::kSymmetric),
+      x_(n),
+      clean_(n) {}
+
+ChannelFeatures::Result ChannelFeatures::analyse(std::span<const double> window) {
+  assert(window.size() == x_.size());
+  const std::size_t n = x_.size();
+  std::copy(window.begin(), window.end(), x_.begin());
+  if (detrend_) {
+    // least squares line over t = i - (n-1)/2 (centred, so the two normal equations decouple)
+    const double tc = 0.5 * static_cast<double>(n - 1);
+    double sy = 0, sty = 0, stt = 0;
+    for (std::size_t i = 0; i < n; ++i) {
+      const double t = static_cast<double>(i) - tc;
+      sy += x_[i];
+      sty += t * x_[i];
+      stt += t * t;
+    }
+    const double mean = sy / static_cast<double>(n);
+    const double slope = sty / stt;
+    for (std::size_t i = 0; i < n; ++i) x_[i] -= mean + slope * (static_cast<double>(i) - tc);
+  }
+  Result r;
+  // liveliness: rms of the level-1 Haar details (lower variance than the median estimate;
+  // a spike raises it, which is also abnormal)
+  double ss = 0.0;
+  for (std::size_t i = 0; i + 1 < n; i += 2) {
+    const double d = x_[i] - x_[i + 1];
+    ss += 0.5 * d * d;
+  }
+  r.rms = std::sqrt(ss / static_cast<double>(n / 2));
+  r.sigma = denoiser_.denoise(x_, clean_).sigma;
+  dwt_.decompose(clean_);
+  const auto d4 = dwt_.detail(4);
+  double s = 0.0;
+  for (double c : d4) s += (kind_ == FeatureKind::kMeanAbsDetail) ? std::fabs(c) : c;
+  r.spike = s / static_cast<double>(d4.size());
+  return r;
+}
+
+Monitor::Monitor(const MonitorConfig& config)
+    : config_(config),
+      buffer_(kChannels * kMonitorWindow, 0.0),
+      features_(kMonitorWindow, config.detrend, config.noise_estimator, config.feature) {
+  nets_.reserve(kNumMonitorNetworks);
+  for (std::size_t i = 0; i < kNumMonitorNetworks - 1; ++i) nets_.emplace_back(config.sensor_art);
+  nets_.emplace_back(config.unmodelled_art);
+  for (const auto& net : nets_) {
+    if (net.params().num_features != 2) {
+      throw std::invalid_argument("MonitorConfig: every network takes 2 features (num_features=2)");
+    }
+  }
+}
+
+void Monitor::set_enabled(bool enabled) {
+  if (enabled && !enabled_) fill_ = 0;
+  enabled_ = enabled;
+}
+
+bool Monitor::push(const MonitorSample& s) {
+  if (!enabled_) return false;
+  std::size_t c = 0;
+  for (double v : s.encoder) buffer_[(c++) * kMonitorWindow + fill_] = v;
+  for (double v : s.gps) buffer_[(c++) * kMonitorWindow + fill_] = v;
+  for (double v : s.ins) buffer_[(c++) * kMonitorWindow + fill_] = v;
+  ev_[fill_] = s.e_v;
+  ew_[fill_] = s.e_omega;
+  if (++fill_ < kMonitorWindow) return false;
+  fill_ = 0;
+  analyse_window();
+  return true;
+}
+
+std::span<const double> Monitor::last_input(MonitorNetwork n) const {
+  return inputs_[static_cast<std::size_t>(n)];
+}
+
+void Monitor::analyse_window() {
+  std::array<double, kChannels> a_spike{};
+  std::array<double, kChannels> a_live{};
+  std::array<ChannelFeatures::Result, kChannels> raw{};
+  for (std::size_t c = 0; c < kChannels; ++c) {
+    raw[c] = features_.analyse(
+        std::span<const double>(buffer_).subspan(c * kMonitorWindow, kMonitorWindow));
+  }
+  if (!calibrated_) {
+    for (std::size_t c = 0; c < kChannels; ++c) {
+      sigma_ref_[c] = config_.sigma_ref[c] > 0.0 ? config_.sigma_ref[c]
+                                                 : std::max(raw[c].rms, config_.sigma_floor[c]);
+    }
+    calibrated_ = true;
+  }
+  for (std::size_t c = 0; c < kChannels; ++c) {
+    const double ref = sigma_ref_[c];
+    const double k = config_.spike_scale * ref;
+    if (config_.feature == FeatureKind::kMeanAbsDetail) {
+      a_spike[c] = raw[c].spike / (raw[c].spike + k);
+    } else {
+      a_spike[c] = 0.5 + 0.5 * raw[c].spike / (std::fabs(raw[c].spike) + k);
+    }
+    a_live[c] = raw[c].rms / (raw[c].rms + config_.live_scale * ref);
+  }
+  // module -> channel range
+  constexpr std::array<std::array<std::size_t, 2>, 6> kRange{
+      {{0, 1}, {1, 2}, {2, 3}, {3, 4}, {4, 7}, {7, 11}}};
+  std::array<double, 2> a{};
+  for (std::size_t m = 0; m < 6; ++m) {
+    double spike = 0.0;
+    double live = 1.0;
+    for (std::size_t c = kRange[m][0]; c < kRange[m][1]; ++c) {
+      spike = std::max(spike, a_spike[c]);
+      live = std::min(live, a_live[c]);
+    }
+    a = {spike, live};
+    complement_code(a, inputs_[m]);
+    last_.f[m] = nets_[m].learn(inputs_[m]);
+  }
+  double mv = 0.0;
+  double mw = 0.0;
+  for (std::size_t i = 0; i < kMonitorWindow; ++i) {
+    mv += ev_[i] * ev_[i];
+    mw += ew_[i] * ew_[i];
+  }
+  mv /= static_cast<double>(kMonitorWindow);
+  mw /= static_cast<double>(kMonitorWindow);
+  a = {mv / (mv + config_.mse_ref_v), mw / (mw + config_.mse_ref_omega)};
+  complement_code(a, inputs_[6]);
+  last_.f[6] = nets_[6].learn(inputs_[6]);
+  last_.window_index = windows_++;
+}
+
+Monitor::Snapshot Monitor::snapshot() const {
+  Snapshot s;
+  for (std::size_t i = 0; i < kNumMonitorNetworks; ++i) s.nets[i] = nets_[i].snapshot();
+  s.sigma_ref = sigma_ref_;
+  s.calibrated = calibrated_;
+  return s;
+}
+
+void Monitor::restore(const Snapshot& s) {
+  for (std::size_t i = 0; i < kNumMonitorNetworks; ++i) nets_[i].restore(s.nets[i]);
+  sigma_ref_ = s.sigma_ref;
+  calibrated_ = s.calibrated;
+  fill_ = 0;
+}
+
+}  // namespace marc::brains

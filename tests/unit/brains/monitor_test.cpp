@@ -1,0 +1,200 @@
+#include "marc/brains/monitor.hpp"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cstdio>
+
+#include "alloc_counter.hpp"
+#include "marc/brains/synthetic.hpp"
+
+namespace marc::brains {
+namespace {
+
+// Runs `windows` fault-free windows; returns the number of windows with any alarm.
+int count_alarms(Monitor& m, SyntheticSensors& s, int windows) {
+  int alarms = 0;
+  for (int w = 0; w < windows; ++w) {
+    for (std::size_t i = 0; i < kMonitorWindow; ++i) {
+      if (m.push(s.next()) && !m.last().all_default()) ++alarms;
+    }
+  }
+  return alarms;
+}
+
+TEST(Monitor, FaultFreeRunsRaiseNoAlarm) {
+  int total = 0;
+  for (std::uint64_t seed = 1; seed <= 10; ++seed) {
+    Monitor m;
+    SyntheticSensors s(seed);
+    const int alarms = count_alarms(m, s, 100);  // 64 s of driving
+    EXPECT_EQ(alarms, 0) << "seed " << seed;
+    total += alarms;
+    EXPECT_EQ(m.windows_analysed(), 100u);
+    for (std::size_t n = 0; n < kNumMonitorNetworks; ++n) {
+      EXPECT_EQ(m.network(static_cast<MonitorNetwork>(n)).num_categories(), 1u) << seed;
+    }
+  }
+  EXPECT_EQ(total, 0);
+}
+
+// A sensor that switches off (reads 0) is flagged in the window that contains the switch
+// or the next one; the other networks stay at 1.
+struct DeadSensorCase {
+  const char* name;
+  int encoder;  // -1: none
+  bool gps;
+  bool ins;
+  MonitorNetwork expected;
+};
+
+class DeadSensor : public ::testing::TestWithParam<DeadSensorCase> {};
+
+TEST_P(DeadSensor, FlaggedWithinOneWindow) {
+  const auto& c = GetParam();
+  for (std::uint64_t seed = 1; seed <= 8; ++seed) {
+    Monitor m;
+    SyntheticSensors s(100 + seed);
+    ASSERT_EQ(count_alarms(m, s, 8), 0);
+    const std::size_t offset = 5 + 7 * seed;  // switch-off inside the window
+    for (std::size_t i = 0; i < offset; ++i) ASSERT_FALSE(m.push(s.next()));
+    s.dead_encoder = c.encoder;
+    s.dead_gps = c.gps;
+    s.dead_ins = c.ins;
+    bool flagged = false;
+    for (int w = 0; w < 2 && !flagged; ++w) {
+      for (std::size_t i = 0; i < kMonitorWindow; ++i) {
+        if (m.push(s.next())) {
+          const FaultVector& f = m.last();
+          flagged = f[c.expected] != 1;
+          for (std::size_t n = 0; n < 6; ++n) {
+            if (static_cast<MonitorNetwork>(n) != c.expected) {
+              EXPECT_EQ(f.f[n], 1) << n;
+            }
+          }
+          break;
+        }
+      }
+    }
+    EXPECT_TRUE(flagged) << c.name << " seed " << seed;
+    // stays flagged while the sensor reads a constant (the liveliness feature is 0)
+    for (std::size_t i = 0; i < 2 * kMonitorWindow; ++i) {
+      if (m.push(s.next())) {
+        EXPECT_NE(m.last()[c.expected], 1) << c.name;
+      }
+    }
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Sensors, DeadSensor,
+    ::testing::Values(DeadSensorCase{"enc1", 0, false, false, MonitorNetwork::kEnc1},
+                      DeadSensorCase{"enc2", 1, false, false, MonitorNetwork::kEnc2},
+                      DeadSensorCase{"enc3", 2, false, false, MonitorNetwork::kEnc3},
+                      DeadSensorCase{"enc4", 3, false, false, MonitorNetwork::kEnc4},
+                      DeadSensorCase{"gps", -1, true, false, MonitorNetwork::kGps},
+                      DeadSensorCase{"ins", -1, false, true, MonitorNetwork::kIns}),
+    [](const auto& param_info) { return std::string(param_info.param.name); });
+
+TEST(Monitor, UnmodelledFaultFlagged) {
+  Monitor m;
+  SyntheticSensors s(42);
+  ASSERT_EQ(count_alarms(m, s, 10), 0);
+  s.tracking_gain = 10.0;  // tracking errors 0.05 -> 0.5 rms
+  bool flagged = false;
+  for (std::size_t i = 0; i < 2 * kMonitorWindow; ++i) {
+    if (m.push(s.next()) && m.last()[MonitorNetwork::kUnc] != 1) flagged = true;
+  }
+  EXPECT_TRUE(flagged);
+}
+
+TEST(Monitor, DisabledDropsSamples) {
+  Monitor m;
+  SyntheticSensors s(5);
+  m.set_enabled(false);
+  for (int i = 0; i < 200; ++i) EXPECT_FALSE(m.push(s.next()));
+  EXPECT_EQ(m.windows_analysed(), 0u);
+  m.set_enabled(true);
+  EXPECT_EQ(count_alarms(m, s, 3), 0);
+  EXPECT_EQ(m.windows_analysed(), 3u);
+}
+
+TEST(Monitor, SnapshotRestoreReproducesClassification) {
+  Monitor a;
+  SyntheticSensors s(9);
+  (void)count_alarms(a, s, 5);
+  Monitor b;
+  b.restore(a.snapshot());
+  s.dead_encoder = 2;
+  for (std::size_t i = 0; i < 2 * kMonitorWindow; ++i) {
+    const MonitorSample x = s.next();
+    const bool da = a.push(x);
+    const bool db = b.push(x);
+    ASSERT_EQ(da, db);
+    if (da) {
+      EXPECT_EQ(a.last().f, b.last().f);
+    }
+  }
+}
+
+TEST(Monitor, OneWindowDoesNotAllocate) {
+  Monitor m;
+  SyntheticSensors s(3);
+  (void)count_alarms(m, s, 2);
+  std::vector<MonitorSample> window;
+  for (std::size_t i = 0; i < kMonitorWindow; ++i) window.push_back(s.next());
+  test::AllocationScope scope;
+  bool done = false;
+  for (const auto& x : window) done = m.push(x) || done;
+  EXPECT_TRUE(done);
+  EXPECT_EQ(scope.allocations(), 0u);
+}
+
+// Prints the fault-free input distribution and the dead-sensor inputs (tuning record,
+// see docs/brains.md).
+TEST(Monitor, TuningReport) {
+  std::array<double, 7> lo_s{}, hi_s{}, lo_l{}, hi_l{};
+  lo_s.fill(1);
+  lo_l.fill(1);
+  for (std::uint64_t seed = 1; seed <= 10; ++seed) {
+    Monitor m;
+    SyntheticSensors s(seed);
+    for (int i = 0; i < 100 * 64; ++i) {
+      if (!m.push(s.next())) continue;
+      for (std::size_t n = 0; n < 7; ++n) {
+        const auto in = m.last_input(static_cast<MonitorNetwork>(n));
+        lo_s[n] = std::min(lo_s[n], in[0]);
+        hi_s[n] = std::max(hi_s[n], in[0]);
+        lo_l[n] = std::min(lo_l[n], in[1]);
+        hi_l[n] = std::max(hi_l[n], in[1]);
+      }
+    }
+  }
+  const char* names[7] = {"enc1", "enc2", "enc3", "enc4", "gps", "ins", "unc"};
+  for (std::size_t n = 0; n < 7; ++n) {
+    std::printf("[tuning] %-4s fault-free a1 in [%.3f, %.3f] (w %.3f)  a2 in [%.3f, %.3f] (w %.3f)"
+                " -> match >= %.3f\n",
+                names[n], lo_s[n], hi_s[n], hi_s[n] - lo_s[n], lo_l[n], hi_l[n], hi_l[n] - lo_l[n],
+                1.0 - 0.5 * ((hi_s[n] - lo_s[n]) + (hi_l[n] - lo_l[n])));
+  }
+  Monitor m;
+  SyntheticSensors s(77);
+  (void)count_alarms(m, s, 5);
+  for (std::size_t i = 0; i < 30; ++i) (void)m.push(s.next());
+  s.dead_encoder = 0;
+  s.dead_gps = true;
+  for (int w = 0; w < 2; ++w) {
+    for (std::size_t i = 0; i < 64; ++i) {
+      if (m.push(s.next())) {
+        for (std::size_t n : {0u, 4u}) {
+          const auto in = m.last_input(static_cast<MonitorNetwork>(n));
+          std::printf("[tuning] dead %s window %d: a1 %.3f a2 %.3f -> f = %d\n",
+                      names[n], w, in[0], in[1], m.last().f[n]);
+        }
+      }
+    }
+  }
+}
+
+}  // namespace
+}  // namespace marc::brains

@@ -1,0 +1,154 @@
+// Monitor agent A_m (thesis §4.4, §5.3, §6.3.3): 7 FuzzyART networks fed with wavelet features
+// of 64-sample windows. Output: the fault vector {f_enc1..4, f_gps, f_ins, f_unc}, 1 = the
+// category learned in the default (fault-free) mode, >= 2 = another pattern, -1 = network full.
+//
+// Per sensor channel and window (64 samples):
+//   1. remove the least-squares line (detrend, optional, default on): a moving vehicle's
+//      positions are ramps; without it the symmetric extension turns the slope into boundary
+//      detail coefficients proportional to speed;
+//   2. wavelet denoising (ddencmp/wdencmp defaults, db4, level 4) -> clean window, sigma;
+//   3. decompose the clean window again; spike feature s = mean |cD4| (level-4 details)
+//      (FeatureKind::kMeanDetail gives the thesis's literal signed mean);
+//   4. normalise with a per-channel scale sigma_ref (fixed, or the noise level of the first
+//      window, which is fault-free by assumption, floored):
+//        a_spike = s / (s + k_spike sigma_ref)   (signed mean: 0.5 + 0.5 m / (|m| + k sigma_ref))
+//        a_live  = q / (q + k_live sigma_ref), q = rms of the level-1 Haar details (~ noise std;
+//                  a healthy channel sits at ~0.8 (k_live = 0.25), a dead (constant) one at 0)
+//   5. per module: a_spike = max over its channels, a_live = min over its channels;
+//      complement coding I = (a_spike, a_live, 1 - a_spike, 1 - a_live).
+// Unmodelled network: MSE of e_v and e_omega over the window, a = m / (m + m_ref).
+#pragma once
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include "marc/brains/fuzzy_art.hpp"
+#include "marc/brains/wavelet.hpp"
+
+namespace marc::brains {
+
+inline constexpr std::size_t kMonitorWindow = 64;  // samples per analysis window (T_a)
+inline constexpr std::size_t kNumMonitorNetworks = 7;
+inline constexpr std::size_t kNumEncoders = 4;
+inline constexpr std::size_t kNumGpsChannels = 3;  // E, N, U position [m]
+inline constexpr std::size_t kNumInsChannels = 4;  // E, N, U position [m], heading [rad]
+
+// Index of each network in the fault vector.
+enum class MonitorNetwork : std::uint8_t { kEnc1, kEnc2, kEnc3, kEnc4, kGps, kIns, kUnc };
+
+// One time step of monitor input.
+struct MonitorSample {
+  std::array<double, kNumEncoders> encoder{};     // wheel angular speeds [rad/s]
+  std::array<double, kNumGpsChannels> gps{};      // GPS position [m]
+  std::array<double, kNumInsChannels> ins{};      // INS position [m] and heading [rad]
+  double e_v = 0.0;                               // v_ref - v_x [m/s]
+  double e_omega = 0.0;                           // omega_ref - omega [rad/s]
+};
+
+struct FaultVector {
+  std::uint64_t window_index = 0;  // 0-based count of analysed windows
+  std::array<int, kNumMonitorNetworks> f{1, 1, 1, 1, 1, 1, 1};
+  bool all_default() const {
+    for (int v : f) {
+      if (v != 1) return false;
+    }
+    return true;
+  }
+  int operator[](MonitorNetwork n) const { return f[static_cast<std::size_t>(n)]; }
+};
+
+enum class FeatureKind { kMeanAbsDetail, kMeanDetail };
+
+struct MonitorConfig {
+  // Sensor networks (6) and the unmodelled-fault network: 2 features each.
+  FuzzyArtParams sensor_art{.num_features = 2, .alpha = 0.001, .rho = 0.75, .beta = 1.0,
+                            .max_categories = 16};
+  FuzzyArtParams unmodelled_art{.num_features = 2, .alpha = 0.001, .rho = 0.70, .beta = 1.0,
+                                .max_categories = 16};
+  FeatureKind feature = FeatureKind::kMeanAbsDetail;
+  bool detrend = true;
+  NoiseEstimator noise_estimator = NoiseEstimator::kHaarLevel1;
+  double spike_scale = 3.0;  // k_spike: spike feature scale in units of sigma_ref
+  double live_scale = 0.25;  // k_live: a healthy channel (q ~ sigma_ref) maps to 1/(1+k) = 0.8
+  // Per-channel reference noise level sigma_ref (0 = calibrate on the first window), in
+  // channel order enc1..4, gps E/N/U, ins E/N/U/heading.
+  std::array<double, kNumEncoders + kNumGpsChannels + kNumInsChannels> sigma_ref{};
+  // Floor for calibrated sigma_ref, same order (units of the channel).
+  std::array<double, kNumEncoders + kNumGpsChannels + kNumInsChannels> sigma_floor{
+      0.05, 0.05, 0.05, 0.05, 0.02, 0.02, 0.02, 0.01, 0.01, 0.01, 0.001};
+  double mse_ref_v = 0.04;      // (m/s)^2: 0.2 m/s rms maps to 0.5
+  double mse_ref_omega = 0.1;   // (rad/s)^2: 0.32 rad/s rms maps to 0.5
+};
+
+// Per-channel wavelet feature extractor (one window, preallocated).
+class ChannelFeatures {
+ public:
+  ChannelFeatures(std::size_t n, bool detrend, NoiseEstimator estimator, FeatureKind kind);
+  struct Result {
+    double spike = 0.0;  // mean |cD4| (or signed mean) of the clean signal
+    double sigma = 0.0;  // noise estimate median|d1| / 0.6745 (drives the threshold)
+    double rms = 0.0;    // rms of the level-1 Haar details (liveliness)
+  };
+  Result analyse(std::span<const double> window);
+
+ private:
+  bool detrend_;
+  FeatureKind kind_;
+  WaveletDenoiser denoiser_;
+  MultilevelDwt dwt_;
+  std::vector<double> x_;
+  std::vector<double> clean_;
+};
+
+class Monitor {
+ public:
+  explicit Monitor(const MonitorConfig& config = {});
+
+  // Buffer one sample; when the 64th sample of a window arrives the window is analysed and
+  // true is returned (the result is in last()). Disabled: samples are dropped, returns false.
+  // Does not allocate and does not throw.
+  bool push(const MonitorSample& sample);
+
+  // Disable during learning (SPEC §1 mode 4). Re-enabling starts a fresh window.
+  void set_enabled(bool enabled);
+  bool enabled() const { return enabled_; }
+
+  const FaultVector& last() const { return last_; }
+  std::uint64_t windows_analysed() const { return windows_; }
+  // Complement-coded input that network n saw in the last window (size 4).
+  std::span<const double> last_input(MonitorNetwork n) const;
+  const FuzzyArt& network(MonitorNetwork n) const { return nets_[static_cast<std::size_t>(n)]; }
+  const MonitorConfig& config() const { return config_; }
+
+  // All 7 networks plus the calibrated scales.
+  struct Snapshot {
+    std::array<FuzzyArtSnapshot, kNumMonitorNetworks> nets;
+    std::array<double, kNumEncoders + kNumGpsChannels + kNumInsChannels> sigma_ref{};
+    bool calibrated = false;
+  };
+  Snapshot snapshot() const;
+  void restore(const Snapshot& s);
+
+ private:
+  static constexpr std::size_t kChannels = kNumEncoders + kNumGpsChannels + kNumInsChannels;
+  void analyse_window();
+
+  MonitorConfig config_;
+  bool enabled_ = true;
+  bool calibrated_ = false;
+  std::size_t fill_ = 0;
+  std::uint64_t windows_ = 0;
+  std::array<double, kChannels> sigma_ref_{};
+  std::vector<double> buffer_;  // kChannels x kMonitorWindow
+  std::array<double, kMonitorWindow> ev_{};
+  std::array<double, kMonitorWindow> ew_{};
+  ChannelFeatures features_;
+  std::vector<FuzzyArt> nets_;
+  std::array<std::array<double, 4>, kNumMonitorNetworks> inputs_{};
+  FaultVector last_;
+};
+
+}  // namespace marc::brains
