@@ -16,6 +16,7 @@ set(CMAKE_POSITION_INDEPENDENT_CODE ON)
 
 option(MARC_WERROR "Treat compiler warnings as errors (CI turns this on)" OFF)
 option(MARC_BUILD_DDS "Build the IDL types, the DDS bus and the services (OFF: plain libraries only)" ON)
+option(MARC_BUILD_LIBS "Build the plain libraries (plant, brains)" ON)
 set(MARC_SANITIZE "" CACHE STRING "Sanitizers to enable, e.g. address,undefined")
 
 # Warnings for our own targets only (generated vendor code is compiled without them).
@@ -46,6 +47,8 @@ enable_testing()
 if(MARC_BUILD_DDS)
   add_subdirectory(idl)     # types: generated for both vendors from idl/*.idl
 endif()
-add_subdirectory(plant)     # the world: rover, sensors, faults, estimator (no DDS)
+if(MARC_BUILD_LIBS)
+  add_subdirectory(plant)   # the world: rover, sensors, faults, estimator (no DDS)
+endif()
 add_subdirectory(services)  # bus layer, agent brains (no DDS), processes, CLI
 add_subdirectory(tests)

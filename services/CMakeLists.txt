@@ -1,6 +1,9 @@
 # services/: the bus layer and its vendor backends, the agents' brains (plain libraries, no DDS),
 # the processes, and the `marc` CLI.
-set(_dirs brains)
+set(_dirs)
+if(MARC_BUILD_LIBS)
+  list(APPEND _dirs brains)
+endif()
 if(MARC_BUILD_DDS)
   list(APPEND _dirs bus apps marc)
 endif()

@@ -1,5 +1,9 @@
 # Benchmarks (Google Benchmark or JSON-lines drivers); run by scripts/bench SUITE.
-foreach(suite plant brains bus)
+set(_suites bus)
+if(MARC_BUILD_LIBS)
+  list(APPEND _suites plant brains)
+endif()
+foreach(suite ${_suites})
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${suite}/CMakeLists.txt)
     add_subdirectory(${suite})
   endif()

@@ -1,5 +1,9 @@
 # One folder per room; each builds its own GoogleTest binary labelled `unit`.
-foreach(area plant brains bus)
+set(_areas bus types)
+if(MARC_BUILD_LIBS)
+  list(APPEND _areas plant brains)
+endif()
+foreach(area ${_areas})
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${area}/CMakeLists.txt)
     add_subdirectory(${area})
   endif()

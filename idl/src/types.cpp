@@ -1,0 +1,87 @@
+#include "marc/types/types.hpp"
+
+#include <fastcdr/Cdr.h>
+#include <fastcdr/FastBuffer.h>
+#include <fastcdr/exceptions/Exception.h>
+
+#include <algorithm>
+
+namespace marc::types {
+namespace {
+
+template <class T>
+bool serialize_cdr(const void* p, std::vector<std::uint8_t>& out) {
+  const T& s = *static_cast<const T*>(p);
+  out.resize(T::getMaxCdrSerializedSize() + 4);
+  eprosima::fastcdr::FastBuffer fb(reinterpret_cast<char*>(out.data()), out.size());
+  eprosima::fastcdr::Cdr ser(fb, eprosima::fastcdr::Cdr::DEFAULT_ENDIAN,
+                             eprosima::fastcdr::Cdr::DDS_CDR);
+  try {
+    ser.serialize_encapsulation();
+    s.serialize(ser);
+  } catch (const eprosima::fastcdr::exception::Exception&) {
+    return false;
+  }
+  out.resize(ser.getSerializedDataLength());
+  return true;
+}
+
+template <class T>
+bool deserialize_cdr(const std::uint8_t* data, std::size_t size, void* p) {
+  // FastBuffer wants a mutable pointer; deserialization only reads.
+  eprosima::fastcdr::FastBuffer fb(reinterpret_cast<char*>(const_cast<std::uint8_t*>(data)), size);
+  eprosima::fastcdr::Cdr des(fb, eprosima::fastcdr::Cdr::DEFAULT_ENDIAN,
+                             eprosima::fastcdr::Cdr::DDS_CDR);
+  try {
+    des.read_encapsulation();
+    static_cast<T*>(p)->deserialize(des);
+  } catch (const eprosima::fastcdr::exception::Exception&) {
+    return false;
+  }
+  return true;
+}
+
+template <class T>
+TypeEntry make_entry() {
+  return TypeEntry{
+      Reflect<T>::kTypeName,
+      Reflect<T>::kKeyed,
+      [] { return static_cast<void*>(new T()); },
+      [](void* p) { delete static_cast<T*>(p); },
+      [](const void* p) { return to_json(*static_cast<const T*>(p)); },
+      [](const nlohmann::json& j, void* p, std::string* why) {
+        return from_json(j, *static_cast<T*>(p), why);
+      },
+      [](const void* p, std::string* why) { return validate(*static_cast<const T*>(p), why); },
+      [](void* p, std::uint64_t seed) { fill_pattern(*static_cast<T*>(p), seed); },
+      [](const void* a, const void* b) {
+        return *static_cast<const T*>(a) == *static_cast<const T*>(b);
+      },
+      &serialize_cdr<T>,
+      &deserialize_cdr<T>,
+  };
+}
+
+}  // namespace
+
+const std::vector<TypeEntry>& type_registry() {
+#define MARC_ENTRY(T) make_entry<T>(),
+  static const std::vector<TypeEntry> reg{MARC_FOR_EACH_TYPE(MARC_ENTRY)};
+#undef MARC_ENTRY
+  return reg;
+}
+
+const TypeEntry* find_type(std::string_view name) {
+  const auto& reg = type_registry();
+  auto it = std::find_if(reg.begin(), reg.end(), [&](const TypeEntry& e) { return e.name == name; });
+  return it == reg.end() ? nullptr : &*it;
+}
+
+std::string_view idl_text() {
+  static const char* const text =
+#include "marc/types/idl_text.inc"
+      ;
+  return text;
+}
+
+}  // namespace marc::types

@@ -1,0 +1,292 @@
+#include "marc/plant/faults.hpp"
+
+#include <algorithm>
+#include <cctype>
+#include <cmath>
+#include <stdexcept>
+
+namespace marc::plant {
+
+std::string_view to_string(SensorModule m) {
+  switch (m) {
+    case SensorModule::kEnc1: return "enc1";
+    case SensorModule::kEnc2: return "enc2";
+    case SensorModule::kEnc3: return "enc3";
+    case SensorModule::kEnc4: return "enc4";
+    case SensorModule::kGps: return "gps";
+    case SensorModule::kIns: return "ins";
+  }
+  return "?";
+}
+
+std::string_view to_string(FaultKind k) {
+  switch (k) {
+    case FaultKind::kSensorOff: return "sensor_off";
+    case FaultKind::kSensorStuck: return "sensor_stuck";
+    case FaultKind::kSensorBias: return "sensor_bias";
+    case FaultKind::kSensorNoise: return "sensor_noise";
+    case FaultKind::kSensorDropout: return "sensor_dropout";
+    case FaultKind::kMotorOff: return "motor_off";
+    case FaultKind::kMotorStuck: return "motor_stuck";
+    case FaultKind::kMotorLoss: return "motor_loss";
+    case FaultKind::kActuatorDelay: return "actuator_delay";
+  }
+  return "?";
+}
+
+bool is_sensor_fault(FaultKind k) {
+  return k == FaultKind::kSensorOff || k == FaultKind::kSensorStuck ||
+         k == FaultKind::kSensorBias || k == FaultKind::kSensorNoise ||
+         k == FaultKind::kSensorDropout;
+}
+
+std::string_view to_string(FaultTarget t) {
+  switch (t) {
+    case FaultTarget::kEnc1: return "enc1";
+    case FaultTarget::kEnc2: return "enc2";
+    case FaultTarget::kEnc3: return "enc3";
+    case FaultTarget::kEnc4: return "enc4";
+    case FaultTarget::kGps: return "gps";
+    case FaultTarget::kIns: return "ins";
+    case FaultTarget::kMotor1: return "motor1";
+    case FaultTarget::kMotor2: return "motor2";
+    case FaultTarget::kMotor3: return "motor3";
+    case FaultTarget::kMotor4: return "motor4";
+    case FaultTarget::kAllMotors: return "all_motors";
+  }
+  return "?";
+}
+
+bool is_sensor_target(FaultTarget t) { return static_cast<int>(t) < kSensorModules; }
+
+FaultStatus validate(const FaultSpec& s) {
+  const std::string who = "fault '" + std::string(to_string(s.kind)) + "' on '" +
+                          std::string(to_string(s.target)) + "': ";
+  if (static_cast<int>(s.target) > static_cast<int>(FaultTarget::kAllMotors) ||
+      static_cast<int>(s.kind) > static_cast<int>(FaultKind::kActuatorDelay)) {
+    return {false, "fault: unknown kind or target enum value"};
+  }
+  if (is_sensor_fault(s.kind) != is_sensor_target(s.target)) {
+    return {false, who + (is_sensor_fault(s.kind)
+                              ? "a sensor fault needs a sensor target (enc1..enc4, gps, ins)"
+                              : "an actuator fault needs a motor target (motor1..motor4, "
+                                "all_motors)")};
+  }
+  if (s.start_step < 0) {
+    return {false, who + "start_step must be >= 0, got " + std::to_string(s.start_step)};
+  }
+  if (s.duration_steps < 0) {
+    return {false, who + "duration_steps must be >= 0 (0 = permanent), got " +
+                       std::to_string(s.duration_steps)};
+  }
+  if (!std::isfinite(s.magnitude)) {
+    return {false, who + "magnitude must be finite"};
+  }
+  switch (s.kind) {
+    case FaultKind::kSensorNoise:
+      if (s.magnitude < 0.0) {
+        return {false, who + "magnitude (noise std) must be >= 0, got " +
+                           std::to_string(s.magnitude)};
+      }
+      break;
+    case FaultKind::kMotorLoss:
+      if (s.magnitude < 0.0 || s.magnitude > 1.0) {
+        return {false, who + "magnitude (effectiveness gain) must be in [0, 1], got " +
+                           std::to_string(s.magnitude)};
+      }
+      break;
+    case FaultKind::kActuatorDelay:
+      if (s.delay_steps < 0 || s.delay_steps > kMaxDelaySteps) {
+        return {false, who + "delay_steps must be in [0, " + std::to_string(kMaxDelaySteps) +
+                           "], got " + std::to_string(s.delay_steps)};
+      }
+      break;
+    default:
+      break;
+  }
+  return {};
+}
+
+bool ActiveFaults::any() const {
+  for (const auto& s : sensor) {
+    if (s.off || s.stuck || s.dropout || s.bias != 0.0 || s.noise_std != 0.0) {
+      return true;
+    }
+  }
+  for (const auto& m : motor) {
+    if (m.stuck || m.gain != 1.0 || m.delay_steps != 0) {
+      return true;
+    }
+  }
+  return false;
+}
+
+FaultStatus FaultSchedule::try_add(const FaultSpec& spec) {
+  FaultStatus st = validate(spec);
+  if (!st.ok) {
+    return st;
+  }
+  if (count_ >= kMaxFaults) {
+    return {false, "fault schedule full (" + std::to_string(kMaxFaults) +
+                       " faults); clear() it first"};
+  }
+  specs_[static_cast<std::size_t>(count_++)] = spec;
+  return {};
+}
+
+void FaultSchedule::add(const FaultSpec& spec) {
+  FaultStatus st = try_add(spec);
+  if (!st.ok) {
+    throw std::invalid_argument(st.message);
+  }
+}
+
+ActiveFaults FaultSchedule::active(std::int64_t step) const {
+  ActiveFaults a;
+  std::array<double, kSensorModules> noise_var{};
+  for (int i = 0; i < count_; ++i) {
+    const FaultSpec& s = specs_[static_cast<std::size_t>(i)];
+    if (!s.active_at(step)) {
+      continue;
+    }
+    if (is_sensor_target(s.target)) {
+      const auto m = static_cast<std::size_t>(s.target);
+      SensorFaultState& f = a.sensor[m];
+      switch (s.kind) {
+        case FaultKind::kSensorOff: f.off = true; break;
+        case FaultKind::kSensorStuck: f.stuck = true; break;
+        case FaultKind::kSensorBias: f.bias += s.magnitude; break;
+        case FaultKind::kSensorNoise: noise_var[m] += s.magnitude * s.magnitude; break;
+        case FaultKind::kSensorDropout: f.dropout = true; break;
+        default: break;
+      }
+      continue;
+    }
+    for (int k = 0; k < kWheels; ++k) {
+      const bool hit = s.target == FaultTarget::kAllMotors ||
+                       static_cast<int>(s.target) - static_cast<int>(FaultTarget::kMotor1) == k;
+      if (!hit) {
+        continue;
+      }
+      MotorFaultState& f = a.motor[static_cast<std::size_t>(k)];
+      switch (s.kind) {
+        case FaultKind::kMotorOff: f.gain = 0.0; break;
+        case FaultKind::kMotorStuck: f.stuck = true; break;
+        case FaultKind::kMotorLoss: f.gain *= s.magnitude; break;
+        case FaultKind::kActuatorDelay: f.delay_steps = std::max(f.delay_steps, s.delay_steps);
+          break;
+        default: break;
+      }
+    }
+  }
+  for (std::size_t m = 0; m < a.sensor.size(); ++m) {
+    a.sensor[m].noise_std = std::sqrt(noise_var[m]);
+  }
+  return a;
+}
+
+ThesisCase parse_thesis_case(std::string_view name) {
+  std::string n;
+  for (char ch : name) {
+    n.push_back(static_cast<char>(std::tolower(static_cast<unsigned char>(ch))));
+  }
+  if (n.rfind("case", 0) == 0) {
+    n.erase(0, 4);
+  }
+  if (!n.empty() && (n[0] == '_' || n[0] == '-' || n[0] == ' ')) {
+    n.erase(0, 1);
+  }
+  if (n == "1") return ThesisCase::kCase1;
+  if (n == "2") return ThesisCase::kCase2;
+  if (n == "3a") return ThesisCase::kCase3a;
+  if (n == "3b" || n == "3b-flfr" || n == "3b_flfr") return ThesisCase::kCase3bFlFr;
+  if (n == "3b-flrr" || n == "3b_flrr") return ThesisCase::kCase3bFlRr;
+  if (n == "3c") return ThesisCase::kCase3c;
+  if (n == "4") return ThesisCase::kCase4;
+  throw std::invalid_argument("unknown thesis case '" + std::string(name) +
+                              "'; accepted: 1, 2, 3a, 3b-flfr, 3b-flrr, 3c, 4");
+}
+
+std::string_view to_string(ThesisCase c) {
+  switch (c) {
+    case ThesisCase::kCase1: return "1";
+    case ThesisCase::kCase2: return "2";
+    case ThesisCase::kCase3a: return "3a";
+    case ThesisCase::kCase3bFlFr: return "3b-flfr";
+    case ThesisCase::kCase3bFlRr: return "3b-flrr";
+    case ThesisCase::kCase3c: return "3c";
+    case ThesisCase::kCase4: return "4";
+  }
+  return "?";
+}
+
+std::vector<FaultSpec> thesis_case_faults(ThesisCase c, int delay_steps,
+                                          std::int64_t start_step) {
+  auto motor_off = [&](FaultTarget t) {
+    return FaultSpec{FaultKind::kMotorOff, t, 0.0, start_step, 0, 0};
+  };
+  std::vector<FaultSpec> out;
+  switch (c) {
+    case ThesisCase::kCase1: break;
+    case ThesisCase::kCase2:
+      out.push_back({FaultKind::kSensorOff, FaultTarget::kEnc1, 0.0, 500, 0, 0});
+      break;
+    case ThesisCase::kCase3a: out.push_back(motor_off(FaultTarget::kMotor2)); break;
+    case ThesisCase::kCase3bFlFr:
+      out.push_back(motor_off(FaultTarget::kMotor2));
+      out.push_back(motor_off(FaultTarget::kMotor3));
+      break;
+    case ThesisCase::kCase3bFlRr:
+      out.push_back(motor_off(FaultTarget::kMotor2));
+      out.push_back(motor_off(FaultTarget::kMotor4));
+      break;
+    case ThesisCase::kCase3c:
+      out.push_back(motor_off(FaultTarget::kMotor3));
+      out.push_back(motor_off(FaultTarget::kMotor4));
+      break;
+    case ThesisCase::kCase4:
+      out.push_back({FaultKind::kActuatorDelay, FaultTarget::kAllMotors, 0.0, start_step, 0,
+                     delay_steps});
+      break;
+  }
+  for (const FaultSpec& s : out) {
+    FaultStatus st = validate(s);
+    if (!st.ok) {
+      throw std::invalid_argument(st.message);
+    }
+  }
+  return out;
+}
+
+void ActuatorChain::reset() {
+  for (auto& r : ring_) {
+    r.fill(0.0);
+  }
+  head_ = 0;
+  held_.fill(0.0);
+  last_.fill(0.0);
+}
+
+Motor4 ActuatorChain::apply(const Motor4& u, const ActiveFaults& faults, Motor4& gain) {
+  constexpr int kSize = kMaxDelaySteps + 1;
+  head_ = (head_ + 1) % kSize;
+  ring_[static_cast<std::size_t>(head_)] = u;
+  Motor4 out{};
+  for (int k = 0; k < kWheels; ++k) {
+    const auto ks = static_cast<std::size_t>(k);
+    const MotorFaultState& f = faults.motor[ks];
+    const int idx = (head_ - f.delay_steps + kSize) % kSize;
+    double cmd = ring_[static_cast<std::size_t>(idx)][ks];
+    if (f.stuck) {
+      cmd = held_[ks];
+    } else {
+      held_[ks] = cmd;
+    }
+    out[ks] = cmd;
+    gain[ks] = f.gain;
+  }
+  last_ = out;
+  return out;
+}
+
+}  // namespace marc::plant

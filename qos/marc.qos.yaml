@@ -1,0 +1,89 @@
+# marc QoS profiles: one vendor-neutral file, read by marc::bus and applied identically to
+# Fast DDS and Cyclone DDS (a test reads back what each vendor's entities got).
+# Durations: 250ms, 2s, 100us, infinite. Profiles may start from an earlier one with `base:`.
+version: 1
+
+# Participant transport and discovery (both vendors). Defaults suit one host on loopback;
+# docs/deployment.md shows the settings for several hosts.
+participant:
+  interface: lo              # pin one interface (override: --iface or MARC_IFACE)
+  multicast: false           # lo has no multicast: unicast discovery to the peers below
+  peers: [127.0.0.1]
+  lease_duration: 3s         # participant lease (vendor defaults 20 s / 10 s are too slow)
+  announcement_period: 500ms
+  heartbeat_period: 100ms    # reliable writers (Fast DDS default 3 s delays late joiners)
+  max_participants_per_host: 48
+  shared_memory: false       # Fast DDS SHM leaves /dev/shm files behind after SIGKILL
+
+profiles:
+  # High-rate sensor/estimate/reference/command streams. Deadline 3 periods of 10 ms: a
+  # silent producer is reported within 30 ms.
+  stream:
+    reliability: best_effort
+    durability: volatile
+    history: keep_last
+    depth: 4
+    deadline: 30ms
+  # Same streams in lockstep runs: nothing may be lost, the plant waits for all four commands.
+  stream_reliable:
+    base: stream
+    reliability: reliable
+    max_blocking_time: 50ms
+    depth: 16
+  # Wheel commands with hot standby: the strongest live writer of each wheel wins.
+  stream_exclusive:
+    base: stream
+    ownership: exclusive
+    ownership_strength: 100
+    liveliness: automatic
+    liveliness_lease: 200ms
+  # The current value of something, for late joiners and restarted agents: one per key.
+  state_durable:
+    reliability: reliable
+    max_blocking_time: 100ms
+    durability: transient_local
+    history: keep_last
+    depth: 1
+    durability_service_depth: 1
+  # Keyed memories (controller memory M_s): every key's latest value survives for late joiners.
+  state_memory:
+    base: state_durable
+    depth: 1
+    max_instances: 1024
+  # Commands and results: nothing lost, a late joiner still sees the recent ones.
+  events:
+    reliability: reliable
+    max_blocking_time: 200ms
+    durability: transient_local
+    history: keep_last
+    depth: 64
+    durability_service_depth: 64
+  # Agent status: durable state that also carries liveliness: a dead agent is noticed within
+  # the lease (the planner's failure detector).
+  status_liveliness:
+    base: state_durable
+    liveliness: automatic
+    liveliness_lease: 200ms
+  # Big learned state (monitor snapshot).
+  snapshot:
+    base: state_durable
+    max_blocking_time: 500ms
+
+topics:
+  marc/sensors/encoder: stream
+  marc/sensors/gps: stream
+  marc/sensors/ins: stream
+  marc/sim/ground_truth: stream
+  marc/estimation/state: stream
+  marc/estimation/reference: stream
+  marc/control/wheel_command: stream_exclusive
+  marc/control/controller: state_memory
+  marc/control/learned: events
+  marc/control/active: state_durable
+  marc/agents/command: events
+  marc/agents/status: status_liveliness
+  marc/monitor/fault_vector: state_durable
+  marc/monitor/snapshot: snapshot
+  marc/mission/goal: state_durable
+  marc/mission/system_config: state_durable
+  marc/mission/fault_injection: events

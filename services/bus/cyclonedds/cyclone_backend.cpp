@@ -1,0 +1,514 @@
+// Cyclone DDS 0.10 backend of marc::bus (C API, types from idlc, converted to and from
+// fastddsgen's C++ classes by code generated from the same IDL; docs/bus.md says why).
+//
+// Interop rules applied here: XCDR1 data representation only (never XCDR2: a one-sided match
+// with Fast DDS), durability_service history depth set from the profile (Cyclone defaults to
+// 1), one pinned interface, unicast peers with ParticipantIndex auto when multicast is off.
+#include <dds/dds.h>
+
+#include <cstdlib>
+#include <map>
+#include <mutex>
+#include <stdexcept>
+
+#include "../src/backends.hpp"
+#include "cyclone_convert.hpp"
+
+namespace marc::bus::cyclone {
+namespace {
+
+void check(dds_return_t rc, const std::string& what) {
+  if (rc < 0) {
+    throw std::runtime_error("Cyclone DDS: " + what + ": " + dds_strretcode(rc));
+  }
+}
+
+dds_duration_t to_cy(Duration d) { return d == kInfinite ? DDS_INFINITY : d.count(); }
+Duration from_cy(dds_duration_t d) { return d == DDS_INFINITY ? kInfinite : Duration(d); }
+
+Guid to_guid(const dds_guid_t& g) {
+  Guid out;
+  std::copy(g.v, g.v + 16, out.bytes.begin());
+  return out;
+}
+
+struct QosHandle {
+  dds_qos_t* q = dds_create_qos();
+  ~QosHandle() { dds_delete_qos(q); }
+  QosHandle() = default;
+  QosHandle(const QosHandle&) = delete;
+  QosHandle& operator=(const QosHandle&) = delete;
+};
+
+void apply(const QosProfile& p, dds_qos_t* q, bool writer) {
+  dds_qset_reliability(q, p.reliability == Reliability::kReliable ? DDS_RELIABILITY_RELIABLE
+                                                                   : DDS_RELIABILITY_BEST_EFFORT,
+                       to_cy(p.max_blocking_time));
+  dds_qset_durability(q, p.durability == Durability::kTransientLocal ? DDS_DURABILITY_TRANSIENT_LOCAL
+                                                                      : DDS_DURABILITY_VOLATILE);
+  const dds_history_kind_t hk =
+      p.history == HistoryKind::kKeepAll ? DDS_HISTORY_KEEP_ALL : DDS_HISTORY_KEEP_LAST;
+  dds_qset_history(q, hk, p.depth);
+  if (writer) {
+    dds_qset_durability_service(q, 0, hk, p.durability_service_depth, p.max_samples,
+                                p.max_instances, p.max_samples_per_instance);
+    dds_qset_ownership_strength(q, p.ownership_strength);
+  }
+  dds_qset_deadline(q, to_cy(p.deadline));
+  dds_qset_liveliness(q,
+                      p.liveliness == LivelinessKind::kAutomatic ? DDS_LIVELINESS_AUTOMATIC
+                      : p.liveliness == LivelinessKind::kManualByParticipant
+                          ? DDS_LIVELINESS_MANUAL_BY_PARTICIPANT
+                          : DDS_LIVELINESS_MANUAL_BY_TOPIC,
+                      to_cy(p.liveliness_lease));
+  dds_qset_ownership(q, p.ownership == Ownership::kExclusive ? DDS_OWNERSHIP_EXCLUSIVE
+                                                             : DDS_OWNERSHIP_SHARED);
+  dds_qset_latency_budget(q, to_cy(p.latency_budget));
+  dds_qset_lifespan(q, to_cy(p.lifespan));
+  dds_qset_resource_limits(q, p.max_samples, p.max_instances, p.max_samples_per_instance);
+  const dds_data_representation_id_t rep = DDS_DATA_REPRESENTATION_XCDR1;
+  dds_qset_data_representation(q, 1, &rep);
+}
+
+QosProfile read_back(dds_entity_t e, const std::string& name, bool writer) {
+  QosHandle h;
+  check(dds_get_qos(e, h.q), "dds_get_qos");
+  QosProfile p;
+  p.name = name;
+  dds_reliability_kind_t rk;
+  dds_duration_t mbt;
+  if (dds_qget_reliability(h.q, &rk, &mbt)) {
+    p.reliability = rk == DDS_RELIABILITY_RELIABLE ? Reliability::kReliable : Reliability::kBestEffort;
+    p.max_blocking_time = from_cy(mbt);
+  }
+  dds_durability_kind_t dk;
+  if (dds_qget_durability(h.q, &dk)) {
+    p.durability = dk == DDS_DURABILITY_TRANSIENT_LOCAL ? Durability::kTransientLocal
+                                                        : Durability::kVolatile;
+  }
+  dds_history_kind_t hk;
+  int32_t depth;
+  if (dds_qget_history(h.q, &hk, &depth)) {
+    p.history = hk == DDS_HISTORY_KEEP_ALL ? HistoryKind::kKeepAll : HistoryKind::kKeepLast;
+    p.depth = depth;
+  }
+  p.durability_service_depth = p.depth;
+  if (writer) {
+    dds_duration_t cleanup;
+    dds_history_kind_t shk;
+    int32_t sdepth, ms, mi, mspi;
+    if (dds_qget_durability_service(h.q, &cleanup, &shk, &sdepth, &ms, &mi, &mspi)) {
+      p.durability_service_depth = sdepth;
+    }
+    int32_t strength;
+    if (dds_qget_ownership_strength(h.q, &strength)) p.ownership_strength = strength;
+  }
+  dds_duration_t d;
+  if (dds_qget_deadline(h.q, &d)) p.deadline = from_cy(d);
+  dds_liveliness_kind_t lk;
+  if (dds_qget_liveliness(h.q, &lk, &d)) {
+    p.liveliness = lk == DDS_LIVELINESS_AUTOMATIC ? LivelinessKind::kAutomatic
+                   : lk == DDS_LIVELINESS_MANUAL_BY_PARTICIPANT ? LivelinessKind::kManualByParticipant
+                                                                : LivelinessKind::kManualByTopic;
+    p.liveliness_lease = from_cy(d);
+  }
+  dds_ownership_kind_t ok;
+  if (dds_qget_ownership(h.q, &ok)) {
+    p.ownership = ok == DDS_OWNERSHIP_EXCLUSIVE ? Ownership::kExclusive : Ownership::kShared;
+  }
+  if (dds_qget_latency_budget(h.q, &d)) p.latency_budget = from_cy(d);
+  if (dds_qget_lifespan(h.q, &d)) p.lifespan = from_cy(d);
+  int32_t ms, mi, mspi;
+  if (dds_qget_resource_limits(h.q, &ms, &mi, &mspi)) {
+    p.max_samples = ms;
+    p.max_instances = mi;
+    p.max_samples_per_instance = mspi;
+  }
+  return p;
+}
+
+const CTypeSupport& support_for(std::string_view name) {
+  for (const auto& s : type_table()) {
+    if (s.name == name) return s;
+  }
+  throw std::logic_error("Cyclone backend: no type support for " + std::string(name));
+}
+
+// Maps Cyclone's local instance handles of remote writers to their GUIDs.
+class GuidCache {
+ public:
+  Guid lookup(dds_entity_t reader, dds_instance_handle_t ih) {
+    {
+      std::lock_guard<std::mutex> lk(m_);
+      auto it = map_.find(ih);
+      if (it != map_.end()) return it->second;
+    }
+    Guid g;
+    if (dds_builtintopic_endpoint_t* ep = dds_get_matched_publication_data(reader, ih)) {
+      g = to_guid(ep->key);
+      dds_builtintopic_free_endpoint(ep);
+      std::lock_guard<std::mutex> lk(m_);
+      map_[ih] = g;
+    }
+    return g;
+  }
+
+ private:
+  std::mutex m_;
+  std::map<dds_instance_handle_t, Guid> map_;
+};
+
+struct WriterCtx {
+  std::string topic;
+  EventHandler h;
+  void emit(const Event& e) const {
+    if (h) h(e);
+  }
+};
+
+struct ReaderCtx {
+  std::string topic;
+  ReaderHooks hooks;
+  GuidCache guids;
+  void emit(const Event& e) const {
+    if (hooks.on_event) hooks.on_event(e);
+    if (hooks.waker) hooks.waker->notify();
+  }
+};
+
+class CyWriter : public RawWriter {
+ public:
+  CyWriter(dds_entity_t participant, dds_entity_t topic, const CTypeSupport& ts,
+           const QosProfile& p, EventHandler h, const std::string& topic_name)
+      : ts_(ts), profile_(p.name) {
+    ctx_ = std::make_unique<WriterCtx>(WriterCtx{topic_name, std::move(h)});
+    QosHandle q;
+    apply(p, q.q, true);
+    dds_listener_t* l = dds_create_listener(ctx_.get());
+    dds_lset_publication_matched(l, [](dds_entity_t, const dds_publication_matched_status_t s, void* a) {
+      Event e{EventKind::kPublicationMatched, static_cast<WriterCtx*>(a)->topic};
+      e.total = static_cast<int32_t>(s.total_count);
+      e.current = static_cast<int32_t>(s.current_count);
+      e.change = s.current_count_change;
+      static_cast<WriterCtx*>(a)->emit(e);
+    });
+    dds_lset_offered_deadline_missed(l, [](dds_entity_t, const dds_offered_deadline_missed_status_t s, void* a) {
+      Event e{EventKind::kOfferedDeadlineMissed, static_cast<WriterCtx*>(a)->topic};
+      e.total = static_cast<int32_t>(s.total_count);
+      e.change = s.total_count_change;
+      static_cast<WriterCtx*>(a)->emit(e);
+    });
+    dds_lset_liveliness_lost(l, [](dds_entity_t, const dds_liveliness_lost_status_t s, void* a) {
+      Event e{EventKind::kLivelinessLost, static_cast<WriterCtx*>(a)->topic};
+      e.total = static_cast<int32_t>(s.total_count);
+      static_cast<WriterCtx*>(a)->emit(e);
+    });
+    dds_lset_offered_incompatible_qos(l, [](dds_entity_t, const dds_offered_incompatible_qos_status_t s, void* a) {
+      Event e{EventKind::kIncompatibleQos, static_cast<WriterCtx*>(a)->topic};
+      e.total = static_cast<int32_t>(s.total_count);
+      e.detail = "policy id " + std::to_string(s.last_policy_id);
+      static_cast<WriterCtx*>(a)->emit(e);
+    });
+    w_ = dds_create_writer(participant, topic, q.q, l);
+    dds_delete_listener(l);
+    if (w_ < 0) {
+      throw ConfigError("Cyclone DDS refused the writer QoS of profile '" + p.name + "' on topic " +
+                        topic_name + ": " + dds_strretcode(w_));
+    }
+    sample_ = dds_alloc(ts_.c_size);
+    std::memset(sample_, 0, ts_.c_size);
+    ts_.prealloc(sample_);
+  }
+  ~CyWriter() override {
+    dds_set_listener(w_, nullptr);
+    dds_delete(w_);
+    dds_sample_free(sample_, ts_.desc, DDS_FREE_ALL);
+  }
+  bool write(const void* s) override {
+    std::lock_guard<std::mutex> lk(m_);
+    ts_.to_c(s, sample_);
+    return dds_write(w_, sample_) >= 0;
+  }
+  bool dispose(const void* s) override {
+    std::lock_guard<std::mutex> lk(m_);
+    ts_.to_c(s, sample_);
+    return dds_dispose(w_, sample_) >= 0;
+  }
+  int matched_count() const override {
+    dds_publication_matched_status_t st;
+    if (dds_get_publication_matched_status(w_, &st) < 0) return 0;
+    return static_cast<int>(st.current_count);
+  }
+  bool wait_for_acks(Duration t) override { return dds_wait_for_acks(w_, to_cy(t)) == DDS_RETCODE_OK; }
+  void assert_liveliness() override { dds_assert_liveliness(w_); }
+  QosProfile actual_qos() const override { return read_back(w_, profile_, true); }
+  Guid guid() const override {
+    dds_guid_t g;
+    dds_get_guid(w_, &g);
+    return to_guid(g);
+  }
+
+ private:
+  const CTypeSupport& ts_;
+  std::string profile_;
+  std::unique_ptr<WriterCtx> ctx_;
+  dds_entity_t w_ = 0;
+  void* sample_ = nullptr;
+  std::mutex m_;
+};
+
+class CyReader : public RawReader {
+ public:
+  CyReader(dds_entity_t participant, dds_entity_t topic, const CTypeSupport& ts,
+           const QosProfile& p, ReaderHooks hooks, const std::string& topic_name)
+      : ts_(ts), profile_(p.name) {
+    ctx_ = std::make_unique<ReaderCtx>();
+    ctx_->topic = topic_name;
+    ctx_->hooks = std::move(hooks);
+    QosHandle q;
+    apply(p, q.q, false);
+    dds_listener_t* l = dds_create_listener(ctx_.get());
+    dds_lset_data_available(l, [](dds_entity_t, void* a) {
+      auto* c = static_cast<ReaderCtx*>(a);
+      if (c->hooks.waker) c->hooks.waker->notify();
+    });
+    dds_lset_subscription_matched(l, [](dds_entity_t r, const dds_subscription_matched_status_t s, void* a) {
+      auto* c = static_cast<ReaderCtx*>(a);
+      Event e{EventKind::kSubscriptionMatched, c->topic};
+      e.total = static_cast<int32_t>(s.total_count);
+      e.current = static_cast<int32_t>(s.current_count);
+      e.change = s.current_count_change;
+      if (s.current_count_change > 0) e.remote = c->guids.lookup(r, s.last_publication_handle);
+      c->emit(e);
+    });
+    dds_lset_liveliness_changed(l, [](dds_entity_t r, const dds_liveliness_changed_status_t s, void* a) {
+      auto* c = static_cast<ReaderCtx*>(a);
+      Event e{EventKind::kLivelinessChanged, c->topic};
+      e.current = static_cast<int32_t>(s.alive_count);
+      e.not_alive = static_cast<int32_t>(s.not_alive_count);
+      e.change = s.alive_count_change;
+      e.remote = c->guids.lookup(r, s.last_publication_handle);
+      c->emit(e);
+    });
+    dds_lset_requested_deadline_missed(l, [](dds_entity_t, const dds_requested_deadline_missed_status_t s, void* a) {
+      auto* c = static_cast<ReaderCtx*>(a);
+      Event e{EventKind::kRequestedDeadlineMissed, c->topic};
+      e.total = static_cast<int32_t>(s.total_count);
+      e.change = s.total_count_change;
+      c->emit(e);
+    });
+    dds_lset_sample_lost(l, [](dds_entity_t, const dds_sample_lost_status_t s, void* a) {
+      auto* c = static_cast<ReaderCtx*>(a);
+      Event e{EventKind::kSampleLost, c->topic};
+      e.total = static_cast<int32_t>(s.total_count);
+      e.change = s.total_count_change;
+      c->emit(e);
+    });
+    dds_lset_sample_rejected(l, [](dds_entity_t, const dds_sample_rejected_status_t s, void* a) {
+      auto* c = static_cast<ReaderCtx*>(a);
+      Event e{EventKind::kSampleRejected, c->topic};
+      e.total = static_cast<int32_t>(s.total_count);
+      e.change = s.total_count_change;
+      c->emit(e);
+    });
+    dds_lset_requested_incompatible_qos(l, [](dds_entity_t, const dds_requested_incompatible_qos_status_t s, void* a) {
+      auto* c = static_cast<ReaderCtx*>(a);
+      Event e{EventKind::kIncompatibleQos, c->topic};
+      e.total = static_cast<int32_t>(s.total_count);
+      e.detail = "policy id " + std::to_string(s.last_policy_id);
+      c->emit(e);
+    });
+    r_ = dds_create_reader(participant, topic, q.q, l);
+    dds_delete_listener(l);
+    if (r_ < 0) {
+      throw ConfigError("Cyclone DDS refused the reader QoS of profile '" + p.name + "' on topic " +
+                        topic_name + ": " + dds_strretcode(r_));
+    }
+  }
+  ~CyReader() override {
+    dds_set_listener(r_, nullptr);
+    dds_delete(r_);
+  }
+  bool take(void* out, SampleInfo& info) override {
+    void* samples[1] = {nullptr};
+    dds_sample_info_t si[1];
+    const dds_return_t n = dds_take(r_, samples, si, 1, 1);
+    if (n <= 0) return false;
+    info.valid_data = si[0].valid_data;
+    info.instance_state = si[0].instance_state == DDS_IST_ALIVE ? InstanceState::kAlive
+                          : si[0].instance_state == DDS_IST_NOT_ALIVE_DISPOSED
+                              ? InstanceState::kDisposed
+                              : InstanceState::kNoWriters;
+    info.source_timestamp_ns = si[0].source_timestamp;
+    info.reception_timestamp_ns = now_ns();
+    info.writer = ctx_->guids.lookup(r_, si[0].publication_handle);
+    if (si[0].valid_data) ts_.from_c(samples[0], out);
+    dds_return_loan(r_, samples, n);
+    return true;
+  }
+  int matched_count() const override {
+    dds_subscription_matched_status_t st;
+    if (dds_get_subscription_matched_status(r_, &st) < 0) return 0;
+    return static_cast<int>(st.current_count);
+  }
+  QosProfile actual_qos() const override { return read_back(r_, profile_, false); }
+  Guid guid() const override {
+    dds_guid_t g;
+    dds_get_guid(r_, &g);
+    return to_guid(g);
+  }
+
+ private:
+  const CTypeSupport& ts_;
+  std::string profile_;
+  std::unique_ptr<ReaderCtx> ctx_;
+  dds_entity_t r_ = 0;
+};
+
+std::string config_xml(const ParticipantSettings& s) {
+  std::string x = "<CycloneDDS><Domain id=\"any\"><General><Interfaces><NetworkInterface name=\"" +
+                  s.interface + "\"/></Interfaces><AllowMulticast>" +
+                  (s.multicast ? "spdp" : "false") + "</AllowMulticast></General><Discovery>";
+  if (!s.multicast) {
+    x += "<ParticipantIndex>auto</ParticipantIndex><MaxAutoParticipantIndex>" +
+         std::to_string(s.max_participants_per_host) + "</MaxAutoParticipantIndex><Peers>";
+    for (const auto& p : s.peers) x += "<Peer address=\"" + p + "\"/>";
+    x += "</Peers>";
+  }
+  x += "<LeaseDuration>" + format_duration(s.lease_duration) + "</LeaseDuration><SPDPInterval>" +
+       format_duration(s.announcement_period) + "</SPDPInterval></Discovery><Internal>" +
+       "<HeartbeatInterval>" + format_duration(s.heartbeat_period) +
+       "</HeartbeatInterval></Internal></Domain></CycloneDDS>";
+  return x;
+}
+
+class CyParticipant : public Participant {
+ public:
+  CyParticipant(const ParticipantConfig& cfg, const ParticipantSettings& s,
+                std::shared_ptr<const QosFile> qos)
+      : Participant(std::move(qos)), name_(cfg.name), domain_(cfg.domain) {
+    interface_ipv4(s.interface);  // a clear error for a wrong interface name, before Cyclone's
+    std::string conf = config_xml(s);
+    if (const char* user = std::getenv("CYCLONEDDS_URI"); user && *user) {
+      conf += ",";
+      conf += user;  // a user's own file refines ours (it comes last)
+    }
+    domain_entity_ = dds_create_domain(static_cast<dds_domainid_t>(cfg.domain), conf.c_str());
+    if (domain_entity_ < 0 && domain_entity_ != DDS_RETCODE_PRECONDITION_NOT_MET) {
+      throw ConfigError("Cyclone DDS: cannot create domain " + std::to_string(cfg.domain) +
+                        " on interface " + s.interface + ": " + dds_strretcode(domain_entity_));
+    }
+    QosHandle pq;
+    const std::string ud = participant_user_data(cfg.name, Vendor::kCycloneDds);
+    dds_qset_userdata(pq.q, ud.data(), ud.size());
+    dds_qset_entity_name(pq.q, cfg.name.c_str());
+    p_ = dds_create_participant(static_cast<dds_domainid_t>(cfg.domain), pq.q, nullptr);
+    if (p_ < 0) {
+      throw std::runtime_error("Cyclone DDS: create participant on domain " +
+                               std::to_string(cfg.domain) + ": " + dds_strretcode(p_));
+    }
+    pubs_ = dds_create_reader(p_, DDS_BUILTIN_TOPIC_DCPSPUBLICATION, nullptr, nullptr);
+    subs_ = dds_create_reader(p_, DDS_BUILTIN_TOPIC_DCPSSUBSCRIPTION, nullptr, nullptr);
+    parts_ = dds_create_reader(p_, DDS_BUILTIN_TOPIC_DCPSPARTICIPANT, nullptr, nullptr);
+  }
+  ~CyParticipant() override {
+    dds_delete(p_);
+    // The domain entity (if we created it) goes when its last participant goes.
+  }
+  Vendor vendor() const override { return Vendor::kCycloneDds; }
+  int domain() const override { return domain_; }
+  const std::string& name() const override { return name_; }
+  Guid guid() const override {
+    dds_guid_t g;
+    dds_get_guid(p_, &g);
+    return to_guid(g);
+  }
+  std::unique_ptr<RawWriter> create_writer(const TopicSpec& t, const QosProfile& q,
+                                           EventHandler h) override {
+    const auto& ts = support_for(t.type->name);
+    return std::make_unique<CyWriter>(p_, topic_for(t, ts), ts, q, std::move(h), t.name);
+  }
+  std::unique_ptr<RawReader> create_reader(const TopicSpec& t, const QosProfile& q,
+                                           ReaderHooks hooks) override {
+    const auto& ts = support_for(t.type->name);
+    return std::make_unique<CyReader>(p_, topic_for(t, ts), ts, q, std::move(hooks), t.name);
+  }
+  std::vector<DiscoveredEndpoint> discovered_endpoints() override {
+    std::map<Guid, std::string> part_ud;
+    read_all(parts_, [&](void* s) {
+      auto* p = static_cast<dds_builtintopic_participant_t*>(s);
+      void* ud = nullptr;
+      size_t sz = 0;
+      std::string u;
+      if (p->qos && dds_qget_userdata(p->qos, &ud, &sz) && ud) {
+        u.assign(static_cast<const char*>(ud), sz);
+        dds_free(ud);
+      }
+      part_ud[to_guid(p->key)] = u;
+    });
+    std::vector<DiscoveredEndpoint> out;
+    for (const bool writer : {true, false}) {
+      read_all(writer ? pubs_ : subs_, [&](void* s) {
+        auto* e = static_cast<dds_builtintopic_endpoint_t*>(s);
+        DiscoveredEndpoint d{writer, e->topic_name ? e->topic_name : "",
+                             e->type_name ? e->type_name : "", to_guid(e->key),
+                             to_guid(e->participant_key), {}, {}};
+        auto it = part_ud.find(d.participant);
+        if (it != part_ud.end()) {
+          d.participant_name = user_data_field(it->second, "name");
+          d.vendor = user_data_field(it->second, "vendor");
+        }
+        if (d.vendor.empty()) {
+          d.vendor = (d.guid.bytes[0] == 0x01 && d.guid.bytes[1] == 0x0f) ? "fastdds" : "unknown";
+        }
+        out.push_back(d);
+      });
+    }
+    return out;
+  }
+
+ private:
+  template <class F>
+  void read_all(dds_entity_t reader, F f) {
+    constexpr int kMax = 64;
+    void* samples[kMax] = {nullptr};
+    dds_sample_info_t si[kMax];
+    // read (not take): the builtin readers keep the current picture of the domain.
+    const dds_return_t n = dds_read_mask(reader, samples, si, kMax, kMax, DDS_ALIVE_INSTANCE_STATE);
+    for (dds_return_t i = 0; i < n; ++i) {
+      if (si[i].valid_data) f(samples[i]);
+    }
+    if (n > 0) dds_return_loan(reader, samples, n);
+  }
+
+  dds_entity_t topic_for(const TopicSpec& t, const CTypeSupport& ts) {
+    std::lock_guard<std::mutex> lk(m_);
+    auto it = topics_.find(t.name);
+    if (it != topics_.end()) return it->second;
+    const dds_entity_t topic = dds_create_topic(p_, ts.desc, t.name.c_str(), nullptr, nullptr);
+    if (topic < 0) {
+      throw ConfigError("Cyclone DDS: cannot create topic '" + t.name + "' of type " + ts.name +
+                        ": " + dds_strretcode(topic));
+    }
+    topics_[t.name] = topic;
+    return topic;
+  }
+
+  std::string name_;
+  int domain_;
+  dds_entity_t domain_entity_ = 0;
+  dds_entity_t p_ = 0;
+  dds_entity_t pubs_ = 0, subs_ = 0, parts_ = 0;
+  std::mutex m_;
+  std::map<std::string, dds_entity_t> topics_;
+};
+
+}  // namespace
+
+std::unique_ptr<Participant> make_participant(const ParticipantConfig& cfg,
+                                              const ParticipantSettings& s,
+                                              std::shared_ptr<const QosFile> qos) {
+  return std::make_unique<CyParticipant>(cfg, s, std::move(qos));
+}
+
+}  // namespace marc::bus::cyclone

@@ -1,0 +1,292 @@
+// marc::bus — the one narrow, vendor-neutral interface to DDS. Two backends implement it
+// (services/bus/fastdds, services/bus/cyclonedds); no vendor header appears here.
+//
+//   auto part = bus::make_participant({.vendor = ..., .domain = 42, .name = "planner"}, qos);
+//   bus::Writer<marc::mission::Goal> w(*part, "marc/mission/goal");
+//   bus::Reader<marc::mission::Goal> r(*part, "marc/mission/goal", &waker);
+//   while (waker.wait_for(100ms)) while (r.take(goal, &info)) ...;
+#pragma once
+
+#include <array>
+#include <atomic>
+#include <chrono>
+#include <condition_variable>
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "marc/bus/qos.hpp"
+#include "marc/types/types.hpp"
+
+namespace marc::bus {
+
+enum class Vendor { kFastDds, kCycloneDds };
+std::string_view to_string(Vendor v);
+// "fastdds" | "cyclonedds"; throws ConfigError listing the valid names.
+Vendor parse_vendor(std::string_view name, std::string_view origin = "--dds");
+// --dds value if given, else $MARC_DDS_VENDOR, else the default (Cyclone DDS, see docs/bus.md).
+Vendor resolve_vendor(const std::optional<std::string>& cli);
+// --domain value if given, else $MARC_DOMAIN, else 0; checked against 0..232.
+int resolve_domain(const std::optional<int>& cli);
+inline constexpr Vendor kDefaultVendor = Vendor::kCycloneDds;
+
+// RTPS GUID (prefix + entity id) of a remote writer/reader/participant.
+struct Guid {
+  std::array<std::uint8_t, 16> bytes{};
+  std::string str() const;  // "010f3b2a.…" hex groups
+  bool operator==(const Guid&) const = default;
+  bool operator<(const Guid& o) const { return bytes < o.bytes; }
+  Guid participant() const;  // same prefix, entity id 000001c1
+};
+
+enum class InstanceState { kAlive, kDisposed, kNoWriters };
+
+struct SampleInfo {
+  bool valid_data = true;                  // false: an instance-state change, no data
+  InstanceState instance_state = InstanceState::kAlive;
+  std::int64_t source_timestamp_ns = 0;    // writer's clock (UNIX epoch)
+  std::int64_t reception_timestamp_ns = 0; // our clock, when the backend handed it over
+  Guid writer;
+};
+
+enum class EventKind {
+  kPublicationMatched,    // writer: a reader matched/unmatched
+  kSubscriptionMatched,   // reader: a writer matched/unmatched
+  kLivelinessChanged,     // reader: a writer became alive / not alive
+  kLivelinessLost,        // writer: we failed to assert liveliness
+  kRequestedDeadlineMissed,
+  kOfferedDeadlineMissed,
+  kSampleLost,
+  kSampleRejected,        // by DDS resource limits
+  kIncompatibleQos,
+  kInvalidSample,         // by our edge validation (marc::types::validate)
+};
+std::string_view to_string(EventKind k);
+
+struct Event {
+  EventKind kind;
+  std::string topic;
+  std::int32_t total = 0;     // cumulative count of this event kind
+  std::int32_t current = 0;   // matched count, or alive writers
+  std::int32_t change = 0;    // +1 / -1 for matched and alive changes
+  std::int32_t not_alive = 0; // liveliness: writers known but not alive
+  Guid remote;                // the writer/reader concerned, when the vendor says
+  std::string detail;         // e.g. the validation problem
+};
+using EventHandler = std::function<void(const Event&)>;
+
+// Wakes a thread that waits for data or events from several readers: no polling, no sleeps.
+class Waker {
+ public:
+  void notify() {
+    {
+      std::lock_guard<std::mutex> lk(m_);
+      ++generation_;
+    }
+    cv_.notify_all();
+  }
+  // Returns true when notified since the last wait (or during this one), false on timeout.
+  template <class Rep, class Per>
+  bool wait_for(std::chrono::duration<Rep, Per> timeout) {
+    std::unique_lock<std::mutex> lk(m_);
+    const bool got = cv_.wait_for(lk, timeout, [&] { return generation_ != seen_; });
+    seen_ = generation_;
+    return got;
+  }
+  template <class Clock, class Dur>
+  bool wait_until(std::chrono::time_point<Clock, Dur> deadline) {
+    std::unique_lock<std::mutex> lk(m_);
+    const bool got = cv_.wait_until(lk, deadline, [&] { return generation_ != seen_; });
+    seen_ = generation_;
+    return got;
+  }
+
+ private:
+  std::mutex m_;
+  std::condition_variable cv_;
+  std::uint64_t generation_ = 0;
+  std::uint64_t seen_ = 0;
+};
+
+struct TopicSpec {
+  std::string name;
+  const types::TypeEntry* type = nullptr;
+};
+
+// ---- what a backend implements ----------------------------------------------------------
+class RawWriter {
+ public:
+  virtual ~RawWriter() = default;
+  // `sample` points to the C++ type of the topic. false: the vendor refused (logged by caller).
+  virtual bool write(const void* sample) = 0;
+  virtual bool dispose(const void* sample) = 0;
+  virtual int matched_count() const = 0;
+  // Blocks until every matched reliable reader acknowledged what was written, or timeout.
+  virtual bool wait_for_acks(Duration timeout) = 0;
+  virtual void assert_liveliness() = 0;
+  virtual QosProfile actual_qos() const = 0;  // read back from the vendor entity
+  virtual Guid guid() const = 0;
+};
+
+class RawReader {
+ public:
+  virtual ~RawReader() = default;
+  // Takes the next sample into `sample` (C++ type of the topic); false when none is left.
+  virtual bool take(void* sample, SampleInfo& info) = 0;
+  virtual int matched_count() const = 0;
+  virtual QosProfile actual_qos() const = 0;
+  virtual Guid guid() const = 0;
+};
+
+struct ReaderHooks {
+  Waker* waker = nullptr;   // notified on data and on every event
+  EventHandler on_event;    // called on the vendor's listener thread
+};
+
+struct DiscoveredEndpoint {
+  bool is_writer;
+  std::string topic;
+  std::string type;
+  Guid guid;
+  Guid participant;
+  std::string participant_name;  // from participant user data (marc) or empty
+  std::string vendor;            // "fastdds", "cyclonedds", or "vendor 0x....": RTPS vendor id
+};
+
+struct ParticipantConfig {
+  Vendor vendor = kDefaultVendor;
+  int domain = 0;
+  std::string name = "marc";  // role/agent id; published in participant user data
+  std::optional<ParticipantSettings> settings;  // default: the QoS file's participant section
+};
+
+class Participant {
+ public:
+  virtual ~Participant() = default;
+  virtual Vendor vendor() const = 0;
+  virtual int domain() const = 0;
+  virtual const std::string& name() const = 0;
+  virtual Guid guid() const = 0;
+  virtual std::unique_ptr<RawWriter> create_writer(const TopicSpec& topic, const QosProfile& qos,
+                                                   EventHandler on_event) = 0;
+  virtual std::unique_ptr<RawReader> create_reader(const TopicSpec& topic, const QosProfile& qos,
+                                                   ReaderHooks hooks) = 0;
+  // Endpoints of other participants seen by discovery so far (topic list, topic hz, ...).
+  virtual std::vector<DiscoveredEndpoint> discovered_endpoints() = 0;
+  // The QoS file this participant resolves topic profiles from.
+  const QosFile& qos() const { return *qos_; }
+
+ protected:
+  explicit Participant(std::shared_ptr<const QosFile> qos) : qos_(std::move(qos)) {}
+
+ private:
+  std::shared_ptr<const QosFile> qos_;
+};
+
+// Creates a participant of the configured vendor. Throws ConfigError / std::runtime_error.
+std::unique_ptr<Participant> make_participant(const ParticipantConfig& cfg,
+                                              std::shared_ptr<const QosFile> qos);
+
+std::int64_t now_ns();  // UNIX epoch, the clock of SampleInfo timestamps
+
+// ---- typed layer ----------------------------------------------------------------------
+struct ReaderStats {
+  std::uint64_t accepted = 0;
+  std::uint64_t rejected = 0;  // failed validation: never handed to the caller
+  std::string last_rejection;
+};
+
+template <class T>
+class Writer {
+ public:
+  Writer(Participant& p, const std::string& topic, const QosProfile& qos, EventHandler h = {})
+      : topic_(topic),
+        raw_(p.create_writer(TopicSpec{topic, &types::entry_of<T>()}, qos, std::move(h))) {}
+  Writer(Participant& p, const std::string& topic, EventHandler h = {})
+      : Writer(p, topic, p.qos().profile_for_topic(topic), std::move(h)) {}
+
+  // Validates, then writes. An invalid sample is not sent (returns false, counted).
+  bool write(const T& sample) {
+    if (!types::validate(sample)) {
+      ++refused_;
+      return false;
+    }
+    return raw_->write(&sample);
+  }
+  bool dispose(const T& key_sample) { return raw_->dispose(&key_sample); }
+  int matched_count() const { return raw_->matched_count(); }
+  bool wait_for_acks(Duration t) { return raw_->wait_for_acks(t); }
+  void assert_liveliness() { raw_->assert_liveliness(); }
+  QosProfile actual_qos() const { return raw_->actual_qos(); }
+  Guid guid() const { return raw_->guid(); }
+  std::uint64_t refused() const { return refused_; }
+  const std::string& topic() const { return topic_; }
+
+ private:
+  std::string topic_;
+  std::unique_ptr<RawWriter> raw_;
+  std::uint64_t refused_ = 0;
+};
+
+template <class T>
+class Reader {
+ public:
+  Reader(Participant& p, const std::string& topic, const QosProfile& qos, ReaderHooks hooks = {})
+      : topic_(topic), on_event_(hooks.on_event) {
+    raw_ = p.create_reader(TopicSpec{topic, &types::entry_of<T>()}, qos, std::move(hooks));
+  }
+  Reader(Participant& p, const std::string& topic, ReaderHooks hooks = {})
+      : Reader(p, topic, p.qos().profile_for_topic(topic), std::move(hooks)) {}
+
+  // Next valid sample; invalid ones are dropped, counted and reported as kInvalidSample, and
+  // never touch `out`. Instance-state changes (no data) are returned only when `info` is given.
+  bool take(T& out, SampleInfo* info = nullptr) {
+    SampleInfo si;
+    while (raw_->take(&scratch_, si)) {
+      if (!si.valid_data) {
+        if (info) {
+          *info = si;
+          return true;
+        }
+        continue;
+      }
+      std::string why;
+      if (!types::validate(scratch_, &why)) {
+        ++stats_.rejected;
+        stats_.last_rejection = why;
+        if (on_event_) {
+          Event e{EventKind::kInvalidSample, topic_};
+          e.total = static_cast<std::int32_t>(stats_.rejected);
+          e.remote = si.writer;
+          e.detail = why;
+          on_event_(e);
+        }
+        continue;
+      }
+      ++stats_.accepted;
+      std::swap(out, scratch_);
+      if (info) *info = si;
+      return true;
+    }
+    return false;
+  }
+  int matched_count() const { return raw_->matched_count(); }
+  QosProfile actual_qos() const { return raw_->actual_qos(); }
+  const ReaderStats& stats() const { return stats_; }
+  const std::string& topic() const { return topic_; }
+  Guid guid() const { return raw_->guid(); }
+
+ private:
+  std::string topic_;
+  EventHandler on_event_;
+  std::unique_ptr<RawReader> raw_;
+  T scratch_{};
+  ReaderStats stats_;
+};
+
+}  // namespace marc::bus

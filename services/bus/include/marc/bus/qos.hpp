@@ -1,0 +1,98 @@
+// Vendor-neutral QoS profiles (qos/*.qos.yaml), read once and applied identically by both
+// backends. A profile names a role (stream, state_durable, events, ...); topics map to profiles.
+#pragma once
+
+#include <chrono>
+#include <cstdint>
+#include <map>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace marc::bus {
+
+using Duration = std::chrono::nanoseconds;
+inline constexpr Duration kInfinite = Duration::max();
+
+// Start-up/configuration failure: the message names the file, the line, the key and the fix.
+class ConfigError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+enum class Reliability { kBestEffort, kReliable };
+enum class Durability { kVolatile, kTransientLocal };
+enum class HistoryKind { kKeepLast, kKeepAll };
+enum class LivelinessKind { kAutomatic, kManualByParticipant, kManualByTopic };
+enum class Ownership { kShared, kExclusive };
+
+struct QosProfile {
+  std::string name;
+  Reliability reliability = Reliability::kBestEffort;
+  Duration max_blocking_time = std::chrono::milliseconds(100);
+  Durability durability = Durability::kVolatile;
+  HistoryKind history = HistoryKind::kKeepLast;
+  std::int32_t depth = 1;
+  // durability_service: Cyclone serves TRANSIENT_LOCAL late joiners from this history
+  // (it defaults to depth 1 there); set equal to `depth` unless the file says otherwise.
+  std::int32_t durability_service_depth = 1;
+  Duration deadline = kInfinite;
+  LivelinessKind liveliness = LivelinessKind::kAutomatic;
+  Duration liveliness_lease = kInfinite;
+  Ownership ownership = Ownership::kShared;
+  std::int32_t ownership_strength = 0;
+  Duration latency_budget = Duration::zero();
+  Duration lifespan = kInfinite;
+  std::int32_t max_samples = -1;  // -1 = unlimited
+  std::int32_t max_instances = -1;
+  std::int32_t max_samples_per_instance = -1;
+
+  bool operator==(const QosProfile& o) const = default;
+  // Same policies, ignoring the name (what a backend read back from an entity vs the file).
+  bool same_policies(const QosProfile& o) const;
+  // One policy per line, e.g. "reliability: reliable" (used in mismatch reports).
+  std::string describe() const;
+};
+
+// Participant-level, vendor-neutral transport and discovery settings.
+struct ParticipantSettings {
+  std::string interface = "lo";          // name of the one network interface to use
+  bool multicast = false;                // multicast discovery (false: unicast peers)
+  std::vector<std::string> peers{"127.0.0.1"};  // unicast discovery peers (IPv4)
+  Duration lease_duration = std::chrono::seconds(3);       // participant liveliness lease
+  Duration announcement_period = std::chrono::milliseconds(500);
+  Duration heartbeat_period = std::chrono::milliseconds(100);  // reliable writers
+  int max_participants_per_host = 48;    // unicast port probing range (both vendors)
+  bool shared_memory = false;            // Fast DDS SHM / data sharing (off: see docs/bus.md)
+};
+
+class QosFile {
+ public:
+  // Loads and checks a profile file; throws ConfigError naming file:line, key and the fix.
+  static QosFile load(const std::string& path);
+  static QosFile parse(const std::string& text, const std::string& origin);
+  // The default file: $MARC_QOS_FILE, else <source>/qos/marc.qos.yaml, else the installed copy.
+  static std::string default_path();
+
+  const QosProfile& profile(const std::string& name) const;  // throws ConfigError if unknown
+  const QosProfile& profile_for_topic(const std::string& topic) const;
+  bool has_profile(const std::string& name) const { return profiles_.count(name) != 0; }
+  const std::map<std::string, QosProfile>& profiles() const { return profiles_; }
+  const std::map<std::string, std::string>& topics() const { return topics_; }
+  const ParticipantSettings& participant() const { return participant_; }
+  ParticipantSettings& participant() { return participant_; }
+  const std::string& origin() const { return origin_; }
+
+ private:
+  std::string origin_;
+  std::map<std::string, QosProfile> profiles_;
+  std::map<std::string, std::string> topics_;  // topic -> profile
+  ParticipantSettings participant_;
+};
+
+// "250ms", "2s", "1.5s", "100us", "infinite" -> Duration; nullopt when malformed.
+std::optional<Duration> parse_duration(const std::string& text);
+std::string format_duration(Duration d);
+
+}  // namespace marc::bus

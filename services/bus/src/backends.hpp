@@ -1,0 +1,30 @@
+// Internal: the factory functions each backend folder provides, and helpers they share.
+#pragma once
+
+#include <unistd.h>
+
+#include <memory>
+#include <string>
+
+#include "marc/bus/bus.hpp"
+
+namespace marc::bus {
+namespace fastdds {
+std::unique_ptr<Participant> make_participant(const ParticipantConfig& cfg,
+                                              const ParticipantSettings& s,
+                                              std::shared_ptr<const QosFile> qos);
+}
+namespace cyclone {
+std::unique_ptr<Participant> make_participant(const ParticipantConfig& cfg,
+                                              const ParticipantSettings& s,
+                                              std::shared_ptr<const QosFile> qos);
+}
+
+// Name of an RTPS vendor id (first two bytes of the vendor id).
+std::string vendor_name_of(std::uint8_t hi, std::uint8_t lo);
+// Participant user data that marc participants publish, and reading one field back.
+std::string participant_user_data(const std::string& name, Vendor v);
+std::string user_data_field(const std::string& user_data, const std::string& key);
+// IPv4 address of a network interface by name ("lo" -> "127.0.0.1"); throws ConfigError.
+std::string interface_ipv4(const std::string& name);
+}  // namespace marc::bus

@@ -1,0 +1,121 @@
+#include "marc/bus/bus.hpp"
+
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+
+#include "backends.hpp"
+
+namespace marc::bus {
+
+std::string_view to_string(Vendor v) {
+  return v == Vendor::kFastDds ? "fastdds" : "cyclonedds";
+}
+
+Vendor parse_vendor(std::string_view name, std::string_view origin) {
+  if (name == "fastdds" || name == "fast" || name == "fastrtps") return Vendor::kFastDds;
+  if (name == "cyclonedds" || name == "cyclone") return Vendor::kCycloneDds;
+  throw ConfigError(std::string(origin) + ": unknown DDS vendor '" + std::string(name) +
+                    "'; use fastdds or cyclonedds");
+}
+
+Vendor resolve_vendor(const std::optional<std::string>& cli) {
+  if (cli) return parse_vendor(*cli, "--dds");
+  if (const char* env = std::getenv("MARC_DDS_VENDOR"); env && *env) {
+    return parse_vendor(env, "MARC_DDS_VENDOR");
+  }
+  return kDefaultVendor;
+}
+
+int resolve_domain(const std::optional<int>& cli) {
+  int d = 0;
+  std::string origin = "--domain";
+  if (cli) {
+    d = *cli;
+  } else if (const char* env = std::getenv("MARC_DOMAIN"); env && *env) {
+    origin = "MARC_DOMAIN";
+    char* end = nullptr;
+    const long v = std::strtol(env, &end, 10);
+    if (*end != '\0') {
+      throw ConfigError("MARC_DOMAIN: '" + std::string(env) + "' is not an integer domain id (0..232)");
+    }
+    d = static_cast<int>(v);
+  }
+  // RTPS port mapping: 7400 + 250 * domain + offsets must stay below 65536.
+  if (d < 0 || d > 232) {
+    throw ConfigError(origin + ": domain id " + std::to_string(d) + " is outside 0..232");
+  }
+  return d;
+}
+
+std::string Guid::str() const {
+  char buf[40];
+  std::snprintf(buf, sizeof buf, "%02x%02x%02x%02x.%02x%02x%02x%02x.%02x%02x%02x%02x.%02x%02x%02x%02x",
+                bytes[0], bytes[1], bytes[2], bytes[3], bytes[4], bytes[5], bytes[6], bytes[7],
+                bytes[8], bytes[9], bytes[10], bytes[11], bytes[12], bytes[13], bytes[14], bytes[15]);
+  return buf;
+}
+
+Guid Guid::participant() const {
+  Guid g = *this;
+  g.bytes[12] = 0x00;
+  g.bytes[13] = 0x00;
+  g.bytes[14] = 0x01;
+  g.bytes[15] = 0xc1;
+  return g;
+}
+
+std::string_view to_string(EventKind k) {
+  switch (k) {
+    case EventKind::kPublicationMatched: return "publication_matched";
+    case EventKind::kSubscriptionMatched: return "subscription_matched";
+    case EventKind::kLivelinessChanged: return "liveliness_changed";
+    case EventKind::kLivelinessLost: return "liveliness_lost";
+    case EventKind::kRequestedDeadlineMissed: return "requested_deadline_missed";
+    case EventKind::kOfferedDeadlineMissed: return "offered_deadline_missed";
+    case EventKind::kSampleLost: return "sample_lost";
+    case EventKind::kSampleRejected: return "sample_rejected";
+    case EventKind::kIncompatibleQos: return "incompatible_qos";
+    case EventKind::kInvalidSample: return "invalid_sample";
+  }
+  return "?";
+}
+
+std::int64_t now_ns() {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(
+             std::chrono::system_clock::now().time_since_epoch())
+      .count();
+}
+
+std::unique_ptr<Participant> make_participant(const ParticipantConfig& cfg,
+                                              std::shared_ptr<const QosFile> qos) {
+  if (!qos) throw ConfigError("make_participant: no QoS file given");
+  const ParticipantSettings settings = cfg.settings ? *cfg.settings : qos->participant();
+  if (cfg.vendor == Vendor::kFastDds) return fastdds::make_participant(cfg, settings, std::move(qos));
+  return cyclone::make_participant(cfg, settings, std::move(qos));
+}
+
+std::string vendor_name_of(std::uint8_t hi, std::uint8_t lo) {
+  if (hi == 0x01 && lo == 0x0f) return "fastdds";
+  if (hi == 0x01 && lo == 0x10) return "cyclonedds";
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "vendor 0x%02x%02x", hi, lo);
+  return buf;
+}
+
+std::string participant_user_data(const std::string& name, Vendor v) {
+  // "marc;name=<agent>;vendor=<vendor>;pid=<pid>": lets tools map endpoints to agents.
+  return "marc;name=" + name + ";vendor=" + std::string(to_string(v)) +
+         ";pid=" + std::to_string(static_cast<long>(::getpid()));
+}
+
+std::string user_data_field(const std::string& ud, const std::string& key) {
+  if (ud.rfind("marc;", 0) != 0) return {};
+  const std::string k = ";" + key + "=";
+  const auto p = ud.find(k);
+  if (p == std::string::npos) return {};
+  const auto e = ud.find(';', p + k.size());
+  return ud.substr(p + k.size(), e == std::string::npos ? std::string::npos : e - p - k.size());
+}
+
+}  // namespace marc::bus

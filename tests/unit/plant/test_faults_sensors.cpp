@@ -1,0 +1,228 @@
+// Fault schedule, actuator chain, sensor models and sensor faults.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <string>
+
+#include "marc/plant/faults.hpp"
+#include "marc/plant/sensors.hpp"
+
+namespace marc::plant {
+namespace {
+
+TEST(Faults, ValidationNamesKindTargetAndRange) {
+  FaultSpec s{FaultKind::kMotorLoss, FaultTarget::kMotor2, 1.5, 0, 0, 0};
+  FaultStatus st = validate(s);
+  EXPECT_FALSE(st.ok);
+  EXPECT_NE(st.message.find("motor_loss"), std::string::npos) << st.message;
+  EXPECT_NE(st.message.find("motor2"), std::string::npos) << st.message;
+  EXPECT_NE(st.message.find("[0, 1]"), std::string::npos) << st.message;
+
+  FaultStatus st2 = validate({FaultKind::kSensorOff, FaultTarget::kMotor1, 0, 0, 0, 0});
+  EXPECT_FALSE(st2.ok);
+  EXPECT_NE(st2.message.find("sensor target"), std::string::npos) << st2.message;
+  FaultStatus st3 = validate({FaultKind::kActuatorDelay, FaultTarget::kAllMotors, 0, 0, 0, 99});
+  EXPECT_FALSE(st3.ok);
+  EXPECT_NE(st3.message.find("delay_steps"), std::string::npos) << st3.message;
+  EXPECT_FALSE(validate({FaultKind::kSensorNoise, FaultTarget::kGps, -1, 0, 0, 0}).ok);
+  EXPECT_FALSE(validate({FaultKind::kSensorBias, FaultTarget::kGps, 1, -5, 0, 0}).ok);
+  EXPECT_FALSE(validate({FaultKind::kSensorBias, FaultTarget::kGps, NAN, 0, 0, 0}).ok);
+  EXPECT_TRUE(validate({FaultKind::kSensorBias, FaultTarget::kIns, -2, 0, 0, 0}).ok);
+
+  FaultSchedule sched;
+  EXPECT_THROW(sched.add(s), std::invalid_argument);
+  EXPECT_FALSE(sched.try_add(s).ok);
+  EXPECT_EQ(sched.size(), 0);
+  for (int i = 0; i < kMaxFaults; ++i) {
+    EXPECT_TRUE(sched.try_add({FaultKind::kSensorOff, FaultTarget::kEnc1, 0, i, 1, 0}).ok);
+  }
+  EXPECT_FALSE(sched.try_add({FaultKind::kSensorOff, FaultTarget::kEnc1, 0, 0, 0, 0}).ok);
+}
+
+TEST(Faults, ActiveWindowAndCombination) {
+  FaultSchedule s;
+  s.add({FaultKind::kSensorBias, FaultTarget::kGps, 2.0, 10, 5, 0});
+  s.add({FaultKind::kSensorBias, FaultTarget::kGps, 1.0, 12, 0, 0});
+  s.add({FaultKind::kMotorLoss, FaultTarget::kAllMotors, 0.5, 0, 0, 0});
+  s.add({FaultKind::kMotorLoss, FaultTarget::kMotor3, 0.5, 0, 0, 0});
+  s.add({FaultKind::kMotorOff, FaultTarget::kMotor1, 0, 20, 0, 0});
+  EXPECT_EQ(s.active(9).sensor[4].bias, 0.0);
+  EXPECT_EQ(s.active(10).sensor[4].bias, 2.0);
+  EXPECT_EQ(s.active(12).sensor[4].bias, 3.0);
+  EXPECT_EQ(s.active(15).sensor[4].bias, 1.0);  // first one ended (10 + 5)
+  EXPECT_EQ(s.active(0).motor[2].gain, 0.25);
+  EXPECT_EQ(s.active(0).motor[1].gain, 0.5);
+  EXPECT_EQ(s.active(19).motor[0].gain, 0.5);
+  EXPECT_EQ(s.active(20).motor[0].gain, 0.0);
+  EXPECT_FALSE(FaultSchedule{}.active(0).any());
+}
+
+TEST(Faults, ThesisPresets) {
+  auto c2 = thesis_case_faults(ThesisCase::kCase2);
+  ASSERT_EQ(c2.size(), 1U);
+  EXPECT_EQ(c2[0].kind, FaultKind::kSensorOff);
+  EXPECT_EQ(c2[0].target, FaultTarget::kEnc1);
+  EXPECT_EQ(c2[0].start_step, 500);
+  auto c3c = thesis_case_faults(ThesisCase::kCase3c);
+  ASSERT_EQ(c3c.size(), 2U);
+  EXPECT_EQ(c3c[0].target, FaultTarget::kMotor3);
+  EXPECT_EQ(c3c[1].target, FaultTarget::kMotor4);
+  auto c4 = thesis_case_faults(ThesisCase::kCase4, 9);
+  ASSERT_EQ(c4.size(), 1U);
+  EXPECT_EQ(c4[0].delay_steps, 9);
+  EXPECT_EQ(parse_thesis_case("3b-flrr"), ThesisCase::kCase3bFlRr);
+  EXPECT_EQ(parse_thesis_case("case3a"), ThesisCase::kCase3a);
+  EXPECT_EQ(parse_thesis_case("Case_4"), ThesisCase::kCase4);
+  EXPECT_THROW((void)parse_thesis_case("5"), std::invalid_argument);
+  EXPECT_THROW((void)thesis_case_faults(ThesisCase::kCase4, 200), std::invalid_argument);
+  EXPECT_TRUE(thesis_case_faults(ThesisCase::kCase1).empty());
+}
+
+TEST(ActuatorChain, DelayStuckAndGain) {
+  ActuatorChain chain;
+  chain.reset();
+  FaultSchedule s;
+  s.add({FaultKind::kActuatorDelay, FaultTarget::kMotor1, 0, 0, 0, 3});
+  s.add({FaultKind::kMotorStuck, FaultTarget::kMotor2, 0, 5, 0, 0});
+  s.add({FaultKind::kMotorOff, FaultTarget::kMotor3, 0, 0, 0, 0});
+  s.add({FaultKind::kMotorLoss, FaultTarget::kMotor4, 0.3, 0, 0, 0});
+  Motor4 gain{};
+  for (int k = 0; k < 12; ++k) {
+    const double u = 0.1 * (k + 1);
+    const Motor4 out = chain.apply({u, u, u, u}, s.active(k), gain);
+    const double expect_delayed = k >= 3 ? 0.1 * (k - 2) : 0.0;
+    EXPECT_NEAR(out[0], expect_delayed, 1e-12) << k;
+    EXPECT_NEAR(out[1], k < 5 ? u : 0.5, 1e-12) << k;  // holds the command of step 4
+    EXPECT_EQ(gain[2], 0.0);
+    EXPECT_EQ(gain[3], 0.3);
+    EXPECT_EQ(gain[0], 1.0);
+  }
+}
+
+SensorSuite make_suite(std::uint64_t seed) {
+  SensorConfig c;
+  c.seed = seed;
+  return SensorSuite(c);
+}
+
+RoverVector moving_truth() {
+  RoverVector t;
+  t << 3.0, 4.0, 0.5, 1.2, 0.3;
+  return t;
+}
+
+TEST(Sensors, EncoderNoiseMatchesModel) {
+  SensorSuite s = make_suite(7);
+  const RoverParams rp;
+  const RoverVector t = moving_truth();
+  const Motor4 w = wheel_angular_speeds(rp, t[kVx], t[kOmega]);
+  SensorFrame f;
+  const ActiveFaults none;
+  double sum = 0, sum2 = 0;
+  const int n = 20000;
+  for (int k = 0; k < n; ++k) {
+    s.sample(k, rp, t, none, f);
+    ASSERT_TRUE(f.enc[2].valid);
+    const double e = f.enc[2].omega - w[2];
+    sum += e;
+    sum2 += e * e;
+  }
+  const double mean = sum / n;
+  const double var = sum2 / n - mean * mean;
+  EXPECT_NEAR(mean, 0.0, 0.05);
+  EXPECT_NEAR(var, 2.0, 0.1);
+}
+
+TEST(Sensors, GpsErrorIsGaussMarkovWithTableVariance) {
+  // Across seeds, the initial GPS north error has variance p0 = 101.435 and decorrelates with
+  // tau = 37 s: corr(e(0), e(37 s)) ~ exp(-1).
+  const RoverParams rp;
+  const ActiveFaults none;
+  double s00 = 0, s01 = 0, s11 = 0;
+  const int seeds = 400;
+  for (int i = 0; i < seeds; ++i) {
+    SensorSuite s = make_suite(1000 + i);
+    SensorFrame f;
+    const double e0 = s.gps_error()[0];
+    for (int k = 0; k < 3700; ++k) {
+      s.sample(k, rp, RoverVector::Zero(), none, f);
+    }
+    const double e1 = s.gps_error()[0];
+    s00 += e0 * e0;
+    s01 += e0 * e1;
+    s11 += e1 * e1;
+  }
+  const double var0 = s00 / seeds;
+  const double corr = s01 / std::sqrt(s00 * s11);
+  EXPECT_NEAR(var0, 101.435, 20.0);
+  EXPECT_NEAR(corr, std::exp(-1.0), 0.1);
+}
+
+TEST(Sensors, RatesAndDeterminism) {
+  SensorConfig c;
+  c.seed = 3;
+  c.gps.rate_hz = 10.0;
+  SensorSuite a(c);
+  SensorSuite b(c);
+  c.seed = 4;
+  SensorSuite d(c);
+  const RoverParams rp;
+  const ActiveFaults none;
+  SensorFrame fa, fb, fd;
+  int gps_samples = 0;
+  bool differs = false;
+  for (int k = 0; k < 100; ++k) {
+    a.sample(k, rp, moving_truth(), none, fa);
+    b.sample(k, rp, moving_truth(), none, fb);
+    d.sample(k, rp, moving_truth(), none, fd);
+    gps_samples += fa.gps.valid ? 1 : 0;
+    EXPECT_EQ(fa.enc[0].omega, fb.enc[0].omega);
+    EXPECT_EQ(fa.ins.heading, fb.ins.heading);
+    EXPECT_EQ(fa.gps.enu, fb.gps.enu);
+    differs = differs || fa.enc[0].omega != fd.enc[0].omega;
+  }
+  EXPECT_EQ(gps_samples, 10);
+  EXPECT_TRUE(differs);
+  SensorConfig bad;
+  bad.ins.rate_hz = 30.0;
+  EXPECT_THROW(SensorSuite{bad}, std::invalid_argument);
+}
+
+TEST(Sensors, FaultEffects) {
+  const RoverParams rp;
+  SensorSuite s = make_suite(11);
+  SensorFrame f;
+  FaultSchedule sched;
+  sched.add({FaultKind::kSensorOff, FaultTarget::kEnc1, 0, 10, 0, 0});
+  sched.add({FaultKind::kSensorStuck, FaultTarget::kEnc2, 0, 10, 0, 0});
+  sched.add({FaultKind::kSensorBias, FaultTarget::kGps, 50.0, 10, 0, 0});
+  sched.add({FaultKind::kSensorDropout, FaultTarget::kIns, 0, 10, 5, 0});
+  sched.add({FaultKind::kSensorNoise, FaultTarget::kEnc3, 30.0, 10, 0, 0});
+  double last_enc2 = 0.0;
+  double gps_before = 0.0;
+  double burst_sum2 = 0.0;
+  int burst_n = 0;
+  const Motor4 w = wheel_angular_speeds(rp, 1.2, 0.3);
+  for (int k = 0; k < 400; ++k) {
+    s.sample(k, rp, moving_truth(), sched.active(k), f);
+    if (k == 9) {
+      last_enc2 = f.enc[1].omega;
+      gps_before = f.gps.enu[0];
+    }
+    if (k >= 10) {
+      EXPECT_EQ(f.enc[0].omega, 0.0);
+      EXPECT_TRUE(f.enc[0].valid);
+      EXPECT_EQ(f.enc[1].omega, last_enc2);
+      EXPECT_EQ(f.ins.valid, k >= 15);
+      burst_sum2 += (f.enc[2].omega - w[2]) * (f.enc[2].omega - w[2]);
+      ++burst_n;
+    }
+    if (k == 10) {
+      EXPECT_NEAR(f.gps.enu[0] - gps_before, 50.0, 3.0);
+    }
+  }
+  EXPECT_GT(burst_sum2 / burst_n, 500.0);  // 30^2 = 900 plus the nominal 2
+}
+
+}  // namespace
+}  // namespace marc::plant
