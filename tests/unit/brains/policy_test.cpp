@@ -12,7 +12,8 @@ namespace marc::brains {
 namespace {
 
 TEST(Policy, NormalisationUsesTable63Ranges) {
-  const PolicyInput s = normalize_state(1.5, std::numbers::pi / 2, -3.0, 10.0);
+  const PolicyInput s =
+      normalize_state(1.5, std::numbers::pi / 2, -3.0, 10.0, StateRanges::thesis_table_6_3());
   EXPECT_DOUBLE_EQ(s(0), 1.0);
   EXPECT_DOUBLE_EQ(s(1), 0.5);
   EXPECT_DOUBLE_EQ(s(2), 0.5);

@@ -22,7 +22,7 @@ TEST(Trainer, LearningReducesTrackingMseOnFirstOrderEnv) {
   LearnerParams lp;
   AgentTeam team(lp, 2013);
   TrainerParams tp;
-  tp.max_episodes = 60;
+  tp.max_episodes = 40;
   tp.test_every = 10;
   tp.seed = 11;
   Trainer trainer(team, env, tp);
@@ -37,7 +37,15 @@ TEST(Trainer, LearningReducesTrackingMseOnFirstOrderEnv) {
                   r.mse_omega);
     }
   }
-  EXPECT_LT(after, 0.3 * before);
+  EXPECT_LT(after, 0.2 * before);
+  // learning-curve: the last test is better than the first
+  double first = -1, last = -1;
+  for (const auto& r : res.curve) {
+    if (!r.test) continue;
+    if (first < 0) first = r.mse_v + r.mse_omega;
+    last = r.mse_v + r.mse_omega;
+  }
+  EXPECT_LT(last, before);
   ASSERT_FALSE(res.curve.empty());
 }
 
@@ -48,8 +56,8 @@ namespace marc::brains {
 namespace {
 // Parameter sweep used to choose the defaults (run with --gtest_also_run_disabled_tests).
 TEST(Trainer, DISABLED_Sweep) {
-  for (double rate : {0.01, 0.05, 0.2}) {
-    for (double sigma : {0.1, 0.2, 0.4}) {
+  for (double rate : {0.05, 0.2}) {
+    for (double sigma : {0.2, 0.4}) {
       for (double mom : {0.5}) {
         for (bool term : {true, false}) {
           double sum_before = 0, sum_after = 0;
@@ -60,6 +68,10 @@ TEST(Trainer, DISABLED_Sweep) {
             lp.sigma = sigma;
             lp.momentum = mom;
             AgentTeam team(lp, seed);
+            if (std::getenv("ER")) {
+              team.ranges.e_v = std::atof(std::getenv("ER"));
+              team.ranges.e_omega = std::atof(std::getenv("ER"));
+            }
             TrainerParams tp;
             tp.max_episodes = 40;
             tp.test_every = 100;
@@ -75,33 +87,6 @@ TEST(Trainer, DISABLED_Sweep) {
         }
       }
     }
-  }
-}
-}  // namespace
-}  // namespace marc::brains
-namespace marc::brains {
-namespace {
-TEST(Trainer, DISABLED_Trace) {
-  FirstOrderEnv env;
-  LearnerParams lp;
-  lp.rate = std::getenv("RATE") ? std::atof(std::getenv("RATE")) : 0.05;
-  lp.sigma = std::getenv("SIGMA") ? std::atof(std::getenv("SIGMA")) : 0.2;
-  lp.momentum = 0.0;
-  lp.scale_by_reward_delta = std::getenv("SCALE") != nullptr;
-  AgentTeam team(lp, 1);
-  TrainerParams tp;
-  tp.terminate_on_reach = false;
-  Trainer trainer(team, env, tp);
-  for (int ep = 0; ep < 30; ++ep) {
-    EpisodeSpec s;
-    s.v_ref = (ep % 2) ? 1.0 : -0.5;
-    s.omega_ref = (ep % 3) ? 0.5 : -0.5;
-    auto r = trainer.run_episode(s, true, 2000);
-    s.test = true;
-    auto t = trainer.run_episode(s, false, 500);
-    std::printf("[trace] ep %d learn mse %.4f %.4f test mse %.4f %.4f  a_bar %.3f %.3f %.3f %.3f\n", ep,
-                r.mse_v, r.mse_omega, t.mse_v, t.mse_omega, team.agent(0).mean_action(),
-                team.agent(1).mean_action(), team.agent(2).mean_action(), team.agent(3).mean_action());
   }
 }
 }  // namespace

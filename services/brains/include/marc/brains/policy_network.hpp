@@ -29,15 +29,23 @@ inline constexpr int kNumControlAgents = 4;
 
 using PolicyInput = Eigen::Matrix<double, kPolicyInputs, 1>;
 
-// Table 6.3 ranges used for normalisation.
+// Normalisation ranges. v_x and omega use Table 6.3 (+-3 m/s, +-pi rad/s). The error ranges
+// default to +-1 m/s and +-1 rad/s instead of Table 6.3's +-6 and +-2 pi: with the thesis
+// ranges a tracking error of 0.1 m/s is an input of 0.017, the reward-gated rule then learns
+// little more than "hold the current speed" (measured on FirstOrderEnv, 40 episodes, 3 seeds:
+// test MSE 1.09 -> 1.1..2.3 with Table 6.3, 1.09 -> 0.02..0.04 with +-1; docs/brains.md).
+// Larger errors saturate at +-1, i.e. full authority. thesis_table_6_3() gives the printed set.
 struct StateRanges {
   double v_x = 3.0;                        // m/s
   double omega = std::numbers::pi;         // rad/s
-  double e_v = 6.0;                        // m/s
-  double e_omega = 2.0 * std::numbers::pi; // rad/s
+  double e_v = 1.0;                        // m/s
+  double e_omega = 1.0;                    // rad/s
+  static StateRanges thesis_table_6_3() {
+    return {3.0, std::numbers::pi, 6.0, 2.0 * std::numbers::pi};
+  }
 };
 
-// s = [1, v_x / 3, omega / pi, e_v / 6, e_omega / 2pi], each clamped to [-1, 1].
+// s = [1, v_x / R_v, omega / R_w, e_v / R_ev, e_omega / R_ew], each clamped to [-1, 1].
 PolicyInput normalize_state(double v_x, double omega, double e_v, double e_omega,
                             const StateRanges& ranges = {});
 
