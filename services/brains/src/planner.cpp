@@ -1,0 +1,240 @@
+#include "marc/brains/planner.hpp"
+
+#include <string>
+
+namespace marc::brains {
+namespace {
+
+constexpr std::size_t kUnc = kFaultVectorSize - 1;
+const char* const kModuleNames[kFaultVectorSize] = {"enc1", "enc2", "enc3", "enc4",
+                                                     "gps",  "ins",  "unc"};
+
+Action act(ActionKind k, std::string reason, std::string id = {}, int module = -1,
+           double value = 0.0) {
+  return Action{k, std::move(reason), std::move(id), module, value};
+}
+
+std::string fv_string(const FaultSignature& f) {
+  std::string s = "{";
+  for (std::size_t i = 0; i < f.size(); ++i) {
+    if (i) s += ",";
+    s += std::to_string(f[i]);
+  }
+  return s + "}";
+}
+
+// Latched sensors count as faulty in the signature even when the monitor reads them as 1.
+FaultSignature effective_signature(const FaultSignature& f, const ResourceMemory& m) {
+  FaultSignature s = f;
+  for (std::size_t i = 0; i < kNumSensorModules; ++i) {
+    if (m.excluded[i] && s[i] == 1) s[i] = 2;
+  }
+  return s;
+}
+
+void begin_learning(Decision& d, const FaultSignature& sig, const std::string& why) {
+  PlannerState& s = d.next;
+  d.actions.push_back(act(ActionKind::kDisableMonitor, "monitor off while learning: " + why));
+  const auto closest = closest_controller(s.solutions, sig);
+  const std::string start = closest ? closest->id : std::string{};
+  d.actions.push_back(act(ActionKind::kSendController,
+                          closest ? "starting point: closest stored controller " + start +
+                                        " (signature " + fv_string(closest->fault_signature) + ")"
+                                  : "no stored controller: learn from scratch",
+                          start));
+  d.actions.push_back(act(ActionKind::kStartLearning, "learn a controller for " + fv_string(sig),
+                          start));
+  s.mode = PlannerMode::kLearning;
+  s.current_faults = sig;
+  s.active_controller = start;
+}
+
+void shutdown(Decision& d, const std::string& why) {
+  d.actions.push_back(act(ActionKind::kTaskDisable, "stop the task: " + why));
+  d.actions.push_back(act(ActionKind::kSafeShutdown, "zero torque and brakes: " + why));
+  d.actions.push_back(act(ActionKind::kAwaitOperator, "waiting for an operator reset"));
+  d.next.mode = PlannerMode::kShutdown;
+}
+
+struct Rules {
+  const PlannerState& in;
+  Decision& d;
+
+  void operator()(const StartTask&) {
+    if (in.mode == PlannerMode::kShutdown) {
+      d.reason = "start ignored: shut down, an operator reset is needed first";
+      return;
+    }
+    if (in.mode != PlannerMode::kIdle) {
+      d.reason = "start ignored: task already active";
+      return;
+    }
+    const FaultSignature sig = effective_signature({1, 1, 1, 1, 1, 1, 1}, in.resources);
+    const auto c = closest_controller(in.solutions, sig);
+    if (!c) {
+      d.reason = "start: solution memory empty, the first controller must be learned";
+      d.next.learning_attempts = 0;
+      begin_learning(d, sig, "no controller stored yet");
+      return;
+    }
+    d.reason = "mode 1 (default): send the default controller, keep the strategy";
+    d.actions.push_back(act(ActionKind::kSendController, "default controller " + c->id, c->id));
+    d.actions.push_back(act(ActionKind::kEnableMonitor, "monitor the task"));
+    d.actions.push_back(act(ActionKind::kTaskEnable, "g2: run the task with " + c->id));
+    d.next.mode = PlannerMode::kRunning;
+    d.next.active_controller = c->id;
+  }
+
+  void operator()(const FaultVectorEvent& e) {
+    if (in.mode != PlannerMode::kRunning) {
+      d.reason = std::string("fault vector ignored in mode ") + to_string(in.mode);
+      return;
+    }
+    std::vector<std::size_t> new_sensor_faults;
+    for (std::size_t i = 0; i < kNumSensorModules; ++i) {
+      if (e.f[i] != 1 && !in.resources.excluded[i]) new_sensor_faults.push_back(i);
+    }
+    const bool unc = e.f[kUnc] != 1;
+    if (new_sensor_faults.empty() && !unc) {
+      d.reason = "mode 1 (default): no new fault " + fv_string(e.f) +
+                 ", keep the strategy (latched exclusions stay)";
+      return;
+    }
+    d.reason = "mode 2 (fault detected) " + fv_string(e.f) + " window " +
+               std::to_string(e.window_index);
+    d.actions.push_back(act(ActionKind::kTaskDisable,
+                            "g3: fault " + fv_string(e.f) + ", agents save parameters and stop"));
+    for (std::size_t i : new_sensor_faults) {
+      d.next.resources.r[i] = ResourceMemory::kExcludedR;
+      d.next.resources.excluded[i] = true;
+      d.actions.push_back(act(ActionKind::kSetSensorR,
+                              std::string("mode 3 (sensor fault): exclude ") + kModuleNames[i] +
+                                  ", R -> very large, latched until operator reset",
+                              {}, static_cast<int>(i), ResourceMemory::kExcludedR));
+    }
+    if (!unc) {
+      d.reason += "; mode 3 (sensor fault): reconfigured the estimator, resume";
+      d.actions.push_back(act(ActionKind::kTaskEnable, "g2: resume with the saved parameters"));
+      return;
+    }
+    d.reason += "; mode 4 (actuator/unmodelled fault): learn a new controller";
+    d.next.learning_attempts = 0;
+    begin_learning(d, effective_signature(e.f, d.next.resources), "unmodelled fault");
+  }
+
+  void operator()(const LearningResult& e) {
+    if (in.mode != PlannerMode::kLearning) {
+      d.reason = std::string("learning result ignored in mode ") + to_string(in.mode);
+      return;
+    }
+    if (e.success && e.controller) {
+      const Controller& c = *e.controller;
+      d.reason = "mode 4: learned " + c.id + ", store it in M_s and resume";
+      d.next.solutions.push_back({c.id, in.current_faults});
+      d.actions.push_back(act(ActionKind::kStoreController,
+                              "new solution for " + fv_string(in.current_faults), c.id));
+      d.actions.push_back(act(ActionKind::kSendController, "run the learned controller", c.id));
+      d.actions.push_back(act(ActionKind::kEnableMonitor, "learning done: monitor again"));
+      d.actions.push_back(act(ActionKind::kTaskEnable, "g2: resume the task with " + c.id));
+      d.next.mode = PlannerMode::kRunning;
+      d.next.active_controller = c.id;
+      d.next.learning_attempts = 0;
+      return;
+    }
+    d.next.learning_attempts = in.learning_attempts + 1;
+    if (d.next.learning_attempts < in.max_learning_attempts) {
+      d.reason = "learning failed (" + e.detail + "), retry from scratch";
+      d.actions.push_back(act(ActionKind::kSendController, "retry: start from scratch"));
+      d.actions.push_back(act(ActionKind::kStartLearning,
+                              "retry " + std::to_string(d.next.learning_attempts + 1)));
+      return;
+    }
+    d.reason = "mode 4: no controller can be learned (" + e.detail + "): safe shutdown";
+    shutdown(d, "unlearnable fault " + fv_string(in.current_faults));
+  }
+
+  void operator()(const AgentStatusEvent& e) {
+    if (e.agent < 0 || e.agent >= kNumControlAgents) {
+      d.reason = "agent status ignored: bad agent index " + std::to_string(e.agent);
+      return;
+    }
+    d.next.agents[static_cast<std::size_t>(e.agent)] = e.status;
+    d.reason = "agent " + std::to_string(e.agent + 1) + " status recorded";
+    if (e.status == AgentStatus::kFailed &&
+        (in.mode == PlannerMode::kLearning || in.mode == PlannerMode::kRunning)) {
+      d.reason = "control agent " + std::to_string(e.agent + 1) + " failed: safe shutdown";
+      shutdown(d, "control agent " + std::to_string(e.agent + 1) + " failed");
+    }
+  }
+
+  void operator()(const OperatorReset&) {
+    d.reason = "operator reset: clear the exclusion latches, back to idle";
+    for (std::size_t i = 0; i < kNumSensorModules; ++i) {
+      if (in.resources.excluded[i]) {
+        d.actions.push_back(act(ActionKind::kSetSensorR,
+                                std::string("operator reset: re-enable ") + kModuleNames[i], {},
+                                static_cast<int>(i), in.resources.r_nominal[i]));
+      }
+      d.next.resources.excluded[i] = false;
+      d.next.resources.r[i] = in.resources.r_nominal[i];
+    }
+    if (in.mode == PlannerMode::kRunning || in.mode == PlannerMode::kLearning) {
+      d.actions.push_back(act(ActionKind::kTaskDisable, "operator reset stops the task"));
+    }
+    d.next.mode = PlannerMode::kIdle;
+    d.next.learning_attempts = 0;
+    d.next.current_faults = {1, 1, 1, 1, 1, 1, 1};
+    d.next.active_controller.clear();
+  }
+};
+
+}  // namespace
+
+std::optional<ControllerSummary> closest_controller(const std::vector<ControllerSummary>& ms,
+                                                    const FaultSignature& f) {
+  std::optional<ControllerSummary> best;
+  int best_d = 1 << 30;
+  for (const auto& c : ms) {  // oldest first; "<=" lets the most recent win ties
+    int dist = 0;
+    for (std::size_t i = 0; i < f.size(); ++i) dist += (c.fault_signature[i] != f[i]) ? 1 : 0;
+    if (dist <= best_d) {
+      best_d = dist;
+      best = c;
+    }
+  }
+  return best;
+}
+
+Decision decide(const PlannerState& state, const PlannerEvent& event) {
+  Decision d{state, {}, {}};
+  std::visit(Rules{state, d}, event);
+  return d;
+}
+
+const char* to_string(ActionKind k) {
+  switch (k) {
+    case ActionKind::kSendController: return "send_controller";
+    case ActionKind::kTaskEnable: return "task_enable(g2)";
+    case ActionKind::kTaskDisable: return "task_disable(g3)";
+    case ActionKind::kSetSensorR: return "set_sensor_r";
+    case ActionKind::kEnableMonitor: return "enable_monitor";
+    case ActionKind::kDisableMonitor: return "disable_monitor";
+    case ActionKind::kStartLearning: return "start_learning";
+    case ActionKind::kStoreController: return "store_controller";
+    case ActionKind::kSafeShutdown: return "safe_shutdown";
+    case ActionKind::kAwaitOperator: return "await_operator";
+  }
+  return "?";
+}
+
+const char* to_string(PlannerMode m) {
+  switch (m) {
+    case PlannerMode::kIdle: return "idle";
+    case PlannerMode::kRunning: return "running";
+    case PlannerMode::kLearning: return "learning";
+    case PlannerMode::kShutdown: return "shutdown";
+  }
+  return "?";
+}
+
+}  // namespace marc::brains

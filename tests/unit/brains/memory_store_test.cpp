@@ -1,0 +1,136 @@
+#include "marc/brains/memory_store.hpp"
+
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <random>
+#include <thread>
+
+namespace marc::brains {
+namespace {
+
+std::filesystem::path fresh_db(const std::string& name) {
+  const auto dir = std::filesystem::temp_directory_path() /
+                   ("marc_brains_" + name + "_" + std::to_string(::getpid()));
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  return dir / "planner.db";
+}
+
+Controller make_controller(const std::string& id, double w) {
+  Controller c;
+  c.id = id;
+  c.weights.assign(100, w);
+  c.provenance.fault_signature = {1, 1, 1, 1, 2, 1, 2};
+  return c;
+}
+
+TEST(MemoryStore, RoundTripAndReopen) {
+  const auto file = fresh_db("roundtrip");
+  {
+    MemoryStore s(file);
+    EXPECT_TRUE(s.integrity_ok());
+    EXPECT_EQ(s.revision(), 0);
+    EXPECT_EQ(s.load_resources(), ResourceMemory{});
+    ResourceMemory r;
+    r.excluded[4] = true;
+    r.r[4] = ResourceMemory::kExcludedR;
+    const Controller c = make_controller("c1", 0.125);
+    ASSERT_TRUE(s.commit(r, &c));
+    ASSERT_TRUE(s.put_controller(make_controller("c2", -1.0 / 3.0)));
+    EXPECT_EQ(s.revision(), 2);
+  }
+  MemoryStore s(file);
+  EXPECT_TRUE(s.load_resources().excluded[4]);
+  EXPECT_EQ(s.load_resources().r[4], ResourceMemory::kExcludedR);
+  const auto list = s.list_controllers();
+  ASSERT_EQ(list.size(), 2u);
+  EXPECT_EQ(list[0].id, "c1");
+  EXPECT_EQ(list[1].fault_signature, (FaultSignature{1, 1, 1, 1, 2, 1, 2}));
+  EXPECT_EQ(*s.get_controller("c2"), make_controller("c2", -1.0 / 3.0));
+  EXPECT_FALSE(s.get_controller("nope").has_value());
+  std::filesystem::remove_all(file.parent_path());
+}
+
+TEST(MemoryStore, OpenFailureNamesTheFile) {
+  try {
+    MemoryStore s("/nonexistent_dir_marc/planner.db");
+    FAIL() << "expected an exception";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("/nonexistent_dir_marc/planner.db"), std::string::npos);
+  }
+}
+
+// Child: transaction n writes r[i] = n for all modules, excluded = n % 2, controller "c<n>",
+// revision n. The parent SIGKILLs it at random instants and checks that the database opens,
+// passes integrity_check and shows exactly one whole transaction's state.
+[[noreturn]] void writer_child(const std::filesystem::path& file) {
+  try {
+    MemoryStore s(file);
+    std::int64_t n = s.revision();
+    for (;;) {
+      ++n;
+      ResourceMemory r;
+      for (std::size_t i = 0; i < kNumSensorModules; ++i) {
+        r.r[i] = static_cast<double>(n);
+        r.excluded[i] = (n % 2) == 1;
+      }
+      const Controller c = make_controller("c" + std::to_string(n), static_cast<double>(n));
+      if (!s.commit(r, &c)) _exit(3);
+    }
+  } catch (...) {
+    _exit(2);
+  }
+}
+
+TEST(MemoryStore, SurvivesSigkillAtRandomPoints) {
+  const auto file = fresh_db("kill");
+  { MemoryStore init(file); }
+  std::mt19937 gen(2013);
+  std::uniform_int_distribution<int> delay_us(1000, 60000);
+  std::int64_t last_rev = 0;
+  int progressed = 0;
+  for (int kill = 0; kill < 30; ++kill) {
+    const pid_t pid = ::fork();
+    ASSERT_GE(pid, 0);
+    if (pid == 0) writer_child(file);
+    std::this_thread::sleep_for(std::chrono::microseconds(delay_us(gen)));
+    ASSERT_EQ(::kill(pid, SIGKILL), 0);
+    int status = 0;
+    ASSERT_EQ(::waitpid(pid, &status, 0), pid);
+    ASSERT_TRUE(WIFSIGNALED(status)) << "child exited early with " << WEXITSTATUS(status);
+
+    MemoryStore s(file);
+    ASSERT_TRUE(s.integrity_ok()) << "kill " << kill;
+    const std::int64_t rev = s.revision();
+    ASSERT_GE(rev, last_rev) << "a committed transaction was lost";
+    if (rev > last_rev) ++progressed;
+    last_rev = rev;
+    const ResourceMemory r = s.load_resources();
+    for (std::size_t i = 0; i < kNumSensorModules; ++i) {
+      if (rev == 0) break;
+      ASSERT_EQ(r.r[i], static_cast<double>(rev)) << "torn write at kill " << kill;
+      ASSERT_EQ(r.excluded[i], (rev % 2) == 1);
+    }
+    const auto list = s.list_controllers();
+    ASSERT_EQ(static_cast<std::int64_t>(list.size()), rev);
+    if (rev > 0) {
+      ASSERT_EQ(list.back().id, "c" + std::to_string(rev));
+      const auto c = s.get_controller(list.back().id);
+      ASSERT_TRUE(c.has_value());
+      ASSERT_EQ(c->weights.front(), static_cast<double>(rev));
+    }
+  }
+  EXPECT_GT(progressed, 5) << "the writer hardly ever committed";
+  std::printf("[kill] 30 kills, %d advanced the revision, final revision %lld\n", progressed,
+              static_cast<long long>(last_rev));
+  std::filesystem::remove_all(file.parent_path());
+}
+
+}  // namespace
+}  // namespace marc::brains

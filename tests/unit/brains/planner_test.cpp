@@ -1,0 +1,164 @@
+#include "marc/brains/planner.hpp"
+
+#include <gtest/gtest.h>
+
+#include <string>
+#include <vector>
+
+namespace marc::brains {
+namespace {
+
+using K = ActionKind;
+
+std::vector<K> kinds(const std::vector<Action>& a) {
+  std::vector<K> k;
+  for (const auto& x : a) {
+    EXPECT_FALSE(x.reason.empty()) << to_string(x.kind);
+    k.push_back(x.kind);
+  }
+  return k;
+}
+
+FaultVectorEvent fv(FaultSignature f) { return {f, 0}; }
+
+Controller learned(const std::string& id) {
+  Controller c;
+  c.id = id;
+  c.weights.assign(100, 0.0);
+  return c;
+}
+
+PlannerState running_with_default() {
+  PlannerState s;
+  s.solutions = {{"c0", {1, 1, 1, 1, 1, 1, 1}}};
+  s.mode = PlannerMode::kRunning;
+  s.active_controller = "c0";
+  return s;
+}
+
+// Table: (name, state, event, expected action kinds, expected next mode)
+struct Row {
+  std::string name;
+  PlannerState state;
+  PlannerEvent event;
+  std::vector<K> actions;
+  PlannerMode mode;
+};
+
+class PlannerTable : public ::testing::TestWithParam<Row> {};
+
+TEST_P(PlannerTable, Rule) {
+  const Row& r = GetParam();
+  const Decision d = decide(r.state, r.event);
+  EXPECT_EQ(kinds(d.actions), r.actions) << d.reason;
+  EXPECT_EQ(d.next.mode, r.mode) << d.reason;
+  EXPECT_FALSE(d.reason.empty());
+}
+
+PlannerState learning_state() {
+  PlannerState s = running_with_default();
+  s.mode = PlannerMode::kLearning;
+  s.current_faults = {1, 1, 1, 1, 1, 1, 2};
+  return s;
+}
+
+PlannerState shutdown_state() {
+  PlannerState s = running_with_default();
+  s.mode = PlannerMode::kShutdown;
+  return s;
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Modes, PlannerTable,
+    ::testing::Values(
+        Row{"start_default", [] { auto s = running_with_default(); s.mode = PlannerMode::kIdle; return s; }(),
+            StartTask{}, {K::kSendController, K::kEnableMonitor, K::kTaskEnable},
+            PlannerMode::kRunning},
+        Row{"start_empty_memory_learns_first", PlannerState{}, StartTask{},
+            {K::kDisableMonitor, K::kSendController, K::kStartLearning}, PlannerMode::kLearning},
+        Row{"default_keeps_strategy", running_with_default(), fv({1, 1, 1, 1, 1, 1, 1}), {},
+            PlannerMode::kRunning},
+        Row{"sensor_fault_excludes_and_resumes", running_with_default(), fv({2, 1, 1, 1, 1, 1, 1}),
+            {K::kTaskDisable, K::kSetSensorR, K::kTaskEnable}, PlannerMode::kRunning},
+        Row{"gps_and_ins_fault", running_with_default(), fv({1, 1, 1, 1, 2, 3, 1}),
+            {K::kTaskDisable, K::kSetSensorR, K::kSetSensorR, K::kTaskEnable},
+            PlannerMode::kRunning},
+        Row{"full_network_minus_one_is_a_fault", running_with_default(), fv({1, 1, 1, -1, 1, 1, 1}),
+            {K::kTaskDisable, K::kSetSensorR, K::kTaskEnable}, PlannerMode::kRunning},
+        Row{"unmodelled_fault_orders_learning", running_with_default(), fv({1, 1, 1, 1, 1, 1, 2}),
+            {K::kTaskDisable, K::kDisableMonitor, K::kSendController, K::kStartLearning},
+            PlannerMode::kLearning},
+        Row{"learned_stores_and_resumes", learning_state(),
+            LearningResult{true, learned("c1"), "converged"},
+            {K::kStoreController, K::kSendController, K::kEnableMonitor, K::kTaskEnable},
+            PlannerMode::kRunning},
+        Row{"unlearnable_shuts_down", learning_state(), LearningResult{false, {}, "limit"},
+            {K::kTaskDisable, K::kSafeShutdown, K::kAwaitOperator}, PlannerMode::kShutdown},
+        Row{"faults_ignored_while_learning", learning_state(), fv({2, 2, 1, 1, 1, 1, 2}), {},
+            PlannerMode::kLearning},
+        Row{"agent_failure_shuts_down", learning_state(), AgentStatusEvent{2, AgentStatus::kFailed},
+            {K::kTaskDisable, K::kSafeShutdown, K::kAwaitOperator}, PlannerMode::kShutdown},
+        Row{"shutdown_ignores_start", shutdown_state(), StartTask{}, {}, PlannerMode::kShutdown},
+        Row{"operator_reset_leaves_shutdown", shutdown_state(), OperatorReset{}, {},
+            PlannerMode::kIdle}),
+    [](const auto& param_info) { return param_info.param.name; });
+
+TEST(Planner, SensorExclusionIsLatched) {
+  Planner p(running_with_default());
+  auto a = p.handle(fv({2, 1, 1, 1, 1, 1, 1}));
+  ASSERT_EQ(kinds(a), (std::vector<K>{K::kTaskDisable, K::kSetSensorR, K::kTaskEnable}));
+  EXPECT_EQ(a[1].module, 0);
+  EXPECT_EQ(a[1].value, ResourceMemory::kExcludedR);
+  EXPECT_TRUE(p.state().resources.excluded[0]);
+  // The dead encoder now reads a constant; the monitor's vector returns to all 1.
+  a = p.handle(fv({1, 1, 1, 1, 1, 1, 1}));
+  EXPECT_TRUE(a.empty()) << p.last_reason();
+  EXPECT_TRUE(p.state().resources.excluded[0]);
+  EXPECT_EQ(p.state().resources.r[0], ResourceMemory::kExcludedR);
+  // a repeated alarm on the latched sensor does not stop the task again
+  a = p.handle(fv({3, 1, 1, 1, 1, 1, 1}));
+  EXPECT_TRUE(a.empty()) << p.last_reason();
+  // only the operator clears it
+  a = p.handle(OperatorReset{});
+  ASSERT_EQ(kinds(a), (std::vector<K>{K::kSetSensorR, K::kTaskDisable}));
+  EXPECT_EQ(a[0].value, 2.0);
+  EXPECT_FALSE(p.state().resources.excluded[0]);
+  EXPECT_EQ(p.state().resources.r[0], 2.0);
+}
+
+TEST(Planner, ClosestControllerBySignature) {
+  std::vector<ControllerSummary> ms = {{"default", {1, 1, 1, 1, 1, 1, 1}},
+                                       {"unc2", {1, 1, 1, 1, 1, 1, 2}},
+                                       {"enc1_unc2", {2, 1, 1, 1, 1, 1, 2}},
+                                       {"unc2_new", {1, 1, 1, 1, 1, 1, 2}}};
+  EXPECT_EQ(closest_controller(ms, {1, 1, 1, 1, 1, 1, 1})->id, "default");
+  EXPECT_EQ(closest_controller(ms, {1, 1, 1, 1, 1, 1, 2})->id, "unc2_new");  // tie: most recent
+  EXPECT_EQ(closest_controller(ms, {2, 1, 1, 1, 1, 1, 3})->id, "enc1_unc2");
+  EXPECT_FALSE(closest_controller({}, {1, 1, 1, 1, 1, 1, 1}).has_value());
+}
+
+TEST(Planner, FullScenarioLearnThenFaultThenShutdown) {
+  Planner p;
+  auto a = p.handle(StartTask{});
+  EXPECT_EQ(p.state().mode, PlannerMode::kLearning);
+  EXPECT_EQ(a[1].controller_id, "");  // from scratch
+  a = p.handle(LearningResult{true, learned("c1"), ""});
+  EXPECT_EQ(p.state().active_controller, "c1");
+  EXPECT_EQ(p.state().solutions.size(), 1u);
+  // sensor fault, then unmodelled fault: the latched sensor is part of the signature
+  (void)p.handle(fv({1, 1, 1, 1, 2, 1, 1}));
+  a = p.handle(fv({1, 1, 1, 1, 1, 1, 2}));
+  EXPECT_EQ(p.state().mode, PlannerMode::kLearning);
+  EXPECT_EQ(a[2].controller_id, "c1");  // closest stored controller as the starting point
+  EXPECT_EQ(p.state().current_faults, (FaultSignature{1, 1, 1, 1, 2, 1, 2}));
+  a = p.handle(LearningResult{false, {}, "episode limit"});
+  EXPECT_EQ(p.state().mode, PlannerMode::kShutdown);
+  EXPECT_EQ(p.handle(StartTask{}).size(), 0u);
+  (void)p.handle(OperatorReset{});
+  a = p.handle(StartTask{});
+  EXPECT_EQ(p.state().mode, PlannerMode::kRunning);
+  EXPECT_EQ(p.state().active_controller, "c1");
+}
+
+}  // namespace
+}  // namespace marc::brains

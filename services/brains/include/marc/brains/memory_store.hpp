@@ -1,0 +1,57 @@
+// Persistent planner memories: resource memory M_r and solution memory M_s in one SQLite
+// database (WAL journal, synchronous=FULL). Every write is one transaction, so a crash or a
+// SIGKILL at any instant leaves the old or the new state, never a mix. A monotonically
+// increasing `revision` in the meta table is bumped inside each transaction.
+// Start-up failures (cannot open / wrong schema) throw std::runtime_error naming the file;
+// later writes return a [[nodiscard]] StoreStatus.
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "marc/brains/controller.hpp"
+#include "marc/brains/planner.hpp"
+
+struct sqlite3;
+
+namespace marc::brains {
+
+struct StoreStatus {
+  bool ok = true;
+  std::string message;
+  explicit operator bool() const { return ok; }
+};
+
+class MemoryStore {
+ public:
+  explicit MemoryStore(const std::filesystem::path& file);
+  ~MemoryStore();
+  MemoryStore(const MemoryStore&) = delete;
+  MemoryStore& operator=(const MemoryStore&) = delete;
+  MemoryStore(MemoryStore&& other) noexcept;
+  MemoryStore& operator=(MemoryStore&&) = delete;
+
+  // Atomically: write M_r, optionally add/replace one controller, bump the revision.
+  [[nodiscard]] StoreStatus commit(const ResourceMemory& resources,
+                                   const Controller* controller = nullptr);
+  [[nodiscard]] StoreStatus save_resources(const ResourceMemory& r) { return commit(r, nullptr); }
+  [[nodiscard]] StoreStatus put_controller(const Controller& c);
+
+  ResourceMemory load_resources() const;  // defaults when never written
+  std::optional<Controller> get_controller(const std::string& id) const;
+  std::vector<ControllerSummary> list_controllers() const;  // insertion order
+  std::int64_t revision() const;
+  // PRAGMA integrity_check == "ok"
+  bool integrity_ok() const;
+  const std::filesystem::path& path() const { return path_; }
+
+ private:
+  void exec(const char* sql) const;
+  std::filesystem::path path_;
+  sqlite3* db_ = nullptr;
+};
+
+}  // namespace marc::brains

@@ -1,0 +1,149 @@
+// Planner agent A_p (thesis §4.2, §4.5, §6.3.1; SPEC §1): a reactive rule table.
+//   Decision decide(const PlannerState&, const PlannerEvent&)  — pure: next state + actions,
+//   every action with a reason string. The Planner class only holds the state.
+//
+// Modes (SPEC §1):
+//   1 default      fault vector all 1 (or only latched sensors): keep the strategy.
+//   2 fault        any new fault: g3 (control agents save their parameters and stop).
+//   3 sensor       sensor module m faulty: R_m <- kExcludedR in M_r and latch the exclusion
+//                  (a later all-1 vector does not re-enable it; only an operator reset does),
+//                  then g2 (resume with the saved parameters).
+//   4 unmodelled   f_unc != 1 (actuator or unmodelled fault): disable the monitor, send the
+//                  closest stored controller as the starting point (or none), order learning;
+//                  learned -> store in M_s, send it, re-enable the monitor, g2;
+//                  unlearnable (learning failed / attempts exhausted / an agent failed) ->
+//                  safe shutdown (zero torque, brakes), wait for an operator reset.
+// "Closest" controller: the stored one whose fault signature differs from the current fault
+// vector in the fewest entries (Hamming distance on the raw fault-vector values, latched
+// sensors counted as faulty); ties go to the most recently stored.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <variant>
+#include <vector>
+
+#include "marc/brains/controller.hpp"
+
+namespace marc::brains {
+
+inline constexpr std::size_t kNumSensorModules = 6;  // enc1..4, gps, ins
+inline constexpr std::size_t kFaultVectorSize = 7;   // + unmodelled
+using FaultSignature = std::array<int, kFaultVectorSize>;
+
+// Resource memory M_r = {b_gps, b_ins, b_lenc, b_renc}: the measurement noise R of each sensor
+// module (enc1, enc2 -> R_lenc(1,1), R_lenc(2,2); enc3, enc4 -> R_renc(1,1), R_renc(2,2);
+// gps -> R_gps; ins -> R_ins) and the exclusion latches.
+struct ResourceMemory {
+  static constexpr double kExcludedR = 1.0e8;  // "very large": the estimator ignores the sensor
+  std::array<double, kNumSensorModules> r_nominal{2.0, 2.0, 2.0, 2.0, 0.1, 0.01};  // Table 6.4
+  std::array<double, kNumSensorModules> r{2.0, 2.0, 2.0, 2.0, 0.1, 0.01};
+  std::array<bool, kNumSensorModules> excluded{};
+  friend bool operator==(const ResourceMemory&, const ResourceMemory&) = default;
+};
+
+struct ControllerSummary {
+  std::string id;
+  FaultSignature fault_signature{1, 1, 1, 1, 1, 1, 1};
+  friend bool operator==(const ControllerSummary&, const ControllerSummary&) = default;
+};
+
+enum class PlannerMode : std::uint8_t {
+  kIdle,      // no task running
+  kRunning,   // task running with active_controller
+  kLearning,  // control agents learning, monitor disabled
+  kShutdown,  // safe shutdown, waiting for an operator reset
+};
+
+enum class AgentStatus : std::uint8_t { kIdle, kRunning, kLearning, kLearned, kFailed, kStopped };
+
+struct PlannerState {
+  PlannerMode mode = PlannerMode::kIdle;
+  ResourceMemory resources;
+  std::vector<ControllerSummary> solutions;  // M_s index, oldest first
+  std::string active_controller;             // "" = none
+  FaultSignature current_faults{1, 1, 1, 1, 1, 1, 1};  // what learning was ordered for
+  int learning_attempts = 0;                 // for the current fault
+  int max_learning_attempts = 1;
+  std::array<AgentStatus, kNumControlAgents> agents{};
+  friend bool operator==(const PlannerState&, const PlannerState&) = default;
+};
+
+// ---- events -----------------------------------------------------------------------------------
+struct StartTask {};                 // operator: run the task
+struct FaultVectorEvent {            // monitor output
+  FaultSignature f{1, 1, 1, 1, 1, 1, 1};
+  std::uint64_t window_index = 0;
+};
+struct LearningResult {              // from the control agents (g1 + controller)
+  bool success = false;
+  std::optional<Controller> controller;
+  std::string detail;
+};
+struct AgentStatusEvent {            // g1 learning_status of one agent
+  int agent = 0;
+  AgentStatus status = AgentStatus::kIdle;
+};
+struct OperatorReset {};             // operator: clear latches, leave shutdown
+using PlannerEvent =
+    std::variant<StartTask, FaultVectorEvent, LearningResult, AgentStatusEvent, OperatorReset>;
+
+// ---- actions ----------------------------------------------------------------------------------
+enum class ActionKind : std::uint8_t {
+  kSendController,   // controller_id to the control agents ("" = start from scratch)
+  kTaskEnable,       // g2: (re)start / resume the task
+  kTaskDisable,      // g3: save parameters and stop the task
+  kSetSensorR,       // module, value: estimator measurement noise R of a sensor module
+  kEnableMonitor,
+  kDisableMonitor,
+  kStartLearning,    // controller_id = starting point ("" = none)
+  kStoreController,  // controller_id: put the learned controller into M_s
+  kSafeShutdown,     // zero torque, brakes
+  kAwaitOperator,
+};
+
+struct Action {
+  ActionKind kind = ActionKind::kAwaitOperator;
+  std::string reason;
+  std::string controller_id;
+  int module = -1;
+  double value = 0.0;
+};
+
+struct Decision {
+  PlannerState next;
+  std::vector<Action> actions;
+  std::string reason;  // one line for the log: which rule fired
+};
+
+[[nodiscard]] Decision decide(const PlannerState& state, const PlannerEvent& event);
+
+// Closest stored controller to the fault vector f (see the file comment); nullopt when M_s is
+// empty.
+std::optional<ControllerSummary> closest_controller(const std::vector<ControllerSummary>& ms,
+                                                    const FaultSignature& f);
+
+const char* to_string(ActionKind k);
+const char* to_string(PlannerMode m);
+
+class Planner {
+ public:
+  explicit Planner(PlannerState initial = {}) : state_(std::move(initial)) {}
+  // Applies the rule table; returns the actions to execute.
+  std::vector<Action> handle(const PlannerEvent& e) {
+    Decision d = decide(state_, e);
+    state_ = std::move(d.next);
+    last_reason_ = std::move(d.reason);
+    return std::move(d.actions);
+  }
+  const PlannerState& state() const { return state_; }
+  const std::string& last_reason() const { return last_reason_; }
+
+ private:
+  PlannerState state_;
+  std::string last_reason_;
+};
+
+}  // namespace marc::brains
