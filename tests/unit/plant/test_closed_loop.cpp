@@ -1,1 +1,154 @@
+// Closed-loop Simulation: Fbl reaches the case-1 goal, determinism, allocation-free step,
+// input validation, run-time fault injection.
+#include <gtest/gtest.h>
 
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <limits>
+#include <vector>
+
+#include "alloc_counter.hpp"
+#include "marc/plant/simulation.hpp"
+#include "plant_test_util.hpp"
+
+namespace marc::plant {
+namespace {
+
+TEST(ClosedLoop, FblReachesCaseOneGoalAndStops) {
+  Simulation sim(test::case1_config(1));
+  double t_arrive = -1.0;
+  double t_stop = -1.0;
+  test::run_fbl(sim, 6000, [&](Simulation&, const StepOutput& out) {
+    const double d = std::hypot(out.truth[kX] - 35.0, out.truth[kY] - 35.0);
+    if (t_arrive < 0 && d < 1.0) {
+      t_arrive = out.time;
+    }
+    if (t_stop < 0 && out.reference.goal_reached) {
+      t_stop = out.time;
+    }
+  });
+  const StepOutput& out = sim.output();
+  const double d = std::hypot(out.truth[kX] - 35.0, out.truth[kY] - 35.0);
+  std::printf("Fbl case 1: within 1 m at %.2f s, goal flag at %.2f s, final error %.3f m, "
+              "final |v| %.4f m/s\n", t_arrive, t_stop, d, std::abs(out.truth[kVx]));
+  EXPECT_TRUE(out.reference.goal_reached);
+  EXPECT_GT(t_arrive, 0.0);
+  EXPECT_LT(t_stop, 40.0);
+  EXPECT_LT(d, 0.6);
+  EXPECT_LT(std::abs(out.truth[kVx]), 0.05);
+}
+
+TEST(ClosedLoop, FblWithFilteredActionsAlsoReachesGoal) {
+  Simulation sim(test::case1_config(2));
+  for (int i = 0; i < 6000; ++i) {
+    sim.step(sim.filter_action(sim.fbl_action()));
+  }
+  EXPECT_TRUE(sim.output().reference.goal_reached);
+}
+
+struct Trace {
+  std::vector<double> values;
+  void add(const StepOutput& o) {
+    for (int i = 0; i < 5; ++i) {
+      values.push_back(o.truth[i]);
+      values.push_back(o.estimate[i]);
+    }
+    values.push_back(o.sensors.gps.enu[0]);
+    values.push_back(o.sensors.enc[0].omega);
+    values.push_back(o.reference.v_ref);
+  }
+};
+
+Trace run_trace(std::uint64_t seed) {
+  SimulationConfig c = test::case1_config(seed);
+  Simulation sim(c);
+  for (const FaultSpec& f : thesis_case_faults(ThesisCase::kCase2)) {
+    sim.faults().add(f);
+  }
+  sim.faults().add({FaultKind::kSensorNoise, FaultTarget::kGps, 1.0, 100, 300, 0});
+  Trace t;
+  test::run_fbl(sim, 2000, [&](Simulation&, const StepOutput& o) { t.add(o); });
+  return t;
+}
+
+TEST(ClosedLoop, SameSeedIsBitIdentical) {
+  const Trace a = run_trace(77);
+  const Trace b = run_trace(77);
+  const Trace c = run_trace(78);
+  ASSERT_EQ(a.values.size(), b.values.size());
+  EXPECT_EQ(std::memcmp(a.values.data(), b.values.data(), a.values.size() * sizeof(double)), 0);
+  EXPECT_NE(std::memcmp(a.values.data(), c.values.data(), a.values.size() * sizeof(double)), 0);
+  // reset() replays the same run.
+  Simulation sim(test::case1_config(77));
+  for (const FaultSpec& f : thesis_case_faults(ThesisCase::kCase2)) {
+    sim.faults().add(f);
+  }
+  sim.faults().add({FaultKind::kSensorNoise, FaultTarget::kGps, 1.0, 100, 300, 0});
+  test::run_fbl(sim, 700, [](Simulation&, const StepOutput&) {});
+  sim.reset();
+  Trace r;
+  test::run_fbl(sim, 2000, [&](Simulation&, const StepOutput& o) { r.add(o); });
+  EXPECT_EQ(std::memcmp(a.values.data(), r.values.data(), a.values.size() * sizeof(double)), 0);
+}
+
+TEST(ClosedLoop, ControlStepDoesNotAllocate) {
+  Simulation sim(test::case1_config(3));
+  sim.faults().add({FaultKind::kActuatorDelay, FaultTarget::kAllMotors, 0, 0, 0, 3});
+  sim.faults().add({FaultKind::kSensorNoise, FaultTarget::kIns, 0.5, 50, 0, 0});
+  sim.faults().add({FaultKind::kSensorStuck, FaultTarget::kEnc2, 0, 60, 0, 0});
+  sim.faults().add({FaultKind::kMotorLoss, FaultTarget::kMotor1, 0.5, 70, 0, 0});
+  for (int i = 0; i < 100; ++i) {  // warm-up
+    sim.step(sim.filter_action(sim.fbl_action()));
+  }
+  const std::uint64_t before = marc::test::allocation_count();
+  for (int i = 0; i < 2000; ++i) {
+    sim.step(sim.filter_action(sim.fbl_action()));
+  }
+  (void)sim.set_sensor_r(SensorModule::kEnc2, kExcludedR);  // reconfiguration, too
+  for (int i = 0; i < 100; ++i) {
+    sim.step(sim.filter_action(sim.fbl_action()));
+  }
+  const std::uint64_t after = marc::test::allocation_count();
+  EXPECT_EQ(after - before, 0U) << "allocations in 2100 control steps";
+  // The counter works: a vector allocates.
+  std::vector<int>* v = new std::vector<int>(10);
+  EXPECT_GT(marc::test::allocation_count(), after);
+  delete v;
+}
+
+TEST(ClosedLoop, InvalidActionsAreZeroedOrClampedAndCounted) {
+  Simulation sim(test::case1_config(4));
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const double inf = std::numeric_limits<double>::infinity();
+  const StepOutput& o = sim.step({nan, inf, 2.0, -3.0});
+  EXPECT_EQ(sim.invalid_action_count(), 2);
+  EXPECT_EQ(sim.clamped_action_count(), 2);
+  EXPECT_EQ(o.applied[0], 0.0);
+  EXPECT_EQ(o.applied[1], 0.0);
+  EXPECT_EQ(o.applied[2], 1.0);
+  EXPECT_EQ(o.applied[3], -1.0);
+  EXPECT_TRUE(o.truth.allFinite());
+  EXPECT_TRUE(o.estimate.allFinite());
+}
+
+TEST(ClosedLoop, RunTimeInjectionAndReconfiguration) {
+  Simulation sim(test::case1_config(5));
+  test::run_fbl(sim, 300, [](Simulation&, const StepOutput&) {});
+  FaultStatus bad = sim.inject({FaultKind::kMotorLoss, FaultTarget::kMotor3, 2.0, 300, 0, 0});
+  EXPECT_FALSE(bad.ok);
+  EXPECT_TRUE(sim.inject({FaultKind::kMotorOff, FaultTarget::kMotor3, 0, 300, 0, 0}).ok);
+  EXPECT_TRUE(sim.inject({FaultKind::kMotorOff, FaultTarget::kMotor4, 0, 300, 0, 0}).ok);
+  test::run_fbl(sim, 50, [](Simulation&, const StepOutput& o) {
+    EXPECT_EQ(o.torques[2], 0.0);
+    EXPECT_EQ(o.torques[3], 0.0);
+  });
+  EXPECT_FALSE(sim.set_sensor_r(SensorModule::kGps, -1.0).ok);
+  EXPECT_TRUE(sim.set_sensor_r(SensorModule::kGps, 5.0).ok);
+  EXPECT_EQ(sim.sensor_r(SensorModule::kGps), 5.0);
+  EXPECT_TRUE(sim.include_sensor(SensorModule::kGps).ok);
+  EXPECT_EQ(sim.sensor_r(SensorModule::kGps), 0.1);
+}
+
+}  // namespace
+}  // namespace marc::plant

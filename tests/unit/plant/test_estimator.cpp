@@ -106,8 +106,8 @@ TEST(Ekf, TransitionAndMeasurementJacobians) {
   }
   // Block structure of Phi.
   const EkfMatrix phi = ekf.transition_jacobian(x, {0.1, 0.2, 0.3, 0.4});
-  EXPECT_EQ(phi.block<5, 11>(0, 5).cwiseAbs().maxCoeff(), 0.0);
-  EXPECT_EQ(phi.block<3, 8>(5, 8).cwiseAbs().maxCoeff(), 0.0);
+  EXPECT_EQ((phi.block<5, 11>(0, 5).cwiseAbs().maxCoeff()), 0.0);
+  EXPECT_EQ((phi.block<3, 8>(5, 8).cwiseAbs().maxCoeff()), 0.0);
   EXPECT_NEAR(phi(5, 5), std::exp(-kTs / 37.0), 1e-15);
   EXPECT_NEAR(phi(7, 7), std::exp(-kTs / 32.0), 1e-15);
 }
@@ -189,6 +189,12 @@ TEST(Ekf, ConsistencyOverTwentySeeds) {
   // NEES at one step is chi2(8 * 20) / 20; its 99 % upper bound is 10.1. We average over time
   // too, so compare the grand mean with that bound; a lower bound of 0.5 x dof flags a filter
   // that is uselessly conservative.
+  for (int i : {0, 1, 5, 6, 7}) {  // X, Y, GPS errors: matched model, must be ~1
+    EXPECT_NEAR(nees_per_block[static_cast<std::size_t>(i)] / n, 1.0, 0.15) << names[i];
+  }
+  for (int i : {2, 3, 4}) {  // theta, v_x, omega: Q_rov larger than the true process noise
+    EXPECT_LT(nees_per_block[static_cast<std::size_t>(i)] / n, 1.15) << names[i];
+  }
   EXPECT_LT(mean_total, 10.1);
   EXPECT_GT(mean_total, 4.0);
   EXPECT_LT(mean_pose, 3.0 * 1.32);

@@ -26,8 +26,8 @@ struct RoverParams {
   double mu_l = 0.3;       ///< lateral Coulomb friction coefficient [-]
   double g = 9.8;          ///< gravitational acceleration [m/s^2]
   /// Smoothing of sgn(v) by (2/pi) atan(k v) [s/m]. k = 50 s/m reaches 90 % of the Coulomb
-  /// force at |v| = 0.13 m/s and keeps the stiffest friction mode (yaw, about 0.7 k 1/s) well
-  /// inside RK4's stability region at h = 5 ms. See docs/plant.md.
+  /// force at |v| = 0.13 m/s; the stiffest friction mode (yaw at w = 0, about 2.7 k = 137 1/s)
+  /// gives h lambda = 0.69 for RK4 at h = 5 ms (stable up to 2.78). See docs/plant.md.
   double friction_k = 50.0;
 
   /// Static normal load of each rear wheel (1, 4) [N]: N_r = b m g / (2 (a + b)).
@@ -39,12 +39,13 @@ struct RoverParams {
 };
 
 /// DC motor with back-EMF, one per wheel: tau = tau_max u - b_m omega_wheel, u in [-1, 1].
-/// tau_max = 1.5 N m and b_m = 0.039 N m s/rad give a top speed of 3.0 m/s on flat ground
-/// (4 (tau_max - b_m v / r) / r = mu_s m g) and 15 N m of stall yaw moment against a lateral
-/// friction moment of about 6.3 N m. See docs/plant.md.
+/// tau_max = 3.0 N m and b_m = 0.0792 N m s/rad give a top speed of 3.0 m/s on flat ground
+/// (4 (tau_max - b_m v / r) / r = mu_s m g = 1.47 N) and a stall yaw moment
+/// 4 c tau_max / r = 30 N m against a lateral friction moment of about 12.8 N m
+/// (mu_l = 0.3, static loads 33.4 N rear / 40.1 N front per wheel). See docs/plant.md.
 struct MotorParams {
-  double tau_max = 1.5;  ///< stall torque at u = 1 [N m]
-  double b_m = 0.039;    ///< back-EMF damping [N m s/rad]
+  double tau_max = 3.0;  ///< stall torque at u = 1 [N m]
+  double b_m = 0.0792;   ///< back-EMF damping [N m s/rad]
 };
 
 /// Number of wheels / motors / encoders.
