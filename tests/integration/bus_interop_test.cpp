@@ -1,0 +1,303 @@
+// The bus across processes and vendors: every IDL type in every pairing, late joiners,
+// liveliness after kill -9, deadline misses, malformed samples from a misbehaving peer.
+// Writer and reader are always in different processes (this test + marc_bus_peer).
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <chrono>
+#include <cstdio>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <vector>
+
+#include "marc/bus/bus.hpp"
+#include "support/process.hpp"
+
+using namespace marc;
+using namespace std::chrono_literals;
+using bus::Vendor;
+
+namespace {
+
+struct Pairing {
+  Vendor writer;
+  Vendor reader;
+  int domain_base;
+};
+
+std::string name_of(const testing::TestParamInfo<Pairing>& p) {
+  auto n = [](Vendor v) { return v == Vendor::kFastDds ? std::string("Fast") : std::string("Cyclone"); };
+  return n(p.param.writer) + "To" + n(p.param.reader);
+}
+
+const std::vector<Pairing> kPairings = {
+    {Vendor::kFastDds, Vendor::kFastDds, 0},
+    {Vendor::kCycloneDds, Vendor::kCycloneDds, 1},
+    {Vendor::kFastDds, Vendor::kCycloneDds, 2},
+    {Vendor::kCycloneDds, Vendor::kFastDds, 3},
+};
+
+// Domain ids: each test of this file owns a block of 4 (one per pairing); no other test
+// binary uses 100..139.
+constexpr int kDomainAllTypes = 100;
+constexpr int kDomainLateJoiner = 104;
+constexpr int kDomainLiveliness = 108;
+constexpr int kDomainInvalid = 112;
+constexpr int kDomainDeadline = 116;
+
+std::shared_ptr<const bus::QosFile> qos() {
+  static auto q = std::make_shared<bus::QosFile>(bus::QosFile::load(bus::QosFile::default_path()));
+  return q;
+}
+
+std::string peer() { return test::bin_dir() + "/marc_bus_peer"; }
+
+std::unique_ptr<bus::Participant> participant(Vendor v, int domain) {
+  return bus::make_participant({v, domain, "test"}, qos());
+}
+
+class BusPairing : public testing::TestWithParam<Pairing> {};
+
+// ---- every type, every field ---------------------------------------------------------
+struct AnyCheck {
+  virtual ~AnyCheck() = default;
+  virtual void drain() = 0;
+  virtual int received() const = 0;
+  virtual std::string problems() const = 0;
+};
+
+template <class T>
+struct TypedCheck : AnyCheck {
+  TypedCheck(bus::Participant& p, const bus::QosProfile& q, bus::Waker* w, int index, int count)
+      : r(p, topic(), q, {w, {}}), index(index), count(count) {}
+  static std::string topic() {
+    std::string s(types::Reflect<T>::kTypeName);
+    for (auto& c : s) if (c == ':') c = '_';
+    return "test/all/" + s;
+  }
+  // Samples of different instances (keys) may come in any order (DDS orders per instance):
+  // each received sample must equal one not yet matched expected pattern.
+  void drain() override {
+    if (expected.empty()) {
+      for (int i = 0; i < count; ++i) {
+        expected.emplace_back();
+        types::fill_pattern(expected.back(), static_cast<std::uint64_t>(index * 1000 + i));
+      }
+      matched.assign(static_cast<std::size_t>(count), false);
+    }
+    T s;
+    while (r.take(s)) {
+      bool found = false;
+      for (std::size_t i = 0; i < expected.size() && !found; ++i) {
+        if (!matched[i] && s == expected[i]) matched[i] = found = true;
+      }
+      if (!found) {
+        bad += std::string(types::Reflect<T>::kTypeName) + ": a sample equal to none sent: " +
+               types::to_json(s).dump().substr(0, 400) + "\n";
+      }
+      ++got;
+    }
+  }
+  int received() const override { return got; }
+  std::string problems() const override {
+    return bad + (r.stats().rejected ? "rejected: " + r.stats().last_rejection : "");
+  }
+  bus::Reader<T> r;
+  int index, count, got = 0;
+  std::vector<T> expected;
+  std::vector<bool> matched;
+  std::string bad;
+};
+
+TEST_P(BusPairing, EveryTypeEveryFieldArrivesIntact) {
+  const auto pr = GetParam();
+  const int domain = kDomainAllTypes + pr.domain_base;
+  constexpr int kCount = 3;
+  auto part = participant(pr.reader, domain);
+  bus::Waker waker;
+  std::vector<std::unique_ptr<AnyCheck>> checks;
+  int index = 0;
+#define MARC_C(T) checks.push_back(std::make_unique<TypedCheck<T>>(*part, qos()->profile("events"), &waker, index++, kCount));
+  MARC_FOR_EACH_TYPE(MARC_C)
+#undef MARC_C
+  test::Child child({peer(), "write-all", "--dds", std::string(bus::to_string(pr.writer)), "--domain",
+                     std::to_string(domain), "--count", std::to_string(kCount)});
+  const auto end = std::chrono::steady_clock::now() + 20s;
+  auto complete = [&] {
+    for (auto& c : checks) if (c->received() < kCount) return false;
+    return true;
+  };
+  while (!complete() && std::chrono::steady_clock::now() < end) {
+    waker.wait_for(200ms);
+    for (auto& c : checks) c->drain();
+  }
+  std::string problems;
+  for (auto& c : checks) {
+    EXPECT_EQ(c->received(), kCount) << c->problems();
+    problems += c->problems();
+  }
+  EXPECT_TRUE(problems.empty()) << problems;
+  EXPECT_EQ(checks.size(), types::type_registry().size());
+  child.signal(SIGTERM);
+  EXPECT_EQ(child.wait(10s), 0);
+}
+
+// ---- late joiner: the last N samples of a TRANSIENT_LOCAL topic ----------------------
+TEST_P(BusPairing, LateJoinerGetsTheLastNSamples) {
+  const auto pr = GetParam();
+  const int domain = kDomainLateJoiner + pr.domain_base;
+  constexpr int kDepth = 5, kWritten = 12;
+  auto part = participant(pr.writer, domain);
+  bus::QosProfile q = qos()->profile("events");
+  q.depth = q.durability_service_depth = kDepth;
+  bus::Writer<sensors::GpsSample> w(*part, "test/late", q);
+  for (int i = 0; i < kWritten; ++i) {
+    sensors::GpsSample s;
+    s.stamp().step(static_cast<std::uint64_t>(i));
+    s.position({1.0 * i, 2.0, 3.0});
+    ASSERT_TRUE(w.write(s));
+  }
+  // The reader process starts only now, after every sample was written.
+  test::Child child({peer(), "read-last", "--dds", std::string(bus::to_string(pr.reader)), "--domain",
+                     std::to_string(domain), "--count", std::to_string(kDepth), "--first",
+                     std::to_string(kWritten - kDepth), "--linger-ms", "15000"});
+  EXPECT_EQ(child.wait(20s), 0) << "the late joiner did not get exactly steps 7..11 (see its output)";
+}
+
+// ---- liveliness: kill -9 of the writer process is noticed within lease + 50 ms -------
+TEST_P(BusPairing, KilledWriterLosesLivelinessWithinLease) {
+  const auto pr = GetParam();
+  const int domain = kDomainLiveliness + pr.domain_base;
+  auto part = participant(pr.reader, domain);
+  const auto profile = qos()->profile("status_liveliness");
+  std::mutex m;
+  std::vector<std::pair<std::chrono::steady_clock::time_point, bus::Event>> events;
+  bus::Waker waker;
+  bus::Reader<agents::AgentStatus> r(*part, "test/alive", profile,
+                                     {&waker, [&](const bus::Event& e) {
+                                        std::lock_guard<std::mutex> lk(m);
+                                        events.emplace_back(std::chrono::steady_clock::now(), e);
+                                      }});
+  test::Child child({peer(), "alive", "--dds", std::string(bus::to_string(pr.writer)), "--domain",
+                     std::to_string(domain)});
+  // Wait for the writer's sample (it is alive and matched).
+  agents::AgentStatus s;
+  bool got = false;
+  const auto end = std::chrono::steady_clock::now() + 15s;
+  while (!got && std::chrono::steady_clock::now() < end) {
+    waker.wait_for(100ms);
+    got = r.take(s);
+  }
+  ASSERT_TRUE(got) << "no status sample from the peer";
+  EXPECT_EQ(s.pid(), static_cast<std::uint32_t>(child.pid()));
+  waker.wait_for(300ms);  // let liveliness settle at alive_count 1
+  const auto killed = std::chrono::steady_clock::now();
+  child.signal(SIGKILL);
+  EXPECT_EQ(child.wait(5s), 128 + SIGKILL);
+  std::chrono::steady_clock::time_point lost{};
+  const auto end2 = killed + 3s;
+  while (lost == std::chrono::steady_clock::time_point{} && std::chrono::steady_clock::now() < end2) {
+    waker.wait_for(20ms);
+    std::lock_guard<std::mutex> lk(m);
+    for (const auto& [t, e] : events) {
+      if (t >= killed && e.kind == bus::EventKind::kLivelinessChanged && e.current == 0) {
+        lost = t;
+        break;
+      }
+    }
+  }
+  ASSERT_NE(lost, std::chrono::steady_clock::time_point{}) << "liveliness loss never reported";
+  const auto ms = std::chrono::duration_cast<std::chrono::milliseconds>(lost - killed).count();
+  std::printf("liveliness lost %lld ms after kill -9 (lease %lld ms)\n", static_cast<long long>(ms),
+              static_cast<long long>(std::chrono::duration_cast<std::chrono::milliseconds>(
+                                         profile.liveliness_lease).count()));
+  EXPECT_LE(ms, std::chrono::duration_cast<std::chrono::milliseconds>(profile.liveliness_lease).count() + 50);
+}
+
+// ---- malformed samples from a misbehaving peer: rejected, counted, never delivered ----
+TEST_P(BusPairing, MalformedSamplesAreRejectedAndCounted) {
+  const auto pr = GetParam();
+  const int domain = kDomainInvalid + pr.domain_base;
+  constexpr int kCount = 9;  // even indices valid (5), odd ones NaN / wheel 9 / inf (4)
+  auto part = participant(pr.reader, domain);
+  bus::Waker waker;
+  std::atomic<int> invalid_events{0};
+  std::string last_detail;
+  std::mutex m;
+  bus::Reader<sensors::EncoderSample> r(*part, "test/invalid", qos()->profile("events"),
+                                        {&waker, [&](const bus::Event& e) {
+                                           if (e.kind == bus::EventKind::kInvalidSample) {
+                                             ++invalid_events;
+                                             std::lock_guard<std::mutex> lk(m);
+                                             last_detail = e.detail;
+                                           }
+                                         }});
+  test::Child child({peer(), "write-invalid", "--dds", std::string(bus::to_string(pr.writer)),
+                     "--domain", std::to_string(domain), "--count", std::to_string(kCount)});
+  std::vector<sensors::EncoderSample> accepted;
+  const auto end = std::chrono::steady_clock::now() + 15s;
+  while (r.stats().accepted + r.stats().rejected < kCount && std::chrono::steady_clock::now() < end) {
+    waker.wait_for(100ms);
+    sensors::EncoderSample s;
+    while (r.take(s)) accepted.push_back(s);
+  }
+  EXPECT_EQ(r.stats().accepted, 5u);
+  EXPECT_EQ(r.stats().rejected, 4u);
+  EXPECT_EQ(invalid_events.load(), 4);
+  for (const auto& s : accepted) {
+    EXPECT_EQ(s.stamp().step() % 2, 0u) << "a malformed sample was delivered";
+    EXPECT_DOUBLE_EQ(s.omega(), 1.0 + static_cast<double>(s.stamp().step()));
+  }
+  std::lock_guard<std::mutex> lk(m);
+  EXPECT_NE(last_detail.find("field '"), std::string::npos) << last_detail;
+  child.signal(SIGTERM);
+  child.wait(10s);
+}
+
+INSTANTIATE_TEST_SUITE_P(AllPairings, BusPairing, testing::ValuesIn(kPairings), name_of);
+
+// ---- deadline: a silent stream is reported ------------------------------------------
+class BusVendor : public testing::TestWithParam<Vendor> {};
+
+TEST_P(BusVendor, DeadlineMissIsReported) {
+  const Vendor v = GetParam();
+  const int domain = kDomainDeadline + (v == Vendor::kFastDds ? 0 : 1);
+  auto pw = participant(v, domain);
+  auto pr = participant(v, domain);
+  bus::QosProfile q = qos()->profile("stream");  // deadline 30 ms
+  q.reliability = bus::Reliability::kReliable;
+  std::atomic<int> missed{0};
+  bus::Waker waker;
+  bus::Reader<sensors::GpsSample> r(*pr, "test/deadline", q, {&waker, [&](const bus::Event& e) {
+                                      if (e.kind == bus::EventKind::kRequestedDeadlineMissed) ++missed;
+                                    }});
+  bus::Writer<sensors::GpsSample> w(*pw, "test/deadline", q);
+  const auto end = std::chrono::steady_clock::now() + 15s;
+  while (r.matched_count() == 0 && std::chrono::steady_clock::now() < end) waker.wait_for(50ms);
+  ASSERT_GT(r.matched_count(), 0);
+  sensors::GpsSample s;
+  for (int i = 0; i < 20; ++i) {  // 10 ms period: within the 30 ms deadline
+    s.stamp().step(static_cast<std::uint64_t>(i));
+    w.write(s);
+    waker.wait_for(10ms);
+    while (r.take(s)) {
+    }
+  }
+  const int before = missed.load();
+  const auto silent = std::chrono::steady_clock::now();
+  while (missed.load() == before && std::chrono::steady_clock::now() - silent < 2s) waker.wait_for(20ms);
+  const auto ms = std::chrono::duration_cast<std::chrono::milliseconds>(std::chrono::steady_clock::now() - silent).count();
+  EXPECT_GT(missed.load(), before) << "no deadline miss reported after the writer went silent";
+  EXPECT_LE(ms, 200) << "deadline miss reported late";
+  std::printf("deadline miss reported %lld ms after the last sample (deadline 30 ms)\n",
+              static_cast<long long>(ms));
+}
+
+INSTANTIATE_TEST_SUITE_P(BothVendors, BusVendor,
+                         testing::Values(Vendor::kFastDds, Vendor::kCycloneDds),
+                         [](const testing::TestParamInfo<Vendor>& p) {
+                           return p.param == Vendor::kFastDds ? "Fast" : "Cyclone";
+                         });
+
+}  // namespace

@@ -1,0 +1,185 @@
+// marc_bus_peer: the other process of the bus integration tests and of `scripts/bench bus`.
+//   write-all     write N pattern samples of every IDL type, then stay until signalled
+//   alive         write one AgentStatus (liveliness profile), then stay until killed
+//   write-invalid write valid and malformed EncoderSamples alternately, bypassing validation
+//   pong          echo every GpsSample on test/ping back on test/pong (round-trip benchmark)
+#include <signal.h>
+
+#include <chrono>
+#include <cstdio>
+#include <cstring>
+#include <limits>
+#include <memory>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "marc/bus/bus.hpp"
+
+using namespace marc;
+using namespace std::chrono_literals;
+
+namespace {
+
+struct Args {
+  std::string mode;
+  std::string dds = "cyclonedds";
+  int domain = 0;
+  int count = 3;
+  int linger_ms = 20000;
+  int first = 0;
+};
+
+Args parse(int argc, char** argv) {
+  Args a;
+  if (argc < 2) throw std::runtime_error("usage: marc_bus_peer MODE [--dds V] [--domain D] [--count N]");
+  a.mode = argv[1];
+  for (int i = 2; i + 1 < argc; i += 2) {
+    const std::string k = argv[i], v = argv[i + 1];
+    if (k == "--dds") a.dds = v;
+    else if (k == "--domain") a.domain = std::stoi(v);
+    else if (k == "--count") a.count = std::stoi(v);
+    else if (k == "--linger-ms") a.linger_ms = std::stoi(v);
+    else if (k == "--first") a.first = std::stoi(v);
+    else throw std::runtime_error("unknown option " + k);
+  }
+  return a;
+}
+
+// Blocks until SIGTERM/SIGINT or the linger time passes.
+void wait_for_signal(int linger_ms) {
+  sigset_t set;
+  sigemptyset(&set);
+  sigaddset(&set, SIGTERM);
+  sigaddset(&set, SIGINT);
+  timespec ts{linger_ms / 1000, (linger_ms % 1000) * 1000000L};
+  sigtimedwait(&set, nullptr, &ts);
+}
+
+struct AnyWriter {
+  virtual ~AnyWriter() = default;
+  virtual void write_pattern(int index, int count) = 0;
+  virtual int matched() = 0;
+};
+
+template <class T>
+struct TypedWriter : AnyWriter {
+  TypedWriter(bus::Participant& p, const bus::QosProfile& q)
+      : w(p, "test/all/" + topic_suffix(), q) {}
+  static std::string topic_suffix() {
+    std::string s(types::Reflect<T>::kTypeName);
+    for (auto& c : s) if (c == ':') c = '_';
+    return s;
+  }
+  void write_pattern(int index, int count) override {
+    for (int i = 0; i < count; ++i) {
+      T s;
+      types::fill_pattern(s, static_cast<std::uint64_t>(index * 1000 + i));
+      if (!w.write(s)) std::fprintf(stderr, "peer: write %s failed\n", topic_suffix().c_str());
+    }
+  }
+  int matched() override { return w.matched_count(); }
+  bus::Writer<T> w;
+};
+
+}  // namespace
+
+int main(int argc, char** argv) try {
+  // Block the stop signals so sigtimedwait receives them.
+  sigset_t set;
+  sigemptyset(&set);
+  sigaddset(&set, SIGTERM);
+  sigaddset(&set, SIGINT);
+  pthread_sigmask(SIG_BLOCK, &set, nullptr);
+
+  const Args a = parse(argc, argv);
+  auto qos = std::make_shared<bus::QosFile>(bus::QosFile::load(bus::QosFile::default_path()));
+  auto part = bus::make_participant({bus::parse_vendor(a.dds), a.domain, "peer-" + a.mode}, qos);
+
+  if (a.mode == "write-all") {
+    bus::QosProfile q = qos->profile("events");
+    std::vector<std::unique_ptr<AnyWriter>> writers;
+#define MARC_W(T) writers.push_back(std::make_unique<TypedWriter<T>>(*part, q));
+    MARC_FOR_EACH_TYPE(MARC_W)
+#undef MARC_W
+    for (std::size_t i = 0; i < writers.size(); ++i) writers[i]->write_pattern(static_cast<int>(i), a.count);
+    std::printf("written %zu types x %d\n", writers.size(), a.count);
+    std::fflush(stdout);
+    wait_for_signal(a.linger_ms);
+  } else if (a.mode == "alive") {
+    bus::Writer<agents::AgentStatus> w(*part, "test/alive", qos->profile("status_liveliness"));
+    agents::AgentStatus s;
+    s.agent_id("peer");
+    s.pid(static_cast<std::uint32_t>(::getpid()));
+    w.write(s);
+    std::printf("alive %d\n", static_cast<int>(::getpid()));
+    std::fflush(stdout);
+    wait_for_signal(a.linger_ms);
+  } else if (a.mode == "write-invalid") {
+    // The raw writer skips the typed layer's validation: this is a misbehaving remote peer.
+    auto raw = part->create_writer({"test/invalid", &types::entry_of<sensors::EncoderSample>()},
+                                   qos->profile("events"), {});
+    for (int i = 0; i < a.count; ++i) {
+      sensors::EncoderSample s;
+      s.wheel(1);
+      s.stamp().step(static_cast<std::uint64_t>(i));
+      s.omega(1.0 + i);
+      if (i % 2 == 1) {
+        switch ((i / 2) % 3) {
+          case 0: s.omega(std::numeric_limits<double>::quiet_NaN()); break;
+          case 1: s.wheel(9); break;  // unknown wheel id
+          case 2: s.omega(std::numeric_limits<double>::infinity()); break;
+        }
+      }
+      raw->write(&s);
+    }
+    std::printf("written %d\n", a.count);
+    std::fflush(stdout);
+    wait_for_signal(a.linger_ms);
+  } else if (a.mode == "read-last") {
+    // Late joiner: expects exactly the last `count` GpsSamples (steps first..first+count-1).
+    bus::Waker waker;
+    bus::QosProfile q = qos->profile("events");
+    q.depth = q.durability_service_depth = a.count;
+    bus::Reader<sensors::GpsSample> r(*part, "test/late", q, {&waker, {}});
+    std::vector<std::uint64_t> steps;
+    const auto end = std::chrono::steady_clock::now() + std::chrono::milliseconds(a.linger_ms);
+    sensors::GpsSample s;
+    while (std::chrono::steady_clock::now() < end && static_cast<int>(steps.size()) < a.count) {
+      waker.wait_for(100ms);
+      while (r.take(s)) steps.push_back(s.stamp().step());
+    }
+    // A little longer: more than `count` samples would be a failure too.
+    waker.wait_for(300ms);
+    while (r.take(s)) steps.push_back(s.stamp().step());
+    std::string got;
+    for (auto st : steps) got += std::to_string(st) + " ";
+    std::printf("got %s\n", got.c_str());
+    if (static_cast<int>(steps.size()) != a.count) return 3;
+    for (int i = 0; i < a.count; ++i) {
+      if (steps[static_cast<std::size_t>(i)] != static_cast<std::uint64_t>(a.first + i)) return 4;
+    }
+    return 0;
+  } else if (a.mode == "pong") {
+    bus::Waker waker;
+    const auto q = qos->profile("stream_reliable");
+    bus::Writer<sensors::GpsSample> w(*part, "test/pong", q);
+    bus::Reader<sensors::GpsSample> r(*part, "test/ping", q, {&waker, {}});
+    sigset_t pending;
+    const auto end = std::chrono::steady_clock::now() + std::chrono::milliseconds(a.linger_ms);
+    sensors::GpsSample s;
+    while (std::chrono::steady_clock::now() < end) {
+      waker.wait_for(50ms);
+      while (r.take(s)) w.write(s);
+      sigpending(&pending);
+      if (sigismember(&pending, SIGTERM) || sigismember(&pending, SIGINT)) break;
+    }
+  } else {
+    std::fprintf(stderr, "marc_bus_peer: unknown mode '%s'\n", a.mode.c_str());
+    return 2;
+  }
+  return 0;
+} catch (const std::exception& e) {
+  std::fprintf(stderr, "marc_bus_peer: %s\n", e.what());
+  return 1;
+}
