@@ -1,0 +1,112 @@
+// QoS files: what loads, and the errors for what does not (file:line, key, fix).
+#include <gtest/gtest.h>
+
+#include "marc/bus/qos.hpp"
+
+using namespace marc::bus;
+using namespace std::chrono_literals;
+
+namespace {
+
+std::string error_of(const std::string& text) {
+  try {
+    QosFile::parse(text, "test.qos.yaml");
+  } catch (const ConfigError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+}  // namespace
+
+TEST(Qos, ProjectFileLoadsWithEveryRoleAndTopic) {
+  const auto f = QosFile::load(QosFile::default_path());
+  for (const char* p : {"stream", "stream_reliable", "stream_exclusive", "state_durable",
+                        "state_memory", "events", "status_liveliness", "snapshot"}) {
+    EXPECT_TRUE(f.has_profile(p)) << p;
+  }
+  const auto& status = f.profile_for_topic("marc/agents/status");
+  EXPECT_EQ(status.reliability, Reliability::kReliable);
+  EXPECT_EQ(status.durability, Durability::kTransientLocal);
+  EXPECT_EQ(status.liveliness_lease, 200ms);
+  const auto& stream = f.profile("stream");
+  EXPECT_EQ(stream.deadline, 30ms);
+  EXPECT_EQ(stream.reliability, Reliability::kBestEffort);
+  const auto& excl = f.profile("stream_exclusive");
+  EXPECT_EQ(excl.ownership, Ownership::kExclusive);
+  EXPECT_EQ(excl.deadline, 30ms);  // inherited from `base: stream`
+  EXPECT_EQ(f.profile("events").durability_service_depth, 64);
+  EXPECT_EQ(f.participant().interface, "lo");
+  EXPECT_FALSE(f.participant().shared_memory);
+  EXPECT_EQ(f.topics().size(), 17u);
+}
+
+TEST(Qos, DurationsParse) {
+  EXPECT_EQ(parse_duration("250ms"), Duration(250ms));
+  EXPECT_EQ(parse_duration("1.5s"), Duration(1500ms));
+  EXPECT_EQ(parse_duration("100us"), Duration(100us));
+  EXPECT_EQ(parse_duration("infinite"), kInfinite);
+  EXPECT_FALSE(parse_duration("250"));
+  EXPECT_FALSE(parse_duration("-1s"));
+  EXPECT_FALSE(parse_duration("fast"));
+  EXPECT_EQ(format_duration(250ms), "250ms");
+}
+
+TEST(Qos, BadValueNamesFileLineAndKey) {
+  const auto e = error_of("profiles:\n  a:\n    reliability: reliabel\n");
+  EXPECT_EQ(e, "test.qos.yaml:3: key 'profile 'a': reliability': 'reliabel' is not one of "
+               "best_effort | reliable");
+}
+
+TEST(Qos, UnknownKeyListsTheKnownOnes) {
+  const auto e = error_of("profiles:\n  a:\n    reliability: reliable\n    dept: 3\n");
+  EXPECT_NE(e.find("test.qos.yaml:4: unknown key 'dept' in profile 'a'"), std::string::npos) << e;
+  EXPECT_NE(e.find("depth"), std::string::npos) << e;
+}
+
+TEST(Qos, BadDurationAndRange) {
+  EXPECT_NE(error_of("profiles:\n  a:\n    deadline: 30\n").find(
+                "test.qos.yaml:3: key 'profile 'a': deadline': '30' is not a duration"),
+            std::string::npos);
+  EXPECT_NE(error_of("profiles:\n  a:\n    depth: 0\n").find("must be an integer in [1, 100000]"),
+            std::string::npos);
+}
+
+TEST(Qos, BrokenYamlGivesTheLine) {
+  const auto e = error_of("profiles:\n  a: {reliability: reliable\n  b: 3\n");
+  EXPECT_EQ(e.rfind("test.qos.yaml:", 0), 0u) << e;
+  EXPECT_NE(e.find("not valid YAML"), std::string::npos) << e;
+}
+
+TEST(Qos, UnknownProfileAndUndefinedBase) {
+  EXPECT_NE(error_of("profiles:\n  a:\n    base: nothing\n").find(
+                "test.qos.yaml:3: profile 'a': base 'nothing' is not defined above it"),
+            std::string::npos);
+  EXPECT_NE(error_of("profiles:\n  a: {}\ntopics:\n  t: b\n").find("topic 't': unknown profile 'b'"),
+            std::string::npos);
+  const auto f = QosFile::parse("profiles:\n  a: {}\n", "x.yaml");
+  try {
+    f.profile("b");
+    FAIL() << "no error for an unknown profile";
+  } catch (const ConfigError& e) {
+    EXPECT_STREQ(e.what(), "x.yaml: unknown QoS profile 'b'; defined: a");
+  }
+}
+
+TEST(Qos, MissingFileSaysHowToFixIt) {
+  try {
+    QosFile::load("/nonexistent/q.yaml");
+    FAIL();
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("MARC_QOS_FILE"), std::string::npos);
+  }
+}
+
+TEST(Qos, InconsistentLimitsAreRefused) {
+  EXPECT_NE(error_of("profiles:\n  a:\n    depth: 10\n    max_samples_per_instance: 5\n")
+                .find("depth exceeds max_samples_per_instance"),
+            std::string::npos);
+  EXPECT_NE(error_of("participant:\n  lease_duration: 1s\n  announcement_period: 2s\nprofiles: {}\n")
+                .find("announcement_period must be shorter"),
+            std::string::npos);
+}
