@@ -152,3 +152,50 @@ TEST(ClosedLoop, RunTimeInjectionAndReconfiguration) {
 
 }  // namespace
 }  // namespace marc::plant
+
+namespace marc::plant {
+namespace {
+
+// Fbl on the thesis fault cases (one seed each; the table in docs/plant.md comes from here).
+TEST(ClosedLoop, FblOnThesisCasesTable) {
+  struct Row {
+    const char* name;
+    ThesisCase c;
+    int delay;
+  };
+  const Row rows[] = {{"1", ThesisCase::kCase1, 0},           {"2 (no reconfig)", ThesisCase::kCase2, 0},
+                      {"3a", ThesisCase::kCase3a, 0},         {"3b FL+FR", ThesisCase::kCase3bFlFr, 0},
+                      {"3b FL+RR", ThesisCase::kCase3bFlRr, 0}, {"3c FR+RR", ThesisCase::kCase3c, 0},
+                      {"4 Td=3Ts", ThesisCase::kCase4, 3},    {"4 Td=5Ts", ThesisCase::kCase4, 5},
+                      {"4 Td=9Ts", ThesisCase::kCase4, 9},    {"4 Td=10Ts", ThesisCase::kCase4, 10}};
+  std::printf("| case | goal flag [s] | final distance [m] | max pos. est. error [m] |\n"
+              "|---|---|---|---|\n");
+  for (const Row& r : rows) {
+    Simulation sim(test::case1_config(9));
+    for (const FaultSpec& f : thesis_case_faults(r.c, r.delay)) {
+      sim.faults().add(f);
+    }
+    double t_goal = -1.0;
+    double max_est = 0.0;
+    test::run_fbl(sim, 6000, [&](Simulation&, const StepOutput& o) {
+      if (t_goal < 0 && o.reference.goal_reached) {
+        t_goal = o.time;
+      }
+      max_est = std::max(max_est, std::hypot(o.estimate[kX] - o.truth[kX],
+                                             o.estimate[kY] - o.truth[kY]));
+    });
+    const StepOutput& o = sim.output();
+    const double d = std::hypot(o.truth[kX] - 35.0, o.truth[kY] - 35.0);
+    if (t_goal > 0) {
+      std::printf("| %s | %.2f | %.3f | %.3f |\n", r.name, t_goal, d, max_est);
+    } else {
+      std::printf("| %s | not reached in 60 s | %.3f | %.3f |\n", r.name, d, max_est);
+    }
+    if (r.c == ThesisCase::kCase1 || r.c == ThesisCase::kCase3a) {
+      EXPECT_GT(t_goal, 0.0) << r.name;
+    }
+  }
+}
+
+}  // namespace
+}  // namespace marc::plant
