@@ -1,0 +1,196 @@
+// marc topic list | echo | hz, marc types: what a user reaches for first when two agents do
+// not see each other.
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <map>
+#include <set>
+#include <thread>
+
+#include "cli.hpp"
+#include "marc/bus/topics.hpp"
+
+namespace marc::cli {
+namespace {
+
+using namespace std::chrono_literals;
+
+// The type of a topic: the system's table first, then what discovery saw.
+const types::TypeEntry& type_of_topic(bus::Participant& p, const std::string& topic,
+                                      std::chrono::milliseconds wait) {
+  for (const auto& t : topics::all()) {
+    if (t.name == topic) return *types::find_type(t.type);
+  }
+  const auto end = std::chrono::steady_clock::now() + wait;
+  bus::Waker idle;
+  do {
+    for (const auto& e : p.discovered_endpoints()) {
+      if (e.topic == topic) {
+        if (const auto* t = types::find_type(e.type)) return *t;
+        throw bus::ConfigError("topic '" + topic + "' has type '" + e.type +
+                               "', which is not an IDL type of this build (see `marc types`)");
+      }
+    }
+  } while (!idle.wait_for(100ms) && std::chrono::steady_clock::now() < end);
+  throw bus::ConfigError("topic '" + topic + "' is not a system topic and was not discovered in " +
+                         std::to_string(wait.count()) + " ms; `marc topic list` shows what exists");
+}
+
+bus::QosProfile reader_qos(const bus::Participant& p, const std::string& topic) {
+  if (p.qos().topics().count(topic)) return p.qos().profile_for_topic(topic);
+  bus::QosProfile q;  // best effort + volatile matches any writer
+  q.name = "any";
+  q.depth = 64;
+  return q;
+}
+
+struct Anything {
+  const types::TypeEntry& type;
+  void* p;
+  explicit Anything(const types::TypeEntry& t) : type(t), p(t.create()) {}
+  ~Anything() { type.destroy(p); }
+  Anything(const Anything&) = delete;
+  Anything& operator=(const Anything&) = delete;
+};
+
+void cmd_list(BusOptions& o, double wait_s) {
+  auto part = o.connect("marc-cli");
+  // Discovery has no end: listen for the given window, then print what was seen.
+  bus::Waker idle;
+  idle.wait_for(std::chrono::milliseconds(static_cast<int>(wait_s * 1000)));
+  struct Row {
+    std::string type;
+    std::vector<std::string> writers, readers;
+  };
+  std::map<std::string, Row> rows;
+  for (const auto& e : part->discovered_endpoints()) {
+    if (e.topic.rfind("DCPS", 0) == 0) continue;
+    auto& r = rows[e.topic];
+    r.type = e.type;
+    const std::string who = (e.participant_name.empty() ? e.participant.str().substr(0, 17)
+                                                        : e.participant_name) + "(" + e.vendor + ")";
+    (e.is_writer ? r.writers : r.readers).push_back(who);
+  }
+  std::printf("%-32s %-34s %-7s %s\n", "TOPIC", "TYPE", "W/R", "ENDPOINTS (participant(vendor))");
+  for (auto& [topic, r] : rows) {
+    std::sort(r.writers.begin(), r.writers.end());
+    std::sort(r.readers.begin(), r.readers.end());
+    std::string eps;
+    for (const auto& w : r.writers) eps += "W:" + w + " ";
+    for (const auto& x : r.readers) eps += "R:" + x + " ";
+    std::printf("%-32s %-34s %zu/%-5zu %s\n", topic.c_str(), r.type.c_str(), r.writers.size(),
+                r.readers.size(), eps.c_str());
+  }
+  if (rows.empty()) {
+    std::printf("(nothing discovered on domain %d with %s in %.1f s: check --domain, --dds is not "
+                "needed to see either vendor, and --iface)\n",
+                part->domain(), std::string(bus::to_string(part->vendor())).c_str(), wait_s);
+  }
+}
+
+void cmd_echo(BusOptions& o, const std::string& topic, int count, bool json, double timeout_s) {
+  auto part = o.connect("marc-cli");
+  const auto& type = type_of_topic(*part, topic, 3000ms);
+  bus::Waker waker;
+  auto reader = part->create_reader({topic, &type}, reader_qos(*part, topic), {&waker, {}});
+  Anything s(type);
+  int shown = 0, rejected = 0;
+  const auto end = timeout_s > 0 ? std::chrono::steady_clock::now() +
+                                       std::chrono::milliseconds(static_cast<int>(timeout_s * 1000))
+                                 : std::chrono::steady_clock::time_point::max();
+  while ((count <= 0 || shown < count) && std::chrono::steady_clock::now() < end) {
+    waker.wait_for(200ms);
+    bus::SampleInfo info;
+    while ((count <= 0 || shown < count) && reader->take(s.p, info)) {
+      if (!info.valid_data) continue;
+      std::string why;
+      if (!type.validate(s.p, &why)) {
+        ++rejected;
+        std::fprintf(stderr, "rejected sample from %s: %s\n", info.writer.str().c_str(), why.c_str());
+        continue;
+      }
+      const auto j = type.to_json(s.p);
+      if (json) {
+        std::printf("%s\n", j.dump().c_str());
+      } else {
+        std::printf("--- %s from %s\n%s\n", topic.c_str(), info.writer.str().c_str(), j.dump(2).c_str());
+      }
+      std::fflush(stdout);
+      ++shown;
+    }
+  }
+  if (count > 0 && shown < count) {
+    throw std::runtime_error("echo: " + std::to_string(shown) + " of " + std::to_string(count) +
+                             " samples of " + topic + " before the timeout (" +
+                             std::to_string(rejected) + " rejected)");
+  }
+}
+
+void cmd_hz(BusOptions& o, const std::string& topic, double duration_s) {
+  auto part = o.connect("marc-cli");
+  const auto& type = type_of_topic(*part, topic, 3000ms);
+  bus::Waker waker;
+  auto reader = part->create_reader({topic, &type}, reader_qos(*part, topic), {&waker, {}});
+  Anything s(type);
+  const auto start = std::chrono::steady_clock::now();
+  auto window = start;
+  long total = 0, in_window = 0;
+  const auto end = start + std::chrono::milliseconds(static_cast<int>(duration_s * 1000));
+  while (std::chrono::steady_clock::now() < end) {
+    waker.wait_for(100ms);
+    bus::SampleInfo info;
+    while (reader->take(s.p, info)) {
+      if (info.valid_data) ++total, ++in_window;
+    }
+    const auto now = std::chrono::steady_clock::now();
+    if (now - window >= 1s) {
+      const double dt = std::chrono::duration<double>(now - window).count();
+      std::printf("%s: %.1f Hz (%ld samples in %.2f s)\n", topic.c_str(), in_window / dt, in_window, dt);
+      std::fflush(stdout);
+      window = now;
+      in_window = 0;
+    }
+  }
+  const double dt = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  std::printf("%s: average %.1f Hz over %.1f s (%ld samples)\n", topic.c_str(), total / dt, dt, total);
+}
+
+}  // namespace
+
+void add_topic_commands(CLI::App& app, BusOptions& opts) {
+  auto* topic = app.add_subcommand("topic", "inspect topics on the domain: list, echo, hz");
+  topic->require_subcommand(1);
+
+  auto* list = topic->add_subcommand("list", "topics discovered on the domain, with type and the vendor of each endpoint");
+  static double wait_s = 2.0;
+  list->add_option("--wait", wait_s, "seconds to listen to discovery")->check(CLI::Range(0.1, 60.0));
+  opts.add_to(*list);
+  list->callback([&opts] { cmd_list(opts, wait_s); });
+
+  auto* echo = topic->add_subcommand("echo", "print the samples of one topic (validated; rejects reported)");
+  static std::string echo_topic;
+  static int echo_count = 0;
+  static bool echo_json = false;
+  static double echo_timeout = 0;
+  echo->add_option("TOPIC", echo_topic, "topic name, e.g. marc/agents/status")->required();
+  echo->add_option("--count", echo_count, "stop after N samples (0: run until stopped)")->check(CLI::NonNegativeNumber);
+  echo->add_flag("--json", echo_json, "one JSON object per line");
+  echo->add_option("--timeout", echo_timeout, "give up after S seconds (0: never)")->check(CLI::NonNegativeNumber);
+  opts.add_to(*echo);
+  echo->callback([&opts] { cmd_echo(opts, echo_topic, echo_count, echo_json, echo_timeout); });
+
+  auto* hz = topic->add_subcommand("hz", "measure the rate of one topic");
+  static std::string hz_topic;
+  static double hz_duration = 5.0;
+  hz->add_option("TOPIC", hz_topic, "topic name")->required();
+  hz->add_option("--duration", hz_duration, "seconds to measure")->check(CLI::Range(0.5, 3600.0));
+  opts.add_to(*hz);
+  hz->callback([&opts] { cmd_hz(opts, hz_topic, hz_duration); });
+
+  auto* types_cmd = app.add_subcommand("types", "the IDL types of this build, with their fields");
+  types_cmd->callback([] {
+    for (const auto& t : topics::all()) std::printf("%-32s %s\n", std::string(t.name).c_str(), std::string(t.type).c_str());
+  });
+}
+
+}  // namespace marc::cli
