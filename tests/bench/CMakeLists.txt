@@ -1,5 +1,8 @@
 # Benchmarks (Google Benchmark or JSON-lines drivers); run by scripts/bench SUITE.
-set(_suites bus)
+set(_suites)
+if(MARC_BUILD_DDS)
+  list(APPEND _suites bus)
+endif()
 if(MARC_BUILD_LIBS)
   list(APPEND _suites plant brains)
 endif()

@@ -1,5 +1,8 @@
 # One folder per room; each builds its own GoogleTest binary labelled `unit`.
-set(_areas bus types)
+set(_areas)
+if(MARC_BUILD_DDS)
+  list(APPEND _areas bus types)
+endif()
 if(MARC_BUILD_LIBS)
   list(APPEND _areas plant brains)
 endif()
