@@ -199,3 +199,37 @@ TEST(ClosedLoop, FblOnThesisCasesTable) {
 
 }  // namespace
 }  // namespace marc::plant
+
+namespace marc::plant {
+namespace {
+
+TEST(ClosedLoop, FblReachesGoalOverSeedsAndWithSlowSensors) {
+  int reached = 0;
+  double worst_t = 0.0;
+  for (int s = 0; s < 10; ++s) {
+    SimulationConfig c = test::case1_config(1000 + s);
+    if (s >= 5) {  // GPS at 10 Hz, INS at 50 Hz, encoders at 100 Hz
+      c.sensors.gps.rate_hz = 10.0;
+      c.sensors.ins.rate_hz = 50.0;
+    }
+    Simulation sim(c);
+    double t_goal = -1.0;
+    test::run_fbl(sim, 4000, [&](Simulation&, const StepOutput& o) {
+      if (t_goal < 0 && o.reference.goal_reached) {
+        t_goal = o.time;
+      }
+    });
+    if (t_goal > 0) {
+      ++reached;
+      worst_t = std::max(worst_t, t_goal);
+    }
+    const double d = std::hypot(sim.output().truth[kX] - 35.0, sim.output().truth[kY] - 35.0);
+    EXPECT_LT(d, 0.8) << "seed " << 1000 + s;
+  }
+  std::printf("Fbl case 1 over 10 seeds (5 with 10 Hz GPS / 50 Hz INS): %d reached, latest "
+              "goal flag %.2f s\n", reached, worst_t);
+  EXPECT_EQ(reached, 10);
+}
+
+}  // namespace
+}  // namespace marc::plant
