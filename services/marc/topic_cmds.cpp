@@ -36,11 +36,22 @@ const types::TypeEntry& type_of_topic(bus::Participant& p, const std::string& to
                          std::to_string(wait.count()) + " ms; `marc topic list` shows what exists");
 }
 
-bus::QosProfile reader_qos(const bus::Participant& p, const std::string& topic) {
+// A system topic reads with its profile; any other topic with the weakest policies its
+// discovered writers all offer (so it matches every one, and gets latched samples if all keep them).
+bus::QosProfile reader_qos(bus::Participant& p, const std::string& topic) {
   if (p.qos().topics().count(topic)) return p.qos().profile_for_topic(topic);
-  bus::QosProfile q;  // best effort + volatile matches any writer
-  q.name = "any";
+  bus::QosProfile q;
+  q.name = "adapted";
   q.depth = 64;
+  bool any = false, all_reliable = true, all_durable = true;
+  for (const auto& e : p.discovered_endpoints()) {
+    if (!e.is_writer || e.topic != topic) continue;
+    any = true;
+    all_reliable = all_reliable && e.reliability == bus::Reliability::kReliable;
+    all_durable = all_durable && e.durability == bus::Durability::kTransientLocal;
+  }
+  if (any && all_reliable) q.reliability = bus::Reliability::kReliable;
+  if (any && all_durable) q.durability = bus::Durability::kTransientLocal;
   return q;
 }
 

@@ -458,6 +458,15 @@ class CyParticipant : public Participant {
           d.participant_name = user_data_field(it->second, "name");
           d.vendor = user_data_field(it->second, "vendor");
         }
+        dds_reliability_kind_t rk;
+        dds_duration_t mbt;
+        if (e->qos && dds_qget_reliability(e->qos, &rk, &mbt)) {
+          d.reliability = rk == DDS_RELIABILITY_RELIABLE ? Reliability::kReliable : Reliability::kBestEffort;
+        }
+        dds_durability_kind_t dk;
+        if (e->qos && dds_qget_durability(e->qos, &dk)) {
+          d.durability = dk == DDS_DURABILITY_VOLATILE ? Durability::kVolatile : Durability::kTransientLocal;
+        }
         if (d.vendor.empty()) {
           d.vendor = (d.guid.bytes[0] == 0x01 && d.guid.bytes[1] == 0x0f) ? "fastdds" : "unknown";
         }

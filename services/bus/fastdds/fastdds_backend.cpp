@@ -326,13 +326,17 @@ class DiscoveryListener : public dds::DomainParticipantListener {
     endpoint(true, info.status == rtps::WriterDiscoveryInfo::DISCOVERED_WRITER ||
                        info.status == rtps::WriterDiscoveryInfo::CHANGED_QOS_WRITER,
              to_guid(info.info.guid()), info.info.topicName().to_string(),
-             info.info.typeName().to_string());
+             info.info.typeName().to_string(),
+             info.info.m_qos.m_reliability.kind == dds::RELIABLE_RELIABILITY_QOS,
+             info.info.m_qos.m_durability.kind == dds::TRANSIENT_LOCAL_DURABILITY_QOS);
   }
   void on_subscriber_discovery(dds::DomainParticipant*, rtps::ReaderDiscoveryInfo&& info) override {
     endpoint(false, info.status == rtps::ReaderDiscoveryInfo::DISCOVERED_READER ||
                         info.status == rtps::ReaderDiscoveryInfo::CHANGED_QOS_READER,
              to_guid(info.info.guid()), info.info.topicName().to_string(),
-             info.info.typeName().to_string());
+             info.info.typeName().to_string(),
+             info.info.m_qos.m_reliability.kind == dds::RELIABLE_RELIABILITY_QOS,
+             info.info.m_qos.m_durability.kind == dds::TRANSIENT_LOCAL_DURABILITY_QOS);
   }
   std::vector<DiscoveredEndpoint> snapshot() {
     std::lock_guard<std::mutex> lk(m_);
@@ -354,13 +358,16 @@ class DiscoveryListener : public dds::DomainParticipantListener {
     std::string user_data;
     std::string vendor;
   };
-  void endpoint(bool writer, bool alive, const Guid& g, std::string topic, std::string type) {
+  void endpoint(bool writer, bool alive, const Guid& g, std::string topic, std::string type,
+                bool reliable, bool durable) {
     std::lock_guard<std::mutex> lk(m_);
     if (!alive) {
       eps_.erase(g);
       return;
     }
     DiscoveredEndpoint d{writer, std::move(topic), std::move(type), g, g.participant(), {}, {}};
+    d.reliability = reliable ? Reliability::kReliable : Reliability::kBestEffort;
+    d.durability = durable ? Durability::kTransientLocal : Durability::kVolatile;
     eps_[g] = d;
   }
   std::mutex m_;

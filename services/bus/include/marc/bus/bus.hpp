@@ -156,6 +156,8 @@ struct DiscoveredEndpoint {
   Guid participant;
   std::string participant_name;  // from participant user data (marc) or empty
   std::string vendor;            // "fastdds", "cyclonedds", or "vendor 0x....": RTPS vendor id
+  Reliability reliability = Reliability::kBestEffort;  // as the endpoint offers/requests
+  Durability durability = Durability::kVolatile;
 };
 
 struct ParticipantConfig {
