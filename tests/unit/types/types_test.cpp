@@ -44,7 +44,9 @@ TEST(Types, PatternsValidateAndSurviveCdrAndJsonForEveryType) {
         void* d = e.create();
         e.fill(d, seed + 1);
         const bool ok = e.deserialize(bytes.data(), bytes.size() / 2, d);
-        if (ok) EXPECT_FALSE(e.equal(a, d));  // cannot have read the whole sample
+        if (ok) {
+          EXPECT_FALSE(e.equal(a, d));  // cannot have read the whole sample
+        }
         e.destroy(d);
       }
       e.destroy(a);
