@@ -147,13 +147,19 @@ void IntegratedEkf::predict(const Motor4& u) {
   const Eigen::Matrix<double, 8, 1> xi = ins_phi_ * x_.tail<8>();
   x_.tail<8>() = xi;
 
-  // P = Phi P Phi^T + Q exploiting the block-diagonal Phi.
-  tmp_.topRows<5>().noalias() = phi_rov_ * p_.topRows<5>();
+  // P = Phi P Phi^T + Q exploiting the block-diagonal Phi (rover 5x5, GPS diagonal, INS
+  // horizontal 6x6 + vertical 2x2). Coefficient-based (lazy) products: for these small fixed
+  // sizes they beat Eigen's blocked GEMM path.
+  const Eigen::Matrix<double, 6, 6> ih = ins_phi_.topLeftCorner<6, 6>();
+  const Eigen::Matrix2d iv = ins_phi_.bottomRightCorner<2, 2>();
+  tmp_.topRows<5>() = phi_rov_.lazyProduct(p_.topRows<5>());
   tmp_.middleRows<3>(5) = gps_phi_.asDiagonal() * p_.middleRows<3>(5);
-  tmp_.bottomRows<8>().noalias() = ins_phi_ * p_.bottomRows<8>();
-  p_.leftCols<5>().noalias() = tmp_.leftCols<5>() * phi_rov_.transpose();
+  tmp_.middleRows<6>(8) = ih.lazyProduct(p_.middleRows<6>(8));
+  tmp_.bottomRows<2>() = iv.lazyProduct(p_.bottomRows<2>());
+  p_.leftCols<5>() = tmp_.leftCols<5>().lazyProduct(phi_rov_.transpose());
   p_.middleCols<3>(5) = tmp_.middleCols<3>(5) * gps_phi_.asDiagonal();
-  p_.rightCols<8>().noalias() = tmp_.rightCols<8>() * ins_phi_.transpose();
+  p_.middleCols<6>(8) = tmp_.middleCols<6>(8).lazyProduct(ih.transpose());
+  p_.rightCols<2>() = tmp_.rightCols<2>().lazyProduct(iv.transpose());
   p_.diagonal() += q_diag_;
 }
 
