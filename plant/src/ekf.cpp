@@ -46,6 +46,12 @@ IntegratedEkf::IntegratedEkf(const EkfConfig& cfg) : cfg_(cfg) {
   }
   gps_phi_ = gps_transition(cfg.gps, cfg.ts);
   ins_phi_ = ins_transition(cfg.ins, cfg.ts);
+  // predict() relies on Phi_ins = blockdiag(6x6 horizontal, 2x2 vertical).
+  if (ins_phi_.block<6, 2>(0, 6).cwiseAbs().maxCoeff() != 0.0 ||
+      ins_phi_.block<2, 6>(6, 0).cwiseAbs().maxCoeff() != 0.0) {
+    throw std::logic_error("EKF: INS transition couples horizontal and vertical channels; "
+                           "predict() assumes they are decoupled");
+  }
   reset(RoverVector::Zero());
 }
 
