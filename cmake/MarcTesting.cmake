@@ -14,8 +14,8 @@ function(marc_add_gtest target)
                         marc::warnings)
   gtest_discover_tests(${target}
     DISCOVERY_TIMEOUT 60
-    PROPERTIES LABELS ${ARG_LABEL} TIMEOUT ${ARG_TIMEOUT}
-               ENVIRONMENT "MARC_SOURCE_DIR=${PROJECT_SOURCE_DIR};MARC_BIN_DIR=${CMAKE_BINARY_DIR}/bin")
+    PROPERTIES LABELS ${ARG_LABEL} TIMEOUT ${ARG_TIMEOUT})
+  # Tests find the other executables beside their own binary (tests/support/process.hpp).
 endfunction()
 
 # marc_add_benchmark(<target> SOURCES <src...> LIBS <libs...>): Google Benchmark binary in bin/.

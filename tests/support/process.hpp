@@ -14,9 +14,15 @@
 
 namespace marc::test {
 
+// Where the project's executables are: $MARC_BIN_DIR, else beside this test binary (every
+// executable lands in build/bin).
 inline std::string bin_dir() {
-  const char* d = std::getenv("MARC_BIN_DIR");
-  return d ? d : "build/bin";
+  if (const char* d = std::getenv("MARC_BIN_DIR"); d && *d) return d;
+  char buf[4096];
+  const ssize_t n = ::readlink("/proc/self/exe", buf, sizeof buf - 1);
+  if (n <= 0) return "build/bin";
+  std::string self(buf, static_cast<std::size_t>(n));
+  return self.substr(0, self.rfind('/'));
 }
 
 class Child {
