@@ -58,6 +58,13 @@ void Simulation::reset() {
   }
 }
 
+void Simulation::reset(std::uint64_t seed) {
+  cfg_.seed = seed;
+  cfg_.sensors.seed = seed;
+  sensors_.reset(seed);
+  reset();
+}
+
 void Simulation::set_goal(double x, double y) {
   const RoverVector e = ekf_.rover();
   nav_.start(e[kX], e[kY], x, y);

@@ -90,6 +90,12 @@ TEST(ClosedLoop, SameSeedIsBitIdentical) {
   Trace r;
   test::run_fbl(sim, 2000, [&](Simulation&, const StepOutput& o) { r.add(o); });
   EXPECT_EQ(std::memcmp(a.values.data(), r.values.data(), a.values.size() * sizeof(double)), 0);
+  // reset(seed) equals a fresh simulation with that seed.
+  sim.reset(78);
+  Trace r2;
+  test::run_fbl(sim, 2000, [&](Simulation&, const StepOutput& o) { r2.add(o); });
+  ASSERT_EQ(r2.values.size(), c.values.size());
+  EXPECT_EQ(std::memcmp(c.values.data(), r2.values.data(), c.values.size() * sizeof(double)), 0);
 }
 
 TEST(ClosedLoop, ControlStepDoesNotAllocate) {

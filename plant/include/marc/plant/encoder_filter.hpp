@@ -16,7 +16,7 @@ namespace marc::plant {
 
 struct EncoderFilterConfig {
   /// Process noise sigma_Q^2 per step [(rad/s)^2]. 1.0: the rover's peak wheel acceleration is
-  /// about 85 rad/s^2 = 0.85 rad/s per step; see docs/plant.md.
+  /// about 125 rad/s^2 (10 m/s^2 at stall) = 1.25 rad/s per step; see docs/plant.md.
   double q = 1.0;
   /// Measurement variances per encoder, thesis numbering order enc1..enc4 [(rad/s)^2]
   /// (Table 6.4: r_1l = r_2l = r_1r = r_2r = 2).

@@ -82,6 +82,11 @@ class SensorSuite {
 
   /// Re-draws initial error states and biases from the seed (deterministic).
   void reset();
+  /// reset() with a new scenario seed (no allocation).
+  void reset(std::uint64_t seed) {
+    cfg_.seed = seed;
+    reset();
+  }
 
   /// Advances the error states by T_s and produces the samples for `step` from the true rover
   /// state, applying the active sensor faults.

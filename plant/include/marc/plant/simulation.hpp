@@ -65,6 +65,9 @@ class Simulation {
 
   /// Back to the initial state with the same seed (bit-identical replay); faults are kept.
   void reset();
+  /// reset() with a new scenario seed: same as constructing with that seed, without allocating
+  /// (for many training episodes).
+  void reset(std::uint64_t seed);
   /// New goal for the navigator from the current estimate.
   void set_goal(double x, double y);
 
