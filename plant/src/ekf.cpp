@@ -49,8 +49,9 @@ IntegratedEkf::IntegratedEkf(const EkfConfig& cfg) : cfg_(cfg) {
   // predict() relies on Phi_ins = blockdiag(6x6 horizontal, 2x2 vertical).
   if (ins_phi_.block<6, 2>(0, 6).cwiseAbs().maxCoeff() != 0.0 ||
       ins_phi_.block<2, 6>(6, 0).cwiseAbs().maxCoeff() != 0.0) {
-    throw std::logic_error("EKF: INS transition couples horizontal and vertical channels; "
-                           "predict() assumes they are decoupled");
+    throw std::logic_error(
+        "EKF: INS transition couples horizontal and vertical channels; "
+        "predict() assumes they are decoupled");
   }
   reset(RoverVector::Zero());
 }
@@ -106,8 +107,7 @@ Matrix5 IntegratedEkf::rover_jacobian(const RoverVector& x, const Motor4& /*u*/)
   a(kVx, kVx) = (-rj.drx_dvx - 4.0 * bm / (p.r * p.r)) / p.m;
   a(kVx, kOmega) = (-2.0 * p.m * p.x_icr * w - rj.drx_dw) / p.m;
   a(kOmega, kVx) = (p.m * p.x_icr * w - rj.dry_dvx) / jy;
-  a(kOmega, kOmega) =
-      (p.m * p.x_icr * vx - rj.dry_dw - 4.0 * bm * p.c * p.c / (p.r * p.r)) / jy;
+  a(kOmega, kOmega) = (p.m * p.x_icr * vx - rj.dry_dw - 4.0 * bm * p.c * p.c / (p.r * p.r)) / jy;
   return Matrix5::Identity() + cfg_.ts * a;
 }
 

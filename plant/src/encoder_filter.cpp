@@ -78,8 +78,6 @@ void EncoderFusion::set_r(int encoder, double r) {
   (encoder < 2 ? left_ : right_).set_r(encoder % 2, r);
 }
 
-double EncoderFusion::r(int encoder) const {
-  return (encoder < 2 ? left_ : right_).r(encoder % 2);
-}
+double EncoderFusion::r(int encoder) const { return (encoder < 2 ? left_ : right_).r(encoder % 2); }
 
 }  // namespace marc::plant

@@ -9,27 +9,42 @@ namespace marc::plant {
 
 std::string_view to_string(SensorModule m) {
   switch (m) {
-    case SensorModule::kEnc1: return "enc1";
-    case SensorModule::kEnc2: return "enc2";
-    case SensorModule::kEnc3: return "enc3";
-    case SensorModule::kEnc4: return "enc4";
-    case SensorModule::kGps: return "gps";
-    case SensorModule::kIns: return "ins";
+    case SensorModule::kEnc1:
+      return "enc1";
+    case SensorModule::kEnc2:
+      return "enc2";
+    case SensorModule::kEnc3:
+      return "enc3";
+    case SensorModule::kEnc4:
+      return "enc4";
+    case SensorModule::kGps:
+      return "gps";
+    case SensorModule::kIns:
+      return "ins";
   }
   return "?";
 }
 
 std::string_view to_string(FaultKind k) {
   switch (k) {
-    case FaultKind::kSensorOff: return "sensor_off";
-    case FaultKind::kSensorStuck: return "sensor_stuck";
-    case FaultKind::kSensorBias: return "sensor_bias";
-    case FaultKind::kSensorNoise: return "sensor_noise";
-    case FaultKind::kSensorDropout: return "sensor_dropout";
-    case FaultKind::kMotorOff: return "motor_off";
-    case FaultKind::kMotorStuck: return "motor_stuck";
-    case FaultKind::kMotorLoss: return "motor_loss";
-    case FaultKind::kActuatorDelay: return "actuator_delay";
+    case FaultKind::kSensorOff:
+      return "sensor_off";
+    case FaultKind::kSensorStuck:
+      return "sensor_stuck";
+    case FaultKind::kSensorBias:
+      return "sensor_bias";
+    case FaultKind::kSensorNoise:
+      return "sensor_noise";
+    case FaultKind::kSensorDropout:
+      return "sensor_dropout";
+    case FaultKind::kMotorOff:
+      return "motor_off";
+    case FaultKind::kMotorStuck:
+      return "motor_stuck";
+    case FaultKind::kMotorLoss:
+      return "motor_loss";
+    case FaultKind::kActuatorDelay:
+      return "actuator_delay";
   }
   return "?";
 }
@@ -42,17 +57,28 @@ bool is_sensor_fault(FaultKind k) {
 
 std::string_view to_string(FaultTarget t) {
   switch (t) {
-    case FaultTarget::kEnc1: return "enc1";
-    case FaultTarget::kEnc2: return "enc2";
-    case FaultTarget::kEnc3: return "enc3";
-    case FaultTarget::kEnc4: return "enc4";
-    case FaultTarget::kGps: return "gps";
-    case FaultTarget::kIns: return "ins";
-    case FaultTarget::kMotor1: return "motor1";
-    case FaultTarget::kMotor2: return "motor2";
-    case FaultTarget::kMotor3: return "motor3";
-    case FaultTarget::kMotor4: return "motor4";
-    case FaultTarget::kAllMotors: return "all_motors";
+    case FaultTarget::kEnc1:
+      return "enc1";
+    case FaultTarget::kEnc2:
+      return "enc2";
+    case FaultTarget::kEnc3:
+      return "enc3";
+    case FaultTarget::kEnc4:
+      return "enc4";
+    case FaultTarget::kGps:
+      return "gps";
+    case FaultTarget::kIns:
+      return "ins";
+    case FaultTarget::kMotor1:
+      return "motor1";
+    case FaultTarget::kMotor2:
+      return "motor2";
+    case FaultTarget::kMotor3:
+      return "motor3";
+    case FaultTarget::kMotor4:
+      return "motor4";
+    case FaultTarget::kAllMotors:
+      return "all_motors";
   }
   return "?";
 }
@@ -85,8 +111,8 @@ FaultStatus validate(const FaultSpec& s) {
   switch (s.kind) {
     case FaultKind::kSensorNoise:
       if (s.magnitude < 0.0) {
-        return {false, who + "magnitude (noise std) must be >= 0, got " +
-                           std::to_string(s.magnitude)};
+        return {false,
+                who + "magnitude (noise std) must be >= 0, got " + std::to_string(s.magnitude)};
       }
       break;
     case FaultKind::kMotorLoss:
@@ -127,8 +153,8 @@ FaultStatus FaultSchedule::try_add(const FaultSpec& spec) {
     return st;
   }
   if (count_ >= kMaxFaults) {
-    return {false, "fault schedule full (" + std::to_string(kMaxFaults) +
-                       " faults); clear() it first"};
+    return {false,
+            "fault schedule full (" + std::to_string(kMaxFaults) + " faults); clear() it first"};
   }
   specs_[static_cast<std::size_t>(count_++)] = spec;
   return {};
@@ -153,12 +179,23 @@ ActiveFaults FaultSchedule::active(std::int64_t step) const {
       const auto m = static_cast<std::size_t>(s.target);
       SensorFaultState& f = a.sensor[m];
       switch (s.kind) {
-        case FaultKind::kSensorOff: f.off = true; break;
-        case FaultKind::kSensorStuck: f.stuck = true; break;
-        case FaultKind::kSensorBias: f.bias += s.magnitude; break;
-        case FaultKind::kSensorNoise: noise_var[m] += s.magnitude * s.magnitude; break;
-        case FaultKind::kSensorDropout: f.dropout = true; break;
-        default: break;
+        case FaultKind::kSensorOff:
+          f.off = true;
+          break;
+        case FaultKind::kSensorStuck:
+          f.stuck = true;
+          break;
+        case FaultKind::kSensorBias:
+          f.bias += s.magnitude;
+          break;
+        case FaultKind::kSensorNoise:
+          noise_var[m] += s.magnitude * s.magnitude;
+          break;
+        case FaultKind::kSensorDropout:
+          f.dropout = true;
+          break;
+        default:
+          break;
       }
       continue;
     }
@@ -170,12 +207,20 @@ ActiveFaults FaultSchedule::active(std::int64_t step) const {
       }
       MotorFaultState& f = a.motor[static_cast<std::size_t>(k)];
       switch (s.kind) {
-        case FaultKind::kMotorOff: f.gain = 0.0; break;
-        case FaultKind::kMotorStuck: f.stuck = true; break;
-        case FaultKind::kMotorLoss: f.gain *= s.magnitude; break;
-        case FaultKind::kActuatorDelay: f.delay_steps = std::max(f.delay_steps, s.delay_steps);
+        case FaultKind::kMotorOff:
+          f.gain = 0.0;
           break;
-        default: break;
+        case FaultKind::kMotorStuck:
+          f.stuck = true;
+          break;
+        case FaultKind::kMotorLoss:
+          f.gain *= s.magnitude;
+          break;
+        case FaultKind::kActuatorDelay:
+          f.delay_steps = std::max(f.delay_steps, s.delay_steps);
+          break;
+        default:
+          break;
       }
     }
   }
@@ -209,29 +254,38 @@ ThesisCase parse_thesis_case(std::string_view name) {
 
 std::string_view to_string(ThesisCase c) {
   switch (c) {
-    case ThesisCase::kCase1: return "1";
-    case ThesisCase::kCase2: return "2";
-    case ThesisCase::kCase3a: return "3a";
-    case ThesisCase::kCase3bFlFr: return "3b-flfr";
-    case ThesisCase::kCase3bFlRr: return "3b-flrr";
-    case ThesisCase::kCase3c: return "3c";
-    case ThesisCase::kCase4: return "4";
+    case ThesisCase::kCase1:
+      return "1";
+    case ThesisCase::kCase2:
+      return "2";
+    case ThesisCase::kCase3a:
+      return "3a";
+    case ThesisCase::kCase3bFlFr:
+      return "3b-flfr";
+    case ThesisCase::kCase3bFlRr:
+      return "3b-flrr";
+    case ThesisCase::kCase3c:
+      return "3c";
+    case ThesisCase::kCase4:
+      return "4";
   }
   return "?";
 }
 
-std::vector<FaultSpec> thesis_case_faults(ThesisCase c, int delay_steps,
-                                          std::int64_t start_step) {
+std::vector<FaultSpec> thesis_case_faults(ThesisCase c, int delay_steps, std::int64_t start_step) {
   auto motor_off = [&](FaultTarget t) {
     return FaultSpec{FaultKind::kMotorOff, t, 0.0, start_step, 0, 0};
   };
   std::vector<FaultSpec> out;
   switch (c) {
-    case ThesisCase::kCase1: break;
+    case ThesisCase::kCase1:
+      break;
     case ThesisCase::kCase2:
       out.push_back({FaultKind::kSensorOff, FaultTarget::kEnc1, 0.0, 500, 0, 0});
       break;
-    case ThesisCase::kCase3a: out.push_back(motor_off(FaultTarget::kMotor2)); break;
+    case ThesisCase::kCase3a:
+      out.push_back(motor_off(FaultTarget::kMotor2));
+      break;
     case ThesisCase::kCase3bFlFr:
       out.push_back(motor_off(FaultTarget::kMotor2));
       out.push_back(motor_off(FaultTarget::kMotor3));
@@ -245,8 +299,8 @@ std::vector<FaultSpec> thesis_case_faults(ThesisCase c, int delay_steps,
       out.push_back(motor_off(FaultTarget::kMotor4));
       break;
     case ThesisCase::kCase4:
-      out.push_back({FaultKind::kActuatorDelay, FaultTarget::kAllMotors, 0.0, start_step, 0,
-                     delay_steps});
+      out.push_back(
+          {FaultKind::kActuatorDelay, FaultTarget::kAllMotors, 0.0, start_step, 0, delay_steps});
       break;
   }
   for (const FaultSpec& s : out) {

@@ -20,8 +20,8 @@ Motor4 FblController::command(double vx, double omega, double v_ref, double omeg
   const double a_v = cfg_.k_v * (v_ref - vx);
   const double a_w = cfg_.k_omega * (omega_ref - omega);
   const double force = p.m * a_v + p.m * p.x_icr * omega * omega + fc * res.f_rx;
-  const double moment = p.yaw_inertia() * a_w - p.m * p.x_icr * omega * vx +
-                        fc * (res.m_r - p.x_icr * res.f_ry);
+  const double moment =
+      p.yaw_inertia() * a_w - p.m * p.x_icr * omega * vx + fc * (res.m_r - p.x_icr * res.f_ry);
   const double tau_l = 0.5 * p.r * (force - moment / p.c);
   const double tau_r = 0.5 * p.r * (force + moment / p.c);
   const Motor4 w = wheel_angular_speeds(p, vx, omega);

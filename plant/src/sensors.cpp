@@ -101,8 +101,8 @@ void SensorSuite::reset() {
 }
 
 template <int N>
-void SensorSuite::apply_faults(const SensorFaultState& f, Rng& burst, double* values,
-                               double* last, bool& valid) {
+void SensorSuite::apply_faults(const SensorFaultState& f, Rng& burst, double* values, double* last,
+                               bool& valid) {
   if (f.dropout) {
     valid = false;
     return;

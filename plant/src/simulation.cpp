@@ -30,8 +30,7 @@ Simulation::Simulation(const SimulationConfig& cfg)
       ekf_(ekf_cfg(cfg)),
       nav_(cfg.navigator),
       fbl_(cfg.rover, cfg.motor, cfg.fbl) {
-  if (!cfg.initial_state.allFinite() || !std::isfinite(cfg.goal_x) ||
-      !std::isfinite(cfg.goal_y)) {
+  if (!cfg.initial_state.allFinite() || !std::isfinite(cfg.goal_x) || !std::isfinite(cfg.goal_y)) {
     throw std::invalid_argument("simulation: initial_state and goal must be finite");
   }
   reset();
@@ -144,8 +143,7 @@ Motor4 Simulation::filter_action(const Motor4& u) noexcept { return action_filte
 FaultStatus Simulation::set_sensor_r(SensorModule m, double r) {
   if (!(r > 0.0) || std::isnan(r)) {
     return {false, "set_sensor_r(" + std::string(to_string(m)) +
-                       "): R must be > 0 (use kExcludedR to exclude), got " +
-                       std::to_string(r)};
+                       "): R must be > 0 (use kExcludedR to exclude), got " + std::to_string(r)};
   }
   const int mi = static_cast<int>(m);
   if (mi < 4) {

@@ -194,8 +194,7 @@ int run_json_lines(int reps, int steps) {
       const Motor4 gain{1, 1, 1, 1};
       rover_ns.push_back(time_ns_per_step(
           [&](int i) {
-            rover.step(pattern()[static_cast<std::size_t>(i % kPattern)], gain,
-                       marc::plant::kTs);
+            rover.step(pattern()[static_cast<std::size_t>(i % kPattern)], gain, marc::plant::kTs);
           },
           steps));
       benchmark::DoNotOptimize(rover.state().data());

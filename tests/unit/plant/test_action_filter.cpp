@@ -27,9 +27,10 @@ TEST(ActionFilter, PassbandRippleAndStopbandAttenuation) {
     sb_max = std::max(sb_max, mag_db(f));
   }
   const double a40 = -mag_db(40.0);
-  std::printf("action filter: passband ripple %.4f dB (max %.4f, min %.4f), attenuation at 40 Hz "
-              "%.2f dB, min attenuation on [40, 50] Hz %.2f dB\n",
-              pb_max - pb_min, pb_max, pb_min, a40, -sb_max);
+  std::printf(
+      "action filter: passband ripple %.4f dB (max %.4f, min %.4f), attenuation at 40 Hz "
+      "%.2f dB, min attenuation on [40, 50] Hz %.2f dB\n",
+      pb_max - pb_min, pb_max, pb_min, a40, -sb_max);
   EXPECT_LT(pb_max - pb_min, 0.1 + 1e-6);
   EXPECT_LT(pb_max, 1e-6);
   EXPECT_GE(a40, 60.0);

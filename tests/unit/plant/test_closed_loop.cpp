@@ -30,8 +30,10 @@ TEST(ClosedLoop, FblReachesCaseOneGoalAndStops) {
   });
   const StepOutput& out = sim.output();
   const double d = std::hypot(out.truth[kX] - 35.0, out.truth[kY] - 35.0);
-  std::printf("Fbl case 1: within 1 m at %.2f s, goal flag at %.2f s, final error %.3f m, "
-              "final |v| %.4f m/s\n", t_arrive, t_stop, d, std::abs(out.truth[kVx]));
+  std::printf(
+      "Fbl case 1: within 1 m at %.2f s, goal flag at %.2f s, final error %.3f m, "
+      "final |v| %.4f m/s\n",
+      t_arrive, t_stop, d, std::abs(out.truth[kVx]));
   EXPECT_TRUE(out.reference.goal_reached);
   EXPECT_GT(t_arrive, 0.0);
   EXPECT_LT(t_stop, 40.0);
@@ -169,13 +171,19 @@ TEST(ClosedLoop, FblOnThesisCasesTable) {
     ThesisCase c;
     int delay;
   };
-  const Row rows[] = {{"1", ThesisCase::kCase1, 0},           {"2 (no reconfig)", ThesisCase::kCase2, 0},
-                      {"3a", ThesisCase::kCase3a, 0},         {"3b FL+FR", ThesisCase::kCase3bFlFr, 0},
-                      {"3b FL+RR", ThesisCase::kCase3bFlRr, 0}, {"3c FR+RR", ThesisCase::kCase3c, 0},
-                      {"4 Td=3Ts", ThesisCase::kCase4, 3},    {"4 Td=5Ts", ThesisCase::kCase4, 5},
-                      {"4 Td=9Ts", ThesisCase::kCase4, 9},    {"4 Td=10Ts", ThesisCase::kCase4, 10}};
-  std::printf("| case | goal flag [s] | final distance [m] | max pos. est. error [m] |\n"
-              "|---|---|---|---|\n");
+  const Row rows[] = {{"1", ThesisCase::kCase1, 0},
+                      {"2 (no reconfig)", ThesisCase::kCase2, 0},
+                      {"3a", ThesisCase::kCase3a, 0},
+                      {"3b FL+FR", ThesisCase::kCase3bFlFr, 0},
+                      {"3b FL+RR", ThesisCase::kCase3bFlRr, 0},
+                      {"3c FR+RR", ThesisCase::kCase3c, 0},
+                      {"4 Td=3Ts", ThesisCase::kCase4, 3},
+                      {"4 Td=5Ts", ThesisCase::kCase4, 5},
+                      {"4 Td=9Ts", ThesisCase::kCase4, 9},
+                      {"4 Td=10Ts", ThesisCase::kCase4, 10}};
+  std::printf(
+      "| case | goal flag [s] | final distance [m] | max pos. est. error [m] |\n"
+      "|---|---|---|---|\n");
   for (const Row& r : rows) {
     Simulation sim(test::case1_config(9));
     for (const FaultSpec& f : thesis_case_faults(r.c, r.delay)) {
@@ -187,8 +195,8 @@ TEST(ClosedLoop, FblOnThesisCasesTable) {
       if (t_goal < 0 && o.reference.goal_reached) {
         t_goal = o.time;
       }
-      max_est = std::max(max_est, std::hypot(o.estimate[kX] - o.truth[kX],
-                                             o.estimate[kY] - o.truth[kY]));
+      max_est =
+          std::max(max_est, std::hypot(o.estimate[kX] - o.truth[kX], o.estimate[kY] - o.truth[kY]));
     });
     const StepOutput& o = sim.output();
     const double d = std::hypot(o.truth[kX] - 35.0, o.truth[kY] - 35.0);
@@ -232,8 +240,10 @@ TEST(ClosedLoop, FblReachesGoalOverSeedsAndWithSlowSensors) {
     const double d = std::hypot(sim.output().truth[kX] - 35.0, sim.output().truth[kY] - 35.0);
     EXPECT_LT(d, 0.8) << "seed " << 1000 + s;
   }
-  std::printf("Fbl case 1 over 10 seeds (5 with 10 Hz GPS / 50 Hz INS): %d reached, latest "
-              "goal flag %.2f s\n", reached, worst_t);
+  std::printf(
+      "Fbl case 1 over 10 seeds (5 with 10 Hz GPS / 50 Hz INS): %d reached, latest "
+      "goal flag %.2f s\n",
+      reached, worst_t);
   EXPECT_EQ(reached, 10);
 }
 

@@ -98,8 +98,7 @@ TEST(Ekf, TransitionAndMeasurementJacobians) {
     EkfVector xp = x, xm = x;
     xp[j] += 1e-6;
     xm[j] -= 1e-6;
-    const MeasVector col =
-        (IntegratedEkf::measurement(xp) - IntegratedEkf::measurement(xm)) / 2e-6;
+    const MeasVector col = (IntegratedEkf::measurement(xp) - IntegratedEkf::measurement(xm)) / 2e-6;
     for (int i = 0; i < kEkfMeasurements; ++i) {
       EXPECT_NEAR(col[i], h(i, j), 1e-9);
     }
@@ -237,11 +236,12 @@ TEST(Ekf, ErrorWithEachModuleExcluded) {
   for (int m = 0; m < kSensorModules; ++m) {
     rows.push_back(run_exclusion(names[m], m, kSeeds));
   }
-  std::printf("| configuration | position RMS [m] | v_x RMS [m/s] | omega RMS [rad/s] | "
-              "theta RMS [rad] |\n|---|---|---|---|---|\n");
+  std::printf(
+      "| configuration | position RMS [m] | v_x RMS [m/s] | omega RMS [rad/s] | "
+      "theta RMS [rad] |\n|---|---|---|---|---|\n");
   for (const auto& r : rows) {
-    std::printf("| %s | %.4f | %.4f | %.4f | %.4f |\n", r.name, r.pos_rms, r.vx_rms,
-                r.omega_rms, r.theta_rms);
+    std::printf("| %s | %.4f | %.4f | %.4f | %.4f |\n", r.name, r.pos_rms, r.vx_rms, r.omega_rms,
+                r.theta_rms);
   }
   const ExclusionRow& all = rows[0];
   for (int m = 1; m <= 4; ++m) {

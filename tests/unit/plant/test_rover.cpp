@@ -147,10 +147,14 @@ TEST(Rover, ResistiveJacobianMatchesFiniteDifferences) {
     };
     auto rx = [&](double a, double b) { return resistive_forces(p, a, b).f_rx; };
     const double h = 1e-7;
-    EXPECT_NEAR(j.drx_dvx, (rx(vx + h, w) - rx(vx - h, w)) / (2 * h), 1e-4 * (1 + std::abs(j.drx_dvx)));
-    EXPECT_NEAR(j.drx_dw, (rx(vx, w + h) - rx(vx, w - h)) / (2 * h), 1e-4 * (1 + std::abs(j.drx_dw)));
-    EXPECT_NEAR(j.dry_dvx, (ry(vx + h, w) - ry(vx - h, w)) / (2 * h), 1e-4 * (1 + std::abs(j.dry_dvx)));
-    EXPECT_NEAR(j.dry_dw, (ry(vx, w + h) - ry(vx, w - h)) / (2 * h), 1e-4 * (1 + std::abs(j.dry_dw)));
+    EXPECT_NEAR(j.drx_dvx, (rx(vx + h, w) - rx(vx - h, w)) / (2 * h),
+                1e-4 * (1 + std::abs(j.drx_dvx)));
+    EXPECT_NEAR(j.drx_dw, (rx(vx, w + h) - rx(vx, w - h)) / (2 * h),
+                1e-4 * (1 + std::abs(j.drx_dw)));
+    EXPECT_NEAR(j.dry_dvx, (ry(vx + h, w) - ry(vx - h, w)) / (2 * h),
+                1e-4 * (1 + std::abs(j.dry_dvx)));
+    EXPECT_NEAR(j.dry_dw, (ry(vx, w + h) - ry(vx, w - h)) / (2 * h),
+                1e-4 * (1 + std::abs(j.dry_dw)));
   }
 }
 

@@ -21,9 +21,8 @@
 // Updates are sequential scalar updates (R diagonal after that transform), skipping absent
 // measurements. Exclusion = very large R (planner reconfiguration, §6.4.2.2).
 
-#include <array>
-
 #include <Eigen/Core>
+#include <array>
 
 #include "marc/plant/error_models.hpp"
 #include "marc/plant/rover.hpp"

@@ -21,9 +21,8 @@
 // g = 9.8 m/s^2. Signs of the tilt and Coriolis couplings follow the NED error equations
 // dv' = f x psi - 2 W_ie x dv with f = [0, 0, -g]. See docs/plant.md.
 
-#include <array>
-
 #include <Eigen/Core>
+#include <array>
 
 namespace marc::plant {
 
@@ -33,18 +32,18 @@ using Matrix8 = Eigen::Matrix<double, 8, 8>;
 /// GPS Gauss-Markov position error; Table 6.4 values. q_step is the discrete process noise
 /// variance per base step T_s = 0.01 s (scaled linearly with dt for other sample periods).
 struct GpsErrorModel {
-  double tau_hor = 37.0;  ///< horizontal correlation time [s]
-  double tau_ver = 32.0;  ///< vertical correlation time [s]
+  double tau_hor = 37.0;                                 ///< horizontal correlation time [s]
+  double tau_ver = 32.0;                                 ///< vertical correlation time [s]
   std::array<double, 3> q_step{0.0520, 0.0425, 0.0012};  ///< [m^2] per T_s, order N, E, D
   std::array<double, 3> p0{101.435, 82.863, 2.355};      ///< initial variance [m^2], N, E, D
 };
 
 /// INS error model (reconstructed, see above); Table 6.4 values for q and P0.
 struct InsErrorModel {
-  double schuler = 0.00124;      ///< Schuler frequency W_s [rad/s]
-  double earth_rate = 7.3e-5;    ///< Earth rotation rate W_e [rad/s]
-  double g = 9.8;                ///< [m/s^2]
-  double latitude = 0.8884;      ///< [rad] (50.9 deg N, Southampton); enters as s = sin(lat)
+  double schuler = 0.00124;    ///< Schuler frequency W_s [rad/s]
+  double earth_rate = 7.3e-5;  ///< Earth rotation rate W_e [rad/s]
+  double g = 9.8;              ///< [m/s^2]
+  double latitude = 0.8884;    ///< [rad] (50.9 deg N, Southampton); enters as s = sin(lat)
   /// Discrete process noise variance per T_s, INS state order (see header comment).
   std::array<double, 8> q_step{0, 0, 0, 0, 4.558e-16, 4.558e-16, 0, 0};
   /// Initial variance (Table 6.4 p_1ins..p_8ins): only dp_D is uncertain (1 m^2).

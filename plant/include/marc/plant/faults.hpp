@@ -68,10 +68,10 @@ inline constexpr int kMaxFaults = 32;
 struct FaultSpec {
   FaultKind kind = FaultKind::kSensorOff;
   FaultTarget target = FaultTarget::kEnc1;
-  double magnitude = 0.0;          ///< bias [sample units], noise std, or LoE gain in [0, 1]
-  std::int64_t start_step = 0;     ///< first control step (0-based) the fault is active
-  std::int64_t duration_steps = 0; ///< 0 = permanent
-  int delay_steps = 0;             ///< for kActuatorDelay: k in T_d = k T_s
+  double magnitude = 0.0;           ///< bias [sample units], noise std, or LoE gain in [0, 1]
+  std::int64_t start_step = 0;      ///< first control step (0-based) the fault is active
+  std::int64_t duration_steps = 0;  ///< 0 = permanent
+  int delay_steps = 0;              ///< for kActuatorDelay: k in T_d = k T_s
 
   [[nodiscard]] bool active_at(std::int64_t step) const {
     return step >= start_step && (duration_steps == 0 || step < start_step + duration_steps);

@@ -20,9 +20,9 @@ struct NavigatorConfig {
   /// m in dX = X_end / m: the reference needs m steps to reach the end point. 2000 steps (20 s)
   /// gives 2.47 m/s along the case-1 diagonal, inside the 3 m/s top speed.
   int increments = 2000;
-  double goal_tolerance = 0.25;     ///< [m]
-  double heading_deadband = 0.05;   ///< below this distance to the reference, w_ref = 0 [m]
-  double v_max = 3.0;               ///< |v_ref| limit [m/s] (Table 6.3)
+  double goal_tolerance = 0.25;    ///< [m]
+  double heading_deadband = 0.05;  ///< below this distance to the reference, w_ref = 0 [m]
+  double v_max = 3.0;              ///< |v_ref| limit [m/s] (Table 6.3)
   double omega_max = 3.14159265358979323846;  ///< |w_ref| limit [rad/s] (Table 6.3)
 };
 
@@ -33,7 +33,7 @@ struct NavigatorOutput {
   double omega_ref = 0.0;           ///< [rad/s]
   bool reference_at_end = false;
   bool goal_reached = false;
-  double distance_to_goal = 0.0;    ///< [m]
+  double distance_to_goal = 0.0;  ///< [m]
 };
 
 class Navigator {

@@ -10,9 +10,8 @@
 //
 // tau_L = tau_1 + tau_2, tau_R = tau_3 + tau_4 (1 = RL, 2 = FL, 3 = FR, 4 = RR).
 
-#include <array>
-
 #include <Eigen/Core>
+#include <array>
 
 #include "marc/plant/params.hpp"
 

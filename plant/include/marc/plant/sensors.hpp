@@ -10,11 +10,10 @@
 // - INS: z = [X + dp_E, Y + dp_N, 0 - dp_D, theta + v_h] + v, dp from the INS error model
 //   (error_models.hpp); the heading error is white (the 16-state filter has no azimuth state).
 
+#include <Eigen/Core>
 #include <array>
 #include <cstdint>
 #include <random>
-
-#include <Eigen/Core>
 
 #include "marc/plant/error_models.hpp"
 #include "marc/plant/faults.hpp"

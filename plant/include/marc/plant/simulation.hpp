@@ -41,8 +41,8 @@ struct SimulationConfig {
   NavigatorConfig navigator{};
   FblConfig fbl{};
   RoverVector initial_state = RoverVector::Zero();
-  double goal_x = 35.0;  ///< [m] (case 1)
-  double goal_y = 35.0;  ///< [m]
+  double goal_x = 35.0;    ///< [m] (case 1)
+  double goal_y = 35.0;    ///< [m]
   std::uint64_t seed = 1;  ///< scenario seed (overrides sensors.seed)
 };
 
@@ -52,8 +52,8 @@ struct StepOutput {
   RoverVector truth = RoverVector::Zero();
   RoverVector estimate = RoverVector::Zero();  ///< EKF rover block
   double v_left = 0.0, v_right = 0.0;          ///< encoder-filter side speeds [m/s]
-  Motor4 applied{};   ///< commands the motors actually applied (after faults)
-  Motor4 torques{};   ///< motor torques at the start of the step [N m]
+  Motor4 applied{};  ///< commands the motors actually applied (after faults)
+  Motor4 torques{};  ///< motor torques at the start of the step [N m]
   SensorFrame sensors{};
   NavigatorOutput reference{};
 };
