@@ -27,6 +27,12 @@ target_compile_options(marc_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow
 if(MARC_WERROR)
   target_compile_options(marc_warnings INTERFACE -Werror)
 endif()
+# Our warnings on chosen sources of a target that also compiles generated vendor code (which
+# has its own habits and is not ours to fix).
+function(marc_warn_sources)
+  get_target_property(_warn marc_warnings INTERFACE_COMPILE_OPTIONS)
+  set_source_files_properties(${ARGN} PROPERTIES COMPILE_OPTIONS "${_warn}")
+endfunction()
 if(MARC_SANITIZE)
   add_compile_options(-fsanitize=${MARC_SANITIZE} -fno-omit-frame-pointer)
   add_link_options(-fsanitize=${MARC_SANITIZE})

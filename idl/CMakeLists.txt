@@ -66,7 +66,7 @@ target_link_libraries(marc_types PUBLIC fastcdr)
 find_package(nlohmann_json 3 REQUIRED)
 target_link_libraries(marc_types PUBLIC nlohmann_json::nlohmann_json)
 target_compile_features(marc_types PUBLIC cxx_std_20)
-set_source_files_properties(src/types.cpp PROPERTIES COMPILE_OPTIONS "-Wall;-Wextra")
+marc_warn_sources(src/types.cpp)
 
 # Sources the vendor backends compile (each backend owns its vendor-specific generated code).
 add_custom_target(marc_idl_gen DEPENDS ${fast_pubsub_srcs} ${cyc_srcs} ${gen}/fastdds/fastdds_types_gen.cpp

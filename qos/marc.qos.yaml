@@ -13,7 +13,7 @@ participant:
   announcement_period: 500ms
   heartbeat_period: 100ms    # reliable writers (Fast DDS default 3 s delays late joiners)
   max_participants_per_host: 48
-  shared_memory: false       # Fast DDS SHM leaves /dev/shm files behind after SIGKILL
+  # No shared memory on either vendor: Fast DDS SHM files survive SIGKILL and break later runs.
 
 profiles:
   # High-rate sensor/estimate/reference/command streams. Deadline 3 periods of 10 ms: a

@@ -16,6 +16,4 @@ target_link_libraries(marc_bus PUBLIC marc::types Threads::Threads
 target_compile_definitions(marc_bus PRIVATE
   MARC_SOURCE_QOS_FILE="${PROJECT_SOURCE_DIR}/qos/marc.qos.yaml")
 target_compile_features(marc_bus PUBLIC cxx_std_20)
-# Our warnings on our sources only: the generated vendor code has its own habits.
-get_target_property(_warn marc_warnings INTERFACE_COMPILE_OPTIONS)
-set_source_files_properties(${own_srcs} PROPERTIES COMPILE_OPTIONS "${_warn}")
+marc_warn_sources(${own_srcs})

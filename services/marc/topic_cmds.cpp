@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cstdio>
 #include <map>
+#include <memory>
 #include <set>
 #include <thread>
 
@@ -169,36 +170,40 @@ void cmd_hz(BusOptions& o, const std::string& topic, double duration_s) {
 }  // namespace
 
 void add_topic_commands(CLI::App& app, BusOptions& opts) {
+  // The sub-commands' option values live as long as the callbacks that read them.
+  struct Values {
+    double list_wait = 2.0;
+    std::string echo_topic;
+    int echo_count = 0;
+    bool echo_json = false;
+    double echo_timeout = 0;
+    std::string hz_topic;
+    double hz_duration = 5.0;
+  };
+  auto v = std::make_shared<Values>();
   auto* topic = app.add_subcommand("topic", "inspect topics on the domain: list, echo, hz");
   topic->require_subcommand(1);
 
   auto* list = topic->add_subcommand("list", "topics discovered on the domain, with type and the vendor of each endpoint");
-  static double wait_s = 2.0;
-  list->add_option("--wait", wait_s, "seconds to listen to discovery")->check(CLI::Range(0.1, 60.0));
+  list->add_option("--wait", v->list_wait, "seconds to listen to discovery")->check(CLI::Range(0.1, 60.0));
   opts.add_to(*list);
-  list->callback([&opts] { cmd_list(opts, wait_s); });
+  list->callback([&opts, v] { cmd_list(opts, v->list_wait); });
 
   auto* echo = topic->add_subcommand("echo", "print the samples of one topic (validated; rejects reported)");
-  static std::string echo_topic;
-  static int echo_count = 0;
-  static bool echo_json = false;
-  static double echo_timeout = 0;
-  echo->add_option("TOPIC", echo_topic, "topic name, e.g. marc/agents/status")->required();
-  echo->add_option("--count", echo_count, "stop after N samples (0: run until stopped)")->check(CLI::NonNegativeNumber);
-  echo->add_flag("--json", echo_json, "one JSON object per line");
-  echo->add_option("--timeout", echo_timeout, "give up after S seconds (0: never)")->check(CLI::NonNegativeNumber);
+  echo->add_option("TOPIC", v->echo_topic, "topic name, e.g. marc/agents/status")->required();
+  echo->add_option("--count", v->echo_count, "stop after N samples (0: run until stopped)")->check(CLI::NonNegativeNumber);
+  echo->add_flag("--json", v->echo_json, "one JSON object per line");
+  echo->add_option("--timeout", v->echo_timeout, "give up after S seconds (0: never)")->check(CLI::NonNegativeNumber);
   opts.add_to(*echo);
-  echo->callback([&opts] { cmd_echo(opts, echo_topic, echo_count, echo_json, echo_timeout); });
+  echo->callback([&opts, v] { cmd_echo(opts, v->echo_topic, v->echo_count, v->echo_json, v->echo_timeout); });
 
   auto* hz = topic->add_subcommand("hz", "measure the rate of one topic");
-  static std::string hz_topic;
-  static double hz_duration = 5.0;
-  hz->add_option("TOPIC", hz_topic, "topic name")->required();
-  hz->add_option("--duration", hz_duration, "seconds to measure")->check(CLI::Range(0.5, 3600.0));
+  hz->add_option("TOPIC", v->hz_topic, "topic name")->required();
+  hz->add_option("--duration", v->hz_duration, "seconds to measure")->check(CLI::Range(0.5, 3600.0));
   opts.add_to(*hz);
-  hz->callback([&opts] { cmd_hz(opts, hz_topic, hz_duration); });
+  hz->callback([&opts, v] { cmd_hz(opts, v->hz_topic, v->hz_duration); });
 
-  auto* types_cmd = app.add_subcommand("types", "the IDL types of this build, with their fields");
+  auto* types_cmd = app.add_subcommand("types", "the system's topics and the IDL type of each");
   types_cmd->callback([] {
     for (const auto& t : topics::all()) std::printf("%-32s %s\n", std::string(t.name).c_str(), std::string(t.type).c_str());
   });

@@ -13,6 +13,7 @@
 
 #include "marc/bus/bus.hpp"
 #include "support/process.hpp"
+#include "support/topics.hpp"
 
 using namespace marc;
 using namespace std::chrono_literals;
@@ -70,12 +71,7 @@ struct AnyCheck {
 template <class T>
 struct TypedCheck : AnyCheck {
   TypedCheck(bus::Participant& p, const bus::QosProfile& q, bus::Waker* w, int index, int count)
-      : r(p, topic(), q, {w, {}}), index(index), count(count) {}
-  static std::string topic() {
-    std::string s(types::Reflect<T>::kTypeName);
-    for (auto& c : s) if (c == ':') c = '_';
-    return "test/all/" + s;
-  }
+      : r(p, test::all_types_topic<T>(), q, {w, {}}), index(index), count(count) {}
   // Samples of different instances (keys) may come in any order (DDS orders per instance):
   // each received sample must equal one not yet matched expected pattern.
   void drain() override {

@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "marc/bus/bus.hpp"
+#include "support/topics.hpp"
 
 using namespace marc;
 using namespace std::chrono_literals;
@@ -65,17 +66,12 @@ struct AnyWriter {
 template <class T>
 struct TypedWriter : AnyWriter {
   TypedWriter(bus::Participant& p, const bus::QosProfile& q)
-      : w(p, "test/all/" + topic_suffix(), q) {}
-  static std::string topic_suffix() {
-    std::string s(types::Reflect<T>::kTypeName);
-    for (auto& c : s) if (c == ':') c = '_';
-    return s;
-  }
+      : w(p, test::all_types_topic<T>(), q) {}
   void write_pattern(int index, int count) override {
     for (int i = 0; i < count; ++i) {
       T s;
       types::fill_pattern(s, static_cast<std::uint64_t>(index * 1000 + i));
-      if (!w.write(s)) std::fprintf(stderr, "peer: write %s failed\n", topic_suffix().c_str());
+      if (!w.write(s)) std::fprintf(stderr, "peer: write %s failed\n", w.topic().c_str());
     }
   }
   int matched() override { return w.matched_count(); }

@@ -393,10 +393,11 @@ class CyParticipant : public Participant {
       conf += ",";
       conf += user;  // a user's own file refines ours (it comes last)
     }
-    domain_entity_ = dds_create_domain(static_cast<dds_domainid_t>(cfg.domain), conf.c_str());
-    if (domain_entity_ < 0 && domain_entity_ != DDS_RETCODE_PRECONDITION_NOT_MET) {
+    // Once per domain and process; a second participant on the domain reuses its config.
+    const dds_entity_t dom = dds_create_domain(static_cast<dds_domainid_t>(cfg.domain), conf.c_str());
+    if (dom < 0 && dom != DDS_RETCODE_PRECONDITION_NOT_MET) {
       throw ConfigError("Cyclone DDS: cannot create domain " + std::to_string(cfg.domain) +
-                        " on interface " + s.interface + ": " + dds_strretcode(domain_entity_));
+                        " on interface " + s.interface + ": " + dds_strretcode(dom));
     }
     QosHandle pq;
     const std::string ud = participant_user_data(cfg.name, Vendor::kCycloneDds);
@@ -411,10 +412,7 @@ class CyParticipant : public Participant {
     subs_ = dds_create_reader(p_, DDS_BUILTIN_TOPIC_DCPSSUBSCRIPTION, nullptr, nullptr);
     parts_ = dds_create_reader(p_, DDS_BUILTIN_TOPIC_DCPSPARTICIPANT, nullptr, nullptr);
   }
-  ~CyParticipant() override {
-    dds_delete(p_);
-    // The domain entity (if we created it) goes when its last participant goes.
-  }
+  ~CyParticipant() override { dds_delete(p_); }
   Vendor vendor() const override { return Vendor::kCycloneDds; }
   int domain() const override { return domain_; }
   const std::string& name() const override { return name_; }
@@ -467,9 +465,8 @@ class CyParticipant : public Participant {
         if (e->qos && dds_qget_durability(e->qos, &dk)) {
           d.durability = dk == DDS_DURABILITY_VOLATILE ? Durability::kVolatile : Durability::kTransientLocal;
         }
-        if (d.vendor.empty()) {
-          d.vendor = (d.guid.bytes[0] == 0x01 && d.guid.bytes[1] == 0x0f) ? "fastdds" : "unknown";
-        }
+        // Not a marc participant: both vendors start their GUID prefix with the RTPS vendor id.
+        if (d.vendor.empty()) d.vendor = vendor_name_of(d.guid.bytes[0], d.guid.bytes[1]);
         out.push_back(d);
       });
     }
@@ -505,7 +502,6 @@ class CyParticipant : public Participant {
 
   std::string name_;
   int domain_;
-  dds_entity_t domain_entity_ = 0;
   dds_entity_t p_ = 0;
   dds_entity_t pubs_ = 0, subs_ = 0, parts_ = 0;
   std::mutex m_;

@@ -281,8 +281,9 @@ class FastReader : public RawReader {
         static_cast<std::int64_t>(si.source_timestamp.seconds()) * 1000000000 +
         si.source_timestamp.nanosec();
     info.reception_timestamp_ns = now_ns();
-    info.writer = to_guid(si.sample_identity.writer_guid());
-    if (!si.valid_data) info.writer = to_guid(si.publication_handle);
+    // A data sample names its writer; an instance-state change only has the handle.
+    info.writer = si.valid_data ? to_guid(si.sample_identity.writer_guid())
+                                : to_guid(si.publication_handle);
     return true;
   }
   int matched_count() const override {

@@ -238,7 +238,7 @@ QosFile QosFile::parse(const std::string& text, const std::string& origin) {
   if (const auto p = root["participant"]) {
     check_keys(origin, p, "participant",
                {"interface", "multicast", "peers", "lease_duration", "announcement_period",
-                "heartbeat_period", "max_participants_per_host", "shared_memory"});
+                "heartbeat_period", "max_participants_per_host"});
     auto& s = f.participant_;
     if (p["interface"]) s.interface = p["interface"].as<std::string>();
     if (p["multicast"]) s.multicast = bool_of(origin, p["multicast"], "participant: multicast");
@@ -257,8 +257,6 @@ QosFile QosFile::parse(const std::string& text, const std::string& origin) {
     if (p["max_participants_per_host"])
       s.max_participants_per_host = int_of(origin, p["max_participants_per_host"],
                                            "participant: max_participants_per_host", 1, 120);
-    if (p["shared_memory"])
-      s.shared_memory = bool_of(origin, p["shared_memory"], "participant: shared_memory");
     if (s.announcement_period >= s.lease_duration) {
       fail(origin, p, "participant: announcement_period must be shorter than lease_duration");
     }

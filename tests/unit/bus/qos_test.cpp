@@ -37,7 +37,6 @@ TEST(Qos, ProjectFileLoadsWithEveryRoleAndTopic) {
   EXPECT_EQ(excl.deadline, 30ms);  // inherited from `base: stream`
   EXPECT_EQ(f.profile("events").durability_service_depth, 64);
   EXPECT_EQ(f.participant().interface, "lo");
-  EXPECT_FALSE(f.participant().shared_memory);
   EXPECT_EQ(f.topics().size(), 17u);
 }
 

@@ -8,6 +8,7 @@
 
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
 #include <cstring>
 #include <limits>
 #include <nlohmann/json.hpp>
@@ -317,9 +318,8 @@ void fill_value(const FieldInfo& fi, T& x, Lcg& g) {
     double hi = static_cast<double>(std::numeric_limits<U>::max());
     if (fi.has_range) lo = fi.min, hi = fi.max;
     const auto span = static_cast<std::uint64_t>(hi - lo);
-    const std::uint64_t r = span == std::numeric_limits<std::uint64_t>::max() || span + 1 == 0
-                                ? g.next()
-                                : g.next() % (span + 1);
+    const std::uint64_t r =
+        span == std::numeric_limits<std::uint64_t>::max() ? g.next() : g.next() % (span + 1);
     x = static_cast<U>(static_cast<std::int64_t>(lo) + static_cast<std::int64_t>(r));
   } else if constexpr (std::is_enum_v<U>) {
     x = static_cast<U>(g.next() % EnumInfo<U>::kNames.size());

@@ -64,7 +64,8 @@ struct ParticipantSettings {
   Duration announcement_period = std::chrono::milliseconds(500);
   Duration heartbeat_period = std::chrono::milliseconds(100);  // reliable writers
   int max_participants_per_host = 48;    // unicast port probing range (both vendors)
-  bool shared_memory = false;            // Fast DDS SHM / data sharing (off: see docs/bus.md)
+  // No shared-memory setting: the Fast DDS backend always runs UDPv4 only with data sharing
+  // off, because its SHM files survive a SIGKILL and break later runs (docs/bus.md).
 };
 
 class QosFile {
