@@ -7,10 +7,11 @@
 namespace marc::plant {
 
 namespace {
-void check_var(double v, const std::string& what, bool strictly_positive) {
-  const bool ok = strictly_positive ? (v > 0.0) : (v >= 0.0);
-  if (!ok || std::isnan(v)) {
-    throw std::invalid_argument("EKF config: " + what + " must be " +
+// `what` is a literal: set_gps_r/set_ins_r run at run time and must not build strings on success.
+void check_var(double v, const char* what, bool strictly_positive) {
+  const bool ok = strictly_positive ? (v > 0.0) : (v >= 0.0);  // false for NaN
+  if (!ok) {
+    throw std::invalid_argument(std::string("EKF config: ") + what + " must be " +
                                 (strictly_positive ? "> 0" : ">= 0") + ", got " +
                                 std::to_string(v));
   }
@@ -145,9 +146,8 @@ MeasJacobian IntegratedEkf::measurement_jacobian() {
 
 void IntegratedEkf::predict(const Motor4& u) {
   // Jacobian at the prior estimate, then the nonlinear state prediction.
-  phi_rov_ = rover_jacobian(x_.head<5>(), u);
-  const RoverVector xr = rover_model(x_.head<5>(), u);
-  x_.head<5>() = xr;
+  const Matrix5 phi_rov = rover_jacobian(x_.head<5>(), u);
+  x_.head<5>() = rover_model(x_.head<5>(), u);
   x_[kTheta] = wrap_angle(x_[kTheta]);
   x_.segment<3>(5) = gps_phi_.cwiseProduct(x_.segment<3>(5));
   const Eigen::Matrix<double, 8, 1> xi = ins_phi_ * x_.tail<8>();
@@ -158,11 +158,11 @@ void IntegratedEkf::predict(const Motor4& u) {
   // sizes they beat Eigen's blocked GEMM path.
   const Eigen::Matrix<double, 6, 6> ih = ins_phi_.topLeftCorner<6, 6>();
   const Eigen::Matrix2d iv = ins_phi_.bottomRightCorner<2, 2>();
-  tmp_.topRows<5>() = phi_rov_.lazyProduct(p_.topRows<5>());
+  tmp_.topRows<5>() = phi_rov.lazyProduct(p_.topRows<5>());
   tmp_.middleRows<3>(5) = gps_phi_.asDiagonal() * p_.middleRows<3>(5);
   tmp_.middleRows<6>(8) = ih.lazyProduct(p_.middleRows<6>(8));
   tmp_.bottomRows<2>() = iv.lazyProduct(p_.bottomRows<2>());
-  p_.leftCols<5>() = tmp_.leftCols<5>().lazyProduct(phi_rov_.transpose());
+  p_.leftCols<5>() = tmp_.leftCols<5>().lazyProduct(phi_rov.transpose());
   p_.middleCols<3>(5) = tmp_.middleCols<3>(5) * gps_phi_.asDiagonal();
   p_.middleCols<6>(8) = tmp_.middleCols<6>(8).lazyProduct(ih.transpose());
   p_.rightCols<2>() = tmp_.rightCols<2>().lazyProduct(iv.transpose());
@@ -173,11 +173,10 @@ void IntegratedEkf::scalar_update(int i0, double c0, int i1, double c1, double i
                                   double r) {
   // ph = P h^T for the sparse row h (entries c0 at i0, c1 at i1; i1 < 0: absent).
   EkfVector ph = c0 * p_.col(i0);
-  double s = c0 * ph[i0] + r;
   if (i1 >= 0) {
     ph += c1 * p_.col(i1);
-    s = c0 * ph[i0] + c1 * ph[i1] + r;
   }
+  const double s = c0 * ph[i0] + (i1 >= 0 ? c1 * ph[i1] : 0.0) + r;
   if (!(s > 0.0)) {
     return;  // cannot happen with r > 0 and P PSD; guards against round-off
   }

@@ -1,7 +1,6 @@
 #include "marc/plant/encoder_filter.hpp"
 
 #include <algorithm>
-#include <cmath>
 #include <stdexcept>
 #include <string>
 
@@ -39,7 +38,7 @@ void SideEncoderFilter::step(double z1, bool valid1, double z2, bool valid2) {
 
 namespace {
 void check_r(double r, const char* what) {
-  if (!(r > 0.0) || std::isnan(r)) {
+  if (!(r > 0.0)) {  // also rejects NaN
     throw std::invalid_argument(std::string("encoder filter: ") + what +
                                 " must be > 0 (use a very large value to exclude), got " +
                                 std::to_string(r));

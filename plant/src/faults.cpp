@@ -7,23 +7,8 @@
 
 namespace marc::plant {
 
-std::string_view to_string(SensorModule m) {
-  switch (m) {
-    case SensorModule::kEnc1:
-      return "enc1";
-    case SensorModule::kEnc2:
-      return "enc2";
-    case SensorModule::kEnc3:
-      return "enc3";
-    case SensorModule::kEnc4:
-      return "enc4";
-    case SensorModule::kGps:
-      return "gps";
-    case SensorModule::kIns:
-      return "ins";
-  }
-  return "?";
-}
+// SensorModule and the sensor FaultTargets share their numbering (0..5) and names.
+std::string_view to_string(SensorModule m) { return to_string(static_cast<FaultTarget>(m)); }
 
 std::string_view to_string(FaultKind k) {
   switch (k) {
@@ -318,7 +303,6 @@ void ActuatorChain::reset() {
   }
   head_ = 0;
   held_.fill(0.0);
-  last_.fill(0.0);
 }
 
 Motor4 ActuatorChain::apply(const Motor4& u, const ActiveFaults& faults, Motor4& gain) {
@@ -339,7 +323,6 @@ Motor4 ActuatorChain::apply(const Motor4& u, const ActiveFaults& faults, Motor4&
     out[ks] = cmd;
     gain[ks] = f.gain;
   }
-  last_ = out;
   return out;
 }
 

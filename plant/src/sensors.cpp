@@ -3,6 +3,7 @@
 #include <cmath>
 #include <stdexcept>
 #include <string>
+#include <string_view>
 
 namespace marc::plant {
 
@@ -25,15 +26,15 @@ double SensorSuite::normal(Rng& rng) {
 }
 
 namespace {
-int period_of(double rate_hz, const char* module) {
+int period_of(double rate_hz, std::string_view module) {
   if (!(rate_hz > 0.0) || rate_hz > kRateHz || !std::isfinite(rate_hz)) {
-    throw std::invalid_argument(std::string("sensor '") + module + "': rate_hz must be in (0, " +
+    throw std::invalid_argument("sensor '" + std::string(module) + "': rate_hz must be in (0, " +
                                 std::to_string(kRateHz) + "], got " + std::to_string(rate_hz));
   }
   const double ratio = kRateHz / rate_hz;
   const double rounded = std::round(ratio);
   if (std::abs(ratio - rounded) > 1e-9) {
-    throw std::invalid_argument(std::string("sensor '") + module + "': rate_hz " +
+    throw std::invalid_argument("sensor '" + std::string(module) + "': rate_hz " +
                                 std::to_string(rate_hz) +
                                 " must divide the 100 Hz base rate (100, 50, 25, 20, 10, ...)");
   }
@@ -48,30 +49,35 @@ void require_nonneg(double v, const std::string& what) {
 }  // namespace
 
 SensorSuite::SensorSuite(const SensorConfig& cfg) : cfg_(cfg) {
-  static constexpr const char* kNames[] = {"enc1", "enc2", "enc3", "enc4", "gps", "ins"};
   for (int k = 0; k < kWheels; ++k) {
-    const auto& e = cfg.encoders[static_cast<std::size_t>(k)];
-    period_[static_cast<std::size_t>(k)] = period_of(e.rate_hz, kNames[k]);
-    require_nonneg(e.noise_var, std::string(kNames[k]) + ".noise_var");
-    require_nonneg(e.bias_std, std::string(kNames[k]) + ".bias_std");
+    const auto ks = static_cast<std::size_t>(k);
+    const EncoderConfig& e = cfg.encoders[ks];
+    const std::string_view name = to_string(static_cast<SensorModule>(k));
+    period_[ks] = period_of(e.rate_hz, name);
+    require_nonneg(e.noise_var, std::string(name) + ".noise_var");
+    require_nonneg(e.bias_std, std::string(name) + ".bias_std");
+    enc_sd_[ks] = std::sqrt(e.noise_var);
   }
   period_[4] = period_of(cfg.gps.rate_hz, "gps");
   period_[5] = period_of(cfg.ins.rate_hz, "ins");
   require_nonneg(cfg.gps.white_var, "gps.white_var");
   require_nonneg(cfg.ins.white_pos_var, "ins.white_pos_var");
   require_nonneg(cfg.ins.heading_var, "ins.heading_var");
+  gps_white_sd_ = std::sqrt(cfg.gps.white_var);
+  ins_pos_sd_ = std::sqrt(cfg.ins.white_pos_var);
+  ins_heading_sd_ = std::sqrt(cfg.ins.heading_var);
   if (!(cfg.gps.error.tau_hor > 0.0) || !(cfg.gps.error.tau_ver > 0.0)) {
     throw std::invalid_argument("sensor config: gps.error.tau_hor/tau_ver must be > 0");
   }
   for (int i = 0; i < 3; ++i) {
     require_nonneg(cfg.gps.error.q_step[static_cast<std::size_t>(i)], "gps.error.q_step");
     require_nonneg(cfg.gps.error.p0[static_cast<std::size_t>(i)], "gps.error.p0");
-    gps_q_[i] = cfg.gps.error.q_step[static_cast<std::size_t>(i)];
+    gps_q_sd_[i] = std::sqrt(cfg.gps.error.q_step[static_cast<std::size_t>(i)]);
   }
   for (int i = 0; i < 8; ++i) {
     require_nonneg(cfg.ins.error.q_step[static_cast<std::size_t>(i)], "ins.error.q_step");
     require_nonneg(cfg.ins.error.p0[static_cast<std::size_t>(i)], "ins.error.p0");
-    ins_q_[i] = cfg.ins.error.q_step[static_cast<std::size_t>(i)];
+    ins_q_sd_[i] = std::sqrt(cfg.ins.error.q_step[static_cast<std::size_t>(i)]);
   }
   gps_phi_ = gps_transition(cfg.gps.error, kTs);
   ins_phi_ = ins_transition(cfg.ins.error, kTs);
@@ -136,12 +142,12 @@ void SensorSuite::sample(std::int64_t step, const RoverParams& rp, const RoverVe
   out.step = step;
   // Truth error states advance every base step.
   for (int i = 0; i < 3; ++i) {
-    gps_err_[i] = gps_phi_[i] * gps_err_[i] + std::sqrt(gps_q_[i]) * normal(rng_[4]);
+    gps_err_[i] = gps_phi_[i] * gps_err_[i] + gps_q_sd_[i] * normal(rng_[4]);
   }
   ins_err_ = (ins_phi_ * ins_err_).eval();
   for (int i = 0; i < 8; ++i) {
-    if (ins_q_[i] > 0.0) {
-      ins_err_[i] += std::sqrt(ins_q_[i]) * normal(rng_[5]);
+    if (ins_q_sd_[i] > 0.0) {
+      ins_err_[i] += ins_q_sd_[i] * normal(rng_[5]);
     }
   }
 
@@ -153,16 +159,15 @@ void SensorSuite::sample(std::int64_t step, const RoverParams& rp, const RoverVe
       e.valid = false;
       continue;
     }
-    double v = w[ks] + enc_bias_[ks] + std::sqrt(cfg_.encoders[ks].noise_var) * normal(rng_[ks]);
+    double v = w[ks] + enc_bias_[ks] + enc_sd_[ks] * normal(rng_[ks]);
     apply_faults<1>(faults.sensor[ks], burst_rng_[ks], &v, last_[ks].data(), e.valid);
     e.omega = v;
   }
 
   if (step % period_[4] == 0) {
-    const double sg = std::sqrt(cfg_.gps.white_var);
-    double v[3] = {truth[kX] + gps_err_[1] + sg * normal(rng_[4]),
-                   truth[kY] + gps_err_[0] + sg * normal(rng_[4]),
-                   -gps_err_[2] + sg * normal(rng_[4])};
+    double v[3] = {truth[kX] + gps_err_[1] + gps_white_sd_ * normal(rng_[4]),
+                   truth[kY] + gps_err_[0] + gps_white_sd_ * normal(rng_[4]),
+                   -gps_err_[2] + gps_white_sd_ * normal(rng_[4])};
     apply_faults<3>(faults.sensor[4], burst_rng_[4], v, last_[4].data(), out.gps.valid);
     out.gps.enu = Vector3(v[0], v[1], v[2]);
   } else {
@@ -170,12 +175,10 @@ void SensorSuite::sample(std::int64_t step, const RoverParams& rp, const RoverVe
   }
 
   if (step % period_[5] == 0) {
-    const double sp = std::sqrt(cfg_.ins.white_pos_var);
-    const double sh = std::sqrt(cfg_.ins.heading_var);
-    double v[4] = {truth[kX] + ins_err_[1] + sp * normal(rng_[5]),
-                   truth[kY] + ins_err_[0] + sp * normal(rng_[5]),
-                   -ins_err_[6] + sp * normal(rng_[5]),
-                   wrap_angle(truth[kTheta] + sh * normal(rng_[5]))};
+    double v[4] = {truth[kX] + ins_err_[1] + ins_pos_sd_ * normal(rng_[5]),
+                   truth[kY] + ins_err_[0] + ins_pos_sd_ * normal(rng_[5]),
+                   -ins_err_[6] + ins_pos_sd_ * normal(rng_[5]),
+                   truth[kTheta] + ins_heading_sd_ * normal(rng_[5])};  // wrapped after faults
     apply_faults<4>(faults.sensor[5], burst_rng_[5], v, last_[5].data(), out.ins.valid);
     out.ins.enu = Vector3(v[0], v[1], v[2]);
     out.ins.heading = wrap_angle(v[3]);

@@ -22,6 +22,23 @@ EkfConfig ekf_cfg(const SimulationConfig& c) {
 }
 }  // namespace
 
+EkfMeasurement ekf_measurement(const SensorFrame& f, const EncoderFusion& enc,
+                               double wheel_radius) {
+  EkfMeasurement z;
+  z.gps = f.gps.enu;
+  z.gps_valid = f.gps.valid;
+  z.ins = f.ins.enu;
+  z.ins_heading = f.ins.heading;
+  z.ins_valid = f.ins.valid;
+  z.v_left = enc.v_left(wheel_radius);
+  z.v_right = enc.v_right(wheel_radius);
+  z.var_left = enc.var_left(wheel_radius);
+  z.var_right = enc.var_right(wheel_radius);
+  z.enc_valid =
+      std::any_of(f.enc.begin(), f.enc.end(), [](const EncoderSample& e) { return e.valid; });
+  return z;
+}
+
 Simulation::Simulation(const SimulationConfig& cfg)
     : cfg_(cfg),
       rover_(cfg.rover, cfg.motor, cfg.rk4_substeps),
@@ -38,7 +55,7 @@ Simulation::Simulation(const SimulationConfig& cfg)
 
 void Simulation::reset() {
   rover_.reset(cfg_.initial_state);
-  sensors_.reset();
+  sensors_.reset(cfg_.seed);
   enc_.reset();
   ekf_.reset(cfg_.initial_state);
   nav_.start(cfg_.initial_state[kX], cfg_.initial_state[kY], cfg_.goal_x, cfg_.goal_y);
@@ -60,7 +77,6 @@ void Simulation::reset() {
 void Simulation::reset(std::uint64_t seed) {
   cfg_.seed = seed;
   cfg_.sensors.seed = seed;
-  sensors_.reset(seed);
   reset();
 }
 
@@ -102,27 +118,14 @@ const StepOutput& Simulation::step(const Motor4& u_in) noexcept {
 
   std::array<double, kWheels> omega{};
   std::array<bool, kWheels> valid{};
-  bool any_enc = false;
   for (int i = 0; i < kWheels; ++i) {
     const auto is = static_cast<std::size_t>(i);
     omega[is] = out_.sensors.enc[is].omega;
     valid[is] = out_.sensors.enc[is].valid;
-    any_enc = any_enc || valid[is];
   }
   enc_.step(omega, valid);
 
-  const double r = cfg_.rover.r;
-  EkfMeasurement z;
-  z.gps = out_.sensors.gps.enu;
-  z.gps_valid = out_.sensors.gps.valid;
-  z.ins = out_.sensors.ins.enu;
-  z.ins_heading = out_.sensors.ins.heading;
-  z.ins_valid = out_.sensors.ins.valid;
-  z.v_left = enc_.v_left(r);
-  z.v_right = enc_.v_right(r);
-  z.var_left = r * r * enc_.left().p();
-  z.var_right = r * r * enc_.right().p();
-  z.enc_valid = any_enc;
+  const EkfMeasurement z = ekf_measurement(out_.sensors, enc_, cfg_.rover.r);
   ekf_.predict(u);
   ekf_.update(z);
 
@@ -141,7 +144,7 @@ Motor4 Simulation::fbl_action() const noexcept {
 Motor4 Simulation::filter_action(const Motor4& u) noexcept { return action_filter_.filter(u); }
 
 FaultStatus Simulation::set_sensor_r(SensorModule m, double r) {
-  if (!(r > 0.0) || std::isnan(r)) {
+  if (!(r > 0.0)) {  // also rejects NaN
     return {false, "set_sensor_r(" + std::string(to_string(m)) +
                        "): R must be > 0 (use kExcludedR to exclude), got " + std::to_string(r)};
   }

@@ -65,22 +65,11 @@ EkfTrace record_ekf_inputs(int n) {
   t.z.reserve(static_cast<std::size_t>(n));
   t.u.reserve(static_cast<std::size_t>(n));
   Simulation sim(bench_config());
-  const double r = sim.config().rover.r;
   for (int i = 0; i < n; ++i) {
     const Motor4& u = pattern()[static_cast<std::size_t>(i % kPattern)];
     const auto& o = sim.step(u);
-    EkfMeasurement z;
-    z.gps = o.sensors.gps.enu;
-    z.gps_valid = o.sensors.gps.valid;
-    z.ins = o.sensors.ins.enu;
-    z.ins_heading = o.sensors.ins.heading;
-    z.ins_valid = o.sensors.ins.valid;
-    z.v_left = o.v_left;
-    z.v_right = o.v_right;
-    z.var_left = r * r * sim.encoder_fusion().left().p();
-    z.var_right = r * r * sim.encoder_fusion().right().p();
-    z.enc_valid = true;
-    t.z.push_back(z);
+    t.z.push_back(
+        marc::plant::ekf_measurement(o.sensors, sim.encoder_fusion(), sim.config().rover.r));
     t.u.push_back(u);
   }
   return t;
@@ -233,7 +222,7 @@ int main(int argc, char** argv) {
     const std::string a = argv[i];
     if (a == "--json-lines") {
       json = true;
-    } else if (a.rfind("--repetitions=", 0) == 0 && json) {
+    } else if (a.rfind("--repetitions=", 0) == 0) {
       reps = std::max(1, std::stoi(a.substr(14)));
     } else if (a.rfind("--steps=", 0) == 0) {
       steps = std::max(1000, std::stoi(a.substr(8)));

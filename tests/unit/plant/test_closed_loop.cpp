@@ -184,6 +184,8 @@ TEST(ClosedLoop, FblOnThesisCasesTable) {
   std::printf(
       "| case | goal flag [s] | final distance [m] | max pos. est. error [m] |\n"
       "|---|---|---|---|\n");
+  RoverVector final_3b_flfr = RoverVector::Zero();
+  RoverVector final_3b_flrr = RoverVector::Zero();
   for (const Row& r : rows) {
     Simulation sim(test::case1_config(9));
     for (const FaultSpec& f : thesis_case_faults(r.c, r.delay)) {
@@ -208,7 +210,15 @@ TEST(ClosedLoop, FblOnThesisCasesTable) {
     if (r.c == ThesisCase::kCase1 || r.c == ThesisCase::kCase3a) {
       EXPECT_GT(t_goal, 0.0) << r.name;
     }
+    if (r.c == ThesisCase::kCase3bFlFr) {
+      final_3b_flfr = o.truth;
+    } else if (r.c == ThesisCase::kCase3bFlRr) {
+      final_3b_flrr = o.truth;
+    }
   }
+  // docs/plant.md: only the side sums tau_L, tau_R enter the reduced model, so the two 3b
+  // variants (one dead motor per side) are bit-identical runs.
+  EXPECT_EQ(final_3b_flfr, final_3b_flrr);
 }
 
 }  // namespace

@@ -109,7 +109,8 @@ TEST(Rover, CanTurnOnTheSpotAgainstLateralFriction) {
   // -m x_ICR w^2 term of the reduced dynamics; it stays well below cruising speed.
   EXPECT_GT(r.state()[kVx], 0.0);
   EXPECT_LT(r.state()[kVx], 1.0);
-  // 60 % differential (9 N m) overcomes the ~6.3 N m lateral friction moment.
+  // 60 % differential (18 of the 30 N m stall yaw moment) overcomes the ~12.8 N m lateral
+  // friction moment.
   Rover h = make_rover();
   for (int i = 0; i < 200; ++i) {
     h.step({-0.6, -0.6, 0.6, 0.6}, kUnitGain, kTs);

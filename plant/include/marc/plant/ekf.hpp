@@ -107,7 +107,6 @@ class IntegratedEkf {
   Eigen::Vector4d r_ins_;
   EkfVector x_ = EkfVector::Zero();
   EkfMatrix p_ = EkfMatrix::Zero();
-  Matrix5 phi_rov_ = Matrix5::Identity();
   EkfMatrix tmp_ = EkfMatrix::Zero();
 };
 

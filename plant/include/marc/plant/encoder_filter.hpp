@@ -61,6 +61,12 @@ class EncoderFusion {
   /// Side contact speeds v_L, v_R = r_wheel * omega_side [m/s] and their variances.
   [[nodiscard]] double v_left(double wheel_radius) const { return wheel_radius * left_.x(); }
   [[nodiscard]] double v_right(double wheel_radius) const { return wheel_radius * right_.x(); }
+  [[nodiscard]] double var_left(double wheel_radius) const {
+    return wheel_radius * wheel_radius * left_.p();
+  }
+  [[nodiscard]] double var_right(double wheel_radius) const {
+    return wheel_radius * wheel_radius * right_.p();
+  }
 
  private:
   EncoderFilterConfig cfg_;

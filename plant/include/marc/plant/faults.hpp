@@ -163,7 +163,6 @@ class ActuatorChain {
   std::array<Motor4, kMaxDelaySteps + 1> ring_{};
   int head_ = 0;
   Motor4 held_{};
-  Motor4 last_{};
 };
 
 }  // namespace marc::plant

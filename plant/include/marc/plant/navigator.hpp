@@ -9,6 +9,8 @@
 // both saturated to the Table 6.3 ranges. Goal reached (latched) when the reference is at the
 // end point and the rover is within `goal_tolerance`; then v_ref = w_ref = 0 (the rover stops).
 
+#include <numbers>
+
 #include "marc/plant/rover.hpp"
 
 namespace marc::plant {
@@ -20,10 +22,10 @@ struct NavigatorConfig {
   /// m in dX = X_end / m: the reference needs m steps to reach the end point. 2000 steps (20 s)
   /// gives 2.47 m/s along the case-1 diagonal, inside the 3 m/s top speed.
   int increments = 2000;
-  double goal_tolerance = 0.25;    ///< [m]
-  double heading_deadband = 0.05;  ///< below this distance to the reference, w_ref = 0 [m]
-  double v_max = 3.0;              ///< |v_ref| limit [m/s] (Table 6.3)
-  double omega_max = 3.14159265358979323846;  ///< |w_ref| limit [rad/s] (Table 6.3)
+  double goal_tolerance = 0.25;         ///< [m]
+  double heading_deadband = 0.05;       ///< below this distance to the reference, w_ref = 0 [m]
+  double v_max = 3.0;                   ///< |v_ref| limit [m/s] (Table 6.3)
+  double omega_max = std::numbers::pi;  ///< |w_ref| limit [rad/s] (Table 6.3)
 };
 
 struct NavigatorOutput {

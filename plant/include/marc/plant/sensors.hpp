@@ -109,15 +109,20 @@ class SensorSuite {
 
   SensorConfig cfg_;
   std::array<int, kSensorModules> period_{};
-  // streams: 0..3 encoders, 4 gps, 5 ins; +6: fault-noise (burst) streams of each module
+  // streams 0..3 encoders, 4 gps, 5 ins; 100 + i: the fault-noise (burst) stream of module i
   std::array<Rng, kSensorModules> rng_{};
   std::array<Rng, kSensorModules> burst_rng_{};
   std::array<double, kWheels> enc_bias_{};
+  // Standard deviations, square roots of the configured variances (taken once, not per step).
+  std::array<double, kWheels> enc_sd_{};
+  double gps_white_sd_ = 0.0;
+  double ins_pos_sd_ = 0.0;
+  double ins_heading_sd_ = 0.0;
   Vector3 gps_phi_ = Vector3::Ones();
-  Vector3 gps_q_ = Vector3::Zero();
+  Vector3 gps_q_sd_ = Vector3::Zero();
   Vector3 gps_err_ = Vector3::Zero();
   Matrix8 ins_phi_ = Matrix8::Identity();
-  Eigen::Matrix<double, 8, 1> ins_q_ = Eigen::Matrix<double, 8, 1>::Zero();
+  Eigen::Matrix<double, 8, 1> ins_q_sd_ = Eigen::Matrix<double, 8, 1>::Zero();
   Eigen::Matrix<double, 8, 1> ins_err_ = Eigen::Matrix<double, 8, 1>::Zero();
   // Last output of each module (for the stuck fault): enc 1 value each, gps 3, ins 4.
   std::array<std::array<double, 4>, kSensorModules> last_{};

@@ -58,6 +58,11 @@ struct StepOutput {
   NavigatorOutput reference{};
 };
 
+/// The EKF input of one step: the frame's GPS / INS samples and the encoder filters' side speeds
+/// and variances (valid when any encoder produced a sample this step).
+[[nodiscard]] EkfMeasurement ekf_measurement(const SensorFrame& frame, const EncoderFusion& enc,
+                                             double wheel_radius);
+
 class Simulation {
  public:
   /// Throws std::invalid_argument on invalid configuration (message names the parameter).
