@@ -11,9 +11,6 @@ add_library(marc_brains_monitor
   src/fuzzy_art.cpp
   src/monitor.cpp
   src/synthetic.cpp)
-add_library(marc::brains_monitor ALIAS marc_brains_monitor)
-target_include_directories(marc_brains_monitor PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_compile_features(marc_brains_monitor PUBLIC cxx_std_20)
 target_link_libraries(marc_brains_monitor PUBLIC Eigen3::Eigen PRIVATE marc::warnings)
 
 add_library(marc_brains_control
@@ -21,23 +18,22 @@ add_library(marc_brains_control
   src/control_agent.cpp
   src/trainer.cpp
   src/controller.cpp)
-add_library(marc::brains_control ALIAS marc_brains_control)
-target_include_directories(marc_brains_control PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_compile_features(marc_brains_control PUBLIC cxx_std_20)
 target_link_libraries(marc_brains_control PUBLIC Eigen3::Eigen
                       PRIVATE nlohmann_json::nlohmann_json marc::warnings)
 
 add_library(marc_brains_planner
   src/planner.cpp
   src/memory_store.cpp)
-add_library(marc::brains_planner ALIAS marc_brains_planner)
-target_include_directories(marc_brains_planner PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_compile_features(marc_brains_planner PUBLIC cxx_std_20)
 target_link_libraries(marc_brains_planner PUBLIC marc::brains_control
                       PRIVATE SQLite::SQLite3 nlohmann_json::nlohmann_json marc::warnings)
+
+foreach(part monitor control planner)
+  add_library(marc::brains_${part} ALIAS marc_brains_${part})
+  target_include_directories(marc_brains_${part} PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+  target_compile_features(marc_brains_${part} PUBLIC cxx_std_20)
+endforeach()
 
 add_library(marc_brains INTERFACE)
 add_library(marc::brains ALIAS marc_brains)
 target_link_libraries(marc_brains INTERFACE marc::brains_monitor marc::brains_control
                       marc::brains_planner)
-target_compile_features(marc_brains INTERFACE cxx_std_20)

@@ -98,7 +98,7 @@ Controller controller_from_json(std::string_view text) {
     const auto& p = need(j, "provenance");
     c.provenance.created_utc = need(p, "created_utc").get<std::string>();
     c.provenance.parent_id = need(p, "parent_id").get<std::string>();
-    c.provenance.fault_signature = need(p, "fault_signature").get<std::array<int, 7>>();
+    c.provenance.fault_signature = need(p, "fault_signature").get<FaultSignature>();
     c.provenance.seed = need(p, "seed").get<std::uint64_t>();
     c.provenance.notes = need(p, "notes").get<std::string>();
     const auto& m = need(j, "metrics");

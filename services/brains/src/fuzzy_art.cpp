@@ -27,8 +27,6 @@ FuzzyArt::FuzzyArt(const FuzzyArtParams& params)
   }
   if (params.max_categories == 0) throw std::invalid_argument("FuzzyArt: max_categories > 0");
   weights_.assign(params.max_categories * dim_, 1.0);
-  choice_.assign(params.max_categories, 0.0);
-  order_.assign(params.max_categories, 0);
 }
 
 std::span<const double> FuzzyArt::weight(int category) const {
@@ -60,22 +58,26 @@ double FuzzyArt::choice(std::span<const double> input, int category) const {
   return l1_min(input, w) / (params_.alpha + l1(w));
 }
 
+// Searching in descending T_j (ties: lower index) and stopping at the first category that
+// passes vigilance picks the same category as the arg max of T_j over the categories that
+// pass: one pass, no sort, no scratch.
 int FuzzyArt::search(std::span<const double> input) const {
   assert(input.size() == dim_);
-  const std::size_t n = num_categories_;
-  for (std::size_t j = 0; j < n; ++j) {
-    choice_[j] = choice(input, static_cast<int>(j + 1));
-    order_[j] = static_cast<std::uint32_t>(j);
+  const double norm = l1(input);
+  int best = -1;
+  double best_choice = 0.0;
+  for (std::size_t j = 0; j < num_categories_; ++j) {
+    const auto w = std::span<const double>(weights_).subspan(j * dim_, dim_);
+    const double inter = l1_min(input, w);
+    const double match = norm > 0.0 ? inter / norm : 1.0;
+    if (match < params_.rho) continue;
+    const double t = inter / (params_.alpha + l1(w));
+    if (best < 0 || t > best_choice) {
+      best = static_cast<int>(j);
+      best_choice = t;
+    }
   }
-  std::sort(order_.begin(), order_.begin() + static_cast<std::ptrdiff_t>(n),
-            [this](std::uint32_t a, std::uint32_t b) {
-              return choice_[a] > choice_[b] || (choice_[a] == choice_[b] && a < b);
-            });
-  for (std::size_t k = 0; k < n; ++k) {
-    const int j = static_cast<int>(order_[k]);
-    if (match(input, j + 1) >= params_.rho) return j;
-  }
-  return -1;
+  return best;
 }
 
 int FuzzyArt::classify(std::span<const double> input) const {

@@ -26,7 +26,7 @@ std::string signature_text(const FaultSignature& f) {
 }
 
 FaultSignature parse_signature(const std::string& s) {
-  FaultSignature f{1, 1, 1, 1, 1, 1, 1};
+  FaultSignature f = kNoFaults;
   std::stringstream ss(s);
   std::string tok;
   for (std::size_t i = 0; i < f.size() && std::getline(ss, tok, ','); ++i) f[i] = std::stoi(tok);
@@ -64,7 +64,6 @@ MemoryStore::MemoryStore(const std::filesystem::path& file) : path_(file) {
     sqlite3_busy_timeout(db_, 5000);
     exec("PRAGMA journal_mode=WAL;");
     exec("PRAGMA synchronous=FULL;");
-    exec("PRAGMA foreign_keys=ON;");
     exec(kSchema);
   } catch (const std::exception& e) {
     sqlite3_close(db_);
@@ -92,19 +91,22 @@ void MemoryStore::exec(const char* sql) const {
   }
 }
 
-StoreStatus MemoryStore::commit(const ResourceMemory& res, const Controller* controller) {
+StoreStatus MemoryStore::write(const ResourceMemory* res, const Controller* controller) {
   try {
     exec("BEGIN IMMEDIATE;");
     try {
-      Stmt up(db_, "INSERT INTO resources(module, r, r_nominal, excluded) VALUES (?1, ?2, ?3, ?4) "
-                   "ON CONFLICT(module) DO UPDATE SET r = ?2, r_nominal = ?3, excluded = ?4;");
-      for (std::size_t i = 0; i < kNumSensorModules; ++i) {
-        sqlite3_reset(up.get());
-        sqlite3_bind_int(up.get(), 1, static_cast<int>(i));
-        sqlite3_bind_double(up.get(), 2, res.r[i]);
-        sqlite3_bind_double(up.get(), 3, res.r_nominal[i]);
-        sqlite3_bind_int(up.get(), 4, res.excluded[i] ? 1 : 0);
-        if (sqlite3_step(up.get()) != SQLITE_DONE) throw std::runtime_error(sqlite3_errmsg(db_));
+      if (res) {
+        Stmt up(db_,
+                "INSERT INTO resources(module, r, r_nominal, excluded) VALUES (?1, ?2, ?3, ?4) "
+                "ON CONFLICT(module) DO UPDATE SET r = ?2, r_nominal = ?3, excluded = ?4;");
+        for (std::size_t i = 0; i < kNumSensorModules; ++i) {
+          sqlite3_reset(up.get());
+          sqlite3_bind_int(up.get(), 1, static_cast<int>(i));
+          sqlite3_bind_double(up.get(), 2, res->r[i]);
+          sqlite3_bind_double(up.get(), 3, res->r_nominal[i]);
+          sqlite3_bind_int(up.get(), 4, res->excluded[i] ? 1 : 0);
+          if (sqlite3_step(up.get()) != SQLITE_DONE) throw std::runtime_error(sqlite3_errmsg(db_));
+        }
       }
       if (controller) {
         Stmt ins(db_, "INSERT INTO controllers(id, fault_signature, json) VALUES (?1, ?2, ?3) "
@@ -126,10 +128,6 @@ StoreStatus MemoryStore::commit(const ResourceMemory& res, const Controller* con
     return {false, path_.string() + ": commit failed: " + e.what()};
   }
   return {};
-}
-
-StoreStatus MemoryStore::put_controller(const Controller& c) {
-  return commit(load_resources(), &c);
 }
 
 ResourceMemory MemoryStore::load_resources() const {

@@ -54,7 +54,7 @@ ChannelFeatures::Result ChannelFeatures::analyse(std::span<const double> window)
 
 Monitor::Monitor(const MonitorConfig& config)
     : config_(config),
-      buffer_(kChannels * kMonitorWindow, 0.0),
+      buffer_(kNumMonitorChannels * kMonitorWindow, 0.0),
       features_(kMonitorWindow, config.detrend, config.noise_estimator, config.feature) {
   nets_.reserve(kNumMonitorNetworks);
   for (std::size_t i = 0; i < kNumMonitorNetworks - 1; ++i) nets_.emplace_back(config.sensor_art);
@@ -90,21 +90,21 @@ std::span<const double> Monitor::last_input(MonitorNetwork n) const {
 }
 
 void Monitor::analyse_window() {
-  std::array<double, kChannels> a_spike{};
-  std::array<double, kChannels> a_live{};
-  std::array<ChannelFeatures::Result, kChannels> raw{};
-  for (std::size_t c = 0; c < kChannels; ++c) {
+  std::array<double, kNumMonitorChannels> a_spike{};
+  std::array<double, kNumMonitorChannels> a_live{};
+  std::array<ChannelFeatures::Result, kNumMonitorChannels> raw{};
+  for (std::size_t c = 0; c < kNumMonitorChannels; ++c) {
     raw[c] = features_.analyse(
         std::span<const double>(buffer_).subspan(c * kMonitorWindow, kMonitorWindow));
   }
   if (!calibrated_) {
-    for (std::size_t c = 0; c < kChannels; ++c) {
+    for (std::size_t c = 0; c < kNumMonitorChannels; ++c) {
       sigma_ref_[c] = config_.sigma_ref[c] > 0.0 ? config_.sigma_ref[c]
                                                  : std::max(raw[c].rms, config_.sigma_floor[c]);
     }
     calibrated_ = true;
   }
-  for (std::size_t c = 0; c < kChannels; ++c) {
+  for (std::size_t c = 0; c < kNumMonitorChannels; ++c) {
     const double ref = sigma_ref_[c];
     const double k = config_.spike_scale * ref;
     if (config_.feature == FeatureKind::kMeanAbsDetail) {

@@ -69,7 +69,7 @@ struct Rules {
       d.reason = "start ignored: task already active";
       return;
     }
-    const FaultSignature sig = effective_signature({1, 1, 1, 1, 1, 1, 1}, in.resources);
+    const FaultSignature sig = effective_signature(kNoFaults, in.resources);
     const auto c = closest_controller(in.solutions, sig);
     if (!c) {
       d.reason = "start: solution memory empty, the first controller must be learned";
@@ -183,7 +183,7 @@ struct Rules {
     }
     d.next.mode = PlannerMode::kIdle;
     d.next.learning_attempts = 0;
-    d.next.current_faults = {1, 1, 1, 1, 1, 1, 1};
+    d.next.current_faults = kNoFaults;
     d.next.active_controller.clear();
   }
 };

@@ -19,6 +19,7 @@ void AgentNetwork::init_random(Rng& rng, double scale) {
   }
   for (int j = 0; j < kPolicyHidden; ++j) w2_(j) = rng.uniform(-scale, scale);
   b2_ = 0.0;
+  cached_ = false;
   reset_momentum();
 }
 
@@ -29,8 +30,11 @@ void AgentNetwork::reset_momentum() {
 }
 
 double AgentNetwork::forward(const PolicyInput& s) {
+  s_ = s;
   h_ = (w1_ * s).array().tanh().matrix();
-  return w2_.dot(h_) + b2_;
+  out_ = w2_.dot(h_) + b2_;
+  cached_ = true;
+  return out_;
 }
 
 AgentNetwork::Weights AgentNetwork::gradient(const PolicyInput& s) const {
@@ -47,7 +51,8 @@ AgentNetwork::Weights AgentNetwork::gradient(const PolicyInput& s) const {
 
 double AgentNetwork::train_toward(const PolicyInput& s, double target, double rate,
                                   double momentum) {
-  const double out = forward(s);
+  // A control agent trains at s_{t-1}, the state of its previous forward(): reuse that pass.
+  const double out = (cached_ && s == s_) ? out_ : forward(s);
   const double delta_o = target - out;  // output error signal (moves a_bar toward target)
   // hidden error signals delta_j = delta_o w2_j (1 - h_j^2), computed with the old w2
   const Eigen::Matrix<double, kPolicyHidden, 1> delta_h =
@@ -58,6 +63,7 @@ double AgentNetwork::train_toward(const PolicyInput& s, double target, double ra
   w2_ += dw2_;
   b2_ += db2_;
   w1_ += dw1_;
+  cached_ = false;
   return out;
 }
 
@@ -77,6 +83,7 @@ void AgentNetwork::set_weights(const Weights& w) {
   }
   for (int j = 0; j < kPolicyHidden; ++j) w2_(j) = w(kPolicyHidden * kPolicyInputs + j);
   b2_ = w(kNumWeights - 1);
+  cached_ = false;
   reset_momentum();
 }
 

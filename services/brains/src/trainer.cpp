@@ -28,21 +28,15 @@ EpisodeRecord Trainer::run_episode(const EpisodeSpec& spec, bool learning, int h
   double sv = 0.0;
   double sw = 0.0;
   int n = 0;
-  for (; n < horizon; ++n) {
+  while (n < horizon) {
     team_.step(o.v_x, o.omega, o.e_v, o.e_omega, learning, a);
     o = env_.step(a);
+    ++n;
     sv += o.e_v * o.e_v;
     sw += o.e_omega * o.e_omega;
-    const bool reached = std::fabs(o.e_v) < params_.eps_v && std::fabs(o.e_omega) < params_.eps_omega;
-    rec.reached = reached;
-    if (o.done) {
-      ++n;
-      break;
-    }
-    if (learning && params_.terminate_on_reach && reached && n + 1 >= params_.min_steps) {
-      ++n;
-      break;
-    }
+    rec.reached = std::fabs(o.e_v) < params_.eps_v && std::fabs(o.e_omega) < params_.eps_omega;
+    const bool terminate = learning && params_.terminate_on_reach && rec.reached;
+    if (o.done || (terminate && n >= params_.min_steps)) break;
   }
   rec.steps = n;
   rec.mse_v = n > 0 ? sv / n : 0.0;

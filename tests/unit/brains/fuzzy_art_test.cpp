@@ -56,7 +56,8 @@ TEST(FuzzyArt, SlowLearning) {
   EXPECT_DOUBLE_EQ(art.weight(1)[1], 0.75);
 }
 
-// Search order: the category with the highest choice fails vigilance, a lower one resonates.
+// Search with reset: the best choice resonates, or every category is reset and a new one
+// is committed (learned with rho = 0.5, then searched with rho = 0.7).
 // M = 1, alpha = 0.1, rho = 0.7. w1 = box [0.1, 0.6] = (0.1, 0.4), w2 = point 0.9 = (0.9, 0.1).
 // I = (0.75, 0.25): |I∧w1| = 0.1 + 0.25 = 0.35, T1 = 0.35 / 0.6 = 0.583;
 // |I∧w2| = 0.75 + 0.1 = 0.85, T2 = 0.85 / 1.1 = 0.773 -> 2 first, match2 = 0.85 >= 0.7 -> 2.
@@ -78,6 +79,30 @@ TEST(FuzzyArt, SearchInDescendingChoiceWithReset) {
   EXPECT_EQ(strict.learn(cc(0.45)), 3);
 }
 
+// Order matters only when several categories pass vigilance or the best choice fails it.
+// M = 1, alpha = 0.1. w1 = point 0.45 = (0.45, 0.55), w2 = box [0.4, 0.6] = (0.4, 0.4).
+// I = (0.5, 0.5): |I∧w1| = 0.95, T1 = 0.95 / 1.1 = 0.864, match1 = 0.95;
+//                 |I∧w2| = 0.8,  T2 = 0.8 / 0.9 = 0.889,  match2 = 0.8.
+// rho = 0.7: both pass, T2 > T1 -> 2 (index order or best match would give 1).
+// rho = 0.9: 2 is tried first and reset, 1 resonates (stopping at the best choice would commit).
+TEST(FuzzyArt, HighestChoiceWinsAndResetContinuesTheSearch) {
+  FuzzyArtSnapshot s{.params = {.num_features = 1, .alpha = 0.1, .rho = 0.7, .beta = 1.0,
+                                .max_categories = 4},
+                     .num_categories = 2,
+                     .weights = {0.45, 0.55, 0.4, 0.4}};
+  FuzzyArt loose(s.params);
+  loose.restore(s);
+  EXPECT_NEAR(loose.choice(cc(0.5), 1), 0.95 / 1.1, 1e-12);
+  EXPECT_NEAR(loose.choice(cc(0.5), 2), 0.8 / 0.9, 1e-12);
+  EXPECT_EQ(loose.classify(cc(0.5)), 2);
+  s.params.rho = 0.9;
+  FuzzyArt strict(s.params);
+  strict.restore(s);
+  EXPECT_EQ(strict.classify(cc(0.5)), 1);
+  EXPECT_EQ(strict.learn(cc(0.5)), 1);
+  EXPECT_EQ(strict.num_categories(), 2u);
+}
+
 TEST(FuzzyArt, FastLearningIsStableOnRepresentation) {
   std::mt19937 gen(3);
   std::uniform_real_distribution<double> u(0.0, 1.0);
@@ -96,8 +121,7 @@ TEST(FuzzyArt, FastLearningIsStableOnRepresentation) {
   }
   EXPECT_EQ(art.num_categories(), n1);
   const auto w = art.snapshot().weights;
-  std::vector<int> cats;
-  for (const auto& in : inputs) cats.push_back(art.learn(in));
+  for (const auto& in : inputs) (void)art.learn(in);
   EXPECT_EQ(art.snapshot().weights, w) << "weights changed after convergence";
   EXPECT_GT(n1, 1u);
 }

@@ -151,7 +151,8 @@ TEST(Monitor, OneWindowDoesNotAllocate) {
 }
 
 // Prints the fault-free input distribution and the dead-sensor inputs (tuning record,
-// see docs/brains.md).
+// see docs/brains.md) and checks the documented margin: the box spanning all fault-free
+// inputs of a network matches them with at least rho + 0.09.
 TEST(Monitor, TuningReport) {
   std::array<double, 7> lo_s{}, hi_s{}, lo_l{}, hi_l{};
   lo_s.fill(1);
@@ -171,11 +172,15 @@ TEST(Monitor, TuningReport) {
     }
   }
   const char* names[7] = {"enc1", "enc2", "enc3", "enc4", "gps", "ins", "unc"};
+  const MonitorConfig cfg;
   for (std::size_t n = 0; n < 7; ++n) {
+    const double match = 1.0 - 0.5 * ((hi_s[n] - lo_s[n]) + (hi_l[n] - lo_l[n]));
     std::printf("[tuning] %-4s fault-free a1 in [%.3f, %.3f] (w %.3f)  a2 in [%.3f, %.3f] (w %.3f)"
                 " -> match >= %.3f\n",
                 names[n], lo_s[n], hi_s[n], hi_s[n] - lo_s[n], lo_l[n], hi_l[n], hi_l[n] - lo_l[n],
-                1.0 - 0.5 * ((hi_s[n] - lo_s[n]) + (hi_l[n] - lo_l[n])));
+                match);
+    const double rho = n < 6 ? cfg.sensor_art.rho : cfg.unmodelled_art.rho;
+    EXPECT_GE(match, rho + 0.09) << names[n];
   }
   Monitor m;
   SyntheticSensors s(77);
@@ -190,6 +195,7 @@ TEST(Monitor, TuningReport) {
           const auto in = m.last_input(static_cast<MonitorNetwork>(n));
           std::printf("[tuning] dead %s window %d: a1 %.3f a2 %.3f -> f = %d\n",
                       names[n], w, in[0], in[1], m.last().f[n]);
+          EXPECT_NE(m.last().f[n], 1) << "dead " << names[n] << " window " << w;
         }
       }
     }

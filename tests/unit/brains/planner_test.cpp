@@ -62,6 +62,12 @@ PlannerState learning_state() {
   return s;
 }
 
+PlannerState learning_with_retry() {
+  PlannerState s = learning_state();
+  s.max_learning_attempts = 2;
+  return s;
+}
+
 PlannerState shutdown_state() {
   PlannerState s = running_with_default();
   s.mode = PlannerMode::kShutdown;
@@ -94,6 +100,9 @@ INSTANTIATE_TEST_SUITE_P(
             PlannerMode::kRunning},
         Row{"unlearnable_shuts_down", learning_state(), LearningResult{false, {}, "limit"},
             {K::kTaskDisable, K::kSafeShutdown, K::kAwaitOperator}, PlannerMode::kShutdown},
+        Row{"failed_learning_retries_from_scratch", learning_with_retry(),
+            LearningResult{false, {}, "limit"}, {K::kSendController, K::kStartLearning},
+            PlannerMode::kLearning},
         Row{"faults_ignored_while_learning", learning_state(), fv({2, 2, 1, 1, 1, 1, 2}), {},
             PlannerMode::kLearning},
         Row{"agent_failure_shuts_down", learning_state(), AgentStatusEvent{2, AgentStatus::kFailed},

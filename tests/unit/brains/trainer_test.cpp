@@ -45,15 +45,11 @@ TEST(Trainer, LearningReducesTrackingMseOnFirstOrderEnv) {
     if (first < 0) first = r.mse_v + r.mse_omega;
     last = r.mse_v + r.mse_omega;
   }
+  ASSERT_GE(first, 0.0) << "no test episode in the curve";
+  EXPECT_LT(last, first);
   EXPECT_LT(last, before);
-  ASSERT_FALSE(res.curve.empty());
 }
 
-}  // namespace
-}  // namespace marc::brains
-
-namespace marc::brains {
-namespace {
 // Parameter sweep used to choose the defaults (run with --gtest_also_run_disabled_tests).
 TEST(Trainer, DISABLED_Sweep) {
   for (double rate : {0.05, 0.2}) {

@@ -14,6 +14,11 @@
 
 namespace marc::brains {
 
+// The monitor's fault vector {f_enc1..4, f_gps, f_ins, f_unc}; a controller is learned for one.
+inline constexpr std::size_t kFaultVectorSize = 7;
+using FaultSignature = std::array<int, kFaultVectorSize>;
+inline constexpr FaultSignature kNoFaults{1, 1, 1, 1, 1, 1, 1};  // the default mode
+
 struct ControllerTopology {
   int inputs = kPolicyInputs;     // incl. bias
   int hidden = kPolicyHidden;     // per agent
@@ -25,7 +30,7 @@ struct ControllerTopology {
 struct ControllerProvenance {
   std::string created_utc;                     // ISO 8601
   std::string parent_id;                       // controller learning started from ("" = none)
-  std::array<int, 7> fault_signature{1, 1, 1, 1, 1, 1, 1};  // fault vector it was learned for
+  FaultSignature fault_signature = kNoFaults;  // fault vector it was learned for
   std::uint64_t seed = 0;
   std::string notes;
   friend bool operator==(const ControllerProvenance&, const ControllerProvenance&) = default;

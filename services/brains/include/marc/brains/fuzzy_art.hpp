@@ -67,9 +67,7 @@ class FuzzyArt {
   FuzzyArtParams params_;
   std::size_t dim_;
   std::size_t num_categories_ = 0;
-  std::vector<double> weights_;           // max_categories x dim_
-  mutable std::vector<double> choice_;    // scratch: T_j
-  mutable std::vector<std::uint32_t> order_;  // scratch: search order
+  std::vector<double> weights_;  // max_categories x dim_
 };
 
 }  // namespace marc::brains

@@ -36,9 +36,12 @@ class MemoryStore {
 
   // Atomically: write M_r, optionally add/replace one controller, bump the revision.
   [[nodiscard]] StoreStatus commit(const ResourceMemory& resources,
-                                   const Controller* controller = nullptr);
-  [[nodiscard]] StoreStatus save_resources(const ResourceMemory& r) { return commit(r, nullptr); }
-  [[nodiscard]] StoreStatus put_controller(const Controller& c);
+                                   const Controller* controller = nullptr) {
+    return write(&resources, controller);
+  }
+  [[nodiscard]] StoreStatus save_resources(const ResourceMemory& r) { return write(&r, nullptr); }
+  // Add/replace one controller and bump the revision; M_r is left as it is.
+  [[nodiscard]] StoreStatus put_controller(const Controller& c) { return write(nullptr, &c); }
 
   ResourceMemory load_resources() const;  // defaults when never written
   std::optional<Controller> get_controller(const std::string& id) const;
@@ -49,6 +52,8 @@ class MemoryStore {
   const std::filesystem::path& path() const { return path_; }
 
  private:
+  // One transaction: M_r (when given), the controller (when given), revision + 1.
+  StoreStatus write(const ResourceMemory* resources, const Controller* controller);
   void exec(const char* sql) const;
   std::filesystem::path path_;
   sqlite3* db_ = nullptr;

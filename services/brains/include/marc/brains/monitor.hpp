@@ -35,6 +35,9 @@ inline constexpr std::size_t kNumMonitorNetworks = 7;
 inline constexpr std::size_t kNumEncoders = 4;
 inline constexpr std::size_t kNumGpsChannels = 3;  // E, N, U position [m]
 inline constexpr std::size_t kNumInsChannels = 4;  // E, N, U position [m], heading [rad]
+// Channel order: enc1..4, gps E/N/U, ins E/N/U/heading.
+inline constexpr std::size_t kNumMonitorChannels =
+    kNumEncoders + kNumGpsChannels + kNumInsChannels;
 
 // Index of each network in the fault vector.
 enum class MonitorNetwork : std::uint8_t { kEnc1, kEnc2, kEnc3, kEnc4, kGps, kIns, kUnc };
@@ -73,11 +76,10 @@ struct MonitorConfig {
   NoiseEstimator noise_estimator = NoiseEstimator::kHaarLevel1;
   double spike_scale = 3.0;  // k_spike: spike feature scale in units of sigma_ref
   double live_scale = 0.25;  // k_live: a healthy channel (q ~ sigma_ref) maps to 1/(1+k) = 0.8
-  // Per-channel reference noise level sigma_ref (0 = calibrate on the first window), in
-  // channel order enc1..4, gps E/N/U, ins E/N/U/heading.
-  std::array<double, kNumEncoders + kNumGpsChannels + kNumInsChannels> sigma_ref{};
+  // Per-channel reference noise level sigma_ref (0 = calibrate on the first window).
+  std::array<double, kNumMonitorChannels> sigma_ref{};
   // Floor for calibrated sigma_ref, same order (units of the channel).
-  std::array<double, kNumEncoders + kNumGpsChannels + kNumInsChannels> sigma_floor{
+  std::array<double, kNumMonitorChannels> sigma_floor{
       0.05, 0.05, 0.05, 0.05, 0.02, 0.02, 0.02, 0.01, 0.01, 0.01, 0.001};
   double mse_ref_v = 0.04;      // (m/s)^2: 0.2 m/s rms maps to 0.5
   double mse_ref_omega = 0.1;   // (rad/s)^2: 0.32 rad/s rms maps to 0.5
@@ -126,14 +128,13 @@ class Monitor {
   // All 7 networks plus the calibrated scales.
   struct Snapshot {
     std::array<FuzzyArtSnapshot, kNumMonitorNetworks> nets;
-    std::array<double, kNumEncoders + kNumGpsChannels + kNumInsChannels> sigma_ref{};
+    std::array<double, kNumMonitorChannels> sigma_ref{};
     bool calibrated = false;
   };
   Snapshot snapshot() const;
   void restore(const Snapshot& s);
 
  private:
-  static constexpr std::size_t kChannels = kNumEncoders + kNumGpsChannels + kNumInsChannels;
   void analyse_window();
 
   MonitorConfig config_;
@@ -141,8 +142,8 @@ class Monitor {
   bool calibrated_ = false;
   std::size_t fill_ = 0;
   std::uint64_t windows_ = 0;
-  std::array<double, kChannels> sigma_ref_{};
-  std::vector<double> buffer_;  // kChannels x kMonitorWindow
+  std::array<double, kNumMonitorChannels> sigma_ref_{};
+  std::vector<double> buffer_;  // kNumMonitorChannels x kMonitorWindow
   std::array<double, kMonitorWindow> ev_{};
   std::array<double, kMonitorWindow> ew_{};
   ChannelFeatures features_;

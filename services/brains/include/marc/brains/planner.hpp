@@ -29,9 +29,7 @@
 
 namespace marc::brains {
 
-inline constexpr std::size_t kNumSensorModules = 6;  // enc1..4, gps, ins
-inline constexpr std::size_t kFaultVectorSize = 7;   // + unmodelled
-using FaultSignature = std::array<int, kFaultVectorSize>;
+inline constexpr std::size_t kNumSensorModules = 6;  // enc1..4, gps, ins (then f_unc)
 
 // Resource memory M_r = {b_gps, b_ins, b_lenc, b_renc}: the measurement noise R of each sensor
 // module (enc1, enc2 -> R_lenc(1,1), R_lenc(2,2); enc3, enc4 -> R_renc(1,1), R_renc(2,2);
@@ -46,7 +44,7 @@ struct ResourceMemory {
 
 struct ControllerSummary {
   std::string id;
-  FaultSignature fault_signature{1, 1, 1, 1, 1, 1, 1};
+  FaultSignature fault_signature = kNoFaults;
   friend bool operator==(const ControllerSummary&, const ControllerSummary&) = default;
 };
 
@@ -64,7 +62,7 @@ struct PlannerState {
   ResourceMemory resources;
   std::vector<ControllerSummary> solutions;  // M_s index, oldest first
   std::string active_controller;             // "" = none
-  FaultSignature current_faults{1, 1, 1, 1, 1, 1, 1};  // what learning was ordered for
+  FaultSignature current_faults = kNoFaults;  // what learning was ordered for
   int learning_attempts = 0;                 // for the current fault
   int max_learning_attempts = 1;
   std::array<AgentStatus, kNumControlAgents> agents{};
@@ -74,7 +72,7 @@ struct PlannerState {
 // ---- events -----------------------------------------------------------------------------------
 struct StartTask {};                 // operator: run the task
 struct FaultVectorEvent {            // monitor output
-  FaultSignature f{1, 1, 1, 1, 1, 1, 1};
+  FaultSignature f = kNoFaults;
   std::uint64_t window_index = 0;
 };
 struct LearningResult {              // from the control agents (g1 + controller)

@@ -1,6 +1,7 @@
 // Policy network of one control agent (thesis fig. 4.5 / 6.6, §4.3, SPEC §5).
 //
-// Input  s = [1, v_x/3, omega/pi, e_v/6, e_omega/(2 pi)] (Table 6.3 ranges, clamped to [-1, 1]).
+// Input  s = [1, v_x/3, omega/pi, e_v/R_ev, e_omega/R_ew], clamped to [-1, 1] (StateRanges:
+//        R_ev = R_ew = 1 by default, Table 6.3's 6 and 2 pi as thesis_table_6_3()).
 // Hidden h = tanh(W1 s), W1 in R^{4x5} (the bias enters through s_0 = 1).
 // Output a_bar = w2 . h + b2 (linear), the mean of agent k's Gaussian policy N(a_bar, sigma^2).
 //
@@ -58,7 +59,7 @@ class AgentNetwork {
   // Uniform random weights in [-scale, scale]; momentum state cleared.
   void init_random(Rng& rng, double scale);
 
-  // a_bar(s); caches the hidden activations of s.
+  // a_bar(s); caches the pass (train_toward at the same s and weights reuses it).
   double forward(const PolicyInput& s);
   // d a_bar / d theta at s, in the flat weight layout.
   Weights gradient(const PolicyInput& s) const;
@@ -79,7 +80,11 @@ class AgentNetwork {
   Eigen::Matrix<double, kPolicyHidden, kPolicyInputs> dw1_ = decltype(dw1_)::Zero();
   Eigen::Matrix<double, kPolicyHidden, 1> dw2_ = decltype(dw2_)::Zero();
   double db2_ = 0.0;
+  // Last forward pass (input, hidden activations, output); valid until the weights change.
+  PolicyInput s_ = PolicyInput::Zero();
   Eigen::Matrix<double, kPolicyHidden, 1> h_ = decltype(h_)::Zero();
+  double out_ = 0.0;
+  bool cached_ = false;
 };
 
 }  // namespace marc::brains
