@@ -18,7 +18,7 @@
 #include <string>
 #include <vector>
 
-#include "alloc_counter.hpp"
+#include "support/alloc_counter.hpp"
 #include "marc/plant/simulation.hpp"
 
 namespace {

@@ -12,7 +12,6 @@ add_custom_target(marc_brains_pywt_golden DEPENDS ${_golden})
 
 marc_add_gtest(marc_unit_brains LABEL unit
   SOURCES
-    alloc_counter.cpp
     wavelet_test.cpp
     fuzzy_art_test.cpp
     monitor_test.cpp
@@ -20,6 +19,6 @@ marc_add_gtest(marc_unit_brains LABEL unit
     trainer_test.cpp
     planner_test.cpp
     memory_store_test.cpp
-  LIBS marc::brains)
+  LIBS marc::brains marc_test_alloc)
 add_dependencies(marc_unit_brains marc_brains_pywt_golden)
 target_compile_definitions(marc_unit_brains PRIVATE MARC_PYWT_GOLDEN="${_golden}")

@@ -5,7 +5,7 @@
 #include <algorithm>
 #include <cstdio>
 
-#include "alloc_counter.hpp"
+#include "support/alloc_counter.hpp"
 #include "marc/brains/synthetic.hpp"
 
 namespace marc::brains {
@@ -143,7 +143,7 @@ TEST(Monitor, OneWindowDoesNotAllocate) {
   (void)count_alarms(m, s, 2);
   std::vector<MonitorSample> window;
   for (std::size_t i = 0; i < kMonitorWindow; ++i) window.push_back(s.next());
-  test::AllocationScope scope;
+  marc::test::AllocationScope scope;
   bool done = false;
   for (const auto& x : window) done = m.push(x) || done;
   EXPECT_TRUE(done);

@@ -3,7 +3,7 @@
 #include <cmath>
 #include <filesystem>
 
-#include "alloc_counter.hpp"
+#include "support/alloc_counter.hpp"
 #include "marc/brains/control_agent.hpp"
 #include "marc/brains/controller.hpp"
 #include "marc/brains/policy_network.hpp"
@@ -145,7 +145,7 @@ TEST(Policy, OneTeamStepDoesNotAllocate) {
   AgentTeam team(p, 1);
   std::array<double, 4> act{};
   team.step(0.1, 0.0, 0.5, 0.1, true, act);
-  test::AllocationScope scope;
+  marc::test::AllocationScope scope;
   for (int t = 0; t < 100; ++t) team.step(0.1 + 0.001 * t, 0.0, 0.5 - 0.002 * t, 0.1, true, act);
   EXPECT_EQ(scope.allocations(), 0u);
 }

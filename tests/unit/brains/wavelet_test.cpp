@@ -11,7 +11,7 @@
 #include <string>
 #include <vector>
 
-#include "alloc_counter.hpp"
+#include "support/alloc_counter.hpp"
 
 namespace marc::brains {
 namespace {
@@ -198,7 +198,7 @@ TEST(Wavelet, DenoiseDoesNotAllocate) {
   for (std::size_t i = 0; i < 64; ++i) x[i] = std::sin(0.3 * static_cast<double>(i));
   WaveletDenoiser den(64, 4);
   MultilevelDwt dwt(64, 4);
-  test::AllocationScope scope;
+  marc::test::AllocationScope scope;
   (void)den.denoise(x, out);
   dwt.decompose(out);
   EXPECT_EQ(scope.allocations(), 0u);

@@ -8,7 +8,7 @@
 #include <limits>
 #include <vector>
 
-#include "alloc_counter.hpp"
+#include "support/alloc_counter.hpp"
 #include "marc/plant/simulation.hpp"
 #include "plant_test_util.hpp"
 
