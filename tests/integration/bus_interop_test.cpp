@@ -9,6 +9,7 @@
 #include <memory>
 #include <mutex>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "marc/bus/bus.hpp"
@@ -46,6 +47,7 @@ constexpr int kDomainLateJoiner = 104;
 constexpr int kDomainLiveliness = 108;
 constexpr int kDomainInvalid = 112;
 constexpr int kDomainDeadline = 116;
+constexpr int kDomainListener = 124;
 
 std::shared_ptr<const bus::QosFile> qos() {
   static auto q = std::make_shared<bus::QosFile>(bus::QosFile::load(bus::QosFile::default_path()));
@@ -247,6 +249,48 @@ TEST_P(BusPairing, MalformedSamplesAreRejectedAndCounted) {
   }
   std::lock_guard<std::mutex> lk(m);
   EXPECT_NE(last_detail.find("field '"), std::string::npos) << last_detail;
+  child.signal(SIGTERM);
+  child.wait(10s);
+}
+
+// The in-listener delivery path: the handler sees exactly the valid samples, in order, on the
+// vendor's listener thread (not this one); the malformed ones are counted and never handed over.
+TEST_P(BusPairing, ListenerPathDeliversOnlyValidSamples) {
+  const auto pr = GetParam();
+  const int domain = kDomainListener + pr.domain_base;
+  constexpr int kCount = 9;
+  auto part = participant(pr.reader, domain);
+  bus::Waker done;
+  std::mutex m;
+  std::vector<std::uint64_t> steps;
+  std::vector<double> omegas;
+  std::atomic<int> on_test_thread{0};
+  const auto test_thread = std::this_thread::get_id();
+  bus::Reader<sensors::EncoderSample> r(
+      *part, "test/invalid", qos()->profile("events"), {&done, {}},
+      [&](const sensors::EncoderSample& s, const bus::SampleInfo& info) {
+        if (std::this_thread::get_id() == test_thread) ++on_test_thread;
+        std::lock_guard<std::mutex> lk(m);
+        steps.push_back(s.stamp().step());
+        omegas.push_back(s.omega());
+        EXPECT_TRUE(info.valid_data);
+      });
+  test::Child child({peer(), "write-invalid", "--dds", std::string(bus::to_string(pr.writer)),
+                     "--domain", std::to_string(domain), "--count", std::to_string(kCount)});
+  const auto end = std::chrono::steady_clock::now() + 15s;
+  while (std::chrono::steady_clock::now() < end) {
+    const auto st = r.stats();
+    if (st.accepted + st.rejected >= kCount) break;
+    done.wait_for(100ms);
+  }
+  EXPECT_EQ(r.stats().accepted, 5u);
+  EXPECT_EQ(r.stats().rejected, 4u);
+  EXPECT_EQ(on_test_thread.load(), 0);
+  std::lock_guard<std::mutex> lk(m);
+  EXPECT_EQ(steps, (std::vector<std::uint64_t>{0, 2, 4, 6, 8}));
+  for (std::size_t i = 0; i < steps.size() && i < omegas.size(); ++i) {
+    EXPECT_DOUBLE_EQ(omegas[i], 1.0 + static_cast<double>(steps[i]));
+  }
   child.signal(SIGTERM);
   child.wait(10s);
 }

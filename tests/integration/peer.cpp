@@ -3,6 +3,7 @@
 //   alive         write one AgentStatus (liveliness profile), then stay until killed
 //   write-invalid write valid and malformed EncoderSamples alternately, bypassing validation
 //   pong          echo every GpsSample on test/ping back on test/pong (round-trip benchmark)
+//   pong-listener the same, answered on the listener thread (the in-listener delivery path)
 #include <signal.h>
 
 #include <chrono>
@@ -10,6 +11,7 @@
 #include <cstring>
 #include <limits>
 #include <memory>
+#include <mutex>
 #include <string>
 #include <thread>
 #include <vector>
@@ -156,6 +158,17 @@ int main(int argc, char** argv) try {
       if (steps[static_cast<std::size_t>(i)] != static_cast<std::uint64_t>(a.first + i)) return 4;
     }
     return 0;
+  } else if (a.mode == "pong-listener") {
+    // The listener delivery path: each ping is answered on the vendor's listener thread.
+    const auto q = qos->profile("stream_reliable");
+    bus::Writer<sensors::GpsSample> w(*part, "test/pong", q);
+    std::mutex wm;
+    bus::Reader<sensors::GpsSample> r(*part, "test/ping", q, {},
+                                      [&](const sensors::GpsSample& s, const bus::SampleInfo&) {
+                                        std::lock_guard<std::mutex> lk(wm);
+                                        w.write(s);
+                                      });
+    wait_for_signal(a.linger_ms);
   } else if (a.mode == "pong") {
     bus::Waker waker;
     const auto q = qos->profile("stream_reliable");

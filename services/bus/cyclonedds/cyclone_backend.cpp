@@ -270,6 +270,7 @@ class CyReader : public RawReader {
     dds_listener_t* l = dds_create_listener(ctx_.get());
     dds_lset_data_available(l, [](dds_entity_t, void* a) {
       auto* c = static_cast<ReaderCtx*>(a);
+      if (c->hooks.on_data) c->hooks.on_data();
       if (c->hooks.waker) c->hooks.waker->notify();
     });
     dds_lset_subscription_matched(l, [](dds_entity_t r, const dds_subscription_matched_status_t s, void* a) {

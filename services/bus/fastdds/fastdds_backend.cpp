@@ -168,6 +168,7 @@ class ReaderListener : public dds::DataReaderListener {
   ReaderListener(std::string topic, ReaderHooks hooks)
       : topic_(std::move(topic)), hooks_(std::move(hooks)) {}
   void on_data_available(dds::DataReader*) override {
+    if (hooks_.on_data) hooks_.on_data();
     if (hooks_.waker) hooks_.waker->notify();
   }
   void on_subscription_matched(dds::DataReader*, const dds::SubscriptionMatchedStatus& s) override {

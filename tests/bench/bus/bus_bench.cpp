@@ -2,10 +2,12 @@
 // the four vendor pairings, and Cyclone's own ddsperf ping-pong measured in the same run as the
 // floor. One JSON object per line: {"suite","metric","value","unit"[,"baseline","ratio"]}.
 #include <algorithm>
+#include <atomic>
 #include <cstring>
 #include <chrono>
 #include <cstdio>
 #include <memory>
+#include <mutex>
 #include <string>
 #include <vector>
 
@@ -70,40 +72,121 @@ bool ddsperf_floor(int domain, double seconds, Stats& out) {
   return true;
 }
 
-Stats ping_pong(bus::Vendor pinger, bus::Vendor ponger, int domain, int count) {
-  test::Child peer({test::bin_dir() + "/marc_bus_peer", "pong", "--dds", std::string(bus::to_string(ponger)),
-                    "--domain", std::to_string(domain), "--linger-ms", "120000"});
+// One ping outstanding at a time.
+// Waker path: both sides take on an application thread that the listener wakes.
+// Listener path: like ddsperf, both sides answer inside their listener — the pong echoes, the
+// ping records the round trip and sends the next ping — and the application thread only starts
+// the chain and restarts it if a ping is lost (1 s without progress).
+Stats ping_pong(bus::Vendor pinger, bus::Vendor ponger, int domain, int count, bool listener) {
+  test::Child peer({test::bin_dir() + "/marc_bus_peer", listener ? "pong-listener" : "pong", "--dds",
+                    std::string(bus::to_string(ponger)), "--domain", std::to_string(domain),
+                    "--linger-ms", "120000"});
   auto qos = std::make_shared<bus::QosFile>(bus::QosFile::load(bus::QosFile::default_path()));
   auto part = bus::make_participant({pinger, domain, "bench-ping"}, qos);
   const auto q = qos->profile("stream_reliable");
   bus::Waker waker;
   bus::Writer<sensors::GpsSample> w(*part, "test/ping", q);
-  bus::Reader<sensors::GpsSample> r(*part, "test/pong", q, {&waker, {}});
-  sensors::GpsSample s, back;
-  // Wait until the round trip works (discovery on both topics), bounded.
-  const auto ready_by = Clock::now() + 20s;
-  bool ready = false;
-  while (!ready && Clock::now() < ready_by) {
-    s.stamp().step(0);
-    w.write(s);
-    waker.wait_for(50ms);
-    while (r.take(back)) ready = true;
-  }
+
+  std::mutex m;  // the chain's state; the listener and the application thread both send
   std::vector<double> rtt;
   rtt.reserve(static_cast<std::size_t>(count));
-  for (int i = 1; i <= count && ready; ++i) {
-    s.stamp().step(static_cast<std::uint64_t>(i));
+  std::uint64_t expected = 0;  // step of the ping in flight
+  std::uint64_t answered = 0;  // last step whose pong came back
+  Clock::time_point sent{};
+  sensors::GpsSample ping;
+  auto send_locked = [&](std::uint64_t step) {
+    expected = step;
+    ping.stamp().step(step);
+    sent = Clock::now();
+    w.write(ping);
+  };
+  bus::SampleHandler<sensors::GpsSample> on_pong;
+  if (listener) {
+    on_pong = [&](const sensors::GpsSample& s, const bus::SampleInfo&) {
+      const auto now = Clock::now();
+      std::lock_guard<std::mutex> lk(m);
+      if (s.stamp().step() != expected || expected == 0) return;
+      answered = expected;
+      if (expected <= static_cast<std::uint64_t>(count)) {
+        rtt.push_back(std::chrono::duration<double, std::micro>(now - sent).count());
+      }
+      if (expected < static_cast<std::uint64_t>(count)) {
+        send_locked(expected + 1);
+      } else {
+        waker.notify();  // the only wake-up of the application thread: done (or probe answered)
+      }
+    };
+  }
+  // Listener path: the waker is not a reader hook (no wake-up per sample).
+  bus::Reader<sensors::GpsSample> r(*part, "test/pong", q,
+                                    listener ? bus::ReaderHooks{} : bus::ReaderHooks{&waker, {}},
+                                    on_pong);
+  sensors::GpsSample back;
+  auto take_step = [&](std::uint64_t step) {
+    bool got = false;
+    while (r.take(back)) got = got || back.stamp().step() == step;
+    return got;
+  };
+  auto progress = [&] {
+    std::lock_guard<std::mutex> lk(m);
+    return rtt.size();
+  };
+  // Wait until the round trip works (discovery on both topics), bounded.
+  const auto ready_by = Clock::now() + 20s;
+  const std::uint64_t probe = 1ull << 40;
+  bool ready = false;
+  for (std::uint64_t k = probe; !ready && Clock::now() < ready_by; ++k) {
+    {
+      std::lock_guard<std::mutex> lk(m);
+      send_locked(k);
+    }
+    waker.wait_for(50ms);
+    if (listener) {
+      std::lock_guard<std::mutex> lk(m);
+      ready = answered == k;
+    } else {
+      ready = take_step(k);
+    }
+  }
+  {
+    std::lock_guard<std::mutex> lk(m);
+    rtt.clear();
+  }
+  if (ready && listener) {
+    const auto give_up = Clock::now() + 120s;
+    {
+      std::lock_guard<std::mutex> lk(m);
+      send_locked(1);
+    }
+    std::size_t last = 0;
+    while (Clock::now() < give_up) {
+      waker.wait_for(1s);
+      const std::size_t n = progress();
+      if (n >= static_cast<std::size_t>(count)) break;
+      if (n == last) {  // lost: restart the chain with the next step
+        std::lock_guard<std::mutex> lk(m);
+        if (expected < static_cast<std::uint64_t>(count)) send_locked(expected + 1);
+      }
+      last = n;
+    }
+  }
+  for (int i = 1; i <= count && ready && !listener; ++i) {
+    const auto step = static_cast<std::uint64_t>(i);
     const auto t0 = Clock::now();
-    w.write(s);
+    {
+      std::lock_guard<std::mutex> lk(m);
+      send_locked(step);
+    }
     bool got = false;
     while (!got && Clock::now() - t0 < 1s) {
-      waker.wait_for(100ms);
-      while (r.take(back)) got = got || back.stamp().step() == static_cast<std::uint64_t>(i);
+      got = take_step(step);
+      if (!got) waker.wait_for(100ms);
     }
     if (got) rtt.push_back(std::chrono::duration<double, std::micro>(Clock::now() - t0).count());
   }
   peer.signal(SIGTERM);
   peer.wait(5s);
+  std::lock_guard<std::mutex> lk(m);
   if (rtt.empty()) return {-1, -1, -1};
   return stats_of(rtt);
 }
@@ -112,6 +195,7 @@ Stats ping_pong(bus::Vendor pinger, bus::Vendor ponger, int domain, int count) {
 
 int main(int argc, char** argv) {
   const int count = argc > 1 ? std::atoi(argv[1]) : 5000;
+  const std::string only = argc > 2 ? argv[2] : "";  // run only pairings whose name contains it
   Stats floor{};
   const bool have_floor = ddsperf_floor(170, 5, floor);
   if (have_floor) {
@@ -124,12 +208,17 @@ int main(int argc, char** argv) {
                      {bus::Vendor::kFastDds, bus::Vendor::kCycloneDds, "fast_cyclone"},
                      {bus::Vendor::kCycloneDds, bus::Vendor::kFastDds, "cyclone_fast"}};
   int domain = 171;
-  for (const auto& p : pairs) {
-    const Stats s = ping_pong(p.a, p.b, domain++, count);
-    const bool cy = p.a == bus::Vendor::kCycloneDds && p.b == bus::Vendor::kCycloneDds;
-    line(std::string("rtt_p50_") + p.name, s.p50, "us", cy && have_floor ? floor.p50 : -1);
-    line(std::string("rtt_p99_") + p.name, s.p99, "us", cy && have_floor ? floor.p99 : -1);
-    line(std::string("rtt_max_") + p.name, s.max, "us");
+  for (const bool listener : {false, true}) {
+    for (const auto& p : pairs) {
+      const std::string name = std::string(p.name) + (listener ? "_listener" : "_waker");
+      const int d = domain++;
+      if (name.find(only) == std::string::npos) continue;
+      const Stats st = ping_pong(p.a, p.b, d, count, listener);
+      const bool cy = p.a == bus::Vendor::kCycloneDds && p.b == bus::Vendor::kCycloneDds;
+      line("rtt_p50_" + name, st.p50, "us", cy && have_floor ? floor.p50 : -1);
+      line("rtt_p99_" + name, st.p99, "us", cy && have_floor ? floor.p99 : -1);
+      line("rtt_max_" + name, st.max, "us");
+    }
   }
   return 0;
 }

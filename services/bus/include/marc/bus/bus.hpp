@@ -146,6 +146,10 @@ class RawReader {
 struct ReaderHooks {
   Waker* waker = nullptr;   // notified on data and on every event
   EventHandler on_event;    // called on the vendor's listener thread
+  // Called on the vendor's listener thread when samples are available (before the waker).
+  // The in-listener delivery path: Reader<T> with a SampleHandler takes and hands over each
+  // sample here, with no thread hand-off (see docs/bus.md, "Delivery paths").
+  std::function<void()> on_data;
 };
 
 struct DiscoveredEndpoint {
@@ -236,18 +240,48 @@ class Writer {
 };
 
 template <class T>
+using SampleHandler = std::function<void(const T&, const SampleInfo&)>;
+
+// Two delivery paths. Waker path (default): the listener only wakes a thread of yours, which
+// calls take(). Listener path (a SampleHandler given): every valid sample is taken and handed to
+// the handler on the vendor's listener thread as it arrives — the lowest latency, the handler must
+// be short and must not block. take() stays usable from other threads (one mutex per reader).
+// Not copyable or movable: the backend's listener holds `this`.
+template <class T>
 class Reader {
  public:
-  Reader(Participant& p, const std::string& topic, const QosProfile& qos, ReaderHooks hooks = {})
-      : topic_(topic), on_event_(hooks.on_event) {
+  Reader(Participant& p, const std::string& topic, const QosProfile& qos, ReaderHooks hooks = {},
+         SampleHandler<T> on_sample = {})
+      : topic_(topic), on_event_(hooks.on_event), on_sample_(std::move(on_sample)) {
+    if (on_sample_) {
+      hooks.on_data = [this] { deliver(); };
+    }
     raw_ = p.create_reader(TopicSpec{topic, &types::entry_of<T>()}, qos, std::move(hooks));
+    {
+      std::lock_guard<std::mutex> lk(deliver_mutex_);
+      ready_ = true;
+    }
+    if (on_sample_) deliver();  // what arrived (e.g. TRANSIENT_LOCAL history) before we were ready
   }
-  Reader(Participant& p, const std::string& topic, ReaderHooks hooks = {})
-      : Reader(p, topic, p.qos().profile_for_topic(topic), std::move(hooks)) {}
+  Reader(Participant& p, const std::string& topic, ReaderHooks hooks = {},
+         SampleHandler<T> on_sample = {})
+      : Reader(p, topic, p.qos().profile_for_topic(topic), std::move(hooks),
+               std::move(on_sample)) {}
+  Reader(const Reader&) = delete;
+  Reader& operator=(const Reader&) = delete;
+  // No handler runs once this returns its first statement; then the backend's listener goes.
+  ~Reader() {
+    {
+      std::lock_guard<std::mutex> lk(deliver_mutex_);
+      ready_ = false;
+    }
+    raw_.reset();
+  }
 
   // Next valid sample; invalid ones are dropped, counted and reported as kInvalidSample, and
   // never touch `out`. Instance-state changes (no data) are returned only when `info` is given.
   bool take(T& out, SampleInfo* info = nullptr) {
+    std::lock_guard<std::mutex> lk(take_mutex_);
     SampleInfo si;
     while (raw_->take(&scratch_, si)) {
       if (!si.valid_data) {
@@ -279,16 +313,34 @@ class Reader {
   }
   int matched_count() const { return raw_->matched_count(); }
   QosProfile actual_qos() const { return raw_->actual_qos(); }
-  const ReaderStats& stats() const { return stats_; }
+  // A copy: the listener thread may be updating the counters.
+  ReaderStats stats() const {
+    std::lock_guard<std::mutex> lk(take_mutex_);
+    return stats_;
+  }
   const std::string& topic() const { return topic_; }
   Guid guid() const { return raw_->guid(); }
 
  private:
+  void deliver() {
+    std::lock_guard<std::mutex> lk(deliver_mutex_);
+    if (!ready_) return;
+    SampleInfo si;
+    while (take(delivered_, &si)) {
+      if (si.valid_data) on_sample_(delivered_, si);
+    }
+  }
+
   std::string topic_;
   EventHandler on_event_;
-  std::unique_ptr<RawReader> raw_;
+  SampleHandler<T> on_sample_;
+  std::mutex deliver_mutex_;  // held while handing samples to on_sample_
+  bool ready_ = false;        // guarded by deliver_mutex_: constructed and not being destroyed
+  mutable std::mutex take_mutex_;
   T scratch_{};
+  T delivered_{};  // guarded by deliver_mutex_
   ReaderStats stats_;
+  std::unique_ptr<RawReader> raw_;  // last: destroyed first (also reset in ~Reader)
 };
 
 }  // namespace marc::bus
