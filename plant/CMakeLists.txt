@@ -11,6 +11,7 @@ add_library(marc_plant
   src/rover.cpp
   src/sensors.cpp
   src/simulation.cpp
+  src/world.cpp
 )
 add_library(marc::plant ALIAS marc_plant)
 target_include_directories(marc_plant PUBLIC

@@ -74,6 +74,7 @@ topics:
   marc/sensors/gps: stream
   marc/sensors/ins: stream
   marc/sim/ground_truth: stream
+  marc/sim/tick: stream
   marc/estimation/state: stream
   marc/estimation/reference: stream
   marc/control/wheel_command: stream_exclusive

@@ -1,11 +1,14 @@
 # services/: the bus layer and its vendor backends, the agents' brains (plain libraries, no DDS),
-# the processes, and the `marc` CLI.
+# `marc train` (plant + brains, no DDS), the processes, and the `marc` CLI.
 set(_dirs)
 if(MARC_BUILD_LIBS)
-  list(APPEND _dirs brains)
+  list(APPEND _dirs brains train)
 endif()
 if(MARC_BUILD_DDS)
-  list(APPEND _dirs bus apps marc)
+  list(APPEND _dirs bus)
+  if(MARC_BUILD_LIBS)
+    list(APPEND _dirs apps marc)  # the processes and the CLI wrap the plain libraries
+  endif()
 endif()
 foreach(dir ${_dirs})
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)

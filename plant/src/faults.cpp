@@ -145,6 +145,21 @@ FaultStatus FaultSchedule::try_add(const FaultSpec& spec) {
   return {};
 }
 
+int FaultSchedule::clear_target(FaultTarget target) {
+  int kept = 0;
+  for (int i = 0; i < count_; ++i) {
+    const FaultSpec& f = specs_[static_cast<std::size_t>(i)];
+    const bool drop =
+        f.target == target || (target == FaultTarget::kAllMotors && !is_sensor_target(f.target));
+    if (!drop) {
+      specs_[static_cast<std::size_t>(kept++)] = f;
+    }
+  }
+  const int removed = count_ - kept;
+  count_ = kept;
+  return removed;
+}
+
 void FaultSchedule::add(const FaultSpec& spec) {
   FaultStatus st = try_add(spec);
   if (!st.ok) {

@@ -39,7 +39,23 @@ void Navigator::start(double x0, double y0, double x_end, double y_end) {
   out_.distance_to_goal = std::hypot(x_end - x0, y_end - y0);
 }
 
+bool Navigator::hold(double v_ref, double omega_ref) {
+  if (!std::isfinite(v_ref) || !std::isfinite(omega_ref)) {
+    return false;
+  }
+  out_.holding = true;
+  out_.goal_reached = false;
+  out_.reference_at_end = false;
+  out_.v_ref = v_ref;
+  out_.omega_ref = omega_ref;
+  return true;
+}
+
 const NavigatorOutput& Navigator::update(double x, double y, double theta) {
+  if (out_.holding) {
+    out_.distance_to_goal = std::hypot(x_end_ - x, y_end_ - y);
+    return out_;
+  }
   out_.x_ref = advance(out_.x_ref, x_end_, dx_);
   out_.y_ref = advance(out_.y_ref, y_end_, dy_);
   out_.reference_at_end = out_.x_ref == x_end_ && out_.y_ref == y_end_;

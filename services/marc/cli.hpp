@@ -8,19 +8,14 @@
 #include <string>
 
 #include "marc/bus/bus.hpp"
+#include "marc/service/runtime.hpp"
 
 namespace marc::cli {
 
-// --dds, --domain, --qos, --iface: every DDS-facing sub-command takes them.
-struct BusOptions {
-  std::optional<std::string> dds;
-  std::optional<int> domain;
-  std::string qos_file;
-  std::string iface;
-  void add_to(CLI::App& app);
-  std::unique_ptr<bus::Participant> connect(const std::string& name) const;
-};
+using service::BusOptions;
 
 void add_topic_commands(CLI::App& app, BusOptions& opts);
+// goal, inject, outcome; `exit_code` is set by commands whose result is an exit status.
+void add_mission_commands(CLI::App& app, BusOptions& opts, int& exit_code);
 
 }  // namespace marc::cli

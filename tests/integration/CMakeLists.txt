@@ -9,3 +9,10 @@ marc_add_gtest(marc_integration_bus LABEL integration TIMEOUT 90
   LIBS marc::bus)
 target_include_directories(marc_integration_bus PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 add_dependencies(marc_integration_bus marc_bus_peer)
+
+# The plant services closing the loop over DDS (4 processes per system).
+marc_add_gtest(marc_integration_plant LABEL integration TIMEOUT 180
+  SOURCES plant_loop_test.cpp
+  LIBS marc::service marc::plant)
+target_include_directories(marc_integration_plant PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+add_dependencies(marc_integration_plant marc marc_svc_plant marc_svc_estimator marc_svc_navigator marc_svc_fbl)

@@ -4,6 +4,7 @@
 
 #include <signal.h>
 #include <sys/wait.h>
+#include <fcntl.h>
 #include <unistd.h>
 
 #include <chrono>
@@ -27,9 +28,18 @@ inline std::string bin_dir() {
 
 class Child {
  public:
-  explicit Child(std::vector<std::string> argv) {
+  // stdout_path / stderr_path: redirect the child's output to these files (empty: inherit).
+  explicit Child(std::vector<std::string> argv, const std::string& stdout_path = {},
+                 const std::string& stderr_path = {}) {
     pid_ = ::fork();
     if (pid_ == 0) {
+      auto redirect = [](const std::string& path, int fd) {
+        if (path.empty()) return;
+        const int f = ::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+        if (f >= 0) ::dup2(f, fd);
+      };
+      redirect(stdout_path, 1);
+      redirect(stderr_path, 2);
       std::vector<char*> a;
       for (auto& s : argv) a.push_back(s.data());
       a.push_back(nullptr);

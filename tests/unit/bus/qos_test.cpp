@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include "marc/bus/qos.hpp"
+#include "marc/bus/topics.hpp"
 
 using namespace marc::bus;
 using namespace std::chrono_literals;
@@ -37,7 +38,11 @@ TEST(Qos, ProjectFileLoadsWithEveryRoleAndTopic) {
   EXPECT_EQ(excl.deadline, 30ms);  // inherited from `base: stream`
   EXPECT_EQ(f.profile("events").durability_service_depth, 64);
   EXPECT_EQ(f.participant().interface, "lo");
-  EXPECT_EQ(f.topics().size(), 17u);
+  // Every system topic has a row in the shipped file's table, and nothing else is there.
+  EXPECT_EQ(f.topics().size(), marc::topics::all().size());
+  for (const auto& t : marc::topics::all()) {
+    EXPECT_TRUE(f.topics().count(std::string(t.name))) << t.name << " has no row in the topics table";
+  }
 }
 
 TEST(Qos, DurationsParse) {

@@ -158,6 +158,36 @@ TEST(ClosedLoop, RunTimeInjectionAndReconfiguration) {
   EXPECT_EQ(sim.sensor_r(SensorModule::kGps), 0.1);
 }
 
+// Velocity hold (learning episodes): fixed references, the Fbl loop settles on them, the step
+// stays allocation-free, and set_goal() / reset() return to the goal-seeking navigator.
+TEST(ClosedLoop, VelocityHoldGivesFixedReferences) {
+  Simulation sim(test::case1_config(5));
+  EXPECT_FALSE(sim.hold_velocity(std::numeric_limits<double>::quiet_NaN(), 0.0));
+  EXPECT_FALSE(sim.output().reference.holding);
+  ASSERT_TRUE(sim.hold_velocity(1.2, -0.5));
+  EXPECT_TRUE(sim.output().reference.holding);
+  const std::uint64_t before = marc::test::allocation_count();
+  for (int i = 0; i < 1000; ++i) {
+    const StepOutput& o = sim.step(sim.fbl_action());
+    ASSERT_EQ(o.reference.v_ref, 1.2);
+    ASSERT_EQ(o.reference.omega_ref, -0.5);
+    ASSERT_FALSE(o.reference.goal_reached);
+  }
+  EXPECT_EQ(marc::test::allocation_count() - before, 0U);
+  // 10 s: the truth has settled on the references (Fbl, k_v = 4/s, k_w = 8/s).
+  EXPECT_NEAR(sim.output().truth[kVx], 1.2, 0.05);
+  EXPECT_NEAR(sim.output().truth[kOmega], -0.5, 0.05);
+  // Back to the goal-seeking law: the references now depend on the pose.
+  sim.set_goal(0.0, 0.0);
+  EXPECT_FALSE(sim.output().reference.holding);
+  const StepOutput& g = sim.step(sim.fbl_action());
+  EXPECT_NE(g.reference.v_ref, 1.2);
+  ASSERT_TRUE(sim.hold_velocity(0.3, 0.0));
+  sim.reset();
+  EXPECT_FALSE(sim.output().reference.holding);
+  EXPECT_EQ(sim.output().reference.v_ref, 0.0);
+}
+
 }  // namespace
 }  // namespace marc::plant
 

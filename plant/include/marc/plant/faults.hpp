@@ -119,6 +119,8 @@ class FaultSchedule {
   /// Run-time injection: same checks, reported as a status instead of an exception.
   FaultStatus try_add(const FaultSpec& spec);
   void clear() { count_ = 0; }
+  /// Removes every fault on `target` (kAllMotors: every actuator fault); returns how many.
+  int clear_target(FaultTarget target);
   [[nodiscard]] int size() const { return count_; }
   [[nodiscard]] const FaultSpec& at(int i) const { return specs_[static_cast<std::size_t>(i)]; }
 

@@ -8,6 +8,10 @@
 //   w_ref = K_theta wrap(theta_ref - theta)
 // both saturated to the Table 6.3 ranges. Goal reached (latched) when the reference is at the
 // end point and the rover is within `goal_tolerance`; then v_ref = w_ref = 0 (the rover stops).
+//
+// Velocity hold (learning episodes of §6.4.1): hold(v_ref, w_ref) replaces the goal-seeking law
+// by fixed references until the next start(); update() then returns them unchanged (no
+// saturation, no goal flag) and only refreshes distance_to_goal.
 
 #include <numbers>
 
@@ -35,6 +39,7 @@ struct NavigatorOutput {
   double omega_ref = 0.0;           ///< [rad/s]
   bool reference_at_end = false;
   bool goal_reached = false;
+  bool holding = false;  ///< velocity hold (fixed v_ref, w_ref), see Navigator::hold
   double distance_to_goal = 0.0;  ///< [m]
 };
 
@@ -45,6 +50,9 @@ class Navigator {
 
   /// Starts a task from (x0, y0) to (x_end, y_end) [m].
   void start(double x0, double y0, double x_end, double y_end);
+  /// Fixed velocity references [m/s], [rad/s] until the next start() (learning episodes).
+  /// Returns false (and changes nothing) if a value is not finite.
+  bool hold(double v_ref, double omega_ref);
   /// One step with the current pose estimate; returns the references for the dynamic loop.
   const NavigatorOutput& update(double x, double y, double theta);
 

@@ -25,11 +25,9 @@
 #include "marc/plant/navigator.hpp"
 #include "marc/plant/rover.hpp"
 #include "marc/plant/sensors.hpp"
+#include "marc/plant/world.hpp"
 
 namespace marc::plant {
-
-/// R value the planner uses to exclude a sensor module ("very large", §6.4.2.2).
-inline constexpr double kExcludedR = 1e12;
 
 struct SimulationConfig {
   RoverParams rover{};
@@ -58,11 +56,6 @@ struct StepOutput {
   NavigatorOutput reference{};
 };
 
-/// The EKF input of one step: the frame's GPS / INS samples and the encoder filters' side speeds
-/// and variances (valid when any encoder produced a sample this step).
-[[nodiscard]] EkfMeasurement ekf_measurement(const SensorFrame& frame, const EncoderFusion& enc,
-                                             double wheel_radius);
-
 class Simulation {
  public:
   /// Throws std::invalid_argument on invalid configuration (message names the parameter).
@@ -75,6 +68,9 @@ class Simulation {
   void reset(std::uint64_t seed);
   /// New goal for the navigator from the current estimate.
   void set_goal(double x, double y);
+  /// Fixed velocity references instead of the goal-seeking navigator (learning episodes of
+  /// §6.4.1) until the next set_goal() / reset(). Returns false for non-finite values.
+  bool hold_velocity(double v_ref, double omega_ref);
 
   /// One control step with normalized actions u (see header comment). Never throws.
   const StepOutput& step(const Motor4& u) noexcept;
@@ -85,49 +81,49 @@ class Simulation {
   [[nodiscard]] Motor4 filter_action(const Motor4& u) noexcept;
 
   // ---- faults ----
-  FaultSchedule& faults() { return faults_; }
-  [[nodiscard]] const FaultSchedule& faults() const { return faults_; }
+  FaultSchedule& faults() { return world_.faults(); }
+  [[nodiscard]] const FaultSchedule& faults() const { return world_.faults(); }
   /// Run-time injection (validated; does not throw).
-  FaultStatus inject(const FaultSpec& spec) { return faults_.try_add(spec); }
-  [[nodiscard]] const ActiveFaults& active_faults() const { return active_; }
+  FaultStatus inject(const FaultSpec& spec) { return world_.inject(spec); }
+  [[nodiscard]] const ActiveFaults& active_faults() const { return world_.active_faults(); }
 
   // ---- estimator reconfiguration (planner) ----
   /// Sets the measurement variance of a module: encoders [(rad/s)^2] in their side filter,
   /// GPS [m^2] (all 3 components), INS [m^2] positions and heading [rad^2]. r must be > 0;
   /// returns an error status otherwise.
-  FaultStatus set_sensor_r(SensorModule m, double r);
-  [[nodiscard]] double sensor_r(SensorModule m) const;
+  FaultStatus set_sensor_r(SensorModule m, double r) { return est_.set_sensor_r(m, r); }
+  [[nodiscard]] double sensor_r(SensorModule m) const { return est_.sensor_r(m); }
   /// set_sensor_r(m, kExcludedR).
-  FaultStatus exclude_sensor(SensorModule m) { return set_sensor_r(m, kExcludedR); }
+  FaultStatus exclude_sensor(SensorModule m) { return est_.exclude_sensor(m); }
   /// Restores the configured (Table 6.4) value.
-  FaultStatus include_sensor(SensorModule m);
+  FaultStatus include_sensor(SensorModule m) { return est_.include_sensor(m); }
 
   // ---- access ----
   [[nodiscard]] const StepOutput& output() const { return out_; }
-  [[nodiscard]] const Rover& rover() const { return rover_; }
-  [[nodiscard]] const SensorSuite& sensors() const { return sensors_; }
-  [[nodiscard]] const IntegratedEkf& ekf() const { return ekf_; }
-  [[nodiscard]] const EncoderFusion& encoder_fusion() const { return enc_; }
+  [[nodiscard]] const World& world() const { return world_; }
+  [[nodiscard]] const Estimator& estimator() const { return est_; }
+  [[nodiscard]] const Rover& rover() const { return world_.rover(); }
+  [[nodiscard]] const SensorSuite& sensors() const { return world_.sensors(); }
+  [[nodiscard]] const IntegratedEkf& ekf() const { return est_.ekf(); }
+  [[nodiscard]] const EncoderFusion& encoder_fusion() const { return est_.encoder_fusion(); }
   [[nodiscard]] const Navigator& navigator() const { return nav_; }
   [[nodiscard]] const SimulationConfig& config() const { return cfg_; }
-  [[nodiscard]] std::int64_t invalid_action_count() const { return invalid_actions_; }
-  [[nodiscard]] std::int64_t clamped_action_count() const { return clamped_actions_; }
+  [[nodiscard]] std::int64_t invalid_action_count() const { return world_.invalid_action_count(); }
+  [[nodiscard]] std::int64_t clamped_action_count() const { return world_.clamped_action_count(); }
+
+  /// The World / Estimator halves of a simulation configuration (the plant and estimator
+  /// services are built from the same SimulationConfig).
+  [[nodiscard]] static WorldConfig world_config(const SimulationConfig& cfg);
+  [[nodiscard]] static EstimatorConfig estimator_config(const SimulationConfig& cfg);
 
  private:
   SimulationConfig cfg_;
-  Rover rover_;
-  SensorSuite sensors_;
-  EncoderFusion enc_;
-  IntegratedEkf ekf_;
+  World world_;
+  Estimator est_;
   Navigator nav_;
   FblController fbl_;
   ActionFilter action_filter_;
-  FaultSchedule faults_;
-  ActuatorChain actuators_;
-  ActiveFaults active_{};
   StepOutput out_{};
-  std::int64_t invalid_actions_ = 0;
-  std::int64_t clamped_actions_ = 0;
 };
 
 }  // namespace marc::plant

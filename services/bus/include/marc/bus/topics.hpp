@@ -19,6 +19,7 @@ inline constexpr Topic<sensors::EncoderSample> kEncoder{"marc/sensors/encoder"};
 inline constexpr Topic<sensors::GpsSample> kGps{"marc/sensors/gps"};
 inline constexpr Topic<sensors::InsSample> kIns{"marc/sensors/ins"};
 inline constexpr Topic<sensors::GroundTruth> kGroundTruth{"marc/sim/ground_truth"};
+inline constexpr Topic<sensors::PlantTick> kTick{"marc/sim/tick"};
 inline constexpr Topic<estimation::StateEstimate> kEstimate{"marc/estimation/state"};
 inline constexpr Topic<estimation::Reference> kReference{"marc/estimation/reference"};
 inline constexpr Topic<control::WheelCommand> kWheelCommand{"marc/control/wheel_command"};
@@ -45,7 +46,7 @@ inline const std::vector<TopicInfo>& all() {
     auto add = [&v](auto t) {
       v.push_back({t.name, types::Reflect<typename decltype(t)::Type>::kTypeName});
     };
-    add(kEncoder), add(kGps), add(kIns), add(kGroundTruth), add(kEstimate), add(kReference);
+    add(kEncoder), add(kGps), add(kIns), add(kGroundTruth), add(kTick), add(kEstimate), add(kReference);
     add(kWheelCommand), add(kControllerMemory), add(kLearnedController), add(kActiveController);
     add(kAgentCommand), add(kAgentStatus), add(kFaultVector), add(kMonitorSnapshot), add(kGoal);
     add(kSystemConfig), add(kFaultInjection);

@@ -1,0 +1,247 @@
+// marc_estimator: per-side encoder Kalman filters + the 16-state EKF as a DDS participant.
+// Sensor streams + the plant's step tick + system config (R per module) -> state estimate.
+//
+// Step n is processed once the tick of step n and every sample it names (samples_mask) are
+// here, or --wait-ms after the tick (realtime: a lost sample; the EKF goes on without it). A
+// re-sent tick of the step just done re-sends its estimate (the plant's lockstep recovery).
+#include <array>
+#include <chrono>
+#include <optional>
+#include <string>
+
+#include "marc/plant/simulation.hpp"
+#include "marc/service/convert.hpp"
+#include "marc/service/runtime.hpp"
+
+using namespace marc;
+using Clock = std::chrono::steady_clock;
+
+namespace {
+
+constexpr std::size_t kRing = 16;  // steps of samples kept while waiting
+
+struct Slot {
+  std::uint64_t step = UINT64_MAX;
+  plant::SensorFrame frame{};
+  std::uint8_t have = 0;  // bit k = module k arrived
+  void clear_for(std::uint64_t n) {
+    if (step == n) return;
+    step = n;
+    frame = plant::SensorFrame{};
+    frame.step = static_cast<std::int64_t>(n);
+    have = 0;
+  }
+};
+
+class EstimatorService {
+ public:
+  EstimatorService(service::Context& ctx, int wait_ms)
+      : ctx_(ctx),
+        wait_(std::chrono::milliseconds(wait_ms)),
+        est_(plant::Simulation::estimator_config(plant::SimulationConfig{})),
+        out_w_(service::make_writer(ctx.participant, topics::kEstimate, ctx.opt.clock)),
+        enc_r_(ctx.participant, std::string(topics::kEncoder.name), qos(topics::kEncoder.name), {&ctx.waker, {}}),
+        gps_r_(ctx.participant, std::string(topics::kGps.name), qos(topics::kGps.name), {&ctx.waker, {}}),
+        ins_r_(ctx.participant, std::string(topics::kIns.name), qos(topics::kIns.name), {&ctx.waker, {}}),
+        tick_r_(ctx.participant, std::string(topics::kTick.name), qos(topics::kTick.name), {&ctx.waker, {}}),
+        cfg_r_(ctx.participant, std::string(topics::kSystemConfig.name), {&ctx.waker, {}}) {}
+
+  int run() {
+    ctx_.status.set_mode(agents::AgentMode::MODE_RUNNING, "estimating");
+    while (!ctx_.stopping()) {
+      drain();
+      const auto now = Clock::now();
+      if (pending_ && (complete(*pending_) || now >= pending_at_ + wait_)) {
+        if (!complete(*pending_)) ++incomplete_;
+        process(*pending_);
+        pending_.reset();
+      }
+      ctx_.status.set_rejected(service::rejected_of(enc_r_, gps_r_, ins_r_, tick_r_, cfg_r_));
+      ctx_.status.tick(now);
+      if (pending_) {
+        ctx_.waker.wait_until(pending_at_ + wait_);
+      } else {
+        ctx_.waker.wait_for(std::chrono::milliseconds(500));
+      }
+    }
+    ctx_.log.info("summary: steps {}, incomplete steps {}, gaps {}, plant restarts {}, rejected {}",
+                  done_ ? *done_ : 0, incomplete_, gaps_, restarts_,
+                  service::rejected_of(enc_r_, gps_r_, ins_r_, tick_r_, cfg_r_));
+    return 0;
+  }
+
+ private:
+  bus::QosProfile qos(std::string_view topic) const {
+    return service::topic_qos(ctx_.participant.qos(), topic, ctx_.opt.clock);
+  }
+  bool stale(std::uint64_t n) const { return done_ && n <= *done_; }
+  Slot& slot(std::uint64_t n) {
+    Slot& s = ring_[n % kRing];
+    s.clear_for(n);
+    return s;
+  }
+  bool complete(const sensors::PlantTick& t) {
+    const Slot& s = ring_[t.stamp().step() % kRing];
+    return s.step == t.stamp().step() && (s.have & t.samples_mask()) == t.samples_mask();
+  }
+
+  void drain() {
+    sensors::EncoderSample e;
+    while (enc_r_.take(e)) {
+      if (stale(e.stamp().step())) continue;
+      Slot& s = slot(e.stamp().step());
+      auto& dst = s.frame.enc[e.wheel() - 1u];
+      dst.omega = e.omega();
+      dst.valid = true;
+      s.have |= static_cast<std::uint8_t>(1u << (e.wheel() - 1u));
+    }
+    sensors::GpsSample g;
+    while (gps_r_.take(g)) {
+      if (stale(g.stamp().step())) continue;
+      Slot& s = slot(g.stamp().step());
+      s.frame.gps.enu = plant::Vector3(g.position()[0], g.position()[1], g.position()[2]);
+      s.frame.gps.valid = true;
+      s.have |= 1u << 4;
+    }
+    sensors::InsSample i;
+    while (ins_r_.take(i)) {
+      if (stale(i.stamp().step())) continue;
+      Slot& s = slot(i.stamp().step());
+      s.frame.ins.enu = plant::Vector3(i.position()[0], i.position()[1], i.position()[2]);
+      s.frame.ins.heading = i.heading();
+      s.frame.ins.valid = true;
+      s.have |= 1u << 5;
+    }
+    mission::SystemConfig c;
+    while (cfg_r_.take(c)) apply(c);
+    sensors::PlantTick t;
+    while (tick_r_.take(t)) on_tick(t);
+  }
+
+  void on_tick(const sensors::PlantTick& t) {
+    const auto n = t.stamp().step();
+    if (run_id_ && t.run_id() != *run_id_) {
+      ++restarts_;
+      ctx_.log.warn("step {}: the plant started a new run (id {:#x}); estimator reset", n, t.run_id());
+      est_.reset();
+      reapply_config();
+      done_.reset();
+      pending_.reset();
+    }
+    run_id_ = t.run_id();
+    if (done_ && n <= *done_) {
+      if (n == *done_) out_w_.write(last_);  // the plant re-sent: our answer was lost or late
+      return;
+    }
+    if (pending_ && pending_->stamp().step() < n) {  // a newer tick: finish the older one now
+      ++incomplete_;
+      process(*pending_);
+    }
+    if (!pending_ || pending_->stamp().step() != n) {
+      pending_ = t;
+      pending_at_ = Clock::now();
+    }
+  }
+
+  void process(const sensors::PlantTick& t) {
+    const auto n = t.stamp().step();
+    if (n != 0) {  // step 0: nothing sampled yet, the estimate is the initial state
+      if (done_ && n != *done_ + 1) ++gaps_;
+      Slot& s = slot(n);
+      const plant::Motor4 u{t.command()[0], t.command()[1], t.command()[2], t.command()[3]};
+      est_.step(s.frame, u);
+    }
+    fill(n);
+    if (!out_w_.write(last_)) {
+      ctx_.log.error("step {}: estimate out of range, not published (x {} y {} vx {})", n,
+                     last_.x(), last_.y(), last_.vx());
+    }
+    done_ = n;
+    ctx_.status.set_step(n);
+  }
+
+  void fill(std::uint64_t n) {
+    const auto& x = est_.ekf().x();
+    const auto& p = est_.ekf().P();
+    last_.stamp(service::stamp_of(n));
+    last_.x(x[plant::kX]);
+    last_.y(x[plant::kY]);
+    last_.theta(x[plant::kTheta]);
+    last_.vx(x[plant::kVx]);
+    last_.omega(x[plant::kOmega]);
+    std::array<double, 11> err{};
+    for (std::size_t i = 0; i < err.size(); ++i) err[i] = x[static_cast<int>(i) + 5];
+    last_.error_states(err);
+    std::array<double, 16> diag{};
+    for (std::size_t i = 0; i < diag.size(); ++i) diag[i] = p(static_cast<int>(i), static_cast<int>(i));
+    last_.covariance_diag(diag);
+    last_.v_left(est_.output().v_left);
+    last_.v_right(est_.output().v_right);
+    std::uint8_t in_use = 0;
+    for (int m = 0; m < plant::kSensorModules; ++m) {
+      if (est_.sensor_r(static_cast<plant::SensorModule>(m)) < plant::kExcludedR) {
+        in_use |= static_cast<std::uint8_t>(1u << m);
+      }
+    }
+    last_.sensors_in_use(in_use);
+  }
+
+  void apply(const mission::SystemConfig& c) {
+    config_ = c;
+    reapply_config();
+    ctx_.status.set_config_version(c.version());
+  }
+  void reapply_config() {
+    if (!config_) return;
+    const auto& c = *config_;
+    for (int m = 0; m < plant::kSensorModules; ++m) {
+      const auto mod = static_cast<plant::SensorModule>(m);
+      const bool excluded = (c.excluded_mask() >> m) & 1u;
+      const double r = excluded ? plant::kExcludedR : c.r()[static_cast<std::size_t>(m)];
+      if (r == est_.sensor_r(mod)) continue;
+      if (auto st = est_.set_sensor_r(mod, r); !st.ok) {
+        ctx_.log.warn("system config {}: {}", c.version(), st.message);
+        continue;
+      }
+      ctx_.log.info("step {}: R of {} = {:g}{} (system config {})", done_ ? *done_ : 0,
+                    plant::to_string(mod), r, excluded ? " (excluded)" : "", c.version());
+    }
+  }
+
+  service::Context& ctx_;
+  std::chrono::milliseconds wait_;
+  plant::Estimator est_;
+  bus::Writer<estimation::StateEstimate> out_w_;
+  bus::Reader<sensors::EncoderSample> enc_r_;
+  bus::Reader<sensors::GpsSample> gps_r_;
+  bus::Reader<sensors::InsSample> ins_r_;
+  bus::Reader<sensors::PlantTick> tick_r_;
+  bus::Reader<mission::SystemConfig> cfg_r_;
+  std::array<Slot, kRing> ring_{};
+  std::optional<sensors::PlantTick> pending_;
+  Clock::time_point pending_at_{};
+  std::optional<std::uint64_t> done_;
+  std::optional<std::uint32_t> run_id_;
+  std::optional<mission::SystemConfig> config_;
+  estimation::StateEstimate last_;
+  std::uint64_t incomplete_ = 0, gaps_ = 0, restarts_ = 0;
+};
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  service::Options opt{"estimator", common::Role::ROLE_ESTIMATOR};
+  int wait_ms = -1;
+  return service::run(
+      argc, argv, "marc_estimator: encoder filters + 16-state EKF on DDS", opt,
+      [&](CLI::App& app) {
+        app.add_option("--wait-ms", wait_ms,
+                       "after a tick, wait this long for its samples (default: realtime 4, lockstep 1000)")
+            ->check(CLI::Range(0, 60000));
+      },
+      [&](service::Context& ctx) {
+        if (wait_ms < 0) wait_ms = ctx.opt.clock == service::ClockMode::kLockstep ? 1000 : 4;
+        EstimatorService e(ctx, wait_ms);
+        return e.run();
+      });
+}

@@ -1,0 +1,344 @@
+// marc_plant: the simulated rover as a DDS participant. Publishes the sensor streams, the
+// ground truth and the step tick; applies the wheel commands; takes fault injections.
+//
+//   realtime  steps every T_s = 10 ms of wall time with the latest command of each wheel; a
+//             wheel whose command is older than --watchdog-ms gets 0 (the motor driver's
+//             watchdog), and recovers when commands come back.
+//   lockstep  step n advances when the commands for step n of all four wheels arrived; until
+//             then step n's samples are re-sent every --resend-ms (a late or restarted stage
+//             catches up); after --lockstep-timeout-ms the missing wheels get 0. Step 0 waits up
+//             to --start-timeout-s for the first complete set (the system is starting).
+#include <algorithm>
+#include <array>
+#include <chrono>
+#include <cstdio>
+#include <stdexcept>
+#include <string>
+
+#include "marc/plant/faults.hpp"
+#include "marc/plant/simulation.hpp"
+#include "marc/service/convert.hpp"
+#include "marc/service/runtime.hpp"
+
+using namespace marc;
+using Clock = std::chrono::steady_clock;
+using std::chrono::milliseconds;
+
+namespace {
+
+struct PlantArgs {
+  std::uint64_t max_steps = 0;  // 0 = until stopped
+  int watchdog_ms = 30;
+  int lockstep_timeout_ms = 1000;
+  int resend_ms = 100;
+  double start_timeout_s = 60.0;
+  std::string thesis_case;  // preset faults
+  int delay_steps = 3;
+  std::int64_t fault_start = 500;
+};
+
+class PlantService {
+ public:
+  PlantService(service::Context& ctx, const PlantArgs& a)
+      : ctx_(ctx),
+        a_(a),
+        world_(plant::Simulation::world_config(sim_config(ctx.opt.seed))),
+        enc_w_(service::make_writer(ctx.participant, topics::kEncoder, ctx.opt.clock)),
+        gps_w_(service::make_writer(ctx.participant, topics::kGps, ctx.opt.clock)),
+        ins_w_(service::make_writer(ctx.participant, topics::kIns, ctx.opt.clock)),
+        truth_w_(service::make_writer(ctx.participant, topics::kGroundTruth, ctx.opt.clock)),
+        tick_w_(service::make_writer(ctx.participant, topics::kTick, ctx.opt.clock)),
+        cmd_r_(ctx.participant, std::string(topics::kWheelCommand.name),
+               service::topic_qos(ctx.participant.qos(), topics::kWheelCommand.name, ctx.opt.clock),
+               {&ctx.waker, {}}),
+        inj_r_(ctx.participant, std::string(topics::kFaultInjection.name), {&ctx.waker, {}}) {
+    run_id_ = static_cast<std::uint32_t>(Clock::now().time_since_epoch().count() & 0xffffffffu);
+    if (!a.thesis_case.empty()) {
+      plant::ThesisCase c{};
+      try {
+        c = plant::parse_thesis_case(a.thesis_case);
+      } catch (const std::invalid_argument& e) {
+        throw bus::ConfigError(std::string("--case: ") + e.what());
+      }
+      for (const auto& f : plant::thesis_case_faults(c, a.delay_steps, a.fault_start)) {
+        world_.faults().add(f);
+      }
+      ctx.log.info("step 0: preset faults of thesis case {} ({} faults)", plant::to_string(c),
+                   world_.faults().size());
+    }
+  }
+
+  int run() {
+    ctx_.status.set_mode(agents::AgentMode::MODE_RUNNING, service::to_string(ctx_.opt.clock));
+    publish_step();
+    const int rc = ctx_.opt.clock == service::ClockMode::kLockstep ? run_lockstep() : run_realtime();
+    ctx_.log.info(
+        "summary: steps {}, sim time {:.2f} s, watchdog zeroed {} wheel-steps, lockstep timeouts {}, "
+        "overruns {}, faults injected {} refused {}, rejected samples {}, invalid commands {}",
+        world_.output().step, world_.output().time, watchdog_wheel_steps_, lockstep_timeouts_,
+        overruns_, injected_, refused_, service::rejected_of(cmd_r_, inj_r_),
+        world_.invalid_action_count() + world_.clamped_action_count());
+    const auto& t = world_.output().truth;
+    std::printf("plant: final step %lld x %.17g y %.17g theta %.17g vx %.17g omega %.17g\n",
+                static_cast<long long>(world_.output().step), t[plant::kX], t[plant::kY],
+                t[plant::kTheta], t[plant::kVx], t[plant::kOmega]);
+    std::fflush(stdout);
+    return rc;
+  }
+
+ private:
+  static plant::SimulationConfig sim_config(std::uint64_t seed) {
+    plant::SimulationConfig c;
+    c.seed = seed;
+    return c;
+  }
+  bool done() const {
+    return ctx_.stopping() ||
+           (a_.max_steps && static_cast<std::uint64_t>(world_.output().step) >= a_.max_steps);
+  }
+
+  // Commands and injections that arrived.
+  void drain() {
+    control::WheelCommand c;
+    while (cmd_r_.take(c)) {
+      auto& slot = cmd_[c.wheel() - 1u];  // wheel validated to 1..4 at the edge
+      if (slot.have && c.stamp().step() < slot.step) continue;  // a late re-send of an old step
+      slot.u = c.torque();
+      slot.step = c.stamp().step();
+      slot.at = Clock::now();
+      slot.have = true;
+    }
+    mission::FaultInjection f;
+    while (inj_r_.take(f)) apply(f);
+    ctx_.status.set_rejected(service::rejected_of(cmd_r_, inj_r_));
+  }
+
+  void apply(const mission::FaultInjection& f) {
+    const auto step = world_.output().step;
+    auto conv = service::to_fault_request(f, step);
+    if (!conv.request) {
+      ++refused_;
+      ctx_.log.warn("step {}: fault injection {} refused: {}", step, f.id(), conv.error);
+      return;
+    }
+    if (conv.request->clear) {
+      const int n = world_.faults().clear_target(conv.request->spec.target);
+      ctx_.log.info("step {}: cleared {} fault(s) on {} (injection {})", step, n,
+                    plant::to_string(conv.request->spec.target), f.id());
+      return;
+    }
+    const auto& s = conv.request->spec;
+    if (auto st = world_.inject(s); !st.ok) {
+      ++refused_;
+      ctx_.log.warn("step {}: fault injection {} refused: {}", step, f.id(), st.message);
+      return;
+    }
+    ++injected_;
+    ctx_.log.info("step {}: fault {} on {} from step {} ({}), magnitude {}, delay {} (injection {})",
+                  step, plant::to_string(s.kind), plant::to_string(s.target), s.start_step,
+                  s.duration_steps ? std::to_string(s.duration_steps) + " steps" : "permanent",
+                  s.magnitude, s.delay_steps, f.id());
+  }
+
+  void publish_step() {
+    const auto& o = world_.output();
+    const auto n = static_cast<std::uint64_t>(o.step);
+    const auto stamp = service::stamp_of(n);
+    std::uint8_t mask = 0;
+    for (int i = 0; i < plant::kWheels; ++i) {
+      const auto& e = o.sensors.enc[static_cast<std::size_t>(i)];
+      if (!e.valid) continue;
+      sensors::EncoderSample s;
+      s.wheel(static_cast<std::uint8_t>(i + 1));
+      s.stamp(stamp);
+      s.omega(e.omega);
+      if (enc_w_.write(s)) mask |= static_cast<std::uint8_t>(1u << i);
+    }
+    if (o.sensors.gps.valid) {
+      sensors::GpsSample g;
+      g.stamp(stamp);
+      g.position({o.sensors.gps.enu[0], o.sensors.gps.enu[1], o.sensors.gps.enu[2]});
+      if (gps_w_.write(g)) mask |= 1u << 4;
+    }
+    if (o.sensors.ins.valid) {
+      sensors::InsSample s;
+      s.stamp(stamp);
+      s.position({o.sensors.ins.enu[0], o.sensors.ins.enu[1], o.sensors.ins.enu[2]});
+      s.heading(o.sensors.ins.heading);
+      if (ins_w_.write(s)) mask |= 1u << 5;
+    }
+    sensors::GroundTruth t;
+    t.stamp(stamp);
+    t.x(o.truth[plant::kX]);
+    t.y(o.truth[plant::kY]);
+    t.theta(o.truth[plant::kTheta]);
+    t.vx(o.truth[plant::kVx]);
+    t.omega(o.truth[plant::kOmega]);
+    const auto ws = world_.rover().wheel_speeds();
+    t.wheel_omega({ws[0], ws[1], ws[2], ws[3]});
+    t.torque({o.torques[0], o.torques[1], o.torques[2], o.torques[3]});
+    std::uint32_t active = 0;
+    for (int i = 0; i < world_.faults().size(); ++i) {
+      const auto& f = world_.faults().at(i);
+      if (f.active_at(o.step)) active |= 1u << (static_cast<unsigned>(f.kind) + 1u);
+    }
+    t.active_faults(active);
+    truth_w_.write(t);
+    sensors::PlantTick k;
+    k.stamp(stamp);
+    k.samples_mask(mask);
+    k.command({o.commanded[0], o.commanded[1], o.commanded[2], o.commanded[3]});
+    k.watchdog_mask(watchdog_mask_);
+    k.clock(static_cast<std::uint8_t>(ctx_.opt.clock));
+    k.run_id(run_id_);
+    tick_w_.write(k);
+    ctx_.status.set_step(n);
+    ctx_.status.tick();
+  }
+
+  void step_with(const plant::Motor4& u) {
+    world_.step(u);
+    publish_step();
+  }
+
+  int run_lockstep() {
+    const auto start_by = Clock::now() + std::chrono::duration_cast<Clock::duration>(
+                                             std::chrono::duration<double>(a_.start_timeout_s));
+    while (!done()) {
+      const auto n = static_cast<std::uint64_t>(world_.output().step);
+      const auto t0 = Clock::now();
+      auto next_resend = t0 + milliseconds(a_.resend_ms);
+      const auto timeout = n == 0 ? start_by : t0 + milliseconds(a_.lockstep_timeout_ms);
+      std::uint8_t have = 0;
+      while (!ctx_.stopping()) {
+        drain();
+        have = 0;
+        for (int i = 0; i < plant::kWheels; ++i) {
+          const auto& c = cmd_[static_cast<std::size_t>(i)];
+          if (c.have && c.step == n) have |= static_cast<std::uint8_t>(1u << i);
+        }
+        if (have == 0xf) break;
+        const auto now = Clock::now();
+        if (now >= timeout) break;
+        if (now >= next_resend) {  // a stage may have missed step n (late joiner, restart)
+          publish_step();
+          next_resend = now + milliseconds(a_.resend_ms);
+        }
+        ctx_.waker.wait_until(std::min(next_resend, timeout));
+      }
+      if (ctx_.stopping()) break;
+      if (n == 0 && have != 0xf) {
+        ctx_.log.error("step 0: no complete set of wheel commands within {} s (have mask {:#x}); "
+                       "is a controller running on this domain with --clock lockstep?",
+                       a_.start_timeout_s, have);
+        return 3;
+      }
+      plant::Motor4 u{};
+      const std::uint8_t zeroed = static_cast<std::uint8_t>(~have & 0xf);
+      if (zeroed) {
+        ++lockstep_timeouts_;
+        if (zeroed != watchdog_mask_) {
+          ctx_.log.warn("step {}: lockstep timeout ({} ms): wheels mask {:#x} get 0", n,
+                        a_.lockstep_timeout_ms, zeroed);
+        }
+      } else if (watchdog_mask_) {
+        ctx_.log.info("step {}: all four wheel commands back", n);
+      }
+      watchdog_mask_ = zeroed;
+      for (int i = 0; i < plant::kWheels; ++i) {
+        const auto si = static_cast<std::size_t>(i);
+        u[si] = (have >> i) & 1u ? cmd_[si].u : 0.0;
+        if (!((have >> i) & 1u)) ++watchdog_wheel_steps_;
+      }
+      step_with(u);
+    }
+    return 0;
+  }
+
+  int run_realtime() {
+    auto next = Clock::now() + milliseconds(10);
+    while (!done()) {
+      ctx_.waker.wait_until(next);
+      drain();
+      const auto now = Clock::now();
+      if (now < next) continue;
+      plant::Motor4 u{};
+      std::uint8_t mask = 0;
+      for (int i = 0; i < plant::kWheels; ++i) {
+        const auto si = static_cast<std::size_t>(i);
+        const auto& c = cmd_[si];
+        if (c.have && now - c.at <= milliseconds(a_.watchdog_ms)) {
+          u[si] = c.u;
+        } else {
+          mask |= static_cast<std::uint8_t>(1u << i);
+          ++watchdog_wheel_steps_;
+        }
+      }
+      if (mask != watchdog_mask_) {
+        ctx_.log.info("step {}: watchdog ({} ms): wheels zeroed mask {:#x} (was {:#x})",
+                      world_.output().step, a_.watchdog_ms, mask, watchdog_mask_);
+      }
+      watchdog_mask_ = mask;
+      step_with(u);
+      next += milliseconds(10);
+      if (now - next > milliseconds(10)) {  // fell behind by more than a period: do not catch up
+        ++overruns_;
+        next = now + milliseconds(10);
+      }
+    }
+    return 0;
+  }
+
+  struct Cmd {
+    double u = 0.0;
+    std::uint64_t step = 0;
+    Clock::time_point at{};
+    bool have = false;
+  };
+
+  service::Context& ctx_;
+  PlantArgs a_;
+  plant::World world_;
+  bus::Writer<sensors::EncoderSample> enc_w_;
+  bus::Writer<sensors::GpsSample> gps_w_;
+  bus::Writer<sensors::InsSample> ins_w_;
+  bus::Writer<sensors::GroundTruth> truth_w_;
+  bus::Writer<sensors::PlantTick> tick_w_;
+  bus::Reader<control::WheelCommand> cmd_r_;
+  bus::Reader<mission::FaultInjection> inj_r_;
+  std::array<Cmd, plant::kWheels> cmd_{};
+  std::uint8_t watchdog_mask_ = 0;
+  std::uint32_t run_id_ = 0;
+  std::uint64_t watchdog_wheel_steps_ = 0, lockstep_timeouts_ = 0, overruns_ = 0;
+  std::uint64_t injected_ = 0, refused_ = 0;
+};
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  service::Options opt{"plant", common::Role::ROLE_PLANT};
+  PlantArgs a;
+  return service::run(
+      argc, argv, "marc_plant: the simulated rover (dynamics, motors, sensors, faults) on DDS", opt,
+      [&](CLI::App& app) {
+        app.add_option("--max-steps", a.max_steps, "stop after this many steps (0: until signalled)");
+        app.add_option("--watchdog-ms", a.watchdog_ms, "realtime: a wheel command older than this gets 0")
+            ->check(CLI::Range(10, 10000))->capture_default_str();
+        app.add_option("--lockstep-timeout-ms", a.lockstep_timeout_ms,
+                       "lockstep: step with 0 for missing wheels after this")
+            ->check(CLI::Range(10, 600000))->capture_default_str();
+        app.add_option("--resend-ms", a.resend_ms, "lockstep: re-send the step's samples this often while waiting")
+            ->check(CLI::Range(5, 60000))->capture_default_str();
+        app.add_option("--start-timeout-s", a.start_timeout_s, "lockstep: wait this long for the first commands")
+            ->check(CLI::Range(0.1, 3600.0))->capture_default_str();
+        app.add_option("--case", a.thesis_case, "preset faults of a thesis case: 1 2 3a 3b-flfr 3b-flrr 3c 4");
+        app.add_option("--delay", a.delay_steps, "case 4: actuator delay in control periods")
+            ->check(CLI::Range(0, plant::kMaxDelaySteps))->capture_default_str();
+        app.add_option("--fault-start", a.fault_start, "actuator cases: first faulty step")
+            ->check(CLI::Range(0, 100000000))->capture_default_str();
+      },
+      [&](service::Context& ctx) {
+        PlantService p(ctx, a);
+        return p.run();
+      });
+}

@@ -1,0 +1,136 @@
+// marc::service — what every DDS process of the system shares: bus options, the clock mode,
+// stop on SIGINT/SIGTERM without polling, the agent-status publisher (liveliness), logging,
+// and one main() wrapper that turns errors into clear messages and exit codes.
+//
+//   int main(int argc, char** argv) {
+//     service::Options opt{"estimator", common::Role::ROLE_ESTIMATOR};
+//     return service::run(argc, argv, "marc_estimator: ...", opt,
+//                         [&](CLI::App& app) { app.add_option(...); },
+//                         [&](service::Context& ctx) { ...; return 0; });
+//   }
+#pragma once
+
+#include <CLI/CLI.hpp>
+#include <spdlog/spdlog.h>
+
+#include <atomic>
+#include <chrono>
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <optional>
+#include <string>
+#include <string_view>
+
+#include "marc/bus/bus.hpp"
+#include "marc/bus/topics.hpp"
+
+namespace marc::service {
+
+// --dds, --domain, --qos, --iface: every DDS-facing process and sub-command takes them.
+struct BusOptions {
+  std::optional<std::string> dds;
+  std::optional<int> domain;
+  std::string qos_file;
+  std::string iface;
+  void add_to(CLI::App& app);
+  std::shared_ptr<const bus::QosFile> load_qos() const;
+  std::unique_ptr<bus::Participant> connect(const std::string& name) const;
+};
+
+// realtime: the plant steps every T_s of wall time. lockstep: it steps when the four wheel
+// commands of the step arrived (or a timeout passed), as fast as the loop closes.
+enum class ClockMode : std::uint8_t { kRealtime = 0, kLockstep = 1 };
+std::string_view to_string(ClockMode c);
+// Throws bus::ConfigError naming the valid values.
+ClockMode parse_clock(std::string_view s, std::string_view origin = "--clock");
+
+// The QoS of a system topic for a clock mode. In lockstep every stream is made reliable (keep
+// last 64, writers block up to 50 ms) and loses its deadline: nothing may be lost, and pacing is
+// not real time. Every process of one system must use the same clock (a mismatch shows up as an
+// incompatible-QoS event, never as silent loss).
+bus::QosProfile topic_qos(const bus::QosFile& qos, std::string_view topic, ClockMode clock);
+
+template <class T>
+bus::Writer<T> make_writer(bus::Participant& p, topics::Topic<T> t, ClockMode c,
+                           bus::EventHandler h = {}) {
+  return bus::Writer<T>(p, std::string(t.name), topic_qos(p.qos(), t.name, c), std::move(h));
+}
+
+// SIGINT/SIGTERM: set a flag and notify the waker of the process's loop. install() blocks both
+// signals in the calling thread before any DDS thread exists (they inherit the mask), and starts
+// one thread that waits for them.
+class StopSignal {
+ public:
+  static void install();
+  static void attach(bus::Waker* w);  // woken on a stop request
+  static bool requested();
+  static int signal_number();  // which one (0 if none)
+  static void request();       // as if a signal arrived (tests, a service ending itself)
+};
+
+// Common settings of a service process, filled from the command line.
+struct Options {
+  std::string agent_id;  // e.g. "plant", "estimator", "control.1"; --name overrides
+  common::Role role = common::Role::ROLE_TEST;
+  BusOptions bus;
+  ClockMode clock = ClockMode::kRealtime;
+  std::string clock_name = "realtime";
+  std::string log_level = "info";
+  std::uint64_t seed = 1;
+};
+
+// The agent's status (topic marc/agents/status, keyed by agent id, liveliness-carrying): mode,
+// acks, counters; published on every change and at least once per `period`.
+class StatusReporter {
+ public:
+  StatusReporter(bus::Participant& p, const Options& o,
+                 std::chrono::milliseconds period = std::chrono::milliseconds(1000));
+  void set_mode(agents::AgentMode m, std::string_view detail = {});
+  void set_step(std::uint64_t step);
+  void set_rejected(std::uint64_t n);
+  void set_ack(std::uint64_t seq);
+  void set_config_version(std::uint32_t v);
+  void set_active_controller(std::uint32_t id);
+  void set_learning(agents::LearningStatus l);
+  // Publishes when something changed or the period passed.
+  void tick(std::chrono::steady_clock::time_point now = std::chrono::steady_clock::now());
+  void publish_now();
+  const agents::AgentStatus& current() const { return s_; }
+
+ private:
+  bus::Writer<agents::AgentStatus> w_;
+  agents::AgentStatus s_;
+  bool dirty_ = true;
+  std::chrono::milliseconds period_;
+  std::chrono::steady_clock::time_point last_{};
+};
+
+// What a service's body gets.
+struct Context {
+  Options& opt;
+  bus::Participant& participant;
+  spdlog::logger& log;
+  StatusReporter& status;
+  bus::Waker& waker;  // attached to StopSignal; pass it to every reader
+  bool stopping() const { return StopSignal::requested(); }
+};
+
+// Parses options (common ones + `add_options`), installs the stop signal, creates the
+// participant and the status reporter, runs `body`. Errors: bad option 2 (CLI11's message),
+// configuration 2 (bus::ConfigError: names the thing and the fix), anything else 1.
+int run(int argc, char** argv, std::string_view description, Options& opt,
+        const std::function<void(CLI::App&)>& add_options,
+        const std::function<int(Context&)>& body);
+
+// Stamp of control step n (sim time = n T_s).
+common::Stamp stamp_of(std::uint64_t step);
+inline constexpr double kTs = 0.01;  // s (SPEC: 100 Hz)
+
+// The number of rejected samples over readers, for the status.
+template <class... R>
+std::uint64_t rejected_of(const R&... r) {
+  return (std::uint64_t{0} + ... + r.stats().rejected);
+}
+
+}  // namespace marc::service

@@ -1,0 +1,227 @@
+#include "marc/service/runtime.hpp"
+
+#include <signal.h>
+#include <unistd.h>
+
+#include <cstdio>
+#include <mutex>
+#include <thread>
+#include <vector>
+
+#include <spdlog/sinks/stdout_color_sinks.h>
+
+namespace marc::service {
+
+// ---- bus options -----------------------------------------------------------------------------
+void BusOptions::add_to(CLI::App& app) {
+  app.add_option("--dds", dds, "DDS vendor: fastdds | cyclonedds (default: $MARC_DDS_VENDOR, else cyclonedds)");
+  app.add_option("--domain", domain, "DDS domain id 0..232 (default: $MARC_DOMAIN, else 0)");
+  app.add_option("--qos", qos_file, "QoS profile file (default: $MARC_QOS_FILE, else qos/marc.qos.yaml)");
+  app.add_option("--iface", iface, "network interface to pin (default: the QoS file's, lo)");
+}
+
+std::shared_ptr<const bus::QosFile> BusOptions::load_qos() const {
+  return std::make_shared<bus::QosFile>(
+      bus::QosFile::load(qos_file.empty() ? bus::QosFile::default_path() : qos_file));
+}
+
+std::unique_ptr<bus::Participant> BusOptions::connect(const std::string& name) const {
+  auto qos = load_qos();
+  bus::ParticipantConfig cfg{bus::resolve_vendor(dds), bus::resolve_domain(domain), name};
+  if (!iface.empty()) {
+    auto s = qos->participant();
+    s.interface = iface;
+    cfg.settings = s;
+  }
+  return bus::make_participant(cfg, qos);
+}
+
+// ---- clock -------------------------------------------------------------------------------
+std::string_view to_string(ClockMode c) { return c == ClockMode::kLockstep ? "lockstep" : "realtime"; }
+
+ClockMode parse_clock(std::string_view s, std::string_view origin) {
+  if (s == "realtime") return ClockMode::kRealtime;
+  if (s == "lockstep") return ClockMode::kLockstep;
+  throw bus::ConfigError(std::string(origin) + ": '" + std::string(s) +
+                         "' is not a clock; use realtime | lockstep");
+}
+
+bus::QosProfile topic_qos(const bus::QosFile& qos, std::string_view topic, ClockMode clock) {
+  bus::QosProfile p = qos.profile_for_topic(std::string(topic));
+  if (clock == ClockMode::kLockstep && p.reliability == bus::Reliability::kBestEffort) {
+    p.name += "+lockstep";
+    p.reliability = bus::Reliability::kReliable;
+    p.max_blocking_time = std::chrono::milliseconds(50);
+    p.history = bus::HistoryKind::kKeepLast;
+    p.depth = std::max(p.depth, 64);
+    p.deadline = bus::kInfinite;
+  }
+  return p;
+}
+
+// ---- stop signal -----------------------------------------------------------------------------
+namespace {
+std::atomic<int> g_signal{0};
+std::atomic<bool> g_stop{false};
+std::mutex g_waker_mutex;
+std::vector<bus::Waker*>& wakers() {
+  static std::vector<bus::Waker*> w;
+  return w;
+}
+void wake_all() {
+  std::lock_guard<std::mutex> lk(g_waker_mutex);
+  for (auto* w : wakers()) w->notify();
+}
+}  // namespace
+
+void StopSignal::install() {
+  static std::once_flag once;
+  std::call_once(once, [] {
+    sigset_t set;
+    sigemptyset(&set);
+    sigaddset(&set, SIGINT);
+    sigaddset(&set, SIGTERM);
+    pthread_sigmask(SIG_BLOCK, &set, nullptr);
+    std::thread([set] {
+      int sig = 0;
+      while (sigwait(&set, &sig) == 0) {
+        g_signal = sig;
+        g_stop = true;
+        wake_all();
+      }
+    }).detach();
+  });
+}
+
+void StopSignal::attach(bus::Waker* w) {
+  std::lock_guard<std::mutex> lk(g_waker_mutex);
+  wakers().push_back(w);
+}
+bool StopSignal::requested() { return g_stop.load(); }
+int StopSignal::signal_number() { return g_signal.load(); }
+void StopSignal::request() {
+  g_stop = true;
+  wake_all();
+}
+
+// ---- status ------------------------------------------------------------------------------
+namespace {
+std::string host_name() {
+  char buf[256] = {0};
+  if (::gethostname(buf, sizeof buf - 1) != 0) return "unknown";
+  return buf;
+}
+}  // namespace
+
+StatusReporter::StatusReporter(bus::Participant& p, const Options& o,
+                               std::chrono::milliseconds period)
+    : w_(p, std::string(topics::kAgentStatus.name)), period_(period) {
+  s_.agent_id(o.agent_id);
+  s_.role(o.role);
+  s_.mode(agents::AgentMode::MODE_STARTING);
+  s_.learning(agents::LearningStatus::LEARN_NOT_LEARNING);
+  s_.pid(static_cast<std::uint32_t>(::getpid()));
+  s_.host(host_name().substr(0, 64));
+  s_.vendor(std::string(bus::to_string(p.vendor())));
+}
+
+void StatusReporter::set_mode(agents::AgentMode m, std::string_view detail) {
+  const std::string d(detail.substr(0, 128));
+  if (s_.mode() != m || std::string(s_.detail()) != d) dirty_ = true;
+  s_.mode(m);
+  s_.detail(d);
+}
+void StatusReporter::set_step(std::uint64_t step) { s_.stamp(stamp_of(step)); }
+void StatusReporter::set_rejected(std::uint64_t n) {
+  const auto v = static_cast<std::uint32_t>(std::min<std::uint64_t>(n, UINT32_MAX));
+  if (v != s_.rejected_samples()) dirty_ = true;
+  s_.rejected_samples(v);
+}
+void StatusReporter::set_ack(std::uint64_t seq) {
+  if (seq != s_.last_command_seq()) dirty_ = true;
+  s_.last_command_seq(seq);
+}
+void StatusReporter::set_config_version(std::uint32_t v) {
+  if (v != s_.config_version()) dirty_ = true;
+  s_.config_version(v);
+}
+void StatusReporter::set_active_controller(std::uint32_t id) {
+  if (id != s_.active_controller_id()) dirty_ = true;
+  s_.active_controller_id(id);
+}
+void StatusReporter::set_learning(agents::LearningStatus l) {
+  if (l != s_.learning()) dirty_ = true;
+  s_.learning(l);
+}
+
+void StatusReporter::tick(std::chrono::steady_clock::time_point now) {
+  if (dirty_ || now - last_ >= period_) {
+    last_ = now;
+    publish_now();
+  }
+}
+
+void StatusReporter::publish_now() {
+  s_.heartbeat(s_.heartbeat() + 1);
+  w_.write(s_);
+  dirty_ = false;
+}
+
+// ---- run ---------------------------------------------------------------------------------
+common::Stamp stamp_of(std::uint64_t step) {
+  common::Stamp s;
+  s.step(step);
+  s.sim_time(static_cast<double>(step) * kTs);
+  return s;
+}
+
+int run(int argc, char** argv, std::string_view description, Options& opt,
+        const std::function<void(CLI::App&)>& add_options,
+        const std::function<int(Context&)>& body) {
+  StopSignal::install();  // before any DDS thread: they inherit the blocked mask
+  CLI::App app{std::string(description)};
+  opt.bus.add_to(app);
+  app.add_option("--clock", opt.clock_name, "realtime | lockstep (every process of a system the same)")
+      ->capture_default_str();
+  app.add_option("--name", opt.agent_id, "agent id in marc/agents/status")->capture_default_str();
+  app.add_option("--seed", opt.seed, "scenario seed")->capture_default_str();
+  app.add_option("--log-level", opt.log_level, "trace | debug | info | warn | error")
+      ->capture_default_str();
+  if (add_options) add_options(app);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  }
+  auto log = spdlog::stderr_color_mt(opt.agent_id);
+  log->set_pattern("%H:%M:%S.%e %n %^%l%$ %v");
+  try {
+    opt.clock = parse_clock(opt.clock_name);
+    const auto level = spdlog::level::from_str(opt.log_level);
+    if (level == spdlog::level::off && opt.log_level != "off") {
+      throw bus::ConfigError("--log-level: '" + opt.log_level +
+                             "' is not a level; use trace | debug | info | warn | error | off");
+    }
+    log->set_level(level);
+    auto part = opt.bus.connect(opt.agent_id);
+    StatusReporter status(*part, opt);
+    bus::Waker waker;
+    StopSignal::attach(&waker);
+    Context ctx{opt, *part, *log, status, waker};
+    log->info("{} on {} domain {}, clock {}, pid {}", opt.agent_id, bus::to_string(part->vendor()),
+              part->domain(), to_string(opt.clock), ::getpid());
+    const int rc = body(ctx);
+    status.set_mode(agents::AgentMode::MODE_STOPPED, rc == 0 ? "exited" : "failed");
+    status.publish_now();
+    log->info("stopped ({})", rc == 0 ? "ok" : "error " + std::to_string(rc));
+    return rc;
+  } catch (const bus::ConfigError& e) {
+    log->error("{}", e.what());
+    return 2;
+  } catch (const std::exception& e) {
+    log->error("{}", e.what());
+    return 1;
+  }
+}
+
+}  // namespace marc::service

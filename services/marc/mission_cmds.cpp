@@ -1,0 +1,207 @@
+// marc goal | inject | outcome: what an operator does to a running system.
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <ctime>
+#include <memory>
+#include <optional>
+
+#include "cli.hpp"
+#include "marc/bus/topics.hpp"
+#include "marc/service/convert.hpp"
+
+namespace marc::cli {
+namespace {
+
+using namespace std::chrono_literals;
+using Clock = std::chrono::steady_clock;
+
+std::uint32_t fresh_id() {
+  return static_cast<std::uint32_t>(std::time(nullptr) & 0x7fffffff);
+}
+
+// Writes one durable sample and stays until `min_readers` readers matched and acknowledged it
+// (TRANSIENT_LOCAL data lives as long as its writer: the reader must have it before we go).
+template <class T>
+void publish_and_confirm(bus::Participant& p, std::string_view topic, const T& sample,
+                         int min_readers, double wait_s, const char* what) {
+  bus::Writer<T> w(p, std::string(topic));
+  if (!w.write(sample)) {
+    throw bus::ConfigError(std::string(what) + ": the sample is out of range (see `marc types`)");
+  }
+  const auto end = Clock::now() + std::chrono::milliseconds(static_cast<int>(wait_s * 1000));
+  bus::Waker idle;
+  while (w.matched_count() < min_readers && Clock::now() < end) idle.wait_for(50ms);
+  if (w.matched_count() < min_readers) {
+    throw std::runtime_error(std::string(what) + ": no reader of " + std::string(topic) + " on domain " +
+                             std::to_string(p.domain()) + " within " + std::to_string(wait_s) +
+                             " s (is the system running? check --domain and `marc topic list`)");
+  }
+  const auto left = std::max<Clock::duration>(end - Clock::now(), 500ms);
+  if (!w.wait_for_acks(std::chrono::duration_cast<bus::Duration>(left))) {
+    throw std::runtime_error(std::string(what) + ": not acknowledged by every reader within " +
+                             std::to_string(wait_s) + " s");
+  }
+  std::printf("%s: delivered to %d reader(s) of %s\n", what, w.matched_count(),
+              std::string(topic).c_str());
+}
+
+struct GoalArgs {
+  double x = 0, y = 0, tolerance = 0.25, wait_s = 10;
+  std::uint32_t id = 0;
+};
+
+void cmd_goal(BusOptions& o, const GoalArgs& a) {
+  mission::Goal g;
+  g.id(a.id ? a.id : fresh_id());
+  g.x(a.x);
+  g.y(a.y);
+  g.tolerance(a.tolerance);
+  std::string why;
+  if (!types::validate(g, &why)) {
+    throw bus::ConfigError("goal: " + why + " (X and Y within +-1e5 m, tolerance 0.01..100 m)");
+  }
+  auto p = o.connect("marc-cli");
+  std::printf("goal %u: (%.3f, %.3f) m, tolerance %.3f m\n", g.id(), g.x(), g.y(), g.tolerance());
+  publish_and_confirm(*p, topics::kGoal.name, g, 1, a.wait_s, "goal");
+}
+
+struct InjectArgs {
+  std::string kind, target;
+  std::uint64_t at = 0;
+  double magnitude = 0, duration = 0, wait_s = 10;
+  std::uint32_t id = 0;
+};
+
+void cmd_inject(BusOptions& o, const InjectArgs& a) {
+  const auto kind = service::parse_short_name<mission::FaultKind>(a.kind);
+  if (!kind) {
+    throw bus::ConfigError("inject: unknown fault kind '" + a.kind +
+                           "'; valid: " + service::short_names<mission::FaultKind>());
+  }
+  const auto target = service::parse_short_name<mission::FaultTarget>(a.target);
+  if (!target) {
+    throw bus::ConfigError("inject: unknown target '" + a.target +
+                           "'; valid: " + service::short_names<mission::FaultTarget>());
+  }
+  mission::FaultInjection f;
+  f.id(a.id ? a.id : fresh_id());
+  f.kind(*kind);
+  f.target(*target);
+  f.start_step(a.at);
+  f.magnitude(a.magnitude);
+  f.duration(a.duration);
+  std::string why;
+  if (!types::validate(f, &why)) throw bus::ConfigError("inject: " + why);
+  // The plant's own rules (kind vs target, gain in [0, 1], delay 0..63), checked here first.
+  if (auto conv = service::to_fault_request(f, 0); !conv.request) {
+    throw bus::ConfigError("inject: " + conv.error);
+  }
+  auto p = o.connect("marc-cli");
+  std::printf("fault %u: %s on %s at step %llu, magnitude %g, duration %g s\n", f.id(),
+              a.kind.c_str(), a.target.c_str(), static_cast<unsigned long long>(a.at), a.magnitude,
+              a.duration);
+  publish_and_confirm(*p, topics::kFaultInjection.name, f, 1, a.wait_s, "inject");
+}
+
+struct OutcomeArgs {
+  double timeout_s = 120;
+  std::vector<double> goal;
+  std::string clock = "realtime";
+};
+
+// Waits for the navigator's goal_reached, then prints time to goal and the final position error
+// (ground truth against the goal). Exit 0 when reached, 1 on timeout.
+int cmd_outcome(BusOptions& o, const OutcomeArgs& a) {
+  auto p = o.connect("marc-cli");
+  const auto clock = service::parse_clock(a.clock);
+  bus::Waker waker;
+  bus::Reader<estimation::Reference> ref_r(
+      *p, std::string(topics::kReference.name),
+      service::topic_qos(p->qos(), topics::kReference.name, clock), {&waker, {}});
+  bus::Reader<sensors::GroundTruth> truth_r(
+      *p, std::string(topics::kGroundTruth.name),
+      service::topic_qos(p->qos(), topics::kGroundTruth.name, clock), {&waker, {}});
+  bus::Reader<mission::Goal> goal_r(*p, std::string(topics::kGoal.name), {&waker, {}});
+  std::optional<mission::Goal> goal;
+  if (a.goal.size() == 2) {
+    mission::Goal g;
+    g.x(a.goal[0]);
+    g.y(a.goal[1]);
+    goal = g;
+  }
+  std::optional<estimation::Reference> reached;
+  sensors::GroundTruth last{};
+  bool have_truth = false;
+  std::uint64_t steps = 0;
+  const auto end = Clock::now() + std::chrono::milliseconds(static_cast<int>(a.timeout_s * 1000));
+  while (Clock::now() < end && !service::StopSignal::requested()) {
+    mission::Goal g;
+    while (goal_r.take(g)) goal = g;
+    sensors::GroundTruth t;
+    while (truth_r.take(t)) {
+      last = t;
+      have_truth = true;
+      steps = t.stamp().step();
+    }
+    estimation::Reference r;
+    while (ref_r.take(r)) {
+      if (r.goal_reached() && !reached) reached = r;
+    }
+    // The truth of the step the goal was reached at (or later) is what the error is taken of.
+    if (reached && have_truth && last.stamp().step() >= reached->stamp().step()) break;
+    waker.wait_for(200ms);
+  }
+  std::printf("%-12s %-14s %-16s %-10s\n", "outcome", "time to goal", "final error", "steps");
+  if (!reached || !goal || !have_truth) {
+    std::printf("%-12s %-14s %-16s %-10llu\n", "NOT REACHED", "-",
+                goal && have_truth ? (std::to_string(std::hypot(last.x() - goal->x(), last.y() - goal->y())) + " m").c_str() : "-",
+                static_cast<unsigned long long>(steps));
+    return 1;
+  }
+  const double err = std::hypot(last.x() - goal->x(), last.y() - goal->y());
+  std::printf("%-12s %-14s %-16s %-10llu\n", "reached",
+              (std::to_string(reached->stamp().sim_time()).substr(0, 6) + " s").c_str(),
+              (std::to_string(err).substr(0, 6) + " m").c_str(),
+              static_cast<unsigned long long>(last.stamp().step()));
+  return 0;
+}
+
+}  // namespace
+
+void add_mission_commands(CLI::App& app, BusOptions& opts, int& exit_code) {
+  auto ga = std::make_shared<GoalArgs>();
+  auto* goal = app.add_subcommand("goal", "send the rover to X Y (navigator restarts from the current estimate)");
+  goal->add_option("X", ga->x, "east [m]")->required();
+  goal->add_option("Y", ga->y, "north [m]")->required();
+  goal->add_option("--tolerance", ga->tolerance, "goal reached within this distance [m]")->capture_default_str();
+  goal->add_option("--id", ga->id, "goal id (default: from the clock; a new id restarts the task)");
+  goal->add_option("--wait", ga->wait_s, "seconds to wait for the navigator to take it")->capture_default_str();
+  opts.add_to(*goal);
+  goal->callback([&opts, ga] { cmd_goal(opts, *ga); });
+
+  auto ia = std::make_shared<InjectArgs>();
+  auto* inj = app.add_subcommand(
+      "inject", "inject a fault into the plant: KIND " + service::short_names<mission::FaultKind>() +
+                    "; TARGET " + service::short_names<mission::FaultTarget>());
+  inj->add_option("KIND", ia->kind, "fault kind")->required();
+  inj->add_option("TARGET", ia->target, "sensor module or motor")->required();
+  inj->add_option("--at", ia->at, "first faulty step (0: now)");
+  inj->add_option("--magnitude", ia->magnitude,
+                  "bias [sample units], noise std, gain in [0, 1] (motor_gain) or delay in periods (actuator_delay)");
+  inj->add_option("--duration", ia->duration, "seconds (0: permanent)")->check(CLI::NonNegativeNumber);
+  inj->add_option("--id", ia->id, "injection id (default: from the clock)");
+  inj->add_option("--wait", ia->wait_s, "seconds to wait for the plant to take it")->capture_default_str();
+  opts.add_to(*inj);
+  inj->callback([&opts, ia] { cmd_inject(opts, *ia); });
+
+  auto oa = std::make_shared<OutcomeArgs>();
+  auto* out = app.add_subcommand("outcome", "wait until the goal is reached; print time to goal and final error");
+  out->add_option("--timeout", oa->timeout_s, "give up after S seconds (exit 1)")->capture_default_str();
+  out->add_option("--goal", oa->goal, "the goal X Y if it was not sent on the goal topic")->expected(2);
+  out->add_option("--clock", oa->clock, "realtime | lockstep (the system's)")->capture_default_str();
+  opts.add_to(*out);
+  out->callback([&opts, oa, &exit_code] { exit_code = cmd_outcome(opts, *oa); });
+}
+
+}  // namespace marc::cli

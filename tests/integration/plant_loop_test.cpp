@@ -1,0 +1,286 @@
+// The plant services over DDS (marc-plant, marc-estimator, marc-navigator, marc-fbl: four
+// processes) close the loop: lockstep runs equal the in-process Simulation bit for bit on every
+// vendor mix; the realtime watchdog zeroes a lost controller's wheels and releases them when it
+// is back; lockstep steps on after its timeout and recovers; `marc inject` reaches the plant.
+// Domain ids 140..149 (this file only).
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <memory>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "marc/bus/bus.hpp"
+#include "marc/bus/topics.hpp"
+#include "marc/plant/simulation.hpp"
+#include "marc/service/runtime.hpp"
+#include "support/process.hpp"
+
+using namespace marc;
+using namespace std::chrono_literals;
+using Clock = std::chrono::steady_clock;
+using bus::Vendor;
+
+namespace {
+
+std::string bin(const std::string& name) { return test::bin_dir() + "/" + name; }
+std::string vname(Vendor v) { return std::string(bus::to_string(v)); }
+std::string tmp(const std::string& name) {
+  return (testing::TempDir().empty() ? std::string("/tmp/") : testing::TempDir()) + name;
+}
+std::string slurp(const std::string& path) {
+  std::ifstream f(path);
+  std::stringstream ss;
+  ss << f.rdbuf();
+  return ss.str();
+}
+
+struct Mix {
+  const char* name;
+  Vendor plant, estimator, navigator, fbl;
+  int domain;
+};
+
+// The four pipeline stages of one system; the plant is started by the test itself.
+struct Stages {
+  std::unique_ptr<test::Child> estimator, navigator, fbl;
+  Stages(const Mix& m, const std::string& clock, const std::vector<std::string>& nav_extra,
+         const std::string& tag) {
+    const std::string d = std::to_string(m.domain);
+    estimator = std::make_unique<test::Child>(
+        std::vector<std::string>{bin("marc-estimator"), "--dds", vname(m.estimator), "--domain", d,
+                                 "--clock", clock},
+        "", tmp(tag + ".estimator.log"));
+    std::vector<std::string> nav{bin("marc-navigator"), "--dds", vname(m.navigator), "--domain", d,
+                                 "--clock", clock};
+    nav.insert(nav.end(), nav_extra.begin(), nav_extra.end());
+    navigator = std::make_unique<test::Child>(nav, "", tmp(tag + ".navigator.log"));
+    start_fbl(m, clock, tag);
+  }
+  void start_fbl(const Mix& m, const std::string& clock, const std::string& tag) {
+    fbl = std::make_unique<test::Child>(
+        std::vector<std::string>{bin("marc-fbl"), "--dds", vname(m.fbl), "--domain",
+                                 std::to_string(m.domain), "--clock", clock},
+        "", tmp(tag + ".fbl.log"));
+  }
+  void stop() {
+    for (auto* c : {estimator.get(), navigator.get(), fbl.get()}) {
+      if (c) c->signal(SIGTERM);
+    }
+    for (auto* c : {estimator.get(), navigator.get(), fbl.get()}) {
+      if (c) {
+        EXPECT_EQ(c->wait(10s), 0);
+      }
+    }
+  }
+};
+
+std::array<double, 5> final_state_of(const std::string& plant_stdout) {
+  std::array<double, 5> x{};
+  long long step = 0;
+  const auto pos = plant_stdout.find("plant: final step");
+  if (pos == std::string::npos) return {NAN, NAN, NAN, NAN, NAN};
+  std::sscanf(plant_stdout.c_str() + pos, "plant: final step %lld x %lf y %lf theta %lf vx %lf omega %lf",
+              &step, &x[0], &x[1], &x[2], &x[3], &x[4]);
+  return x;
+}
+
+void PrintTo(const Mix& m, std::ostream* os) { *os << m.name; }
+
+class LockstepMix : public testing::TestWithParam<Mix> {};
+
+TEST_P(LockstepMix, EqualsTheInProcessSimulationBitForBit) {
+  const Mix m = GetParam();
+  constexpr int kSteps = 600;
+  const std::string tag = std::string("lockstep_") + m.name;
+  Stages stages(m, "lockstep", {"--goal", "35", "35"}, tag);
+  test::Child plant({bin("marc-plant"), "--dds", vname(m.plant), "--domain", std::to_string(m.domain),
+                     "--clock", "lockstep", "--max-steps", std::to_string(kSteps), "--seed", "7"},
+                    tmp(tag + ".plant.out"), tmp(tag + ".plant.log"));
+  ASSERT_EQ(plant.wait(120s), 0) << slurp(tmp(tag + ".plant.log"));
+  stages.stop();
+  const auto got = final_state_of(slurp(tmp(tag + ".plant.out")));
+
+  plant::SimulationConfig cfg;
+  cfg.seed = 7;
+  plant::Simulation sim(cfg);
+  for (int k = 0; k < kSteps; ++k) sim.step(sim.filter_action(sim.fbl_action()));
+  const auto& t = sim.output().truth;
+  for (int i = 0; i < 5; ++i) {
+    EXPECT_EQ(got[static_cast<std::size_t>(i)], t[i]) << "state " << i << " differs; plant log:\n"
+                                                     << slurp(tmp(tag + ".plant.log"));
+  }
+  EXPECT_GT(t[plant::kX], 1.0);  // the rover did move toward the goal
+  const std::string log = slurp(tmp(tag + ".plant.log"));
+  EXPECT_NE(log.find("lockstep timeouts 0"), std::string::npos) << log;
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Vendors, LockstepMix,
+    testing::Values(Mix{"cyclone", Vendor::kCycloneDds, Vendor::kCycloneDds, Vendor::kCycloneDds, Vendor::kCycloneDds, 140},
+                    Mix{"fastdds", Vendor::kFastDds, Vendor::kFastDds, Vendor::kFastDds, Vendor::kFastDds, 141},
+                    Mix{"mixed", Vendor::kFastDds, Vendor::kCycloneDds, Vendor::kFastDds, Vendor::kCycloneDds, 142}),
+    [](const testing::TestParamInfo<Mix>& i) { return std::string(i.param.name); });
+
+// Reads the plant's tick stream (what each step's motor drivers took) from the test process.
+struct TickWatch {
+  std::unique_ptr<bus::Participant> part;
+  bus::Waker waker;
+  std::unique_ptr<bus::Reader<sensors::PlantTick>> r;
+  // Reads with the QoS of the system's clock, as every stage does.
+  TickWatch(Vendor v, int domain, service::ClockMode clock) {
+    auto qos = std::make_shared<bus::QosFile>(bus::QosFile::load(bus::QosFile::default_path()));
+    part = bus::make_participant({v, domain, "test"}, qos);
+    r = std::make_unique<bus::Reader<sensors::PlantTick>>(
+        *part, std::string(topics::kTick.name), service::topic_qos(*qos, topics::kTick.name, clock),
+        bus::ReaderHooks{&waker, {}});
+  }
+  // Waits until a tick satisfies `pred`; returns it (or nullopt at the timeout).
+  template <class P>
+  std::optional<sensors::PlantTick> until(P pred, std::chrono::milliseconds timeout) {
+    const auto end = Clock::now() + timeout;
+    sensors::PlantTick t;
+    while (Clock::now() < end) {
+      while (r->take(t)) {
+        if (pred(t)) return t;
+      }
+      waker.wait_for(50ms);
+    }
+    return std::nullopt;
+  }
+};
+
+TEST(PlantRealtime, WatchdogZeroesALostControllerAndReleasesItWhenBack) {
+  const Mix m{"rt", Vendor::kCycloneDds, Vendor::kCycloneDds, Vendor::kCycloneDds, Vendor::kCycloneDds, 143};
+  TickWatch watch(Vendor::kCycloneDds, m.domain, service::ClockMode::kRealtime);
+  test::Child plant({bin("marc-plant"), "--domain", std::to_string(m.domain), "--clock", "realtime"},
+                    tmp("rt.plant.out"), tmp("rt.plant.log"));
+  // No controller yet: every wheel is zeroed by the watchdog.
+  auto t = watch.until([](const sensors::PlantTick& k) { return k.stamp().step() > 5; }, 10s);
+  ASSERT_TRUE(t);
+  EXPECT_EQ(t->watchdog_mask(), 0xf);
+  EXPECT_EQ(t->clock(), 0);
+  Stages stages(m, "realtime", {"--goal", "10", "0"}, "rt");
+  t = watch.until([](const sensors::PlantTick& k) { return k.watchdog_mask() == 0; }, 15s);
+  ASSERT_TRUE(t) << "the commands never reached the plant";
+  // The rover is driven: commands are not zero.
+  t = watch.until([](const sensors::PlantTick& k) { return std::abs(k.command()[0]) > 0.01; }, 5s);
+  ASSERT_TRUE(t);
+  // kill -9 the controller: within the watchdog (30 ms) + a period or two every wheel is zeroed.
+  const auto killed_at = Clock::now();
+  stages.fbl->signal(SIGKILL);
+  EXPECT_EQ(stages.fbl->wait(5s), 128 + SIGKILL);
+  t = watch.until([](const sensors::PlantTick& k) { return k.watchdog_mask() == 0xf; }, 5s);
+  ASSERT_TRUE(t);
+  const auto ms = std::chrono::duration_cast<std::chrono::milliseconds>(Clock::now() - killed_at).count();
+  EXPECT_LT(ms, 200) << "watchdog took " << ms << " ms";
+  std::printf("watchdog zeroed all wheels %lld ms after kill -9 of the controller\n",
+              static_cast<long long>(ms));
+  EXPECT_EQ(t->command()[0], 0.0);
+  // Restarted, it takes over again.
+  stages.start_fbl(m, "realtime", "rt2");
+  t = watch.until([](const sensors::PlantTick& k) { return k.watchdog_mask() == 0; }, 15s);
+  EXPECT_TRUE(t) << "the restarted controller's commands never reached the plant";
+  stages.stop();
+  plant.signal(SIGTERM);
+  EXPECT_EQ(plant.wait(10s), 0);
+}
+
+TEST(PlantLockstep, StepsOnAfterTheTimeoutAndRecoversWhenTheControllerIsBack) {
+  const Mix m{"ls", Vendor::kFastDds, Vendor::kCycloneDds, Vendor::kCycloneDds, Vendor::kFastDds, 144};
+  TickWatch watch(Vendor::kCycloneDds, m.domain, service::ClockMode::kLockstep);
+  Stages stages(m, "lockstep", {"--goal", "35", "35"}, "ls");
+  test::Child plant({bin("marc-plant"), "--dds", "fastdds", "--domain", std::to_string(m.domain),
+                     "--clock", "lockstep", "--lockstep-timeout-ms", "100", "--max-steps", "100000"},
+                    tmp("ls.plant.out"), tmp("ls.plant.log"));
+  auto t = watch.until([](const sensors::PlantTick& k) { return k.stamp().step() >= 200; }, 60s);
+  ASSERT_TRUE(t);
+  EXPECT_EQ(t->watchdog_mask(), 0);
+  stages.fbl->signal(SIGKILL);
+  EXPECT_EQ(stages.fbl->wait(5s), 128 + SIGKILL);
+  // Without the controller each step waits the timeout (100 ms), then goes on with zero commands.
+  t = watch.until([](const sensors::PlantTick& k) { return k.watchdog_mask() == 0xf; }, 10s);
+  ASSERT_TRUE(t);
+  const auto zero_step = t->stamp().step();
+  const auto t0 = Clock::now();
+  t = watch.until([&](const sensors::PlantTick& k) { return k.stamp().step() >= zero_step + 5; }, 10s);
+  ASSERT_TRUE(t);
+  const double per_step_ms =
+      std::chrono::duration<double, std::milli>(Clock::now() - t0).count() / 5.0;
+  EXPECT_GT(per_step_ms, 60.0);
+  EXPECT_EQ(t->watchdog_mask(), 0xf);
+  EXPECT_EQ(t->command()[1], 0.0);
+  stages.start_fbl(m, "lockstep", "ls2");
+  t = watch.until([](const sensors::PlantTick& k) { return k.watchdog_mask() == 0; }, 20s);
+  ASSERT_TRUE(t) << "the restarted controller's commands never reached the plant";
+  const auto back = t->stamp().step();
+  t = watch.until([&](const sensors::PlantTick& k) { return k.stamp().step() >= back + 200; }, 20s);
+  ASSERT_TRUE(t);
+  EXPECT_EQ(t->watchdog_mask(), 0) << "lockstep did not settle back to full speed";
+  plant.signal(SIGTERM);
+  EXPECT_EQ(plant.wait(10s), 0);
+  stages.stop();
+}
+
+TEST(MarcInject, AFaultReachesThePlantAndABadOneIsRefusedWithTheValidNames) {
+  const int domain = 145;
+  const std::string d = std::to_string(domain);
+  // Refused before anything is sent: unknown kind, unknown target, gain out of [0, 1].
+  {
+    test::Child c({bin("marc"), "inject", "sensor_of", "enc1", "--domain", d}, "", tmp("inj.bad1.err"));
+    EXPECT_EQ(c.wait(10s), 2);
+    const auto err = slurp(tmp("inj.bad1.err"));
+    EXPECT_NE(err.find("unknown fault kind 'sensor_of'"), std::string::npos) << err;
+    EXPECT_NE(err.find("sensor_off | sensor_stuck"), std::string::npos) << err;
+  }
+  {
+    test::Child c({bin("marc"), "inject", "motor_off", "wheel9", "--domain", d}, "", tmp("inj.bad2.err"));
+    EXPECT_EQ(c.wait(10s), 2);
+    EXPECT_NE(slurp(tmp("inj.bad2.err")).find("motor1 | motor2"), std::string::npos);
+  }
+  {
+    test::Child c({bin("marc"), "inject", "motor_gain", "motor2", "--magnitude", "1.5", "--domain", d},
+                  "", tmp("inj.bad3.err"));
+    EXPECT_EQ(c.wait(10s), 2);
+    EXPECT_NE(slurp(tmp("inj.bad3.err")).find("[0, 1]"), std::string::npos) << slurp(tmp("inj.bad3.err"));
+  }
+  {
+    test::Child c({bin("marc"), "inject", "sensor_off", "motor1", "--domain", d}, "", tmp("inj.bad4.err"));
+    EXPECT_EQ(c.wait(10s), 2);
+  }
+  // A good one: encoder 1 off from now: the ground truth marks it, the encoder then reads 0.
+  auto qos = std::make_shared<bus::QosFile>(bus::QosFile::load(bus::QosFile::default_path()));
+  auto part = bus::make_participant({Vendor::kCycloneDds, domain, "test"}, qos);
+  bus::Waker w;
+  bus::Reader<sensors::GroundTruth> truth(*part, std::string(topics::kGroundTruth.name), {&w, {}});
+  bus::Reader<sensors::EncoderSample> enc(*part, std::string(topics::kEncoder.name), {&w, {}});
+  test::Child plant({bin("marc-plant"), "--dds", "fastdds", "--domain", d}, tmp("inj.plant.out"),
+                    tmp("inj.plant.log"));
+  test::Child inj({bin("marc"), "inject", "sensor_off", "enc1", "--domain", d}, tmp("inj.out"),
+                  tmp("inj.err"));
+  ASSERT_EQ(inj.wait(30s), 0) << slurp(tmp("inj.err"));
+  const auto end = Clock::now() + 10s;
+  bool marked = false;
+  int zero_reads_after = 0;
+  while (Clock::now() < end && zero_reads_after < 5) {
+    sensors::GroundTruth t;
+    while (truth.take(t)) marked = marked || (t.active_faults() & (1u << 1));  // FAULT_SENSOR_OFF
+    sensors::EncoderSample e;
+    while (enc.take(e)) {
+      if (marked && e.wheel() == 1 && e.omega() == 0.0) ++zero_reads_after;
+    }
+    w.wait_for(50ms);
+  }
+  EXPECT_TRUE(marked);
+  EXPECT_GE(zero_reads_after, 5);
+  plant.signal(SIGTERM);
+  EXPECT_EQ(plant.wait(10s), 0);
+  EXPECT_NE(slurp(tmp("inj.plant.log")).find("fault sensor_off on enc1"), std::string::npos)
+      << slurp(tmp("inj.plant.log"));
+}
+
+}  // namespace
