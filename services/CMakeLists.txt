@@ -7,7 +7,7 @@ endif()
 if(MARC_BUILD_DDS)
   list(APPEND _dirs bus)
   if(MARC_BUILD_LIBS)
-    list(APPEND _dirs apps marc)  # the processes and the CLI wrap the plain libraries
+    list(APPEND _dirs apps launch marc)  # the processes and the CLI wrap the plain libraries
   endif()
 endif()
 foreach(dir ${_dirs})

@@ -1,4 +1,4 @@
 # `marc`: the command-line front door.
 find_package(CLI11 REQUIRED)
-add_executable(marc main.cpp topic_cmds.cpp mission_cmds.cpp)
-target_link_libraries(marc PRIVATE marc::service CLI11::CLI11 marc::warnings)
+add_executable(marc main.cpp topic_cmds.cpp mission_cmds.cpp launch_cmds.cpp)
+target_link_libraries(marc PRIVATE marc::service marc::launch marc::train CLI11::CLI11 marc::warnings)

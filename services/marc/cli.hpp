@@ -17,5 +17,7 @@ using service::BusOptions;
 void add_topic_commands(CLI::App& app, BusOptions& opts);
 // goal, inject, outcome; `exit_code` is set by commands whose result is an exit status.
 void add_mission_commands(CLI::App& app, BusOptions& opts, int& exit_code);
+// launch: the supervisor.
+void add_launch_commands(CLI::App& app, int& exit_code);
 
 }  // namespace marc::cli

@@ -2,6 +2,7 @@
 #include <cstdio>
 
 #include "cli.hpp"
+#include "marc/train/train_cli.hpp"
 
 int main(int argc, char** argv) {
   CLI::App app{"marc: distributed multi-agent reconfigurable control (thesis of Abu Bakar, 2013) on DDS"};
@@ -10,6 +11,8 @@ int main(int argc, char** argv) {
   int exit_code = 0;
   marc::cli::add_topic_commands(app, opts);
   marc::cli::add_mission_commands(app, opts, exit_code);
+  marc::cli::add_launch_commands(app, exit_code);
+  marc::train::add_train_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

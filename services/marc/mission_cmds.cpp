@@ -9,6 +9,7 @@
 #include "cli.hpp"
 #include "marc/bus/topics.hpp"
 #include "marc/service/convert.hpp"
+#include "marc/service/mission.hpp"
 
 namespace marc::cli {
 namespace {
@@ -111,60 +112,15 @@ struct OutcomeArgs {
 };
 
 // Waits for the navigator's goal_reached, then prints time to goal and the final position error
-// (ground truth against the goal). Exit 0 when reached, 1 on timeout.
+// (ground truth against the goal). Exit 0 when reached, 1 otherwise.
 int cmd_outcome(BusOptions& o, const OutcomeArgs& a) {
   auto p = o.connect("marc-cli");
-  const auto clock = service::parse_clock(a.clock);
-  bus::Waker waker;
-  bus::Reader<estimation::Reference> ref_r(
-      *p, std::string(topics::kReference.name),
-      service::topic_qos(p->qos(), topics::kReference.name, clock), {&waker, {}});
-  bus::Reader<sensors::GroundTruth> truth_r(
-      *p, std::string(topics::kGroundTruth.name),
-      service::topic_qos(p->qos(), topics::kGroundTruth.name, clock), {&waker, {}});
-  bus::Reader<mission::Goal> goal_r(*p, std::string(topics::kGoal.name), {&waker, {}});
-  std::optional<mission::Goal> goal;
-  if (a.goal.size() == 2) {
-    mission::Goal g;
-    g.x(a.goal[0]);
-    g.y(a.goal[1]);
-    goal = g;
-  }
-  std::optional<estimation::Reference> reached;
-  sensors::GroundTruth last{};
-  bool have_truth = false;
-  std::uint64_t steps = 0;
-  const auto end = Clock::now() + std::chrono::milliseconds(static_cast<int>(a.timeout_s * 1000));
-  while (Clock::now() < end && !service::StopSignal::requested()) {
-    mission::Goal g;
-    while (goal_r.take(g)) goal = g;
-    sensors::GroundTruth t;
-    while (truth_r.take(t)) {
-      last = t;
-      have_truth = true;
-      steps = t.stamp().step();
-    }
-    estimation::Reference r;
-    while (ref_r.take(r)) {
-      if (r.goal_reached() && !reached) reached = r;
-    }
-    // The truth of the step the goal was reached at (or later) is what the error is taken of.
-    if (reached && have_truth && last.stamp().step() >= reached->stamp().step()) break;
-    waker.wait_for(200ms);
-  }
-  std::printf("%-12s %-14s %-16s %-10s\n", "outcome", "time to goal", "final error", "steps");
-  if (!reached || !goal || !have_truth) {
-    std::printf("%-12s %-14s %-16s %-10llu\n", "NOT REACHED", "-",
-                goal && have_truth ? (std::to_string(std::hypot(last.x() - goal->x(), last.y() - goal->y())) + " m").c_str() : "-",
-                static_cast<unsigned long long>(steps));
-    return 1;
-  }
-  const double err = std::hypot(last.x() - goal->x(), last.y() - goal->y());
-  std::printf("%-12s %-14s %-16s %-10llu\n", "reached",
-              (std::to_string(reached->stamp().sim_time()).substr(0, 6) + " s").c_str(),
-              (std::to_string(err).substr(0, 6) + " m").c_str(),
-              static_cast<unsigned long long>(last.stamp().step()));
-  return 0;
+  std::optional<std::pair<double, double>> goal;
+  if (a.goal.size() == 2) goal = std::make_pair(a.goal[0], a.goal[1]);
+  const auto r = service::wait_for_goal(*p, service::parse_clock(a.clock), goal,
+                                        std::chrono::milliseconds(static_cast<int>(a.timeout_s * 1000)), {});
+  std::printf("%s\n%s\n", service::outcome_header().c_str(), service::outcome_row(r).c_str());
+  return r.reached ? 0 : 1;
 }
 
 }  // namespace

@@ -16,3 +16,10 @@ marc_add_gtest(marc_integration_plant LABEL integration TIMEOUT 180
   LIBS marc::service marc::plant)
 target_include_directories(marc_integration_plant PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 add_dependencies(marc_integration_plant marc marc_svc_plant marc_svc_estimator marc_svc_navigator marc_svc_fbl)
+
+# marc launch: the supervisor with shipped systems.
+marc_add_gtest(marc_integration_launch LABEL integration TIMEOUT 180
+  SOURCES launch_test.cpp
+  LIBS marc::bus)
+target_include_directories(marc_integration_launch PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+add_dependencies(marc_integration_launch marc marc_svc_plant marc_svc_estimator marc_svc_navigator marc_svc_fbl)

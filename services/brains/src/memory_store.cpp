@@ -21,7 +21,10 @@ CREATE TABLE IF NOT EXISTS controllers (
 
 std::string signature_text(const FaultSignature& f) {
   std::string s;
-  for (std::size_t i = 0; i < f.size(); ++i) s += (i ? "," : "") + std::to_string(f[i]);
+  for (std::size_t i = 0; i < f.size(); ++i) {
+    if (i > 0) s += ',';  // (not `"," + to_string`: GCC 12 -O3 -Wrestrict false positive)
+    s += std::to_string(f[i]);
+  }
   return s;
 }
 

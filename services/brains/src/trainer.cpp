@@ -1,5 +1,6 @@
 #include "marc/brains/trainer.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 namespace marc::brains {
@@ -10,8 +11,16 @@ Trainer::Trainer(AgentTeam& team, Environment& env, const TrainerParams& params)
 EpisodeSpec Trainer::random_spec(bool test) {
   EpisodeSpec s;
   s.test = test;
-  s.v_ref = rng_.uniform(-params_.v_ref_max, params_.v_ref_max);
-  s.omega_ref = rng_.uniform(-params_.omega_ref_max, params_.omega_ref_max);
+  for (int i = 0; i < kMaxReferenceDraws; ++i) {
+    s.v_ref = rng_.uniform(-params_.v_ref_max, params_.v_ref_max);
+    s.omega_ref = rng_.uniform(-params_.omega_ref_max, params_.omega_ref_max);
+    if (test || env_.reference_feasible(s.v_ref, s.omega_ref)) break;
+  }
+  if (!test && params_.zero_reference_probability > 0.0 &&
+      rng_.uniform() < params_.zero_reference_probability) {
+    s.v_ref = 0.0;
+    s.omega_ref = 0.0;
+  }
   s.seed = rng_.next_u64();
   return s;
 }
@@ -57,22 +66,56 @@ EpisodeRecord Trainer::test() {
   return mean;
 }
 
-TrainingResult Trainer::train() {
+void Trainer::update_average() {
+  if (params_.average_episodes <= 0) return;
+  // 1/n for the first episodes (plain mean), then a fixed 1/N (exponential average).
+  const double lambda = 1.0 / std::min(learning_episodes_, params_.average_episodes);
+  for (int k = 0; k < kNumControlAgents; ++k) {
+    auto& avg = average_[static_cast<std::size_t>(k)];
+    const AgentNetwork::Weights w = team_.agent(k).network().weights();
+    if (learning_episodes_ == 1) {
+      avg = w;
+    } else {
+      avg += lambda * (w - avg);
+    }
+  }
+}
+
+void Trainer::swap_average() {
+  if (params_.average_episodes <= 0 || learning_episodes_ == 0) return;
+  for (int k = 0; k < kNumControlAgents; ++k) {
+    auto& avg = average_[static_cast<std::size_t>(k)];
+    AgentNetwork& net = team_.agent(k).network();
+    const AgentNetwork::Weights raw = net.weights();
+    net.set_weights(avg);  // (clears the momentum state: one step without momentum per test)
+    avg = raw;
+  }
+}
+
+TrainingResult Trainer::train(const EpisodeCallback& on_episode) {
   TrainingResult res;
+  bool averaged_loaded = false;
   while (learning_episodes_ < params_.max_episodes) {
     res.curve.push_back(run_episode(random_spec(false), true, params_.horizon));
     ++learning_episodes_;
+    update_average();
+    if (on_episode) on_episode(res.curve.back());
     if (learning_episodes_ % params_.test_every == 0) {
+      swap_average();  // test the averaged policy
       const EpisodeRecord t = test();
       res.curve.push_back(t);
+      if (on_episode) on_episode(t);
       res.test_mse_v = t.mse_v;
       res.test_mse_omega = t.mse_omega;
       if (t.mse_v < params_.xi_v && t.mse_omega < params_.xi_omega) {
         res.converged = true;
+        averaged_loaded = true;
         break;
       }
+      swap_average();  // back to the raw weights to keep learning
     }
   }
+  if (!averaged_loaded) swap_average();  // the team holds the averaged policy on return
   res.learning_episodes = learning_episodes_;
   return res;
 }

@@ -15,6 +15,7 @@
 #include "marc/brains/monitor.hpp"
 #include "marc/brains/synthetic.hpp"
 #include "marc/brains/wavelet.hpp"
+#include "marc/train/train.hpp"
 
 namespace mb = marc::brains;
 
@@ -84,6 +85,24 @@ void BM_Wavedec64(benchmark::State& state) {
 }
 BENCHMARK(BM_Wavedec64)->Unit(benchmark::kNanosecond);
 
+// `marc train` with its defaults on the plant until the thresholds are met (one core, in-process).
+marc::train::TrainReport train_to_thresholds(std::uint64_t seed) {
+  marc::train::TrainOptions o;
+  o.seed = seed;
+  o.evaluate_case1 = false;
+  return marc::train::train(o);
+}
+
+void BM_TrainToThresholds(benchmark::State& state) {
+  std::uint64_t seed = 1;
+  for (auto _ : state) {
+    const auto r = train_to_thresholds(seed++);
+    state.counters["episodes"] = r.learning_episodes;
+    state.counters["converged"] = r.converged ? 1 : 0;
+  }
+}
+BENCHMARK(BM_TrainToThresholds)->Iterations(1)->Unit(benchmark::kSecond);
+
 template <typename F>
 double median_ns(F&& f, int reps, int inner) {
   std::vector<double> t;
@@ -113,6 +132,26 @@ int json_lines() {
               "\"unit\":\"us\"}\n", step_us);
   std::printf("{\"suite\":\"brains\",\"metric\":\"wavedec_db4_64_level4\",\"value\":%.4f,"
               "\"unit\":\"us\"}\n", wavedec_us);
+  std::fflush(stdout);
+  // Training wall time to the thresholds: median over 3 seeds (a run that does not converge
+  // counts with its full time and is reported in train_runs_converged).
+  std::vector<double> wall;
+  std::vector<double> episodes;
+  int converged = 0;
+  for (std::uint64_t seed = 1; seed <= 3; ++seed) {
+    const auto r = train_to_thresholds(seed);
+    wall.push_back(r.wall_s);
+    episodes.push_back(r.learning_episodes);
+    converged += r.converged ? 1 : 0;
+  }
+  std::sort(wall.begin(), wall.end());
+  std::sort(episodes.begin(), episodes.end());
+  std::printf("{\"suite\":\"brains\",\"metric\":\"train_wall_to_thresholds\",\"value\":%.2f,"
+              "\"unit\":\"s\"}\n", wall[1]);
+  std::printf("{\"suite\":\"brains\",\"metric\":\"train_episodes_to_thresholds\",\"value\":%.0f,"
+              "\"unit\":\"episodes\"}\n", episodes[1]);
+  std::printf("{\"suite\":\"brains\",\"metric\":\"train_runs_converged\",\"value\":%d,"
+              "\"unit\":\"runs of 3\"}\n", converged);
   return 0;
 }
 

@@ -14,6 +14,14 @@
 namespace marc::brains {
 namespace {
 
+// "c<n>" (built by append: `"c" + std::to_string(n)` trips GCC 12's -O3 -Wrestrict false
+// positive in Release builds)
+std::string controller_id(std::int64_t n) {
+  std::string id = "c";
+  id += std::to_string(n);
+  return id;
+}
+
 std::filesystem::path fresh_db(const std::string& name) {
   const auto dir = std::filesystem::temp_directory_path() /
                    ("marc_brains_" + name + "_" + std::to_string(::getpid()));
@@ -80,7 +88,7 @@ TEST(MemoryStore, OpenFailureNamesTheFile) {
         r.r[i] = static_cast<double>(n);
         r.excluded[i] = (n % 2) == 1;
       }
-      const Controller c = make_controller("c" + std::to_string(n), static_cast<double>(n));
+      const Controller c = make_controller(controller_id(n), static_cast<double>(n));
       if (!s.commit(r, &c)) _exit(3);
     }
   } catch (...) {
@@ -120,7 +128,7 @@ TEST(MemoryStore, SurvivesSigkillAtRandomPoints) {
     const auto list = s.list_controllers();
     ASSERT_EQ(static_cast<std::int64_t>(list.size()), rev);
     if (rev > 0) {
-      ASSERT_EQ(list.back().id, "c" + std::to_string(rev));
+      ASSERT_EQ(list.back().id, controller_id(rev));
       const auto c = s.get_controller(list.back().id);
       ASSERT_TRUE(c.has_value());
       ASSERT_EQ(c->weights.front(), static_cast<double>(rev));

@@ -100,7 +100,9 @@ TEST(Monitor, UnmodelledFaultFlagged) {
   Monitor m;
   SyntheticSensors s(42);
   ASSERT_EQ(count_alarms(m, s, 10), 0);
-  s.tracking_gain = 10.0;  // tracking errors 0.05 -> 0.5 rms
+  // tracking errors 0.05 -> 2 m/s rms (MSE 4): the plant-tuned mse_ref_v = 0.5 accepts the
+  // 0.6 m/s rms of a fault-free start transient, a no-torque side gives MSE 1.7 .. 35.
+  s.tracking_gain = 40.0;
   bool flagged = false;
   for (std::size_t i = 0; i < 2 * kMonitorWindow; ++i) {
     if (m.push(s.next()) && m.last()[MonitorNetwork::kUnc] != 1) flagged = true;

@@ -81,12 +81,15 @@ void StopSignal::install() {
     sigemptyset(&set);
     sigaddset(&set, SIGINT);
     sigaddset(&set, SIGTERM);
+    sigaddset(&set, SIGCHLD);  // a child ended: wake the loop (the supervisor reaps), no stop
     pthread_sigmask(SIG_BLOCK, &set, nullptr);
     std::thread([set] {
       int sig = 0;
       while (sigwait(&set, &sig) == 0) {
-        g_signal = sig;
-        g_stop = true;
+        if (sig != SIGCHLD) {
+          g_signal = sig;
+          g_stop = true;
+        }
         wake_all();
       }
     }).detach();

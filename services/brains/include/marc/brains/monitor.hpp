@@ -69,20 +69,26 @@ struct MonitorConfig {
   // Sensor networks (6) and the unmodelled-fault network: 2 features each.
   FuzzyArtParams sensor_art{.num_features = 2, .alpha = 0.001, .rho = 0.75, .beta = 1.0,
                             .max_categories = 16};
-  FuzzyArtParams unmodelled_art{.num_features = 2, .alpha = 0.001, .rho = 0.70, .beta = 1.0,
+  // rho 0.6 (not the sensors' 0.75): fault-free plant runs span a wide box (start transient,
+  // cruising, stopping, standing still; docs/brains.md "Monitor on the plant").
+  FuzzyArtParams unmodelled_art{.num_features = 2, .alpha = 0.001, .rho = 0.60, .beta = 1.0,
                                 .max_categories = 16};
   FeatureKind feature = FeatureKind::kMeanAbsDetail;
   bool detrend = true;
   NoiseEstimator noise_estimator = NoiseEstimator::kHaarLevel1;
-  double spike_scale = 3.0;  // k_spike: spike feature scale in units of sigma_ref
+  // k_spike: spike feature scale in units of sigma_ref (6: the plant's GPS Gauss-Markov error
+  // gives level-4 details up to ~2.4 sigma_ref in fault-free windows; 3 left a 0.04 margin)
+  double spike_scale = 6.0;
   double live_scale = 0.25;  // k_live: a healthy channel (q ~ sigma_ref) maps to 1/(1+k) = 0.8
   // Per-channel reference noise level sigma_ref (0 = calibrate on the first window).
   std::array<double, kNumMonitorChannels> sigma_ref{};
   // Floor for calibrated sigma_ref, same order (units of the channel).
   std::array<double, kNumMonitorChannels> sigma_floor{
       0.05, 0.05, 0.05, 0.05, 0.02, 0.02, 0.02, 0.01, 0.01, 0.01, 0.001};
-  double mse_ref_v = 0.04;      // (m/s)^2: 0.2 m/s rms maps to 0.5
-  double mse_ref_omega = 0.1;   // (rad/s)^2: 0.32 rad/s rms maps to 0.5
+  // Unmodelled network a = MSE / (MSE + mse_ref). Fault-free plant windows reach MSE(v) 0.35
+  // (m/s)^2 and MSE(omega) 1.0 (rad/s)^2 (start transient), a no-torque side 1.7 .. 35.
+  double mse_ref_v = 0.5;       // (m/s)^2: 0.71 m/s rms maps to 0.5
+  double mse_ref_omega = 5.0;   // (rad/s)^2: 2.2 rad/s rms maps to 0.5
 };
 
 // Per-channel wavelet feature extractor (one window, preallocated).

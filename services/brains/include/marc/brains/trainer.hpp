@@ -1,7 +1,8 @@
 // Training driver of §6.4.1, independent of the plant: an abstract Environment is stepped with
 // the 4 normalised actions and returns the velocities and tracking errors.
 //
-// Learning episode: random v_ref, omega_ref (uniform in +-v_ref_max, +-omega_ref_max), up to
+// Learning episode: random v_ref, omega_ref (uniform in +-v_ref_max, +-omega_ref_max, redrawn
+// while Environment::reference_feasible says no), up to
 // `horizon` steps (4000 = 40 s at 100 Hz); ends early when |e_v| < eps_v and |e_omega| < eps_omega
 // (after min_steps). Every `test_every` learning episodes a test episode runs the current mean
 // policy (no exploration, no learning) over `test_horizon` steps; training stops when the test
@@ -9,6 +10,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <span>
 #include <vector>
 
@@ -37,7 +39,11 @@ class Environment {
   virtual ~Environment() = default;
   virtual EnvObservation reset(const EpisodeSpec& spec) = 0;
   virtual EnvObservation step(std::span<const double, kNumControlAgents> actions) = 0;
+  // Whether a learning reference can be held in steady state (e.g. within the actuators'
+  // authority). The trainer redraws infeasible references (up to kMaxReferenceDraws times).
+  virtual bool reference_feasible(double /*v_ref*/, double /*omega_ref*/) const { return true; }
 };
+inline constexpr int kMaxReferenceDraws = 1000;
 
 struct TrainerParams {
   int horizon = 4000;          // steps per learning episode (40 s)
@@ -50,6 +56,14 @@ struct TrainerParams {
   double xi_omega = 0.01;      // (rad/s)^2
   double v_ref_max = 1.5;      // m/s
   double omega_ref_max = 1.0;  // rad/s
+  // Probability that a learning episode asks the vehicle to stand still (v_ref = omega_ref = 0):
+  // the policy has to learn to stop without creeping, which uniform draws almost never ask.
+  double zero_reference_probability = 0.0;
+  // Iterate averaging (Polyak-Ruppert): when > 0 every agent keeps an exponential average of
+  // its weights over about this many learning episodes (the plain mean over the first ones);
+  // tests run the averaged policy and the team holds it when train() returns. The learner
+  // itself keeps exploring from its raw weights. 0 = off (the tested policy is the raw one).
+  int average_episodes = 0;
   int max_episodes = 200;      // learning episodes before giving up
   int test_every = 5;
   int test_episodes = 3;       // averaged per test
@@ -75,21 +89,29 @@ struct TrainingResult {
   std::vector<EpisodeRecord> curve;  // all episodes in order (learning and test)
 };
 
+// Called after every recorded episode (learning, or the mean of a test) with the record;
+// record.index is the number of learning episodes run so far.
+using EpisodeCallback = std::function<void(const EpisodeRecord&)>;
+
 class Trainer {
  public:
   Trainer(AgentTeam& team, Environment& env, const TrainerParams& params);
   EpisodeRecord run_episode(const EpisodeSpec& spec, bool learning, int horizon);
-  TrainingResult train();
+  TrainingResult train(const EpisodeCallback& on_episode = {});
   // Mean test MSE over params.test_episodes fresh random references.
   EpisodeRecord test();
 
  private:
   EpisodeSpec random_spec(bool test);
+  void update_average();
+  // Swaps the averaged and the raw weights of every agent (no-op when averaging is off).
+  void swap_average();
   AgentTeam& team_;
   Environment& env_;
   TrainerParams params_;
   Rng rng_;
   int learning_episodes_ = 0;
+  std::array<AgentNetwork::Weights, kNumControlAgents> average_{};
 };
 
 // Synthetic environment for tests: two first-order velocity loops driven by the 4 actions,

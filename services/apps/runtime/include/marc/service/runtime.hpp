@@ -58,8 +58,9 @@ bus::Writer<T> make_writer(bus::Participant& p, topics::Topic<T> t, ClockMode c,
 }
 
 // SIGINT/SIGTERM: set a flag and notify the waker of the process's loop. install() blocks both
-// signals in the calling thread before any DDS thread exists (they inherit the mask), and starts
-// one thread that waits for them.
+// (and SIGCHLD, which only wakes the loop: the supervisor reaps its children then) in the calling
+// thread before any DDS thread exists (they inherit the mask), and starts one thread that waits
+// for them. A process started from here must unblock them before exec (launch does).
 class StopSignal {
  public:
   static void install();

@@ -1,0 +1,33 @@
+// The mission's outcome as seen from outside the loop: the navigator's goal_reached against the
+// plant's ground truth. Used by `marc outcome` and by the supervisor (`marc launch`).
+#pragma once
+
+#include <chrono>
+#include <functional>
+#include <optional>
+#include <string>
+#include <utility>
+
+#include "marc/service/runtime.hpp"
+
+namespace marc::service {
+
+struct Outcome {
+  bool reached = false;
+  double time_to_goal = 0.0;  // s of sim time when the navigator declared it reached
+  double final_error = -1.0;  // m: ground truth to the goal (-1: unknown)
+  std::uint64_t steps = 0;    // last plant step seen
+  bool have_goal = false, have_truth = false;
+};
+
+// Waits until the goal is reached, `timeout` passes or `stop()` returns true. The goal comes
+// from the goal topic (the navigator latches it) unless given.
+Outcome wait_for_goal(bus::Participant& p, ClockMode clock,
+                      std::optional<std::pair<double, double>> goal,
+                      std::chrono::milliseconds timeout, const std::function<bool()>& stop);
+
+// "reached      21.35 s        0.389 m          2135" (header: outcome_header()).
+std::string outcome_header();
+std::string outcome_row(const Outcome& o);
+
+}  // namespace marc::service

@@ -1,0 +1,64 @@
+// The supervisor of `marc launch`: starts the processes of a SYSTEM.yaml (this host's share),
+// restarts the ones with respawn: on-failure (backoff doubling up to max_backoff, at most
+// max_restarts), prints every state change, runs the mission, forwards SIGINT/SIGTERM, and stops
+// everything it started by PID (SIGTERM, then SIGKILL after the grace period).
+#pragma once
+
+#include <sys/types.h>
+
+#include <chrono>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "marc/launch/system.hpp"
+
+namespace marc::launch {
+
+struct SupervisorOptions {
+  std::string bin_dir;            // where marc-<role> live (beside `marc`)
+  std::string host = "local";     // start only this host's processes (--host)
+  std::string log_dir;            // one <name>.log per process
+  std::optional<std::string> dds; // override every process's vendor
+  std::optional<int> domain;      // override the system's domain
+  std::chrono::milliseconds grace{10000};
+  bool run_mission = true;
+};
+
+enum class ChildState : std::uint8_t { kRunning, kBackoff, kExited, kFailed, kStopped };
+const char* to_string(ChildState s);
+
+struct Child {
+  ProcessSpec spec;
+  std::string vendor;
+  int domain = 0;
+  pid_t pid = -1;
+  ChildState state = ChildState::kExited;
+  int restarts = 0;
+  int last_status = 0;  // exit code, or 128 + signal
+  std::chrono::steady_clock::time_point respawn_at{};
+  std::chrono::milliseconds next_backoff{0};
+};
+
+class Supervisor {
+ public:
+  Supervisor(SystemSpec spec, SupervisorOptions opt);
+  // Runs until the mission ends (exit code 0 reached, 1 not reached), or until a signal
+  // (0 when every process stopped cleanly), then stops everything. 2: nothing to start.
+  int run();
+  const std::vector<Child>& children() const { return children_; }
+  // argv a process is started with (for tests and --dry-run).
+  std::vector<std::string> command_of(const Child& c) const;
+
+ private:
+  void start(Child& c);
+  void reap();
+  void stop_all();
+  void print_table() const;
+  SystemSpec spec_;
+  SupervisorOptions opt_;
+  std::vector<Child> children_;
+  bool stopping_ = false;
+};
+
+}  // namespace marc::launch

@@ -1,0 +1,88 @@
+// SYSTEM.yaml: which processes make up a system, how each is started, restarted and where, and
+// the mission the supervisor runs. Loaded with errors that name file:line and the key.
+//
+//   version: 1
+//   name: fbl-lockstep
+//   domain: 42                 # default of every process (MARC_DOMAIN / --domain override)
+//   dds: cyclonedds            # default vendor
+//   clock: lockstep            # realtime | lockstep, passed to every process
+//   qos: qos/marc.qos.yaml     # optional
+//   hosts:                     # optional; a host may be a network namespace (ip netns)
+//     a: {netns: marc-a}
+//   processes:
+//     - name: plant            # unique; also the agent id (--name)
+//       role: plant            # -> build/bin/marc-plant (or `exec: /path/to/binary`)
+//       args: [--case, "2"]
+//       dds: fastdds           # per-process override
+//       host: a                # default: local
+//       respawn: on-failure    # never (default) | on-failure
+//       backoff: 500ms         # first restart delay, doubles up to max_backoff (8s)
+//       max_restarts: 5
+//   mission:
+//     goal: [35, 35]
+//     tolerance: 0.25
+//     timeout: 120s            # the supervisor stops the system after this
+#pragma once
+
+#include <chrono>
+#include <cstdint>
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace marc::launch {
+
+using Millis = std::chrono::milliseconds;
+
+enum class Respawn : std::uint8_t { kNever, kOnFailure };
+
+struct HostSpec {
+  std::string name;
+  std::string netns;  // empty: this machine's own network
+};
+
+struct ProcessSpec {
+  std::string name;
+  std::string role;        // plant | estimator | navigator | fbl | planner | monitor | control | ...
+  std::string exec;        // explicit executable (else marc-<role> beside marc)
+  std::vector<std::string> args;
+  std::string dds;         // "" = the system's
+  std::optional<int> domain;
+  std::string qos;
+  std::string host = "local";
+  Respawn respawn = Respawn::kNever;
+  Millis backoff{500};
+  Millis max_backoff{8000};
+  int max_restarts = 5;
+  int line = 0;  // where it is defined (for messages)
+};
+
+struct MissionSpec {
+  std::optional<std::pair<double, double>> goal;
+  double tolerance = 0.25;
+  Millis timeout{120000};
+  std::string host = "local";  // where the supervisor that runs the mission is
+};
+
+struct SystemSpec {
+  std::string origin;  // file name
+  std::string name;
+  int domain = 0;
+  std::string dds = "cyclonedds";
+  std::string clock = "realtime";
+  std::string qos;
+  std::map<std::string, HostSpec> hosts;  // always has "local"
+  std::vector<ProcessSpec> processes;
+  MissionSpec mission;
+};
+
+// Throws bus::ConfigError "<file>:<line>: key '<key>': <problem>; <fix>".
+SystemSpec load_system(const std::string& path);
+SystemSpec parse_system(const std::string& text, const std::string& origin);
+
+// A shipped system name (e.g. "fbl-lockstep") or a path -> the file to load.
+std::string resolve_system(const std::string& name_or_path);
+std::vector<std::string> shipped_systems();
+
+}  // namespace marc::launch

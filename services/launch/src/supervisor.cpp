@@ -1,0 +1,271 @@
+#include "marc/launch/supervisor.hpp"
+
+#include <fcntl.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <cstdio>
+#include <cstring>
+#include <ctime>
+#include <filesystem>
+#include <thread>
+
+#include "marc/service/mission.hpp"
+#include "marc/service/runtime.hpp"
+
+namespace marc::launch {
+
+using Clock = std::chrono::steady_clock;
+
+const char* to_string(ChildState s) {
+  switch (s) {
+    case ChildState::kRunning: return "running";
+    case ChildState::kBackoff: return "restarting";
+    case ChildState::kExited: return "exited";
+    case ChildState::kFailed: return "failed";
+    case ChildState::kStopped: return "stopped";
+  }
+  return "?";
+}
+
+namespace {
+void say(const char* fmt, const std::string& a) {
+  char ts[16];
+  const std::time_t t = std::time(nullptr);
+  std::strftime(ts, sizeof ts, "%H:%M:%S", std::localtime(&t));
+  std::printf("%s launch: ", ts);
+  std::printf(fmt, a.c_str());
+  std::printf("\n");
+  std::fflush(stdout);
+}
+std::string describe_status(int st) {
+  if (st >= 128) return "killed by signal " + std::to_string(st - 128) + " (" + strsignal(st - 128) + ")";
+  return "exit code " + std::to_string(st);
+}
+const std::vector<std::string> kMarcRoles{"plant", "estimator", "navigator", "fbl",
+                                          "planner", "monitor", "control"};
+bool is_marc_role(const std::string& r) {
+  return std::find(kMarcRoles.begin(), kMarcRoles.end(), r) != kMarcRoles.end();
+}
+}  // namespace
+
+Supervisor::Supervisor(SystemSpec spec, SupervisorOptions opt) : spec_(std::move(spec)), opt_(std::move(opt)) {
+  for (const auto& p : spec_.processes) {
+    if (p.host != opt_.host) continue;
+    Child c;
+    c.spec = p;
+    c.vendor = opt_.dds ? *opt_.dds : (p.dds.empty() ? spec_.dds : p.dds);
+    c.domain = opt_.domain ? *opt_.domain : (p.domain ? *p.domain : spec_.domain);
+    c.next_backoff = p.backoff;
+    if (p.exec.empty() && !is_marc_role(p.role)) {
+      throw bus::ConfigError(spec_.origin + ":" + std::to_string(p.line) + ": role '" + p.role +
+                             "' has no marc-" + p.role + " executable; give 'exec:' or one of plant, "
+                             "estimator, navigator, fbl, planner, monitor, control");
+    }
+    children_.push_back(std::move(c));
+  }
+}
+
+std::vector<std::string> Supervisor::command_of(const Child& c) const {
+  std::vector<std::string> argv;
+  const auto& host = spec_.hosts.at(c.spec.host);
+  if (!host.netns.empty()) argv = {"/usr/sbin/ip", "netns", "exec", host.netns};
+  argv.push_back(c.spec.exec.empty() ? opt_.bin_dir + "/marc-" + c.spec.role : c.spec.exec);
+  if (c.spec.exec.empty()) {  // our processes take the common options
+    argv.insert(argv.end(), {"--name", c.spec.name, "--dds", c.vendor, "--domain",
+                             std::to_string(c.domain), "--clock", spec_.clock});
+    const std::string qos = c.spec.qos.empty() ? spec_.qos : c.spec.qos;
+    if (!qos.empty()) argv.insert(argv.end(), {"--qos", qos});
+  }
+  argv.insert(argv.end(), c.spec.args.begin(), c.spec.args.end());
+  return argv;
+}
+
+void Supervisor::start(Child& c) {
+  const auto argv = command_of(c);
+  const std::string log = opt_.log_dir + "/" + c.spec.name + ".log";
+  const pid_t pid = ::fork();
+  if (pid == 0) {
+    sigset_t none;
+    sigemptyset(&none);
+    pthread_sigmask(SIG_SETMASK, &none, nullptr);  // the supervisor blocks INT/TERM/CHLD
+    ::setpgid(0, 0);  // a terminal's Ctrl-C reaches the supervisor, which forwards it
+    const int fd = ::open(log.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
+    if (fd >= 0) {
+      ::dup2(fd, 1);
+      ::dup2(fd, 2);
+    }
+    std::vector<char*> a;
+    for (const auto& s : argv) a.push_back(const_cast<char*>(s.c_str()));
+    a.push_back(nullptr);
+    ::execv(a[0], a.data());
+    std::fprintf(stderr, "launch: cannot execute %s: %s\n", a[0], std::strerror(errno));
+    ::_exit(127);
+  }
+  if (pid < 0) {
+    c.state = ChildState::kFailed;
+    say("%s: fork failed", c.spec.name);
+    return;
+  }
+  c.pid = pid;
+  c.state = ChildState::kRunning;
+  say("%s", c.spec.name + " (" + c.spec.role + ", " + c.vendor + ", host " + c.spec.host +
+                ") started, pid " + std::to_string(pid) +
+                (c.restarts ? ", restart " + std::to_string(c.restarts) : ""));
+}
+
+void Supervisor::reap() {
+  int st = 0;
+  pid_t pid;
+  while ((pid = ::waitpid(-1, &st, WNOHANG)) > 0) {
+    for (auto& c : children_) {
+      if (c.pid != pid) continue;
+      c.pid = -1;
+      c.last_status = WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
+      const bool failed = c.last_status != 0;
+      if (stopping_) {
+        c.state = ChildState::kStopped;
+        say("%s", c.spec.name + " stopped (" + describe_status(c.last_status) + ")");
+      } else if (failed && c.spec.respawn == Respawn::kOnFailure && c.restarts < c.spec.max_restarts) {
+        c.state = ChildState::kBackoff;
+        c.respawn_at = Clock::now() + c.next_backoff;
+        say("%s", c.spec.name + " " + describe_status(c.last_status) + ": restart " +
+                      std::to_string(c.restarts + 1) + "/" + std::to_string(c.spec.max_restarts) +
+                      " in " + std::to_string(c.next_backoff.count()) + " ms");
+        c.next_backoff = std::min(c.next_backoff * 2, c.spec.max_backoff);
+      } else {
+        c.state = failed ? ChildState::kFailed : ChildState::kExited;
+        say("%s", c.spec.name + " " + describe_status(c.last_status) +
+                      (failed && c.spec.respawn == Respawn::kOnFailure ? " (no restarts left)" : ""));
+      }
+    }
+  }
+}
+
+void Supervisor::stop_all() {
+  stopping_ = true;
+  for (auto& c : children_) {
+    if (c.pid > 0) ::kill(c.pid, SIGTERM);
+    if (c.state == ChildState::kBackoff) c.state = ChildState::kStopped;
+  }
+  bus::Waker w;
+  service::StopSignal::attach(&w);
+  const auto end = Clock::now() + opt_.grace;
+  auto alive = [&] {
+    return std::any_of(children_.begin(), children_.end(), [](const Child& c) { return c.pid > 0; });
+  };
+  while (alive() && Clock::now() < end) {
+    reap();
+    if (alive()) w.wait_until(std::min(end, Clock::now() + std::chrono::milliseconds(100)));
+  }
+  for (auto& c : children_) {
+    if (c.pid > 0) {
+      say("%s", c.spec.name + " did not stop within the grace period: SIGKILL");
+      ::kill(c.pid, SIGKILL);
+    }
+  }
+  for (auto& c : children_) {
+    if (c.pid > 0) {
+      int st = 0;
+      ::waitpid(c.pid, &st, 0);
+      c.pid = -1;
+      c.last_status = WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
+      c.state = ChildState::kStopped;
+    }
+  }
+}
+
+void Supervisor::print_table() const {
+  std::printf("%-14s %-10s %-11s %-7s %-11s %-8s %s\n", "PROCESS", "ROLE", "VENDOR", "HOST", "STATE",
+              "RESTARTS", "LAST EXIT");
+  for (const auto& c : children_) {
+    std::printf("%-14s %-10s %-11s %-7s %-11s %-8d %s\n", c.spec.name.c_str(), c.spec.role.c_str(),
+                c.vendor.c_str(), c.spec.host.c_str(), to_string(c.state), c.restarts,
+                c.state == ChildState::kRunning ? "-" : describe_status(c.last_status).c_str());
+  }
+  std::fflush(stdout);
+}
+
+int Supervisor::run() {
+  service::StopSignal::install();
+  if (children_.empty()) {
+    std::fprintf(stderr, "launch: %s has no process on host '%s'\n", spec_.origin.c_str(), opt_.host.c_str());
+    return 2;
+  }
+  std::filesystem::create_directories(opt_.log_dir);
+  say("%s", "system " + spec_.name + " (" + spec_.origin + "), host " + opt_.host + ", clock " +
+                spec_.clock + ", logs in " + opt_.log_dir);
+  bus::Waker waker;
+  service::StopSignal::attach(&waker);
+  for (auto& c : children_) start(c);
+
+  // The mission runs on its own thread and participant; it ends the run when it is decided.
+  std::atomic<bool> mission_done{false};
+  service::Outcome outcome;
+  std::thread mission;
+  const bool has_mission = opt_.run_mission && spec_.mission.host == opt_.host &&
+                           spec_.mission.goal.has_value();
+  if (has_mission) {
+    mission = std::thread([&] {
+      try {
+        auto qos = std::make_shared<bus::QosFile>(bus::QosFile::load(
+            spec_.qos.empty() ? bus::QosFile::default_path() : spec_.qos));
+        const int domain = opt_.domain ? *opt_.domain : spec_.domain;
+        auto part = bus::make_participant(
+            {bus::parse_vendor(opt_.dds ? *opt_.dds : spec_.dds), domain, "launch"}, qos);
+        mission::Goal g;
+        g.id(static_cast<std::uint32_t>(std::time(nullptr) & 0x7fffffff));
+        g.x(spec_.mission.goal->first);
+        g.y(spec_.mission.goal->second);
+        g.tolerance(spec_.mission.tolerance);
+        bus::Writer<mission::Goal> gw(*part, std::string(topics::kGoal.name));
+        gw.write(g);  // durable: the navigator gets it whenever it (re)joins while we run
+        outcome = service::wait_for_goal(*part, service::parse_clock(spec_.clock),
+                                         spec_.mission.goal, spec_.mission.timeout,
+                                         [] { return service::StopSignal::requested(); });
+      } catch (const std::exception& e) {
+        std::fprintf(stderr, "launch: mission: %s\n", e.what());
+      }
+      mission_done = true;
+      waker.notify();
+    });
+  }
+
+  while (!service::StopSignal::requested() && !mission_done) {
+    reap();
+    auto next = Clock::now() + std::chrono::seconds(5);
+    for (auto& c : children_) {
+      if (c.state != ChildState::kBackoff) continue;
+      if (Clock::now() >= c.respawn_at) {
+        ++c.restarts;
+        start(c);
+      } else {
+        next = std::min(next, c.respawn_at);
+      }
+    }
+    const bool any_left = std::any_of(children_.begin(), children_.end(), [](const Child& c) {
+      return c.state == ChildState::kRunning || c.state == ChildState::kBackoff;
+    });
+    if (!any_left && !has_mission) break;
+    waker.wait_until(next);
+  }
+  if (service::StopSignal::requested()) {
+    say("%s", std::string("signal ") + std::to_string(service::StopSignal::signal_number()) +
+                  ": stopping every process");
+  }
+  stop_all();
+  if (mission.joinable()) mission.join();
+  print_table();
+  if (has_mission) {
+    std::printf("%s\n%s\n", service::outcome_header().c_str(), service::outcome_row(outcome).c_str());
+    return outcome.reached ? 0 : 1;
+  }
+  const bool clean = std::all_of(children_.begin(), children_.end(), [](const Child& c) {
+    return c.last_status == 0 || c.last_status == 128 + SIGTERM;
+  });
+  return clean ? 0 : 1;
+}
+
+}  // namespace marc::launch

@@ -1,0 +1,216 @@
+#include "marc/launch/system.hpp"
+
+#include <yaml-cpp/yaml.h>
+
+#include <filesystem>
+#include <fstream>
+#include <set>
+#include <sstream>
+
+#include "marc/bus/qos.hpp"
+
+namespace marc::launch {
+namespace {
+
+// Reads one mapping with the keys it knows; anything else is an error naming the known keys.
+class Map {
+ public:
+  Map(const std::string& origin, const YAML::Node& n, std::string what,
+      std::set<std::string> known)
+      : origin_(origin), n_(n), what_(std::move(what)) {
+    if (!n.IsMap()) fail(n, what_ + " must be a mapping");
+    for (const auto& kv : n) {
+      const auto k = kv.first.as<std::string>();
+      if (!known.count(k)) {
+        std::string list;
+        for (const auto& s : known) list += (list.empty() ? "" : ", ") + s;
+        fail(kv.first, "unknown key '" + k + "' in " + what_ + "; known: " + list);
+      }
+    }
+  }
+  [[noreturn]] void fail(const YAML::Node& at, const std::string& msg) const {
+    throw bus::ConfigError(origin_ + ":" + std::to_string(at.Mark().line + 1) + ": " + msg);
+  }
+  bool has(const char* k) const { return static_cast<bool>(n_[k]); }
+  YAML::Node node(const char* k) const { return n_[k]; }
+  std::string str(const char* k, std::string def = {}) const {
+    const auto v = n_[k];
+    if (!v) return def;
+    if (!v.IsScalar()) fail(v, "key '" + std::string(k) + "' in " + what_ + " must be a string");
+    return v.as<std::string>();
+  }
+  long long integer(const char* k, long long def, long long lo, long long hi) const {
+    const auto v = n_[k];
+    if (!v) return def;
+    long long x = 0;
+    if (!v.IsScalar() || !YAML::convert<long long>::decode(v, x) || x < lo || x > hi) {
+      fail(v, "key '" + std::string(k) + "' in " + what_ + " must be an integer in [" +
+                  std::to_string(lo) + ", " + std::to_string(hi) + "]");
+    }
+    return x;
+  }
+  double number(const char* k, double def, double lo, double hi) const {
+    const auto v = n_[k];
+    if (!v) return def;
+    double x = 0;
+    if (!v.IsScalar() || !YAML::convert<double>::decode(v, x) || !(x >= lo && x <= hi)) {
+      fail(v, "key '" + std::string(k) + "' in " + what_ + " must be a number in [" +
+                  std::to_string(lo) + ", " + std::to_string(hi) + "]");
+    }
+    return x;
+  }
+  Millis duration(const char* k, Millis def) const {
+    const auto v = n_[k];
+    if (!v) return def;
+    const auto d = v.IsScalar() ? bus::parse_duration(v.as<std::string>()) : std::nullopt;
+    if (!d || *d == bus::kInfinite) {
+      fail(v, "key '" + std::string(k) + "' in " + what_ + " must be a duration such as 500ms or 2s");
+    }
+    return std::chrono::duration_cast<Millis>(*d);
+  }
+  std::string choice(const char* k, std::string def, const std::vector<std::string>& ok) const {
+    const auto s = str(k, def);
+    for (const auto& o : ok) {
+      if (o == s) return s;
+    }
+    std::string list;
+    for (const auto& o : ok) list += (list.empty() ? "" : " | ") + o;
+    fail(n_[k], "key '" + std::string(k) + "' in " + what_ + ": '" + s + "' is not one of " + list);
+  }
+
+ private:
+  const std::string& origin_;
+  YAML::Node n_;
+  std::string what_;
+};
+
+const std::vector<std::string> kVendors{"fastdds", "cyclonedds"};
+
+}  // namespace
+
+SystemSpec parse_system(const std::string& text, const std::string& origin) {
+  YAML::Node root;
+  try {
+    root = YAML::Load(text);
+  } catch (const YAML::ParserException& e) {
+    throw bus::ConfigError(origin + ":" + std::to_string(e.mark.line + 1) + ": not valid YAML: " + e.msg);
+  }
+  if (!root.IsMap()) throw bus::ConfigError(origin + ":1: a system file is a mapping with 'processes:'");
+  Map top(origin, root, "the system",
+          {"version", "name", "domain", "dds", "clock", "qos", "hosts", "processes", "mission"});
+  SystemSpec s;
+  s.origin = origin;
+  if (top.integer("version", 1, 1, 1) != 1) top.fail(root["version"], "version must be 1");
+  s.name = top.str("name", std::filesystem::path(origin).stem().string());
+  s.domain = static_cast<int>(top.integer("domain", 0, 0, 232));
+  s.dds = top.choice("dds", "cyclonedds", kVendors);
+  s.clock = top.choice("clock", "realtime", {"realtime", "lockstep"});
+  s.qos = top.str("qos");
+  s.hosts["local"] = HostSpec{"local", ""};
+  if (top.has("hosts")) {
+    const auto hn = top.node("hosts");
+    if (!hn.IsMap()) top.fail(hn, "key 'hosts' must map host names to {netns: NAME}");
+    for (const auto& kv : hn) {
+      const auto name = kv.first.as<std::string>();
+      Map h(origin, kv.second.IsNull() ? YAML::Node(YAML::NodeType::Map) : kv.second,
+            "host '" + name + "'", {"netns"});
+      s.hosts[name] = HostSpec{name, h.str("netns")};
+    }
+  }
+  const auto pn = top.node("processes");
+  if (!pn || !pn.IsSequence() || pn.size() == 0) {
+    top.fail(pn ? pn : root, "key 'processes' must be a non-empty list of {name, role, ...}");
+  }
+  std::set<std::string> names;
+  for (const auto& item : pn) {
+    Map p(origin, item, "a process",
+          {"name", "role", "exec", "args", "dds", "domain", "qos", "host", "respawn", "backoff",
+           "max_backoff", "max_restarts"});
+    ProcessSpec ps;
+    ps.line = item.Mark().line + 1;
+    ps.role = p.str("role");
+    if (ps.role.empty()) p.fail(item, "a process needs 'role:' (plant, estimator, navigator, fbl, planner, monitor, control)");
+    ps.name = p.str("name", ps.role);
+    if (!names.insert(ps.name).second) {
+      p.fail(item["name"] ? item["name"] : item, "process name '" + ps.name + "' is used twice; names are agent ids and must be unique");
+    }
+    ps.exec = p.str("exec");
+    if (p.has("args")) {
+      const auto a = p.node("args");
+      if (!a.IsSequence()) p.fail(a, "key 'args' must be a list of strings, e.g. [--case, \"2\"]");
+      for (const auto& x : a) ps.args.push_back(x.as<std::string>());
+    }
+    ps.dds = p.has("dds") ? p.choice("dds", "", kVendors) : "";
+    if (p.has("domain")) ps.domain = static_cast<int>(p.integer("domain", 0, 0, 232));
+    ps.qos = p.str("qos");
+    ps.host = p.str("host", "local");
+    if (!s.hosts.count(ps.host)) {
+      p.fail(item["host"], "host '" + ps.host + "' is not defined under 'hosts:'");
+    }
+    ps.respawn = p.choice("respawn", "never", {"never", "on-failure"}) == "never" ? Respawn::kNever
+                                                                                 : Respawn::kOnFailure;
+    ps.backoff = p.duration("backoff", ps.backoff);
+    ps.max_backoff = p.duration("max_backoff", ps.max_backoff);
+    ps.max_restarts = static_cast<int>(p.integer("max_restarts", ps.max_restarts, 0, 1000));
+    s.processes.push_back(std::move(ps));
+  }
+  if (top.has("mission")) {
+    Map m(origin, top.node("mission"), "the mission", {"goal", "tolerance", "timeout", "host"});
+    if (m.has("goal")) {
+      const auto g = m.node("goal");
+      double x = 0, y = 0;
+      if (!g.IsSequence() || g.size() != 2 || !YAML::convert<double>::decode(g[0], x) ||
+          !YAML::convert<double>::decode(g[1], y) || std::abs(x) > 1e5 || std::abs(y) > 1e5) {
+        m.fail(g, "key 'goal' must be [X, Y] in metres, each within +-1e5");
+      }
+      s.mission.goal = std::make_pair(x, y);
+    }
+    s.mission.tolerance = m.number("tolerance", 0.25, 0.01, 100.0);
+    s.mission.timeout = m.duration("timeout", s.mission.timeout);
+    s.mission.host = m.str("host", "local");
+    if (!s.hosts.count(s.mission.host)) m.fail(m.node("host"), "host '" + s.mission.host + "' is not defined");
+  }
+  return s;
+}
+
+SystemSpec load_system(const std::string& path) {
+  std::ifstream f(path);
+  if (!f) {
+    std::string list;
+    for (const auto& n : shipped_systems()) list += (list.empty() ? "" : ", ") + n;
+    throw bus::ConfigError(path + ": cannot open the system file; give a path or a shipped system: " + list);
+  }
+  std::stringstream ss;
+  ss << f.rdbuf();
+  return parse_system(ss.str(), path);
+}
+
+namespace {
+std::string systems_dir() {
+  if (const char* d = std::getenv("MARC_SYSTEMS_DIR"); d && *d) return d;
+#ifdef MARC_SOURCE_SYSTEMS_DIR
+  return MARC_SOURCE_SYSTEMS_DIR;
+#else
+  return "services/launch/systems";
+#endif
+}
+}  // namespace
+
+std::vector<std::string> shipped_systems() {
+  std::vector<std::string> out;
+  std::error_code ec;
+  for (const auto& e : std::filesystem::directory_iterator(systems_dir(), ec)) {
+    if (e.path().extension() == ".yaml") out.push_back(e.path().stem().string());
+  }
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+std::string resolve_system(const std::string& name_or_path) {
+  if (std::filesystem::exists(name_or_path)) return name_or_path;
+  const auto shipped = systems_dir() + "/" + name_or_path + ".yaml";
+  if (std::filesystem::exists(shipped)) return shipped;
+  return name_or_path;  // load_system reports it with the list
+}
+
+}  // namespace marc::launch

@@ -1,0 +1,127 @@
+// SYSTEM.yaml: what loads, and every error names file:line, the key and the fix.
+#include <gtest/gtest.h>
+
+#include <string>
+
+#include "marc/bus/qos.hpp"
+#include "marc/launch/supervisor.hpp"
+#include "marc/launch/system.hpp"
+
+using namespace marc;
+using launch::parse_system;
+
+namespace {
+
+std::string error_of(const std::string& yaml) {
+  try {
+    (void)parse_system(yaml, "sys.yaml");
+  } catch (const bus::ConfigError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(SystemYaml, AFullSystemLoads) {
+  const auto s = parse_system(R"(version: 1
+name: demo
+domain: 7
+dds: fastdds
+clock: lockstep
+hosts:
+  a: {netns: marc-a}
+  b:
+processes:
+  - {name: plant, role: plant, args: [--case, "2"], respawn: on-failure, backoff: 250ms, max_restarts: 3}
+  - {role: estimator, dds: cyclonedds, host: a, domain: 9}
+  - {name: x, role: tool, exec: /bin/true, host: b}
+mission:
+  goal: [35, 35]
+  tolerance: 0.5
+  timeout: 90s
+)", "sys.yaml");
+  EXPECT_EQ(s.name, "demo");
+  EXPECT_EQ(s.domain, 7);
+  EXPECT_EQ(s.dds, "fastdds");
+  EXPECT_EQ(s.clock, "lockstep");
+  ASSERT_EQ(s.processes.size(), 3u);
+  EXPECT_EQ(s.processes[0].args, (std::vector<std::string>{"--case", "2"}));
+  EXPECT_EQ(s.processes[0].respawn, launch::Respawn::kOnFailure);
+  EXPECT_EQ(s.processes[0].backoff, std::chrono::milliseconds(250));
+  EXPECT_EQ(s.processes[0].max_restarts, 3);
+  EXPECT_EQ(s.processes[1].name, "estimator");  // name defaults to the role
+  EXPECT_EQ(*s.processes[1].domain, 9);
+  EXPECT_EQ(s.hosts.at("a").netns, "marc-a");
+  EXPECT_EQ(s.hosts.at("b").netns, "");
+  ASSERT_TRUE(s.mission.goal);
+  EXPECT_EQ(s.mission.goal->first, 35.0);
+  EXPECT_EQ(s.mission.timeout, std::chrono::milliseconds(90000));
+}
+
+TEST(SystemYaml, ErrorsNameTheLineTheKeyAndTheFix) {
+  EXPECT_EQ(error_of("processes: [{role: plant}]\nclock: fast\n"),
+            "sys.yaml:2: key 'clock' in the system: 'fast' is not one of realtime | lockstep");
+  EXPECT_EQ(error_of("processes:\n  - {role: plant}\n  - {role: plant}\n"),
+            "sys.yaml:3: process name 'plant' is used twice; names are agent ids and must be unique");
+  EXPECT_EQ(error_of("processes:\n  - {role: plant, respawn: always}\n"),
+            "sys.yaml:2: key 'respawn' in a process: 'always' is not one of never | on-failure");
+  EXPECT_EQ(error_of("processes:\n  - {role: plant, host: far}\n"),
+            "sys.yaml:2: host 'far' is not defined under 'hosts:'");
+  EXPECT_EQ(error_of("processes:\n  - {role: plant, backoff: soon}\n"),
+            "sys.yaml:2: key 'backoff' in a process must be a duration such as 500ms or 2s");
+  EXPECT_NE(error_of("processes:\n  - {role: plant, colour: red}\n").find("unknown key 'colour' in a process; known: args, backoff"),
+            std::string::npos);
+  EXPECT_EQ(error_of("domain: 300\nprocesses: [{role: plant}]\n"),
+            "sys.yaml:1: key 'domain' in the system must be an integer in [0, 232]");
+  EXPECT_EQ(error_of("processes: []\n"),
+            "sys.yaml:1: key 'processes' must be a non-empty list of {name, role, ...}");
+  EXPECT_EQ(error_of("processes: [{role: plant}]\nmission: {goal: [1]}\n"),
+            "sys.yaml:2: key 'goal' must be [X, Y] in metres, each within +-1e5");
+  EXPECT_NE(error_of("processes: [{role: plant}\n").find("sys.yaml:2: not valid YAML"), std::string::npos);
+  EXPECT_NE(error_of("processes:\n  - {name: p}\n").find("sys.yaml:2: a process needs 'role:'"), std::string::npos);
+}
+
+TEST(SystemYaml, TheSupervisorBuildsEachCommandFromTheFile) {
+  const auto s = parse_system(R"(domain: 5
+dds: cyclonedds
+clock: lockstep
+hosts: {a: {netns: ns-a}}
+processes:
+  - {name: plant, role: plant, dds: fastdds, args: [--case, "2"]}
+  - {name: est, role: estimator, host: a}
+)", "sys.yaml");
+  launch::SupervisorOptions o;
+  o.bin_dir = "/opt/marc/bin";
+  launch::Supervisor local(s, o);
+  ASSERT_EQ(local.children().size(), 1u);  // only this host's share
+  EXPECT_EQ(local.command_of(local.children()[0]),
+            (std::vector<std::string>{"/opt/marc/bin/marc-plant", "--name", "plant", "--dds", "fastdds",
+                                      "--domain", "5", "--clock", "lockstep", "--case", "2"}));
+  o.host = "a";
+  o.domain = 9;
+  launch::Supervisor on_a(s, o);
+  ASSERT_EQ(on_a.children().size(), 1u);
+  EXPECT_EQ(on_a.command_of(on_a.children()[0]),
+            (std::vector<std::string>{"/usr/sbin/ip", "netns", "exec", "ns-a", "/opt/marc/bin/marc-estimator",
+                                      "--name", "est", "--dds", "cyclonedds", "--domain", "9", "--clock",
+                                      "lockstep"}));
+  // A role without an executable is refused with the list.
+  const auto bad = parse_system("processes: [{role: painter}]\n", "sys.yaml");
+  try {
+    launch::Supervisor sup(bad, launch::SupervisorOptions{});
+    FAIL() << "accepted an unknown role";
+  } catch (const bus::ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("role 'painter' has no marc-painter executable"), std::string::npos);
+  }
+}
+
+TEST(SystemYaml, EveryShippedSystemLoads) {
+  const auto names = launch::shipped_systems();
+  ASSERT_GE(names.size(), 3u);
+  for (const auto& n : names) {
+    const auto s = launch::load_system(launch::resolve_system(n));
+    EXPECT_FALSE(s.processes.empty()) << n;
+    launch::Supervisor sup(s, launch::SupervisorOptions{});  // every role has an executable
+  }
+}
+
+}  // namespace

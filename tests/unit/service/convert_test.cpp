@@ -1,0 +1,86 @@
+// Wire <-> plant conversions: enum orders agree, fault injections are checked like the plant does.
+#include <gtest/gtest.h>
+
+#include "marc/service/convert.hpp"
+#include "marc/service/runtime.hpp"
+
+using namespace marc;
+
+namespace {
+
+TEST(Convert, IdlAndPlantEnumsAgreeByName) {
+  for (std::size_t i = 0; i < types::EnumInfo<mission::FaultTarget>::kNames.size(); ++i) {
+    const auto t = static_cast<mission::FaultTarget>(i);
+    EXPECT_EQ(service::short_name(t), plant::to_string(service::to_plant(t)));
+  }
+  for (std::size_t i = 0; i < types::EnumInfo<common::SensorModule>::kNames.size(); ++i) {
+    const auto m = static_cast<common::SensorModule>(i);
+    EXPECT_EQ(service::short_name(m), plant::to_string(service::to_plant(m)));
+  }
+  EXPECT_EQ(service::short_name(mission::FaultKind::FAULT_SENSOR_OFF), "sensor_off");
+  EXPECT_EQ(service::parse_short_name<mission::FaultKind>("actuator_delay"),
+            mission::FaultKind::FAULT_ACTUATOR_DELAY);
+  EXPECT_FALSE(service::parse_short_name<mission::FaultKind>("FAULT_SENSOR_OFF"));
+}
+
+mission::FaultInjection inj(mission::FaultKind k, mission::FaultTarget t, double mag, double dur,
+                            std::uint64_t at = 0) {
+  mission::FaultInjection f;
+  f.kind(k);
+  f.target(t);
+  f.magnitude(mag);
+  f.duration(dur);
+  f.start_step(at);
+  return f;
+}
+
+TEST(Convert, FaultInjectionsBecomePlantFaultsOrAreRefused) {
+  using K = mission::FaultKind;
+  using T = mission::FaultTarget;
+  auto ok = service::to_fault_request(inj(K::FAULT_MOTOR_GAIN, T::TARGET_MOTOR2, 0.4, 1.5), 700);
+  ASSERT_TRUE(ok.request) << ok.error;
+  EXPECT_EQ(ok.request->spec.kind, plant::FaultKind::kMotorLoss);
+  EXPECT_EQ(ok.request->spec.target, plant::FaultTarget::kMotor2);
+  EXPECT_EQ(ok.request->spec.start_step, 700);  // 0 = now
+  EXPECT_EQ(ok.request->spec.duration_steps, 150);
+  EXPECT_EQ(ok.request->spec.magnitude, 0.4);
+  auto at = service::to_fault_request(inj(K::FAULT_SENSOR_OFF, T::TARGET_ENC1, 0, 0, 500), 3);
+  ASSERT_TRUE(at.request);
+  EXPECT_EQ(at.request->spec.start_step, 500);
+  EXPECT_EQ(at.request->spec.duration_steps, 0);
+  auto d = service::to_fault_request(inj(K::FAULT_ACTUATOR_DELAY, T::TARGET_ALL_MOTORS, 4, 0), 0);
+  ASSERT_TRUE(d.request);
+  EXPECT_EQ(d.request->spec.delay_steps, 4);
+  auto clear = service::to_fault_request(inj(K::FAULT_CLEAR, T::TARGET_GPS, 0, 0), 0);
+  ASSERT_TRUE(clear.request);
+  EXPECT_TRUE(clear.request->clear);
+
+  EXPECT_FALSE(service::to_fault_request(inj(K::FAULT_MOTOR_GAIN, T::TARGET_MOTOR1, 1.5, 0), 0).request);
+  EXPECT_FALSE(service::to_fault_request(inj(K::FAULT_SENSOR_OFF, T::TARGET_MOTOR1, 0, 0), 0).request);
+  EXPECT_FALSE(service::to_fault_request(inj(K::FAULT_MOTOR_OFF, T::TARGET_GPS, 0, 0), 0).request);
+  const auto frac = service::to_fault_request(inj(K::FAULT_ACTUATOR_DELAY, T::TARGET_MOTOR1, 2.5, 0), 0);
+  EXPECT_FALSE(frac.request);
+  EXPECT_NE(frac.error.find("integer 0..63"), std::string::npos) << frac.error;
+  mission::FaultInjection unknown = inj(K::FAULT_SENSOR_OFF, T::TARGET_ENC1, 0, 0);
+  unknown.kind(static_cast<K>(42));
+  const auto u = service::to_fault_request(unknown, 0);
+  EXPECT_FALSE(u.request);
+  EXPECT_NE(u.error.find("valid: clear | sensor_off"), std::string::npos) << u.error;
+}
+
+TEST(Convert, LockstepMakesStreamsReliableAndKeepsStateProfiles) {
+  const auto qos = bus::QosFile::load(bus::QosFile::default_path());
+  const auto rt = service::topic_qos(qos, topics::kTick.name, service::ClockMode::kRealtime);
+  const auto ls = service::topic_qos(qos, topics::kTick.name, service::ClockMode::kLockstep);
+  EXPECT_EQ(rt.reliability, bus::Reliability::kBestEffort);
+  EXPECT_EQ(ls.reliability, bus::Reliability::kReliable);
+  EXPECT_EQ(ls.deadline, bus::kInfinite);
+  EXPECT_GE(ls.depth, 64);
+  const auto cmd = service::topic_qos(qos, topics::kWheelCommand.name, service::ClockMode::kLockstep);
+  EXPECT_EQ(cmd.ownership, bus::Ownership::kExclusive);  // hot standby still works in lockstep
+  const auto goal = service::topic_qos(qos, topics::kGoal.name, service::ClockMode::kLockstep);
+  EXPECT_EQ(goal, qos.profile_for_topic(std::string(topics::kGoal.name)));
+  EXPECT_THROW(service::parse_clock("fast"), bus::ConfigError);
+}
+
+}  // namespace
