@@ -18,3 +18,13 @@ foreach(svc plant estimator navigator fbl)
   set_target_properties(marc_svc_${svc} PROPERTIES OUTPUT_NAME marc-${svc})
   target_link_libraries(marc_svc_${svc} PRIVATE marc::service marc::warnings)
 endforeach()
+
+# The agents: planner, monitor, control (--wheel k); they also wrap the brains.
+add_library(marc_agents_common STATIC agents/agents_common.cpp)
+target_include_directories(marc_agents_common PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/agents)
+target_link_libraries(marc_agents_common PUBLIC marc::service marc::brains marc::train PRIVATE marc::warnings)
+foreach(agent planner monitor control)
+  add_executable(marc_svc_${agent} ${agent}/${agent}_main.cpp)
+  set_target_properties(marc_svc_${agent} PROPERTIES OUTPUT_NAME marc-${agent})
+  target_link_libraries(marc_svc_${agent} PRIVATE marc_agents_common marc::warnings)
+endforeach()

@@ -1,6 +1,7 @@
 // marc launch SYSTEM.yaml: the supervisor (services/launch).
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <ctime>
 #include <filesystem>
@@ -8,6 +9,9 @@
 
 #include "cli.hpp"
 #include "marc/launch/supervisor.hpp"
+#include "marc/plant/faults.hpp"
+#include "marc/service/mission.hpp"
+#include "marc/train/train.hpp"
 
 namespace marc::cli {
 namespace {
@@ -56,9 +60,126 @@ int cmd_launch(const LaunchArgs& a) {
   return sup.run();
 }
 
+struct ScenarioArgs {
+  std::string name;
+  int seeds = 1;
+  std::uint64_t first_seed = 1;
+  std::string dds;
+  std::string clock = "lockstep";
+  std::string controller;
+  int delay = 3;
+  int domain = 60;
+  std::string out;
+  bool mixed = false;
+};
+
+// The thesis's figure for each case (SPEC §6), printed beside ours.
+const char* thesis_figure(const std::string& c) {
+  if (c == "1") return "arrives ~15 s, stops ~29 s; fault vector all 1 the whole run";
+  if (c == "2") return "f_enc1 = 2 during ~5-6 s, R raised, vector back to 1, goal ~20 s";
+  if (c == "3a") return "no detection needed (robust controller), goal reached";
+  if (c.rfind("3b", 0) == 0) return "goal reached, slower, oscillating near the goal";
+  if (c == "3c") return "f_unc = 2 at ~13 s, planner shuts down";
+  if (c == "4") return "Td 3: fine; 5: degraded; 9: reaches goal after reconfiguration; 10: shutdown";
+  return "-";
+}
+
+double median(std::vector<double> v) {
+  if (v.empty()) return -1;
+  std::sort(v.begin(), v.end());
+  return v[v.size() / 2];
+}
+
+int cmd_scenario(const ScenarioArgs& a) {
+  try {
+    (void)plant::parse_thesis_case(a.name);
+  } catch (const std::invalid_argument& e) {
+    throw bus::ConfigError(std::string("scenario: ") + e.what());
+  }
+  const auto run_dir = std::filesystem::path(
+      a.out.empty() ? (std::filesystem::temp_directory_path() / ("marc-scenario-" + a.name + "-" + std::to_string(::getpid()))).string()
+                    : a.out);
+  std::filesystem::create_directories(run_dir);
+  std::string controller = a.controller;
+  if (controller.empty()) {
+    std::printf("scenario %s: no --controller: training one in-process (marc train --seed 3)\n", a.name.c_str());
+    std::fflush(stdout);
+    train::TrainOptions t;
+    t.seed = 3;
+    t.out_dir = run_dir / "train";
+    t.evaluate_case1 = false;
+    t.write_png = false;
+    const auto r = train::train(t);
+    if (!r.converged) throw std::runtime_error("scenario: training did not converge; pass --controller FILE");
+    controller = r.controller_file.string();
+    std::printf("trained in %.1f s (%d episodes): %s\n", r.wall_s, r.learning_episodes, controller.c_str());
+  }
+  auto spec = launch::load_system(launch::resolve_system(a.mixed ? "agents-mixed" : "agents"));
+  spec.clock = std::string(service::to_string(service::parse_clock(a.clock)));
+  ::setenv("MARC_CASE", a.name.c_str(), 1);
+  ::setenv("MARC_DELAY", std::to_string(a.delay).c_str(), 1);
+  ::setenv("MARC_CONTROLLER", std::filesystem::absolute(controller).c_str(), 1);
+  std::printf("scenario case %s%s: %d seed(s), clock %s, %s\n", a.name.c_str(),
+              a.name == "4" ? (" (delay " + std::to_string(a.delay) + " Ts)").c_str() : "", a.seeds,
+              spec.clock.c_str(), a.mixed ? "vendors mixed" : (a.dds.empty() ? spec.dds.c_str() : a.dds.c_str()));
+  std::printf("%-5s %s\n", "seed", service::scenario_header().c_str());
+  std::fflush(stdout);
+  std::vector<double> t_goal, err, t_detect;
+  int reached = 0, shutdowns = 0, detected = 0;
+  for (int i = 0; i < a.seeds; ++i) {
+    const auto seed = a.first_seed + static_cast<std::uint64_t>(i);
+    const auto dir = run_dir / ("seed" + std::to_string(seed));
+    std::filesystem::remove_all(dir);
+    std::filesystem::create_directories(dir);
+    ::setenv("MARC_SEED", std::to_string(seed).c_str(), 1);
+    ::setenv("MARC_RUN_DIR", dir.c_str(), 1);
+    launch::SupervisorOptions o;
+    o.bin_dir = self_dir();
+    o.log_dir = (dir / "logs").string();
+    if (!a.dds.empty()) o.dds = a.dds;
+    o.domain = a.domain;
+    o.quiet = true;
+    launch::Supervisor sup(spec, o);
+    sup.run();
+    const auto& r = sup.outcome();
+    std::printf("%-5llu %s\n", static_cast<unsigned long long>(seed), service::scenario_row(r).c_str());
+    std::fflush(stdout);
+    if (r.reached) {
+      ++reached;
+      t_goal.push_back(r.time_to_goal);
+    }
+    if (r.final_error >= 0) err.push_back(r.final_error);
+    if (r.first_alarm_time >= 0) {
+      ++detected;
+      t_detect.push_back(r.first_alarm_time);
+    }
+    if (r.shutdown) ++shutdowns;
+    if (service::StopSignal::requested()) break;
+  }
+  std::printf("summary: reached %d/%d, time to goal median %.2f s, final error median %.3f m, "
+              "alarms %d (first at median %.2f s), shutdowns %d\n",
+              reached, a.seeds, median(t_goal), median(err), detected, median(t_detect), shutdowns);
+  std::printf("thesis (one run): %s\nlogs: %s\n", thesis_figure(a.name), run_dir.c_str());
+  return 0;
+}
+
 }  // namespace
 
 void add_launch_commands(CLI::App& app, int& exit_code) {
+  auto sa = std::make_shared<ScenarioArgs>();
+  auto* sc = app.add_subcommand("scenario", "run a thesis case with every agent a process, over seeds: outcome table beside the thesis's figure");
+  sc->add_option("CASE", sa->name, "1 2 3a 3b-flfr 3b-flrr 3c 4")->required();
+  sc->add_option("--seeds", sa->seeds, "number of seeds")->check(CLI::Range(1, 1000))->capture_default_str();
+  sc->add_option("--first-seed", sa->first_seed, "first seed")->capture_default_str();
+  sc->add_option("--dds", sa->dds, "every process on this vendor (default: the system file's)");
+  sc->add_flag("--mixed", sa->mixed, "vendors mixed across the processes (agents-mixed)");
+  sc->add_option("--clock", sa->clock, "lockstep | realtime")->capture_default_str();
+  sc->add_option("--controller", sa->controller, "controller file of `marc train` (default: train one)");
+  sc->add_option("--delay", sa->delay, "case 4: actuator delay in periods")->check(CLI::Range(0, 63))->capture_default_str();
+  sc->add_option("--domain", sa->domain, "DDS domain id")->check(CLI::Range(0, 232))->capture_default_str();
+  sc->add_option("--out", sa->out, "run directory (logs, planner memories per seed)");
+  sc->callback([sa, &exit_code] { exit_code = cmd_scenario(*sa); });
+
   auto a = std::make_shared<LaunchArgs>();
   auto* l = app.add_subcommand("launch", "start a system (SYSTEM.yaml or a shipped name), supervise it, run its mission");
   l->add_option("SYSTEM", a->system, "file or shipped system name (--list shows them)");

@@ -3,6 +3,7 @@
 // four control agents, and the "Fbl" of the thesis's comparison (§6.4.3).
 // Estimate n + reference n -> wheel commands n. A re-sent input of the step just done re-sends
 // its commands.
+#include <algorithm>
 #include <array>
 #include <optional>
 #include <string>
@@ -60,6 +61,9 @@ class FblService {
     }
     const plant::Motor4 raw = fbl_.command(est_->vx(), est_->omega(), ref_->v_ref(), ref_->omega_ref());
     u_ = filter_.filter(raw);
+    // The elliptic filter overshoots [-1, 1]; the plant clamps there (in-process too), the wire
+    // type refuses values outside it.
+    for (double& x : u_) x = std::clamp(x, -1.0, 1.0);
     write(n);
     done_ = n;
     resend_ = false;

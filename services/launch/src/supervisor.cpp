@@ -31,7 +31,9 @@ const char* to_string(ChildState s) {
 }
 
 namespace {
+bool g_quiet = false;
 void say(const char* fmt, const std::string& a) {
+  if (g_quiet) return;
   char ts[16];
   const std::time_t t = std::time(nullptr);
   std::strftime(ts, sizeof ts, "%H:%M:%S", std::localtime(&t));
@@ -79,8 +81,32 @@ std::vector<std::string> Supervisor::command_of(const Child& c) const {
     const std::string qos = c.spec.qos.empty() ? spec_.qos : c.spec.qos;
     if (!qos.empty()) argv.insert(argv.end(), {"--qos", qos});
   }
-  argv.insert(argv.end(), c.spec.args.begin(), c.spec.args.end());
+  for (const auto& a : c.spec.args) argv.push_back(expand(a, c));
   return argv;
+}
+
+// ${NAME} in an argument is replaced by the environment variable NAME (e.g. a run directory or
+// the controller file a scenario trained); an unset one is an error naming it.
+std::string Supervisor::expand(const std::string& arg, const Child& c) const {
+  std::string out;
+  for (std::size_t i = 0; i < arg.size(); ++i) {
+    if (arg[i] == '$' && i + 1 < arg.size() && arg[i + 1] == '{') {
+      const auto end = arg.find('}', i + 2);
+      if (end == std::string::npos) break;
+      const std::string name = arg.substr(i + 2, end - i - 2);
+      const char* v = std::getenv(name.c_str());
+      if (!v) {
+        throw bus::ConfigError(spec_.origin + ":" + std::to_string(c.spec.line) + ": process '" +
+                               c.spec.name + "': argument '" + arg + "' needs the environment variable " +
+                               name + "; set it or change the argument");
+      }
+      out += v;
+      i = end;
+    } else {
+      out += arg[i];
+    }
+  }
+  return out;
 }
 
 void Supervisor::start(Child& c) {
@@ -189,11 +215,13 @@ void Supervisor::print_table() const {
 }
 
 int Supervisor::run() {
+  g_quiet = opt_.quiet;
   service::StopSignal::install();
   if (children_.empty()) {
     std::fprintf(stderr, "launch: %s has no process on host '%s'\n", spec_.origin.c_str(), opt_.host.c_str());
     return 2;
   }
+  for (const auto& c : children_) (void)command_of(c);  // every argument resolves before anything starts
   std::filesystem::create_directories(opt_.log_dir);
   say("%s", "system " + spec_.name + " (" + spec_.origin + "), host " + opt_.host + ", clock " +
                 spec_.clock + ", logs in " + opt_.log_dir);
@@ -257,9 +285,12 @@ int Supervisor::run() {
   }
   stop_all();
   if (mission.joinable()) mission.join();
-  print_table();
+  outcome_ = outcome;
+  if (!opt_.quiet) print_table();
   if (has_mission) {
-    std::printf("%s\n%s\n", service::outcome_header().c_str(), service::outcome_row(outcome).c_str());
+    if (!opt_.quiet) {
+      std::printf("%s\n%s\n", service::scenario_header().c_str(), service::scenario_row(outcome).c_str());
+    }
     return outcome.reached ? 0 : 1;
   }
   const bool clean = std::all_of(children_.begin(), children_.end(), [](const Child& c) {

@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <optional>
 
 namespace marc::service {
 
@@ -18,7 +19,16 @@ Outcome wait_for_goal(bus::Participant& p, ClockMode clock,
                                             topic_qos(p.qos(), topics::kGroundTruth.name, clock),
                                             {&waker, {}});
   bus::Reader<mission::Goal> goal_r(p, std::string(topics::kGoal.name), {&waker, {}});
+  bus::Reader<monitor::FaultVector> fv_r(p, std::string(topics::kFaultVector.name), {&waker, {}});
+  bus::Reader<agents::AgentCommand> cmd_r(p, std::string(topics::kAgentCommand.name), {&waker, {}});
+  bus::Reader<mission::SystemConfig> cfg_r(p, std::string(topics::kSystemConfig.name), {&waker, {}});
   Outcome o;
+  std::uint8_t excluded = 0;
+  std::optional<Clock::time_point> shutdown_at;
+  auto add_action = [&](const std::string& a) {
+    if (o.actions.find(a) == std::string::npos) o.actions += (o.actions.empty() ? "" : ", ") + a;
+  };
+  static const char* kNet[] = {"enc1", "enc2", "enc3", "enc4", "gps", "ins", "unc"};
   std::optional<estimation::Reference> reached;
   sensors::GroundTruth last{};
   const auto end = Clock::now() + timeout;
@@ -35,6 +45,33 @@ Outcome wait_for_goal(bus::Participant& p, ClockMode clock,
     while (ref_r.take(r)) {
       if (r.goal_reached() && !reached) reached = r;
     }
+    monitor::FaultVector f;
+    while (fv_r.take(f)) {
+      if (o.first_alarm_time >= 0) continue;
+      for (std::size_t k = 0; k < 7; ++k) {
+        if (f.status()[k] != 1) o.alarm_networks += (o.alarm_networks.empty() ? "" : "+") + std::string(kNet[k]);
+      }
+      if (!o.alarm_networks.empty()) o.first_alarm_time = f.stamp().sim_time();
+    }
+    mission::SystemConfig c;
+    while (cfg_r.take(c)) {
+      const std::uint8_t added = static_cast<std::uint8_t>(c.excluded_mask() & ~excluded);
+      for (int k = 0; k < 6; ++k) {
+        if ((added >> k) & 1u) add_action(std::string("exclude ") + kNet[k]);
+      }
+      excluded = c.excluded_mask();
+    }
+    agents::AgentCommand a;
+    while (cmd_r.take(a)) {
+      if (a.kind() == agents::CommandKind::CMD_LEARN) add_action("learn");
+      if (a.kind() == agents::CommandKind::CMD_SHUTDOWN) {
+        add_action("shutdown");
+        o.shutdown = true;
+        if (!shutdown_at) shutdown_at = Clock::now();
+      }
+    }
+    // After a safe shutdown the mission is over (give the bus a moment for the last truth).
+    if (shutdown_at && Clock::now() - *shutdown_at > std::chrono::milliseconds(1000)) break;
     // The error is taken on the truth of the step the goal was reached at (or a later one).
     if (reached && o.have_truth && last.stamp().step() >= reached->stamp().step()) break;
     waker.wait_until(std::min(end, Clock::now() + std::chrono::milliseconds(200)));
@@ -53,6 +90,22 @@ Outcome wait_for_goal(bus::Participant& p, ClockMode clock,
 std::string outcome_header() {
   char b[128];
   std::snprintf(b, sizeof b, "%-12s %-14s %-16s %-10s", "outcome", "time to goal", "final error", "steps");
+  return b;
+}
+
+std::string scenario_header() {
+  char b[200];
+  std::snprintf(b, sizeof b, "%s %-12s %-10s %-26s %-8s", outcome_header().c_str(), "detected at",
+                "by", "planner action", "shutdown");
+  return b;
+}
+
+std::string scenario_row(const Outcome& o) {
+  char d[32] = "-", b[320];
+  if (o.first_alarm_time >= 0) std::snprintf(d, sizeof d, "%.2f s", o.first_alarm_time);
+  std::snprintf(b, sizeof b, "%s %-12s %-10s %-26s %-8s", outcome_row(o).c_str(), d,
+                o.alarm_networks.empty() ? "-" : o.alarm_networks.c_str(),
+                o.actions.empty() ? "-" : o.actions.c_str(), o.shutdown ? "yes" : "no");
   return b;
 }
 

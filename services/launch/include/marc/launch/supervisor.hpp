@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "marc/launch/system.hpp"
+#include "marc/service/mission.hpp"
 
 namespace marc::launch {
 
@@ -23,6 +24,7 @@ struct SupervisorOptions {
   std::optional<int> domain;      // override the system's domain
   std::chrono::milliseconds grace{10000};
   bool run_mission = true;
+  bool quiet = false;  // no state lines, no tables (marc scenario prints its own)
 };
 
 enum class ChildState : std::uint8_t { kRunning, kBackoff, kExited, kFailed, kStopped };
@@ -47,10 +49,12 @@ class Supervisor {
   // (0 when every process stopped cleanly), then stops everything. 2: nothing to start.
   int run();
   const std::vector<Child>& children() const { return children_; }
+  const service::Outcome& outcome() const { return outcome_; }  // after run()
   // argv a process is started with (for tests and --dry-run).
   std::vector<std::string> command_of(const Child& c) const;
 
  private:
+  std::string expand(const std::string& arg, const Child& c) const;
   void start(Child& c);
   void reap();
   void stop_all();
@@ -59,6 +63,7 @@ class Supervisor {
   SupervisorOptions opt_;
   std::vector<Child> children_;
   bool stopping_ = false;
+  service::Outcome outcome_;
 };
 
 }  // namespace marc::launch

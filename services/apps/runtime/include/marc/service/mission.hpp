@@ -18,6 +18,11 @@ struct Outcome {
   double final_error = -1.0;  // m: ground truth to the goal (-1: unknown)
   std::uint64_t steps = 0;    // last plant step seen
   bool have_goal = false, have_truth = false;
+  // What the agents did (seen on the bus): the first alarm of the monitor, the planner's actions.
+  double first_alarm_time = -1.0;  // s (end of the window), -1: no alarm
+  std::string alarm_networks;      // "enc1", "unc", ...
+  std::string actions;             // "exclude enc1, learn, shutdown"
+  bool shutdown = false;
 };
 
 // Waits until the goal is reached, `timeout` passes or `stop()` returns true. The goal comes
@@ -29,5 +34,8 @@ Outcome wait_for_goal(bus::Participant& p, ClockMode clock,
 // "reached      21.35 s        0.389 m          2135" (header: outcome_header()).
 std::string outcome_header();
 std::string outcome_row(const Outcome& o);
+// With the agents' part: detected at, by, planner action, shutdown.
+std::string scenario_header();
+std::string scenario_row(const Outcome& o);
 
 }  // namespace marc::service

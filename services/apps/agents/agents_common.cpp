@@ -1,0 +1,73 @@
+#include "agents_common.hpp"
+
+#include <stdexcept>
+
+namespace marc::agents_common {
+
+std::uint8_t signature_bits(const brains::FaultSignature& f) {
+  std::uint8_t b = 0;
+  for (std::size_t i = 0; i < f.size(); ++i) {
+    if (f[i] != 1) b |= static_cast<std::uint8_t>(1u << i);
+  }
+  return b;
+}
+
+brains::FaultSignature signature_of(std::uint8_t bits) {
+  brains::FaultSignature f = brains::kNoFaults;
+  for (std::size_t i = 0; i < f.size(); ++i) {
+    if ((bits >> i) & 1u) f[i] = 0;
+  }
+  return f;
+}
+
+control::Controller to_idl(const brains::Controller& c, std::uint32_t id) {
+  control::Controller o;
+  o.id(id);
+  o.name(c.id.substr(0, 64));
+  o.inputs(static_cast<std::uint8_t>(c.topology.inputs));
+  o.hidden(static_cast<std::uint8_t>(c.topology.hidden));
+  o.outputs(static_cast<std::uint8_t>(c.topology.outputs));
+  o.weights(c.weights);
+  o.origin(c.provenance.notes.find("marc train") != std::string::npos ? control::ControllerOrigin::ORIGIN_FILE
+                                                                      : control::ControllerOrigin::ORIGIN_LEARNED);
+  o.parent_id(c.provenance.parent_id.empty() ? 0u
+                                             : static_cast<std::uint32_t>(std::stoul(c.provenance.parent_id)));
+  o.fault_signature(signature_bits(c.provenance.fault_signature));
+  o.mse_v(c.metrics.mse_v);
+  o.mse_omega(c.metrics.mse_omega);
+  o.episodes(static_cast<std::uint32_t>(c.metrics.learning_episodes));
+  o.learned_by(c.provenance.notes.substr(0, 32));
+  return o;
+}
+
+brains::Controller from_idl(const control::Controller& c) {
+  brains::Controller o;
+  o.id = std::to_string(c.id());
+  o.topology.inputs = c.inputs();
+  o.topology.hidden = c.hidden();
+  o.topology.outputs = c.outputs();
+  const brains::ControllerTopology expect{};
+  if (o.topology.inputs != expect.inputs || o.topology.hidden != expect.hidden ||
+      o.topology.outputs != expect.outputs ||
+      c.weights().size() != brains::Controller::kWeightsPerAgent * brains::kNumControlAgents) {
+    throw std::invalid_argument("controller " + std::to_string(c.id()) + ": topology " +
+                                std::to_string(c.inputs()) + "-" + std::to_string(c.hidden()) + "-" +
+                                std::to_string(c.outputs()) + " with " + std::to_string(c.weights().size()) +
+                                " weights does not fit this build (5-4-4, 100 weights)");
+  }
+  o.weights = c.weights();
+  o.provenance.fault_signature = signature_of(c.fault_signature());
+  o.provenance.parent_id = c.parent_id() ? std::to_string(c.parent_id()) : "";
+  o.provenance.notes = std::string(c.learned_by());
+  o.metrics.mse_v = c.mse_v();
+  o.metrics.mse_omega = c.mse_omega();
+  o.metrics.learning_episodes = static_cast<int>(c.episodes());
+  return o;
+}
+
+bool addressed_to(const agents::AgentCommand& c, const std::string& agent_id, common::Role role) {
+  const std::string t(c.target());
+  return t == agent_id || (t == "*" && c.target_role() == role);
+}
+
+}  // namespace marc::agents_common

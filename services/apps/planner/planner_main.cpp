@@ -1,0 +1,313 @@
+// marc-planner: the planner agent (thesis §4.2, SPEC §1): the reactive rule table of
+// brains::decide over DDS. Fault vectors, agent statuses (g1) and learned controllers in;
+// agent commands (sequence-numbered, retried until acknowledged through the agents' status),
+// the estimator's system config (R per module: M_r), the active controller and the controller
+// memory (M_s, TRANSIENT_LOCAL keyed by id) out. Memories persist in SQLite (WAL): a restarted
+// planner comes back with what it had stored.
+#include <chrono>
+#include <map>
+#include <optional>
+#include <set>
+#include <string>
+#include <vector>
+
+#include "agents_common.hpp"
+#include "marc/brains/memory_store.hpp"
+#include "marc/brains/planner.hpp"
+#include "marc/service/convert.hpp"
+
+using namespace marc;
+using Clock = std::chrono::steady_clock;
+
+namespace {
+
+struct PlannerArgs {
+  std::string memory = "marc-planner.db";
+  std::string controller_file;
+  int retry_ms = 300;
+  int retries = 20;
+  int max_learning_attempts = 1;
+};
+
+struct Pending {
+  agents::AgentCommand cmd;
+  std::set<std::string> waiting;  // agents that have not acknowledged yet
+  Clock::time_point sent{};
+  int tries = 1;
+};
+
+class PlannerService {
+ public:
+  PlannerService(service::Context& ctx, const PlannerArgs& a)
+      : ctx_(ctx),
+        a_(a),
+        store_(a.memory),
+        cmd_w_(ctx.participant, std::string(topics::kAgentCommand.name)),
+        config_w_(ctx.participant, std::string(topics::kSystemConfig.name)),
+        active_w_(ctx.participant, std::string(topics::kActiveController.name)),
+        memory_w_(ctx.participant, std::string(topics::kControllerMemory.name)),
+        fv_r_(ctx.participant, std::string(topics::kFaultVector.name), {&ctx.waker, {}}),
+        status_r_(ctx.participant, std::string(topics::kAgentStatus.name), {&ctx.waker, {}}),
+        learned_r_(ctx.participant, std::string(topics::kLearnedController.name), {&ctx.waker, {}}) {}
+
+  int run() {
+    boot();
+    while (!ctx_.stopping()) {
+      monitor::FaultVector f;
+      while (fv_r_.take(f)) on_fault_vector(f);
+      agents::AgentStatus s;
+      while (status_r_.take(s)) on_status(s);
+      control::Controller c;
+      while (learned_r_.take(c)) on_learned(c);
+      retry();
+      ctx_.status.set_rejected(service::rejected_of(fv_r_, status_r_, learned_r_));
+      ctx_.status.tick();
+      ctx_.waker.wait_for(std::chrono::milliseconds(std::max(50, a_.retry_ms / 2)));
+    }
+    return 0;
+  }
+
+ private:
+  void boot() {
+    brains::PlannerState st;
+    st.resources = store_.load_resources();
+    st.max_learning_attempts = a_.max_learning_attempts;
+    st.solutions = store_.list_controllers();
+    if (st.solutions.empty() && !a_.controller_file.empty()) {
+      brains::Controller c = brains::load_controller_file(a_.controller_file);
+      c.provenance.notes = "marc train " + c.id;
+      c.id = "1";
+      if (auto r = store_.put_controller(c); !r.ok) throw std::runtime_error("memory: " + r.message);
+      st.solutions = store_.list_controllers();
+      ctx_.log.info("step 0: M_s was empty: stored controller 1 from {}", a_.controller_file);
+    }
+    planner_ = brains::Planner(st);
+    ctx_.log.info("step 0: memory {} (revision {}): {} controller(s), excluded sensors mask {:#x}",
+                  a_.memory, store_.revision(), st.solutions.size(), excluded_mask());
+    for (const auto& s : st.solutions) publish_controller(s.id);
+    publish_config();
+    ctx_.status.set_mode(agents::AgentMode::MODE_RUNNING, "planning");
+    execute(planner_.handle(brains::StartTask{}));
+  }
+
+  std::uint8_t excluded_mask() const {
+    std::uint8_t m = 0;
+    const auto& r = planner_.state().resources;
+    for (std::size_t i = 0; i < r.excluded.size(); ++i) {
+      if (r.excluded[i]) m |= static_cast<std::uint8_t>(1u << i);
+    }
+    return m;
+  }
+
+  void publish_config() {
+    mission::SystemConfig c;
+    c.stamp(service::stamp_of(step_));
+    c.version(++config_version_);
+    std::array<double, 6> r{};
+    for (std::size_t i = 0; i < r.size(); ++i) r[i] = planner_.state().resources.r[i];
+    c.r(r);
+    c.excluded_mask(excluded_mask());
+    config_w_.write(c);
+    ctx_.status.set_config_version(c.version());
+  }
+
+  void publish_controller(const std::string& id) {
+    const auto c = store_.get_controller(id);
+    if (!c) return;
+    memory_w_.write(agents_common::to_idl(*c, static_cast<std::uint32_t>(std::stoul(id))));
+  }
+
+  void on_fault_vector(const monitor::FaultVector& f) {
+    step_ = std::max(step_, f.stamp().step());
+    if (last_window_ && f.window() <= *last_window_) return;
+    last_window_ = f.window();
+    brains::FaultVectorEvent ev;
+    for (std::size_t i = 0; i < ev.f.size(); ++i) ev.f[i] = f.status()[i];
+    ev.window_index = f.window();
+    handle(ev, "fault vector of window " + std::to_string(f.window()));
+  }
+
+  void on_status(const agents::AgentStatus& s) {
+    const std::string id(s.agent_id());
+    step_ = std::max(step_, s.stamp().step());
+    // Acks.
+    for (auto it = pending_.begin(); it != pending_.end();) {
+      if (s.last_command_seq() >= it->cmd.seq()) it->waiting.erase(id);
+      if (it->waiting.empty()) {
+        ctx_.log.debug("command {} acknowledged by all", it->cmd.seq());
+        it = pending_.erase(it);
+      } else {
+        ++it;
+      }
+    }
+    // g1 of the control agents.
+    if (s.role() != common::Role::ROLE_CONTROL || id.rfind("control.", 0) != 0) return;
+    const int k = std::atoi(id.c_str() + 8) - 1;
+    if (k < 0 || k >= brains::kNumControlAgents) return;
+    brains::AgentStatus b = brains::AgentStatus::kIdle;
+    switch (s.learning()) {
+      case agents::LearningStatus::LEARN_LEARNED: b = brains::AgentStatus::kLearned; break;
+      case agents::LearningStatus::LEARN_FAILED: b = brains::AgentStatus::kFailed; break;
+      case agents::LearningStatus::LEARN_LEARNING: b = brains::AgentStatus::kLearning; break;
+      default: b = s.mode() == agents::AgentMode::MODE_RUNNING ? brains::AgentStatus::kRunning
+                                                               : brains::AgentStatus::kIdle;
+    }
+    if (b == learning_[static_cast<std::size_t>(k)]) return;
+    learning_[static_cast<std::size_t>(k)] = b;
+    if (b == brains::AgentStatus::kLearned || b == brains::AgentStatus::kFailed) {
+      handle(brains::AgentStatusEvent{k, b}, id + " reports " + service::short_name(s.learning()) +
+                                                 (std::string(s.detail()).empty() ? "" : ": " + std::string(s.detail())));
+    }
+  }
+
+  void on_learned(const control::Controller& c) {
+    brains::LearningResult r;
+    try {
+      r.controller = agents_common::from_idl(c);
+      r.success = true;
+    } catch (const std::exception& e) {
+      r.detail = e.what();
+    }
+    handle(r, "learned controller from " + std::string(c.learned_by()));
+  }
+
+  template <class E>
+  void handle(const E& ev, const std::string& what) {
+    const auto actions = planner_.handle(ev);
+    ctx_.log.info("step {}: {}: {}", step_, what, planner_.last_reason());
+    execute(actions);
+    ctx_.status.set_mode(mode_of(planner_.state().mode), brains::to_string(planner_.state().mode));
+  }
+
+  static agents::AgentMode mode_of(brains::PlannerMode m) {
+    switch (m) {
+      case brains::PlannerMode::kRunning: return agents::AgentMode::MODE_RUNNING;
+      case brains::PlannerMode::kLearning: return agents::AgentMode::MODE_LEARNING;
+      case brains::PlannerMode::kShutdown: return agents::AgentMode::MODE_SHUTDOWN;
+      default: return agents::AgentMode::MODE_IDLE;
+    }
+  }
+
+  void execute(const std::vector<brains::Action>& actions) {
+    using AK = brains::ActionKind;
+    using CK = agents::CommandKind;
+    bool config_changed = false;
+    for (const auto& a : actions) {
+      ctx_.log.info("step {}: action {}: {}", step_, brains::to_string(a.kind), a.reason);
+      switch (a.kind) {
+        case AK::kSendController: {
+          control::ActiveController ac;
+          ac.stamp(service::stamp_of(step_));
+          ac.controller_id(a.controller_id.empty() ? 0u : static_cast<std::uint32_t>(std::stoul(a.controller_id)));
+          ac.version(++active_version_);
+          active_w_.write(ac);
+          break;
+        }
+        case AK::kTaskEnable: command(CK::CMD_TASK_ENABLE, common::Role::ROLE_CONTROL, a); break;
+        case AK::kTaskDisable: command(CK::CMD_TASK_DISABLE, common::Role::ROLE_CONTROL, a); break;
+        case AK::kSafeShutdown: command(CK::CMD_SHUTDOWN, common::Role::ROLE_CONTROL, a); break;
+        case AK::kStartLearning: command(CK::CMD_LEARN, common::Role::ROLE_CONTROL, a); break;
+        case AK::kEnableMonitor: command(CK::CMD_MONITOR_ENABLE, common::Role::ROLE_MONITOR, a); break;
+        case AK::kDisableMonitor: command(CK::CMD_MONITOR_DISABLE, common::Role::ROLE_MONITOR, a); break;
+        case AK::kSetSensorR: config_changed = true; break;
+        case AK::kStoreController: {
+          // The learned controller arrives with the LearningResult; M_s gets it under a new id.
+          break;
+        }
+        case AK::kAwaitOperator: ctx_.log.warn("step {}: waiting for an operator reset", step_); break;
+      }
+    }
+    if (config_changed) {
+      if (auto r = store_.save_resources(planner_.state().resources); !r.ok) {
+        ctx_.log.error("step {}: M_r not saved: {}", step_, r.message);
+      }
+      publish_config();
+    }
+  }
+
+  void command(agents::CommandKind k, common::Role role, const brains::Action& a) {
+    agents::AgentCommand c;
+    c.stamp(service::stamp_of(step_));
+    c.seq(++seq_);
+    c.issuer(ctx_.opt.agent_id.substr(0, 32));
+    c.target("*");
+    c.target_role(role);
+    c.kind(k);
+    c.controller_id(a.controller_id.empty() ? 0u : static_cast<std::uint32_t>(std::stoul(a.controller_id)));
+    c.reason(a.reason.substr(0, 128));
+    if (!cmd_w_.write(c)) {
+      ctx_.log.error("step {}: command {} refused by validation", step_, c.seq());
+      return;
+    }
+    Pending p{c, {}, Clock::now(), 1};
+    if (role == common::Role::ROLE_CONTROL) {
+      for (int w = 1; w <= brains::kNumControlAgents; ++w) p.waiting.insert("control." + std::to_string(w));
+    } else {
+      p.waiting.insert("monitor");
+    }
+    pending_.push_back(std::move(p));
+  }
+
+  // Re-send what is not acknowledged; after the last try, report who never answered.
+  void retry() {
+    const auto now = Clock::now();
+    for (auto it = pending_.begin(); it != pending_.end();) {
+      if (now - it->sent < std::chrono::milliseconds(a_.retry_ms)) {
+        ++it;
+        continue;
+      }
+      if (it->tries >= a_.retries) {
+        std::string who;
+        for (const auto& w : it->waiting) who += (who.empty() ? "" : ", ") + w;
+        ctx_.log.warn("step {}: command {} ({}) not acknowledged by {} after {} tries", step_,
+                      it->cmd.seq(), service::short_name(it->cmd.kind()), who, it->tries);
+        ctx_.status.set_mode(mode_of(planner_.state().mode),
+                             "unacknowledged command " + std::to_string(it->cmd.seq()) + ": " + who);
+        it = pending_.erase(it);
+        continue;
+      }
+      cmd_w_.write(it->cmd);
+      it->sent = now;
+      ++it->tries;
+      ++it;
+    }
+  }
+
+  service::Context& ctx_;
+  PlannerArgs a_;
+  brains::MemoryStore store_;
+  brains::Planner planner_;
+  bus::Writer<agents::AgentCommand> cmd_w_;
+  bus::Writer<mission::SystemConfig> config_w_;
+  bus::Writer<control::ActiveController> active_w_;
+  bus::Writer<control::Controller> memory_w_;
+  bus::Reader<monitor::FaultVector> fv_r_;
+  bus::Reader<agents::AgentStatus> status_r_;
+  bus::Reader<control::Controller> learned_r_;
+  std::vector<Pending> pending_;
+  std::array<brains::AgentStatus, brains::kNumControlAgents> learning_{};
+  std::optional<std::uint32_t> last_window_;
+  std::uint64_t seq_ = 0, step_ = 0;
+  std::uint32_t config_version_ = 0, active_version_ = 0;
+};
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  service::Options opt{"planner", common::Role::ROLE_PLANNER};
+  PlannerArgs a;
+  return service::run(
+      argc, argv, "marc-planner: the planner agent (rules, resource and solution memories) on DDS", opt,
+      [&](CLI::App& app) {
+        app.add_option("--memory", a.memory, "SQLite file of M_r and M_s (created if missing)")->capture_default_str();
+        app.add_option("--controller", a.controller_file, "controller file of `marc train`: stored when M_s is empty");
+        app.add_option("--retry-ms", a.retry_ms, "re-send an unacknowledged command after this")
+            ->check(CLI::Range(20, 60000))->capture_default_str();
+        app.add_option("--retries", a.retries, "then report it")->check(CLI::Range(1, 1000))->capture_default_str();
+        app.add_option("--max-learning-attempts", a.max_learning_attempts)->check(CLI::Range(1, 100))->capture_default_str();
+      },
+      [&](service::Context& ctx) {
+        PlannerService p(ctx, a);
+        return p.run();
+      });
+}
