@@ -23,3 +23,11 @@ marc_add_gtest(marc_integration_launch LABEL integration TIMEOUT 180
   LIBS marc::bus)
 target_include_directories(marc_integration_launch PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 add_dependencies(marc_integration_launch marc marc_svc_plant marc_svc_estimator marc_svc_navigator marc_svc_fbl)
+
+# The agents as processes: thesis cases through `marc scenario` (9 processes per run).
+marc_add_gtest(marc_integration_agents LABEL integration TIMEOUT 600
+  SOURCES agents_test.cpp
+  LIBS marc::train marc::brains)
+target_include_directories(marc_integration_agents PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+add_dependencies(marc_integration_agents marc marc_svc_plant marc_svc_estimator marc_svc_navigator
+                 marc_svc_planner marc_svc_monitor marc_svc_control)
