@@ -31,3 +31,11 @@ marc_add_gtest(marc_integration_agents LABEL integration TIMEOUT 600
 target_include_directories(marc_integration_agents PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 add_dependencies(marc_integration_agents marc marc_svc_plant marc_svc_estimator marc_svc_navigator
                  marc_svc_planner marc_svc_monitor marc_svc_control)
+
+# Fault tolerance: SIGKILL of processes, restart with state (issue 6, first pieces).
+marc_add_gtest(marc_integration_fault_tolerance LABEL integration TIMEOUT 300
+  SOURCES fault_tolerance_test.cpp
+  LIBS marc::train)
+target_include_directories(marc_integration_fault_tolerance PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+add_dependencies(marc_integration_fault_tolerance marc marc_bus_peer marc_svc_plant marc_svc_estimator
+                 marc_svc_navigator marc_svc_planner marc_svc_monitor marc_svc_control)

@@ -1,0 +1,105 @@
+// Agent-level fault tolerance, first pieces (issue 6): SIGKILL of a Fast DDS process leaves no
+// shared-memory files behind (SHM transport off); the planner killed mid-mission comes back
+// from its SQLite memory with the latched exclusion and the mission still ends well.
+// Domain ids 80..89 (this file only).
+#include <gtest/gtest.h>
+#include <signal.h>
+
+#include <chrono>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <regex>
+#include <set>
+#include <sstream>
+#include <string>
+#include <thread>
+
+#include "marc/train/train.hpp"
+#include "support/process.hpp"
+
+using namespace std::chrono_literals;
+namespace fs = std::filesystem;
+
+namespace {
+
+std::string bin(const std::string& n) { return marc::test::bin_dir() + "/" + n; }
+std::string slurp(const fs::path& p) {
+  std::ifstream f(p);
+  std::stringstream ss;
+  ss << f.rdbuf();
+  return ss.str();
+}
+std::set<std::string> shm_files() {
+  std::set<std::string> s;
+  std::error_code ec;
+  for (const auto& e : fs::directory_iterator("/dev/shm", ec)) s.insert(e.path().filename().string());
+  return s;
+}
+std::string wait_for(const fs::path& path, const std::string& re, std::chrono::seconds limit) {
+  const auto end = std::chrono::steady_clock::now() + limit;
+  const std::regex rx(re);
+  while (std::chrono::steady_clock::now() < end) {
+    std::smatch m;
+    const std::string s = slurp(path);
+    if (std::regex_search(s, m, rx)) return m.size() > 1 ? m[1].str() : m[0].str();
+    std::this_thread::sleep_for(50ms);
+  }
+  return "";
+}
+
+TEST(FaultTolerance, SigkillOfAFastDdsProcessLeavesNoSharedMemory) {
+  const auto before = shm_files();
+  for (int i = 0; i < 3; ++i) {
+    marc::test::Child p({bin("marc_bus_peer"), "alive", "--dds", "fastdds", "--domain", "80"});
+    std::this_thread::sleep_for(500ms);
+    p.signal(SIGKILL);
+    EXPECT_EQ(p.wait(5s), 128 + SIGKILL);
+  }
+  const auto after = shm_files();
+  std::string leaked;
+  for (const auto& f : after) {
+    if (!before.count(f)) leaked += f + " ";
+  }
+  EXPECT_TRUE(leaked.empty()) << "left in /dev/shm: " << leaked;
+}
+
+TEST(FaultTolerance, ThePlannerKilledMidMissionComesBackWithItsMemory) {
+  const fs::path dir = fs::temp_directory_path() / ("marc_ft_planner_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  marc::train::TrainOptions t;
+  t.seed = 3;
+  t.out_dir = dir / "train";
+  t.evaluate_case1 = false;
+  t.write_png = false;
+  const auto trained = marc::train::train(t);
+  ASSERT_TRUE(trained.converged);
+  ::setenv("MARC_CASE", "2", 1);
+  ::setenv("MARC_SEED", "2", 1);
+  ::setenv("MARC_DELAY", "3", 1);
+  ::setenv("MARC_RUN_DIR", dir.c_str(), 1);
+  ::setenv("MARC_CONTROLLER", trained.controller_file.c_str(), 1);
+  const fs::path out = dir / "launch.out";
+  marc::test::Child sup({bin("marc"), "launch", "agents-realtime", "--domain", "81", "--log-dir",
+                         (dir / "logs").string()},
+                        out.string());
+  // After the planner excluded enc1 (the fault is at 5 s), kill it with SIGKILL.
+  ASSERT_FALSE(wait_for(dir / "logs" / "planner.log", "action set_sensor_r: mode 3", 40s).empty())
+      << slurp(dir / "logs" / "planner.log");
+  const auto pid = wait_for(out, R"(planner \(planner, cyclonedds, host local\) started, pid (\d+))", 5s);
+  ASSERT_FALSE(pid.empty());
+  ASSERT_EQ(::kill(std::stoi(pid), SIGKILL), 0);
+  // The supervisor restarts it; it reloads M_r from SQLite: enc1 still excluded.
+  EXPECT_FALSE(wait_for(out, R"(planner \(planner, cyclonedds, host local\) started, pid \d+, restart 1)", 15s).empty())
+      << slurp(out);
+  EXPECT_FALSE(wait_for(dir / "logs" / "planner.log", R"(revision \d+\): 1 controller\(s\), excluded sensors mask 0x1)", 15s).empty())
+      << slurp(dir / "logs" / "planner.log");
+  EXPECT_EQ(sup.wait(90s), 0) << slurp(out);
+  const auto o = slurp(out);
+  EXPECT_NE(o.find("reached"), std::string::npos) << o;
+  EXPECT_NE(o.find("planner        planner    cyclonedds  local   stopped     1"), std::string::npos) << o;
+  // The restarted planner did not order anything that undoes the exclusion.
+  EXPECT_EQ(slurp(dir / "logs" / "estimator.log").find("R of enc1 = 2"), std::string::npos);
+}
+
+}  // namespace
