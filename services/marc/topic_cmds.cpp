@@ -40,7 +40,12 @@ const types::TypeEntry& type_of_topic(bus::Participant& p, const std::string& to
 // A system topic reads with its profile; any other topic with the weakest policies its
 // discovered writers all offer (so it matches every one, and gets latched samples if all keep them).
 bus::QosProfile reader_qos(bus::Participant& p, const std::string& topic) {
-  if (p.qos().topics().count(topic)) return p.qos().profile_for_topic(topic);
+  if (p.qos().topics().count(topic)) {
+    // A tool requests no deadline: a writer offering none (lockstep streams) is still matched.
+    auto q = p.qos().profile_for_topic(topic);
+    q.deadline = bus::kInfinite;
+    return q;
+  }
   bus::QosProfile q;
   q.name = "adapted";
   q.depth = 64;
@@ -104,7 +109,12 @@ void cmd_echo(BusOptions& o, const std::string& topic, int count, bool json, dou
   auto part = o.connect("marc-cli");
   const auto& type = type_of_topic(*part, topic, 3000ms);
   bus::Waker waker;
-  auto reader = part->create_reader({topic, &type}, reader_qos(*part, topic), {&waker, {}});
+  bus::EventHandler report = [](const bus::Event& e) {
+    if (e.kind == bus::EventKind::kIncompatibleQos) {
+      std::fprintf(stderr, "echo: a writer of %s has incompatible QoS (%s)\n", e.topic.c_str(), e.detail.c_str());
+    }
+  };
+  auto reader = part->create_reader({topic, &type}, reader_qos(*part, topic), {&waker, report});
   Anything s(type);
   int shown = 0, rejected = 0;
   const auto end = timeout_s > 0 ? std::chrono::steady_clock::now() +
@@ -142,7 +152,12 @@ void cmd_hz(BusOptions& o, const std::string& topic, double duration_s) {
   auto part = o.connect("marc-cli");
   const auto& type = type_of_topic(*part, topic, 3000ms);
   bus::Waker waker;
-  auto reader = part->create_reader({topic, &type}, reader_qos(*part, topic), {&waker, {}});
+  bus::EventHandler report = [](const bus::Event& e) {
+    if (e.kind == bus::EventKind::kIncompatibleQos) {
+      std::fprintf(stderr, "echo: a writer of %s has incompatible QoS (%s)\n", e.topic.c_str(), e.detail.c_str());
+    }
+  };
+  auto reader = part->create_reader({topic, &type}, reader_qos(*part, topic), {&waker, report});
   Anything s(type);
   const auto start = std::chrono::steady_clock::now();
   auto window = start;
