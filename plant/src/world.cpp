@@ -106,14 +106,38 @@ Estimator::Estimator(const EstimatorConfig& cfg)
   reset();
 }
 
-void Estimator::reset() {
+void Estimator::reset() { reset(cfg_.initial_state); }
+
+void Estimator::reset(const RoverVector& x0) {
   enc_.reset();
-  ekf_.reset(cfg_.initial_state);
+  ekf_.reset(x0);
   out_ = EstimatorOutput{};
-  out_.estimate = cfg_.initial_state;
+  out_.estimate = x0;
   for (int m = 0; m < kSensorModules; ++m) {
     (void)include_sensor(static_cast<SensorModule>(m));
   }
+}
+
+std::optional<RoverVector> Estimator::pose_from(const SensorFrame& f) const {
+  if (!f.ins.valid && !f.gps.valid) return std::nullopt;
+  RoverVector x = RoverVector::Zero();
+  const Vector3& p = f.ins.valid ? f.ins.enu : f.gps.enu;
+  x[kX] = p[0];
+  x[kY] = p[1];
+  x[kTheta] = f.ins.valid ? f.ins.heading : 0.0;
+  double left = 0, right = 0;
+  int nl = 0, nr = 0;
+  for (std::size_t i = 0; i < f.enc.size(); ++i) {
+    if (!f.enc[i].valid) continue;
+    (i < 2 ? left : right) += f.enc[i].omega;
+    ++(i < 2 ? nl : nr);
+  }
+  if (nl && nr) {
+    const double vl = cfg_.rover.r * left / nl, vr = cfg_.rover.r * right / nr;
+    x[kVx] = 0.5 * (vl + vr);
+    x[kOmega] = (vr - vl) / (2.0 * cfg_.rover.c);
+  }
+  return x;
 }
 
 const EstimatorOutput& Estimator::step(const SensorFrame& frame, const Motor4& u) noexcept {

@@ -102,4 +102,27 @@ TEST(FaultTolerance, ThePlannerKilledMidMissionComesBackWithItsMemory) {
   EXPECT_EQ(slurp(dir / "logs" / "estimator.log").find("R of enc1 = 2"), std::string::npos);
 }
 
+TEST(FaultTolerance, TheEstimatorKilledMidMissionRejoinsFromTheNextFix) {
+  const fs::path dir = fs::temp_directory_path() / ("marc_ft_estimator_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  const fs::path out = dir / "launch.out";
+  marc::test::Child sup({bin("marc"), "launch", "fbl-realtime", "--domain", "82", "--log-dir",
+                         (dir / "logs").string()},
+                        out.string());
+  const auto pid = wait_for(out, R"(estimator \(estimator, fastdds, host local\) started, pid (\d+))", 20s);
+  ASSERT_FALSE(pid.empty()) << slurp(out);
+  std::this_thread::sleep_for(8s);  // the rover is on its way (about 10 m out)
+  ASSERT_EQ(::kill(std::stoi(pid), SIGKILL), 0);
+  const auto joined = wait_for(dir / "logs" / "estimator.log",
+                               R"(joined a running system: initialised from the fix at \(([0-9.]+), )", 20s);
+  ASSERT_FALSE(joined.empty()) << slurp(dir / "logs" / "estimator.log");
+  EXPECT_GT(std::stod(joined), 3.0);  // not the initial state (0, 0)
+  EXPECT_EQ(sup.wait(90s), 0) << slurp(out);
+  const auto o = slurp(out);
+  std::smatch m;
+  ASSERT_TRUE(std::regex_search(o, m, std::regex(R"(reached +[0-9.]+ s +([0-9.]+) m)"))) << o;
+  EXPECT_LT(std::stod(m[1].str()), 1.0) << o;
+  EXPECT_NE(o.find("estimator      estimator  fastdds     local   stopped     1"), std::string::npos) << o;
+}
+
 }  // namespace

@@ -145,6 +145,21 @@ class EstimatorService {
 
   void process(const sensors::PlantTick& t) {
     const auto n = t.stamp().step();
+    if (!done_ && n > 1) {
+      // Joining a running system (a restart): the EKF starts from this step's fix, not from
+      // the initial state of the run (docs/fault-tolerance.md).
+      if (const auto x0 = est_.pose_from(slot(n).frame)) {
+        est_.reset(*x0);
+        reapply_config();
+        ctx_.log.warn("step {}: joined a running system: initialised from the fix at ({:.2f}, {:.2f}) m, "
+                      "heading {:.3f} rad, v {:.2f} m/s", n, (*x0)[plant::kX], (*x0)[plant::kY],
+                      (*x0)[plant::kTheta], (*x0)[plant::kVx]);
+        fill(n);
+        out_w_.write(last_);
+        done_ = n;
+        return;
+      }
+    }
     if (n != 0) {  // step 0: nothing sampled yet, the estimate is the initial state
       if (done_ && n != *done_ + 1) ++gaps_;
       Slot& s = slot(n);

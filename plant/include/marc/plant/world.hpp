@@ -11,6 +11,7 @@
 
 #include <array>
 #include <cstdint>
+#include <optional>
 
 #include "marc/plant/ekf.hpp"
 #include "marc/plant/encoder_filter.hpp"
@@ -97,6 +98,12 @@ class Estimator {
  public:
   explicit Estimator(const EstimatorConfig& cfg);
   void reset();
+  /// Restart from a pose and speeds (an estimator that joins a running system initialises from
+  /// the first GPS/INS fix and the encoders); R values go back to the configured ones.
+  void reset(const RoverVector& x0);
+  /// x0 from one sensor frame: INS position and heading (GPS position if there is no INS fix),
+  /// v_x and omega from the encoders (wheel radius, half track); nullopt without a position fix.
+  [[nodiscard]] std::optional<RoverVector> pose_from(const SensorFrame& frame) const;
   /// One step: the frame sampled after the rover moved with the sanitized commands u.
   const EstimatorOutput& step(const SensorFrame& frame, const Motor4& u) noexcept;
 
