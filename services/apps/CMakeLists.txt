@@ -5,7 +5,8 @@ find_package(spdlog REQUIRED)
 add_library(marc_service
   runtime/src/runtime.cpp
   runtime/src/convert.cpp
-  runtime/src/mission.cpp)
+  runtime/src/mission.cpp
+  runtime/src/frames.cpp)
 add_library(marc::service ALIAS marc_service)
 target_include_directories(marc_service PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/runtime/include)
 target_link_libraries(marc_service PUBLIC marc::bus marc::plant CLI11::CLI11 spdlog::spdlog

@@ -7,6 +7,7 @@ add_library(marc_train
   src/plant_environment.cpp
   src/goal_task.cpp
   src/monitor_input.cpp
+  src/monitored_task.cpp
   src/train.cpp
   src/train_cli.cpp)
 add_library(marc::train ALIAS marc_train)

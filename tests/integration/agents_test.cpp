@@ -21,12 +21,7 @@ using namespace std::chrono_literals;
 namespace {
 
 std::string bin(const std::string& n) { return marc::test::bin_dir() + "/" + n; }
-std::string slurp(const std::filesystem::path& p) {
-  std::ifstream f(p);
-  std::stringstream ss;
-  ss << f.rdbuf();
-  return ss.str();
-}
+std::string slurp(const std::filesystem::path& p) { return marc::test::slurp(p.string()); }
 
 class Agents : public testing::Test {
  protected:

@@ -24,28 +24,15 @@ namespace fs = std::filesystem;
 namespace {
 
 std::string bin(const std::string& n) { return marc::test::bin_dir() + "/" + n; }
-std::string slurp(const fs::path& p) {
-  std::ifstream f(p);
-  std::stringstream ss;
-  ss << f.rdbuf();
-  return ss.str();
-}
+std::string slurp(const std::filesystem::path& p) { return marc::test::slurp(p.string()); }
 std::set<std::string> shm_files() {
   std::set<std::string> s;
   std::error_code ec;
   for (const auto& e : fs::directory_iterator("/dev/shm", ec)) s.insert(e.path().filename().string());
   return s;
 }
-std::string wait_for(const fs::path& path, const std::string& re, std::chrono::seconds limit) {
-  const auto end = std::chrono::steady_clock::now() + limit;
-  const std::regex rx(re);
-  while (std::chrono::steady_clock::now() < end) {
-    std::smatch m;
-    const std::string s = slurp(path);
-    if (std::regex_search(s, m, rx)) return m.size() > 1 ? m[1].str() : m[0].str();
-    std::this_thread::sleep_for(50ms);
-  }
-  return "";
+std::string wait_for(const std::filesystem::path& path, const std::string& re, std::chrono::seconds limit) {
+  return marc::test::wait_for_match(path.string(), re, limit);
 }
 
 TEST(FaultTolerance, SigkillOfAFastDdsProcessLeavesNoSharedMemory) {

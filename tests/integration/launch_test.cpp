@@ -8,6 +8,7 @@
 #include <fstream>
 #include <regex>
 #include <sstream>
+#include <filesystem>
 #include <string>
 #include <thread>
 
@@ -19,23 +20,9 @@ namespace {
 
 std::string marc() { return marc::test::bin_dir() + "/marc"; }
 std::string tmp(const std::string& n) { return "/tmp/marc_launch_test_" + n; }
-std::string slurp(const std::string& path) {
-  std::ifstream f(path);
-  std::stringstream ss;
-  ss << f.rdbuf();
-  return ss.str();
-}
-// Waits (bounded) until the supervisor's output matches; returns the first capture group.
-std::string wait_for(const std::string& path, const std::string& re, std::chrono::seconds limit) {
-  const auto end = std::chrono::steady_clock::now() + limit;
-  const std::regex rx(re);
-  while (std::chrono::steady_clock::now() < end) {
-    std::smatch m;
-    const std::string s = slurp(path);
-    if (std::regex_search(s, m, rx)) return m.size() > 1 ? m[1].str() : m[0].str();
-    std::this_thread::sleep_for(50ms);
-  }
-  return "";
+std::string slurp(const std::filesystem::path& p) { return marc::test::slurp(p.string()); }
+std::string wait_for(const std::filesystem::path& path, const std::string& re, std::chrono::seconds limit) {
+  return marc::test::wait_for_match(path.string(), re, limit);
 }
 bool alive(pid_t p) { return ::kill(p, 0) == 0; }
 

@@ -11,6 +11,7 @@
 #include <fstream>
 #include <memory>
 #include <sstream>
+#include <filesystem>
 #include <string>
 #include <vector>
 
@@ -32,12 +33,7 @@ std::string vname(Vendor v) { return std::string(bus::to_string(v)); }
 std::string tmp(const std::string& name) {
   return (testing::TempDir().empty() ? std::string("/tmp/") : testing::TempDir()) + name;
 }
-std::string slurp(const std::string& path) {
-  std::ifstream f(path);
-  std::stringstream ss;
-  ss << f.rdbuf();
-  return ss.str();
-}
+std::string slurp(const std::filesystem::path& p) { return marc::test::slurp(p.string()); }
 
 struct Mix {
   const char* name;

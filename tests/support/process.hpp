@@ -8,6 +8,9 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <fstream>
+#include <regex>
+#include <sstream>
 #include <cstdlib>
 #include <string>
 #include <thread>
@@ -24,6 +27,29 @@ inline std::string bin_dir() {
   if (n <= 0) return "build/bin";
   std::string self(buf, static_cast<std::size_t>(n));
   return self.substr(0, self.rfind('/'));
+}
+
+// The whole text of a file ("" if missing): logs and outputs of child processes.
+inline std::string slurp(const std::string& path) {
+  std::ifstream f(path);
+  std::stringstream ss;
+  ss << f.rdbuf();
+  return ss.str();
+}
+
+// Waits (bounded) until the file matches `re`; returns the first capture group (or the match),
+// "" at the limit.
+inline std::string wait_for_match(const std::string& path, const std::string& re,
+                                  std::chrono::milliseconds limit) {
+  const auto end = std::chrono::steady_clock::now() + limit;
+  const std::regex rx(re);
+  while (std::chrono::steady_clock::now() < end) {
+    std::smatch m;
+    const std::string s = slurp(path);
+    if (std::regex_search(s, m, rx)) return m.size() > 1 ? m[1].str() : m[0].str();
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  return "";
 }
 
 class Child {

@@ -11,27 +11,13 @@
 
 #include "marc/plant/simulation.hpp"
 #include "marc/service/convert.hpp"
+#include "marc/service/frames.hpp"
 #include "marc/service/runtime.hpp"
 
 using namespace marc;
 using Clock = std::chrono::steady_clock;
 
 namespace {
-
-constexpr std::size_t kRing = 16;  // steps of samples kept while waiting
-
-struct Slot {
-  std::uint64_t step = UINT64_MAX;
-  plant::SensorFrame frame{};
-  std::uint8_t have = 0;  // bit k = module k arrived
-  void clear_for(std::uint64_t n) {
-    if (step == n) return;
-    step = n;
-    frame = plant::SensorFrame{};
-    frame.step = static_cast<std::int64_t>(n);
-    have = 0;
-  }
-};
 
 class EstimatorService {
  public:
@@ -74,44 +60,17 @@ class EstimatorService {
   bus::QosProfile qos(std::string_view topic) const {
     return service::topic_qos(ctx_.participant.qos(), topic, ctx_.opt.clock);
   }
-  bool stale(std::uint64_t n) const { return done_ && n <= *done_; }
-  Slot& slot(std::uint64_t n) {
-    Slot& s = ring_[n % kRing];
-    s.clear_for(n);
-    return s;
-  }
-  bool complete(const sensors::PlantTick& t) {
-    const Slot& s = ring_[t.stamp().step() % kRing];
-    return s.step == t.stamp().step() && (s.have & t.samples_mask()) == t.samples_mask();
+  bool complete(const sensors::PlantTick& t) const {
+    return frames_.complete(t.stamp().step(), t.samples_mask());
   }
 
   void drain() {
     sensors::EncoderSample e;
-    while (enc_r_.take(e)) {
-      if (stale(e.stamp().step())) continue;
-      Slot& s = slot(e.stamp().step());
-      auto& dst = s.frame.enc[e.wheel() - 1u];
-      dst.omega = e.omega();
-      dst.valid = true;
-      s.have |= static_cast<std::uint8_t>(1u << (e.wheel() - 1u));
-    }
+    while (enc_r_.take(e)) frames_.add(e);
     sensors::GpsSample g;
-    while (gps_r_.take(g)) {
-      if (stale(g.stamp().step())) continue;
-      Slot& s = slot(g.stamp().step());
-      s.frame.gps.enu = plant::Vector3(g.position()[0], g.position()[1], g.position()[2]);
-      s.frame.gps.valid = true;
-      s.have |= 1u << 4;
-    }
+    while (gps_r_.take(g)) frames_.add(g);
     sensors::InsSample i;
-    while (ins_r_.take(i)) {
-      if (stale(i.stamp().step())) continue;
-      Slot& s = slot(i.stamp().step());
-      s.frame.ins.enu = plant::Vector3(i.position()[0], i.position()[1], i.position()[2]);
-      s.frame.ins.heading = i.heading();
-      s.frame.ins.valid = true;
-      s.have |= 1u << 5;
-    }
+    while (ins_r_.take(i)) frames_.add(i);
     mission::SystemConfig c;
     while (cfg_r_.take(c)) apply(c);
     sensors::PlantTick t;
@@ -127,6 +86,7 @@ class EstimatorService {
       reapply_config();
       done_.reset();
       pending_.reset();
+      frames_.reset();
     }
     run_id_ = t.run_id();
     if (done_ && n <= *done_) {
@@ -148,7 +108,7 @@ class EstimatorService {
     if (!done_ && n > 1) {
       // Joining a running system (a restart): the EKF starts from this step's fix, not from
       // the initial state of the run (docs/fault-tolerance.md).
-      if (const auto x0 = est_.pose_from(slot(n).frame)) {
+      if (const auto x0 = est_.pose_from(frames_.at(n).frame)) {
         est_.reset(*x0);
         reapply_config();
         ctx_.log.warn("step {}: joined a running system: initialised from the fix at ({:.2f}, {:.2f}) m, "
@@ -157,14 +117,14 @@ class EstimatorService {
         fill(n);
         out_w_.write(last_);
         done_ = n;
+        frames_.consumed(n);
         return;
       }
     }
     if (n != 0) {  // step 0: nothing sampled yet, the estimate is the initial state
       if (done_ && n != *done_ + 1) ++gaps_;
-      Slot& s = slot(n);
       const plant::Motor4 u{t.command()[0], t.command()[1], t.command()[2], t.command()[3]};
-      est_.step(s.frame, u);
+      est_.step(frames_.at(n).frame, u);
     }
     fill(n);
     if (!out_w_.write(last_)) {
@@ -172,6 +132,7 @@ class EstimatorService {
                      last_.x(), last_.y(), last_.vx());
     }
     done_ = n;
+    frames_.consumed(n);
     ctx_.status.set_step(n);
   }
 
@@ -232,7 +193,7 @@ class EstimatorService {
   bus::Reader<sensors::InsSample> ins_r_;
   bus::Reader<sensors::PlantTick> tick_r_;
   bus::Reader<mission::SystemConfig> cfg_r_;
-  std::array<Slot, kRing> ring_{};
+  service::FrameAssembler frames_;
   std::optional<sensors::PlantTick> pending_;
   Clock::time_point pending_at_{};
   std::optional<std::uint64_t> done_;

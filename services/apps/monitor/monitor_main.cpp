@@ -11,26 +11,26 @@
 #include "marc/brains/monitor.hpp"
 #include "marc/plant/sensors.hpp"
 #include "marc/service/convert.hpp"
+#include "marc/service/frames.hpp"
 #include "marc/train/monitor_input.hpp"
 
 using namespace marc;
 
 namespace {
 
-constexpr std::size_t kRing = 16;
+constexpr std::size_t kRing = service::FrameAssembler::kRing;
 
+// What else a step needs besides its sensor frame (FrameAssembler): the tick's mask, the
+// estimate and the reference of the step.
 struct Step {
   std::uint64_t n = UINT64_MAX;
-  plant::SensorFrame frame{};
-  std::optional<std::uint8_t> mask;  // from the tick
-  std::uint8_t have = 0;
+  std::optional<std::uint8_t> mask;
   std::optional<estimation::StateEstimate> est;
   std::optional<estimation::Reference> ref;
   void reset(std::uint64_t k) {
     if (n == k) return;
     *this = Step{};
     n = k;
-    frame.step = static_cast<std::int64_t>(k);
   }
 };
 
@@ -45,14 +45,15 @@ class MonitorService {
         tick_r_(ctx.participant, std::string(topics::kTick.name), qos(topics::kTick.name), {&ctx.waker, {}}),
         est_r_(ctx.participant, std::string(topics::kEstimate.name), qos(topics::kEstimate.name), {&ctx.waker, {}}),
         ref_r_(ctx.participant, std::string(topics::kReference.name), qos(topics::kReference.name), {&ctx.waker, {}}),
-        cmd_r_(ctx.participant, std::string(topics::kAgentCommand.name), {&ctx.waker, {}}) {}
+        cmd_r_(ctx.participant, std::string(topics::kAgentCommand.name), {&ctx.waker, {}}),
+        cfg_r_(ctx.participant, std::string(topics::kSystemConfig.name), {&ctx.waker, {}}) {}
 
   int run() {
     ctx_.status.set_mode(agents::AgentMode::MODE_RUNNING, "monitoring");
     while (!ctx_.stopping()) {
       drain();
       ctx_.status.set_ack(inbox_.ack());
-      ctx_.status.set_rejected(service::rejected_of(enc_r_, gps_r_, ins_r_, tick_r_, est_r_, ref_r_, cmd_r_));
+      ctx_.status.set_rejected(service::rejected_of(enc_r_, gps_r_, ins_r_, tick_r_, est_r_, ref_r_, cmd_r_, cfg_r_));
       ctx_.status.tick();
       ctx_.waker.wait_for(std::chrono::milliseconds(200));
     }
@@ -72,33 +73,27 @@ class MonitorService {
   }
 
   void drain() {
+    // The estimator's sensor configuration first: a window with an unhandled sensor fault, or in
+    // which the configuration changed, keeps the unmodelled network out (brains::Monitor).
+    mission::SystemConfig cfg;
+    while (cfg_r_.take(cfg)) {
+      if (cfg.excluded_mask() != excluded_) {
+        ctx_.log.info("step {}: estimator excludes mask {:#x} (system config {})", done_ ? *done_ : 0,
+                      cfg.excluded_mask(), cfg.version());
+      }
+      excluded_ = cfg.excluded_mask();
+      monitor_.on_reconfigured(static_cast<std::uint8_t>(cfg.excluded_mask()));
+    }
     agents::AgentCommand c;
     while (cmd_r_.take(c)) {
       if (agents_common::addressed_to(c, ctx_.opt.agent_id, common::Role::ROLE_MONITOR) && inbox_.accept(c)) apply(c);
     }
     sensors::EncoderSample e;
-    while (enc_r_.take(e)) {
-      if (stale(e.stamp().step())) continue;
-      Step& s = at(e.stamp().step());
-      s.frame.enc[e.wheel() - 1u] = {e.omega(), true};
-      s.have |= static_cast<std::uint8_t>(1u << (e.wheel() - 1u));
-    }
+    while (enc_r_.take(e)) frames_.add(e);
     sensors::GpsSample g;
-    while (gps_r_.take(g)) {
-      if (stale(g.stamp().step())) continue;
-      Step& s = at(g.stamp().step());
-      s.frame.gps = {plant::Vector3(g.position()[0], g.position()[1], g.position()[2]), true};
-      s.have |= 1u << 4;
-    }
+    while (gps_r_.take(g)) frames_.add(g);
     sensors::InsSample i;
-    while (ins_r_.take(i)) {
-      if (stale(i.stamp().step())) continue;
-      Step& s = at(i.stamp().step());
-      s.frame.ins.enu = plant::Vector3(i.position()[0], i.position()[1], i.position()[2]);
-      s.frame.ins.heading = i.heading();
-      s.frame.ins.valid = true;
-      s.have |= 1u << 5;
-    }
+    while (ins_r_.take(i)) frames_.add(i);
     sensors::PlantTick t;
     while (tick_r_.take(t)) {
       if (!stale(t.stamp().step())) at(t.stamp().step()).mask = t.samples_mask();
@@ -117,7 +112,7 @@ class MonitorService {
       progress = false;
       for (auto& s : ring_) {
         if (s.n == UINT64_MAX || stale(s.n) || !s.mask || !s.est || !s.ref) continue;
-        if ((s.have & *s.mask) != *s.mask) continue;
+        if (!frames_.complete(s.n, *s.mask)) continue;
         if (done_ && s.n != *done_ + 1 && !older_than_all_pending(s.n)) continue;
         push(s);
         progress = true;
@@ -133,13 +128,14 @@ class MonitorService {
   }
 
   void push(Step& s) {
+    frames_.consumed(s.n);
     if (s.n == 0) {  // the initial state: nothing sampled yet (in-process runs start at step 1)
       done_ = 0;
       return;
     }
     const double e_v = s.ref->v_ref() - s.est->vx();
     const double e_w = s.ref->omega_ref() - s.est->omega();
-    last_ = train::monitor_input(s.frame, e_v, e_w, last_);
+    last_ = train::monitor_input(frames_.at(s.n).frame, e_v, e_w, last_);
     done_ = s.n;
     ++pushed_;
     ctx_.status.set_step(s.n);
@@ -160,8 +156,9 @@ class MonitorService {
       for (std::size_t k = 0; k < st.size(); ++k) {
         if (st[k] != 1) which += std::string(which.empty() ? "" : ", ") + names[k];
       }
-      ctx_.log.warn("step {}: window {}: fault vector [{}] — {}", s.n, f.window_index,
-                    fmt::join(st, " "), which);
+      ctx_.log.warn("step {}: window {}: fault vector [{}] — {}{}", s.n, f.window_index,
+                    fmt::join(st, " "), which,
+                    monitor_.last_isolated() ? " (sensor fault being handled: unmodelled network held)" : "");
     }
   }
 
@@ -188,11 +185,14 @@ class MonitorService {
   bus::Reader<estimation::StateEstimate> est_r_;
   bus::Reader<estimation::Reference> ref_r_;
   bus::Reader<agents::AgentCommand> cmd_r_;
+  bus::Reader<mission::SystemConfig> cfg_r_;
   std::array<Step, kRing> ring_{};
+  service::FrameAssembler frames_;
   std::optional<std::uint64_t> done_;
   brains::MonitorSample last_{};
   agents_common::CommandInbox inbox_;
   std::uint64_t pushed_ = 0, alarms_ = 0;
+  std::uint8_t excluded_ = 0;
 };
 
 }  // namespace

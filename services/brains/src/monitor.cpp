@@ -67,8 +67,21 @@ Monitor::Monitor(const MonitorConfig& config)
 }
 
 void Monitor::set_enabled(bool enabled) {
-  if (enabled && !enabled_) fill_ = 0;
+  if (enabled && !enabled_) {
+    fill_ = 0;
+    reconfigured_in_window_ = false;
+  }
   enabled_ = enabled;
+}
+
+void Monitor::on_reconfigured(std::uint8_t excluded_mask) {
+  excluded_mask &= static_cast<std::uint8_t>((1u << (kNumMonitorNetworks - 1)) - 1u);
+  if (excluded_mask == excluded_) return;
+  excluded_ = excluded_mask;
+  // The window being filled (or, at a window boundary, the next one: the caller may learn of
+  // the change a step or two before or after the estimator applies it) mixes samples of both
+  // configurations and the estimator's re-convergence.
+  reconfigured_in_window_ = true;
 }
 
 bool Monitor::push(const MonitorSample& s) {
@@ -118,6 +131,8 @@ void Monitor::analyse_window() {
   constexpr std::array<std::array<std::size_t, 2>, 6> kRange{
       {{0, 1}, {1, 2}, {2, 3}, {3, 4}, {4, 7}, {7, 11}}};
   std::array<double, 2> a{};
+  bool isolated = reconfigured_in_window_;
+  reconfigured_in_window_ = false;
   for (std::size_t m = 0; m < 6; ++m) {
     double spike = 0.0;
     double live = 1.0;
@@ -128,6 +143,7 @@ void Monitor::analyse_window() {
     a = {spike, live};
     complement_code(a, inputs_[m]);
     last_.f[m] = nets_[m].learn(inputs_[m]);
+    if (last_.f[m] != 1 && (excluded_ & (1u << m)) == 0) isolated = true;
   }
   double mv = 0.0;
   double mw = 0.0;
@@ -139,7 +155,9 @@ void Monitor::analyse_window() {
   mw /= static_cast<double>(kMonitorWindow);
   a = {mv / (mv + config_.mse_ref_v), mw / (mw + config_.mse_ref_omega)};
   complement_code(a, inputs_[6]);
-  last_.f[6] = nets_[6].learn(inputs_[6]);
+  // Isolated: a sensor fault the estimator still fuses explains the tracking errors.
+  last_.f[6] = isolated ? 1 : nets_[6].learn(inputs_[6]);
+  last_isolated_ = isolated;
   last_.window_index = windows_++;
 }
 
@@ -156,6 +174,7 @@ void Monitor::restore(const Snapshot& s) {
   sigma_ref_ = s.sigma_ref;
   calibrated_ = s.calibrated;
   fill_ = 0;
+  reconfigured_in_window_ = false;
 }
 
 }  // namespace marc::brains

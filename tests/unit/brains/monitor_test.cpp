@@ -110,6 +110,76 @@ TEST(Monitor, UnmodelledFaultFlagged) {
   EXPECT_TRUE(flagged);
 }
 
+// Pushes one window; returns the fault vector.
+FaultVector push_window(Monitor& m, SyntheticSensors& s) {
+  for (std::size_t i = 0; i < kMonitorWindow; ++i) {
+    if (m.push(s.next())) return m.last();
+  }
+  ADD_FAILURE() << "window not analysed";
+  return {};
+}
+
+// A dead encoder corrupts the estimate, so the tracking errors grow with it (here: x40 in the
+// same window). Until the estimator excludes the encoder the unmodelled network is isolated: it
+// neither reports (f_unc = 1) nor learns (its weights stay as they were). After
+// on_reconfigured() the window containing the change is still isolated, the next one is
+// evaluated: the tracking errors, still x40, are flagged.
+TEST(Monitor, SensorFaultIsolatesTheUnmodelledNetworkUntilReconfigured) {
+  for (std::uint64_t seed = 1; seed <= 4; ++seed) {
+    Monitor m;
+    SyntheticSensors s(20 + seed);
+    ASSERT_EQ(count_alarms(m, s, 8), 0);
+    const FuzzyArtSnapshot before = m.network(MonitorNetwork::kUnc).snapshot();
+    s.dead_encoder = 1;
+    s.tracking_gain = 40.0;
+    int flagged = 0;
+    for (int w = 0; w < 4; ++w) {
+      const FaultVector f = push_window(m, s);
+      if (f[MonitorNetwork::kEnc2] == 1) {
+        EXPECT_EQ(w, 0) << "dead encoder not flagged by the second window, seed " << seed;
+        continue;
+      }
+      ++flagged;
+      EXPECT_TRUE(m.last_isolated()) << seed;
+      EXPECT_EQ(f[MonitorNetwork::kUnc], 1) << "seed " << seed << " window " << w;
+    }
+    EXPECT_GE(flagged, 3);
+    const FuzzyArtSnapshot during = m.network(MonitorNetwork::kUnc).snapshot();
+    EXPECT_EQ(during.num_categories, before.num_categories);
+    EXPECT_EQ(during.weights, before.weights) << "the unmodelled network learned a sensor fault";
+
+    // The estimator drops encoder 2 mid-window: that window is still isolated, the next not.
+    for (int i = 0; i < 10; ++i) ASSERT_FALSE(m.push(s.next()));
+    m.on_reconfigured(0b10);
+    EXPECT_EQ(m.excluded_mask(), 0b10);
+    FaultVector f = push_window(m, s);
+    EXPECT_TRUE(m.last_isolated());
+    EXPECT_EQ(f[MonitorNetwork::kUnc], 1);
+    f = push_window(m, s);
+    EXPECT_FALSE(m.last_isolated()) << seed;
+    EXPECT_NE(f[MonitorNetwork::kEnc2], 1) << "dead encoder back to 1";
+    EXPECT_NE(f[MonitorNetwork::kUnc], 1) << "x40 tracking errors not flagged, seed " << seed;
+  }
+}
+
+TEST(Monitor, ReconfigurationNoticeIsIdempotent) {
+  Monitor m;
+  SyntheticSensors s(7);
+  m.on_reconfigured(0);  // the configuration it already has
+  m.on_reconfigured(0xC0);  // bits above the 6 sensor modules are ignored
+  EXPECT_EQ(m.excluded_mask(), 0);
+  (void)push_window(m, s);
+  EXPECT_FALSE(m.last_isolated());
+  m.on_reconfigured(0b100000);  // INS excluded at a window boundary: the next window
+  EXPECT_EQ(m.excluded_mask(), 0b100000);
+  (void)push_window(m, s);
+  EXPECT_TRUE(m.last_isolated());
+  EXPECT_EQ(m.last()[MonitorNetwork::kUnc], 1);
+  m.on_reconfigured(0b100000);  // re-sent (e.g. a republished SystemConfig): no change
+  EXPECT_EQ(count_alarms(m, s, 3), 0);
+  EXPECT_FALSE(m.last_isolated());
+}
+
 TEST(Monitor, DisabledDropsSamples) {
   Monitor m;
   SyntheticSensors s(5);
@@ -146,6 +216,7 @@ TEST(Monitor, OneWindowDoesNotAllocate) {
   std::vector<MonitorSample> window;
   for (std::size_t i = 0; i < kMonitorWindow; ++i) window.push_back(s.next());
   marc::test::AllocationScope scope;
+  m.on_reconfigured(0b1);
   bool done = false;
   for (const auto& x : window) done = m.push(x) || done;
   EXPECT_TRUE(done);

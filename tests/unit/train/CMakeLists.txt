@@ -4,6 +4,7 @@ marc_add_gtest(marc_unit_train LABEL unit
   SOURCES
     plant_environment_test.cpp
     monitor_plant_test.cpp
+    monitored_task_test.cpp
     train_test.cpp
   LIBS marc::train marc_test_alloc
   TIMEOUT 300)

@@ -17,6 +17,17 @@
 //   5. per module: a_spike = max over its channels, a_live = min over its channels;
 //      complement coding I = (a_spike, a_live, 1 - a_spike, 1 - a_live).
 // Unmodelled network: MSE of e_v and e_omega over the window, a = m / (m + m_ref).
+//
+// Isolation (docs/brains.md §6): the tracking errors come from the estimate, which fuses every
+// sensor module, so a sensor fault shows in them until the estimator stops using the sensor.
+// A window is *isolated* when a sensor network reports a fault (f != 1) on a module the
+// estimator still uses (not in the mask given to on_reconfigured()), or when the estimator's
+// configuration changed while the window was being filled. In an isolated window the
+// unmodelled network neither learns (its default category must not absorb the sensor fault's
+// tracking errors) nor reports: f_unc = 1, the fault is attributed to the sensor (one fault at a
+// time, the sensor networks' inputs do not depend on the estimate). Once on_reconfigured() has
+// excluded every flagged module, the windows after the one containing the change are evaluated
+// normally again. Without that call a flagged module keeps the unmodelled network isolated.
 #pragma once
 
 #include <array>
@@ -124,6 +135,18 @@ class Monitor {
   void set_enabled(bool enabled);
   bool enabled() const { return enabled_; }
 
+  // The planner reconfigured the estimator: bit k of excluded_mask set = sensor module k
+  // (enc1..4, gps, ins; plant::SensorModule order, as mission::SystemConfig::excluded_mask) is
+  // excluded (R very large). Call it when the estimator applies the change, with the whole mask
+  // (idempotent: the same mask again changes nothing). A change isolates the window being
+  // filled (at a window boundary: the next one), since it mixes both configurations; after
+  // that window a flagged but excluded module no longer isolates the unmodelled network.
+  // Bits above 5 are ignored. Does not allocate or throw.
+  void on_reconfigured(std::uint8_t excluded_mask);
+  std::uint8_t excluded_mask() const { return excluded_; }
+  // True when the last window was isolated (f_unc forced to 1, unmodelled network not learned).
+  bool last_isolated() const { return last_isolated_; }
+
   const FaultVector& last() const { return last_; }
   std::uint64_t windows_analysed() const { return windows_; }
   // Complement-coded input that network n saw in the last window (size 4).
@@ -146,6 +169,9 @@ class Monitor {
   MonitorConfig config_;
   bool enabled_ = true;
   bool calibrated_ = false;
+  std::uint8_t excluded_ = 0;        // sensor modules the estimator does not use
+  bool reconfigured_in_window_ = false;  // the excluded mask changed during the current window
+  bool last_isolated_ = false;
   std::size_t fill_ = 0;
   std::uint64_t windows_ = 0;
   std::array<double, kNumMonitorChannels> sigma_ref_{};

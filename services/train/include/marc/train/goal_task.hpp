@@ -39,14 +39,21 @@ struct GoalTaskResult {
 
 /// Called after every step with the simulation output (e.g. to feed the monitor).
 using StepObserver = std::function<void(const plant::StepOutput&)>;
+/// Called after the observer with write access to the simulation: the in-process stand-in for
+/// the planner (estimator reconfiguration, g3 / g2; see monitored_task.hpp). Returns true while
+/// the task is disabled (g3): the agents command u = 0 on the next step (through the filter).
+using TaskSupervisor = std::function<bool(plant::Simulation&, const plant::StepOutput&)>;
 
 /// Learned controller: the team's mean policies (team.step(..., learning = false)).
 GoalTaskResult run_goal_task(brains::AgentTeam& team, const GoalTaskOptions& opt,
-                             const StepObserver& observer = {});
+                             const StepObserver& observer = {},
+                             const TaskSupervisor& supervisor = {});
 /// Loads `controller` into a fresh team and runs it.
 GoalTaskResult run_goal_task(const brains::Controller& controller, const GoalTaskOptions& opt,
-                             const StepObserver& observer = {});
+                             const StepObserver& observer = {},
+                             const TaskSupervisor& supervisor = {});
 /// The model-based baseline Fbl (plant::FblController) on the same task.
-GoalTaskResult run_goal_task_fbl(const GoalTaskOptions& opt, const StepObserver& observer = {});
+GoalTaskResult run_goal_task_fbl(const GoalTaskOptions& opt, const StepObserver& observer = {},
+                                 const TaskSupervisor& supervisor = {});
 
 }  // namespace marc::train
