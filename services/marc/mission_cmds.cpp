@@ -102,7 +102,30 @@ void cmd_inject(BusOptions& o, const InjectArgs& a) {
   std::printf("fault %u: %s on %s at step %llu, magnitude %g, duration %g s\n", f.id(),
               a.kind.c_str(), a.target.c_str(), static_cast<unsigned long long>(a.at), a.magnitude,
               a.duration);
-  publish_and_confirm(*p, topics::kFaultInjection.name, f, 1, a.wait_s, "inject");
+  // The plant acknowledges each injection id in its status (applied or refused); a DDS ack
+  // alone is not enough: between vendors a reader's first ACKNACK may cover a sample it does not
+  // have yet (seen once, Cyclone writer -> Fast DDS reader under load: the plant never got it).
+  // Our writer stays alive until the plant's ack, so the sample is repaired if needed.
+  bus::Waker w;
+  bus::Reader<agents::AgentStatus> status(*p, std::string(topics::kAgentStatus.name), {&w, {}});
+  bus::Writer<mission::FaultInjection> inj(*p, std::string(topics::kFaultInjection.name));
+  if (!inj.write(f)) throw bus::ConfigError("inject: the sample is out of range (see `marc types`)");
+  const auto end = Clock::now() + std::chrono::milliseconds(static_cast<int>(a.wait_s * 1000));
+  while (Clock::now() < end) {
+    agents::AgentStatus s;
+    while (status.take(s)) {
+      if (s.role() == common::Role::ROLE_PLANT && s.last_command_seq() == f.id()) {
+        const std::string d(s.detail());
+        if (d.find("refused") != std::string::npos) throw bus::ConfigError("inject: the plant refused it: see its log");
+        std::printf("inject: applied by %s (pid %u)\n", std::string(s.agent_id()).c_str(), s.pid());
+        return;
+      }
+    }
+    w.wait_for(100ms);
+  }
+  throw std::runtime_error("inject: no plant acknowledged injection " + std::to_string(f.id()) + " within " +
+                           std::to_string(a.wait_s) + " s (is marc-plant running on domain " +
+                           std::to_string(p->domain()) + "? `marc topic list`)");
 }
 
 struct OutcomeArgs {

@@ -114,11 +114,13 @@ class PlantService {
   }
 
   void apply(const mission::FaultInjection& f) {
+    ctx_.status.set_ack(f.id());  // `marc inject` waits for this (applied or refused: see detail)
     const auto step = world_.output().step;
     auto conv = service::to_fault_request(f, step);
     if (!conv.request) {
       ++refused_;
       ctx_.log.warn("step {}: fault injection {} refused: {}", step, f.id(), conv.error);
+      ctx_.status.set_mode(agents::AgentMode::MODE_RUNNING, "injection " + std::to_string(f.id()) + " refused");
       return;
     }
     if (conv.request->clear) {
