@@ -3,7 +3,9 @@
 // stops every child it started. Domain ids 146..149 (this file only).
 #include <gtest/gtest.h>
 #include <signal.h>
+#include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <fstream>
 #include <regex>
@@ -19,7 +21,11 @@ using namespace std::chrono_literals;
 namespace {
 
 std::string marc() { return marc::test::bin_dir() + "/marc"; }
-std::string tmp(const std::string& n) { return "/tmp/marc_launch_test_" + n; }
+// Per test process: a file left by an earlier run must never be read as this run's output (the
+// child truncates it only after fork, so the parent could read the old one first).
+std::string tmp(const std::string& n) {
+  return "/tmp/marc_launch_test_" + std::to_string(::getpid()) + "_" + n;
+}
 std::string slurp(const std::filesystem::path& p) { return marc::test::slurp(p.string()); }
 std::string wait_for(const std::filesystem::path& path, const std::string& re, std::chrono::seconds limit) {
   return marc::test::wait_for_match(path.string(), re, limit);
@@ -73,6 +79,26 @@ TEST(Launch, SigtermStopsEveryChildItStarted) {
   EXPECT_EQ(sup.wait(30s), 0) << slurp(tmp("c.out"));
   for (const pid_t p : pids) EXPECT_FALSE(alive(p)) << "pid " << p << " still running";
   EXPECT_NE(slurp(tmp("c.out")).find("signal 15: stopping every process"), std::string::npos);
+}
+
+TEST(Launch, ASupervisorKilledWithSigkillLeavesNoOrphans) {
+  marc::test::Child sup({marc(), "launch", "fbl-lockstep", "--domain", "149", "--no-mission",
+                         "--log-dir", tmp("d")},
+                        tmp("d.out"));
+  std::vector<pid_t> pids;
+  for (const char* role : {"plant", "estimator", "navigator", "fbl"}) {
+    const auto p = wait_for(tmp("d.out"), std::string(role) + R"( \(\w+, cyclonedds, host local\) started, pid (\d+))", 30s);
+    ASSERT_FALSE(p.empty()) << role << "\n" << slurp(tmp("d.out"));
+    pids.push_back(std::stoi(p));
+  }
+  sup.signal(SIGKILL);
+  EXPECT_EQ(sup.wait(10s), 128 + SIGKILL);
+  const auto end = std::chrono::steady_clock::now() + 15s;
+  auto any_alive = [&] {
+    return std::any_of(pids.begin(), pids.end(), [](pid_t p) { return alive(p); });
+  };
+  while (any_alive() && std::chrono::steady_clock::now() < end) std::this_thread::sleep_for(50ms);
+  for (const pid_t p : pids) EXPECT_FALSE(alive(p)) << "orphan pid " << p;
 }
 
 TEST(Launch, ABrokenSystemFileIsRefusedWithFileLineAndKey) {

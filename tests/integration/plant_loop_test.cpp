@@ -4,6 +4,7 @@
 // is back; lockstep steps on after its timeout and recovers; `marc inject` reaches the plant.
 // Domain ids 140..149 (this file only).
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <chrono>
 #include <cmath>
@@ -30,8 +31,9 @@ namespace {
 
 std::string bin(const std::string& name) { return test::bin_dir() + "/" + name; }
 std::string vname(Vendor v) { return std::string(bus::to_string(v)); }
-std::string tmp(const std::string& name) {
-  return (testing::TempDir().empty() ? std::string("/tmp/") : testing::TempDir()) + name;
+std::string tmp(const std::string& name) {  // per test process (see launch_test.cpp)
+  return (testing::TempDir().empty() ? std::string("/tmp/") : testing::TempDir()) +
+         std::to_string(::getpid()) + "_" + name;
 }
 std::string slurp(const std::filesystem::path& p) { return marc::test::slurp(p.string()); }
 

@@ -2,6 +2,7 @@
 
 #include <fcntl.h>
 #include <signal.h>
+#include <sys/prctl.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -112,12 +113,16 @@ std::string Supervisor::expand(const std::string& arg, const Child& c) const {
 void Supervisor::start(Child& c) {
   const auto argv = command_of(c);
   const std::string log = opt_.log_dir + "/" + c.spec.name + ".log";
+  const pid_t parent = ::getpid();
   const pid_t pid = ::fork();
   if (pid == 0) {
     sigset_t none;
     sigemptyset(&none);
     pthread_sigmask(SIG_SETMASK, &none, nullptr);  // the supervisor blocks INT/TERM/CHLD
     ::setpgid(0, 0);  // a terminal's Ctrl-C reaches the supervisor, which forwards it
+    // If the supervisor dies (even by SIGKILL) its processes are told to stop: no orphans.
+    ::prctl(PR_SET_PDEATHSIG, SIGTERM);
+    if (::getppid() != parent) ::_exit(0);  // it died before prctl took effect
     const int fd = ::open(log.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
     if (fd >= 0) {
       ::dup2(fd, 1);
