@@ -182,7 +182,7 @@ void Supervisor::stop_all() {
     if (c.state == ChildState::kBackoff) c.state = ChildState::kStopped;
   }
   bus::Waker w;
-  service::StopSignal::attach(&w);
+  service::StopSignal::Scoped attached(&w);
   const auto end = Clock::now() + opt_.grace;
   auto alive = [&] {
     return std::any_of(children_.begin(), children_.end(), [](const Child& c) { return c.pid > 0; });
@@ -231,7 +231,7 @@ int Supervisor::run() {
   say("%s", "system " + spec_.name + " (" + spec_.origin + "), host " + opt_.host + ", clock " +
                 spec_.clock + ", logs in " + opt_.log_dir);
   bus::Waker waker;
-  service::StopSignal::attach(&waker);
+  service::StopSignal::Scoped attached(&waker);
   for (auto& c : children_) start(c);
 
   // The mission runs on its own thread and participant; it ends the run when it is decided.

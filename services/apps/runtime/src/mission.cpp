@@ -11,7 +11,7 @@ Outcome wait_for_goal(bus::Participant& p, ClockMode clock,
                       std::chrono::milliseconds timeout, const std::function<bool()>& stop) {
   using Clock = std::chrono::steady_clock;
   bus::Waker waker;
-  StopSignal::attach(&waker);
+  StopSignal::Scoped attached(&waker);
   bus::Reader<estimation::Reference> ref_r(p, std::string(topics::kReference.name),
                                            topic_qos(p.qos(), topics::kReference.name, clock),
                                            {&waker, {}});

@@ -3,6 +3,7 @@
 #include <signal.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <mutex>
 #include <thread>
@@ -99,6 +100,11 @@ void StopSignal::install() {
 void StopSignal::attach(bus::Waker* w) {
   std::lock_guard<std::mutex> lk(g_waker_mutex);
   wakers().push_back(w);
+}
+void StopSignal::detach(bus::Waker* w) {
+  std::lock_guard<std::mutex> lk(g_waker_mutex);
+  auto& v = wakers();
+  v.erase(std::remove(v.begin(), v.end(), w), v.end());
 }
 bool StopSignal::requested() { return g_stop.load(); }
 int StopSignal::signal_number() { return g_signal.load(); }
@@ -209,7 +215,7 @@ int run(int argc, char** argv, std::string_view description, Options& opt,
     auto part = opt.bus.connect(opt.agent_id);
     StatusReporter status(*part, opt);
     bus::Waker waker;
-    StopSignal::attach(&waker);
+    StopSignal::Scoped attached(&waker);
     Context ctx{opt, *part, *log, status, waker};
     log->info("{} on {} domain {}, clock {}, pid {}", opt.agent_id, bus::to_string(part->vendor()),
               part->domain(), to_string(opt.clock), ::getpid());

@@ -65,6 +65,15 @@ class StopSignal {
  public:
   static void install();
   static void attach(bus::Waker* w);  // woken on a stop request
+  static void detach(bus::Waker* w);  // before the waker goes away
+  // attach() for a scope: a waker on the stack must not outlive its registration.
+  struct Scoped {
+    explicit Scoped(bus::Waker* w) : w_(w) { attach(w); }
+    ~Scoped() { detach(w_); }
+    Scoped(const Scoped&) = delete;
+    Scoped& operator=(const Scoped&) = delete;
+    bus::Waker* w_;
+  };
   static bool requested();
   static int signal_number();  // which one (0 if none)
   static void request();       // as if a signal arrived (tests, a service ending itself)
