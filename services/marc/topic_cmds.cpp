@@ -61,6 +61,14 @@ bus::QosProfile reader_qos(bus::Participant& p, const std::string& topic) {
   return q;
 }
 
+// A writer we cannot match is said, not silently missing (e.g. a deadline it does not offer).
+void report_incompatible_qos(const bus::Event& e) {
+  if (e.kind == bus::EventKind::kIncompatibleQos) {
+    std::fprintf(stderr, "marc: a writer of %s has incompatible QoS (%s)\n", e.topic.c_str(),
+                 e.detail.c_str());
+  }
+}
+
 struct Anything {
   const types::TypeEntry& type;
   void* p;
@@ -109,12 +117,8 @@ void cmd_echo(BusOptions& o, const std::string& topic, int count, bool json, dou
   auto part = o.connect("marc-cli");
   const auto& type = type_of_topic(*part, topic, 3000ms);
   bus::Waker waker;
-  bus::EventHandler report = [](const bus::Event& e) {
-    if (e.kind == bus::EventKind::kIncompatibleQos) {
-      std::fprintf(stderr, "echo: a writer of %s has incompatible QoS (%s)\n", e.topic.c_str(), e.detail.c_str());
-    }
-  };
-  auto reader = part->create_reader({topic, &type}, reader_qos(*part, topic), {&waker, report});
+  auto reader = part->create_reader({topic, &type}, reader_qos(*part, topic),
+                                    {&waker, report_incompatible_qos});
   Anything s(type);
   int shown = 0, rejected = 0;
   const auto end = timeout_s > 0 ? std::chrono::steady_clock::now() +
@@ -152,12 +156,8 @@ void cmd_hz(BusOptions& o, const std::string& topic, double duration_s) {
   auto part = o.connect("marc-cli");
   const auto& type = type_of_topic(*part, topic, 3000ms);
   bus::Waker waker;
-  bus::EventHandler report = [](const bus::Event& e) {
-    if (e.kind == bus::EventKind::kIncompatibleQos) {
-      std::fprintf(stderr, "echo: a writer of %s has incompatible QoS (%s)\n", e.topic.c_str(), e.detail.c_str());
-    }
-  };
-  auto reader = part->create_reader({topic, &type}, reader_qos(*part, topic), {&waker, report});
+  auto reader = part->create_reader({topic, &type}, reader_qos(*part, topic),
+                                    {&waker, report_incompatible_qos});
   Anything s(type);
   const auto start = std::chrono::steady_clock::now();
   auto window = start;

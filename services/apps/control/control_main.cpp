@@ -10,6 +10,7 @@
 #include "agents_common.hpp"
 #include "marc/brains/control_agent.hpp"
 #include "marc/plant/action_filter.hpp"
+#include "marc/service/controller_inputs.hpp"
 #include "marc/service/convert.hpp"
 
 using namespace marc;
@@ -23,9 +24,9 @@ class ControlService {
       : ctx_(ctx),
         wheel_(wheel),
         agent_(wheel - 1, brains::LearnerParams{}, ctx.opt.seed * 16 + static_cast<std::uint64_t>(wheel)),
+        agent_id_(ctx.opt.agent_id.substr(0, 32)),
         cmd_w_(service::make_writer(ctx.participant, topics::kWheelCommand, ctx.opt.clock)),
-        est_r_(ctx.participant, std::string(topics::kEstimate.name), qos(topics::kEstimate.name), {&ctx.waker, {}}),
-        ref_r_(ctx.participant, std::string(topics::kReference.name), qos(topics::kReference.name), {&ctx.waker, {}}),
+        in_(ctx.participant, ctx.opt.clock, ctx.waker),
         active_r_(ctx.participant, std::string(topics::kActiveController.name), {&ctx.waker, {}}),
         memory_r_(ctx.participant, std::string(topics::kControllerMemory.name), {&ctx.waker, {}}),
         command_r_(ctx.participant, std::string(topics::kAgentCommand.name), {&ctx.waker, {}}) {}
@@ -46,18 +47,9 @@ class ControlService {
           apply(cmd);
         }
       }
-      estimation::StateEstimate e;
-      while (est_r_.take(e)) {
-        if (!est_ || e.stamp().step() >= est_->stamp().step()) est_ = e;
-      }
-      estimation::Reference r;
-      while (ref_r_.take(r)) {
-        if (!ref_ || r.stamp().step() >= ref_->stamp().step()) ref_ = r;
-        if (done_ && r.stamp().step() == *done_) resend_ = true;
-      }
       step();
       ctx_.status.set_ack(inbox_.ack());
-      ctx_.status.set_rejected(service::rejected_of(est_r_, ref_r_, active_r_, memory_r_, command_r_));
+      ctx_.status.set_rejected(in_.rejected() + service::rejected_of(active_r_, memory_r_, command_r_));
       ctx_.status.tick();
       ctx_.waker.wait_for(std::chrono::milliseconds(200));
     }
@@ -65,10 +57,7 @@ class ControlService {
   }
 
  private:
-  bus::QosProfile qos(std::string_view topic) const {
-    return service::topic_qos(ctx_.participant.qos(), topic, ctx_.opt.clock);
-  }
-  std::uint64_t now_step() const { return done_ ? *done_ : 0; }
+  std::uint64_t now_step() const { return in_.last_done().value_or(0); }
   void set_mode(AgentMode m, const std::string& why) {
     if (m != mode_) ctx_.log.info("step {}: mode {} -> {}: {}", now_step(), service::short_name(mode_), service::short_name(m), why);
     mode_ = m;
@@ -133,26 +122,26 @@ class ControlService {
   }
 
   void step() {
-    if (!est_ || !ref_ || est_->stamp().step() != ref_->stamp().step()) return;
-    const auto n = est_->stamp().step();
-    if (done_ && n <= *done_) {
-      if (n == *done_ && resend_) write(n);
-      resend_ = false;
+    const auto due = in_.poll();
+    if (due == service::ControllerInputs::Due::kNothing) return;
+    const auto n = in_.step();
+    if (due == service::ControllerInputs::Due::kResend) {
+      write(n);
       return;
     }
     double a = 0.0;
     if (mode_ == AgentMode::MODE_RUNNING && have_controller_) {
-      const auto s = brains::normalize_state(est_->vx(), est_->omega(), ref_->v_ref() - est_->vx(),
-                                             ref_->omega_ref() - est_->omega());
+      const auto& e = in_.estimate();
+      const auto& r = in_.reference();
+      const auto s = brains::normalize_state(e.vx(), e.omega(), r.v_ref() - e.vx(), r.omega_ref() - e.omega());
       a = agent_.step(s, 0.0, false);
-      if (ref_->goal_reached()) a = 0.0;  // the agents stop at the goal (thesis §6.4.2.1)
+      if (r.goal_reached()) a = 0.0;  // the agents stop at the goal (thesis §6.4.2.1)
     }
     // The elliptic filter overshoots by up to ~20 %; the motor input range is [-1, 1] (the plant
     // would clamp and count it; the wire type refuses it).
     u_ = std::clamp(filter_.filter_channel(wheel_ - 1, a), -1.0, 1.0);
     write(n);
-    done_ = n;
-    resend_ = false;
+    in_.done();
     ctx_.status.set_step(n);
   }
 
@@ -162,7 +151,7 @@ class ControlService {
     c.stamp(service::stamp_of(n));
     c.torque(u_);
     c.controller_id(mode_ == AgentMode::MODE_RUNNING ? loaded_id_ : 0);
-    c.agent_id(ctx_.opt.agent_id.substr(0, 32));
+    c.agent_id(agent_id_);
     if (!cmd_w_.write(c)) ctx_.log.error("step {}: command {} refused", n, u_);
   }
 
@@ -170,22 +159,18 @@ class ControlService {
   int wheel_;
   brains::ControlAgent agent_;
   plant::ActionFilter filter_;
+  std::string agent_id_;  // as sent in every command (bounded to the IDL's 32)
   bus::Writer<control::WheelCommand> cmd_w_;
-  bus::Reader<estimation::StateEstimate> est_r_;
-  bus::Reader<estimation::Reference> ref_r_;
+  service::ControllerInputs in_;
   bus::Reader<control::ActiveController> active_r_;
   bus::Reader<control::Controller> memory_r_;
   bus::Reader<agents::AgentCommand> command_r_;
   std::map<std::uint32_t, control::Controller> memory_;
   std::optional<control::ActiveController> active_;
-  std::optional<estimation::StateEstimate> est_;
-  std::optional<estimation::Reference> ref_;
-  std::optional<std::uint64_t> done_;
   agents_common::CommandInbox inbox_;
   AgentMode mode_ = AgentMode::MODE_STARTING;
   std::uint32_t loaded_id_ = 0;
   bool have_controller_ = false;
-  bool resend_ = false;
   double u_ = 0.0;
 };
 

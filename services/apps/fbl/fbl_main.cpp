@@ -5,11 +5,10 @@
 // its commands.
 #include <algorithm>
 #include <array>
-#include <optional>
 #include <string>
 
 #include "marc/plant/simulation.hpp"
-#include "marc/service/runtime.hpp"
+#include "marc/service/controller_inputs.hpp"
 
 using namespace marc;
 
@@ -21,25 +20,13 @@ class FblService {
       : ctx_(ctx),
         fbl_(cfg_.rover, cfg_.motor, cfg_.fbl),
         cmd_w_(service::make_writer(ctx.participant, topics::kWheelCommand, ctx.opt.clock)),
-        est_r_(ctx.participant, std::string(topics::kEstimate.name), qos(topics::kEstimate.name),
-               {&ctx.waker, {}}),
-        ref_r_(ctx.participant, std::string(topics::kReference.name), qos(topics::kReference.name),
-               {&ctx.waker, {}}) {}
+        in_(ctx.participant, ctx.opt.clock, ctx.waker) {}
 
   int run() {
     ctx_.status.set_mode(agents::AgentMode::MODE_RUNNING, "baseline fbl");
     while (!ctx_.stopping()) {
-      estimation::StateEstimate e;
-      while (est_r_.take(e)) {
-        if (!est_ || e.stamp().step() >= est_->stamp().step()) est_ = e;
-      }
-      estimation::Reference r;
-      while (ref_r_.take(r)) {
-        if (!ref_ || r.stamp().step() >= ref_->stamp().step()) ref_ = r;
-        if (done_ && r.stamp().step() == *done_) resend_ = true;
-      }
       step();
-      ctx_.status.set_rejected(service::rejected_of(est_r_, ref_r_));
+      ctx_.status.set_rejected(in_.rejected());
       ctx_.status.tick();
       ctx_.waker.wait_for(std::chrono::milliseconds(500));
     }
@@ -47,26 +34,23 @@ class FblService {
   }
 
  private:
-  bus::QosProfile qos(std::string_view topic) const {
-    return service::topic_qos(ctx_.participant.qos(), topic, ctx_.opt.clock);
-  }
-
   void step() {
-    if (!est_ || !ref_ || est_->stamp().step() != ref_->stamp().step()) return;
-    const auto n = est_->stamp().step();
-    if (done_ && n <= *done_) {
-      if (n == *done_ && resend_) write(n);
-      resend_ = false;
+    const auto due = in_.poll();
+    if (due == service::ControllerInputs::Due::kNothing) return;
+    const auto n = in_.step();
+    if (due == service::ControllerInputs::Due::kResend) {
+      write(n);
       return;
     }
-    const plant::Motor4 raw = fbl_.command(est_->vx(), est_->omega(), ref_->v_ref(), ref_->omega_ref());
+    const auto& e = in_.estimate();
+    const auto& r = in_.reference();
+    const plant::Motor4 raw = fbl_.command(e.vx(), e.omega(), r.v_ref(), r.omega_ref());
     u_ = filter_.filter(raw);
     // The elliptic filter overshoots [-1, 1]; the plant clamps there (in-process too), the wire
     // type refuses values outside it.
     for (double& x : u_) x = std::clamp(x, -1.0, 1.0);
     write(n);
-    done_ = n;
-    resend_ = false;
+    in_.done();
     ctx_.status.set_step(n);
   }
 
@@ -87,13 +71,8 @@ class FblService {
   plant::FblController fbl_;
   plant::ActionFilter filter_;
   bus::Writer<control::WheelCommand> cmd_w_;
-  bus::Reader<estimation::StateEstimate> est_r_;
-  bus::Reader<estimation::Reference> ref_r_;
-  std::optional<estimation::StateEstimate> est_;
-  std::optional<estimation::Reference> ref_;
-  std::optional<std::uint64_t> done_;
+  service::ControllerInputs in_;
   plant::Motor4 u_{};
-  bool resend_ = false;
 };
 
 }  // namespace

@@ -152,9 +152,8 @@ class MonitorService {
     if (!f.all_default()) {
       ++alarms_;
       std::string which;
-      static const char* names[] = {"enc1", "enc2", "enc3", "enc4", "gps", "ins", "unmodelled"};
       for (std::size_t k = 0; k < st.size(); ++k) {
-        if (st[k] != 1) which += std::string(which.empty() ? "" : ", ") + names[k];
+        if (st[k] != 1) which += (which.empty() ? "" : ", ") + service::network_name(k);
       }
       ctx_.log.warn("step {}: window {}: fault vector [{}] — {}{}", s.n, f.window_index,
                     fmt::join(st, " "), which,

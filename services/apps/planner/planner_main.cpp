@@ -4,6 +4,7 @@
 // the estimator's system config (R per module: M_r), the active controller and the controller
 // memory (M_s, TRANSIENT_LOCAL keyed by id) out. Memories persist in SQLite (WAL): a restarted
 // planner comes back with what it had stored.
+#include <algorithm>
 #include <chrono>
 #include <map>
 #include <optional>
@@ -160,15 +161,29 @@ class PlannerService {
     }
   }
 
+  // A control agent's result (id 0 on the wire until stored): it gets the next free id of M_s
+  // here, so the rule's kStoreController / kSendController name the id it will have.
   void on_learned(const control::Controller& c) {
     brains::LearningResult r;
     try {
-      r.controller = agents_common::from_idl(c);
+      brains::Controller learned = agents_common::from_idl(c);
+      learned.id = std::to_string(next_controller_id());
+      learned.provenance.fault_signature = planner_.state().current_faults;
+      r.controller = std::move(learned);
       r.success = true;
     } catch (const std::exception& e) {
       r.detail = e.what();
     }
+    learned_ = r.controller;
     handle(r, "learned controller from " + std::string(c.learned_by()));
+  }
+
+  std::uint32_t next_controller_id() const {
+    std::uint32_t max_id = 0;
+    for (const auto& s : planner_.state().solutions) {
+      max_id = std::max(max_id, static_cast<std::uint32_t>(std::stoul(s.id)));
+    }
+    return max_id + 1;
   }
 
   template <class E>
@@ -210,10 +225,15 @@ class PlannerService {
         case AK::kEnableMonitor: command(CK::CMD_MONITOR_ENABLE, common::Role::ROLE_MONITOR, a); break;
         case AK::kDisableMonitor: command(CK::CMD_MONITOR_DISABLE, common::Role::ROLE_MONITOR, a); break;
         case AK::kSetSensorR: config_changed = true; break;
-        case AK::kStoreController: {
-          // The learned controller arrives with the LearningResult; M_s gets it under a new id.
+        case AK::kStoreController:
+          if (!learned_ || learned_->id != a.controller_id) {
+            ctx_.log.error("step {}: no learned controller {} to store", step_, a.controller_id);
+          } else if (auto st = store_.put_controller(*learned_); !st.ok) {
+            ctx_.log.error("step {}: M_s: controller {} not stored: {}", step_, a.controller_id, st.message);
+          } else {
+            publish_controller(a.controller_id);  // before kSendController names it
+          }
           break;
-        }
         case AK::kAwaitOperator: ctx_.log.warn("step {}: waiting for an operator reset", step_); break;
       }
     }
@@ -285,6 +305,7 @@ class PlannerService {
   bus::Reader<agents::AgentStatus> status_r_;
   bus::Reader<control::Controller> learned_r_;
   std::vector<Pending> pending_;
+  std::optional<brains::Controller> learned_;  // the last learning result, until stored
   std::array<brains::AgentStatus, brains::kNumControlAgents> learning_{};
   std::optional<std::uint32_t> last_window_;
   std::uint64_t seq_ = 0, step_ = 0;

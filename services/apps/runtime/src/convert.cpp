@@ -9,6 +9,13 @@ plant::FaultTarget to_plant(mission::FaultTarget t) {
   return static_cast<plant::FaultTarget>(static_cast<int>(t));
 }
 
+std::string network_name(std::size_t k) {
+  if (k < types::EnumInfo<common::SensorModule>::kNames.size()) {
+    return short_name(static_cast<common::SensorModule>(k));
+  }
+  return "unc";
+}
+
 plant::SensorModule to_plant(common::SensorModule m) {
   return static_cast<plant::SensorModule>(static_cast<int>(m));
 }
@@ -52,7 +59,7 @@ FaultConversion to_fault_request(const mission::FaultInjection& f, std::int64_t 
   }
   const auto start = f.start_step() == 0 ? current_step : static_cast<std::int64_t>(f.start_step());
   r.spec.start_step = start;
-  r.spec.duration_steps = static_cast<std::int64_t>(std::llround(f.duration() / 0.01));
+  r.spec.duration_steps = static_cast<std::int64_t>(std::llround(f.duration() / plant::kTs));
   if (f.duration() > 0 && r.spec.duration_steps == 0) r.spec.duration_steps = 1;
   if (const plant::FaultStatus st = plant::validate(r.spec); !st.ok) {
     return {std::nullopt, st.message};

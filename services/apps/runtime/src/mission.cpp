@@ -1,5 +1,7 @@
 #include "marc/service/mission.hpp"
 
+#include "marc/service/convert.hpp"
+
 #include <cmath>
 #include <cstdio>
 #include <optional>
@@ -28,7 +30,6 @@ Outcome wait_for_goal(bus::Participant& p, ClockMode clock,
   auto add_action = [&](const std::string& a) {
     if (o.actions.find(a) == std::string::npos) o.actions += (o.actions.empty() ? "" : ", ") + a;
   };
-  static const char* kNet[] = {"enc1", "enc2", "enc3", "enc4", "gps", "ins", "unc"};
   std::optional<estimation::Reference> reached;
   sensors::GroundTruth last{};
   const auto end = Clock::now() + timeout;
@@ -49,7 +50,7 @@ Outcome wait_for_goal(bus::Participant& p, ClockMode clock,
     while (fv_r.take(f)) {
       if (o.first_alarm_time >= 0) continue;
       for (std::size_t k = 0; k < 7; ++k) {
-        if (f.status()[k] != 1) o.alarm_networks += (o.alarm_networks.empty() ? "" : "+") + std::string(kNet[k]);
+        if (f.status()[k] != 1) o.alarm_networks += (o.alarm_networks.empty() ? "" : "+") + network_name(k);
       }
       if (!o.alarm_networks.empty()) o.first_alarm_time = f.stamp().sim_time();
     }
@@ -57,7 +58,7 @@ Outcome wait_for_goal(bus::Participant& p, ClockMode clock,
     while (cfg_r.take(c)) {
       const std::uint8_t added = static_cast<std::uint8_t>(c.excluded_mask() & ~excluded);
       for (int k = 0; k < 6; ++k) {
-        if ((added >> k) & 1u) add_action(std::string("exclude ") + kNet[k]);
+        if ((added >> k) & 1u) add_action("exclude " + network_name(static_cast<std::size_t>(k)));
       }
       excluded = c.excluded_mask();
     }

@@ -11,6 +11,8 @@
 
 #include <spdlog/sinks/stdout_color_sinks.h>
 
+#include "marc/plant/params.hpp"
+
 namespace marc::service {
 
 // ---- bus options -----------------------------------------------------------------------------
@@ -180,7 +182,7 @@ void StatusReporter::publish_now() {
 common::Stamp stamp_of(std::uint64_t step) {
   common::Stamp s;
   s.step(step);
-  s.sim_time(static_cast<double>(step) * kTs);
+  s.sim_time(static_cast<double>(step) * plant::kTs);
   return s;
 }
 

@@ -55,6 +55,9 @@ struct [[nodiscard]] FaultConversion {
 // for FAULT_ACTUATOR_DELAY the magnitude is the delay in control periods (integer 0..63).
 FaultConversion to_fault_request(const mission::FaultInjection& f, std::int64_t current_step);
 
+// Entry k of a fault vector: the sensor modules' short names, then "unc" (unmodelled).
+std::string network_name(std::size_t k);
+
 plant::FaultTarget to_plant(mission::FaultTarget t);
 plant::SensorModule to_plant(common::SensorModule m);
 

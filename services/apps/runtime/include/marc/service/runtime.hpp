@@ -133,9 +133,8 @@ int run(int argc, char** argv, std::string_view description, Options& opt,
         const std::function<void(CLI::App&)>& add_options,
         const std::function<int(Context&)>& body);
 
-// Stamp of control step n (sim time = n T_s).
+// Stamp of control step n (sim time = n T_s, plant::kTs).
 common::Stamp stamp_of(std::uint64_t step);
-inline constexpr double kTs = 0.01;  // s (SPEC: 100 Hz)
 
 // The number of rejected samples over readers, for the status.
 template <class... R>

@@ -1,0 +1,37 @@
+// What a controller process (marc-fbl, marc-control) acts on: the estimate and the reference of
+// the same step n. The latest of each is kept; step n is due once both are there, and a re-sent
+// reference of the step just done (the plant's lockstep recovery) asks for its commands again.
+#pragma once
+
+#include <optional>
+
+#include "marc/service/runtime.hpp"
+
+namespace marc::service {
+
+class ControllerInputs {
+ public:
+  ControllerInputs(bus::Participant& p, ClockMode clock, bus::Waker& waker);
+
+  enum class Due { kNothing, kNewStep, kResend };
+  // Takes what arrived and says what to do: compute step() (then done()), write the commands of
+  // step() again, or nothing.
+  Due poll();
+  void done();  // the commands of step() were written
+
+  std::uint64_t step() const { return est_->stamp().step(); }
+  const estimation::StateEstimate& estimate() const { return *est_; }
+  const estimation::Reference& reference() const { return *ref_; }
+  std::uint64_t rejected() const { return rejected_of(est_r_, ref_r_); }
+  std::optional<std::uint64_t> last_done() const { return done_; }
+
+ private:
+  bus::Reader<estimation::StateEstimate> est_r_;
+  bus::Reader<estimation::Reference> ref_r_;
+  std::optional<estimation::StateEstimate> est_;
+  std::optional<estimation::Reference> ref_;
+  std::optional<std::uint64_t> done_;
+  bool resend_ = false;
+};
+
+}  // namespace marc::service

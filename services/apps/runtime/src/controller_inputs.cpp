@@ -1,0 +1,34 @@
+#include "marc/service/controller_inputs.hpp"
+
+namespace marc::service {
+
+ControllerInputs::ControllerInputs(bus::Participant& p, ClockMode clock, bus::Waker& waker)
+    : est_r_(p, std::string(topics::kEstimate.name), topic_qos(p.qos(), topics::kEstimate.name, clock),
+             {&waker, {}}),
+      ref_r_(p, std::string(topics::kReference.name), topic_qos(p.qos(), topics::kReference.name, clock),
+             {&waker, {}}) {}
+
+ControllerInputs::Due ControllerInputs::poll() {
+  estimation::StateEstimate e;
+  while (est_r_.take(e)) {
+    if (!est_ || e.stamp().step() >= est_->stamp().step()) est_ = e;
+  }
+  estimation::Reference r;
+  while (ref_r_.take(r)) {
+    if (!ref_ || r.stamp().step() >= ref_->stamp().step()) ref_ = r;
+    if (done_ && r.stamp().step() == *done_) resend_ = true;
+  }
+  if (!est_ || !ref_ || est_->stamp().step() != ref_->stamp().step()) return Due::kNothing;
+  const auto n = est_->stamp().step();
+  if (!done_ || n > *done_) return Due::kNewStep;
+  const bool again = n == *done_ && resend_;
+  resend_ = false;
+  return again ? Due::kResend : Due::kNothing;
+}
+
+void ControllerInputs::done() {
+  done_ = step();
+  resend_ = false;
+}
+
+}  // namespace marc::service
