@@ -37,8 +37,14 @@ TEST(Launch, AShippedSystemReachesItsGoalAndExitsZero) {
                         tmp("a.out"));
   EXPECT_EQ(sup.wait(120s), 0) << slurp(tmp("a.out"));
   const auto out = slurp(tmp("a.out"));
-  // Lockstep starts with the goal at step 0 (the navigator waits for it): as in-process.
-  EXPECT_NE(out.find("reached      21.35 s"), std::string::npos) << out;
+  // 21.35 s when the goal reaches the navigator before its first step (as in-process); the
+  // supervisor sends it as the processes start, so under load it comes up to ~250 steps later
+  // (23.6 s seen with the unit tests running beside it).
+  std::smatch m;
+  ASSERT_TRUE(std::regex_search(out, m, std::regex(R"(reached +([0-9.]+) s +([0-9.]+) m)"))) << out;
+  EXPECT_GE(std::stod(m[1].str()), 21.35);
+  EXPECT_LE(std::stod(m[1].str()), 26.0);
+  EXPECT_LT(std::stod(m[2].str()), 0.5);
   EXPECT_NE(out.find("plant          plant      fastdds"), std::string::npos) << out;
   EXPECT_NE(slurp(tmp("a/plant.log")).find("summary: steps"), std::string::npos);
 }
