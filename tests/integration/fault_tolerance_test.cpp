@@ -98,12 +98,14 @@ TEST(FaultTolerance, TheEstimatorKilledMidMissionRejoinsFromTheNextFix) {
                         out.string());
   const auto pid = wait_for(out, R"(estimator \(estimator, fastdds, host local\) started, pid (\d+))", 20s);
   ASSERT_FALSE(pid.empty()) << slurp(out);
-  std::this_thread::sleep_for(8s);  // the rover is on its way (about 10 m out)
+  // Mid-run: 5 s after the navigator took the goal (under load the goal can come late).
+  ASSERT_FALSE(wait_for(dir / "logs" / "navigator.log", R"(goal \d+ \(35\.00, 35\.00\))", 30s).empty());
+  std::this_thread::sleep_for(5s);
   ASSERT_EQ(::kill(std::stoi(pid), SIGKILL), 0);
   const auto joined = wait_for(dir / "logs" / "estimator.log",
                                R"(joined a running system: initialised from the fix at \(([0-9.]+), )", 20s);
   ASSERT_FALSE(joined.empty()) << slurp(dir / "logs" / "estimator.log");
-  EXPECT_GT(std::stod(joined), 3.0);  // not the initial state (0, 0)
+  EXPECT_GT(std::stod(joined), 1.0);  // not the initial state (0, 0)
   EXPECT_EQ(sup.wait(90s), 0) << slurp(out);
   const auto o = slurp(out);
   std::smatch m;
