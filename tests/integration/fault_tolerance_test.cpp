@@ -31,8 +31,9 @@ std::set<std::string> shm_files() {
   for (const auto& e : fs::directory_iterator("/dev/shm", ec)) s.insert(e.path().filename().string());
   return s;
 }
-std::string wait_for(const std::filesystem::path& path, const std::string& re, std::chrono::seconds limit) {
-  return marc::test::wait_for_match(path.string(), re, limit);
+std::string wait_for(const std::filesystem::path& path, const std::string& re, std::chrono::seconds limit,
+                     std::size_t from = 0) {
+  return marc::test::wait_for_match(path.string(), re, limit, from);
 }
 
 TEST(FaultTolerance, SigkillOfAFastDdsProcessLeavesNoSharedMemory) {
@@ -101,9 +102,13 @@ TEST(FaultTolerance, TheEstimatorKilledMidMissionRejoinsFromTheNextFix) {
   // Mid-run: 5 s after the navigator took the goal (under load the goal can come late).
   ASSERT_FALSE(wait_for(dir / "logs" / "navigator.log", R"(goal \d+ \(35\.00, 35\.00\))", 30s).empty());
   std::this_thread::sleep_for(5s);
+  // In realtime the plant runs before the first estimator is up, so that one too may log a
+  // join (near the start); only what the restarted instance writes counts.
+  const auto before_kill = slurp(dir / "logs" / "estimator.log").size();
   ASSERT_EQ(::kill(std::stoi(pid), SIGKILL), 0);
   const auto joined = wait_for(dir / "logs" / "estimator.log",
-                               R"(joined a running system: initialised from the fix at \(([0-9.]+), )", 20s);
+                               R"(joined a running system: initialised from the fix at \(([0-9.]+), )", 20s,
+                               before_kill);
   ASSERT_FALSE(joined.empty()) << slurp(dir / "logs" / "estimator.log");
   EXPECT_GT(std::stod(joined), 1.0);  // not the initial state (0, 0)
   EXPECT_EQ(sup.wait(90s), 0) << slurp(out);

@@ -39,13 +39,16 @@ inline std::string slurp(const std::string& path) {
 
 // Waits (bounded) until the file matches `re`; returns the first capture group (or the match),
 // "" at the limit.
+// from: only what was written at or after this byte offset counts (a file that already holds
+// an earlier instance's matching line, e.g. a log appended to across restarts).
 inline std::string wait_for_match(const std::string& path, const std::string& re,
-                                  std::chrono::milliseconds limit) {
+                                  std::chrono::milliseconds limit, std::size_t from = 0) {
   const auto end = std::chrono::steady_clock::now() + limit;
   const std::regex rx(re);
   while (std::chrono::steady_clock::now() < end) {
     std::smatch m;
-    const std::string s = slurp(path);
+    const std::string all = slurp(path);
+    const std::string s = from < all.size() ? all.substr(from) : std::string();
     if (std::regex_search(s, m, rx)) return m.size() > 1 ? m[1].str() : m[0].str();
     std::this_thread::sleep_for(std::chrono::milliseconds(50));
   }
