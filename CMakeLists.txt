@@ -17,6 +17,7 @@ set(CMAKE_POSITION_INDEPENDENT_CODE ON)
 option(MARC_WERROR "Treat compiler warnings as errors (CI turns this on)" OFF)
 option(MARC_BUILD_DDS "Build the IDL types, the DDS bus and the services (OFF: plain libraries only)" ON)
 option(MARC_BUILD_LIBS "Build the plain libraries (plant, brains)" ON)
+option(MARC_BUILD_RECORD "Build the recording library (MCAP) and its tools" ON)
 set(MARC_SANITIZE "" CACHE STRING "Sanitizers to enable, e.g. address,undefined")
 
 # Warnings for our own targets only (generated vendor code is compiled without them).

@@ -1,0 +1,26 @@
+# Unit tests of marc::record (MCAP files, no DDS), and Record.NodeReadsOurMcap: the files read
+# back by the standard TypeScript tooling (@mcap/core + @foxglove/omgidl-serialization; it runs
+# `npm ci` from tests/tools/mcap_node into the build dir, so it needs the npm registry or its
+# cache: labelled integration).
+marc_add_gtest(marc_unit_record LABEL unit
+  SOURCES
+    mcap_roundtrip_test.cpp
+    mcap_recovery_test.cpp
+  LIBS marc::record)
+
+find_package(nlohmann_json REQUIRED)
+add_executable(marc_record_node_fixture node_fixture.cpp)
+target_link_libraries(marc_record_node_fixture PRIVATE marc::record nlohmann_json::nlohmann_json
+                      marc::warnings)
+
+find_program(MARC_NODE node)
+find_program(MARC_NPM npm)
+set(_node_dir ${PROJECT_SOURCE_DIR}/tests/tools/mcap_node)
+add_test(NAME Record.NodeReadsOurMcap
+  COMMAND ${CMAKE_COMMAND}
+    -DNODE=${MARC_NODE} -DNPM=${MARC_NPM}
+    -DSRC=${_node_dir}
+    -DWORK=${CMAKE_CURRENT_BINARY_DIR}/mcap_node
+    -DFIXTURE=$<TARGET_FILE:marc_record_node_fixture>
+    -P ${CMAKE_CURRENT_SOURCE_DIR}/node_reads_our_mcap.cmake)
+set_tests_properties(Record.NodeReadsOurMcap PROPERTIES LABELS integration TIMEOUT 300)
