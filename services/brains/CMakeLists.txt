@@ -17,6 +17,7 @@ add_library(marc_brains_control
   src/policy_network.cpp
   src/control_agent.cpp
   src/trainer.cpp
+  src/online_learning.cpp
   src/controller.cpp)
 target_link_libraries(marc_brains_control PUBLIC Eigen3::Eigen
                       PRIVATE nlohmann_json::nlohmann_json marc::warnings)

@@ -1,4 +1,4 @@
-// marc goal | inject | outcome: what an operator does to a running system.
+// marc goal | inject | operator | outcome: what an operator does to a running system.
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -128,6 +128,63 @@ void cmd_inject(BusOptions& o, const InjectArgs& a) {
                            std::to_string(p->domain()) + "? `marc topic list`)");
 }
 
+struct OperatorArgs {
+  std::string action;     // start | learn | reset
+  double budget_s = 0.0;  // learn: time budget [s of sim time] (0: the planner's)
+  std::string reason;
+  double wait_s = 10;
+};
+
+// An operator command to the planner, sequence-numbered from the clock (strictly increasing per
+// issuer across invocations), delivered until the planner acknowledges it in its status.
+void cmd_operator(BusOptions& o, const OperatorArgs& a) {
+  using K = agents::CommandKind;
+  agents::AgentCommand c;
+  if (a.action == "start") {
+    c.kind(K::CMD_TASK_ENABLE);
+  } else if (a.action == "learn") {
+    c.kind(K::CMD_LEARN);
+  } else if (a.action == "reset") {
+    c.kind(K::CMD_OPERATOR_RESET);
+  } else {
+    throw bus::ConfigError("operator: unknown action '" + a.action + "'; use start, learn or reset");
+  }
+  c.seq(static_cast<std::uint64_t>(
+      std::chrono::duration_cast<std::chrono::milliseconds>(std::chrono::system_clock::now().time_since_epoch()).count()));
+  c.issuer("cli");
+  c.target("planner");
+  c.target_role(common::Role::ROLE_PLANNER);
+  c.time_budget(a.budget_s);
+  c.reason(a.reason.substr(0, 128));
+  std::string why;
+  if (!types::validate(c, &why)) throw bus::ConfigError("operator: " + why);
+  auto p = o.connect("marc-cli");
+  bus::Waker w;
+  bus::Reader<agents::AgentStatus> status(*p, std::string(topics::kAgentStatus.name), {&w, {}});
+  bus::Writer<agents::AgentCommand> cmd(*p, std::string(topics::kAgentCommand.name));
+  if (!cmd.write(c)) throw bus::ConfigError("operator: the command is out of range (see `marc types`)");
+  const auto end = Clock::now() + std::chrono::milliseconds(static_cast<int>(a.wait_s * 1000));
+  auto resent = Clock::now();
+  while (Clock::now() < end) {
+    agents::AgentStatus s;
+    while (status.take(s)) {
+      if (s.role() == common::Role::ROLE_PLANNER && s.last_command_seq() >= c.seq()) {
+        std::printf("operator: %s acknowledged by %s (pid %u): %s\n", a.action.c_str(), std::string(s.agent_id()).c_str(),
+                    s.pid(), std::string(s.detail()).c_str());
+        return;
+      }
+    }
+    if (Clock::now() - resent > 1s) {  // the planner applies a seq once: re-sending is safe
+      (void)cmd.write(c);
+      resent = Clock::now();
+    }
+    w.wait_for(100ms);
+  }
+  throw std::runtime_error("operator: no planner acknowledged command " + std::to_string(c.seq()) + " within " +
+                           std::to_string(a.wait_s) + " s (is marc-planner running on domain " +
+                           std::to_string(p->domain()) + "? `marc topic list`)");
+}
+
 struct OutcomeArgs {
   double timeout_s = 120;
   std::vector<double> goal;
@@ -173,6 +230,16 @@ void add_mission_commands(CLI::App& app, BusOptions& opts, int& exit_code) {
   inj->add_option("--wait", ia->wait_s, "seconds to wait for the plant to take it")->capture_default_str();
   opts.add_to(*inj);
   inj->callback([&opts, ia] { cmd_inject(opts, *ia); });
+
+  auto opa = std::make_shared<OperatorArgs>();
+  auto* op = app.add_subcommand("operator", "operator commands to the planner: start the task, order learning, reset a shutdown");
+  op->add_option("ACTION", opa->action, "start | learn | reset")->required()->check(CLI::IsMember({"start", "learn", "reset"}));
+  op->add_option("--budget", opa->budget_s, "learn: time budget [s of sim time] (0: the planner's --learn-budget)")
+      ->check(CLI::Range(0.0, 1.0e5));
+  op->add_option("--reason", opa->reason, "logged by the planner and the agents (up to 128 characters)");
+  op->add_option("--wait", opa->wait_s, "seconds to wait for the planner's acknowledgement")->capture_default_str();
+  opts.add_to(*op);
+  op->callback([&opts, opa] { cmd_operator(opts, *opa); });
 
   auto oa = std::make_shared<OutcomeArgs>();
   auto* out = app.add_subcommand("outcome", "wait until the goal is reached; print time to goal and final error");

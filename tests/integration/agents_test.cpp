@@ -103,6 +103,78 @@ TEST_F(Agents, Case3cIsCaughtByTheUnmodelledNetworkAndShutDown) {
   EXPECT_NE(ctl.find("mode stopped -> shutdown"), std::string::npos) << ctl;
 }
 
+// Online learning over DDS: the operator orders learning mid-mission; the navigator runs the
+// session (short episodes here, exploring first), the four control agents learn their own
+// weights from the shared stream, agree on what the tests measured, the planner assembles and
+// stores the result (controller 2, parent 1) and the mission resumes to the goal.
+TEST_F(Agents, AnOrderedLearningSessionRunsOnTheFourAgentsAndIsStored) {
+  const auto run = dir_ / "learn";
+  std::filesystem::create_directories(run / "logs");
+  const auto yaml = run / "learn.yaml";
+  {
+    std::ofstream f(yaml);
+    f << "version: 1\nname: learn\ndomain: 94\ndds: cyclonedds\nclock: lockstep\nprocesses:\n"
+         "  - {name: plant, role: plant, args: [--case, '1', --seed, '4']}\n"
+         "  - {name: estimator, role: estimator}\n"
+         "  - {name: navigator, role: navigator, args: [--learn-horizon, '300', --learn-test-every, '1', "
+         "--learn-no-test-first]}\n"
+         "  - {name: monitor, role: monitor}\n"
+         "  - {name: planner, role: planner, args: [--memory, '" << (run / "planner.db").string()
+      << "', --controller, '" << controller_ << "']}\n";
+    for (int k = 1; k <= 4; ++k) {
+      f << "  - {name: control." << k << ", role: control, args: [--wheel, '" << k << "']}\n";
+    }
+    f << "mission:\n  goal: [35, 35]\n  timeout: 200s\n";
+  }
+  const auto out = run / "launch.out";
+  marc::test::Child sup({bin("marc"), "launch", yaml.string(), "--log-dir", (run / "logs").string()}, out.string(),
+                        (run / "launch.err").string());
+  // Mid-mission (the navigator has the goal and the planner runs controller 1): order learning.
+  ASSERT_FALSE(marc::test::wait_for_match((run / "logs" / "navigator.log").string(), R"(goal \d+ \(35\.00)", 60s).empty())
+      << slurp(run / "launch.err");
+  ASSERT_FALSE(marc::test::wait_for_match((run / "logs" / "planner.log").string(), "action task_enable", 30s).empty());
+  marc::test::Child op({bin("marc"), "operator", "learn", "--budget", "60", "--reason", "integration test",
+                        "--domain", "94"},
+                       (run / "operator.out").string(), (run / "operator.err").string());
+  EXPECT_EQ(op.wait(30s), 0) << slurp(run / "operator.err");
+  EXPECT_EQ(sup.wait(200s), 0) << slurp(out) << slurp(run / "launch.err");
+  const auto o = slurp(out);
+  EXPECT_NE(o.find("reached"), std::string::npos) << o;
+
+  const auto nav = slurp(run / "logs" / "navigator.log");
+  EXPECT_NE(nav.find("learning session 1 (command"), std::string::npos) << nav;
+  EXPECT_NE(nav.find("session 1 episode 1: learning"), std::string::npos) << nav;
+  EXPECT_NE(nav.find("session 1 converged"), std::string::npos) << nav;
+  // Every agent saw the same tests: the same numbers in its log.
+  std::string seen;
+  for (int k = 1; k <= 4; ++k) {
+    const auto ctl = slurp(run / "logs" / ("control." + std::to_string(k) + ".log"));
+    std::smatch m;
+    ASSERT_TRUE(std::regex_search(ctl, m, std::regex(R"(session 1 converged after (\d+ learning episodes, test MSE v \S+ omega \S+))")))
+        << ctl;
+    if (k == 1) seen = m[1].str();
+    EXPECT_EQ(m[1].str(), seen) << "control." << k;
+  }
+  const auto planner = slurp(run / "logs" / "planner.log");
+  EXPECT_NE(planner.find("learned controller from the 4 control agents, session 1"), std::string::npos) << planner;
+  // Stored in M_s: controller 2, learned from 1, every agent's block changed.
+  marc::brains::MemoryStore store(run / "planner.db");
+  EXPECT_TRUE(store.integrity_ok());
+  const auto c1 = store.get_controller("1");
+  const auto c2 = store.get_controller("2");
+  ASSERT_TRUE(c1 && c2) << planner;
+  EXPECT_EQ(c2->provenance.parent_id, "1");
+  EXPECT_GE(c2->metrics.learning_episodes, 1);
+  ASSERT_EQ(c2->weights.size(), 100u);
+  for (int k = 0; k < 4; ++k) {
+    double d = 0;
+    for (int i = 0; i < 25; ++i) d += std::abs(c2->weights[25 * k + i] - c1->weights[25 * k + i]);
+    EXPECT_GT(d, 0.0) << "agent " << k + 1 << " did not learn";
+  }
+  // After the session the task ran the stored controller again.
+  EXPECT_NE(slurp(run / "logs" / "control.1.log").find("runs controller 2"), std::string::npos);
+}
+
 TEST(Planner, ACommandToAgentsThatAreNotThereIsRetriedThenReported) {
   const auto dir = std::filesystem::temp_directory_path() / ("marc_planner_alone_" + std::to_string(::getpid()));
   std::filesystem::create_directories(dir);

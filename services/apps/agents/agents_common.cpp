@@ -1,5 +1,7 @@
 #include "agents_common.hpp"
 
+#include <algorithm>
+#include <cmath>
 #include <stdexcept>
 
 namespace marc::agents_common {
@@ -63,6 +65,37 @@ brains::Controller from_idl(const control::Controller& c) {
   o.metrics.mse_omega = c.mse_omega();
   o.metrics.learning_episodes = static_cast<int>(c.episodes());
   return o;
+}
+
+brains::Controller assemble_parts(const std::array<control::Controller, brains::kNumControlAgents>& parts,
+                                  double tolerance) {
+  auto close = [tolerance](double a, double b) {
+    return std::abs(a - b) <= tolerance * std::max({1.0, std::abs(a), std::abs(b)});
+  };
+  const control::Controller& p0 = parts[0];
+  brains::Controller out = from_idl(p0);
+  for (std::size_t k = 0; k < parts.size(); ++k) {
+    const control::Controller& p = parts[k];
+    const std::string who = "part " + std::to_string(k + 1) + " (" + std::string(p.learned_by()) + ")";
+    if (p.part() != k + 1) throw std::invalid_argument(who + " says it is part " + std::to_string(p.part()));
+    if (p.session() != p0.session()) {
+      throw std::invalid_argument(who + " is of session " + std::to_string(p.session()) + ", part 1 of " +
+                                  std::to_string(p0.session()));
+    }
+    const brains::Controller c = from_idl(p);  // checks the topology
+    if (p.episodes() != p0.episodes() || !close(p.mse_v(), p0.mse_v()) || !close(p.mse_omega(), p0.mse_omega())) {
+      throw std::invalid_argument(who + " saw " + std::to_string(p.episodes()) + " learning episodes, test MSE v " +
+                                  std::to_string(p.mse_v()) + " omega " + std::to_string(p.mse_omega()) +
+                                  "; part 1 saw " + std::to_string(p0.episodes()) + ", " + std::to_string(p0.mse_v()) +
+                                  ", " + std::to_string(p0.mse_omega()) + ": the agents did not run the same session");
+    }
+    const auto first = static_cast<long>(brains::Controller::kWeightsPerAgent * k);
+    std::copy(c.weights.begin() + first, c.weights.begin() + first + static_cast<long>(brains::Controller::kWeightsPerAgent),
+              out.weights.begin() + first);
+  }
+  out.provenance.notes = "learned online, session " + std::to_string(p0.session()) + " (4 agents)";
+  out.metrics.converged = true;
+  return out;
 }
 
 bool addressed_to(const agents::AgentCommand& c, const std::string& agent_id, common::Role role) {

@@ -2,6 +2,7 @@
 // value type and the IDL type, and the command inbox every agent runs.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <map>
 #include <optional>
@@ -19,6 +20,14 @@ brains::Controller from_idl(const control::Controller& c);
 // Fault vector entries != 1 as bits 0..6, and back (entries of set bits become 0).
 std::uint8_t signature_bits(const brains::FaultSignature& f);
 brains::FaultSignature signature_of(std::uint8_t bits);
+
+// The 4 control agents' parts of one learning session (control::Controller.part = k, only block
+// k meant) assembled into one controller: block k from part k, episodes and test MSEs must agree
+// (every agent computes them from the same estimate + reference stream; in lockstep they are
+// equal bit for bit, `tolerance` is relative). Throws std::invalid_argument saying which parts
+// disagree or are malformed.
+brains::Controller assemble_parts(const std::array<control::Controller, brains::kNumControlAgents>& parts,
+                                  double tolerance = 1e-9);
 
 // Does a command address this agent? target "*" with the agent's role, or its id.
 bool addressed_to(const agents::AgentCommand& c, const std::string& agent_id, common::Role role);

@@ -3,12 +3,19 @@
 // command n (through its channel of the action filter; 0 once the goal is reached). Follows the
 // agent commands (g2 task enable, g3 task disable, resume, shutdown, operator reset), acks them
 // in its status, and reports its mode and learning status (g1).
+//
+// Learning (CMD_LEARN): the agent joins the navigator's learning session announced in the
+// reference (brains::OnlineLearner: explores and updates its own wheel's weights with the shared
+// reward in learning episodes, runs the averaged weights in tests), and at the session's end
+// publishes its part of the learned controller (marc/control/learned, part = wheel) with the
+// test MSEs it saw, g1 = learned; or g1 = failed when the session failed.
 #include <algorithm>
 #include <optional>
 #include <string>
 
 #include "agents_common.hpp"
 #include "marc/brains/control_agent.hpp"
+#include "marc/brains/online_learning.hpp"
 #include "marc/plant/action_filter.hpp"
 #include "marc/service/controller_inputs.hpp"
 #include "marc/service/convert.hpp"
@@ -24,8 +31,11 @@ class ControlService {
       : ctx_(ctx),
         wheel_(wheel),
         agent_(wheel - 1, brains::LearnerParams{}, ctx.opt.seed * 16 + static_cast<std::uint64_t>(wheel)),
+        learner_(wheel - 1, brains::trained_learner_params(),
+                 ctx.opt.seed * 16 + static_cast<std::uint64_t>(wheel) + 0x1000),
         agent_id_(ctx.opt.agent_id.substr(0, 32)),
         cmd_w_(service::make_writer(ctx.participant, topics::kWheelCommand, ctx.opt.clock)),
+        learned_w_(ctx.participant, std::string(topics::kLearnedController.name)),
         in_(ctx.participant, ctx.opt.clock, ctx.waker),
         active_r_(ctx.participant, std::string(topics::kActiveController.name), {&ctx.waker, {}}),
         memory_r_(ctx.participant, std::string(topics::kControllerMemory.name), {&ctx.waker, {}}),
@@ -105,17 +115,23 @@ class ControlService {
           break;
         }
         agent_.reset_episode();
+        learn_order_.reset();
+        executing_learned_ = false;
+        ctx_.status.set_learning(agents::LearningStatus::LEARN_NOT_LEARNING);
         set_mode(AgentMode::MODE_RUNNING, why);
         break;
       case K::CMD_TASK_DISABLE: set_mode(AgentMode::MODE_STOPPED, why); break;
       case K::CMD_SHUTDOWN: set_mode(AgentMode::MODE_SHUTDOWN, why); break;
       case K::CMD_OPERATOR_RESET: set_mode(AgentMode::MODE_IDLE, why); break;
       case K::CMD_LEARN:
-        // Online learning of all four agents over DDS is the next step of this issue; until it
-        // is built the agent reports the order as failed, so the planner's rule for an
-        // unlearnable fault (safe shutdown) applies, and says why.
-        ctx_.status.set_learning(agents::LearningStatus::LEARN_FAILED);
-        set_mode(AgentMode::MODE_STOPPED, "learning ordered: online learning over DDS is not in this build");
+        if (mode_ == AgentMode::MODE_SHUTDOWN) {
+          ctx_.log.warn("step {}: ignored in shutdown; an operator reset comes first", now_step());
+          break;
+        }
+        // The session itself starts with the first reference that announces it.
+        learn_order_ = LearnOrder{c.controller_id(), learner_.session(), Clock::now()};
+        ctx_.status.set_learning(agents::LearningStatus::LEARN_LEARNING);
+        set_mode(AgentMode::MODE_LEARNING, why);
         break;
       default: break;  // monitor commands are not for us
     }
@@ -130,6 +146,15 @@ class ControlService {
       return;
     }
     double a = 0.0;
+    if (mode_ == AgentMode::MODE_LEARNING || session_active_ || opens_session()) {
+      const auto r = learning_action(n);
+      if (!r) return;  // waiting for the learning order of the session the reference opened
+      u_ = *r;
+      write(n);
+      in_.done();
+      ctx_.status.set_step(n);
+      return;
+    }
     if (mode_ == AgentMode::MODE_RUNNING && have_controller_) {
       const auto& e = in_.estimate();
       const auto& r = in_.reference();
@@ -145,6 +170,123 @@ class ControlService {
     ctx_.status.set_step(n);
   }
 
+  using Clock = std::chrono::steady_clock;
+  struct LearnOrder {
+    std::uint32_t start_controller;  // 0: from scratch
+    std::uint32_t session_before;    // the session this agent was in when the order came
+    Clock::time_point at;
+  };
+
+  // The reference of this step announces a session this agent has not begun.
+  bool opens_session() const {
+    using P = estimation::LearnPhase;
+    const auto& r = in_.reference();
+    return mode_ != AgentMode::MODE_SHUTDOWN && (r.phase() == P::PHASE_LEARN || r.phase() == P::PHASE_TEST) &&
+           r.session() != learner_.session();
+  }
+
+  // The action of step n while learning, after the action filter in tests and execution; empty
+  // while the reference opens a session this agent has no order for (it waits, bounded).
+  std::optional<double> learning_action(std::uint64_t n) {
+    using P = estimation::LearnPhase;
+    const auto& e = in_.estimate();
+    const auto& r = in_.reference();
+    if (opens_session()) {
+      if (!learn_order_) {
+        if (!waiting_since_) {
+          waiting_since_ = Clock::now();
+          return std::nullopt;
+        }
+        if (Clock::now() - *waiting_since_ < std::chrono::milliseconds(500)) return std::nullopt;
+        ctx_.log.warn("step {}: the reference opened learning session {} without a learning order to this agent "
+                      "within 500 ms: joining it from the running controller", n, r.session());
+        learn_order_ = LearnOrder{loaded_id_, learner_.session(), Clock::now()};
+        ctx_.status.set_learning(agents::LearningStatus::LEARN_LEARNING);
+        set_mode(AgentMode::MODE_LEARNING, "joined learning session " + std::to_string(r.session()));
+      }
+      waiting_since_.reset();
+      begin_session(r.session(), n);
+    }
+    // Ordered, but the navigator has not opened the session yet: stand still.
+    if (!session_active_ && !executing_learned_) return 0.0;
+    const brains::OnlinePhase ph = r.phase() == P::PHASE_LEARN       ? brains::OnlinePhase::kLearn
+                                   : r.phase() == P::PHASE_TEST      ? brains::OnlinePhase::kTest
+                                   : r.phase() == P::PHASE_CONVERGED ? brains::OnlinePhase::kConverged
+                                                                     : brains::OnlinePhase::kFailed;
+    const bool filter_before = learner_.filter_wanted();
+    double a = learner_.step(r.episode(), ph, e.vx(), e.omega(), r.v_ref() - e.vx(), r.omega_ref() - e.omega());
+    if (learner_.filter_wanted() != filter_before) filter_.reset();
+    if (session_active_ && (ph == brains::OnlinePhase::kConverged || ph == brains::OnlinePhase::kFailed)) {
+      end_session(n, ph);
+    }
+    if (r.goal_reached() && ph != brains::OnlinePhase::kTest) a = 0.0;
+    // §6.4.2.1: learning explores without the filter; tests and execution go through it.
+    return learner_.filter_wanted() ? std::clamp(filter_.filter_channel(wheel_ - 1, a), -1.0, 1.0)
+                                    : std::clamp(a, -1.0, 1.0);
+  }
+
+  void begin_session(std::uint32_t session, std::uint64_t n) {
+    std::optional<brains::AgentNetwork::Weights> start;
+    start_controller_ = learn_order_->start_controller;
+    if (start_controller_ != 0) {
+      const auto it = memory_.find(start_controller_);
+      if (it != memory_.end()) {
+        try {
+          start = brains::agent_weights(agents_common::from_idl(it->second), wheel_ - 1);
+        } catch (const std::exception& ex) {
+          ctx_.log.error("step {}: starting controller {} refused: {}", n, start_controller_, ex.what());
+        }
+      }
+      if (!start) {
+        ctx_.log.warn("step {}: starting controller {} not in memory: learning from random weights", n,
+                      start_controller_);
+        start_controller_ = 0;
+      }
+    }
+    learner_.begin(session, start, 100);
+    session_active_ = true;
+    filter_.reset();
+    ctx_.log.info("step {}: learning session {} begins from {}", n, session,
+                  start_controller_ ? "controller " + std::to_string(start_controller_) : std::string("random weights"));
+  }
+
+  void end_session(std::uint64_t n, brains::OnlinePhase ph) {
+    session_active_ = false;
+    learn_order_.reset();
+    if (ph == brains::OnlinePhase::kFailed) {
+      ctx_.status.set_learning(agents::LearningStatus::LEARN_FAILED);
+      set_mode(AgentMode::MODE_STOPPED, "learning session " + std::to_string(learner_.session()) + " failed");
+      return;
+    }
+    // Our part: the start controller's weights with our block replaced by what we learned.
+    brains::Controller c;
+    const auto it = memory_.find(start_controller_);
+    if (start_controller_ != 0 && it != memory_.end()) c = agents_common::from_idl(it->second);
+    c.weights.resize(brains::Controller::kWeightsPerAgent * brains::kNumControlAgents, 0.0);
+    const auto w = learner_.result();
+    std::copy(w.begin(), w.end(), c.weights.begin() + static_cast<long>(brains::Controller::kWeightsPerAgent) * (wheel_ - 1));
+    c.id = "learned";
+    c.provenance.parent_id = start_controller_ ? std::to_string(start_controller_) : "";
+    c.provenance.notes = agent_id_;
+    c.metrics.learning_episodes = learner_.learning_episodes();
+    c.metrics.mse_v = learner_.last_test_mse_v();
+    c.metrics.mse_omega = learner_.last_test_mse_omega();
+    c.metrics.converged = true;
+    control::Controller out = agents_common::to_idl(c, 0);
+    out.stamp(service::stamp_of(n));
+    out.origin(control::ControllerOrigin::ORIGIN_LEARNED);
+    out.name(("session " + std::to_string(learner_.session()) + " " + agent_id_).substr(0, 64));
+    out.session(learner_.session());
+    out.part(static_cast<std::uint8_t>(wheel_));
+    if (!learned_w_.write(out)) ctx_.log.error("step {}: learned part refused by validation", n);
+    ctx_.status.set_learning(agents::LearningStatus::LEARN_LEARNED);
+    ctx_.log.info("step {}: learning session {} converged after {} learning episodes, test MSE v {:.5g} omega {:.5g}: "
+                  "part {} published; executing it until the planner activates the stored controller",
+                  n, learner_.session(), learner_.learning_episodes(), learner_.last_test_mse_v(),
+                  learner_.last_test_mse_omega(), wheel_);
+    executing_learned_ = true;
+  }
+
   void write(std::uint64_t n) {
     control::WheelCommand c;
     c.wheel(static_cast<std::uint8_t>(wheel_));
@@ -158,9 +300,11 @@ class ControlService {
   service::Context& ctx_;
   int wheel_;
   brains::ControlAgent agent_;
+  brains::OnlineLearner learner_;
   plant::ActionFilter filter_;
   std::string agent_id_;  // as sent in every command (bounded to the IDL's 32)
   bus::Writer<control::WheelCommand> cmd_w_;
+  bus::Writer<control::Controller> learned_w_;
   service::ControllerInputs in_;
   bus::Reader<control::ActiveController> active_r_;
   bus::Reader<control::Controller> memory_r_;
@@ -172,6 +316,11 @@ class ControlService {
   std::uint32_t loaded_id_ = 0;
   bool have_controller_ = false;
   double u_ = 0.0;
+  std::optional<LearnOrder> learn_order_;
+  std::optional<Clock::time_point> waiting_since_;
+  bool session_active_ = false;
+  bool executing_learned_ = false;
+  std::uint32_t start_controller_ = 0;
 };
 
 }  // namespace

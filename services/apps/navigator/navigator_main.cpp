@@ -4,10 +4,21 @@
 // from the current estimate, and the navigator latches it on the goal topic (TRANSIENT_LOCAL:
 // `marc goal` may exit, late joiners still see what is pursued). A re-sent estimate of the step
 // just done re-sends its reference.
+//
+// Online learning (docs/agents.md): a CMD_LEARN to the control agents also starts a learning
+// session here (brains::OnlineSession): the mission is suspended, the reference of every step
+// carries the session, its episode and phase (learning: held random references; test: the
+// kinematic loop to an end position near the vehicle), and when the session converges the
+// mission goal is pursued again from where the vehicle is; when it fails the rover is held at
+// rest. A shutdown or an operator reset ends a running session.
 #include <optional>
 #include <string>
 
+#include "agents_common.hpp"
+#include "marc/brains/online_learning.hpp"
+#include "marc/plant/fbl.hpp"
 #include "marc/plant/navigator.hpp"
+#include "marc/service/convert.hpp"
 #include "marc/service/runtime.hpp"
 
 using namespace marc;
@@ -16,18 +27,25 @@ namespace {
 
 class NavigatorService {
  public:
-  NavigatorService(service::Context& ctx, std::optional<mission::Goal> initial)
+  NavigatorService(service::Context& ctx, std::optional<mission::Goal> initial,
+                   const brains::OnlineLearningParams& learn)
       : ctx_(ctx),
+        learn_(learn),
+        steady_(plant::RoverParams{}, plant::MotorParams{}),
         nav_(cfg_),
         out_w_(service::make_writer(ctx.participant, topics::kReference, ctx.opt.clock)),
         goal_w_(ctx.participant, std::string(topics::kGoal.name)),
         est_r_(ctx.participant, std::string(topics::kEstimate.name),
                service::topic_qos(ctx.participant.qos(), topics::kEstimate.name, ctx.opt.clock),
                {&ctx.waker, {}}),
-        goal_r_(ctx.participant, std::string(topics::kGoal.name), {&ctx.waker, {}}) {
+        goal_r_(ctx.participant, std::string(topics::kGoal.name), {&ctx.waker, {}}),
+        command_r_(ctx.participant, std::string(topics::kAgentCommand.name), {&ctx.waker, {}}) {
     nav_.start(0, 0, 0, 0);
     (void)nav_.hold(0.0, 0.0);
-    if (initial) start(*initial, 0.0, 0.0);
+    if (initial) {
+      goal_ = *initial;
+      start(*initial, 0.0, 0.0);
+    }
   }
 
   int run() {
@@ -35,11 +53,20 @@ class NavigatorService {
     while (!ctx_.stopping()) {
       mission::Goal g;
       while (goal_r_.take(g)) {
-        if (g.id() != goal_id_) start(g, x_, y_);
+        if (g.id() != goal_id_) {
+          goal_ = g;
+          if (session_) {
+            ctx_.log.info("step {}: goal {} noted; pursued when the learning session ends", done_.value_or(0), g.id());
+          } else {
+            start(g, x_, y_);
+          }
+        }
       }
+      agents::AgentCommand cmd;
+      while (command_r_.take(cmd)) on_command(cmd);
       estimation::StateEstimate e;
       while (est_r_.take(e)) on_estimate(e);
-      ctx_.status.set_rejected(service::rejected_of(est_r_, goal_r_));
+      ctx_.status.set_rejected(service::rejected_of(est_r_, goal_r_, command_r_));
       ctx_.status.tick();
       ctx_.waker.wait_for(std::chrono::milliseconds(500));
     }
@@ -59,6 +86,88 @@ class NavigatorService {
     ctx_.status.set_mode(agents::AgentMode::MODE_RUNNING, "goal " + std::to_string(g.id()));
   }
 
+  // CMD_LEARN to the control agents starts a session; shutdown / operator reset end one.
+  void on_command(const agents::AgentCommand& c) {
+    using K = agents::CommandKind;
+    if (c.target_role() != common::Role::ROLE_CONTROL || std::string(c.target()) != "*") return;
+    if (!inbox_.accept(c)) return;
+    if (c.kind() == K::CMD_LEARN) {
+      brains::OnlineLearningParams p = learn_;
+      if (c.max_episodes() > 0) p.max_episodes = static_cast<int>(c.max_episodes());
+      if (c.mse_v_threshold() > 0.0) p.xi_v = c.mse_v_threshold();
+      if (c.mse_omega_threshold() > 0.0) p.xi_omega = c.mse_omega_threshold();
+      if (c.time_budget() > 0.0) p.time_budget = c.time_budget();
+      p.seed = learn_.seed * 1000003u + c.seq();
+      try {
+        session_.emplace(p, [this](double v, double w) { return feasible(v, w); });
+      } catch (const std::exception& ex) {
+        ctx_.log.error("step {}: learning session refused: {}", done_.value_or(0), ex.what());
+        return;
+      }
+      ++session_id_;
+      begin_episode(session_->start(x_, y_, theta_));
+      ctx_.log.info("step {}: learning session {} (command {} from {}): budget {:.1f} s, at most {} learning "
+                    "episodes of {} steps, a test every {}{}, thresholds MSE v {:.3g} omega {:.3g}",
+                    done_.value_or(0), session_id_, c.seq(), std::string(c.issuer()), p.time_budget, p.max_episodes,
+                    p.horizon, p.test_every, p.test_first ? " (the starting controller first)" : "", p.xi_v, p.xi_omega);
+      ctx_.status.set_mode(agents::AgentMode::MODE_LEARNING, "learning session " + std::to_string(session_id_));
+    } else if ((c.kind() == K::CMD_SHUTDOWN || c.kind() == K::CMD_OPERATOR_RESET) && session_ && !session_->finished()) {
+      ctx_.log.warn("step {}: learning session {} ended by {}", done_.value_or(0), session_id_,
+                    service::short_name(c.kind()));
+      phase_ = estimation::LearnPhase::PHASE_FAILED;
+      session_.reset();
+      (void)nav_.hold(0.0, 0.0);
+    }
+  }
+
+  // Steady-state actions within the motors' authority (as marc train's PlantEnvironment).
+  bool feasible(double v, double w) const {
+    for (double u : steady_.command(v, w, v, w)) {
+      if (std::abs(u) > 0.9) return false;
+    }
+    return true;
+  }
+
+  void begin_episode(const brains::OnlineEpisode& ep) {
+    using P = brains::OnlinePhase;
+    episode_ = static_cast<std::uint32_t>(ep.index);
+    const auto n = done_.value_or(0);
+    switch (ep.phase) {
+      case P::kLearn:
+        phase_ = estimation::LearnPhase::PHASE_LEARN;
+        nav_.start(x_, y_, x_, y_);
+        (void)nav_.hold(ep.v_ref, ep.omega_ref);
+        ctx_.log.info("step {}: session {} episode {}: learning, hold v_ref {:.3f} m/s omega_ref {:.3f} rad/s",
+                      n, session_id_, ep.index, ep.v_ref, ep.omega_ref);
+        break;
+      case P::kTest:
+        phase_ = estimation::LearnPhase::PHASE_TEST;
+        nav_ = plant::Navigator(cfg_);
+        nav_.start(x_, y_, ep.goal_x, ep.goal_y);
+        ctx_.log.info("step {}: session {} episode {}: test after {} learning episodes, to ({:.2f}, {:.2f}) m",
+                      n, session_id_, ep.index, ep.learning_done, ep.goal_x, ep.goal_y);
+        break;
+      case P::kConverged:
+        phase_ = estimation::LearnPhase::PHASE_CONVERGED;
+        ctx_.log.info("step {}: session {} converged: {}", n, session_id_, session_->why());
+        if (goal_) {
+          start(*goal_, x_, y_);
+        } else {
+          nav_.start(x_, y_, x_, y_);
+          (void)nav_.hold(0.0, 0.0);
+          ctx_.status.set_mode(agents::AgentMode::MODE_IDLE, "learning converged, no goal");
+        }
+        break;
+      case P::kFailed:
+        phase_ = estimation::LearnPhase::PHASE_FAILED;
+        ctx_.log.warn("step {}: session {} failed: {}; the rover is held at rest", n, session_id_, session_->why());
+        nav_.start(x_, y_, x_, y_);
+        (void)nav_.hold(0.0, 0.0);
+        ctx_.status.set_mode(agents::AgentMode::MODE_IDLE, "learning failed");
+        break;
+    }
+  }
+
   void on_estimate(const estimation::StateEstimate& e) {
     const auto n = e.stamp().step();
     if (done_ && n <= *done_) {
@@ -67,6 +176,7 @@ class NavigatorService {
     }
     x_ = e.x();
     y_ = e.y();
+    theta_ = e.theta();
     // Step 0 is the initial state: the reference as the task starts (as in-process).
     const plant::NavigatorOutput& o = n == 0 ? nav_.output() : nav_.update(e.x(), e.y(), e.theta());
     last_.stamp(e.stamp());
@@ -77,9 +187,24 @@ class NavigatorService {
     last_.theta_ref(o.theta_ref);
     last_.goal_id(goal_id_);
     last_.goal_reached(o.goal_reached);
+    last_.session(session_id_);
+    last_.episode(episode_);
+    last_.phase(phase_);
+    const bool in_session = session_ && !session_->finished();
+    if (in_session) last_.goal_id(0);  // a test goal is not the mission's
     out_w_.write(last_);
     done_ = n;
     ctx_.status.set_step(n);
+    if (in_session) {
+      if (session_->record(o.v_ref - e.vx(), o.omega_ref - e.omega(), o.goal_reached, e.x(), e.y(), e.theta())) {
+        const auto& res = *session_->last_result();
+        ctx_.log.info("step {}: session {} episode {} ({}) done: {} steps, MSE v {:.5g} omega {:.5g}{}", n,
+                      session_id_, res.episode.index, brains::to_string(res.episode.phase), res.steps, res.mse_v,
+                      res.mse_omega, res.goal_reached ? ", at its goal" : "");
+        begin_episode(session_->episode());
+      }
+      return;
+    }
     if (o.goal_reached && !reached_logged_) {
       reached_logged_ = true;
       ctx_.log.info("step {}: goal {} reached at t = {:.2f} s, distance {:.3f} m", n, goal_id_,
@@ -89,12 +214,22 @@ class NavigatorService {
   }
 
   service::Context& ctx_;
+  brains::OnlineLearningParams learn_;
+  plant::FblController steady_;  // inverse model: which learning references can be held
   plant::NavigatorConfig cfg_{};
   plant::Navigator nav_;
   bus::Writer<estimation::Reference> out_w_;
   bus::Writer<mission::Goal> goal_w_;
   bus::Reader<estimation::StateEstimate> est_r_;
   bus::Reader<mission::Goal> goal_r_;
+  bus::Reader<agents::AgentCommand> command_r_;
+  agents_common::CommandInbox inbox_;
+  std::optional<brains::OnlineSession> session_;
+  std::optional<mission::Goal> goal_;  // the mission's goal (resumed after a session)
+  std::uint32_t session_id_ = 0;
+  std::uint32_t episode_ = 0;
+  estimation::LearnPhase phase_ = estimation::LearnPhase::PHASE_MISSION;
+  double theta_ = 0.0;
   estimation::Reference last_;
   std::optional<std::uint64_t> done_;
   std::uint32_t goal_id_ = 0;
@@ -108,6 +243,8 @@ int main(int argc, char** argv) {
   service::Options opt{"navigator", common::Role::ROLE_NAVIGATOR};
   std::vector<double> goal;
   double tolerance = 0.25;
+  brains::OnlineLearningParams learn;
+  bool no_test_first = false;
   return service::run(
       argc, argv, "marc_navigator: reference generator + kinematic controller on DDS", opt,
       [&](CLI::App& app) {
@@ -115,6 +252,17 @@ int main(int argc, char** argv) {
             ->expected(2);
         app.add_option("--tolerance", tolerance, "goal tolerance [m] of --goal")
             ->check(CLI::Range(0.01, 100.0))->capture_default_str();
+        app.add_option("--learn-horizon", learn.horizon, "learning sessions: steps per learning episode")
+            ->check(CLI::Range(1, 100000))->capture_default_str();
+        app.add_option("--learn-test-every", learn.test_every, "learning sessions: learning episodes between tests")
+            ->check(CLI::Range(1, 10000))->capture_default_str();
+        app.add_option("--learn-test-horizon", learn.test_horizon, "learning sessions: at most this many steps per test")
+            ->check(CLI::Range(1, 100000))->capture_default_str();
+        app.add_option("--learn-budget", learn.time_budget,
+                       "learning sessions: default time budget [s of sim time] (a CMD_LEARN's own budget wins)")
+            ->check(CLI::Range(0.01, 1.0e5))->capture_default_str();
+        app.add_flag("--learn-no-test-first", no_test_first,
+                     "learning sessions: explore at once instead of testing the starting controller first");
       },
       [&](service::Context& ctx) {
         std::optional<mission::Goal> g;
@@ -127,7 +275,10 @@ int main(int argc, char** argv) {
           if (!types::validate(v)) throw bus::ConfigError("--goal: X and Y must be within +-1e5 m");
           g = v;
         }
-        NavigatorService nav(ctx, g);
+        learn.test_first = !no_test_first;
+        learn.seed = ctx.opt.seed;
+        brains::validate(learn);
+        NavigatorService nav(ctx, g, learn);
         return nav.run();
       });
 }

@@ -28,6 +28,10 @@ struct PlannerArgs {
   int retry_ms = 300;
   int retries = 20;
   int max_learning_attempts = 1;
+  // Limits of a CMD_LEARN (0: the navigator's defaults).
+  double learn_budget = 100.0;  // s of sim time (thesis case 4, 10 T_s: shutdown after 100 s)
+  int learn_max_episodes = 0;
+  double xi_v = 0.0, xi_omega = 0.0;
 };
 
 struct Pending {
@@ -49,7 +53,8 @@ class PlannerService {
         memory_w_(ctx.participant, std::string(topics::kControllerMemory.name)),
         fv_r_(ctx.participant, std::string(topics::kFaultVector.name), {&ctx.waker, {}}),
         status_r_(ctx.participant, std::string(topics::kAgentStatus.name), {&ctx.waker, {}}),
-        learned_r_(ctx.participant, std::string(topics::kLearnedController.name), {&ctx.waker, {}}) {}
+        learned_r_(ctx.participant, std::string(topics::kLearnedController.name), {&ctx.waker, {}}),
+        command_r_(ctx.participant, std::string(topics::kAgentCommand.name), {&ctx.waker, {}}) {}
 
   int run() {
     boot();
@@ -60,8 +65,11 @@ class PlannerService {
       while (status_r_.take(s)) on_status(s);
       control::Controller c;
       while (learned_r_.take(c)) on_learned(c);
+      agents::AgentCommand cmd;
+      while (command_r_.take(cmd)) on_operator(cmd);
       retry();
-      ctx_.status.set_rejected(service::rejected_of(fv_r_, status_r_, learned_r_));
+      ctx_.status.set_ack(inbox_.ack());
+      ctx_.status.set_rejected(service::rejected_of(fv_r_, status_r_, learned_r_, command_r_));
       ctx_.status.tick();
       ctx_.waker.wait_for(std::chrono::milliseconds(std::max(50, a_.retry_ms / 2)));
     }
@@ -118,6 +126,25 @@ class PlannerService {
     memory_w_.write(agents_common::to_idl(*c, static_cast<std::uint32_t>(std::stoul(id))));
   }
 
+  // Operator commands to the planner (`marc operator`): start the task, order learning, reset.
+  void on_operator(const agents::AgentCommand& c) {
+    if (!agents_common::addressed_to(c, ctx_.opt.agent_id, common::Role::ROLE_PLANNER) || !inbox_.accept(c)) return;
+    const std::string who = "operator command " + std::to_string(c.seq()) + " from " + std::string(c.issuer());
+    using K = agents::CommandKind;
+    switch (c.kind()) {
+      case K::CMD_TASK_ENABLE: handle(brains::StartTask{}, who + ": start"); break;
+      case K::CMD_OPERATOR_RESET: handle(brains::OperatorReset{}, who + ": reset"); break;
+      case K::CMD_LEARN:
+        if (c.time_budget() > 0.0) operator_budget_ = c.time_budget();
+        handle(brains::LearnRequest{std::string(c.reason()).empty() ? "no reason given" : std::string(c.reason())},
+               who + ": learn");
+        break;
+      default:
+        ctx_.log.warn("step {}: {}: {} is not a planner command (start, learn, reset)", step_, who,
+                      service::short_name(c.kind()));
+    }
+  }
+
   void on_fault_vector(const monitor::FaultVector& f) {
     step_ = std::max(step_, f.stamp().step());
     if (last_window_ && f.window() <= *last_window_) return;
@@ -155,6 +182,13 @@ class PlannerService {
     }
     if (b == learning_[static_cast<std::size_t>(k)]) return;
     learning_[static_cast<std::size_t>(k)] = b;
+    if (b == brains::AgentStatus::kFailed && planner_.state().mode == brains::PlannerMode::kLearning) {
+      // A learning session that ended without a controller: the rule for an unlearnable fault.
+      brains::LearningResult r;
+      r.detail = id + ": " + std::string(s.detail());
+      handle(r, id + " reports learning failed");
+      return;
+    }
     if (b == brains::AgentStatus::kLearned || b == brains::AgentStatus::kFailed) {
       handle(brains::AgentStatusEvent{k, b}, id + " reports " + service::short_name(s.learning()) +
                                                  (std::string(s.detail()).empty() ? "" : ": " + std::string(s.detail())));
@@ -165,8 +199,25 @@ class PlannerService {
   // here, so the rule's kStoreController / kSendController name the id it will have.
   void on_learned(const control::Controller& c) {
     brains::LearningResult r;
+    std::string from(c.learned_by());
     try {
-      brains::Controller learned = agents_common::from_idl(c);
+      brains::Controller learned;
+      if (c.part() == 0) {
+        learned = agents_common::from_idl(c);
+      } else {
+        // One control agent's weights: wait for the 4 parts of the session.
+        auto& parts = parts_[c.session()];
+        parts[c.part() - 1u] = c;
+        const auto have = std::count_if(parts.begin(), parts.end(), [](const auto& p) { return p.has_value(); });
+        ctx_.log.info("step {}: learned part {} of session {} from {} ({} of 4)", step_, c.part(), c.session(),
+                      from, have);
+        if (have < brains::kNumControlAgents) return;
+        std::array<control::Controller, brains::kNumControlAgents> all;
+        for (std::size_t k = 0; k < all.size(); ++k) all[k] = *parts[k];
+        parts_.erase(c.session());
+        from = "the 4 control agents, session " + std::to_string(c.session());
+        learned = agents_common::assemble_parts(all);
+      }
       learned.id = std::to_string(next_controller_id());
       learned.provenance.fault_signature = planner_.state().current_faults;
       r.controller = std::move(learned);
@@ -175,7 +226,7 @@ class PlannerService {
       r.detail = e.what();
     }
     learned_ = r.controller;
-    handle(r, "learned controller from " + std::string(c.learned_by()));
+    handle(r, "learned controller from " + from);
   }
 
   std::uint32_t next_controller_id() const {
@@ -255,6 +306,13 @@ class PlannerService {
     c.kind(k);
     c.controller_id(a.controller_id.empty() ? 0u : static_cast<std::uint32_t>(std::stoul(a.controller_id)));
     c.reason(a.reason.substr(0, 128));
+    if (k == agents::CommandKind::CMD_LEARN) {
+      c.time_budget(operator_budget_.value_or(a_.learn_budget));
+      operator_budget_.reset();
+      c.max_episodes(static_cast<std::uint32_t>(a_.learn_max_episodes));
+      c.mse_v_threshold(a_.xi_v);
+      c.mse_omega_threshold(a_.xi_omega);
+    }
     if (!cmd_w_.write(c)) {
       ctx_.log.error("step {}: command {} refused by validation", step_, c.seq());
       return;
@@ -304,8 +362,12 @@ class PlannerService {
   bus::Reader<monitor::FaultVector> fv_r_;
   bus::Reader<agents::AgentStatus> status_r_;
   bus::Reader<control::Controller> learned_r_;
+  bus::Reader<agents::AgentCommand> command_r_;
+  agents_common::CommandInbox inbox_;           // operator commands to the planner
+  std::optional<double> operator_budget_;       // of an operator's learning order
   std::vector<Pending> pending_;
   std::optional<brains::Controller> learned_;  // the last learning result, until stored
+  std::map<std::uint32_t, std::array<std::optional<control::Controller>, brains::kNumControlAgents>> parts_;
   std::array<brains::AgentStatus, brains::kNumControlAgents> learning_{};
   std::optional<std::uint32_t> last_window_;
   std::uint64_t seq_ = 0, step_ = 0;
@@ -326,6 +388,14 @@ int main(int argc, char** argv) {
             ->check(CLI::Range(20, 60000))->capture_default_str();
         app.add_option("--retries", a.retries, "then report it")->check(CLI::Range(1, 1000))->capture_default_str();
         app.add_option("--max-learning-attempts", a.max_learning_attempts)->check(CLI::Range(1, 100))->capture_default_str();
+        app.add_option("--learn-budget", a.learn_budget, "time budget of a learning order [s of sim time]")
+            ->check(CLI::Range(0.01, 1.0e5))->capture_default_str();
+        app.add_option("--learn-max-episodes", a.learn_max_episodes, "learning episodes of a learning order (0: navigator's default)")
+            ->check(CLI::Range(0, 100000))->capture_default_str();
+        app.add_option("--xi-v", a.xi_v, "test MSE(v) threshold of a learning order [(m/s)^2] (0: navigator's default)")
+            ->check(CLI::Range(0.0, 100.0))->capture_default_str();
+        app.add_option("--xi-omega", a.xi_omega, "test MSE(omega) threshold [(rad/s)^2] (0: navigator's default)")
+            ->check(CLI::Range(0.0, 100.0))->capture_default_str();
       },
       [&](service::Context& ctx) {
         PlannerService p(ctx, a);

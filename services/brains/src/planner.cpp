@@ -167,6 +167,17 @@ struct Rules {
     }
   }
 
+  void operator()(const LearnRequest& e) {
+    if (in.mode != PlannerMode::kRunning) {
+      d.reason = std::string("learning request ignored in mode ") + to_string(in.mode);
+      return;
+    }
+    d.reason = "operator orders learning (" + e.why + ")";
+    d.actions.push_back(act(ActionKind::kTaskDisable, "g3: learning ordered by the operator"));
+    d.next.learning_attempts = 0;
+    begin_learning(d, effective_signature(in.current_faults, in.resources), "operator: " + e.why);
+  }
+
   void operator()(const OperatorReset&) {
     d.reason = "operator reset: clear the exclusion latches, back to idle";
     for (std::size_t i = 0; i < kNumSensorModules; ++i) {

@@ -1,5 +1,7 @@
 #include "marc/brains/trainer.hpp"
 
+#include "marc/brains/online_learning.hpp"
+
 #include <algorithm>
 #include <cmath>
 
@@ -68,16 +70,9 @@ EpisodeRecord Trainer::test() {
 
 void Trainer::update_average() {
   if (params_.average_episodes <= 0) return;
-  // 1/n for the first episodes (plain mean), then a fixed 1/N (exponential average).
-  const double lambda = 1.0 / std::min(learning_episodes_, params_.average_episodes);
   for (int k = 0; k < kNumControlAgents; ++k) {
-    auto& avg = average_[static_cast<std::size_t>(k)];
-    const AgentNetwork::Weights w = team_.agent(k).network().weights();
-    if (learning_episodes_ == 1) {
-      avg = w;
-    } else {
-      avg += lambda * (w - avg);
-    }
+    polyak_update(average_[static_cast<std::size_t>(k)], team_.agent(k).network().weights(),
+                  learning_episodes_, params_.average_episodes);
   }
 }
 

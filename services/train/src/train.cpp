@@ -1,5 +1,7 @@
 #include "marc/train/train.hpp"
 
+#include "marc/brains/online_learning.hpp"
+
 #include <fcntl.h>
 #include <spawn.h>
 #include <sys/wait.h>
@@ -42,13 +44,7 @@ brains::TrainerParams default_trainer_params() {
   return p;
 }
 
-brains::LearnerParams default_learner_params() {
-  brains::LearnerParams p;
-  p.rate = 0.003;
-  p.momentum = 0.0;
-  p.sigma = 0.1;
-  return p;
-}
+brains::LearnerParams default_learner_params() { return brains::trained_learner_params(); }
 
 namespace {
 

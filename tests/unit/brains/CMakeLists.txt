@@ -17,6 +17,7 @@ marc_add_gtest(marc_unit_brains LABEL unit
     monitor_test.cpp
     policy_test.cpp
     trainer_test.cpp
+    online_learning_test.cpp
     planner_test.cpp
     memory_store_test.cpp
   LIBS marc::brains marc_test_alloc)

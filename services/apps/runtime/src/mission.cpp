@@ -44,7 +44,10 @@ Outcome wait_for_goal(bus::Participant& p, ClockMode clock,
     }
     estimation::Reference r;
     while (ref_r.take(r)) {
-      if (r.goal_reached() && !reached) reached = r;
+      // A learning session's test goals are not the mission's.
+      const bool session = r.phase() == estimation::LearnPhase::PHASE_LEARN ||
+                           r.phase() == estimation::LearnPhase::PHASE_TEST;
+      if (r.goal_reached() && !session && !reached) reached = r;
     }
     monitor::FaultVector f;
     while (fv_r.take(f)) {

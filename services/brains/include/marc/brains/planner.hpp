@@ -85,8 +85,11 @@ struct AgentStatusEvent {            // g1 learning_status of one agent
   AgentStatus status = AgentStatus::kIdle;
 };
 struct OperatorReset {};             // operator: clear latches, leave shutdown
-using PlannerEvent =
-    std::variant<StartTask, FaultVectorEvent, LearningResult, AgentStatusEvent, OperatorReset>;
+struct LearnRequest {                // operator: learn a controller for the current state now
+  std::string why;
+};
+using PlannerEvent = std::variant<StartTask, FaultVectorEvent, LearningResult, AgentStatusEvent,
+                                  OperatorReset, LearnRequest>;
 
 // ---- actions ----------------------------------------------------------------------------------
 enum class ActionKind : std::uint8_t {
