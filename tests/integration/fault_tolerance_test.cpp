@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 #include <signal.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdlib>
 #include <filesystem>
@@ -88,6 +89,60 @@ TEST(FaultTolerance, ThePlannerKilledMidMissionComesBackWithItsMemory) {
   EXPECT_NE(o.find("planner        planner    cyclonedds  local   stopped     1"), std::string::npos) << o;
   // The restarted planner did not order anything that undoes the exclusion.
   EXPECT_EQ(slurp(dir / "logs" / "estimator.log").find("R of enc1 = 2"), std::string::npos);
+}
+
+// The planner's failure detector (liveliness of the status writers, lease 200 ms): a control
+// agent killed with SIGKILL is noticed as lost (its motor is zeroed by the plant's watchdog, one
+// motor is tolerated: carry on), comes back through the supervisor and drives again; a killed
+// monitor means "no fault detection" until it is back. The mission still reaches its goal.
+TEST(FaultTolerance, ThePlannerNoticesKilledAgentsThroughLivelinessAndCarriesOn) {
+  const fs::path dir = fs::temp_directory_path() / ("marc_ft_liveness_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  marc::train::TrainOptions t;
+  t.seed = 3;
+  t.out_dir = dir / "train";
+  t.evaluate_case1 = false;
+  t.write_png = false;
+  const auto trained = marc::train::train(t);
+  ASSERT_TRUE(trained.converged);
+  ::setenv("MARC_CASE", "1", 1);
+  ::setenv("MARC_SEED", "5", 1);
+  ::setenv("MARC_DELAY", "3", 1);
+  ::setenv("MARC_RUN_DIR", dir.c_str(), 1);
+  ::setenv("MARC_CONTROLLER", trained.controller_file.c_str(), 1);
+  const fs::path out = dir / "launch.out";
+  const fs::path plog = dir / "logs" / "planner.log";
+  marc::test::Child sup({bin("marc"), "launch", "agents-realtime", "--domain", "83", "--log-dir",
+                         (dir / "logs").string()},
+                        out.string());
+  ASSERT_FALSE(wait_for(plog, "action task_enable", 40s).empty()) << slurp(out);
+  ASSERT_FALSE(wait_for(dir / "logs" / "navigator.log", R"(goal \d+ \(35\.00)", 20s).empty());
+  std::this_thread::sleep_for(2s);  // driving
+  for (const std::string who : {"control.2", "monitor"}) {
+    const auto pid = wait_for(out, who + R"( \(\w+, cyclonedds, host local\) started, pid (\d+))", 5s);
+    ASSERT_FALSE(pid.empty()) << slurp(out);
+    const auto from = slurp(plog).size();
+    const auto t0 = std::chrono::steady_clock::now();
+    ASSERT_EQ(::kill(std::stoi(pid), SIGKILL), 0);
+    const auto lost = wait_for(plog, who + " lost: the liveliness", 5s, from);
+    const auto dt = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    EXPECT_FALSE(lost.empty()) << slurp(plog);
+    std::printf("[liveness] %s: kill -9 -> planner says lost after <= %.0f ms\n", who.c_str(), dt * 1000);
+    EXPECT_LT(dt, 2.0);  // lease 200 ms; loose bound for a loaded machine (figures: docs/fault-tolerance.md)
+    EXPECT_FALSE(wait_for(plog, who + " back: a new instance", 15s, from).empty()) << slurp(plog);
+  }
+  const auto log = slurp(plog);
+  EXPECT_NE(log.find("one motor is tolerated (case 3a), carry on"), std::string::npos) << log;
+  EXPECT_NE(log.find("the system runs without fault detection until it is back"), std::string::npos) << log;
+  EXPECT_EQ(sup.wait(120s), 0) << slurp(out);
+  const auto o = slurp(out);
+  EXPECT_NE(o.find("reached"), std::string::npos) << o;
+  EXPECT_NE(o.find("control.2      control    cyclonedds  local   stopped     1"), std::string::npos) << o;
+  EXPECT_NE(o.find("monitor        monitor    cyclonedds  local   stopped     1"), std::string::npos) << o;
+  // The restarted control agent drove again (task enable from the latched commands).
+  const auto c2 = slurp(dir / "logs" / "control.2.log");
+  EXPECT_GE(std::count(c2.begin(), c2.end(), '\n'), 2);
+  EXPECT_NE(c2.rfind("runs controller 1"), c2.find("runs controller 1")) << c2;
 }
 
 TEST(FaultTolerance, TheEstimatorKilledMidMissionRejoinsFromTheNextFix) {

@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <chrono>
 #include <map>
+#include <mutex>
 #include <optional>
 #include <set>
 #include <string>
@@ -52,7 +53,8 @@ class PlannerService {
         active_w_(ctx.participant, std::string(topics::kActiveController.name)),
         memory_w_(ctx.participant, std::string(topics::kControllerMemory.name)),
         fv_r_(ctx.participant, std::string(topics::kFaultVector.name), {&ctx.waker, {}}),
-        status_r_(ctx.participant, std::string(topics::kAgentStatus.name), {&ctx.waker, {}}),
+        status_r_(ctx.participant, std::string(topics::kAgentStatus.name),
+                  {&ctx.waker, [this](const bus::Event& e) { on_status_event(e); }}),
         learned_r_(ctx.participant, std::string(topics::kLearnedController.name), {&ctx.waker, {}}),
         command_r_(ctx.participant, std::string(topics::kAgentCommand.name), {&ctx.waker, {}}) {}
 
@@ -62,7 +64,13 @@ class PlannerService {
       monitor::FaultVector f;
       while (fv_r_.take(f)) on_fault_vector(f);
       agents::AgentStatus s;
-      while (status_r_.take(s)) on_status(s);
+      bus::SampleInfo si;
+      while (status_r_.take(s, &si)) {
+        if (!si.valid_data) continue;
+        note_writer(s, si.writer);
+        on_status(s);
+      }
+      check_liveliness();
       control::Controller c;
       while (learned_r_.take(c)) on_learned(c);
       agents::AgentCommand cmd;
@@ -124,6 +132,76 @@ class PlannerService {
     const auto c = store_.get_controller(id);
     if (!c) return;
     memory_w_.write(agents_common::to_idl(*c, static_cast<std::uint32_t>(std::stoul(id))));
+  }
+
+  // ---- failure detector: the liveliness of every agent's status writer (lease in qos/) ----
+  // Called on the vendor's listener thread: only queue.
+  void on_status_event(const bus::Event& e) {
+    if (e.kind != bus::EventKind::kLivelinessChanged || e.change == 0) return;
+    std::lock_guard<std::mutex> lk(events_mu_);
+    events_.push_back(e);
+  }
+
+  // A status sample names its writer: the agent it stands for (a restarted agent has a new one).
+  void note_writer(const agents::AgentStatus& s, const bus::Guid& g) {
+    const std::string id(s.agent_id());
+    if (id == ctx_.opt.agent_id) return;
+    auto& w = writers_[g];
+    w.id = id;
+    w.role = s.role();
+    auto it = current_.find(id);
+    if (it == current_.end() || !(it->second == g)) {
+      const bool was_lost = it != current_.end() && lost_.count(id) != 0;
+      current_[id] = g;
+      if (was_lost) alive_again(id, s.role(), "a new instance (pid " + std::to_string(s.pid()) + ")");
+    }
+  }
+
+  void check_liveliness() {
+    std::vector<bus::Event> ev;
+    {
+      std::lock_guard<std::mutex> lk(events_mu_);
+      ev.swap(events_);
+    }
+    for (const auto& e : ev) {
+      const auto w = writers_.find(e.remote);
+      if (w == writers_.end()) continue;  // not seen with a sample yet
+      const auto cur = current_.find(w->second.id);
+      if (cur == current_.end() || !(cur->second == e.remote)) continue;  // an old instance
+      if (e.change < 0 && lost_.insert(w->second.id).second) {
+        ctx_.log.warn("step {}: {} lost: the liveliness of its status writer expired (or it left)", step_, w->second.id);
+        liveness(w->second.id, w->second.role, false);
+      } else if (e.change > 0 && lost_.count(w->second.id) != 0) {
+        alive_again(w->second.id, w->second.role, "alive again");
+      }
+    }
+  }
+
+  void alive_again(const std::string& id, common::Role role, const std::string& how) {
+    lost_.erase(id);
+    ctx_.log.info("step {}: {} back: {}", step_, id, how);
+    liveness(id, role, true);
+  }
+
+  void liveness(const std::string& id, common::Role role, bool alive) {
+    brains::LivenessEvent ev;
+    ev.alive = alive;
+    if (role == common::Role::ROLE_CONTROL && id.rfind("control.", 0) == 0) {
+      ev.who = brains::LivenessEvent::Who::kControl;
+      ev.agent = std::atoi(id.c_str() + 8) - 1;
+    } else if (role == common::Role::ROLE_MONITOR) {
+      ev.who = brains::LivenessEvent::Who::kMonitor;
+    } else {
+      if (!alive) {
+        ctx_.log.warn("step {}: {} ({}) is gone: its outputs stop until the supervisor restarts it", step_, id,
+                      service::short_name(role));
+      }
+      return;
+    }
+    handle(ev, id + (alive ? " alive" : " lost"));
+    std::string lost;
+    for (const auto& l : lost_) lost += (lost.empty() ? "" : ", ") + l;
+    if (!lost.empty()) ctx_.status.set_mode(mode_of(planner_.state().mode), "lost: " + lost);
   }
 
   // Operator commands to the planner (`marc operator`): start the task, order learning, reset.
@@ -351,6 +429,15 @@ class PlannerService {
     }
   }
 
+  struct WriterOf {
+    std::string id;
+    common::Role role = common::Role::ROLE_CONTROL;
+  };
+  std::mutex events_mu_;  // before status_r_: its listener may call on_status_event at once
+  std::vector<bus::Event> events_;
+  std::map<bus::Guid, WriterOf> writers_;       // status writers seen, by GUID
+  std::map<std::string, bus::Guid> current_;    // the latest writer of each agent id
+  std::set<std::string> lost_;                  // agents whose current writer is not alive
   service::Context& ctx_;
   PlannerArgs a_;
   brains::MemoryStore store_;

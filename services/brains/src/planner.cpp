@@ -178,6 +178,38 @@ struct Rules {
     begin_learning(d, effective_signature(in.current_faults, in.resources), "operator: " + e.why);
   }
 
+  void operator()(const LivenessEvent& e) {
+    if (e.who == LivenessEvent::Who::kMonitor) {
+      d.next.fdd_available = e.alive;
+      d.reason = e.alive ? "monitor back: fault detection and diagnosis again"
+                         : "monitor lost (liveliness): the system runs without fault detection until it is back";
+      return;
+    }
+    if (e.agent < 0 || e.agent >= kNumControlAgents) {
+      d.reason = "liveliness ignored: bad agent index " + std::to_string(e.agent);
+      return;
+    }
+    const auto k = static_cast<std::size_t>(e.agent);
+    d.next.lost[k] = !e.alive;
+    const std::string who = "control agent " + std::to_string(e.agent + 1);
+    if (e.alive) {
+      d.reason = who + " back: its motor is driven again";
+      return;
+    }
+    // Wheels 1 RL, 2 FL (left side), 3 FR, 4 RR (right side).
+    const bool left_gone = d.next.lost[0] && d.next.lost[1];
+    const bool right_gone = d.next.lost[2] && d.next.lost[3];
+    const bool active = in.mode == PlannerMode::kRunning || in.mode == PlannerMode::kLearning;
+    if ((left_gone || right_gone) && active) {
+      d.reason = who + " lost: no torque on the " + std::string(left_gone ? "left" : "right") +
+                 " side (as case 3c): safe shutdown";
+      shutdown(d, "control agents of one side lost");
+      return;
+    }
+    d.reason = who + " lost (liveliness): the plant's watchdog zeroes its motor; one motor is "
+                     "tolerated (case 3a), carry on until it is back";
+  }
+
   void operator()(const OperatorReset&) {
     d.reason = "operator reset: clear the exclusion latches, back to idle";
     for (std::size_t i = 0; i < kNumSensorModules; ++i) {

@@ -171,3 +171,39 @@ TEST(Planner, FullScenarioLearnThenFaultThenShutdown) {
 
 }  // namespace
 }  // namespace marc::brains
+
+namespace marc::brains {
+namespace {
+
+TEST(PlannerLiveness, OneLostMotorIsCarriedAndBothOfOneSideShutDown) {
+  Planner p(running_with_default());
+  using W = LivenessEvent::Who;
+  EXPECT_TRUE(p.handle(LivenessEvent{W::kControl, 1, false}).empty());  // FL lost: carry on
+  EXPECT_EQ(p.state().mode, PlannerMode::kRunning);
+  EXPECT_TRUE(p.state().lost[1]);
+  EXPECT_NE(p.last_reason().find("carry on"), std::string::npos) << p.last_reason();
+  EXPECT_TRUE(p.handle(LivenessEvent{W::kControl, 2, false}).empty());  // FR too: one per side
+  EXPECT_EQ(p.state().mode, PlannerMode::kRunning);
+  EXPECT_TRUE(p.handle(LivenessEvent{W::kControl, 1, true}).empty());   // FL back
+  EXPECT_FALSE(p.state().lost[1]);
+  const auto a = p.handle(LivenessEvent{W::kControl, 3, false});        // FR + RR: right side gone
+  EXPECT_EQ(kinds(a), (std::vector<K>{K::kTaskDisable, K::kSafeShutdown, K::kAwaitOperator}));
+  EXPECT_EQ(p.state().mode, PlannerMode::kShutdown);
+  EXPECT_NE(p.last_reason().find("right side"), std::string::npos) << p.last_reason();
+}
+
+TEST(PlannerLiveness, ALostMonitorMeansNoFaultDetectionUntilItIsBack) {
+  Planner p(running_with_default());
+  using W = LivenessEvent::Who;
+  EXPECT_TRUE(p.handle(LivenessEvent{W::kMonitor, 0, false}).empty());
+  EXPECT_FALSE(p.state().fdd_available);
+  EXPECT_NE(p.last_reason().find("without fault detection"), std::string::npos) << p.last_reason();
+  EXPECT_EQ(p.state().mode, PlannerMode::kRunning);
+  EXPECT_TRUE(p.handle(LivenessEvent{W::kMonitor, 0, true}).empty());
+  EXPECT_TRUE(p.state().fdd_available);
+  EXPECT_TRUE(p.handle(LivenessEvent{W::kControl, 7, false}).empty());  // bad index: ignored
+  EXPECT_NE(p.last_reason().find("bad agent index"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace marc::brains

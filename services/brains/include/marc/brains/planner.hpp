@@ -66,6 +66,10 @@ struct PlannerState {
   int learning_attempts = 0;                 // for the current fault
   int max_learning_attempts = 1;
   std::array<AgentStatus, kNumControlAgents> agents{};
+  // Failure detector (liveliness of the agents' status writers): which control agents are
+  // lost now, and whether fault detection (the monitor) is there.
+  std::array<bool, kNumControlAgents> lost{};
+  bool fdd_available = true;
   friend bool operator==(const PlannerState&, const PlannerState&) = default;
 };
 
@@ -88,8 +92,19 @@ struct OperatorReset {};             // operator: clear latches, leave shutdown
 struct LearnRequest {                // operator: learn a controller for the current state now
   std::string why;
 };
+// The liveliness of an agent changed (its status writer's lease expired, or it is back).
+// kControl: agent = wheel index 0..3. A lost control agent is its motor gone (the plant's
+// watchdog zeroes a wheel whose commands stop): one motor is tolerated (thesis case 3a), no
+// motor on one side is not (case 3c) -> safe shutdown. A lost monitor: the system runs on
+// without fault detection until it is back.
+struct LivenessEvent {
+  enum class Who : std::uint8_t { kControl, kMonitor };
+  Who who = Who::kControl;
+  int agent = 0;
+  bool alive = false;
+};
 using PlannerEvent = std::variant<StartTask, FaultVectorEvent, LearningResult, AgentStatusEvent,
-                                  OperatorReset, LearnRequest>;
+                                  OperatorReset, LearnRequest, LivenessEvent>;
 
 // ---- actions ----------------------------------------------------------------------------------
 enum class ActionKind : std::uint8_t {
