@@ -142,6 +142,7 @@ void Supervisor::start(Child& c) {
   }
   c.pid = pid;
   c.state = ChildState::kRunning;
+  c.started_at = Clock::now();
   say("%s", c.spec.name + " (" + c.spec.role + ", " + c.vendor + ", host " + c.spec.host +
                 ") started, pid " + std::to_string(pid) +
                 (c.restarts ? ", restart " + std::to_string(c.restarts) : ""));
@@ -159,13 +160,20 @@ void Supervisor::reap() {
       if (stopping_) {
         c.state = ChildState::kStopped;
         say("%s", c.spec.name + " stopped (" + describe_status(c.last_status) + ")");
-      } else if (failed && c.spec.respawn == Respawn::kOnFailure && c.restarts < c.spec.max_restarts) {
+      } else if (failed && c.spec.respawn == Respawn::kOnFailure &&
+                 (Clock::now() - c.started_at >= kStableRun || c.recent_restarts < c.spec.max_restarts)) {
+        if (Clock::now() - c.started_at >= kStableRun) {  // it had been running well
+          c.recent_restarts = 0;
+          c.next_backoff = c.spec.backoff;
+        }
         c.state = ChildState::kBackoff;
         c.respawn_at = Clock::now() + c.next_backoff;
         say("%s", c.spec.name + " " + describe_status(c.last_status) + ": restart " +
-                      std::to_string(c.restarts + 1) + "/" + std::to_string(c.spec.max_restarts) +
+                      std::to_string(c.recent_restarts + 1) + "/" + std::to_string(c.spec.max_restarts) +
                       " in " + std::to_string(c.next_backoff.count()) + " ms");
-        c.next_backoff = std::min(c.next_backoff * 2, c.spec.max_backoff);
+        ++c.recent_restarts;
+        // Doubling, from at least 100 ms when the first restart was immediate (backoff 0).
+        c.next_backoff = std::min(std::max(c.next_backoff * 2, std::chrono::milliseconds(100)), c.spec.max_backoff);
       } else {
         c.state = failed ? ChildState::kFailed : ChildState::kExited;
         say("%s", c.spec.name + " " + describe_status(c.last_status) +

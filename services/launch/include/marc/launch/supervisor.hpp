@@ -36,11 +36,17 @@ struct Child {
   int domain = 0;
   pid_t pid = -1;
   ChildState state = ChildState::kExited;
-  int restarts = 0;
+  int restarts = 0;        // all restarts (shown)
+  int recent_restarts = 0; // since it last ran stably (>= kStableRun): what max_restarts limits
   int last_status = 0;  // exit code, or 128 + signal
+  std::chrono::steady_clock::time_point started_at{};
   std::chrono::steady_clock::time_point respawn_at{};
   std::chrono::milliseconds next_backoff{0};
 };
+
+// A child that ran this long before failing counts as stable: its backoff and its budget of
+// max_restarts start again (a crash loop is stopped, a chaos test's kills minutes apart are not).
+inline constexpr std::chrono::seconds kStableRun{10};
 
 class Supervisor {
  public:

@@ -16,7 +16,8 @@
 //       dds: fastdds           # per-process override
 //       host: a                # default: local
 //       respawn: on-failure    # never (default) | on-failure
-//       backoff: 500ms         # first restart delay, doubles up to max_backoff (8s)
+//       backoff: 0ms           # first restart delay; then doubling (from >= 100 ms) up to
+//                              # max_backoff (8s); a run of >= 10 s resets it and max_restarts
 //       max_restarts: 5
 //   mission:
 //     goal: [35, 35]
@@ -52,7 +53,7 @@ struct ProcessSpec {
   std::string qos;
   std::string host = "local";
   Respawn respawn = Respawn::kNever;
-  Millis backoff{500};
+  Millis backoff{0};
   Millis max_backoff{8000};
   int max_restarts = 5;
   int line = 0;  // where it is defined (for messages)
