@@ -19,5 +19,7 @@ void add_topic_commands(CLI::App& app, BusOptions& opts);
 void add_mission_commands(CLI::App& app, BusOptions& opts, int& exit_code);
 // launch: the supervisor.
 void add_launch_commands(CLI::App& app, int& exit_code);
+// record, bag info, play: MCAP recordings (docs/recording.md).
+void add_record_commands(CLI::App& app, BusOptions& opts, int& exit_code);
 
 }  // namespace marc::cli

@@ -39,3 +39,14 @@ marc_add_gtest(marc_integration_fault_tolerance LABEL integration TIMEOUT 300
 target_include_directories(marc_integration_fault_tolerance PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 add_dependencies(marc_integration_fault_tolerance marc marc_bus_peer marc_svc_plant marc_svc_estimator
                  marc_svc_navigator marc_svc_planner marc_svc_monitor marc_svc_control)
+
+# marc record | bag info | play against lockstep missions on both vendors (issue 7); the Node
+# check runs `npm ci` of tests/tools/mcap_node into the build dir (registry or warm cache).
+marc_add_gtest(marc_integration_record LABEL integration TIMEOUT 600
+  SOURCES record_test.cpp
+  LIBS marc::record marc::types)
+target_include_directories(marc_integration_record PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+target_compile_definitions(marc_integration_record PRIVATE
+  MARC_NODE_SRC="${PROJECT_SOURCE_DIR}/tests/tools/mcap_node"
+  MARC_NODE_WORK="${CMAKE_CURRENT_BINARY_DIR}/mcap_node")
+add_dependencies(marc_integration_record marc marc_svc_plant marc_svc_estimator marc_svc_navigator marc_svc_fbl)

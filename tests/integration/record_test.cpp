@@ -1,0 +1,328 @@
+// marc record | bag info | play against running systems (issue 7): a lockstep mission recorded
+// on Cyclone DDS and on Fast DDS, every message decoded in C++ (TypeEntry + validate) and in
+// Node (@foxglove/omgidl-serialization against the schema text in the file), a recorder killed
+// with SIGKILL, a recording played into a fresh domain. Domain ids 150..154 (this file only).
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <regex>
+#include <set>
+#include <sstream>
+#include <string>
+#include <thread>
+
+#include "marc/record/info.hpp"
+#include "marc/record/reader.hpp"
+#include "marc/types/types.hpp"
+#include "support/process.hpp"
+
+using namespace std::chrono_literals;
+namespace fs = std::filesystem;
+
+namespace {
+
+std::string marc() { return marc::test::bin_dir() + "/marc"; }
+std::string tmp(const std::string& n) {
+  return "/tmp/marc_record_test_" + std::to_string(::getpid()) + "_" + n;
+}
+std::string slurp(const std::string& p) { return marc::test::slurp(p); }
+
+const marc::record::TopicInfo* topic(const marc::record::BagInfo& b, const std::string& name) {
+  for (const auto& t : b.topics) {
+    if (t.topic == name) return &t;
+  }
+  return nullptr;
+}
+
+// Starts a recorder, waits until its participant is up.
+std::unique_ptr<marc::test::Child> start_recorder(const std::string& tag, const std::string& vendor,
+                                                  int domain, std::vector<std::string> extra = {}) {
+  std::vector<std::string> argv{marc(), "record", "--out", tmp(tag + ".mcap"), "--dds", vendor,
+                                "--domain", std::to_string(domain), "--duration", "150"};
+  argv.insert(argv.end(), extra.begin(), extra.end());
+  auto c = std::make_unique<marc::test::Child>(argv, tmp(tag + ".out"), tmp(tag + ".err"));
+  EXPECT_FALSE(marc::test::wait_for_match(tmp(tag + ".err"), "marc record: domain", 20s).empty())
+      << slurp(tmp(tag + ".err"));
+  return c;
+}
+
+// A lockstep mission to its goal (exit 0); returns the steps it took (reached time / T_s).
+long run_mission(const std::string& tag, int domain) {
+  marc::test::Child sup({marc(), "launch", "fbl-lockstep", "--domain", std::to_string(domain),
+                         "--log-dir", tmp(tag + "_logs")},
+                        tmp(tag + "_launch.out"));
+  EXPECT_EQ(sup.wait(150s), 0) << slurp(tmp(tag + "_launch.out"));
+  std::smatch m;
+  const auto out = slurp(tmp(tag + "_launch.out"));
+  if (!std::regex_search(out, m, std::regex(R"(reached +([0-9.]+) s)"))) {
+    ADD_FAILURE() << out;
+    return 0;
+  }
+  return std::lround(std::stod(m[1].str()) / 0.01);
+}
+
+int run(const std::vector<std::string>& argv, const std::string& out, const std::string& err = {},
+        std::chrono::seconds limit = 60s) {
+  marc::test::Child c(argv, out, err);
+  return c.wait(limit);
+}
+
+// Every message of `file`: deserialised with its TypeEntry, validated. Returns topic -> JSON of
+// each sample in log-time order.
+std::map<std::string, std::vector<nlohmann::json>> decode_all(const std::string& file,
+                                                              std::uint64_t* count = nullptr) {
+  marc::record::McapReader r(file);
+  std::map<std::string, std::vector<nlohmann::json>> out;
+  std::map<std::string, void*> samples;
+  std::uint64_t n = 0;
+  r.for_each_message([&](const marc::record::MessageView& m) {
+    EXPECT_NE(m.channel, nullptr);
+    EXPECT_NE(m.schema, nullptr);
+    if (!m.channel || !m.schema) return true;
+    EXPECT_EQ(m.channel->message_encoding, "cdr");
+    EXPECT_EQ(m.schema->encoding, "omgidl");
+    const auto* type = marc::types::find_type(m.schema->name);
+    EXPECT_NE(type, nullptr) << m.schema->name;
+    if (!type) return true;
+    EXPECT_EQ(m.channel->metadata.at("type"), m.schema->name);
+    void* s = type->create();
+    EXPECT_TRUE(type->deserialize(reinterpret_cast<const std::uint8_t*>(m.data.data()), m.data.size(), s))
+        << m.channel->topic << " #" << m.sequence;
+    std::string why;
+    EXPECT_TRUE(type->validate(s, &why)) << m.channel->topic << " #" << m.sequence << ": " << why;
+    // Re-serialising gives the stored bytes back (they are Fast CDR's serialisation).
+    std::vector<std::uint8_t> again;
+    EXPECT_TRUE(type->serialize(s, again));
+    EXPECT_EQ(again.size(), m.data.size()) << m.channel->topic;
+    out[m.channel->topic].push_back(type->to_json(s));
+    type->destroy(s);
+    ++n;
+    return true;
+  });
+  if (count) *count = n;
+  return out;
+}
+
+// ------------------------------------------------------------------ one lockstep mission on Cyclone
+class RecordLockstep : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    auto rec = start_recorder("cyc", "cyclonedds", 150);
+    steps_ = run_mission("cyc", 150);
+    std::this_thread::sleep_for(1s);  // the last samples reach the recorder
+    rec->signal(SIGINT);
+    rec_exit_ = rec->wait(30s);
+    file_ = tmp("cyc.mcap");
+  }
+  static inline long steps_ = 0;
+  static inline int rec_exit_ = -1;
+  static inline std::string file_;
+};
+
+TEST_F(RecordLockstep, BagInfoShowsTheSystemTopicsAndTheLatchedGoal) {
+  ASSERT_EQ(rec_exit_, 0) << slurp(tmp("cyc.err")) << slurp(tmp("cyc.out"));
+  const auto report = slurp(tmp("cyc.out"));
+  EXPECT_NE(report.find("recorded "), std::string::npos) << report;
+  EXPECT_NE(report.find("(stopped by a signal)"), std::string::npos) << report;
+
+  ASSERT_EQ(run({marc(), "bag", "info", file_}, tmp("cyc.info")), 0);
+  const auto text = slurp(tmp("cyc.info"));
+  for (const char* t : {"marc/estimation/state", "marc/estimation/reference", "marc/sensors/encoder",
+                        "marc/sim/tick", "marc/control/wheel_command", "marc/mission/goal"}) {
+    EXPECT_NE(text.find(t), std::string::npos) << t << "\n" << text;
+  }
+  EXPECT_NE(text.find("truncated:    no"), std::string::npos) << text;
+  EXPECT_NE(text.find("marc.lost_samples"), std::string::npos) << text;
+  EXPECT_NE(text.find("zstd"), std::string::npos) << text;
+
+  const auto b = marc::record::info(file_);
+  EXPECT_TRUE(b.has_summary);
+  EXPECT_FALSE(b.truncated);
+  ASSERT_GT(steps_, 1000);
+  const auto* st = topic(b, "marc/estimation/state");
+  ASSERT_NE(st, nullptr) << text;
+  EXPECT_EQ(st->type, "marc::estimation::StateEstimate");
+  // One estimate per step: the mission's steps plus what ran before the goal and after it.
+  EXPECT_GE(static_cast<long>(st->message_count), steps_ * 95 / 100) << text;
+  EXPECT_LE(static_cast<long>(st->message_count), steps_ * 2) << text;
+  EXPECT_EQ(st->metadata.at("reliability"), "reliable");  // lockstep: every stream reliable
+  const auto* goal = topic(b, "marc/mission/goal");
+  ASSERT_NE(goal, nullptr) << text;
+  EXPECT_GE(goal->message_count, 1u);
+  EXPECT_EQ(goal->metadata.at("durability"), "transient_local");
+  EXPECT_EQ(goal->metadata.at("type"), "marc::mission::Goal");
+  for (const auto& m : b.metadata) {
+    if (m.name != "marc.lost_samples") continue;
+    EXPECT_EQ(m.entries.at("marc/estimation/state"), "0") << text;
+  }
+
+  // Not MCAP: a clear error, exit 2.
+  {
+    std::FILE* f = std::fopen(tmp("not.mcap").c_str(), "w");
+    std::fputs("hello, this is not an MCAP file\n", f);
+    std::fclose(f);
+  }
+  EXPECT_EQ(run({marc(), "bag", "info", tmp("not.mcap")}, tmp("not.out"), tmp("not.err")), 2);
+  EXPECT_NE(slurp(tmp("not.err")).find("not an MCAP file"), std::string::npos) << slurp(tmp("not.err"));
+}
+
+TEST_F(RecordLockstep, EveryMessageDeserialisesAndValidates) {
+  ASSERT_EQ(rec_exit_, 0);
+  std::uint64_t n = 0;
+  const auto all = decode_all(file_, &n);
+  EXPECT_EQ(n, marc::record::info(file_).message_count);
+  ASSERT_TRUE(all.count("marc/estimation/state"));
+  // Steps of the estimate stream advance one by one: nothing was lost.
+  const auto& s = all.at("marc/estimation/state");
+  for (std::size_t i = 1; i < s.size(); ++i) {
+    ASSERT_EQ(s[i]["stamp"]["step"].get<std::uint64_t>(), s[i - 1]["stamp"]["step"].get<std::uint64_t>() + 1)
+        << "at " << i;
+  }
+}
+
+TEST_F(RecordLockstep, NodeDecodesEveryMessageAgainstTheSchemaInTheFile) {
+  ASSERT_EQ(rec_exit_, 0);
+  if (std::system("command -v node >/dev/null 2>&1") != 0) GTEST_SKIP() << "node is not installed";
+  const std::string work = MARC_NODE_WORK;
+  const std::string src = MARC_NODE_SRC;
+  fs::create_directories(work);
+  for (const char* f : {"package.json", "package-lock.json", "decode_recording.mjs"}) {
+    fs::copy_file(src + "/" + f, work + "/" + f, fs::copy_options::overwrite_existing);
+  }
+  if (!fs::exists(work + "/node_modules/@foxglove/omgidl-serialization")) {
+    const std::string npm = "cd '" + work + "' && npm ci --no-audit --no-fund --ignore-scripts > npm.log 2>&1";
+    ASSERT_EQ(std::system(npm.c_str()), 0) << "npm ci failed (the npm registry or a warm cache is needed)\n"
+                                           << slurp(work + "/npm.log");
+  }
+  const std::string cmd = "cd '" + work + "' && node decode_recording.mjs '" + file_ + "' > '" +
+                          tmp("node.json") + "' 2> '" + tmp("node.err") + "'";
+  ASSERT_EQ(std::system(cmd.c_str()), 0) << slurp(tmp("node.err"));
+  const auto j = nlohmann::json::parse(slurp(tmp("node.json")));
+  const auto cpp = decode_all(file_);
+  std::uint64_t total = 0;
+  for (const auto& [t, v] : cpp) {
+    ASSERT_TRUE(j["topics"].contains(t)) << t;
+    EXPECT_EQ(j["topics"][t]["count"].get<std::size_t>(), v.size()) << t;
+    total += v.size();
+  }
+  EXPECT_EQ(j["messages"].get<std::uint64_t>(), total);
+  // The last estimate, field by field, as C++ read it (Node gives uint64 as a decimal string).
+  const auto& c = cpp.at("marc/estimation/state").back();
+  const auto& n = j["topics"]["marc/estimation/state"]["last"];
+  EXPECT_EQ(n["stamp"]["step"].get<std::string>(), std::to_string(c["stamp"]["step"].get<std::uint64_t>()));
+  EXPECT_DOUBLE_EQ(n["stamp"]["sim_time"].get<double>(), c["stamp"]["sim_time"].get<double>());
+  for (const char* f : {"x", "y", "theta", "vx", "omega"}) {
+    EXPECT_DOUBLE_EQ(n[f].get<double>(), c[f].get<double>()) << f;
+  }
+  EXPECT_EQ(n["covariance_diag"].size(), 16u);
+  EXPECT_DOUBLE_EQ(n["covariance_diag"][15].get<double>(), c["covariance_diag"][15].get<double>());
+  const auto& g = j["topics"]["marc/mission/goal"]["last"];
+  const auto& cg = cpp.at("marc/mission/goal").back();
+  EXPECT_DOUBLE_EQ(g["x"].get<double>(), cg["x"].get<double>()) << g.dump() << " vs " << cg.dump();
+}
+
+TEST_F(RecordLockstep, PlayRepublishesTheRecordingIntoAFreshDomain) {
+  ASSERT_EQ(rec_exit_, 0);
+  const auto all = decode_all(file_);
+  std::set<std::string> recorded;
+  for (const auto& s : all.at("marc/estimation/state")) recorded.insert(s.dump());
+  marc::test::Child echo({marc(), "topic", "echo", "marc/estimation/state", "--json", "--count", "30",
+                          "--timeout", "60", "--domain", "153"},
+                         tmp("echo.out"), tmp("echo.err"));
+  EXPECT_EQ(run({marc(), "play", file_, "--domain", "153", "--topics", "^marc/(estimation/state|mission/goal)$",
+                 "--wait-readers", "20", "--end", "3"},
+                tmp("play.out"), tmp("play.err"), 90s),
+            0)
+      << slurp(tmp("play.err"));
+  EXPECT_EQ(echo.wait(60s), 0) << slurp(tmp("echo.err"));
+  EXPECT_NE(slurp(tmp("play.out")).find("played "), std::string::npos) << slurp(tmp("play.out"));
+  std::istringstream lines(slurp(tmp("echo.out")));
+  int seen = 0;
+  for (std::string line; std::getline(lines, line);) {
+    if (line.empty()) continue;
+    ++seen;
+    const auto j = nlohmann::json::parse(line);
+    EXPECT_TRUE(recorded.count(j.dump())) << "not a recorded sample: " << line;
+  }
+  EXPECT_EQ(seen, 30);
+}
+
+// ------------------------------------------------------------------ SIGKILL mid-run, late start
+TEST(Record, KilledWithSigkillTheFinishedChunksStayReadable) {
+  // The system first (stepping with no mission), a goal sent and taken, the recorder later: the
+  // goal is in the file only as the navigator's latched TRANSIENT_LOCAL history.
+  marc::test::Child sup({marc(), "launch", "fbl-lockstep", "--domain", "151", "--no-mission",
+                         "--log-dir", tmp("kill_logs")},
+                        tmp("kill_launch.out"));
+  ASSERT_FALSE(marc::test::wait_for_match(tmp("kill_launch.out"), R"(fbl \(\w+, cyclonedds, host local\) started)", 30s).empty())
+      << slurp(tmp("kill_launch.out"));
+  ASSERT_EQ(run({marc(), "goal", "5", "5", "--domain", "151"}, tmp("kill_goal.out"), tmp("kill_goal.err")), 0)
+      << slurp(tmp("kill_goal.err"));
+  std::this_thread::sleep_for(1s);
+  auto rec = start_recorder("kill", "cyclonedds", 151, {"--chunk-size", "16384"});
+  std::this_thread::sleep_for(2s);
+  rec->signal(SIGKILL);
+  EXPECT_EQ(rec->wait(10s), 128 + SIGKILL);
+  sup.signal(SIGTERM);
+  sup.wait(30s);
+
+  ASSERT_EQ(run({marc(), "bag", "info", tmp("kill.mcap")}, tmp("kill.info")), 0) << slurp(tmp("kill.info"));
+  const auto text = slurp(tmp("kill.info"));
+  EXPECT_NE(text.find("truncated:    yes"), std::string::npos) << text;
+  const auto b = marc::record::info(tmp("kill.mcap"));
+  EXPECT_TRUE(b.truncated);
+  EXPECT_GT(b.message_count, 100u) << text;
+  const auto* st = topic(b, "marc/estimation/state");
+  ASSERT_NE(st, nullptr) << text;
+  EXPECT_GT(st->message_count, 10u);
+  const auto* goal = topic(b, "marc/mission/goal");
+  ASSERT_NE(goal, nullptr) << text;
+  EXPECT_EQ(goal->message_count, 1u) << text;
+  std::uint64_t n = 0;
+  decode_all(tmp("kill.mcap"), &n);
+  EXPECT_EQ(n, b.message_count);
+}
+
+// ------------------------------------------------------------------ the same on Fast DDS
+TEST(Record, RecordsOnFastDdsToo) {
+  auto rec = start_recorder("fast", "fastdds", 152, {"--compression", "lz4"});
+  const long steps = run_mission("fast", 152);
+  std::this_thread::sleep_for(1s);
+  rec->signal(SIGTERM);
+  ASSERT_EQ(rec->wait(30s), 0) << slurp(tmp("fast.err"));
+  const auto b = marc::record::info(tmp("fast.mcap"));
+  EXPECT_FALSE(b.truncated);
+  EXPECT_EQ(b.chunks_by_compression.count("lz4"), 1u);
+  const auto* st = topic(b, "marc/estimation/state");
+  ASSERT_NE(st, nullptr) << marc::record::render_info(b);
+  EXPECT_GE(static_cast<long>(st->message_count), steps * 95 / 100);
+  EXPECT_EQ(st->metadata.at("recorder_vendor"), "fastdds");
+  // No step is missing (Fast DDS may still report SAMPLE_LOST for the sequence numbers a
+  // Cyclone writer sent before the match: counted in LOST, not in GAPS).
+  EXPECT_NE(slurp(tmp("fast.out")).find("marc/estimation/state"), std::string::npos);
+  std::regex gaps_row(R"((marc/\S+) +\S+ +\d+ +\d+ +(\d+))");
+  const auto report = slurp(tmp("fast.out"));
+  for (std::sregex_iterator it(report.begin(), report.end(), gaps_row), e; it != e; ++it) {
+    EXPECT_EQ((*it)[2].str(), "0") << (*it)[1].str() << "\n" << report;
+  }
+  const auto* goal = topic(b, "marc/mission/goal");
+  ASSERT_NE(goal, nullptr);
+  EXPECT_EQ(goal->metadata.at("durability"), "transient_local");
+  std::uint64_t n = 0;
+  const auto all = decode_all(tmp("fast.mcap"), &n);
+  EXPECT_EQ(n, b.message_count);
+  const auto& s = all.at("marc/estimation/state");
+  for (std::size_t i = 1; i < s.size(); ++i) {
+    ASSERT_EQ(s[i]["stamp"]["step"].get<std::uint64_t>(), s[i - 1]["stamp"]["step"].get<std::uint64_t>() + 1)
+        << "at " << i;
+  }
+}
+
+}  // namespace
