@@ -11,7 +11,7 @@ add_library(marc_brains_monitor
   src/fuzzy_art.cpp
   src/monitor.cpp
   src/synthetic.cpp)
-target_link_libraries(marc_brains_monitor PUBLIC Eigen3::Eigen PRIVATE marc::warnings)
+target_link_libraries(marc_brains_monitor PUBLIC Eigen3::Eigen PRIVATE nlohmann_json::nlohmann_json marc::warnings)
 
 add_library(marc_brains_control
   src/policy_network.cpp

@@ -8,6 +8,7 @@
 #include <memory>
 
 #include "cli.hpp"
+#include "marc/launch/chaos.hpp"
 #include "marc/launch/supervisor.hpp"
 #include "marc/plant/faults.hpp"
 #include "marc/service/mission.hpp"
@@ -163,9 +164,66 @@ int cmd_scenario(const ScenarioArgs& a) {
   return 0;
 }
 
+struct ChaosArgs {
+  std::string system;
+  std::uint64_t seed = 1;
+  double duration_s = 20, warmup_s = 3;
+  int kills = 4;
+  std::vector<std::string> only;
+  std::optional<std::string> dds;
+  std::optional<int> domain;
+  std::string log_dir, report;
+  bool allow_shutdown = false;
+};
+
+int cmd_chaos(const ChaosArgs& a) {
+  auto spec = launch::load_system(launch::resolve_system(a.system));
+  launch::ChaosOptions o;
+  o.seed = a.seed;
+  o.duration = std::chrono::milliseconds(static_cast<long>(a.duration_s * 1000));
+  o.warmup = std::chrono::milliseconds(static_cast<long>(a.warmup_s * 1000));
+  o.kills = a.kills;
+  o.only = a.only;
+  o.allow_shutdown = a.allow_shutdown;
+  o.supervisor.bin_dir = self_dir();
+  o.supervisor.dds = a.dds;
+  if (a.dds) (void)bus::parse_vendor(*a.dds);
+  o.supervisor.domain = a.domain;
+  o.supervisor.log_dir = a.log_dir.empty() ? (std::filesystem::temp_directory_path() /
+                                              ("marc-chaos-" + spec.name + "-" + std::to_string(::getpid()))).string()
+                                           : a.log_dir;
+  const auto rep = launch::run_chaos(std::move(spec), o);
+  std::printf("%s", rep.text().c_str());
+  if (!a.report.empty()) {
+    std::FILE* f = std::fopen(a.report.c_str(), "w");
+    if (f == nullptr) throw std::runtime_error("chaos: cannot write the report " + a.report);
+    std::fprintf(f, "%s\n", rep.json().c_str());
+    std::fclose(f);
+  }
+  std::printf("logs: %s\n", o.supervisor.log_dir.c_str());
+  return rep.ok() ? 0 : 1;
+}
+
 }  // namespace
 
 void add_launch_commands(CLI::App& app, int& exit_code) {
+  auto ca = std::make_shared<ChaosArgs>();
+  auto* ch = app.add_subcommand("chaos", "run a system's mission under a seeded nemesis (kill -9 of its agents) and check "
+                                         "the invariants: goal or safe shutdown, every agent back, M_s intact, no shm left");
+  ch->add_option("SYSTEM", ca->system, "file or shipped system name")->required();
+  ch->add_option("--seed", ca->seed, "seed of the nemesis (which process, when)")->capture_default_str();
+  ch->add_option("--duration", ca->duration_s, "kills are spread over [warm-up, duration] seconds of the mission")
+      ->check(CLI::Range(0.5, 86400.0))->capture_default_str();
+  ch->add_option("--warmup", ca->warmup_s, "no kill before this [s]")->check(CLI::Range(0.0, 86400.0))->capture_default_str();
+  ch->add_option("--kills", ca->kills, "number of kills")->check(CLI::Range(0, 100000))->capture_default_str();
+  ch->add_option("--only", ca->only, "kill only these processes (names in the file)")->delimiter(',');
+  ch->add_option("--dds", ca->dds, "every process on this vendor (overrides the file)");
+  ch->add_option("--domain", ca->domain, "DDS domain id (overrides the file)")->check(CLI::Range(0, 232));
+  ch->add_option("--log-dir", ca->log_dir, "one log per process (default: a new temp directory)");
+  ch->add_option("--report", ca->report, "also write the report as JSON to this file");
+  ch->add_flag("--allow-shutdown", ca->allow_shutdown, "a safe shutdown is a correct end (a case with an unlearnable fault)");
+  ch->callback([ca, &exit_code] { exit_code = cmd_chaos(*ca); });
+
   auto sa = std::make_shared<ScenarioArgs>();
   auto* sc = app.add_subcommand("scenario", "run a thesis case with every agent a process, over seeds: outcome table beside the thesis's figure");
   sc->add_option("CASE", sa->name, "1 2 3a 3b-flfr 3b-flrr 3c 4")->required();

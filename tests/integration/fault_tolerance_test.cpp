@@ -105,16 +105,27 @@ TEST(FaultTolerance, ThePlannerNoticesKilledAgentsThroughLivelinessAndCarriesOn)
   t.write_png = false;
   const auto trained = marc::train::train(t);
   ASSERT_TRUE(trained.converged);
-  ::setenv("MARC_CASE", "1", 1);
-  ::setenv("MARC_SEED", "5", 1);
-  ::setenv("MARC_DELAY", "3", 1);
-  ::setenv("MARC_RUN_DIR", dir.c_str(), 1);
-  ::setenv("MARC_CONTROLLER", trained.controller_file.c_str(), 1);
   const fs::path out = dir / "launch.out";
   const fs::path plog = dir / "logs" / "planner.log";
-  marc::test::Child sup({bin("marc"), "launch", "agents-realtime", "--domain", "83", "--log-dir",
-                         (dir / "logs").string()},
-                        out.string());
+  // agents-realtime, with control.2 and the monitor restarted only after 1 s: their leases
+  // (200 ms) expire first, so the planner's failure detector declares them lost.
+  const fs::path yaml = dir / "liveness.yaml";
+  {
+    std::ofstream f(yaml);
+    f << "version: 1\nname: liveness\ndomain: 83\ndds: cyclonedds\nclock: realtime\nprocesses:\n"
+         "  - {name: plant, role: plant, args: [--case, '1', --seed, '5']}\n"
+         "  - {name: estimator, role: estimator, respawn: on-failure}\n"
+         "  - {name: navigator, role: navigator, respawn: on-failure}\n"
+         "  - {name: monitor, role: monitor, respawn: on-failure, backoff: 1s}\n"
+         "  - {name: planner, role: planner, respawn: on-failure, args: [--memory, '" << (dir / "planner.db").string()
+      << "', --controller, '" << trained.controller_file.string() << "']}\n"
+         "  - {name: control.1, role: control, args: [--wheel, '1'], respawn: on-failure}\n"
+         "  - {name: control.2, role: control, args: [--wheel, '2'], respawn: on-failure, backoff: 1s}\n"
+         "  - {name: control.3, role: control, args: [--wheel, '3'], respawn: on-failure}\n"
+         "  - {name: control.4, role: control, args: [--wheel, '4'], respawn: on-failure}\n"
+         "mission:\n  goal: [35, 35]\n  timeout: 120s\n";
+  }
+  marc::test::Child sup({bin("marc"), "launch", yaml.string(), "--log-dir", (dir / "logs").string()}, out.string());
   ASSERT_FALSE(wait_for(plog, "action task_enable", 40s).empty()) << slurp(out);
   ASSERT_FALSE(wait_for(dir / "logs" / "navigator.log", R"(goal \d+ \(35\.00)", 20s).empty());
   std::this_thread::sleep_for(2s);  // driving
@@ -124,11 +135,11 @@ TEST(FaultTolerance, ThePlannerNoticesKilledAgentsThroughLivelinessAndCarriesOn)
     const auto from = slurp(plog).size();
     const auto t0 = std::chrono::steady_clock::now();
     ASSERT_EQ(::kill(std::stoi(pid), SIGKILL), 0);
-    const auto lost = wait_for(plog, who + " lost: the liveliness", 5s, from);
+    const auto lost = wait_for(plog, "(" + who + " lost: the liveliness)", 5s, from);
     const auto dt = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     EXPECT_FALSE(lost.empty()) << slurp(plog);
-    std::printf("[liveness] %s: kill -9 -> planner says lost after <= %.0f ms\n", who.c_str(), dt * 1000);
-    EXPECT_LT(dt, 2.0);  // lease 200 ms; loose bound for a loaded machine (figures: docs/fault-tolerance.md)
+    std::printf("[liveness] %s: kill -9 -> planner noticed (%s) after <= %.0f ms\n", who.c_str(), lost.c_str(), dt * 1000);
+    EXPECT_LT(dt, 2.0);  // loose bound for a loaded machine (figures: docs/fault-tolerance.md)
     EXPECT_FALSE(wait_for(plog, who + " back: a new instance", 15s, from).empty()) << slurp(plog);
   }
   const auto log = slurp(plog);

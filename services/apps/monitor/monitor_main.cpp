@@ -3,7 +3,12 @@
 // n) go into the 7-network monitor (db4 wavelet features + FuzzyART); every 64-step window it
 // publishes the fault vector {f_enc1..4, f_gps, f_ins, f_unc} (TRANSIENT_LOCAL: a restarted
 // planner sees the last one). Disabled by the planner during learning (CMD_MONITOR_DISABLE).
+// --state FILE: the FuzzyART networks and the calibration are saved after every window and
+// restored at start, so a restarted monitor knows the default mode it had learned instead of
+// learning whatever it sees first as "normal".
+#include <filesystem>
 #include <array>
+#include <map>
 #include <optional>
 #include <string>
 
@@ -17,8 +22,6 @@
 using namespace marc;
 
 namespace {
-
-constexpr std::size_t kRing = service::FrameAssembler::kRing;
 
 // What else a step needs besides its sensor frame (FrameAssembler): the tick's mask, the
 // estimate and the reference of the step.
@@ -36,8 +39,10 @@ struct Step {
 
 class MonitorService {
  public:
-  explicit MonitorService(service::Context& ctx)
+  MonitorService(service::Context& ctx, std::string state)
       : ctx_(ctx),
+        state_(std::move(state)),
+        give_up_(ctx.opt.clock == service::ClockMode::kLockstep ? 4096 : 16),
         fv_w_(ctx.participant, std::string(topics::kFaultVector.name)),
         enc_r_(ctx.participant, std::string(topics::kEncoder.name), qos(topics::kEncoder.name), {&ctx.waker, {}}),
         gps_r_(ctx.participant, std::string(topics::kGps.name), qos(topics::kGps.name), {&ctx.waker, {}}),
@@ -49,6 +54,19 @@ class MonitorService {
         cfg_r_(ctx.participant, std::string(topics::kSystemConfig.name), {&ctx.waker, {}}) {}
 
   int run() {
+    if (!state_.empty() && std::filesystem::exists(state_)) {
+      try {
+        monitor_.restore(brains::Monitor::load(state_));
+        std::size_t categories = 0;
+        for (std::size_t k = 0; k < brains::kNumMonitorNetworks; ++k) {
+          categories += monitor_.network(static_cast<brains::MonitorNetwork>(k)).num_categories();
+        }
+        ctx_.log.warn("step 0: restored the networks from {} ({} categories in all): a restart, not a new run", state_,
+                      categories);
+      } catch (const std::exception& e) {
+        ctx_.log.error("step 0: {}: starting from the defaults", e.what());
+      }
+    }
     ctx_.status.set_mode(agents::AgentMode::MODE_RUNNING, "monitoring");
     while (!ctx_.stopping()) {
       drain();
@@ -57,7 +75,8 @@ class MonitorService {
       ctx_.status.tick();
       ctx_.waker.wait_for(std::chrono::milliseconds(200));
     }
-    ctx_.log.info("summary: steps {}, windows {}, alarms {}", pushed_, monitor_.windows_analysed(), alarms_);
+    ctx_.log.info("summary: steps {}, windows {}, alarms {}, steps lost on the way {}", pushed_,
+                  monitor_.windows_analysed(), alarms_, gaps_);
     return 0;
   }
 
@@ -67,8 +86,8 @@ class MonitorService {
   }
   bool stale(std::uint64_t n) const { return done_ && n <= *done_; }
   Step& at(std::uint64_t n) {
-    Step& s = ring_[n % kRing];
-    s.reset(n);
+    Step& s = steps_[n];
+    s.n = n;
     return s;
   }
 
@@ -106,36 +125,52 @@ class MonitorService {
     while (ref_r_.take(r)) {
       if (!stale(r.stamp().step())) at(r.stamp().step()).ref = r;
     }
-    // Steps are pushed in order once complete; a step older than the newest complete one by
-    // more than the ring is given up (realtime loss).
-    for (bool progress = true; progress;) {
-      progress = false;
-      for (auto& s : ring_) {
-        if (s.n == UINT64_MAX || stale(s.n) || !s.mask || !s.est || !s.ref) continue;
-        if (!frames_.complete(s.n, *s.mask)) continue;
-        if (done_ && s.n != *done_ + 1 && !older_than_all_pending(s.n)) continue;
-        push(s);
-        progress = true;
+    // Steps are pushed in order once complete. A step that cannot complete (realtime loss) is
+    // given up once a step more than give_up_ newer is complete; in lockstep nothing is lost on
+    // the way (reliable, KEEP_ALL, every pending step kept here however far we lag).
+    for (;;) {
+      while (!steps_.empty() && stale(steps_.begin()->first)) steps_.erase(steps_.begin());
+      if (steps_.empty()) break;
+      Step& next = steps_.begin()->second;  // the oldest pending step
+      if (ready(next)) {
+        if (done_ && next.n != *done_ + 1) gap(next.n);
+        push(next);
+        continue;
       }
+      bool later_complete = false;
+      for (auto it = steps_.upper_bound(next.n + give_up_); it != steps_.end() && !later_complete; ++it) {
+        later_complete = ready(it->second);
+      }
+      if (!later_complete) break;
+      gap(next.n + 1);  // next never completes: skip it
+      done_ = next.n;
+      frames_.consumed(next.n);
     }
   }
 
-  bool older_than_all_pending(std::uint64_t n) const {
-    for (const auto& s : ring_) {
-      if (s.n != UINT64_MAX && !stale(s.n) && s.n < n) return false;
+  bool ready(const Step& s) const { return s.mask && s.est && s.ref && frames_.complete(s.n, *s.mask); }
+
+  void gap(std::uint64_t upto) {
+    const std::uint64_t from = done_ ? *done_ + 1 : 1;
+    if (upto <= from) return;
+    gaps_ += upto - from;
+    if (gap_logs_ < 10) {
+      ++gap_logs_;
+      ctx_.log.warn("step {}: steps {}..{} never complete here (lost on the way): skipped ({} in all)", upto, from,
+                    upto - 1, gaps_);
     }
-    return true;
   }
 
   void push(Step& s) {
-    frames_.consumed(s.n);
     if (s.n == 0) {  // the initial state: nothing sampled yet (in-process runs start at step 1)
+      frames_.consumed(0);
       done_ = 0;
       return;
     }
     const double e_v = s.ref->v_ref() - s.est->vx();
     const double e_w = s.ref->omega_ref() - s.est->omega();
     last_ = train::monitor_input(frames_.at(s.n).frame, e_v, e_w, last_);
+    frames_.consumed(s.n);  // (after the frame is used: consumed steps are forgotten)
     done_ = s.n;
     ++pushed_;
     ctx_.status.set_step(s.n);
@@ -149,6 +184,13 @@ class MonitorService {
     out.status(st);
     out.enabled(monitor_.enabled());
     fv_w_.write(out);
+    if (!state_.empty()) {
+      std::string why;
+      if (!brains::Monitor::save(monitor_.snapshot(), state_, &why) && !state_warned_) {
+        state_warned_ = true;
+        ctx_.log.error("step {}: state not saved: {}", s.n, why);
+      }
+    }
     if (!f.all_default()) {
       ++alarms_;
       std::string which;
@@ -175,6 +217,9 @@ class MonitorService {
   }
 
   service::Context& ctx_;
+  std::string state_;
+  std::uint64_t give_up_ = 16;  // steps (realtime); lockstep: 4096
+  bool state_warned_ = false;
   brains::Monitor monitor_{};
   bus::Writer<monitor::FaultVector> fv_w_;
   bus::Reader<sensors::EncoderSample> enc_r_;
@@ -185,12 +230,13 @@ class MonitorService {
   bus::Reader<estimation::Reference> ref_r_;
   bus::Reader<agents::AgentCommand> cmd_r_;
   bus::Reader<mission::SystemConfig> cfg_r_;
-  std::array<Step, kRing> ring_{};
+  std::map<std::uint64_t, Step> steps_;  // pending steps (not pushed yet), in order
   service::FrameAssembler frames_;
   std::optional<std::uint64_t> done_;
   brains::MonitorSample last_{};
   agents_common::CommandInbox inbox_;
-  std::uint64_t pushed_ = 0, alarms_ = 0;
+  std::uint64_t pushed_ = 0, alarms_ = 0, gaps_ = 0;
+  int gap_logs_ = 0;
   std::uint8_t excluded_ = 0;
 };
 
@@ -198,9 +244,14 @@ class MonitorService {
 
 int main(int argc, char** argv) {
   service::Options opt{"monitor", common::Role::ROLE_MONITOR};
-  return service::run(argc, argv, "marc-monitor: the monitor agent (wavelets + FuzzyART, 7 networks) on DDS",
-                      opt, {}, [&](service::Context& ctx) {
-                        MonitorService s(ctx);
-                        return s.run();
-                      });
+  std::string state;
+  return service::run(
+      argc, argv, "marc-monitor: the monitor agent (wavelets + FuzzyART, 7 networks) on DDS", opt,
+      [&](CLI::App& app) {
+        app.add_option("--state", state, "file of the networks' weights (saved every window, restored at start)");
+      },
+      [&](service::Context& ctx) {
+        MonitorService s(ctx, state);
+        return s.run();
+      });
 }

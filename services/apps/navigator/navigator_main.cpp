@@ -11,8 +11,15 @@
 // kinematic loop to an end position near the vehicle), and when the session converges the
 // mission goal is pursued again from where the vehicle is; when it fails the rover is held at
 // rest. A shutdown or an operator reset ends a running session.
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <cstddef>
+#include <cstdio>
+#include <cstring>
 #include <optional>
 #include <string>
+#include <type_traits>
 
 #include "agents_common.hpp"
 #include "marc/brains/online_learning.hpp"
@@ -25,11 +32,79 @@ using namespace marc;
 
 namespace {
 
+// --state FILE: the task's progress, rewritten every step with one pwrite of a checksummed
+// record (no rename, no fsync: it has to survive the process being killed, not the machine). A
+// restarted navigator that gets the same goal resumes the task where its predecessor was
+// instead of starting the reference generator again from the rover's position (which the
+// monitor sees as an unmodelled fault: found by `marc chaos`).
+class TaskStateFile {
+ public:
+  struct Record {
+    std::uint64_t magic;
+    std::uint32_t version;
+    std::uint32_t goal_id;
+    std::uint64_t step;
+    plant::NavigatorState nav;
+    std::uint64_t checksum;
+  };
+  static_assert(std::is_trivially_copyable_v<Record>);
+
+  explicit TaskStateFile(const std::string& path) : path_(path) {
+    if (path.empty()) return;
+    fd_ = ::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+    if (fd_ < 0) throw bus::ConfigError("--state " + path + ": cannot open: " + std::strerror(errno));
+  }
+  ~TaskStateFile() {
+    if (fd_ >= 0) ::close(fd_);
+  }
+  TaskStateFile(const TaskStateFile&) = delete;
+  TaskStateFile& operator=(const TaskStateFile&) = delete;
+
+  bool enabled() const { return fd_ >= 0; }
+  // The last record written, if the file holds a whole, valid one.
+  std::optional<Record> load() const {
+    if (fd_ < 0) return std::nullopt;
+    Record r;
+    if (::pread(fd_, &r, sizeof r, 0) != static_cast<ssize_t>(sizeof r)) return std::nullopt;
+    if (r.magic != kMagic || r.version != 1 || r.checksum != sum(r)) return std::nullopt;
+    return r;
+  }
+  void save(std::uint32_t goal_id, std::uint64_t step, const plant::NavigatorState& nav) {
+    if (fd_ < 0) return;
+    Record r;
+    std::memset(static_cast<void*>(&r), 0, sizeof r);  // padding too: the checksum covers every byte
+    r.magic = kMagic;
+    r.version = 1;
+    r.goal_id = goal_id;
+    r.step = step;
+    r.nav = nav;
+    r.checksum = sum(r);
+    if (::pwrite(fd_, &r, sizeof r, 0) != static_cast<ssize_t>(sizeof r) && !warned_) {
+      warned_ = true;
+      std::fprintf(stderr, "navigator: cannot write the state file %s: %s\n", path_.c_str(), std::strerror(errno));
+    }
+  }
+
+ private:
+  static constexpr std::uint64_t kMagic = 0x4d4152434e415631ULL;  // "MARCNAV1"
+  static std::uint64_t sum(const Record& r) {
+    const auto* b = reinterpret_cast<const unsigned char*>(&r);
+    std::uint64_t h = 1469598103934665603ULL;  // FNV-1a over everything before the checksum
+    for (std::size_t i = 0; i < offsetof(Record, checksum); ++i) h = (h ^ b[i]) * 1099511628211ULL;
+    return h;
+  }
+  std::string path_;
+  int fd_ = -1;
+  bool warned_ = false;
+};
+
 class NavigatorService {
  public:
   NavigatorService(service::Context& ctx, std::optional<mission::Goal> initial,
-                   const brains::OnlineLearningParams& learn)
+                   const brains::OnlineLearningParams& learn, const std::string& state_path)
       : ctx_(ctx),
+        state_(state_path),
+        saved_(state_.load()),
         learn_(learn),
         steady_(plant::RoverParams{}, plant::MotorParams{}),
         nav_(cfg_),
@@ -57,6 +132,8 @@ class NavigatorService {
           goal_ = g;
           if (session_) {
             ctx_.log.info("step {}: goal {} noted; pursued when the learning session ends", done_.value_or(0), g.id());
+          } else if (!done_) {
+            pending_start_ = true;  // from the first estimate's position (not from 0, 0)
           } else {
             start(g, x_, y_);
           }
@@ -77,6 +154,20 @@ class NavigatorService {
   void start(const mission::Goal& g, double x0, double y0) {
     cfg_.goal_tolerance = g.tolerance();
     nav_ = plant::Navigator(cfg_);
+    if (saved_ && saved_->goal_id == g.id()) {
+      // A predecessor pursued this goal: resume its task (docs/fault-tolerance.md).
+      nav_.restore(saved_->nav);
+      goal_id_ = g.id();
+      reached_logged_ = saved_->nav.out.goal_reached;
+      goal_w_.write(g);
+      ctx_.log.warn("step {}: goal {} resumed from the state file of step {}: reference at ({:.2f}, {:.2f}) m{}",
+                    done_ ? *done_ : 0, g.id(), saved_->step, saved_->nav.out.x_ref, saved_->nav.out.y_ref,
+                    reached_logged_ ? ", already reached" : "");
+      saved_.reset();
+      ctx_.status.set_mode(agents::AgentMode::MODE_RUNNING, "goal " + std::to_string(g.id()) + " (resumed)");
+      return;
+    }
+    saved_.reset();
     nav_.start(x0, y0, g.x(), g.y());
     goal_id_ = g.id();
     reached_logged_ = false;
@@ -177,6 +268,10 @@ class NavigatorService {
     x_ = e.x();
     y_ = e.y();
     theta_ = e.theta();
+    if (pending_start_ && goal_) {
+      pending_start_ = false;
+      start(*goal_, x_, y_);
+    }
     // Step 0 is the initial state: the reference as the task starts (as in-process).
     const plant::NavigatorOutput& o = n == 0 ? nav_.output() : nav_.update(e.x(), e.y(), e.theta());
     last_.stamp(e.stamp());
@@ -205,6 +300,7 @@ class NavigatorService {
       }
       return;
     }
+    if (goal_id_ != 0) state_.save(goal_id_, n, nav_.state());
     if (o.goal_reached && !reached_logged_) {
       reached_logged_ = true;
       ctx_.log.info("step {}: goal {} reached at t = {:.2f} s, distance {:.3f} m", n, goal_id_,
@@ -214,6 +310,9 @@ class NavigatorService {
   }
 
   service::Context& ctx_;
+  TaskStateFile state_;
+  std::optional<TaskStateFile::Record> saved_;  // what a predecessor left, until a goal uses it
+  bool pending_start_ = false;
   brains::OnlineLearningParams learn_;
   plant::FblController steady_;  // inverse model: which learning references can be held
   plant::NavigatorConfig cfg_{};
@@ -245,6 +344,7 @@ int main(int argc, char** argv) {
   double tolerance = 0.25;
   brains::OnlineLearningParams learn;
   bool no_test_first = false;
+  std::string state_path;
   return service::run(
       argc, argv, "marc_navigator: reference generator + kinematic controller on DDS", opt,
       [&](CLI::App& app) {
@@ -261,6 +361,8 @@ int main(int argc, char** argv) {
         app.add_option("--learn-budget", learn.time_budget,
                        "learning sessions: default time budget [s of sim time] (a CMD_LEARN's own budget wins)")
             ->check(CLI::Range(0.01, 1.0e5))->capture_default_str();
+        app.add_option("--state", state_path,
+                       "file of the task's progress (rewritten every step): a restarted navigator resumes its goal from it");
         app.add_flag("--learn-no-test-first", no_test_first,
                      "learning sessions: explore at once instead of testing the starting controller first");
       },
@@ -278,7 +380,7 @@ int main(int argc, char** argv) {
         learn.test_first = !no_test_first;
         learn.seed = ctx.opt.seed;
         brains::validate(learn);
-        NavigatorService nav(ctx, g, learn);
+        NavigatorService nav(ctx, g, learn, state_path);
         return nav.run();
       });
 }

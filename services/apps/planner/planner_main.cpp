@@ -62,7 +62,10 @@ class PlannerService {
     boot();
     while (!ctx_.stopping()) {
       monitor::FaultVector f;
-      while (fv_r_.take(f)) on_fault_vector(f);
+      bus::SampleInfo fi;
+      while (fv_r_.take(f, &fi)) {
+        if (fi.valid_data) on_fault_vector(f, fi.writer);
+      }
       agents::AgentStatus s;
       bus::SampleInfo si;
       while (status_r_.take(s, &si)) {
@@ -151,9 +154,19 @@ class PlannerService {
     w.role = s.role();
     auto it = current_.find(id);
     if (it == current_.end() || !(it->second == g)) {
-      const bool was_lost = it != current_.end() && lost_.count(id) != 0;
+      const bool known = it != current_.end();
+      const bool was_lost = known && lost_.count(id) != 0;
       current_[id] = g;
-      if (was_lost) alive_again(id, s.role(), "a new instance (pid " + std::to_string(s.pid()) + ")");
+      if (was_lost) {
+        alive_again(id, s.role(), "a new instance (pid " + std::to_string(s.pid()) + ")");
+      } else if (known) {
+        // Restarted faster than the lease: the old instance was not declared lost yet (its
+        // expiry comes later and is ignored). An outage all the same.
+        ctx_.log.warn("step {}: {} restarted: a new instance (pid {}) before its predecessor's lease expired", step_,
+                      id, s.pid());
+        liveness(id, s.role(), false);
+        liveness(id, s.role(), true);
+      }
     }
   }
 
@@ -186,11 +199,15 @@ class PlannerService {
   void liveness(const std::string& id, common::Role role, bool alive) {
     brains::LivenessEvent ev;
     ev.alive = alive;
+    ev.step = step_;
+    ev.name = id;
     if (role == common::Role::ROLE_CONTROL && id.rfind("control.", 0) == 0) {
       ev.who = brains::LivenessEvent::Who::kControl;
       ev.agent = std::atoi(id.c_str() + 8) - 1;
     } else if (role == common::Role::ROLE_MONITOR) {
       ev.who = brains::LivenessEvent::Who::kMonitor;
+    } else if (role == common::Role::ROLE_ESTIMATOR || role == common::Role::ROLE_NAVIGATOR) {
+      ev.who = brains::LivenessEvent::Who::kOther;
     } else {
       if (!alive) {
         ctx_.log.warn("step {}: {} ({}) is gone: its outputs stop until the supervisor restarts it", step_, id,
@@ -223,13 +240,17 @@ class PlannerService {
     }
   }
 
-  void on_fault_vector(const monitor::FaultVector& f) {
+  void on_fault_vector(const monitor::FaultVector& f, const bus::Guid& writer) {
     step_ = std::max(step_, f.stamp().step());
+    // A restarted monitor counts its windows from 0 again: the order is per writer.
+    if (!fv_writer_ || !(*fv_writer_ == writer)) last_window_.reset();
+    fv_writer_ = writer;
     if (last_window_ && f.window() <= *last_window_) return;
     last_window_ = f.window();
     brains::FaultVectorEvent ev;
     for (std::size_t i = 0; i < ev.f.size(); ++i) ev.f[i] = f.status()[i];
     ev.window_index = f.window();
+    ev.end_step = f.stamp().step();
     handle(ev, "fault vector of window " + std::to_string(f.window()));
   }
 
@@ -457,6 +478,7 @@ class PlannerService {
   std::map<std::uint32_t, std::array<std::optional<control::Controller>, brains::kNumControlAgents>> parts_;
   std::array<brains::AgentStatus, brains::kNumControlAgents> learning_{};
   std::optional<std::uint32_t> last_window_;
+  std::optional<bus::Guid> fv_writer_;  // the monitor instance last_window_ is of
   std::uint64_t seq_ = 0, step_ = 0;
   std::uint32_t config_version_ = 0, active_version_ = 0;
 };

@@ -1,5 +1,11 @@
 #include "marc/brains/monitor.hpp"
 
+#include <nlohmann/json.hpp>
+
+#include <filesystem>
+#include <fstream>
+#include <stdexcept>
+
 #include <algorithm>
 #include <cassert>
 #include <cmath>
@@ -166,6 +172,65 @@ Monitor::Snapshot Monitor::snapshot() const {
   for (std::size_t i = 0; i < kNumMonitorNetworks; ++i) s.nets[i] = nets_[i].snapshot();
   s.sigma_ref = sigma_ref_;
   s.calibrated = calibrated_;
+  return s;
+}
+
+bool Monitor::save(const Snapshot& s, const std::string& path, std::string* why) {
+  nlohmann::json j;
+  j["format"] = "marc-monitor-snapshot-1";
+  j["calibrated"] = s.calibrated;
+  j["sigma_ref"] = std::vector<double>(s.sigma_ref.begin(), s.sigma_ref.end());
+  auto& nets = j["networks"];
+  for (const auto& n : s.nets) {
+    nets.push_back({{"num_features", n.params.num_features}, {"alpha", n.params.alpha}, {"rho", n.params.rho},
+                    {"beta", n.params.beta}, {"max_categories", n.params.max_categories},
+                    {"num_categories", n.num_categories}, {"weights", n.weights}});
+  }
+  const std::string tmp = path + ".tmp";
+  {
+    std::ofstream f(tmp, std::ios::trunc);
+    f << j.dump();
+    f.flush();
+    if (!f) {
+      if (why) *why = "cannot write " + tmp;
+      return false;
+    }
+  }
+  std::error_code ec;
+  std::filesystem::rename(tmp, path, ec);
+  if (ec) {
+    if (why) *why = "cannot rename " + tmp + " to " + path + ": " + ec.message();
+    return false;
+  }
+  return true;
+}
+
+Monitor::Snapshot Monitor::load(const std::string& path) {
+  std::ifstream f(path);
+  if (!f) throw std::runtime_error("monitor snapshot " + path + ": cannot open");
+  Snapshot s;
+  try {
+    const nlohmann::json j = nlohmann::json::parse(f);
+    if (j.at("format") != "marc-monitor-snapshot-1") throw std::runtime_error("unknown format");
+    s.calibrated = j.at("calibrated").get<bool>();
+    const auto sig = j.at("sigma_ref").get<std::vector<double>>();
+    if (sig.size() != s.sigma_ref.size()) throw std::runtime_error("sigma_ref has " + std::to_string(sig.size()) + " entries");
+    std::copy(sig.begin(), sig.end(), s.sigma_ref.begin());
+    const auto& nets = j.at("networks");
+    if (nets.size() != s.nets.size()) throw std::runtime_error("networks: " + std::to_string(nets.size()) + " instead of 7");
+    for (std::size_t i = 0; i < s.nets.size(); ++i) {
+      auto& n = s.nets[i];
+      n.params.num_features = nets[i].at("num_features").get<std::size_t>();
+      n.params.alpha = nets[i].at("alpha").get<double>();
+      n.params.rho = nets[i].at("rho").get<double>();
+      n.params.beta = nets[i].at("beta").get<double>();
+      n.params.max_categories = nets[i].at("max_categories").get<std::size_t>();
+      n.num_categories = nets[i].at("num_categories").get<std::uint32_t>();
+      n.weights = nets[i].at("weights").get<std::vector<double>>();
+    }
+  } catch (const std::exception& e) {
+    throw std::runtime_error("monitor snapshot " + path + ": " + e.what());
+  }
   return s;
 }
 

@@ -95,6 +95,16 @@ struct Rules {
       if (e.f[i] != 1 && !in.resources.excluded[i]) new_sensor_faults.push_back(i);
     }
     const bool unc = e.f[kUnc] != 1;
+    // The window covers steps [end - 63, end]; does it overlap the outage's [from, to]?
+    const std::uint64_t window_start = e.end_step < 63 ? 0 : e.end_step - 63;
+    const bool disturbed = e.end_step != 0 && in.outage_to != 0 && e.end_step >= in.outage_from &&
+                           window_start <= in.outage_to;
+    if ((!new_sensor_faults.empty() || unc) && disturbed) {
+      d.reason = "alarm " + fv_string(e.f) + " of window " + std::to_string(e.window_index) +
+                 " (steps to " + std::to_string(e.end_step) + ") explained by the agent outage of steps " +
+                 std::to_string(in.outage_from) + ".." + std::to_string(in.outage_to) + ": not acted on";
+      return;
+    }
     if (new_sensor_faults.empty() && !unc) {
       d.reason = "mode 1 (default): no new fault " + fv_string(e.f) +
                  ", keep the strategy (latched exclusions stay)";
@@ -179,6 +189,19 @@ struct Rules {
   }
 
   void operator()(const LivenessEvent& e) {
+    // The steps this outage disturbs.
+    if (e.step != 0) {
+      const std::uint64_t from = e.step > kOutageBefore ? e.step - kOutageBefore : 1;
+      const std::uint64_t to = e.step + kOutageSettle;
+      if (in.outage_to == 0 || from > in.outage_to) {
+        d.next.outage_from = from;
+      }
+      d.next.outage_to = std::max(to, in.outage_to == 0 || from > in.outage_to ? 0 : in.outage_to);
+    }
+    if (e.who == LivenessEvent::Who::kOther) {
+      d.reason = e.name + (e.alive ? " back" : " lost") + ": alarms of the windows around it are not acted on";
+      return;
+    }
     if (e.who == LivenessEvent::Who::kMonitor) {
       d.next.fdd_available = e.alive;
       d.reason = e.alive ? "monitor back: fault detection and diagnosis again"

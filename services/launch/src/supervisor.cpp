@@ -290,8 +290,10 @@ int Supervisor::run() {
       return c.state == ChildState::kRunning || c.state == ChildState::kBackoff;
     });
     if (!any_left && !has_mission) break;
+    if (opt_.on_tick) next = std::min(next, opt_.on_tick(*this));
     waker.wait_until(next);
   }
+  if (mission_done && opt_.on_mission_end) opt_.on_mission_end(*this);
   if (service::StopSignal::requested()) {
     say("%s", std::string("signal ") + std::to_string(service::StopSignal::signal_number()) +
                   ": stopping every process");

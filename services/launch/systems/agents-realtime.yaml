@@ -11,8 +11,10 @@ clock: realtime
 processes:
   - {name: plant, role: plant, args: [--case, "${MARC_CASE}", --seed, "${MARC_SEED}", --delay, "${MARC_DELAY}"]}
   - {name: estimator, role: estimator, respawn: on-failure}
-  - {name: navigator, role: navigator, respawn: on-failure}
-  - {name: monitor, role: monitor, respawn: on-failure}
+  - {name: navigator, role: navigator, respawn: on-failure,
+     args: [--state, "${MARC_RUN_DIR}/navigator.state"]}
+  - {name: monitor, role: monitor, respawn: on-failure,
+     args: [--state, "${MARC_RUN_DIR}/monitor.state"]}
   - {name: planner, role: planner, respawn: on-failure,
      args: [--memory, "${MARC_RUN_DIR}/planner.db", --controller, "${MARC_CONTROLLER}"]}
   - {name: control.1, role: control, args: [--wheel, "1"], respawn: on-failure}

@@ -207,3 +207,28 @@ TEST(PlannerLiveness, ALostMonitorMeansNoFaultDetectionUntilItIsBack) {
 
 }  // namespace
 }  // namespace marc::brains
+
+namespace marc::brains {
+namespace {
+
+TEST(PlannerLiveness, AlarmsOfWindowsAroundAnAgentOutageAreExplainedNotActedOn) {
+  Planner p(running_with_default());
+  using W = LivenessEvent::Who;
+  (void)p.handle(LivenessEvent{W::kOther, 0, false, 1000, "navigator"});
+  (void)p.handle(LivenessEvent{W::kOther, 0, true, 1010, "navigator"});
+  EXPECT_EQ(p.state().outage_from, 968u);
+  EXPECT_EQ(p.state().outage_to, 1138u);
+  const FaultSignature unc{1, 1, 1, 1, 1, 1, 2};
+  // The window of steps 1057..1120 overlaps: explained.
+  EXPECT_TRUE(p.handle(FaultVectorEvent{unc, 16, 1120}).empty());
+  EXPECT_NE(p.last_reason().find("explained by the agent outage"), std::string::npos) << p.last_reason();
+  EXPECT_EQ(p.state().mode, PlannerMode::kRunning);
+  // The window 1202..1265 does not: a persisting alarm is acted on.
+  const auto a = p.handle(FaultVectorEvent{unc, 18, 1265});
+  ASSERT_FALSE(a.empty());
+  EXPECT_EQ(a.front().kind, K::kTaskDisable);
+  EXPECT_EQ(p.state().mode, PlannerMode::kLearning);
+}
+
+}  // namespace
+}  // namespace marc::brains

@@ -289,3 +289,32 @@ TEST(ClosedLoop, FblReachesGoalOverSeedsAndWithSlowSensors) {
 
 }  // namespace
 }  // namespace marc::plant
+
+// A restarted navigator resumes its task from state(): the references continue bit for bit.
+TEST(Navigator, RestoredStateContinuesTheTaskExactly) {
+  marc::plant::Navigator a;
+  a.start(1.0, -2.0, 35.0, 35.0);
+  double x = 1.0, y = -2.0, th = 0.3;
+  for (int n = 0; n < 500; ++n) {
+    const auto& o = a.update(x, y, th);
+    x += 0.01 * o.v_ref * std::cos(th);
+    y += 0.01 * o.v_ref * std::sin(th);
+    th += 0.01 * o.omega_ref;
+  }
+  marc::plant::Navigator b;  // a new process: fresh, then restored
+  b.restore(a.state());
+  for (int n = 0; n < 500; ++n) {
+    const auto& oa = a.update(x, y, th);
+    const auto& ob = b.update(x, y, th);
+    ASSERT_EQ(oa.x_ref, ob.x_ref) << n;
+    ASSERT_EQ(oa.v_ref, ob.v_ref) << n;
+    ASSERT_EQ(oa.omega_ref, ob.omega_ref) << n;
+    x += 0.01 * oa.v_ref * std::cos(th);
+    y += 0.01 * oa.v_ref * std::sin(th);
+    th += 0.01 * oa.omega_ref;
+  }
+  // Starting again from the pose instead (what a restart without state did) differs.
+  marc::plant::Navigator c;
+  c.start(x, y, 35.0, 35.0);
+  EXPECT_NE(c.update(x, y, th).x_ref, a.update(x, y, th).x_ref);
+}

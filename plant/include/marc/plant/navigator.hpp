@@ -43,6 +43,13 @@ struct NavigatorOutput {
   double distance_to_goal = 0.0;  ///< [m]
 };
 
+/// Everything a task's progress is (a restarted navigator resumes from it).
+struct NavigatorState {
+  double x_end = 0.0, y_end = 0.0;  ///< [m]
+  double dx = 0.0, dy = 0.0;        ///< reference increments per step [m]
+  NavigatorOutput out{};
+};
+
 class Navigator {
  public:
   /// Throws std::invalid_argument for increments < 1 or non-positive gains/limits.
@@ -60,6 +67,15 @@ class Navigator {
   [[nodiscard]] const NavigatorConfig& config() const { return cfg_; }
   [[nodiscard]] double x_end() const { return x_end_; }
   [[nodiscard]] double y_end() const { return y_end_; }
+  [[nodiscard]] NavigatorState state() const { return {x_end_, y_end_, dx_, dy_, out_}; }
+  /// Resumes a task where state() was taken (the next update() continues it bit for bit).
+  void restore(const NavigatorState& s) {
+    x_end_ = s.x_end;
+    y_end_ = s.y_end;
+    dx_ = s.dx;
+    dy_ = s.dy;
+    out_ = s.out;
+  }
 
  private:
   NavigatorConfig cfg_;

@@ -3,19 +3,22 @@
 namespace marc::service {
 
 FrameAssembler::Slot& FrameAssembler::at(std::uint64_t n) {
-  Slot& s = ring_[n % kRing];
-  if (s.step != n) {
-    s = Slot{};
-    s.step = n;
-    s.frame.step = static_cast<std::int64_t>(n);
+  auto [it, fresh] = slots_.try_emplace(n);
+  if (fresh) {
+    it->second.step = n;
+    it->second.frame.step = static_cast<std::int64_t>(n);
+    if (slots_.size() > kMaxPending) {
+      slots_.erase(slots_.begin());
+      ++dropped_;
+    }
   }
-  return s;
+  return it->second;
 }
 
 bool FrameAssembler::complete(std::uint64_t n, std::uint8_t mask) const {
   if (mask == 0) return true;  // nothing was sampled at this step
-  const Slot& s = ring_[n % kRing];
-  return s.step == n && (s.have & mask) == mask;
+  const auto it = slots_.find(n);
+  return it != slots_.end() && (it->second.have & mask) == mask;
 }
 
 void FrameAssembler::add(const sensors::EncoderSample& e) {

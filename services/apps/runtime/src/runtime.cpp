@@ -55,7 +55,9 @@ bus::QosProfile topic_qos(const bus::QosFile& qos, std::string_view topic, Clock
     p.name += "+lockstep";
     p.reliability = bus::Reliability::kReliable;
     p.max_blocking_time = std::chrono::milliseconds(50);
-    p.history = bus::HistoryKind::kKeepLast;
+    // KEEP_ALL: a passive reader (monitor, recorder) may lag far behind a run at 2000+ steps/s
+    // and still gets every step (it acks on receipt; its history grows while it lags).
+    p.history = bus::HistoryKind::kKeepAll;
     p.depth = std::max(p.depth, 64);
     p.deadline = bus::kInfinite;
   }

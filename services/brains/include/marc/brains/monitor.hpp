@@ -34,6 +34,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <span>
+#include <string>
 #include <vector>
 
 #include "marc/brains/fuzzy_art.hpp"
@@ -162,6 +163,11 @@ class Monitor {
   };
   Snapshot snapshot() const;
   void restore(const Snapshot& s);
+  // The snapshot as a file (JSON, doubles round-trip exact), written to FILE.tmp then renamed:
+  // a kill at any moment leaves the old or the new file. save() returns false with `why` set on
+  // an I/O error; load() throws std::runtime_error naming the file and what is wrong.
+  static bool save(const Snapshot& s, const std::string& path, std::string* why = nullptr);
+  static Snapshot load(const std::string& path);
 
  private:
   void analyse_window();

@@ -70,6 +70,9 @@ struct PlannerState {
   // lost now, and whether fault detection (the monitor) is there.
   std::array<bool, kNumControlAgents> lost{};
   bool fdd_available = true;
+  // Steps disturbed by the latest agent outage (lost .. back + settle): alarms of windows that
+  // overlap them are explained by the outage, not acted on (0, 0: none).
+  std::uint64_t outage_from = 0, outage_to = 0;
   friend bool operator==(const PlannerState&, const PlannerState&) = default;
 };
 
@@ -78,6 +81,7 @@ struct StartTask {};                 // operator: run the task
 struct FaultVectorEvent {            // monitor output
   FaultSignature f = kNoFaults;
   std::uint64_t window_index = 0;
+  std::uint64_t end_step = 0;        // last step of the window (0: unknown)
 };
 struct LearningResult {              // from the control agents (g1 + controller)
   bool success = false;
@@ -98,11 +102,17 @@ struct LearnRequest {                // operator: learn a controller for the cur
 // motor on one side is not (case 3c) -> safe shutdown. A lost monitor: the system runs on
 // without fault detection until it is back.
 struct LivenessEvent {
-  enum class Who : std::uint8_t { kControl, kMonitor };
+  enum class Who : std::uint8_t { kControl, kMonitor, kOther };  // kOther: estimator, navigator
   Who who = Who::kControl;
   int agent = 0;
   bool alive = false;
+  std::uint64_t step = 0;  // when it was noticed
+  std::string name;        // for the reasons
 };
+// An outage disturbs the steps from kOutageBefore before it was noticed (the liveliness lease)
+// to kOutageSettle after the agent is back (its outputs settle; the monitor's windows are 64).
+inline constexpr std::uint64_t kOutageBefore = 32;
+inline constexpr std::uint64_t kOutageSettle = 128;
 using PlannerEvent = std::variant<StartTask, FaultVectorEvent, LearningResult, AgentStatusEvent,
                                   OperatorReset, LearnRequest, LivenessEvent>;
 

@@ -7,6 +7,7 @@
 #include <sys/types.h>
 
 #include <chrono>
+#include <functional>
 #include <optional>
 #include <string>
 #include <vector>
@@ -15,6 +16,8 @@
 #include "marc/service/mission.hpp"
 
 namespace marc::launch {
+
+class Supervisor;
 
 struct SupervisorOptions {
   std::string bin_dir;            // where marc-<role> live (beside `marc`)
@@ -25,6 +28,11 @@ struct SupervisorOptions {
   std::chrono::milliseconds grace{10000};
   bool run_mission = true;
   bool quiet = false;  // no state lines, no tables (marc scenario prints its own)
+  // Called on the supervisor's thread after every reap (children are safe to read and signal
+  // there); returns when it wants to be called again (marc chaos's nemesis).
+  std::function<std::chrono::steady_clock::time_point(Supervisor&)> on_tick;
+  // Called once on the supervisor's thread when the mission is decided, before anything stops.
+  std::function<void(Supervisor&)> on_mission_end;
 };
 
 enum class ChildState : std::uint8_t { kRunning, kBackoff, kExited, kFailed, kStopped };
@@ -55,6 +63,8 @@ class Supervisor {
   // (0 when every process stopped cleanly), then stops everything. 2: nothing to start.
   int run();
   const std::vector<Child>& children() const { return children_; }
+  const SystemSpec& spec() const { return spec_; }
+  int domain() const { return opt_.domain ? *opt_.domain : spec_.domain; }
   const service::Outcome& outcome() const { return outcome_; }  // after run()
   // argv a process is started with (for tests and --dry-run).
   std::vector<std::string> command_of(const Child& c) const;

@@ -1,10 +1,13 @@
 // The sensor samples of one plant step, gathered from the three sensor topics into a
 // plant::SensorFrame (the estimator's and the monitor's input). Samples of a step may arrive in
-// any order and interleaved with the next step's; a ring keeps the last 16 steps. Samples at or
-// below the last step consumed are stale and dropped.
+// any order and interleaved with the next step's; every step not consumed yet is kept (a passive
+// reader such as the monitor may lag far behind a lockstep run at 2000+ steps/s, and nothing may
+// be lost there), up to kMaxPending steps (then the oldest go, counted). Samples at or below the
+// last step consumed are stale and dropped.
 #pragma once
 
 #include <array>
+#include <map>
 #include <cstdint>
 #include <optional>
 
@@ -15,7 +18,7 @@ namespace marc::service {
 
 class FrameAssembler {
  public:
-  static constexpr std::size_t kRing = 16;
+  static constexpr std::size_t kMaxPending = 1u << 16;
   struct Slot {
     std::uint64_t step = UINT64_MAX;
     plant::SensorFrame frame{};
@@ -30,14 +33,19 @@ class FrameAssembler {
   // Every module of `mask` arrived for step n.
   bool complete(std::uint64_t n, std::uint8_t mask) const;
   // Steps <= n are done: their late samples are dropped.
-  void consumed(std::uint64_t n) { consumed_ = n; }
+  void consumed(std::uint64_t n) {
+    consumed_ = n;
+    slots_.erase(slots_.begin(), slots_.upper_bound(n));
+  }
+  std::uint64_t dropped() const { return dropped_; }  // steps dropped past kMaxPending
   void reset() {
     *this = FrameAssembler{};
   }
 
  private:
   bool stale(std::uint64_t n) const { return consumed_ && n <= *consumed_; }
-  std::array<Slot, kRing> ring_{};
+  std::map<std::uint64_t, Slot> slots_;
+  std::uint64_t dropped_ = 0;
   std::optional<std::uint64_t> consumed_;
 };
 

@@ -1,0 +1,70 @@
+// marc chaos SYSTEM.yaml: a seeded nemesis during a mission, and a checker over what happened.
+//
+// The nemesis kills processes of the system with SIGKILL (by PID, from the supervisor's thread)
+// at seeded times, cycling through a seeded shuffle of the eligible processes (respawn
+// on-failure, not the plant: the simulated world is not an agent) so that every one gets a
+// kill before any gets a second. An observer participant on the system's domain watches each
+// process's output (control k: its wheel commands; estimator: the estimate; navigator: the
+// reference; monitor: the fault vector; others: their status) and the statuses.
+//
+// Checked (each an invariant; the run fails when one does not hold):
+//   mission   goal reached (or, with allow_shutdown — a case with an unlearnable fault —, a safe
+//             shutdown the planner ordered);
+//   recovered every killed process came back: the first output from a new writer after the kill
+//             (the recovery time reported per kill and per role: p50 / p99 / max);
+//   agents    at the mission's end every eligible process has a live status, and the control
+//             agents agree on mode and active controller;
+//   memory    the planner's SQLite memory (M_r, M_s) passes its integrity check, no controller id
+//             is stored twice, every controller published on the memory topic is stored;
+//   shm       no shared-memory file left in /dev/shm that was not there before.
+#pragma once
+
+#include <chrono>
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "marc/launch/supervisor.hpp"
+
+namespace marc::launch {
+
+struct ChaosOptions {
+  std::uint64_t seed = 1;
+  std::chrono::milliseconds duration{20000};  // kills are spread over [warmup, duration]
+  std::chrono::milliseconds warmup{3000};     // from the start of the mission
+  int kills = 4;
+  std::vector<std::string> only;              // process names to kill (empty: all eligible)
+  bool allow_shutdown = false;                // a safe shutdown is a correct end of this mission
+  SupervisorOptions supervisor;
+};
+
+struct KillRecord {
+  std::string process;
+  std::string role;
+  int pid = -1;
+  double at_s = 0;          // since the start
+  double recovery_ms = -1;  // kill -> first output of the new instance (-1: never)
+};
+
+struct InvariantResult {
+  std::string name;
+  bool ok = true;
+  std::string detail;
+};
+
+struct ChaosReport {
+  std::uint64_t seed = 0;
+  std::vector<KillRecord> kills;
+  std::vector<InvariantResult> invariants;
+  service::Outcome outcome;
+  int planned_kills = 0;
+  bool ok() const;
+  std::string text() const;  // the printed report
+  std::string json() const;
+};
+
+// Runs the system once under the nemesis. Throws bus::ConfigError on bad options.
+ChaosReport run_chaos(SystemSpec spec, const ChaosOptions& opt);
+
+}  // namespace marc::launch

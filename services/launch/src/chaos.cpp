@@ -1,0 +1,426 @@
+#include "marc/launch/chaos.hpp"
+
+#include <signal.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <map>
+#include <mutex>
+#include <random>
+#include <set>
+#include <sstream>
+#include <thread>
+
+#include "marc/brains/memory_store.hpp"
+#include "marc/bus/topics.hpp"
+
+namespace marc::launch {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double ms_between(Clock::time_point a, Clock::time_point b) {
+  return std::chrono::duration<double, std::milli>(b - a).count();
+}
+
+// Which output shows that a process of this role works (the key its samples are filed under).
+std::string output_key(const ProcessSpec& p) {
+  if (p.role == "control" || p.role == "fbl") return "wheel:" + p.name;
+  if (p.role == "estimator") return "estimate";
+  if (p.role == "navigator") return "reference";
+  if (p.role == "monitor") return "fault_vector";
+  return "status:" + p.name;
+}
+
+// A participant of its own on the system's domain: every writer of each output, with the time
+// its first sample arrived, and the latest status of every agent.
+class Observer {
+ public:
+  struct Status {
+    Clock::time_point at{};
+    agents::AgentMode mode = agents::AgentMode::MODE_STARTING;
+    std::uint32_t active = 0;
+  };
+
+  Observer(const SystemSpec& spec, int domain, const std::string& vendor)
+      : qos_(std::make_shared<bus::QosFile>(
+            bus::QosFile::load(spec.qos.empty() ? bus::QosFile::default_path() : spec.qos))),
+        clock_(service::parse_clock(spec.clock)),
+        part_(bus::make_participant({bus::parse_vendor(vendor), domain, "chaos"}, qos_)),
+        status_r_(*part_, std::string(topics::kAgentStatus.name), {&waker_, {}}),
+        wheel_r_(*part_, std::string(topics::kWheelCommand.name),
+                 service::topic_qos(*qos_, topics::kWheelCommand.name, clock_), {&waker_, {}}),
+        est_r_(*part_, std::string(topics::kEstimate.name),
+               service::topic_qos(*qos_, topics::kEstimate.name, clock_), {&waker_, {}}),
+        ref_r_(*part_, std::string(topics::kReference.name),
+               service::topic_qos(*qos_, topics::kReference.name, clock_), {&waker_, {}}),
+        fv_r_(*part_, std::string(topics::kFaultVector.name), {&waker_, {}}),
+        memory_r_(*part_, std::string(topics::kControllerMemory.name), {&waker_, {}}),
+        thread_([this] { loop(); }) {}
+
+  ~Observer() {
+    stop_ = true;
+    waker_.notify();
+    thread_.join();
+  }
+
+  std::optional<bus::Guid> latest_writer(const std::string& key) {
+    std::lock_guard<std::mutex> lk(mu_);
+    const auto it = latest_.find(key);
+    if (it == latest_.end()) return std::nullopt;
+    return it->second;
+  }
+
+  // First sample under `key` from a writer other than `old`, at or after `after`.
+  std::optional<Clock::time_point> first_new(const std::string& key, const std::optional<bus::Guid>& old,
+                                             Clock::time_point after) {
+    std::lock_guard<std::mutex> lk(mu_);
+    std::optional<Clock::time_point> best;
+    for (const auto& [g, t] : first_[key]) {
+      if (old && g == *old) continue;
+      if (t < after) continue;
+      if (!best || t < *best) best = t;
+    }
+    return best;
+  }
+
+  std::map<std::string, Status> statuses() {
+    std::lock_guard<std::mutex> lk(mu_);
+    return status_;
+  }
+  std::set<std::uint32_t> published_controllers() {
+    std::lock_guard<std::mutex> lk(mu_);
+    return controllers_;
+  }
+
+ private:
+  void seen(const std::string& key, const bus::Guid& g) {
+    const auto now = Clock::now();
+    std::lock_guard<std::mutex> lk(mu_);
+    auto& firsts = first_[key];
+    if (firsts.find(g) == firsts.end()) firsts[g] = now;
+    latest_[key] = g;
+  }
+
+  void loop() {
+    while (!stop_) {
+      bus::SampleInfo si;
+      agents::AgentStatus s;
+      while (status_r_.take(s, &si)) {
+        if (!si.valid_data) continue;
+        const std::string id(s.agent_id());
+        seen("status:" + id, si.writer);
+        std::lock_guard<std::mutex> lk(mu_);
+        status_[id] = Status{Clock::now(), s.mode(), s.active_controller_id()};
+      }
+      control::WheelCommand w;
+      while (wheel_r_.take(w, &si)) {
+        if (si.valid_data) seen("wheel:" + std::string(w.agent_id()), si.writer);
+      }
+      estimation::StateEstimate e;
+      while (est_r_.take(e, &si)) {
+        if (si.valid_data) seen("estimate", si.writer);
+      }
+      estimation::Reference r;
+      while (ref_r_.take(r, &si)) {
+        if (si.valid_data) seen("reference", si.writer);
+      }
+      monitor::FaultVector f;
+      while (fv_r_.take(f, &si)) {
+        if (si.valid_data) seen("fault_vector", si.writer);
+      }
+      control::Controller c;
+      while (memory_r_.take(c, &si)) {
+        if (!si.valid_data) continue;
+        std::lock_guard<std::mutex> lk(mu_);
+        controllers_.insert(c.id());
+      }
+      waker_.wait_for(std::chrono::milliseconds(100));
+    }
+  }
+
+  std::shared_ptr<bus::QosFile> qos_;
+  service::ClockMode clock_;
+  bus::Waker waker_;
+  std::unique_ptr<bus::Participant> part_;
+  bus::Reader<agents::AgentStatus> status_r_;
+  bus::Reader<control::WheelCommand> wheel_r_;
+  bus::Reader<estimation::StateEstimate> est_r_;
+  bus::Reader<estimation::Reference> ref_r_;
+  bus::Reader<monitor::FaultVector> fv_r_;
+  bus::Reader<control::Controller> memory_r_;
+  std::mutex mu_;
+  std::map<std::string, std::map<bus::Guid, Clock::time_point>> first_;
+  std::map<std::string, bus::Guid> latest_;
+  std::map<std::string, Status> status_;
+  std::set<std::uint32_t> controllers_;
+  std::atomic<bool> stop_{false};
+  std::thread thread_;  // last: starts when everything else is there
+};
+
+std::set<std::string> shm_files() {
+  std::set<std::string> out;
+  std::error_code ec;
+  for (const auto& e : std::filesystem::directory_iterator("/dev/shm", ec)) {
+    const std::string n = e.path().filename().string();
+    if (n.find("fastrtps") != std::string::npos || n.find("fast_datasharing") != std::string::npos ||
+        n.find("cyclone") != std::string::npos || n.find("iox") != std::string::npos) {
+      out.insert(n);
+    }
+  }
+  return out;
+}
+
+double percentile(std::vector<double> v, double p) {
+  if (v.empty()) return -1;
+  std::sort(v.begin(), v.end());
+  const auto i = static_cast<std::size_t>(std::ceil(p * static_cast<double>(v.size())) - 1);
+  return v[std::min(i, v.size() - 1)];
+}
+
+struct PendingKill {
+  KillRecord rec;
+  std::string key;
+  std::optional<bus::Guid> old_writer;
+  Clock::time_point at{};
+};
+
+}  // namespace
+
+bool ChaosReport::ok() const {
+  return std::all_of(invariants.begin(), invariants.end(), [](const InvariantResult& i) { return i.ok; });
+}
+
+std::string ChaosReport::text() const {
+  std::ostringstream o;
+  char line[256];
+  o << "chaos: seed " << seed << ", " << kills.size() << " of " << planned_kills << " planned kill(s)\n";
+  std::snprintf(line, sizeof line, "%-4s %-9s %-12s %-10s %-8s %s\n", "#", "at", "process", "role", "pid", "recovery");
+  o << line;
+  for (std::size_t i = 0; i < kills.size(); ++i) {
+    const auto& k = kills[i];
+    std::snprintf(line, sizeof line, "%-4zu %-9s %-12s %-10s %-8d %s\n", i + 1,
+                  (std::to_string(k.at_s).substr(0, 6) + " s").c_str(), k.process.c_str(), k.role.c_str(), k.pid,
+                  k.recovery_ms < 0 ? "never" : (std::to_string(static_cast<int>(k.recovery_ms + 0.5)) + " ms").c_str());
+    o << line;
+  }
+  std::map<std::string, std::vector<double>> per_role;
+  for (const auto& k : kills) {
+    if (k.recovery_ms >= 0) per_role[k.role].push_back(k.recovery_ms);
+  }
+  for (const auto& [role, v] : per_role) {
+    std::snprintf(line, sizeof line, "recovery %-10s n %-3zu p50 %6.0f ms  p99 %6.0f ms  max %6.0f ms\n", role.c_str(),
+                  v.size(), percentile(v, 0.5), percentile(v, 0.99), percentile(v, 1.0));
+    o << line;
+  }
+  o << service::outcome_header() << "\n" << service::outcome_row(outcome) << "\n";
+  for (const auto& i : invariants) {
+    o << (i.ok ? "PASS " : "FAIL ") << i.name << (i.detail.empty() ? "" : ": " + i.detail) << "\n";
+  }
+  o << (ok() ? "chaos: every invariant holds\n" : "chaos: an invariant failed\n");
+  return o.str();
+}
+
+std::string ChaosReport::json() const {
+  std::ostringstream o;
+  o << "{\"seed\":" << seed << ",\"ok\":" << (ok() ? "true" : "false") << ",\"reached\":"
+    << (outcome.reached ? "true" : "false") << ",\"shutdown\":" << (outcome.shutdown ? "true" : "false")
+    << ",\"kills\":[";
+  for (std::size_t i = 0; i < kills.size(); ++i) {
+    const auto& k = kills[i];
+    o << (i ? "," : "") << "{\"process\":\"" << k.process << "\",\"role\":\"" << k.role << "\",\"pid\":" << k.pid
+      << ",\"at_s\":" << k.at_s << ",\"recovery_ms\":" << k.recovery_ms << "}";
+  }
+  o << "],\"invariants\":[";
+  for (std::size_t i = 0; i < invariants.size(); ++i) {
+    o << (i ? "," : "") << "{\"name\":\"" << invariants[i].name << "\",\"ok\":" << (invariants[i].ok ? "true" : "false")
+      << "}";
+  }
+  o << "]}";
+  return o.str();
+}
+
+ChaosReport run_chaos(SystemSpec spec, const ChaosOptions& opt) {
+  if (opt.kills < 0) throw bus::ConfigError("chaos: --kills must be >= 0");
+  if (opt.duration <= opt.warmup) throw bus::ConfigError("chaos: --duration must be longer than the warm-up (" +
+                                                          std::to_string(opt.warmup.count()) + " ms)");
+  std::vector<const ProcessSpec*> eligible;
+  for (const auto& p : spec.processes) {
+    const bool here = p.host == opt.supervisor.host;
+    const bool chosen = opt.only.empty() || std::find(opt.only.begin(), opt.only.end(), p.name) != opt.only.end();
+    if (here && chosen && p.role != "plant" && p.respawn == Respawn::kOnFailure) eligible.push_back(&p);
+  }
+  for (const auto& n : opt.only) {
+    if (std::none_of(eligible.begin(), eligible.end(), [&](const ProcessSpec* p) { return p->name == n; })) {
+      throw bus::ConfigError("chaos: --only " + n + ": no such process with respawn: on-failure on host " +
+                             opt.supervisor.host + " in " + spec.origin);
+    }
+  }
+  if (eligible.empty() && opt.kills > 0) {
+    throw bus::ConfigError("chaos: " + spec.origin + " has no process with respawn: on-failure to kill (the plant is never killed)");
+  }
+
+  // The plan: kill i at warmup + (duration - warmup) * (i + u) / kills, u in [0.25, 0.75]; the
+  // targets cycle through seeded shuffles of the eligible processes.
+  std::mt19937_64 rng(opt.seed);
+  std::uniform_real_distribution<double> u(0.25, 0.75);
+  struct Planned {
+    Clock::duration at;
+    const ProcessSpec* target;
+  };
+  std::vector<Planned> plan;
+  std::vector<const ProcessSpec*> order;
+  for (int i = 0; i < opt.kills; ++i) {
+    if (order.empty()) {
+      order = eligible;
+      std::shuffle(order.begin(), order.end(), rng);
+    }
+    const double span = std::chrono::duration<double>(opt.duration - opt.warmup).count();
+    const double at = std::chrono::duration<double>(opt.warmup).count() + span * (i + u(rng)) / opt.kills;
+    plan.push_back({std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(at)), order.back()});
+    order.pop_back();
+  }
+
+  // Before the observer's DDS threads exist: they inherit the blocked mask, so SIGCHLD reaches
+  // the supervisor's signal thread (a DDS thread would swallow it: restarts only at the next
+  // wake-up, seen as 2-5 s "recoveries").
+  service::StopSignal::install();
+  const auto shm_before = shm_files();
+  ChaosReport rep;
+  rep.seed = opt.seed;
+  rep.planned_kills = opt.kills;
+  const std::string vendor = opt.supervisor.dds ? *opt.supervisor.dds : spec.dds;
+  const int domain = opt.supervisor.domain ? *opt.supervisor.domain : spec.domain;
+  Observer obs(spec, domain, vendor);
+
+  std::vector<PendingKill> done;
+  std::size_t next = 0;
+  const auto t0 = Clock::now();
+  std::map<std::string, Observer::Status> at_end;
+  SupervisorOptions so = opt.supervisor;
+  so.on_tick = [&](Supervisor& sup) {
+    const auto now = Clock::now();
+    while (next < plan.size() && now >= t0 + plan[next].at) {
+      const ProcessSpec& target = *plan[next].target;
+      const auto it = std::find_if(sup.children().begin(), sup.children().end(),
+                                   [&](const Child& c) { return c.spec.name == target.name; });
+      if (it == sup.children().end() || it->state != ChildState::kRunning || it->pid <= 0) {
+        plan[next].at += std::chrono::milliseconds(200);  // in backoff: a little later
+        break;
+      }
+      PendingKill k;
+      k.rec.process = target.name;
+      k.rec.role = target.role;
+      k.rec.pid = it->pid;
+      k.rec.at_s = std::chrono::duration<double>(now - t0).count();
+      k.key = output_key(target);
+      k.old_writer = obs.latest_writer(k.key);
+      k.at = now;
+      if (::kill(it->pid, SIGKILL) == 0) {
+        std::printf("chaos: kill -9 %s (pid %d) at %.2f s\n", target.name.c_str(), it->pid, k.rec.at_s);
+        std::fflush(stdout);
+        done.push_back(k);
+      }
+      ++next;
+    }
+    return next < plan.size() ? t0 + plan[next].at : now + std::chrono::seconds(5);
+  };
+  std::string memory_path;
+  so.on_mission_end = [&](Supervisor& sup) {
+    at_end = obs.statuses();
+    for (const auto& c : sup.children()) {
+      if (c.spec.role != "planner") continue;
+      const auto argv = sup.command_of(c);
+      for (std::size_t i = 0; i + 1 < argv.size(); ++i) {
+        if (argv[i] == "--memory") memory_path = argv[i + 1];
+      }
+    }
+  };
+  Supervisor sup(spec, so);
+  (void)sup.run();
+  rep.outcome = sup.outcome();
+  const auto end_time = Clock::now();
+
+  // Recovery: the first output of a new writer after each kill.
+  bool all_back = true;
+  std::string not_back;
+  for (auto& k : done) {
+    const auto t = obs.first_new(k.key, k.old_writer, k.at);
+    if (t) {
+      k.rec.recovery_ms = ms_between(k.at, *t);
+    } else {
+      all_back = false;
+      not_back += (not_back.empty() ? "" : ", ") + k.rec.process + " killed at " + std::to_string(k.rec.at_s).substr(0, 5) + " s";
+    }
+    rep.kills.push_back(k.rec);
+  }
+
+  {
+    const bool ok = rep.outcome.reached || (opt.allow_shutdown && rep.outcome.shutdown);
+    std::string d = rep.outcome.reached ? "goal reached" : rep.outcome.shutdown ? "safe shutdown ordered by the planner"
+                                                                                : "neither the goal nor a shutdown";
+    if (!ok && rep.outcome.shutdown) d += " (not a correct end here: pass --allow-shutdown for a case that must shut down)";
+    if (!rep.outcome.actions.empty()) d += "; planner: " + rep.outcome.actions;
+    rep.invariants.push_back({"mission", ok, d});
+  }
+  rep.invariants.push_back({"recovered", all_back, all_back ? std::to_string(done.size()) + " kill(s), every process back"
+                                                             : "no new output from " + not_back});
+  {
+    std::string missing, disagree;
+    std::optional<std::pair<agents::AgentMode, std::uint32_t>> ctl;
+    for (const auto& p : spec.processes) {
+      if (p.host != opt.supervisor.host || p.role == "plant") continue;
+      const auto it = at_end.find(p.name);
+      if (it == at_end.end() || end_time - it->second.at > std::chrono::seconds(3)) {
+        missing += (missing.empty() ? "" : ", ") + p.name;
+        continue;
+      }
+      if (p.role == "control") {
+        const auto v = std::make_pair(it->second.mode, it->second.active);
+        if (!ctl) {
+          ctl = v;
+        } else if (*ctl != v) {
+          disagree += (disagree.empty() ? "" : ", ") + p.name;
+        }
+      }
+    }
+    const bool ok = missing.empty() && (disagree.empty() || rep.outcome.shutdown);
+    rep.invariants.push_back({"agents", ok,
+                              ok ? "every agent alive at the end, the control agents agree on mode and controller"
+                                 : (missing.empty() ? "" : "no live status from " + missing + "; ") +
+                                       (disagree.empty() ? "" : "disagree on mode/controller: " + disagree)});
+  }
+  if (!memory_path.empty()) {
+    std::string problem;
+    try {
+      brains::MemoryStore store(memory_path);
+      if (!store.integrity_ok()) problem = "integrity check failed";
+      std::set<std::string> ids;
+      for (const auto& c : store.list_controllers()) {
+        if (!ids.insert(c.id).second) problem += (problem.empty() ? "" : "; ") + std::string("controller ") + c.id + " twice";
+      }
+      for (const auto id : obs.published_controllers()) {
+        if (!ids.count(std::to_string(id))) {
+          problem += (problem.empty() ? "" : "; ") + std::string("controller ") + std::to_string(id) + " published but not stored";
+        }
+      }
+      rep.invariants.push_back({"memory", problem.empty(),
+                                problem.empty() ? std::to_string(ids.size()) + " controller(s) in " + memory_path : problem});
+    } catch (const std::exception& e) {
+      rep.invariants.push_back({"memory", false, memory_path + ": " + e.what()});
+    }
+  }
+  {
+    std::string leaked;
+    for (const auto& f : shm_files()) {
+      if (!shm_before.count(f)) leaked += (leaked.empty() ? "" : " ") + f;
+    }
+    rep.invariants.push_back({"shm", leaked.empty(), leaked.empty() ? "nothing left in /dev/shm" : "left: " + leaked});
+  }
+  return rep;
+}
+
+}  // namespace marc::launch
