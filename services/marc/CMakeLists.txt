@@ -11,7 +11,7 @@ add_custom_command(
   DEPENDS ${MARC_IDL_FILES} ${CMAKE_CURRENT_SOURCE_DIR}/embed_idl.cmake
   COMMENT "embed idl/*.idl for the MCAP schemas"
   VERBATIM)
-add_executable(marc main.cpp topic_cmds.cpp mission_cmds.cpp launch_cmds.cpp record_cmds.cpp
+add_executable(marc main.cpp topic_cmds.cpp mission_cmds.cpp launch_cmds.cpp record_cmds.cpp report_cmds.cpp
                ${_schema_cpp})
 target_link_libraries(marc PRIVATE marc::service marc::launch marc::train marc::record CLI11::CLI11
                       marc::warnings)

@@ -21,5 +21,7 @@ void add_mission_commands(CLI::App& app, BusOptions& opts, int& exit_code);
 void add_launch_commands(CLI::App& app, int& exit_code);
 // record, bag info, play: MCAP recordings (docs/recording.md).
 void add_record_commands(CLI::App& app, BusOptions& opts, int& exit_code);
+// report: figures and a summary of a recording.
+void add_report_commands(CLI::App& app, int& exit_code);
 
 }  // namespace marc::cli

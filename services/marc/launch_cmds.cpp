@@ -6,6 +6,8 @@
 #include <ctime>
 #include <filesystem>
 #include <memory>
+#include <regex>
+#include <sstream>
 
 #include "cli.hpp"
 #include "marc/launch/chaos.hpp"
@@ -72,6 +74,7 @@ struct ScenarioArgs {
   int domain = 60;
   std::string out;
   bool mixed = false;
+  std::string delays = "3..10";  // compare-delay
 };
 
 // The thesis's figure for each case (SPEC §6), printed beside ours.
@@ -91,9 +94,99 @@ double median(std::vector<double> v) {
   return v[v.size() / 2];
 }
 
+// "3..10" or "3,5,9" -> the delays in periods.
+std::vector<int> parse_delays(const std::string& s) {
+  std::vector<int> out;
+  std::smatch m;
+  if (std::regex_match(s, m, std::regex(R"((\d+)\.\.(\d+))"))) {
+    const int a = std::stoi(m[1].str()), b = std::stoi(m[2].str());
+    for (int k = a; k <= b; ++k) out.push_back(k);
+  } else {
+    std::stringstream in(s);
+    for (std::string t; std::getline(in, t, ',');) {
+      if (!std::regex_match(t, std::regex(R"(\d+)"))) {
+        out.clear();
+        break;
+      }
+      out.push_back(std::stoi(t));
+    }
+  }
+  if (out.empty() || out.size() > 64 ||
+      std::any_of(out.begin(), out.end(), [](int k) { return k < 0 || k > plant::kMaxDelaySteps; })) {
+    throw bus::ConfigError("scenario compare-delay: --delays '" + s + "': use A..B or A,B,C with delays in 0.." +
+                           std::to_string(plant::kMaxDelaySteps) + " periods");
+  }
+  return out;
+}
+
+// §6.4.3: the learned controller (Rl, every agent a process) against the model-based baseline
+// (Fbl) under actuator delays of k T_s, one run per delay and seed each.
+int cmd_compare_delay(const ScenarioArgs& a, const std::string& controller, const std::filesystem::path& run_dir) {
+  const auto delays = parse_delays(a.delays);
+  auto rl = launch::load_system(launch::resolve_system("agents"));
+  auto fbl = launch::load_system(launch::resolve_system("fbl-lockstep"));
+  rl.clock = fbl.clock = std::string(service::to_string(service::parse_clock(a.clock)));
+  ::setenv("MARC_CASE", "4", 1);
+  ::setenv("MARC_CONTROLLER", std::filesystem::absolute(controller).c_str(), 1);
+  std::printf("compare-delay: case 4 (all motors delayed by k T_s from step 500), seeds %llu..%llu, clock %s\n",
+              static_cast<unsigned long long>(a.first_seed), static_cast<unsigned long long>(a.first_seed + a.seeds - 1),
+              rl.clock.c_str());
+  std::printf("%-6s %-8s %-10s %-12s %-10s | %-8s %-10s %-12s\n", "delay", "Rl", "time", "error", "shutdown", "Fbl", "time",
+              "error");
+  auto run_one = [&](launch::SystemSpec spec, const std::filesystem::path& dir, std::uint64_t seed, int k, bool is_fbl) {
+    std::filesystem::remove_all(dir);
+    std::filesystem::create_directories(dir);
+    ::setenv("MARC_SEED", std::to_string(seed).c_str(), 1);
+    ::setenv("MARC_DELAY", std::to_string(k).c_str(), 1);
+    ::setenv("MARC_RUN_DIR", dir.c_str(), 1);
+    if (is_fbl) {
+      for (auto& p : spec.processes) {
+        if (p.role == "plant") p.args = {"--case", "4", "--delay", std::to_string(k), "--seed", std::to_string(seed)};
+      }
+    }
+    launch::SupervisorOptions o;
+    o.bin_dir = self_dir();
+    o.log_dir = (dir / "logs").string();
+    if (!a.dds.empty()) o.dds = a.dds;
+    o.domain = a.domain;
+    o.quiet = true;
+    launch::Supervisor sup(std::move(spec), o);
+    sup.run();
+    return sup.outcome();
+  };
+  auto cell = [](const service::Outcome& r, char* t, char* e) {
+    std::snprintf(t, 16, "%s", r.reached ? (std::to_string(r.time_to_goal).substr(0, 5) + " s").c_str() : "-");
+    std::snprintf(e, 16, "%s", r.final_error >= 0 ? (std::to_string(r.final_error).substr(0, 5) + " m").c_str() : "-");
+  };
+  for (int k : delays) {
+    int rl_ok = 0, fbl_ok = 0, shutdowns = 0;
+    service::Outcome last_rl, last_fbl;
+    for (int i = 0; i < a.seeds && !service::StopSignal::requested(); ++i) {
+      const auto seed = a.first_seed + static_cast<std::uint64_t>(i);
+      last_rl = run_one(rl, run_dir / ("d" + std::to_string(k)) / ("rl-seed" + std::to_string(seed)), seed, k, false);
+      last_fbl = run_one(fbl, run_dir / ("d" + std::to_string(k)) / ("fbl-seed" + std::to_string(seed)), seed, k, true);
+      rl_ok += last_rl.reached ? 1 : 0;
+      fbl_ok += last_fbl.reached ? 1 : 0;
+      shutdowns += last_rl.shutdown ? 1 : 0;
+    }
+    char rt[16], re[16], ft[16], fe[16];
+    cell(last_rl, rt, re);
+    cell(last_fbl, ft, fe);
+    std::printf("%-6s %-8s %-10s %-12s %-10s | %-8s %-10s %-12s\n", (std::to_string(k) + " Ts").c_str(),
+                (std::to_string(rl_ok) + "/" + std::to_string(a.seeds)).c_str(), rt, re,
+                std::to_string(shutdowns).c_str(), (std::to_string(fbl_ok) + "/" + std::to_string(a.seeds)).c_str(), ft,
+                fe);
+    std::fflush(stdout);
+  }
+  std::printf("(time and error: the last seed's run; Rl/Fbl: runs that reached the goal)\n");
+  std::printf("thesis (§6.4.3): Fbl fails from T_d = 4 T_s; Rl tolerates up to 9 T_s\nlogs: %s\n", run_dir.c_str());
+  return 0;
+}
+
 int cmd_scenario(const ScenarioArgs& a) {
+  const bool compare = a.name == "compare-delay";
   try {
-    (void)plant::parse_thesis_case(a.name);
+    if (!compare) (void)plant::parse_thesis_case(a.name);
   } catch (const std::invalid_argument& e) {
     throw bus::ConfigError(std::string("scenario: ") + e.what());
   }
@@ -115,6 +208,7 @@ int cmd_scenario(const ScenarioArgs& a) {
     controller = r.controller_file.string();
     std::printf("trained in %.1f s (%d episodes): %s\n", r.wall_s, r.learning_episodes, controller.c_str());
   }
+  if (compare) return cmd_compare_delay(a, controller, run_dir);
   auto spec = launch::load_system(launch::resolve_system(a.mixed ? "agents-mixed" : "agents"));
   spec.clock = std::string(service::to_string(service::parse_clock(a.clock)));
   ::setenv("MARC_CASE", a.name.c_str(), 1);
@@ -226,7 +320,8 @@ void add_launch_commands(CLI::App& app, int& exit_code) {
 
   auto sa = std::make_shared<ScenarioArgs>();
   auto* sc = app.add_subcommand("scenario", "run a thesis case with every agent a process, over seeds: outcome table beside the thesis's figure");
-  sc->add_option("CASE", sa->name, "1 2 3a 3b-flfr 3b-flrr 3c 4")->required();
+  sc->add_option("CASE", sa->name, "1 2 3a 3b-flfr 3b-flrr 3c 4, or compare-delay (Rl vs Fbl, §6.4.3)")->required();
+  sc->add_option("--delays", sa->delays, "compare-delay: delays in periods, A..B or A,B,C")->capture_default_str();
   sc->add_option("--seeds", sa->seeds, "number of seeds")->check(CLI::Range(1, 1000))->capture_default_str();
   sc->add_option("--first-seed", sa->first_seed, "first seed")->capture_default_str();
   sc->add_option("--dds", sa->dds, "every process on this vendor (default: the system file's)");

@@ -50,3 +50,32 @@ target_compile_definitions(marc_integration_record PRIVATE
   MARC_NODE_SRC="${PROJECT_SOURCE_DIR}/tests/tools/mcap_node"
   MARC_NODE_WORK="${CMAKE_CURRENT_BINARY_DIR}/mcap_node")
 add_dependencies(marc_integration_record marc marc_svc_plant marc_svc_estimator marc_svc_navigator marc_svc_fbl)
+
+# marc chaos (issue 6): the short seeded variant in CI; the soak label runs 20 seeds.
+foreach(variant integration soak)
+  if(variant STREQUAL "integration")
+    set(_t marc_integration_chaos)
+    set(_defs MARC_CHAOS_DOMAIN=85 MARC_CHAOS_DEFAULT_SEEDS=1)
+    set(_timeout 300)
+  else()
+    set(_t marc_soak_chaos)
+    set(_defs MARC_CHAOS_DOMAIN=87 MARC_CHAOS_DEFAULT_SEEDS=20 MARC_CHAOS_SUITE=ChaosSoak)
+    set(_timeout 3600)
+  endif()
+  marc_add_gtest(${_t} LABEL ${variant} TIMEOUT ${_timeout}
+    SOURCES chaos_test.cpp
+    LIBS marc::train)
+  target_include_directories(${_t} PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+  target_compile_definitions(${_t} PRIVATE ${_defs})
+  add_dependencies(${_t} marc marc_svc_plant marc_svc_estimator marc_svc_navigator marc_svc_planner
+                   marc_svc_monitor marc_svc_control)
+endforeach()
+
+# Several hosts as network namespaces (issue 6): needs root and iproute2.
+marc_add_gtest(marc_integration_multihost LABEL integration TIMEOUT 240
+  SOURCES multihost_test.cpp)
+target_include_directories(marc_integration_multihost PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+target_compile_definitions(marc_integration_multihost PRIVATE
+  MARC_NETNS_SH="${PROJECT_SOURCE_DIR}/tests/support/netns.sh"
+  MARC_QOS_FILE="${PROJECT_SOURCE_DIR}/qos/marc.qos.yaml")
+add_dependencies(marc_integration_multihost marc marc_svc_plant marc_svc_estimator marc_svc_navigator marc_svc_fbl)

@@ -9,7 +9,9 @@
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
+#include <algorithm>
 #include <filesystem>
+#include <fstream>
 #include <map>
 #include <nlohmann/json.hpp>
 #include <regex>
@@ -179,11 +181,13 @@ TEST_F(RecordLockstep, EveryMessageDeserialisesAndValidates) {
   const auto all = decode_all(file_, &n);
   EXPECT_EQ(n, marc::record::info(file_).message_count);
   ASSERT_TRUE(all.count("marc/estimation/state"));
-  // Steps of the estimate stream advance one by one: nothing was lost.
+  // Steps of the estimate stream advance one by one: nothing was lost (a step may come twice:
+  // the lockstep plant re-sends a step while it waits, and the estimator answers it again).
   const auto& s = all.at("marc/estimation/state");
   for (std::size_t i = 1; i < s.size(); ++i) {
-    ASSERT_EQ(s[i]["stamp"]["step"].get<std::uint64_t>(), s[i - 1]["stamp"]["step"].get<std::uint64_t>() + 1)
-        << "at " << i;
+    const auto prev = s[i - 1]["stamp"]["step"].get<std::uint64_t>();
+    const auto next = s[i]["stamp"]["step"].get<std::uint64_t>();
+    ASSERT_TRUE(next == prev || next == prev + 1) << "at " << i << ": step " << prev << " then " << next;
   }
 }
 
@@ -326,3 +330,37 @@ TEST(Record, RecordsOnFastDdsToo) {
 }
 
 }  // namespace
+
+// marc report: the figures and the summary of the recorded Fbl mission (case 1 to (35, 35)).
+TEST_F(RecordLockstep, ReportDrawsTheRunAndSummarisesIt) {
+  const std::string out = tmp("cyc-report");
+  std::filesystem::remove_all(out);
+  marc::test::Child rep({marc::test::bin_dir() + "/marc", "report", file_, "--out", out}, tmp("report.out"), tmp("report.err"));
+  const int rc = rep.wait(60s);
+  const std::string o = marc::test::slurp(tmp("report.out"));
+  ASSERT_EQ(rc, 0) << o << marc::test::slurp(tmp("report.err"));
+  for (const char* png : {"path", "velocity", "pose", "fault_vector", "torques"}) {
+    const auto p = std::filesystem::path(out) / (std::string(png) + ".png");
+    ASSERT_TRUE(std::filesystem::exists(p)) << p;
+    EXPECT_GT(std::filesystem::file_size(p), 5000u) << p;  // a drawn figure, not an empty canvas
+    std::ifstream f(p, std::ios::binary);
+    char sig[8] = {};
+    f.read(sig, 8);
+    EXPECT_EQ(std::string(sig + 1, 3), "PNG") << p;
+  }
+  // The summary says what the mission did: the lockstep Fbl run reaches (35, 35) at 21.35 s.
+  EXPECT_NE(o.find("time to goal                   21.35 s"), std::string::npos) << o;
+  EXPECT_NE(o.find("goal                           (35.00, 35.00) m"), std::string::npos) << o;
+  const std::string md = marc::test::slurp(out + "/report.md");
+  EXPECT_NE(md.find("| time to goal | 21.35 s"), std::string::npos) << md;
+  EXPECT_NE(marc::test::slurp(out + "/report.html").find("<img src='path.png'"), std::string::npos);
+  // One CSV line per recorded step (the recorder subscribes to a topic once it has discovered
+  // its writer: the first tens of steps of a lockstep run can be over by then).
+  const std::string csv = marc::test::slurp(out + "/series.csv");
+  EXPECT_GE(std::count(csv.begin(), csv.end(), '\n'), steps_ * 9 / 10);
+  // Not an MCAP file: a clear error.
+  marc::test::Child bad({marc::test::bin_dir() + "/marc", "report", tmp("report.out")}, tmp("report-bad.out"), tmp("report-bad.err"));
+  EXPECT_NE(bad.wait(20s), 0);
+  EXPECT_NE(marc::test::slurp(tmp("report-bad.err")).find("not an MCAP file"), std::string::npos)
+      << marc::test::slurp(tmp("report-bad.err"));
+}

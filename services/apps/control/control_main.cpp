@@ -137,9 +137,24 @@ class ControlService {
     }
   }
 
+  // Lockstep: a step is answered only once this agent knows what to do with it: the task was
+  // given (not idle) and, when running, the active controller is loaded. Otherwise the plant
+  // waits (its start gate, then its lockstep timeout), so a run does not depend on when the
+  // planner's samples happen to arrive (seen: controllers loaded at steps 0, 40 or 95 of runs
+  // that were meant to be identical).
+  bool ready_for_lockstep() const {
+    if (ctx_.opt.clock != service::ClockMode::kLockstep) return true;
+    if (mode_ == AgentMode::MODE_IDLE || mode_ == AgentMode::MODE_STARTING) return false;
+    if (mode_ == AgentMode::MODE_RUNNING) {
+      return have_controller_ && (!active_ || active_->controller_id() == loaded_id_);
+    }
+    return true;
+  }
+
   void step() {
     const auto due = in_.poll();
     if (due == service::ControllerInputs::Due::kNothing) return;
+    if (due == service::ControllerInputs::Due::kNewStep && !ready_for_lockstep()) return;
     const auto n = in_.step();
     if (due == service::ControllerInputs::Due::kResend) {
       write(n);

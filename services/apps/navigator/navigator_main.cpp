@@ -1,6 +1,7 @@
 // marc_navigator: the kinematic loop (reference generator + proportional controller, SPEC §5)
 // as a DDS participant. Goal + state estimate -> reference (v_ref, omega_ref, X/Y/theta_ref).
-// Without a goal the reference holds the rover at rest. A goal with a new id restarts the task
+// Without a goal the reference holds the rover at rest (realtime) or is not given (lockstep:
+// the run starts with its goal). A goal with a new id restarts the task
 // from the current estimate, and the navigator latches it on the goal topic (TRANSIENT_LOCAL:
 // `marc goal` may exit, late joiners still see what is pursued). A re-sent estimate of the step
 // just done re-sends its reference.
@@ -272,6 +273,11 @@ class NavigatorService {
       pending_start_ = false;
       start(*goal_, x_, y_);
     }
+    // Lockstep: no reference before a goal, so nothing moves before the mission is given and a
+    // run starts at step 0 with its goal, as in-process, whenever the goal arrives (the plant's
+    // start gate waits; its re-sent step 0 brings the estimate back once the goal is here). Seen
+    // without it: a goal discovered 127 steps late across two hosts (22.80 s instead of 21.35 s).
+    if (!done_ && goal_id_ == 0 && !session_ && ctx_.opt.clock == service::ClockMode::kLockstep) return;
     // Step 0 is the initial state: the reference as the task starts (as in-process).
     const plant::NavigatorOutput& o = n == 0 ? nav_.output() : nav_.update(e.x(), e.y(), e.theta());
     last_.stamp(e.stamp());

@@ -11,7 +11,10 @@
 #include <algorithm>
 #include <array>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
+#include <memory>
+#include <optional>
 #include <stdexcept>
 #include <string>
 
@@ -35,6 +38,55 @@ struct PlantArgs {
   std::string thesis_case;  // preset faults
   int delay_steps = 3;
   std::int64_t fault_start = 500;
+  std::string latency_json;  // control-path figures written here at the end (scripts/bench system)
+};
+
+// Control-path latency (realtime): sensors of step n published -> the 4 wheel commands of step
+// n back here. A histogram of 10 us bins up to 100 ms (no allocation per step); a period whose
+// 4 commands were not all back before the next step is missed.
+class LatencyMeter {
+ public:
+  void published(std::uint64_t n, Clock::time_point t) {
+    if (have_ && got_ != 0xf) ++missed_;  // the previous step's commands did not all come back
+    step_ = n;
+    at_ = t;
+    got_ = 0;
+    have_ = true;
+  }
+  void command(std::uint64_t n, int wheel, Clock::time_point t) {
+    if (!have_ || n != step_ || got_ == 0xf) return;
+    got_ |= static_cast<std::uint8_t>(1u << (wheel - 1));
+    if (got_ != 0xf) return;
+    const double us = std::chrono::duration<double, std::micro>(t - at_).count();
+    const auto bin = std::min<std::size_t>(static_cast<std::size_t>(us / kBinUs), kBins - 1);
+    ++hist_[bin];
+    ++count_;
+    max_us_ = std::max(max_us_, us);
+  }
+  double percentile(double p) const {
+    if (count_ == 0) return -1;
+    const auto target = static_cast<std::uint64_t>(std::ceil(p * static_cast<double>(count_)));
+    std::uint64_t seen = 0;
+    for (std::size_t i = 0; i < kBins; ++i) {
+      seen += hist_[i];
+      if (seen >= target) return (static_cast<double>(i) + 0.5) * kBinUs;
+    }
+    return max_us_;
+  }
+  std::uint64_t count() const { return count_; }
+  std::uint64_t missed() const { return missed_; }
+  double max_us() const { return max_us_; }
+
+ private:
+  static constexpr double kBinUs = 10.0;
+  static constexpr std::size_t kBins = 10000;
+  std::array<std::uint64_t, kBins> hist_{};
+  std::uint64_t count_ = 0, missed_ = 0;
+  double max_us_ = 0;
+  std::uint64_t step_ = 0;
+  Clock::time_point at_{};
+  std::uint8_t got_ = 0;
+  bool have_ = false;
 };
 
 class PlantService {
@@ -72,6 +124,7 @@ class PlantService {
     ctx_.status.set_mode(agents::AgentMode::MODE_RUNNING, service::to_string(ctx_.opt.clock));
     publish_step();
     const int rc = ctx_.opt.clock == service::ClockMode::kLockstep ? run_lockstep() : run_realtime();
+    report_latency(first_step_at_ ? std::chrono::duration<double>(Clock::now() - *first_step_at_).count() : 0.0);
     ctx_.log.info(
         "summary: steps {}, sim time {:.2f} s, watchdog zeroed {} wheel-steps, lockstep timeouts {}, "
         "overruns {}, faults injected {} refused {}, rejected samples {}, invalid commands {}",
@@ -107,6 +160,7 @@ class PlantService {
       slot.step = c.stamp().step();
       slot.at = Clock::now();
       slot.have = true;
+      latency_->command(c.stamp().step(), c.wheel(), slot.at);
     }
     mission::FaultInjection f;
     while (inj_r_.take(f)) apply(f);
@@ -140,6 +194,29 @@ class PlantService {
                   step, plant::to_string(s.kind), plant::to_string(s.target), s.start_step,
                   s.duration_steps ? std::to_string(s.duration_steps) + " steps" : "permanent",
                   s.magnitude, s.delay_steps, f.id());
+  }
+
+  void report_latency(double wall_s) {
+    const auto steps = static_cast<double>(world_.output().step > 0 ? world_.output().step - 1 : 0);
+    ctx_.log.info("timing: {} steps in {:.3f} s of wall time ({:.0f} steps/s); control path (sensors published -> "
+                  "4 commands back) p50 {:.0f} us p99 {:.0f} us max {:.0f} us over {} steps, missed periods {}",
+                  world_.output().step, wall_s, wall_s > 0 ? steps / wall_s : 0.0, latency_->percentile(0.5),
+                  latency_->percentile(0.99), latency_->max_us(), latency_->count(), latency_->missed());
+    if (a_.latency_json.empty()) return;
+    std::FILE* f = std::fopen(a_.latency_json.c_str(), "w");
+    if (f == nullptr) {
+      ctx_.log.error("cannot write {}", a_.latency_json);
+      return;
+    }
+    std::fprintf(f,
+                 "{\"clock\":\"%s\",\"steps\":%lld,\"wall_s\":%.6f,\"steps_per_s\":%.1f,\"latency_p50_us\":%.1f,"
+                 "\"latency_p99_us\":%.1f,\"latency_max_us\":%.1f,\"latency_count\":%llu,\"missed_periods\":%llu,"
+                 "\"overruns\":%llu}\n",
+                 std::string(service::to_string(ctx_.opt.clock)).c_str(), static_cast<long long>(world_.output().step),
+                 wall_s, wall_s > 0 ? steps / wall_s : 0.0, latency_->percentile(0.5), latency_->percentile(0.99),
+                 latency_->max_us(), static_cast<unsigned long long>(latency_->count()),
+                 static_cast<unsigned long long>(latency_->missed()), static_cast<unsigned long long>(overruns_));
+    std::fclose(f);
   }
 
   void publish_step() {
@@ -194,12 +271,14 @@ class PlantService {
     k.clock(static_cast<std::uint8_t>(ctx_.opt.clock));
     k.run_id(run_id_);
     tick_w_.write(k);
+    if (ctx_.opt.clock == service::ClockMode::kRealtime) latency_->published(n, Clock::now());
     ctx_.status.set_step(n);
     ctx_.status.tick();
   }
 
   void step_with(const plant::Motor4& u) {
     world_.step(u);
+    if (!first_step_at_) first_step_at_ = Clock::now();  // the run proper (after the start gate)
     publish_step();
   }
 
@@ -313,6 +392,8 @@ class PlantService {
   std::uint32_t run_id_ = 0;
   std::uint64_t watchdog_wheel_steps_ = 0, lockstep_timeouts_ = 0, overruns_ = 0;
   std::uint64_t injected_ = 0, refused_ = 0;
+  std::optional<Clock::time_point> first_step_at_;
+  std::unique_ptr<LatencyMeter> latency_ = std::make_unique<LatencyMeter>();  // 80 kB: not on the stack
 };
 
 }  // namespace
@@ -338,6 +419,8 @@ int main(int argc, char** argv) {
             ->check(CLI::Range(0, plant::kMaxDelaySteps))->capture_default_str();
         app.add_option("--fault-start", a.fault_start, "actuator cases: first faulty step")
             ->check(CLI::Range(0, 100000000))->capture_default_str();
+        app.add_option("--latency-json", a.latency_json,
+                       "write the run's timing (steps/s; realtime: control-path latency, missed periods) to this file");
       },
       [&](service::Context& ctx) {
         PlantService p(ctx, a);

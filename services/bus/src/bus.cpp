@@ -90,7 +90,12 @@ std::int64_t now_ns() {
 std::unique_ptr<Participant> make_participant(const ParticipantConfig& cfg,
                                               std::shared_ptr<const QosFile> qos) {
   if (!qos) throw ConfigError("make_participant: no QoS file given");
-  const ParticipantSettings settings = cfg.settings ? *cfg.settings : qos->participant();
+  ParticipantSettings settings = cfg.settings ? *cfg.settings : qos->participant();
+  // $MARC_IFACE pins the interface when nothing more specific did (a host's processes started
+  // by `marc launch --host` inside a network namespace: docs/deployment.md).
+  if (!cfg.settings) {
+    if (const char* i = std::getenv("MARC_IFACE"); i != nullptr && *i != '\0') settings.interface = i;
+  }
   if (cfg.vendor == Vendor::kFastDds) return fastdds::make_participant(cfg, settings, std::move(qos));
   return cyclone::make_participant(cfg, settings, std::move(qos));
 }

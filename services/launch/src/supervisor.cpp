@@ -79,6 +79,7 @@ std::vector<std::string> Supervisor::command_of(const Child& c) const {
   if (c.spec.exec.empty()) {  // our processes take the common options
     argv.insert(argv.end(), {"--name", c.spec.name, "--dds", c.vendor, "--domain",
                              std::to_string(c.domain), "--clock", spec_.clock});
+    if (!host.iface.empty()) argv.insert(argv.end(), {"--iface", host.iface});
     const std::string qos = c.spec.qos.empty() ? spec_.qos : c.spec.qos;
     if (!qos.empty()) argv.insert(argv.end(), {"--qos", qos});
   }
@@ -254,8 +255,13 @@ int Supervisor::run() {
         auto qos = std::make_shared<bus::QosFile>(bus::QosFile::load(
             spec_.qos.empty() ? bus::QosFile::default_path() : spec_.qos));
         const int domain = opt_.domain ? *opt_.domain : spec_.domain;
-        auto part = bus::make_participant(
-            {bus::parse_vendor(opt_.dds ? *opt_.dds : spec_.dds), domain, "launch"}, qos);
+        bus::ParticipantConfig pc{bus::parse_vendor(opt_.dds ? *opt_.dds : spec_.dds), domain, "launch"};
+        if (const auto& h = spec_.hosts.at(opt_.host); !h.iface.empty()) {
+          auto ps = qos->participant();
+          ps.interface = h.iface;
+          pc.settings = ps;
+        }
+        auto part = bus::make_participant(pc, qos);
         mission::Goal g;
         g.id(static_cast<std::uint32_t>(std::time(nullptr) & 0x7fffffff));
         g.x(spec_.mission.goal->first);

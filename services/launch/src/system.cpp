@@ -109,12 +109,12 @@ SystemSpec parse_system(const std::string& text, const std::string& origin) {
   s.hosts["local"] = HostSpec{"local", ""};
   if (top.has("hosts")) {
     const auto hn = top.node("hosts");
-    if (!hn.IsMap()) top.fail(hn, "key 'hosts' must map host names to {netns: NAME}");
+    if (!hn.IsMap()) top.fail(hn, "key 'hosts' must map host names to {netns: NAME, iface: IFACE}");
     for (const auto& kv : hn) {
       const auto name = kv.first.as<std::string>();
       Map h(origin, kv.second.IsNull() ? YAML::Node(YAML::NodeType::Map) : kv.second,
-            "host '" + name + "'", {"netns"});
-      s.hosts[name] = HostSpec{name, h.str("netns")};
+            "host '" + name + "'", {"netns", "iface"});
+      s.hosts[name] = HostSpec{name, h.str("netns"), h.str("iface")};
     }
   }
   const auto pn = top.node("processes");

@@ -123,6 +123,31 @@ void write_curve_csv(std::span<const brains::EpisodeRecord> curve, const fs::pat
     throw std::runtime_error("train: cannot write the learning curve '" + file.string() + "'");
 }
 
+PlotStatus run_gnuplot(const fs::path& exe, const fs::path& script, const fs::path& log) {
+  posix_spawn_file_actions_t actions;
+  posix_spawn_file_actions_init(&actions);
+  posix_spawn_file_actions_addopen(&actions, STDIN_FILENO, "/dev/null", O_RDONLY, 0);
+  posix_spawn_file_actions_addopen(&actions, STDOUT_FILENO, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  posix_spawn_file_actions_adddup2(&actions, STDOUT_FILENO, STDERR_FILENO);
+  std::string arg0 = exe.string();
+  std::string arg1 = script.string();
+  std::array<char*, 3> argv{arg0.data(), arg1.data(), nullptr};
+  pid_t pid = 0;
+  const int rc = posix_spawn(&pid, exe.c_str(), &actions, nullptr, argv.data(), environ);
+  posix_spawn_file_actions_destroy(&actions);
+  if (rc != 0) return {false, "cannot start " + exe.string() + ": " + std::strerror(rc)};
+  int status = 0;
+  while (::waitpid(pid, &status, 0) < 0) {
+    if (errno != EINTR) return {false, "waitpid for gnuplot failed"};
+  }
+  if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) {
+    return {false, "gnuplot failed on " + script.string() + " (exit status " +
+                       std::to_string(WIFEXITED(status) ? WEXITSTATUS(status) : -1) + "); its output is in " +
+                       log.string()};
+  }
+  return {};
+}
+
 PlotStatus plot_curve(const fs::path& csv, const fs::path& png, const std::string& gnuplot,
                       double xi_v, double xi_omega) {
   const fs::path exe = find_program(gnuplot);
@@ -178,29 +203,9 @@ PlotStatus plot_curve(const fs::path& csv, const fs::path& png, const std::strin
   }
   std::error_code ec;
   fs::remove(png, ec);
-  posix_spawn_file_actions_t actions;
-  posix_spawn_file_actions_init(&actions);
-  posix_spawn_file_actions_addopen(&actions, STDIN_FILENO, "/dev/null", O_RDONLY, 0);
-  posix_spawn_file_actions_addopen(&actions, STDOUT_FILENO, log.c_str(),
-                                   O_WRONLY | O_CREAT | O_TRUNC, 0644);
-  posix_spawn_file_actions_adddup2(&actions, STDOUT_FILENO, STDERR_FILENO);
-  std::string arg0 = exe.string();
-  std::string arg1 = script.string();
-  std::array<char*, 3> argv{arg0.data(), arg1.data(), nullptr};
-  pid_t pid = 0;
-  const int rc = posix_spawn(&pid, exe.c_str(), &actions, nullptr, argv.data(), environ);
-  posix_spawn_file_actions_destroy(&actions);
-  if (rc != 0) return {false, "cannot start " + exe.string() + ": " + std::strerror(rc)};
-  int status = 0;
-  while (::waitpid(pid, &status, 0) < 0) {
-    if (errno != EINTR) return {false, "waitpid for gnuplot failed"};
-  }
-  const bool ok = WIFEXITED(status) && WEXITSTATUS(status) == 0 && fs::exists(png, ec) &&
-                  fs::file_size(png, ec) > 0;
-  if (!ok) {
-    return {false, "gnuplot failed on " + script.string() + " (exit status " +
-                       std::to_string(WIFEXITED(status) ? WEXITSTATUS(status) : -1) +
-                       "); its output is in " + log.string()};
+  if (PlotStatus st = run_gnuplot(exe, script, log); !st.ok) return st;
+  if (!fs::exists(png, ec) || fs::file_size(png, ec) == 0) {
+    return {false, "gnuplot wrote no " + png.string() + "; its output is in " + log.string()};
   }
   fs::remove(log, ec);
   return {};

@@ -8,7 +8,7 @@
 //   clock: lockstep            # realtime | lockstep, passed to every process
 //   qos: qos/marc.qos.yaml     # optional
 //   hosts:                     # optional; a host may be a network namespace (ip netns)
-//     a: {netns: marc-a}
+//     a: {netns: marc-a, iface: veth-a}   # iface: passed as --iface to its processes
 //   processes:
 //     - name: plant            # unique; also the agent id (--name)
 //       role: plant            # -> build/bin/marc-plant (or `exec: /path/to/binary`)
@@ -41,6 +41,7 @@ enum class Respawn : std::uint8_t { kNever, kOnFailure };
 struct HostSpec {
   std::string name;
   std::string netns;  // empty: this machine's own network
+  std::string iface;  // the interface its processes pin (--iface); empty: the QoS file's
 };
 
 struct ProcessSpec {

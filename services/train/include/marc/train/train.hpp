@@ -101,5 +101,8 @@ PlotStatus plot_curve(const std::filesystem::path& csv, const std::filesystem::p
 /// Program found on PATH (or the path itself if it contains '/' and is executable); empty if
 /// not found.
 [[nodiscard]] std::filesystem::path find_program(const std::string& name);
+// Runs `exe script` (gnuplot), output to `log`; ok when it exits 0.
+PlotStatus run_gnuplot(const std::filesystem::path& exe, const std::filesystem::path& script,
+                       const std::filesystem::path& log);
 
 }  // namespace marc::train

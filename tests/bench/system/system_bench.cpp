@@ -1,0 +1,196 @@
+// scripts/bench system [STEPS]: the thesis's system with every agent a process (plant,
+// estimator, navigator, monitor, planner, 4 control agents), one JSON object per line
+// {"suite":"system","metric","value","unit"[,"baseline","ratio"]}:
+//   control path (realtime, per vendor): the plant's sensors of step n published -> the 4 wheel
+//     commands of step n back at the plant, p50 / p99 / max over STEPS steps (default 10 000),
+//     missed 10 ms periods; Cyclone's ddsperf round trip measured in the same run is the
+//     baseline (target: p99 <= 3 x ddsperf p99 on Cyclone, 0 missed periods);
+//   lockstep throughput with every agent a process, case 1 to its goal (target >= 2000 steps/s);
+//   CPU (% of one core) and peak resident memory of every process in the realtime runs.
+#include <signal.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <regex>
+#include <sstream>
+#include <string>
+#include <thread>
+
+#include "bench/common/ddsperf.hpp"
+#include "marc/train/train.hpp"
+#include "support/process.hpp"
+
+using namespace std::chrono_literals;
+namespace fs = std::filesystem;
+
+namespace {
+
+std::string bin(const std::string& n) { return marc::test::bin_dir() + "/" + n; }
+
+void line(const std::string& metric, double value, const char* unit, double baseline = -1) {
+  if (baseline > 0) {
+    std::printf("{\"suite\":\"system\",\"metric\":\"%s\",\"value\":%.2f,\"unit\":\"%s\",\"baseline\":%.2f,\"ratio\":%.3f}\n",
+                metric.c_str(), value, unit, baseline, value / baseline);
+  } else {
+    std::printf("{\"suite\":\"system\",\"metric\":\"%s\",\"value\":%.2f,\"unit\":\"%s\"}\n", metric.c_str(), value, unit);
+  }
+  std::fflush(stdout);
+}
+
+std::string system_yaml(const std::string& vendor, const std::string& clock, int domain, const fs::path& run,
+                        const std::string& controller, std::uint64_t max_steps, bool mission) {
+  std::ostringstream y;
+  y << "version: 1\nname: bench\ndomain: " << domain << "\ndds: " << vendor << "\nclock: " << clock
+    << "\nprocesses:\n  - {name: plant, role: plant, args: [--case, '1', --seed, '1', --latency-json, '"
+    << (run / "timing.json").string() << "'" << (max_steps ? ", --max-steps, '" + std::to_string(max_steps) + "'" : "")
+    << "]}\n  - {name: estimator, role: estimator}\n  - {name: navigator, role: navigator}\n"
+       "  - {name: monitor, role: monitor}\n  - {name: planner, role: planner, args: [--memory, '"
+    << (run / "planner.db").string() << "', --controller, '" << controller << "']}\n";
+  for (int k = 1; k <= 4; ++k) y << "  - {name: control." << k << ", role: control, args: [--wheel, '" << k << "']}\n";
+  if (mission) y << "mission:\n  goal: [35, 35]\n  timeout: 120s\n";
+  return y.str();
+}
+
+double json_number(const std::string& text, const std::string& key) {
+  std::smatch m;
+  if (!std::regex_search(text, m, std::regex("\"" + key + "\":(-?[0-9.eE+]+)"))) return -1;
+  return std::stod(m[1].str());
+}
+
+struct ProcUsage {
+  double cpu_percent = -1;
+  double peak_rss_mb = -1;
+};
+
+// CPU share since the process started and its peak resident set (VmHWM), from /proc.
+ProcUsage usage_of(int pid) {
+  ProcUsage u;
+  std::ifstream stat("/proc/" + std::to_string(pid) + "/stat");
+  std::string s((std::istreambuf_iterator<char>(stat)), std::istreambuf_iterator<char>());
+  const auto rp = s.rfind(')');
+  if (rp == std::string::npos) return u;
+  std::istringstream in(s.substr(rp + 2));
+  std::vector<std::string> f;
+  for (std::string t; in >> t;) f.push_back(t);
+  // After ") ": field 3 (state) is f[0]; utime = field 14 -> f[11], stime f[12], starttime f[19].
+  if (f.size() < 20) return u;
+  const double hz = static_cast<double>(::sysconf(_SC_CLK_TCK));
+  const double cpu = (std::stod(f[11]) + std::stod(f[12])) / hz;
+  std::ifstream up("/proc/uptime");
+  double uptime = 0;
+  up >> uptime;
+  const double age = uptime - std::stod(f[19]) / hz;
+  if (age > 0) u.cpu_percent = 100.0 * cpu / age;
+  std::ifstream status("/proc/" + std::to_string(pid) + "/status");
+  for (std::string l; std::getline(status, l);) {
+    if (l.rfind("VmHWM:", 0) == 0) u.peak_rss_mb = std::stod(l.substr(6)) / 1024.0;
+  }
+  return u;
+}
+
+std::map<std::string, int> pids_of(const std::string& launch_out) {
+  std::map<std::string, int> p;
+  const std::regex rx(R"((\S+) \(\w+, \w+, host \w+\) started, pid (\d+))");
+  for (auto it = std::sregex_iterator(launch_out.begin(), launch_out.end(), rx); it != std::sregex_iterator(); ++it) {
+    p[(*it)[1].str()] = std::stoi((*it)[2].str());
+  }
+  return p;
+}
+
+bool wait_file(const fs::path& p, std::chrono::seconds limit) {
+  const auto end = std::chrono::steady_clock::now() + limit;
+  while (std::chrono::steady_clock::now() < end) {
+    if (fs::exists(p) && fs::file_size(p) > 0) return true;
+    std::this_thread::sleep_for(100ms);
+  }
+  return false;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const std::uint64_t steps = argc > 1 ? std::stoull(argv[1]) : 10000;
+  const fs::path dir = fs::temp_directory_path() / ("marc_bench_system_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  marc::train::TrainOptions t;
+  t.seed = 3;
+  t.out_dir = dir / "train";
+  t.evaluate_case1 = false;
+  t.write_png = false;
+  const auto trained = marc::train::train(t);
+  if (!trained.converged) {
+    std::fprintf(stderr, "bench system: training did not converge\n");
+    return 1;
+  }
+  const std::string controller = trained.controller_file.string();
+
+  marc::bench::Stats floor{};
+  const bool have_floor = marc::bench::ddsperf_floor(175, 5, floor);
+  if (have_floor) {
+    line("ddsperf_rtt_p50", floor.p50, "us");
+    line("ddsperf_rtt_p99", floor.p99, "us");
+  }
+
+  int domain = 176;
+  for (const std::string vendor : {"cyclonedds", "fastdds"}) {
+    const fs::path run = dir / ("realtime-" + vendor);
+    fs::create_directories(run);
+    const fs::path yaml = run / "system.yaml";
+    std::ofstream(yaml) << system_yaml(vendor, "realtime", domain, run, controller, steps + 1, false);
+    marc::test::Child sup({bin("marc"), "launch", yaml.string(), "--no-mission", "--log-dir", (run / "logs").string()},
+                          (run / "launch.out").string(), (run / "launch.err").string());
+    // Drive somewhere far (the control path is the same at rest, but a moving rover is the job).
+    std::this_thread::sleep_for(2s);
+    marc::test::Child goal({bin("marc"), "goal", "150", "150", "--domain", std::to_string(domain)}, (run / "goal.out").string(),
+                           (run / "goal.err").string());
+    (void)goal.wait(20s);
+    // Usage shortly before the plant ends (it stops itself after `steps` steps).
+    const auto t_sample = std::chrono::steady_clock::now() + std::chrono::milliseconds(steps * 10) - 5s;
+    while (std::chrono::steady_clock::now() < t_sample) std::this_thread::sleep_for(200ms);
+    const auto pids = pids_of(marc::test::slurp((run / "launch.out").string()));
+    std::map<std::string, ProcUsage> usage;
+    for (const auto& [name, pid] : pids) usage[name] = usage_of(pid);
+    const bool done = wait_file(run / "timing.json", std::chrono::seconds(steps / 100 + 60));
+    sup.signal(SIGTERM);
+    (void)sup.wait(30s);
+    if (!done) {
+      std::fprintf(stderr, "bench system: %s realtime run did not finish (logs in %s)\n", vendor.c_str(), run.c_str());
+      return 1;
+    }
+    const std::string timing = marc::test::slurp((run / "timing.json").string());
+    const double p99 = json_number(timing, "latency_p99_us");
+    line(vendor + "_control_path_p50", json_number(timing, "latency_p50_us"), "us");
+    line(vendor + "_control_path_p99", p99, "us", have_floor && vendor == "cyclonedds" ? floor.p99 : -1);
+    line(vendor + "_control_path_max", json_number(timing, "latency_max_us"), "us");
+    line(vendor + "_control_path_steps", json_number(timing, "latency_count"), "steps");
+    line(vendor + "_missed_periods", json_number(timing, "missed_periods"), "periods");
+    for (const auto& [name, u] : usage) {
+      line(vendor + "_cpu_" + name, u.cpu_percent, "%");
+      line(vendor + "_peak_rss_" + name, u.peak_rss_mb, "MiB");
+    }
+    ++domain;
+  }
+
+  for (const std::string vendor : {"cyclonedds", "fastdds"}) {
+    const fs::path run = dir / ("lockstep-" + vendor);
+    fs::create_directories(run);
+    const fs::path yaml = run / "system.yaml";
+    std::ofstream(yaml) << system_yaml(vendor, "lockstep", domain, run, controller, 0, true);
+    marc::test::Child sup({bin("marc"), "launch", yaml.string(), "--log-dir", (run / "logs").string()},
+                          (run / "launch.out").string(), (run / "launch.err").string());
+    const int rc = sup.wait(180s);
+    const std::string timing = marc::test::slurp((run / "timing.json").string());
+    if (rc != 0 || timing.empty()) {
+      std::fprintf(stderr, "bench system: %s lockstep mission failed (rc %d, logs in %s)\n", vendor.c_str(), rc,
+                   run.c_str());
+      return 1;
+    }
+    line(vendor + "_lockstep_steps_per_s", json_number(timing, "steps_per_s"), "steps/s");
+    ++domain;
+  }
+  return 0;
+}
