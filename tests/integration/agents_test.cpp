@@ -103,6 +103,27 @@ TEST_F(Agents, Case3cIsCaughtByTheUnmodelledNetworkAndShutDown) {
   EXPECT_NE(ctl.find("mode stopped -> shutdown"), std::string::npos) << ctl;
 }
 
+// Case 4 with an actuator delay of 3 T_s on every motor from step 500: the learned controller
+// copes (thesis: "3: fine"), no alarm is needed, the goal is reached.
+TEST_F(Agents, Case4WithThreePeriodsOfDelayReachesTheGoal) {
+  const auto out = scenario("4", 2, 95, "case4", {"--delay", "3"});
+  const auto row = row_of(out, 2);
+  EXPECT_EQ(row.rfind("reached", 0), 0u) << out;
+  EXPECT_NE(row.find(" no "), std::string::npos) << "shutdown in case 4 (3 Ts):\n" << out;
+  EXPECT_NE(slurp(dir_ / "case4" / "seed2" / "logs" / "plant.log").find("preset faults of thesis case 4"),
+            std::string::npos);
+}
+
+// Case 2 with the vendors mixed across the agents (plant, estimator, control.1/2 on Fast DDS,
+// the rest on Cyclone DDS): detected, excluded, goal reached, as on one vendor.
+TEST_F(Agents, Case2WithTheVendorsMixedIsDetectedExcludedAndReached) {
+  const auto out = scenario("2", 2, 96, "case2mixed", {"--mixed"});
+  const auto row = row_of(out, 2);
+  EXPECT_EQ(row.rfind("reached", 0), 0u) << out;
+  EXPECT_NE(row.find("exclude enc1"), std::string::npos) << out;
+  EXPECT_NE(out.find("vendors mixed"), std::string::npos) << out;
+}
+
 // Online learning over DDS: the operator orders learning mid-mission; the navigator runs the
 // session (short episodes here, exploring first), the four control agents learn their own
 // weights from the shared stream, agree on what the tests measured, the planner assembles and

@@ -2,7 +2,7 @@
 // bridge in a switch namespace, nothing in the root namespace), one `marc launch --host H` per
 // host started inside it, vendors mixed across hosts. A lockstep Fbl mission split over two
 // hosts must end exactly as on one host (21.35 s, 0.389 m: docs/services.md), with unicast peers
-// and with multicast discovery. Domain ids 96, 97.
+// and with multicast discovery. Domain ids 160, 161.
 #include <gtest/gtest.h>
 #include <signal.h>
 #include <unistd.h>
@@ -102,11 +102,11 @@ void run_split_mission(const std::string& tag, int net, int domain, bool multica
 }
 
 TEST(MultiHost, TwoHostsUnicastPeersVendorsMixedEndAsOnOneHost) {
-  run_split_mission("unicast", 81, 96, false, "cyclonedds", "fastdds");
+  run_split_mission("unicast", 81, 160, false, "cyclonedds", "fastdds");
 }
 
 TEST(MultiHost, TwoHostsMulticastDiscoveryEndAsOnOneHost) {
-  run_split_mission("multicast", 82, 97, true, "fastdds", "cyclonedds");
+  run_split_mission("multicast", 82, 161, true, "fastdds", "cyclonedds");
 }
 
 }  // namespace

@@ -35,7 +35,7 @@ inline bool ddsperf_floor(int domain, double seconds, Stats& out) {
       "<AllowMulticast>false</AllowMulticast></General><Discovery><ParticipantIndex>auto</ParticipantIndex>"
       "<Peers><Peer address=\"127.0.0.1\"/></Peers></Discovery></Domain></CycloneDDS>";
   ::setenv("CYCLONEDDS_URI", uri.c_str(), 1);
-  marc::test::Child pong({"/usr/bin/ddsperf", "-i", std::to_string(domain), "pong"});
+  marc::test::Child pong({"/usr/bin/ddsperf", "-i", std::to_string(domain), "pong"}, "/dev/null", "/dev/null");  // stdout: JSON lines only
   const std::string cmd = "/usr/bin/ddsperf -i " + std::to_string(domain) + " -D " +
                           std::to_string(static_cast<int>(seconds)) + " ping 2>&1";
   FILE* f = ::popen(cmd.c_str(), "r");
