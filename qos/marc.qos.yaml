@@ -36,7 +36,7 @@ profiles:
     ownership: exclusive
     ownership_strength: 100
     liveliness: automatic
-    liveliness_lease: 200ms
+    liveliness_lease: 35ms    # a dead owner's wheel passes to its hot standby within ~50 ms
   # The current value of something, for late joiners and restarted agents: one per key.
   state_durable:
     reliability: reliable

@@ -94,6 +94,24 @@ double median(std::vector<double> v) {
   return v[v.size() / 2];
 }
 
+// One quiet run of `spec` for a seed in its own (emptied) directory: the scenarios' unit.
+service::Outcome run_seed(launch::SystemSpec spec, const ScenarioArgs& a, const std::filesystem::path& dir,
+                          std::uint64_t seed) {
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  ::setenv("MARC_SEED", std::to_string(seed).c_str(), 1);
+  ::setenv("MARC_RUN_DIR", dir.c_str(), 1);
+  launch::SupervisorOptions o;
+  o.bin_dir = self_dir();
+  o.log_dir = (dir / "logs").string();
+  if (!a.dds.empty()) o.dds = a.dds;
+  o.domain = a.domain;
+  o.quiet = true;
+  launch::Supervisor sup(std::move(spec), o);
+  sup.run();
+  return sup.outcome();
+}
+
 // "3..10" or "3,5,9" -> the delays in periods.
 std::vector<int> parse_delays(const std::string& s) {
   std::vector<int> out;
@@ -134,25 +152,13 @@ int cmd_compare_delay(const ScenarioArgs& a, const std::string& controller, cons
   std::printf("%-6s %-8s %-10s %-12s %-10s | %-8s %-10s %-12s\n", "delay", "Rl", "time", "error", "shutdown", "Fbl", "time",
               "error");
   auto run_one = [&](launch::SystemSpec spec, const std::filesystem::path& dir, std::uint64_t seed, int k, bool is_fbl) {
-    std::filesystem::remove_all(dir);
-    std::filesystem::create_directories(dir);
-    ::setenv("MARC_SEED", std::to_string(seed).c_str(), 1);
     ::setenv("MARC_DELAY", std::to_string(k).c_str(), 1);
-    ::setenv("MARC_RUN_DIR", dir.c_str(), 1);
     if (is_fbl) {
       for (auto& p : spec.processes) {
         if (p.role == "plant") p.args = {"--case", "4", "--delay", std::to_string(k), "--seed", std::to_string(seed)};
       }
     }
-    launch::SupervisorOptions o;
-    o.bin_dir = self_dir();
-    o.log_dir = (dir / "logs").string();
-    if (!a.dds.empty()) o.dds = a.dds;
-    o.domain = a.domain;
-    o.quiet = true;
-    launch::Supervisor sup(std::move(spec), o);
-    sup.run();
-    return sup.outcome();
+    return run_seed(std::move(spec), a, dir, seed);
   };
   auto cell = [](const service::Outcome& r, char* t, char* e) {
     std::snprintf(t, 16, "%s", r.reached ? (std::to_string(r.time_to_goal).substr(0, 5) + " s").c_str() : "-");
@@ -223,20 +229,7 @@ int cmd_scenario(const ScenarioArgs& a) {
   int reached = 0, shutdowns = 0, detected = 0;
   for (int i = 0; i < a.seeds; ++i) {
     const auto seed = a.first_seed + static_cast<std::uint64_t>(i);
-    const auto dir = run_dir / ("seed" + std::to_string(seed));
-    std::filesystem::remove_all(dir);
-    std::filesystem::create_directories(dir);
-    ::setenv("MARC_SEED", std::to_string(seed).c_str(), 1);
-    ::setenv("MARC_RUN_DIR", dir.c_str(), 1);
-    launch::SupervisorOptions o;
-    o.bin_dir = self_dir();
-    o.log_dir = (dir / "logs").string();
-    if (!a.dds.empty()) o.dds = a.dds;
-    o.domain = a.domain;
-    o.quiet = true;
-    launch::Supervisor sup(spec, o);
-    sup.run();
-    const auto& r = sup.outcome();
+    const auto r = run_seed(spec, a, run_dir / ("seed" + std::to_string(seed)), seed);
     std::printf("%-5llu %s\n", static_cast<unsigned long long>(seed), service::scenario_row(r).c_str());
     std::fflush(stdout);
     if (r.reached) {

@@ -13,7 +13,7 @@
 #include <string>
 
 #include "marc/brains/memory_store.hpp"
-#include "marc/train/train.hpp"
+#include "support/trained.hpp"
 #include "support/process.hpp"
 
 using namespace std::chrono_literals;
@@ -28,14 +28,7 @@ class Agents : public testing::Test {
   static void SetUpTestSuite() {
     dir_ = std::filesystem::temp_directory_path() / ("marc_agents_test_" + std::to_string(::getpid()));
     std::filesystem::create_directories(dir_);
-    marc::train::TrainOptions t;
-    t.seed = 3;
-    t.out_dir = dir_ / "train";
-    t.evaluate_case1 = false;
-    t.write_png = false;
-    const auto r = marc::train::train(t);
-    ASSERT_TRUE(r.converged);
-    controller_ = r.controller_file.string();
+    controller_ = marc::test::train_controller(dir_).string();
   }
   // Runs `marc scenario` and returns its output (stdout).
   static std::string scenario(const std::string& c, int seed, int domain, const std::string& tag,

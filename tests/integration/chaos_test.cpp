@@ -9,7 +9,7 @@
 #include <regex>
 #include <string>
 
-#include "marc/train/train.hpp"
+#include "support/trained.hpp"
 #include "support/process.hpp"
 
 using namespace std::chrono_literals;
@@ -32,13 +32,7 @@ std::string bin(const std::string& n) { return marc::test::bin_dir() + "/" + n; 
 TEST(MARC_CHAOS_SUITE, EveryRoleKilledOnceAndTheMissionStillReachesItsGoal) {
   const fs::path dir = fs::temp_directory_path() / ("marc_chaos_" + std::to_string(::getpid()));
   fs::create_directories(dir);
-  marc::train::TrainOptions t;
-  t.seed = 3;
-  t.out_dir = dir / "train";
-  t.evaluate_case1 = false;
-  t.write_png = false;
-  const auto trained = marc::train::train(t);
-  ASSERT_TRUE(trained.converged);
+  const auto controller = marc::test::train_controller(dir);
   const char* env = std::getenv("MARC_CHAOS_SEEDS");
   const int seeds = env ? std::atoi(env) : MARC_CHAOS_DEFAULT_SEEDS;
   ASSERT_GE(seeds, 1);
@@ -50,7 +44,7 @@ TEST(MARC_CHAOS_SUITE, EveryRoleKilledOnceAndTheMissionStillReachesItsGoal) {
     ::setenv("MARC_SEED", std::to_string(seed).c_str(), 1);
     ::setenv("MARC_DELAY", "3", 1);
     ::setenv("MARC_RUN_DIR", run.c_str(), 1);
-    ::setenv("MARC_CONTROLLER", trained.controller_file.c_str(), 1);
+    ::setenv("MARC_CONTROLLER", controller.c_str(), 1);
     const fs::path out = run / "chaos.out";
     marc::test::Child c({bin("marc"), "chaos", "agents-realtime", "--seed", std::to_string(seed), "--kills", "8",
                          "--duration", "22", "--domain", std::to_string(MARC_CHAOS_DOMAIN), "--log-dir",

@@ -16,7 +16,7 @@
 #include <string>
 #include <thread>
 
-#include "marc/train/train.hpp"
+#include "support/trained.hpp"
 #include "support/process.hpp"
 
 using namespace std::chrono_literals;
@@ -56,18 +56,12 @@ TEST(FaultTolerance, SigkillOfAFastDdsProcessLeavesNoSharedMemory) {
 TEST(FaultTolerance, ThePlannerKilledMidMissionComesBackWithItsMemory) {
   const fs::path dir = fs::temp_directory_path() / ("marc_ft_planner_" + std::to_string(::getpid()));
   fs::create_directories(dir);
-  marc::train::TrainOptions t;
-  t.seed = 3;
-  t.out_dir = dir / "train";
-  t.evaluate_case1 = false;
-  t.write_png = false;
-  const auto trained = marc::train::train(t);
-  ASSERT_TRUE(trained.converged);
+  const auto controller = marc::test::train_controller(dir);
   ::setenv("MARC_CASE", "2", 1);
   ::setenv("MARC_SEED", "2", 1);
   ::setenv("MARC_DELAY", "3", 1);
   ::setenv("MARC_RUN_DIR", dir.c_str(), 1);
-  ::setenv("MARC_CONTROLLER", trained.controller_file.c_str(), 1);
+  ::setenv("MARC_CONTROLLER", controller.c_str(), 1);
   const fs::path out = dir / "launch.out";
   marc::test::Child sup({bin("marc"), "launch", "agents-realtime", "--domain", "81", "--log-dir",
                          (dir / "logs").string()},
@@ -98,13 +92,7 @@ TEST(FaultTolerance, ThePlannerKilledMidMissionComesBackWithItsMemory) {
 TEST(FaultTolerance, ThePlannerNoticesKilledAgentsThroughLivelinessAndCarriesOn) {
   const fs::path dir = fs::temp_directory_path() / ("marc_ft_liveness_" + std::to_string(::getpid()));
   fs::create_directories(dir);
-  marc::train::TrainOptions t;
-  t.seed = 3;
-  t.out_dir = dir / "train";
-  t.evaluate_case1 = false;
-  t.write_png = false;
-  const auto trained = marc::train::train(t);
-  ASSERT_TRUE(trained.converged);
+  const auto controller = marc::test::train_controller(dir);
   const fs::path out = dir / "launch.out";
   const fs::path plog = dir / "logs" / "planner.log";
   // agents-realtime, with control.2 and the monitor restarted only after 1 s: their leases
@@ -118,7 +106,7 @@ TEST(FaultTolerance, ThePlannerNoticesKilledAgentsThroughLivelinessAndCarriesOn)
          "  - {name: navigator, role: navigator, respawn: on-failure}\n"
          "  - {name: monitor, role: monitor, respawn: on-failure, backoff: 1s}\n"
          "  - {name: planner, role: planner, respawn: on-failure, args: [--memory, '" << (dir / "planner.db").string()
-      << "', --controller, '" << trained.controller_file.string() << "']}\n"
+      << "', --controller, '" << controller.string() << "']}\n"
          "  - {name: control.1, role: control, args: [--wheel, '1'], respawn: on-failure}\n"
          "  - {name: control.2, role: control, args: [--wheel, '2'], respawn: on-failure, backoff: 1s}\n"
          "  - {name: control.3, role: control, args: [--wheel, '3'], respawn: on-failure}\n"
@@ -154,6 +142,55 @@ TEST(FaultTolerance, ThePlannerNoticesKilledAgentsThroughLivelinessAndCarriesOn)
   const auto c2 = slurp(dir / "logs" / "control.2.log");
   EXPECT_GE(std::count(c2.begin(), c2.end(), '\n'), 2);
   EXPECT_NE(c2.rfind("runs controller 1"), c2.find("runs controller 1")) << c2;
+}
+
+// Hot standby: control.2 runs with a standby (EXCLUSIVE ownership of wheel 2's commands,
+// strength 100 against 50). The primary is killed for good (respawn never): the plant takes the
+// standby's commands once the primary's liveliness lease (50 ms) runs out, the mission reaches
+// its goal, and the plant's longest silence on wheel 2 is the failover gap.
+TEST(FaultTolerance, AHotStandbyTakesOverTheWheelOfAKilledControlAgent) {
+  const fs::path dir = fs::temp_directory_path() / ("marc_ft_standby_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  const auto controller = marc::test::train_controller(dir);
+  const fs::path yaml = dir / "standby.yaml";
+  {
+    std::ofstream f(yaml);
+    f << "version: 1\nname: standby\ndomain: 79\ndds: cyclonedds\nclock: realtime\nprocesses:\n"
+         "  - {name: plant, role: plant, args: [--case, '1', --seed, '2']}\n"
+         "  - {name: estimator, role: estimator}\n"
+         "  - {name: navigator, role: navigator}\n"
+         "  - {name: monitor, role: monitor}\n"
+         "  - {name: planner, role: planner, args: [--memory, '" << (dir / "planner.db").string()
+      << "', --controller, '" << controller.string() << "']}\n"
+         "  - {name: control.1, role: control, args: [--wheel, '1']}\n"
+         "  - {name: control.2, role: control, args: [--wheel, '2'], standby: true}\n"
+         "  - {name: control.3, role: control, args: [--wheel, '3']}\n"
+         "  - {name: control.4, role: control, args: [--wheel, '4']}\n"
+         "mission:\n  goal: [35, 35]\n  timeout: 120s\n";
+  }
+  const fs::path out = dir / "launch.out";
+  marc::test::Child sup({bin("marc"), "launch", yaml.string(), "--log-dir", (dir / "logs").string()}, out.string());
+  ASSERT_FALSE(wait_for(dir / "logs" / "navigator.log", R"(goal \d+ \(35\.00)", 40s).empty()) << slurp(out);
+  const auto standby = wait_for(out, R"(control\.2\.standby \(control, cyclonedds, host local\) started, pid (\d+))", 5s);
+  ASSERT_FALSE(standby.empty()) << slurp(out);
+  EXPECT_FALSE(wait_for(dir / "logs" / "control.2.standby.log", "runs controller 1", 20s).empty());
+  std::this_thread::sleep_for(3s);  // driving
+  const auto pid = wait_for(out, R"(control\.2 \(control, cyclonedds, host local\) started, pid (\d+))", 5s);
+  ASSERT_FALSE(pid.empty()) << slurp(out);
+  ASSERT_EQ(::kill(std::stoi(pid), SIGKILL), 0);
+  EXPECT_EQ(sup.wait(120s), 0) << slurp(out);
+  const auto o = slurp(out);
+  EXPECT_NE(o.find("reached"), std::string::npos) << o;
+  EXPECT_NE(o.find("control.2      control    cyclonedds  local   failed"), std::string::npos) << o;  // never respawned
+  const auto plant = slurp(dir / "logs" / "plant.log");
+  std::smatch m;
+  ASSERT_TRUE(std::regex_search(plant, m, std::regex(R"(wheel 1\.\.4: ([0-9.]+) ([0-9.]+) ([0-9.]+) ([0-9.]+) ms)")))
+      << plant;
+  const double gap = std::stod(m[2].str());
+  std::printf("[standby] wheel 2: longest command gap %.1f ms (failover), wheels 1/3/4: %s %s %s ms\n", gap,
+              m[1].str().c_str(), m[3].str().c_str(), m[4].str().c_str());
+  EXPECT_GT(gap, 20.0);   // the kill was seen: more than two periods without wheel 2's commands
+  EXPECT_LT(gap, 250.0);  // and the standby took over (target 50 ms: docs/fault-tolerance.md)
 }
 
 TEST(FaultTolerance, TheEstimatorKilledMidMissionRejoinsFromTheNextFix) {

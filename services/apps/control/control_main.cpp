@@ -27,14 +27,14 @@ namespace {
 
 class ControlService {
  public:
-  ControlService(service::Context& ctx, int wheel)
+  ControlService(service::Context& ctx, int wheel, int strength)
       : ctx_(ctx),
         wheel_(wheel),
         agent_(wheel - 1, brains::LearnerParams{}, ctx.opt.seed * 16 + static_cast<std::uint64_t>(wheel)),
         learner_(wheel - 1, brains::trained_learner_params(),
                  ctx.opt.seed * 16 + static_cast<std::uint64_t>(wheel) + 0x1000),
         agent_id_(ctx.opt.agent_id.substr(0, 32)),
-        cmd_w_(service::make_writer(ctx.participant, topics::kWheelCommand, ctx.opt.clock)),
+        cmd_w_(ctx.participant, std::string(topics::kWheelCommand.name), command_qos(ctx, strength)),
         learned_w_(ctx.participant, std::string(topics::kLearnedController.name)),
         in_(ctx.participant, ctx.opt.clock, ctx.waker),
         active_r_(ctx.participant, std::string(topics::kActiveController.name), {&ctx.waker, {}}),
@@ -129,7 +129,7 @@ class ControlService {
           break;
         }
         // The session itself starts with the first reference that announces it.
-        learn_order_ = LearnOrder{c.controller_id(), learner_.session(), Clock::now()};
+        learn_order_ = LearnOrder{c.controller_id(), Clock::now()};
         ctx_.status.set_learning(agents::LearningStatus::LEARN_LEARNING);
         set_mode(AgentMode::MODE_LEARNING, why);
         break;
@@ -147,6 +147,11 @@ class ControlService {
     if (mode_ == AgentMode::MODE_IDLE || mode_ == AgentMode::MODE_STARTING) return false;
     if (mode_ == AgentMode::MODE_RUNNING) {
       return have_controller_ && (!active_ || active_->controller_id() == loaded_id_);
+    }
+    // Learning from a stored controller: it must be here before the session's first step
+    // (seen: an order at step 0 began from random weights because the memory came later).
+    if (mode_ == AgentMode::MODE_LEARNING && learn_order_ && !session_active_ && learn_order_->start_controller != 0) {
+      return memory_.count(learn_order_->start_controller) != 0;
     }
     return true;
   }
@@ -185,10 +190,17 @@ class ControlService {
     ctx_.status.set_step(n);
   }
 
+  // EXCLUSIVE ownership per wheel (qos/ stream_exclusive): a hot standby writes the same
+  // instance with a lower strength and the plant takes the strongest live writer.
+  static bus::QosProfile command_qos(service::Context& ctx, int strength) {
+    auto q = service::topic_qos(ctx.participant.qos(), topics::kWheelCommand.name, ctx.opt.clock);
+    if (strength > 0) q.ownership_strength = strength;
+    return q;
+  }
+
   using Clock = std::chrono::steady_clock;
   struct LearnOrder {
     std::uint32_t start_controller;  // 0: from scratch
-    std::uint32_t session_before;    // the session this agent was in when the order came
     Clock::time_point at;
   };
 
@@ -215,7 +227,7 @@ class ControlService {
         if (Clock::now() - *waiting_since_ < std::chrono::milliseconds(500)) return std::nullopt;
         ctx_.log.warn("step {}: the reference opened learning session {} without a learning order to this agent "
                       "within 500 ms: joining it from the running controller", n, r.session());
-        learn_order_ = LearnOrder{loaded_id_, learner_.session(), Clock::now()};
+        learn_order_ = LearnOrder{loaded_id_, Clock::now()};
         ctx_.status.set_learning(agents::LearningStatus::LEARN_LEARNING);
         set_mode(AgentMode::MODE_LEARNING, "joined learning session " + std::to_string(r.session()));
       }
@@ -343,16 +355,21 @@ class ControlService {
 int main(int argc, char** argv) {
   service::Options opt{"", common::Role::ROLE_CONTROL};
   int wheel = 0;
+  int strength = 0;
   return service::run(
       argc, argv, "marc-control: one control agent (policy network of one wheel motor) on DDS", opt,
       [&](CLI::App& app) {
         app.add_option("--wheel", wheel, "wheel 1 RL, 2 FL, 3 FR, 4 RR")->required()->check(CLI::Range(1, 4));
+        app.add_option("--strength", strength,
+                       "ownership strength of this agent's wheel commands (default: the QoS file's, 100; a hot "
+                       "standby runs with less)")
+            ->check(CLI::Range(1, 1000000));
         app.callback([&] {
           if (opt.agent_id.empty()) opt.agent_id = "control." + std::to_string(wheel);
         });
       },
       [&](service::Context& ctx) {
-        ControlService s(ctx, wheel);
+        ControlService s(ctx, wheel, strength);
         return s.run();
       });
 }

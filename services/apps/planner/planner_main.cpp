@@ -137,6 +137,12 @@ class PlannerService {
     memory_w_.write(agents_common::to_idl(*c, static_cast<std::uint32_t>(std::stoul(id))));
   }
 
+  // "control.1".."control.4" -> 0..3; anything else (a standby, another id) -> -1.
+  static int control_index(const std::string& id) {
+    if (id.size() != 9 || id.rfind("control.", 0) != 0 || id[8] < '1' || id[8] > '4') return -1;
+    return id[8] - '1';
+  }
+
   // ---- failure detector: the liveliness of every agent's status writer (lease in qos/) ----
   // Called on the vendor's listener thread: only queue.
   void on_status_event(const bus::Event& e) {
@@ -201,9 +207,9 @@ class PlannerService {
     ev.alive = alive;
     ev.step = step_;
     ev.name = id;
-    if (role == common::Role::ROLE_CONTROL && id.rfind("control.", 0) == 0) {
+    if (role == common::Role::ROLE_CONTROL && control_index(id) >= 0) {
       ev.who = brains::LivenessEvent::Who::kControl;
-      ev.agent = std::atoi(id.c_str() + 8) - 1;
+      ev.agent = control_index(id);
     } else if (role == common::Role::ROLE_MONITOR) {
       ev.who = brains::LivenessEvent::Who::kMonitor;
     } else if (role == common::Role::ROLE_ESTIMATOR || role == common::Role::ROLE_NAVIGATOR) {
@@ -267,10 +273,10 @@ class PlannerService {
         ++it;
       }
     }
-    // g1 of the control agents.
-    if (s.role() != common::Role::ROLE_CONTROL || id.rfind("control.", 0) != 0) return;
-    const int k = std::atoi(id.c_str() + 8) - 1;
-    if (k < 0 || k >= brains::kNumControlAgents) return;
+    // g1 of the control agents ("control.k" exactly: a hot standby "control.k.standby" only
+    // stands by).
+    const int k = control_index(id);
+    if (s.role() != common::Role::ROLE_CONTROL || k < 0) return;
     brains::AgentStatus b = brains::AgentStatus::kIdle;
     switch (s.learning()) {
       case agents::LearningStatus::LEARN_LEARNED: b = brains::AgentStatus::kLearned; break;

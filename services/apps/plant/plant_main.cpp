@@ -156,9 +156,14 @@ class PlantService {
     while (cmd_r_.take(c)) {
       auto& slot = cmd_[c.wheel() - 1u];  // wheel validated to 1..4 at the edge
       if (slot.have && c.stamp().step() < slot.step) continue;  // a late re-send of an old step
+      const auto now = Clock::now();
+      if (slot.have && c.stamp().step() > slot.step) {  // the wheel's longest silence (failover gaps)
+        auto& g = max_gap_ms_[c.wheel() - 1u];
+        g = std::max(g, std::chrono::duration<double, std::milli>(now - slot.at).count());
+      }
       slot.u = c.torque();
       slot.step = c.stamp().step();
-      slot.at = Clock::now();
+      slot.at = now;
       slot.have = true;
       latency_->command(c.stamp().step(), c.wheel(), slot.at);
     }
@@ -202,6 +207,8 @@ class PlantService {
                   "4 commands back) p50 {:.0f} us p99 {:.0f} us max {:.0f} us over {} steps, missed periods {}",
                   world_.output().step, wall_s, wall_s > 0 ? steps / wall_s : 0.0, latency_->percentile(0.5),
                   latency_->percentile(0.99), latency_->max_us(), latency_->count(), latency_->missed());
+    ctx_.log.info("timing: longest gap between two commands of wheel 1..4: {:.1f} {:.1f} {:.1f} {:.1f} ms",
+                  max_gap_ms_[0], max_gap_ms_[1], max_gap_ms_[2], max_gap_ms_[3]);
     if (a_.latency_json.empty()) return;
     std::FILE* f = std::fopen(a_.latency_json.c_str(), "w");
     if (f == nullptr) {
@@ -211,11 +218,12 @@ class PlantService {
     std::fprintf(f,
                  "{\"clock\":\"%s\",\"steps\":%lld,\"wall_s\":%.6f,\"steps_per_s\":%.1f,\"latency_p50_us\":%.1f,"
                  "\"latency_p99_us\":%.1f,\"latency_max_us\":%.1f,\"latency_count\":%llu,\"missed_periods\":%llu,"
-                 "\"overruns\":%llu}\n",
+                 "\"overruns\":%llu,\"max_gap_ms\":[%.2f,%.2f,%.2f,%.2f]}\n",
                  std::string(service::to_string(ctx_.opt.clock)).c_str(), static_cast<long long>(world_.output().step),
                  wall_s, wall_s > 0 ? steps / wall_s : 0.0, latency_->percentile(0.5), latency_->percentile(0.99),
                  latency_->max_us(), static_cast<unsigned long long>(latency_->count()),
-                 static_cast<unsigned long long>(latency_->missed()), static_cast<unsigned long long>(overruns_));
+                 static_cast<unsigned long long>(latency_->missed()), static_cast<unsigned long long>(overruns_),
+                 max_gap_ms_[0], max_gap_ms_[1], max_gap_ms_[2], max_gap_ms_[3]);
     std::fclose(f);
   }
 
@@ -393,6 +401,7 @@ class PlantService {
   std::uint64_t watchdog_wheel_steps_ = 0, lockstep_timeouts_ = 0, overruns_ = 0;
   std::uint64_t injected_ = 0, refused_ = 0;
   std::optional<Clock::time_point> first_step_at_;
+  std::array<double, plant::kWheels> max_gap_ms_{};
   std::unique_ptr<LatencyMeter> latency_ = std::make_unique<LatencyMeter>();  // 80 kB: not on the stack
 };
 

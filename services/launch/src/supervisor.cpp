@@ -84,6 +84,8 @@ std::vector<std::string> Supervisor::command_of(const Child& c) const {
     if (!qos.empty()) argv.insert(argv.end(), {"--qos", qos});
   }
   for (const auto& a : c.spec.args) argv.push_back(expand(a, c));
+  // A primary that does not take its wheel back from its hot standby comes back weaker.
+  if (c.spec.standby && !c.spec.handback && c.restarts > 0) argv.insert(argv.end(), {"--strength", "25"});
   return argv;
 }
 

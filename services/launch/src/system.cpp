@@ -125,7 +125,7 @@ SystemSpec parse_system(const std::string& text, const std::string& origin) {
   for (const auto& item : pn) {
     Map p(origin, item, "a process",
           {"name", "role", "exec", "args", "dds", "domain", "qos", "host", "respawn", "backoff",
-           "max_backoff", "max_restarts"});
+           "max_backoff", "max_restarts", "standby", "handback"});
     ProcessSpec ps;
     ps.line = item.Mark().line + 1;
     ps.role = p.str("role");
@@ -152,6 +152,28 @@ SystemSpec parse_system(const std::string& text, const std::string& origin) {
     ps.backoff = p.duration("backoff", ps.backoff);
     ps.max_backoff = p.duration("max_backoff", ps.max_backoff);
     ps.max_restarts = static_cast<int>(p.integer("max_restarts", ps.max_restarts, 0, 1000));
+    auto flag = [&](const char* k, bool def) {
+      if (!p.has(k)) return def;
+      const auto v = p.str(k);
+      if (v != "true" && v != "false") p.fail(item[k], std::string("key '") + k + "' must be true or false");
+      return v == "true";
+    };
+    ps.standby = flag("standby", false);
+    ps.handback = flag("handback", true);
+    if (ps.standby && ps.role != "control") {
+      p.fail(item["standby"], "'standby: true' is built for control agents only (role control), not '" + ps.role + "'");
+    }
+    if (ps.standby) {
+      ProcessSpec sb = ps;
+      sb.name = ps.name + ".standby";
+      sb.standby = false;
+      sb.standby_of = ps.name;
+      sb.args.insert(sb.args.end(), {"--strength", "50"});
+      if (!names.insert(sb.name).second) p.fail(item, "process name '" + sb.name + "' is used twice");
+      s.processes.push_back(std::move(ps));
+      s.processes.push_back(std::move(sb));
+      continue;
+    }
     s.processes.push_back(std::move(ps));
   }
   if (top.has("mission")) {

@@ -21,7 +21,7 @@
 #include <thread>
 
 #include "bench/common/ddsperf.hpp"
-#include "marc/train/train.hpp"
+#include "support/trained.hpp"
 #include "support/process.hpp"
 
 using namespace std::chrono_literals;
@@ -116,17 +116,7 @@ int main(int argc, char** argv) {
   const std::uint64_t steps = argc > 1 ? std::stoull(argv[1]) : 10000;
   const fs::path dir = fs::temp_directory_path() / ("marc_bench_system_" + std::to_string(::getpid()));
   fs::create_directories(dir);
-  marc::train::TrainOptions t;
-  t.seed = 3;
-  t.out_dir = dir / "train";
-  t.evaluate_case1 = false;
-  t.write_png = false;
-  const auto trained = marc::train::train(t);
-  if (!trained.converged) {
-    std::fprintf(stderr, "bench system: training did not converge\n");
-    return 1;
-  }
-  const std::string controller = trained.controller_file.string();
+  const std::string controller = marc::test::train_controller(dir).string();
 
   marc::bench::Stats floor{};
   const bool have_floor = marc::bench::ddsperf_floor(175, 5, floor);

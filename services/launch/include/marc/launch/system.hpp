@@ -19,6 +19,8 @@
 //       backoff: 0ms           # first restart delay; then doubling (from >= 100 ms) up to
 //                              # max_backoff (8s); a run of >= 10 s resets it and max_restarts
 //       max_restarts: 5
+//       standby: true          # control agents: a hot standby "<name>.standby" (strength 50)
+//       handback: true         # the restarted primary takes its wheel back (false: strength 25)
 //   mission:
 //     goal: [35, 35]
 //     tolerance: 0.25
@@ -57,6 +59,13 @@ struct ProcessSpec {
   Millis backoff{0};
   Millis max_backoff{8000};
   int max_restarts = 5;
+  // Hot standby (control agents): `standby: true` adds a second instance "<name>.standby" whose
+  // wheel commands have ownership strength 50 against the primary's 100 (EXCLUSIVE ownership:
+  // the plant takes the strongest live writer); `handback: false` restarts the primary with
+  // strength 25, so the standby keeps the wheel once it took over.
+  bool standby = false;
+  bool handback = true;
+  std::string standby_of;  // set on the standby instance: the primary's name
   int line = 0;  // where it is defined (for messages)
 };
 
