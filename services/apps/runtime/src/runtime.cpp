@@ -55,10 +55,12 @@ bus::QosProfile topic_qos(const bus::QosFile& qos, std::string_view topic, Clock
     p.name += "+lockstep";
     p.reliability = bus::Reliability::kReliable;
     p.max_blocking_time = std::chrono::milliseconds(50);
-    // KEEP_ALL: a passive reader (monitor, recorder) may lag far behind a run at 2000+ steps/s
-    // and still gets every step (it acks on receipt; its history grows while it lags).
-    p.history = bus::HistoryKind::kKeepAll;
-    p.depth = std::max(p.depth, 64);
+    // A deep history: a passive reader (monitor, recorder) may lag far behind a run at 2000+
+    // steps/s and still gets every step, up to 1024 steps (0.5 s) behind. (KEEP_ALL did the same
+    // on one vendor; between a Fast DDS writer and a Cyclone reader one run delivered nothing to
+    // the monitor, so the bounded form both vendors treat alike is used.)
+    p.history = bus::HistoryKind::kKeepLast;
+    p.depth = std::max(p.depth, 1024);
     p.deadline = bus::kInfinite;
   }
   return p;
