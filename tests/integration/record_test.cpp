@@ -1,9 +1,12 @@
 // marc record | bag info | play against running systems (issue 7): a lockstep mission recorded
 // on Cyclone DDS and on Fast DDS, every message decoded in C++ (TypeEntry + validate) and in
 // Node (@foxglove/omgidl-serialization against the schema text in the file), a recorder killed
-// with SIGKILL, a recording played into a fresh domain. Domain ids 150..154 (this file only).
+// with SIGKILL, a recording played into a fresh domain. Domain ids 150..159 (this file only:
+// the RecordLockstep processes claim one of 150, 155..159 each).
 #include <gtest/gtest.h>
 #include <signal.h>
+#include <fcntl.h>
+#include <sys/file.h>
 #include <unistd.h>
 
 #include <chrono>
@@ -113,11 +116,25 @@ std::map<std::string, std::vector<nlohmann::json>> decode_all(const std::string&
 }
 
 // ------------------------------------------------------------------ one lockstep mission on Cyclone
+// Each test of RecordLockstep is its own process under ctest and records its own mission:
+// two of them at once must not share a domain. The first free one of 150, 155..159 is held
+// (flock) for the life of the process.
+int claim_domain() {
+  for (int d : {150, 155, 156, 157, 158, 159}) {
+    const std::string p = "/tmp/marc_record_test_domain_" + std::to_string(d) + ".lock";
+    const int fd = ::open(p.c_str(), O_CREAT | O_RDWR | O_CLOEXEC, 0644);
+    if (fd >= 0 && ::flock(fd, LOCK_EX | LOCK_NB) == 0) return d;  // kept open: released at exit
+    if (fd >= 0) ::close(fd);
+  }
+  return 150;
+}
+
 class RecordLockstep : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    auto rec = start_recorder("cyc", "cyclonedds", 150);
-    steps_ = run_mission("cyc", 150);
+    const int domain = claim_domain();
+    auto rec = start_recorder("cyc", "cyclonedds", domain);
+    steps_ = run_mission("cyc", domain);
     std::this_thread::sleep_for(1s);  // the last samples reach the recorder
     rec->signal(SIGINT);
     rec_exit_ = rec->wait(30s);
