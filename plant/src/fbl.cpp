@@ -1,5 +1,7 @@
 #include "marc/plant/fbl.hpp"
 
+#include <cmath>
+
 #include <algorithm>
 #include <stdexcept>
 
@@ -11,6 +13,13 @@ FblController::FblController(const RoverParams& rover, const MotorParams& motor,
   if (!(cfg.k_v > 0.0) || !(cfg.k_omega > 0.0)) {
     throw std::invalid_argument("Fbl: gains k_v and k_omega must be > 0");
   }
+}
+
+bool FblController::can_hold(double v_ref, double omega_ref, double max_action) const {
+  for (double u : command(v_ref, omega_ref, v_ref, omega_ref)) {
+    if (std::abs(u) > max_action) return false;
+  }
+  return true;
 }
 
 Motor4 FblController::command(double vx, double omega, double v_ref, double omega_ref) const {

@@ -161,8 +161,10 @@ int cmd_compare_delay(const ScenarioArgs& a, const std::string& controller, cons
     return run_seed(std::move(spec), a, dir, seed);
   };
   auto cell = [](const service::Outcome& r, char* t, char* e) {
-    std::snprintf(t, 16, "%s", r.reached ? (std::to_string(r.time_to_goal).substr(0, 5) + " s").c_str() : "-");
-    std::snprintf(e, 16, "%s", r.final_error >= 0 ? (std::to_string(r.final_error).substr(0, 5) + " m").c_str() : "-");
+    std::snprintf(t, 16, "-");
+    std::snprintf(e, 16, "-");
+    if (r.reached) std::snprintf(t, 16, "%.2f s", r.time_to_goal);
+    if (r.final_error >= 0) std::snprintf(e, 16, "%.3f m", r.final_error);
   };
   for (int k : delays) {
     int rl_ok = 0, fbl_ok = 0, shutdowns = 0;

@@ -214,7 +214,7 @@ TEST_F(RecordLockstep, NodeDecodesEveryMessageAgainstTheSchemaInTheFile) {
   const std::string work = MARC_NODE_WORK;
   const std::string src = MARC_NODE_SRC;
   fs::create_directories(work);
-  for (const char* f : {"package.json", "package-lock.json", "decode_recording.mjs"}) {
+  for (const char* f : {"package.json", "package-lock.json", "mcap_common.mjs", "decode_recording.mjs"}) {
     fs::copy_file(src + "/" + f, work + "/" + f, fs::copy_options::overwrite_existing);
   }
   if (!fs::exists(work + "/node_modules/@foxglove/omgidl-serialization")) {

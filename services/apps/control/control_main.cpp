@@ -129,7 +129,7 @@ class ControlService {
           break;
         }
         // The session itself starts with the first reference that announces it.
-        learn_order_ = LearnOrder{c.controller_id(), Clock::now()};
+        learn_order_ = LearnOrder{c.controller_id()};
         ctx_.status.set_learning(agents::LearningStatus::LEARN_LEARNING);
         set_mode(AgentMode::MODE_LEARNING, why);
         break;
@@ -201,8 +201,19 @@ class ControlService {
   using Clock = std::chrono::steady_clock;
   struct LearnOrder {
     std::uint32_t start_controller;  // 0: from scratch
-    Clock::time_point at;
   };
+
+  // The announced phase as the learner takes it. A reference that no longer announces the
+  // session (its navigator restarted without it) ends the session as failed.
+  static brains::OnlinePhase online_phase(estimation::LearnPhase p) {
+    using P = estimation::LearnPhase;
+    switch (p) {
+      case P::PHASE_LEARN: return brains::OnlinePhase::kLearn;
+      case P::PHASE_TEST: return brains::OnlinePhase::kTest;
+      case P::PHASE_CONVERGED: return brains::OnlinePhase::kConverged;
+      default: return brains::OnlinePhase::kFailed;
+    }
+  }
 
   // The reference of this step announces a session this agent has not begun.
   bool opens_session() const {
@@ -215,7 +226,6 @@ class ControlService {
   // The action of step n while learning, after the action filter in tests and execution; empty
   // while the reference opens a session this agent has no order for (it waits, bounded).
   std::optional<double> learning_action(std::uint64_t n) {
-    using P = estimation::LearnPhase;
     const auto& e = in_.estimate();
     const auto& r = in_.reference();
     if (opens_session()) {
@@ -227,7 +237,7 @@ class ControlService {
         if (Clock::now() - *waiting_since_ < std::chrono::milliseconds(500)) return std::nullopt;
         ctx_.log.warn("step {}: the reference opened learning session {} without a learning order to this agent "
                       "within 500 ms: joining it from the running controller", n, r.session());
-        learn_order_ = LearnOrder{loaded_id_, Clock::now()};
+        learn_order_ = LearnOrder{loaded_id_};
         ctx_.status.set_learning(agents::LearningStatus::LEARN_LEARNING);
         set_mode(AgentMode::MODE_LEARNING, "joined learning session " + std::to_string(r.session()));
       }
@@ -236,10 +246,7 @@ class ControlService {
     }
     // Ordered, but the navigator has not opened the session yet: stand still.
     if (!session_active_ && !executing_learned_) return 0.0;
-    const brains::OnlinePhase ph = r.phase() == P::PHASE_LEARN       ? brains::OnlinePhase::kLearn
-                                   : r.phase() == P::PHASE_TEST      ? brains::OnlinePhase::kTest
-                                   : r.phase() == P::PHASE_CONVERGED ? brains::OnlinePhase::kConverged
-                                                                     : brains::OnlinePhase::kFailed;
+    const brains::OnlinePhase ph = online_phase(r.phase());
     const bool filter_before = learner_.filter_wanted();
     double a = learner_.step(r.episode(), ph, e.vx(), e.omega(), r.v_ref() - e.vx(), r.omega_ref() - e.omega());
     if (learner_.filter_wanted() != filter_before) filter_.reset();
@@ -253,28 +260,24 @@ class ControlService {
   }
 
   void begin_session(std::uint32_t session, std::uint64_t n) {
-    std::optional<brains::AgentNetwork::Weights> start;
-    start_controller_ = learn_order_->start_controller;
-    if (start_controller_ != 0) {
-      const auto it = memory_.find(start_controller_);
+    start_.reset();
+    const std::uint32_t id = learn_order_->start_controller;
+    if (id != 0) {
+      const auto it = memory_.find(id);
       if (it != memory_.end()) {
         try {
-          start = brains::agent_weights(agents_common::from_idl(it->second), wheel_ - 1);
+          start_ = agents_common::from_idl(it->second);
         } catch (const std::exception& ex) {
-          ctx_.log.error("step {}: starting controller {} refused: {}", n, start_controller_, ex.what());
+          ctx_.log.error("step {}: starting controller {} refused: {}", n, id, ex.what());
         }
       }
-      if (!start) {
-        ctx_.log.warn("step {}: starting controller {} not in memory: learning from random weights", n,
-                      start_controller_);
-        start_controller_ = 0;
-      }
+      if (!start_) ctx_.log.warn("step {}: starting controller {} not in memory: learning from random weights", n, id);
     }
-    learner_.begin(session, start, 100);
+    learner_.begin(session, start_ ? std::optional(brains::agent_weights(*start_, wheel_ - 1)) : std::nullopt, 100);
     session_active_ = true;
     filter_.reset();
     ctx_.log.info("step {}: learning session {} begins from {}", n, session,
-                  start_controller_ ? "controller " + std::to_string(start_controller_) : std::string("random weights"));
+                  start_ ? "controller " + start_->id : std::string("random weights"));
   }
 
   void end_session(std::uint64_t n, brains::OnlinePhase ph) {
@@ -286,14 +289,12 @@ class ControlService {
       return;
     }
     // Our part: the start controller's weights with our block replaced by what we learned.
-    brains::Controller c;
-    const auto it = memory_.find(start_controller_);
-    if (start_controller_ != 0 && it != memory_.end()) c = agents_common::from_idl(it->second);
+    brains::Controller c = start_.value_or(brains::Controller{});
     c.weights.resize(brains::Controller::kWeightsPerAgent * brains::kNumControlAgents, 0.0);
     const auto w = learner_.result();
     std::copy(w.begin(), w.end(), c.weights.begin() + static_cast<long>(brains::Controller::kWeightsPerAgent) * (wheel_ - 1));
     c.id = "learned";
-    c.provenance.parent_id = start_controller_ ? std::to_string(start_controller_) : "";
+    c.provenance.parent_id = start_ ? start_->id : "";
     c.provenance.notes = agent_id_;
     c.metrics.learning_episodes = learner_.learning_episodes();
     c.metrics.mse_v = learner_.last_test_mse_v();
@@ -347,7 +348,7 @@ class ControlService {
   std::optional<Clock::time_point> waiting_since_;
   bool session_active_ = false;
   bool executing_learned_ = false;
-  std::uint32_t start_controller_ = 0;
+  std::optional<brains::Controller> start_;  // the session's starting point (none: random weights)
 };
 
 }  // namespace

@@ -131,7 +131,7 @@ class NavigatorService {
       while (goal_r_.take(g)) {
         if (g.id() != goal_id_) {
           goal_ = g;
-          if (session_) {
+          if (in_session()) {
             ctx_.log.info("step {}: goal {} noted; pursued when the learning session ends", done_.value_or(0), g.id());
           } else if (!done_) {
             pending_start_ = true;  // from the first estimate's position (not from 0, 0)
@@ -178,6 +178,8 @@ class NavigatorService {
     ctx_.status.set_mode(agents::AgentMode::MODE_RUNNING, "goal " + std::to_string(g.id()));
   }
 
+  bool in_session() const { return session_ && !session_->finished(); }
+
   // CMD_LEARN to the control agents starts a session; shutdown / operator reset end one.
   void on_command(const agents::AgentCommand& c) {
     using K = agents::CommandKind;
@@ -191,7 +193,8 @@ class NavigatorService {
       if (c.time_budget() > 0.0) p.time_budget = c.time_budget();
       p.seed = learn_.seed * 1000003u + c.seq();
       try {
-        session_.emplace(p, [this](double v, double w) { return feasible(v, w); });
+        // Learning references the motors can hold (as marc train's PlantEnvironment: |u_ss| <= 0.9).
+        session_.emplace(p, [this](double v, double w) { return steady_.can_hold(v, w, 0.9); });
       } catch (const std::exception& ex) {
         ctx_.log.error("step {}: learning session refused: {}", done_.value_or(0), ex.what());
         return;
@@ -203,21 +206,13 @@ class NavigatorService {
                     done_.value_or(0), session_id_, c.seq(), std::string(c.issuer()), p.time_budget, p.max_episodes,
                     p.horizon, p.test_every, p.test_first ? " (the starting controller first)" : "", p.xi_v, p.xi_omega);
       ctx_.status.set_mode(agents::AgentMode::MODE_LEARNING, "learning session " + std::to_string(session_id_));
-    } else if ((c.kind() == K::CMD_SHUTDOWN || c.kind() == K::CMD_OPERATOR_RESET) && session_ && !session_->finished()) {
+    } else if ((c.kind() == K::CMD_SHUTDOWN || c.kind() == K::CMD_OPERATOR_RESET) && in_session()) {
       ctx_.log.warn("step {}: learning session {} ended by {}", done_.value_or(0), session_id_,
                     service::short_name(c.kind()));
       phase_ = estimation::LearnPhase::PHASE_FAILED;
       session_.reset();
       (void)nav_.hold(0.0, 0.0);
     }
-  }
-
-  // Steady-state actions within the motors' authority (as marc train's PlantEnvironment).
-  bool feasible(double v, double w) const {
-    for (double u : steady_.command(v, w, v, w)) {
-      if (std::abs(u) > 0.9) return false;
-    }
-    return true;
   }
 
   void begin_episode(const brains::OnlineEpisode& ep) {
@@ -277,7 +272,7 @@ class NavigatorService {
     // run starts at step 0 with its goal, as in-process, whenever the goal arrives (the plant's
     // start gate waits; its re-sent step 0 brings the estimate back once the goal is here). Seen
     // without it: a goal discovered 127 steps late across two hosts (22.80 s instead of 21.35 s).
-    if (!done_ && goal_id_ == 0 && !session_ && ctx_.opt.clock == service::ClockMode::kLockstep) return;
+    if (!done_ && goal_id_ == 0 && !in_session() && ctx_.opt.clock == service::ClockMode::kLockstep) return;
     // Step 0 is the initial state: the reference as the task starts (as in-process).
     const plant::NavigatorOutput& o = n == 0 ? nav_.output() : nav_.update(e.x(), e.y(), e.theta());
     last_.stamp(e.stamp());
@@ -286,17 +281,16 @@ class NavigatorService {
     last_.x_ref(o.x_ref);
     last_.y_ref(o.y_ref);
     last_.theta_ref(o.theta_ref);
-    last_.goal_id(goal_id_);
+    const bool learning = in_session();
+    last_.goal_id(learning ? 0 : goal_id_);  // a test goal is not the mission's
     last_.goal_reached(o.goal_reached);
     last_.session(session_id_);
     last_.episode(episode_);
     last_.phase(phase_);
-    const bool in_session = session_ && !session_->finished();
-    if (in_session) last_.goal_id(0);  // a test goal is not the mission's
     out_w_.write(last_);
     done_ = n;
     ctx_.status.set_step(n);
-    if (in_session) {
+    if (learning) {
       if (session_->record(o.v_ref - e.vx(), o.omega_ref - e.omega(), o.goal_reached, e.x(), e.y(), e.theta())) {
         const auto& res = *session_->last_result();
         ctx_.log.info("step {}: session {} episode {} ({}) done: {} steps, MSE v {:.5g} omega {:.5g}{}", n,

@@ -207,9 +207,9 @@ class PlannerService {
     ev.alive = alive;
     ev.step = step_;
     ev.name = id;
-    if (role == common::Role::ROLE_CONTROL && control_index(id) >= 0) {
+    if (const int k = control_index(id); role == common::Role::ROLE_CONTROL && k >= 0) {
       ev.who = brains::LivenessEvent::Who::kControl;
-      ev.agent = control_index(id);
+      ev.agent = k;
     } else if (role == common::Role::ROLE_MONITOR) {
       ev.who = brains::LivenessEvent::Who::kMonitor;
     } else if (role == common::Role::ROLE_ESTIMATOR || role == common::Role::ROLE_NAVIGATOR) {
@@ -236,9 +236,11 @@ class PlannerService {
       case K::CMD_TASK_ENABLE: handle(brains::StartTask{}, who + ": start"); break;
       case K::CMD_OPERATOR_RESET: handle(brains::OperatorReset{}, who + ": reset"); break;
       case K::CMD_LEARN:
+        // The operator's budget holds for the learning order this request makes, if it makes one.
         if (c.time_budget() > 0.0) operator_budget_ = c.time_budget();
         handle(brains::LearnRequest{std::string(c.reason()).empty() ? "no reason given" : std::string(c.reason())},
                who + ": learn");
+        operator_budget_.reset();
         break;
       default:
         ctx_.log.warn("step {}: {}: {} is not a planner command (start, learn, reset)", step_, who,
@@ -310,7 +312,12 @@ class PlannerService {
       if (c.part() == 0) {
         learned = agents_common::from_idl(c);
       } else {
-        // One control agent's weights: wait for the 4 parts of the session.
+        // One control agent's weights: wait for the 4 parts of the session. Only agent k's own
+        // part counts (a hot standby learns alongside and publishes one too).
+        if (control_index(from) != c.part() - 1) {
+          ctx_.log.debug("step {}: learned part {} from {} ignored: not control.{}", step_, c.part(), from, c.part());
+          return;
+        }
         auto& parts = parts_[c.session()];
         parts[c.part() - 1u] = c;
         const auto have = std::count_if(parts.begin(), parts.end(), [](const auto& p) { return p.has_value(); });
@@ -413,7 +420,6 @@ class PlannerService {
     c.reason(a.reason.substr(0, 128));
     if (k == agents::CommandKind::CMD_LEARN) {
       c.time_budget(operator_budget_.value_or(a_.learn_budget));
-      operator_budget_.reset();
       c.max_episodes(static_cast<std::uint32_t>(a_.learn_max_episodes));
       c.mse_v_threshold(a_.xi_v);
       c.mse_omega_threshold(a_.xi_omega);

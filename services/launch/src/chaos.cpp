@@ -202,9 +202,10 @@ std::string ChaosReport::text() const {
   o << line;
   for (std::size_t i = 0; i < kills.size(); ++i) {
     const auto& k = kills[i];
-    std::snprintf(line, sizeof line, "%-4zu %-9s %-12s %-10s %-8d %s\n", i + 1,
-                  (std::to_string(k.at_s).substr(0, 6) + " s").c_str(), k.process.c_str(), k.role.c_str(), k.pid,
-                  k.recovery_ms < 0 ? "never" : (std::to_string(static_cast<int>(k.recovery_ms + 0.5)) + " ms").c_str());
+    char recovery[32] = "never";
+    if (k.recovery_ms >= 0) std::snprintf(recovery, sizeof recovery, "%.0f ms", k.recovery_ms);
+    std::snprintf(line, sizeof line, "%-4zu %7.2f s %-12s %-10s %-8d %s\n", i + 1, k.at_s, k.process.c_str(),
+                  k.role.c_str(), k.pid, recovery);
     o << line;
   }
   std::map<std::string, std::vector<double>> per_role;
@@ -353,7 +354,9 @@ ChaosReport run_chaos(SystemSpec spec, const ChaosOptions& opt) {
       k.rec.recovery_ms = ms_between(k.at, *t);
     } else {
       all_back = false;
-      not_back += (not_back.empty() ? "" : ", ") + k.rec.process + " killed at " + std::to_string(k.rec.at_s).substr(0, 5) + " s";
+      char at[32];
+      std::snprintf(at, sizeof at, "%.2f s", k.rec.at_s);
+      not_back += (not_back.empty() ? "" : ", ") + k.rec.process + " killed at " + at;
     }
     rep.kills.push_back(k.rec);
   }

@@ -66,12 +66,7 @@ brains::EnvObservation PlantEnvironment::step(
 }
 
 bool PlantEnvironment::reference_feasible(double v_ref, double omega_ref) const {
-  // Zero tracking error: the command is the steady-state inverse of the nominal model.
-  const plant::Motor4 u = steady_.command(v_ref, omega_ref, v_ref, omega_ref);
-  for (double uk : u) {
-    if (std::abs(uk) > cfg_.max_steady_action) return false;
-  }
-  return true;
+  return steady_.can_hold(v_ref, omega_ref, cfg_.max_steady_action);
 }
 
 }  // namespace marc::train

@@ -7,28 +7,12 @@
 import { open, readFile } from "node:fs/promises";
 import { basename } from "node:path";
 
-import { parseIDL } from "@foxglove/omgidl-parser";
-import { MessageReader } from "@foxglove/omgidl-serialization";
 import { McapIndexedReader, McapStreamReader } from "@mcap/core";
 import { loadDecompressHandlers } from "@mcap/support";
 
+import { decoderFor, plain, readableOf } from "./mcap_common.mjs";
+
 const decompressHandlers = await loadDecompressHandlers();
-
-function plain(value) {
-  if (typeof value === "bigint") return value.toString();
-  if (ArrayBuffer.isView(value)) return Array.from(value, plain);
-  if (Array.isArray(value)) return value.map(plain);
-  if (value && typeof value === "object") {
-    return Object.fromEntries(Object.entries(value).map(([k, v]) => [k, plain(v)]));
-  }
-  return value;
-}
-
-function decoderFor(schema) {
-  if (schema.encoding !== "omgidl") throw new Error(`unexpected schema encoding ${schema.encoding}`);
-  const idl = new TextDecoder().decode(schema.data);
-  return new MessageReader(schema.name, parseIDL(idl));
-}
 
 function entry(message, channel, schema, reader) {
   return {
@@ -45,16 +29,7 @@ function entry(message, channel, schema, reader) {
 async function readIndexed(path) {
   const handle = await open(path, "r");
   try {
-    const readable = {
-      size: async () => BigInt((await handle.stat()).size),
-      read: async (offset, size) => {
-        const buf = new Uint8Array(Number(size));
-        const { bytesRead } = await handle.read(buf, 0, buf.length, Number(offset));
-        if (bytesRead !== buf.length) throw new Error(`short read at ${offset}`);
-        return buf;
-      },
-    };
-    const reader = await McapIndexedReader.Initialize({ readable, decompressHandlers });
+    const reader = await McapIndexedReader.Initialize({ readable: readableOf(handle), decompressHandlers });
     const readers = new Map();
     const messages = [];
     for await (const message of reader.readMessages({ validateCrcs: true })) {

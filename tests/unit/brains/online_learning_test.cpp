@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include <array>
+#include <functional>
 #include <cmath>
 #include <numbers>
 
@@ -49,10 +50,12 @@ struct Harness {
     return r;
   }
 
-  // Runs the session to its end (bounded); returns the number of steps.
+  // Runs the session to its end (bounded); returns the number of steps. on_end: called with the
+  // session after each episode that ends.
   int run(OnlineSession& s, std::uint32_t session, const std::optional<AgentNetwork::Weights>& start,
-          int max_steps) {
-    for (auto& a : agents) a.begin(session, start, 100);
+          int max_steps, int average_episodes = 100,
+          const std::function<void(const OnlineSession&)>& on_end = {}) {
+    for (auto& a : agents) a.begin(session, start, average_episodes);
     s.start(x, y, theta);
     int n = 0;
     while (!s.finished() && n < max_steps) {
@@ -64,7 +67,7 @@ struct Harness {
         a[static_cast<std::size_t>(k)] = agents[static_cast<std::size_t>(k)].step(
             static_cast<std::uint32_t>(ep.index), ep.phase, o.v_x, o.omega, e_v, e_w);
       }
-      (void)s.record(e_v, e_w, r.reached, x, y, theta);
+      if (s.record(e_v, e_w, r.reached, x, y, theta) && on_end) on_end(s);
       o = env.step(a);
       theta += o.omega * 0.01;
       x += o.v_x * std::cos(theta) * 0.01;
@@ -272,26 +275,11 @@ TEST(OnlineLearner, OnlineLearningImprovesTheTestMseOnTheFirstOrderVehicle) {
   p.average_episodes = 20;
   OnlineSession s(p);
   std::vector<double> tests;
-  // Step by hand to see every test.
-  for (auto& a : h.agents) a.begin(1, std::nullopt, p.average_episodes);
-  s.start(h.x, h.y, h.theta);
-  for (int n = 0; n < 100000 && !s.finished(); ++n) {
-    const OnlineEpisode ep = s.episode();
-    const auto r = h.reference(ep);
-    const double e_v = r.v - h.o.v_x, e_w = r.w - h.o.omega;
-    std::array<double, 4> a{};
-    for (int k = 0; k < 4; ++k) {
-      a[static_cast<std::size_t>(k)] =
-          h.agents[static_cast<std::size_t>(k)].step(static_cast<std::uint32_t>(ep.index), ep.phase, h.o.v_x, h.o.omega, e_v, e_w);
+  h.run(s, 1, std::nullopt, 100000, p.average_episodes, [&tests](const OnlineSession& session) {
+    if (session.last_result()->episode.phase == OnlinePhase::kTest) {
+      tests.push_back(session.last_result()->mse_v + session.last_result()->mse_omega);
     }
-    if (s.record(e_v, e_w, r.reached, h.x, h.y, h.theta) && s.last_result()->episode.phase == OnlinePhase::kTest) {
-      tests.push_back(s.last_result()->mse_v + s.last_result()->mse_omega);
-    }
-    h.o = h.env.step(a);
-    h.theta += h.o.omega * 0.01;
-    h.x += h.o.v_x * std::cos(h.theta) * 0.01;
-    h.y += h.o.v_x * std::sin(h.theta) * 0.01;
-  }
+  });
   ASSERT_GE(tests.size(), 2u);
   std::printf("[online] %zu tests, first %.4f last %.4f, %d learning episodes, %s (%s)\n", tests.size(), tests.front(),
               tests.back(), s.learning_episodes(), to_string(s.episode().phase), s.why().c_str());

@@ -9,7 +9,7 @@ foreach(v NODE NPM SRC WORK FIXTURE)
 endforeach()
 
 file(MAKE_DIRECTORY ${WORK}/files)
-file(COPY ${SRC}/package.json ${SRC}/package-lock.json ${SRC}/read_mcap.mjs DESTINATION ${WORK})
+file(COPY ${SRC}/package.json ${SRC}/package-lock.json ${SRC}/mcap_common.mjs ${SRC}/read_mcap.mjs DESTINATION ${WORK})
 
 # npm ci only when the lock file changed since the last successful install.
 file(SHA256 ${SRC}/package-lock.json lock_hash)

@@ -27,6 +27,9 @@ class FblController {
 
   /// Normalized motor commands from the estimated (v_x [m/s], w [rad/s]) and the references.
   [[nodiscard]] Motor4 command(double vx, double omega, double v_ref, double omega_ref) const;
+  /// Can (v_ref, omega_ref) be held in steady state: the nominal model's inverse (the command at
+  /// zero tracking error) stays within +-max_action on every motor.
+  [[nodiscard]] bool can_hold(double v_ref, double omega_ref, double max_action) const;
 
   [[nodiscard]] const FblConfig& config() const { return cfg_; }
 

@@ -3,22 +3,37 @@
 namespace marc::service {
 
 FrameAssembler::Slot& FrameAssembler::at(std::uint64_t n) {
-  auto [it, fresh] = slots_.try_emplace(n);
-  if (fresh) {
-    it->second.step = n;
-    it->second.frame.step = static_cast<std::int64_t>(n);
-    if (slots_.size() > kMaxPending) {
-      slots_.erase(slots_.begin());
-      ++dropped_;
+  for (;;) {
+    Slot& s = ring_[n & (ring_.size() - 1)];
+    if (s.step == n) return s;
+    if (!free(s)) {  // a pending step lives here
+      if (ring_.size() < kMaxPending) {
+        grow();
+        continue;
+      }
+      ++dropped_;  // lagging by kMaxPending steps: the older one goes
     }
+    s = Slot{};
+    s.step = n;
+    s.frame.step = static_cast<std::int64_t>(n);
+    return s;
   }
-  return it->second;
+}
+
+void FrameAssembler::grow() {
+  std::vector<Slot> bigger(ring_.size() * 2);
+  // Distinct residues modulo the old size stay distinct modulo twice it: no collisions.
+  for (const Slot& s : ring_) {
+    if (!free(s)) bigger[s.step & (bigger.size() - 1)] = s;
+  }
+  ring_.swap(bigger);
 }
 
 bool FrameAssembler::complete(std::uint64_t n, std::uint8_t mask) const {
   if (mask == 0) return true;  // nothing was sampled at this step
-  const auto it = slots_.find(n);
-  return it != slots_.end() && (it->second.have & mask) == mask;
+  if (stale(n)) return false;
+  const Slot& s = ring_[n & (ring_.size() - 1)];
+  return s.step == n && (s.have & mask) == mask;
 }
 
 void FrameAssembler::add(const sensors::EncoderSample& e) {

@@ -3,13 +3,14 @@
 // any order and interleaved with the next step's; every step not consumed yet is kept (a passive
 // reader such as the monitor may lag far behind a lockstep run at 2000+ steps/s, and nothing may
 // be lost there), up to kMaxPending steps (then the oldest go, counted). Samples at or below the
-// last step consumed are stale and dropped.
+// last step consumed are stale and dropped. The steps live in a ring (step n in slot n mod size)
+// that doubles only when a pending step would be overwritten: no allocation per step, which
+// matters on the estimator's control path.
 #pragma once
 
-#include <array>
-#include <map>
 #include <cstdint>
 #include <optional>
+#include <vector>
 
 #include "marc/plant/sensors.hpp"
 #include "marc/types/types.hpp"
@@ -32,11 +33,8 @@ class FrameAssembler {
   Slot& at(std::uint64_t n);
   // Every module of `mask` arrived for step n.
   bool complete(std::uint64_t n, std::uint8_t mask) const;
-  // Steps <= n are done: their late samples are dropped.
-  void consumed(std::uint64_t n) {
-    consumed_ = n;
-    slots_.erase(slots_.begin(), slots_.upper_bound(n));
-  }
+  // Steps <= n are done: their slots are free, their late samples are dropped.
+  void consumed(std::uint64_t n) { consumed_ = n; }
   std::uint64_t dropped() const { return dropped_; }  // steps dropped past kMaxPending
   void reset() {
     *this = FrameAssembler{};
@@ -44,7 +42,9 @@ class FrameAssembler {
 
  private:
   bool stale(std::uint64_t n) const { return consumed_ && n <= *consumed_; }
-  std::map<std::uint64_t, Slot> slots_;
+  bool free(const Slot& s) const { return s.step == UINT64_MAX || stale(s.step); }
+  void grow();  // doubles the ring, keeping every pending step
+  std::vector<Slot> ring_ = std::vector<Slot>(64);  // size: a power of two
   std::uint64_t dropped_ = 0;
   std::optional<std::uint64_t> consumed_;
 };
