@@ -1,7 +1,7 @@
 // Agent-level fault tolerance, first pieces (issue 6): SIGKILL of a Fast DDS process leaves no
 // shared-memory files behind (SHM transport off); the planner killed mid-mission comes back
 // from its SQLite memory with the latched exclusion and the mission still ends well.
-// Domain ids 80..89 (this file only).
+// Domain ids 79..84 (this file only).
 #include <gtest/gtest.h>
 #include <signal.h>
 
@@ -220,6 +220,42 @@ TEST(FaultTolerance, TheEstimatorKilledMidMissionRejoinsFromTheNextFix) {
   ASSERT_TRUE(std::regex_search(o, m, std::regex(R"(reached +[0-9.]+ s +([0-9.]+) m)"))) << o;
   EXPECT_LT(std::stod(m[1].str()), 1.0) << o;
   EXPECT_NE(o.find("estimator      estimator  fastdds     local   stopped     1"), std::string::npos) << o;
+}
+
+// The monitor killed in a lockstep run (case 2, after its first alarm): the restarted instance
+// matches the plant's, the estimator's and the navigator's writers one after the other, so its
+// first steps are partial; it starts at the first whole step (it used to wait 4096 steps for a
+// step that could not complete any more, and analysed nothing for the rest of the mission),
+// restores its networks from --state and flags the switched-off encoder again.
+TEST(FaultTolerance, TheMonitorKilledInALockstepRunJoinsAtTheFirstWholeStepAndDetectsAgain) {
+  const fs::path dir = fs::temp_directory_path() / ("marc_ft_monitor_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  const auto controller = marc::test::train_controller(dir);
+  ::setenv("MARC_CASE", "2", 1);
+  ::setenv("MARC_SEED", "3", 1);
+  ::setenv("MARC_DELAY", "3", 1);
+  ::setenv("MARC_RUN_DIR", dir.c_str(), 1);
+  ::setenv("MARC_CONTROLLER", controller.c_str(), 1);
+  const fs::path out = dir / "launch.out";
+  const fs::path log = dir / "logs" / "monitor.log";
+  marc::test::Child sup({bin("marc"), "launch", "agents", "--domain", "84", "--log-dir", (dir / "logs").string()},
+                        out.string());
+  const auto pid = wait_for(out, R"(monitor \(monitor, cyclonedds, host local\) started, pid (\d+))", 20s);
+  ASSERT_FALSE(pid.empty()) << slurp(out);
+  ASSERT_FALSE(wait_for(log, R"(window \d+: fault vector \[2 )", 60s).empty()) << slurp(log);
+  const auto before_kill = slurp(log).size();
+  ASSERT_EQ(::kill(std::stoi(pid), SIGKILL), 0);
+  const auto joined = wait_for(log, R"(step (\d+): joined: first whole step)", 30s, before_kill);
+  ASSERT_FALSE(joined.empty()) << slurp(log).substr(before_kill);
+  EXPECT_GT(std::stoul(joined), 64u) << "the restarted monitor began at the start of the run";
+  EXPECT_FALSE(wait_for(log, R"(restored the networks from)", 1s, before_kill).empty());
+  EXPECT_EQ(sup.wait(120s), 0) << slurp(out);
+  const auto after = slurp(log).substr(before_kill);
+  EXPECT_NE(after.find("fault vector [2 "), std::string::npos) << after;  // enc1 flagged again
+  std::smatch m;
+  ASSERT_TRUE(std::regex_search(after, m, std::regex(R"(summary: steps (\d+), windows (\d+))"))) << after;
+  EXPECT_GT(std::stoul(m[1].str()), 640u) << after;  // it analysed the rest of the mission
+  EXPECT_NE(slurp(out).find("reached"), std::string::npos) << slurp(out);
 }
 
 }  // namespace

@@ -42,7 +42,7 @@ class MonitorService {
   MonitorService(service::Context& ctx, std::string state)
       : ctx_(ctx),
         state_(std::move(state)),
-        give_up_(ctx.opt.clock == service::ClockMode::kLockstep ? 4096 : 16),
+        give_up_(ctx.opt.clock == service::ClockMode::kLockstep ? 64 : 16),
         fv_w_(ctx.participant, std::string(topics::kFaultVector.name)),
         enc_r_(ctx.participant, std::string(topics::kEncoder.name), qos(topics::kEncoder.name), {&ctx.waker, {}}),
         gps_r_(ctx.participant, std::string(topics::kGps.name), qos(topics::kGps.name), {&ctx.waker, {}}),
@@ -75,8 +75,9 @@ class MonitorService {
       ctx_.status.tick();
       ctx_.waker.wait_for(std::chrono::milliseconds(200));
     }
-    ctx_.log.info("summary: steps {}, windows {}, alarms {}, steps lost on the way {}", pushed_,
-                  monitor_.windows_analysed(), alarms_, gaps_);
+    ctx_.log.info("summary: steps {}, windows {}, alarms {}, steps lost on the way {}, skipped at the start {}",
+                  pushed_, monitor_.windows_analysed(), alarms_, gaps_, joined_late_);
+    if (pushed_ == 0) ctx_.log.warn("summary: no step analysed: {}", pending_summary());
     return 0;
   }
 
@@ -125,27 +126,57 @@ class MonitorService {
     while (ref_r_.take(r)) {
       if (!stale(r.stamp().step())) at(r.stamp().step()).ref = r;
     }
-    // Steps are pushed in order once complete. A step that cannot complete (realtime loss) is
-    // given up once a step more than give_up_ newer is complete; in lockstep nothing is lost on
-    // the way (reliable, KEEP_ALL, every pending step kept here however far we lag).
+    // Steps are pushed in order once complete. Every stream is one writer delivering in order,
+    // so once a later step is complete an incomplete one will not complete any more; it is
+    // given up once a step more than give_up_ newer is complete (the margin covers a writer
+    // replaced by a restarted stage). Before the first step is pushed there is no margin: a
+    // monitor that matched some streams later than others (a late joiner, a restart, slower
+    // discovery between vendors) starts at the first step it has whole, instead of waiting
+    // give_up_ steps for a step whose samples were written before it matched.
     for (;;) {
       while (!steps_.empty() && stale(steps_.begin()->first)) steps_.erase(steps_.begin());
       if (steps_.empty()) break;
       Step& next = steps_.begin()->second;  // the oldest pending step
       if (ready(next)) {
+        if (!done_ && next.n > 0) {
+          ctx_.log.info("step {}: joined: first whole step{}", next.n,
+                        joined_late_ ? fmt::format(" ({} earlier steps were partly published before this "
+                                                   "monitor matched their writers: skipped)", joined_late_)
+                                     : std::string());
+        }
         if (done_ && next.n != *done_ + 1) gap(next.n);
         push(next);
         continue;
       }
       bool later_complete = false;
-      for (auto it = steps_.upper_bound(next.n + give_up_); it != steps_.end() && !later_complete; ++it) {
+      for (auto it = steps_.upper_bound(done_ ? next.n + give_up_ : next.n);
+           it != steps_.end() && !later_complete; ++it) {
         later_complete = ready(it->second);
       }
       if (!later_complete) break;
-      gap(next.n + 1);  // next never completes: skip it
-      done_ = next.n;
+      if (done_) {
+        gap(next.n + 1);  // next never completes: skip it
+        done_ = next.n;
+      } else {
+        ++joined_late_;  // before the first push: not a loss, a late start
+      }
       frames_.consumed(next.n);
+      steps_.erase(steps_.begin());
     }
+  }
+
+  // What the oldest pending step still lacks (logged at the end of a run that pushed nothing).
+  std::string pending_summary() const {
+    if (steps_.empty()) return "nothing received";
+    const Step& s = steps_.begin()->second;
+    std::string lacks;
+    const auto add = [&](const char* what) { lacks += (lacks.empty() ? "" : ", ") + std::string(what); };
+    if (!s.mask) add("plant tick");
+    if (!s.est) add("estimate");
+    if (!s.ref) add("reference");
+    if (s.mask && !frames_.complete(s.n, *s.mask)) add("sensor samples");
+    return fmt::format("{} steps pending, the oldest (step {}) lacks {}", steps_.size(), s.n,
+                       lacks.empty() ? std::string("nothing") : lacks);
   }
 
   bool ready(const Step& s) const { return s.mask && s.est && s.ref && frames_.complete(s.n, *s.mask); }
@@ -218,7 +249,7 @@ class MonitorService {
 
   service::Context& ctx_;
   std::string state_;
-  std::uint64_t give_up_ = 16;  // steps (realtime); lockstep: 4096
+  std::uint64_t give_up_ = 16;  // steps (realtime); lockstep: 64 (one window)
   bool state_warned_ = false;
   brains::Monitor monitor_{};
   bus::Writer<monitor::FaultVector> fv_w_;
@@ -235,7 +266,7 @@ class MonitorService {
   std::optional<std::uint64_t> done_;
   brains::MonitorSample last_{};
   agents_common::CommandInbox inbox_;
-  std::uint64_t pushed_ = 0, alarms_ = 0, gaps_ = 0;
+  std::uint64_t pushed_ = 0, alarms_ = 0, gaps_ = 0, joined_late_ = 0;
   int gap_logs_ = 0;
   std::uint8_t excluded_ = 0;
 };
