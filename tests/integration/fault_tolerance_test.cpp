@@ -226,7 +226,8 @@ TEST(FaultTolerance, TheEstimatorKilledMidMissionRejoinsFromTheNextFix) {
 // matches the plant's, the estimator's and the navigator's writers one after the other, so its
 // first steps are partial; it starts at the first whole step (it used to wait 4096 steps for a
 // step that could not complete any more, and analysed nothing for the rest of the mission),
-// restores its networks from --state and flags the switched-off encoder again.
+// restores its networks from --state, begins at the next window boundary (windows are steps
+// 64(w-1)+1 .. 64w) and flags the switched-off encoder again.
 TEST(FaultTolerance, TheMonitorKilledInALockstepRunJoinsAtTheFirstWholeStepAndDetectsAgain) {
   const fs::path dir = fs::temp_directory_path() / ("marc_ft_monitor_" + std::to_string(::getpid()));
   fs::create_directories(dir);
@@ -253,6 +254,9 @@ TEST(FaultTolerance, TheMonitorKilledInALockstepRunJoinsAtTheFirstWholeStepAndDe
   const auto after = slurp(log).substr(before_kill);
   EXPECT_NE(after.find("fault vector [2 "), std::string::npos) << after;  // enc1 flagged again
   std::smatch m;
+  // Its windows are the original's: window w ends at step 64 w, whenever the monitor started.
+  ASSERT_TRUE(std::regex_search(after, m, std::regex(R"(step (\d+): window (\d+): fault vector)"))) << after;
+  EXPECT_EQ(std::stoul(m[1].str()), 64 * std::stoul(m[2].str())) << after;
   ASSERT_TRUE(std::regex_search(after, m, std::regex(R"(summary: steps (\d+), windows (\d+))"))) << after;
   EXPECT_GT(std::stoul(m[1].str()), 640u) << after;  // it analysed the rest of the mission
   EXPECT_NE(slurp(out).find("reached"), std::string::npos) << slurp(out);

@@ -75,8 +75,9 @@ class MonitorService {
       ctx_.status.tick();
       ctx_.waker.wait_for(std::chrono::milliseconds(200));
     }
-    ctx_.log.info("summary: steps {}, windows {}, alarms {}, steps lost on the way {}, skipped at the start {}",
-                  pushed_, monitor_.windows_analysed(), alarms_, gaps_, joined_late_);
+    ctx_.log.info("summary: steps {}, windows {}, alarms {}, steps lost on the way {}, skipped at the start {}, "
+                  "skipped to a window's first step {}",
+                  pushed_, monitor_.windows_analysed(), alarms_, gaps_, joined_late_, aligning_);
     if (pushed_ == 0) ctx_.log.warn("summary: no step analysed: {}", pending_summary());
     return 0;
   }
@@ -203,13 +204,20 @@ class MonitorService {
     last_ = train::monitor_input(frames_.at(s.n).frame, e_v, e_w, last_);
     frames_.consumed(s.n);  // (after the frame is used: consumed steps are forgotten)
     done_ = s.n;
-    ++pushed_;
     ctx_.status.set_step(s.n);
+    // Windows are steps 64(w-1)+1 .. 64w, whenever this monitor started: a restarted monitor,
+    // a replay into a fresh one and the original analyse the same windows, under the same index.
+    // A window is begun only on its first step (after a late start, a re-enable or a gap).
+    if (monitor_.filled() == 0 && (s.n - 1) % brains::kMonitorWindow != 0) {
+      ++aligning_;
+      return;
+    }
+    ++pushed_;
     if (!monitor_.push(last_)) return;
     const brains::FaultVector& f = monitor_.last();
     monitor::FaultVector out;
     out.stamp(service::stamp_of(s.n));
-    out.window(static_cast<std::uint32_t>(f.window_index));
+    out.window(static_cast<std::uint32_t>((s.n + brains::kMonitorWindow - 1) / brains::kMonitorWindow));
     std::array<std::int32_t, 7> st{};
     for (std::size_t k = 0; k < st.size(); ++k) st[k] = f.f[k];
     out.status(st);
@@ -228,7 +236,7 @@ class MonitorService {
       for (std::size_t k = 0; k < st.size(); ++k) {
         if (st[k] != 1) which += (which.empty() ? "" : ", ") + service::network_name(k);
       }
-      ctx_.log.warn("step {}: window {}: fault vector [{}] — {}{}", s.n, f.window_index,
+      ctx_.log.warn("step {}: window {}: fault vector [{}] — {}{}", s.n, out.window(),
                     fmt::join(st, " "), which,
                     monitor_.last_isolated() ? " (sensor fault being handled: unmodelled network held)" : "");
     }
@@ -266,7 +274,7 @@ class MonitorService {
   std::optional<std::uint64_t> done_;
   brains::MonitorSample last_{};
   agents_common::CommandInbox inbox_;
-  std::uint64_t pushed_ = 0, alarms_ = 0, gaps_ = 0, joined_late_ = 0;
+  std::uint64_t pushed_ = 0, alarms_ = 0, gaps_ = 0, joined_late_ = 0, aligning_ = 0;
   int gap_logs_ = 0;
   std::uint8_t excluded_ = 0;
 };
