@@ -1,6 +1,6 @@
 # marc::launch — SYSTEM.yaml and the supervisor of `marc launch`.
 find_package(yaml-cpp REQUIRED)
-add_library(marc_launch src/system.cpp src/supervisor.cpp src/chaos.cpp)
+add_library(marc_launch src/system.cpp src/supervisor.cpp src/chaos.cpp src/netlab.cpp)
 add_library(marc::launch ALIAS marc_launch)
 target_include_directories(marc_launch PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(marc_launch PUBLIC marc::service PRIVATE marc::brains yaml-cpp marc::warnings)

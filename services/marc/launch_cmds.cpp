@@ -259,6 +259,7 @@ struct ChaosArgs {
   double duration_s = 20, warmup_s = 3;
   int kills = 4;
   std::vector<std::string> only;
+  std::vector<std::string> net;
   std::optional<std::string> dds;
   std::optional<int> domain;
   std::string log_dir, report;
@@ -274,6 +275,7 @@ int cmd_chaos(const ChaosArgs& a) {
   o.kills = a.kills;
   o.only = a.only;
   o.allow_shutdown = a.allow_shutdown;
+  for (const auto& n : a.net) o.net.push_back(launch::parse_net_fault(n));
   o.supervisor.bin_dir = self_dir();
   o.supervisor.dds = a.dds;
   if (a.dds) (void)bus::parse_vendor(*a.dds);
@@ -297,7 +299,8 @@ int cmd_chaos(const ChaosArgs& a) {
 
 void add_launch_commands(CLI::App& app, int& exit_code) {
   auto ca = std::make_shared<ChaosArgs>();
-  auto* ch = app.add_subcommand("chaos", "run a system's mission under a seeded nemesis (kill -9 of its agents) and check "
+  auto* ch = app.add_subcommand("chaos", "run a system's mission under a seeded nemesis (kill -9 of its agents, network loss, delay, "
+                                         "partitions) and check "
                                          "the invariants: goal or safe shutdown, every agent back, M_s intact, no shm left");
   ch->add_option("SYSTEM", ca->system, "file or shipped system name")->required();
   ch->add_option("--seed", ca->seed, "seed of the nemesis (which process, when)")->capture_default_str();
@@ -310,6 +313,10 @@ void add_launch_commands(CLI::App& app, int& exit_code) {
   ch->add_option("--domain", ca->domain, "DDS domain id (overrides the file)")->check(CLI::Range(0, 232));
   ch->add_option("--log-dir", ca->log_dir, "one log per process (default: a new temp directory)");
   ch->add_option("--report", ca->report, "also write the report as JSON to this file");
+  ch->add_option("--net", ca->net,
+                 "network fault, repeatable: 'loss P%', 'delay Dms', 'partition HOST Ts' (the hosts become network "
+                 "namespaces on a hub that applies them; a one-host system: one per process; needs root)")
+      ->expected(1)->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
   ch->add_flag("--allow-shutdown", ca->allow_shutdown, "a safe shutdown is a correct end (a case with an unlearnable fault)");
   ch->callback([ca, &exit_code] { exit_code = cmd_chaos(*ca); });
 

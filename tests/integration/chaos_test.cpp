@@ -1,11 +1,12 @@
 // marc chaos on the shipped agents-realtime system (case 1): every role killed with SIGKILL at a
 // seeded moment, and the checker's invariants must hold. The short variant runs in CI (label
 // integration); MARC_CHAOS_SEEDS (default 1) and the soak binary run more.
-// Domain ids 85 (CI) and 87 (soak).
+// Domain ids 85, 86 (CI) and 87, 88 (soak).
 #include <gtest/gtest.h>
 
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
 #include <regex>
 #include <string>
 
@@ -20,6 +21,9 @@ namespace fs = std::filesystem;
 #endif
 #ifndef MARC_CHAOS_SUITE
 #define MARC_CHAOS_SUITE Chaos
+#endif
+#ifndef MARC_CHAOS_NET_DOMAIN
+#define MARC_CHAOS_NET_DOMAIN 86
 #endif
 #ifndef MARC_CHAOS_DEFAULT_SEEDS
 #define MARC_CHAOS_DEFAULT_SEEDS 1
@@ -62,6 +66,57 @@ TEST(MARC_CHAOS_SUITE, EveryRoleKilledOnceAndTheMissionStillReachesItsGoal) {
     }
     // Every kill's recovery was measured (never "never").
     EXPECT_EQ(o.find(" never"), std::string::npos) << o;
+  }
+}
+
+// Network faults (--net): the agents as network namespaces on the hub of marc chaos, with 10 %
+// of the frames lost and 2 ms of delay from the warm-up on, control.2's host cut off for 2 s at
+// a seeded moment, and two kills. The planner sees control.2 go (liveliness) and come back as
+// the same instance (a partition, not a restart), the mission reaches its goal, the hub counted
+// what it did, and no namespace is left behind.
+TEST(MARC_CHAOS_SUITE, LossDelayAndAPartitionOnTheHubAndTheMissionStillReachesItsGoal) {
+  const fs::path run = fs::temp_directory_path() / ("marc_chaos_net_" + std::to_string(::getpid()));
+  fs::remove_all(run);
+  fs::create_directories(run);
+  const auto controller = marc::test::train_controller(run);
+  ::setenv("MARC_CASE", "1", 1);
+  ::setenv("MARC_SEED", "1", 1);
+  ::setenv("MARC_DELAY", "3", 1);
+  ::setenv("MARC_RUN_DIR", run.c_str(), 1);
+  ::setenv("MARC_CONTROLLER", controller.c_str(), 1);
+  const fs::path out = run / "chaos.out";
+  marc::test::Child c({bin("marc"), "chaos", "agents-realtime", "--seed", "3", "--kills", "2", "--only",
+                       "estimator,monitor", "--duration", "20", "--net", "loss 10%", "--net", "delay 2ms", "--net",
+                       "partition control.2 2s", "--domain", std::to_string(MARC_CHAOS_NET_DOMAIN), "--log-dir",
+                       (run / "logs").string(), "--report", (run / "report.json").string()},
+                      out.string(), (run / "chaos.err").string());
+  const int pid = c.pid();
+  const int rc = c.wait(180s);
+  const std::string o = marc::test::slurp(out.string());
+  EXPECT_EQ(rc, 0) << o << marc::test::slurp((run / "chaos.err").string());
+  for (const char* inv : {"PASS mission: goal reached", "PASS recovered", "PASS agents", "PASS memory", "PASS shm",
+                          "PASS network"}) {
+    EXPECT_NE(o.find(inv), std::string::npos) << inv << ":\n" << o;
+  }
+  std::smatch m;
+  ASSERT_TRUE(std::regex_search(o, m, std::regex(R"(hub: (\d+) frames, (\d+) delivered, (\d+) lost, (\d+) delayed, (\d+) cut off)")))
+      << o;
+  const double frames = std::stod(m[1].str()), lost = std::stod(m[3].str());
+  EXPECT_GT(std::stod(m[4].str()), 0.0) << o;  // delayed
+  EXPECT_GT(std::stod(m[5].str()), 0.0) << o;  // cut off
+  EXPECT_GT(lost / frames, 0.05) << o;        // 10 % over most of the run
+  EXPECT_LT(lost / frames, 0.15) << o;
+  ASSERT_TRUE(std::regex_search(o, m, std::regex(R"(net  partition control\.2 2s +([0-9.]+) s \.\. +([0-9.]+) s)"))) << o;
+  EXPECT_NEAR(std::stod(m[2].str()) - std::stod(m[1].str()), 2.0, 0.3) << o;
+  // The planner: control.2 lost through liveliness, back as the same instance.
+  const auto planner = marc::test::slurp((run / "logs" / "planner.log").string());
+  const auto lost_at = planner.find("control.2 lost: the liveliness");
+  ASSERT_NE(lost_at, std::string::npos) << planner;
+  EXPECT_NE(planner.find("control.2 back: alive again", lost_at), std::string::npos) << planner;
+  // Every namespace of the run is gone.
+  std::error_code ec;
+  for (const auto& e : fs::directory_iterator("/run/netns", ec)) {
+    EXPECT_NE(e.path().filename().string().rfind("mc" + std::to_string(pid) + "-", 0), 0u) << e.path();
   }
 }
 

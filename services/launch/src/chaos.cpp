@@ -7,7 +7,9 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
 #include <map>
+#include <memory>
 #include <mutex>
 #include <random>
 #include <set>
@@ -16,6 +18,8 @@
 
 #include "marc/brains/memory_store.hpp"
 #include "marc/bus/topics.hpp"
+
+#include <yaml-cpp/yaml.h>
 
 namespace marc::launch {
 namespace {
@@ -217,6 +221,14 @@ std::string ChaosReport::text() const {
                   v.size(), percentile(v, 0.5), percentile(v, 0.99), percentile(v, 1.0));
     o << line;
   }
+  for (const auto& n : net) {
+    if (n.from_s < 0) {
+      std::snprintf(line, sizeof line, "net  %-28s never applied\n", n.fault.c_str());
+    } else {
+      std::snprintf(line, sizeof line, "net  %-28s %7.2f s .. %7.2f s\n", n.fault.c_str(), n.from_s, n.to_s);
+    }
+    o << line;
+  }
   o << service::outcome_header() << "\n" << service::outcome_row(outcome) << "\n";
   for (const auto& i : invariants) {
     o << (i.ok ? "PASS " : "FAIL ") << i.name << (i.detail.empty() ? "" : ": " + i.detail) << "\n";
@@ -235,7 +247,17 @@ std::string ChaosReport::json() const {
     o << (i ? "," : "") << "{\"process\":\"" << k.process << "\",\"role\":\"" << k.role << "\",\"pid\":" << k.pid
       << ",\"at_s\":" << k.at_s << ",\"recovery_ms\":" << k.recovery_ms << "}";
   }
-  o << "],\"invariants\":[";
+  o << "],\"net\":[";
+  for (std::size_t i = 0; i < net.size(); ++i) {
+    o << (i ? "," : "") << "{\"fault\":\"" << net[i].fault << "\",\"from_s\":" << net[i].from_s
+      << ",\"to_s\":" << net[i].to_s << "}";
+  }
+  o << "]";
+  if (hub) {
+    o << ",\"hub\":{\"frames\":" << hub->frames << ",\"delivered\":" << hub->delivered << ",\"lost\":" << hub->lost
+      << ",\"delayed\":" << hub->delayed << ",\"cut\":" << hub->cut << ",\"overflow\":" << hub->overflow << "}";
+  }
+  o << ",\"invariants\":[";
   for (std::size_t i = 0; i < invariants.size(); ++i) {
     o << (i ? "," : "") << "{\"name\":\"" << invariants[i].name << "\",\"ok\":" << (invariants[i].ok ? "true" : "false")
       << "}";
@@ -248,9 +270,67 @@ ChaosReport run_chaos(SystemSpec spec, const ChaosOptions& opt) {
   if (opt.kills < 0) throw bus::ConfigError("chaos: --kills must be >= 0");
   if (opt.duration <= opt.warmup) throw bus::ConfigError("chaos: --duration must be longer than the warm-up (" +
                                                           std::to_string(opt.warmup.count()) + " ms)");
+  // Network faults: every host a namespace of its own (a one-host system: every process).
+  std::unique_ptr<NetLab> lab;
+  SupervisorOptions so = opt.supervisor;
+  if (!opt.net.empty()) {
+    std::set<std::string> used;
+    for (const auto& p : spec.processes) used.insert(p.host);
+    const bool per_process = used.size() == 1;
+    std::vector<std::string> hosts;
+    for (auto& p : spec.processes) {
+      if (per_process) {
+        p.host = p.name;
+        spec.hosts[p.name] = HostSpec{p.name, "", ""};
+      }
+      if (std::find(hosts.begin(), hosts.end(), p.host) == hosts.end()) hosts.push_back(p.host);
+    }
+    for (const auto& f : opt.net) {
+      if (f.kind == NetFault::Kind::kPartition && std::find(hosts.begin(), hosts.end(), f.host) == hosts.end()) {
+        std::string valid;
+        for (const auto& h : hosts) valid += (valid.empty() ? "" : ", ") + h;
+        throw bus::ConfigError("chaos: --net '" + f.text + "': no host '" + f.host + "' in " + spec.origin + " (" +
+                               (per_process ? "one host: each process is one; " : "") + "valid: " + valid + ")");
+      }
+      if (f.kind == NetFault::Kind::kPartition && f.duration >= opt.duration - opt.warmup) {
+        throw bus::ConfigError("chaos: --net '" + f.text + "': the partition must be shorter than --duration minus --warmup");
+      }
+    }
+    if (so.log_dir.empty()) {
+      so.log_dir = (std::filesystem::temp_directory_path() / ("marc-chaos-" + std::to_string(::getpid()))).string();
+    }
+    // The processes discover each other by multicast through the hub, on its port m0 (the
+    // shipped QoS file pins lo and unicast peers on 127.0.0.1, which reach nobody here).
+    const auto lab_qos = [&](const std::string& q) {
+      const std::string src = q.empty() ? bus::QosFile::default_path() : q;
+      YAML::Node root = YAML::LoadFile(src);
+      root["participant"]["interface"] = NetLab::kIface;
+      root["participant"]["multicast"] = true;
+      root["participant"]["peers"] = YAML::Node(YAML::NodeType::Sequence);
+      std::filesystem::create_directories(so.log_dir);
+      const auto out = std::filesystem::path(so.log_dir) /
+                       ("chaos-net." + std::filesystem::path(src).filename().string());
+      std::ofstream f(out);
+      f << "# " << src << " for marc chaos --net: multicast discovery on the hub's port " << NetLab::kIface << "\n"
+        << YAML::Dump(root) << "\n";
+      if (!f) throw std::runtime_error("chaos: cannot write " + out.string());
+      return out.string();
+    };
+    spec.qos = lab_qos(spec.qos);
+    for (auto& p : spec.processes) {
+      if (!p.qos.empty()) p.qos = lab_qos(p.qos);
+    }
+    (void)bus::QosFile::load(spec.qos);  // what it wrote loads (else a clear error now, not in every process)
+    lab = std::make_unique<NetLab>(hosts, opt.seed);
+    for (const auto& h : hosts) spec.hosts[h] = HostSpec{h, lab->netns(h), NetLab::kIface};
+    spec.hosts["local"].iface = NetLab::kIface;  // the supervisor's mission participant, beside the observer
+    so.all_hosts = true;
+    lab->enter();  // before any participant or thread of ours exists: they all live beside the hub's observer port
+  }
+  const bool all_hosts = so.all_hosts;
   std::vector<const ProcessSpec*> eligible;
   for (const auto& p : spec.processes) {
-    const bool here = p.host == opt.supervisor.host;
+    const bool here = all_hosts || p.host == opt.supervisor.host;
     const bool chosen = opt.only.empty() || std::find(opt.only.begin(), opt.only.end(), p.name) != opt.only.end();
     if (here && chosen && p.role != "plant" && p.respawn == Respawn::kOnFailure) eligible.push_back(&p);
   }
@@ -284,6 +364,27 @@ ChaosReport run_chaos(SystemSpec spec, const ChaosOptions& opt) {
     plan.push_back({std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(at)), order.back()});
     order.pop_back();
   }
+  // Network events (drawn after the kills: a seed's kills are the same with or without --net).
+  struct NetEvent {
+    Clock::duration at;
+    std::size_t fault;
+    bool on;
+  };
+  std::vector<NetEvent> net_plan;
+  for (std::size_t i = 0; i < opt.net.size(); ++i) {
+    const auto& f = opt.net[i];
+    auto from = std::chrono::duration_cast<Clock::duration>(opt.warmup);
+    auto to = std::chrono::duration_cast<Clock::duration>(opt.duration);
+    if (f.kind == NetFault::Kind::kPartition) {
+      const double span = std::chrono::duration<double>(opt.duration - opt.warmup - f.duration).count();
+      from += std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(span * u(rng)));
+      to = from + f.duration;
+    }
+    net_plan.push_back({from, i, true});
+    net_plan.push_back({to, i, false});
+  }
+  std::stable_sort(net_plan.begin(), net_plan.end(), [](const NetEvent& a, const NetEvent& b) { return a.at < b.at; });
+  std::size_t next_net = 0;
 
   // Before the observer's DDS threads exist: they inherit the blocked mask, so SIGCHLD reaches
   // the supervisor's signal thread (a DDS thread would swallow it: restarts only at the next
@@ -293,6 +394,7 @@ ChaosReport run_chaos(SystemSpec spec, const ChaosOptions& opt) {
   ChaosReport rep;
   rep.seed = opt.seed;
   rep.planned_kills = opt.kills;
+  for (const auto& f : opt.net) rep.net.push_back({f.text, -1, -1});
   const std::string vendor = opt.supervisor.dds ? *opt.supervisor.dds : spec.dds;
   const int domain = opt.supervisor.domain ? *opt.supervisor.domain : spec.domain;
   Observer obs(spec, domain, vendor);
@@ -301,9 +403,19 @@ ChaosReport run_chaos(SystemSpec spec, const ChaosOptions& opt) {
   std::size_t next = 0;
   const auto t0 = Clock::now();
   std::map<std::string, Observer::Status> at_end;
-  SupervisorOptions so = opt.supervisor;
   so.on_tick = [&](Supervisor& sup) {
     const auto now = Clock::now();
+    while (next_net < net_plan.size() && now >= t0 + net_plan[next_net].at) {
+      const auto& e = net_plan[next_net++];
+      const auto& f = opt.net[e.fault];
+      if (f.kind == NetFault::Kind::kLoss) lab->set_loss(e.on ? f.loss : 0.0);
+      if (f.kind == NetFault::Kind::kDelay) lab->set_delay(e.on ? f.delay : std::chrono::milliseconds(0));
+      if (f.kind == NetFault::Kind::kPartition) lab->set_cut(f.host, e.on);
+      const double at = std::chrono::duration<double>(now - t0).count();
+      (e.on ? rep.net[e.fault].from_s : rep.net[e.fault].to_s) = at;
+      std::printf("chaos: net %s %s at %.2f s\n", f.text.c_str(), e.on ? "on" : "off", at);
+      std::fflush(stdout);
+    }
     while (next < plan.size() && now >= t0 + plan[next].at) {
       const ProcessSpec& target = *plan[next].target;
       const auto it = std::find_if(sup.children().begin(), sup.children().end(),
@@ -327,7 +439,9 @@ ChaosReport run_chaos(SystemSpec spec, const ChaosOptions& opt) {
       }
       ++next;
     }
-    return next < plan.size() ? t0 + plan[next].at : now + std::chrono::seconds(5);
+    auto wake = next < plan.size() ? t0 + plan[next].at : now + std::chrono::seconds(5);
+    if (next_net < net_plan.size()) wake = std::min(wake, t0 + net_plan[next_net].at);
+    return wake;
   };
   std::string memory_path;
   so.on_mission_end = [&](Supervisor& sup) {
@@ -344,6 +458,11 @@ ChaosReport run_chaos(SystemSpec spec, const ChaosOptions& opt) {
   (void)sup.run();
   rep.outcome = sup.outcome();
   const auto end_time = Clock::now();
+  if (lab) {
+    lab->set_loss(0.0);
+    lab->set_delay(std::chrono::milliseconds(0));
+    rep.hub = lab->counters();
+  }
 
   // Recovery: the first output of a new writer after each kill.
   bool all_back = true;
@@ -375,7 +494,7 @@ ChaosReport run_chaos(SystemSpec spec, const ChaosOptions& opt) {
     std::string missing, disagree;
     std::optional<std::pair<agents::AgentMode, std::uint32_t>> ctl;
     for (const auto& p : spec.processes) {
-      if (p.host != opt.supervisor.host || p.role == "plant") continue;
+      if ((!all_hosts && p.host != opt.supervisor.host) || p.role == "plant") continue;
       const auto it = at_end.find(p.name);
       if (it == at_end.end() || end_time - it->second.at > std::chrono::seconds(3)) {
         missing += (missing.empty() ? "" : ", ") + p.name;
@@ -422,6 +541,28 @@ ChaosReport run_chaos(SystemSpec spec, const ChaosOptions& opt) {
       if (!shm_before.count(f)) leaked += (leaked.empty() ? "" : " ") + f;
     }
     rep.invariants.push_back({"shm", leaked.empty(), leaked.empty() ? "nothing left in /dev/shm" : "left: " + leaked});
+  }
+  if (lab) {
+    // Each fault was on and off, and the hub saw it act: not a run that only looked faulty.
+    std::string problem;
+    for (std::size_t i = 0; i < opt.net.size(); ++i) {
+      const auto& f = opt.net[i];
+      const auto& r = rep.net[i];
+      if (r.from_s < 0 || r.to_s < 0) {
+        problem += (problem.empty() ? "" : "; ") + f.text + " was not applied (the mission ended first)";
+        continue;
+      }
+      const std::uint64_t acted = f.kind == NetFault::Kind::kLoss    ? rep.hub->lost
+                                  : f.kind == NetFault::Kind::kDelay ? rep.hub->delayed
+                                                                     : rep.hub->cut;
+      if (acted == 0) problem += (problem.empty() ? "" : "; ") + f.text + ": no frame affected";
+    }
+    char d[200];
+    std::snprintf(d, sizeof d, "hub: %llu frames, %llu delivered, %llu lost, %llu delayed, %llu cut off, %llu overflow",
+                  static_cast<unsigned long long>(rep.hub->frames), static_cast<unsigned long long>(rep.hub->delivered),
+                  static_cast<unsigned long long>(rep.hub->lost), static_cast<unsigned long long>(rep.hub->delayed),
+                  static_cast<unsigned long long>(rep.hub->cut), static_cast<unsigned long long>(rep.hub->overflow));
+    rep.invariants.push_back({"network", problem.empty(), problem.empty() ? std::string(d) : problem + " (" + d + ")"});
   }
   return rep;
 }

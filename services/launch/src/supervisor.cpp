@@ -56,7 +56,7 @@ bool is_marc_role(const std::string& r) {
 
 Supervisor::Supervisor(SystemSpec spec, SupervisorOptions opt) : spec_(std::move(spec)), opt_(std::move(opt)) {
   for (const auto& p : spec_.processes) {
-    if (p.host != opt_.host) continue;
+    if (!opt_.all_hosts && p.host != opt_.host) continue;
     Child c;
     c.spec = p;
     c.vendor = opt_.dds ? *opt_.dds : (p.dds.empty() ? spec_.dds : p.dds);
@@ -249,7 +249,7 @@ int Supervisor::run() {
   std::atomic<bool> mission_done{false};
   service::Outcome outcome;
   std::thread mission;
-  const bool has_mission = opt_.run_mission && spec_.mission.host == opt_.host &&
+  const bool has_mission = opt_.run_mission && (opt_.all_hosts || spec_.mission.host == opt_.host) &&
                            spec_.mission.goal.has_value();
   if (has_mission) {
     mission = std::thread([&] {

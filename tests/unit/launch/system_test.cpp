@@ -4,6 +4,7 @@
 #include <string>
 
 #include "marc/bus/qos.hpp"
+#include "marc/launch/netlab.hpp"
 #include "marc/launch/supervisor.hpp"
 #include "marc/launch/system.hpp"
 
@@ -125,3 +126,32 @@ TEST(SystemYaml, EveryShippedSystemLoads) {
 }
 
 }  // namespace
+
+// marc chaos --net: the three faults parse; anything else is refused naming the valid forms.
+TEST(NetFault, TheThreeFormsParse) {
+  using K = marc::launch::NetFault::Kind;
+  const auto loss = marc::launch::parse_net_fault("loss 20%");
+  EXPECT_EQ(loss.kind, K::kLoss);
+  EXPECT_DOUBLE_EQ(loss.loss, 0.2);
+  const auto delay = marc::launch::parse_net_fault("delay 50ms");
+  EXPECT_EQ(delay.kind, K::kDelay);
+  EXPECT_EQ(delay.delay.count(), 50);
+  EXPECT_EQ(marc::launch::parse_net_fault("delay 0.5s").delay.count(), 500);
+  const auto part = marc::launch::parse_net_fault("partition control.2 2s");
+  EXPECT_EQ(part.kind, K::kPartition);
+  EXPECT_EQ(part.host, "control.2");
+  EXPECT_EQ(part.duration.count(), 2000);
+}
+
+TEST(NetFault, BadTextIsRefusedWithTheValidForms) {
+  for (const char* bad : {"", "loss 20", "loss 0%", "loss 150%", "loss x%", "loss 1e-400%", "delay 50", "delay -5ms",
+                          "delay 20s", "delay nanms", "partition a", "partition a 2", "partition a 0s", "jitter 5ms",
+                          "loss 10% extra"}) {
+    try {
+      (void)marc::launch::parse_net_fault(bad);
+      ADD_FAILURE() << "accepted '" << bad << "'";
+    } catch (const marc::bus::ConfigError& e) {
+      EXPECT_NE(std::string(e.what()).find("valid: 'loss P%'"), std::string::npos) << e.what();
+    }
+  }
+}

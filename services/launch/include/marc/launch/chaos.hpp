@@ -16,7 +16,9 @@
 //             agents agree on mode and active controller;
 //   memory    the planner's SQLite memory (M_r, M_s) passes its integrity check, no controller id
 //             is stored twice, every controller published on the memory topic is stored;
-//   shm       no shared-memory file left in /dev/shm that was not there before.
+//   shm       no shared-memory file left in /dev/shm that was not there before;
+//   network   (with --net) every network fault was switched on and off and did something (frames
+//             lost, delayed, cut off at the hub).
 #pragma once
 
 #include <chrono>
@@ -25,6 +27,7 @@
 #include <string>
 #include <vector>
 
+#include "marc/launch/netlab.hpp"
 #include "marc/launch/supervisor.hpp"
 
 namespace marc::launch {
@@ -36,6 +39,10 @@ struct ChaosOptions {
   int kills = 4;
   std::vector<std::string> only;              // process names to kill (empty: all eligible)
   bool allow_shutdown = false;                // a safe shutdown is a correct end of this mission
+  // Network faults (marc chaos --net): the system runs with its hosts as network namespaces on
+  // a hub that applies them (NetLab; a one-host system gets one namespace per process). Loss
+  // and delay hold over [warmup, duration]; a partition starts at a seeded time in it.
+  std::vector<NetFault> net;
   SupervisorOptions supervisor;
 };
 
@@ -45,6 +52,11 @@ struct KillRecord {
   int pid = -1;
   double at_s = 0;          // since the start
   double recovery_ms = -1;  // kill -> first output of the new instance (-1: never)
+};
+
+struct NetRecord {
+  std::string fault;  // as given
+  double from_s = -1, to_s = -1;  // when it was on (since the start); -1: never
 };
 
 struct InvariantResult {
@@ -59,6 +71,8 @@ struct ChaosReport {
   std::vector<InvariantResult> invariants;
   service::Outcome outcome;
   int planned_kills = 0;
+  std::vector<NetRecord> net;
+  std::optional<NetLab::Counters> hub;  // with network faults
   bool ok() const;
   std::string text() const;  // the printed report
   std::string json() const;

@@ -22,6 +22,7 @@ class Supervisor;
 struct SupervisorOptions {
   std::string bin_dir;            // where marc-<role> live (beside `marc`)
   std::string host = "local";     // start only this host's processes (--host)
+  bool all_hosts = false;         // start every host's processes (marc chaos --net: hosts are namespaces here)
   std::string log_dir;            // one <name>.log per process
   std::optional<std::string> dds; // override every process's vendor
   std::optional<int> domain;      // override the system's domain
