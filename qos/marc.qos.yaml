@@ -50,6 +50,21 @@ profiles:
     base: state_durable
     depth: 1
     max_instances: 1024
+  # The planner's outputs of state (system config, active controller, controller memory):
+  # EXCLUSIVE ownership, so with a hot standby planner every reader — a late joiner too — takes
+  # the strongest live planner's samples only (the standby's older ones never override them).
+  state_owned:
+    base: state_durable
+    ownership: exclusive
+    ownership_strength: 100
+    liveliness: automatic
+    liveliness_lease: 200ms
+  memory_owned:
+    base: state_memory
+    ownership: exclusive
+    ownership_strength: 100
+    liveliness: automatic
+    liveliness_lease: 200ms
   # Commands and results: nothing lost, a late joiner still sees the recent ones.
   events:
     reliability: reliable
@@ -78,13 +93,13 @@ topics:
   marc/estimation/state: stream
   marc/estimation/reference: stream
   marc/control/wheel_command: stream_exclusive
-  marc/control/controller: state_memory
+  marc/control/controller: memory_owned
   marc/control/learned: events
-  marc/control/active: state_durable
+  marc/control/active: state_owned
   marc/agents/command: events
   marc/agents/status: status_liveliness
   marc/monitor/fault_vector: state_durable
   marc/monitor/snapshot: snapshot
   marc/mission/goal: state_durable
-  marc/mission/system_config: state_durable
+  marc/mission/system_config: state_owned
   marc/mission/fault_injection: events

@@ -37,6 +37,8 @@ marc_add_gtest(marc_integration_fault_tolerance LABEL integration TIMEOUT 300
   SOURCES fault_tolerance_test.cpp
   LIBS marc::train)
 target_include_directories(marc_integration_fault_tolerance PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+target_compile_definitions(marc_integration_fault_tolerance PRIVATE
+  MARC_SYSTEMS_DIR="${PROJECT_SOURCE_DIR}/services/launch/systems")
 add_dependencies(marc_integration_fault_tolerance marc marc_bus_peer marc_svc_plant marc_svc_estimator
                  marc_svc_navigator marc_svc_planner marc_svc_monitor marc_svc_control)
 

@@ -1,7 +1,7 @@
 // Agent-level fault tolerance, first pieces (issue 6): SIGKILL of a Fast DDS process leaves no
 // shared-memory files behind (SHM transport off); the planner killed mid-mission comes back
 // from its SQLite memory with the latched exclusion and the mission still ends well.
-// Domain ids 79..84 (this file only).
+// Domain ids 78..84 (this file only).
 #include <gtest/gtest.h>
 #include <signal.h>
 
@@ -16,6 +16,7 @@
 #include <string>
 #include <thread>
 
+#include "marc/brains/memory_store.hpp"
 #include "support/trained.hpp"
 #include "support/process.hpp"
 
@@ -260,6 +261,54 @@ TEST(FaultTolerance, TheMonitorKilledInALockstepRunJoinsAtTheFirstWholeStepAndDe
   ASSERT_TRUE(std::regex_search(after, m, std::regex(R"(summary: steps (\d+), windows (\d+))"))) << after;
   EXPECT_GT(std::stoul(m[1].str()), 640u) << after;  // it analysed the rest of the mission
   EXPECT_NE(slurp(out).find("reached"), std::string::npos) << slurp(out);
+}
+
+// Hot standby of the planner (planner: standby: true): planner.standby mirrors M_s and M_r
+// from the primary's outputs into its own memory; the primary is killed after it latched the
+// exclusion of enc1 (case 2); the standby takes the role within the liveliness lease with the
+// exclusion in its memory; the supervisor restarts the primary (after 2 s: a restart within the
+// lease is no outage, the restarted primary just goes on), which takes the role back
+// (handback) once it has mirrored what the standby published; the mission reaches its goal
+// and nothing ever un-excludes enc1.
+TEST(FaultTolerance, AHotStandbyPlannerTakesOverWithTheLatchedExclusionAndHandsBack) {
+  const fs::path dir = fs::temp_directory_path() / ("marc_ft_planner_standby_" + std::to_string(::getpid()));
+  fs::create_directories(dir / "logs");
+  const auto controller = marc::test::train_controller(dir);
+  std::string sys = marc::test::slurp(MARC_SYSTEMS_DIR "/agents-realtime.yaml");
+  const std::string from = "  - {name: planner, role: planner, respawn: on-failure,";
+  ASSERT_NE(sys.find(from), std::string::npos);
+  sys.replace(sys.find(from), from.size(), "  - {name: planner, role: planner, respawn: on-failure, standby: true, backoff: 2s,");
+  const fs::path yaml = dir / "standby.yaml";
+  std::ofstream(yaml) << sys;
+  ::setenv("MARC_CASE", "2", 1);
+  ::setenv("MARC_SEED", "2", 1);
+  ::setenv("MARC_DELAY", "3", 1);
+  ::setenv("MARC_RUN_DIR", dir.c_str(), 1);
+  ::setenv("MARC_CONTROLLER", controller.c_str(), 1);
+  const fs::path out = dir / "launch.out";
+  marc::test::Child sup({bin("marc"), "launch", yaml.string(), "--domain", "78", "--log-dir", (dir / "logs").string()},
+                        out.string());
+  const fs::path primary = dir / "logs" / "planner.log", standby = dir / "logs" / "planner.standby.log";
+  ASSERT_FALSE(wait_for(primary, "action set_sensor_r: mode 3", 40s).empty()) << slurp(primary);
+  ASSERT_FALSE(wait_for(standby, R"(mirrored system config \d+ \(excluded mask 0x1\))", 10s).empty()) << slurp(standby);
+  EXPECT_EQ(slurp(standby).find("active:"), std::string::npos) << "the standby acted while the primary lived";
+  const auto pid = wait_for(out, R"(planner \(planner, cyclonedds, host local\) started, pid (\d+))", 5s);
+  ASSERT_FALSE(pid.empty());
+  ASSERT_EQ(::kill(std::stoi(pid), SIGKILL), 0);
+  EXPECT_FALSE(wait_for(standby, R"(active: planner lost)", 10s).empty()) << slurp(standby);
+  EXPECT_FALSE(wait_for(standby, R"(controller\(s\), excluded sensors mask 0x1)", 5s).empty()) << slurp(standby);
+  // The restarted primary takes the role back; the standby stands by again.
+  const auto before = slurp(primary).size();
+  EXPECT_FALSE(wait_for(primary, R"(active: taking the role back from planner\.standby)", 20s, before).empty())
+      << slurp(primary).substr(before);
+  EXPECT_FALSE(wait_for(standby, R"(standing by: planner is active with strength 100)", 10s).empty()) << slurp(standby);
+  EXPECT_EQ(sup.wait(120s), 0) << slurp(out);
+  EXPECT_NE(slurp(out).find("reached"), std::string::npos) << slurp(out);
+  EXPECT_EQ(slurp(dir / "logs" / "estimator.log").find("R of enc1 = 2"), std::string::npos);
+  marc::brains::MemoryStore st(dir / "planner.db.standby");
+  EXPECT_TRUE(st.integrity_ok());
+  EXPECT_TRUE(st.load_resources().excluded[0]);
+  EXPECT_EQ(st.list_controllers().size(), 1u);
 }
 
 }  // namespace

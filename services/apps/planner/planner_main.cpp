@@ -33,6 +33,12 @@ struct PlannerArgs {
   double learn_budget = 100.0;  // s of sim time (thesis case 4, 10 T_s: shutdown after 100 s)
   int learn_max_episodes = 0;
   double xi_v = 0.0, xi_omega = 0.0;
+  // Hot standby (SYSTEM.yaml `standby: true`): the other instance of the role and this one's
+  // ownership strength of the state outputs (the primary 100, its standby 50, a primary that
+  // does not take the role back 25). Without a peer the planner is active from the start.
+  std::string peer;
+  int strength = 0;  // 0: the QoS file's (100)
+  int grace_ms = 2000;
 };
 
 struct Pending {
@@ -47,11 +53,23 @@ class PlannerService {
   PlannerService(service::Context& ctx, const PlannerArgs& a)
       : ctx_(ctx),
         a_(a),
+        strength_(a.strength > 0 ? a.strength
+                                 : ctx.participant.qos().profile_for_topic(std::string(topics::kSystemConfig.name))
+                                       .ownership_strength),
+        // Command sequence numbers go on from the last instance's: a restarted or standby planner
+        // starts from the clock (microseconds), above anything an earlier instance sent, so
+        // the agents' per-issuer inbox does not take its commands for old ones.
+        seq_(static_cast<std::uint64_t>(std::chrono::duration_cast<std::chrono::microseconds>(
+                                            std::chrono::system_clock::now().time_since_epoch())
+                                            .count())),
         store_(a.memory),
         cmd_w_(ctx.participant, std::string(topics::kAgentCommand.name)),
-        config_w_(ctx.participant, std::string(topics::kSystemConfig.name)),
-        active_w_(ctx.participant, std::string(topics::kActiveController.name)),
-        memory_w_(ctx.participant, std::string(topics::kControllerMemory.name)),
+        config_w_(ctx.participant, std::string(topics::kSystemConfig.name), owned(topics::kSystemConfig.name)),
+        active_w_(ctx.participant, std::string(topics::kActiveController.name), owned(topics::kActiveController.name)),
+        memory_w_(ctx.participant, std::string(topics::kControllerMemory.name), owned(topics::kControllerMemory.name)),
+        config_r_(ctx.participant, std::string(topics::kSystemConfig.name), {&ctx.waker, {}}),
+        active_r_(ctx.participant, std::string(topics::kActiveController.name), {&ctx.waker, {}}),
+        memory_r_(ctx.participant, std::string(topics::kControllerMemory.name), {&ctx.waker, {}}),
         fv_r_(ctx.participant, std::string(topics::kFaultVector.name), {&ctx.waker, {}}),
         status_r_(ctx.participant, std::string(topics::kAgentStatus.name),
                   {&ctx.waker, [this](const bus::Event& e) { on_status_event(e); }}),
@@ -59,26 +77,45 @@ class PlannerService {
         command_r_(ctx.participant, std::string(topics::kAgentCommand.name), {&ctx.waker, {}}) {}
 
   int run() {
-    boot();
+    ctx_.status.set_strength(static_cast<std::uint32_t>(strength_));
+    started_ = Clock::now();
+    if (a_.peer.empty()) {
+      take_over("");
+    } else {
+      ctx_.status.set_mode(agents::AgentMode::MODE_STANDBY, "standby of " + a_.peer + " (deciding)");
+      ctx_.log.info("step 0: hot standby pair with {} (strength {}): passive until the role is settled", a_.peer,
+                    strength_);
+    }
     while (!ctx_.stopping()) {
       monitor::FaultVector f;
       bus::SampleInfo fi;
       while (fv_r_.take(f, &fi)) {
-        if (fi.valid_data) on_fault_vector(f, fi.writer);
+        if (fi.valid_data && active_) on_fault_vector(f, fi.writer);
       }
       agents::AgentStatus s;
       bus::SampleInfo si;
       while (status_r_.take(s, &si)) {
         if (!si.valid_data) continue;
+        step_ = std::max(step_, s.stamp().step());
         note_writer(s, si.writer);
-        on_status(s);
+        if (std::string(s.agent_id()) == a_.peer) {
+          peer_ = s;
+          peer_seen_ = true;
+        }
+        if (active_) on_status(s);
       }
       check_liveliness();
+      mirror();
+      if (!a_.peer.empty()) arbitrate();
       control::Controller c;
-      while (learned_r_.take(c)) on_learned(c);
+      while (learned_r_.take(c)) {
+        if (active_) on_learned(c);
+      }
       agents::AgentCommand cmd;
-      while (command_r_.take(cmd)) on_operator(cmd);
-      retry();
+      while (command_r_.take(cmd)) {
+        if (active_) on_operator(cmd);
+      }
+      if (active_) retry();
       ctx_.status.set_ack(inbox_.ack());
       ctx_.status.set_rejected(service::rejected_of(fv_r_, status_r_, learned_r_, command_r_));
       ctx_.status.tick();
@@ -88,6 +125,104 @@ class PlannerService {
   }
 
  private:
+  // ---- hot standby ------------------------------------------------------------------------
+  bus::QosProfile owned(std::string_view topic) const {
+    auto q = ctx_.participant.qos().profile_for_topic(std::string(topic));
+    if (a_.strength > 0) q.ownership_strength = a_.strength;
+    return q;
+  }
+
+  // Passive: what the active instance publishes goes into this one's own memory (M_s and M_r in
+  // its SQLite file), so that it takes over with the same state, on any host.
+  void mirror() {
+    mission::SystemConfig cfg;
+    bus::SampleInfo i;
+    while (config_r_.take(cfg, &i)) {
+      if (!i.valid_data || active_ || cfg.version() <= mirrored_config_) continue;
+      mirrored_config_ = cfg.version();
+      config_version_ = std::max(config_version_, cfg.version());
+      brains::ResourceMemory r = store_.load_resources();
+      for (std::size_t k = 0; k < r.r.size(); ++k) {
+        r.r[k] = cfg.r()[k];
+        r.excluded[k] = (cfg.excluded_mask() >> k) & 1u;
+      }
+      if (auto st = store_.save_resources(r); !st.ok) {
+        ctx_.log.error("step {}: mirrored M_r not saved: {}", step_, st.message);
+      } else {
+        ctx_.log.info("step {}: mirrored system config {} (excluded mask {:#x})", step_, cfg.version(),
+                      cfg.excluded_mask());
+      }
+    }
+    control::Controller m;
+    while (memory_r_.take(m, &i)) {
+      if (!i.valid_data || active_) continue;
+      const std::string id = std::to_string(m.id());
+      if (store_.get_controller(id)) continue;
+      try {
+        auto c = agents_common::from_idl(m);
+        c.id = id;
+        if (auto st = store_.put_controller(c); !st.ok) throw std::runtime_error(st.message);
+        ctx_.log.info("step {}: mirrored controller {} into M_s", step_, id);
+      } catch (const std::exception& e) {
+        ctx_.log.error("step {}: controller {} not mirrored: {}", step_, id, e.what());
+      }
+    }
+    control::ActiveController ac;
+    while (active_r_.take(ac, &i)) {
+      if (!i.valid_data || active_) continue;
+      active_version_ = std::max(active_version_, ac.version());
+      mirrored_active_ = ac.controller_id();
+    }
+  }
+
+  // The role goes to the strongest live instance: a passive one takes over when its peer is
+  // lost (liveliness), stands by with less strength, or never showed up within the grace; an
+  // active one steps down when a stronger peer is active (the primary taking the role back).
+  void arbitrate() {
+    const bool live = peer_seen_ && lost_.count(a_.peer) == 0;
+    const auto pm = peer_.mode();
+    const bool peer_active = live && pm != agents::AgentMode::MODE_STANDBY && pm != agents::AgentMode::MODE_STARTING;
+    const int ps = static_cast<int>(peer_.ownership_strength());
+    if (active_) {
+      if (peer_active && ps > strength_) step_down(a_.peer + " is active with strength " + std::to_string(ps));
+      return;
+    }
+    if (peer_active) {
+      if (ps < strength_ && in_sync()) {
+        take_over("taking the role back from " + a_.peer + " (strength " + std::to_string(ps) + ")");
+      }
+      return;  // a stronger (or equal) active peer has the role
+    }
+    if (peer_seen_ && !live) {
+      take_over(a_.peer + " lost (liveliness of its status)");
+    } else if (live && ps < strength_) {
+      take_over(a_.peer + " stands by with less strength (" + std::to_string(ps) + ")");
+    } else if (!peer_seen_ && Clock::now() - started_ > std::chrono::milliseconds(a_.grace_ms)) {
+      take_over("no " + a_.peer + " within " + std::to_string(a_.grace_ms) + " ms");
+    }
+  }
+
+  // Mirrored what the active peer announces: its config version and its active controller.
+  bool in_sync() {
+    if (mirrored_config_ < peer_.config_version()) return false;
+    const auto id = peer_.active_controller_id();
+    return id == 0 || store_.get_controller(std::to_string(id)).has_value();
+  }
+
+  void take_over(const std::string& why) {
+    active_ = true;
+    if (!why.empty()) ctx_.log.warn("step {}: active: {}", step_, why);
+    boot();
+  }
+
+  void step_down(const std::string& why) {
+    active_ = false;
+    pending_.clear();
+    mirrored_config_ = 0;
+    ctx_.status.set_mode(agents::AgentMode::MODE_STANDBY, "standby of " + a_.peer);
+    ctx_.log.warn("step {}: standing by: {}", step_, why);
+  }
+
   void boot() {
     brains::PlannerState st;
     st.resources = store_.load_resources();
@@ -102,7 +237,7 @@ class PlannerService {
       ctx_.log.info("step 0: M_s was empty: stored controller 1 from {}", a_.controller_file);
     }
     planner_ = brains::Planner(st);
-    ctx_.log.info("step 0: memory {} (revision {}): {} controller(s), excluded sensors mask {:#x}",
+    ctx_.log.info("step {}: memory {} (revision {}): {} controller(s), excluded sensors mask {:#x}", step_,
                   a_.memory, store_.revision(), st.solutions.size(), excluded_mask());
     for (const auto& s : st.solutions) publish_controller(s.id);
     publish_config();
@@ -203,6 +338,7 @@ class PlannerService {
   }
 
   void liveness(const std::string& id, common::Role role, bool alive) {
+    if (!active_) return;  // a standby only watches
     brains::LivenessEvent ev;
     ev.alive = alive;
     ev.step = step_;
@@ -473,12 +609,22 @@ class PlannerService {
   std::set<std::string> lost_;                  // agents whose current writer is not alive
   service::Context& ctx_;
   PlannerArgs a_;
+  int strength_;
+  std::uint64_t seq_;
+  bool active_ = false;
+  bool peer_seen_ = false;
+  agents::AgentStatus peer_;
+  Clock::time_point started_{};
+  std::uint32_t mirrored_config_ = 0, mirrored_active_ = 0;
   brains::MemoryStore store_;
   brains::Planner planner_;
   bus::Writer<agents::AgentCommand> cmd_w_;
   bus::Writer<mission::SystemConfig> config_w_;
   bus::Writer<control::ActiveController> active_w_;
   bus::Writer<control::Controller> memory_w_;
+  bus::Reader<mission::SystemConfig> config_r_;
+  bus::Reader<control::ActiveController> active_r_;
+  bus::Reader<control::Controller> memory_r_;
   bus::Reader<monitor::FaultVector> fv_r_;
   bus::Reader<agents::AgentStatus> status_r_;
   bus::Reader<control::Controller> learned_r_;
@@ -491,7 +637,7 @@ class PlannerService {
   std::array<brains::AgentStatus, brains::kNumControlAgents> learning_{};
   std::optional<std::uint32_t> last_window_;
   std::optional<bus::Guid> fv_writer_;  // the monitor instance last_window_ is of
-  std::uint64_t seq_ = 0, step_ = 0;
+  std::uint64_t step_ = 0;
   std::uint32_t config_version_ = 0, active_version_ = 0;
 };
 
@@ -515,6 +661,12 @@ int main(int argc, char** argv) {
             ->check(CLI::Range(0, 100000))->capture_default_str();
         app.add_option("--xi-v", a.xi_v, "test MSE(v) threshold of a learning order [(m/s)^2] (0: navigator's default)")
             ->check(CLI::Range(0.0, 100.0))->capture_default_str();
+        app.add_option("--peer", a.peer, "hot standby: the other instance of the planner (its agent id)");
+        app.add_option("--strength", a.strength,
+                       "ownership strength of the state outputs (default: the QoS file's, 100; a standby 50)")
+            ->check(CLI::Range(1, 1000000));
+        app.add_option("--standby-grace-ms", a.grace_ms, "hot standby: take the role when the peer is not seen in this")
+            ->check(CLI::Range(0, 600000))->capture_default_str();
         app.add_option("--xi-omega", a.xi_omega, "test MSE(omega) threshold [(rad/s)^2] (0: navigator's default)")
             ->check(CLI::Range(0.0, 100.0))->capture_default_str();
       },

@@ -160,8 +160,9 @@ SystemSpec parse_system(const std::string& text, const std::string& origin) {
     };
     ps.standby = flag("standby", false);
     ps.handback = flag("handback", true);
-    if (ps.standby && ps.role != "control") {
-      p.fail(item["standby"], "'standby: true' is built for control agents only (role control), not '" + ps.role + "'");
+    if (ps.standby && ps.role != "control" && ps.role != "planner") {
+      p.fail(item["standby"], "'standby: true' is built for control agents and the planner (role control or "
+                              "planner), not '" + ps.role + "'");
     }
     if (ps.standby) {
       ProcessSpec sb = ps;
@@ -169,6 +170,15 @@ SystemSpec parse_system(const std::string& text, const std::string& origin) {
       sb.standby = false;
       sb.standby_of = ps.name;
       sb.args.insert(sb.args.end(), {"--strength", "50"});
+      if (ps.role == "planner") {
+        // The pair know each other; the standby keeps its own memory (mirrored from the topics),
+        // beside the primary's: <file>.standby.
+        ps.args.insert(ps.args.end(), {"--peer", sb.name});
+        sb.args.insert(sb.args.end(), {"--peer", ps.name});
+        for (std::size_t i = 0; i + 1 < sb.args.size(); ++i) {
+          if (sb.args[i] == "--memory") sb.args[i + 1] += ".standby";
+        }
+      }
       if (!names.insert(sb.name).second) p.fail(item, "process name '" + sb.name + "' is used twice");
       s.processes.push_back(std::move(ps));
       s.processes.push_back(std::move(sb));

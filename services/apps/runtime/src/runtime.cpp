@@ -164,6 +164,10 @@ void StatusReporter::set_active_controller(std::uint32_t id) {
   if (id != s_.active_controller_id()) dirty_ = true;
   s_.active_controller_id(id);
 }
+void StatusReporter::set_strength(std::uint32_t v) {
+  if (v != s_.ownership_strength()) dirty_ = true;
+  s_.ownership_strength(v);
+}
 void StatusReporter::set_learning(agents::LearningStatus l) {
   if (l != s_.learning()) dirty_ = true;
   s_.learning(l);

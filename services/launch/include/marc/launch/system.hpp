@@ -19,7 +19,7 @@
 //       backoff: 0ms           # first restart delay; then doubling (from >= 100 ms) up to
 //                              # max_backoff (8s); a run of >= 10 s resets it and max_restarts
 //       max_restarts: 5
-//       standby: true          # control agents: a hot standby "<name>.standby" (strength 50)
+//       standby: true          # control agents, planner: a hot standby "<name>.standby" (strength 50)
 //       handback: true         # the restarted primary takes its wheel back (false: strength 25)
 //   mission:
 //     goal: [35, 35]
@@ -59,7 +59,8 @@ struct ProcessSpec {
   Millis backoff{0};
   Millis max_backoff{8000};
   int max_restarts = 5;
-  // Hot standby (control agents): `standby: true` adds a second instance "<name>.standby" whose
+  // Hot standby (control agents and the planner; the planner pair get --peer, its standby a
+  // memory file of its own, <file>.standby): `standby: true` adds a second instance "<name>.standby" whose
   // wheel commands have ownership strength 50 against the primary's 100 (EXCLUSIVE ownership:
   // the plant takes the strongest live writer); `handback: false` restarts the primary with
   // strength 25, so the standby keeps the wheel once it took over.

@@ -103,6 +103,7 @@ class StatusReporter {
   void set_config_version(std::uint32_t v);
   void set_active_controller(std::uint32_t id);
   void set_learning(agents::LearningStatus l);
+  void set_strength(std::uint32_t s);
   // Publishes when something changed or the period passed.
   void tick(std::chrono::steady_clock::time_point now = std::chrono::steady_clock::now());
   void publish_now();
