@@ -57,11 +57,11 @@ add_dependencies(marc_integration_record marc marc_svc_plant marc_svc_estimator 
 foreach(variant integration soak)
   if(variant STREQUAL "integration")
     set(_t marc_integration_chaos)
-    set(_defs MARC_CHAOS_DOMAIN=85 MARC_CHAOS_NET_DOMAIN=86 MARC_CHAOS_DEFAULT_SEEDS=1)
+    set(_defs MARC_CHAOS_DOMAIN=85 MARC_CHAOS_NET_DOMAIN=86 MARC_CHAOS_EXCL_DOMAIN=77 MARC_CHAOS_DEFAULT_SEEDS=1)
     set(_timeout 300)
   else()
     set(_t marc_soak_chaos)
-    set(_defs MARC_CHAOS_DOMAIN=87 MARC_CHAOS_NET_DOMAIN=88 MARC_CHAOS_DEFAULT_SEEDS=20 MARC_CHAOS_SUITE=ChaosSoak)
+    set(_defs MARC_CHAOS_DOMAIN=87 MARC_CHAOS_NET_DOMAIN=88 MARC_CHAOS_EXCL_DOMAIN=76 MARC_CHAOS_DEFAULT_SEEDS=20 MARC_CHAOS_SUITE=ChaosSoak)
     set(_timeout 3600)
   endif()
   marc_add_gtest(${_t} LABEL ${variant} TIMEOUT ${_timeout}

@@ -1,7 +1,7 @@
 // marc chaos on the shipped agents-realtime system (case 1): every role killed with SIGKILL at a
 // seeded moment, and the checker's invariants must hold. The short variant runs in CI (label
 // integration); MARC_CHAOS_SEEDS (default 1) and the soak binary run more.
-// Domain ids 85, 86 (CI) and 87, 88 (soak).
+// Domain ids 85, 86, 77 (CI) and 87, 88, 76 (soak); the --net runs are inside namespaces anyway.
 #include <gtest/gtest.h>
 
 #include <cstdlib>
@@ -24,6 +24,9 @@ namespace fs = std::filesystem;
 #endif
 #ifndef MARC_CHAOS_NET_DOMAIN
 #define MARC_CHAOS_NET_DOMAIN 86
+#endif
+#ifndef MARC_CHAOS_EXCL_DOMAIN
+#define MARC_CHAOS_EXCL_DOMAIN 77
 #endif
 #ifndef MARC_CHAOS_DEFAULT_SEEDS
 #define MARC_CHAOS_DEFAULT_SEEDS 1
@@ -61,7 +64,8 @@ TEST(MARC_CHAOS_SUITE, EveryRoleKilledOnceAndTheMissionStillReachesItsGoal) {
     std::smatch m;
     ASSERT_TRUE(std::regex_search(o, m, std::regex(R"(chaos: seed \d+, (\d+) of 8 planned kill)"))) << o;
     EXPECT_EQ(m[1].str(), "8") << o;
-    for (const char* inv : {"PASS mission: goal reached", "PASS recovered", "PASS agents", "PASS memory", "PASS shm"}) {
+    for (const char* inv : {"PASS mission: goal reached", "PASS recovered", "PASS agents", "PASS memory",
+                            "PASS exclusions: no sensor excluded", "PASS shm"}) {
       EXPECT_NE(o.find(inv), std::string::npos) << "seed " << seed << ", " << inv << ":\n" << o;
     }
     // Every kill's recovery was measured (never "never").
@@ -118,6 +122,38 @@ TEST(MARC_CHAOS_SUITE, LossDelayAndAPartitionOnTheHubAndTheMissionStillReachesIt
   for (const auto& e : fs::directory_iterator("/run/netns", ec)) {
     EXPECT_NE(e.path().filename().string().rfind("mc" + std::to_string(pid) + "-", 0), 0u) << e.path();
   }
+}
+
+// The exclusions invariant: a sensor excluded in M_r when no sensor fault was injected fails the
+// run. Case 2 (enc1 off) first: its exclusion passes; then case 1 on the same planner memory,
+// where enc1 is still latched and nothing was injected: the checker calls it a false exclusion
+// and the run fails. Lockstep, no kills (the checker is what is tested).
+TEST(MARC_CHAOS_SUITE, AnExclusionWithoutAnInjectedSensorFaultFailsTheRun) {
+  const fs::path run = fs::temp_directory_path() / ("marc_chaos_excl_" + std::to_string(::getpid()));
+  fs::remove_all(run);
+  fs::create_directories(run);
+  const auto controller = marc::test::train_controller(run);
+  ::setenv("MARC_SEED", "1", 1);
+  ::setenv("MARC_DELAY", "3", 1);
+  ::setenv("MARC_RUN_DIR", run.c_str(), 1);
+  ::setenv("MARC_CONTROLLER", controller.c_str(), 1);
+  std::string outs[2];
+  int rcs[2] = {-1, -1};
+  for (int i = 0; i < 2; ++i) {
+    ::setenv("MARC_CASE", i == 0 ? "2" : "1", 1);
+    const fs::path out = run / ("chaos" + std::to_string(i) + ".out");
+    marc::test::Child c({bin("marc"), "chaos", "agents", "--kills", "0", "--domain",
+                         std::to_string(MARC_CHAOS_EXCL_DOMAIN), "--log-dir", (run / ("logs" + std::to_string(i))).string()},
+                        out.string(), (run / "chaos.err").string());
+    rcs[i] = c.wait(120s);
+    outs[i] = marc::test::slurp(out.string());
+  }
+  EXPECT_EQ(rcs[0], 0) << outs[0];
+  EXPECT_NE(outs[0].find("PASS exclusions: excluded enc1 (a sensor fault was injected)"), std::string::npos) << outs[0];
+  EXPECT_EQ(rcs[1], 1) << outs[1];
+  EXPECT_NE(outs[1].find("FAIL exclusions: excluded enc1 but no sensor fault was injected"), std::string::npos)
+      << outs[1];
+  EXPECT_NE(outs[1].find("PASS mission: goal reached"), std::string::npos) << outs[1];
 }
 
 }  // namespace

@@ -63,6 +63,9 @@ class Observer {
                service::topic_qos(*qos_, topics::kReference.name, clock_), {&waker_, {}}),
         fv_r_(*part_, std::string(topics::kFaultVector.name), {&waker_, {}}),
         memory_r_(*part_, std::string(topics::kControllerMemory.name), {&waker_, {}}),
+        truth_r_(*part_, std::string(topics::kGroundTruth.name),
+                 service::topic_qos(*qos_, topics::kGroundTruth.name, clock_), {&waker_, {}}),
+        inject_r_(*part_, std::string(topics::kFaultInjection.name), {&waker_, {}}),
         thread_([this] { loop(); }) {}
 
   ~Observer() {
@@ -94,6 +97,12 @@ class Observer {
   std::map<std::string, Status> statuses() {
     std::lock_guard<std::mutex> lk(mu_);
     return status_;
+  }
+  // Fault kinds injected so far, bit (1 << kind) as GroundTruth.active_faults and the
+  // mission::FaultKind of an injection: the plant's presets and `marc inject`.
+  std::uint32_t injected_kinds() {
+    std::lock_guard<std::mutex> lk(mu_);
+    return injected_;
   }
   std::set<std::uint32_t> published_controllers() {
     std::lock_guard<std::mutex> lk(mu_);
@@ -142,6 +151,18 @@ class Observer {
         std::lock_guard<std::mutex> lk(mu_);
         controllers_.insert(c.id());
       }
+      sensors::GroundTruth t;
+      while (truth_r_.take(t, &si)) {
+        if (!si.valid_data) continue;
+        std::lock_guard<std::mutex> lk(mu_);
+        injected_ |= t.active_faults();
+      }
+      mission::FaultInjection fi;
+      while (inject_r_.take(fi, &si)) {
+        if (!si.valid_data || static_cast<unsigned>(fi.kind()) >= 32) continue;
+        std::lock_guard<std::mutex> lk(mu_);
+        injected_ |= 1u << static_cast<unsigned>(fi.kind());
+      }
       waker_.wait_for(std::chrono::milliseconds(100));
     }
   }
@@ -156,7 +177,10 @@ class Observer {
   bus::Reader<estimation::Reference> ref_r_;
   bus::Reader<monitor::FaultVector> fv_r_;
   bus::Reader<control::Controller> memory_r_;
+  bus::Reader<sensors::GroundTruth> truth_r_;
+  bus::Reader<mission::FaultInjection> inject_r_;
   std::mutex mu_;
+  std::uint32_t injected_ = 0;
   std::map<std::string, std::map<bus::Guid, Clock::time_point>> first_;
   std::map<std::string, bus::Guid> latest_;
   std::map<std::string, Status> status_;
@@ -531,6 +555,23 @@ ChaosReport run_chaos(SystemSpec spec, const ChaosOptions& opt) {
       }
       rep.invariants.push_back({"memory", problem.empty(),
                                 problem.empty() ? std::to_string(ids.size()) + " controller(s) in " + memory_path : problem});
+      // A sensor excluded in a mission where no sensor fault was injected is a false exclusion
+      // (a kill or a network fault taken for a sensor fault). Which sensor a fault hit is not
+      // on the wire, so with a sensor fault injected any exclusion passes.
+      const auto r = store.load_resources();
+      std::string excluded;
+      static const char* kNames[] = {"enc1", "enc2", "enc3", "enc4", "gps", "ins"};
+      for (std::size_t k = 0; k < r.excluded.size() && k < 6; ++k) {
+        if (r.excluded[k]) excluded += (excluded.empty() ? "" : ", ") + std::string(kNames[k]);
+      }
+      constexpr std::uint32_t kSensorKinds = 0x3e;  // sensor off, stuck, bias, noise, dropout
+      const bool sensor_fault = (obs.injected_kinds() & kSensorKinds) != 0;
+      const bool ok = excluded.empty() || sensor_fault;
+      rep.invariants.push_back(
+          {"exclusions", ok,
+           excluded.empty() ? std::string("no sensor excluded")
+           : ok             ? "excluded " + excluded + " (a sensor fault was injected)"
+                            : "excluded " + excluded + " but no sensor fault was injected: a false exclusion"});
     } catch (const std::exception& e) {
       rep.invariants.push_back({"memory", false, memory_path + ": " + e.what()});
     }

@@ -16,6 +16,8 @@
 //             agents agree on mode and active controller;
 //   memory    the planner's SQLite memory (M_r, M_s) passes its integrity check, no controller id
 //             is stored twice, every controller published on the memory topic is stored;
+//   exclusions no sensor excluded in M_r unless a sensor fault was injected (plant presets seen
+//             in the ground truth, `marc inject` on the injection topic);
 //   shm       no shared-memory file left in /dev/shm that was not there before;
 //   network   (with --net) every network fault was switched on and off and did something (frames
 //             lost, delayed, cut off at the hub).
