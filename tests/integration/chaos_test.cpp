@@ -112,6 +112,9 @@ TEST(MARC_CHAOS_SUITE, LossDelayAndAPartitionOnTheHubAndTheMissionStillReachesIt
   EXPECT_LT(lost / frames, 0.15) << o;
   ASSERT_TRUE(std::regex_search(o, m, std::regex(R"(net  partition control\.2 2s +([0-9.]+) s \.\. +([0-9.]+) s)"))) << o;
   EXPECT_NEAR(std::stod(m[2].str()) - std::stod(m[1].str()), 2.0, 0.3) << o;
+  // Its wheel commands (best effort, every 10 ms) are back at the observer soon after the heal.
+  ASSERT_TRUE(std::regex_search(o, m, std::regex(R"(control\.2 back after (\d+) ms)"))) << o;
+  EXPECT_LT(std::stod(m[1].str()), 1000.0) << o;
   // The planner: control.2 lost through liveliness, back as the same instance.
   const auto planner = marc::test::slurp((run / "logs" / "planner.log").string());
   const auto lost_at = planner.find("control.2 lost: the liveliness");

@@ -94,6 +94,16 @@ class Observer {
     return best;
   }
 
+  // The first sample under `key` (any writer) at or after `after`.
+  std::optional<Clock::time_point> first_after(const std::string& key, Clock::time_point after) {
+    std::lock_guard<std::mutex> lk(mu_);
+    const auto it = arrivals_.find(key);
+    if (it == arrivals_.end()) return std::nullopt;
+    const auto t = std::lower_bound(it->second.begin(), it->second.end(), after);
+    if (t == it->second.end()) return std::nullopt;
+    return *t;
+  }
+
   std::map<std::string, Status> statuses() {
     std::lock_guard<std::mutex> lk(mu_);
     return status_;
@@ -116,6 +126,10 @@ class Observer {
     auto& firsts = first_[key];
     if (firsts.find(g) == firsts.end()) firsts[g] = now;
     latest_[key] = g;
+    if (arrivals_total_ < kMaxArrivals) {
+      arrivals_[key].push_back(now);
+      ++arrivals_total_;
+    }
   }
 
   void loop() {
@@ -183,6 +197,9 @@ class Observer {
   std::uint32_t injected_ = 0;
   std::map<std::string, std::map<bus::Guid, Clock::time_point>> first_;
   std::map<std::string, bus::Guid> latest_;
+  static constexpr std::size_t kMaxArrivals = 2000000;  // ~16 MB: an hour of every output at 100 Hz
+  std::map<std::string, std::vector<Clock::time_point>> arrivals_;
+  std::size_t arrivals_total_ = 0;
   std::map<std::string, Status> status_;
   std::set<std::uint32_t> controllers_;
   std::atomic<bool> stop_{false};
@@ -247,11 +264,20 @@ std::string ChaosReport::text() const {
   }
   for (const auto& n : net) {
     if (n.from_s < 0) {
-      std::snprintf(line, sizeof line, "net  %-28s never applied\n", n.fault.c_str());
+      std::snprintf(line, sizeof line, "net  %-28s never applied", n.fault.c_str());
     } else {
-      std::snprintf(line, sizeof line, "net  %-28s %7.2f s .. %7.2f s\n", n.fault.c_str(), n.from_s, n.to_s);
+      std::snprintf(line, sizeof line, "net  %-28s %7.2f s .. %7.2f s", n.fault.c_str(), n.from_s, n.to_s);
     }
     o << line;
+    for (const auto& [name, ms] : n.back) {
+      if (ms < 0) {
+        o << "  " << name << " never heard again";
+      } else {
+        std::snprintf(line, sizeof line, "  %s back after %.0f ms", name.c_str(), ms);
+        o << line;
+      }
+    }
+    o << "\n";
   }
   o << service::outcome_header() << "\n" << service::outcome_row(outcome) << "\n";
   for (const auto& i : invariants) {
@@ -274,7 +300,11 @@ std::string ChaosReport::json() const {
   o << "],\"net\":[";
   for (std::size_t i = 0; i < net.size(); ++i) {
     o << (i ? "," : "") << "{\"fault\":\"" << net[i].fault << "\",\"from_s\":" << net[i].from_s
-      << ",\"to_s\":" << net[i].to_s << "}";
+      << ",\"to_s\":" << net[i].to_s << ",\"back_ms\":{";
+    for (std::size_t j = 0; j < net[i].back.size(); ++j) {
+      o << (j ? "," : "") << "\"" << net[i].back[j].first << "\":" << net[i].back[j].second;
+    }
+    o << "}}";
   }
   o << "]";
   if (hub) {
@@ -409,6 +439,7 @@ ChaosReport run_chaos(SystemSpec spec, const ChaosOptions& opt) {
   }
   std::stable_sort(net_plan.begin(), net_plan.end(), [](const NetEvent& a, const NetEvent& b) { return a.at < b.at; });
   std::size_t next_net = 0;
+  std::map<std::size_t, Clock::time_point> healed;  // partition -> when it ended
 
   // Before the observer's DDS threads exist: they inherit the blocked mask, so SIGCHLD reaches
   // the supervisor's signal thread (a DDS thread would swallow it: restarts only at the next
@@ -437,6 +468,7 @@ ChaosReport run_chaos(SystemSpec spec, const ChaosOptions& opt) {
       if (f.kind == NetFault::Kind::kPartition) lab->set_cut(f.host, e.on);
       const double at = std::chrono::duration<double>(now - t0).count();
       (e.on ? rep.net[e.fault].from_s : rep.net[e.fault].to_s) = at;
+      if (!e.on && f.kind == NetFault::Kind::kPartition) healed[e.fault] = now;
       std::printf("chaos: net %s %s at %.2f s\n", f.text.c_str(), e.on ? "on" : "off", at);
       std::fflush(stdout);
     }
@@ -482,6 +514,13 @@ ChaosReport run_chaos(SystemSpec spec, const ChaosOptions& opt) {
   (void)sup.run();
   rep.outcome = sup.outcome();
   const auto end_time = Clock::now();
+  for (const auto& [i, at] : healed) {
+    for (const auto& p : spec.processes) {
+      if (p.host != opt.net[i].host) continue;
+      const auto t = obs.first_after(output_key(p), at);
+      rep.net[i].back.push_back({p.name, t ? ms_between(at, *t) : -1.0});
+    }
+  }
   if (lab) {
     lab->set_loss(0.0);
     lab->set_delay(std::chrono::milliseconds(0));
@@ -597,6 +636,9 @@ ChaosReport run_chaos(SystemSpec spec, const ChaosOptions& opt) {
                                   : f.kind == NetFault::Kind::kDelay ? rep.hub->delayed
                                                                      : rep.hub->cut;
       if (acted == 0) problem += (problem.empty() ? "" : "; ") + f.text + ": no frame affected";
+      for (const auto& [name, ms] : r.back) {
+        if (ms < 0) problem += (problem.empty() ? "" : "; ") + name + " not heard again after " + f.text;
+      }
     }
     char d[200];
     std::snprintf(d, sizeof d, "hub: %llu frames, %llu delivered, %llu lost, %llu delayed, %llu cut off, %llu overflow",

@@ -27,6 +27,7 @@
 #include <cstdint>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "marc/launch/netlab.hpp"
@@ -59,6 +60,9 @@ struct KillRecord {
 struct NetRecord {
   std::string fault;  // as given
   double from_s = -1, to_s = -1;  // when it was on (since the start); -1: never
+  // A partition: each process of the host, and how long after the heal the observer had its
+  // output again (ms; -1: never).
+  std::vector<std::pair<std::string, double>> back;
 };
 
 struct InvariantResult {
