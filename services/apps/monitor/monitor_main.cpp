@@ -76,8 +76,9 @@ class MonitorService {
       ctx_.waker.wait_for(std::chrono::milliseconds(200));
     }
     ctx_.log.info("summary: steps {}, windows {}, alarms {}, steps lost on the way {}, skipped at the start {}, "
-                  "skipped to a window's first step {}",
-                  pushed_, monitor_.windows_analysed(), alarms_, gaps_, joined_late_, aligning_);
+                  "windows not analysed (over {} steps missing) {}, missing steps held in analysed windows {}",
+                  pushed_, monitor_.windows_analysed(), alarms_, gaps_, joined_late_, kMaxMissing, windows_skipped_,
+                  held_);
     if (pushed_ == 0) ctx_.log.warn("summary: no step analysed: {}", pending_summary());
     return 0;
   }
@@ -205,19 +206,70 @@ class MonitorService {
     frames_.consumed(s.n);  // (after the frame is used: consumed steps are forgotten)
     done_ = s.n;
     ctx_.status.set_step(s.n);
-    // Windows are steps 64(w-1)+1 .. 64w, whenever this monitor started: a restarted monitor,
-    // a replay into a fresh one and the original analyse the same windows, under the same index.
-    // A window is begun only on its first step (after a late start, a re-enable or a gap).
-    if (monitor_.filled() == 0 && (s.n - 1) % brains::kMonitorWindow != 0) {
-      ++aligning_;
+    ++pushed_;
+    if (!monitor_.enabled()) {  // disabled during learning: nothing is gathered
+      window_.reset();
       return;
     }
-    ++pushed_;
-    if (!monitor_.push(last_)) return;
+    // Windows are steps 64(w-1)+1 .. 64w, whenever this monitor started: a restarted monitor,
+    // a replay into a fresh one and the original analyse the same windows, under the same
+    // index. A window is analysed when its last step came, or when a step of a later one did.
+    const std::uint64_t w = (s.n - 1) / brains::kMonitorWindow + 1;
+    if (window_ && window_->index != w) close_window();
+    if (!window_) {
+      window_.emplace();
+      window_->index = w;
+    }
+    auto& slot = window_->at[(s.n - 1) % brains::kMonitorWindow];
+    if (!slot) ++window_->have;
+    slot = last_;
+    if ((s.n - 1) % brains::kMonitorWindow == brains::kMonitorWindow - 1) close_window();
+  }
+
+  // The window gathered so far goes to the networks if at most kMaxMissing of its steps are
+  // missing (each takes the sample of the step before it, a leading one the first present):
+  // a window of scattered samples — a late start mid-window, heavy loss on the network — is
+  // not the signal the networks learned, and analysing it raised false sensor alarms (20 %
+  // frame loss: windows of whole steps only spanned ~500 steps, and the networks flagged enc1,
+  // enc2 and enc4 once the loss stopped). Such a window is not analysed and is counted: the
+  // system runs without fault detection while it lasts, and the status says so.
+  void close_window() {
+    Window& win = *window_;
+    const std::size_t missing = brains::kMonitorWindow - win.have;
+    if (missing > kMaxMissing) {
+      ++windows_skipped_;
+      if (windows_skipped_ <= 10 || windows_skipped_ % 50 == 0) {
+        ctx_.log.warn("step {}: window {} not analysed: {} of its {} steps missing ({} windows so far)",
+                      win.index * brains::kMonitorWindow, win.index, missing, brains::kMonitorWindow,
+                      windows_skipped_);
+      }
+      ctx_.status.set_mode(ctx_.status.current().mode(),
+                           "window " + std::to_string(win.index) + " not analysed: " + std::to_string(missing) +
+                               " steps missing");
+      window_.reset();
+      return;
+    }
+    held_ += missing;
+    const brains::MonitorSample* prev = nullptr;
+    for (const auto& x : win.at) {
+      if (x) {
+        prev = &*x;
+        break;
+      }
+    }
+    bool analysed = false;
+    for (auto& x : win.at) {
+      if (!x) x = *prev;
+      prev = &*x;
+      analysed = monitor_.push(*x);
+    }
+    const std::uint64_t end = win.index * brains::kMonitorWindow;
+    window_.reset();
+    if (!analysed) return;
     const brains::FaultVector& f = monitor_.last();
     monitor::FaultVector out;
-    out.stamp(service::stamp_of(s.n));
-    out.window(static_cast<std::uint32_t>((s.n + brains::kMonitorWindow - 1) / brains::kMonitorWindow));
+    out.stamp(service::stamp_of(end));
+    out.window(static_cast<std::uint32_t>(end / brains::kMonitorWindow));
     std::array<std::int32_t, 7> st{};
     for (std::size_t k = 0; k < st.size(); ++k) st[k] = f.f[k];
     out.status(st);
@@ -227,7 +279,7 @@ class MonitorService {
       std::string why;
       if (!brains::Monitor::save(monitor_.snapshot(), state_, &why) && !state_warned_) {
         state_warned_ = true;
-        ctx_.log.error("step {}: state not saved: {}", s.n, why);
+        ctx_.log.error("step {}: state not saved: {}", end, why);
       }
     }
     if (!f.all_default()) {
@@ -236,8 +288,7 @@ class MonitorService {
       for (std::size_t k = 0; k < st.size(); ++k) {
         if (st[k] != 1) which += (which.empty() ? "" : ", ") + service::network_name(k);
       }
-      ctx_.log.warn("step {}: window {}: fault vector [{}] — {}{}", s.n, out.window(),
-                    fmt::join(st, " "), which,
+      ctx_.log.warn("step {}: window {}: fault vector [{}] — {}{}", end, out.window(), fmt::join(st, " "), which,
                     monitor_.last_isolated() ? " (sensor fault being handled: unmodelled network held)" : "");
     }
   }
@@ -259,6 +310,13 @@ class MonitorService {
   std::string state_;
   std::uint64_t give_up_ = 16;  // steps (realtime); lockstep: 64 (one window)
   bool state_warned_ = false;
+  static constexpr std::size_t kMaxMissing = 6;  // steps of a window that may be missing (~10 %)
+  struct Window {
+    std::uint64_t index = 0;
+    std::size_t have = 0;
+    std::array<std::optional<brains::MonitorSample>, brains::kMonitorWindow> at{};
+  };
+  std::optional<Window> window_;
   brains::Monitor monitor_{};
   bus::Writer<monitor::FaultVector> fv_w_;
   bus::Reader<sensors::EncoderSample> enc_r_;
@@ -274,7 +332,7 @@ class MonitorService {
   std::optional<std::uint64_t> done_;
   brains::MonitorSample last_{};
   agents_common::CommandInbox inbox_;
-  std::uint64_t pushed_ = 0, alarms_ = 0, gaps_ = 0, joined_late_ = 0, aligning_ = 0;
+  std::uint64_t pushed_ = 0, alarms_ = 0, gaps_ = 0, joined_late_ = 0, windows_skipped_ = 0, held_ = 0;
   int gap_logs_ = 0;
   std::uint8_t excluded_ = 0;
 };

@@ -148,8 +148,6 @@ class Monitor {
   // True when the last window was isolated (f_unc forced to 1, unmodelled network not learned).
   bool last_isolated() const { return last_isolated_; }
 
-  // Samples buffered in the window being filled (0: the next push starts a window).
-  std::size_t filled() const { return fill_; }
   const FaultVector& last() const { return last_; }
   std::uint64_t windows_analysed() const { return windows_; }
   // Complement-coded input that network n saw in the last window (size 4).
