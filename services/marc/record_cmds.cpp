@@ -1,7 +1,9 @@
 // marc record | bag info | play: DDS traffic to MCAP files and back (docs/recording.md).
 //
-//   record: one reader per discovered topic (QoS matched to its writers), every sample
-//           re-serialised to XCDR1 with its TypeEntry and written with receive / source time.
+//   record: one reader per topic: made at start for the system's topics (topics::all()),
+//           on discovery for the others or when the writers offer less (QoS matched to its
+//           writers); every sample re-serialised to XCDR1 with its TypeEntry and written with
+//           receive / source time.
 //   bag info: marc::record::info() of a file.
 //   play:   every message republished on its topic with the recorded type and QoS, with the
 //           original log-time spacing scaled by --rate.
@@ -108,10 +110,17 @@ struct Recorded {
   std::string topic;
   const types::TypeEntry* type = nullptr;
   bus::QosProfile qos;
-  std::uint16_t channel = 0;
+  std::uint16_t channel = 0;  // 0: no channel yet (a reader made up front, no writer seen)
+  bool upfront = false;       // its reader was made before any writer was discovered
   std::uint32_t sequence = 0;
   std::uint64_t count = 0, invalid = 0, unserialisable = 0;
   std::atomic<std::int64_t> lost{0}, rejected{0};
+  // A best-effort topic's second reader made up front (best-effort: it matches every writer),
+  // kept instead of `reader` if a writer turns out best-effort; its listener counts apart.
+  std::unique_ptr<bus::RawReader> alt;
+  bus::QosProfile alt_qos;
+  std::atomic<std::int64_t> alt_lost{0}, alt_rejected{0};
+  bool alt_kept = false;
   std::set<std::string> writers, vendors;
   // Stamp.step gaps: known once the first sample shows the CDR body starts with the Stamp.
   int stamp_first = -1;  // -1 unknown (checking), 0 no, 1 yes
@@ -122,15 +131,21 @@ struct Recorded {
   void* sample = nullptr;
   ~Recorded() {
     reader.reset();
+    alt.reset();
     if (sample) type->destroy(sample);
   }
 
+  // Whether the stream's steps advance by a regular stride (enough samples told it).
+  bool strided() const {
+    std::uint64_t n = 0;
+    for (const auto& [d, c] : step_deltas) n += c;
+    return stamp_first == 1 && n >= 10;
+  }
   // Samples missing from a stream whose steps advance by a regular stride (the most frequent
   // positive step delta): a delta of k strides means k-1 samples not received.
   std::uint64_t step_gaps() const {
-    std::uint64_t n = 0, stride = 0, best = 0;
-    for (const auto& [d, c] : step_deltas) n += c;
-    if (stamp_first != 1 || n < 10) return 0;
+    std::uint64_t stride = 0, best = 0;
+    if (!strided()) return 0;
     for (const auto& [d, c] : step_deltas) {
       if (c > best) best = c, stride = d;
     }
@@ -140,6 +155,17 @@ struct Recorded {
     }
     return gaps;
   }
+  // The samples missing from the file. A strided stream: its step gaps, exact per writer between
+  // its first and last sample in the file. The vendors' SAMPLE_LOST / SAMPLE_REJECTED are the
+  // same samples counted again (Fast DDS reports a gap both ways, starved or not; Cyclone reports
+  // neither for a reliable reader), plus, on Fast DDS, sequence numbers a writer sent before the
+  // match: not added. Any other topic: the vendor's counts.
+  std::int64_t missing() const {
+    if (strided()) return static_cast<std::int64_t>(step_gaps());
+    return vendor_lost() + vendor_rejected();
+  }
+  std::int64_t vendor_lost() const { return alt_kept ? alt_lost.load() : lost.load(); }
+  std::int64_t vendor_rejected() const { return alt_kept ? alt_rejected.load() : rejected.load(); }
 };
 
 // McapWriter or SplittingWriter behind one face.
@@ -223,6 +249,10 @@ int cmd_record(BusOptions& o, const RecordArgs& a) {
 
   const std::string own_vendor(bus::to_string(part->vendor()));
   const std::string started = record::format_time(static_cast<std::uint64_t>(bus::now_ns()));
+  // A reader matched a writer: discover at once (a reader made up front has no channel until
+  // its topic's writers are known; its samples wait in its history meanwhile). Declared before
+  // the readers: they may call back until they are gone.
+  std::atomic<bool> matched{false};
   std::map<std::string, std::unique_ptr<Recorded>> recs;
   std::map<std::string, std::uint16_t> schemas;
   std::set<std::string> unknown_types;
@@ -234,16 +264,77 @@ int cmd_record(BusOptions& o, const RecordArgs& a) {
     return true;
   };
 
+  // The reader of `r` (alt: its second, best-effort reader) with these policies.
+  auto make_reader = [&](Recorded& r, bus::Reliability rel, bus::Durability dur, bool alt = false) {
+    auto& reader = alt ? r.alt : r.reader;
+    auto& qos = alt ? r.alt_qos : r.qos;
+    reader.reset();
+    qos = tool_qos(part->qos(), r.topic, rel, dur);
+    // Room for bursts (lockstep runs as fast as the loop closes): the loop takes every 200 ms
+    // at worst, and is woken on every sample.
+    if (qos.history == bus::HistoryKind::kKeepLast) qos.depth = std::max(qos.depth, 1000);
+    if (!r.sample) r.sample = r.type->create();
+    Recorded* raw = &r;
+    bus::ReaderHooks hooks;
+    hooks.waker = &waker;
+    hooks.on_event = [raw, alt, &matched](const bus::Event& ev) {
+      if (ev.kind == bus::EventKind::kSampleLost) {
+        (alt ? raw->alt_lost : raw->lost).store(ev.total);
+      } else if (ev.kind == bus::EventKind::kSampleRejected) {
+        (alt ? raw->alt_rejected : raw->rejected).store(ev.total);
+      } else if (ev.kind == bus::EventKind::kSubscriptionMatched) {
+        matched.store(true);
+      } else if (ev.kind == bus::EventKind::kIncompatibleQos && raw->channel) {
+        std::fprintf(stderr, "marc record: a writer of %s has incompatible QoS (%s)\n",
+                     raw->topic.c_str(), ev.detail.c_str());
+      }
+    };
+    reader = part->create_reader({r.topic, r.type}, qos, std::move(hooks));
+  };
+
+  // Every system topic the selection takes gets its reader now, before any writer is known:
+  // reliable (a lockstep system's streams, the state and event topics) with the durability of
+  // its profile, so a recorder started before the system has the first samples too (a reader
+  // made on discovery matches only after the writers have been announced, polled and matched:
+  // a lockstep run was 135 to 284 steps further by then, docs/recording.md §9). A topic whose
+  // profile is best-effort (the streams of a realtime system; a lockstep one makes them
+  // reliable) gets a best-effort reader too: on discovery the one that fits the writers stays.
+  // A topic whose writers offer less than both gets a new reader then, as any other topic.
+  // Cyclone DDS only: Fast DDS readers made before a Cyclone participant is discovered are
+  // matched on our side but, in 8 of 30 lockstep runs, Cyclone's writers never sent them
+  // anything during the mission (all topics but one empty; docs/recording.md §7). A Fast DDS
+  // recorder makes its readers on discovery, and missed at most step 0 that way.
+  const bool upfront_readers = part->vendor() == bus::Vendor::kCycloneDds;
+  for (const auto& t : topics::all()) {
+    const std::string name(t.name);
+    if (!upfront_readers || !wanted(name)) continue;
+    const auto* type = types::find_type(t.type);
+    if (!type) continue;
+    auto r = std::make_unique<Recorded>();
+    r->topic = name;
+    r->type = type;
+    r->upfront = true;
+    const auto dur = part->qos().topics().count(name) ? part->qos().profile_for_topic(name).durability
+                                                      : bus::Durability::kVolatile;
+    make_reader(*r, bus::Reliability::kReliable, dur);
+    if (part->qos().topics().count(name) &&
+        part->qos().profile_for_topic(name).reliability == bus::Reliability::kBestEffort) {
+      make_reader(*r, bus::Reliability::kBestEffort, dur, true);
+    }
+    recs.emplace(name, std::move(r));
+  }
+
   auto discover = [&] {
     const auto eps = part->discovered_endpoints();
     for (const auto& e : eps) {
       if (!e.is_writer || !wanted(e.topic)) continue;
-      if (auto it = recs.find(e.topic); it != recs.end()) {
+      auto it = recs.find(e.topic);
+      if (it != recs.end() && it->second->channel) {
         it->second->writers.insert(e.guid.str());
         it->second->vendors.insert(e.vendor);
         continue;
       }
-      const auto* type = type_for(e.topic, e.type);
+      const auto* type = it != recs.end() ? it->second->type : type_for(e.topic, e.type);
       if (!type) {
         if (unknown_types.insert(e.topic).second) {
           std::fprintf(stderr, "marc record: topic %s has type '%s', not an IDL type of this build: "
@@ -254,22 +345,45 @@ int cmd_record(BusOptions& o, const RecordArgs& a) {
       // The weakest policies every discovered writer offers: all of them match, and a
       // TRANSIENT_LOCAL topic's history comes to us when they all keep it.
       bool all_reliable = true, all_durable = true;
-      auto r = std::make_unique<Recorded>();
+      std::set<std::string> writers, vendors;
       for (const auto& w : eps) {
         if (!w.is_writer || w.topic != e.topic) continue;
         all_reliable = all_reliable && w.reliability == bus::Reliability::kReliable;
         all_durable = all_durable && w.durability == bus::Durability::kTransientLocal;
-        r->writers.insert(w.guid.str());
-        r->vendors.insert(w.vendor);
+        writers.insert(w.guid.str());
+        vendors.insert(w.vendor);
       }
-      r->topic = e.topic;
-      r->type = type;
-      r->qos = tool_qos(part->qos(), e.topic,
-                        all_reliable ? bus::Reliability::kReliable : bus::Reliability::kBestEffort,
-                        all_durable ? bus::Durability::kTransientLocal : bus::Durability::kVolatile);
-      // Room for bursts (lockstep runs as fast as the loop closes): the loop takes every 200 ms
-      // at worst, and is woken on every sample.
-      if (r->qos.history == bus::HistoryKind::kKeepLast) r->qos.depth = std::max(r->qos.depth, 1000);
+      const auto rel = all_reliable ? bus::Reliability::kReliable : bus::Reliability::kBestEffort;
+      const auto dur = all_durable ? bus::Durability::kTransientLocal : bus::Durability::kVolatile;
+      if (it == recs.end()) {
+        auto r = std::make_unique<Recorded>();
+        r->topic = e.topic;
+        r->type = type;
+        make_reader(*r, rel, dur);
+        it = recs.emplace(e.topic, std::move(r)).first;
+      } else if (it->second->alt) {
+        // Made up front with a best-effort twin: keep the reliable reader if every writer is
+        // reliable, else the best-effort one (it matched them all from the start). What the
+        // other one holds is the same samples again.
+        Recorded& r = *it->second;
+        if (!all_reliable) {
+          r.reader = std::move(r.alt);
+          r.qos = r.alt_qos;
+          r.alt_kept = true;
+        }
+        r.alt.reset();
+      }
+      if ((it->second->qos.reliability == bus::Reliability::kReliable && !all_reliable) ||
+          (it->second->qos.durability == bus::Durability::kTransientLocal && !all_durable)) {
+        // The reader made up front asks more than a writer offers: it does not match that
+        // writer. One that asks what they all offer replaces it.
+        it->second->upfront = false;
+        it->second->alt_kept = false;
+        make_reader(*it->second, rel, dur);
+      }
+      Recorded* r = it->second.get();
+      r->writers = writers;
+      r->vendors = vendors;
       const std::string tname(type->name);
       auto s = schemas.find(tname);
       if (s == schemas.end()) {
@@ -288,30 +402,16 @@ int cmd_record(BusOptions& o, const RecordArgs& a) {
           {"recorder_vendor", own_vendor},
       };
       r->channel = sink.add_channel(s->second, e.topic, std::move(md));
-      r->sample = type->create();
-      Recorded* raw = r.get();
-      bus::ReaderHooks hooks;
-      hooks.waker = &waker;
-      hooks.on_event = [raw](const bus::Event& ev) {
-        if (ev.kind == bus::EventKind::kSampleLost) {
-          raw->lost.store(ev.total);
-        } else if (ev.kind == bus::EventKind::kSampleRejected) {
-          raw->rejected.store(ev.total);
-        } else if (ev.kind == bus::EventKind::kIncompatibleQos) {
-          std::fprintf(stderr, "marc record: a writer of %s has incompatible QoS (%s)\n",
-                       raw->topic.c_str(), ev.detail.c_str());
-        }
-      };
-      r->reader = part->create_reader({e.topic, type}, r->qos, std::move(hooks));
-      std::fprintf(stderr, "marc record: recording %s (%s, %s, %s, writers: %s)\n", e.topic.c_str(),
+      std::fprintf(stderr, "marc record: recording %s (%s, %s, %s, writers: %s%s)\n", e.topic.c_str(),
                    tname.c_str(), std::string(reliability_name(r->qos.reliability)).c_str(),
-                   std::string(durability_name(r->qos.durability)).c_str(), join(r->vendors).c_str());
-      recs.emplace(e.topic, std::move(r));
+                   std::string(durability_name(r->qos.durability)).c_str(), join(r->vendors).c_str(),
+                   r->upfront ? "; reader since the start" : "");
     }
   };
 
   std::vector<std::uint8_t> buf;
   auto drain = [&](Recorded& r) {
+    if (!r.channel) return;  // no writer discovered yet: its samples wait in the reader
     bus::SampleInfo info;
     while (r.reader->take(r.sample, info)) {
       if (!info.valid_data) continue;
@@ -356,13 +456,18 @@ int cmd_record(BusOptions& o, const RecordArgs& a) {
 
   sink.on_close([&](record::McapWriter& w) {
     record::Metadata lost{"marc.lost_samples", {}};
+    record::Metadata sources{"marc.loss_sources", {}};
     record::Metadata writers{"marc.writers", {}};
     for (const auto& [t, r] : recs) {
-      lost.entries[t] = std::to_string(r->lost.load() + r->rejected.load() +
-                                       static_cast<std::int64_t>(r->step_gaps()));
+      if (!r->channel) continue;
+      lost.entries[t] = std::to_string(r->missing());
+      sources.entries[t] = "sample_lost " + std::to_string(r->vendor_lost()) + ", sample_rejected " +
+                           std::to_string(r->vendor_rejected()) + ", step_gaps " +
+                           (r->strided() ? std::to_string(r->step_gaps()) : std::string("-"));
       writers.entries[t] = join(r->writers);
     }
     w.write_metadata(lost);
+    w.write_metadata(sources);
     w.write_metadata(writers);
     char host[256] = {};
     ::gethostname(host, sizeof host - 1);
@@ -381,24 +486,30 @@ int cmd_record(BusOptions& o, const RecordArgs& a) {
   std::fprintf(stderr, "marc record: domain %d (%s) -> %s\n", part->domain(), own_vendor.c_str(), a.out.c_str());
   auto last_discovery = Clock::time_point{};
   while (!service::StopSignal::requested() && Clock::now() < end) {
-    if (Clock::now() - last_discovery >= 200ms) {
+    if (Clock::now() - last_discovery >= 200ms || matched.exchange(false)) {
       discover();
       last_discovery = Clock::now();
     }
     for (auto& [t, r] : recs) drain(*r);
     waker.wait_until(std::min(end, last_discovery + 200ms));
   }
+  discover();
   for (auto& [t, r] : recs) drain(*r);
   sink.close();
 
   std::uint64_t total = 0;
-  std::printf("%-32s %-34s %9s %6s %6s\n", "TOPIC", "TYPE", "MESSAGES", "LOST", "GAPS");
+  std::size_t topics_recorded = 0;
+  // LOST: the readers' SAMPLE_LOST + SAMPLE_REJECTED; GAPS: stamp.step gaps; MISSING: what
+  // marc.lost_samples says (Recorded::missing()).
+  std::printf("%-32s %-34s %9s %6s %6s %7s\n", "TOPIC", "TYPE", "MESSAGES", "LOST", "GAPS", "MISSING");
   for (const auto& [t, r] : recs) {
+    if (!r->channel) continue;
+    ++topics_recorded;
     total += r->count;
-    std::printf("%-32s %-34s %9llu %6lld %6llu\n", t.c_str(), std::string(r->type->name).c_str(),
+    std::printf("%-32s %-34s %9llu %6lld %6llu %7lld\n", t.c_str(), std::string(r->type->name).c_str(),
                 static_cast<unsigned long long>(r->count),
-                static_cast<long long>(r->lost.load() + r->rejected.load()),
-                static_cast<unsigned long long>(r->step_gaps()));
+                static_cast<long long>(r->vendor_lost() + r->vendor_rejected()),
+                static_cast<unsigned long long>(r->step_gaps()), static_cast<long long>(r->missing()));
     if (r->unserialisable) std::printf("  %llu samples could not be serialised\n",
                                        static_cast<unsigned long long>(r->unserialisable));
     if (r->invalid) std::printf("  %llu samples failed validation (recorded anyway)\n",
@@ -406,7 +517,7 @@ int cmd_record(BusOptions& o, const RecordArgs& a) {
   }
   const double secs = std::chrono::duration<double>(Clock::now() - start).count();
   std::printf("recorded %llu messages of %zu topics in %.1f s into", static_cast<unsigned long long>(total),
-              recs.size(), secs);
+              topics_recorded, secs);
   for (const auto& f : sink.files()) std::printf(" %s", f.c_str());
   std::printf("%s\n", service::StopSignal::requested() ? " (stopped by a signal)" : "");
   return 0;
@@ -494,11 +605,24 @@ int cmd_play(BusOptions& o, const PlayArgs& a) {
       p = std::make_unique<Played>();
       p->type = type;
       p->sample = type->create();
-      const auto q = tool_qos(part->qos(), ch.topic,
-                              md("reliability") == "reliable" ? bus::Reliability::kReliable
-                                                              : bus::Reliability::kBestEffort,
-                              md("durability") == "transient_local" ? bus::Durability::kTransientLocal
-                                                                    : bus::Durability::kVolatile);
+      auto q = tool_qos(part->qos(), ch.topic,
+                        md("reliability") == "reliable" ? bus::Reliability::kReliable
+                                                        : bus::Reliability::kBestEffort,
+                        md("durability") == "transient_local" ? bus::Durability::kTransientLocal
+                                                              : bus::Durability::kVolatile);
+      // The recorded history too (the recorder's: at least 1000 deep). A reliable keep-last
+      // writer drops what its readers have not acknowledged beyond its depth: with the profile's
+      // 4 a reader that fell a few samples behind (a loaded monitor) would lose steps.
+      if (md("history") == "keep_all") {
+        q.history = bus::HistoryKind::kKeepAll;
+      } else if (const std::string d = md("depth"); !d.empty()) {
+        try {
+          q.depth = std::max(q.depth, std::stoi(d));
+        } catch (const std::exception&) {
+          // not a number: the profile's depth
+        }
+      }
+      q.durability_service_depth = std::max(q.durability_service_depth, q.depth);
       p->writer = part->create_writer({ch.topic, type}, q, [&waker](const bus::Event&) { waker.notify(); });
     }
     by_channel[id] = p.get();

@@ -79,3 +79,21 @@ target_compile_definitions(marc_integration_multihost PRIVATE
   MARC_NETNS_SH="${PROJECT_SOURCE_DIR}/tests/support/netns.sh"
   MARC_QOS_FILE="${PROJECT_SOURCE_DIR}/qos/marc.qos.yaml")
 add_dependencies(marc_integration_multihost marc marc_svc_plant marc_svc_estimator marc_svc_navigator marc_svc_fbl)
+
+# Recordings against the live system: a case-2 run replayed into a fresh monitor gives the
+# recorded fault vectors; a starved recorder counts what it lost (domains 140..142, 145..147).
+marc_add_gtest(marc_integration_replay LABEL integration TIMEOUT 600
+  SOURCES replay_test.cpp
+  LIBS marc::record marc::types marc::train)
+target_include_directories(marc_integration_replay PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+add_dependencies(marc_integration_replay marc marc_bus_peer marc_svc_plant marc_svc_estimator marc_svc_navigator
+                 marc_svc_planner marc_svc_monitor marc_svc_control)
+
+# scripts/capture: a Fast DDS and a Cyclone peer on the wire, seen by tshark's RTPS dissector
+# (domains 143..144; skipped without tshark or root).
+marc_add_gtest(marc_integration_capture LABEL integration TIMEOUT 120
+  SOURCES capture_test.cpp)
+target_include_directories(marc_integration_capture PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+target_compile_definitions(marc_integration_capture PRIVATE
+  MARC_CAPTURE_SCRIPT="${PROJECT_SOURCE_DIR}/scripts/capture")
+add_dependencies(marc_integration_capture marc_bus_peer)

@@ -4,6 +4,9 @@
 //   write-invalid write valid and malformed EncoderSamples alternately, bypassing validation
 //   pong          echo every GpsSample on test/ping back on test/pong (round-trip benchmark)
 //   pong-listener the same, answered on the listener thread (the in-listener delivery path)
+//   stream        wait for a reader of --topic, then write --count GpsSamples (steps 1..count)
+//                 every --period-ms, with --reliability and a keep-last --depth; prints
+//                 "published N" (recorder loss test, wire capture)
 #include <signal.h>
 
 #include <chrono>
@@ -31,6 +34,11 @@ struct Args {
   int count = 3;
   int linger_ms = 20000;
   int first = 0;
+  std::string topic = "test/stream";
+  int period_ms = 10;
+  int depth = 4;
+  std::string reliability = "reliable";
+  std::string echo_topic;
 };
 
 Args parse(int argc, char** argv) {
@@ -44,6 +52,11 @@ Args parse(int argc, char** argv) {
     else if (k == "--count") a.count = std::stoi(v);
     else if (k == "--linger-ms") a.linger_ms = std::stoi(v);
     else if (k == "--first") a.first = std::stoi(v);
+    else if (k == "--topic") a.topic = v;
+    else if (k == "--period-ms") a.period_ms = std::stoi(v);
+    else if (k == "--depth") a.depth = std::stoi(v);
+    else if (k == "--reliability") a.reliability = v;
+    else if (k == "--echo-topic") a.echo_topic = v;
     else throw std::runtime_error("unknown option " + k);
   }
   return a;
@@ -158,6 +171,55 @@ int main(int argc, char** argv) try {
       if (steps[static_cast<std::size_t>(i)] != static_cast<std::uint64_t>(a.first + i)) return 4;
     }
     return 0;
+  } else if (a.mode == "stream") {
+    bus::QosProfile q = qos->profile("stream");
+    q.name = "peer-stream";
+    q.reliability = a.reliability == "best_effort" ? bus::Reliability::kBestEffort : bus::Reliability::kReliable;
+    q.max_blocking_time = std::chrono::milliseconds(50);
+    q.history = bus::HistoryKind::kKeepLast;
+    q.depth = a.depth;
+    bus::Writer<sensors::GpsSample> w(*part, a.topic, q);
+    // --echo-topic: also count what comes back there (a pong peer's answers).
+    std::unique_ptr<bus::Reader<sensors::GpsSample>> echo;
+    if (!a.echo_topic.empty()) {
+      echo = std::make_unique<bus::Reader<sensors::GpsSample>>(*part, a.echo_topic, qos->profile("stream_reliable"));
+    }
+    int echoed = 0;
+    auto take_echoes = [&] {
+      sensors::GpsSample e;
+      while (echo && echo->take(e)) ++echoed;
+    };
+    const auto match_end = std::chrono::steady_clock::now() + std::chrono::milliseconds(a.linger_ms);
+    while (w.matched_count() == 0 && std::chrono::steady_clock::now() < match_end) std::this_thread::sleep_for(10ms);
+    if (w.matched_count() == 0) {
+      std::fprintf(stderr, "marc_bus_peer: no reader of %s\n", a.topic.c_str());
+      return 3;
+    }
+    std::this_thread::sleep_for(200ms);  // the reader's side of the match too
+    int published = 0;
+    auto next = std::chrono::steady_clock::now();
+    for (int i = 1; i <= a.count; ++i) {
+      sensors::GpsSample s;
+      s.stamp().step(static_cast<std::uint64_t>(i));
+      s.stamp().sim_time(0.01 * i);
+      s.position({0.1 * i, 0.0, 0.0});
+      if (w.write(s)) ++published;
+      take_echoes();
+      next += std::chrono::milliseconds(a.period_ms);
+      std::this_thread::sleep_until(next);
+    }
+    w.wait_for_acks(std::chrono::seconds(2));
+    if (echo) {
+      const auto echo_end = std::chrono::steady_clock::now() + 2s;
+      while (echoed < published && std::chrono::steady_clock::now() < echo_end) {
+        std::this_thread::sleep_for(10ms);
+        take_echoes();
+      }
+      std::printf("echoed %d\n", echoed);
+    }
+    std::printf("published %d\n", published);
+    std::fflush(stdout);
+    wait_for_signal(500);
   } else if (a.mode == "pong-listener") {
     // The listener delivery path: each ping is answered on the vendor's listener thread.
     const auto q = qos->profile("stream_reliable");

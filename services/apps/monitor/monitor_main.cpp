@@ -94,16 +94,14 @@ class MonitorService {
   }
 
   void drain() {
-    // The estimator's sensor configuration first: a window with an unhandled sensor fault, or in
-    // which the configuration changed, keeps the unmodelled network out (brains::Monitor).
+    // The planner's system configuration: logged only. Which sensors the estimator excludes is
+    // taken from each step's estimate (sensors_in_use, in push()): the configuration arrives
+    // whenever this loop happens to drain it, the estimate says at which step it took effect,
+    // so a replay of the same steps isolates the same windows (brains::Monitor).
     mission::SystemConfig cfg;
     while (cfg_r_.take(cfg)) {
-      if (cfg.excluded_mask() != excluded_) {
-        ctx_.log.info("step {}: estimator excludes mask {:#x} (system config {})", done_ ? *done_ : 0,
-                      cfg.excluded_mask(), cfg.version());
-      }
-      excluded_ = cfg.excluded_mask();
-      monitor_.on_reconfigured(static_cast<std::uint8_t>(cfg.excluded_mask()));
+      ctx_.log.info("step {}: system config {} (excluded mask {:#x})", done_ ? *done_ : 0, cfg.version(),
+                    cfg.excluded_mask());
     }
     agents::AgentCommand c;
     while (cmd_r_.take(c)) {
@@ -202,6 +200,15 @@ class MonitorService {
     const double e_v = s.ref->v_ref() - s.est->vx();
     const double e_w = s.ref->omega_ref() - s.est->omega();
     last_ = train::monitor_input(frames_.at(s.n).frame, e_v, e_w, last_);
+    // A window with an unhandled sensor fault, or in which the estimator's configuration
+    // changed, keeps the unmodelled network out (brains::Monitor).
+    const auto excluded = static_cast<std::uint8_t>(~s.est->sensors_in_use() & 0x3fu);
+    if (excluded != excluded_) {
+      ctx_.log.info("step {}: estimator excludes mask {:#x} (the estimate's sensors in use {:#x})", s.n, excluded,
+                    s.est->sensors_in_use());
+      excluded_ = excluded;
+      monitor_.on_reconfigured(excluded);
+    }
     frames_.consumed(s.n);  // (after the frame is used: consumed steps are forgotten)
     done_ = s.n;
     ctx_.status.set_step(s.n);
