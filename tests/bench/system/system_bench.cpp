@@ -92,6 +92,61 @@ ProcUsage usage_of(int pid) {
   return u;
 }
 
+// CPU seconds (user + system) the process used so far.
+double cpu_seconds(int pid) {
+  std::ifstream stat("/proc/" + std::to_string(pid) + "/stat");
+  std::string s((std::istreambuf_iterator<char>(stat)), std::istreambuf_iterator<char>());
+  const auto rp = s.rfind(')');
+  if (rp == std::string::npos) return -1;
+  std::istringstream in(s.substr(rp + 2));
+  std::vector<std::string> f;
+  for (std::string t; in >> t;) f.push_back(t);
+  if (f.size() < 13) return -1;
+  return (std::stod(f[11]) + std::stod(f[12])) / static_cast<double>(::sysconf(_SC_CLK_TCK));
+}
+
+// `marc record` of the whole domain beside a run: started before the system, stopped after it.
+// Its exit table (TOPIC TYPE MESSAGES LOST GAPS MISSING) gives what it got and what it lost.
+class Recorder {
+ public:
+  Recorder(const std::string& vendor, int domain, const fs::path& run)
+      : out_(run / "record.out"),
+        child_({bin("marc"), "record", "--dds", vendor, "--domain", std::to_string(domain), "--out",
+                (run / "run.mcap").string()},
+               out_.string(), (run / "record.err").string()) {
+    std::this_thread::sleep_for(1s);  // its readers are up (and discovered) before the system starts
+  }
+  void mark() {  // the run proper begins
+    cpu0_ = cpu_seconds(child_.pid());
+    t0_ = std::chrono::steady_clock::now();
+  }
+  // Stops it; emits messages/s, lost and CPU share over the run.
+  void report(const std::string& prefix) {
+    const double cpu = cpu_seconds(child_.pid()) - cpu0_;
+    const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0_).count();
+    child_.signal(SIGINT);
+    (void)child_.wait(30s);
+    const std::string text = marc::test::slurp(out_.string());
+    double messages = 0, lost = 0;
+    const std::regex row(R"(
+(marc/\S+) +\S+ +(\d+) +(\d+) +(\d+) +(\d+))");
+    for (auto it = std::sregex_iterator(text.begin(), text.end(), row); it != std::sregex_iterator(); ++it) {
+      messages += std::stod((*it)[2].str());
+      lost += std::stod((*it)[3].str());
+    }
+    line(prefix + "_record_messages", messages, "messages");
+    line(prefix + "_record_messages_per_s", wall > 0 ? messages / wall : -1, "msg/s");
+    line(prefix + "_record_lost", lost, "samples");
+    line(prefix + "_record_cpu", wall > 0 ? 100.0 * cpu / wall : -1, "%");
+  }
+
+ private:
+  fs::path out_;
+  marc::test::Child child_;
+  double cpu0_ = 0;
+  std::chrono::steady_clock::time_point t0_{};
+};
+
 std::map<std::string, int> pids_of(const std::string& launch_out) {
   std::map<std::string, int> p;
   const std::regex rx(R"((\S+) \(\w+, \w+, host \w+\) started, pid (\d+))");
@@ -131,6 +186,8 @@ int main(int argc, char** argv) {
     fs::create_directories(run);
     const fs::path yaml = run / "system.yaml";
     std::ofstream(yaml) << system_yaml(vendor, "realtime", domain, run, controller, steps + 1, false);
+    Recorder rec(vendor, domain, run);
+    rec.mark();
     marc::test::Child sup({bin("marc"), "launch", yaml.string(), "--no-mission", "--log-dir", (run / "logs").string()},
                           (run / "launch.out").string(), (run / "launch.err").string());
     // Drive somewhere far (the control path is the same at rest, but a moving rover is the job).
@@ -145,6 +202,7 @@ int main(int argc, char** argv) {
     std::map<std::string, ProcUsage> usage;
     for (const auto& [name, pid] : pids) usage[name] = usage_of(pid);
     const bool done = wait_file(run / "timing.json", std::chrono::seconds(steps / 100 + 60));
+    rec.report(vendor + "_realtime");
     sup.signal(SIGTERM);
     (void)sup.wait(30s);
     if (!done) {
@@ -170,9 +228,13 @@ int main(int argc, char** argv) {
     fs::create_directories(run);
     const fs::path yaml = run / "system.yaml";
     std::ofstream(yaml) << system_yaml(vendor, "lockstep", domain, run, controller, 0, true);
+    Recorder rec(vendor, domain, run);
+    rec.mark();
     marc::test::Child sup({bin("marc"), "launch", yaml.string(), "--log-dir", (run / "logs").string()},
                           (run / "launch.out").string(), (run / "launch.err").string());
     const int rc = sup.wait(180s);
+    std::this_thread::sleep_for(500ms);  // the last samples reach the recorder
+    rec.report(vendor + "_lockstep");
     const std::string timing = marc::test::slurp((run / "timing.json").string());
     if (rc != 0 || timing.empty()) {
       std::fprintf(stderr, "bench system: %s lockstep mission failed (rc %d, logs in %s)\n", vendor.c_str(), rc,
