@@ -171,7 +171,6 @@ class PlannerService {
     while (active_r_.take(ac, &i)) {
       if (!i.valid_data || active_) continue;
       active_version_ = std::max(active_version_, ac.version());
-      mirrored_active_ = ac.controller_id();
     }
   }
 
@@ -515,6 +514,7 @@ class PlannerService {
           ac.controller_id(a.controller_id.empty() ? 0u : static_cast<std::uint32_t>(std::stoul(a.controller_id)));
           ac.version(++active_version_);
           active_w_.write(ac);
+          ctx_.status.set_active_controller(ac.controller_id());  // a standby mirrors it before taking back
           break;
         }
         case AK::kTaskEnable: command(CK::CMD_TASK_ENABLE, common::Role::ROLE_CONTROL, a); break;
@@ -615,7 +615,7 @@ class PlannerService {
   bool peer_seen_ = false;
   agents::AgentStatus peer_;
   Clock::time_point started_{};
-  std::uint32_t mirrored_config_ = 0, mirrored_active_ = 0;
+  std::uint32_t mirrored_config_ = 0;
   brains::MemoryStore store_;
   brains::Planner planner_;
   bus::Writer<agents::AgentCommand> cmd_w_;
