@@ -47,11 +47,7 @@ TEST(MARC_CHAOS_SUITE, EveryRoleKilledOnceAndTheMissionStillReachesItsGoal) {
     const fs::path run = dir / ("seed" + std::to_string(seed));
     fs::remove_all(run);
     fs::create_directories(run);
-    ::setenv("MARC_CASE", "1", 1);
-    ::setenv("MARC_SEED", std::to_string(seed).c_str(), 1);
-    ::setenv("MARC_DELAY", "3", 1);
-    ::setenv("MARC_RUN_DIR", run.c_str(), 1);
-    ::setenv("MARC_CONTROLLER", controller.c_str(), 1);
+    marc::test::set_scenario_env("1", seed, run, controller);
     const fs::path out = run / "chaos.out";
     marc::test::Child c({bin("marc"), "chaos", "agents-realtime", "--seed", std::to_string(seed), "--kills", "8",
                          "--duration", "22", "--domain", std::to_string(MARC_CHAOS_DOMAIN), "--log-dir",
@@ -83,11 +79,7 @@ TEST(MARC_CHAOS_SUITE, LossDelayAndAPartitionOnTheHubAndTheMissionStillReachesIt
   fs::remove_all(run);
   fs::create_directories(run);
   const auto controller = marc::test::train_controller(run);
-  ::setenv("MARC_CASE", "1", 1);
-  ::setenv("MARC_SEED", "1", 1);
-  ::setenv("MARC_DELAY", "3", 1);
-  ::setenv("MARC_RUN_DIR", run.c_str(), 1);
-  ::setenv("MARC_CONTROLLER", controller.c_str(), 1);
+  marc::test::set_scenario_env("1", 1, run, controller);
   const fs::path out = run / "chaos.out";
   marc::test::Child c({bin("marc"), "chaos", "agents-realtime", "--seed", "3", "--kills", "2", "--only",
                        "estimator,monitor", "--duration", "20", "--net", "loss 10%", "--net", "delay 2ms", "--net",
@@ -136,14 +128,10 @@ TEST(MARC_CHAOS_SUITE, AnExclusionWithoutAnInjectedSensorFaultFailsTheRun) {
   fs::remove_all(run);
   fs::create_directories(run);
   const auto controller = marc::test::train_controller(run);
-  ::setenv("MARC_SEED", "1", 1);
-  ::setenv("MARC_DELAY", "3", 1);
-  ::setenv("MARC_RUN_DIR", run.c_str(), 1);
-  ::setenv("MARC_CONTROLLER", controller.c_str(), 1);
   std::string outs[2];
   int rcs[2] = {-1, -1};
   for (int i = 0; i < 2; ++i) {
-    ::setenv("MARC_CASE", i == 0 ? "2" : "1", 1);
+    marc::test::set_scenario_env(i == 0 ? "2" : "1", 1, run, controller);
     const fs::path out = run / ("chaos" + std::to_string(i) + ".out");
     marc::test::Child c({bin("marc"), "chaos", "agents", "--kills", "0", "--domain",
                          std::to_string(MARC_CHAOS_EXCL_DOMAIN), "--log-dir", (run / ("logs" + std::to_string(i))).string()},

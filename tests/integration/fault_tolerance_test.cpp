@@ -58,11 +58,7 @@ TEST(FaultTolerance, ThePlannerKilledMidMissionComesBackWithItsMemory) {
   const fs::path dir = fs::temp_directory_path() / ("marc_ft_planner_" + std::to_string(::getpid()));
   fs::create_directories(dir);
   const auto controller = marc::test::train_controller(dir);
-  ::setenv("MARC_CASE", "2", 1);
-  ::setenv("MARC_SEED", "2", 1);
-  ::setenv("MARC_DELAY", "3", 1);
-  ::setenv("MARC_RUN_DIR", dir.c_str(), 1);
-  ::setenv("MARC_CONTROLLER", controller.c_str(), 1);
+  marc::test::set_scenario_env("2", 2, dir, controller);
   const fs::path out = dir / "launch.out";
   marc::test::Child sup({bin("marc"), "launch", "agents-realtime", "--domain", "81", "--log-dir",
                          (dir / "logs").string()},
@@ -233,11 +229,7 @@ TEST(FaultTolerance, TheMonitorKilledInALockstepRunJoinsAtTheFirstWholeStepAndDe
   const fs::path dir = fs::temp_directory_path() / ("marc_ft_monitor_" + std::to_string(::getpid()));
   fs::create_directories(dir);
   const auto controller = marc::test::train_controller(dir);
-  ::setenv("MARC_CASE", "2", 1);
-  ::setenv("MARC_SEED", "3", 1);
-  ::setenv("MARC_DELAY", "3", 1);
-  ::setenv("MARC_RUN_DIR", dir.c_str(), 1);
-  ::setenv("MARC_CONTROLLER", controller.c_str(), 1);
+  marc::test::set_scenario_env("2", 3, dir, controller);
   const fs::path out = dir / "launch.out";
   const fs::path log = dir / "logs" / "monitor.log";
   marc::test::Child sup({bin("marc"), "launch", "agents", "--domain", "84", "--log-dir", (dir / "logs").string()},
@@ -280,11 +272,7 @@ TEST(FaultTolerance, AHotStandbyPlannerTakesOverWithTheLatchedExclusionAndHandsB
   sys.replace(sys.find(from), from.size(), "  - {name: planner, role: planner, respawn: on-failure, standby: true, backoff: 2s,");
   const fs::path yaml = dir / "standby.yaml";
   std::ofstream(yaml) << sys;
-  ::setenv("MARC_CASE", "2", 1);
-  ::setenv("MARC_SEED", "2", 1);
-  ::setenv("MARC_DELAY", "3", 1);
-  ::setenv("MARC_RUN_DIR", dir.c_str(), 1);
-  ::setenv("MARC_CONTROLLER", controller.c_str(), 1);
+  marc::test::set_scenario_env("2", 2, dir, controller);
   const fs::path out = dir / "launch.out";
   marc::test::Child sup({bin("marc"), "launch", yaml.string(), "--domain", "78", "--log-dir", (dir / "logs").string()},
                         out.string());

@@ -91,11 +91,7 @@ TEST(Replay, ACase2RecordingReplayedIntoAFreshMonitorGivesTheRecordedFaultVector
   fs::remove_all(dir);
   fs::create_directories(dir);
   const auto controller = marc::test::train_controller(dir);
-  ::setenv("MARC_CASE", "2", 1);
-  ::setenv("MARC_SEED", "2", 1);
-  ::setenv("MARC_DELAY", "3", 1);
-  ::setenv("MARC_RUN_DIR", dir.c_str(), 1);
-  ::setenv("MARC_CONTROLLER", controller.c_str(), 1);
+  marc::test::set_scenario_env("2", 2, dir, controller);
 
   // 1. The original run on domain 140, the recorder started first.
   const fs::path orig = dir / "orig.mcap";
