@@ -6,6 +6,7 @@
 // planner comes back with what it had stored.
 #include <algorithm>
 #include <chrono>
+#include <deque>
 #include <map>
 #include <mutex>
 #include <optional>
@@ -39,6 +40,10 @@ struct PlannerArgs {
   std::string peer;
   int strength = 0;  // 0: the QoS file's (100)
   int grace_ms = 2000;
+  // Realtime: an alarm waits this long before the rules see it, so that the liveliness loss of an
+  // agent whose death caused it (a killed control agent's motor is zeroed: f_unc) arrives first
+  // and explains it; the status lease is 200 ms. Lockstep: 0 (steps do not wait for wall time).
+  int alarm_hold_ms = 300;
 };
 
 struct Pending {
@@ -56,6 +61,7 @@ class PlannerService {
         strength_(a.strength > 0 ? a.strength
                                  : ctx.participant.qos().profile_for_topic(std::string(topics::kSystemConfig.name))
                                        .ownership_strength),
+        hold_(ctx.opt.clock == service::ClockMode::kRealtime ? a.alarm_hold_ms : 0),
         // Command sequence numbers go on from the last instance's: a restarted or standby planner
         // starts from the clock (microseconds), above anything an earlier instance sent, so
         // the agents' per-issuer inbox does not take its commands for old ones.
@@ -90,7 +96,13 @@ class PlannerService {
       monitor::FaultVector f;
       bus::SampleInfo fi;
       while (fv_r_.take(f, &fi)) {
-        if (fi.valid_data && active_) on_fault_vector(f, fi.writer);
+        if (!fi.valid_data || !active_) continue;
+        const bool alarm = std::any_of(f.status().begin(), f.status().end(), [](std::int32_t v) { return v != 1; });
+        if (hold_.count() > 0 && (alarm || !held_fv_.empty())) {
+          held_fv_.push_back({f, fi.writer, Clock::now() + hold_});  // in order behind a held alarm
+        } else {
+          on_fault_vector(f, fi.writer);
+        }
       }
       agents::AgentStatus s;
       bus::SampleInfo si;
@@ -105,6 +117,11 @@ class PlannerService {
         if (active_) on_status(s);
       }
       check_liveliness();
+      while (!held_fv_.empty() && held_fv_.front().due <= Clock::now()) {
+        const auto h = held_fv_.front();
+        held_fv_.pop_front();
+        if (active_) on_fault_vector(h.f, h.writer);
+      }
       mirror();
       if (!a_.peer.empty()) arbitrate();
       control::Controller c;
@@ -119,7 +136,9 @@ class PlannerService {
       ctx_.status.set_ack(inbox_.ack());
       ctx_.status.set_rejected(service::rejected_of(fv_r_, status_r_, learned_r_, command_r_));
       ctx_.status.tick();
-      ctx_.waker.wait_for(std::chrono::milliseconds(std::max(50, a_.retry_ms / 2)));
+      auto wake = Clock::now() + std::chrono::milliseconds(std::max(50, a_.retry_ms / 2));
+      if (!held_fv_.empty()) wake = std::min(wake, held_fv_.front().due);
+      ctx_.waker.wait_until(wake);
     }
     return 0;
   }
@@ -610,6 +629,13 @@ class PlannerService {
   service::Context& ctx_;
   PlannerArgs a_;
   int strength_;
+  std::chrono::milliseconds hold_;
+  struct HeldVector {
+    monitor::FaultVector f;
+    bus::Guid writer;
+    Clock::time_point due;
+  };
+  std::deque<HeldVector> held_fv_;  // alarms waiting for hold_ (and the vectors behind them)
   std::uint64_t seq_;
   bool active_ = false;
   bool peer_seen_ = false;
@@ -665,6 +691,9 @@ int main(int argc, char** argv) {
         app.add_option("--strength", a.strength,
                        "ownership strength of the state outputs (default: the QoS file's, 100; a standby 50)")
             ->check(CLI::Range(1, 1000000));
+        app.add_option("--alarm-hold-ms", a.alarm_hold_ms,
+                       "realtime: hold an alarm this long so that an agent's liveliness loss that explains it comes first")
+            ->check(CLI::Range(0, 10000))->capture_default_str();
         app.add_option("--standby-grace-ms", a.grace_ms, "hot standby: take the role when the peer is not seen in this")
             ->check(CLI::Range(0, 600000))->capture_default_str();
         app.add_option("--xi-omega", a.xi_omega, "test MSE(omega) threshold [(rad/s)^2] (0: navigator's default)")
