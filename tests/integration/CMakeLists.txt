@@ -88,6 +88,7 @@ marc_add_gtest(marc_integration_replay LABEL integration TIMEOUT 600
   SOURCES replay_test.cpp
   LIBS marc::record marc::types marc::train)
 target_include_directories(marc_integration_replay PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+target_compile_definitions(marc_integration_replay PRIVATE MARC_QOS_FILE="${PROJECT_SOURCE_DIR}/qos/marc.qos.yaml")
 add_dependencies(marc_integration_replay marc marc_bus_peer marc_svc_plant marc_svc_estimator marc_svc_navigator
                  marc_svc_planner marc_svc_monitor marc_svc_control)
 

@@ -10,6 +10,7 @@
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
+#include <fstream>
 #include <filesystem>
 #include <map>
 #include <ostream>
@@ -252,6 +253,18 @@ TEST_P(StarvedRecorder, CountsWhatItLost) {
   fs::remove_all(dir);
   fs::create_directories(dir);
   const fs::path file = dir / "starved.mcap";
+  // Participant leases of 10 s for both (the file's 3 s is shorter than the 4 s stop): starved,
+  // not gone. With 3 s the writer dropped the stopped recorder, the samples after the stop never
+  // came, and a loss at the tail has no later sample to show its gap (a clean-clone run: 1267
+  // recorded, 0 counted of 6000).
+  {
+    std::string q = marc::test::slurp(MARC_QOS_FILE);
+    const std::string from = "lease_duration: 3s";
+    ASSERT_NE(q.find(from), std::string::npos);
+    q.replace(q.find(from), from.size(), "lease_duration: 10s");
+    std::ofstream(dir / "qos.yaml") << q;
+    ::setenv("MARC_QOS_FILE", (dir / "qos.yaml").c_str(), 1);
+  }
   marc::test::Child rec({bin("marc"), "record", "--out", file.string(), "--dds", p.recorder_vendor, "--domain",
                          std::to_string(p.domain), "--topics", "^test/stream$", "--duration", "60"},
                         (dir / "rec.out").string(), (dir / "rec.err").string());
