@@ -159,11 +159,14 @@ Stats ping_pong(bus::Vendor pinger, bus::Vendor ponger, int domain, int count, b
 int main(int argc, char** argv) {
   const int count = argc > 1 ? std::atoi(argv[1]) : 5000;
   const std::string only = argc > 2 ? argv[2] : "";  // run only pairings whose name contains it
-  Stats floor{};
-  const bool have_floor = ddsperf_floor(170, 5, floor);
+  bench::DdsperfFloor dp{};
+  const bool have_floor = ddsperf_floor(170, 5, dp);
+  const Stats floor = dp.rtt;
   if (have_floor) {
     line("ddsperf_rtt_p50", floor.p50, "us");
     line("ddsperf_rtt_p99", floor.p99, "us");
+    // The check that ddsperf's printed figures are half a round trip: its rate gives the round trip.
+    line("ddsperf_rtt_from_rate", dp.rate_rtt_us, "us", 2 * dp.printed_mean_us);
   }
   struct P { bus::Vendor a, b; const char* name; };
   const P pairs[] = {{bus::Vendor::kCycloneDds, bus::Vendor::kCycloneDds, "cyclone_cyclone"},

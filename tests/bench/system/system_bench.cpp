@@ -173,11 +173,14 @@ int main(int argc, char** argv) {
   fs::create_directories(dir);
   const std::string controller = marc::test::train_controller(dir).string();
 
-  marc::bench::Stats floor{};
-  const bool have_floor = marc::bench::ddsperf_floor(175, 5, floor);
+  marc::bench::DdsperfFloor dp{};
+  const bool have_floor = marc::bench::ddsperf_floor(175, 5, dp);
+  const marc::bench::Stats floor = dp.rtt;
   if (have_floor) {
     line("ddsperf_rtt_p50", floor.p50, "us");
     line("ddsperf_rtt_p99", floor.p99, "us");
+    // ddsperf prints half round trips (doubled in ddsperf_floor); its rate is the check.
+    line("ddsperf_rtt_from_rate", dp.rate_rtt_us, "us", 2 * dp.printed_mean_us);
   }
 
   int domain = 176;
