@@ -36,37 +36,55 @@ class ControlService {
         agent_id_(ctx.opt.agent_id.substr(0, 32)),
         cmd_w_(ctx.participant, std::string(topics::kWheelCommand.name), command_qos(ctx, strength)),
         learned_w_(ctx.participant, std::string(topics::kLearnedController.name)),
-        in_(ctx.participant, ctx.opt.clock, ctx.waker),
+        in_(ctx.participant, ctx.opt.clock, ctx.drive.hooks()),
         active_r_(ctx.participant, std::string(topics::kActiveController.name), {&ctx.waker, {}}),
         memory_r_(ctx.participant, std::string(topics::kControllerMemory.name), {&ctx.waker, {}}),
         command_r_(ctx.participant, std::string(topics::kAgentCommand.name), {&ctx.waker, {}}) {}
 
+  ~ControlService() { ctx_.drive.stop(); }  // before the members a listener's pass uses go
+
   int run() {
-    set_mode(AgentMode::MODE_IDLE, "waiting for the planner (task enable + active controller)");
+    {
+      service::Drive::Pass p(ctx_.drive);
+      set_mode(AgentMode::MODE_IDLE, "waiting for the planner (task enable + active controller)");
+    }
+    ctx_.drive.start([this] {
+      pass();
+      return false;
+    });
     while (!ctx_.stopping()) {
-      control::Controller c;
-      while (memory_r_.take(c)) memory_[c.id()] = c;
-      control::ActiveController a;
-      while (active_r_.take(a)) {
-        if (!active_ || a.version() >= active_->version()) active_ = a;
+      {
+        service::Drive::Pass p(ctx_.drive);
+        pass();
       }
-      load_active();
-      agents::AgentCommand cmd;
-      while (command_r_.take(cmd)) {
-        if (agents_common::addressed_to(cmd, ctx_.opt.agent_id, common::Role::ROLE_CONTROL) && inbox_.accept(cmd)) {
-          apply(cmd);
-        }
-      }
-      step();
-      ctx_.status.set_ack(inbox_.ack());
-      ctx_.status.set_rejected(in_.rejected() + service::rejected_of(active_r_, memory_r_, command_r_));
-      ctx_.status.tick();
       ctx_.waker.wait_for(std::chrono::milliseconds(200));
     }
+    ctx_.drive.stop();
     return 0;
   }
 
  private:
+  // One pass (on this thread or a listener's: service::Drive): what came, then the step due.
+  void pass() {
+    control::Controller c;
+    while (memory_r_.take(c)) memory_[c.id()] = c;
+    control::ActiveController a;
+    while (active_r_.take(a)) {
+      if (!active_ || a.version() >= active_->version()) active_ = a;
+    }
+    load_active();
+    agents::AgentCommand cmd;
+    while (command_r_.take(cmd)) {
+      if (agents_common::addressed_to(cmd, ctx_.opt.agent_id, common::Role::ROLE_CONTROL) && inbox_.accept(cmd)) {
+        apply(cmd);
+      }
+    }
+    step();
+    ctx_.status.set_ack(inbox_.ack());
+    ctx_.status.set_rejected(in_.rejected() + service::rejected_of(active_r_, memory_r_, command_r_));
+    ctx_.status.tick();
+  }
+
   std::uint64_t now_step() const { return in_.last_done().value_or(0); }
   void set_mode(AgentMode m, const std::string& why) {
     if (m != mode_) ctx_.log.info("step {}: mode {} -> {}: {}", now_step(), service::short_name(mode_), service::short_name(m), why);

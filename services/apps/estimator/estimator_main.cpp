@@ -26,30 +26,40 @@ class EstimatorService {
         wait_(std::chrono::milliseconds(wait_ms)),
         est_(plant::Simulation::estimator_config(plant::SimulationConfig{})),
         out_w_(service::make_writer(ctx.participant, topics::kEstimate, ctx.opt.clock)),
-        enc_r_(ctx.participant, std::string(topics::kEncoder.name), qos(topics::kEncoder.name), {&ctx.waker, {}}),
-        gps_r_(ctx.participant, std::string(topics::kGps.name), qos(topics::kGps.name), {&ctx.waker, {}}),
-        ins_r_(ctx.participant, std::string(topics::kIns.name), qos(topics::kIns.name), {&ctx.waker, {}}),
-        tick_r_(ctx.participant, std::string(topics::kTick.name), qos(topics::kTick.name), {&ctx.waker, {}}),
+        enc_r_(ctx.participant, std::string(topics::kEncoder.name), qos(topics::kEncoder.name), ctx.drive.hooks()),
+        gps_r_(ctx.participant, std::string(topics::kGps.name), qos(topics::kGps.name), ctx.drive.hooks()),
+        ins_r_(ctx.participant, std::string(topics::kIns.name), qos(topics::kIns.name), ctx.drive.hooks()),
+        tick_r_(ctx.participant, std::string(topics::kTick.name), qos(topics::kTick.name), ctx.drive.hooks()),
         cfg_r_(ctx.participant, std::string(topics::kSystemConfig.name), {&ctx.waker, {}}) {}
 
+  ~EstimatorService() { ctx_.drive.stop(); }  // before the members a listener's pass uses go
+
   int run() {
-    ctx_.status.set_mode(agents::AgentMode::MODE_RUNNING, "estimating");
+    {
+      service::Drive::Pass p(ctx_.drive);
+      ctx_.status.set_mode(agents::AgentMode::MODE_RUNNING, "estimating");
+    }
+    // A listener's pass that leaves a step waiting for its missing samples wakes this thread,
+    // whose timer then gives up on them at pending_at_ + wait_.
+    ctx_.drive.start([this] {
+      const auto before = pending_ ? std::optional<Clock::time_point>(pending_at_) : std::nullopt;
+      pass();
+      return pending_ && before != pending_at_;
+    });
     while (!ctx_.stopping()) {
-      drain();
-      const auto now = Clock::now();
-      if (pending_ && (complete(*pending_) || now >= pending_at_ + wait_)) {
-        if (!complete(*pending_)) ++incomplete_;
-        process(*pending_);
-        pending_.reset();
+      std::optional<Clock::time_point> give_up_at;
+      {
+        service::Drive::Pass p(ctx_.drive);
+        pass();
+        if (pending_) give_up_at = pending_at_ + wait_;
       }
-      ctx_.status.set_rejected(service::rejected_of(enc_r_, gps_r_, ins_r_, tick_r_, cfg_r_));
-      ctx_.status.tick(now);
-      if (pending_) {
-        ctx_.waker.wait_until(pending_at_ + wait_);
+      if (give_up_at) {
+        ctx_.waker.wait_until(*give_up_at);
       } else {
         ctx_.waker.wait_for(std::chrono::milliseconds(500));
       }
     }
+    ctx_.drive.stop();
     ctx_.log.info("summary: steps {}, incomplete steps {}, gaps {}, plant restarts {}, rejected {}",
                   done_ ? *done_ : 0, incomplete_, gaps_, restarts_,
                   service::rejected_of(enc_r_, gps_r_, ins_r_, tick_r_, cfg_r_));
@@ -57,6 +67,19 @@ class EstimatorService {
   }
 
  private:
+  // One pass (on this thread or a sensor/tick listener's: service::Drive).
+  void pass() {
+    drain();
+    const auto now = Clock::now();
+    if (pending_ && (complete(*pending_) || now >= pending_at_ + wait_)) {
+      if (!complete(*pending_)) ++incomplete_;
+      process(*pending_);
+      pending_.reset();
+    }
+    ctx_.status.set_rejected(service::rejected_of(enc_r_, gps_r_, ins_r_, tick_r_, cfg_r_));
+    ctx_.status.tick(now);
+  }
+
   bus::QosProfile qos(std::string_view topic) const {
     return service::topic_qos(ctx_.participant.qos(), topic, ctx_.opt.clock);
   }

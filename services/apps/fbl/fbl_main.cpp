@@ -20,20 +20,37 @@ class FblService {
       : ctx_(ctx),
         fbl_(cfg_.rover, cfg_.motor, cfg_.fbl),
         cmd_w_(service::make_writer(ctx.participant, topics::kWheelCommand, ctx.opt.clock)),
-        in_(ctx.participant, ctx.opt.clock, ctx.waker) {}
+        in_(ctx.participant, ctx.opt.clock, ctx.drive.hooks()) {}
+
+  ~FblService() { ctx_.drive.stop(); }  // before the members a listener's pass uses go
 
   int run() {
-    ctx_.status.set_mode(agents::AgentMode::MODE_RUNNING, "baseline fbl");
+    {
+      service::Drive::Pass p(ctx_.drive);
+      ctx_.status.set_mode(agents::AgentMode::MODE_RUNNING, "baseline fbl");
+    }
+    ctx_.drive.start([this] {
+      pass();
+      return false;
+    });
     while (!ctx_.stopping()) {
-      step();
-      ctx_.status.set_rejected(in_.rejected());
-      ctx_.status.tick();
+      {
+        service::Drive::Pass p(ctx_.drive);
+        pass();
+      }
       ctx_.waker.wait_for(std::chrono::milliseconds(500));
     }
+    ctx_.drive.stop();
     return 0;
   }
 
  private:
+  void pass() {
+    step();
+    ctx_.status.set_rejected(in_.rejected());
+    ctx_.status.tick();
+  }
+
   void step() {
     const auto due = in_.poll();
     if (due == service::ControllerInputs::Due::kNothing) return;

@@ -113,7 +113,7 @@ class NavigatorService {
         goal_w_(ctx.participant, std::string(topics::kGoal.name)),
         est_r_(ctx.participant, std::string(topics::kEstimate.name),
                service::topic_qos(ctx.participant.qos(), topics::kEstimate.name, ctx.opt.clock),
-               {&ctx.waker, {}}),
+               ctx.drive.hooks()),
         goal_r_(ctx.participant, std::string(topics::kGoal.name), {&ctx.waker, {}}),
         command_r_(ctx.participant, std::string(topics::kAgentCommand.name), {&ctx.waker, {}}) {
     nav_.start(0, 0, 0, 0);
@@ -124,34 +124,52 @@ class NavigatorService {
     }
   }
 
+  ~NavigatorService() { ctx_.drive.stop(); }  // before the members a listener's pass uses go
+
   int run() {
-    ctx_.status.set_mode(agents::AgentMode::MODE_IDLE, "no goal");
+    {
+      service::Drive::Pass p(ctx_.drive);
+      ctx_.status.set_mode(agents::AgentMode::MODE_IDLE, "no goal");
+    }
+    ctx_.drive.start([this] {
+      pass();
+      return false;
+    });
     while (!ctx_.stopping()) {
-      mission::Goal g;
-      while (goal_r_.take(g)) {
-        if (g.id() != goal_id_) {
-          goal_ = g;
-          if (in_session()) {
-            ctx_.log.info("step {}: goal {} noted; pursued when the learning session ends", done_.value_or(0), g.id());
-          } else if (!done_) {
-            pending_start_ = true;  // from the first estimate's position (not from 0, 0)
-          } else {
-            start(g, x_, y_);
-          }
-        }
+      {
+        service::Drive::Pass p(ctx_.drive);
+        pass();
       }
-      agents::AgentCommand cmd;
-      while (command_r_.take(cmd)) on_command(cmd);
-      estimation::StateEstimate e;
-      while (est_r_.take(e)) on_estimate(e);
-      ctx_.status.set_rejected(service::rejected_of(est_r_, goal_r_, command_r_));
-      ctx_.status.tick();
       ctx_.waker.wait_for(std::chrono::milliseconds(500));
     }
+    ctx_.drive.stop();
     return 0;
   }
 
  private:
+  // One pass (on this thread or the estimate's listener: service::Drive).
+  void pass() {
+    mission::Goal g;
+    while (goal_r_.take(g)) {
+      if (g.id() != goal_id_) {
+        goal_ = g;
+        if (in_session()) {
+          ctx_.log.info("step {}: goal {} noted; pursued when the learning session ends", done_.value_or(0), g.id());
+        } else if (!done_) {
+          pending_start_ = true;  // from the first estimate's position (not from 0, 0)
+        } else {
+          start(g, x_, y_);
+        }
+      }
+    }
+    agents::AgentCommand cmd;
+    while (command_r_.take(cmd)) on_command(cmd);
+    estimation::StateEstimate e;
+    while (est_r_.take(e)) on_estimate(e);
+    ctx_.status.set_rejected(service::rejected_of(est_r_, goal_r_, command_r_));
+    ctx_.status.tick();
+  }
+
   void start(const mission::Goal& g, double x0, double y0) {
     cfg_.goal_tolerance = g.tolerance();
     nav_ = plant::Navigator(cfg_);

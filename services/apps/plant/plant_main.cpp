@@ -102,7 +102,7 @@ class PlantService {
         tick_w_(service::make_writer(ctx.participant, topics::kTick, ctx.opt.clock)),
         cmd_r_(ctx.participant, std::string(topics::kWheelCommand.name),
                service::topic_qos(ctx.participant.qos(), topics::kWheelCommand.name, ctx.opt.clock),
-               {&ctx.waker, {}}),
+               ctx.drive.hooks()),
         inj_r_(ctx.participant, std::string(topics::kFaultInjection.name), {&ctx.waker, {}}) {
     run_id_ = static_cast<std::uint32_t>(Clock::now().time_since_epoch().count() & 0xffffffffu);
     if (!a.thesis_case.empty()) {
@@ -120,10 +120,24 @@ class PlantService {
     }
   }
 
+  ~PlantService() { ctx_.drive.stop(); }  // before the members a listener's pass uses go
+
   int run() {
-    ctx_.status.set_mode(agents::AgentMode::MODE_RUNNING, service::to_string(ctx_.opt.clock));
-    publish_step();
-    const int rc = ctx_.opt.clock == service::ClockMode::kLockstep ? run_lockstep() : run_realtime();
+    {
+      service::Drive::Pass p(ctx_.drive);
+      ctx_.status.set_mode(agents::AgentMode::MODE_RUNNING, service::to_string(ctx_.opt.clock));
+      publish_step();
+    }
+    // A wheel command's listener takes it at once (realtime: its arrival time is the control
+    // path's end; the step itself stays on this thread's 10 ms timer). Lockstep: the step is
+    // due when all four are here, which this thread decides: it is woken after every pass.
+    const bool lockstep = ctx_.opt.clock == service::ClockMode::kLockstep;
+    ctx_.drive.start([this, lockstep] {
+      drain();
+      return lockstep;
+    });
+    const int rc = lockstep ? run_lockstep() : run_realtime();
+    ctx_.drive.stop();
     report_latency(first_step_at_ ? std::chrono::duration<double>(Clock::now() - *first_step_at_).count() : 0.0);
     ctx_.log.info(
         "summary: steps {}, sim time {:.2f} s, watchdog zeroed {} wheel-steps, lockstep timeouts {}, "
@@ -300,18 +314,21 @@ class PlantService {
       const auto timeout = n == 0 ? start_by : t0 + milliseconds(a_.lockstep_timeout_ms);
       std::uint8_t have = 0;
       while (!ctx_.stopping()) {
-        drain();
-        have = 0;
-        for (int i = 0; i < plant::kWheels; ++i) {
-          const auto& c = cmd_[static_cast<std::size_t>(i)];
-          if (c.have && c.step == n) have |= static_cast<std::uint8_t>(1u << i);
-        }
-        if (have == 0xf) break;
-        const auto now = Clock::now();
-        if (now >= timeout) break;
-        if (now >= next_resend) {  // a stage may have missed step n (late joiner, restart)
-          publish_step();
-          next_resend = now + milliseconds(a_.resend_ms);
+        {
+          service::Drive::Pass p(ctx_.drive);
+          drain();
+          have = 0;
+          for (int i = 0; i < plant::kWheels; ++i) {
+            const auto& c = cmd_[static_cast<std::size_t>(i)];
+            if (c.have && c.step == n) have |= static_cast<std::uint8_t>(1u << i);
+          }
+          if (have == 0xf) break;
+          const auto now = Clock::now();
+          if (now >= timeout) break;
+          if (now >= next_resend) {  // a stage may have missed step n (late joiner, restart)
+            publish_step();
+            next_resend = now + milliseconds(a_.resend_ms);
+          }
         }
         ctx_.waker.wait_until(std::min(next_resend, timeout));
       }
@@ -322,6 +339,7 @@ class PlantService {
                        a_.start_timeout_s, have);
         return 3;
       }
+      service::Drive::Pass p(ctx_.drive);
       plant::Motor4 u{};
       const std::uint8_t zeroed = static_cast<std::uint8_t>(~have & 0xf);
       if (zeroed) {
@@ -348,6 +366,7 @@ class PlantService {
     auto next = Clock::now() + milliseconds(10);
     while (!done()) {
       ctx_.waker.wait_until(next);
+      service::Drive::Pass p(ctx_.drive);
       drain();
       const auto now = Clock::now();
       if (now < next) continue;

@@ -183,47 +183,64 @@ int main(int argc, char** argv) {
     line("ddsperf_rtt_from_rate", dp.rate_rtt_us, "us", 2 * dp.printed_mean_us);
   }
 
+  // Realtime, per vendor, with both deliveries of the control path (service::Drive): the
+  // waker (a listener wakes each service's thread) first, as the baseline measured in the same
+  // run, then the listener delivery (the default: each stage runs on its DDS listener thread).
   int domain = 176;
   for (const std::string vendor : {"cyclonedds", "fastdds"}) {
-    const fs::path run = dir / ("realtime-" + vendor);
-    fs::create_directories(run);
-    const fs::path yaml = run / "system.yaml";
-    std::ofstream(yaml) << system_yaml(vendor, "realtime", domain, run, controller, steps + 1, false);
-    Recorder rec(vendor, domain, run);
-    rec.mark();
-    marc::test::Child sup({bin("marc"), "launch", yaml.string(), "--no-mission", "--log-dir", (run / "logs").string()},
-                          (run / "launch.out").string(), (run / "launch.err").string());
-    // Drive somewhere far (the control path is the same at rest, but a moving rover is the job).
-    std::this_thread::sleep_for(2s);
-    marc::test::Child goal({bin("marc"), "goal", "150", "150", "--domain", std::to_string(domain)}, (run / "goal.out").string(),
-                           (run / "goal.err").string());
-    (void)goal.wait(20s);
-    // Usage shortly before the plant ends (it stops itself after `steps` steps).
-    const auto t_sample = std::chrono::steady_clock::now() + std::chrono::milliseconds(steps * 10) - 5s;
-    while (std::chrono::steady_clock::now() < t_sample) std::this_thread::sleep_for(200ms);
-    const auto pids = pids_of(marc::test::slurp((run / "launch.out").string()));
-    std::map<std::string, ProcUsage> usage;
-    for (const auto& [name, pid] : pids) usage[name] = usage_of(pid);
-    const bool done = wait_file(run / "timing.json", std::chrono::seconds(steps / 100 + 60));
-    rec.report(vendor + "_realtime");
-    sup.signal(SIGTERM);
-    (void)sup.wait(30s);
-    if (!done) {
-      std::fprintf(stderr, "bench system: %s realtime run did not finish (logs in %s)\n", vendor.c_str(), run.c_str());
-      return 1;
+    double waker_p50 = -1, waker_p99 = -1;
+    for (const std::string delivery : {"waker", "listener"}) {
+      const fs::path run = dir / ("realtime-" + vendor + "-" + delivery);
+      fs::create_directories(run);
+      const fs::path yaml = run / "system.yaml";
+      std::ofstream(yaml) << system_yaml(vendor, "realtime", domain, run, controller, steps + 1, false);
+      ::setenv("MARC_DELIVERY", delivery.c_str(), 1);  // every service of this run (inherited)
+      Recorder rec(vendor, domain, run);
+      rec.mark();
+      marc::test::Child sup({bin("marc"), "launch", yaml.string(), "--no-mission", "--log-dir", (run / "logs").string()},
+                            (run / "launch.out").string(), (run / "launch.err").string());
+      ::unsetenv("MARC_DELIVERY");
+      // Drive somewhere far (the control path is the same at rest, but a moving rover is the job).
+      std::this_thread::sleep_for(2s);
+      marc::test::Child goal({bin("marc"), "goal", "150", "150", "--domain", std::to_string(domain)},
+                             (run / "goal.out").string(), (run / "goal.err").string());
+      (void)goal.wait(20s);
+      // Usage shortly before the plant ends (it stops itself after `steps` steps).
+      const auto t_sample = std::chrono::steady_clock::now() + std::chrono::milliseconds(steps * 10) - 5s;
+      while (std::chrono::steady_clock::now() < t_sample) std::this_thread::sleep_for(200ms);
+      const auto pids = pids_of(marc::test::slurp((run / "launch.out").string()));
+      std::map<std::string, ProcUsage> usage;
+      for (const auto& [name, pid] : pids) usage[name] = usage_of(pid);
+      const bool done = wait_file(run / "timing.json", std::chrono::seconds(steps / 100 + 60));
+      const std::string tag = delivery == "waker" ? vendor + "_waker" : vendor;
+      rec.report(tag + "_realtime");
+      sup.signal(SIGTERM);
+      (void)sup.wait(30s);
+      if (!done) {
+        std::fprintf(stderr, "bench system: %s realtime run (%s delivery) did not finish (logs in %s)\n",
+                     vendor.c_str(), delivery.c_str(), run.c_str());
+        return 1;
+      }
+      const std::string timing = marc::test::slurp((run / "timing.json").string());
+      const double p50 = json_number(timing, "latency_p50_us");
+      const double p99 = json_number(timing, "latency_p99_us");
+      line(tag + "_control_path_p50", p50, "us");
+      line(tag + "_control_path_p99", p99, "us", have_floor && vendor == "cyclonedds" ? floor.p99 : -1);
+      line(tag + "_control_path_max", json_number(timing, "latency_max_us"), "us");
+      line(tag + "_control_path_steps", json_number(timing, "latency_count"), "steps");
+      line(tag + "_missed_periods", json_number(timing, "missed_periods"), "periods");
+      if (delivery == "waker") {
+        waker_p50 = p50, waker_p99 = p99;
+      } else {
+        line(vendor + "_control_path_p50_vs_waker", p50, "us", waker_p50);
+        line(vendor + "_control_path_p99_vs_waker", p99, "us", waker_p99);
+      }
+      for (const auto& [name, u] : usage) {
+        line(tag + "_cpu_" + name, u.cpu_percent, "%");
+        line(tag + "_peak_rss_" + name, u.peak_rss_mb, "MiB");
+      }
+      ++domain;
     }
-    const std::string timing = marc::test::slurp((run / "timing.json").string());
-    const double p99 = json_number(timing, "latency_p99_us");
-    line(vendor + "_control_path_p50", json_number(timing, "latency_p50_us"), "us");
-    line(vendor + "_control_path_p99", p99, "us", have_floor && vendor == "cyclonedds" ? floor.p99 : -1);
-    line(vendor + "_control_path_max", json_number(timing, "latency_max_us"), "us");
-    line(vendor + "_control_path_steps", json_number(timing, "latency_count"), "steps");
-    line(vendor + "_missed_periods", json_number(timing, "missed_periods"), "periods");
-    for (const auto& [name, u] : usage) {
-      line(vendor + "_cpu_" + name, u.cpu_percent, "%");
-      line(vendor + "_peak_rss_" + name, u.peak_rss_mb, "MiB");
-    }
-    ++domain;
   }
 
   for (const std::string vendor : {"cyclonedds", "fastdds"}) {

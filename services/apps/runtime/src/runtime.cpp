@@ -5,8 +5,10 @@
 
 #include <algorithm>
 #include <cstdio>
+#include <cstdlib>
 #include <mutex>
 #include <thread>
+#include <utility>
 #include <vector>
 
 #include <spdlog/sinks/stdout_color_sinks.h>
@@ -41,6 +43,68 @@ std::unique_ptr<bus::Participant> BusOptions::connect(const std::string& name) c
 
 // ---- clock -------------------------------------------------------------------------------
 std::string_view to_string(ClockMode c) { return c == ClockMode::kLockstep ? "lockstep" : "realtime"; }
+
+std::string_view to_string(Delivery d) { return d == Delivery::kListener ? "listener" : "waker"; }
+
+Delivery parse_delivery(std::string_view s, std::string_view origin) {
+  if (s == "listener") return Delivery::kListener;
+  if (s == "waker") return Delivery::kWaker;
+  throw bus::ConfigError(std::string(origin) + ": '" + std::string(s) +
+                         "' is not a delivery; use listener (a pass runs on the DDS listener thread) | "
+                         "waker (the service's thread is woken)");
+}
+
+namespace {
+thread_local bool t_in_pass = false;  // this thread runs a pass (no nesting: see Drive)
+}
+
+bus::ReaderHooks Drive::hooks() {
+  if (delivery_ == Delivery::kWaker) return bus::ReaderHooks{&waker_, {}, {}};
+  // No waker: the hook wakes the service's thread itself, only when it does not run the pass.
+  return bus::ReaderHooks{nullptr, [this](const bus::Event&) { waker_.notify(); }, [this] { on_data(); }};
+}
+
+void Drive::start(std::function<bool()> pass) {
+  std::lock_guard<std::mutex> lk(m_);
+  if (delivery_ == Delivery::kListener) pass_ = std::move(pass);
+}
+
+void Drive::stop() {
+  std::lock_guard<std::mutex> lk(m_);  // waits for a pass running on a listener thread
+  pass_ = nullptr;
+}
+
+void Drive::on_data() {
+  if (t_in_pass || !m_.try_lock()) {
+    waker_.notify();
+    return;
+  }
+  std::unique_lock<std::mutex> lk(m_, std::adopt_lock);
+  if (!pass_ || failed_) {
+    lk.unlock();
+    waker_.notify();
+    return;
+  }
+  t_in_pass = true;
+  bool wake = false;
+  try {
+    wake = pass_();
+  } catch (...) {
+    failed_ = std::current_exception();  // the service's thread rethrows it (Pass)
+    wake = true;
+  }
+  t_in_pass = false;
+  listener_passes_.fetch_add(1, std::memory_order_relaxed);
+  lk.unlock();
+  if (wake) waker_.notify();
+}
+
+Drive::Pass::Pass(Drive& d) : lk_(d.m_) {
+  if (d.failed_) std::rethrow_exception(std::exchange(d.failed_, nullptr));
+  t_in_pass = true;
+}
+
+Drive::Pass::~Pass() { t_in_pass = false; }
 
 ClockMode parse_clock(std::string_view s, std::string_view origin) {
   if (s == "realtime") return ClockMode::kRealtime;
@@ -202,6 +266,9 @@ int run(int argc, char** argv, std::string_view description, Options& opt,
   opt.bus.add_to(app);
   app.add_option("--clock", opt.clock_name, "realtime | lockstep (every process of a system the same)")
       ->capture_default_str();
+  app.add_option("--delivery", opt.delivery_name,
+                 "listener | waker: who runs a step of the control path (listener: the DDS listener "
+                 "thread, no hand-off; default: $MARC_DELIVERY, else listener for realtime, waker for lockstep)");
   app.add_option("--name", opt.agent_id, "agent id in marc/agents/status")->capture_default_str();
   app.add_option("--seed", opt.seed, "scenario seed")->capture_default_str();
   app.add_option("--log-level", opt.log_level, "trace | debug | info | warn | error")
@@ -216,6 +283,15 @@ int run(int argc, char** argv, std::string_view description, Options& opt,
   log->set_pattern("%H:%M:%S.%e %n %^%l%$ %v");
   try {
     opt.clock = parse_clock(opt.clock_name);
+    if (opt.delivery_name.empty()) {
+      if (const char* d = std::getenv("MARC_DELIVERY"); d && *d) {
+        opt.delivery = parse_delivery(d, "MARC_DELIVERY");
+      } else {
+        opt.delivery = opt.clock == ClockMode::kRealtime ? Delivery::kListener : Delivery::kWaker;
+      }
+    } else {
+      opt.delivery = parse_delivery(opt.delivery_name);
+    }
     const auto level = spdlog::level::from_str(opt.log_level);
     if (level == spdlog::level::off && opt.log_level != "off") {
       throw bus::ConfigError("--log-level: '" + opt.log_level +
@@ -226,9 +302,10 @@ int run(int argc, char** argv, std::string_view description, Options& opt,
     StatusReporter status(*part, opt);
     bus::Waker waker;
     StopSignal::Scoped attached(&waker);
-    Context ctx{opt, *part, *log, status, waker};
-    log->info("{} on {} domain {}, clock {}, pid {}", opt.agent_id, bus::to_string(part->vendor()),
-              part->domain(), to_string(opt.clock), ::getpid());
+    Drive drive(waker, opt.delivery);
+    Context ctx{opt, *part, *log, status, waker, drive};
+    log->info("{} on {} domain {}, clock {}, delivery {}, pid {}", opt.agent_id, bus::to_string(part->vendor()),
+              part->domain(), to_string(opt.clock), to_string(opt.delivery), ::getpid());
     const int rc = body(ctx);
     status.set_mode(agents::AgentMode::MODE_STOPPED, rc == 0 ? "exited" : "failed");
     status.publish_now();

@@ -11,7 +11,8 @@ namespace marc::service {
 
 class ControllerInputs {
  public:
-  ControllerInputs(bus::Participant& p, ClockMode clock, bus::Waker& waker);
+  // hooks: both readers drive the controller's pass (Drive::hooks()).
+  ControllerInputs(bus::Participant& p, ClockMode clock, const bus::ReaderHooks& hooks);
 
   enum class Due { kNothing, kNewStep, kResend };
   // Takes what arrived and says what to do: compute step() (then done()), write the commands of

@@ -17,7 +17,9 @@
 #include <chrono>
 #include <cstdint>
 #include <functional>
+#include <exception>
 #include <memory>
+#include <mutex>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -44,6 +46,11 @@ enum class ClockMode : std::uint8_t { kRealtime = 0, kLockstep = 1 };
 std::string_view to_string(ClockMode c);
 // Throws bus::ConfigError naming the valid values.
 ClockMode parse_clock(std::string_view s, std::string_view origin = "--clock");
+
+// Who runs a service's pass of the control path: see Drive.
+enum class Delivery : std::uint8_t { kWaker = 0, kListener = 1 };
+std::string_view to_string(Delivery d);
+Delivery parse_delivery(std::string_view s, std::string_view origin = "--delivery");
 
 // The QoS of a system topic for a clock mode. In lockstep every stream is made reliable (keep
 // last 64, writers block up to 50 ms) and loses its deadline: nothing may be lost, and pacing is
@@ -86,6 +93,8 @@ struct Options {
   BusOptions bus;
   ClockMode clock = ClockMode::kRealtime;
   std::string clock_name = "realtime";
+  Delivery delivery = Delivery::kWaker;  // from --delivery (default: by clock)
+  std::string delivery_name;
   std::string log_level = "info";
   std::uint64_t seed = 1;
 };
@@ -117,6 +126,60 @@ class StatusReporter {
   std::chrono::steady_clock::time_point last_{};
 };
 
+// Who runs a service's pass (docs/services.md, "Who runs a step"). A pass drains the service's
+// readers and acts on what came; it is run under one mutex by whichever thread gets there first:
+//   - the service's own thread, after its waker woke it or its timer passed;
+//   - with the listener delivery (the default for realtime), the vendor's listener thread of a
+//     driving reader (the control path: sensors and tick at the estimator, the estimate at the
+//     navigator, estimate and reference at a controller, wheel commands at the plant), at once,
+//     with no thread hand-off: two wake-ups fewer per hop (docs/benchmarks.md, bus).
+// A listener that finds a pass running (or the pass not started yet, or stopped) only wakes the
+// service's thread; every pass drains every reader, so nothing waits for a later sample.
+// A sample written inside a pass that a reader of the same process gets at once (local
+// delivery on the same thread) also just wakes the service's thread: passes never nest.
+
+class Drive {
+ public:
+  Drive(bus::Waker& waker, Delivery d) : waker_(waker), delivery_(d) {}
+  Drive(const Drive&) = delete;
+  Drive& operator=(const Drive&) = delete;
+  Delivery delivery() const { return delivery_; }
+
+  // Hooks for a driving reader: the listener runs the pass (listener delivery) or wakes the
+  // service's thread (waker delivery, and the other readers).
+  bus::ReaderHooks hooks();
+  // From now on listener threads run `pass`; it returns true when the service's thread must
+  // look at its timers again (e.g. a step now waits for a deadline). Call once the service's
+  // members exist; stop() before they go (a service's destructor, first thing).
+  void start(std::function<bool()> pass);
+  void stop();
+
+  // The service's own thread: hold one around its pass (and anything else that touches the
+  // service's state). Rethrows what a pass on a listener thread threw.
+  class Pass {
+   public:
+    explicit Pass(Drive& d);
+    ~Pass();
+    Pass(const Pass&) = delete;
+    Pass& operator=(const Pass&) = delete;
+
+   private:
+    std::unique_lock<std::mutex> lk_;
+  };
+
+  std::uint64_t listener_passes() const { return listener_passes_.load(std::memory_order_relaxed); }
+
+ private:
+  void on_data();
+
+  bus::Waker& waker_;
+  const Delivery delivery_;
+  std::mutex m_;
+  std::function<bool()> pass_;   // guarded by m_
+  std::exception_ptr failed_;    // guarded by m_: thrown by a pass on a listener thread
+  std::atomic<std::uint64_t> listener_passes_{0};
+};
+
 // What a service's body gets.
 struct Context {
   Options& opt;
@@ -124,6 +187,7 @@ struct Context {
   spdlog::logger& log;
   StatusReporter& status;
   bus::Waker& waker;  // attached to StopSignal; pass it to every reader
+  Drive& drive;       // who runs a pass: see Drive
   bool stopping() const { return StopSignal::requested(); }
 };
 
