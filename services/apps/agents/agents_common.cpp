@@ -1,6 +1,7 @@
 #include "agents_common.hpp"
 
 #include <algorithm>
+#include <charconv>
 #include <cmath>
 #include <stdexcept>
 
@@ -17,9 +18,17 @@ std::uint8_t signature_bits(const brains::FaultSignature& f) {
 brains::FaultSignature signature_of(std::uint8_t bits) {
   brains::FaultSignature f = brains::kNoFaults;
   for (std::size_t i = 0; i < f.size(); ++i) {
-    if ((bits >> i) & 1u) f[i] = 0;
+    if ((bits >> i) & 1u) f[i] = kWireFaultValue;
   }
   return f;
+}
+
+std::optional<std::uint32_t> wire_id(std::string_view id) {
+  std::uint32_t v = 0;
+  const char* const end = id.data() + id.size();
+  const auto [ptr, ec] = std::from_chars(id.data(), end, v);
+  if (id.empty() || ec != std::errc{} || ptr != end) return std::nullopt;
+  return v;
 }
 
 control::Controller to_idl(const brains::Controller& c, std::uint32_t id) {
@@ -32,8 +41,7 @@ control::Controller to_idl(const brains::Controller& c, std::uint32_t id) {
   o.weights(c.weights);
   o.origin(c.provenance.notes.find("marc train") != std::string::npos ? control::ControllerOrigin::ORIGIN_FILE
                                                                       : control::ControllerOrigin::ORIGIN_LEARNED);
-  o.parent_id(c.provenance.parent_id.empty() ? 0u
-                                             : static_cast<std::uint32_t>(std::stoul(c.provenance.parent_id)));
+  o.parent_id(wire_id(c.provenance.parent_id).value_or(0u));  // "" or not an M_s id: 0 = none
   o.fault_signature(signature_bits(c.provenance.fault_signature));
   o.mse_v(c.metrics.mse_v);
   o.mse_omega(c.metrics.mse_omega);

@@ -7,19 +7,49 @@
 #include <map>
 #include <optional>
 #include <string>
+#include <string_view>
 
 #include "marc/brains/controller.hpp"
 #include "marc/service/runtime.hpp"
 
 namespace marc::agents_common {
 
-// brains::Controller (id = decimal of the numeric IDL id) <-> control::Controller.
+// brains::Controller <-> control::Controller (idl/control.idl). from_idl(to_idl(c, id)) gives
+// the same weights bit for bit (so the same actions) and keeps:
+//   id               -> the key `id` (the caller's number); back: its decimal ("7"). The
+//                       brains id text also goes to `name` (first 64 characters, not read back).
+//   topology         -> inputs / hidden / outputs; back: checked against this build (5-4-4,
+//                       100 weights), hidden_layout is the only one there is ("per_agent").
+//   weights          -> weights, exact.
+//   parent_id        -> the number when it is an M_s id (wire_id()); anything else (a file
+//                       name, "-1", "12a", > 2^32 - 1) goes as 0 = none, and comes back "".
+//                       Never throws: a controller file may name any parent.
+//   fault_signature  -> 7 bits, bit i = entry i != 1 (a fault: a FuzzyART category >= 2, or -1
+//                       = network full); back: 1 for a clear bit, kWireFaultValue (2) for a
+//                       set one. Exact for all-1 vectors, for latched sensors (the planner
+//                       writes 2) and for first fault categories (2); a category >= 3 or -1
+//                       comes back as 2 (the IDL field is the bit mask, 0..127), so
+//                       closest_controller() on a mirrored M_s counts such an entry as 1 off
+//                       from the raw vector.
+//   notes            -> learned_by (first 32 characters); origin is ORIGIN_FILE when the notes
+//                       name "marc train", else ORIGIN_LEARNED (not read back).
+//   learning_episodes, mse_v, mse_omega -> episodes, mse_v, mse_omega, exact.
+// Dropped (the IDL has no field; back at their defaults): provenance.created_utc (""),
+// provenance.seed (0), metrics.converged (false; assemble_parts() sets it). Only a `marc train`
+// file has the first two (the planner's M_s keeps the file's; its mirror on a standby and the
+// control agents get them empty); nothing on the DDS side reads them.
+inline constexpr int kWireFaultValue = 2;
 control::Controller to_idl(const brains::Controller& c, std::uint32_t id);
-// Throws std::invalid_argument when the topology or weight count does not fit this build.
+// Throws std::invalid_argument when the topology or weight count does not fit this build:
+// "controller <id>: topology <i>-<h>-<o> with <n> weights does not fit this build (5-4-4,
+// 100 weights)".
 brains::Controller from_idl(const control::Controller& c);
-// Fault vector entries != 1 as bits 0..6, and back (entries of set bits become 0).
+// Fault vector entries != 1 as bits 0..6, and back (entries of set bits become 2).
 std::uint8_t signature_bits(const brains::FaultSignature& f);
 brains::FaultSignature signature_of(std::uint8_t bits);
+// A controller id as the IDL's uint32: plain decimal digits that fit, else nullopt (no sign,
+// no spaces, not empty).
+std::optional<std::uint32_t> wire_id(std::string_view id);
 
 // The 4 control agents' parts of one learning session (control::Controller.part = k, only block
 // k meant) assembled into one controller: block k from part k, episodes and test MSEs must agree
