@@ -82,6 +82,15 @@ TEST(Train, SameSeedGivesABitIdenticalControllerAndCurve) {
   o.out_dir = fresh_dir("det_b");
   const TrainReport b = train(o);
   ASSERT_EQ(a.curve.size(), 32u);  // 30 learning episodes + 2 tests
+  // marc train turns the early termination off (train.cpp, docs/brains.md §5): every learning
+  // episode runs the whole 4000-step horizon.
+  ASSERT_FALSE(o.trainer.terminate_on_reach);
+  for (const auto& r : a.curve) {
+    if (!r.test) {
+      EXPECT_EQ(r.steps, o.trainer.horizon) << "learning episode " << r.index;
+    }
+  }
+  EXPECT_EQ(o.trainer.horizon, 4000);
   ASSERT_EQ(a.controller.weights.size(), 100u);
   EXPECT_EQ(std::memcmp(a.controller.weights.data(), b.controller.weights.data(),
                         a.controller.weights.size() * sizeof(double)),
