@@ -1,8 +1,9 @@
-# marc_add_gtest(<target> LABEL <label> SOURCES <src...> LIBS <libs...> [TIMEOUT <s>])
+# marc_add_gtest(<target> LABEL <label> SOURCES <src...> LIBS <libs...> [TIMEOUT <s>]
+#                [PROPERTIES <name> <value>...])   (more test properties, e.g. FIXTURES_REQUIRED)
 # One GoogleTest binary; every TEST is its own ctest entry (gtest_discover_tests),
 # labelled so `ctest -L unit|integration|system|soak` selects a level.
 function(marc_add_gtest target)
-  cmake_parse_arguments(ARG "" "LABEL;TIMEOUT" "SOURCES;LIBS" ${ARGN})
+  cmake_parse_arguments(ARG "" "LABEL;TIMEOUT" "SOURCES;LIBS;PROPERTIES" ${ARGN})
   if(NOT ARG_LABEL)
     set(ARG_LABEL unit)
   endif()
@@ -14,7 +15,7 @@ function(marc_add_gtest target)
                         marc::warnings)
   gtest_discover_tests(${target}
     DISCOVERY_TIMEOUT 60
-    PROPERTIES LABELS ${ARG_LABEL} TIMEOUT ${ARG_TIMEOUT})
+    PROPERTIES LABELS ${ARG_LABEL} TIMEOUT ${ARG_TIMEOUT} ${ARG_PROPERTIES})
   # Tests find the other executables beside their own binary (tests/support/process.hpp).
 endfunction()
 

@@ -1,5 +1,6 @@
 #!/usr/bin/python3
-"""Golden values for the brains' DWT tests, computed with PyWavelets at build time.
+"""Golden values for the brains' DWT tests, computed with PyWavelets in the test setup (the
+ctest fixture test brains.pywt_golden runs this script; the wavelet tests require it).
 
 Writes a plain-text file: one block per case
   case <name> <mode> <n> <level>
@@ -10,11 +11,16 @@ Writes a plain-text file: one block per case
                                   sigma from median|cD1 of db1| / 0.6745, waverec) - symmetric only
   end
 """
+import os
 import sys
 import warnings
 
-import numpy as np
-import pywt
+# A stale file must not outlive a failed run (e.g. python3-pywt missing): remove it first.
+if len(sys.argv) == 2 and os.path.exists(sys.argv[1]):
+    os.remove(sys.argv[1])
+
+import numpy as np  # noqa: E402
+import pywt  # noqa: E402
 
 warnings.filterwarnings("ignore")
 
@@ -61,9 +67,14 @@ def main(path):
                 clean = pywt.waverec(den, "db4", mode=mode)[:n]
                 out.append(f"den {sigma!r} {thr!r} " + fmt(clean))
             out.append("end")
-    with open(path, "w") as f:
+    tmp = path + ".tmp"
+    with open(tmp, "w") as f:
         f.write("\n".join(out) + "\n")
+    os.replace(tmp, path)  # whole or absent
+    print(f"{path}: {sum(1 for line in out if line.startswith('case '))} cases (PyWavelets {pywt.__version__})")
 
 
 if __name__ == "__main__":
+    if len(sys.argv) != 2:
+        sys.exit("usage: gen_pywt_golden.py OUTPUT_FILE")
     main(sys.argv[1])

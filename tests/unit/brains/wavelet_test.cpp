@@ -1,5 +1,6 @@
-// DWT / denoising against PyWavelets golden values generated at build time
-// (gen_pywt_golden.py, run by CMake with Debian's python3-pywt).
+// DWT / denoising against PyWavelets golden values generated in the test setup: the ctest
+// fixture brains.pywt_golden runs gen_pywt_golden.py (Debian's python3-pywt) into the build dir
+// and these tests read the file at run time (MARC_PYWT_GOLDEN).
 #include "marc/brains/wavelet.hpp"
 
 #include <gtest/gtest.h>
@@ -36,10 +37,15 @@ std::vector<double> parse_values(std::istringstream& is) {
   return v;
 }
 
+constexpr const char* kGoldenMissing =
+    " is missing: it is written by the ctest fixture test brains.pywt_golden (run the wavelet "
+    "tests through ctest, or /usr/bin/python3 tests/unit/brains/gen_pywt_golden.py FILE; needs "
+    "python3-pywt)";
+
 std::vector<GoldenCase> load_golden() {
-  std::ifstream in(MARC_PYWT_GOLDEN);
-  EXPECT_TRUE(in.good()) << "missing golden file " << MARC_PYWT_GOLDEN;
   std::vector<GoldenCase> cases;
+  std::ifstream in(MARC_PYWT_GOLDEN);
+  if (!in) return cases;
   std::string line;
   GoldenCase c;
   while (std::getline(in, line)) {
@@ -68,10 +74,17 @@ std::vector<GoldenCase> load_golden() {
   return cases;
 }
 
-const std::vector<GoldenCase>& golden() {
+const std::vector<GoldenCase>& golden_cases() {
   static const std::vector<GoldenCase> g = load_golden();
   return g;
 }
+
+// Every golden test starts with ASSERT_GOLDEN(): no file (or one without cases) fails the test
+// naming the file instead of comparing nothing.
+#define ASSERT_GOLDEN()                                                                    \
+  ASSERT_FALSE(golden_cases().empty()) << "golden file " << MARC_PYWT_GOLDEN               \
+                                       << (std::ifstream(MARC_PYWT_GOLDEN) ? " has no cases" \
+                                                                           : kGoldenMissing)
 
 TEST(Wavelet, Db4FilterBankIsOrthonormal) {
   const auto& f = db4();
@@ -105,10 +118,14 @@ TEST(Wavelet, DetailLengthsFor64Samples) {
   EXPECT_EQ(per.detail(4).size(), 4u);
 }
 
-TEST(Wavelet, GoldenFileHasCases) { EXPECT_GE(golden().size(), 12u); }
+TEST(Wavelet, GoldenFileHasCases) {
+  ASSERT_GOLDEN();
+  EXPECT_GE(golden_cases().size(), 12u);
+}
 
 TEST(Wavelet, WavedecMatchesPyWavelets) {
-  for (const auto& c : golden()) {
+  ASSERT_GOLDEN();
+  for (const auto& c : golden_cases()) {
     SCOPED_TRACE(c.name + (c.ext == Extension::kSymmetric ? " symmetric" : " periodization"));
     MultilevelDwt dwt(c.n, c.level, c.ext);
     dwt.decompose(c.x);
@@ -128,7 +145,8 @@ TEST(Wavelet, WavedecMatchesPyWavelets) {
 }
 
 TEST(Wavelet, WaverecMatchesPyWaveletsAndReconstructsPerfectly) {
-  for (const auto& c : golden()) {
+  ASSERT_GOLDEN();
+  for (const auto& c : golden_cases()) {
     SCOPED_TRACE(c.name);
     MultilevelDwt dwt(c.n, c.level, c.ext);
     dwt.decompose(c.x);
@@ -142,8 +160,9 @@ TEST(Wavelet, WaverecMatchesPyWaveletsAndReconstructsPerfectly) {
 }
 
 TEST(Wavelet, DenoiseMatchesPyWaveletsReference) {
+  ASSERT_GOLDEN();
   int checked = 0;
-  for (const auto& c : golden()) {
+  for (const auto& c : golden_cases()) {
     if (!c.has_den || c.level != 4) continue;
     SCOPED_TRACE(c.name);
     WaveletDenoiser den(c.n, c.level);
