@@ -13,12 +13,13 @@ namespace marc::train {
 
 namespace {
 
+// Start at the values a plain `marc train` uses, so that --help shows them.
 struct Values {
-  std::uint64_t seed = 1;
+  std::uint64_t seed = TrainOptions{}.seed;
   std::string out = "train-out";
-  int max_episodes = 0;
-  double xi_v = 0.0;
-  double xi_omega = 0.0;
+  int max_episodes = default_trainer_params().max_episodes;
+  double xi_v = default_trainer_params().xi_v;
+  double xi_omega = default_trainer_params().xi_omega;
   bool quiet = false;
 };
 
@@ -130,14 +131,17 @@ void add_train_command(CLI::App& app) {
       "train",
       "learn a controller on the simulated rover (in-process, no DDS): writes the "
       "controller JSON and the learning curves (CSV, PNG)");
-  cmd->add_option("--seed", v->seed, "random seed (same seed, same controller)");
+  cmd->add_option("--seed", v->seed, "random seed (same seed, same controller)")->capture_default_str();
   cmd->add_option("--out", v->out, "output directory")->capture_default_str();
-  cmd->add_option("--max-episodes", v->max_episodes,
-                  "learning episodes before giving up (default: the trainer's)")
-      ->check(CLI::PositiveNumber);
-  cmd->add_option("--xi-v", v->xi_v, "test MSE(v) threshold [(m/s)^2]")->check(CLI::PositiveNumber);
+  cmd->add_option("--max-episodes", v->max_episodes, "learning episodes before giving up")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  cmd->add_option("--xi-v", v->xi_v, "test MSE(v) threshold [(m/s)^2]")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
   cmd->add_option("--xi-omega", v->xi_omega, "test MSE(omega) threshold [(rad/s)^2]")
-      ->check(CLI::PositiveNumber);
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
   cmd->add_flag("--quiet", v->quiet, "no progress output");
   cmd->callback([v] { run(*v); });
 }

@@ -269,6 +269,30 @@ TEST(TrainCli, ExitsNonZeroWhenNotConvergedAndWritesTheFiles) {
   fs::remove_all(out);
 }
 
+// `marc train --help` shows what a plain `marc train` uses.
+TEST(TrainCli, HelpShowsTheDefaults) {
+  CLI::App app{"test"};
+  add_train_command(app);
+  const std::string help = app.get_subcommand("train")->help();
+  // CLI11 prints "--seed UINT=1   random seed ...": the text after '=' up to a blank.
+  const auto default_of = [&help](const std::string& option) {
+    const auto at = help.find("  " + option + " ");
+    if (at == std::string::npos) return std::string("(no ") + option + " in the help)";
+    const std::string line = help.substr(at, help.find('\n', at) - at);
+    const auto eq = line.find('=');
+    if (eq == std::string::npos) return std::string("(no default on: ") + line + ")";
+    return line.substr(eq + 1, line.find(' ', eq) - eq - 1);
+  };
+  EXPECT_EQ(default_of("--seed"), "1") << help;
+  EXPECT_EQ(default_of("--out"), "train-out") << help;
+  const brains::TrainerParams d = default_trainer_params();
+  ASSERT_EQ(d.max_episodes, 4000);
+  EXPECT_EQ(default_of("--max-episodes"), "4000") << help;
+  EXPECT_EQ(default_of("--xi-v"), "0.04") << help;
+  EXPECT_EQ(default_of("--xi-omega"), "0.16") << help;
+  EXPECT_EQ(default_of("--quiet").rfind("(no default on:", 0), 0u);  // a flag: none shown
+}
+
 TEST(TrainCli, RejectsBadArguments) {
   CLI::App app{"test"};
   add_train_command(app);
