@@ -65,7 +65,21 @@ MemoryStore::MemoryStore(const std::filesystem::path& file) : path_(file) {
   }
   try {
     sqlite3_busy_timeout(db_, 5000);
-    exec("PRAGMA journal_mode=WAL;");
+    // The pragma answers with the journal mode now in force. Where WAL is impossible (":memory:",
+    // a VFS without shared memory) SQLite keeps the old mode without an error; the crash safety
+    // (docs/brains.md §3) is argued for WAL, so anything else is refused.
+    {
+      Stmt wal(db_, "PRAGMA journal_mode=WAL;");
+      if (sqlite3_step(wal.get()) != SQLITE_ROW) {
+        throw std::runtime_error(std::string("PRAGMA journal_mode=WAL failed: ") + sqlite3_errmsg(db_));
+      }
+      const unsigned char* mode = sqlite3_column_text(wal.get(), 0);
+      const std::string got = mode ? reinterpret_cast<const char*>(mode) : "(null)";
+      if (got != "wal") {
+        throw std::runtime_error("PRAGMA journal_mode=WAL did not take effect: the journal mode is '" + got +
+                                 "', and the memories are only crash-safe with WAL");
+      }
+    }
     exec("PRAGMA synchronous=FULL;");
     exec(kSchema);
   } catch (const std::exception& e) {

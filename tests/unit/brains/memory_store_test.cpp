@@ -74,6 +74,28 @@ TEST(MemoryStore, OpenFailureNamesTheFile) {
   }
 }
 
+// The WAL journal the crash safety relies on is checked, not assumed: where SQLite cannot use
+// it (an in-memory database keeps journal mode "memory" without an error) opening fails.
+TEST(MemoryStore, RefusesADatabaseWhereWalDoesNotTakeEffect) {
+  try {
+    MemoryStore s(":memory:");
+    FAIL() << "an in-memory database (no WAL) was accepted";
+  } catch (const std::runtime_error& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("planner memory :memory:"), std::string::npos) << what;
+    EXPECT_NE(what.find("journal_mode=WAL did not take effect: the journal mode is 'memory'"), std::string::npos)
+        << what;
+  }
+  // A file database is in WAL mode: its -wal file is there while the store is open.
+  const auto file = fresh_db("wal");
+  {
+    MemoryStore s(file);
+    ASSERT_TRUE(s.save_resources(ResourceMemory{}));
+    EXPECT_TRUE(std::filesystem::exists(file.string() + "-wal"));
+  }
+  std::filesystem::remove_all(file.parent_path());
+}
+
 // Child: transaction n writes r[i] = n for all modules, excluded = n % 2, controller "c<n>",
 // revision n. The parent SIGKILLs it at random instants and checks that the database opens,
 // passes integrity_check and shows exactly one whole transaction's state.
