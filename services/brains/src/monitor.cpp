@@ -227,6 +227,16 @@ Monitor::Snapshot Monitor::load(const std::string& path) {
       n.params.max_categories = nets[i].at("max_categories").get<std::size_t>();
       n.num_categories = nets[i].at("num_categories").get<std::uint32_t>();
       n.weights = nets[i].at("weights").get<std::vector<double>>();
+      for (double w : n.weights) {
+        if (!(w >= 0.0 && w <= 1.0)) {
+          throw std::runtime_error("network " + std::to_string(i) + ": a weight is outside [0, 1]");
+        }
+      }
+      try {
+        FuzzyArt(n.params).restore(n);  // sizes and parameters, before anyone restores it
+      } catch (const std::exception& e) {
+        throw std::runtime_error("network " + std::to_string(i) + ": " + e.what());
+      }
     }
   } catch (const std::exception& e) {
     throw std::runtime_error("monitor snapshot " + path + ": " + e.what());
@@ -235,7 +245,10 @@ Monitor::Snapshot Monitor::load(const std::string& path) {
 }
 
 void Monitor::restore(const Snapshot& s) {
-  for (std::size_t i = 0; i < kNumMonitorNetworks; ++i) nets_[i].restore(s.nets[i]);
+  // All or nothing: a snapshot that does not fit one network leaves every network as it was.
+  std::vector<FuzzyArt> nets = nets_;
+  for (std::size_t i = 0; i < kNumMonitorNetworks; ++i) nets[i].restore(s.nets[i]);
+  nets_.swap(nets);
   sigma_ref_ = s.sigma_ref;
   calibrated_ = s.calibrated;
   fill_ = 0;

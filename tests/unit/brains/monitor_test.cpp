@@ -2,8 +2,14 @@
 
 #include <gtest/gtest.h>
 
+#include <unistd.h>
+
 #include <algorithm>
 #include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <string>
 
 #include "support/alloc_counter.hpp"
 #include "marc/brains/synthetic.hpp"
@@ -207,6 +213,158 @@ TEST(Monitor, SnapshotRestoreReproducesClassification) {
       EXPECT_EQ(a.last().f, b.last().f);
     }
   }
+}
+
+void expect_same_snapshot(const Monitor::Snapshot& x, const Monitor::Snapshot& y) {
+  EXPECT_EQ(x.calibrated, y.calibrated);
+  EXPECT_EQ(x.sigma_ref, y.sigma_ref);
+  for (std::size_t i = 0; i < kNumMonitorNetworks; ++i) {
+    SCOPED_TRACE("network " + std::to_string(i));
+    const FuzzyArtSnapshot& a = x.nets[i];
+    const FuzzyArtSnapshot& b = y.nets[i];
+    EXPECT_EQ(a.params.num_features, b.params.num_features);
+    EXPECT_EQ(a.params.alpha, b.params.alpha);
+    EXPECT_EQ(a.params.rho, b.params.rho);
+    EXPECT_EQ(a.params.beta, b.params.beta);
+    EXPECT_EQ(a.params.max_categories, b.params.max_categories);
+    EXPECT_EQ(a.num_categories, b.num_categories);
+    EXPECT_EQ(a.weights, b.weights);  // exact: the file writes doubles round-trip
+  }
+}
+
+// Feeds one window to both monitors; expects the same fault vector and inputs. Returns it.
+FaultVector same_window(Monitor& a, Monitor& b, SyntheticSensors& s) {
+  for (std::size_t i = 0; i < kMonitorWindow; ++i) {
+    const MonitorSample x = s.next();
+    const bool da = a.push(x);
+    const bool db = b.push(x);
+    EXPECT_EQ(da, db) << "sample " << i;
+    EXPECT_EQ(da, i + 1 == kMonitorWindow) << "sample " << i;
+  }
+  EXPECT_EQ(a.last().f, b.last().f);
+  for (std::size_t n = 0; n < kNumMonitorNetworks; ++n) {
+    const auto ia = a.last_input(static_cast<MonitorNetwork>(n));
+    const auto ib = b.last_input(static_cast<MonitorNetwork>(n));
+    EXPECT_TRUE(std::equal(ia.begin(), ia.end(), ib.begin(), ib.end())) << "network " << n;
+  }
+  return a.last();
+}
+
+std::string snapshot_file(const std::string& name) {
+  return (std::filesystem::temp_directory_path() /
+          ("marc_monitor_" + name + "_" + std::to_string(::getpid()) + ".json"))
+      .string();
+}
+
+TEST(Monitor, SaveLoadFileReproducesClassification) {
+  Monitor a;
+  SyntheticSensors s(21);
+  ASSERT_EQ(count_alarms(a, s, 6), 0);
+  const std::string file = snapshot_file("saveload");
+  std::string why;
+  ASSERT_TRUE(Monitor::save(a.snapshot(), file, &why)) << why;
+  EXPECT_FALSE(std::filesystem::exists(file + ".tmp"));
+  Monitor b;  // fresh: uncalibrated, no categories
+  ASSERT_EQ(b.network(MonitorNetwork::kEnc1).num_categories(), 0u);
+  b.restore(Monitor::load(file));
+  expect_same_snapshot(b.snapshot(), a.snapshot());
+  // The next windows: fault-free, then encoder 3 dead (it must be flagged, so the comparison
+  // covers a fault vector other than all 1).
+  for (int w = 0; w < 3; ++w) EXPECT_TRUE(same_window(a, b, s).all_default()) << "window " << w;
+  s.dead_encoder = 2;
+  bool flagged = false;
+  for (int w = 0; w < 3; ++w) flagged = same_window(a, b, s)[MonitorNetwork::kEnc3] != 1 || flagged;
+  EXPECT_TRUE(flagged);
+  expect_same_snapshot(b.snapshot(), a.snapshot());
+  std::filesystem::remove(file);
+}
+
+TEST(Monitor, ABadSnapshotFileIsRefusedAndLeavesTheMonitorUnchanged) {
+  Monitor trained;
+  SyntheticSensors src(22);
+  ASSERT_EQ(count_alarms(trained, src, 4), 0);
+  const Monitor::Snapshot good = trained.snapshot();
+  const std::string file = snapshot_file("bad");
+  ASSERT_TRUE(Monitor::save(good, file));
+  std::string text;
+  {
+    std::ifstream f(file);
+    text.assign(std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>());
+  }
+  ASSERT_GT(text.size(), 100u);
+
+  // The monitor under test and a twin that sees the same samples and never loads anything.
+  Monitor m, twin;
+  SyntheticSensors s(23);
+  (void)count_alarms(m, s, 2);
+  SyntheticSensors s_twin(23);
+  (void)count_alarms(twin, s_twin, 2);
+  const Monitor::Snapshot before = m.snapshot();
+
+  const auto write = [&](const std::string& content) {
+    std::ofstream f(file, std::ios::trunc);
+    f << content;
+  };
+  const auto refused = [&](const std::string& what_has) {
+    try {
+      m.restore(Monitor::load(file));
+      ADD_FAILURE() << "accepted; expected an error with '" << what_has << "'";
+    } catch (const std::exception& e) {
+      const std::string what = e.what();
+      EXPECT_NE(what.find(what_has), std::string::npos) << what;
+    }
+    expect_same_snapshot(m.snapshot(), before);
+  };
+
+  write(text.substr(0, text.size() / 2));  // truncated (a copy cut short)
+  refused("monitor snapshot " + file + ": ");
+  write(text.substr(0, text.size() - 1));  // only the closing brace missing
+  refused("monitor snapshot " + file + ": ");
+  write("");
+  refused("monitor snapshot " + file + ": ");
+  write("{\"format\": \"something-else\"}");
+  refused("unknown format");
+  std::string no_key = text;
+  no_key.replace(no_key.find("\"sigma_ref\""), 11, "\"sigma_rex\"");
+  write(no_key);
+  refused("monitor snapshot " + file + ": ");
+
+  Monitor::Snapshot bad = good;  // one weight short in the last network
+  bad.nets[6].weights.pop_back();
+  ASSERT_TRUE(Monitor::save(bad, file));
+  refused("network 6: FuzzyArt::restore: snapshot sizes do not match the network");
+  bad = good;  // a weight a FuzzyART network cannot hold
+  bad.nets[3].weights[0] = 1.5;
+  ASSERT_TRUE(Monitor::save(bad, file));
+  refused("network 3: a weight is outside [0, 1]");
+  bad = good;  // bad parameters
+  bad.nets[2].params.rho = 1.5;
+  ASSERT_TRUE(Monitor::save(bad, file));
+  refused("network 2: FuzzyArt: vigilance rho");
+  // Consistent in itself but not this monitor's networks (3 features): load accepts it, the
+  // restore refuses it, and the networks before the bad one are not replaced either.
+  bad = good;
+  bad.nets[6].params.num_features = 3;
+  bad.nets[6].weights.assign(static_cast<std::size_t>(bad.nets[6].num_categories) * 6, 0.5);
+  ASSERT_TRUE(Monitor::save(bad, file));
+  refused("FuzzyArt::restore: snapshot sizes do not match the network");
+  std::filesystem::remove(file);
+  refused("monitor snapshot " + file + ": cannot open");
+
+  // Still the monitor it was: it classifies the next windows as its twin does.
+  s.dead_encoder = 0;
+  s_twin.dead_encoder = 0;
+  bool flagged = false;
+  for (int w = 0; w < 3; ++w) {
+    for (std::size_t i = 0; i < kMonitorWindow; ++i) {
+      const bool dm = m.push(s.next());
+      const bool dt = twin.push(s_twin.next());
+      ASSERT_EQ(dm, dt);
+    }
+    EXPECT_EQ(m.last().f, twin.last().f) << "window " << w;
+    flagged = flagged || m.last()[MonitorNetwork::kEnc1] != 1;
+  }
+  EXPECT_TRUE(flagged);
 }
 
 TEST(Monitor, OneWindowDoesNotAllocate) {

@@ -162,10 +162,14 @@ class Monitor {
     bool calibrated = false;
   };
   Snapshot snapshot() const;
+  // Throws std::invalid_argument when a network's snapshot does not fit it (feature count,
+  // sizes, parameters); the monitor is then unchanged (all networks or none are replaced).
   void restore(const Snapshot& s);
   // The snapshot as a file (JSON, doubles round-trip exact), written to FILE.tmp then renamed:
   // a kill at any moment leaves the old or the new file. save() returns false with `why` set on
-  // an I/O error; load() throws std::runtime_error naming the file and what is wrong.
+  // an I/O error; load() throws std::runtime_error naming the file and what is wrong (cannot
+  // open, not JSON / truncated, a missing key, a network whose sizes or parameters do not fit,
+  // a weight outside [0, 1]); it touches no monitor, so a failed load + restore changes nothing.
   static bool save(const Snapshot& s, const std::string& path, std::string* why = nullptr);
   static Snapshot load(const std::string& path);
 
