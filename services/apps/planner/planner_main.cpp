@@ -30,6 +30,7 @@ struct PlannerArgs {
   int retry_ms = 300;
   int retries = 20;
   int max_learning_attempts = 1;
+  int max_relearns = 2;
   // Limits of a CMD_LEARN (0: the navigator's defaults).
   double learn_budget = 100.0;  // s of sim time (thesis case 4, 10 T_s: shutdown after 100 s)
   int learn_max_episodes = 0;
@@ -245,6 +246,7 @@ class PlannerService {
     brains::PlannerState st;
     st.resources = store_.load_resources();
     st.max_learning_attempts = a_.max_learning_attempts;
+    st.max_relearns = a_.max_relearns;
     st.solutions = store_.list_controllers();
     if (st.solutions.empty() && !a_.controller_file.empty()) {
       brains::Controller c = brains::load_controller_file(a_.controller_file);
@@ -681,6 +683,10 @@ int main(int argc, char** argv) {
             ->check(CLI::Range(20, 60000))->capture_default_str();
         app.add_option("--retries", a.retries, "then report it")->check(CLI::Range(1, 1000))->capture_default_str();
         app.add_option("--max-learning-attempts", a.max_learning_attempts)->check(CLI::Range(1, 100))->capture_default_str();
+        app.add_option("--max-relearns", a.max_relearns,
+                       "learned controllers in a row that f_unc rejects within 8 windows before the fault counts "
+                       "as unlearnable (safe shutdown)")
+            ->check(CLI::Range(0, 100))->capture_default_str();
         app.add_option("--learn-budget", a.learn_budget, "time budget of a learning order [s of sim time]")
             ->check(CLI::Range(0.01, 1.0e5))->capture_default_str();
         app.add_option("--learn-max-episodes", a.learn_max_episodes, "learning episodes of a learning order (0: navigator's default)")

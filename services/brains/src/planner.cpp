@@ -105,10 +105,28 @@ struct Rules {
                  std::to_string(in.outage_from) + ".." + std::to_string(in.outage_to) + ": not acted on";
       return;
     }
+    const bool fresh = in.windows_on_learned >= 0 && in.windows_on_learned < kRelearnWindows;
+    if (in.windows_on_learned >= 0) d.next.windows_on_learned = in.windows_on_learned + 1;
     if (new_sensor_faults.empty() && !unc) {
       d.reason = "mode 1 (default): no new fault " + fv_string(e.f) +
                  ", keep the strategy (latched exclusions stay)";
+      if (in.windows_on_learned >= 0 && !fresh) {  // the learned controller held: it solved the fault
+        d.next.relearns = 0;
+        d.next.windows_on_learned = -1;
+      }
       return;
+    }
+    if (unc) {
+      d.next.relearns = fresh ? in.relearns + 1 : 0;
+      if (!fresh) d.next.windows_on_learned = -1;
+      if (d.next.relearns > in.max_relearns) {
+        d.reason = "mode 4: f_unc " + fv_string(e.f) + " came back within " + std::to_string(kRelearnWindows) +
+                   " windows of each of the last " + std::to_string(d.next.relearns) +
+                   " learned controllers: no controller solves it, safe shutdown";
+        shutdown(d, "unlearnable fault " + fv_string(in.current_faults) + " (relearned " +
+                        std::to_string(in.relearns) + " times)");
+        return;
+      }
     }
     d.reason = "mode 2 (fault detected) " + fv_string(e.f) + " window " +
                std::to_string(e.window_index);
@@ -149,6 +167,7 @@ struct Rules {
       d.next.mode = PlannerMode::kRunning;
       d.next.active_controller = c.id;
       d.next.learning_attempts = 0;
+      d.next.windows_on_learned = 0;  // the relearn guard watches its first windows
       return;
     }
     d.next.learning_attempts = in.learning_attempts + 1;
@@ -249,6 +268,8 @@ struct Rules {
     }
     d.next.mode = PlannerMode::kIdle;
     d.next.learning_attempts = 0;
+    d.next.relearns = 0;
+    d.next.windows_on_learned = -1;
     d.next.current_faults = kNoFaults;
     d.next.active_controller.clear();
   }

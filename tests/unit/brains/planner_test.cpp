@@ -169,6 +169,68 @@ TEST(Planner, FullScenarioLearnThenFaultThenShutdown) {
   EXPECT_EQ(p.state().active_controller, "c1");
 }
 
+
+// The relearn guard: a learned controller rejected by f_unc within kRelearnWindows windows did
+// not solve the fault; after max_relearns of them in a row the fault is unlearnable.
+constexpr FaultSignature kUncOnly{1, 1, 1, 1, 1, 1, 2};
+constexpr FaultSignature kQuiet{1, 1, 1, 1, 1, 1, 1};
+
+TEST(PlannerRelearn, ControllersRejectedSoonAfterTheyWentInEndInSafeShutdown) {
+  Planner p(running_with_default());  // max_relearns = 2
+  (void)p.handle(fv(kUncOnly));         // the fault: first learning order
+  ASSERT_EQ(p.state().mode, PlannerMode::kLearning);
+  for (int k = 1; k <= 3; ++k) {
+    (void)p.handle(LearningResult{true, learned("c" + std::to_string(k)), ""});
+    ASSERT_EQ(p.state().mode, PlannerMode::kRunning);
+    (void)p.handle(fv(kQuiet));  // one quiet window, then the fault is back
+    const auto a = p.handle(fv(kUncOnly));
+    if (k < 3) {
+      EXPECT_EQ(p.state().mode, PlannerMode::kLearning) << "relearn " << k << ": " << p.last_reason();
+      EXPECT_EQ(p.state().relearns, k);
+    } else {
+      EXPECT_EQ(kinds(a), (std::vector<K>{K::kTaskDisable, K::kSafeShutdown, K::kAwaitOperator}));
+      EXPECT_EQ(p.state().mode, PlannerMode::kShutdown);
+      EXPECT_NE(p.last_reason().find("last 3 learned controllers"), std::string::npos) << p.last_reason();
+    }
+  }
+  // The three controllers stay stored; an operator reset clears the guard.
+  EXPECT_EQ(p.state().solutions.size(), 4u);
+  (void)p.handle(OperatorReset{});
+  EXPECT_EQ(p.state().relearns, 0);
+  EXPECT_EQ(p.state().windows_on_learned, -1);
+}
+
+TEST(PlannerRelearn, AControllerThatHoldsItsFirstWindowsResetsTheGuard) {
+  Planner p(running_with_default());
+  (void)p.handle(fv(kUncOnly));
+  (void)p.handle(LearningResult{true, learned("c1"), ""});
+  (void)p.handle(fv(kUncOnly));  // rejected at once: relearn 1
+  ASSERT_EQ(p.state().relearns, 1);
+  (void)p.handle(LearningResult{true, learned("c2"), ""});
+  for (int w = 0; w < kRelearnWindows; ++w) (void)p.handle(fv(kQuiet));
+  EXPECT_EQ(p.state().relearns, 1) << "the guard must watch all of the first windows";
+  (void)p.handle(fv(kQuiet));  // c2 held: it solved the fault
+  EXPECT_EQ(p.state().relearns, 0);
+  EXPECT_EQ(p.state().windows_on_learned, -1);
+  // A fault much later is a new one: learning as usual, not a relearn.
+  (void)p.handle(fv(kUncOnly));
+  EXPECT_EQ(p.state().mode, PlannerMode::kLearning);
+  EXPECT_EQ(p.state().relearns, 0);
+}
+
+TEST(PlannerRelearn, AnAlarmAfterTheWatchedWindowsIsANewFaultNotARelearn) {
+  PlannerState s = running_with_default();
+  s.max_relearns = 0;  // the strictest setting: the first rejection already shuts down
+  Planner p(s);
+  (void)p.handle(fv(kUncOnly));
+  (void)p.handle(LearningResult{true, learned("c1"), ""});
+  for (int w = 0; w < kRelearnWindows; ++w) (void)p.handle(fv({1, 1, 1, 1, 1, 1, 1}));
+  (void)p.handle(fv(kUncOnly));  // window 9 after c1 went in
+  EXPECT_EQ(p.state().mode, PlannerMode::kLearning) << p.last_reason();
+  (void)p.handle(LearningResult{true, learned("c2"), ""});
+  (void)p.handle(fv(kUncOnly));  // window 1 after c2: rejected, and max_relearns is 0
+  EXPECT_EQ(p.state().mode, PlannerMode::kShutdown) << p.last_reason();
+}
 }  // namespace
 }  // namespace marc::brains
 

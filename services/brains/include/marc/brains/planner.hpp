@@ -65,6 +65,13 @@ struct PlannerState {
   FaultSignature current_faults = kNoFaults;  // what learning was ordered for
   int learning_attempts = 0;                 // for the current fault
   int max_learning_attempts = 1;
+  // Relearn guard: a learned controller that the unmodelled network rejects within
+  // kRelearnWindows windows of being put in did not solve the fault. After max_relearns such
+  // controllers in a row the fault is unlearnable: safe shutdown (instead of a relearn loop,
+  // seen once in a chaos soak: each resumed controller raised f_unc again).
+  int relearns = 0;               // learned controllers in a row rejected soon after
+  int max_relearns = 2;
+  int windows_on_learned = -1;    // windows since the latest learned controller went in (-1: none)
   std::array<AgentStatus, kNumControlAgents> agents{};
   // Failure detector (liveliness of the agents' status writers): which control agents are
   // lost now, and whether fault detection (the monitor) is there.
@@ -113,6 +120,9 @@ struct LivenessEvent {
 // to kOutageSettle after the agent is back (its outputs settle; the monitor's windows are 64).
 inline constexpr std::uint64_t kOutageBefore = 32;
 inline constexpr std::uint64_t kOutageSettle = 128;
+// A learned controller whose first kRelearnWindows windows (5.1 s) raise f_unc again did not
+// solve the fault it was learned for (PlannerState::relearns).
+inline constexpr int kRelearnWindows = 8;
 using PlannerEvent = std::variant<StartTask, FaultVectorEvent, LearningResult, AgentStatusEvent,
                                   OperatorReset, LearnRequest, LivenessEvent>;
 
