@@ -35,7 +35,7 @@ add_dependencies(marc_integration_agents marc marc_svc_plant marc_svc_estimator 
 # Fault tolerance: SIGKILL of processes, restart with state (issue 6, first pieces).
 marc_add_gtest(marc_integration_fault_tolerance LABEL integration TIMEOUT 300
   SOURCES fault_tolerance_test.cpp
-  LIBS marc::train)
+  LIBS marc::train marc::service)
 target_include_directories(marc_integration_fault_tolerance PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 target_compile_definitions(marc_integration_fault_tolerance PRIVATE
   MARC_SYSTEMS_DIR="${PROJECT_SOURCE_DIR}/services/launch/systems")

@@ -6,6 +6,7 @@
 #include <signal.h>
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cstdlib>
 #include <filesystem>
@@ -17,6 +18,8 @@
 #include <thread>
 
 #include "marc/brains/memory_store.hpp"
+#include "marc/bus/bus.hpp"
+#include "marc/service/runtime.hpp"
 #include "support/trained.hpp"
 #include "support/process.hpp"
 
@@ -139,6 +142,76 @@ TEST(FaultTolerance, ThePlannerNoticesKilledAgentsThroughLivelinessAndCarriesOn)
   const auto c2 = slurp(dir / "logs" / "control.2.log");
   EXPECT_GE(std::count(c2.begin(), c2.end(), '\n'), 2);
   EXPECT_NE(c2.rfind("runs controller 1"), c2.find("runs controller 1")) << c2;
+}
+
+// The planner's alarm hold (realtime, --alarm-hold-ms 300) on Fast DDS, the vendor that
+// notices a lost writer late: control.3 is killed at step 64k + 40, 24 steps (240 ms) before
+// the monitor's window ends, and comes back only after 1 s. Its motor is zeroed by the plant's
+// watchdog for the rest of that window and most of the next, so the unmodelled network can flag
+// the window in which it died, and that f_unc can reach the planner before control.3's
+// liveliness loss does (Fast DDS chaos soak, seed 19: 345 ms before). The planner must see the
+// loss first and not act on the alarm: no learning order, no shutdown, the goal reached.
+TEST(FaultTolerance, AnAlarmOfTheWindowInWhichAControlAgentDiedIsExplainedByItsOutage) {
+  const fs::path dir = fs::temp_directory_path() / ("marc_ft_hold_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  const auto controller = marc::test::train_controller(dir);
+  const fs::path out = dir / "launch.out";
+  const fs::path plog = dir / "logs" / "planner.log";
+  const int domain = 62;
+  const std::string hold = std::getenv("MARC_TEST_ALARM_HOLD_MS") ? std::getenv("MARC_TEST_ALARM_HOLD_MS") : "300";
+  const fs::path yaml = dir / "hold.yaml";
+  {
+    std::ofstream f(yaml);
+    f << "version: 1\nname: hold\ndomain: " << domain << "\ndds: fastdds\nclock: realtime\nprocesses:\n"
+         "  - {name: plant, role: plant, args: [--case, '1', --seed, '3']}\n"
+         "  - {name: estimator, role: estimator, respawn: on-failure}\n"
+         "  - {name: navigator, role: navigator, respawn: on-failure}\n"
+         "  - {name: monitor, role: monitor, respawn: on-failure}\n"
+         "  - {name: planner, role: planner, respawn: on-failure, args: [--memory, '" << (dir / "planner.db").string()
+      << "', --controller, '" << controller.string() << "', --alarm-hold-ms, '" << hold << "']}\n"
+         "  - {name: control.1, role: control, args: [--wheel, '1'], respawn: on-failure}\n"
+         "  - {name: control.2, role: control, args: [--wheel, '2'], respawn: on-failure}\n"
+         "  - {name: control.3, role: control, args: [--wheel, '3'], respawn: on-failure, backoff: 1s}\n"
+         "  - {name: control.4, role: control, args: [--wheel, '4'], respawn: on-failure}\n"
+         "mission:\n  goal: [35, 35]\n  timeout: 120s\n";
+  }
+  marc::test::Child sup({bin("marc"), "launch", yaml.string(), "--log-dir", (dir / "logs").string()}, out.string());
+  ASSERT_FALSE(wait_for(plog, "action task_enable", 60s).empty()) << slurp(out);
+  const auto pid = wait_for(out, R"(control\.3 \(\w+, fastdds, host local\) started, pid (\d+))", 10s);
+  ASSERT_FALSE(pid.empty()) << slurp(out);
+  // The kill, at a chosen step: a reader of the plant's tick kills control.3 from its handler.
+  auto qos = std::make_shared<marc::bus::QosFile>(marc::bus::QosFile::load(marc::bus::QosFile::default_path()));
+  auto part = marc::bus::make_participant({marc::bus::Vendor::kFastDds, domain, "ft-hold"}, qos);
+  std::atomic<std::uint64_t> killed_at{0};
+  const int victim = std::stoi(pid);
+  marc::bus::Reader<marc::sensors::PlantTick> ticks(
+      *part, "marc/sim/tick", marc::service::topic_qos(*qos, "marc/sim/tick", marc::service::ClockMode::kRealtime), {},
+      [&](const marc::sensors::PlantTick& t, const marc::bus::SampleInfo&) {
+        const auto n = t.stamp().step();
+        std::uint64_t none = 0;
+        if (n >= 400 && n % 64 == 8 && killed_at.compare_exchange_strong(none, n)) ::kill(victim, SIGKILL);
+      });
+  for (int i = 0; i < 300 && killed_at == 0; ++i) std::this_thread::sleep_for(100ms);
+  ASSERT_NE(killed_at.load(), 0u) << "no plant tick reached the test";
+  const std::uint64_t window = (killed_at - 1) / 64 + 1;
+  std::printf("[hold] control.3 killed at step %llu (window %llu ends at step %llu)\n",
+              static_cast<unsigned long long>(killed_at.load()), static_cast<unsigned long long>(window),
+              static_cast<unsigned long long>(window * 64));
+  EXPECT_EQ(sup.wait(120s), 0) << slurp(out);
+  const auto o = slurp(out);
+  EXPECT_NE(o.find("reached"), std::string::npos) << o;
+  const auto log = slurp(plog);
+  EXPECT_NE(log.find("control.3 lost"), std::string::npos) << log;
+  EXPECT_EQ(log.find("action start_learning"), std::string::npos) << log;
+  EXPECT_EQ(log.find("action safe_shutdown"), std::string::npos) << log;
+  EXPECT_EQ(log.find("mode 2 (fault detected)"), std::string::npos) << log;
+  // What the monitor said about the window of the kill, and how the planner took it.
+  const auto mlog = slurp(dir / "logs" / "monitor.log");
+  const std::string tag = "window " + std::to_string(window) + ": fault vector";
+  std::printf("[hold] monitor on window %llu: %s; planner: %s\n", static_cast<unsigned long long>(window),
+              mlog.find(tag) != std::string::npos ? "alarm" : "no alarm",
+              log.find("explained by the agent outage") != std::string::npos ? "alarm explained by the outage"
+                                                                              : "no alarm explained");
 }
 
 // Hot standby: control.2 runs with a standby (EXCLUSIVE ownership of wheel 2's commands,

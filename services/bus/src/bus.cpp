@@ -1,8 +1,13 @@
 #include "marc/bus/bus.hpp"
 
+#include <algorithm>
 #include <chrono>
+#include <condition_variable>
 #include <cstdio>
 #include <cstdlib>
+#include <mutex>
+#include <thread>
+#include <vector>
 
 #include "backends.hpp"
 
@@ -122,5 +127,69 @@ std::string user_data_field(const std::string& ud, const std::string& key) {
   const auto e = ud.find(';', p + k.size());
   return ud.substr(p + k.size(), e == std::string::npos ? std::string::npos : e - p - k.size());
 }
+
+
+namespace detail {
+namespace {
+
+class Asserter {
+ public:
+  static Asserter& instance() {
+    static Asserter a;
+    return a;
+  }
+  void add(RawWriter* w, Duration period) {
+    std::lock_guard<std::mutex> lk(m_);
+    entries_.push_back({w, period, std::chrono::steady_clock::now()});
+    if (!thread_.joinable()) thread_ = std::thread([this] { run(); });
+    cv_.notify_all();
+  }
+  void remove(RawWriter* w) {
+    std::lock_guard<std::mutex> lk(m_);  // the thread asserts under m_: none of w in progress
+    std::erase_if(entries_, [w](const Entry& e) { return e.w == w; });
+  }
+  ~Asserter() {
+    {
+      std::lock_guard<std::mutex> lk(m_);
+      stop_ = true;
+    }
+    cv_.notify_all();
+    if (thread_.joinable()) thread_.join();
+  }
+
+ private:
+  struct Entry {
+    RawWriter* w;
+    Duration period;
+    std::chrono::steady_clock::time_point next;
+  };
+  void run() {
+    std::unique_lock<std::mutex> lk(m_);
+    while (!stop_) {
+      const auto now = std::chrono::steady_clock::now();
+      auto wake = now + std::chrono::seconds(1);
+      for (auto& e : entries_) {
+        if (e.next <= now) {
+          e.w->assert_liveliness();
+          e.next = now + e.period;
+        }
+        wake = std::min(wake, e.next);
+      }
+      cv_.wait_until(lk, wake, [&] { return stop_; });
+    }
+  }
+  std::mutex m_;
+  std::condition_variable cv_;
+  std::vector<Entry> entries_;
+  std::thread thread_;
+  bool stop_ = false;
+};
+
+}  // namespace
+
+void assert_every(RawWriter* w, Duration period) { Asserter::instance().add(w, period); }
+void unassert(RawWriter* w) { Asserter::instance().remove(w); }
+
+}  // namespace detail
 
 }  // namespace marc::bus

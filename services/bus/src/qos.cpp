@@ -80,7 +80,7 @@ void apply_profile(const std::string& origin, const std::string& pname, const YA
   const std::string ctx = "profile '" + pname + "'";
   check_keys(origin, p, ctx,
              {"base", "reliability", "max_blocking_time", "durability", "history", "depth",
-              "durability_service_depth", "deadline", "liveliness", "liveliness_lease",
+              "durability_service_depth", "deadline", "liveliness", "liveliness_lease", "liveliness_assert",
               "ownership", "ownership_strength", "latency_budget", "lifespan", "max_samples",
               "max_instances", "max_samples_per_instance"});
   bool service_set = false;
@@ -119,6 +119,8 @@ void apply_profile(const std::string& origin, const std::string& pname, const YA
            {"manual_by_topic", LivelinessKind::kManualByTopic}});
     } else if (k == "liveliness_lease") {
       q.liveliness_lease = duration_of(origin, v, key);
+    } else if (k == "liveliness_assert") {
+      q.liveliness_assert = duration_of(origin, v, key);
     } else if (k == "ownership") {
       q.ownership = pick<Ownership>(origin, v, key,
                                     {{"shared", Ownership::kShared},
@@ -140,6 +142,17 @@ void apply_profile(const std::string& origin, const std::string& pname, const YA
   if (!service_set && p["depth"]) q.durability_service_depth = q.depth;
   if (q.deadline != kInfinite && q.deadline <= Duration::zero()) {
     fail(origin, p, ctx + ": deadline must be positive or infinite");
+  }
+  if (q.liveliness_assert > Duration::zero()) {
+    if (q.liveliness != LivelinessKind::kManualByTopic) {
+      fail(origin, p, ctx + ": liveliness_assert needs liveliness: manual_by_topic (automatic liveliness is "
+                            "asserted by the vendor itself)");
+    }
+    if (q.liveliness_assert == kInfinite || q.liveliness_lease == kInfinite ||
+        q.liveliness_assert * 2 > q.liveliness_lease) {
+      fail(origin, p, ctx + ": liveliness_assert must be at most half of a finite liveliness_lease (e.g. lease "
+                            "200ms, assert 50ms)");
+    }
   }
   if (q.max_samples > 0 && q.max_samples_per_instance > q.max_samples) {
     fail(origin, p, ctx + ": max_samples_per_instance exceeds max_samples");
@@ -185,6 +198,7 @@ bool QosProfile::same_policies(const QosProfile& o) const {
   QosProfile a = *this, b = o;
   a.name.clear();
   b.name.clear();
+  a.liveliness_assert = b.liveliness_assert = Duration::zero();  // ours, not the vendor's
   return a == b;
 }
 
@@ -200,6 +214,7 @@ std::string QosProfile::describe() const {
         : liveliness == LivelinessKind::kManualByParticipant ? "manual_by_participant"
                                                              : "manual_by_topic")
     << "\nliveliness_lease: " << format_duration(liveliness_lease)
+    << "\nliveliness_assert: " << format_duration(liveliness_assert)
     << "\nownership: " << (ownership == Ownership::kExclusive ? "exclusive" : "shared")
     << "\nownership_strength: " << ownership_strength
     << "\nlatency_budget: " << format_duration(latency_budget)

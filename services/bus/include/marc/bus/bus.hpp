@@ -207,14 +207,36 @@ struct ReaderStats {
   std::string last_rejection;
 };
 
+namespace detail {
+// One thread per process asserts the liveliness of every registered writer every `period`
+// (QosProfile::liveliness_assert). unassert() returns once no assertion of `w` is in progress.
+void assert_every(RawWriter* w, Duration period);
+void unassert(RawWriter* w);
+}  // namespace detail
+
 template <class T>
 class Writer {
  public:
   Writer(Participant& p, const std::string& topic, const QosProfile& qos, EventHandler h = {})
       : topic_(topic),
-        raw_(p.create_writer(TopicSpec{topic, &types::entry_of<T>()}, qos, std::move(h))) {}
+        raw_(p.create_writer(TopicSpec{topic, &types::entry_of<T>()}, qos, std::move(h))),
+        asserted_(qos.liveliness_assert > Duration::zero()) {
+    if (asserted_) detail::assert_every(raw_.get(), qos.liveliness_assert);
+  }
   Writer(Participant& p, const std::string& topic, EventHandler h = {})
       : Writer(p, topic, p.qos().profile_for_topic(topic), std::move(h)) {}
+  ~Writer() { unassert(); }
+  Writer(Writer&&) noexcept = default;
+  Writer& operator=(Writer&& o) noexcept {
+    if (this != &o) {
+      unassert();
+      topic_ = std::move(o.topic_);
+      raw_ = std::move(o.raw_);
+      refused_ = o.refused_;
+      asserted_ = o.asserted_;
+    }
+    return *this;
+  }
 
   // Validates, then writes. An invalid sample is not sent (returns false, counted).
   bool write(const T& sample) {
@@ -234,9 +256,13 @@ class Writer {
   const std::string& topic() const { return topic_; }
 
  private:
+  void unassert() {
+    if (asserted_ && raw_) detail::unassert(raw_.get());
+  }
   std::string topic_;
   std::unique_ptr<RawWriter> raw_;
   std::uint64_t refused_ = 0;
+  bool asserted_ = false;
 };
 
 template <class T>
