@@ -103,3 +103,4 @@ topics:
   marc/mission/goal: state_durable
   marc/mission/system_config: state_owned
   marc/mission/fault_injection: events
+  marc/mission/fault_result: events

@@ -132,14 +132,29 @@ bool ActiveFaults::any() const {
   return false;
 }
 
-FaultStatus FaultSchedule::try_add(const FaultSpec& spec) {
+int FaultSchedule::drop_finished(std::int64_t now) {
+  int kept = 0;
+  for (int i = 0; i < count_; ++i) {
+    const FaultSpec& f = specs_[static_cast<std::size_t>(i)];
+    if (!f.finished_by(now)) {
+      specs_[static_cast<std::size_t>(kept++)] = f;
+    }
+  }
+  const int removed = count_ - kept;
+  count_ = kept;
+  return removed;
+}
+
+FaultStatus FaultSchedule::try_add(const FaultSpec& spec, std::int64_t now) {
   FaultStatus st = validate(spec);
   if (!st.ok) {
     return st;
   }
+  (void)drop_finished(now);
   if (count_ >= kMaxFaults) {
-    return {false,
-            "fault schedule full (" + std::to_string(kMaxFaults) + " faults); clear() it first"};
+    return {false, "fault schedule full: " + std::to_string(kMaxFaults) +
+                       " faults pending or active (the capacity); clear a target or wait for a "
+                       "fault to end"};
   }
   specs_[static_cast<std::size_t>(count_++)] = spec;
   return {};

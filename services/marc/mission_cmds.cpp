@@ -6,6 +6,8 @@
 #include <memory>
 #include <optional>
 
+#include <unistd.h>
+
 #include "cli.hpp"
 #include "marc/bus/topics.hpp"
 #include "marc/service/convert.hpp"
@@ -17,8 +19,18 @@ namespace {
 using namespace std::chrono_literals;
 using Clock = std::chrono::steady_clock;
 
+// A default id: the wall clock in ms mixed with the process id (two CLI runs in the same
+// second get different ids; the plant answers each injection by its id).
 std::uint32_t fresh_id() {
-  return static_cast<std::uint32_t>(std::time(nullptr) & 0x7fffffff);
+  const auto ms = static_cast<std::uint64_t>(std::chrono::duration_cast<std::chrono::milliseconds>(
+                                                 std::chrono::system_clock::now().time_since_epoch())
+                                                 .count());
+  std::uint64_t z = ms ^ (static_cast<std::uint64_t>(::getpid()) << 42);
+  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;  // splitmix64 finalizer
+  z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
+  z ^= z >> 31;
+  const auto id = static_cast<std::uint32_t>(z & 0x7fffffffu);
+  return id ? id : 1u;
 }
 
 // Writes one durable sample and stays until `min_readers` readers matched and acknowledged it
@@ -74,7 +86,9 @@ struct InjectArgs {
   std::uint32_t id = 0;
 };
 
-void cmd_inject(BusOptions& o, const InjectArgs& a) {
+// Exit status: 0 applied by the plant; 2 refused here before sending (name or range);
+// 3 refused by the plant (its reason on stderr); 1 no plant answered.
+int cmd_inject(BusOptions& o, const InjectArgs& a) {
   const auto kind = service::parse_short_name<mission::FaultKind>(a.kind);
   if (!kind) {
     throw bus::ConfigError("inject: unknown fault kind '" + a.kind +
@@ -102,28 +116,36 @@ void cmd_inject(BusOptions& o, const InjectArgs& a) {
   std::printf("fault %u: %s on %s at step %llu, magnitude %g, duration %g s\n", f.id(),
               a.kind.c_str(), a.target.c_str(), static_cast<unsigned long long>(a.at), a.magnitude,
               a.duration);
-  // The plant acknowledges each injection id in its status (applied or refused); a DDS ack
-  // alone is not enough: between vendors a reader's first ACKNACK may cover a sample it does not
-  // have yet (seen once, Cyclone writer -> Fast DDS reader under load: the plant never got it).
-  // Our writer stays alive until the plant's ack, so the sample is repaired if needed.
+  std::fflush(stdout);
+  // The plant answers every injection on the result topic with its id: applied or refused (with
+  // the reason). A DDS ack alone is not enough: between vendors a reader's first ACKNACK may
+  // cover a sample it does not have yet (seen once, Cyclone writer -> Fast DDS reader under
+  // load: the plant never got it). Our writer stays alive until the answer, so the sample is
+  // repaired if needed. The result reader exists before the injection is written, and the
+  // results are TRANSIENT_LOCAL: an answer written before the plant's writer matched us still
+  // arrives.
   bus::Waker w;
-  bus::Reader<agents::AgentStatus> status(*p, std::string(topics::kAgentStatus.name), {&w, {}});
+  bus::Reader<mission::FaultResult> results(*p, std::string(topics::kFaultResult.name), {&w, {}});
   bus::Writer<mission::FaultInjection> inj(*p, std::string(topics::kFaultInjection.name));
   if (!inj.write(f)) throw bus::ConfigError("inject: the sample is out of range (see `marc types`)");
   const auto end = Clock::now() + std::chrono::milliseconds(static_cast<int>(a.wait_s * 1000));
   while (Clock::now() < end) {
-    agents::AgentStatus s;
-    while (status.take(s)) {
-      if (s.role() == common::Role::ROLE_PLANT && s.last_command_seq() == f.id()) {
-        const std::string d(s.detail());
-        if (d.find("refused") != std::string::npos) throw bus::ConfigError("inject: the plant refused it: see its log");
-        std::printf("inject: applied by %s (pid %u)\n", std::string(s.agent_id()).c_str(), s.pid());
-        return;
+    mission::FaultResult r;
+    while (results.take(r)) {
+      if (r.id() != f.id()) continue;  // another injection's answer
+      const std::string detail(r.detail());
+      if (r.outcome() == mission::FaultOutcome::OUTCOME_APPLIED) {
+        std::printf("inject: applied by the plant at step %llu: %s\n",
+                    static_cast<unsigned long long>(r.stamp().step()), detail.c_str());
+        return 0;
       }
+      std::fprintf(stderr, "marc: inject: refused by the plant at step %llu: %s\n",
+                   static_cast<unsigned long long>(r.stamp().step()), detail.c_str());
+      return 3;
     }
     w.wait_for(100ms);
   }
-  throw std::runtime_error("inject: no plant acknowledged injection " + std::to_string(f.id()) + " within " +
+  throw std::runtime_error("inject: no plant answered injection " + std::to_string(f.id()) + " within " +
                            std::to_string(a.wait_s) + " s (is marc-plant running on domain " +
                            std::to_string(p->domain()) + "? `marc topic list`)");
 }
@@ -229,7 +251,7 @@ void add_mission_commands(CLI::App& app, BusOptions& opts, int& exit_code) {
   inj->add_option("--id", ia->id, "injection id (default: from the clock)");
   inj->add_option("--wait", ia->wait_s, "seconds to wait for the plant to take it")->capture_default_str();
   opts.add_to(*inj);
-  inj->callback([&opts, ia] { cmd_inject(opts, *ia); });
+  inj->callback([&opts, ia, &exit_code] { exit_code = cmd_inject(opts, *ia); });
 
   auto opa = std::make_shared<OperatorArgs>();
   auto* op = app.add_subcommand("operator", "operator commands to the planner: start the task, order learning, reset a shutdown");

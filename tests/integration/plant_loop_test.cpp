@@ -1,8 +1,9 @@
 // The plant services over DDS (marc-plant, marc-estimator, marc-navigator, marc-fbl: four
 // processes) close the loop: lockstep runs equal the in-process Simulation bit for bit on every
 // vendor mix; the realtime watchdog zeroes a lost controller's wheels and releases them when it
-// is back; lockstep steps on after its timeout and recovers; `marc inject` reaches the plant.
-// Domain ids 140..149 (this file only).
+// is back; lockstep steps on after its timeout and recovers; `marc inject` reaches the plant and
+// reports the plant's answer (applied or refused) to its own injection.
+// Domain ids 140..149 and 210..219 (this file only).
 #include <gtest/gtest.h>
 #include <unistd.h>
 
@@ -279,6 +280,81 @@ TEST(MarcInject, AFaultReachesThePlantAndABadOneIsRefusedWithTheValidNames) {
   EXPECT_EQ(plant.wait(10s), 0);
   EXPECT_NE(slurp(tmp("inj.plant.log")).find("fault sensor_off on enc1"), std::string::npos)
       << slurp(tmp("inj.plant.log"));
+}
+
+// The plant answers each injection by id; a refused one makes `marc inject` exit 3 with the
+// plant's reason, and the next good one exits 0 (the refusal does not stick). The schedule holds
+// 32 pending or active faults: here 32 injections with a 15 s window fill it, the CLI's 33rd is
+// refused, and once the window has passed (the faults ended) the CLI's next one is applied.
+TEST(MarcInject, ARefusalByThePlantExitsNonZeroWithItsReasonAndTheNextGoodOneSucceeds) {
+  const int domain = 210;
+  const std::string d = std::to_string(domain);
+  auto qos = std::make_shared<bus::QosFile>(bus::QosFile::load(bus::QosFile::default_path()));
+  auto part = bus::make_participant({Vendor::kCycloneDds, domain, "test"}, qos);
+  bus::Waker w;
+  bus::Reader<mission::FaultResult> results(*part, std::string(topics::kFaultResult.name), {&w, {}});
+  bus::Writer<mission::FaultInjection> inj(*part, std::string(topics::kFaultInjection.name));
+  TickWatch watch(Vendor::kCycloneDds, domain, service::ClockMode::kRealtime);
+  test::Child plant({bin("marc-plant"), "--dds", "fastdds", "--domain", d}, tmp("full.plant.out"),
+                    tmp("full.plant.log"));
+  ASSERT_TRUE(watch.until([](const sensors::PlantTick& k) { return k.stamp().step() > 5; }, 15s));
+  const auto end_match = Clock::now() + 10s;
+  while (inj.matched_count() < 1 && Clock::now() < end_match) w.wait_for(50ms);
+  ASSERT_GE(inj.matched_count(), 1);
+  // 32 faults in a burst (GPS bias 0: harmless), active from step 1 for 15 s (until step 1501).
+  constexpr int kWindowSteps = 1500;
+  for (std::uint32_t i = 0; i < 32; ++i) {
+    mission::FaultInjection f;
+    f.id(1000 + i);
+    f.kind(mission::FaultKind::FAULT_SENSOR_BIAS);
+    f.target(mission::FaultTarget::TARGET_GPS);
+    f.start_step(1);
+    f.duration(kWindowSteps * plant::kTs);
+    ASSERT_TRUE(inj.write(f));
+  }
+  // Every one is answered by its own id, applied.
+  std::vector<int> answered(32, 0);
+  int applied = 0, seen = 0;
+  const auto end = Clock::now() + 20s;
+  while (seen < 32 && Clock::now() < end) {
+    mission::FaultResult r;
+    while (results.take(r)) {
+      if (r.id() < 1000 || r.id() >= 1032) continue;
+      ++seen;
+      ++answered[r.id() - 1000];
+      if (r.outcome() == mission::FaultOutcome::OUTCOME_APPLIED) ++applied;
+      EXPECT_EQ(r.start_step(), 1u);
+    }
+    w.wait_for(50ms);
+  }
+  ASSERT_EQ(seen, 32) << slurp(tmp("full.plant.log"));
+  EXPECT_EQ(applied, 32);
+  for (int i = 0; i < 32; ++i) EXPECT_EQ(answered[static_cast<std::size_t>(i)], 1) << "injection " << 1000 + i;
+
+  // The 33rd, from the CLI, while the 32 are active: refused, exit 3, the plant's reason on stderr.
+  {
+    test::Child c({bin("marc"), "inject", "sensor_off", "enc1", "--domain", d, "--wait", "20"},
+                  tmp("full.33.out"), tmp("full.33.err"));
+    EXPECT_EQ(c.wait(30s), 3) << slurp(tmp("full.33.err"));
+    const auto err = slurp(tmp("full.33.err"));
+    EXPECT_NE(err.find("refused by the plant"), std::string::npos) << err;
+    EXPECT_NE(err.find("fault schedule full: 32 faults pending or active"), std::string::npos) << err;
+    EXPECT_EQ(slurp(tmp("full.33.out")).find("applied"), std::string::npos);
+  }
+  // After the window the 32 have ended; the next injection is applied (exit 0).
+  ASSERT_TRUE(watch.until([](const sensors::PlantTick& k) { return k.stamp().step() > 1 + kWindowSteps; }, 30s));
+  {
+    test::Child c({bin("marc"), "inject", "sensor_off", "enc1", "--domain", d, "--wait", "20"},
+                  tmp("full.34.out"), tmp("full.34.err"));
+    EXPECT_EQ(c.wait(30s), 0) << slurp(tmp("full.34.err"));
+    const auto out = slurp(tmp("full.34.out"));
+    EXPECT_NE(out.find("inject: applied by the plant"), std::string::npos) << out;
+    EXPECT_NE(out.find("sensor_off on enc1"), std::string::npos) << out;
+  }
+  plant.signal(SIGTERM);
+  EXPECT_EQ(plant.wait(10s), 0);
+  const auto log = slurp(tmp("full.plant.log"));
+  EXPECT_NE(log.find("faults injected 33 refused 1"), std::string::npos) << log;
 }
 
 }  // namespace

@@ -1,5 +1,6 @@
 // marc_plant: the simulated rover as a DDS participant. Publishes the sensor streams, the
-// ground truth and the step tick; applies the wheel commands; takes fault injections.
+// ground truth and the step tick; applies the wheel commands; takes fault injections and
+// answers each one (applied or refused, with the reason) on marc/mission/fault_result.
 //
 //   realtime  steps every T_s = 10 ms of wall time with the latest command of each wheel; a
 //             wheel whose command is older than --watchdog-ms gets 0 (the motor driver's
@@ -100,6 +101,7 @@ class PlantService {
         ins_w_(service::make_writer(ctx.participant, topics::kIns, ctx.opt.clock)),
         truth_w_(service::make_writer(ctx.participant, topics::kGroundTruth, ctx.opt.clock)),
         tick_w_(service::make_writer(ctx.participant, topics::kTick, ctx.opt.clock)),
+        result_w_(ctx.participant, std::string(topics::kFaultResult.name)),
         cmd_r_(ctx.participant, std::string(topics::kWheelCommand.name),
                service::topic_qos(ctx.participant.qos(), topics::kWheelCommand.name, ctx.opt.clock),
                {&ctx.waker, {}}),
@@ -172,33 +174,55 @@ class PlantService {
     ctx_.status.set_rejected(service::rejected_of(cmd_r_, inj_r_));
   }
 
+  // Each injection is answered on marc/mission/fault_result with its id: applied (what was
+  // scheduled) or refused (why). `marc inject` waits for the answer to its own id.
   void apply(const mission::FaultInjection& f) {
-    ctx_.status.set_ack(f.id());  // `marc inject` waits for this (applied or refused: see detail)
+    ctx_.status.set_ack(f.id());  // the last injection taken (the answer is the FaultResult)
     const auto step = world_.output().step;
     auto conv = service::to_fault_request(f, step);
     if (!conv.request) {
-      ++refused_;
-      ctx_.log.warn("step {}: fault injection {} refused: {}", step, f.id(), conv.error);
-      ctx_.status.set_mode(agents::AgentMode::MODE_RUNNING, "injection " + std::to_string(f.id()) + " refused");
+      refuse(f.id(), step, conv.error);
       return;
     }
     if (conv.request->clear) {
       const int n = world_.faults().clear_target(conv.request->spec.target);
-      ctx_.log.info("step {}: cleared {} fault(s) on {} (injection {})", step, n,
-                    plant::to_string(conv.request->spec.target), f.id());
+      const std::string what = "cleared " + std::to_string(n) + " fault(s) on " +
+                               std::string(plant::to_string(conv.request->spec.target));
+      ctx_.log.info("step {}: {} (injection {})", step, what, f.id());
+      answer(f.id(), step, mission::FaultOutcome::OUTCOME_APPLIED, 0, what);
       return;
     }
     const auto& s = conv.request->spec;
     if (auto st = world_.inject(s); !st.ok) {
-      ++refused_;
-      ctx_.log.warn("step {}: fault injection {} refused: {}", step, f.id(), st.message);
+      refuse(f.id(), step, st.message);
       return;
     }
     ++injected_;
-    ctx_.log.info("step {}: fault {} on {} from step {} ({}), magnitude {}, delay {} (injection {})",
-                  step, plant::to_string(s.kind), plant::to_string(s.target), s.start_step,
-                  s.duration_steps ? std::to_string(s.duration_steps) + " steps" : "permanent",
-                  s.magnitude, s.delay_steps, f.id());
+    const std::string what =
+        std::string(plant::to_string(s.kind)) + " on " + std::string(plant::to_string(s.target)) +
+        " from step " + std::to_string(s.start_step) + " (" +
+        (s.duration_steps ? std::to_string(s.duration_steps) + " steps" : std::string("permanent")) +
+        ")";
+    ctx_.log.info("step {}: fault {}, magnitude {}, delay {} (injection {})", step, what, s.magnitude,
+                  s.delay_steps, f.id());
+    answer(f.id(), step, mission::FaultOutcome::OUTCOME_APPLIED, s.start_step, what);
+  }
+
+  void refuse(std::uint32_t id, std::int64_t step, const std::string& why) {
+    ++refused_;
+    ctx_.log.warn("step {}: fault injection {} refused: {}", step, id, why);
+    answer(id, step, mission::FaultOutcome::OUTCOME_REFUSED, 0, why);
+  }
+
+  void answer(std::uint32_t id, std::int64_t step, mission::FaultOutcome outcome, std::int64_t start,
+              const std::string& detail) {
+    mission::FaultResult r;
+    r.stamp(service::stamp_of(static_cast<std::uint64_t>(step)));
+    r.id(id);
+    r.outcome(outcome);
+    r.start_step(static_cast<std::uint64_t>(std::max<std::int64_t>(start, 0)));
+    r.detail(detail.substr(0, 192));
+    if (!result_w_.write(r)) ctx_.log.error("fault result of injection {} not written", id);
   }
 
   void report_latency(double wall_s) {
@@ -393,6 +417,7 @@ class PlantService {
   bus::Writer<sensors::InsSample> ins_w_;
   bus::Writer<sensors::GroundTruth> truth_w_;
   bus::Writer<sensors::PlantTick> tick_w_;
+  bus::Writer<mission::FaultResult> result_w_;
   bus::Reader<control::WheelCommand> cmd_r_;
   bus::Reader<mission::FaultInjection> inj_r_;
   std::array<Cmd, plant::kWheels> cmd_{};

@@ -6,6 +6,7 @@
 
 #include "marc/plant/faults.hpp"
 #include "marc/plant/sensors.hpp"
+#include "marc/plant/world.hpp"
 
 namespace marc::plant {
 namespace {
@@ -37,6 +38,59 @@ TEST(Faults, ValidationNamesKindTargetAndRange) {
     EXPECT_TRUE(sched.try_add({FaultKind::kSensorOff, FaultTarget::kEnc1, 0, i, 1, 0}).ok);
   }
   EXPECT_FALSE(sched.try_add({FaultKind::kSensorOff, FaultTarget::kEnc1, 0, 0, 0, 0}).ok);
+}
+
+// The capacity counts pending and active faults: a run may inject any number of faults over
+// time as long as at most kMaxFaults are pending or active at once.
+TEST(Faults, FinishedFaultsFreeTheirSlotsAndAFullScheduleRefusesThe33rd) {
+  FaultSchedule sched;
+  // 100 injections over a run, each 10 steps long, one every 5 steps (two overlap at a time).
+  for (int i = 0; i < 100; ++i) {
+    const std::int64_t now = 5 * i;
+    FaultStatus st = sched.try_add({FaultKind::kSensorBias, FaultTarget::kGps, 1.0, now, 10, 0}, now);
+    ASSERT_TRUE(st.ok) << "injection " << i << ": " << st.message;
+    EXPECT_LE(sched.size(), 2) << "finished faults are kept at injection " << i;
+    EXPECT_EQ(sched.active(now).sensor[4].bias, i == 0 ? 1.0 : 2.0) << i;  // the two overlapping
+  }
+  // A finished fault is gone, a pending one stays (it counts).
+  FaultSchedule pend;
+  ASSERT_TRUE(pend.try_add({FaultKind::kSensorOff, FaultTarget::kEnc2, 0, 10, 5, 0}, 0).ok);
+  ASSERT_TRUE(pend.try_add({FaultKind::kSensorOff, FaultTarget::kEnc3, 0, 100, 5, 0}, 0).ok);
+  EXPECT_EQ(pend.drop_finished(14), 0);  // the first one is still active at step 14
+  EXPECT_EQ(pend.drop_finished(15), 1);  // ... and over at 15
+  ASSERT_EQ(pend.size(), 1);
+  EXPECT_EQ(pend.at(0).target, FaultTarget::kEnc3);
+
+  // 32 faults active at once: the 33rd is refused with the reason, the schedule unchanged.
+  FaultSchedule full;
+  for (int i = 0; i < kMaxFaults; ++i) {
+    ASSERT_TRUE(full.try_add({FaultKind::kMotorLoss, FaultTarget::kMotor1, 1.0, 0, 1000, 0}, i).ok) << i;
+  }
+  FaultStatus st = full.try_add({FaultKind::kSensorOff, FaultTarget::kEnc1, 0, 40, 0, 0}, 40);
+  EXPECT_FALSE(st.ok);
+  EXPECT_NE(st.message.find("fault schedule full: 32 faults pending or active"), std::string::npos)
+      << st.message;
+  EXPECT_EQ(full.size(), kMaxFaults);
+  // Permanent ones never finish; when the 1000-step ones end, there is room again.
+  EXPECT_FALSE(full.try_add({FaultKind::kSensorOff, FaultTarget::kEnc1, 0, 999, 0, 0}, 999).ok);
+  EXPECT_TRUE(full.try_add({FaultKind::kSensorOff, FaultTarget::kEnc1, 0, 1000, 0, 0}, 1000).ok);
+  EXPECT_EQ(full.size(), 1);
+}
+
+// The plant service's path: World::inject at the running step. 40 noise bursts of 0.1 s, one
+// every 0.2 s of a run, are all accepted and each one acts in its window.
+TEST(Faults, AWorldAcceptsMoreThan32InjectionsOverARun) {
+  World world(WorldConfig{});
+  const Motor4 u{0.2, 0.2, 0.2, 0.2};
+  for (int i = 0; i < 40; ++i) {
+    const std::int64_t now = world.output().step;
+    FaultStatus st = world.inject({FaultKind::kSensorDropout, FaultTarget::kGps, 0, now, 10, 0});
+    ASSERT_TRUE(st.ok) << "injection " << i << " at step " << now << ": " << st.message;
+    EXPECT_FALSE(world.step(u).sensors.gps.valid) << "the dropout of injection " << i << " did not act";
+    for (int k = 1; k < 20; ++k) (void)world.step(u);
+    EXPECT_TRUE(world.output().sensors.gps.valid) << "injection " << i << " outlived its window";
+  }
+  EXPECT_LE(world.faults().size(), 1);
 }
 
 TEST(Faults, ActiveWindowAndCombination) {

@@ -76,6 +76,10 @@ struct FaultSpec {
   [[nodiscard]] bool active_at(std::int64_t step) const {
     return step >= start_step && (duration_steps == 0 || step < start_step + duration_steps);
   }
+  /// True when the fault ended before `step` and can never be active again.
+  [[nodiscard]] bool finished_by(std::int64_t step) const {
+    return duration_steps != 0 && start_step + duration_steps <= step;
+  }
 };
 
 /// Result of a run-time fault operation (STYLE: [[nodiscard]] status, message names the fix).
@@ -114,10 +118,15 @@ struct ActiveFaults {
 class FaultSchedule {
  public:
   /// Adds a fault; throws std::invalid_argument with the validate() message (configuration
-  /// tier) or when full.
+  /// tier) or when full (kMaxFaults pending or active faults).
   void add(const FaultSpec& spec);
-  /// Run-time injection: same checks, reported as a status instead of an exception.
-  FaultStatus try_add(const FaultSpec& spec);
+  /// Run-time injection at step `now` (the next step to run): the faults that ended before
+  /// `now` are dropped first (drop_finished), so the capacity of kMaxFaults counts pending and
+  /// active faults only; then the same checks as add(), reported as a status.
+  FaultStatus try_add(const FaultSpec& spec, std::int64_t now = 0);
+  /// Removes the faults that can no longer be active at `now` or later; returns how many.
+  /// (A World/Simulation reset() replays the faults still in the schedule only.)
+  int drop_finished(std::int64_t now);
   void clear() { count_ = 0; }
   /// Removes every fault on `target` (kAllMotors: every actuator fault); returns how many.
   int clear_target(FaultTarget target);

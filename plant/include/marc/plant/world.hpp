@@ -57,7 +57,9 @@ class World {
 
   FaultSchedule& faults() { return faults_; }
   [[nodiscard]] const FaultSchedule& faults() const { return faults_; }
-  FaultStatus inject(const FaultSpec& spec) { return faults_.try_add(spec); }
+  /// Run-time injection: faults that already ended are dropped first (FaultSchedule::try_add
+  /// at the next step to run).
+  FaultStatus inject(const FaultSpec& spec) { return faults_.try_add(spec, out_.step); }
   [[nodiscard]] const ActiveFaults& active_faults() const { return active_; }
 
   [[nodiscard]] const WorldOutput& output() const { return out_; }

@@ -33,6 +33,7 @@ inline constexpr Topic<monitor::MonitorSnapshot> kMonitorSnapshot{"marc/monitor/
 inline constexpr Topic<mission::Goal> kGoal{"marc/mission/goal"};
 inline constexpr Topic<mission::SystemConfig> kSystemConfig{"marc/mission/system_config"};
 inline constexpr Topic<mission::FaultInjection> kFaultInjection{"marc/mission/fault_injection"};
+inline constexpr Topic<mission::FaultResult> kFaultResult{"marc/mission/fault_result"};
 
 struct TopicInfo {
   std::string_view name;
@@ -49,7 +50,7 @@ inline const std::vector<TopicInfo>& all() {
     add(kEncoder), add(kGps), add(kIns), add(kGroundTruth), add(kTick), add(kEstimate), add(kReference);
     add(kWheelCommand), add(kControllerMemory), add(kLearnedController), add(kActiveController);
     add(kAgentCommand), add(kAgentStatus), add(kFaultVector), add(kMonitorSnapshot), add(kGoal);
-    add(kSystemConfig), add(kFaultInjection);
+    add(kSystemConfig), add(kFaultInjection), add(kFaultResult);
     return v;
   }();
   return list;
