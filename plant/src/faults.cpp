@@ -132,6 +132,22 @@ bool ActiveFaults::any() const {
   return false;
 }
 
+std::int64_t first_step_at(double t) {
+  if (!std::isfinite(t) || t < 0.0 || t > kMaxStartTime) {
+    return -1;
+  }
+  // ceil(t / T_s) can be one off either way in floating point (0.1 / 0.01 = 10.000000000000002):
+  // settle it against the stamps' own sim time, step * T_s. Two corrections at most.
+  auto k = static_cast<std::int64_t>(std::ceil(t / kTs));
+  for (int i = 0; i < 2 && k > 0 && static_cast<double>(k - 1) * kTs >= t; ++i) {
+    --k;
+  }
+  for (int i = 0; i < 2 && static_cast<double>(k) * kTs < t; ++i) {
+    ++k;
+  }
+  return k;
+}
+
 int FaultSchedule::drop_finished(std::int64_t now) {
   int kept = 0;
   for (int i = 0; i < count_; ++i) {

@@ -82,9 +82,18 @@ void cmd_goal(BusOptions& o, const GoalArgs& a) {
 struct InjectArgs {
   std::string kind, target;
   std::uint64_t at = 0;
+  double at_time = 0;                       // s of sim time (with at_time_given)
+  bool at_given = false, at_time_given = false;
   double magnitude = 0, duration = 0, wait_s = 10;
   std::uint32_t id = 0;
 };
+
+// "12.5" -> "12.5"; shows what the user typed (NaN, -1) in a message without 6 fixed decimals.
+std::string number(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%g", v);
+  return buf;
+}
 
 // Exit status: 0 applied by the plant; 2 refused here before sending (name or range);
 // 3 refused by the plant (its reason on stderr); 1 no plant answered.
@@ -99,11 +108,20 @@ int cmd_inject(BusOptions& o, const InjectArgs& a) {
     throw bus::ConfigError("inject: unknown target '" + a.target +
                            "'; valid: " + service::short_names<mission::FaultTarget>());
   }
+  if (a.at_given && a.at_time_given) {
+    throw bus::ConfigError("inject: --at STEP and --at-time S are exclusive: the fault starts at a step "
+                           "or at a sim time, give one");
+  }
+  if (a.at_time_given && plant::first_step_at(a.at_time) < 0) {
+    throw bus::ConfigError("inject: --at-time: seconds of sim time, finite, >= 0 and <= " +
+                           number(plant::kMaxStartTime) + "; got " + number(a.at_time));
+  }
   mission::FaultInjection f;
   f.id(a.id ? a.id : fresh_id());
   f.kind(*kind);
   f.target(*target);
   f.start_step(a.at);
+  f.start_time(a.at_time_given ? a.at_time : 0.0);
   f.magnitude(a.magnitude);
   f.duration(a.duration);
   std::string why;
@@ -113,9 +131,14 @@ int cmd_inject(BusOptions& o, const InjectArgs& a) {
     throw bus::ConfigError("inject: " + conv.error);
   }
   auto p = o.connect("marc-cli");
-  std::printf("fault %u: %s on %s at step %llu, magnitude %g, duration %g s\n", f.id(),
-              a.kind.c_str(), a.target.c_str(), static_cast<unsigned long long>(a.at), a.magnitude,
-              a.duration);
+  std::string when = "now";
+  if (a.at_time_given && a.at_time > 0) {
+    when = "at t = " + number(a.at_time) + " s (step " + std::to_string(plant::first_step_at(a.at_time)) + ")";
+  } else if (a.at > 0) {
+    when = "at step " + std::to_string(a.at);
+  }
+  std::printf("fault %u: %s on %s %s, magnitude %g, duration %g s\n", f.id(), a.kind.c_str(),
+              a.target.c_str(), when.c_str(), a.magnitude, a.duration);
   std::fflush(stdout);
   // The plant answers every injection on the result topic with its id: applied or refused (with
   // the reason). A DDS ack alone is not enough: between vendors a reader's first ACKNACK may
@@ -244,14 +267,21 @@ void add_mission_commands(CLI::App& app, BusOptions& opts, int& exit_code) {
                     "; TARGET " + service::short_names<mission::FaultTarget>());
   inj->add_option("KIND", ia->kind, "fault kind")->required();
   inj->add_option("TARGET", ia->target, "sensor module or motor")->required();
-  inj->add_option("--at", ia->at, "first faulty step (0: now)");
+  auto* at = inj->add_option("--at", ia->at, "first faulty step (0: now)");
+  auto* at_time = inj->add_option("--at-time", ia->at_time,
+                                  "start at this sim time [s] (the first step with step * T_s >= S; 0: now); "
+                                  "not with --at");
   inj->add_option("--magnitude", ia->magnitude,
                   "bias [sample units], noise std, gain in [0, 1] (motor_gain) or delay in periods (actuator_delay)");
   inj->add_option("--duration", ia->duration, "seconds (0: permanent)")->check(CLI::NonNegativeNumber);
   inj->add_option("--id", ia->id, "injection id (default: from the clock)");
   inj->add_option("--wait", ia->wait_s, "seconds to wait for the plant to take it")->capture_default_str();
   opts.add_to(*inj);
-  inj->callback([&opts, ia, &exit_code] { exit_code = cmd_inject(opts, *ia); });
+  inj->callback([&opts, ia, at, at_time, &exit_code] {
+    ia->at_given = at->count() > 0;
+    ia->at_time_given = at_time->count() > 0;
+    exit_code = cmd_inject(opts, *ia);
+  });
 
   auto opa = std::make_shared<OperatorArgs>();
   auto* op = app.add_subcommand("operator", "operator commands to the planner: start the task, order learning, reset a shutdown");

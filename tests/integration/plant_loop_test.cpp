@@ -251,6 +251,23 @@ TEST(MarcInject, AFaultReachesThePlantAndABadOneIsRefusedWithTheValidNames) {
     test::Child c({bin("marc"), "inject", "sensor_off", "motor1", "--domain", d}, "", tmp("inj.bad4.err"));
     EXPECT_EQ(c.wait(10s), 2);
   }
+  // A start by step and by time together; a negative or NaN time.
+  {
+    test::Child c({bin("marc"), "inject", "sensor_off", "enc1", "--at", "500", "--at-time", "5", "--domain", d},
+                  "", tmp("inj.bad5.err"));
+    EXPECT_EQ(c.wait(10s), 2);
+    const auto err = slurp(tmp("inj.bad5.err"));
+    EXPECT_NE(err.find("--at STEP and --at-time S are exclusive"), std::string::npos) << err;
+  }
+  for (const char* t : {"-1", "nan"}) {
+    test::Child c({bin("marc"), "inject", "sensor_off", "enc1", "--at-time", t, "--domain", d}, "",
+                  tmp("inj.bad6.err"));
+    EXPECT_EQ(c.wait(10s), 2) << t;
+    const auto err = slurp(tmp("inj.bad6.err"));
+    EXPECT_NE(err.find("--at-time: seconds of sim time, finite, >= 0 and <= 1e+06; got " + std::string(t)),
+              std::string::npos)
+        << err;
+  }
   // A good one: encoder 1 off from now: the ground truth marks it, the encoder then reads 0.
   auto qos = std::make_shared<bus::QosFile>(bus::QosFile::load(bus::QosFile::default_path()));
   auto part = bus::make_participant({Vendor::kCycloneDds, domain, "test"}, qos);
@@ -276,6 +293,48 @@ TEST(MarcInject, AFaultReachesThePlantAndABadOneIsRefusedWithTheValidNames) {
   }
   EXPECT_TRUE(marked);
   EXPECT_GE(zero_reads_after, 5);
+
+  // By time: a GPS bias (0: harmless) at t = (whole seconds now + 3.005) s starts at the first
+  // step whose sim time is >= t: 100 (whole seconds + 3) + 1. The ground truth marks it
+  // (FAULT_SENSOR_BIAS bit) from that step on and not before.
+  double now_s = -1;
+  for (int i = 0; i < 100 && now_s < 0; ++i) {
+    sensors::GroundTruth t;
+    while (truth.take(t)) now_s = t.stamp().sim_time();
+    w.wait_for(50ms);
+  }
+  ASSERT_GE(now_s, 0.0);
+  const double whole = std::floor(now_s);
+  const double at_time = whole + 3.005;
+  const auto expect_step = static_cast<std::uint64_t>(std::llround(whole * 100)) + 301;
+  char at_arg[32];
+  std::snprintf(at_arg, sizeof at_arg, "%.3f", at_time);
+  test::Child by_time({bin("marc"), "inject", "sensor_bias", "gps", "--at-time", at_arg, "--domain", d},
+                      tmp("inj.time.out"), tmp("inj.time.err"));
+  ASSERT_EQ(by_time.wait(30s), 0) << slurp(tmp("inj.time.err"));
+  const auto out = slurp(tmp("inj.time.out"));
+  EXPECT_NE(out.find("sensor_bias on gps at t = " + std::string(at_arg) + " s (step " +
+                     std::to_string(expect_step) + ")"),
+            std::string::npos)
+      << out;
+  EXPECT_NE(out.find("applied by the plant at step"), std::string::npos) << out;
+  EXPECT_NE(out.find("sensor_bias on gps from step " + std::to_string(expect_step) + " (t >= " + at_arg), std::string::npos)
+      << out;
+  std::uint64_t last_unmarked = 0, first_marked = 0;
+  const auto end_time = Clock::now() + 15s;
+  while (Clock::now() < end_time && first_marked == 0) {
+    sensors::GroundTruth t;
+    while (truth.take(t)) {
+      const bool bias = (t.active_faults() & (1u << 3)) != 0;  // plant kSensorBias (2) + 1
+      if (!bias) last_unmarked = std::max<std::uint64_t>(last_unmarked, t.stamp().step());
+      if (bias && first_marked == 0) first_marked = t.stamp().step();
+    }
+    w.wait_for(20ms);
+  }
+  EXPECT_LT(last_unmarked, expect_step);
+  EXPECT_GE(first_marked, expect_step);
+  EXPECT_LT(first_marked, expect_step + 10) << "the first marked ground truth is far after the fault's step";
+  EXPECT_GT(last_unmarked + 50, expect_step) << "too few samples before the fault to show it started late";
   plant.signal(SIGTERM);
   EXPECT_EQ(plant.wait(10s), 0);
   EXPECT_NE(slurp(tmp("inj.plant.log")).find("fault sensor_off on enc1"), std::string::npos)

@@ -30,6 +30,12 @@ using std::chrono::milliseconds;
 
 namespace {
 
+std::string shortest(double v) {  // 12.345 -> "12.345" (not "12.345000")
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%g", v);
+  return buf;
+}
+
 struct PlantArgs {
   std::uint64_t max_steps = 0;  // 0 = until stopped
   int watchdog_ms = 30;
@@ -200,7 +206,8 @@ class PlantService {
     ++injected_;
     const std::string what =
         std::string(plant::to_string(s.kind)) + " on " + std::string(plant::to_string(s.target)) +
-        " from step " + std::to_string(s.start_step) + " (" +
+        " from step " + std::to_string(s.start_step) +
+        (f.start_time() > 0 ? " (t >= " + shortest(f.start_time()) + " s)" : std::string()) + " (" +
         (s.duration_steps ? std::to_string(s.duration_steps) + " steps" : std::string("permanent")) +
         ")";
     ctx_.log.info("step {}: fault {}, magnitude {}, delay {} (injection {})", step, what, s.magnitude,

@@ -93,6 +93,52 @@ TEST(Faults, AWorldAcceptsMoreThan32InjectionsOverARun) {
   EXPECT_LE(world.faults().size(), 1);
 }
 
+// Scheduling by time: the first step whose sim time (step * T_s) is >= t.
+TEST(Faults, FirstStepAtTimeIsTheFirstStepWhoseSimTimeReachesIt) {
+  EXPECT_EQ(first_step_at(0.0), 0);
+  EXPECT_EQ(first_step_at(0.005), 1);   // between steps 0 and 1: the later one
+  EXPECT_EQ(first_step_at(0.1), 10);    // 0.1 / 0.01 = 10.000000000000002: ceil alone gives 11
+  EXPECT_EQ(first_step_at(0.123), 13);  // 0.12 < 0.123 <= 0.13
+  EXPECT_EQ(first_step_at(5.0), 500);
+  EXPECT_EQ(first_step_at(kMaxStartTime), 100000000);
+  // Exactly the sim time of step k (as the stamps compute it) starts at step k; a hair later at
+  // k + 1.
+  for (std::int64_t k = 0; k <= 200000; ++k) {
+    const double t = static_cast<double>(k) * kTs;
+    ASSERT_EQ(first_step_at(t), k) << "t = " << t;
+    ASSERT_EQ(first_step_at(std::nextafter(t, 1e9)), k + 1) << "t = " << t;
+  }
+  EXPECT_EQ(first_step_at(-0.01), -1);
+  EXPECT_EQ(first_step_at(NAN), -1);
+  EXPECT_EQ(first_step_at(INFINITY), -1);
+  EXPECT_EQ(first_step_at(kMaxStartTime * 1.01), -1);
+}
+
+// A fault scheduled at t = 0.123 s acts from step 13 (sim time 0.13 s) on, not before.
+TEST(Faults, AFaultScheduledByTimeStartsAtTheRightStep) {
+  World world(WorldConfig{});
+  const std::int64_t start = first_step_at(0.123);
+  ASSERT_TRUE(world.inject({FaultKind::kSensorDropout, FaultTarget::kGps, 0, start, 5, 0}).ok);
+  const Motor4 u{0.3, 0.3, 0.3, 0.3};
+  std::int64_t first = -1, last = -1;
+  for (int n = 0; n < 40; ++n) {
+    const std::int64_t k = world.output().step;  // the step about to run, at sim time k * T_s
+    (void)world.step(u);
+    if (world.active_faults().sensor[4].dropout) {
+      if (first < 0) first = k;
+      last = k;
+    }
+  }
+  EXPECT_EQ(first, 13);
+  EXPECT_GE(static_cast<double>(first) * kTs, 0.123);
+  EXPECT_LT(static_cast<double>(first - 1) * kTs, 0.123);
+  EXPECT_EQ(last, 17);  // 5 steps
+  // The presets take a step; a time goes through first_step_at.
+  const auto c3 = thesis_case_faults(ThesisCase::kCase3a, 3, first_step_at(7.5));
+  ASSERT_EQ(c3.size(), 1U);
+  EXPECT_EQ(c3[0].start_step, 750);
+}
+
 TEST(Faults, ActiveWindowAndCombination) {
   FaultSchedule s;
   s.add({FaultKind::kSensorBias, FaultTarget::kGps, 2.0, 10, 5, 0});

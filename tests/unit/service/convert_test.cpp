@@ -1,6 +1,8 @@
 // Wire <-> plant conversions: enum orders agree, fault injections are checked like the plant does.
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include "marc/service/convert.hpp"
 #include "marc/service/runtime.hpp"
 
@@ -66,6 +68,40 @@ TEST(Convert, FaultInjectionsBecomePlantFaultsOrAreRefused) {
   const auto u = service::to_fault_request(unknown, 0);
   EXPECT_FALSE(u.request);
   EXPECT_NE(u.error.find("valid: clear | sensor_off"), std::string::npos) << u.error;
+}
+
+TEST(Convert, AStartTimeBecomesTheFirstStepAtThatSimTime) {
+  using K = mission::FaultKind;
+  using T = mission::FaultTarget;
+  auto f = inj(K::FAULT_SENSOR_BIAS, T::TARGET_GPS, 1.0, 0.5);
+  f.start_time(12.345);  // 12.34 < 12.345 <= 12.35
+  auto c = service::to_fault_request(f, 40);
+  ASSERT_TRUE(c.request) << c.error;
+  EXPECT_EQ(c.request->spec.start_step, 1235);
+  EXPECT_EQ(c.request->spec.duration_steps, 50);
+  f.start_time(3.0);
+  EXPECT_EQ(service::to_fault_request(f, 40).request->spec.start_step, 300);
+  f.start_time(0.0);  // not given: now
+  EXPECT_EQ(service::to_fault_request(f, 40).request->spec.start_step, 40);
+  f.start_time(2.0);
+  f.start_step(7);
+  const auto both = service::to_fault_request(f, 40);
+  EXPECT_FALSE(both.request);
+  EXPECT_NE(both.error.find("both given"), std::string::npos) << both.error;
+  f.start_step(0);
+  for (double bad : {-1.0, static_cast<double>(NAN), static_cast<double>(INFINITY), 2.0e6}) {
+    f.start_time(bad);
+    const auto b = service::to_fault_request(f, 40);
+    EXPECT_FALSE(b.request) << bad;
+    EXPECT_NE(b.error.find("start_time"), std::string::npos) << b.error;
+  }
+  // The edge check refuses them too (the IDL range, finite).
+  f.start_time(static_cast<double>(NAN));
+  EXPECT_FALSE(types::validate(f));
+  f.start_time(-0.5);
+  EXPECT_FALSE(types::validate(f));
+  f.start_time(10.0);
+  EXPECT_TRUE(types::validate(f));
 }
 
 TEST(Convert, LockstepMakesStreamsReliableAndKeepsStateProfiles) {

@@ -1,6 +1,6 @@
 #pragma once
-// Fault injection (SPEC §6): sensor and actuator faults scheduled by control step, injectable at
-// run time, plus presets for the thesis cases.
+// Fault injection (SPEC §6): sensor and actuator faults scheduled by control step or by sim time
+// (first_step_at), injectable at run time, plus presets for the thesis cases.
 //
 // Sensor faults (target enc1..enc4, gps, ins):
 //   kSensorOff      the module reads 0 (every component)
@@ -82,6 +82,14 @@ struct FaultSpec {
   }
 };
 
+/// Latest start time first_step_at() accepts [s of sim time] (1e8 steps).
+inline constexpr double kMaxStartTime = 1.0e6;
+
+/// Scheduling by time: the first control step whose sim time (step * T_s, as the stamps compute
+/// it) is >= t [s]; a fault with this start_step starts at time t. -1 when t is not finite or
+/// outside [0, kMaxStartTime].
+[[nodiscard]] std::int64_t first_step_at(double t);
+
 /// Result of a run-time fault operation (STYLE: [[nodiscard]] status, message names the fix).
 struct [[nodiscard]] FaultStatus {
   bool ok = true;
@@ -158,7 +166,8 @@ enum class ThesisCase : std::uint8_t {
 [[nodiscard]] std::string_view to_string(ThesisCase c);
 
 /// Fault list of a thesis case. Case 2 uses step 500 (thesis); the actuator cases start at
-/// `start_step` (the thesis's T_tr2 is not given; 500 by default) and are permanent.
+/// `start_step` (the thesis's T_tr2 is not given; 500 by default) and are permanent. By time:
+/// start_step = first_step_at(t).
 [[nodiscard]] std::vector<FaultSpec> thesis_case_faults(ThesisCase c, int delay_steps = 3,
                                                         std::int64_t start_step = 500);
 

@@ -57,8 +57,20 @@ FaultConversion to_fault_request(const mission::FaultInjection& f, std::int64_t 
   } else {
     r.spec.magnitude = f.magnitude();
   }
-  const auto start = f.start_step() == 0 ? current_step : static_cast<std::int64_t>(f.start_step());
-  r.spec.start_step = start;
+  if (!std::isfinite(f.start_time()) || f.start_time() < 0 || f.start_time() > plant::kMaxStartTime) {
+    return {std::nullopt, "start_time: seconds of sim time, finite and in [0, " +
+                              std::to_string(static_cast<long long>(plant::kMaxStartTime)) + "]; got " +
+                              std::to_string(f.start_time())};
+  }
+  if (f.start_time() > 0 && f.start_step() != 0) {
+    return {std::nullopt, "start_step (" + std::to_string(f.start_step()) + ") and start_time (" +
+                              std::to_string(f.start_time()) + " s) both given: give one"};
+  }
+  if (f.start_time() > 0) {
+    r.spec.start_step = plant::first_step_at(f.start_time());  // in range: checked above
+  } else {
+    r.spec.start_step = f.start_step() == 0 ? current_step : static_cast<std::int64_t>(f.start_step());
+  }
   r.spec.duration_steps = static_cast<std::int64_t>(std::llround(f.duration() / plant::kTs));
   if (f.duration() > 0 && r.spec.duration_steps == 0) r.spec.duration_steps = 1;
   if (const plant::FaultStatus st = plant::validate(r.spec); !st.ok) {

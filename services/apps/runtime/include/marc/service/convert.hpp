@@ -51,8 +51,10 @@ struct [[nodiscard]] FaultConversion {
   std::optional<FaultRequest> request;
   std::string error;  // names the field, the value and the valid range when request is empty
 };
-// start_step 0 means "now" (`current_step`); duration [s] becomes whole steps (0 = permanent);
-// for FAULT_ACTUATOR_DELAY the magnitude is the delay in control periods (integer 0..63).
+// start_step 0 means "now" (`current_step`); start_time > 0 [s of sim time] starts the fault at
+// plant::first_step_at(start_time) instead (giving both is refused; 0 = not given); duration [s]
+// becomes whole steps (0 = permanent); for FAULT_ACTUATOR_DELAY the magnitude is the delay in
+// control periods (integer 0..63).
 FaultConversion to_fault_request(const mission::FaultInjection& f, std::int64_t current_step);
 
 // Entry k of a fault vector: the sensor modules' short names, then "unc" (unmodelled).
