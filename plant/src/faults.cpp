@@ -27,7 +27,7 @@ std::string_view to_string(FaultKind k) {
     case FaultKind::kMotorStuck:
       return "motor_stuck";
     case FaultKind::kMotorLoss:
-      return "motor_loss";
+      return "motor_gain";  // the wire's and the CLI's name (FAULT_MOTOR_GAIN, `marc inject`)
     case FaultKind::kActuatorDelay:
       return "actuator_delay";
   }

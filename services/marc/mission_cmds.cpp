@@ -108,6 +108,12 @@ int cmd_inject(BusOptions& o, const InjectArgs& a) {
     throw bus::ConfigError("inject: unknown target '" + a.target +
                            "'; valid: " + service::short_names<mission::FaultTarget>());
   }
+  // Ranges checked here with messages that say what is expected (CLI11's NonNegativeNumber
+  // printed DBL_MAX in full).
+  if (!std::isfinite(a.duration) || a.duration < 0 || a.duration > 1.0e6) {
+    throw bus::ConfigError("inject: --duration: seconds, > 0 (0: permanent), at most 1e+06; got " +
+                           number(a.duration));
+  }
   if (a.at_given && a.at_time_given) {
     throw bus::ConfigError("inject: --at STEP and --at-time S are exclusive: the fault starts at a step "
                            "or at a sim time, give one");
@@ -273,7 +279,7 @@ void add_mission_commands(CLI::App& app, BusOptions& opts, int& exit_code) {
                                   "not with --at");
   inj->add_option("--magnitude", ia->magnitude,
                   "bias [sample units], noise std, gain in [0, 1] (motor_gain) or delay in periods (actuator_delay)");
-  inj->add_option("--duration", ia->duration, "seconds (0: permanent)")->check(CLI::NonNegativeNumber);
+  inj->add_option("--duration", ia->duration, "seconds, > 0 (0: permanent), at most 1e6");
   inj->add_option("--id", ia->id, "injection id (default: from the clock)");
   inj->add_option("--wait", ia->wait_s, "seconds to wait for the plant to take it")->capture_default_str();
   opts.add_to(*inj);

@@ -246,6 +246,17 @@ TEST(MarcInject, AFaultReachesThePlantAndABadOneIsRefusedWithTheValidNames) {
                   "", tmp("inj.bad3.err"));
     EXPECT_EQ(c.wait(10s), 2);
     EXPECT_NE(slurp(tmp("inj.bad3.err")).find("[0, 1]"), std::string::npos) << slurp(tmp("inj.bad3.err"));
+    // named as the CLI names it
+    EXPECT_NE(slurp(tmp("inj.bad3.err")).find("fault 'motor_gain' on 'motor2'"), std::string::npos)
+        << slurp(tmp("inj.bad3.err"));
+  }
+  {  // a negative duration: a message that says what is expected (not CLI11's range up to DBL_MAX)
+    test::Child c({bin("marc"), "inject", "sensor_off", "enc1", "--duration", "-1", "--domain", d}, "",
+                  tmp("inj.bad7.err"));
+    EXPECT_EQ(c.wait(10s), 2);
+    const auto err = slurp(tmp("inj.bad7.err"));
+    EXPECT_NE(err.find("--duration: seconds, > 0 (0: permanent), at most 1e+06; got -1"), std::string::npos) << err;
+    EXPECT_EQ(err.find("308"), std::string::npos) << err;
   }
   {
     test::Child c({bin("marc"), "inject", "sensor_off", "motor1", "--domain", d}, "", tmp("inj.bad4.err"));

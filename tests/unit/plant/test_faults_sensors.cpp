@@ -15,7 +15,7 @@ TEST(Faults, ValidationNamesKindTargetAndRange) {
   FaultSpec s{FaultKind::kMotorLoss, FaultTarget::kMotor2, 1.5, 0, 0, 0};
   FaultStatus st = validate(s);
   EXPECT_FALSE(st.ok);
-  EXPECT_NE(st.message.find("motor_loss"), std::string::npos) << st.message;
+  EXPECT_NE(st.message.find("'motor_gain'"), std::string::npos) << st.message;  // the CLI's name
   EXPECT_NE(st.message.find("motor2"), std::string::npos) << st.message;
   EXPECT_NE(st.message.find("[0, 1]"), std::string::npos) << st.message;
 

@@ -36,6 +36,22 @@ mission::FaultInjection inj(mission::FaultKind k, mission::FaultTarget t, double
   return f;
 }
 
+// The plant's messages name a kind as `marc inject` does (sensor_off .. motor_gain ..).
+TEST(Convert, PlantFaultKindNamesAreTheCliNames) {
+  using K = mission::FaultKind;
+  for (std::size_t i = 1; i < types::EnumInfo<K>::kNames.size(); ++i) {  // all but FAULT_CLEAR
+    const auto k = static_cast<K>(i);
+    const bool sensor = k <= K::FAULT_SENSOR_DROPOUT;
+    const auto c = service::to_fault_request(
+        inj(k, sensor ? mission::FaultTarget::TARGET_ENC1 : mission::FaultTarget::TARGET_MOTOR1, 0, 0), 0);
+    ASSERT_TRUE(c.request) << service::short_name(k) << ": " << c.error;
+    EXPECT_EQ(plant::to_string(c.request->spec.kind), service::short_name(k));
+  }
+  const auto bad = service::to_fault_request(inj(K::FAULT_MOTOR_GAIN, mission::FaultTarget::TARGET_MOTOR2, 1.5, 0), 0);
+  ASSERT_FALSE(bad.request);
+  EXPECT_NE(bad.error.find("fault 'motor_gain' on 'motor2'"), std::string::npos) << bad.error;
+}
+
 TEST(Convert, FaultInjectionsBecomePlantFaultsOrAreRefused) {
   using K = mission::FaultKind;
   using T = mission::FaultTarget;

@@ -11,7 +11,8 @@
 // Actuator faults (target motor1..motor4, or all_motors):
 //   kMotorOff       no torque (open circuit, gain 0)
 //   kMotorStuck     the motor keeps the last command it received before the fault
-//   kMotorLoss      loss of effectiveness: torque scaled by `magnitude` in [0, 1]
+//   kMotorLoss      loss of effectiveness: torque scaled by `magnitude` in [0, 1]; named
+//                   "motor_gain" (to_string), as on the wire and in `marc inject`
 //   kActuatorDelay  commands delayed by `delay_steps` * T_s (0 .. kMaxDelaySteps)
 // A fault is active for start_step <= k < start_step + duration_steps (duration 0 = permanent).
 
@@ -41,6 +42,7 @@ enum class FaultKind : std::uint8_t {
   kMotorLoss,
   kActuatorDelay,
 };
+/// The names `marc inject` takes (the IDL FaultKind's short names): sensor_off .. actuator_delay.
 [[nodiscard]] std::string_view to_string(FaultKind k);
 [[nodiscard]] bool is_sensor_fault(FaultKind k);
 
