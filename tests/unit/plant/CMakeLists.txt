@@ -5,4 +5,5 @@ marc_add_gtest(marc_unit_plant LABEL unit
     test_estimator.cpp
     test_action_filter.cpp
     test_closed_loop.cpp
+    test_navigator.cpp
   LIBS marc::plant marc_test_alloc)

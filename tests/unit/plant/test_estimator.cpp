@@ -191,8 +191,16 @@ TEST(Ekf, ConsistencyOverTwentySeeds) {
   for (int i : {0, 1, 5, 6, 7}) {  // X, Y, GPS errors: matched model, must be ~1
     EXPECT_NEAR(nees_per_block[static_cast<std::size_t>(i)] / n, 1.0, 0.15) << names[i];
   }
-  for (int i : {2, 3, 4}) {  // theta, v_x, omega: Q_rov larger than the true process noise
-    EXPECT_LT(nees_per_block[static_cast<std::size_t>(i)] / n, 1.15) << names[i];
+  // theta, v_x, omega: Q_rov larger than the true process noise (the simulation has none: no
+  // slip, the filter's model with the exact commands), so e^2/P < 1; measured 0.585, 0.732 and
+  // 0.030 (docs/plant.md says why omega is so low). The lower bounds are about 2/3 and 1/3 of
+  // those: a filter whose variances are inflated 1.5x (theta, v_x) or 3x (omega) beyond today's
+  // fails them, as does one that is uselessly cautious on any state.
+  const std::array<double, 3> lower{0.4, 0.5, 0.01};
+  for (int i : {2, 3, 4}) {
+    const double v = nees_per_block[static_cast<std::size_t>(i)] / n;
+    EXPECT_LT(v, 1.15) << names[i];
+    EXPECT_GT(v, lower[static_cast<std::size_t>(i - 2)]) << names[i] << ": far too cautious";
   }
   EXPECT_LT(mean_total, 10.1);
   EXPECT_GT(mean_total, 4.0);
