@@ -211,41 +211,81 @@ TEST(ClosedLoop, FblOnThesisCasesTable) {
                       {"4 Td=5Ts", ThesisCase::kCase4, 5},
                       {"4 Td=9Ts", ThesisCase::kCase4, 9},
                       {"4 Td=10Ts", ThesisCase::kCase4, 10}};
+  // The estimate-error columns are taken from the fault step (500) on: they show how each fault
+  // misleads the EKF (it predicts with the commanded actions). The position error is not a
+  // column: it is the same in every row (see the end of the test).
+  constexpr std::int64_t kFaultStep = 500;
   std::printf(
-      "| case | goal flag [s] | final distance [m] | max pos. est. error [m] |\n"
-      "|---|---|---|---|\n");
+      "| case | goal flag [s] | final distance [m] | omega est. error from step 500, max / RMS "
+      "[rad/s] | v_x est. error from step 500, RMS [m/s] |\n"
+      "|---|---|---|---|---|\n");
   RoverVector final_3b_flfr = RoverVector::Zero();
   RoverVector final_3b_flrr = RoverVector::Zero();
+  double omega_err_case1 = 0.0, omega_err_case2 = 0.0, omega_err_case3c = 0.0;
+  double pos_lo = 1e9, pos_hi = 0.0;
+  std::int64_t pos_at = 0;
   for (const Row& r : rows) {
     Simulation sim(test::case1_config(9));
-    for (const FaultSpec& f : thesis_case_faults(r.c, r.delay)) {
+    for (const FaultSpec& f : thesis_case_faults(r.c, r.delay, kFaultStep)) {
       sim.faults().add(f);
     }
     double t_goal = -1.0;
-    double max_est = 0.0;
+    double max_pos = 0.0, max_omega = 0.0, sum_omega2 = 0.0, sum_vx2 = 0.0;
+    long n_after = 0;
+    std::int64_t max_pos_at = 0;
     test::run_fbl(sim, 6000, [&](Simulation&, const StepOutput& o) {
       if (t_goal < 0 && o.reference.goal_reached) {
         t_goal = o.time;
       }
-      max_est =
-          std::max(max_est, std::hypot(o.estimate[kX] - o.truth[kX], o.estimate[kY] - o.truth[kY]));
+      const double pos = std::hypot(o.estimate[kX] - o.truth[kX], o.estimate[kY] - o.truth[kY]);
+      if (pos > max_pos) {
+        max_pos = pos;
+        max_pos_at = o.step;
+      }
+      if (o.step > kFaultStep) {  // o.step = steps done: the first faulty step has run
+        const double e_omega = o.estimate[kOmega] - o.truth[kOmega];
+        const double e_vx = o.estimate[kVx] - o.truth[kVx];
+        max_omega = std::max(max_omega, std::abs(e_omega));
+        sum_omega2 += e_omega * e_omega;
+        sum_vx2 += e_vx * e_vx;
+        ++n_after;
+      }
     });
     const StepOutput& o = sim.output();
     const double d = std::hypot(o.truth[kX] - 35.0, o.truth[kY] - 35.0);
+    const double rms_omega = std::sqrt(sum_omega2 / static_cast<double>(n_after));
+    const double rms_vx = std::sqrt(sum_vx2 / static_cast<double>(n_after));
     if (t_goal > 0) {
-      std::printf("| %s | %.2f | %.3f | %.3f |\n", r.name, t_goal, d, max_est);
+      std::printf("| %s | %.2f | %.3f | %.3f / %.4f | %.4f |\n", r.name, t_goal, d, max_omega, rms_omega,
+                  rms_vx);
     } else {
-      std::printf("| %s | not reached in 60 s | %.3f | %.3f |\n", r.name, d, max_est);
+      std::printf("| %s | not reached in 60 s | %.3f | %.3f / %.4f | %.4f |\n", r.name, d, max_omega,
+                  rms_omega, rms_vx);
     }
+    pos_lo = std::min(pos_lo, max_pos);
+    pos_hi = std::max(pos_hi, max_pos);
+    pos_at = max_pos_at;
     if (r.c == ThesisCase::kCase1 || r.c == ThesisCase::kCase3a) {
       EXPECT_GT(t_goal, 0.0) << r.name;
     }
+    if (r.c == ThesisCase::kCase1) omega_err_case1 = max_omega;
+    if (r.c == ThesisCase::kCase2) omega_err_case2 = max_omega;
+    if (r.c == ThesisCase::kCase3c) omega_err_case3c = max_omega;
     if (r.c == ThesisCase::kCase3bFlFr) {
       final_3b_flfr = o.truth;
     } else if (r.c == ThesisCase::kCase3bFlRr) {
       final_3b_flrr = o.truth;
     }
   }
+  std::printf("max position estimate error: %.6f .. %.6f m over the rows (last at step %lld)\n", pos_lo,
+              pos_hi, static_cast<long long>(pos_at));
+  // docs/plant.md: the position estimate is a per-step fusion of the GPS and INS fixes (Q_rov of
+  // X, Y = 2 m^2 per step), so its error is set by the seed's sensor noise, not by the faults:
+  // the same in every row to 1e-4 m. The omega column does respond: an encoder read as 0
+  // (case 2, no reconfiguration) and a dead right side (3c) mislead the estimate.
+  EXPECT_LT(pos_hi - pos_lo, 1e-4);
+  EXPECT_GT(omega_err_case2, 10.0 * omega_err_case1);
+  EXPECT_GT(omega_err_case3c, 3.0 * omega_err_case1);
   // docs/plant.md: only the side sums tau_L, tau_R enter the reduced model, so the two 3b
   // variants (one dead motor per side) are bit-identical runs.
   EXPECT_EQ(final_3b_flfr, final_3b_flrr);
