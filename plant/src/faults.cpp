@@ -27,7 +27,7 @@ std::string_view to_string(FaultKind k) {
     case FaultKind::kMotorStuck:
       return "motor_stuck";
     case FaultKind::kMotorLoss:
-      return "motor_loss";
+      return "motor_gain";  // the wire's and the CLI's name (FAULT_MOTOR_GAIN, `marc inject`)
     case FaultKind::kActuatorDelay:
       return "actuator_delay";
   }
@@ -132,14 +132,45 @@ bool ActiveFaults::any() const {
   return false;
 }
 
-FaultStatus FaultSchedule::try_add(const FaultSpec& spec) {
+std::int64_t first_step_at(double t) {
+  if (!std::isfinite(t) || t < 0.0 || t > kMaxStartTime) {
+    return -1;
+  }
+  // ceil(t / T_s) can be one off either way in floating point (0.1 / 0.01 = 10.000000000000002):
+  // settle it against the stamps' own sim time, step * T_s. Two corrections at most.
+  auto k = static_cast<std::int64_t>(std::ceil(t / kTs));
+  for (int i = 0; i < 2 && k > 0 && static_cast<double>(k - 1) * kTs >= t; ++i) {
+    --k;
+  }
+  for (int i = 0; i < 2 && static_cast<double>(k) * kTs < t; ++i) {
+    ++k;
+  }
+  return k;
+}
+
+int FaultSchedule::drop_finished(std::int64_t now) {
+  int kept = 0;
+  for (int i = 0; i < count_; ++i) {
+    const FaultSpec& f = specs_[static_cast<std::size_t>(i)];
+    if (!f.finished_by(now)) {
+      specs_[static_cast<std::size_t>(kept++)] = f;
+    }
+  }
+  const int removed = count_ - kept;
+  count_ = kept;
+  return removed;
+}
+
+FaultStatus FaultSchedule::try_add(const FaultSpec& spec, std::int64_t now) {
   FaultStatus st = validate(spec);
   if (!st.ok) {
     return st;
   }
+  (void)drop_finished(now);
   if (count_ >= kMaxFaults) {
-    return {false,
-            "fault schedule full (" + std::to_string(kMaxFaults) + " faults); clear() it first"};
+    return {false, "fault schedule full: " + std::to_string(kMaxFaults) +
+                       " faults pending or active (the capacity); clear a target or wait for a "
+                       "fault to end"};
   }
   specs_[static_cast<std::size_t>(count_++)] = spec;
   return {};

@@ -6,6 +6,7 @@
 
 #include "marc/plant/faults.hpp"
 #include "marc/plant/sensors.hpp"
+#include "marc/plant/world.hpp"
 
 namespace marc::plant {
 namespace {
@@ -14,7 +15,7 @@ TEST(Faults, ValidationNamesKindTargetAndRange) {
   FaultSpec s{FaultKind::kMotorLoss, FaultTarget::kMotor2, 1.5, 0, 0, 0};
   FaultStatus st = validate(s);
   EXPECT_FALSE(st.ok);
-  EXPECT_NE(st.message.find("motor_loss"), std::string::npos) << st.message;
+  EXPECT_NE(st.message.find("'motor_gain'"), std::string::npos) << st.message;  // the CLI's name
   EXPECT_NE(st.message.find("motor2"), std::string::npos) << st.message;
   EXPECT_NE(st.message.find("[0, 1]"), std::string::npos) << st.message;
 
@@ -37,6 +38,105 @@ TEST(Faults, ValidationNamesKindTargetAndRange) {
     EXPECT_TRUE(sched.try_add({FaultKind::kSensorOff, FaultTarget::kEnc1, 0, i, 1, 0}).ok);
   }
   EXPECT_FALSE(sched.try_add({FaultKind::kSensorOff, FaultTarget::kEnc1, 0, 0, 0, 0}).ok);
+}
+
+// The capacity counts pending and active faults: a run may inject any number of faults over
+// time as long as at most kMaxFaults are pending or active at once.
+TEST(Faults, FinishedFaultsFreeTheirSlotsAndAFullScheduleRefusesThe33rd) {
+  FaultSchedule sched;
+  // 100 injections over a run, each 10 steps long, one every 5 steps (two overlap at a time).
+  for (int i = 0; i < 100; ++i) {
+    const std::int64_t now = 5 * i;
+    FaultStatus st = sched.try_add({FaultKind::kSensorBias, FaultTarget::kGps, 1.0, now, 10, 0}, now);
+    ASSERT_TRUE(st.ok) << "injection " << i << ": " << st.message;
+    EXPECT_LE(sched.size(), 2) << "finished faults are kept at injection " << i;
+    EXPECT_EQ(sched.active(now).sensor[4].bias, i == 0 ? 1.0 : 2.0) << i;  // the two overlapping
+  }
+  // A finished fault is gone, a pending one stays (it counts).
+  FaultSchedule pend;
+  ASSERT_TRUE(pend.try_add({FaultKind::kSensorOff, FaultTarget::kEnc2, 0, 10, 5, 0}, 0).ok);
+  ASSERT_TRUE(pend.try_add({FaultKind::kSensorOff, FaultTarget::kEnc3, 0, 100, 5, 0}, 0).ok);
+  EXPECT_EQ(pend.drop_finished(14), 0);  // the first one is still active at step 14
+  EXPECT_EQ(pend.drop_finished(15), 1);  // ... and over at 15
+  ASSERT_EQ(pend.size(), 1);
+  EXPECT_EQ(pend.at(0).target, FaultTarget::kEnc3);
+
+  // 32 faults active at once: the 33rd is refused with the reason, the schedule unchanged.
+  FaultSchedule full;
+  for (int i = 0; i < kMaxFaults; ++i) {
+    ASSERT_TRUE(full.try_add({FaultKind::kMotorLoss, FaultTarget::kMotor1, 1.0, 0, 1000, 0}, i).ok) << i;
+  }
+  FaultStatus st = full.try_add({FaultKind::kSensorOff, FaultTarget::kEnc1, 0, 40, 0, 0}, 40);
+  EXPECT_FALSE(st.ok);
+  EXPECT_NE(st.message.find("fault schedule full: 32 faults pending or active"), std::string::npos)
+      << st.message;
+  EXPECT_EQ(full.size(), kMaxFaults);
+  // Permanent ones never finish; when the 1000-step ones end, there is room again.
+  EXPECT_FALSE(full.try_add({FaultKind::kSensorOff, FaultTarget::kEnc1, 0, 999, 0, 0}, 999).ok);
+  EXPECT_TRUE(full.try_add({FaultKind::kSensorOff, FaultTarget::kEnc1, 0, 1000, 0, 0}, 1000).ok);
+  EXPECT_EQ(full.size(), 1);
+}
+
+// The plant service's path: World::inject at the running step. 40 noise bursts of 0.1 s, one
+// every 0.2 s of a run, are all accepted and each one acts in its window.
+TEST(Faults, AWorldAcceptsMoreThan32InjectionsOverARun) {
+  World world(WorldConfig{});
+  const Motor4 u{0.2, 0.2, 0.2, 0.2};
+  for (int i = 0; i < 40; ++i) {
+    const std::int64_t now = world.output().step;
+    FaultStatus st = world.inject({FaultKind::kSensorDropout, FaultTarget::kGps, 0, now, 10, 0});
+    ASSERT_TRUE(st.ok) << "injection " << i << " at step " << now << ": " << st.message;
+    EXPECT_FALSE(world.step(u).sensors.gps.valid) << "the dropout of injection " << i << " did not act";
+    for (int k = 1; k < 20; ++k) (void)world.step(u);
+    EXPECT_TRUE(world.output().sensors.gps.valid) << "injection " << i << " outlived its window";
+  }
+  EXPECT_LE(world.faults().size(), 1);
+}
+
+// Scheduling by time: the first step whose sim time (step * T_s) is >= t.
+TEST(Faults, FirstStepAtTimeIsTheFirstStepWhoseSimTimeReachesIt) {
+  EXPECT_EQ(first_step_at(0.0), 0);
+  EXPECT_EQ(first_step_at(0.005), 1);   // between steps 0 and 1: the later one
+  EXPECT_EQ(first_step_at(0.1), 10);    // 0.1 / 0.01 = 10.000000000000002: ceil alone gives 11
+  EXPECT_EQ(first_step_at(0.123), 13);  // 0.12 < 0.123 <= 0.13
+  EXPECT_EQ(first_step_at(5.0), 500);
+  EXPECT_EQ(first_step_at(kMaxStartTime), 100000000);
+  // Exactly the sim time of step k (as the stamps compute it) starts at step k; a hair later at
+  // k + 1.
+  for (std::int64_t k = 0; k <= 200000; ++k) {
+    const double t = static_cast<double>(k) * kTs;
+    ASSERT_EQ(first_step_at(t), k) << "t = " << t;
+    ASSERT_EQ(first_step_at(std::nextafter(t, 1e9)), k + 1) << "t = " << t;
+  }
+  EXPECT_EQ(first_step_at(-0.01), -1);
+  EXPECT_EQ(first_step_at(NAN), -1);
+  EXPECT_EQ(first_step_at(INFINITY), -1);
+  EXPECT_EQ(first_step_at(kMaxStartTime * 1.01), -1);
+}
+
+// A fault scheduled at t = 0.123 s acts from step 13 (sim time 0.13 s) on, not before.
+TEST(Faults, AFaultScheduledByTimeStartsAtTheRightStep) {
+  World world(WorldConfig{});
+  const std::int64_t start = first_step_at(0.123);
+  ASSERT_TRUE(world.inject({FaultKind::kSensorDropout, FaultTarget::kGps, 0, start, 5, 0}).ok);
+  const Motor4 u{0.3, 0.3, 0.3, 0.3};
+  std::int64_t first = -1, last = -1;
+  for (int n = 0; n < 40; ++n) {
+    const std::int64_t k = world.output().step;  // the step about to run, at sim time k * T_s
+    (void)world.step(u);
+    if (world.active_faults().sensor[4].dropout) {
+      if (first < 0) first = k;
+      last = k;
+    }
+  }
+  EXPECT_EQ(first, 13);
+  EXPECT_GE(static_cast<double>(first) * kTs, 0.123);
+  EXPECT_LT(static_cast<double>(first - 1) * kTs, 0.123);
+  EXPECT_EQ(last, 17);  // 5 steps
+  // The presets take a step; a time goes through first_step_at.
+  const auto c3 = thesis_case_faults(ThesisCase::kCase3a, 3, first_step_at(7.5));
+  ASSERT_EQ(c3.size(), 1U);
+  EXPECT_EQ(c3[0].start_step, 750);
 }
 
 TEST(Faults, ActiveWindowAndCombination) {

@@ -1,6 +1,6 @@
 #pragma once
-// Fault injection (SPEC §6): sensor and actuator faults scheduled by control step, injectable at
-// run time, plus presets for the thesis cases.
+// Fault injection (SPEC §6): sensor and actuator faults scheduled by control step or by sim time
+// (first_step_at), injectable at run time, plus presets for the thesis cases.
 //
 // Sensor faults (target enc1..enc4, gps, ins):
 //   kSensorOff      the module reads 0 (every component)
@@ -11,7 +11,8 @@
 // Actuator faults (target motor1..motor4, or all_motors):
 //   kMotorOff       no torque (open circuit, gain 0)
 //   kMotorStuck     the motor keeps the last command it received before the fault
-//   kMotorLoss      loss of effectiveness: torque scaled by `magnitude` in [0, 1]
+//   kMotorLoss      loss of effectiveness: torque scaled by `magnitude` in [0, 1]; named
+//                   "motor_gain" (to_string), as on the wire and in `marc inject`
 //   kActuatorDelay  commands delayed by `delay_steps` * T_s (0 .. kMaxDelaySteps)
 // A fault is active for start_step <= k < start_step + duration_steps (duration 0 = permanent).
 
@@ -41,6 +42,7 @@ enum class FaultKind : std::uint8_t {
   kMotorLoss,
   kActuatorDelay,
 };
+/// The names `marc inject` takes (the IDL FaultKind's short names): sensor_off .. actuator_delay.
 [[nodiscard]] std::string_view to_string(FaultKind k);
 [[nodiscard]] bool is_sensor_fault(FaultKind k);
 
@@ -76,7 +78,19 @@ struct FaultSpec {
   [[nodiscard]] bool active_at(std::int64_t step) const {
     return step >= start_step && (duration_steps == 0 || step < start_step + duration_steps);
   }
+  /// True when the fault ended before `step` and can never be active again.
+  [[nodiscard]] bool finished_by(std::int64_t step) const {
+    return duration_steps != 0 && start_step + duration_steps <= step;
+  }
 };
+
+/// Latest start time first_step_at() accepts [s of sim time] (1e8 steps).
+inline constexpr double kMaxStartTime = 1.0e6;
+
+/// Scheduling by time: the first control step whose sim time (step * T_s, as the stamps compute
+/// it) is >= t [s]; a fault with this start_step starts at time t. -1 when t is not finite or
+/// outside [0, kMaxStartTime].
+[[nodiscard]] std::int64_t first_step_at(double t);
 
 /// Result of a run-time fault operation (STYLE: [[nodiscard]] status, message names the fix).
 struct [[nodiscard]] FaultStatus {
@@ -114,10 +128,15 @@ struct ActiveFaults {
 class FaultSchedule {
  public:
   /// Adds a fault; throws std::invalid_argument with the validate() message (configuration
-  /// tier) or when full.
+  /// tier) or when full (kMaxFaults pending or active faults).
   void add(const FaultSpec& spec);
-  /// Run-time injection: same checks, reported as a status instead of an exception.
-  FaultStatus try_add(const FaultSpec& spec);
+  /// Run-time injection at step `now` (the next step to run): the faults that ended before
+  /// `now` are dropped first (drop_finished), so the capacity of kMaxFaults counts pending and
+  /// active faults only; then the same checks as add(), reported as a status.
+  FaultStatus try_add(const FaultSpec& spec, std::int64_t now = 0);
+  /// Removes the faults that can no longer be active at `now` or later; returns how many.
+  /// (A World/Simulation reset() replays the faults still in the schedule only.)
+  int drop_finished(std::int64_t now);
   void clear() { count_ = 0; }
   /// Removes every fault on `target` (kAllMotors: every actuator fault); returns how many.
   int clear_target(FaultTarget target);
@@ -149,7 +168,8 @@ enum class ThesisCase : std::uint8_t {
 [[nodiscard]] std::string_view to_string(ThesisCase c);
 
 /// Fault list of a thesis case. Case 2 uses step 500 (thesis); the actuator cases start at
-/// `start_step` (the thesis's T_tr2 is not given; 500 by default) and are permanent.
+/// `start_step` (the thesis's T_tr2 is not given; 500 by default) and are permanent. By time:
+/// start_step = first_step_at(t).
 [[nodiscard]] std::vector<FaultSpec> thesis_case_faults(ThesisCase c, int delay_steps = 3,
                                                         std::int64_t start_step = 500);
 
