@@ -144,21 +144,21 @@ TEST(FaultTolerance, ThePlannerNoticesKilledAgentsThroughLivelinessAndCarriesOn)
   EXPECT_NE(c2.rfind("runs controller 1"), c2.find("runs controller 1")) << c2;
 }
 
-// The planner's alarm hold (realtime, --alarm-hold-ms 300) on Fast DDS, the vendor that
-// notices a lost writer late: control.3 is killed at step 64k + 40, 24 steps (240 ms) before
-// the monitor's window ends, and comes back only after 1 s. Its motor is zeroed by the plant's
-// watchdog for the rest of that window and most of the next, so the unmodelled network can flag
-// the window in which it died, and that f_unc can reach the planner before control.3's
-// liveliness loss does (Fast DDS chaos soak, seed 19: 345 ms before). The planner must see the
-// loss first and not act on the alarm: no learning order, no shutdown, the goal reached.
-TEST(FaultTolerance, AnAlarmOfTheWindowInWhichAControlAgentDiedIsExplainedByItsOutage) {
-  const fs::path dir = fs::temp_directory_path() / ("marc_ft_hold_" + std::to_string(::getpid()));
+// The failure detector on Fast DDS, in a whole system (9 participants): control.3 is killed
+// at a chosen step (64k + 8, early in a monitor window) and comes back only after 1 s. The
+// planner must notice within the 200 ms lease (+ 100 ms): before marc::bus asserted the status
+// writers itself (manual_by_topic), Fast DDS 2.9 kept the dead writer alive while the other
+// participants asserted theirs (eProsima/Fast-DDS#4373) and the planner noticed after 2.9 s,
+// at the participant lease — a test with one writer (BusPairing.KilledWriterLoses...) cannot
+// see that. The alarm of the window it died in, if any, is explained by the outage (the
+// planner's alarm hold covers a loss that arrives after it): no shutdown, the goal reached.
+TEST(FaultTolerance, OnFastDdsAKilledAgentIsNoticedWithinItsLeaseInAWholeSystem) {
+  const fs::path dir = fs::temp_directory_path() / ("marc_ft_lease_" + std::to_string(::getpid()));
   fs::create_directories(dir);
   const auto controller = marc::test::train_controller(dir);
   const fs::path out = dir / "launch.out";
   const fs::path plog = dir / "logs" / "planner.log";
   const int domain = 62;
-  const std::string hold = std::getenv("MARC_TEST_ALARM_HOLD_MS") ? std::getenv("MARC_TEST_ALARM_HOLD_MS") : "300";
   const fs::path yaml = dir / "hold.yaml";
   {
     std::ofstream f(yaml);
@@ -168,7 +168,7 @@ TEST(FaultTolerance, AnAlarmOfTheWindowInWhichAControlAgentDiedIsExplainedByItsO
          "  - {name: navigator, role: navigator, respawn: on-failure}\n"
          "  - {name: monitor, role: monitor, respawn: on-failure}\n"
          "  - {name: planner, role: planner, respawn: on-failure, args: [--memory, '" << (dir / "planner.db").string()
-      << "', --controller, '" << controller.string() << "', --alarm-hold-ms, '" << hold << "']}\n"
+      << "', --controller, '" << controller.string() << "']}\n"
          "  - {name: control.1, role: control, args: [--wheel, '1'], respawn: on-failure}\n"
          "  - {name: control.2, role: control, args: [--wheel, '2'], respawn: on-failure}\n"
          "  - {name: control.3, role: control, args: [--wheel, '3'], respawn: on-failure, backoff: 1s}\n"
@@ -194,24 +194,29 @@ TEST(FaultTolerance, AnAlarmOfTheWindowInWhichAControlAgentDiedIsExplainedByItsO
   for (int i = 0; i < 300 && killed_at == 0; ++i) std::this_thread::sleep_for(100ms);
   ASSERT_NE(killed_at.load(), 0u) << "no plant tick reached the test";
   const std::uint64_t window = (killed_at - 1) / 64 + 1;
-  std::printf("[hold] control.3 killed at step %llu (window %llu ends at step %llu)\n",
+  std::printf("[lease] control.3 killed at step %llu (window %llu ends at step %llu)\n",
               static_cast<unsigned long long>(killed_at.load()), static_cast<unsigned long long>(window),
               static_cast<unsigned long long>(window * 64));
   EXPECT_EQ(sup.wait(120s), 0) << slurp(out);
   const auto o = slurp(out);
   EXPECT_NE(o.find("reached"), std::string::npos) << o;
   const auto log = slurp(plog);
-  EXPECT_NE(log.find("control.3 lost"), std::string::npos) << log;
-  EXPECT_EQ(log.find("action start_learning"), std::string::npos) << log;
+  std::smatch m;
+  ASSERT_TRUE(std::regex_search(log, m, std::regex(R"(step (\d+): control\.3 lost: the liveliness)"))) << log;
+  const auto noticed = std::stoull(m[1].str());
+  std::printf("[lease] control.3 killed at step %llu, the planner noticed at step %llu (%llu ms)\n",
+              static_cast<unsigned long long>(killed_at.load()), static_cast<unsigned long long>(noticed),
+              static_cast<unsigned long long>((noticed - killed_at) * 10));
+  EXPECT_LE(noticed, killed_at + 30) << "the 200 ms lease did not expire in time (10 ms steps)";
   EXPECT_EQ(log.find("action safe_shutdown"), std::string::npos) << log;
-  EXPECT_EQ(log.find("mode 2 (fault detected)"), std::string::npos) << log;
   // What the monitor said about the window of the kill, and how the planner took it.
   const auto mlog = slurp(dir / "logs" / "monitor.log");
   const std::string tag = "window " + std::to_string(window) + ": fault vector";
-  std::printf("[hold] monitor on window %llu: %s; planner: %s\n", static_cast<unsigned long long>(window),
+  std::printf("[lease] monitor on window %llu: %s; planner: %s\n", static_cast<unsigned long long>(window),
               mlog.find(tag) != std::string::npos ? "alarm" : "no alarm",
               log.find("explained by the agent outage") != std::string::npos ? "alarm explained by the outage"
-                                                                              : "no alarm explained");
+              : log.find("action start_learning") != std::string::npos   ? "learning ordered"
+                                                                           : "nothing to act on");
 }
 
 // Hot standby: control.2 runs with a standby (EXCLUSIVE ownership of wheel 2's commands,

@@ -301,7 +301,6 @@ class PlannerService {
   // ---- failure detector: the liveliness of every agent's status writer (lease in qos/) ----
   // Called on the vendor's listener thread: only queue.
   void on_status_event(const bus::Event& e) {
-    if (e.kind == bus::EventKind::kLivelinessChanged) ctx_.log.info("DEBUG raw liveliness change {} alive {} not_alive {} writer {}", e.change, e.current, e.not_alive, e.remote.str());
     if (e.kind != bus::EventKind::kLivelinessChanged || e.change == 0) return;
     std::lock_guard<std::mutex> lk(events_mu_);
     events_.push_back(e);
@@ -340,7 +339,6 @@ class PlannerService {
     }
     for (const auto& e : ev) {
       const auto w = writers_.find(e.remote);
-      ctx_.log.info("DEBUG step {}: liveliness event change {} alive {} not_alive {} writer {} {}", step_, e.change, e.current, e.not_alive, e.remote.str(), w == writers_.end() ? "unknown" : w->second.id);
       if (w == writers_.end()) continue;  // not seen with a sample yet
       const auto cur = current_.find(w->second.id);
       if (cur == current_.end() || !(cur->second == e.remote)) continue;  // an old instance
