@@ -59,14 +59,14 @@ profiles:
     ownership_strength: 100
     liveliness: manual_by_topic   # asserted by marc::bus (see status_liveliness)
     liveliness_lease: 200ms
-    liveliness_assert: 50ms
+    liveliness_assert: 25ms
   memory_owned:
     base: state_memory
     ownership: exclusive
     ownership_strength: 100
     liveliness: manual_by_topic   # asserted by marc::bus (see status_liveliness)
     liveliness_lease: 200ms
-    liveliness_assert: 50ms
+    liveliness_assert: 25ms
   # Commands and results: nothing lost, a late joiner still sees the recent ones.
   events:
     reliability: reliable
@@ -77,14 +77,15 @@ profiles:
     durability_service_depth: 64
   # Agent status: durable state that also carries liveliness: a dead agent is noticed within
   # the lease (the planner's failure detector).
-  # manual_by_topic + liveliness_assert (marc::bus asserts every 50 ms): Fast DDS 2.9 keeps an
-  # AUTOMATIC writer of a killed process alive while any other participant asserts its own
-  # (eProsima/Fast-DDS#4373): the planner saw a killed agent only at the 3 s participant lease.
+  # manual_by_topic, asserted by marc::bus every 25 ms (8 chances per lease under loss): Fast
+  # DDS 2.9 keeps an AUTOMATIC writer of a killed process alive while any other participant
+  # asserts its own (eProsima/Fast-DDS#4373): the planner saw a killed agent only at the 3 s
+  # participant lease (docs/qos.md).
   status_liveliness:
     base: state_durable
     liveliness: manual_by_topic
     liveliness_lease: 200ms
-    liveliness_assert: 50ms
+    liveliness_assert: 25ms
   # Big learned state (monitor snapshot).
   snapshot:
     base: state_durable

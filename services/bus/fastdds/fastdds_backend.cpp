@@ -438,6 +438,7 @@ class FastParticipant : public Participant {
     dds::Topic* topic = topic_for(t);
     dds::DataWriterQos q = dds::DATAWRITER_QOS_DEFAULT;
     apply_common(p, q);
+
     q.ownership_strength().value = static_cast<uint32_t>(p.ownership_strength);
     q.durability_service().history_kind = q.history().kind;
     q.durability_service().history_depth = p.durability_service_depth;

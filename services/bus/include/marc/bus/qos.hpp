@@ -40,12 +40,13 @@ struct QosProfile {
   Duration deadline = kInfinite;
   LivelinessKind liveliness = LivelinessKind::kAutomatic;
   Duration liveliness_lease = kInfinite;
-  // Not a DDS policy: marc::bus asserts the liveliness of a writer of this profile this often
-  // (0: never). For manual_by_topic profiles that detect dead processes: Fast DDS 2.9 keeps an
-  // AUTOMATIC writer of a killed process alive for as long as any other participant of the
-  // domain asserts its own automatic liveliness (eProsima/Fast-DDS#4373, fixed in 2.10.4 /
-  // 2.13.x, not in Debian's 2.9.1): seen here as a 200 ms lease expiring after the 3 s
-  // participant lease. A per-writer (manual_by_topic) assertion is not affected.
+  // Not a DDS policy: marc::bus asserts the liveliness of a writer of this (manual_by_topic)
+  // profile this often (0: never). For the profiles that detect dead processes: Fast DDS 2.9
+  // keeps an AUTOMATIC writer of a killed process alive on its readers for as long as any other
+  // participant of the domain asserts its own automatic liveliness (eProsima/Fast-DDS#4373,
+  // fixed in 2.10.x / 2.13.x, not in Debian's 2.9.1): seen as a 200 ms lease expiring at the
+  // 3 s participant lease. Writers and readers must both be manual_by_topic for Fast DDS to
+  // track the writer by itself (an AUTOMATIC reader of a manual writer still is not).
   Duration liveliness_assert = Duration::zero();
   Ownership ownership = Ownership::kShared;
   std::int32_t ownership_strength = 0;
