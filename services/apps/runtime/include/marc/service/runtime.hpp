@@ -143,7 +143,6 @@ class Drive {
   Drive(bus::Waker& waker, Delivery d) : waker_(waker), delivery_(d) {}
   Drive(const Drive&) = delete;
   Drive& operator=(const Drive&) = delete;
-  Delivery delivery() const { return delivery_; }
 
   // Hooks for a driving reader: the listener runs the pass (listener delivery) or wakes the
   // service's thread (waker delivery, and the other readers).
