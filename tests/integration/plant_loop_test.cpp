@@ -371,14 +371,19 @@ TEST(MarcInject, ARefusalByThePlantExitsNonZeroWithItsReasonAndTheNextGoodOneSuc
   const auto end_match = Clock::now() + 10s;
   while (inj.matched_count() < 1 && Clock::now() < end_match) w.wait_for(50ms);
   ASSERT_GE(inj.matched_count(), 1);
-  // 32 faults in a burst (GPS bias 0: harmless), active from step 1 for 15 s (until step 1501).
-  constexpr int kWindowSteps = 1500;
+  // 32 faults in a burst (GPS bias 0: harmless), active for 30 s from the plant's step now. (From
+  // step 1 they once ran out under ctest -j2 before the 33rd injection below arrived, and then
+  // accepting it was right.)
+  const auto now = watch.until([](const sensors::PlantTick&) { return true; }, 5s);
+  ASSERT_TRUE(now);
+  const std::uint64_t first = now->stamp().step() + 10;
+  constexpr int kWindowSteps = 3000;
   for (std::uint32_t i = 0; i < 32; ++i) {
     mission::FaultInjection f;
     f.id(1000 + i);
     f.kind(mission::FaultKind::FAULT_SENSOR_BIAS);
     f.target(mission::FaultTarget::TARGET_GPS);
-    f.start_step(1);
+    f.start_step(first);
     f.duration(kWindowSteps * plant::kTs);
     ASSERT_TRUE(inj.write(f));
   }
@@ -393,7 +398,7 @@ TEST(MarcInject, ARefusalByThePlantExitsNonZeroWithItsReasonAndTheNextGoodOneSuc
       ++seen;
       ++answered[r.id() - 1000];
       if (r.outcome() == mission::FaultOutcome::OUTCOME_APPLIED) ++applied;
-      EXPECT_EQ(r.start_step(), 1u);
+      EXPECT_EQ(r.start_step(), first);
     }
     w.wait_for(50ms);
   }
@@ -412,7 +417,7 @@ TEST(MarcInject, ARefusalByThePlantExitsNonZeroWithItsReasonAndTheNextGoodOneSuc
     EXPECT_EQ(slurp(tmp("full.33.out")).find("applied"), std::string::npos);
   }
   // After the window the 32 have ended; the next injection is applied (exit 0).
-  ASSERT_TRUE(watch.until([](const sensors::PlantTick& k) { return k.stamp().step() > 1 + kWindowSteps; }, 30s));
+  ASSERT_TRUE(watch.until([&](const sensors::PlantTick& k) { return k.stamp().step() > first + kWindowSteps; }, 60s));
   {
     test::Child c({bin("marc"), "inject", "sensor_off", "enc1", "--domain", d, "--wait", "20"},
                   tmp("full.34.out"), tmp("full.34.err"));

@@ -288,7 +288,22 @@ TEST(Record, KilledWithSigkillTheFinishedChunksStayReadable) {
       << slurp(tmp("kill_goal.err"));
   std::this_thread::sleep_for(1s);
   auto rec = start_recorder("kill", "cyclonedds", 151, {"--chunk-size", "16384"});
-  std::this_thread::sleep_for(2s);
+  // Kill only once a few chunks are on disk (read back as the test reads them at the end): a
+  // fixed sleep lost the race under ctest -j2 in CI, with the recorder still in discovery.
+  const auto enough = [&] {
+    try {
+      const auto now = marc::record::info(tmp("kill.mcap"));
+      const auto* s = topic(now, "marc/estimation/state");
+      const auto* g = topic(now, "marc/mission/goal");
+      return now.message_count > 100u && s != nullptr && s->message_count > 10u && g != nullptr &&
+             g->message_count == 1u;
+    } catch (const std::exception&) {
+      return false;  // not yet a readable MCAP prefix
+    }
+  };
+  const auto until = std::chrono::steady_clock::now() + 30s;
+  while (!enough() && std::chrono::steady_clock::now() < until) std::this_thread::sleep_for(100ms);
+  std::this_thread::sleep_for(300ms);  // a chunk more, so the kill lands while one is being filled
   rec->signal(SIGKILL);
   EXPECT_EQ(rec->wait(10s), 128 + SIGKILL);
   sup.signal(SIGTERM);
