@@ -1,7 +1,7 @@
 // Agent-level fault tolerance, first pieces (issue 6): SIGKILL of a Fast DDS process leaves no
 // shared-memory files behind (SHM transport off); the planner killed mid-mission comes back
 // from its SQLite memory with the latched exclusion and the mission still ends well.
-// Domain ids 78..84 (this file only).
+// Domain ids 62, 63, 78..84 (this file only).
 #include <gtest/gtest.h>
 #include <signal.h>
 
@@ -217,6 +217,58 @@ TEST(FaultTolerance, OnFastDdsAKilledAgentIsNoticedWithinItsLeaseInAWholeSystem)
               log.find("explained by the agent outage") != std::string::npos ? "alarm explained by the outage"
               : log.find("action start_learning") != std::string::npos   ? "learning ordered"
                                                                            : "nothing to act on");
+}
+
+// A starved planner: SIGSTOP for 700 ms mid-mission (realtime, Cyclone). When it runs again
+// every status lease it watches has expired at once, and the agents come back within a few
+// hundred ms. The loss that would leave a side without torque is held (--loss-hold-ms 250 ms, stretched after a late run)
+// instead of shutting the rover down; with --loss-hold-ms 0 this run ended in a safe shutdown
+// (measured: NOT REACHED, "action safe_shutdown ... control agents of one side lost").
+TEST(FaultTolerance, AStarvedPlannerThatSeesEveryLeaseExpireAtOnceDoesNotShutDown) {
+  const fs::path dir = fs::temp_directory_path() / ("marc_ft_starved_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  const auto controller = marc::test::train_controller(dir);
+  const fs::path out = dir / "launch.out";
+  const fs::path plog = dir / "logs" / "planner.log";
+  const fs::path yaml = dir / "starved.yaml";
+  {
+    std::ofstream f(yaml);
+    f << "version: 1\nname: starved\ndomain: 63\ndds: cyclonedds\nclock: realtime\nprocesses:\n"
+         "  - {name: plant, role: plant, args: [--case, '1', --seed, '3']}\n"
+         "  - {name: estimator, role: estimator}\n"
+         "  - {name: navigator, role: navigator}\n"
+         "  - {name: monitor, role: monitor}\n"
+         "  - {name: planner, role: planner, args: [--memory, '" << (dir / "planner.db").string()
+      << "', --controller, '" << controller.string() << "']}\n"
+         "  - {name: control.1, role: control, args: [--wheel, '1']}\n"
+         "  - {name: control.2, role: control, args: [--wheel, '2']}\n"
+         "  - {name: control.3, role: control, args: [--wheel, '3']}\n"
+         "  - {name: control.4, role: control, args: [--wheel, '4']}\n"
+         "mission:\n  goal: [35, 35]\n  timeout: 120s\n";
+  }
+  marc::test::Child sup({bin("marc"), "launch", yaml.string(), "--log-dir", (dir / "logs").string()}, out.string());
+  ASSERT_FALSE(wait_for(plog, "action task_enable", 60s).empty()) << slurp(out);
+  const auto pid = wait_for(out, R"(planner \(\w+, cyclonedds, host local\) started, pid (\d+))", 10s);
+  ASSERT_FALSE(pid.empty()) << slurp(out);
+  std::this_thread::sleep_for(3s);  // driving
+  const int planner = std::stoi(pid);
+  ASSERT_EQ(::kill(planner, SIGSTOP), 0);
+  std::this_thread::sleep_for(700ms);
+  ASSERT_EQ(::kill(planner, SIGCONT), 0);
+  EXPECT_EQ(sup.wait(120s), 0) << slurp(out);
+  const auto o = slurp(out);
+  EXPECT_NE(o.find("reached"), std::string::npos) << o;
+  const auto log = slurp(plog);
+  // Every control agent was seen lost at once, and (at least) one loss per side was held.
+  for (const char* a : {"control.1", "control.2", "control.3", "control.4"}) {
+    EXPECT_NE(log.find(std::string(a) + " lost: the liveliness"), std::string::npos) << a << "\n" << log;
+  }
+  int held = 0;
+  const std::string tag = "lost with its partner on the same side: held";
+  for (auto at = log.find(tag); at != std::string::npos; at = log.find(tag, at + 1)) ++held;
+  EXPECT_GE(held, 2) << log;
+  EXPECT_EQ(log.find("action safe_shutdown"), std::string::npos) << log;
+  EXPECT_NE(log.find("ms late (starved of the CPU or stopped)"), std::string::npos) << log;
 }
 
 // Hot standby: control.2 runs with a standby (EXCLUSIVE ownership of wheel 2's commands,

@@ -45,6 +45,12 @@ struct PlannerArgs {
   // agent whose death caused it (a killed control agent's motor is zeroed: f_unc) arrives first
   // and explains it; the status lease is 200 ms. Lockstep: 0 (steps do not wait for wall time).
   int alarm_hold_ms = 300;
+  // A control agent's loss that would leave its side without torque (safe shutdown) waits this
+  // long for the agent to come back first (brains::LossHold: a starved planner loses every lease
+  // at once). When the planner knows it ran late, the hold is stretched to the lateness + 500 ms
+  // (after a 700 ms SIGSTOP the agents were back 50-424 ms after it ran again: its DDS catching
+  // up on the backlog).
+  int loss_hold_ms = 250;
 };
 
 struct Pending {
@@ -63,6 +69,7 @@ class PlannerService {
                                  : ctx.participant.qos().profile_for_topic(std::string(topics::kSystemConfig.name))
                                        .ownership_strength),
         hold_(ctx.opt.clock == service::ClockMode::kRealtime ? a.alarm_hold_ms : 0),
+        loss_hold_(std::chrono::milliseconds(a.loss_hold_ms)),
         // Command sequence numbers go on from the last instance's: a restarted or standby planner
         // starts from the clock (microseconds), above anything an earlier instance sent, so
         // the agents' per-issuer inbox does not take its commands for old ones.
@@ -93,7 +100,18 @@ class PlannerService {
       ctx_.log.info("step 0: hot standby pair with {} (strength {}): passive until the role is settled", a_.peer,
                     strength_);
     }
+    Clock::time_point wake{};
     while (!ctx_.stopping()) {
+      // A planner that ran far later than it meant to (starved of the CPU, stopped) sees every
+      // lease it watches expire at once: said in the log, as the cause of what follows.
+      if (const auto late = Clock::now() - wake; wake != Clock::time_point{} && late > std::chrono::milliseconds(200)) {
+        const auto until = Clock::now() + late + std::chrono::milliseconds(500);
+        loss_hold_.stretch(until);
+        ctx_.log.warn("step {}: this planner ran {} ms late (starved of the CPU or stopped): the leases it watches "
+                      "may all expire at once; a loss of a side is held {} ms",
+                      step_, std::chrono::duration_cast<std::chrono::milliseconds>(late).count(),
+                      std::chrono::duration_cast<std::chrono::milliseconds>(until - Clock::now()).count());
+      }
       monitor::FaultVector f;
       bus::SampleInfo fi;
       while (fv_r_.take(f, &fi)) {
@@ -118,6 +136,11 @@ class PlannerService {
         if (active_) on_status(s);
       }
       check_liveliness();
+      for (auto& h : loss_hold_.due(Clock::now())) {
+        ctx_.log.warn("step {}: {} still lost after the loss hold ({} ms): the rules see it now", step_, h.loss.name,
+                      std::chrono::duration_cast<std::chrono::milliseconds>(h.due - h.since).count());
+        handle(h.loss, h.loss.name + " lost");
+      }
       while (!held_fv_.empty() && held_fv_.front().due <= Clock::now()) {
         const auto h = held_fv_.front();
         held_fv_.pop_front();
@@ -137,8 +160,9 @@ class PlannerService {
       ctx_.status.set_ack(inbox_.ack());
       ctx_.status.set_rejected(service::rejected_of(fv_r_, status_r_, learned_r_, command_r_));
       ctx_.status.tick();
-      auto wake = Clock::now() + std::chrono::milliseconds(std::max(50, a_.retry_ms / 2));
+      wake = Clock::now() + std::chrono::milliseconds(std::max(50, a_.retry_ms / 2));
       if (!held_fv_.empty()) wake = std::min(wake, held_fv_.front().due);
+      if (const auto due = loss_hold_.next_due()) wake = std::min(wake, *due);
       ctx_.waker.wait_until(wake);
     }
     return 0;
@@ -377,7 +401,26 @@ class PlannerService {
       }
       return;
     }
-    handle(ev, id + (alive ? " alive" : " lost"));
+    bool to_rules = true;
+    if (ev.who == brains::LivenessEvent::Who::kControl && !alive &&
+        loss_hold_.hold(planner_.state(), ev, Clock::now())) {
+      ctx_.log.warn("step {}: {} lost with its partner on the same side: held before the rules see it (its motor "
+                    "is zeroed by the plant's watchdog meanwhile)",
+                    step_, id);
+      to_rules = false;
+    } else if (ev.who == brains::LivenessEvent::Who::kControl && alive) {
+      if (const auto h = loss_hold_.cancel(ev.agent)) {
+        const auto ms = std::chrono::duration_cast<std::chrono::milliseconds>(Clock::now() - h->since).count();
+        ctx_.log.info("step {}: {} back after {} ms, within the loss hold: the rules never saw it lost", step_, id, ms);
+        // Its outage still disturbed the windows around it (the motor was zeroed): an outage to the rules.
+        brains::LivenessEvent o = h->loss;
+        o.who = brains::LivenessEvent::Who::kOther;
+        o.name = id + " (lost " + std::to_string(ms) + " ms, within the loss hold)";
+        handle(o, id + " outage");
+        to_rules = false;
+      }
+    }
+    if (to_rules) handle(ev, id + (alive ? " alive" : " lost"));
     std::string lost;
     for (const auto& l : lost_) lost += (lost.empty() ? "" : ", ") + l;
     if (!lost.empty()) ctx_.status.set_mode(mode_of(planner_.state().mode), "lost: " + lost);
@@ -632,6 +675,7 @@ class PlannerService {
   PlannerArgs a_;
   int strength_;
   std::chrono::milliseconds hold_;
+  brains::LossHold loss_hold_;
   struct HeldVector {
     monitor::FaultVector f;
     bus::Guid writer;
@@ -699,6 +743,10 @@ int main(int argc, char** argv) {
             ->check(CLI::Range(1, 1000000));
         app.add_option("--alarm-hold-ms", a.alarm_hold_ms,
                        "realtime: hold an alarm this long so that an agent's liveliness loss that explains it comes first")
+            ->check(CLI::Range(0, 10000))->capture_default_str();
+        app.add_option("--loss-hold-ms", a.loss_hold_ms,
+                       "hold the loss of a control agent whose side partner is lost this long before acting on it "
+                       "(0: at once)")
             ->check(CLI::Range(0, 10000))->capture_default_str();
         app.add_option("--standby-grace-ms", a.grace_ms, "hot standby: take the role when the peer is not seen in this")
             ->check(CLI::Range(0, 600000))->capture_default_str();

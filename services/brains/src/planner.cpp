@@ -1,5 +1,6 @@
 #include "marc/brains/planner.hpp"
 
+#include <algorithm>
 #include <string>
 
 namespace marc::brains {
@@ -296,6 +297,52 @@ Decision decide(const PlannerState& state, const PlannerEvent& event) {
   Decision d{state, {}, {}};
   std::visit(Rules{state, d}, event);
   return d;
+}
+
+bool LossHold::hold(const PlannerState& state, const LivenessEvent& e, Time now) {
+  if (hold_.count() <= 0 || e.who != LivenessEvent::Who::kControl || e.alive) return false;
+  if (e.agent < 0 || e.agent >= kNumControlAgents) return false;
+  const bool active = state.mode == PlannerMode::kRunning || state.mode == PlannerMode::kLearning;
+  // Wheels 1 RL, 2 FL (left), 3 FR, 4 RR (right): index k's partner on its side is k ^ 1.
+  const auto k = static_cast<std::size_t>(e.agent);
+  if (!active || !state.lost[k ^ 1u]) return false;
+  if (!held_[k]) held_[k] = Held{e, now, std::max(now + hold_, stretched_)};
+  return true;
+}
+
+void LossHold::stretch(Time until) {
+  stretched_ = std::max(stretched_, until);
+  for (auto& h : held_) {
+    if (h) h->due = std::max(h->due, until);
+  }
+}
+
+std::optional<LossHold::Held> LossHold::cancel(int agent) {
+  if (agent < 0 || agent >= kNumControlAgents) return std::nullopt;
+  auto& h = held_[static_cast<std::size_t>(agent)];
+  std::optional<Held> out = std::move(h);
+  h.reset();
+  return out;
+}
+
+std::vector<LossHold::Held> LossHold::due(Time now) {
+  std::vector<Held> out;
+  for (auto& h : held_) {
+    if (h && h->due <= now) {
+      out.push_back(std::move(*h));
+      h.reset();
+    }
+  }
+  std::sort(out.begin(), out.end(), [](const Held& a, const Held& b) { return a.since < b.since; });
+  return out;
+}
+
+std::optional<LossHold::Time> LossHold::next_due() const {
+  std::optional<Time> t;
+  for (const auto& h : held_) {
+    if (h && (!t || h->due < *t)) t = h->due;
+  }
+  return t;
 }
 
 const char* to_string(ActionKind k) {

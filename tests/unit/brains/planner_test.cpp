@@ -294,3 +294,107 @@ TEST(PlannerLiveness, AlarmsOfWindowsAroundAnAgentOutageAreExplainedNotActedOn) 
 
 }  // namespace
 }  // namespace marc::brains
+
+// ---- the hold on a loss that would shut the rover down -----------------------------------
+namespace marc::brains {
+namespace {
+
+using W = LivenessEvent::Who;
+using namespace std::chrono_literals;
+
+// A planner that was starved sees every lease expire at once: FR and then RR lost, RR back
+// 120 ms later. With the hold the rules never see the right side gone; without it they shut down.
+TEST(PlannerLossHold, APartnerBackWithinTheHoldIsNoShutdown) {
+  const auto t0 = LossHold::Time{} + 1h;
+  Planner p(running_with_default());
+  LossHold h(250ms);
+  const LivenessEvent fr{W::kControl, 2, false, 100, "control.3"};
+  ASSERT_FALSE(h.hold(p.state(), fr, t0));  // its partner RR is alive: the rules see it at once
+  EXPECT_TRUE(p.handle(fr).empty());
+  const LivenessEvent rr{W::kControl, 3, false, 100, "control.4"};
+  ASSERT_TRUE(h.hold(p.state(), rr, t0 + 10ms));  // RR would leave the right side without torque
+  EXPECT_EQ(h.next_due(), t0 + 260ms);
+  EXPECT_TRUE(h.due(t0 + 259ms).empty());
+  const auto back = h.cancel(3);
+  ASSERT_TRUE(back);
+  EXPECT_EQ(back->loss.name, "control.4");
+  EXPECT_EQ(back->since, t0 + 10ms);
+  EXPECT_FALSE(h.cancel(3));  // once
+  EXPECT_FALSE(h.next_due());
+  EXPECT_TRUE(h.due(t0 + 10s).empty());
+  EXPECT_EQ(p.state().mode, PlannerMode::kRunning);
+  EXPECT_TRUE(p.state().lost[2]);
+  EXPECT_FALSE(p.state().lost[3]);
+
+  // The same events without the hold: safe shutdown.
+  Planner q(running_with_default());
+  LossHold none(0ms);
+  EXPECT_FALSE(none.hold(q.state(), fr, t0));
+  q.handle(fr);
+  EXPECT_FALSE(none.hold(q.state(), rr, t0 + 10ms));
+  EXPECT_EQ(kinds(q.handle(rr)), (std::vector<K>{K::kTaskDisable, K::kSafeShutdown, K::kAwaitOperator}));
+}
+
+// Still lost when the hold is over: the rules see the loss then, and shut down.
+TEST(PlannerLossHold, ALossThatOutlastsTheHoldReachesTheRules) {
+  const auto t0 = LossHold::Time{} + 1h;
+  Planner p(running_with_default());
+  LossHold h(250ms);
+  p.handle(LivenessEvent{W::kControl, 0, false, 50, "control.1"});
+  const LivenessEvent fl{W::kControl, 1, false, 60, "control.2"};
+  ASSERT_TRUE(h.hold(p.state(), fl, t0));
+  EXPECT_TRUE(h.due(t0 + 249ms).empty());
+  const auto d = h.due(t0 + 250ms);
+  ASSERT_EQ(d.size(), 1u);
+  EXPECT_EQ(d[0].loss.step, 60u);  // the step it was noticed at, for the outage window
+  EXPECT_FALSE(h.cancel(1));       // given to the rules: nothing left to cancel
+  EXPECT_EQ(kinds(p.handle(d[0].loss)), (std::vector<K>{K::kTaskDisable, K::kSafeShutdown, K::kAwaitOperator}));
+  EXPECT_EQ(p.state().mode, PlannerMode::kShutdown);
+}
+
+// After the planner ran late, a loss noticed before the stretch's end waits until then, and so
+// does one already held.
+TEST(PlannerLossHold, AfterALateRunTheHoldIsStretched) {
+  const auto t0 = LossHold::Time{} + 1h;
+  PlannerState s = running_with_default();
+  s.lost[0] = true;
+  s.lost[2] = true;
+  LossHold h(250ms);
+  ASSERT_TRUE(h.hold(s, {W::kControl, 1, false, 5, "control.2"}, t0));
+  EXPECT_EQ(h.next_due(), t0 + 250ms);
+  h.stretch(t0 + 800ms);
+  EXPECT_EQ(h.next_due(), t0 + 800ms);
+  ASSERT_TRUE(h.hold(s, {W::kControl, 3, false, 6, "control.4"}, t0 + 100ms));
+  EXPECT_TRUE(h.due(t0 + 799ms).empty());
+  const auto d = h.due(t0 + 800ms);
+  ASSERT_EQ(d.size(), 2u);
+  EXPECT_EQ(d[0].loss.name, "control.2");  // oldest first
+  EXPECT_EQ(d[1].loss.name, "control.4");
+  // A loss noticed after the stretch is held for `hold` again.
+  ASSERT_TRUE(h.hold(s, {W::kControl, 1, false, 7, "control.2"}, t0 + 2s));
+  EXPECT_EQ(h.next_due(), t0 + 2250ms);
+}
+
+// Only a loss that completes a side, in a running or learning planner, is held.
+TEST(PlannerLossHold, EveryOtherEventGoesThroughAtOnce) {
+  const auto t0 = LossHold::Time{} + 1h;
+  LossHold h(250ms);
+  PlannerState s = running_with_default();
+  EXPECT_FALSE(h.hold(s, {W::kControl, 1, false, 1, "control.2"}, t0));  // partner alive
+  s.lost[0] = true;
+  EXPECT_FALSE(h.hold(s, {W::kControl, 2, false, 1, "control.3"}, t0));  // other side
+  EXPECT_FALSE(h.hold(s, {W::kControl, 1, true, 1, "control.2"}, t0));   // a return
+  EXPECT_FALSE(h.hold(s, {W::kMonitor, 0, false, 1, "monitor"}, t0));
+  EXPECT_FALSE(h.hold(s, {W::kControl, 9, false, 1, "control.10"}, t0));  // bad index
+  EXPECT_FALSE(h.cancel(-1));
+  PlannerState idle = s;
+  idle.mode = PlannerMode::kIdle;
+  EXPECT_FALSE(h.hold(idle, {W::kControl, 1, false, 1, "control.2"}, t0));  // nothing to shut down
+  PlannerState learning = s;
+  learning.mode = PlannerMode::kLearning;
+  EXPECT_TRUE(h.hold(learning, {W::kControl, 1, false, 1, "control.2"}, t0));
+  EXPECT_FALSE(h.next_due() == std::nullopt);
+}
+
+}  // namespace
+}  // namespace marc::brains

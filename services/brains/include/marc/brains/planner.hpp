@@ -19,6 +19,7 @@
 #pragma once
 
 #include <array>
+#include <chrono>
 #include <cstdint>
 #include <optional>
 #include <string>
@@ -180,6 +181,43 @@ class Planner {
  private:
   PlannerState state_;
   std::string last_reason_;
+};
+
+// The loss of a control agent whose partner on the same side is already lost is the rule that
+// shuts the rover down (case 3c). A planner that was itself starved of the CPU for longer than
+// the status lease sees every lease expire at once and every agent come back a moment later
+// (seen in a chaos run on an overloaded machine: eight losses within 130 ms, all back within
+// 460 ms, one side "gone" for 120 ms, a needless safe shutdown). So such a loss is held before
+// the rules see it: it is dropped when the agent is back within the hold (the motor was zeroed
+// by the plant's watchdog meanwhile, as for one lost agent), and given to the rules when the
+// hold is over. The hold is `hold`, or longer after the planner knows it did not run
+// (stretch()): its DDS then still has a backlog to catch up on. Any other liveliness event goes
+// to the rules at once.
+class LossHold {
+ public:
+  using Time = std::chrono::steady_clock::time_point;
+  struct Held {
+    LivenessEvent loss;
+    Time since;  // noticed
+    Time due;    // given to the rules then, unless the agent is back
+  };
+  explicit LossHold(std::chrono::milliseconds hold) : hold_(hold) {}
+  // True when `e` (a loss, noticed at `now`) is held; then the rules must not see it yet.
+  bool hold(const PlannerState& state, const LivenessEvent& e, Time now);
+  // Losses held now and those noticed before `until` are due no earlier than `until`.
+  void stretch(Time until);
+  // Control agent `agent` is back: the held loss this ends (the rules never saw it), if any.
+  std::optional<Held> cancel(int agent);
+  // The losses due at `now`, oldest first: the rules see them now.
+  std::vector<Held> due(Time now);
+  // When the next held loss falls due.
+  std::optional<Time> next_due() const;
+  std::chrono::milliseconds hold_time() const { return hold_; }
+
+ private:
+  std::chrono::milliseconds hold_;
+  Time stretched_{};
+  std::array<std::optional<Held>, kNumControlAgents> held_{};
 };
 
 }  // namespace marc::brains
