@@ -13,6 +13,7 @@ participant:
   announcement_period: 500ms
   heartbeat_period: 100ms    # reliable writers (Fast DDS default 3 s delays late joiners)
   max_participants_per_host: 48
+  receive_buffer: 1MiB       # UDP socket receive buffer (Fast DDS keeps the OS's 208 KiB otherwise)
   # No shared memory on either vendor: Fast DDS SHM files survive SIGKILL and break later runs.
 
 profiles:

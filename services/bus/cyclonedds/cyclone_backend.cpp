@@ -378,8 +378,9 @@ std::string config_xml(const ParticipantSettings& s) {
   }
   x += "<LeaseDuration>" + format_duration(s.lease_duration) + "</LeaseDuration><SPDPInterval>" +
        format_duration(s.announcement_period) + "</SPDPInterval></Discovery><Internal>" +
-       "<HeartbeatInterval>" + format_duration(s.heartbeat_period) +
-       "</HeartbeatInterval></Internal></Domain></CycloneDDS>";
+       "<HeartbeatInterval>" + format_duration(s.heartbeat_period) + "</HeartbeatInterval>" +
+       "<SocketReceiveBufferSize max=\"" + std::to_string(s.receive_buffer) + "B\"/>" +
+       "</Internal></Domain></CycloneDDS>";
   return x;
 }
 

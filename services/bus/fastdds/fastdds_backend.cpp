@@ -392,6 +392,8 @@ class FastParticipant : public Participant {
     const std::string ip = interface_ipv4(s.interface);
     udp->interfaceWhiteList.push_back(ip);
     udp->maxInitialPeersRange = static_cast<uint32_t>(s.max_participants_per_host);
+    // Asked for, not required: Linux caps it at net.core.rmem_max without an error.
+    udp->receiveBufferSize = static_cast<uint32_t>(s.receive_buffer);
     pq.transport().user_transports.push_back(udp);
     auto& disc = pq.wire_protocol().builtin.discovery_config;
     disc.leaseDuration = to_fast(s.lease_duration);

@@ -54,6 +54,26 @@ std::int32_t int_of(const std::string& origin, const YAML::Node& n, const std::s
   return static_cast<std::int32_t>(v);
 }
 
+// A size: bytes, or with a unit (KiB, MiB), in [64 KiB, 256 MiB].
+std::int64_t bytes_of(const std::string& origin, const YAML::Node& n, const std::string& key) {
+  const std::string text = n.IsScalar() ? n.as<std::string>() : std::string("?");
+  std::int64_t v = -1;
+  std::size_t used = 0;
+  try {
+    v = std::stoll(text, &used);
+  } catch (const std::exception&) {
+    v = -1;
+  }
+  const std::string unit = v >= 0 ? text.substr(used) : "";
+  if (unit == "KiB") v <<= 10;
+  else if (unit == "MiB") v <<= 20;
+  else if (!unit.empty() && unit != "B") v = -1;
+  if (v < (64 << 10) || v > (256ll << 20)) {
+    fail(origin, n, "key '" + key + "': '" + text + "' must be a size in [64KiB, 256MiB]; write e.g. 1MiB, 512KiB or 1048576");
+  }
+  return v;
+}
+
 bool bool_of(const std::string& origin, const YAML::Node& n, const std::string& key) {
   bool v = false;
   if (!n.IsScalar() || !YAML::convert<bool>::decode(n, v)) {
@@ -253,7 +273,7 @@ QosFile QosFile::parse(const std::string& text, const std::string& origin) {
   if (const auto p = root["participant"]) {
     check_keys(origin, p, "participant",
                {"interface", "multicast", "peers", "lease_duration", "announcement_period",
-                "heartbeat_period", "max_participants_per_host"});
+                "heartbeat_period", "max_participants_per_host", "receive_buffer"});
     auto& s = f.participant_;
     if (p["interface"]) s.interface = p["interface"].as<std::string>();
     if (p["multicast"]) s.multicast = bool_of(origin, p["multicast"], "participant: multicast");
@@ -272,6 +292,7 @@ QosFile QosFile::parse(const std::string& text, const std::string& origin) {
     if (p["max_participants_per_host"])
       s.max_participants_per_host = int_of(origin, p["max_participants_per_host"],
                                            "participant: max_participants_per_host", 1, 120);
+    if (p["receive_buffer"]) s.receive_buffer = bytes_of(origin, p["receive_buffer"], "participant: receive_buffer");
     if (s.announcement_period >= s.lease_duration) {
       fail(origin, p, "participant: announcement_period must be shorter than lease_duration");
     }

@@ -114,3 +114,19 @@ TEST(Qos, InconsistentLimitsAreRefused) {
                 .find("announcement_period must be shorter"),
             std::string::npos);
 }
+
+TEST(Qos, ReceiveBufferTakesASizeWithAUnit) {
+  EXPECT_EQ(QosFile::load(QosFile::default_path()).participant().receive_buffer, 1 << 20);
+  EXPECT_EQ(QosFile::parse("participant:\n  receive_buffer: 512KiB\nprofiles: {}\n", "t").participant().receive_buffer,
+            512 << 10);
+  EXPECT_EQ(QosFile::parse("participant:\n  receive_buffer: 2MiB\nprofiles: {}\n", "t").participant().receive_buffer,
+            2 << 20);
+  EXPECT_EQ(QosFile::parse("participant:\n  receive_buffer: 100000\nprofiles: {}\n", "t").participant().receive_buffer,
+            100000);
+  for (const char* bad : {"1GiB", "1k", "fast", "-1MiB", "1000", "1 MiB"}) {
+    const auto e = error_of(std::string("participant:\n  receive_buffer: ") + bad + "\nprofiles: {}\n");
+    EXPECT_NE(e.find("test.qos.yaml:2"), std::string::npos) << bad << ": " << e;
+    EXPECT_NE(e.find("receive_buffer"), std::string::npos) << e;
+    EXPECT_NE(e.find("write e.g. 1MiB"), std::string::npos) << e;
+  }
+}

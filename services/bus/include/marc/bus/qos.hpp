@@ -72,6 +72,10 @@ struct ParticipantSettings {
   Duration announcement_period = std::chrono::milliseconds(500);
   Duration heartbeat_period = std::chrono::milliseconds(100);  // reliable writers
   int max_participants_per_host = 48;    // unicast port probing range (both vendors)
+  // UDP socket receive buffer to ask for, in bytes (both vendors; the kernel caps it at
+  // net.core.rmem_max). Cyclone's default is 1 MiB; Fast DDS 2.9 keeps the OS default
+  // (208 KiB here), and a Fast DDS recorder of a lockstep run lost samples with it.
+  std::int64_t receive_buffer = 1 << 20;
   // No shared-memory setting: the Fast DDS backend always runs UDPv4 only with data sharing
   // off, because its SHM files survive a SIGKILL and break later runs (docs/bus.md).
 };
