@@ -7,6 +7,9 @@
 //   stream        wait for a reader of --topic, then write --count GpsSamples (steps 1..count)
 //                 every --period-ms, with --reliability and a keep-last --depth; prints
 //                 "published N" (recorder loss test, wire capture)
+//   relay         republish every GpsSample of --topic on --echo-topic from the listener, with
+//                 position[2] set to --first (a stage of `scripts/bench system`'s chain floor;
+//                 --echo-topic "" only takes: a passive reader like the monitor)
 #include <signal.h>
 
 #include <chrono>
@@ -220,6 +223,21 @@ int main(int argc, char** argv) try {
     std::printf("published %d\n", published);
     std::fflush(stdout);
     wait_for_signal(500);
+  } else if (a.mode == "relay") {
+    // A stage with no work: the floor of one hop of the system's control path.
+    const auto q = qos->profile("stream");
+    std::unique_ptr<bus::Writer<sensors::GpsSample>> w;
+    if (!a.echo_topic.empty()) w = std::make_unique<bus::Writer<sensors::GpsSample>>(*part, a.echo_topic, q);
+    std::mutex wm;
+    const double mark = a.first;
+    bus::Reader<sensors::GpsSample> r(*part, a.topic, q, {}, [&](const sensors::GpsSample& s, const bus::SampleInfo&) {
+      if (!w) return;
+      sensors::GpsSample o = s;
+      o.position()[2] = mark;
+      std::lock_guard<std::mutex> lk(wm);
+      w->write(o);
+    });
+    wait_for_signal(a.linger_ms);
   } else if (a.mode == "pong-listener") {
     // The listener delivery path: each ping is answered on the vendor's listener thread.
     const auto q = qos->profile("stream_reliable");

@@ -41,7 +41,10 @@ struct DdsperfFloor {
   double printed_mean_us;  // median over seconds of ddsperf's own "mean"
 };
 
-inline bool ddsperf_floor(int domain, double seconds, DdsperfFloor& out) {
+// rate_hz > 0: pings at that rate instead of back to back ("ping 100Hz"): the round trip at the
+// system's own rate, where the CPUs go idle between samples and each one pays the wake-up
+// (rate_rtt_us is then meaningless: cnt is the rate).
+inline bool ddsperf_floor(int domain, double seconds, DdsperfFloor& out, int rate_hz = 0) {
   const std::string uri =
       "<CycloneDDS><Domain id=\"any\"><General><Interfaces><NetworkInterface name=\"lo\"/></Interfaces>"
       "<AllowMulticast>false</AllowMulticast></General><Discovery><ParticipantIndex>auto</ParticipantIndex>"
@@ -49,7 +52,8 @@ inline bool ddsperf_floor(int domain, double seconds, DdsperfFloor& out) {
   ::setenv("CYCLONEDDS_URI", uri.c_str(), 1);
   marc::test::Child pong({"/usr/bin/ddsperf", "-i", std::to_string(domain), "pong"}, "/dev/null", "/dev/null");  // stdout: JSON lines only
   const std::string cmd = "/usr/bin/ddsperf -i " + std::to_string(domain) + " -D " +
-                          std::to_string(static_cast<int>(seconds)) + " ping 2>&1";
+                          std::to_string(static_cast<int>(seconds)) + " ping" +
+                          (rate_hz > 0 ? " " + std::to_string(rate_hz) + "Hz" : std::string()) + " 2>&1";
   FILE* f = ::popen(cmd.c_str(), "r");
   ::unsetenv("CYCLONEDDS_URI");
   if (!f) return false;

@@ -6,7 +6,12 @@
 //     missed 10 ms periods; Cyclone's ddsperf round trip measured in the same run is the
 //     baseline (target: p99 <= 3 x ddsperf p99 on Cyclone, 0 missed periods);
 //   lockstep throughput with every agent a process, case 1 to its goal (target >= 2000 steps/s);
-//   CPU (% of one core) and peak resident memory of every process in the realtime runs.
+//   CPU (% of one core) and peak resident memory of every process in the realtime runs;
+//   the chain floor (per vendor): the control path's shape with no work in any stage — this
+//     process publishes a sample every 10 ms, relay processes (marc_bus_peer relay, answering
+//     in their listeners) pass it on as estimator -> navigator -> 4 control agents -> back here,
+//     with a passive monitor-like reader and an idle ninth process — p50 / p99 / max and missed
+//     periods: what nine processes and four hops cost on this machine before any work is done.
 #include <signal.h>
 #include <unistd.h>
 
@@ -15,12 +20,14 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <mutex>
 #include <regex>
 #include <sstream>
 #include <string>
 #include <thread>
 
 #include "bench/common/ddsperf.hpp"
+#include "marc/bus/bus.hpp"
 #include "support/trained.hpp"
 #include "support/process.hpp"
 
@@ -165,13 +172,82 @@ bool wait_file(const fs::path& p, std::chrono::seconds limit) {
   return false;
 }
 
+struct Chain {
+  marc::bench::Stats latency{-1, -1, -1};
+  std::uint64_t missed = 0, measured = 0;
+};
+
+Chain chain_floor(const std::string& vendor, int domain, std::uint64_t steps) {
+  using marc::test::Child;
+  const std::string d = std::to_string(domain);
+  auto relay = [&](const std::string& in, const std::string& out, int mark) {
+    return std::make_unique<Child>(std::vector<std::string>{bin("marc_bus_peer"), "relay", "--dds", vendor, "--domain", d,
+                                                            "--topic", in, "--echo-topic", out, "--first",
+                                                            std::to_string(mark), "--linger-ms", "600000"},
+                                   "/dev/null", "/dev/null");
+  };
+  std::vector<std::unique_ptr<Child>> stages;
+  stages.push_back(relay("chain/sensors", "chain/estimate", 0));    // estimator
+  stages.push_back(relay("chain/estimate", "chain/reference", 0));  // navigator
+  for (int k = 1; k <= 4; ++k) stages.push_back(relay("chain/reference", "chain/cmd", k));  // control k
+  stages.push_back(relay("chain/sensors", "", 0));                  // monitor: reads, answers nothing
+  stages.push_back(relay("chain/idle", "", 0));                     // planner: idle at 100 Hz
+
+  auto qos = std::make_shared<marc::bus::QosFile>(marc::bus::QosFile::load(marc::bus::QosFile::default_path()));
+  auto part = marc::bus::make_participant({marc::bus::parse_vendor(vendor), domain, "bench-chain"}, qos);
+  const auto q = qos->profile("stream");
+  marc::bus::Writer<marc::sensors::GpsSample> w(*part, "chain/sensors", q);
+  std::mutex m;
+  std::uint64_t current = 0;
+  unsigned mask = 0;
+  auto sent = std::chrono::steady_clock::now();
+  std::vector<double> lat;
+  lat.reserve(steps);
+  bool measuring = false;
+  marc::bus::Reader<marc::sensors::GpsSample> r(
+      *part, "chain/cmd", q, {}, [&](const marc::sensors::GpsSample& s, const marc::bus::SampleInfo&) {
+        const auto now = std::chrono::steady_clock::now();
+        const int k = static_cast<int>(s.position()[2]);
+        std::lock_guard<std::mutex> lk(m);
+        if (s.stamp().step() != current || k < 1 || k > 4) return;
+        mask |= 1u << (k - 1);
+        if (mask == 0xfu && measuring) lat.push_back(std::chrono::duration<double, std::micro>(now - sent).count());
+      });
+  const auto ready_by = std::chrono::steady_clock::now() + 30s;
+  while ((w.matched_count() < 2 || r.matched_count() < 4) && std::chrono::steady_clock::now() < ready_by) {
+    std::this_thread::sleep_for(50ms);
+  }
+  Chain out;
+  const std::uint64_t warmup = 300;  // 3 s: every hop matched both ways
+  auto next = std::chrono::steady_clock::now();
+  for (std::uint64_t n = 1; n <= warmup + steps + 1; ++n) {
+    std::this_thread::sleep_until(next);
+    next += 10ms;
+    std::lock_guard<std::mutex> lk(m);
+    if (measuring && mask != 0xfu) ++out.missed;  // step n-1's commands were not all back
+    if (measuring) ++out.measured;
+    measuring = n > warmup && n <= warmup + steps;
+    current = n;
+    mask = 0;
+    marc::sensors::GpsSample g;
+    g.stamp().step(n);
+    sent = std::chrono::steady_clock::now();
+    w.write(g);
+  }
+  for (auto& c : stages) c->signal(SIGTERM);
+  for (auto& c : stages) (void)c->wait(10s);
+  std::lock_guard<std::mutex> lk(m);
+  if (!lat.empty()) out.latency = marc::bench::stats_of(lat);
+  return out;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   const std::uint64_t steps = argc > 1 ? std::stoull(argv[1]) : 10000;
+  const bool chain_only = argc > 2 && std::string(argv[2]) == "chain";  // `scripts/bench system N chain`
   const fs::path dir = fs::temp_directory_path() / ("marc_bench_system_" + std::to_string(::getpid()));
   fs::create_directories(dir);
-  const std::string controller = marc::test::train_controller(dir).string();
 
   marc::bench::DdsperfFloor dp{};
   const bool have_floor = marc::bench::ddsperf_floor(175, 5, dp);
@@ -182,6 +258,32 @@ int main(int argc, char** argv) {
     // ddsperf prints half round trips (doubled in ddsperf_floor); its rate is the check.
     line("ddsperf_rtt_from_rate", dp.rate_rtt_us, "us", 2 * dp.printed_mean_us);
   }
+
+  // ddsperf at the system's rate (100 Hz, not back to back): one round trip when the CPUs idle
+  // between samples, as they do between the control periods.
+  marc::bench::DdsperfFloor dp100{};
+  if (marc::bench::ddsperf_floor(185, 10, dp100, 100)) {
+    line("ddsperf_100hz_rtt_p50", dp100.rtt.p50, "us", have_floor ? floor.p50 : -1);
+    line("ddsperf_100hz_rtt_p99", dp100.rtt.p99, "us", have_floor ? floor.p99 : -1);
+  }
+
+  // The chain floor per vendor, before the systems (same machine, same minutes).
+  std::map<std::string, Chain> chains;
+  {
+    int chain_domain = 186;
+    for (const std::string vendor : {"cyclonedds", "fastdds"}) {
+      const Chain c = chain_floor(vendor, chain_domain++, steps);
+      chains[vendor] = c;
+      line(vendor + "_chain_p50", c.latency.p50, "us", have_floor && vendor == "cyclonedds" ? floor.p50 : -1);
+      line(vendor + "_chain_p99", c.latency.p99, "us", have_floor && vendor == "cyclonedds" ? floor.p99 : -1);
+      line(vendor + "_chain_max", c.latency.max, "us");
+      line(vendor + "_chain_missed_periods", static_cast<double>(c.missed), "periods");
+      line(vendor + "_chain_steps", static_cast<double>(c.measured), "steps");
+    }
+  }
+
+  if (chain_only) return 0;
+  const std::string controller = marc::test::train_controller(dir).string();
 
   // Realtime, per vendor, with both deliveries of the control path (service::Drive): the
   // waker (a listener wakes each service's thread) first, as the baseline measured in the same
@@ -229,6 +331,9 @@ int main(int argc, char** argv) {
       line(tag + "_control_path_max", json_number(timing, "latency_max_us"), "us");
       line(tag + "_control_path_steps", json_number(timing, "latency_count"), "steps");
       line(tag + "_missed_periods", json_number(timing, "missed_periods"), "periods");
+      if (chains[vendor].latency.p99 > 0) {
+        line(tag + "_control_path_p99_vs_chain", p99, "us", chains[vendor].latency.p99);
+      }
       if (delivery == "waker") {
         waker_p50 = p50, waker_p99 = p99;
       } else {
