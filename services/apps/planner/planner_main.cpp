@@ -568,7 +568,16 @@ class PlannerService {
   void execute(const std::vector<brains::Action>& actions) {
     using AK = brains::ActionKind;
     using CK = agents::CommandKind;
-    bool config_changed = false;
+    // Write-ahead: a decision that changes M_r is in SQLite before any of its actions is done or
+    // logged, so a planner killed at any point after "action set_sensor_r" restarts with it
+    // (the save used to come after the commands; a SIGKILL right after the log line lost it).
+    const bool config_changed = std::any_of(actions.begin(), actions.end(),
+                                            [](const brains::Action& a) { return a.kind == AK::kSetSensorR; });
+    if (config_changed) {
+      if (auto r = store_.save_resources(planner_.state().resources); !r.ok) {
+        ctx_.log.error("step {}: M_r not saved: {}", step_, r.message);
+      }
+    }
     for (const auto& a : actions) {
       ctx_.log.info("step {}: action {}: {}", step_, brains::to_string(a.kind), a.reason);
       switch (a.kind) {
@@ -587,7 +596,7 @@ class PlannerService {
         case AK::kStartLearning: command(CK::CMD_LEARN, common::Role::ROLE_CONTROL, a); break;
         case AK::kEnableMonitor: command(CK::CMD_MONITOR_ENABLE, common::Role::ROLE_MONITOR, a); break;
         case AK::kDisableMonitor: command(CK::CMD_MONITOR_DISABLE, common::Role::ROLE_MONITOR, a); break;
-        case AK::kSetSensorR: config_changed = true; break;
+        case AK::kSetSensorR: break;  // saved above, published below
         case AK::kStoreController:
           if (!learned_ || learned_->id != a.controller_id) {
             ctx_.log.error("step {}: no learned controller {} to store", step_, a.controller_id);
@@ -600,12 +609,7 @@ class PlannerService {
         case AK::kAwaitOperator: ctx_.log.warn("step {}: waiting for an operator reset", step_); break;
       }
     }
-    if (config_changed) {
-      if (auto r = store_.save_resources(planner_.state().resources); !r.ok) {
-        ctx_.log.error("step {}: M_r not saved: {}", step_, r.message);
-      }
-      publish_config();
-    }
+    if (config_changed) publish_config();
   }
 
   void command(agents::CommandKind k, common::Role role, const brains::Action& a) {
