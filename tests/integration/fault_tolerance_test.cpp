@@ -11,6 +11,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <regex>
 #include <set>
 #include <sstream>
@@ -39,6 +40,29 @@ std::set<std::string> shm_files() {
 std::string wait_for(const std::filesystem::path& path, const std::string& re, std::chrono::seconds limit,
                      std::size_t from = 0) {
   return marc::test::wait_for_match(path.string(), re, limit, from);
+}
+
+// A realtime case-1 system of its own: plant, estimator, navigator, monitor, planner (its memory
+// in `dir`, the trained controller) and control 1-4 on `vendor`, goal (35, 35). `more` adds to a
+// process's entry, e.g. {"control.2", "respawn: on-failure, backoff: 1s"}.
+fs::path system_file(const fs::path& dir, const std::string& name, int domain, const std::string& vendor, int seed,
+                     const fs::path& controller, const std::map<std::string, std::string>& more = {}) {
+  const fs::path yaml = dir / (name + ".yaml");
+  std::ofstream f(yaml);
+  f << "version: 1\nname: " << name << "\ndomain: " << domain << "\ndds: " << vendor << "\nclock: realtime\nprocesses:\n";
+  auto entry = [&](const std::string& n, const std::string& role, const std::string& args) {
+    f << "  - {name: " << n << ", role: " << role << (args.empty() ? "" : ", args: [" + args + "]");
+    if (const auto m = more.find(n); m != more.end()) f << ", " << m->second;
+    f << "}\n";
+  };
+  entry("plant", "plant", "--case, '1', --seed, '" + std::to_string(seed) + "'");
+  entry("estimator", "estimator", "");
+  entry("navigator", "navigator", "");
+  entry("monitor", "monitor", "");
+  entry("planner", "planner", "--memory, '" + (dir / "planner.db").string() + "', --controller, '" + controller.string() + "'");
+  for (int k = 1; k <= 4; ++k) entry("control." + std::to_string(k), "control", "--wheel, '" + std::to_string(k) + "'");
+  f << "mission:\n  goal: [35, 35]\n  timeout: 120s\n";
+  return yaml;
 }
 
 TEST(FaultTolerance, SigkillOfAFastDdsProcessLeavesNoSharedMemory) {
@@ -97,22 +121,10 @@ TEST(FaultTolerance, ThePlannerNoticesKilledAgentsThroughLivelinessAndCarriesOn)
   const fs::path plog = dir / "logs" / "planner.log";
   // agents-realtime, with control.2 and the monitor restarted only after 1 s: their leases
   // (200 ms) expire first, so the planner's failure detector declares them lost.
-  const fs::path yaml = dir / "liveness.yaml";
-  {
-    std::ofstream f(yaml);
-    f << "version: 1\nname: liveness\ndomain: 83\ndds: cyclonedds\nclock: realtime\nprocesses:\n"
-         "  - {name: plant, role: plant, args: [--case, '1', --seed, '5']}\n"
-         "  - {name: estimator, role: estimator, respawn: on-failure}\n"
-         "  - {name: navigator, role: navigator, respawn: on-failure}\n"
-         "  - {name: monitor, role: monitor, respawn: on-failure, backoff: 1s}\n"
-         "  - {name: planner, role: planner, respawn: on-failure, args: [--memory, '" << (dir / "planner.db").string()
-      << "', --controller, '" << controller.string() << "']}\n"
-         "  - {name: control.1, role: control, args: [--wheel, '1'], respawn: on-failure}\n"
-         "  - {name: control.2, role: control, args: [--wheel, '2'], respawn: on-failure, backoff: 1s}\n"
-         "  - {name: control.3, role: control, args: [--wheel, '3'], respawn: on-failure}\n"
-         "  - {name: control.4, role: control, args: [--wheel, '4'], respawn: on-failure}\n"
-         "mission:\n  goal: [35, 35]\n  timeout: 120s\n";
-  }
+  const std::string again = "respawn: on-failure", later = "respawn: on-failure, backoff: 1s";
+  const fs::path yaml = system_file(dir, "liveness", 83, "cyclonedds", 5, controller,
+                                    {{"estimator", again}, {"navigator", again}, {"monitor", later}, {"planner", again},
+                                     {"control.1", again}, {"control.2", later}, {"control.3", again}, {"control.4", again}});
   marc::test::Child sup({bin("marc"), "launch", yaml.string(), "--log-dir", (dir / "logs").string()}, out.string());
   ASSERT_FALSE(wait_for(plog, "action task_enable", 40s).empty()) << slurp(out);
   ASSERT_FALSE(wait_for(dir / "logs" / "navigator.log", R"(goal \d+ \(35\.00)", 20s).empty());
@@ -159,22 +171,11 @@ TEST(FaultTolerance, OnFastDdsAKilledAgentIsNoticedWithinItsLeaseInAWholeSystem)
   const fs::path out = dir / "launch.out";
   const fs::path plog = dir / "logs" / "planner.log";
   const int domain = 62;
-  const fs::path yaml = dir / "hold.yaml";
-  {
-    std::ofstream f(yaml);
-    f << "version: 1\nname: hold\ndomain: " << domain << "\ndds: fastdds\nclock: realtime\nprocesses:\n"
-         "  - {name: plant, role: plant, args: [--case, '1', --seed, '3']}\n"
-         "  - {name: estimator, role: estimator, respawn: on-failure}\n"
-         "  - {name: navigator, role: navigator, respawn: on-failure}\n"
-         "  - {name: monitor, role: monitor, respawn: on-failure}\n"
-         "  - {name: planner, role: planner, respawn: on-failure, args: [--memory, '" << (dir / "planner.db").string()
-      << "', --controller, '" << controller.string() << "']}\n"
-         "  - {name: control.1, role: control, args: [--wheel, '1'], respawn: on-failure}\n"
-         "  - {name: control.2, role: control, args: [--wheel, '2'], respawn: on-failure}\n"
-         "  - {name: control.3, role: control, args: [--wheel, '3'], respawn: on-failure, backoff: 1s}\n"
-         "  - {name: control.4, role: control, args: [--wheel, '4'], respawn: on-failure}\n"
-         "mission:\n  goal: [35, 35]\n  timeout: 120s\n";
-  }
+  const std::string again = "respawn: on-failure";
+  const fs::path yaml = system_file(dir, "hold", domain, "fastdds", 3, controller,
+                                    {{"estimator", again}, {"navigator", again}, {"monitor", again}, {"planner", again},
+                                     {"control.1", again}, {"control.2", again},
+                                     {"control.3", "respawn: on-failure, backoff: 1s"}, {"control.4", again}});
   marc::test::Child sup({bin("marc"), "launch", yaml.string(), "--log-dir", (dir / "logs").string()}, out.string());
   ASSERT_FALSE(wait_for(plog, "action task_enable", 60s).empty()) << slurp(out);
   const auto pid = wait_for(out, R"(control\.3 \(\w+, fastdds, host local\) started, pid (\d+))", 10s);
@@ -230,22 +231,7 @@ TEST(FaultTolerance, AStarvedPlannerThatSeesEveryLeaseExpireAtOnceDoesNotShutDow
   const auto controller = marc::test::train_controller(dir);
   const fs::path out = dir / "launch.out";
   const fs::path plog = dir / "logs" / "planner.log";
-  const fs::path yaml = dir / "starved.yaml";
-  {
-    std::ofstream f(yaml);
-    f << "version: 1\nname: starved\ndomain: 63\ndds: cyclonedds\nclock: realtime\nprocesses:\n"
-         "  - {name: plant, role: plant, args: [--case, '1', --seed, '3']}\n"
-         "  - {name: estimator, role: estimator}\n"
-         "  - {name: navigator, role: navigator}\n"
-         "  - {name: monitor, role: monitor}\n"
-         "  - {name: planner, role: planner, args: [--memory, '" << (dir / "planner.db").string()
-      << "', --controller, '" << controller.string() << "']}\n"
-         "  - {name: control.1, role: control, args: [--wheel, '1']}\n"
-         "  - {name: control.2, role: control, args: [--wheel, '2']}\n"
-         "  - {name: control.3, role: control, args: [--wheel, '3']}\n"
-         "  - {name: control.4, role: control, args: [--wheel, '4']}\n"
-         "mission:\n  goal: [35, 35]\n  timeout: 120s\n";
-  }
+  const fs::path yaml = system_file(dir, "starved", 63, "cyclonedds", 3, controller);
   marc::test::Child sup({bin("marc"), "launch", yaml.string(), "--log-dir", (dir / "logs").string()}, out.string());
   ASSERT_FALSE(wait_for(plog, "action task_enable", 60s).empty()) << slurp(out);
   const auto pid = wait_for(out, R"(planner \(\w+, cyclonedds, host local\) started, pid (\d+))", 10s);
@@ -280,22 +266,7 @@ TEST(FaultTolerance, AHotStandbyTakesOverTheWheelOfAKilledControlAgent) {
   const fs::path dir = fs::temp_directory_path() / ("marc_ft_standby_" + std::to_string(::getpid()));
   fs::create_directories(dir);
   const auto controller = marc::test::train_controller(dir);
-  const fs::path yaml = dir / "standby.yaml";
-  {
-    std::ofstream f(yaml);
-    f << "version: 1\nname: standby\ndomain: 79\ndds: cyclonedds\nclock: realtime\nprocesses:\n"
-         "  - {name: plant, role: plant, args: [--case, '1', --seed, '2']}\n"
-         "  - {name: estimator, role: estimator}\n"
-         "  - {name: navigator, role: navigator}\n"
-         "  - {name: monitor, role: monitor}\n"
-         "  - {name: planner, role: planner, args: [--memory, '" << (dir / "planner.db").string()
-      << "', --controller, '" << controller.string() << "']}\n"
-         "  - {name: control.1, role: control, args: [--wheel, '1']}\n"
-         "  - {name: control.2, role: control, args: [--wheel, '2'], standby: true}\n"
-         "  - {name: control.3, role: control, args: [--wheel, '3']}\n"
-         "  - {name: control.4, role: control, args: [--wheel, '4']}\n"
-         "mission:\n  goal: [35, 35]\n  timeout: 120s\n";
-  }
+  const fs::path yaml = system_file(dir, "standby", 79, "cyclonedds", 2, controller, {{"control.2", "standby: true"}});
   const fs::path out = dir / "launch.out";
   marc::test::Child sup({bin("marc"), "launch", yaml.string(), "--log-dir", (dir / "logs").string()}, out.string());
   ASSERT_FALSE(wait_for(dir / "logs" / "navigator.log", R"(goal \d+ \(35\.00)", 40s).empty()) << slurp(out);
@@ -429,5 +400,6 @@ TEST(FaultTolerance, AHotStandbyPlannerTakesOverWithTheLatchedExclusionAndHandsB
   EXPECT_TRUE(st.load_resources().excluded[0]);
   EXPECT_EQ(st.list_controllers().size(), 1u);
 }
+
 
 }  // namespace
