@@ -212,7 +212,6 @@ class LossHold {
   std::vector<Held> due(Time now);
   // When the next held loss falls due.
   std::optional<Time> next_due() const;
-  std::chrono::milliseconds hold_time() const { return hold_; }
 
  private:
   std::chrono::milliseconds hold_;
