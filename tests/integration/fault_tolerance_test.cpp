@@ -325,8 +325,9 @@ TEST(FaultTolerance, TheEstimatorKilledMidMissionRejoinsFromTheNextFix) {
 // matches the plant's, the estimator's and the navigator's writers one after the other, so its
 // first steps are partial; it starts at the first whole step (it used to wait 4096 steps for a
 // step that could not complete any more, and analysed nothing for the rest of the mission),
-// restores its networks from --state, begins at the next window boundary (windows are steps
-// 64(w-1)+1 .. 64w) and flags the switched-off encoder again.
+// restores its networks from --state, publishes again the last fault vector saved there, begins
+// at the next window boundary (windows are steps 64(w-1)+1 .. 64w) and flags the switched-off
+// encoder again.
 TEST(FaultTolerance, TheMonitorKilledInALockstepRunJoinsAtTheFirstWholeStepAndDetectsAgain) {
   const fs::path dir = fs::temp_directory_path() / ("marc_ft_monitor_" + std::to_string(::getpid()));
   fs::create_directories(dir);
@@ -338,13 +339,19 @@ TEST(FaultTolerance, TheMonitorKilledInALockstepRunJoinsAtTheFirstWholeStepAndDe
                         out.string());
   const auto pid = wait_for(out, R"(monitor \(monitor, cyclonedds, host local\) started, pid (\d+))", 20s);
   ASSERT_FALSE(pid.empty()) << slurp(out);
-  ASSERT_FALSE(wait_for(log, R"(window \d+: fault vector \[2 )", 60s).empty()) << slurp(log);
+  const auto alarm = wait_for(log, R"(window (\d+): fault vector \[2 )", 60s);
+  ASSERT_FALSE(alarm.empty()) << slurp(log);
   const auto before_kill = slurp(log).size();
   ASSERT_EQ(::kill(std::stoi(pid), SIGKILL), 0);
   const auto joined = wait_for(log, R"(step (\d+): joined: first whole step)", 30s, before_kill);
   ASSERT_FALSE(joined.empty()) << slurp(log).substr(before_kill);
   EXPECT_GT(std::stoul(joined), 64u) << "the restarted monitor began at the start of the run";
   EXPECT_FALSE(wait_for(log, R"(restored the networks from)", 1s, before_kill).empty());
+  // Before anything else it published again the last fault vector the killed one had saved:
+  // the alarm's window or a later one.
+  const auto again = wait_for(log, R"(re-published the restored output of window (\d+) )", 1s, before_kill);
+  ASSERT_FALSE(again.empty()) << slurp(log).substr(before_kill);
+  EXPECT_GE(std::stoul(again), std::stoul(alarm));
   EXPECT_EQ(sup.wait(120s), 0) << slurp(out);
   const auto after = slurp(log).substr(before_kill);
   EXPECT_NE(after.find("fault vector [2 "), std::string::npos) << after;  // enc1 flagged again

@@ -5,7 +5,8 @@
 // planner sees the last one). Disabled by the planner during learning (CMD_MONITOR_DISABLE).
 // --state FILE: the FuzzyART networks and the calibration are saved after every window and
 // restored at start, so a restarted monitor knows the default mode it had learned instead of
-// learning whatever it sees first as "normal".
+// learning whatever it sees first as "normal"; with them the file keeps the last fault vector
+// published, which a restarted instance publishes again at once (reassert()).
 #include <filesystem>
 #include <array>
 #include <map>
@@ -56,13 +57,15 @@ class MonitorService {
   int run() {
     if (!state_.empty() && std::filesystem::exists(state_)) {
       try {
-        monitor_.restore(brains::Monitor::load(state_));
+        const brains::Monitor::Snapshot snap = brains::Monitor::load(state_);
+        monitor_.restore(snap);
         std::size_t categories = 0;
         for (std::size_t k = 0; k < brains::kNumMonitorNetworks; ++k) {
           categories += monitor_.network(static_cast<brains::MonitorNetwork>(k)).num_categories();
         }
         ctx_.log.warn("step 0: restored the networks from {} ({} categories in all): a restart, not a new run", state_,
                       categories);
+        if (snap.last_published) reassert(*snap.last_published);
       } catch (const std::exception& e) {
         ctx_.log.error("step 0: {}: starting from the defaults", e.what());
       }
@@ -284,7 +287,10 @@ class MonitorService {
     fv_w_.write(out);
     if (!state_.empty()) {
       std::string why;
-      if (!brains::Monitor::save(monitor_.snapshot(), state_, &why) && !state_warned_) {
+      brains::Monitor::Snapshot snap = monitor_.snapshot();
+      snap.last_published = f;
+      snap.last_published->window_index = out.window();
+      if (!brains::Monitor::save(snap, state_, &why) && !state_warned_) {
         state_warned_ = true;
         ctx_.log.error("step {}: state not saved: {}", end, why);
       }
@@ -298,6 +304,24 @@ class MonitorService {
       ctx_.log.warn("step {}: window {}: fault vector [{}] — {}{}", end, out.window(), fmt::join(st, " "), which,
                     monitor_.last_isolated() ? " (sensor fault being handled: unmodelled network held)" : "");
     }
+  }
+
+  // The fault vector the killed instance published last, published again by this one: that
+  // TRANSIENT_LOCAL sample died with its writer, so without this a planner (re)started now would
+  // see no fault vector until this monitor's first whole window (up to two windows away: the
+  // window of the restart misses the steps of the outage and is not analysed). The planner
+  // takes a window once (by its number), so one that already had it ignores this.
+  void reassert(const brains::FaultVector& v) {
+    monitor::FaultVector out;
+    out.stamp(service::stamp_of(v.window_index * brains::kMonitorWindow));
+    out.window(static_cast<std::uint32_t>(v.window_index));
+    std::array<std::int32_t, 7> st{};
+    for (std::size_t k = 0; k < st.size(); ++k) st[k] = v.f[k];
+    out.status(st);
+    out.enabled(monitor_.enabled());
+    fv_w_.write(out);
+    ctx_.log.warn("step 0: re-published the restored output of window {} ([{}]): the killed instance's last",
+                  v.window_index, fmt::join(st, " "));
   }
 
   void apply(const agents::AgentCommand& c) {

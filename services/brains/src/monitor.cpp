@@ -186,6 +186,10 @@ bool Monitor::save(const Snapshot& s, const std::string& path, std::string* why)
                     {"beta", n.params.beta}, {"max_categories", n.params.max_categories},
                     {"num_categories", n.num_categories}, {"weights", n.weights}});
   }
+  if (s.last_published) {
+    j["last_published"] = {{"window", s.last_published->window_index},
+                           {"f", std::vector<int>(s.last_published->f.begin(), s.last_published->f.end())}};
+  }
   const std::string tmp = path + ".tmp";
   {
     std::ofstream f(tmp, std::ios::trunc);
@@ -237,6 +241,25 @@ Monitor::Snapshot Monitor::load(const std::string& path) {
       } catch (const std::exception& e) {
         throw std::runtime_error("network " + std::to_string(i) + ": " + e.what());
       }
+    }
+    if (const auto it = j.find("last_published"); it != j.end()) {
+      FaultVector v;
+      v.window_index = it->at("window").get<std::uint64_t>();
+      const auto fs = it->at("f").get<std::vector<int>>();
+      if (fs.size() != v.f.size()) {
+        throw std::runtime_error("last_published: " + std::to_string(fs.size()) + " entries instead of 7");
+      }
+      for (std::size_t i = 0; i < fs.size(); ++i) {
+        // A network's answer: its category, 1-based (1: the default mode), or kNoCategory.
+        const bool category = fs[i] >= 1 && static_cast<std::size_t>(fs[i]) <= s.nets[i].params.max_categories;
+        if (!category && fs[i] != kNoCategory) {
+          throw std::runtime_error("last_published: entry " + std::to_string(i) + " is " + std::to_string(fs[i]) +
+                                   ", not a category of network " + std::to_string(i) + " (1.." +
+                                   std::to_string(s.nets[i].params.max_categories) + ", or -1 for a full network)");
+        }
+        v.f[i] = fs[i];
+      }
+      s.last_published = v;
     }
   } catch (const std::exception& e) {
     throw std::runtime_error("monitor snapshot " + path + ": " + e.what());

@@ -157,7 +157,12 @@ class Observer {
       }
       monitor::FaultVector f;
       while (fv_r_.take(f, &si)) {
-        if (si.valid_data) seen("fault_vector", si.writer);
+        if (!si.valid_data) continue;
+        seen("fault_vector", si.writer);
+        if (!max_window_ || f.window() > *max_window_) {  // not a re-published one
+          max_window_ = f.window();
+          seen("fault_window", si.writer);
+        }
       }
       control::Controller c;
       while (memory_r_.take(c, &si)) {
@@ -195,6 +200,7 @@ class Observer {
   bus::Reader<mission::FaultInjection> inject_r_;
   std::mutex mu_;
   std::uint32_t injected_ = 0;
+  std::optional<std::uint32_t> max_window_;  // of the fault vectors (only the loop thread)
   std::map<std::string, std::map<bus::Guid, Clock::time_point>> first_;
   std::map<std::string, bus::Guid> latest_;
   static constexpr std::size_t kMaxArrivals = 2000000;  // ~16 MB: an hour of every output at 100 Hz
@@ -230,6 +236,7 @@ struct PendingKill {
   KillRecord rec;
   std::string key;
   std::optional<bus::Guid> old_writer;
+  std::optional<bus::Guid> old_window_writer;  // the monitor: of "fault_window"
   Clock::time_point at{};
 };
 
@@ -249,13 +256,22 @@ std::string ChaosReport::text() const {
     const auto& k = kills[i];
     char recovery[32] = "never";
     if (k.recovery_ms >= 0) std::snprintf(recovery, sizeof recovery, "%.0f ms", k.recovery_ms);
-    std::snprintf(line, sizeof line, "%-4zu %7.2f s %-12s %-10s %-8d %s\n", i + 1, k.at_s, k.process.c_str(),
-                  k.role.c_str(), k.pid, recovery);
+    char fresh[48] = "";
+    if (k.role == "monitor") {
+      if (k.new_window_ms >= 0) {
+        std::snprintf(fresh, sizeof fresh, " (first new window %.0f ms)", k.new_window_ms);
+      } else {
+        std::snprintf(fresh, sizeof fresh, " (no new window)");
+      }
+    }
+    std::snprintf(line, sizeof line, "%-4zu %7.2f s %-12s %-10s %-8d %s%s\n", i + 1, k.at_s, k.process.c_str(),
+                  k.role.c_str(), k.pid, recovery, fresh);
     o << line;
   }
   std::map<std::string, std::vector<double>> per_role;
   for (const auto& k : kills) {
     if (k.recovery_ms >= 0) per_role[k.role].push_back(k.recovery_ms);
+    if (k.new_window_ms >= 0) per_role["(new window) " + k.role].push_back(k.new_window_ms);
   }
   for (const auto& [role, v] : per_role) {
     std::snprintf(line, sizeof line, "recovery %-10s n %-3zu p50 %6.0f ms  p99 %6.0f ms  max %6.0f ms\n", role.c_str(),
@@ -295,7 +311,9 @@ std::string ChaosReport::json() const {
   for (std::size_t i = 0; i < kills.size(); ++i) {
     const auto& k = kills[i];
     o << (i ? "," : "") << "{\"process\":\"" << k.process << "\",\"role\":\"" << k.role << "\",\"pid\":" << k.pid
-      << ",\"at_s\":" << k.at_s << ",\"recovery_ms\":" << k.recovery_ms << "}";
+      << ",\"at_s\":" << k.at_s << ",\"recovery_ms\":" << k.recovery_ms;
+    if (k.role == "monitor") o << ",\"new_window_ms\":" << k.new_window_ms;
+    o << "}";
   }
   o << "],\"net\":[";
   for (std::size_t i = 0; i < net.size(); ++i) {
@@ -487,6 +505,7 @@ ChaosReport run_chaos(SystemSpec spec, const ChaosOptions& opt) {
       k.rec.at_s = std::chrono::duration<double>(now - t0).count();
       k.key = output_key(target);
       k.old_writer = obs.latest_writer(k.key);
+      if (target.role == "monitor") k.old_window_writer = obs.latest_writer("fault_window");
       k.at = now;
       if (::kill(it->pid, SIGKILL) == 0) {
         std::printf("chaos: kill -9 %s (pid %d) at %.2f s\n", target.name.c_str(), it->pid, k.rec.at_s);
@@ -532,6 +551,11 @@ ChaosReport run_chaos(SystemSpec spec, const ChaosOptions& opt) {
   std::string not_back;
   for (auto& k : done) {
     const auto t = obs.first_new(k.key, k.old_writer, k.at);
+    if (k.rec.role == "monitor") {
+      if (const auto w = obs.first_new("fault_window", k.old_window_writer, k.at)) {
+        k.rec.new_window_ms = ms_between(k.at, *w);
+      }
+    }
     if (t) {
       k.rec.recovery_ms = ms_between(k.at, *t);
     } else {

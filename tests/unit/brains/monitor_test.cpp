@@ -279,6 +279,30 @@ TEST(Monitor, SaveLoadFileReproducesClassification) {
   std::filesystem::remove(file);
 }
 
+// The service's record of the last published fault vector rides in the file (a restarted
+// monitor re-publishes it); the networks' snapshot has none of its own.
+TEST(Monitor, TheLastPublishedFaultVectorRoundTripsThroughTheFile) {
+  Monitor a;
+  SyntheticSensors s(24);
+  (void)count_alarms(a, s, 3);
+  Monitor::Snapshot snap = a.snapshot();
+  EXPECT_FALSE(snap.last_published.has_value());
+  const std::string file = snapshot_file("last");
+  ASSERT_TRUE(Monitor::save(snap, file));
+  EXPECT_FALSE(Monitor::load(file).last_published.has_value());  // a file without one
+  FaultVector v;
+  v.window_index = 4242;
+  v.f = {2, 1, 1, 1, 1, kNoCategory, 3};
+  snap.last_published = v;
+  ASSERT_TRUE(Monitor::save(snap, file));
+  const Monitor::Snapshot back = Monitor::load(file);
+  ASSERT_TRUE(back.last_published.has_value());
+  EXPECT_EQ(back.last_published->window_index, 4242u);
+  EXPECT_EQ(back.last_published->f, v.f);
+  expect_same_snapshot(back, snap);
+  std::filesystem::remove(file);
+}
+
 TEST(Monitor, ABadSnapshotFileIsRefusedAndLeavesTheMonitorUnchanged) {
   Monitor trained;
   SyntheticSensors src(22);
@@ -348,6 +372,15 @@ TEST(Monitor, ABadSnapshotFileIsRefusedAndLeavesTheMonitorUnchanged) {
   bad.nets[6].weights.assign(static_cast<std::size_t>(bad.nets[6].num_categories) * 6, 0.5);
   ASSERT_TRUE(Monitor::save(bad, file));
   refused("FuzzyArt::restore: snapshot sizes do not match the network");
+  bad = good;  // a last published vector naming a category the network cannot have
+  bad.last_published = FaultVector{};
+  bad.last_published->f[4] = static_cast<int>(good.nets[4].params.max_categories) + 1;
+  ASSERT_TRUE(Monitor::save(bad, file));
+  refused("last_published: entry 4 is ");
+  std::string short_last = text;  // a last published vector of 6 entries
+  short_last.back() = ',';
+  write(short_last + "\"last_published\":{\"window\":3,\"f\":[1,1,1,1,1,1]}}");
+  refused("last_published: 6 entries instead of 7");
   std::filesystem::remove(file);
   refused("monitor snapshot " + file + ": cannot open");
 

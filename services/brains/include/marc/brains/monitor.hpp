@@ -31,6 +31,7 @@
 #pragma once
 
 #include <array>
+#include <optional>
 #include <cstddef>
 #include <cstdint>
 #include <span>
@@ -160,6 +161,11 @@ class Monitor {
     std::array<FuzzyArtSnapshot, kNumMonitorNetworks> nets;
     std::array<double, kNumMonitorChannels> sigma_ref{};
     bool calibrated = false;
+    // The caller's record of the last fault vector it published, labelled by the caller's own
+    // window number (window_index): the monitor service keeps it here so that a restarted
+    // instance re-asserts it at once (its TRANSIENT_LOCAL sample died with the killed writer).
+    // Not part of the networks: snapshot() leaves it empty and restore() ignores it.
+    std::optional<FaultVector> last_published;
   };
   Snapshot snapshot() const;
   // Throws std::invalid_argument when a network's snapshot does not fit it (feature count,

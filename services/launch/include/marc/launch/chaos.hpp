@@ -55,6 +55,9 @@ struct KillRecord {
   int pid = -1;
   double at_s = 0;          // since the start
   double recovery_ms = -1;  // kill -> first output of the new instance (-1: never)
+  // The monitor only: kill -> the new instance's first fault vector of a window not published
+  // before (its first output is the restored vector re-published; -1: never or another role).
+  double new_window_ms = -1;
 };
 
 struct NetRecord {
