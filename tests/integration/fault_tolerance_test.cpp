@@ -157,13 +157,18 @@ TEST(FaultTolerance, ThePlannerNoticesKilledAgentsThroughLivelinessAndCarriesOn)
 }
 
 // The failure detector on Fast DDS, in a whole system (9 participants): control.3 is killed
-// at a chosen step (64k + 8, early in a monitor window) and comes back only after 1 s. The
+// at a chosen step (64k + 56, late in a monitor window) and comes back only after 1 s. The
 // planner must notice within the 200 ms lease (+ 100 ms): before marc::bus asserted the status
 // writers itself (manual_by_topic), Fast DDS 2.9 kept the dead writer alive while the other
 // participants asserted theirs (eProsima/Fast-DDS#4373) and the planner noticed after 2.9 s,
 // at the participant lease — a test with one writer (BusPairing.KilledWriterLoses...) cannot
-// see that. The alarm of the window it died in, if any, is explained by the outage (the
-// planner's alarm hold covers a loss that arrives after it): no shutdown, the goal reached.
+// see that.
+// The alarm hold, deterministically: right after the kill (before the loss can be noticed, and
+// before the monitor's own vector of that window, due 80 ms later at step 64(k+1)) the test
+// publishes the window's fault vector with f_unc raised, as the monitor does when a dead motor
+// disturbs a window (chaos seed 19 of 2026-12-15). The planner holds the alarm (--alarm-hold-ms 300), takes the loss first, and
+// must call the alarm explained by the outage: no learning, no shutdown, the goal reached.
+// With --alarm-hold-ms 0 the planner ordered learning on it (measured, in the closing note).
 TEST(FaultTolerance, OnFastDdsAKilledAgentIsNoticedWithinItsLeaseInAWholeSystem) {
   const fs::path dir = fs::temp_directory_path() / ("marc_ft_lease_" + std::to_string(::getpid()));
   fs::create_directories(dir);
@@ -183,6 +188,7 @@ TEST(FaultTolerance, OnFastDdsAKilledAgentIsNoticedWithinItsLeaseInAWholeSystem)
   // The kill, at a chosen step: a reader of the plant's tick kills control.3 from its handler.
   auto qos = std::make_shared<marc::bus::QosFile>(marc::bus::QosFile::load(marc::bus::QosFile::default_path()));
   auto part = marc::bus::make_participant({marc::bus::Vendor::kFastDds, domain, "ft-hold"}, qos);
+  marc::bus::Writer<marc::monitor::FaultVector> alarm_w(*part, "marc/monitor/fault_vector");
   std::atomic<std::uint64_t> killed_at{0};
   const int victim = std::stoi(pid);
   marc::bus::Reader<marc::sensors::PlantTick> ticks(
@@ -190,11 +196,19 @@ TEST(FaultTolerance, OnFastDdsAKilledAgentIsNoticedWithinItsLeaseInAWholeSystem)
       [&](const marc::sensors::PlantTick& t, const marc::bus::SampleInfo&) {
         const auto n = t.stamp().step();
         std::uint64_t none = 0;
-        if (n >= 400 && n % 64 == 8 && killed_at.compare_exchange_strong(none, n)) ::kill(victim, SIGKILL);
+        if (n >= 400 && n % 64 == 56 && killed_at.compare_exchange_strong(none, n)) ::kill(victim, SIGKILL);
       });
-  for (int i = 0; i < 300 && killed_at == 0; ++i) std::this_thread::sleep_for(100ms);
+  for (int i = 0; i < 30000 && killed_at == 0; ++i) std::this_thread::sleep_for(1ms);
   ASSERT_NE(killed_at.load(), 0u) << "no plant tick reached the test";
   const std::uint64_t window = (killed_at - 1) / 64 + 1;
+  {
+    marc::monitor::FaultVector f;
+    f.stamp(marc::service::stamp_of(window * 64));
+    f.window(static_cast<std::uint32_t>(window));
+    f.status({1, 1, 1, 1, 1, 1, 2});  // f_unc
+    f.enabled(true);
+    alarm_w.write(f);
+  }
   std::printf("[lease] control.3 killed at step %llu (window %llu ends at step %llu)\n",
               static_cast<unsigned long long>(killed_at.load()), static_cast<unsigned long long>(window),
               static_cast<unsigned long long>(window * 64));
@@ -210,14 +224,12 @@ TEST(FaultTolerance, OnFastDdsAKilledAgentIsNoticedWithinItsLeaseInAWholeSystem)
               static_cast<unsigned long long>((noticed - killed_at) * 10));
   EXPECT_LE(noticed, killed_at + 30) << "the 200 ms lease did not expire in time (10 ms steps)";
   EXPECT_EQ(log.find("action safe_shutdown"), std::string::npos) << log;
-  // What the monitor said about the window of the kill, and how the planner took it.
-  const auto mlog = slurp(dir / "logs" / "monitor.log");
-  const std::string tag = "window " + std::to_string(window) + ": fault vector";
-  std::printf("[lease] monitor on window %llu: %s; planner: %s\n", static_cast<unsigned long long>(window),
-              mlog.find(tag) != std::string::npos ? "alarm" : "no alarm",
-              log.find("explained by the agent outage") != std::string::npos ? "alarm explained by the outage"
-              : log.find("action start_learning") != std::string::npos   ? "learning ordered"
-                                                                           : "nothing to act on");
+  // The alarm of the window of the kill came before the loss, and was held past it.
+  EXPECT_NE(log.find("alarm {1,1,1,1,1,1,2} of window " + std::to_string(window) + " (steps to " +
+                     std::to_string(window * 64) + ") explained by the agent outage"),
+            std::string::npos)
+      << log;
+  EXPECT_EQ(log.find("action start_learning"), std::string::npos) << log;
 }
 
 // A starved planner: SIGSTOP for 700 ms mid-mission (realtime, Cyclone). When it runs again

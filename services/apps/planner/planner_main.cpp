@@ -118,9 +118,9 @@ class PlannerService {
         if (!fi.valid_data || !active_) continue;
         const bool alarm = std::any_of(f.status().begin(), f.status().end(), [](std::int32_t v) { return v != 1; });
         if (hold_.count() > 0 && (alarm || !held_fv_.empty())) {
-          held_fv_.push_back({f, fi.writer, Clock::now() + hold_});  // in order behind a held alarm
+          held_fv_.push_back({f, Clock::now() + hold_});  // in order behind a held alarm
         } else {
-          on_fault_vector(f, fi.writer);
+          on_fault_vector(f);
         }
       }
       agents::AgentStatus s;
@@ -144,7 +144,7 @@ class PlannerService {
       while (!held_fv_.empty() && held_fv_.front().due <= Clock::now()) {
         const auto h = held_fv_.front();
         held_fv_.pop_front();
-        if (active_) on_fault_vector(h.f, h.writer);
+        if (active_) on_fault_vector(h.f);
       }
       mirror();
       if (!a_.peer.empty()) arbitrate();
@@ -447,11 +447,12 @@ class PlannerService {
     }
   }
 
-  void on_fault_vector(const monitor::FaultVector& f, const bus::Guid& writer) {
+  void on_fault_vector(const monitor::FaultVector& f) {
     step_ = std::max(step_, f.stamp().step());
-    // A restarted monitor counts its windows from 0 again: the order is per writer.
-    if (!fv_writer_ || !(*fv_writer_ == writer)) last_window_.reset();
-    fv_writer_ = writer;
+    // Windows are numbered by their steps (window w: steps 64(w-1)+1 .. 64w) by every monitor
+    // instance, so a window is taken once whoever sends it: a restarted monitor publishes the
+    // last vector of the killed one again (for planners that start later: that sample died
+    // with its writer), which this planner may have taken already.
     if (last_window_ && f.window() <= *last_window_) return;
     last_window_ = f.window();
     brains::FaultVectorEvent ev;
@@ -682,7 +683,6 @@ class PlannerService {
   brains::LossHold loss_hold_;
   struct HeldVector {
     monitor::FaultVector f;
-    bus::Guid writer;
     Clock::time_point due;
   };
   std::deque<HeldVector> held_fv_;  // alarms waiting for hold_ (and the vectors behind them)
@@ -712,7 +712,6 @@ class PlannerService {
   std::map<std::uint32_t, std::array<std::optional<control::Controller>, brains::kNumControlAgents>> parts_;
   std::array<brains::AgentStatus, brains::kNumControlAgents> learning_{};
   std::optional<std::uint32_t> last_window_;
-  std::optional<bus::Guid> fv_writer_;  // the monitor instance last_window_ is of
   std::uint64_t step_ = 0;
   std::uint32_t config_version_ = 0, active_version_ = 0;
 };
