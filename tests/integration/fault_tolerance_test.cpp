@@ -1,7 +1,7 @@
 // Agent-level fault tolerance, first pieces (issue 6): SIGKILL of a Fast DDS process leaves no
 // shared-memory files behind (SHM transport off); the planner killed mid-mission comes back
 // from its SQLite memory with the latched exclusion and the mission still ends well.
-// Domain ids 62, 63, 78..84 (this file only).
+// Domain ids 62, 63, 78..84, 89 (this file only).
 #include <gtest/gtest.h>
 #include <signal.h>
 
@@ -272,37 +272,47 @@ TEST(FaultTolerance, AStarvedPlannerThatSeesEveryLeaseExpireAtOnceDoesNotShutDow
 
 // Hot standby: control.2 runs with a standby (EXCLUSIVE ownership of wheel 2's commands,
 // strength 100 against 50). The primary is killed for good (respawn never): the plant takes the
-// standby's commands once the primary's liveliness lease (50 ms) runs out, the mission reaches
+// standby's commands once the primary's liveliness lease (35 ms) runs out, the mission reaches
 // its goal, and the plant's longest silence on wheel 2 is the failover gap.
-TEST(FaultTolerance, AHotStandbyTakesOverTheWheelOfAKilledControlAgent) {
-  const fs::path dir = fs::temp_directory_path() / ("marc_ft_standby_" + std::to_string(::getpid()));
+void standby_takes_over(const std::string& vendor, int domain) {
+  const fs::path dir = fs::temp_directory_path() / ("marc_ft_standby_" + vendor + "_" + std::to_string(::getpid()));
   fs::create_directories(dir);
   const auto controller = marc::test::train_controller(dir);
-  const fs::path yaml = system_file(dir, "standby", 79, "cyclonedds", 2, controller, {{"control.2", "standby: true"}});
+  const fs::path yaml = system_file(dir, "standby", domain, vendor, 2, controller, {{"control.2", "standby: true"}});
   const fs::path out = dir / "launch.out";
   marc::test::Child sup({bin("marc"), "launch", yaml.string(), "--log-dir", (dir / "logs").string()}, out.string());
   ASSERT_FALSE(wait_for(dir / "logs" / "navigator.log", R"(goal \d+ \(35\.00)", 40s).empty()) << slurp(out);
-  const auto standby = wait_for(out, R"(control\.2\.standby \(control, cyclonedds, host local\) started, pid (\d+))", 5s);
+  const auto standby =
+      wait_for(out, R"(control\.2\.standby \(control, )" + vendor + R"(, host local\) started, pid (\d+))", 5s);
   ASSERT_FALSE(standby.empty()) << slurp(out);
   EXPECT_FALSE(wait_for(dir / "logs" / "control.2.standby.log", "runs controller 1", 20s).empty());
   std::this_thread::sleep_for(3s);  // driving
-  const auto pid = wait_for(out, R"(control\.2 \(control, cyclonedds, host local\) started, pid (\d+))", 5s);
+  const auto pid = wait_for(out, R"(control\.2 \(control, )" + vendor + R"(, host local\) started, pid (\d+))", 5s);
   ASSERT_FALSE(pid.empty()) << slurp(out);
   ASSERT_EQ(::kill(std::stoi(pid), SIGKILL), 0);
   EXPECT_EQ(sup.wait(120s), 0) << slurp(out);
   const auto o = slurp(out);
   EXPECT_NE(o.find("reached"), std::string::npos) << o;
-  EXPECT_NE(o.find("control.2      control    cyclonedds  local   failed"), std::string::npos) << o;  // never respawned
+  char row[96];
+  std::snprintf(row, sizeof row, "control.2      control    %-11s local   failed", vendor.c_str());
+  EXPECT_NE(o.find(row), std::string::npos) << o;  // never respawned
   const auto plant = slurp(dir / "logs" / "plant.log");
   std::smatch m;
   ASSERT_TRUE(std::regex_search(plant, m, std::regex(R"(wheel 1\.\.4: ([0-9.]+) ([0-9.]+) ([0-9.]+) ([0-9.]+) ms)")))
       << plant;
   const double gap = std::stod(m[2].str());
-  std::printf("[standby] wheel 2: longest command gap %.1f ms (failover), wheels 1/3/4: %s %s %s ms\n", gap,
-              m[1].str().c_str(), m[3].str().c_str(), m[4].str().c_str());
+  std::printf("[standby] %s: wheel 2: longest command gap %.1f ms (failover), wheels 1/3/4: %s %s %s ms\n",
+              vendor.c_str(), gap, m[1].str().c_str(), m[3].str().c_str(), m[4].str().c_str());
   EXPECT_GT(gap, 20.0);   // the kill was seen: more than two periods without wheel 2's commands
   EXPECT_LT(gap, 250.0);  // and the standby took over (target 50 ms: docs/fault-tolerance.md)
 }
+
+TEST(FaultTolerance, AHotStandbyTakesOverTheWheelOfAKilledControlAgent) { standby_takes_over("cyclonedds", 79); }
+
+// The same on Fast DDS, whose AUTOMATIC liveliness kept a killed writer alive while other
+// participants asserted theirs (eProsima/Fast-DDS#4373): the failover must not wait for the
+// 3 s participant lease.
+TEST(FaultTolerance, OnFastDdsAHotStandbyTakesOverTheWheelOfAKilledControlAgent) { standby_takes_over("fastdds", 89); }
 
 TEST(FaultTolerance, TheEstimatorKilledMidMissionRejoinsFromTheNextFix) {
   const fs::path dir = fs::temp_directory_path() / ("marc_ft_estimator_" + std::to_string(::getpid()));

@@ -3,7 +3,7 @@
 // vendor mix; the realtime watchdog zeroes a lost controller's wheels and releases them when it
 // is back; lockstep steps on after its timeout and recovers; `marc inject` reaches the plant and
 // reports the plant's answer (applied or refused) to its own injection.
-// Domain ids 140..149 and 210..219 (this file only).
+// Domain ids 140..142, 145 and 210..219 (this file only; 146..149 are launch_test's).
 #include <gtest/gtest.h>
 #include <unistd.h>
 

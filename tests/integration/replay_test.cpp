@@ -1,7 +1,7 @@
 // Recordings against the live system (docs/recording.md §9): a lockstep case-2 run of the
 // `agents` system recorded and replayed into a fresh monitor, which must give the recorded
 // monitor's fault vectors window by window; a starved recorder's lost-sample count.
-// Domain ids 140..142 and 145..147 (this file only).
+// Domain ids 220..225 (this file only; 140..149 are plant_loop_test's and launch_test's).
 #include <gtest/gtest.h>
 #include <signal.h>
 #include <unistd.h>
@@ -94,14 +94,14 @@ TEST(Replay, ACase2RecordingReplayedIntoAFreshMonitorGivesTheRecordedFaultVector
   const auto controller = marc::test::train_controller(dir);
   marc::test::set_scenario_env("2", 2, dir, controller);
 
-  // 1. The original run on domain 140, the recorder started first.
+  // 1. The original run on domain 220, the recorder started first.
   const fs::path orig = dir / "orig.mcap";
-  marc::test::Child rec({bin("marc"), "record", "--out", orig.string(), "--dds", "cyclonedds", "--domain", "140",
+  marc::test::Child rec({bin("marc"), "record", "--out", orig.string(), "--dds", "cyclonedds", "--domain", "220",
                          "--duration", "240"},
                         (dir / "rec.out").string(), (dir / "rec.err").string());
   ASSERT_FALSE(wait_for(dir / "rec.err", "marc record: domain", 20s).empty()) << slurp(dir / "rec.err");
   {
-    marc::test::Child sup({bin("marc"), "launch", "agents", "--domain", "140", "--log-dir", (dir / "logs").string()},
+    marc::test::Child sup({bin("marc"), "launch", "agents", "--domain", "220", "--log-dir", (dir / "logs").string()},
                           (dir / "launch.out").string());
     ASSERT_EQ(sup.wait(200s), 0) << slurp(dir / "launch.out");
   }
@@ -134,17 +134,17 @@ TEST(Replay, ACase2RecordingReplayedIntoAFreshMonitorGivesTheRecordedFaultVector
               static_cast<unsigned long long>(first_step), first_whole, original.size(),
               original.empty() ? 0 : original.begin()->first, original.empty() ? 0 : original.rbegin()->first);
 
-  // 2. A fresh monitor (no --state) alone on domain 141, its fault vectors recorded.
+  // 2. A fresh monitor (no --state) alone on domain 221, its fault vectors recorded.
   const fs::path replay = dir / "replay.mcap";
-  marc::test::Child rec2({bin("marc"), "record", "--out", replay.string(), "--dds", "cyclonedds", "--domain", "141",
+  marc::test::Child rec2({bin("marc"), "record", "--out", replay.string(), "--dds", "cyclonedds", "--domain", "221",
                           "--topics", "^marc/monitor/fault_vector$", "--duration", "240"},
                          (dir / "rec2.out").string(), (dir / "rec2.err").string());
   ASSERT_FALSE(wait_for(dir / "rec2.err", "marc record: domain", 20s).empty()) << slurp(dir / "rec2.err");
-  marc::test::Child mon({bin("marc-monitor"), "--clock", "lockstep", "--dds", "cyclonedds", "--domain", "141"},
+  marc::test::Child mon({bin("marc-monitor"), "--clock", "lockstep", "--dds", "cyclonedds", "--domain", "221"},
                         (dir / "monitor2.out").string(), (dir / "monitor2.err").string());
   ASSERT_FALSE(wait_for(dir / "rec2.err", "recording marc/monitor/fault_vector", 20s).empty())
       << slurp(dir / "rec2.err");
-  const int played = marc::test::Child({bin("marc"), "play", orig.string(), "--dds", "cyclonedds", "--domain", "141",
+  const int played = marc::test::Child({bin("marc"), "play", orig.string(), "--dds", "cyclonedds", "--domain", "221",
                                         "--topics",
                                         "^marc/(sensors/(encoder|gps|ins)|sim/tick|estimation/(state|reference))$",
                                         "--wait-readers", "20"},
@@ -310,10 +310,10 @@ TEST_P(StarvedRecorder, CountsWhatItLost) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Vendors, StarvedRecorder,
-                         ::testing::Values(Starve{"cyclonedds", "cyclonedds", "reliable", 142},
-                                           Starve{"fastdds", "fastdds", "reliable", 145},
-                                           Starve{"cyclonedds", "fastdds", "best_effort", 146},
-                                           Starve{"fastdds", "cyclonedds", "best_effort", 147}),
+                         ::testing::Values(Starve{"cyclonedds", "cyclonedds", "reliable", 222},
+                                           Starve{"fastdds", "fastdds", "reliable", 223},
+                                           Starve{"cyclonedds", "fastdds", "best_effort", 224},
+                                           Starve{"fastdds", "cyclonedds", "best_effort", 225}),
                          [](const auto& tp) {
                            return tp.param.recorder_vendor + "_records_" + tp.param.writer_vendor + "_" +
                                   tp.param.reliability;
