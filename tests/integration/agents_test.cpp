@@ -13,6 +13,8 @@
 #include <sstream>
 #include <string>
 
+#include "marc/brains/control_agent.hpp"
+#include "marc/brains/controller.hpp"
 #include "marc/brains/memory_store.hpp"
 #include "support/trained.hpp"
 #include "support/process.hpp"
@@ -221,6 +223,35 @@ TEST(Planner, ACommandToAgentsThatAreNotThereIsRetriedThenReported) {
             std::string::npos) << log;
   planner.signal(SIGTERM);
   EXPECT_EQ(planner.wait(10s), 0);
+}
+
+// A memory edited by hand: a controller whose id is not a number. The planner numbers what it
+// stores (the wire carries a uint32 id); it used to throw on such a row (std::stoul) and never
+// booted. Now the row is left out of M_s with an error naming the file and the id, the rest
+// boots, and the file keeps the row.
+TEST(Planner, AControllerWithATextIdInItsMemoryIsLeftOutAndThePlannerBoots) {
+  const auto dir = std::filesystem::temp_directory_path() / ("marc_planner_textid_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  const auto db = dir / "p.db";
+  std::filesystem::remove(db);
+  {
+    marc::brains::MemoryStore store(db);
+    const marc::brains::AgentTeam team(marc::brains::LearnerParams{}, 7);
+    ASSERT_TRUE(store.put_controller(marc::brains::export_controller(team, "1")).ok);
+    ASSERT_TRUE(store.put_controller(marc::brains::export_controller(team, "my-best")).ok);
+  }
+  marc::test::Child planner({bin("marc-planner"), "--domain", "97", "--memory", db.string(), "--retry-ms", "50",
+                             "--retries", "2"},
+                            "", (dir / "planner.log").string());
+  const std::string booted = R"(memory \S+ \(revision \d+\): 1 controller\(s\))";
+  EXPECT_FALSE(marc::test::wait_for_match((dir / "planner.log").string(), booted, 20s).empty())
+      << slurp(dir / "planner.log");
+  planner.signal(SIGTERM);
+  EXPECT_EQ(planner.wait(10s), 0);
+  const auto log = slurp(dir / "planner.log");
+  EXPECT_NE(log.find("memory " + db.string() + ": controller id 'my-best' is not a number"), std::string::npos) << log;
+  marc::brains::MemoryStore after(db);
+  EXPECT_EQ(after.list_controllers().size(), 2u);  // nothing deleted
 }
 
 }  // namespace

@@ -266,18 +266,35 @@ class PlannerService {
     ctx_.log.warn("step {}: standing by: {}", step_, why);
   }
 
+  // The controllers of M_s whose id is a wire id (a number: this planner numbers what it
+  // stores); a row edited by hand to another id is left out, said once, and stays in the file.
+  std::vector<brains::ControllerSummary> numbered(std::vector<brains::ControllerSummary> all) const {
+    std::vector<brains::ControllerSummary> out;
+    for (auto& c : all) {
+      if (agents_common::wire_id(c.id)) {
+        out.push_back(std::move(c));
+      } else {
+        ctx_.log.error("step 0: memory {}: controller id '{}' is not a number (1..4294967295): left out of M_s; "
+                       "give it a free number or delete it",
+                       a_.memory, c.id);
+      }
+    }
+    return out;
+  }
+  static std::uint32_t id_number(const std::string& id) { return agents_common::wire_id(id).value_or(0u); }
+
   void boot() {
     brains::PlannerState st;
     st.resources = store_.load_resources();
     st.max_learning_attempts = a_.max_learning_attempts;
     st.max_relearns = a_.max_relearns;
-    st.solutions = store_.list_controllers();
+    st.solutions = numbered(store_.list_controllers());
     if (st.solutions.empty() && !a_.controller_file.empty()) {
       brains::Controller c = brains::load_controller_file(a_.controller_file);
       c.provenance.notes = "marc train " + c.id;
       c.id = "1";
       if (auto r = store_.put_controller(c); !r.ok) throw std::runtime_error("memory: " + r.message);
-      st.solutions = store_.list_controllers();
+      st.solutions = numbered(store_.list_controllers());
       ctx_.log.info("step 0: M_s was empty: stored controller 1 from {}", a_.controller_file);
     }
     planner_ = brains::Planner(st);
@@ -313,7 +330,7 @@ class PlannerService {
   void publish_controller(const std::string& id) {
     const auto c = store_.get_controller(id);
     if (!c) return;
-    memory_w_.write(agents_common::to_idl(*c, static_cast<std::uint32_t>(std::stoul(id))));
+    memory_w_.write(agents_common::to_idl(*c, id_number(id)));
   }
 
   // "control.1".."control.4" -> 0..3; anything else (a standby, another id) -> -1.
@@ -544,7 +561,7 @@ class PlannerService {
   std::uint32_t next_controller_id() const {
     std::uint32_t max_id = 0;
     for (const auto& s : planner_.state().solutions) {
-      max_id = std::max(max_id, static_cast<std::uint32_t>(std::stoul(s.id)));
+      max_id = std::max(max_id, id_number(s.id));
     }
     return max_id + 1;
   }
@@ -585,7 +602,7 @@ class PlannerService {
         case AK::kSendController: {
           control::ActiveController ac;
           ac.stamp(service::stamp_of(step_));
-          ac.controller_id(a.controller_id.empty() ? 0u : static_cast<std::uint32_t>(std::stoul(a.controller_id)));
+          ac.controller_id(id_number(a.controller_id));
           ac.version(++active_version_);
           active_w_.write(ac);
           ctx_.status.set_active_controller(ac.controller_id());  // a standby mirrors it before taking back
@@ -621,7 +638,7 @@ class PlannerService {
     c.target("*");
     c.target_role(role);
     c.kind(k);
-    c.controller_id(a.controller_id.empty() ? 0u : static_cast<std::uint32_t>(std::stoul(a.controller_id)));
+    c.controller_id(id_number(a.controller_id));
     c.reason(a.reason.substr(0, 128));
     if (k == agents::CommandKind::CMD_LEARN) {
       c.time_budget(operator_budget_.value_or(a_.learn_budget));
