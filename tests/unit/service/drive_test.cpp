@@ -154,6 +154,12 @@ TEST(Drive, StopWaitsForAPassInProgress) {
   t.join();
 }
 
+// Three listener threads call on_data() without pause while the service's thread runs its own
+// passes: no two passes overlap, and every pass is counted once. The service's thread runs 20
+// rounds of 1000 passes and, between rounds, waits (bounded) until a listener has had a pass,
+// so the listener path is taken in every run: with back-to-back passes only, a loaded machine
+// let every on_data() find the mutex held (0 listener passes: the test failed in one clean-clone
+// run of 2026-12-18).
 TEST(Drive, PassesFromManyThreadsNeverOverlap) {
   marc::bus::Waker waker;
   Drive drive(waker, Delivery::kListener);
@@ -170,22 +176,33 @@ TEST(Drive, PassesFromManyThreadsNeverOverlap) {
     pass();
     return false;
   });
+  std::atomic<bool> stop{false};
+  const auto deadline = std::chrono::steady_clock::now() + 20s;
   std::vector<std::thread> listeners;
   for (int k = 0; k < 3; ++k) {
     listeners.emplace_back([&] {
-      for (int i = 0; i < 20000; ++i) hooks.on_data();
+      while (!stop && std::chrono::steady_clock::now() < deadline) hooks.on_data();
     });
   }
   long own = 0;
-  for (int i = 0; i < 20000; ++i) {
-    Drive::Pass p(drive);
-    pass();
-    ++own;
+  int rounds_with_a_listener_pass = 0;
+  for (int round = 0; round < 20; ++round) {
+    for (int i = 0; i < 1000; ++i) {
+      Drive::Pass p(drive);
+      pass();
+      ++own;
+    }
+    const auto before = drive.listener_passes();
+    const auto until = std::chrono::steady_clock::now() + 2s;
+    while (drive.listener_passes() == before && std::chrono::steady_clock::now() < until) std::this_thread::yield();
+    if (drive.listener_passes() > before) ++rounds_with_a_listener_pass;
   }
+  stop = true;
   for (auto& t : listeners) t.join();
+  drive.stop();
   EXPECT_EQ(overlaps.load(), 0);
   EXPECT_EQ(passes, own + static_cast<long>(drive.listener_passes()));
-  EXPECT_GT(drive.listener_passes(), 0u);
+  EXPECT_EQ(rounds_with_a_listener_pass, 20);
 }
 
 TEST(Drive, WakerDeliveryLeavesEveryPassToTheService) {
