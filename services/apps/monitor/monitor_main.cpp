@@ -40,10 +40,11 @@ struct Step {
 
 class MonitorService {
  public:
-  MonitorService(service::Context& ctx, std::string state)
+  MonitorService(service::Context& ctx, std::string state, const brains::MonitorConfig& config)
       : ctx_(ctx),
         state_(std::move(state)),
         give_up_(ctx.opt.clock == service::ClockMode::kLockstep ? 64 : 16),
+        monitor_(config),
         fv_w_(ctx.participant, std::string(topics::kFaultVector.name)),
         enc_r_(ctx.participant, std::string(topics::kEncoder.name), qos(topics::kEncoder.name), {&ctx.waker, {}}),
         gps_r_(ctx.participant, std::string(topics::kGps.name), qos(topics::kGps.name), {&ctx.waker, {}}),
@@ -55,6 +56,10 @@ class MonitorService {
         cfg_r_(ctx.participant, std::string(topics::kSystemConfig.name), {&ctx.waker, {}}) {}
 
   int run() {
+    if (monitor_.config().unmodelled_from_zero) {
+      ctx_.log.info("step 0: the unmodelled network's default mode starts at zero tracking error "
+                    "(--unmodelled-from-zero)");
+    }
     if (!state_.empty() && std::filesystem::exists(state_)) {
       try {
         const brains::Monitor::Snapshot snap = brains::Monitor::load(state_);
@@ -348,7 +353,7 @@ class MonitorService {
     std::array<std::optional<brains::MonitorSample>, brains::kMonitorWindow> at{};
   };
   std::optional<Window> window_;
-  brains::Monitor monitor_{};
+  brains::Monitor monitor_;
   bus::Writer<monitor::FaultVector> fv_w_;
   bus::Reader<sensors::EncoderSample> enc_r_;
   bus::Reader<sensors::GpsSample> gps_r_;
@@ -373,13 +378,17 @@ class MonitorService {
 int main(int argc, char** argv) {
   service::Options opt{"monitor", common::Role::ROLE_MONITOR};
   std::string state;
+  brains::MonitorConfig config;
   return service::run(
       argc, argv, "marc-monitor: the monitor agent (wavelets + FuzzyART, 7 networks) on DDS", opt,
       [&](CLI::App& app) {
         app.add_option("--state", state, "file of the networks' weights (saved every window, restored at start)");
+        app.add_flag("--unmodelled-from-zero", config.unmodelled_from_zero,
+                     "the unmodelled network's default mode starts at zero tracking error (a fixed bound on the "
+                     "error; off: the thesis's box from the first window)");
       },
       [&](service::Context& ctx) {
-        MonitorService s(ctx, state);
+        MonitorService s(ctx, state, config);
         return s.run();
       });
 }

@@ -70,6 +70,11 @@ Monitor::Monitor(const MonitorConfig& config)
       throw std::invalid_argument("MonitorConfig: every network takes 2 features (num_features=2)");
     }
   }
+  if (config.unmodelled_from_zero) {
+    const std::array<double, 2> zero{0.0, 0.0};
+    complement_code(zero, inputs_[6]);
+    (void)nets_[6].learn(inputs_[6]);  // category 1: the point "no tracking error"
+  }
 }
 
 void Monitor::set_enabled(bool enabled) {

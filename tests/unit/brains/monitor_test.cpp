@@ -303,6 +303,38 @@ TEST(Monitor, TheLastPublishedFaultVectorRoundTripsThroughTheFile) {
   std::filesystem::remove(file);
 }
 
+// The false f_unc of the Fast DDS 20 % loss soak (docs/fault-tolerance.md, 2026-12-18), pinned:
+// when every window the unmodelled network has learned had large tracking errors, a calm one is
+// a new category in the thesis's reading (the box starts at the first window); with
+// MonitorConfig::unmodelled_from_zero the default box starts at zero error, the calm window is
+// default, and large errors are still flagged. e_v = +-2 m/s gives MSE 4, a_v = 4/4.5 = 0.889;
+// +-0.05 m/s gives a_v = 0.005 (mse_ref_v 0.5).
+TEST(Monitor, ACalmWindowAfterLargeErrorsIsNewUnlessTheDefaultStartsAtZero) {
+  MonitorConfig from_zero;
+  from_zero.unmodelled_from_zero = true;
+  Monitor thesis, zero(from_zero);
+  SyntheticSensors s1(31), s2(31);
+  const auto window = [&](double amplitude) {
+    std::array<int, 2> f_unc{0, 0};
+    for (std::size_t i = 0; i < kMonitorWindow; ++i) {
+      MonitorSample a = s1.next(), b = s2.next();
+      a.e_v = b.e_v = (i % 2 == 0 ? amplitude : -amplitude);
+      a.e_omega = b.e_omega = 0.0;
+      const bool da = thesis.push(a), db = zero.push(b);
+      EXPECT_EQ(da, db);
+      if (da) f_unc = {thesis.last()[MonitorNetwork::kUnc], zero.last()[MonitorNetwork::kUnc]};
+    }
+    return f_unc;
+  };
+  for (int w = 0; w < 2; ++w) (void)window(2.0);  // large errors from the first window on
+  const auto calm = window(0.05);
+  EXPECT_NE(calm[0], 1) << "thesis reading: less error than learned is new";
+  EXPECT_EQ(calm[1], 1) << "from zero: a calm window is the default mode";
+  const auto large = window(2.0);
+  EXPECT_NE(large[1], 1) << "from zero: large errors are still flagged";
+  EXPECT_NEAR(zero.last_input(MonitorNetwork::kUnc)[0], 4.0 / 4.5, 1e-9);
+}
+
 TEST(Monitor, ABadSnapshotFileIsRefusedAndLeavesTheMonitorUnchanged) {
   Monitor trained;
   SyntheticSensors src(22);

@@ -102,6 +102,13 @@ struct MonitorConfig {
   // (m/s)^2 and MSE(omega) 1.0 (rad/s)^2 (start transient), a no-torque side 1.7 .. 35.
   double mse_ref_v = 0.5;       // (m/s)^2: 0.71 m/s rms maps to 0.5
   double mse_ref_omega = 5.0;   // (rad/s)^2: 2.2 rad/s rms maps to 0.5
+  // An option, off by default (the thesis's reading): the unmodelled network's default category
+  // starts at zero tracking error (committed at a = (0, 0) when the monitor is made), so its box
+  // is [0, max a_v] x [0, max a_omega] and the vigilance bounds the error itself (a_v + a_omega
+  // <= 2 (1 - rho) = 0.8). Off, the box starts at the first window, and a calm window after
+  // windows of large errors only is a new category (docs/fault-tolerance.md: the Fast DDS
+  // 20 % loss soak of 2026-12-18). A restored snapshot brings its own categories.
+  bool unmodelled_from_zero = false;
 };
 
 // Per-channel wavelet feature extractor (one window, preallocated).
