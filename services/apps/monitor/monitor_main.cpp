@@ -278,23 +278,18 @@ class MonitorService {
       prev = &*x;
       analysed = monitor_.push(*x);
     }
-    const std::uint64_t end = win.index * brains::kMonitorWindow;
+    const std::uint64_t index = win.index;  // (win dies with the reset)
+    const std::uint64_t end = index * brains::kMonitorWindow;
     window_.reset();
     if (!analysed) return;
     const brains::FaultVector& f = monitor_.last();
-    monitor::FaultVector out;
-    out.stamp(service::stamp_of(end));
-    out.window(static_cast<std::uint32_t>(end / brains::kMonitorWindow));
-    std::array<std::int32_t, 7> st{};
-    for (std::size_t k = 0; k < st.size(); ++k) st[k] = f.f[k];
-    out.status(st);
-    out.enabled(monitor_.enabled());
-    fv_w_.write(out);
+    const monitor::FaultVector out = publish(index, f);
+    const auto& st = out.status();
     if (!state_.empty()) {
       std::string why;
       brains::Monitor::Snapshot snap = monitor_.snapshot();
       snap.last_published = f;
-      snap.last_published->window_index = out.window();
+      snap.last_published->window_index = index;
       if (!brains::Monitor::save(snap, state_, &why) && !state_warned_) {
         state_warned_ = true;
         ctx_.log.error("step {}: state not saved: {}", end, why);
@@ -317,16 +312,22 @@ class MonitorService {
   // window of the restart misses the steps of the outage and is not analysed). The planner
   // takes a window once (by its number), so one that already had it ignores this.
   void reassert(const brains::FaultVector& v) {
+    const monitor::FaultVector out = publish(v.window_index, v);
+    ctx_.log.warn("step 0: re-published the restored output of window {} ([{}]): the killed instance's last",
+                  v.window_index, fmt::join(out.status(), " "));
+  }
+
+  // Window w (steps 64(w-1)+1 .. 64w) on the fault vector topic, stamped with its last step.
+  monitor::FaultVector publish(std::uint64_t window, const brains::FaultVector& f) {
     monitor::FaultVector out;
-    out.stamp(service::stamp_of(v.window_index * brains::kMonitorWindow));
-    out.window(static_cast<std::uint32_t>(v.window_index));
+    out.stamp(service::stamp_of(window * brains::kMonitorWindow));
+    out.window(static_cast<std::uint32_t>(window));
     std::array<std::int32_t, 7> st{};
-    for (std::size_t k = 0; k < st.size(); ++k) st[k] = v.f[k];
+    for (std::size_t k = 0; k < st.size(); ++k) st[k] = f.f[k];
     out.status(st);
     out.enabled(monitor_.enabled());
     fv_w_.write(out);
-    ctx_.log.warn("step 0: re-published the restored output of window {} ([{}]): the killed instance's last",
-                  v.window_index, fmt::join(st, " "));
+    return out;
   }
 
   void apply(const agents::AgentCommand& c) {
