@@ -56,10 +56,10 @@ class MonitorService {
         cfg_r_(ctx.participant, std::string(topics::kSystemConfig.name), {&ctx.waker, {}}) {}
 
   int run() {
-    if (monitor_.config().unmodelled_from_zero) {
-      ctx_.log.info("step 0: the unmodelled network's default mode starts at zero tracking error "
-                    "(--unmodelled-from-zero)");
-    }
+    ctx_.log.info(std::string("step 0: the unmodelled network's default mode starts at ") +
+                  (monitor_.config().unmodelled_from_zero ? "zero tracking error" : "the first window") +
+                  (monitor_.config().calmer_is_default ? "; a calmer window is default"
+                                                       : "; a calmer window is new (--thesis-unmodelled)"));
     if (!state_.empty() && std::filesystem::exists(state_)) {
       try {
         const brains::Monitor::Snapshot snap = brains::Monitor::load(state_);
@@ -384,9 +384,12 @@ int main(int argc, char** argv) {
       argc, argv, "marc-monitor: the monitor agent (wavelets + FuzzyART, 7 networks) on DDS", opt,
       [&](CLI::App& app) {
         app.add_option("--state", state, "file of the networks' weights (saved every window, restored at start)");
+        app.add_flag("--calmer-is-default,!--thesis-unmodelled", config.calmer_is_default,
+                     "a window with less tracking error than the unmodelled network's default mode allows is "
+                     "default (the default); --thesis-unmodelled: a new category, as in the thesis");
         app.add_flag("--unmodelled-from-zero", config.unmodelled_from_zero,
                      "the unmodelled network's default mode starts at zero tracking error (a fixed bound on the "
-                     "error; off: the thesis's box from the first window)");
+                     "error, too tight for a real-time start; off: from the first window, as in the thesis)");
       },
       [&](service::Context& ctx) {
         MonitorService s(ctx, state, config);

@@ -166,10 +166,19 @@ void Monitor::analyse_window() {
   mw /= static_cast<double>(kMonitorWindow);
   a = {mv / (mv + config_.mse_ref_v), mw / (mw + config_.mse_ref_omega)};
   complement_code(a, inputs_[6]);
-  // Isolated: a sensor fault the estimator still fuses explains the tracking errors.
-  last_.f[6] = isolated ? 1 : nets_[6].learn(inputs_[6]);
+  // Isolated: a sensor fault the estimator still fuses explains the tracking errors. Calmer than
+  // the default mode allows: no fault, and not learned (MonitorConfig::calmer_is_default).
+  last_.f[6] = isolated || (config_.calmer_is_default && calmer_than_default(a)) ? 1 : nets_[6].learn(inputs_[6]);
   last_isolated_ = isolated;
   last_.window_index = windows_++;
+}
+
+bool Monitor::calmer_than_default(const std::array<double, 2>& a) const {
+  const FuzzyArt& net = nets_[kNumMonitorNetworks - 1];
+  if (net.num_categories() == 0) return false;
+  // Complement-coded weight (u_v, u_omega, 1 - v_v, 1 - v_omega) of the box [u, v].
+  const auto w = net.weight(1);
+  return a[0] <= 1.0 - w[2] && a[1] <= 1.0 - w[3];
 }
 
 Monitor::Snapshot Monitor::snapshot() const {

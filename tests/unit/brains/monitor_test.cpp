@@ -303,36 +303,57 @@ TEST(Monitor, TheLastPublishedFaultVectorRoundTripsThroughTheFile) {
   std::filesystem::remove(file);
 }
 
-// The false f_unc of the Fast DDS 20 % loss soak (docs/fault-tolerance.md, 2026-12-18), pinned:
-// when every window the unmodelled network has learned had large tracking errors, a calm one is
-// a new category in the thesis's reading (the box starts at the first window); with
-// MonitorConfig::unmodelled_from_zero the default box starts at zero error, the calm window is
-// default, and large errors are still flagged. e_v = +-2 m/s gives MSE 4, a_v = 4/4.5 = 0.889;
-// +-0.05 m/s gives a_v = 0.005 (mse_ref_v 0.5).
-TEST(Monitor, ACalmWindowAfterLargeErrorsIsNewUnlessTheDefaultStartsAtZero) {
-  MonitorConfig from_zero;
-  from_zero.unmodelled_from_zero = true;
-  Monitor thesis, zero(from_zero);
-  SyntheticSensors s1(31), s2(31);
-  const auto window = [&](double amplitude) {
-    std::array<int, 2> f_unc{0, 0};
+// The false f_unc of the Fast DDS 20 % loss soak (docs/fault-tolerance.md, 2026-12-18), pinned
+// in the three readings of the unmodelled network, with exact inputs. Every window it learned had
+// large speed errors (e_v = +-2 m/s: MSE 4, a_v = 4/4.5 = 0.889; mse_ref_v 0.5); then a calm one
+// (+-0.05 m/s: a_v = 0.005):
+//   thesis (calmer_is_default off): the calm window is a new category;
+//   default (calmer_is_default): it is default, and the default box is not changed by it;
+//   unmodelled_from_zero: the calm window is default, the large errors of the start are new.
+// A turn-rate error on top (e_omega +-5 rad/s: a_omega = 25/30 = 0.833), beyond what the default
+// box can take, is new in all three.
+TEST(Monitor, ACalmWindowAfterLargeErrorsIsDefaultUnlessReadAsInTheThesis) {
+  const MonitorConfig shipped;
+  EXPECT_TRUE(shipped.calmer_is_default);
+  EXPECT_FALSE(shipped.unmodelled_from_zero);
+  MonitorConfig thesis_cfg, zero_cfg;
+  thesis_cfg.calmer_is_default = false;
+  zero_cfg.unmodelled_from_zero = true;
+  Monitor thesis(thesis_cfg), calmer, zero(zero_cfg);
+  Monitor* const all[3] = {&thesis, &calmer, &zero};
+  SyntheticSensors src[3] = {SyntheticSensors(31), SyntheticSensors(31), SyntheticSensors(31)};
+  // One window of the given errors into each monitor: its f_unc per reading.
+  const auto window = [&](double ev, double ew) {
+    std::array<int, 3> f_unc{0, 0, 0};
     for (std::size_t i = 0; i < kMonitorWindow; ++i) {
-      MonitorSample a = s1.next(), b = s2.next();
-      a.e_v = b.e_v = (i % 2 == 0 ? amplitude : -amplitude);
-      a.e_omega = b.e_omega = 0.0;
-      const bool da = thesis.push(a), db = zero.push(b);
-      EXPECT_EQ(da, db);
-      if (da) f_unc = {thesis.last()[MonitorNetwork::kUnc], zero.last()[MonitorNetwork::kUnc]};
+      for (int k = 0; k < 3; ++k) {
+        MonitorSample x = src[k].next();
+        x.e_v = i % 2 == 0 ? ev : -ev;
+        x.e_omega = i % 2 == 0 ? ew : -ew;
+        if (all[k]->push(x)) f_unc[k] = all[k]->last()[MonitorNetwork::kUnc];
+      }
     }
     return f_unc;
   };
-  for (int w = 0; w < 2; ++w) (void)window(2.0);  // large errors from the first window on
-  const auto calm = window(0.05);
-  EXPECT_NE(calm[0], 1) << "thesis reading: less error than learned is new";
-  EXPECT_EQ(calm[1], 1) << "from zero: a calm window is the default mode";
-  const auto large = window(2.0);
-  EXPECT_NE(large[1], 1) << "from zero: large errors are still flagged";
-  EXPECT_NEAR(zero.last_input(MonitorNetwork::kUnc)[0], 4.0 / 4.5, 1e-9);
+  for (int w = 0; w < 2; ++w) {
+    const auto large = window(2.0, 0.0);
+    EXPECT_EQ(large[0], 1) << "thesis: the first windows make the default mode";
+    EXPECT_EQ(large[1], 1) << "calmer is default: the first windows make the default mode";
+    EXPECT_NE(large[2], 1) << "from zero: a_v 0.889 is beyond the bound 0.8";
+  }
+  EXPECT_NEAR(calmer.last_input(MonitorNetwork::kUnc)[0], 4.0 / 4.5, 1e-9);
+  const auto box_before = calmer.snapshot().nets[6].weights;
+  const auto calm = window(0.05, 0.0);
+  EXPECT_NE(calm[0], 1) << "thesis: less error than learned is new";
+  EXPECT_EQ(calm[1], 1) << "calmer is default";
+  EXPECT_EQ(calm[2], 1) << "from zero: a calm window is default";
+  EXPECT_NEAR(calmer.last_input(MonitorNetwork::kUnc)[0], 0.0025 / 0.5025, 1e-9);
+  EXPECT_EQ(calmer.snapshot().nets[6].weights, box_before) << "the calm window was learned";
+  const auto turning = window(2.0, 5.0);
+  EXPECT_NE(turning[0], 1) << "thesis";
+  EXPECT_NE(turning[1], 1) << "calmer is default: an error beyond the default box is still new";
+  EXPECT_NE(turning[2], 1) << "from zero";
+  EXPECT_NEAR(calmer.last_input(MonitorNetwork::kUnc)[1], 25.0 / 30.0, 1e-9);
 }
 
 TEST(Monitor, ABadSnapshotFileIsRefusedAndLeavesTheMonitorUnchanged) {

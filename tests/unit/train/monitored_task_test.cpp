@@ -171,5 +171,55 @@ TEST(MonitoredTask, LearnedControllerCasesOneTwoAndThreeC) {
   EXPECT_EQ(flagged, kSeeds);
 }
 
+// The unmodelled network's readings (MonitorConfig::calmer_is_default, unmodelled_from_zero) over
+// every thesis case with the learned controller, 20 seeds each, lockstep in-process. The shipped
+// reading (calmer is default) must keep every verdict the thesis asks for: no f_unc in cases 1
+// and 2, f_unc after the fault in every run of 3c. Prints, per case and reading, the runs with
+// f_unc raised and the first flag's range.
+TEST(MonitoredTask, TheShippedUnmodelledReadingKeepsEveryThesisVerdict) {
+  TrainOptions t;
+  t.seed = 3;
+  t.evaluate_case1 = false;
+  const TrainReport trained = train(t);
+  ASSERT_TRUE(trained.converged);
+  struct Case {
+    plant::ThesisCase c;
+    const char* name;
+  };
+  const Case cases[] = {{plant::ThesisCase::kCase1, "1"},          {plant::ThesisCase::kCase2, "2"},
+                        {plant::ThesisCase::kCase3a, "3a"},        {plant::ThesisCase::kCase3bFlFr, "3b-flfr"},
+                        {plant::ThesisCase::kCase3bFlRr, "3b-flrr"}, {plant::ThesisCase::kCase3c, "3c"},
+                        {plant::ThesisCase::kCase4, "4"}};
+  const char* readings[3] = {"thesis", "calmer is default", "from zero"};
+  for (const Case& c : cases) {
+    std::array<int, 3> flagged{0, 0, 0};
+    std::array<double, 3> t_min{1e9, 1e9, 1e9}, t_max{0, 0, 0};
+    for (std::uint64_t seed = 1; seed <= kSeeds; ++seed) {
+      for (int k = 0; k < 3; ++k) {
+        MonitoredTaskOptions o = options(c.c, seed, true);
+        o.monitor.calmer_is_default = k == 1;
+        o.monitor.unmodelled_from_zero = k == 2;
+        const MonitoredTaskResult r = run_monitored_task(trained.controller, o);
+        const std::int64_t first = r.first_flag[kUnc];
+        if (k == 1 && c.c == plant::ThesisCase::kCase3c) {
+          EXPECT_GT(first, kFaultStep) << "3c seed " << seed;
+        }
+        if (first < 0) continue;
+        ++flagged[k];
+        t_min[k] = std::min(t_min[k], 0.01 * static_cast<double>(first));
+        t_max[k] = std::max(t_max[k], 0.01 * static_cast<double>(first));
+      }
+    }
+    for (int k = 0; k < 3; ++k) {
+      std::printf("[monitored] learned case %-7s %-17s f_unc raised in %2d / %d runs", c.name, readings[k],
+                  flagged[k], kSeeds);
+      if (flagged[k] > 0) std::printf(", first at %.2f .. %.2f s", t_min[k], t_max[k]);
+      std::printf("\n");
+    }
+    if (c.c == plant::ThesisCase::kCase1 || c.c == plant::ThesisCase::kCase2) EXPECT_EQ(flagged[1], 0) << c.name;
+    if (c.c == plant::ThesisCase::kCase3c) EXPECT_EQ(flagged[1], kSeeds);
+  }
+}
+
 }  // namespace
 }  // namespace marc::train

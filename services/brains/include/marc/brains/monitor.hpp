@@ -102,12 +102,20 @@ struct MonitorConfig {
   // (m/s)^2 and MSE(omega) 1.0 (rad/s)^2 (start transient), a no-torque side 1.7 .. 35.
   double mse_ref_v = 0.5;       // (m/s)^2: 0.71 m/s rms maps to 0.5
   double mse_ref_omega = 5.0;   // (rad/s)^2: 2.2 rad/s rms maps to 0.5
-  // An option, off by default (the thesis's reading): the unmodelled network's default category
-  // starts at zero tracking error (committed at a = (0, 0) when the monitor is made), so its box
-  // is [0, max a_v] x [0, max a_omega] and the vigilance bounds the error itself (a_v + a_omega
-  // <= 2 (1 - rho) = 0.8). Off, the box starts at the first window, and a calm window after
-  // windows of large errors only is a new category (docs/fault-tolerance.md: the Fast DDS
-  // 20 % loss soak of 2026-12-18). A restored snapshot brings its own categories.
+  // A window with less tracking error than the unmodelled network's default mode allows
+  // (a_v and a_omega each at most the default box's upper edge) is answered 1 (default) and not
+  // learned, whatever its distance from the box (a deviation from the thesis, on by default,
+  // docs/brains.md). In the thesis's reading it is a new category when the default box was
+  // learned from large errors only (the start transient, the recovery after an outage): the
+  // false f_unc of the Fast DDS 20 % loss soak (docs/fault-tolerance.md). The largest error the
+  // default mode accepts is the same in both readings: the rule never grows the box.
+  bool calmer_is_default = true;
+  // An option, off by default: the default category starts at zero tracking error (committed at
+  // a = (0, 0) when the monitor is made), so the vigilance bounds the error itself
+  // (a_v + a_omega <= 2 (1 - rho) = 0.8). Measured 2026-12-18 and rejected as the default: a
+  // real-time start transient reaches a_v 0.78-0.80 with a_omega 0.18-0.32, beyond that bound, so
+  // f_unc was raised in window 2 of 3 of 20 Fast DDS runs (docs/fault-tolerance.md). A restored
+  // snapshot brings its own categories.
   bool unmodelled_from_zero = false;
 };
 
@@ -188,6 +196,8 @@ class Monitor {
 
  private:
   void analyse_window();
+  // Both errors (a_v, a_omega) at most the upper edge of the unmodelled network's category 1.
+  bool calmer_than_default(const std::array<double, 2>& a) const;
 
   MonitorConfig config_;
   bool enabled_ = true;
