@@ -5,6 +5,8 @@
 // memory (M_s, TRANSIENT_LOCAL keyed by id) out. Memories persist in SQLite (WAL): a restarted
 // planner comes back with what it had stored.
 #include <algorithm>
+#include <array>
+#include <atomic>
 #include <chrono>
 #include <deque>
 #include <map>
@@ -88,7 +90,23 @@ class PlannerService {
         status_r_(ctx.participant, std::string(topics::kAgentStatus.name),
                   {&ctx.waker, [this](const bus::Event& e) { on_status_event(e); }}),
         learned_r_(ctx.participant, std::string(topics::kLearnedController.name), {&ctx.waker, {}}),
-        command_r_(ctx.participant, std::string(topics::kAgentCommand.name), {&ctx.waker, {}}) {}
+        command_r_(ctx.participant, std::string(topics::kAgentCommand.name), {&ctx.waker, {}}) {
+    // Real time: the wheel commands as the plant gets them, evidence that a side still has torque
+    // when its agents' status leases lapse (brains::LossHold::due). Taken on the listener thread,
+    // only the time of the last one per wheel is kept; the planner's loop is not woken. Not in
+    // lockstep: there every sample is a datagram per step more (docs/benchmarks.md).
+    if (ctx.opt.clock == service::ClockMode::kRealtime) {
+      wheel_r_.emplace(ctx.participant, std::string(topics::kWheelCommand.name),
+                       service::topic_qos(ctx.participant.qos(), topics::kWheelCommand.name, ctx.opt.clock),
+                       bus::ReaderHooks{},
+                       [this](const control::WheelCommand& c, const bus::SampleInfo&) {
+                         const auto k = static_cast<std::size_t>(c.wheel()) - 1;  // 1..4 at the edge
+                         if (k < wheel_at_.size()) {
+                           wheel_at_[k].store(Clock::now().time_since_epoch().count(), std::memory_order_relaxed);
+                         }
+                       });
+    }
+  }
 
   int run() {
     ctx_.status.set_strength(static_cast<std::uint32_t>(strength_));
@@ -136,10 +154,17 @@ class PlannerService {
         if (active_) on_status(s);
       }
       check_liveliness();
-      for (auto& h : loss_hold_.due(Clock::now())) {
+      std::vector<brains::LossHold::Held> held_again;
+      for (auto& h : loss_hold_.due(Clock::now(), wheels_driven(), &held_again)) {
         ctx_.log.warn("step {}: {} still lost after the loss hold ({} ms): the rules see it now", step_, h.loss.name,
                       std::chrono::duration_cast<std::chrono::milliseconds>(h.due - h.since).count());
         handle(h.loss, h.loss.name + " lost");
+      }
+      for (const auto& h : held_again) {
+        ctx_.log.warn("step {}: {} still lost after the loss hold, but its side is still driven (wheel commands at "
+                      "the plant in the last {} ms: a hot standby, or an agent whose status lease lapsed): not a "
+                      "side without torque; held until the agent is back or the side is not driven",
+                      step_, h.loss.name, kDrivenMs);
       }
       while (!held_fv_.empty() && held_fv_.front().due <= Clock::now()) {
         const auto h = held_fv_.front();
@@ -334,6 +359,16 @@ class PlannerService {
   }
 
   // "control.1".."control.4" -> 0..3; anything else (a standby, another id) -> -1.
+  brains::LossHold::Driven wheels_driven() const {
+    brains::LossHold::Driven d{};
+    const auto now = Clock::now();
+    for (std::size_t k = 0; k < d.size(); ++k) {
+      const Clock::rep at = wheel_at_[k].load(std::memory_order_relaxed);
+      d[k] = at != 0 && now - Clock::time_point(Clock::duration(at)) < std::chrono::milliseconds(kDrivenMs);
+    }
+    return d;
+  }
+
   static int control_index(const std::string& id) {
     if (id.size() != 9 || id.rfind("control.", 0) != 0 || id[8] < '1' || id[8] > '4') return -1;
     return id[8] - '1';
@@ -722,6 +757,10 @@ class PlannerService {
   bus::Reader<agents::AgentStatus> status_r_;
   bus::Reader<control::Controller> learned_r_;
   bus::Reader<agents::AgentCommand> command_r_;
+  // The last wheel command seen per wheel (steady clock ticks; 0: none yet), real time only.
+  static constexpr int kDrivenMs = 100;  // the plant's motor watchdog is 30 ms
+  std::array<std::atomic<Clock::rep>, brains::kNumControlAgents> wheel_at_{};
+  std::optional<bus::Reader<control::WheelCommand>> wheel_r_;
   agents_common::CommandInbox inbox_;           // operator commands to the planner
   std::optional<double> operator_budget_;       // of an operator's learning order
   std::vector<Pending> pending_;

@@ -325,13 +325,19 @@ std::optional<LossHold::Held> LossHold::cancel(int agent) {
   return out;
 }
 
-std::vector<LossHold::Held> LossHold::due(Time now) {
+std::vector<LossHold::Held> LossHold::due(Time now, const Driven& driven, std::vector<Held>* held_again) {
   std::vector<Held> out;
-  for (auto& h : held_) {
-    if (h && h->due <= now) {
-      out.push_back(std::move(*h));
-      h.reset();
+  for (std::size_t k = 0; k < held_.size(); ++k) {
+    auto& h = held_[k];
+    if (!h || h->due > now) continue;
+    if (driven[k] || driven[k ^ 1u]) {
+      if (!h->driven && held_again) held_again->push_back(*h);
+      h->driven = true;
+      h->due = now + hold_;
+      continue;
     }
+    out.push_back(std::move(*h));
+    h.reset();
   }
   std::sort(out.begin(), out.end(), [](const Held& a, const Held& b) { return a.since < b.since; });
   return out;

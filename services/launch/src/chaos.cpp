@@ -3,6 +3,7 @@
 #include <signal.h>
 
 #include <algorithm>
+#include <array>
 #include <atomic>
 #include <cmath>
 #include <cstdio>
@@ -338,6 +339,53 @@ std::string ChaosReport::json() const {
   return o.str();
 }
 
+std::optional<SideDown> side_without_torque(const std::vector<KillRecord>& kills, const SystemSpec& spec) {
+  // Every instance of each wheel's control agent: the process with `--wheel k` in its args.
+  std::array<std::vector<std::string>, 4> instances;
+  for (const auto& p : spec.processes) {
+    if (p.role != "control") continue;
+    for (std::size_t i = 0; i + 1 < p.args.size(); ++i) {
+      if (p.args[i] != "--wheel") continue;
+      const std::string& w = p.args[i + 1];
+      if (w.size() == 1 && w[0] >= '1' && w[0] <= '4') instances[static_cast<std::size_t>(w[0] - '1')].push_back(p.name);
+    }
+  }
+  // Down at t: killed at or before t and not back by t.
+  const auto down = [&](const std::string& name, double t) {
+    return std::any_of(kills.begin(), kills.end(), [&](const KillRecord& k) {
+      return k.process == name && k.at_s <= t && (k.recovery_ms < 0 || t < k.at_s + k.recovery_ms / 1000.0);
+    });
+  };
+  const auto wheel_down = [&](std::size_t w, double t) {
+    return !instances[w].empty() &&
+           std::all_of(instances[w].begin(), instances[w].end(), [&](const std::string& n) { return down(n, t); });
+  };
+  // A side goes down at a kill: look at each kill's moment, in order.
+  std::vector<const KillRecord*> order;
+  for (const auto& k : kills) order.push_back(&k);
+  std::sort(order.begin(), order.end(), [](const KillRecord* a, const KillRecord* b) { return a->at_s < b->at_s; });
+  for (const KillRecord* k : order) {
+    for (std::size_t side = 0; side < 2; ++side) {
+      if (!wheel_down(2 * side, k->at_s) || !wheel_down(2 * side + 1, k->at_s)) continue;
+      SideDown s;
+      s.at_s = k->at_s;
+      s.side = side == 0 ? "left" : "right";
+      for (const KillRecord* e : order) {
+        const auto& l = instances[2 * side];
+        const auto& r = instances[2 * side + 1];
+        const bool on_side = std::find(l.begin(), l.end(), e->process) != l.end() ||
+                             std::find(r.begin(), r.end(), e->process) != r.end();
+        if (!on_side || !down(e->process, k->at_s)) continue;
+        char at[32];
+        std::snprintf(at, sizeof at, "%.2f s", e->at_s);
+        s.who += (s.who.empty() ? "" : ", ") + e->process + " killed at " + at;
+      }
+      return s;
+    }
+  }
+  return std::nullopt;
+}
+
 ChaosReport run_chaos(SystemSpec spec, const ChaosOptions& opt) {
   if (opt.kills < 0) throw bus::ConfigError("chaos: --kills must be >= 0");
   if (opt.duration <= opt.warmup) throw bus::ConfigError("chaos: --duration must be longer than the warm-up (" +
@@ -568,9 +616,18 @@ ChaosReport run_chaos(SystemSpec spec, const ChaosOptions& opt) {
   }
 
   {
-    const bool ok = rep.outcome.reached || (opt.allow_shutdown && rep.outcome.shutdown);
+    // The planner's case-3c rule acting on a side the nemesis really left without torque.
+    const auto side = side_without_torque(rep.kills, spec);
+    const bool side_rule = rep.outcome.shutdown && side &&
+                           rep.outcome.shutdown_reason.find("one side lost") != std::string::npos;
+    const bool ok = rep.outcome.reached || (opt.allow_shutdown && rep.outcome.shutdown) || side_rule;
     std::string d = rep.outcome.reached ? "goal reached" : rep.outcome.shutdown ? "safe shutdown ordered by the planner"
                                                                                 : "neither the goal nor a shutdown";
+    if (!rep.outcome.reached && side_rule) {
+      char at[32];
+      std::snprintf(at, sizeof at, "%.2f s", side->at_s);
+      d += ", correct: the kills left the " + side->side + " side without torque at " + at + " (" + side->who + ")";
+    }
     if (!ok && rep.outcome.shutdown) d += " (not a correct end here: pass --allow-shutdown for a case that must shut down)";
     if (!rep.outcome.actions.empty()) d += "; planner: " + rep.outcome.actions;
     rep.invariants.push_back({"mission", ok, d});

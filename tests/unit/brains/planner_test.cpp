@@ -352,6 +352,36 @@ TEST(PlannerLossHold, ALossThatOutlastsTheHoldReachesTheRules) {
   EXPECT_EQ(p.state().mode, PlannerMode::kShutdown);
 }
 
+// A loss due while its side is still driven (a hot standby on the wheel, or a live agent whose
+// status lease lapsed) is held again, said once; when no wheel of the side is driven any more
+// the rules see it. Nothing held at all: the driven flags change nothing.
+TEST(PlannerLossHold, ALossOnADrivenSideIsHeldAgainUntilTheSideHasNoTorque) {
+  const auto t0 = LossHold::Time{} + 1h;
+  Planner p(running_with_default());
+  LossHold h(250ms);
+  p.handle(LivenessEvent{W::kControl, 3, false, 50, "control.4"});
+  const LivenessEvent fr{W::kControl, 2, false, 60, "control.3"};
+  ASSERT_TRUE(h.hold(p.state(), fr, t0));
+  std::vector<LossHold::Held> again;
+  EXPECT_TRUE(h.due(t0 + 250ms, {false, false, true, false}, &again).empty());  // its own wheel
+  ASSERT_EQ(again.size(), 1u);
+  EXPECT_EQ(again[0].loss.name, "control.3");
+  EXPECT_EQ(h.next_due(), t0 + 500ms);
+  again.clear();
+  EXPECT_TRUE(h.due(t0 + 500ms, {false, false, false, true}, &again).empty());  // its partner's
+  EXPECT_TRUE(again.empty()) << "said once";
+  const auto d = h.due(t0 + 750ms, {true, true, false, false}, &again);  // the other side's wheels only
+  ASSERT_EQ(d.size(), 1u);
+  EXPECT_TRUE(d[0].driven);
+  EXPECT_TRUE(again.empty());
+  EXPECT_FALSE(h.cancel(2));
+  EXPECT_EQ(kinds(p.handle(fr)), (std::vector<K>{K::kTaskDisable, K::kSafeShutdown, K::kAwaitOperator}));
+
+  LossHold idle(250ms);
+  EXPECT_TRUE(idle.due(t0, {true, true, true, true}, &again).empty());
+  EXPECT_FALSE(idle.next_due());
+}
+
 // After the planner ran late, a loss noticed before the stretch's end waits until then, and so
 // does one already held.
 TEST(PlannerLossHold, AfterALateRunTheHoldIsStretched) {

@@ -70,6 +70,7 @@ Outcome wait_for_goal(bus::Participant& p, ClockMode clock,
       if (a.kind() == agents::CommandKind::CMD_LEARN) add_action("learn");
       if (a.kind() == agents::CommandKind::CMD_SHUTDOWN) {
         add_action("shutdown");
+        if (!o.shutdown) o.shutdown_reason = a.reason();
         o.shutdown = true;
         if (!shutdown_at) shutdown_at = Clock::now();
       }

@@ -200,7 +200,12 @@ class LossHold {
     LivenessEvent loss;
     Time since;  // noticed
     Time due;    // given to the rules then, unless the agent is back
+    bool driven = false;  // held again at least once because its side was still driven
   };
+  // Which wheels still get commands at the plant, wheel index 0..3 (the caller's evidence: a
+  // hot standby drives a dead primary's wheel, and a live agent whose status lease lapsed under
+  // loss still drives its own).
+  using Driven = std::array<bool, kNumControlAgents>;
   explicit LossHold(std::chrono::milliseconds hold) : hold_(hold) {}
   // True when `e` (a loss, noticed at `now`) is held; then the rules must not see it yet.
   bool hold(const PlannerState& state, const LivenessEvent& e, Time now);
@@ -208,8 +213,10 @@ class LossHold {
   void stretch(Time until);
   // Control agent `agent` is back: the held loss this ends (the rules never saw it), if any.
   std::optional<Held> cancel(int agent);
-  // The losses due at `now`, oldest first: the rules see them now.
-  std::vector<Held> due(Time now);
+  // The losses due at `now`, oldest first: the rules see them now. A due loss whose side still
+  // has a driven wheel (its own, or its partner's) is no side without torque: it is held again
+  // for another `hold` instead, and handed out once, the first time, in `held_again`.
+  std::vector<Held> due(Time now, const Driven& driven = {}, std::vector<Held>* held_again = nullptr);
   // When the next held loss falls due.
   std::optional<Time> next_due() const;
 

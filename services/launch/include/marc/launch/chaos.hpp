@@ -87,6 +87,17 @@ struct ChaosReport {
   std::string json() const;
 };
 
+// The first moment the nemesis left one side of the rover without torque: every instance of the
+// control agents of wheels 1 + 2 (left) or 3 + 4 (right) — a hot standby too — killed and not yet
+// back (from its kill to its new instance's first output). Then the planner's safe shutdown
+// ("control agents of one side lost", thesis case 3c) is a correct end of the run.
+struct SideDown {
+  double at_s = 0;    // since the start
+  std::string side;   // "left" | "right"
+  std::string who;    // the kills that did it, e.g. "control.4 killed at 15.62 s, control.3 killed at 21.01 s"
+};
+std::optional<SideDown> side_without_torque(const std::vector<KillRecord>& kills, const SystemSpec& spec);
+
 // Runs the system once under the nemesis. Throws bus::ConfigError on bad options.
 ChaosReport run_chaos(SystemSpec spec, const ChaosOptions& opt);
 

@@ -23,6 +23,7 @@ struct Outcome {
   std::string alarm_networks;      // "enc1", "unc", ...
   std::string actions;             // "exclude enc1, learn, shutdown"
   bool shutdown = false;
+  std::string shutdown_reason;     // the planner's reason on its first shutdown command
 };
 
 // Waits until the goal is reached, `timeout` passes or `stop()` returns true. The goal comes
