@@ -74,13 +74,16 @@ foreach(variant integration soak)
 endforeach()
 
 # Several hosts as network namespaces (issue 6): needs root and iproute2.
-marc_add_gtest(marc_integration_multihost LABEL integration TIMEOUT 240
-  SOURCES multihost_test.cpp)
+marc_add_gtest(marc_integration_multihost LABEL integration TIMEOUT 300
+  SOURCES multihost_test.cpp
+  LIBS marc::train marc::brains)
 target_include_directories(marc_integration_multihost PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 target_compile_definitions(marc_integration_multihost PRIVATE
   MARC_NETNS_SH="${PROJECT_SOURCE_DIR}/tests/support/netns.sh"
-  MARC_QOS_FILE="${PROJECT_SOURCE_DIR}/qos/marc.qos.yaml")
-add_dependencies(marc_integration_multihost marc marc_svc_plant marc_svc_estimator marc_svc_navigator marc_svc_fbl)
+  MARC_QOS_FILE="${PROJECT_SOURCE_DIR}/qos/marc.qos.yaml"
+  MARC_SYSTEMS_DIR="${PROJECT_SOURCE_DIR}/services/launch/systems")
+add_dependencies(marc_integration_multihost marc marc_svc_plant marc_svc_estimator marc_svc_navigator marc_svc_fbl
+                 marc_svc_planner marc_svc_monitor marc_svc_control)
 
 # Recordings against the live system: a case-2 run replayed into a fresh monitor gives the
 # recorded fault vectors; a starved recorder counts what it lost (domains 140..142, 145..147).

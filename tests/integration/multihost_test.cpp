@@ -2,7 +2,7 @@
 // bridge in a switch namespace, nothing in the root namespace), one `marc launch --host H` per
 // host started inside it, vendors mixed across hosts. A lockstep Fbl mission split over two
 // hosts must end exactly as on one host (21.35 s, 0.389 m: docs/services.md), with unicast peers
-// and with multicast discovery. Domain ids 160, 161.
+// and with multicast discovery. Domain ids 160, 161; the planner standby across hosts 162.
 #include <gtest/gtest.h>
 #include <signal.h>
 #include <unistd.h>
@@ -13,7 +13,9 @@
 #include <regex>
 #include <string>
 
+#include "marc/brains/memory_store.hpp"
 #include "support/process.hpp"
+#include "support/trained.hpp"
 
 using namespace std::chrono_literals;
 namespace fs = std::filesystem;
@@ -107,6 +109,76 @@ TEST(MultiHost, TwoHostsUnicastPeersVendorsMixedEndAsOnOneHost) {
 
 TEST(MultiHost, TwoHostsMulticastDiscoveryEndAsOnOneHost) {
   run_split_mission("multicast", 82, 161, true, "fastdds", "cyclonedds");
+}
+
+// The planner's hot standby on another host (issue 6): host a runs the plant, the estimator, the
+// navigator, the monitor, the four control agents and the primary planner (Cyclone); host b only
+// the standby planner (`standby_host: b`, Fast DDS: vendors mixed across the bridge). Thesis case
+// 2 in real time: once the primary has excluded enc1 and the standby has mirrored that over the
+// bridge, the primary is killed; the standby on b takes the role with enc1 still excluded, the
+// restarted primary takes it back, the mission reaches its goal and enc1 is never let back in.
+TEST(MultiHost, APlannerStandbyOnAnotherHostTakesOverWithTheLatchedExclusionAndHandsBack) {
+  if (::geteuid() != 0) GTEST_FAIL() << "network namespaces need root (CI runs as root)";
+  const fs::path dir = fs::temp_directory_path() / ("marc_multihost_standby_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  const auto controller = marc::test::train_controller(dir);
+  marc::test::set_scenario_env("2", 2, dir, controller);
+  Hosts h("m" + std::to_string(::getpid() % 100000) + "s", 83);
+  ASSERT_TRUE(h.ok()) << "tests/support/netns.sh up failed (iproute2, root?)";
+  std::string sys = marc::test::slurp(MARC_SYSTEMS_DIR "/agents-realtime.yaml");
+  const auto replace = [&](const std::string& from, const std::string& to) {
+    const auto at = sys.find(from);
+    ASSERT_NE(at, std::string::npos) << from;
+    sys.replace(at, from.size(), to);
+  };
+  replace("domain: 42\n", "domain: 162\nqos: " + qos_for(dir, h, false).string() + "\nhosts:\n  a: {netns: " +
+                               h.ns(1) + ", iface: v1}\n  b: {netns: " + h.ns(2) + ", iface: v2}\n");
+  replace("  - {name: planner, role: planner, respawn: on-failure,",
+          "  - {name: planner, role: planner, respawn: on-failure, backoff: 2s, dds: fastdds, standby: true, "
+          "standby_host: b,");
+  sys = std::regex_replace(sys, std::regex(R"(\n  - \{name: ([a-z.0-9]+), role:)"), "\n  - {host: a, name: $1, role:");
+  replace("mission:\n", "mission:\n  host: a\n");
+  const fs::path yaml = dir / "sys.yaml";
+  std::ofstream(yaml) << sys;
+
+  marc::test::Child b({"/usr/sbin/ip", "netns", "exec", h.ns(2), bin("marc"), "launch", yaml.string(), "--host", "b",
+                       "--no-mission", "--log-dir", (dir / "logs-b").string()},
+                      (dir / "b.out").string(), (dir / "b.err").string());
+  marc::test::Child a({"/usr/sbin/ip", "netns", "exec", h.ns(1), bin("marc"), "launch", yaml.string(), "--host", "a",
+                       "--log-dir", (dir / "logs-a").string()},
+                      (dir / "a.out").string(), (dir / "a.err").string());
+  const fs::path primary = dir / "logs-a" / "planner.log", standby = dir / "logs-b" / "planner.standby.log";
+  const auto tail = [](const fs::path& f) { return marc::test::slurp(f.string()); };
+  ASSERT_FALSE(marc::test::wait_for_match(primary.string(), "action set_sensor_r: mode 3", 60s).empty())
+      << tail(primary) << tail(dir / "a.out");
+  ASSERT_FALSE(
+      marc::test::wait_for_match(standby.string(), R"(mirrored system config \d+ \(excluded mask 0x1\))", 10s).empty())
+      << tail(standby);
+  EXPECT_EQ(tail(standby).find("active:"), std::string::npos) << "the standby acted while the primary lived";
+  const auto pid = marc::test::wait_for_match((dir / "a.out").string(),
+                                              R"(planner \(planner, fastdds, host a\) started, pid (\d+))", 5s);
+  ASSERT_FALSE(pid.empty()) << tail(dir / "a.out");
+  ASSERT_EQ(::kill(std::stoi(pid), SIGKILL), 0);
+  EXPECT_FALSE(marc::test::wait_for_match(standby.string(), R"(active: planner lost)", 10s).empty()) << tail(standby);
+  EXPECT_FALSE(marc::test::wait_for_match(standby.string(), R"(controller\(s\), excluded sensors mask 0x1)", 5s).empty())
+      << tail(standby);
+  EXPECT_FALSE(
+      marc::test::wait_for_match(primary.string(), R"(active: taking the role back from planner\.standby)", 30s).empty())
+      << tail(primary);
+  EXPECT_FALSE(
+      marc::test::wait_for_match(standby.string(), R"(standing by: planner is active with strength 100)", 10s).empty())
+      << tail(standby);
+  const int rc = a.wait(150s);
+  b.signal(SIGTERM);
+  EXPECT_EQ(b.wait(30s), 0) << tail(dir / "b.out");
+  const std::string out = tail(dir / "a.out");
+  EXPECT_EQ(rc, 0) << out << tail(dir / "a.err");
+  EXPECT_NE(out.find("reached"), std::string::npos) << out;
+  EXPECT_EQ(tail(dir / "logs-a" / "estimator.log").find("R of enc1 = 2"), std::string::npos);
+  marc::brains::MemoryStore st(dir / "planner.db.standby");
+  EXPECT_TRUE(st.integrity_ok());
+  EXPECT_TRUE(st.load_resources().excluded[0]);
+  EXPECT_EQ(st.list_controllers().size(), 1u);
 }
 
 }  // namespace

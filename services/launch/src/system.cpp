@@ -125,7 +125,7 @@ SystemSpec parse_system(const std::string& text, const std::string& origin) {
   for (const auto& item : pn) {
     Map p(origin, item, "a process",
           {"name", "role", "exec", "args", "dds", "domain", "qos", "host", "respawn", "backoff",
-           "max_backoff", "max_restarts", "standby", "handback"});
+           "max_backoff", "max_restarts", "standby", "standby_host", "handback"});
     ProcessSpec ps;
     ps.line = item.Mark().line + 1;
     ps.role = p.str("role");
@@ -164,11 +164,19 @@ SystemSpec parse_system(const std::string& text, const std::string& origin) {
       p.fail(item["standby"], "'standby: true' is built for control agents and the planner (role control or "
                               "planner), not '" + ps.role + "'");
     }
+    if (p.has("standby_host")) {
+      ps.standby_host = p.str("standby_host");
+      if (!ps.standby) p.fail(item["standby_host"], "'standby_host' needs 'standby: true' in the same process");
+      if (!s.hosts.count(ps.standby_host)) {
+        p.fail(item["standby_host"], "host '" + ps.standby_host + "' is not defined under 'hosts:'");
+      }
+    }
     if (ps.standby) {
       ProcessSpec sb = ps;
       sb.name = ps.name + ".standby";
       sb.standby = false;
       sb.standby_of = ps.name;
+      if (!ps.standby_host.empty()) sb.host = ps.standby_host;
       sb.args.insert(sb.args.end(), {"--strength", "50"});
       if (ps.role == "planner") {
         // The pair know each other; the standby keeps its own memory (mirrored from the topics),

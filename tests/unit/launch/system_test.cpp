@@ -4,6 +4,7 @@
 #include <string>
 
 #include "marc/bus/qos.hpp"
+#include "marc/launch/chaos.hpp"
 #include "marc/launch/netlab.hpp"
 #include "marc/launch/supervisor.hpp"
 #include "marc/launch/system.hpp"
@@ -113,6 +114,69 @@ processes:
   } catch (const bus::ConfigError& e) {
     EXPECT_NE(std::string(e.what()).find("role 'painter' has no marc-painter executable"), std::string::npos);
   }
+}
+
+TEST(SystemYaml, AStandbyRunsOnItsOwnHostWhenOneIsNamed) {
+  const auto s = parse_system(R"(hosts: {a: {netns: ns-a}, b: {netns: ns-b}}
+processes:
+  - {name: planner, role: planner, host: a, standby: true, standby_host: b, args: [--memory, p.db]}
+  - {name: control.1, role: control, host: a, standby: true}
+)", "sys.yaml");
+  ASSERT_EQ(s.processes.size(), 4u);
+  EXPECT_EQ(s.processes[0].host, "a");
+  EXPECT_EQ(s.processes[1].name, "planner.standby");
+  EXPECT_EQ(s.processes[1].host, "b");
+  EXPECT_EQ(s.processes[1].standby_of, "planner");
+  EXPECT_EQ(s.processes[1].args, (std::vector<std::string>{"--memory", "p.db.standby", "--strength", "50", "--peer", "planner"}));
+  EXPECT_EQ(s.processes[3].name, "control.1.standby");
+  EXPECT_EQ(s.processes[3].host, "a");  // default: the primary's host
+  launch::SupervisorOptions o;
+  o.bin_dir = "/opt/marc/bin";
+  o.host = "b";
+  launch::Supervisor on_b(s, o);
+  ASSERT_EQ(on_b.children().size(), 1u);
+  EXPECT_EQ(on_b.children()[0].spec.name, "planner.standby");
+  EXPECT_EQ(error_of("hosts: {b: }\nprocesses:\n  - {role: planner, standby_host: b}\n"),
+            "sys.yaml:3: 'standby_host' needs 'standby: true' in the same process");
+  EXPECT_EQ(error_of("processes:\n  - {role: planner, standby: true, standby_host: far}\n"),
+            "sys.yaml:2: host 'far' is not defined under 'hosts:'");
+}
+
+// The chaos checker's case-3c judgement: a side is without torque when every instance of both
+// of its control agents is killed and not back (chaos seed 19 of 2026-12-18: control.4 killed at
+// 15.62 s was back 311 ms later, so control.3's kill at 21.01 s left no side without torque).
+TEST(ChaosChecker, ASideIsWithoutTorqueOnlyWhileEveryInstanceOfBothItsAgentsIsDown) {
+  const auto spec = parse_system(R"(processes:
+  - {name: control.1, role: control, args: [--wheel, "1"]}
+  - {name: control.2, role: control, args: [--wheel, "2"], standby: true}
+  - {name: control.3, role: control, args: [--wheel, "3"]}
+  - {name: control.4, role: control, args: [--wheel, "4"]}
+)", "sys.yaml");
+  const auto kill = [](const std::string& p, double at, double rec) {
+    launch::KillRecord k;
+    k.process = p;
+    k.role = "control";
+    k.at_s = at;
+    k.recovery_ms = rec;
+    return k;
+  };
+  EXPECT_FALSE(launch::side_without_torque({kill("control.4", 15.62, 311), kill("control.3", 21.01, -1)}, spec));
+  const auto right = launch::side_without_torque({kill("control.4", 15.62, 5500), kill("control.3", 21.01, -1)}, spec);
+  ASSERT_TRUE(right);
+  EXPECT_EQ(right->side, "right");
+  EXPECT_DOUBLE_EQ(right->at_s, 21.01);
+  EXPECT_EQ(right->who, "control.4 killed at 15.62 s, control.3 killed at 21.01 s");
+  // Wheel 2 has a hot standby: its primary and wheel 1 down is no side without torque...
+  EXPECT_FALSE(launch::side_without_torque({kill("control.1", 3, -1), kill("control.2", 4, -1)}, spec));
+  // ...the standby down as well is.
+  const auto left = launch::side_without_torque(
+      {kill("control.1", 3, -1), kill("control.2", 4, -1), kill("control.2.standby", 5, 200)}, spec);
+  ASSERT_TRUE(left);
+  EXPECT_EQ(left->side, "left");
+  EXPECT_DOUBLE_EQ(left->at_s, 5.0);
+  // Different sides, or one after the other was back: none.
+  EXPECT_FALSE(launch::side_without_torque({kill("control.1", 3, -1), kill("control.3", 4, -1)}, spec));
+  EXPECT_FALSE(launch::side_without_torque({kill("control.3", 3, 900), kill("control.4", 4, -1)}, spec));
 }
 
 TEST(SystemYaml, EveryShippedSystemLoads) {

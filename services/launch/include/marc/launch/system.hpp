@@ -20,6 +20,7 @@
 //                              # max_backoff (8s); a run of >= 10 s resets it and max_restarts
 //       max_restarts: 5
 //       standby: true          # control agents, planner: a hot standby "<name>.standby" (strength 50)
+//       standby_host: b        # where the standby runs (default: the primary's host)
 //       handback: true         # the restarted primary takes its wheel back (false: strength 25)
 //   mission:
 //     goal: [35, 35]
@@ -66,6 +67,9 @@ struct ProcessSpec {
   // strength 25, so the standby keeps the wheel once it took over.
   bool standby = false;
   bool handback = true;
+  // The standby's host (`standby_host:`, default the primary's): a standby on another machine
+  // also survives the loss of the primary's host.
+  std::string standby_host;
   std::string standby_of;  // set on the standby instance: the primary's name
   int line = 0;  // where it is defined (for messages)
 };
