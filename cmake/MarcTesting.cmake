@@ -10,7 +10,7 @@ function(marc_add_gtest target)
   if(NOT ARG_TIMEOUT)
     set(ARG_TIMEOUT 120)
   endif()
-  add_executable(${target} ${ARG_SOURCES})
+  add_executable(${target} ${ARG_SOURCES} $<TARGET_OBJECTS:marc_test_scratch>)
   target_link_libraries(${target} PRIVATE ${ARG_LIBS} GTest::gtest GTest::gtest_main GTest::gmock
                         marc::warnings)
   gtest_discover_tests(${target}

@@ -5,6 +5,9 @@
 add_library(marc_test_alloc OBJECT support/alloc_counter.cpp)
 target_include_directories(marc_test_alloc PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(marc_test_alloc PRIVATE marc::warnings)
+# Each test process's own scratch directory (exported as TMPDIR, removed when every test passed).
+add_library(marc_test_scratch OBJECT support/scratch.cpp)
+target_link_libraries(marc_test_scratch PRIVATE GTest::gtest marc::warnings)
 
 set(_levels unit bench)
 if(MARC_BUILD_DDS)

@@ -20,7 +20,9 @@ namespace fs = std::filesystem;
 
 namespace {
 
-std::string tmp(const std::string& n) { return "/tmp/marc_capture_test_" + std::to_string(::getpid()) + "_" + n; }
+std::string tmp(const std::string& n) {
+  return (std::filesystem::temp_directory_path() / ("marc_capture_test_" + std::to_string(::getpid()) + "_" + n)).string();
+}
 
 // packets, DATA submessages, packets with DATA of user writers: the summary's row of a vendor.
 struct Row {

@@ -24,7 +24,7 @@ std::string marc() { return marc::test::bin_dir() + "/marc"; }
 // Per test process: a file left by an earlier run must never be read as this run's output (the
 // child truncates it only after fork, so the parent could read the old one first).
 std::string tmp(const std::string& n) {
-  return "/tmp/marc_launch_test_" + std::to_string(::getpid()) + "_" + n;
+  return (std::filesystem::temp_directory_path() / ("marc_launch_test_" + std::to_string(::getpid()) + "_" + n)).string();
 }
 std::string slurp(const std::filesystem::path& p) { return marc::test::slurp(p.string()); }
 std::string wait_for(const std::filesystem::path& path, const std::string& re, std::chrono::seconds limit) {

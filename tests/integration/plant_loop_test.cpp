@@ -33,8 +33,7 @@ namespace {
 std::string bin(const std::string& name) { return test::bin_dir() + "/" + name; }
 std::string vname(Vendor v) { return std::string(bus::to_string(v)); }
 std::string tmp(const std::string& name) {  // per test process (see launch_test.cpp)
-  return (testing::TempDir().empty() ? std::string("/tmp/") : testing::TempDir()) +
-         std::to_string(::getpid()) + "_" + name;
+  return (std::filesystem::temp_directory_path() / (std::to_string(::getpid()) + "_" + name)).string();
 }
 std::string slurp(const std::filesystem::path& p) { return marc::test::slurp(p.string()); }
 

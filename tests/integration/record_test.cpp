@@ -35,7 +35,7 @@ namespace {
 
 std::string marc() { return marc::test::bin_dir() + "/marc"; }
 std::string tmp(const std::string& n) {
-  return "/tmp/marc_record_test_" + std::to_string(::getpid()) + "_" + n;
+  return (std::filesystem::temp_directory_path() / ("marc_record_test_" + std::to_string(::getpid()) + "_" + n)).string();
 }
 std::string slurp(const std::string& p) { return marc::test::slurp(p); }
 
@@ -118,7 +118,8 @@ std::map<std::string, std::vector<nlohmann::json>> decode_all(const std::string&
 // ------------------------------------------------------------------ one lockstep mission on Cyclone
 // Each test of RecordLockstep is its own process under ctest and records its own mission:
 // two of them at once must not share a domain. The first free one of 150, 155..159 is held
-// (flock) for the life of the process.
+// (flock) for the life of the process. The lock files are in /tmp itself, not in the process's
+// scratch directory (tests/support/scratch.cpp): every test process must see the same ones.
 int claim_domain() {
   for (int d : {150, 155, 156, 157, 158, 159}) {
     const std::string p = "/tmp/marc_record_test_domain_" + std::to_string(d) + ".lock";
