@@ -314,6 +314,41 @@ TEST(FaultTolerance, AHotStandbyTakesOverTheWheelOfAKilledControlAgent) { standb
 // 3 s participant lease.
 TEST(FaultTolerance, OnFastDdsAHotStandbyTakesOverTheWheelOfAKilledControlAgent) { standby_takes_over("fastdds", 89); }
 
+// Both control agents of the left side killed, one of them with a hot standby: wheel 2 is still
+// driven (by control.2.standby), so the left side has torque and the planner must not take it
+// for case 3c. control.2 is killed for good; once the planner has seen it lost, control.1 is
+// killed and restarted by the supervisor 1 s later. The planner holds control.1's loss, sees the
+// side still driven when the hold falls due, holds it again, and never shuts down; the goal is
+// reached. Before 2026-12-18 the planner shut down here (the loss hold handed control.1's loss
+// to the rules after 250 ms). Realtime, Cyclone, domain 65.
+TEST(FaultTolerance, BothAgentsOfASideKilledWithAHotStandbyOnOneIsNoSideWithoutTorque) {
+  const fs::path dir = fs::temp_directory_path() / ("marc_ft_driven_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  const auto controller = marc::test::train_controller(dir);
+  const fs::path yaml = system_file(dir, "driven", 65, "cyclonedds", 2, controller,
+                                    {{"control.2", "standby: true"}, {"control.1", "respawn: on-failure, backoff: 1s"}});
+  const fs::path out = dir / "launch.out", plog = dir / "logs" / "planner.log";
+  marc::test::Child sup({bin("marc"), "launch", yaml.string(), "--log-dir", (dir / "logs").string()}, out.string());
+  ASSERT_FALSE(wait_for(dir / "logs" / "navigator.log", R"(goal \d+ \(35\.00)", 40s).empty()) << slurp(out);
+  EXPECT_FALSE(wait_for(dir / "logs" / "control.2.standby.log", "runs controller 1", 20s).empty());
+  std::this_thread::sleep_for(3s);  // driving
+  const auto pid2 = wait_for(out, R"(control\.2 \(control, cyclonedds, host local\) started, pid (\d+))", 5s);
+  const auto pid1 = wait_for(out, R"(control\.1 \(control, cyclonedds, host local\) started, pid (\d+))", 5s);
+  ASSERT_FALSE(pid2.empty() || pid1.empty()) << slurp(out);
+  ASSERT_EQ(::kill(std::stoi(pid2), SIGKILL), 0);
+  ASSERT_FALSE(wait_for(plog, R"(control\.2 lost: control agent 2 lost)", 5s).empty()) << slurp(plog);
+  ASSERT_EQ(::kill(std::stoi(pid1), SIGKILL), 0);
+  EXPECT_FALSE(wait_for(plog, "control.1 lost with its partner on the same side: held", 5s).empty()) << slurp(plog);
+  EXPECT_FALSE(wait_for(plog, "control.1 still lost after the loss hold, but its side is still driven", 5s).empty())
+      << slurp(plog);
+  EXPECT_FALSE(wait_for(plog, R"(control\.1 back after \d+ ms, within the loss hold)", 10s).empty()) << slurp(plog);
+  EXPECT_EQ(sup.wait(120s), 0) << slurp(out);
+  const auto o = slurp(out);
+  EXPECT_NE(o.find("reached"), std::string::npos) << o;
+  const auto p = slurp(plog);
+  EXPECT_EQ(p.find("safe_shutdown"), std::string::npos) << p;
+}
+
 TEST(FaultTolerance, TheEstimatorKilledMidMissionRejoinsFromTheNextFix) {
   const fs::path dir = fs::temp_directory_path() / ("marc_ft_estimator_" + std::to_string(::getpid()));
   fs::create_directories(dir);
