@@ -10,8 +10,11 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <memory>
 #include <regex>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "marc/brains/memory_store.hpp"
 #include "support/process.hpp"
@@ -72,6 +75,22 @@ fs::path qos_for(const fs::path& dir, const Hosts& h, bool multicast) {
   return p;
 }
 
+// `marc launch` of `yaml` in both namespaces: host b's share first (no mission), then host a's,
+// which runs the mission. Output and logs in `dir` (b.out, a.out, logs-b/, logs-a/).
+std::pair<std::unique_ptr<marc::test::Child>, std::unique_ptr<marc::test::Child>> launch_both(const Hosts& h,
+                                                                                          const fs::path& yaml,
+                                                                                          const fs::path& dir) {
+  auto on = [&](int k, const std::string& host, bool mission) {
+    std::vector<std::string> argv{"/usr/sbin/ip", "netns", "exec", h.ns(k), bin("marc"), "launch", yaml.string(),
+                                  "--host", host};
+    if (!mission) argv.push_back("--no-mission");
+    argv.insert(argv.end(), {"--log-dir", (dir / ("logs-" + host)).string()});
+    return std::make_unique<marc::test::Child>(argv, (dir / (host + ".out")).string(), (dir / (host + ".err")).string());
+  };
+  auto b = on(2, "b", false);
+  return {std::move(b), on(1, "a", true)};
+}
+
 void run_split_mission(const std::string& tag, int net, int domain, bool multicast, const std::string& va,
                        const std::string& vb) {
   if (::geteuid() != 0) GTEST_FAIL() << "network namespaces need root (CI runs as root)";
@@ -81,15 +100,10 @@ void run_split_mission(const std::string& tag, int net, int domain, bool multica
   ASSERT_TRUE(h.ok()) << "tests/support/netns.sh up failed (iproute2, root?)";
   const fs::path yaml = dir / "sys.yaml";
   std::ofstream(yaml) << two_host_system(h, domain, qos_for(dir, h, multicast), va, vb);
-  marc::test::Child b({"/usr/sbin/ip", "netns", "exec", h.ns(2), bin("marc"), "launch", yaml.string(), "--host", "b",
-                       "--no-mission", "--log-dir", (dir / "logs-b").string()},
-                      (dir / "b.out").string(), (dir / "b.err").string());
-  marc::test::Child a({"/usr/sbin/ip", "netns", "exec", h.ns(1), bin("marc"), "launch", yaml.string(), "--host", "a",
-                       "--log-dir", (dir / "logs-a").string()},
-                      (dir / "a.out").string(), (dir / "a.err").string());
-  const int rc = a.wait(120s);
-  b.signal(SIGTERM);
-  EXPECT_EQ(b.wait(30s), 0) << marc::test::slurp((dir / "b.out").string());
+  const auto [b, a] = launch_both(h, yaml, dir);
+  const int rc = a->wait(120s);
+  b->signal(SIGTERM);
+  EXPECT_EQ(b->wait(30s), 0) << marc::test::slurp((dir / "b.out").string());
   const std::string out = marc::test::slurp((dir / "a.out").string());
   EXPECT_EQ(rc, 0) << out << marc::test::slurp((dir / "a.err").string());
   // Lockstep: the same run as on one host, bit for bit (same seed, same steps): reached at the
@@ -141,12 +155,7 @@ TEST(MultiHost, APlannerStandbyOnAnotherHostTakesOverWithTheLatchedExclusionAndH
   const fs::path yaml = dir / "sys.yaml";
   std::ofstream(yaml) << sys;
 
-  marc::test::Child b({"/usr/sbin/ip", "netns", "exec", h.ns(2), bin("marc"), "launch", yaml.string(), "--host", "b",
-                       "--no-mission", "--log-dir", (dir / "logs-b").string()},
-                      (dir / "b.out").string(), (dir / "b.err").string());
-  marc::test::Child a({"/usr/sbin/ip", "netns", "exec", h.ns(1), bin("marc"), "launch", yaml.string(), "--host", "a",
-                       "--log-dir", (dir / "logs-a").string()},
-                      (dir / "a.out").string(), (dir / "a.err").string());
+  const auto [b, a] = launch_both(h, yaml, dir);
   const fs::path primary = dir / "logs-a" / "planner.log", standby = dir / "logs-b" / "planner.standby.log";
   const auto tail = [](const fs::path& f) { return marc::test::slurp(f.string()); };
   ASSERT_FALSE(marc::test::wait_for_match(primary.string(), "action set_sensor_r: mode 3", 60s).empty())
@@ -168,9 +177,9 @@ TEST(MultiHost, APlannerStandbyOnAnotherHostTakesOverWithTheLatchedExclusionAndH
   EXPECT_FALSE(
       marc::test::wait_for_match(standby.string(), R"(standing by: planner is active with strength 100)", 10s).empty())
       << tail(standby);
-  const int rc = a.wait(150s);
-  b.signal(SIGTERM);
-  EXPECT_EQ(b.wait(30s), 0) << tail(dir / "b.out");
+  const int rc = a->wait(150s);
+  b->signal(SIGTERM);
+  EXPECT_EQ(b->wait(30s), 0) << tail(dir / "b.out");
   const std::string out = tail(dir / "a.out");
   EXPECT_EQ(rc, 0) << out << tail(dir / "a.err");
   EXPECT_NE(out.find("reached"), std::string::npos) << out;
