@@ -4,7 +4,8 @@
 //   write-invalid write valid and malformed EncoderSamples alternately, bypassing validation
 //   pong          echo every GpsSample on test/ping back on test/pong (round-trip benchmark)
 //   pong-listener the same, answered on the listener thread (the in-listener delivery path)
-//   stream        wait for a reader of --topic, then write --count GpsSamples (steps 1..count)
+//   stream        wait for a reader of --topic, then write --count GpsSamples (steps 1..count);
+//                 with --echo-topic, first step-0 samples until one is echoed (at most 3 s)
 //                 every --period-ms, with --reliability and a keep-last --depth; prints
 //                 "published N" (recorder loss test, wire capture)
 //   relay         republish every GpsSample of --topic on --echo-topic from the listener, with
@@ -187,10 +188,10 @@ int main(int argc, char** argv) try {
     if (!a.echo_topic.empty()) {
       echo = std::make_unique<bus::Reader<sensors::GpsSample>>(*part, a.echo_topic, qos->profile("stream_reliable"));
     }
-    int echoed = 0;
+    int echoed = 0, warm_echoes = 0;
     auto take_echoes = [&] {
       sensors::GpsSample e;
-      while (echo && echo->take(e)) ++echoed;
+      while (echo && echo->take(e)) ++(e.stamp().step() == 0 ? warm_echoes : echoed);
     };
     const auto match_end = std::chrono::steady_clock::now() + std::chrono::milliseconds(a.linger_ms);
     while (w.matched_count() == 0 && std::chrono::steady_clock::now() < match_end) std::this_thread::sleep_for(10ms);
@@ -199,6 +200,22 @@ int main(int argc, char** argv) try {
       return 3;
     }
     std::this_thread::sleep_for(200ms);  // the reader's side of the match too
+    // With --echo-topic: a sample of step 0 every 50 ms until one comes back, at most 3 s. The
+    // writer's match says nothing of the reader's side: a Cyclone reader that learns of a Fast DDS
+    // writer only after its samples were written starts after them (a capture test lost all 40
+    // pings so in a clean clone, 2026-12-18). An echo is both sides matched. Its echoes are not
+    // counted; without one after 3 s the stream goes on (a Fast DDS reader may take no Cyclone
+    // samples: docs/recording.md), the reader having had those 3 s to match.
+    if (echo) {
+      const auto warm_end = std::chrono::steady_clock::now() + 3s;
+      while (warm_echoes == 0 && std::chrono::steady_clock::now() < warm_end) {
+        sensors::GpsSample s0;
+        (void)w.write(s0);
+        std::this_thread::sleep_for(50ms);
+        take_echoes();
+      }
+      std::printf("warm-up echoes %d\n", warm_echoes);
+    }
     int published = 0;
     auto next = std::chrono::steady_clock::now();
     for (int i = 1; i <= a.count; ++i) {
