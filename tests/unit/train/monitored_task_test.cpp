@@ -28,6 +28,17 @@ constexpr std::int64_t kWindow = static_cast<std::int64_t>(brains::kMonitorWindo
 constexpr int kEnc1 = static_cast<int>(brains::MonitorNetwork::kEnc1);
 constexpr int kUnc = static_cast<int>(brains::MonitorNetwork::kUnc);
 
+// `marc train --seed 3` (the defaults), trained once per test process.
+const TrainReport& learned_controller() {
+  static const TrainReport r = [] {
+    TrainOptions t;
+    t.seed = 3;
+    t.evaluate_case1 = false;
+    return train(t);
+  }();
+  return r;
+}
+
 MonitoredTaskOptions options(plant::ThesisCase c, std::uint64_t seed, bool learned) {
   MonitoredTaskOptions o;
   o.task.sim.seed = seed;
@@ -134,10 +145,7 @@ TEST(MonitoredTask, WithoutTheNoticeTheUnmodelledNetworkStaysIsolated) {
 }
 
 TEST(MonitoredTask, LearnedControllerCasesOneTwoAndThreeC) {
-  TrainOptions t;
-  t.seed = 3;
-  t.evaluate_case1 = false;
-  const TrainReport trained = train(t);
+  const TrainReport& trained = learned_controller();
   ASSERT_TRUE(trained.converged);
   const auto run = [&](const MonitoredTaskOptions& o) {
     return run_monitored_task(trained.controller, o);
@@ -177,10 +185,7 @@ TEST(MonitoredTask, LearnedControllerCasesOneTwoAndThreeC) {
 // and 2, f_unc after the fault in every run of 3c. Prints, per case and reading, the runs with
 // f_unc raised and the first flag's range.
 TEST(MonitoredTask, TheShippedUnmodelledReadingKeepsEveryThesisVerdict) {
-  TrainOptions t;
-  t.seed = 3;
-  t.evaluate_case1 = false;
-  const TrainReport trained = train(t);
+  const TrainReport& trained = learned_controller();
   ASSERT_TRUE(trained.converged);
   struct Case {
     plant::ThesisCase c;
@@ -216,8 +221,12 @@ TEST(MonitoredTask, TheShippedUnmodelledReadingKeepsEveryThesisVerdict) {
       if (flagged[k] > 0) std::printf(", first at %.2f .. %.2f s", t_min[k], t_max[k]);
       std::printf("\n");
     }
-    if (c.c == plant::ThesisCase::kCase1 || c.c == plant::ThesisCase::kCase2) EXPECT_EQ(flagged[1], 0) << c.name;
-    if (c.c == plant::ThesisCase::kCase3c) EXPECT_EQ(flagged[1], kSeeds);
+    if (c.c == plant::ThesisCase::kCase1 || c.c == plant::ThesisCase::kCase2) {
+      EXPECT_EQ(flagged[1], 0) << c.name;
+    }
+    if (c.c == plant::ThesisCase::kCase3c) {
+      EXPECT_EQ(flagged[1], kSeeds);
+    }
   }
 }
 
