@@ -1,7 +1,7 @@
 // Agent-level fault tolerance, first pieces (issue 6): SIGKILL of a Fast DDS process leaves no
 // shared-memory files behind (SHM transport off); the planner killed mid-mission comes back
 // from its SQLite memory with the latched exclusion and the mission still ends well.
-// Domain ids 62, 63, 78..84, 89 (this file only).
+// Domain ids 62, 63, 65, 66, 78..84, 89 (this file only).
 #include <gtest/gtest.h>
 #include <signal.h>
 
@@ -465,5 +465,83 @@ TEST(FaultTolerance, AHotStandbyPlannerTakesOverWithTheLatchedExclusionAndHandsB
   EXPECT_EQ(st.list_controllers().size(), 1u);
 }
 
+// The planner's mode across its restart: killed with SIGKILL in the middle of a learning
+// session it ordered (lockstep Cyclone, the session of Agents.AnOrderedLearningSession…), the
+// planner is restarted by the supervisor in the same launch, finds mode learning and the order
+// in its SQLite memory, sends the order again with its own sequence number (a duplicate for the
+// navigator and the four agents: the session goes on, no second one), takes the four parts of
+// that session (from the learned topic's history when it ended while the planner was down),
+// stores the controller and resumes the task with it. With `--resume never` (a restart taken for
+// a new mission, the behaviour before) the session's result was never stored: see the note.
+TEST(FaultTolerance, ThePlannerKilledMidLearningResumesTheSessionAndStoresItsResult) {
+  const fs::path dir = fs::temp_directory_path() / ("marc_ft_planner_learning_" + std::to_string(::getpid()));
+  fs::create_directories(dir / "logs");
+  const auto controller = marc::test::train_controller(dir);
+  const auto yaml = dir / "learn.yaml";
+  {
+    std::ofstream f(yaml);
+    f << "version: 1\nname: learn\ndomain: 66\ndds: cyclonedds\nclock: lockstep\nprocesses:\n"
+         "  - {name: plant, role: plant, args: [--case, '1', --seed, '4']}\n"
+         "  - {name: estimator, role: estimator}\n"
+         "  - {name: navigator, role: navigator, args: [--learn-horizon, '300', --learn-test-every, '1', "
+         "--learn-no-test-first]}\n"
+         "  - {name: monitor, role: monitor}\n"
+         "  - {name: planner, role: planner, respawn: on-failure, backoff: 1s, args: [--memory, '"
+      << (dir / "planner.db").string() << "', --controller, '" << controller.string()
+      << "', --xi-v, '0.06', --xi-omega, '0.6']}\n";
+    for (int k = 1; k <= 4; ++k) {
+      f << "  - {name: control." << k << ", role: control, args: [--wheel, '" << k << "']}\n";
+    }
+  }
+  const fs::path out = dir / "launch.out", planner = dir / "logs" / "planner.log";
+  marc::test::Child sup({bin("marc"), "launch", yaml.string(), "--no-mission", "--log-dir", (dir / "logs").string()},
+                        out.string(), (dir / "launch.err").string());
+  ASSERT_FALSE(wait_for(planner, "action task_enable", 30s).empty()) << slurp(dir / "launch.err");
+  marc::test::Child op({bin("marc"), "operator", "learn", "--budget", "60", "--reason", "ft test", "--domain", "66"},
+                       (dir / "operator.out").string(), (dir / "operator.err").string());
+  EXPECT_EQ(op.wait(30s), 0) << slurp(dir / "operator.err");
+  ASSERT_FALSE(wait_for(dir / "logs" / "control.1.log", "learning session 1 begins", 60s).empty())
+      << slurp(dir / "logs" / "control.1.log");
+  const auto pid = wait_for(out, R"(planner \(planner, cyclonedds, host local\) started, pid (\d+))", 5s);
+  ASSERT_FALSE(pid.empty()) << slurp(out);
+  const auto killed_at = slurp(planner).size();
+  ASSERT_EQ(::kill(std::stoi(pid), SIGKILL), 0);
+  EXPECT_FALSE(wait_for(out, R"(planner \(planner, cyclonedds, host local\) started, pid \d+, restart 1)", 15s).empty())
+      << slurp(out);
+  // The restarted planner resumes the stored mode and the order.
+  const auto resumed = wait_for(planner, R"(stored mode learning \(launch '[^']+'\) resumed: a restart, learning order (\d+))",
+                                15s, killed_at);
+  ASSERT_FALSE(resumed.empty()) << slurp(planner).substr(killed_at);
+  EXPECT_FALSE(wait_for(planner, "learning order " + resumed + " of step \\d+ again", 5s, killed_at).empty());
+  // The session's result, stored and run by the restarted planner.
+  EXPECT_FALSE(wait_for(planner, "learned controller from the 4 control agents, session 1", 120s, killed_at).empty())
+      << slurp(planner).substr(killed_at) << slurp(dir / "logs" / "navigator.log");
+  EXPECT_FALSE(wait_for(planner, "g2: resume the task with 2", 30s, killed_at).empty()) << slurp(planner).substr(killed_at);
+  EXPECT_FALSE(wait_for(dir / "logs" / "control.1.log", "runs controller 2", 30s).empty());
+  sup.signal(SIGTERM);
+  EXPECT_EQ(sup.wait(60s), 0) << slurp(out) << slurp(dir / "launch.err");
+  // One session: the order sent again was a duplicate for the navigator and for every agent.
+  const auto nav = slurp(dir / "logs" / "navigator.log");
+  EXPECT_NE(nav.find("session 1 converged"), std::string::npos) << nav;
+  EXPECT_EQ(nav.find("learning session 2"), std::string::npos) << nav;
+  for (int k = 1; k <= 4; ++k) {
+    const auto ctl = slurp(dir / "logs" / ("control." + std::to_string(k) + ".log"));
+    EXPECT_EQ(ctl.find("learning session 2"), std::string::npos) << "control." << k << ":\n" << ctl;
+    // No task_enable between the order and the session's end (a restarted planner's start
+    // would have dropped the order).
+    const auto order = ctl.find("from planner: learn (");
+    const auto end = ctl.find("learning session 1 converged");
+    ASSERT_NE(order, std::string::npos) << ctl;
+    ASSERT_NE(end, std::string::npos) << ctl;
+    EXPECT_EQ(ctl.substr(order, end - order).find("task_enable"), std::string::npos) << "control." << k << ":\n" << ctl;
+  }
+  marc::brains::MemoryStore st(dir / "planner.db");
+  EXPECT_TRUE(st.integrity_ok());
+  ASSERT_TRUE(st.get_controller("2").has_value());
+  EXPECT_EQ(st.get_controller("2")->provenance.parent_id, "1");
+  ASSERT_TRUE(st.load_mode().has_value());
+  EXPECT_EQ(st.load_mode()->mode, marc::brains::PlannerMode::kRunning);
+  EXPECT_EQ(st.load_mode()->active_controller, "2");
+}
 
 }  // namespace

@@ -8,6 +8,7 @@
 #include <array>
 #include <atomic>
 #include <chrono>
+#include <cstdlib>
 #include <deque>
 #include <map>
 #include <mutex>
@@ -53,6 +54,10 @@ struct PlannerArgs {
   // (after a 700 ms SIGSTOP the agents were back 50-424 ms after it ran again: its DDS catching
   // up on the backlog).
   int loss_hold_ms = 250;
+  // The stored mode (brains::ModeRecord) at boot: auto resumes it when it was written in this
+  // launch (MARC_LAUNCH_ID, which marc launch gives its processes and keeps across restarts: a
+  // restart, not a new mission); always / never regardless.
+  std::string resume = "auto";
 };
 
 struct Pending {
@@ -75,6 +80,7 @@ class PlannerService {
         // Command sequence numbers go on from the last instance's: a restarted or standby planner
         // starts from the clock (microseconds), above anything an earlier instance sent, so
         // the agents' per-issuer inbox does not take its commands for old ones.
+        launch_(std::getenv("MARC_LAUNCH_ID") ? std::getenv("MARC_LAUNCH_ID") : ""),
         seq_(static_cast<std::uint64_t>(std::chrono::duration_cast<std::chrono::microseconds>(
                                             std::chrono::system_clock::now().time_since_epoch())
                                             .count())),
@@ -256,8 +262,10 @@ class PlannerService {
       return;
     }
     if (peer_active) {
-      if (ps < strength_ && in_sync()) {
-        take_over("taking the role back from " + a_.peer + " (strength " + std::to_string(ps) + ")");
+      // Not in the middle of the peer's learning session: its order and the parts it collects
+      // are the peer's (the role comes back when the session is over).
+      if (ps < strength_ && pm != agents::AgentMode::MODE_LEARNING && in_sync()) {
+        take_over("taking the role back from " + a_.peer + " (strength " + std::to_string(ps) + ")", true);
       }
       return;  // a stronger (or equal) active peer has the role
     }
@@ -277,10 +285,12 @@ class PlannerService {
     return id == 0 || store_.get_controller(std::to_string(id)).has_value();
   }
 
-  void take_over(const std::string& why) {
+  // from_peer: the role is taken from an active peer, whose mode (not this instance's stored
+  // one, older) is the system's.
+  void take_over(const std::string& why, bool from_peer = false) {
     active_ = true;
     if (!why.empty()) ctx_.log.warn("step {}: active: {}", step_, why);
-    boot();
+    boot(from_peer);
   }
 
   void step_down(const std::string& why) {
@@ -308,7 +318,7 @@ class PlannerService {
   }
   static std::uint32_t id_number(const std::string& id) { return agents_common::wire_id(id).value_or(0u); }
 
-  void boot() {
+  void boot(bool from_peer = false) {
     brains::PlannerState st;
     st.resources = store_.load_resources();
     st.max_learning_attempts = a_.max_learning_attempts;
@@ -328,7 +338,59 @@ class PlannerService {
     for (const auto& s : st.solutions) publish_controller(s.id);
     publish_config();
     ctx_.status.set_mode(agents::AgentMode::MODE_RUNNING, "planning");
-    execute(planner_.handle(brains::StartTask{}));
+    std::optional<brains::ModeRecord> rec = from_peer ? peer_mode() : stored_mode();
+    if (!rec) {
+      handle(brains::StartTask{}, "start");
+      return;
+    }
+    saved_mode_ = *rec;
+    saved_mode_.launch = launch_;
+    if (rec->mode == brains::PlannerMode::kLearning && rec->order_seq != 0) resume_order_ = *rec;
+    handle(brains::Resume{*rec}, from_peer ? "the mode of " + a_.peer : "resume after a restart");
+    resume_order_.reset();
+  }
+
+  // The mode record of M_r's file, if this boot is a restart that resumes it (PlannerArgs::resume).
+  std::optional<brains::ModeRecord> stored_mode() {
+    std::optional<brains::ModeRecord> rec;
+    try {
+      rec = store_.load_mode();
+    } catch (const std::exception& e) {
+      ctx_.log.error("step {}: {}: the stored mode is not resumed", step_, e.what());
+      return std::nullopt;
+    }
+    if (!rec) return std::nullopt;
+    const std::string what = std::string("stored mode ") + brains::to_string(rec->mode) + " (launch '" + rec->launch + "')";
+    if (a_.resume == "never" || (a_.resume == "auto" && (rec->launch.empty() || rec->launch != launch_))) {
+      ctx_.log.info("step {}: {} not resumed: {}", step_, what,
+                    a_.resume == "never" ? std::string("--resume never")
+                                         : "this is launch '" + launch_ + "', a new mission (--resume always resumes it)");
+      return std::nullopt;
+    }
+    ctx_.log.info("step {}: {} resumed: a restart{}", step_, what,
+                  rec->mode == brains::PlannerMode::kLearning && rec->order_seq != 0
+                      ? ", learning order " + std::to_string(rec->order_seq) + " of step " +
+                            std::to_string(rec->order_step)
+                      : std::string());
+    return rec;
+  }
+
+  // The mode of the active peer this instance takes the role back from (its status: running
+  // with its controller, or shut down; never learning, arbitrate() waits for that to end).
+  std::optional<brains::ModeRecord> peer_mode() const {
+    brains::ModeRecord r;
+    switch (peer_.mode()) {
+      case agents::AgentMode::MODE_SHUTDOWN: r.mode = brains::PlannerMode::kShutdown; break;
+      case agents::AgentMode::MODE_RUNNING: r.mode = brains::PlannerMode::kRunning; break;
+      default: return std::nullopt;
+    }
+    if (peer_.active_controller_id() != 0) {
+      r.active_controller = std::to_string(peer_.active_controller_id());
+      for (const auto& c : planner_.state().solutions) {
+        if (c.id == r.active_controller) r.faults = c.fault_signature;
+      }
+    }
+    return r;
   }
 
   std::uint8_t excluded_mask() const {
@@ -559,6 +621,13 @@ class PlannerService {
   void on_learned(const control::Controller& c) {
     brains::LearningResult r;
     std::string from(c.learned_by());
+    // The learned topic keeps its history (TRANSIENT_LOCAL): a restarted planner also gets the
+    // parts of sessions before the order in force.
+    if (c.stamp().step() < order_step_) {
+      ctx_.log.debug("step {}: learned part {} of session {} from {} ignored: stamped at step {}, before the order "
+                     "of step {}", step_, c.part(), c.session(), from, c.stamp().step(), order_step_);
+      return;
+    }
     try {
       brains::Controller learned;
       if (c.part() == 0) {
@@ -624,11 +693,28 @@ class PlannerService {
     // Write-ahead: a decision that changes M_r is in SQLite before any of its actions is done or
     // logged, so a planner killed at any point after "action set_sensor_r" restarts with it
     // (the save used to come after the commands; a SIGKILL right after the log line lost it).
+    // The learned controller to store and the mode record go in the same transaction: a planner
+    // killed after it has decided restarts with the controller and in the mode that runs it.
     const bool config_changed = std::any_of(actions.begin(), actions.end(),
                                             [](const brains::Action& a) { return a.kind == AK::kSetSensorR; });
-    if (config_changed) {
-      if (auto r = store_.save_resources(planner_.state().resources); !r.ok) {
-        ctx_.log.error("step {}: M_r not saved: {}", step_, r.message);
+    const brains::Controller* to_store = nullptr;
+    for (const auto& a : actions) {
+      if (a.kind == AK::kStoreController && learned_ && learned_->id == a.controller_id) to_store = &*learned_;
+    }
+    brains::ModeRecord mode = brains::mode_record(planner_.state(), saved_mode_);
+    mode.launch = launch_;
+    const bool mode_changed = !(mode == saved_mode_);
+    bool stored = false;
+    if (config_changed || to_store || mode_changed) {
+      if (auto r = store_.commit(config_changed ? &planner_.state().resources : nullptr, to_store,
+                                 mode_changed ? &mode : nullptr);
+          !r.ok) {
+        ctx_.log.error("step {}: {}{}{} not saved: {}", step_, config_changed ? "M_r " : "",
+                       to_store ? "controller " + to_store->id + " " : std::string(), mode_changed ? "mode" : "",
+                       r.message);
+      } else {
+        stored = to_store != nullptr;
+        if (mode_changed) saved_mode_ = mode;
       }
     }
     for (const auto& a : actions) {
@@ -646,15 +732,15 @@ class PlannerService {
         case AK::kTaskEnable: command(CK::CMD_TASK_ENABLE, common::Role::ROLE_CONTROL, a); break;
         case AK::kTaskDisable: command(CK::CMD_TASK_DISABLE, common::Role::ROLE_CONTROL, a); break;
         case AK::kSafeShutdown: command(CK::CMD_SHUTDOWN, common::Role::ROLE_CONTROL, a); break;
-        case AK::kStartLearning: command(CK::CMD_LEARN, common::Role::ROLE_CONTROL, a); break;
+        case AK::kStartLearning: learning_order(a); break;
         case AK::kEnableMonitor: command(CK::CMD_MONITOR_ENABLE, common::Role::ROLE_MONITOR, a); break;
         case AK::kDisableMonitor: command(CK::CMD_MONITOR_DISABLE, common::Role::ROLE_MONITOR, a); break;
         case AK::kSetSensorR: break;  // saved above, published below
         case AK::kStoreController:
           if (!learned_ || learned_->id != a.controller_id) {
             ctx_.log.error("step {}: no learned controller {} to store", step_, a.controller_id);
-          } else if (auto st = store_.put_controller(*learned_); !st.ok) {
-            ctx_.log.error("step {}: M_s: controller {} not stored: {}", step_, a.controller_id, st.message);
+          } else if (!stored) {
+            ctx_.log.error("step {}: M_s: controller {} not stored (above)", step_, a.controller_id);
           } else {
             publish_controller(a.controller_id);  // before kSendController names it
           }
@@ -665,10 +751,40 @@ class PlannerService {
     if (config_changed) publish_config();
   }
 
-  void command(agents::CommandKind k, common::Role role, const brains::Action& a) {
+  // The learning order, its sequence number and step in the mode record before it is sent. A
+  // resumed order goes out again with its own number: the agents and the navigator that have it
+  // take it for the duplicate it is (their inbox is per issuer and in order, and it is the
+  // first command to the control role of a restarted planner), the others begin it.
+  void learning_order(const brains::Action& a) {
+    brains::ModeRecord rec = saved_mode_;
+    if (resume_order_) {
+      rec.order_seq = resume_order_->order_seq;
+      rec.order_step = resume_order_->order_step;
+      rec.order_budget = resume_order_->order_budget;
+      ctx_.log.info("step {}: learning order {} of step {} again (budget {:.1f} s)", step_, rec.order_seq,
+                    rec.order_step, rec.order_budget);
+    } else {
+      rec.order_seq = ++seq_;
+      rec.order_step = step_;
+      rec.order_budget = operator_budget_.value_or(a_.learn_budget);
+    }
+    if (!(rec == saved_mode_)) {
+      if (auto r = store_.save_mode(rec); !r.ok) {
+        ctx_.log.error("step {}: learning order {} not saved: {}", step_, rec.order_seq, r.message);
+      } else {
+        saved_mode_ = rec;
+      }
+    }
+    order_step_ = rec.order_step;
+    parts_.clear();  // of earlier sessions
+    command(agents::CommandKind::CMD_LEARN, common::Role::ROLE_CONTROL, a, rec.order_seq, rec.order_budget);
+  }
+
+  void command(agents::CommandKind k, common::Role role, const brains::Action& a,
+               std::optional<std::uint64_t> seq = std::nullopt, double budget = 0.0) {
     agents::AgentCommand c;
     c.stamp(service::stamp_of(step_));
-    c.seq(++seq_);
+    c.seq(seq ? *seq : ++seq_);
     c.issuer(ctx_.opt.agent_id.substr(0, 32));
     c.target("*");
     c.target_role(role);
@@ -676,7 +792,7 @@ class PlannerService {
     c.controller_id(id_number(a.controller_id));
     c.reason(a.reason.substr(0, 128));
     if (k == agents::CommandKind::CMD_LEARN) {
-      c.time_budget(operator_budget_.value_or(a_.learn_budget));
+      c.time_budget(budget);
       c.max_episodes(static_cast<std::uint32_t>(a_.learn_max_episodes));
       c.mse_v_threshold(a_.xi_v);
       c.mse_omega_threshold(a_.xi_omega);
@@ -738,7 +854,11 @@ class PlannerService {
     Clock::time_point due;
   };
   std::deque<HeldVector> held_fv_;  // alarms waiting for hold_ (and the vectors behind them)
+  std::string launch_;  // MARC_LAUNCH_ID
   std::uint64_t seq_;
+  brains::ModeRecord saved_mode_;                   // what the store holds (as far as this instance wrote it)
+  std::optional<brains::ModeRecord> resume_order_;  // during a resume: the stored learning order
+  std::uint64_t order_step_ = 0;                    // of the learning order in force
   bool active_ = false;
   bool peer_seen_ = false;
   agents::AgentStatus peer_;
@@ -809,6 +929,10 @@ int main(int argc, char** argv) {
             ->check(CLI::Range(0, 10000))->capture_default_str();
         app.add_option("--standby-grace-ms", a.grace_ms, "hot standby: take the role when the peer is not seen in this")
             ->check(CLI::Range(0, 600000))->capture_default_str();
+        app.add_option("--resume", a.resume,
+                       "the mode stored in --memory at start: auto resumes it after a restart within one marc "
+                       "launch (MARC_LAUNCH_ID), always, never")
+            ->check(CLI::IsMember({"auto", "always", "never"}))->capture_default_str();
         app.add_option("--xi-omega", a.xi_omega, "test MSE(omega) threshold [(rad/s)^2] (0: navigator's default)")
             ->check(CLI::Range(0.0, 100.0))->capture_default_str();
       },

@@ -2,6 +2,8 @@
 
 #include <sqlite3.h>
 
+#include <algorithm>
+#include <cmath>
 #include <sstream>
 #include <stdexcept>
 
@@ -17,7 +19,19 @@ CREATE TABLE IF NOT EXISTS resources (
 CREATE TABLE IF NOT EXISTS controllers (
   seq INTEGER PRIMARY KEY AUTOINCREMENT, id TEXT UNIQUE NOT NULL,
   fault_signature TEXT NOT NULL, json TEXT NOT NULL);
+CREATE TABLE IF NOT EXISTS planner_mode (
+  id INTEGER PRIMARY KEY CHECK (id = 1), mode TEXT NOT NULL, faults TEXT NOT NULL,
+  active_controller TEXT NOT NULL, learning_attempts INTEGER NOT NULL, relearns INTEGER NOT NULL,
+  windows_on_learned INTEGER NOT NULL, order_seq INTEGER NOT NULL, order_step INTEGER NOT NULL,
+  order_budget REAL NOT NULL, launch TEXT NOT NULL);
 )sql";
+
+std::optional<PlannerMode> mode_of_text(const std::string& s) {
+  for (const auto m : {PlannerMode::kIdle, PlannerMode::kRunning, PlannerMode::kLearning, PlannerMode::kShutdown}) {
+    if (s == to_string(m)) return m;
+  }
+  return std::nullopt;
+}
 
 std::string signature_text(const FaultSignature& f) {
   std::string s;
@@ -108,7 +122,7 @@ void MemoryStore::exec(const char* sql) const {
   }
 }
 
-StoreStatus MemoryStore::write(const ResourceMemory* res, const Controller* controller) {
+StoreStatus MemoryStore::write(const ResourceMemory* res, const Controller* controller, const ModeRecord* mode) {
   try {
     exec("BEGIN IMMEDIATE;");
     try {
@@ -134,6 +148,27 @@ StoreStatus MemoryStore::write(const ResourceMemory* res, const Controller* cont
         sqlite3_bind_text(ins.get(), 2, sig.c_str(), -1, SQLITE_TRANSIENT);
         sqlite3_bind_text(ins.get(), 3, json.c_str(), -1, SQLITE_TRANSIENT);
         if (sqlite3_step(ins.get()) != SQLITE_DONE) throw std::runtime_error(sqlite3_errmsg(db_));
+      }
+      if (mode) {
+        Stmt up(db_,
+                "INSERT INTO planner_mode(id, mode, faults, active_controller, learning_attempts, relearns, "
+                "windows_on_learned, order_seq, order_step, order_budget, launch) "
+                "VALUES (1, ?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10) ON CONFLICT(id) DO UPDATE SET mode = ?1, "
+                "faults = ?2, active_controller = ?3, learning_attempts = ?4, relearns = ?5, windows_on_learned = ?6, "
+                "order_seq = ?7, order_step = ?8, order_budget = ?9, launch = ?10;");
+        const std::string faults = signature_text(mode->faults);
+        sqlite3_bind_text(up.get(), 1, to_string(mode->mode), -1, SQLITE_STATIC);
+        sqlite3_bind_text(up.get(), 2, faults.c_str(), -1, SQLITE_TRANSIENT);
+        sqlite3_bind_text(up.get(), 3, mode->active_controller.c_str(), -1, SQLITE_TRANSIENT);
+        sqlite3_bind_int(up.get(), 4, mode->learning_attempts);
+        sqlite3_bind_int(up.get(), 5, mode->relearns);
+        sqlite3_bind_int(up.get(), 6, mode->windows_on_learned);
+        // Sequence numbers are microseconds since 1970 (< 2^63 until the year 292277).
+        sqlite3_bind_int64(up.get(), 7, static_cast<sqlite3_int64>(mode->order_seq));
+        sqlite3_bind_int64(up.get(), 8, static_cast<sqlite3_int64>(mode->order_step));
+        sqlite3_bind_double(up.get(), 9, mode->order_budget);
+        sqlite3_bind_text(up.get(), 10, mode->launch.c_str(), -1, SQLITE_TRANSIENT);
+        if (sqlite3_step(up.get()) != SQLITE_DONE) throw std::runtime_error(sqlite3_errmsg(db_));
       }
       exec("UPDATE meta SET value = value + 1 WHERE key = 'revision';");
       exec("COMMIT;");
@@ -178,6 +213,48 @@ std::vector<ControllerSummary> MemoryStore::list_controllers() const {
     out.push_back({id ? id : "", parse_signature(sig ? sig : "")});
   }
   return out;
+}
+
+std::optional<ModeRecord> MemoryStore::load_mode() const {
+  Stmt q(db_,
+         "SELECT mode, faults, active_controller, learning_attempts, relearns, windows_on_learned, order_seq, "
+         "order_step, order_budget, launch FROM planner_mode WHERE id = 1;");
+  if (sqlite3_step(q.get()) != SQLITE_ROW) return std::nullopt;
+  const auto text = [&](int col) {
+    const auto* t = reinterpret_cast<const char*>(sqlite3_column_text(q.get(), col));
+    return std::string(t ? t : "");
+  };
+  const auto bad = [&](const std::string& what) {
+    return std::runtime_error("planner memory " + path_.string() + ": table planner_mode: " + what +
+                              "; fix the row or delete it (DELETE FROM planner_mode;) to start as on a first boot");
+  };
+  ModeRecord r;
+  const auto m = mode_of_text(text(0));
+  if (!m) throw bad("mode '" + text(0) + "' is none of idle, running, learning, shutdown");
+  r.mode = *m;
+  const std::string faults = text(1);
+  try {
+    r.faults = parse_signature(faults);
+  } catch (const std::exception&) {
+    throw bad("faults '" + faults + "' is not 7 comma-separated integers");
+  }
+  if (std::count(faults.begin(), faults.end(), ',') != static_cast<long>(kFaultVectorSize) - 1) {
+    throw bad("faults '" + faults + "' is not 7 comma-separated integers");
+  }
+  r.active_controller = text(2);
+  r.learning_attempts = sqlite3_column_int(q.get(), 3);
+  r.relearns = sqlite3_column_int(q.get(), 4);
+  r.windows_on_learned = sqlite3_column_int(q.get(), 5);
+  const sqlite3_int64 seq = sqlite3_column_int64(q.get(), 6), step = sqlite3_column_int64(q.get(), 7);
+  r.order_budget = sqlite3_column_double(q.get(), 8);
+  if (r.learning_attempts < 0 || r.relearns < 0 || r.windows_on_learned < -1 || seq < 0 || step < 0 ||
+      !std::isfinite(r.order_budget) || r.order_budget < 0.0) {
+    throw bad("a count, sequence number, step or budget is negative or not finite");
+  }
+  r.order_seq = static_cast<std::uint64_t>(seq);
+  r.order_step = static_cast<std::uint64_t>(step);
+  r.launch = text(9);
+  return r;
 }
 
 std::int64_t MemoryStore::revision() const {

@@ -253,6 +253,72 @@ struct Rules {
                      "tolerated (case 3a), carry on until it is back";
   }
 
+  void operator()(const Resume& e) {
+    const ModeRecord& r = e.record;
+    if (in.mode != PlannerMode::kIdle) {
+      d.reason = std::string("resume ignored: already in mode ") + to_string(in.mode);
+      return;
+    }
+    const auto stored = [&](const std::string& id) {
+      return std::any_of(in.solutions.begin(), in.solutions.end(), [&](const auto& c) { return c.id == id; });
+    };
+    const auto restore = [&] {
+      d.next.current_faults = r.faults;
+      d.next.learning_attempts = std::max(0, r.learning_attempts);
+      d.next.relearns = std::max(0, r.relearns);
+      d.next.windows_on_learned = std::max(-1, r.windows_on_learned);
+    };
+    switch (r.mode) {
+      case PlannerMode::kIdle:
+        d.reason = "resume: idle before the restart (an operator reset): idle until an operator start";
+        return;
+      case PlannerMode::kRunning:
+        if (!stored(r.active_controller)) {
+          (*this)(StartTask{});
+          d.reason = "resume: the stored running controller '" + r.active_controller + "' is not in M_s; " + d.reason;
+          return;
+        }
+        restore();
+        d.reason = "resume: mode running with controller " + r.active_controller + " for " + fv_string(r.faults);
+        d.actions.push_back(act(ActionKind::kSendController, "restored controller " + r.active_controller,
+                                r.active_controller));
+        d.actions.push_back(act(ActionKind::kEnableMonitor, "monitor the task"));
+        d.actions.push_back(act(ActionKind::kTaskEnable, "g2: run the task with " + r.active_controller));
+        d.next.mode = PlannerMode::kRunning;
+        d.next.active_controller = r.active_controller;
+        return;
+      case PlannerMode::kLearning: {
+        restore();
+        std::string start = r.active_controller;
+        if (!start.empty() && !stored(start)) {
+          const auto c = closest_controller(in.solutions, r.faults);
+          start = c ? c->id : std::string{};
+        }
+        d.reason = "resume: mode learning for " + fv_string(r.faults) +
+                   (r.order_seq != 0 ? ", the order of step " + std::to_string(r.order_step) + " again"
+                                     : ", ordered now (the restart came before the order was sent)");
+        d.actions.push_back(act(ActionKind::kDisableMonitor, "monitor off while learning (restored)"));
+        d.actions.push_back(act(ActionKind::kSendController,
+                                start.empty() ? "restored: learn from scratch" : "restored starting point " + start,
+                                start));
+        d.actions.push_back(act(ActionKind::kStartLearning, "learn a controller for " + fv_string(r.faults) +
+                                                                (r.order_seq != 0 ? " (restored order)" : ""),
+                                start));
+        d.next.mode = PlannerMode::kLearning;
+        d.next.active_controller = start;
+        return;
+      }
+      case PlannerMode::kShutdown:
+        restore();
+        d.next.active_controller = r.active_controller;
+        d.reason = "resume: shut down before the restart: stay shut down until an operator reset";
+        shutdown(d, "restored after a planner restart");
+        return;
+    }
+    d.reason = "resume: unknown stored mode: as a start";
+    (*this)(StartTask{});
+  }
+
   void operator()(const OperatorReset&) {
     d.reason = "operator reset: clear the exclusion latches, back to idle";
     for (std::size_t i = 0; i < kNumSensorModules; ++i) {
@@ -277,6 +343,23 @@ struct Rules {
 };
 
 }  // namespace
+
+ModeRecord mode_record(const PlannerState& s, const ModeRecord& order) {
+  ModeRecord r;
+  r.mode = s.mode;
+  r.faults = s.current_faults;
+  r.active_controller = s.active_controller;
+  r.learning_attempts = s.learning_attempts;
+  r.relearns = s.relearns;
+  r.windows_on_learned = s.windows_on_learned;
+  if (s.mode == PlannerMode::kLearning && order.mode == PlannerMode::kLearning) {
+    r.order_seq = order.order_seq;
+    r.order_step = order.order_step;
+    r.order_budget = order.order_budget;
+  }
+  r.launch = order.launch;
+  return r;
+}
 
 std::optional<ControllerSummary> closest_controller(const std::vector<ControllerSummary>& ms,
                                                     const FaultSignature& f) {

@@ -8,6 +8,7 @@
 
 #include <atomic>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <ctime>
 #include <filesystem>
@@ -15,6 +16,8 @@
 
 #include "marc/service/mission.hpp"
 #include "marc/service/runtime.hpp"
+
+extern char** environ;
 
 namespace marc::launch {
 
@@ -55,6 +58,14 @@ bool is_marc_role(const std::string& r) {
 }  // namespace
 
 Supervisor::Supervisor(SystemSpec spec, SupervisorOptions opt) : spec_(std::move(spec)), opt_(std::move(opt)) {
+  if (const char* id = std::getenv("MARC_LAUNCH_ID"); id && *id) {
+    launch_id_ = id;
+  } else {
+    timespec now{};
+    ::clock_gettime(CLOCK_REALTIME, &now);
+    launch_id_ = spec_.name + "-" + std::to_string(::getpid()) + "-" + std::to_string(now.tv_sec) + "." +
+                 std::to_string(now.tv_nsec / 1000);
+  }
   for (const auto& p : spec_.processes) {
     if (!opt_.all_hosts && p.host != opt_.host) continue;
     Child c;
@@ -117,6 +128,18 @@ void Supervisor::start(Child& c) {
   const auto argv = command_of(c);
   const std::string log = opt_.log_dir + "/" + c.spec.name + ".log";
   const pid_t parent = ::getpid();
+  // The environment of the child, made before the fork (nothing but async-signal-safe calls
+  // after it): the supervisor's, with this launch's MARC_LAUNCH_ID.
+  std::vector<std::string> env_s{"MARC_LAUNCH_ID=" + launch_id_};
+  for (char** e = environ; e && *e; ++e) {
+    if (std::strncmp(*e, "MARC_LAUNCH_ID=", 15) != 0) env_s.emplace_back(*e);
+  }
+  std::vector<char*> env;
+  for (auto& e : env_s) env.push_back(e.data());
+  env.push_back(nullptr);
+  std::vector<char*> a;
+  for (const auto& s : argv) a.push_back(const_cast<char*>(s.c_str()));
+  a.push_back(nullptr);
   const pid_t pid = ::fork();
   if (pid == 0) {
     sigset_t none;
@@ -131,10 +154,7 @@ void Supervisor::start(Child& c) {
       ::dup2(fd, 1);
       ::dup2(fd, 2);
     }
-    std::vector<char*> a;
-    for (const auto& s : argv) a.push_back(const_cast<char*>(s.c_str()));
-    a.push_back(nullptr);
-    ::execv(a[0], a.data());
+    ::execve(a[0], a.data(), env.data());
     std::fprintf(stderr, "launch: cannot execute %s: %s\n", a[0], std::strerror(errno));
     ::_exit(127);
   }

@@ -17,6 +17,7 @@ marc_add_gtest(marc_unit_brains_wavelet LABEL unit
   PROPERTIES FIXTURES_REQUIRED pywt_golden)
 target_compile_definitions(marc_unit_brains_wavelet PRIVATE MARC_PYWT_GOLDEN="${_golden}")
 
+find_package(SQLite3 REQUIRED)  # memory_store_test edits rows by hand
 marc_add_gtest(marc_unit_brains LABEL unit
   SOURCES
     fuzzy_art_test.cpp
@@ -26,4 +27,4 @@ marc_add_gtest(marc_unit_brains LABEL unit
     online_learning_test.cpp
     planner_test.cpp
     memory_store_test.cpp
-  LIBS marc::brains marc_test_alloc)
+  LIBS marc::brains marc_test_alloc SQLite::SQLite3)

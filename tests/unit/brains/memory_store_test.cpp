@@ -1,6 +1,7 @@
 #include "marc/brains/memory_store.hpp"
 
 #include <gtest/gtest.h>
+#include <sqlite3.h>
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -62,6 +63,64 @@ TEST(MemoryStore, RoundTripAndReopen) {
   EXPECT_EQ(list[1].fault_signature, (FaultSignature{1, 1, 1, 1, 2, 1, 2}));
   EXPECT_EQ(*s.get_controller("c2"), make_controller("c2", -1.0 / 3.0));
   EXPECT_FALSE(s.get_controller("nope").has_value());
+  std::filesystem::remove_all(file.parent_path());
+}
+
+// The planner's mode record: a round trip of every field, written in one transaction with a
+// controller, and a row edited to nonsense is refused by name without being changed.
+TEST(MemoryStore, TheModeRecordRoundTripsAndABadRowIsNamed) {
+  const auto file = fresh_db("mode");
+  {
+    MemoryStore s(file);
+    EXPECT_FALSE(s.load_mode().has_value());
+    ModeRecord m;
+    m.mode = PlannerMode::kLearning;
+    m.faults = {1, 1, 1, 1, 2, 1, 2};
+    m.active_controller = "3";
+    m.learning_attempts = 1;
+    m.relearns = 2;
+    m.windows_on_learned = -1;
+    m.order_seq = 1797000000123456ull;  // microseconds since 1970, as the planner numbers commands
+    m.order_step = 4242;
+    m.order_budget = 37.5;
+    m.launch = "agents-123-1797000000.5";
+    const Controller c = make_controller("4", 0.5);
+    ASSERT_TRUE(s.commit(nullptr, &c, &m));
+    EXPECT_EQ(s.revision(), 1);
+    ASSERT_TRUE(s.load_mode().has_value());
+    EXPECT_EQ(*s.load_mode(), m);
+    m.mode = PlannerMode::kShutdown;
+    ASSERT_TRUE(s.save_mode(m));
+  }
+  MemoryStore s(file);
+  ASSERT_TRUE(s.load_mode().has_value());
+  EXPECT_EQ(s.load_mode()->mode, PlannerMode::kShutdown);
+  EXPECT_EQ(s.load_mode()->order_seq, 1797000000123456ull);
+  EXPECT_TRUE(s.get_controller("4").has_value());
+  EXPECT_EQ(s.revision(), 2);
+  // Hand-edited rows.
+  for (const char* edit : {"UPDATE planner_mode SET mode = 'dancing';", "UPDATE planner_mode SET faults = '1,2';",
+                           "UPDATE planner_mode SET faults = '1,1,1,x,1,1,1';",
+                           "UPDATE planner_mode SET relearns = -4;"}) {
+    {
+      sqlite3* db = nullptr;
+      ASSERT_EQ(sqlite3_open(file.c_str(), &db), SQLITE_OK);
+      ASSERT_EQ(sqlite3_exec(db, "UPDATE planner_mode SET mode = 'shutdown', faults = '1,1,1,1,2,1,2', relearns = 2;",
+                             nullptr, nullptr, nullptr), SQLITE_OK);
+      ASSERT_EQ(sqlite3_exec(db, edit, nullptr, nullptr, nullptr), SQLITE_OK);
+      sqlite3_close(db);
+    }
+    try {
+      (void)s.load_mode();
+      ADD_FAILURE() << edit << ": no error";
+    } catch (const std::runtime_error& e) {
+      const std::string what = e.what();
+      EXPECT_NE(what.find(file.string()), std::string::npos) << what;
+      EXPECT_NE(what.find("planner_mode"), std::string::npos) << what;
+      EXPECT_NE(what.find("DELETE FROM planner_mode"), std::string::npos) << what;
+    }
+    EXPECT_EQ(s.revision(), 2) << "a refused row changes nothing";
+  }
   std::filesystem::remove_all(file.parent_path());
 }
 

@@ -231,6 +231,114 @@ TEST(PlannerRelearn, AnAlarmAfterTheWatchedWindowsIsANewFaultNotARelearn) {
   (void)p.handle(fv(kUncOnly));  // window 1 after c2: rejected, and max_relearns is 0
   EXPECT_EQ(p.state().mode, PlannerMode::kShutdown) << p.last_reason();
 }
+
+// The mode across a restart: the record of a state and the state a Resume rebuilds from it.
+// A planner restarted from the record of any point of a learn-then-run scenario decides as the
+// one that was not restarted.
+PlannerState fresh_with(const std::vector<ControllerSummary>& solutions) {
+  PlannerState s;
+  s.solutions = solutions;
+  return s;
+}
+
+TEST(PlannerResume, RunningComesBackWithItsLearnedControllerNotTheDefault) {
+  Planner p(running_with_default());
+  (void)p.handle(fv(kUncOnly));
+  (void)p.handle(LearningResult{true, learned("c1"), ""});
+  (void)p.handle(fv(kQuiet));
+  ASSERT_EQ(p.state().active_controller, "c1");
+  const ModeRecord rec = mode_record(p.state());
+  EXPECT_EQ(rec.mode, PlannerMode::kRunning);
+  EXPECT_EQ(rec.windows_on_learned, 1);
+
+  Planner q(fresh_with(p.state().solutions));
+  const auto a = q.handle(Resume{rec});
+  EXPECT_EQ(kinds(a), (std::vector<K>{K::kSendController, K::kEnableMonitor, K::kTaskEnable}));
+  EXPECT_EQ(a[0].controller_id, "c1");
+  EXPECT_EQ(q.state().mode, PlannerMode::kRunning);
+  EXPECT_EQ(q.state().current_faults, kUncOnly);
+  EXPECT_EQ(q.state().windows_on_learned, 1);
+  // A StartTask in its place would have gone back to the default controller.
+  Planner r(fresh_with(p.state().solutions));
+  EXPECT_EQ(r.handle(StartTask{})[0].controller_id, "c0");
+  // The relearn guard goes on where it was: c1 rejected in its second window is relearn 1.
+  (void)q.handle(fv(kUncOnly));
+  (void)p.handle(fv(kUncOnly));
+  EXPECT_EQ(q.state().relearns, 1);
+  EXPECT_EQ(q.state(), p.state());
+}
+
+TEST(PlannerResume, LearningOrdersItsSessionAgainFromTheSameStartingPoint) {
+  PlannerState s = running_with_default();
+  s.solutions.push_back({"c5", kUncOnly});
+  Planner p(s);
+  (void)p.handle(fv(kUncOnly));
+  ASSERT_EQ(p.state().mode, PlannerMode::kLearning);
+  ModeRecord order;
+  order.mode = PlannerMode::kLearning;
+  order.order_seq = 77;
+  order.order_step = 640;
+  order.order_budget = 60.0;
+  order.launch = "L";
+  const ModeRecord rec = mode_record(p.state(), order);
+  EXPECT_EQ(rec.order_seq, 77u);
+  EXPECT_EQ(rec.order_step, 640u);
+  EXPECT_EQ(rec.launch, "L");
+  EXPECT_EQ(rec.active_controller, "c5");  // the closest stored one
+  // The order fields hold only while learning.
+  EXPECT_EQ(mode_record(running_with_default(), order).order_seq, 0u);
+
+  Planner q(fresh_with(s.solutions));
+  const auto a = q.handle(Resume{rec});
+  EXPECT_EQ(kinds(a), (std::vector<K>{K::kDisableMonitor, K::kSendController, K::kStartLearning}));
+  EXPECT_EQ(a[2].controller_id, "c5");
+  EXPECT_EQ(q.state().mode, PlannerMode::kLearning);
+  EXPECT_EQ(q.state().current_faults, kUncOnly);
+  // The session's result is taken as by the planner that ordered it.
+  (void)q.handle(LearningResult{true, learned("c6"), ""});
+  (void)p.handle(LearningResult{true, learned("c6"), ""});
+  EXPECT_EQ(q.state(), p.state());
+  EXPECT_EQ(q.state().solutions.back(), (ControllerSummary{"c6", kUncOnly}));
+}
+
+TEST(PlannerResume, ShutdownStaysShutDownAndIdleStaysIdle) {
+  ModeRecord rec;
+  rec.mode = PlannerMode::kShutdown;
+  rec.faults = {1, 1, 1, 1, 1, 1, 2};
+  Planner q(fresh_with({{"c0", kQuiet}}));
+  auto a = q.handle(Resume{rec});
+  EXPECT_EQ(kinds(a), (std::vector<K>{K::kTaskDisable, K::kSafeShutdown, K::kAwaitOperator}));
+  EXPECT_EQ(q.state().mode, PlannerMode::kShutdown);
+  EXPECT_TRUE(q.handle(StartTask{}).empty()) << "a start before the operator reset";
+  (void)q.handle(OperatorReset{});
+  EXPECT_EQ(q.state().mode, PlannerMode::kIdle);
+
+  rec.mode = PlannerMode::kIdle;
+  Planner i(fresh_with({{"c0", kQuiet}}));
+  EXPECT_TRUE(i.handle(Resume{rec}).empty());
+  EXPECT_EQ(i.state().mode, PlannerMode::kIdle);
+  EXPECT_EQ(kinds(i.handle(StartTask{})), (std::vector<K>{K::kSendController, K::kEnableMonitor, K::kTaskEnable}));
+}
+
+TEST(PlannerResume, AStoredControllerThatIsGoneIsAStartAndAResumeWhileActiveIsIgnored) {
+  ModeRecord rec;
+  rec.mode = PlannerMode::kRunning;
+  rec.active_controller = "c9";  // not in M_s (deleted by hand)
+  Planner q(fresh_with({{"c0", kQuiet}}));
+  const auto a = q.handle(Resume{rec});
+  ASSERT_EQ(kinds(a), (std::vector<K>{K::kSendController, K::kEnableMonitor, K::kTaskEnable}));
+  EXPECT_EQ(a[0].controller_id, "c0");
+  EXPECT_NE(q.last_reason().find("'c9' is not in M_s"), std::string::npos) << q.last_reason();
+  // Learning from a starting point that is gone: the closest one there is.
+  rec.mode = PlannerMode::kLearning;
+  Planner l(fresh_with({{"c0", kQuiet}}));
+  EXPECT_EQ(l.handle(Resume{rec})[2].controller_id, "c0");
+  // Only a planner that has not started takes a resume.
+  Planner r(running_with_default());
+  EXPECT_TRUE(r.handle(Resume{rec}).empty());
+  EXPECT_EQ(r.state(), running_with_default());
+}
+
 }  // namespace
 }  // namespace marc::brains
 

@@ -37,11 +37,21 @@ class MemoryStore {
   // Atomically: write M_r, optionally add/replace one controller, bump the revision.
   [[nodiscard]] StoreStatus commit(const ResourceMemory& resources,
                                    const Controller* controller = nullptr) {
-    return write(&resources, controller);
+    return write(&resources, controller, nullptr);
   }
-  [[nodiscard]] StoreStatus save_resources(const ResourceMemory& r) { return write(&r, nullptr); }
+  // Atomically, each part when given: M_r, one controller, the planner's mode record.
+  [[nodiscard]] StoreStatus commit(const ResourceMemory* resources, const Controller* controller,
+                                   const ModeRecord* mode) {
+    return write(resources, controller, mode);
+  }
+  [[nodiscard]] StoreStatus save_resources(const ResourceMemory& r) { return write(&r, nullptr, nullptr); }
   // Add/replace one controller and bump the revision; M_r is left as it is.
-  [[nodiscard]] StoreStatus put_controller(const Controller& c) { return write(nullptr, &c); }
+  [[nodiscard]] StoreStatus put_controller(const Controller& c) { return write(nullptr, &c, nullptr); }
+  [[nodiscard]] StoreStatus save_mode(const ModeRecord& m) { return write(nullptr, nullptr, &m); }
+  // The planner's mode record; nullopt when never written. A row that does not read back (an
+  // unknown mode, a bad signature: edited by hand) throws std::runtime_error naming the file,
+  // the column and the fix; nothing is changed.
+  std::optional<ModeRecord> load_mode() const;
 
   ResourceMemory load_resources() const;  // defaults when never written
   std::optional<Controller> get_controller(const std::string& id) const;
@@ -52,8 +62,8 @@ class MemoryStore {
   const std::filesystem::path& path() const { return path_; }
 
  private:
-  // One transaction: M_r (when given), the controller (when given), revision + 1.
-  StoreStatus write(const ResourceMemory* resources, const Controller* controller);
+  // One transaction: M_r, the controller, the mode record (each when given), revision + 1.
+  StoreStatus write(const ResourceMemory* resources, const Controller* controller, const ModeRecord* mode);
   void exec(const char* sql) const;
   std::filesystem::path path_;
   sqlite3* db_ = nullptr;

@@ -124,8 +124,38 @@ inline constexpr std::uint64_t kOutageSettle = 128;
 // A learned controller whose first kRelearnWindows windows (5.1 s) raise f_unc again did not
 // solve the fault it was learned for (PlannerState::relearns).
 inline constexpr int kRelearnWindows = 8;
+// The planner's mode as it is kept across a restart (MemoryStore, beside M_r: DESIGN.md's state
+// table, "mode"). Written before the decision that changes it is acted on, so a planner killed
+// at any moment comes back in the mode it had decided on: running with its controller (a learned
+// one too, not the default), learning with the order in force, or shut down.
+struct ModeRecord {
+  PlannerMode mode = PlannerMode::kIdle;
+  FaultSignature faults = kNoFaults;  // PlannerState::current_faults
+  std::string active_controller;      // "" = none
+  int learning_attempts = 0;
+  int relearns = 0;
+  int windows_on_learned = -1;
+  // The learning order in force (mode learning). order_seq 0: decided, not yet sent.
+  std::uint64_t order_seq = 0;
+  std::uint64_t order_step = 0;  // the step it was sent at: learned parts stamped before are older sessions'
+  double order_budget = 0.0;     // s of sim time
+  std::string launch;            // the launch it was written in (MARC_LAUNCH_ID; "": none)
+  friend bool operator==(const ModeRecord&, const ModeRecord&) = default;
+};
+// The record of state `s`, in `order`'s launch. The order fields are `order`'s while `s` is
+// learning and `order` was too, else zero.
+ModeRecord mode_record(const PlannerState& s, const ModeRecord& order = {});
+// A restarted planner's stored mode (instead of StartTask): taken in mode idle only.
+//   running   -> its controller again (if still in M_s; else as StartTask), monitor on, g2;
+//   learning  -> monitor off, the starting point and the learning order again: the caller sends
+//                it with the stored sequence number, a duplicate for every agent that has it;
+//   shutdown  -> the shutdown again (a restarted control agent is told too), await the operator;
+//   idle      -> (an operator reset before the restart) stays idle until an operator start.
+struct Resume {
+  ModeRecord record;
+};
 using PlannerEvent = std::variant<StartTask, FaultVectorEvent, LearningResult, AgentStatusEvent,
-                                  OperatorReset, LearnRequest, LivenessEvent>;
+                                  OperatorReset, LearnRequest, LivenessEvent, Resume>;
 
 // ---- actions ----------------------------------------------------------------------------------
 enum class ActionKind : std::uint8_t {
