@@ -471,8 +471,9 @@ TEST(FaultTolerance, AHotStandbyPlannerTakesOverWithTheLatchedExclusionAndHandsB
 // in its SQLite memory, sends the order again with its own sequence number (a duplicate for the
 // navigator and the four agents: the session goes on, no second one), takes the four parts of
 // that session (from the learned topic's history when it ended while the planner was down),
-// stores the controller and resumes the task with it. With `--resume never` (a restart taken for
-// a new mission, the behaviour before) the session's result was never stored: see the note.
+// stores the controller and resumes the task with it; killed again, it comes back running that
+// controller. With `--resume never` (a restart taken for a new mission, the behaviour before)
+// the session's result was never stored (docs/fault-tolerance.md).
 TEST(FaultTolerance, ThePlannerKilledMidLearningResumesTheSessionAndStoresItsResult) {
   const fs::path dir = fs::temp_directory_path() / ("marc_ft_planner_learning_" + std::to_string(::getpid()));
   fs::create_directories(dir / "logs");
@@ -518,6 +519,18 @@ TEST(FaultTolerance, ThePlannerKilledMidLearningResumesTheSessionAndStoresItsRes
       << slurp(planner).substr(killed_at) << slurp(dir / "logs" / "navigator.log");
   EXPECT_FALSE(wait_for(planner, "g2: resume the task with 2", 30s, killed_at).empty()) << slurp(planner).substr(killed_at);
   EXPECT_FALSE(wait_for(dir / "logs" / "control.1.log", "runs controller 2", 30s).empty());
+  // Killed again while it runs the learned controller: it comes back running controller 2, not
+  // the default controller 1 that a start would send.
+  const auto pid2 = wait_for(out, R"(planner \(planner, cyclonedds, host local\) started, pid (\d+), restart 1)", 5s);
+  ASSERT_FALSE(pid2.empty()) << slurp(out);
+  const auto killed2_at = slurp(planner).size();
+  const auto ctl_at = slurp(dir / "logs" / "control.1.log").size();
+  ASSERT_EQ(::kill(std::stoi(pid2), SIGKILL), 0);
+  EXPECT_FALSE(wait_for(planner, "resume: mode running with controller 2", 20s, killed2_at).empty())
+      << slurp(out) << slurp(planner).substr(killed2_at);
+  EXPECT_FALSE(wait_for(planner, R"(action task_enable\(g2\): g2: run the task with 2)", 5s, killed2_at).empty());
+  EXPECT_FALSE(wait_for(dir / "logs" / "control.1.log", "from planner: task_enable", 10s, ctl_at).empty());
+  EXPECT_EQ(slurp(dir / "logs" / "control.1.log").substr(ctl_at).find("runs controller 1"), std::string::npos);
   sup.signal(SIGTERM);
   EXPECT_EQ(sup.wait(60s), 0) << slurp(out) << slurp(dir / "launch.err");
   // One session: the order sent again was a duplicate for the navigator and for every agent.

@@ -270,7 +270,7 @@ class PlannerService {
       return;  // a stronger (or equal) active peer has the role
     }
     if (peer_seen_ && !live) {
-      take_over(a_.peer + " lost (liveliness of its status)");
+      take_over(a_.peer + " lost (liveliness of its status)", true);
     } else if (live && ps < strength_) {
       take_over(a_.peer + " stands by with less strength (" + std::to_string(ps) + ")");
     } else if (!peer_seen_ && Clock::now() - started_ > std::chrono::milliseconds(a_.grace_ms)) {
@@ -285,8 +285,8 @@ class PlannerService {
     return id == 0 || store_.get_controller(std::to_string(id)).has_value();
   }
 
-  // from_peer: the role is taken from an active peer, whose mode (not this instance's stored
-  // one, older) is the system's.
+  // from_peer: the role is taken from a peer that was active (taken back, or the peer is lost),
+  // whose mode (its last status), not this instance's stored one, is the system's.
   void take_over(const std::string& why, bool from_peer = false) {
     active_ = true;
     if (!why.empty()) ctx_.log.warn("step {}: active: {}", step_, why);
@@ -338,7 +338,11 @@ class PlannerService {
     for (const auto& s : st.solutions) publish_controller(s.id);
     publish_config();
     ctx_.status.set_mode(agents::AgentMode::MODE_RUNNING, "planning");
-    std::optional<brains::ModeRecord> rec = from_peer ? peer_mode() : stored_mode();
+    std::optional<brains::ModeRecord> rec;
+    if (from_peer) rec = peer_mode();
+    // A peer lost in the middle of its learning session: its order is not known here (see
+    // docs/fault-tolerance.md, "Not built"), and this instance's own record is older: a start.
+    if (!rec && !(from_peer && peer_.mode() == agents::AgentMode::MODE_LEARNING)) rec = stored_mode();
     if (!rec) {
       handle(brains::StartTask{}, "start");
       return;
@@ -375,8 +379,9 @@ class PlannerService {
     return rec;
   }
 
-  // The mode of the active peer this instance takes the role back from (its status: running
-  // with its controller, or shut down; never learning, arbitrate() waits for that to end).
+  // The mode of the peer this instance takes the role from, as its last status said: running
+  // with its controller, or shut down (nothing for a peer that was passive, or learning:
+  // arbitrate() does not take the role back from a learning peer).
   std::optional<brains::ModeRecord> peer_mode() const {
     brains::ModeRecord r;
     switch (peer_.mode()) {
