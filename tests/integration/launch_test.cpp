@@ -1,7 +1,8 @@
 // `marc launch`: a shipped system reaches its goal and exits 0; a child killed with SIGKILL is
 // restarted (respawn: on-failure) and the mission still ends well; SIGTERM to the supervisor
-// stops every child it started. Domain ids 146..149 (this file only).
+// stops every child it started. Domain ids 146..149 and 67 (this file only).
 #include <gtest/gtest.h>
+#include <sched.h>
 #include <signal.h>
 #include <unistd.h>
 
@@ -80,6 +81,50 @@ TEST(Launch, SigtermStopsEveryChildItStarted) {
   EXPECT_EQ(sup.wait(30s), 0) << slurp(tmp("c.out"));
   for (const pid_t p : pids) EXPECT_FALSE(alive(p)) << "pid " << p << " still running";
   EXPECT_NE(slurp(tmp("c.out")).find("signal 15: stopping every process"), std::string::npos);
+}
+
+// What the supervisor gives a process besides its command line: MARC_LAUNCH_ID, the same across
+// its restarts (a planner resumes its stored mode only within one launch) and different in the
+// next launch; and `rt_priority: N` as SCHED_FIFO at N (the second process: the normal scheduler).
+TEST(Launch, AProcessKeepsItsLaunchIdAcrossRestartsAndGetsItsRtPriority) {
+  const std::string ids = tmp("ids"), yaml = tmp("e.yaml");
+  std::ofstream(yaml) << "version: 1\nname: envtest\nprocesses:\n"
+                         "  - {name: once, exec: /bin/sh, role: custom, respawn: on-failure, max_restarts: 1, "
+                         "backoff: 100ms, args: [-c, 'echo \"$MARC_LAUNCH_ID\" >> "
+                      << ids << "; exit 3']}\n"
+                         "  - {name: rt, exec: /bin/sleep, role: custom, rt_priority: 7, args: ['20']}\n"
+                         "  - {name: plain, exec: /bin/sleep, role: custom, args: ['20']}\n";
+  for (int launch = 0; launch < 2; ++launch) {
+    const auto out = tmp("e" + std::to_string(launch) + ".out");
+    marc::test::Child sup({marc(), "launch", yaml, "--domain", "67", "--no-mission", "--log-dir", tmp("e")}, out);
+    const auto rt = wait_for(out, R"(rt \(custom, cyclonedds, host local\) started, pid (\d+), SCHED_FIFO 7)", 15s);
+    const auto plain = wait_for(out, R"(plain \(custom, cyclonedds, host local\) started, pid (\d+))", 15s);
+    ASSERT_FALSE(rt.empty() || plain.empty()) << slurp(out);
+    sched_param sp{};
+    EXPECT_EQ(::sched_getscheduler(std::stoi(rt)), SCHED_FIFO);
+    ASSERT_EQ(::sched_getparam(std::stoi(rt), &sp), 0);
+    EXPECT_EQ(sp.sched_priority, 7);
+    EXPECT_EQ(::sched_getscheduler(std::stoi(plain)), SCHED_OTHER);
+    EXPECT_FALSE(wait_for(out, R"(once .*restart 1)", 15s).empty()) << slurp(out);
+    const auto end = std::chrono::steady_clock::now() + 10s;  // the restart has written its line
+    auto lines = [&] {
+      const std::string t = slurp(ids);
+      return std::count(t.begin(), t.end(), '\n');
+    };
+    while (lines() < 2 * (launch + 1) && std::chrono::steady_clock::now() < end) {
+      std::this_thread::sleep_for(50ms);
+    }
+    sup.signal(SIGTERM);
+    EXPECT_EQ(sup.wait(30s), 1) << slurp(out);  // 1: `once` failed for good
+  }
+  std::istringstream in(slurp(ids));
+  std::vector<std::string> got;
+  for (std::string l; std::getline(in, l);) got.push_back(l);
+  ASSERT_EQ(got.size(), 4u) << slurp(ids);
+  EXPECT_FALSE(got[0].empty());
+  EXPECT_EQ(got[0], got[1]) << "a restart within one launch keeps the id";
+  EXPECT_EQ(got[2], got[3]);
+  EXPECT_NE(got[0], got[2]) << "the next launch has its own";
 }
 
 TEST(Launch, ASupervisorKilledWithSigkillLeavesNoOrphans) {

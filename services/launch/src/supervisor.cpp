@@ -1,6 +1,7 @@
 #include "marc/launch/supervisor.hpp"
 
 #include <fcntl.h>
+#include <sched.h>
 #include <signal.h>
 #include <sys/prctl.h>
 #include <sys/wait.h>
@@ -140,6 +141,10 @@ void Supervisor::start(Child& c) {
   std::vector<char*> a;
   for (const auto& s : argv) a.push_back(const_cast<char*>(s.c_str()));
   a.push_back(nullptr);
+  const std::string rt_refused =
+      "launch: " + c.spec.name + ": rt_priority " + std::to_string(c.spec.rt_priority) +
+      ": SCHED_FIFO refused (it needs root, CAP_SYS_NICE or `ulimit -r` >= " + std::to_string(c.spec.rt_priority) +
+      "): running with the normal scheduler\n";
   const pid_t pid = ::fork();
   if (pid == 0) {
     sigset_t none;
@@ -153,6 +158,13 @@ void Supervisor::start(Child& c) {
     if (fd >= 0) {
       ::dup2(fd, 1);
       ::dup2(fd, 2);
+    }
+    if (c.spec.rt_priority > 0) {  // before exec: every thread of the process inherits it
+      sched_param sp{};
+      sp.sched_priority = c.spec.rt_priority;
+      if (::sched_setscheduler(0, SCHED_FIFO, &sp) != 0) {
+        [[maybe_unused]] const auto w = ::write(2, rt_refused.data(), rt_refused.size());
+      }
     }
     ::execve(a[0], a.data(), env.data());
     std::fprintf(stderr, "launch: cannot execute %s: %s\n", a[0], std::strerror(errno));
@@ -168,7 +180,8 @@ void Supervisor::start(Child& c) {
   c.started_at = Clock::now();
   say("%s", c.spec.name + " (" + c.spec.role + ", " + c.vendor + ", host " + c.spec.host +
                 ") started, pid " + std::to_string(pid) +
-                (c.restarts ? ", restart " + std::to_string(c.restarts) : ""));
+                (c.restarts ? ", restart " + std::to_string(c.restarts) : "") +
+                (c.spec.rt_priority ? ", SCHED_FIFO " + std::to_string(c.spec.rt_priority) : ""));
 }
 
 void Supervisor::reap() {

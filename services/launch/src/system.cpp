@@ -125,7 +125,7 @@ SystemSpec parse_system(const std::string& text, const std::string& origin) {
   for (const auto& item : pn) {
     Map p(origin, item, "a process",
           {"name", "role", "exec", "args", "dds", "domain", "qos", "host", "respawn", "backoff",
-           "max_backoff", "max_restarts", "standby", "standby_host", "handback"});
+           "max_backoff", "max_restarts", "standby", "standby_host", "handback", "rt_priority"});
     ProcessSpec ps;
     ps.line = item.Mark().line + 1;
     ps.role = p.str("role");
@@ -152,6 +152,7 @@ SystemSpec parse_system(const std::string& text, const std::string& origin) {
     ps.backoff = p.duration("backoff", ps.backoff);
     ps.max_backoff = p.duration("max_backoff", ps.max_backoff);
     ps.max_restarts = static_cast<int>(p.integer("max_restarts", ps.max_restarts, 0, 1000));
+    ps.rt_priority = static_cast<int>(p.integer("rt_priority", 0, 0, 99));
     auto flag = [&](const char* k, bool def) {
       if (!p.has(k)) return def;
       const auto v = p.str(k);

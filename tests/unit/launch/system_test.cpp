@@ -72,6 +72,8 @@ TEST(SystemYaml, ErrorsNameTheLineTheKeyAndTheFix) {
             "sys.yaml:2: key 'backoff' in a process must be a duration such as 500ms or 2s");
   EXPECT_NE(error_of("processes:\n  - {role: plant, colour: red}\n").find("unknown key 'colour' in a process; known: args, backoff"),
             std::string::npos);
+  EXPECT_EQ(error_of("processes:\n  - {role: plant, rt_priority: 120}\n"),
+            "sys.yaml:2: key 'rt_priority' in a process must be an integer in [0, 99]");
   EXPECT_EQ(error_of("domain: 300\nprocesses: [{role: plant}]\n"),
             "sys.yaml:1: key 'domain' in the system must be an integer in [0, 232]");
   EXPECT_EQ(error_of("processes: []\n"),

@@ -71,6 +71,11 @@ struct ProcessSpec {
   // also survives the loss of the primary's host.
   std::string standby_host;
   std::string standby_of;  // set on the standby instance: the primary's name
+  // `rt_priority: N` (1..99): the process runs SCHED_FIFO at priority N, set by the supervisor
+  // between fork and exec, so every thread it makes (the DDS vendor's too) inherits it. For the
+  // control path of a real-time system (docs/benchmarks.md); 0: the normal scheduler. A
+  // standby gets its primary's.
+  int rt_priority = 0;
   int line = 0;  // where it is defined (for messages)
 };
 
