@@ -208,7 +208,8 @@ class MonitorService {
     }
     const double e_v = s.ref->v_ref() - s.est->vx();
     const double e_w = s.ref->omega_ref() - s.est->omega();
-    last_ = train::monitor_input(frames_.at(s.n).frame, e_v, e_w, last_);
+    last_ = train::monitor_input(frames_.at(s.n).frame, e_v, e_w,
+                                 s.ref->v_ref() == 0.0 && s.ref->omega_ref() == 0.0, last_);
     // A window with an unhandled sensor fault, or in which the estimator's configuration
     // changed, keeps the unmodelled network out (brains::Monitor).
     const auto excluded = static_cast<std::uint8_t>(~s.est->sensors_in_use() & 0x3fu);

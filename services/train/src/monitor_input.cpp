@@ -4,7 +4,7 @@
 
 namespace marc::train {
 
-brains::MonitorSample monitor_input(const plant::SensorFrame& f, double e_v, double e_omega,
+brains::MonitorSample monitor_input(const plant::SensorFrame& f, double e_v, double e_omega, bool standstill_asked,
                                     const brains::MonitorSample& previous) noexcept {
   brains::MonitorSample s = previous;
   for (std::size_t k = 0; k < brains::kNumEncoders; ++k) {
@@ -21,13 +21,15 @@ brains::MonitorSample monitor_input(const plant::SensorFrame& f, double e_v, dou
   }
   s.e_v = e_v;
   s.e_omega = e_omega;
+  s.standstill_asked = standstill_asked;
   return s;
 }
 
 brains::MonitorSample monitor_input(const plant::StepOutput& out,
                                     const brains::MonitorSample& previous) noexcept {
   return monitor_input(out.sensors, out.reference.v_ref - out.estimate[plant::kVx],
-                       out.reference.omega_ref - out.estimate[plant::kOmega], previous);
+                       out.reference.omega_ref - out.estimate[plant::kOmega],
+                       out.reference.v_ref == 0.0 && out.reference.omega_ref == 0.0, previous);
 }
 
 bool MonitorFeed::push(brains::Monitor& monitor, const plant::StepOutput& out) noexcept {

@@ -48,16 +48,21 @@ void line(const std::string& metric, double value, const char* unit, double base
   std::fflush(stdout);
 }
 
+// rt > 0: the control path (plant, estimator, navigator, control 1-4) under SCHED_FIFO at rt
+// (SYSTEM.yaml rt_priority); the monitor and the planner on the normal scheduler.
 std::string system_yaml(const std::string& vendor, const std::string& clock, int domain, const fs::path& run,
-                        const std::string& controller, std::uint64_t max_steps, bool mission) {
+                        const std::string& controller, std::uint64_t max_steps, bool mission, int rt = 0) {
+  const std::string fifo = rt > 0 ? ", rt_priority: " + std::to_string(rt) : "";
   std::ostringstream y;
   y << "version: 1\nname: bench\ndomain: " << domain << "\ndds: " << vendor << "\nclock: " << clock
-    << "\nprocesses:\n  - {name: plant, role: plant, args: [--case, '1', --seed, '1', --latency-json, '"
+    << "\nprocesses:\n  - {name: plant, role: plant" << fifo << ", args: [--case, '1', --seed, '1', --latency-json, '"
     << (run / "timing.json").string() << "'" << (max_steps ? ", --max-steps, '" + std::to_string(max_steps) + "'" : "")
-    << "]}\n  - {name: estimator, role: estimator}\n  - {name: navigator, role: navigator}\n"
-       "  - {name: monitor, role: monitor}\n  - {name: planner, role: planner, args: [--memory, '"
+    << "]}\n  - {name: estimator, role: estimator" << fifo << "}\n  - {name: navigator, role: navigator" << fifo
+    << "}\n  - {name: monitor, role: monitor}\n  - {name: planner, role: planner, args: [--memory, '"
     << (run / "planner.db").string() << "', --controller, '" << controller << "']}\n";
-  for (int k = 1; k <= 4; ++k) y << "  - {name: control." << k << ", role: control, args: [--wheel, '" << k << "']}\n";
+  for (int k = 1; k <= 4; ++k) {
+    y << "  - {name: control." << k << ", role: control" << fifo << ", args: [--wheel, '" << k << "']}\n";
+  }
   if (mission) y << "mission:\n  goal: [35, 35]\n  timeout: 120s\n";
   return y.str();
 }
@@ -288,14 +293,18 @@ int main(int argc, char** argv) {
   // Realtime, per vendor, with both deliveries of the control path (service::Drive): the
   // waker (a listener wakes each service's thread) first, as the baseline measured in the same
   // run, then the listener delivery (the default: each stage runs on its DDS listener thread).
+  // Then the listener delivery with the control path under SCHED_FIFO ("fifo": rt_priority 50),
+  // against the plain listener run as its baseline.
   int domain = 176;
   for (const std::string vendor : {"cyclonedds", "fastdds"}) {
-    double waker_p50 = -1, waker_p99 = -1;
-    for (const std::string delivery : {"waker", "listener"}) {
-      const fs::path run = dir / ("realtime-" + vendor + "-" + delivery);
+    double waker_p50 = -1, waker_p99 = -1, listener_p50 = -1, listener_p99 = -1, listener_missed = -1;
+    for (const std::string variant : {"waker", "listener", "fifo"}) {
+      const std::string delivery = variant == "waker" ? "waker" : "listener";
+      const fs::path run = dir / ("realtime-" + vendor + "-" + variant);
       fs::create_directories(run);
       const fs::path yaml = run / "system.yaml";
-      std::ofstream(yaml) << system_yaml(vendor, "realtime", domain, run, controller, steps + 1, false);
+      std::ofstream(yaml) << system_yaml(vendor, "realtime", domain, run, controller, steps + 1, false,
+                                         variant == "fifo" ? 50 : 0);
       ::setenv("MARC_DELIVERY", delivery.c_str(), 1);  // every service of this run (inherited)
       Recorder rec(vendor, domain, run);
       rec.mark();
@@ -314,7 +323,7 @@ int main(int argc, char** argv) {
       std::map<std::string, ProcUsage> usage;
       for (const auto& [name, pid] : pids) usage[name] = usage_of(pid);
       const bool done = wait_file(run / "timing.json", std::chrono::seconds(steps / 100 + 60));
-      const std::string tag = delivery == "waker" ? vendor + "_waker" : vendor;
+      const std::string tag = variant == "listener" ? vendor : vendor + "_" + variant;
       rec.report(tag + "_realtime");
       sup.signal(SIGTERM);
       (void)sup.wait(30s);
@@ -334,11 +343,17 @@ int main(int argc, char** argv) {
       if (chains[vendor].latency.p99 > 0) {
         line(tag + "_control_path_p99_vs_chain", p99, "us", chains[vendor].latency.p99);
       }
-      if (delivery == "waker") {
+      if (variant == "waker") {
         waker_p50 = p50, waker_p99 = p99;
-      } else {
+      } else if (variant == "listener") {
         line(vendor + "_control_path_p50_vs_waker", p50, "us", waker_p50);
         line(vendor + "_control_path_p99_vs_waker", p99, "us", waker_p99);
+        listener_p50 = p50, listener_p99 = p99, listener_missed = json_number(timing, "missed_periods");
+      } else {
+        line(vendor + "_fifo_control_path_p50_vs_listener", p50, "us", listener_p50);
+        line(vendor + "_fifo_control_path_p99_vs_listener", p99, "us", listener_p99);
+        line(vendor + "_fifo_missed_periods_vs_listener", json_number(timing, "missed_periods"), "periods",
+             listener_missed);
       }
       for (const auto& [name, u] : usage) {
         line(tag + "_cpu_" + name, u.cpu_percent, "%");

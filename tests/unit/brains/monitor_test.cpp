@@ -356,6 +356,46 @@ TEST(Monitor, ACalmWindowAfterLargeErrorsIsDefaultUnlessReadAsInTheThesis) {
   EXPECT_NEAR(calmer.last_input(MonitorNetwork::kUnc)[1], 25.0 / 30.0, 1e-9);
 }
 
+// Windows of a rover told to stand still and standing are no task: the unmodelled network does
+// not make its default mode of them, so the first window of the task (errors of a start) is
+// the default, as for a mission given at step 0; the same start after windows at rest was an
+// alarm before (the monitor without the rule: `standstill_asked` false). A rover that moves
+// while told to stand (a runaway motor) is not at rest and is still judged.
+TEST(Monitor, WindowsAtRestBeforeTheGoalAreNoTaskAndDoNotMakeTheDefaultMode) {
+  Monitor rule, without;
+  SyntheticSensors src[2] = {SyntheticSensors(41), SyntheticSensors(41)};
+  const auto window = [&](double ev, double ew, bool standstill) {
+    std::array<int, 2> f_unc{0, 0};
+    for (std::size_t i = 0; i < kMonitorWindow; ++i) {
+      for (int k = 0; k < 2; ++k) {
+        MonitorSample x = src[k].next();
+        x.e_v = i % 2 == 0 ? ev : -ev;
+        x.e_omega = i % 2 == 0 ? ew : -ew;
+        x.standstill_asked = k == 0 && standstill;
+        Monitor& m = k == 0 ? rule : without;
+        if (m.push(x)) f_unc[k] = m.last()[MonitorNetwork::kUnc];
+      }
+    }
+    return f_unc;
+  };
+  for (int w = 0; w < 3; ++w) {
+    const auto rest = window(0.004, 0.002, true);  // sensor noise on the estimate
+    EXPECT_EQ(rest[0], 1);
+    EXPECT_TRUE(rule.last_at_rest());
+    EXPECT_EQ(rule.network(MonitorNetwork::kUnc).num_categories(), 0u) << "a window at rest was learned";
+    EXPECT_EQ(rest[1], 1);
+  }
+  const auto start = window(1.2, 1.5, false);  // the goal: a start transient, a = (0.742, 0.310)
+  EXPECT_EQ(start[0], 1) << "the first window of the task is the default mode";
+  EXPECT_FALSE(rule.last_at_rest());
+  EXPECT_NE(start[1], 1) << "without the rule the default mode was at rest and the start is new";
+  // A runaway: told to stand, moving at 1 m/s.
+  const auto runaway = window(1.0, 0.0, true);
+  EXPECT_FALSE(rule.last_at_rest());
+  EXPECT_EQ(rule.last_input(MonitorNetwork::kUnc)[0], 1.0 / 1.5);
+  (void)runaway;
+}
+
 TEST(Monitor, ABadSnapshotFileIsRefusedAndLeavesTheMonitorUnchanged) {
   Monitor trained;
   SyntheticSensors src(22);

@@ -8,7 +8,8 @@
 //  - The INS heading is unwrapped against the previous value (theta_prev + wrap(theta -
 //    theta_prev)), so crossing +-pi is not a 2 pi step in the window.
 //  - e_v = v_ref - v_x_hat, e_omega = omega_ref - omega_hat: the errors of the estimate the
-//    control agents track (SPEC §4, unmodelled-fault network).
+//    control agents track (SPEC §4, unmodelled-fault network); standstill_asked: the reference
+//    is v_ref = omega_ref = 0 (brains::kRestSpeedError).
 // No allocation, no exceptions (runs in the monitor agent's cyclic path).
 #pragma once
 
@@ -19,7 +20,7 @@
 namespace marc::train {
 
 [[nodiscard]] brains::MonitorSample monitor_input(const plant::SensorFrame& frame, double e_v,
-                                                  double e_omega,
+                                                  double e_omega, bool standstill_asked,
                                                   const brains::MonitorSample& previous) noexcept;
 
 /// From a simulation step: its sensor frame and the tracking errors of the estimate.
