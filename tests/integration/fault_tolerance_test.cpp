@@ -1,7 +1,7 @@
 // Agent-level fault tolerance, first pieces (issue 6): SIGKILL of a Fast DDS process leaves no
 // shared-memory files behind (SHM transport off); the planner killed mid-mission comes back
 // from its SQLite memory with the latched exclusion and the mission still ends well.
-// Domain ids 62, 63, 65, 66, 78..84, 89 (this file only).
+// Domain ids 62, 63, 65, 66, 68, 78..84, 89 (this file only).
 #include <gtest/gtest.h>
 #include <signal.h>
 
@@ -474,14 +474,14 @@ TEST(FaultTolerance, AHotStandbyPlannerTakesOverWithTheLatchedExclusionAndHandsB
 // stores the controller and resumes the task with it; killed again, it comes back running that
 // controller. With `--resume never` (a restart taken for a new mission, the behaviour before)
 // the session's result was never stored (docs/fault-tolerance.md).
-TEST(FaultTolerance, ThePlannerKilledMidLearningResumesTheSessionAndStoresItsResult) {
-  const fs::path dir = fs::temp_directory_path() / ("marc_ft_planner_learning_" + std::to_string(::getpid()));
+void planner_killed_mid_learning(const std::string& vendor, int domain) {
+  const fs::path dir = fs::temp_directory_path() / ("marc_ft_planner_learning_" + vendor + "_" + std::to_string(::getpid()));
   fs::create_directories(dir / "logs");
   const auto controller = marc::test::train_controller(dir);
   const auto yaml = dir / "learn.yaml";
   {
     std::ofstream f(yaml);
-    f << "version: 1\nname: learn\ndomain: 66\ndds: cyclonedds\nclock: lockstep\nprocesses:\n"
+    f << "version: 1\nname: learn\ndomain: " << domain << "\ndds: " << vendor << "\nclock: lockstep\nprocesses:\n"
          "  - {name: plant, role: plant, args: [--case, '1', --seed, '4']}\n"
          "  - {name: estimator, role: estimator}\n"
          "  - {name: navigator, role: navigator, args: [--learn-horizon, '300', --learn-test-every, '1', "
@@ -498,16 +498,16 @@ TEST(FaultTolerance, ThePlannerKilledMidLearningResumesTheSessionAndStoresItsRes
   marc::test::Child sup({bin("marc"), "launch", yaml.string(), "--no-mission", "--log-dir", (dir / "logs").string()},
                         out.string(), (dir / "launch.err").string());
   ASSERT_FALSE(wait_for(planner, "action task_enable", 30s).empty()) << slurp(dir / "launch.err");
-  marc::test::Child op({bin("marc"), "operator", "learn", "--budget", "60", "--reason", "ft test", "--domain", "66"},
+  marc::test::Child op({bin("marc"), "operator", "learn", "--budget", "60", "--reason", "ft test", "--domain", std::to_string(domain)},
                        (dir / "operator.out").string(), (dir / "operator.err").string());
   EXPECT_EQ(op.wait(30s), 0) << slurp(dir / "operator.err");
   ASSERT_FALSE(wait_for(dir / "logs" / "control.1.log", "learning session 1 begins", 60s).empty())
       << slurp(dir / "logs" / "control.1.log");
-  const auto pid = wait_for(out, R"(planner \(planner, cyclonedds, host local\) started, pid (\d+))", 5s);
+  const auto pid = wait_for(out, "planner \\(planner, " + vendor + R"(, host local\) started, pid (\d+))", 5s);
   ASSERT_FALSE(pid.empty()) << slurp(out);
   const auto killed_at = slurp(planner).size();
   ASSERT_EQ(::kill(std::stoi(pid), SIGKILL), 0);
-  EXPECT_FALSE(wait_for(out, R"(planner \(planner, cyclonedds, host local\) started, pid \d+, restart 1)", 15s).empty())
+  EXPECT_FALSE(wait_for(out, "planner \\(planner, " + vendor + R"(, host local\) started, pid \d+, restart 1)", 15s).empty())
       << slurp(out);
   // The restarted planner resumes the stored mode and the order.
   const auto resumed = wait_for(planner, R"(stored mode learning \(launch '[^']+'\) resumed: a restart, learning order (\d+))",
@@ -521,7 +521,7 @@ TEST(FaultTolerance, ThePlannerKilledMidLearningResumesTheSessionAndStoresItsRes
   EXPECT_FALSE(wait_for(dir / "logs" / "control.1.log", "runs controller 2", 30s).empty());
   // Killed again while it runs the learned controller: it comes back running controller 2, not
   // the default controller 1 that a start would send.
-  const auto pid2 = wait_for(out, R"(planner \(planner, cyclonedds, host local\) started, pid (\d+), restart 1)", 5s);
+  const auto pid2 = wait_for(out, "planner \\(planner, " + vendor + R"(, host local\) started, pid (\d+), restart 1)", 5s);
   ASSERT_FALSE(pid2.empty()) << slurp(out);
   const auto killed2_at = slurp(planner).size();
   const auto ctl_at = slurp(dir / "logs" / "control.1.log").size();
@@ -555,6 +555,12 @@ TEST(FaultTolerance, ThePlannerKilledMidLearningResumesTheSessionAndStoresItsRes
   ASSERT_TRUE(st.load_mode().has_value());
   EXPECT_EQ(st.load_mode()->mode, marc::brains::PlannerMode::kRunning);
   EXPECT_EQ(st.load_mode()->active_controller, "2");
+}
+TEST(FaultTolerance, ThePlannerKilledMidLearningResumesTheSessionAndStoresItsResult) {
+  planner_killed_mid_learning("cyclonedds", 66);
+}
+TEST(FaultTolerance, OnFastDdsThePlannerKilledMidLearningResumesTheSessionAndStoresItsResult) {
+  planner_killed_mid_learning("fastdds", 68);
 }
 
 }  // namespace
