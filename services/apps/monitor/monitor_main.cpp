@@ -284,6 +284,9 @@ class MonitorService {
     window_.reset();
     if (!analysed) return;
     const brains::FaultVector& f = monitor_.last();
+    const auto unc = monitor_.last_input(brains::MonitorNetwork::kUnc);
+    ctx_.log.debug("step {}: window {}: a_v {:.4f} a_omega {:.4f}{}", end, index, unc[0], unc[1],
+                   monitor_.last_without_task() ? " (no task: at rest, or standstill before the default mode)" : "");
     const monitor::FaultVector out = publish(index, f);
     const auto& st = out.status();
     if (!state_.empty()) {

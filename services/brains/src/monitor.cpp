@@ -81,7 +81,7 @@ void Monitor::set_enabled(bool enabled) {
   if (enabled && !enabled_) {
     fill_ = 0;
     reconfigured_in_window_ = false;
-    moved_in_window_ = false;
+    standstill_steps_ = 0;
   }
   enabled_ = enabled;
 }
@@ -104,8 +104,7 @@ bool Monitor::push(const MonitorSample& s) {
   for (double v : s.ins) buffer_[(c++) * kMonitorWindow + fill_] = v;
   ev_[fill_] = s.e_v;
   ew_[fill_] = s.e_omega;
-  moved_in_window_ = moved_in_window_ || !s.standstill_asked || !(std::abs(s.e_v) < kRestSpeedError) ||
-                     !(std::abs(s.e_omega) < kRestTurnRateError);
+  if (s.standstill_asked) ++standstill_steps_;
   if (++fill_ < kMonitorWindow) return false;
   fill_ = 0;
   analyse_window();
@@ -171,13 +170,17 @@ void Monitor::analyse_window() {
   complement_code(a, inputs_[6]);
   // Isolated: a sensor fault the estimator still fuses explains the tracking errors. Calmer than
   // the default mode allows: no fault, and not learned (MonitorConfig::calmer_is_default).
-  // At rest: no task to judge (kRestSpeedError).
-  const bool at_rest = !moved_in_window_;
-  moved_in_window_ = false;
-  last_.f[6] = isolated || at_rest || (config_.calmer_is_default && calmer_than_default(a)) ? 1
-                                                                                            : nets_[6].learn(inputs_[6]);
+  // No task to judge (kRestSpeedRms): at rest (a NaN error is no rest), or a standstill step
+  // before the default mode exists.
+  const bool at_rest = standstill_steps_ == kMonitorWindow && mv < kRestSpeedRms * kRestSpeedRms &&
+                       mw < kRestTurnRateRms * kRestTurnRateRms;
+  const bool without_task = at_rest || (standstill_steps_ > 0 && nets_[6].num_categories() == 0);
+  standstill_steps_ = 0;
+  last_.f[6] = isolated || without_task || (config_.calmer_is_default && calmer_than_default(a))
+                   ? 1
+                   : nets_[6].learn(inputs_[6]);
   last_isolated_ = isolated;
-  last_at_rest_ = at_rest;
+  last_without_task_ = without_task;
   last_.window_index = windows_++;
 }
 

@@ -357,21 +357,26 @@ TEST(Monitor, ACalmWindowAfterLargeErrorsIsDefaultUnlessReadAsInTheThesis) {
 }
 
 // Windows of a rover told to stand still and standing are no task: the unmodelled network does
-// not make its default mode of them, so the first window of the task (errors of a start) is
-// the default, as for a mission given at step 0; the same start after windows at rest was an
-// alarm before (the monitor without the rule: `standstill_asked` false). A rover that moves
-// while told to stand (a runaway motor) is not at rest and is still judged.
+// not make its default mode of them, nor of a window the goal arrived in (a few moving steps:
+// the box they made was so small that the start after them was new). So the first window wholly
+// in the task (errors of a start) is the default, as for a mission given at step 0. The same
+// start was an alarm before (the monitor without the rule: `standstill_asked` false). A rover
+// that moves while told to stand (a runaway motor) is not at rest and is still judged.
 TEST(Monitor, WindowsAtRestBeforeTheGoalAreNoTaskAndDoNotMakeTheDefaultMode) {
   Monitor rule, without;
   SyntheticSensors src[2] = {SyntheticSensors(41), SyntheticSensors(41)};
-  const auto window = [&](double ev, double ew, bool standstill) {
+  // One window: its first `standstill` steps ask standstill with the noise of rest, the others
+  // have the errors (ev, ew).
+  const auto window = [&](double ev, double ew, std::size_t standstill) {
     std::array<int, 2> f_unc{0, 0};
     for (std::size_t i = 0; i < kMonitorWindow; ++i) {
+      const bool still = i < standstill;
       for (int k = 0; k < 2; ++k) {
         MonitorSample x = src[k].next();
-        x.e_v = i % 2 == 0 ? ev : -ev;
-        x.e_omega = i % 2 == 0 ? ew : -ew;
-        x.standstill_asked = k == 0 && standstill;
+        const double v = still ? 0.06 : ev, w = still ? 0.01 : ew;  // the estimate's noise at rest: vx rms 0.057 m/s
+        x.e_v = i % 2 == 0 ? v : -v;
+        x.e_omega = i % 2 == 0 ? w : -w;
+        x.standstill_asked = k == 0 && still;
         Monitor& m = k == 0 ? rule : without;
         if (m.push(x)) f_unc[k] = m.last()[MonitorNetwork::kUnc];
       }
@@ -379,21 +384,42 @@ TEST(Monitor, WindowsAtRestBeforeTheGoalAreNoTaskAndDoNotMakeTheDefaultMode) {
     return f_unc;
   };
   for (int w = 0; w < 3; ++w) {
-    const auto rest = window(0.004, 0.002, true);  // sensor noise on the estimate
+    const auto rest = window(0.0, 0.0, kMonitorWindow);
     EXPECT_EQ(rest[0], 1);
-    EXPECT_TRUE(rule.last_at_rest());
+    EXPECT_TRUE(rule.last_without_task());
     EXPECT_EQ(rule.network(MonitorNetwork::kUnc).num_categories(), 0u) << "a window at rest was learned";
     EXPECT_EQ(rest[1], 1);
   }
-  const auto start = window(1.2, 1.5, false);  // the goal: a start transient, a = (0.742, 0.310)
-  EXPECT_EQ(start[0], 1) << "the first window of the task is the default mode";
-  EXPECT_FALSE(rule.last_at_rest());
+  const auto arrival = window(0.1, 0.5, 48);  // the goal at step 49 of the window: turning on the spot
+  EXPECT_EQ(arrival[0], 1);
+  EXPECT_TRUE(rule.last_without_task());
+  EXPECT_EQ(rule.network(MonitorNetwork::kUnc).num_categories(), 0u) << "the arrival window was learned";
+  const auto start = window(1.2, 1.5, 0);  // the start transient, a = (0.742, 0.310)
+  EXPECT_EQ(start[0], 1) << "the first window wholly in the task is the default mode";
+  EXPECT_FALSE(rule.last_without_task());
+  EXPECT_EQ(rule.network(MonitorNetwork::kUnc).num_categories(), 1u);
   EXPECT_NE(start[1], 1) << "without the rule the default mode was at rest and the start is new";
-  // A runaway: told to stand, moving at 1 m/s.
-  const auto runaway = window(1.0, 0.0, true);
-  EXPECT_FALSE(rule.last_at_rest());
-  EXPECT_EQ(rule.last_input(MonitorNetwork::kUnc)[0], 1.0 / 1.5);
-  (void)runaway;
+  // Once the default mode exists, a window the goal is reached in is judged (calmer: default).
+  EXPECT_EQ(window(0.3, 0.1, 32)[0], 1);
+  EXPECT_FALSE(rule.last_without_task());
+  // A runaway: told to stand at every step, moving at 0.3 m/s (rms above kRestSpeedRms).
+  std::array<int, 2> runaway{};
+  {
+    for (std::size_t i = 0; i < kMonitorWindow; ++i) {
+      for (int k = 0; k < 2; ++k) {
+        MonitorSample x = src[k].next();
+        x.e_v = i % 2 == 0 ? 0.3 : -0.3;
+        x.standstill_asked = k == 0;
+        Monitor& m = k == 0 ? rule : without;
+        if (m.push(x)) runaway[k] = m.last()[MonitorNetwork::kUnc];
+      }
+    }
+  }
+  EXPECT_FALSE(rule.last_without_task()) << "judged (f_unc " << runaway[0] << ")";
+  EXPECT_NEAR(rule.last_input(MonitorNetwork::kUnc)[0], 0.09 / 0.59, 1e-12);
+  // Told to stand with the noise of rest again: no task.
+  (void)window(0.0, 0.0, kMonitorWindow);
+  EXPECT_TRUE(rule.last_without_task());
 }
 
 TEST(Monitor, ABadSnapshotFileIsRefusedAndLeavesTheMonitorUnchanged) {

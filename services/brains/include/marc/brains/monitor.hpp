@@ -63,17 +63,24 @@ struct MonitorSample {
   double e_v = 0.0;                               // v_ref - v_x [m/s]
   double e_omega = 0.0;                           // omega_ref - omega [rad/s]
   // The reference asks the rover to stand still at this step (v_ref = omega_ref = 0: no goal
-  // yet, or at the goal). With small errors too the step is at rest (Monitor::kRest*).
+  // yet, or at the goal).
   bool standstill_asked = false;
 };
-// A step is at rest when standstill is asked and |e_v|, |e_omega| are below these; a window of
-// steps at rest only has no task in it: the unmodelled network neither learns nor reports it
-// (f_unc = 1). Otherwise a rover that stood for a few windows before its goal made its default
-// mode "at rest", and the first window of the task was an unmodelled fault (seen in
-// `scripts/bench system`, which sends the goal 2 s after the start: f_unc in window 4, every
-// run). A rover that moves while told to stand (a runaway) is not at rest.
-inline constexpr double kRestSpeedError = 0.05;     // m/s
-inline constexpr double kRestTurnRateError = 0.05;  // rad/s
+// A window is at rest when standstill is asked at every one of its steps and the rms of e_v and
+// e_omega over it are below these: it has no task in it, and the unmodelled network neither
+// learns nor reports it (f_unc = 1). Otherwise a rover that stood for a few windows before its
+// goal made its default mode "at rest", and the first window of the task was an unmodelled
+// fault (seen in `scripts/bench system`, which sends the goal 2 s after the start: f_unc in
+// window 4, every run). The estimate of a rover at rest is noisy: vx rms 0.057 m/s, peaks of
+// 0.185 m/s, omega rms 0.007 rad/s (realtime Cyclone, 396 estimates): the bounds are window
+// rms, not per step. A rover that moves while it is told to stand (a runaway) is not at rest.
+// And until the unmodelled network has its default category, a window with any step at which
+// standstill was asked is not learned either (f_unc = 1): the default mode starts at the first
+// window wholly in the task. Seen: the goal arrived late in window 3, whose few moving steps
+// (a = 0.008, 0.068) made a default box so small that the start transient of window 4 (a_v
+// 0.833) was new.
+inline constexpr double kRestSpeedRms = 0.2;     // m/s
+inline constexpr double kRestTurnRateRms = 0.2;  // rad/s
 
 struct FaultVector {
   std::uint64_t window_index = 0;  // 0-based count of analysed windows
@@ -174,8 +181,9 @@ class Monitor {
   std::uint8_t excluded_mask() const { return excluded_; }
   // True when the last window was isolated (f_unc forced to 1, unmodelled network not learned).
   bool last_isolated() const { return last_isolated_; }
-  // True when every step of the last window was at rest (f_unc 1, not learned: kRestSpeedError).
-  bool last_at_rest() const { return last_at_rest_; }
+  // True when the last window had no task to judge (at rest, or before the default mode with a
+  // standstill step: kRestSpeedRms): f_unc 1, not learned.
+  bool last_without_task() const { return last_without_task_; }
 
   const FaultVector& last() const { return last_; }
   std::uint64_t windows_analysed() const { return windows_; }
@@ -218,8 +226,8 @@ class Monitor {
   std::uint8_t excluded_ = 0;        // sensor modules the estimator does not use
   bool reconfigured_in_window_ = false;  // the excluded mask changed during the current window
   bool last_isolated_ = false;
-  bool last_at_rest_ = false;
-  bool moved_in_window_ = false;  // a step of the window being filled was not at rest
+  bool last_without_task_ = false;
+  std::size_t standstill_steps_ = 0;  // steps of the window being filled that asked standstill
   std::size_t fill_ = 0;
   std::uint64_t windows_ = 0;
   std::array<double, kNumMonitorChannels> sigma_ref_{};
