@@ -337,6 +337,9 @@ void add_launch_commands(CLI::App& app, int& exit_code) {
 
   auto a = std::make_shared<LaunchArgs>();
   auto* l = app.add_subcommand("launch", "start a system (SYSTEM.yaml or a shipped name), supervise it, run its mission");
+  l->footer("Every process gets MARC_LAUNCH_ID, the same across its restarts (a restarted planner resumes its "
+            "stored mode only within one launch); set it in the environment to make the supervisors of several "
+            "hosts one launch.");
   l->add_option("SYSTEM", a->system, "file or shipped system name (--list shows them)");
   l->add_option("--host", a->host, "start this host's share of the system")->capture_default_str();
   l->add_option("--log-dir", a->log_dir, "one log per process (default: a new temp directory)");

@@ -77,10 +77,10 @@ class PlannerService {
                                        .ownership_strength),
         hold_(ctx.opt.clock == service::ClockMode::kRealtime ? a.alarm_hold_ms : 0),
         loss_hold_(std::chrono::milliseconds(a.loss_hold_ms)),
+        launch_(std::getenv("MARC_LAUNCH_ID") ? std::getenv("MARC_LAUNCH_ID") : ""),
         // Command sequence numbers go on from the last instance's: a restarted or standby planner
         // starts from the clock (microseconds), above anything an earlier instance sent, so
         // the agents' per-issuer inbox does not take its commands for old ones.
-        launch_(std::getenv("MARC_LAUNCH_ID") ? std::getenv("MARC_LAUNCH_ID") : ""),
         seq_(static_cast<std::uint64_t>(std::chrono::duration_cast<std::chrono::microseconds>(
                                             std::chrono::system_clock::now().time_since_epoch())
                                             .count())),
@@ -708,6 +708,14 @@ class PlannerService {
     }
     brains::ModeRecord mode = brains::mode_record(planner_.state(), saved_mode_);
     mode.launch = launch_;
+    // A new learning order (a retry too) is decided, not sent: no order in force until
+    // learning_order() has written its number (a resume then orders it anew).
+    if (std::any_of(actions.begin(), actions.end(), [](const brains::Action& a) { return a.kind == AK::kStartLearning; }) &&
+        !resume_order_) {
+      mode.order_seq = 0;
+      mode.order_step = 0;
+      mode.order_budget = 0.0;
+    }
     const bool mode_changed = !(mode == saved_mode_);
     bool stored = false;
     if (config_changed || to_store || mode_changed) {
