@@ -54,7 +54,8 @@ int cmd_launch(const LaunchArgs& a) {
   launch::Supervisor sup(std::move(spec), o);
   if (a.dry_run) {
     for (const auto& c : sup.children()) {
-      std::string line;
+      // rt_priority as the shell would say it (the supervisor sets it between fork and exec).
+      std::string line = c.spec.rt_priority ? "chrt -f " + std::to_string(c.spec.rt_priority) + " " : "";
       for (const auto& s : sup.command_of(c)) line += s + " ";
       std::printf("%s\n", line.c_str());
     }
