@@ -700,18 +700,18 @@ class PlannerService {
     // (the save used to come after the commands; a SIGKILL right after the log line lost it).
     // The learned controller to store and the mode record go in the same transaction: a planner
     // killed after it has decided restarts with the controller and in the mode that runs it.
-    const bool config_changed = std::any_of(actions.begin(), actions.end(),
-                                            [](const brains::Action& a) { return a.kind == AK::kSetSensorR; });
+    bool config_changed = false, new_order = false;
     const brains::Controller* to_store = nullptr;
     for (const auto& a : actions) {
+      config_changed = config_changed || a.kind == AK::kSetSensorR;
+      new_order = new_order || a.kind == AK::kStartLearning;
       if (a.kind == AK::kStoreController && learned_ && learned_->id == a.controller_id) to_store = &*learned_;
     }
     brains::ModeRecord mode = brains::mode_record(planner_.state(), saved_mode_);
     mode.launch = launch_;
     // A new learning order (a retry too) is decided, not sent: no order in force until
     // learning_order() has written its number (a resume then orders it anew).
-    if (std::any_of(actions.begin(), actions.end(), [](const brains::Action& a) { return a.kind == AK::kStartLearning; }) &&
-        !resume_order_) {
+    if (new_order && !resume_order_) {
       mode.order_seq = 0;
       mode.order_step = 0;
       mode.order_budget = 0.0;
@@ -769,7 +769,8 @@ class PlannerService {
   // take it for the duplicate it is (their inbox is per issuer and in order, and it is the
   // first command to the control role of a restarted planner), the others begin it.
   void learning_order(const brains::Action& a) {
-    brains::ModeRecord rec = saved_mode_;
+    brains::ModeRecord rec = brains::mode_record(planner_.state());  // (not saved_mode_: a failed save leaves it old)
+    rec.launch = launch_;
     if (resume_order_) {
       rec.order_seq = resume_order_->order_seq;
       rec.order_step = resume_order_->order_step;

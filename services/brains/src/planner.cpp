@@ -33,14 +33,20 @@ FaultSignature effective_signature(const FaultSignature& f, const ResourceMemory
   return s;
 }
 
-void begin_learning(Decision& d, const FaultSignature& sig, const std::string& why) {
+// The starting point is `preferred` when it is still stored (a resumed order's), else the
+// closest stored controller to `sig`, else none.
+void begin_learning(Decision& d, const FaultSignature& sig, const std::string& why,
+                    const std::string& preferred = {}) {
   PlannerState& s = d.next;
   d.actions.push_back(act(ActionKind::kDisableMonitor, "monitor off while learning: " + why));
-  const auto closest = closest_controller(s.solutions, sig);
+  const auto kept = std::find_if(s.solutions.begin(), s.solutions.end(),
+                                 [&](const ControllerSummary& c) { return !preferred.empty() && c.id == preferred; });
+  const auto closest = kept != s.solutions.end() ? std::optional(*kept) : closest_controller(s.solutions, sig);
   const std::string start = closest ? closest->id : std::string{};
   d.actions.push_back(act(ActionKind::kSendController,
-                          closest ? "starting point: closest stored controller " + start +
-                                        " (signature " + fv_string(closest->fault_signature) + ")"
+                          closest ? "starting point: " + std::string(kept != s.solutions.end() ? "the order's" : "closest") +
+                                        " stored controller " + start + " (signature " +
+                                        fv_string(closest->fault_signature) + ")"
                                   : "no stored controller: learn from scratch",
                           start));
   d.actions.push_back(act(ActionKind::kStartLearning, "learn a controller for " + fv_string(sig),
@@ -48,6 +54,15 @@ void begin_learning(Decision& d, const FaultSignature& sig, const std::string& w
   s.mode = PlannerMode::kLearning;
   s.current_faults = sig;
   s.active_controller = start;
+}
+
+// Mode running with stored controller `id`: send it, monitor on, g2.
+void run_controller(Decision& d, const std::string& id, const std::string& what) {
+  d.actions.push_back(act(ActionKind::kSendController, what + " " + id, id));
+  d.actions.push_back(act(ActionKind::kEnableMonitor, "monitor the task"));
+  d.actions.push_back(act(ActionKind::kTaskEnable, "g2: run the task with " + id));
+  d.next.mode = PlannerMode::kRunning;
+  d.next.active_controller = id;
 }
 
 void shutdown(Decision& d, const std::string& why) {
@@ -79,11 +94,7 @@ struct Rules {
       return;
     }
     d.reason = "mode 1 (default): send the default controller, keep the strategy";
-    d.actions.push_back(act(ActionKind::kSendController, "default controller " + c->id, c->id));
-    d.actions.push_back(act(ActionKind::kEnableMonitor, "monitor the task"));
-    d.actions.push_back(act(ActionKind::kTaskEnable, "g2: run the task with " + c->id));
-    d.next.mode = PlannerMode::kRunning;
-    d.next.active_controller = c->id;
+    run_controller(d, c->id, "default controller");
   }
 
   void operator()(const FaultVectorEvent& e) {
@@ -280,34 +291,15 @@ struct Rules {
         }
         restore();
         d.reason = "resume: mode running with controller " + r.active_controller + " for " + fv_string(r.faults);
-        d.actions.push_back(act(ActionKind::kSendController, "restored controller " + r.active_controller,
-                                r.active_controller));
-        d.actions.push_back(act(ActionKind::kEnableMonitor, "monitor the task"));
-        d.actions.push_back(act(ActionKind::kTaskEnable, "g2: run the task with " + r.active_controller));
-        d.next.mode = PlannerMode::kRunning;
-        d.next.active_controller = r.active_controller;
+        run_controller(d, r.active_controller, "restored controller");
         return;
-      case PlannerMode::kLearning: {
+      case PlannerMode::kLearning:
         restore();
-        std::string start = r.active_controller;
-        if (!start.empty() && !stored(start)) {
-          const auto c = closest_controller(in.solutions, r.faults);
-          start = c ? c->id : std::string{};
-        }
         d.reason = "resume: mode learning for " + fv_string(r.faults) +
                    (r.order_seq != 0 ? ", the order of step " + std::to_string(r.order_step) + " again"
                                      : ", ordered now (the restart came before the order was sent)");
-        d.actions.push_back(act(ActionKind::kDisableMonitor, "monitor off while learning (restored)"));
-        d.actions.push_back(act(ActionKind::kSendController,
-                                start.empty() ? "restored: learn from scratch" : "restored starting point " + start,
-                                start));
-        d.actions.push_back(act(ActionKind::kStartLearning, "learn a controller for " + fv_string(r.faults) +
-                                                                (r.order_seq != 0 ? " (restored order)" : ""),
-                                start));
-        d.next.mode = PlannerMode::kLearning;
-        d.next.active_controller = start;
+        begin_learning(d, r.faults, r.order_seq != 0 ? "restored order" : "restored", r.active_controller);
         return;
-      }
       case PlannerMode::kShutdown:
         restore();
         d.next.active_controller = r.active_controller;
@@ -315,8 +307,6 @@ struct Rules {
         shutdown(d, "restored after a planner restart");
         return;
     }
-    d.reason = "resume: unknown stored mode: as a start";
-    (*this)(StartTask{});
   }
 
   void operator()(const OperatorReset&) {

@@ -142,9 +142,11 @@ void Supervisor::start(Child& c) {
   for (const auto& s : argv) a.push_back(const_cast<char*>(s.c_str()));
   a.push_back(nullptr);
   const std::string rt_refused =
-      "launch: " + c.spec.name + ": rt_priority " + std::to_string(c.spec.rt_priority) +
-      ": SCHED_FIFO refused (it needs root, CAP_SYS_NICE or `ulimit -r` >= " + std::to_string(c.spec.rt_priority) +
-      "): running with the normal scheduler\n";
+      c.spec.rt_priority == 0
+          ? std::string()
+          : "launch: " + c.spec.name + ": rt_priority " + std::to_string(c.spec.rt_priority) +
+                ": SCHED_FIFO refused (it needs root, CAP_SYS_NICE or `ulimit -r` >= " +
+                std::to_string(c.spec.rt_priority) + "): running with the normal scheduler\n";
   const pid_t pid = ::fork();
   if (pid == 0) {
     sigset_t none;

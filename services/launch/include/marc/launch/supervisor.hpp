@@ -67,10 +67,6 @@ class Supervisor {
   const SystemSpec& spec() const { return spec_; }
   int domain() const { return opt_.domain ? *opt_.domain : spec_.domain; }
   const service::Outcome& outcome() const { return outcome_; }  // after run()
-  // What this launch's processes get as MARC_LAUNCH_ID, the same across their restarts: the
-  // environment's MARC_LAUNCH_ID when set (one id for the supervisors of several hosts), else
-  // made here. A planner resumes its stored mode only within one launch (docs/fault-tolerance.md).
-  const std::string& launch_id() const { return launch_id_; }
   // argv a process is started with (for tests and --dry-run).
   std::vector<std::string> command_of(const Child& c) const;
 
@@ -83,6 +79,9 @@ class Supervisor {
   SystemSpec spec_;
   SupervisorOptions opt_;
   std::vector<Child> children_;
+  // What this launch's processes get as MARC_LAUNCH_ID, the same across their restarts: the
+  // environment's MARC_LAUNCH_ID when set (one id for the supervisors of several hosts), else
+  // made here. A planner resumes its stored mode only within one launch (docs/fault-tolerance.md).
   std::string launch_id_;
   bool stopping_ = false;
   service::Outcome outcome_;
