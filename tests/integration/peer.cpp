@@ -10,7 +10,8 @@
 //                 "published N" (recorder loss test, wire capture)
 //   relay         republish every GpsSample of --topic on --echo-topic from the listener, with
 //                 position[2] set to --first (a stage of `scripts/bench system`'s chain floor;
-//                 --echo-topic "" only takes: a passive reader like the monitor)
+//                 --echo-topic "" only takes: a passive reader like the monitor; --profile P, the
+//                 QoS profile of both, default stream)
 #include <signal.h>
 
 #include <chrono>
@@ -43,6 +44,7 @@ struct Args {
   int depth = 4;
   std::string reliability = "reliable";
   std::string echo_topic;
+  std::string profile = "stream";
 };
 
 Args parse(int argc, char** argv) {
@@ -61,6 +63,7 @@ Args parse(int argc, char** argv) {
     else if (k == "--depth") a.depth = std::stoi(v);
     else if (k == "--reliability") a.reliability = v;
     else if (k == "--echo-topic") a.echo_topic = v;
+    else if (k == "--profile") a.profile = v;
     else throw std::runtime_error("unknown option " + k);
   }
   return a;
@@ -242,7 +245,7 @@ int main(int argc, char** argv) try {
     wait_for_signal(500);
   } else if (a.mode == "relay") {
     // A stage with no work: the floor of one hop of the system's control path.
-    const auto q = qos->profile("stream");
+    const auto q = qos->profile(a.profile);
     std::unique_ptr<bus::Writer<sensors::GpsSample>> w;
     if (!a.echo_topic.empty()) w = std::make_unique<bus::Writer<sensors::GpsSample>>(*part, a.echo_topic, q);
     std::mutex wm;

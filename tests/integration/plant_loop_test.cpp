@@ -3,7 +3,8 @@
 // vendor mix; the realtime watchdog zeroes a lost controller's wheels and releases them when it
 // is back; lockstep steps on after its timeout and recovers; `marc inject` reaches the plant and
 // reports the plant's answer (applied or refused) to its own injection.
-// Domain ids 140..142, 145 and 210..219 (this file only; 146..149 are launch_test's).
+// Domain ids 140..142, 145 and 210..219 (this file only; 143..144 are capture_test's, 146..149
+// launch_test's).
 #include <gtest/gtest.h>
 #include <unistd.h>
 
@@ -12,6 +13,9 @@
 #include <cstdio>
 #include <fstream>
 #include <memory>
+#include <array>
+#include <optional>
+#include <map>
 #include <sstream>
 #include <filesystem>
 #include <string>
@@ -152,8 +156,78 @@ struct TickWatch {
   }
 };
 
+// The tick is the step's sensor frame (docs/services.md, "The sensor frame"): for every step, its
+// readings are those of the step's samples on marc/sensors/*, its mask names the samples
+// written, and a module not sampled (a GPS dropout, injected) reads 0. A Fast DDS plant read by
+// Cyclone, so the new fields cross vendors too.
+TEST(PlantTick, CarriesTheReadingsOfItsStepsSensorSamples) {
+  const int domain = 213;
+  const std::string d = std::to_string(domain);
+  auto qos = std::make_shared<bus::QosFile>(bus::QosFile::load(bus::QosFile::default_path()));
+  auto part = bus::make_participant({Vendor::kCycloneDds, domain, "test"}, qos);
+  const auto clock = service::ClockMode::kRealtime;  // no controller needed: the watchdog zeroes
+  auto q = [&](std::string_view t) { return service::topic_qos(*qos, t, clock); };
+  bus::Waker w;
+  bus::Reader<sensors::PlantTick> tick_r(*part, std::string(topics::kTick.name), q(topics::kTick.name), {&w, {}});
+  bus::Reader<sensors::EncoderSample> enc_r(*part, std::string(topics::kEncoder.name), q(topics::kEncoder.name),
+                                            {&w, {}});
+  bus::Reader<sensors::GpsSample> gps_r(*part, std::string(topics::kGps.name), q(topics::kGps.name), {&w, {}});
+  bus::Reader<sensors::InsSample> ins_r(*part, std::string(topics::kIns.name), q(topics::kIns.name), {&w, {}});
+  test::Child plant({bin("marc-plant"), "--dds", "fastdds", "--domain", d, "--clock", "realtime", "--max-steps",
+                     "500"},
+                    tmp("tick.plant.out"), tmp("tick.plant.log"));
+  // From step 250 on, 30 steps without a GPS fix: the samples of steps 251..280 (a fault from
+  // step s acts on the step s -> s + 1). The injection is taken well before (2.5 s).
+  test::Child inj({bin("marc"), "inject", "sensor_dropout", "gps", "--at", "250", "--duration", "0.3", "--dds",
+                   "fastdds", "--domain", d},
+                  tmp("tick.inj.out"), tmp("tick.inj.err"));
+  ASSERT_EQ(inj.wait(30s), 0) << slurp(tmp("tick.inj.err"));
+  std::map<std::uint64_t, sensors::PlantTick> ticks;
+  std::map<std::uint64_t, std::array<std::optional<double>, 6>> samples;  // enc 1-4, gps x, ins heading
+  const auto end = Clock::now() + 30s;
+  while (Clock::now() < end && !ticks.count(499)) {
+    sensors::PlantTick t;
+    while (tick_r.take(t)) ticks[t.stamp().step()] = t;
+    sensors::EncoderSample e;
+    while (enc_r.take(e)) samples[e.stamp().step()][e.wheel() - 1u] = e.omega();
+    sensors::GpsSample g;
+    while (gps_r.take(g)) samples[g.stamp().step()][4] = g.position()[0];
+    sensors::InsSample i;
+    while (ins_r.take(i)) samples[i.stamp().step()][5] = i.heading();
+    w.wait_for(20ms);
+  }
+  EXPECT_EQ(plant.wait(20s), 0) << slurp(tmp("tick.plant.log"));
+  int compared = 0, lost = 0, readings = 0, gps_off = 0;
+  for (const auto& [n, t] : ticks) {
+    if (n < 1 || n >= 500) continue;
+    ++compared;
+    const auto& s = samples[n];
+    for (std::size_t k = 0; k < 6; ++k) {
+      const bool bit = (t.samples_mask() >> k) & 1u;
+      const double reading = k < 4 ? t.enc_omega()[k] : k == 4 ? t.gps_position()[0] : t.ins_heading();
+      if (s[k]) {  // a sample was written: the tick names it and carries its value
+        EXPECT_TRUE(bit) << "step " << n << " module " << k;
+        EXPECT_EQ(reading, *s[k]) << "step " << n << " module " << k;
+        ++readings;
+      } else if (bit) {
+        ++lost;  // best effort (the realtime streams): the sample was lost on the way
+      } else {
+        EXPECT_EQ(reading, 0.0) << "step " << n << " module " << k << ": not sampled, and not 0";
+      }
+    }
+    const bool dropped = n > 250 && n <= 280;
+    EXPECT_EQ(((t.samples_mask() >> 4) & 1u) == 0, dropped) << "step " << n << " mask " << int(t.samples_mask());
+    if (!((t.samples_mask() >> 4) & 1u)) ++gps_off;
+  }
+  std::printf("[tick] %d steps compared: %d readings equal to their samples, %d samples lost, GPS off at %d\n",
+              compared, readings, lost, gps_off);
+  EXPECT_GE(compared, 400);  // from the match on (the plant steps at once), best effort
+  EXPECT_LE(lost, compared * 6 / 20);
+  EXPECT_GE(gps_off, 25);
+}
+
 TEST(PlantRealtime, WatchdogZeroesALostControllerAndReleasesItWhenBack) {
-  const Mix m{"rt", Vendor::kCycloneDds, Vendor::kCycloneDds, Vendor::kCycloneDds, Vendor::kCycloneDds, 143};
+  const Mix m{"rt", Vendor::kCycloneDds, Vendor::kCycloneDds, Vendor::kCycloneDds, Vendor::kCycloneDds, 211};
   TickWatch watch(Vendor::kCycloneDds, m.domain, service::ClockMode::kRealtime);
   test::Child plant({bin("marc-plant"), "--domain", std::to_string(m.domain), "--clock", "realtime"},
                     tmp("rt.plant.out"), tmp("rt.plant.log"));
@@ -189,7 +263,7 @@ TEST(PlantRealtime, WatchdogZeroesALostControllerAndReleasesItWhenBack) {
 }
 
 TEST(PlantLockstep, StepsOnAfterTheTimeoutAndRecoversWhenTheControllerIsBack) {
-  const Mix m{"ls", Vendor::kFastDds, Vendor::kCycloneDds, Vendor::kCycloneDds, Vendor::kFastDds, 144};
+  const Mix m{"ls", Vendor::kFastDds, Vendor::kCycloneDds, Vendor::kCycloneDds, Vendor::kFastDds, 212};
   TickWatch watch(Vendor::kCycloneDds, m.domain, service::ClockMode::kLockstep);
   Stages stages(m, "lockstep", {"--goal", "35", "35"}, "ls");
   test::Child plant({bin("marc-plant"), "--dds", "fastdds", "--domain", std::to_string(m.domain),

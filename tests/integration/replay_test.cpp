@@ -82,9 +82,9 @@ std::set<std::uint64_t> steps_of(const std::vector<nlohmann::json>& samples) {
   return s;
 }
 
-const std::set<std::string> kMonitorInputs{"marc/sensors/encoder", "marc/sensors/gps", "marc/sensors/ins",
-                                           "marc/sim/tick", "marc/estimation/state",
-                                           "marc/estimation/reference"};
+// The monitor's inputs: the tick carries the step's sensor frame (the per-sensor topics are not
+// read by the monitor).
+const std::set<std::string> kMonitorInputs{"marc/sim/tick", "marc/estimation/state", "marc/estimation/reference"};
 
 // ------------------------------------------------------------------ replay into a fresh monitor
 TEST(Replay, ACase2RecordingReplayedIntoAFreshMonitorGivesTheRecordedFaultVectors) {
@@ -146,7 +146,7 @@ TEST(Replay, ACase2RecordingReplayedIntoAFreshMonitorGivesTheRecordedFaultVector
       << slurp(dir / "rec2.err");
   const int played = marc::test::Child({bin("marc"), "play", orig.string(), "--dds", "cyclonedds", "--domain", "221",
                                         "--topics",
-                                        "^marc/(sensors/(encoder|gps|ins)|sim/tick|estimation/(state|reference))$",
+                                        "^marc/(sim/tick|estimation/(state|reference))$",
                                         "--wait-readers", "20"},
                                        (dir / "play.out").string(), (dir / "play.err").string())
                          .wait(240s);

@@ -1,9 +1,11 @@
 // marc_estimator: per-side encoder Kalman filters + the 16-state EKF as a DDS participant.
-// Sensor streams + the plant's step tick + system config (R per module) -> state estimate.
+// The plant's step tick (which carries the step's sensor frame) + system config (R per module)
+// -> state estimate.
 //
-// Step n is processed once the tick of step n and every sample it names (samples_mask) are
-// here, or --wait-ms after the tick (realtime: a lost sample; the EKF goes on without it). A
-// re-sent tick of the step just done re-sends its estimate (the plant's lockstep recovery).
+// Step n is processed when the tick of step n arrives, with the readings it carries (those its
+// samples_mask names): the per-sensor topics are not read, one sample per step instead of
+// seven (docs/services.md, "The sensor frame"). A re-sent tick of the step just done re-sends
+// its estimate (the plant's lockstep recovery).
 #include <array>
 #include <chrono>
 #include <optional>
@@ -21,14 +23,10 @@ namespace {
 
 class EstimatorService {
  public:
-  EstimatorService(service::Context& ctx, int wait_ms)
+  explicit EstimatorService(service::Context& ctx)
       : ctx_(ctx),
-        wait_(std::chrono::milliseconds(wait_ms)),
         est_(plant::Simulation::estimator_config(plant::SimulationConfig{})),
         out_w_(service::make_writer(ctx.participant, topics::kEstimate, ctx.opt.clock)),
-        enc_r_(ctx.participant, std::string(topics::kEncoder.name), qos(topics::kEncoder.name), ctx.drive.hooks()),
-        gps_r_(ctx.participant, std::string(topics::kGps.name), qos(topics::kGps.name), ctx.drive.hooks()),
-        ins_r_(ctx.participant, std::string(topics::kIns.name), qos(topics::kIns.name), ctx.drive.hooks()),
         tick_r_(ctx.participant, std::string(topics::kTick.name), qos(topics::kTick.name), ctx.drive.hooks()),
         cfg_r_(ctx.participant, std::string(topics::kSystemConfig.name), {&ctx.waker, {}}) {}
 
@@ -39,61 +37,35 @@ class EstimatorService {
       service::Drive::Pass p(ctx_.drive);
       ctx_.status.set_mode(agents::AgentMode::MODE_RUNNING, "estimating");
     }
-    // A listener's pass that leaves a step waiting for its missing samples wakes this thread,
-    // whose timer then gives up on them at pending_at_ + wait_.
     ctx_.drive.start([this] {
-      const auto before = pending_ ? std::optional<Clock::time_point>(pending_at_) : std::nullopt;
       pass();
-      return pending_ && before != pending_at_;
+      return false;
     });
     while (!ctx_.stopping()) {
-      std::optional<Clock::time_point> give_up_at;
       {
         service::Drive::Pass p(ctx_.drive);
         pass();
-        if (pending_) give_up_at = pending_at_ + wait_;
       }
-      if (give_up_at) {
-        ctx_.waker.wait_until(*give_up_at);
-      } else {
-        ctx_.waker.wait_for(std::chrono::milliseconds(500));
-      }
+      ctx_.waker.wait_for(std::chrono::milliseconds(500));
     }
     ctx_.drive.stop();
-    ctx_.log.info("summary: steps {}, incomplete steps {}, gaps {}, plant restarts {}, rejected {}",
-                  done_ ? *done_ : 0, incomplete_, gaps_, restarts_,
-                  service::rejected_of(enc_r_, gps_r_, ins_r_, tick_r_, cfg_r_));
+    ctx_.log.info("summary: steps {}, gaps {}, plant restarts {}, rejected {}", done_ ? *done_ : 0, gaps_,
+                  restarts_, service::rejected_of(tick_r_, cfg_r_));
     return 0;
   }
 
  private:
-  // One pass (on this thread or a sensor/tick listener's: service::Drive).
+  // One pass (on this thread or the tick listener's: service::Drive).
   void pass() {
     drain();
-    const auto now = Clock::now();
-    if (pending_ && (complete(*pending_) || now >= pending_at_ + wait_)) {
-      if (!complete(*pending_)) ++incomplete_;
-      process(*pending_);
-      pending_.reset();
-    }
-    ctx_.status.set_rejected(service::rejected_of(enc_r_, gps_r_, ins_r_, tick_r_, cfg_r_));
-    ctx_.status.tick(now);
+    ctx_.status.set_rejected(service::rejected_of(tick_r_, cfg_r_));
+    ctx_.status.tick(Clock::now());
   }
 
   bus::QosProfile qos(std::string_view topic) const {
     return service::topic_qos(ctx_.participant.qos(), topic, ctx_.opt.clock);
   }
-  bool complete(const sensors::PlantTick& t) const {
-    return frames_.complete(t.stamp().step(), t.samples_mask());
-  }
-
   void drain() {
-    sensors::EncoderSample e;
-    while (enc_r_.take(e)) frames_.add(e);
-    sensors::GpsSample g;
-    while (gps_r_.take(g)) frames_.add(g);
-    sensors::InsSample i;
-    while (ins_r_.take(i)) frames_.add(i);
     mission::SystemConfig c;
     while (cfg_r_.take(c)) apply(c);
     sensors::PlantTick t;
@@ -108,7 +80,6 @@ class EstimatorService {
       est_.reset();
       reapply_config();
       done_.reset();
-      pending_.reset();
       frames_.reset();
     }
     run_id_ = t.run_id();
@@ -116,14 +87,8 @@ class EstimatorService {
       if (n == *done_) out_w_.write(last_);  // the plant re-sent: our answer was lost or late
       return;
     }
-    if (pending_ && pending_->stamp().step() < n) {  // a newer tick: finish the older one now
-      ++incomplete_;
-      process(*pending_);
-    }
-    if (!pending_ || pending_->stamp().step() != n) {
-      pending_ = t;
-      pending_at_ = Clock::now();
-    }
+    frames_.add(t);  // the step's readings
+    process(t);
   }
 
   void process(const sensors::PlantTick& t) {
@@ -208,39 +173,26 @@ class EstimatorService {
   }
 
   service::Context& ctx_;
-  std::chrono::milliseconds wait_;
   plant::Estimator est_;
   bus::Writer<estimation::StateEstimate> out_w_;
-  bus::Reader<sensors::EncoderSample> enc_r_;
-  bus::Reader<sensors::GpsSample> gps_r_;
-  bus::Reader<sensors::InsSample> ins_r_;
   bus::Reader<sensors::PlantTick> tick_r_;
   bus::Reader<mission::SystemConfig> cfg_r_;
   service::FrameAssembler frames_;
-  std::optional<sensors::PlantTick> pending_;
-  Clock::time_point pending_at_{};
   std::optional<std::uint64_t> done_;
   std::optional<std::uint32_t> run_id_;
   std::optional<mission::SystemConfig> config_;
   estimation::StateEstimate last_;
-  std::uint64_t incomplete_ = 0, gaps_ = 0, restarts_ = 0;
+  std::uint64_t gaps_ = 0, restarts_ = 0;
 };
 
 }  // namespace
 
 int main(int argc, char** argv) {
   service::Options opt{"estimator", common::Role::ROLE_ESTIMATOR};
-  int wait_ms = -1;
   return service::run(
-      argc, argv, "marc_estimator: encoder filters + 16-state EKF on DDS", opt,
-      [&](CLI::App& app) {
-        app.add_option("--wait-ms", wait_ms,
-                       "after a tick, wait this long for its samples (default: realtime 4, lockstep 1000)")
-            ->check(CLI::Range(0, 60000));
-      },
+      argc, argv, "marc_estimator: encoder filters + 16-state EKF on DDS", opt, {},
       [&](service::Context& ctx) {
-        if (wait_ms < 0) wait_ms = ctx.opt.clock == service::ClockMode::kLockstep ? 1000 : 4;
-        EstimatorService e(ctx, wait_ms);
+        EstimatorService e(ctx);
         return e.run();
       });
 }

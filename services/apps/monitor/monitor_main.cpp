@@ -1,6 +1,6 @@
-// marc-monitor: the monitor agent (thesis §4.3, SPEC §4): per step n, the sensor samples of n
-// (named by the plant's tick) and the tracking errors of the estimate (reference n - estimate
-// n) go into the 7-network monitor (db4 wavelet features + FuzzyART); every 64-step window it
+// marc-monitor: the monitor agent (thesis §4.3, SPEC §4): per step n, the sensor frame of n (the
+// readings the plant's tick carries) and the tracking errors of the estimate (reference n -
+// estimate n) go into the 7-network monitor (db4 wavelet features + FuzzyART); every 64-step window it
 // publishes the fault vector {f_enc1..4, f_gps, f_ins, f_unc} (TRANSIENT_LOCAL: a restarted
 // planner sees the last one). Disabled by the planner during learning (CMD_MONITOR_DISABLE).
 // --state FILE: the FuzzyART networks and the calibration are saved after every window and
@@ -46,14 +46,13 @@ class MonitorService {
         give_up_(ctx.opt.clock == service::ClockMode::kLockstep ? 64 : 16),
         monitor_(config),
         fv_w_(ctx.participant, std::string(topics::kFaultVector.name)),
-        enc_r_(ctx.participant, std::string(topics::kEncoder.name), qos(topics::kEncoder.name), {&ctx.waker, {}}),
-        gps_r_(ctx.participant, std::string(topics::kGps.name), qos(topics::kGps.name), {&ctx.waker, {}}),
-        ins_r_(ctx.participant, std::string(topics::kIns.name), qos(topics::kIns.name), {&ctx.waker, {}}),
-        tick_r_(ctx.participant, std::string(topics::kTick.name), qos(topics::kTick.name), {&ctx.waker, {}}),
-        est_r_(ctx.participant, std::string(topics::kEstimate.name), qos(topics::kEstimate.name), {&ctx.waker, {}}),
-        ref_r_(ctx.participant, std::string(topics::kReference.name), qos(topics::kReference.name), {&ctx.waker, {}}),
+        tick_r_(ctx.participant, std::string(topics::kTick.name), qos(topics::kTick.name), ctx.drive.hooks()),
+        est_r_(ctx.participant, std::string(topics::kEstimate.name), qos(topics::kEstimate.name), ctx.drive.hooks()),
+        ref_r_(ctx.participant, std::string(topics::kReference.name), qos(topics::kReference.name), ctx.drive.hooks()),
         cmd_r_(ctx.participant, std::string(topics::kAgentCommand.name), {&ctx.waker, {}}),
         cfg_r_(ctx.participant, std::string(topics::kSystemConfig.name), {&ctx.waker, {}}) {}
+
+  ~MonitorService() { ctx_.drive.stop(); }  // before the members a listener's pass uses go
 
   int run() {
     ctx_.log.info(std::string("step 0: the unmodelled network's default mode starts at ") +
@@ -76,13 +75,25 @@ class MonitorService {
       }
     }
     ctx_.status.set_mode(agents::AgentMode::MODE_RUNNING, "monitoring");
-    while (!ctx_.stopping()) {
+    // With the listener delivery a stream sample runs the pass on the vendor's listener thread
+    // (no wake-up of this thread per sample: three samples a step); commands, the configuration
+    // and the status stay on this thread, which a command's reader still wakes.
+    ctx_.drive.start([this] {
       drain();
-      ctx_.status.set_ack(inbox_.ack());
-      ctx_.status.set_rejected(service::rejected_of(enc_r_, gps_r_, ins_r_, tick_r_, est_r_, ref_r_, cmd_r_, cfg_r_));
-      ctx_.status.tick();
+      return false;
+    });
+    while (!ctx_.stopping()) {
+      {
+        service::Drive::Pass p(ctx_.drive);
+        drain();
+        ctx_.status.set_ack(inbox_.ack());
+        ctx_.status.set_rejected(
+            service::rejected_of(tick_r_, est_r_, ref_r_, cmd_r_, cfg_r_));
+        ctx_.status.tick();
+      }
       ctx_.waker.wait_for(std::chrono::milliseconds(200));
     }
+    ctx_.drive.stop();
     ctx_.log.info("summary: steps {}, windows {}, alarms {}, steps lost on the way {}, skipped at the start {}, "
                   "windows not analysed (over {} steps missing) {}, missing steps held in analysed windows {}",
                   pushed_, monitor_.windows_analysed(), alarms_, gaps_, joined_late_, kMaxMissing, windows_skipped_,
@@ -116,15 +127,11 @@ class MonitorService {
     while (cmd_r_.take(c)) {
       if (agents_common::addressed_to(c, ctx_.opt.agent_id, common::Role::ROLE_MONITOR) && inbox_.accept(c)) apply(c);
     }
-    sensors::EncoderSample e;
-    while (enc_r_.take(e)) frames_.add(e);
-    sensors::GpsSample g;
-    while (gps_r_.take(g)) frames_.add(g);
-    sensors::InsSample i;
-    while (ins_r_.take(i)) frames_.add(i);
-    sensors::PlantTick t;
+    sensors::PlantTick t;  // the step's sensor frame: its readings and which were sampled
     while (tick_r_.take(t)) {
-      if (!stale(t.stamp().step())) at(t.stamp().step()).mask = t.samples_mask();
+      if (stale(t.stamp().step())) continue;
+      frames_.add(t);
+      at(t.stamp().step()).mask = t.samples_mask();
     }
     estimation::StateEstimate es;
     while (est_r_.take(es)) {
@@ -360,9 +367,6 @@ class MonitorService {
   std::optional<Window> window_;
   brains::Monitor monitor_;
   bus::Writer<monitor::FaultVector> fv_w_;
-  bus::Reader<sensors::EncoderSample> enc_r_;
-  bus::Reader<sensors::GpsSample> gps_r_;
-  bus::Reader<sensors::InsSample> ins_r_;
   bus::Reader<sensors::PlantTick> tick_r_;
   bus::Reader<estimation::StateEstimate> est_r_;
   bus::Reader<estimation::Reference> ref_r_;

@@ -137,12 +137,14 @@ class PlantService {
       publish_step();
     }
     // A wheel command's listener takes it at once (realtime: its arrival time is the control
-    // path's end; the step itself stays on this thread's 10 ms timer). Lockstep: the step is
-    // due when all four are here, which this thread decides: it is woken after every pass.
+    // path's end; the step itself stays on this thread's 10 ms timer). Lockstep: the pass that
+    // takes the fourth command of step n runs step n at once (advance_if_complete), on the
+    // listener thread with the listener delivery; this thread keeps the deadlines (re-sends, the
+    // timeout, the start gate) and is woken only when the run is done.
     const bool lockstep = ctx_.opt.clock == service::ClockMode::kLockstep;
     ctx_.drive.start([this, lockstep] {
       drain();
-      return lockstep;
+      return lockstep && advance_if_complete() && done();
     });
     const int rc = lockstep ? run_lockstep() : run_realtime();
     ctx_.drive.stop();
@@ -276,6 +278,9 @@ class PlantService {
     const auto& o = world_.output();
     const auto n = static_cast<std::uint64_t>(o.step);
     const auto stamp = service::stamp_of(n);
+    // The tick carries the step's readings too (the estimator's and the monitor's input): the
+    // per-sensor samples are for whoever reads one sensor (tools, a recording, a replay).
+    sensors::PlantTick k;
     std::uint8_t mask = 0;
     for (int i = 0; i < plant::kWheels; ++i) {
       const auto& e = o.sensors.enc[static_cast<std::size_t>(i)];
@@ -284,20 +289,30 @@ class PlantService {
       s.wheel(static_cast<std::uint8_t>(i + 1));
       s.stamp(stamp);
       s.omega(e.omega);
-      if (enc_w_.write(s)) mask |= static_cast<std::uint8_t>(1u << i);
+      if (enc_w_.write(s)) {  // validated: a reading out of its range is in neither sample
+        mask |= static_cast<std::uint8_t>(1u << i);
+        k.enc_omega()[static_cast<std::size_t>(i)] = e.omega;
+      }
     }
     if (o.sensors.gps.valid) {
       sensors::GpsSample g;
       g.stamp(stamp);
       g.position({o.sensors.gps.enu[0], o.sensors.gps.enu[1], o.sensors.gps.enu[2]});
-      if (gps_w_.write(g)) mask |= 1u << 4;
+      if (gps_w_.write(g)) {
+        mask |= 1u << 4;
+        k.gps_position(g.position());
+      }
     }
     if (o.sensors.ins.valid) {
       sensors::InsSample s;
       s.stamp(stamp);
       s.position({o.sensors.ins.enu[0], o.sensors.ins.enu[1], o.sensors.ins.enu[2]});
       s.heading(o.sensors.ins.heading);
-      if (ins_w_.write(s)) mask |= 1u << 5;
+      if (ins_w_.write(s)) {
+        mask |= 1u << 5;
+        k.ins_position(s.position());
+        k.ins_heading(s.heading());
+      }
     }
     sensors::GroundTruth t;
     t.stamp(stamp);
@@ -316,7 +331,6 @@ class PlantService {
     }
     t.active_faults(active);
     truth_w_.write(t);
-    sensors::PlantTick k;
     k.stamp(stamp);
     k.samples_mask(mask);
     k.command({o.commanded[0], o.commanded[1], o.commanded[2], o.commanded[3]});
@@ -335,60 +349,89 @@ class PlantService {
     publish_step();
   }
 
+  // Which wheels have their command of step n.
+  std::uint8_t have_mask(std::uint64_t n) const {
+    std::uint8_t have = 0;
+    for (int i = 0; i < plant::kWheels; ++i) {
+      const auto& c = cmd_[static_cast<std::size_t>(i)];
+      if (c.have && c.step == n) have |= static_cast<std::uint8_t>(1u << i);
+    }
+    return have;
+  }
+
+  // Lockstep, under the pass: step n when its four commands are here. True when it stepped.
+  bool advance_if_complete() {
+    if (done()) return false;
+    const std::uint8_t have = have_mask(static_cast<std::uint64_t>(world_.output().step));
+    if (have != 0xf) return false;
+    advance(have);
+    return true;
+  }
+
+  // Lockstep, under the pass: step with the commands of `have`, 0 for the others (a timeout).
+  void advance(std::uint8_t have) {
+    const auto n = world_.output().step;
+    plant::Motor4 u{};
+    const std::uint8_t zeroed = static_cast<std::uint8_t>(~have & 0xf);
+    if (zeroed) {
+      ++lockstep_timeouts_;
+      if (zeroed != watchdog_mask_) {
+        ctx_.log.warn("step {}: lockstep timeout ({} ms): wheels mask {:#x} get 0", n,
+                      a_.lockstep_timeout_ms, zeroed);
+      }
+    } else if (watchdog_mask_) {
+      ctx_.log.info("step {}: all four wheel commands back", n);
+    }
+    watchdog_mask_ = zeroed;
+    for (int i = 0; i < plant::kWheels; ++i) {
+      const auto si = static_cast<std::size_t>(i);
+      u[si] = (have >> i) & 1u ? cmd_[si].u : 0.0;
+      if (!((have >> i) & 1u)) ++watchdog_wheel_steps_;
+    }
+    step_with(u);
+    step_began_ = Clock::now();
+    next_resend_ = step_began_ + milliseconds(a_.resend_ms);
+  }
+
+  // This thread's part of lockstep: the step when its own pass completes it (the waker
+  // delivery), and the deadlines of the step in progress, which may be a newer one than at the
+  // last wake-up (a listener's pass stepped meanwhile).
   int run_lockstep() {
     const auto start_by = Clock::now() + std::chrono::duration_cast<Clock::duration>(
                                              std::chrono::duration<double>(a_.start_timeout_s));
-    while (!done()) {
-      const auto n = static_cast<std::uint64_t>(world_.output().step);
-      const auto t0 = Clock::now();
-      auto next_resend = t0 + milliseconds(a_.resend_ms);
-      const auto timeout = n == 0 ? start_by : t0 + milliseconds(a_.lockstep_timeout_ms);
-      std::uint8_t have = 0;
-      while (!ctx_.stopping()) {
-        {
-          service::Drive::Pass p(ctx_.drive);
-          drain();
-          have = 0;
-          for (int i = 0; i < plant::kWheels; ++i) {
-            const auto& c = cmd_[static_cast<std::size_t>(i)];
-            if (c.have && c.step == n) have |= static_cast<std::uint8_t>(1u << i);
-          }
-          if (have == 0xf) break;
-          const auto now = Clock::now();
-          if (now >= timeout) break;
-          if (now >= next_resend) {  // a stage may have missed step n (late joiner, restart)
-            publish_step();
-            next_resend = now + milliseconds(a_.resend_ms);
-          }
-        }
-        ctx_.waker.wait_until(std::min(next_resend, timeout));
-      }
-      if (ctx_.stopping()) break;
-      if (n == 0 && have != 0xf) {
-        ctx_.log.error("step 0: no complete set of wheel commands within {} s (have mask {:#x}); "
-                       "is a controller running on this domain with --clock lockstep?",
-                       a_.start_timeout_s, have);
-        return 3;
-      }
+    {
       service::Drive::Pass p(ctx_.drive);
-      plant::Motor4 u{};
-      const std::uint8_t zeroed = static_cast<std::uint8_t>(~have & 0xf);
-      if (zeroed) {
-        ++lockstep_timeouts_;
-        if (zeroed != watchdog_mask_) {
-          ctx_.log.warn("step {}: lockstep timeout ({} ms): wheels mask {:#x} get 0", n,
-                        a_.lockstep_timeout_ms, zeroed);
+      step_began_ = Clock::now();
+      next_resend_ = step_began_ + milliseconds(a_.resend_ms);
+    }
+    while (!ctx_.stopping()) {
+      Clock::time_point wake_at;
+      {
+        service::Drive::Pass p(ctx_.drive);
+        drain();
+        if (done()) break;
+        if (advance_if_complete()) continue;
+        const auto n = world_.output().step;
+        const auto timeout = n == 0 ? start_by : step_began_ + milliseconds(a_.lockstep_timeout_ms);
+        const auto now = Clock::now();
+        if (now >= timeout) {
+          const std::uint8_t have = have_mask(static_cast<std::uint64_t>(n));
+          if (n == 0) {
+            ctx_.log.error("step 0: no complete set of wheel commands within {} s (have mask {:#x}); "
+                           "is a controller running on this domain with --clock lockstep?",
+                           a_.start_timeout_s, have);
+            return 3;
+          }
+          advance(have);
+          continue;
         }
-      } else if (watchdog_mask_) {
-        ctx_.log.info("step {}: all four wheel commands back", n);
+        if (now >= next_resend_) {  // a stage may have missed step n (late joiner, restart)
+          publish_step();
+          next_resend_ = now + milliseconds(a_.resend_ms);
+        }
+        wake_at = std::min(next_resend_, timeout);
       }
-      watchdog_mask_ = zeroed;
-      for (int i = 0; i < plant::kWheels; ++i) {
-        const auto si = static_cast<std::size_t>(i);
-        u[si] = (have >> i) & 1u ? cmd_[si].u : 0.0;
-        if (!((have >> i) & 1u)) ++watchdog_wheel_steps_;
-      }
-      step_with(u);
+      ctx_.waker.wait_until(wake_at);
     }
     return 0;
   }
@@ -452,6 +495,7 @@ class PlantService {
   std::uint64_t watchdog_wheel_steps_ = 0, lockstep_timeouts_ = 0, overruns_ = 0;
   std::uint64_t injected_ = 0, refused_ = 0;
   std::optional<Clock::time_point> first_step_at_;
+  Clock::time_point step_began_{}, next_resend_{};  // lockstep: the step in progress
   std::array<double, plant::kWheels> max_gap_ms_{};
   std::unique_ptr<LatencyMeter> latency_ = std::make_unique<LatencyMeter>();  // 80 kB: not on the stack
 };

@@ -16,11 +16,13 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <condition_variable>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <map>
 #include <mutex>
+#include <optional>
 #include <regex>
 #include <sstream>
 #include <string>
@@ -180,15 +182,20 @@ bool wait_file(const fs::path& p, std::chrono::seconds limit) {
 struct Chain {
   marc::bench::Stats latency{-1, -1, -1};
   std::uint64_t missed = 0, measured = 0;
+  double steps_per_s = -1;  // lockstep: back to back
 };
 
-Chain chain_floor(const std::string& vendor, int domain, std::uint64_t steps) {
+// The chain's stages: estimator, navigator, control 1-4 (relays in their listeners), a passive
+// reader (the monitor) and an idle ninth process (the planner), all on QoS profile `profile`.
+std::vector<std::unique_ptr<marc::test::Child>> chain_stages(const std::string& vendor, int domain,
+                                                             const std::string& profile) {
   using marc::test::Child;
   const std::string d = std::to_string(domain);
   auto relay = [&](const std::string& in, const std::string& out, int mark) {
     return std::make_unique<Child>(std::vector<std::string>{bin("marc_bus_peer"), "relay", "--dds", vendor, "--domain", d,
                                                             "--topic", in, "--echo-topic", out, "--first",
-                                                            std::to_string(mark), "--linger-ms", "600000"},
+                                                            std::to_string(mark), "--profile", profile, "--linger-ms",
+                                                            "600000"},
                                    "/dev/null", "/dev/null");
   };
   std::vector<std::unique_ptr<Child>> stages;
@@ -196,8 +203,71 @@ Chain chain_floor(const std::string& vendor, int domain, std::uint64_t steps) {
   stages.push_back(relay("chain/estimate", "chain/reference", 0));  // navigator
   for (int k = 1; k <= 4; ++k) stages.push_back(relay("chain/reference", "chain/cmd", k));  // control k
   stages.push_back(relay("chain/sensors", "", 0));                  // monitor: reads, answers nothing
-  stages.push_back(relay("chain/idle", "", 0));                     // planner: idle at 100 Hz
+  stages.push_back(relay("chain/idle", "", 0));                     // planner: idle
+  return stages;
+}
 
+// The lockstep chain floor: the same nine processes and four hops, reliable (as every stream
+// is in lockstep), and the next sample published from the listener that took the 4th answer
+// of the last one (as the plant steps): steps/s with no work in any stage.
+Chain chain_lockstep(const std::string& vendor, int domain, std::uint64_t steps) {
+  auto stages = chain_stages(vendor, domain, "stream_reliable");
+  auto qos = std::make_shared<marc::bus::QosFile>(marc::bus::QosFile::load(marc::bus::QosFile::default_path()));
+  auto part = marc::bus::make_participant({marc::bus::parse_vendor(vendor), domain, "bench-chain"}, qos);
+  const auto q = qos->profile("stream_reliable");
+  marc::bus::Writer<marc::sensors::GpsSample> w(*part, "chain/sensors", q);
+  std::mutex m;
+  std::condition_variable cv;
+  const std::uint64_t warmup = 300, last = warmup + steps;
+  std::uint64_t current = 0;
+  unsigned mask = 0;
+  std::chrono::steady_clock::time_point t_warm{}, t_end{};
+  auto publish = [&](std::uint64_t n) {
+    current = n;
+    mask = 0;
+    marc::sensors::GpsSample g;
+    g.stamp().step(n);
+    w.write(g);
+  };
+  marc::bus::Reader<marc::sensors::GpsSample> r(
+      *part, "chain/cmd", q, {}, [&](const marc::sensors::GpsSample& s, const marc::bus::SampleInfo&) {
+        const int k = static_cast<int>(s.position()[2]);
+        std::lock_guard<std::mutex> lk(m);
+        if (s.stamp().step() != current || k < 1 || k > 4) return;
+        mask |= 1u << (k - 1);
+        if (mask != 0xfu) return;
+        if (current == warmup) t_warm = std::chrono::steady_clock::now();
+        if (current == last) {
+          t_end = std::chrono::steady_clock::now();
+          cv.notify_all();
+          return;
+        }
+        publish(current + 1);
+      });
+  const auto ready_by = std::chrono::steady_clock::now() + 30s;
+  while ((w.matched_count() < 2 || r.matched_count() < 4) && std::chrono::steady_clock::now() < ready_by) {
+    std::this_thread::sleep_for(50ms);
+  }
+  std::this_thread::sleep_for(500ms);  // every hop matched both ways
+  Chain out;
+  {
+    std::unique_lock<std::mutex> lk(m);
+    publish(1);
+    if (cv.wait_for(lk, 120s, [&] { return t_end != std::chrono::steady_clock::time_point{}; })) {
+      out.measured = steps;
+      out.steps_per_s = static_cast<double>(steps) / std::chrono::duration<double>(t_end - t_warm).count();
+    } else {
+      std::fprintf(stderr, "bench system: %s lockstep chain stalled at step %llu\n", vendor.c_str(),
+                   static_cast<unsigned long long>(current));
+    }
+  }
+  for (auto& c : stages) c->signal(SIGTERM);
+  for (auto& c : stages) (void)c->wait(10s);
+  return out;
+}
+
+Chain chain_floor(const std::string& vendor, int domain, std::uint64_t steps) {
+  auto stages = chain_stages(vendor, domain, "stream");
   auto qos = std::make_shared<marc::bus::QosFile>(marc::bus::QosFile::load(marc::bus::QosFile::default_path()));
   auto part = marc::bus::make_participant({marc::bus::parse_vendor(vendor), domain, "bench-chain"}, qos);
   const auto q = qos->profile("stream");
@@ -284,6 +354,9 @@ int main(int argc, char** argv) {
       line(vendor + "_chain_max", c.latency.max, "us");
       line(vendor + "_chain_missed_periods", static_cast<double>(c.missed), "periods");
       line(vendor + "_chain_steps", static_cast<double>(c.measured), "steps");
+      const Chain l = chain_lockstep(vendor, chain_domain + 1, steps);  // 188, 189
+      chains[vendor].steps_per_s = l.steps_per_s;
+      line(vendor + "_chain_lockstep_steps_per_s", l.steps_per_s, "steps/s");
     }
   }
 
@@ -363,26 +436,40 @@ int main(int argc, char** argv) {
     }
   }
 
+  // Lockstep, per vendor: the case-1 mission alone (the headline, against the lockstep chain
+  // floor), then again with `marc record` of the whole domain beside it.
   for (const std::string vendor : {"cyclonedds", "fastdds"}) {
-    const fs::path run = dir / ("lockstep-" + vendor);
-    fs::create_directories(run);
-    const fs::path yaml = run / "system.yaml";
-    std::ofstream(yaml) << system_yaml(vendor, "lockstep", domain, run, controller, 0, true);
-    Recorder rec(vendor, domain, run);
-    rec.mark();
-    marc::test::Child sup({bin("marc"), "launch", yaml.string(), "--log-dir", (run / "logs").string()},
-                          (run / "launch.out").string(), (run / "launch.err").string());
-    const int rc = sup.wait(180s);
-    std::this_thread::sleep_for(500ms);  // the last samples reach the recorder
-    rec.report(vendor + "_lockstep");
-    const std::string timing = marc::test::slurp((run / "timing.json").string());
-    if (rc != 0 || timing.empty()) {
-      std::fprintf(stderr, "bench system: %s lockstep mission failed (rc %d, logs in %s)\n", vendor.c_str(), rc,
-                   run.c_str());
-      return 1;
+    for (const bool recorded : {false, true}) {
+      const fs::path run = dir / ("lockstep-" + vendor + (recorded ? "-recorded" : ""));
+      fs::create_directories(run);
+      const fs::path yaml = run / "system.yaml";
+      std::ofstream(yaml) << system_yaml(vendor, "lockstep", domain, run, controller, 0, true);
+      std::optional<Recorder> rec;
+      if (recorded) {
+        rec.emplace(vendor, domain, run);
+        rec->mark();
+      }
+      marc::test::Child sup({bin("marc"), "launch", yaml.string(), "--log-dir", (run / "logs").string()},
+                            (run / "launch.out").string(), (run / "launch.err").string());
+      const int rc = sup.wait(180s);
+      if (rec) {
+        std::this_thread::sleep_for(500ms);  // the last samples reach the recorder
+        rec->report(vendor + "_lockstep");
+      }
+      const std::string timing = marc::test::slurp((run / "timing.json").string());
+      if (rc != 0 || timing.empty()) {
+        std::fprintf(stderr, "bench system: %s lockstep mission failed (rc %d, logs in %s)\n", vendor.c_str(), rc,
+                     run.c_str());
+        return 1;
+      }
+      const double sps = json_number(timing, "steps_per_s");
+      if (recorded) {
+        line(vendor + "_lockstep_recorded_steps_per_s", sps, "steps/s");
+      } else {
+        line(vendor + "_lockstep_steps_per_s", sps, "steps/s", chains[vendor].steps_per_s);
+      }
+      ++domain;
     }
-    line(vendor + "_lockstep_steps_per_s", json_number(timing, "steps_per_s"), "steps/s");
-    ++domain;
   }
   return 0;
 }

@@ -1,5 +1,6 @@
 // FrameAssembler: the sensor samples of a step gathered from three topics, in any order, however
-// far ahead of the consumer they arrive; consumed steps are forgotten and their late samples dropped.
+// far ahead of the consumer they arrive, or from the readings of the step's tick; consumed steps
+// are forgotten and their late samples dropped.
 #include <gtest/gtest.h>
 
 #include "marc/service/frames.hpp"
@@ -41,6 +42,50 @@ TEST(FrameAssembler, ConsumedStepsAreForgottenAndTheirLateSamplesDropped) {
   EXPECT_FALSE(f.complete(5, 0x01));
   f.add(enc(7, 1, 3.0));
   EXPECT_TRUE(f.complete(7, 0x01));
+}
+
+// The tick's readings: exactly the modules its samples_mask names, the others left invalid.
+TEST(FrameAssembler, ATickGivesTheReadingsItsMaskNamesAndNoOthers) {
+  service::FrameAssembler f;
+  sensors::PlantTick t;
+  t.stamp().step(12);
+  t.samples_mask(0x15);  // encoders 1 and 3, GPS; not encoders 2 and 4, not the INS
+  t.enc_omega({1.5, 2.5, 3.5, 4.5});
+  t.gps_position({10.0, 20.0, 0.5});
+  t.ins_position({7.0, 8.0, 9.0});
+  t.ins_heading(0.25);
+  f.add(t);
+  ASSERT_TRUE(f.complete(12, 0x15));
+  EXPECT_FALSE(f.complete(12, 0x3f));
+  const auto& fr = f.at(12).frame;
+  EXPECT_TRUE(fr.enc[0].valid);
+  EXPECT_EQ(fr.enc[0].omega, 1.5);
+  EXPECT_FALSE(fr.enc[1].valid);
+  EXPECT_TRUE(fr.enc[2].valid);
+  EXPECT_EQ(fr.enc[2].omega, 3.5);
+  EXPECT_FALSE(fr.enc[3].valid);
+  EXPECT_TRUE(fr.gps.valid);
+  EXPECT_EQ(fr.gps.enu.y(), 20.0);
+  EXPECT_FALSE(fr.ins.valid);
+  // The same frame as from the per-sensor samples of that step.
+  service::FrameAssembler g;
+  g.add(enc(12, 1, 1.5));
+  g.add(enc(12, 3, 3.5));
+  sensors::GpsSample gps;
+  gps.stamp().step(12);
+  gps.position({10.0, 20.0, 0.5});
+  g.add(gps);
+  ASSERT_TRUE(g.complete(12, 0x15));
+  const auto& gr = g.at(12).frame;
+  for (std::size_t k = 0; k < 4; ++k) {
+    EXPECT_EQ(gr.enc[k].valid, fr.enc[k].valid) << k;
+    EXPECT_EQ(gr.enc[k].omega, fr.enc[k].omega) << k;
+  }
+  EXPECT_EQ(gr.gps.enu, fr.gps.enu);
+  // Consumed: a re-sent tick of the step is dropped.
+  f.consumed(12);
+  f.add(t);
+  EXPECT_FALSE(f.complete(12, 0x01));
 }
 
 }  // namespace

@@ -60,4 +60,24 @@ void FrameAssembler::add(const sensors::InsSample& i) {
   s.have |= 1u << 5;
 }
 
+void FrameAssembler::add(const sensors::PlantTick& t) {
+  const auto n = t.stamp().step();
+  if (stale(n) || t.samples_mask() == 0) return;
+  Slot& s = at(n);
+  const auto mask = t.samples_mask();
+  for (std::size_t k = 0; k < plant::kWheels; ++k) {
+    if ((mask >> k) & 1u) s.frame.enc[k] = {t.enc_omega()[k], true};
+  }
+  if ((mask >> 4) & 1u) {
+    s.frame.gps.enu = plant::Vector3(t.gps_position()[0], t.gps_position()[1], t.gps_position()[2]);
+    s.frame.gps.valid = true;
+  }
+  if ((mask >> 5) & 1u) {
+    s.frame.ins.enu = plant::Vector3(t.ins_position()[0], t.ins_position()[1], t.ins_position()[2]);
+    s.frame.ins.heading = t.ins_heading();
+    s.frame.ins.valid = true;
+  }
+  s.have |= mask;
+}
+
 }  // namespace marc::service

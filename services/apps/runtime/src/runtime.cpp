@@ -268,7 +268,7 @@ int run(int argc, char** argv, std::string_view description, Options& opt,
       ->capture_default_str();
   app.add_option("--delivery", opt.delivery_name,
                  "listener | waker: who runs a step of the control path (listener: the DDS listener "
-                 "thread, no hand-off; default: $MARC_DELIVERY, else listener for realtime, waker for lockstep)");
+                 "thread, no hand-off; default: $MARC_DELIVERY, else listener)");
   app.add_option("--name", opt.agent_id, "agent id in marc/agents/status")->capture_default_str();
   app.add_option("--seed", opt.seed, "scenario seed")->capture_default_str();
   app.add_option("--log-level", opt.log_level, "trace | debug | info | warn | error")
@@ -287,7 +287,7 @@ int run(int argc, char** argv, std::string_view description, Options& opt,
       if (const char* d = std::getenv("MARC_DELIVERY"); d && *d) {
         opt.delivery = parse_delivery(d, "MARC_DELIVERY");
       } else {
-        opt.delivery = opt.clock == ClockMode::kRealtime ? Delivery::kListener : Delivery::kWaker;
+        opt.delivery = Delivery::kListener;
       }
     } else {
       opt.delivery = parse_delivery(opt.delivery_name);

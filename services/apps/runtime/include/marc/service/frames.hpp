@@ -1,5 +1,6 @@
-// The sensor samples of one plant step, gathered from the three sensor topics into a
-// plant::SensorFrame (the estimator's and the monitor's input). Samples of a step may arrive in
+// The sensor samples of one plant step, gathered into a plant::SensorFrame (the estimator's and
+// the monitor's input): from the readings the step's PlantTick carries, or sample by sample
+// from the three sensor topics. Samples of a step may arrive in
 // any order and interleaved with the next step's; every step not consumed yet is kept (a passive
 // reader such as the monitor may lag far behind a lockstep run at 2000+ steps/s, and nothing may
 // be lost there), up to kMaxPending steps (then the oldest go, counted). Samples at or below the
@@ -29,6 +30,7 @@ class FrameAssembler {
   void add(const sensors::EncoderSample& e);
   void add(const sensors::GpsSample& g);
   void add(const sensors::InsSample& i);
+  void add(const sensors::PlantTick& t);  // every reading its samples_mask names
   // The slot of step n (emptied if it held another step).
   Slot& at(std::uint64_t n);
   // Every module of `mask` arrived for step n.

@@ -93,7 +93,7 @@ struct Options {
   BusOptions bus;
   ClockMode clock = ClockMode::kRealtime;
   std::string clock_name = "realtime";
-  Delivery delivery = Delivery::kWaker;  // from --delivery (default: by clock)
+  Delivery delivery = Delivery::kListener;  // from --delivery, else $MARC_DELIVERY, else listener
   std::string delivery_name;
   std::string log_level = "info";
   std::uint64_t seed = 1;
