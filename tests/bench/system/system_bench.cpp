@@ -320,12 +320,20 @@ Chain chain_floor(const std::string& vendor, int domain, std::uint64_t steps) {
 
 int main(int argc, char** argv) {
   const std::uint64_t steps = argc > 1 ? std::stoull(argv[1]) : 10000;
-  const bool chain_only = argc > 2 && std::string(argv[2]) == "chain";  // `scripts/bench system N chain`
+  // `scripts/bench system N chain`: only the chain floors; `... N lockstep`: only the lockstep
+  // chain floor and the lockstep missions (a quick look at steps/s, no realtime run).
+  const std::string mode = argc > 2 ? argv[2] : "";
+  if (!mode.empty() && mode != "chain" && mode != "lockstep") {
+    std::fprintf(stderr, "bench system: '%s' is not a part; use: marc_bench_system [STEPS] [chain | lockstep]\n",
+                 mode.c_str());
+    return 2;
+  }
+  const bool chain_only = mode == "chain", lockstep_only = mode == "lockstep";
   const fs::path dir = fs::temp_directory_path() / ("marc_bench_system_" + std::to_string(::getpid()));
   fs::create_directories(dir);
 
   marc::bench::DdsperfFloor dp{};
-  const bool have_floor = marc::bench::ddsperf_floor(175, 5, dp);
+  const bool have_floor = !lockstep_only && marc::bench::ddsperf_floor(175, 5, dp);
   const marc::bench::Stats floor = dp.rtt;
   if (have_floor) {
     line("ddsperf_rtt_p50", floor.p50, "us");
@@ -337,7 +345,7 @@ int main(int argc, char** argv) {
   // ddsperf at the system's rate (100 Hz, not back to back): one round trip when the CPUs idle
   // between samples, as they do between the control periods.
   marc::bench::DdsperfFloor dp100{};
-  if (marc::bench::ddsperf_floor(185, 10, dp100, 100)) {
+  if (!lockstep_only && marc::bench::ddsperf_floor(185, 10, dp100, 100)) {
     line("ddsperf_100hz_rtt_p50", dp100.rtt.p50, "us", have_floor ? floor.p50 : -1);
     line("ddsperf_100hz_rtt_p99", dp100.rtt.p99, "us", have_floor ? floor.p99 : -1);
   }
@@ -347,13 +355,16 @@ int main(int argc, char** argv) {
   {
     int chain_domain = 186;
     for (const std::string vendor : {"cyclonedds", "fastdds"}) {
-      const Chain c = chain_floor(vendor, chain_domain++, steps);
-      chains[vendor] = c;
-      line(vendor + "_chain_p50", c.latency.p50, "us", have_floor && vendor == "cyclonedds" ? floor.p50 : -1);
-      line(vendor + "_chain_p99", c.latency.p99, "us", have_floor && vendor == "cyclonedds" ? floor.p99 : -1);
-      line(vendor + "_chain_max", c.latency.max, "us");
-      line(vendor + "_chain_missed_periods", static_cast<double>(c.missed), "periods");
-      line(vendor + "_chain_steps", static_cast<double>(c.measured), "steps");
+      if (!lockstep_only) {
+        const Chain c = chain_floor(vendor, chain_domain, steps);
+        chains[vendor] = c;
+        line(vendor + "_chain_p50", c.latency.p50, "us", have_floor && vendor == "cyclonedds" ? floor.p50 : -1);
+        line(vendor + "_chain_p99", c.latency.p99, "us", have_floor && vendor == "cyclonedds" ? floor.p99 : -1);
+        line(vendor + "_chain_max", c.latency.max, "us");
+        line(vendor + "_chain_missed_periods", static_cast<double>(c.missed), "periods");
+        line(vendor + "_chain_steps", static_cast<double>(c.measured), "steps");
+      }
+      ++chain_domain;
       const Chain l = chain_lockstep(vendor, chain_domain + 1, steps);  // 188, 189
       chains[vendor].steps_per_s = l.steps_per_s;
       line(vendor + "_chain_lockstep_steps_per_s", l.steps_per_s, "steps/s");
@@ -369,7 +380,9 @@ int main(int argc, char** argv) {
   // Then the listener delivery with the control path under SCHED_FIFO ("fifo": rt_priority 50),
   // against the plain listener run as its baseline.
   int domain = 176;
-  for (const std::string vendor : {"cyclonedds", "fastdds"}) {
+  const std::vector<std::string> realtime_vendors =
+      lockstep_only ? std::vector<std::string>{} : std::vector<std::string>{"cyclonedds", "fastdds"};
+  for (const std::string& vendor : realtime_vendors) {
     double waker_p50 = -1, waker_p99 = -1, listener_p50 = -1, listener_p99 = -1, listener_missed = -1;
     for (const std::string variant : {"waker", "listener", "fifo"}) {
       const std::string delivery = variant == "waker" ? "waker" : "listener";
@@ -436,6 +449,7 @@ int main(int argc, char** argv) {
     }
   }
 
+  domain = 182;  // after the realtime runs' 176..181
   // Lockstep, per vendor: the case-1 mission alone (the headline, against the lockstep chain
   // floor), then again with `marc record` of the whole domain beside it.
   for (const std::string vendor : {"cyclonedds", "fastdds"}) {
