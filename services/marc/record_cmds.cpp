@@ -11,6 +11,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <cctype>
 #include <chrono>
 #include <cstdio>
 #include <cstring>
@@ -545,10 +546,40 @@ struct PlayArgs {
   double wait_readers_s = 5.0;
 };
 
+// The definition of struct `scoped` (found by its last name) in an IDL text, with comments and
+// whitespace removed; empty when the text has none. A recording's layout of a type and this
+// build's are the same when these are equal (the recording keeps the IDL it was made with).
+std::string struct_layout(std::string_view idl, std::string_view scoped) {
+  const auto colon = scoped.rfind("::");
+  const std::string name(colon == std::string_view::npos ? scoped : scoped.substr(colon + 2));
+  std::string text;  // without comments
+  text.reserve(idl.size());
+  for (std::size_t i = 0; i < idl.size(); ++i) {
+    if (idl.compare(i, 2, "//") == 0) {
+      while (i < idl.size() && idl[i] != '\n') ++i;
+    } else if (idl.compare(i, 2, "/*") == 0) {
+      const auto end = idl.find("*/", i + 2);
+      i = end == std::string_view::npos ? idl.size() : end + 1;
+    } else {
+      text += idl[i];
+    }
+  }
+  std::smatch m;
+  if (!std::regex_search(text, m, std::regex("struct\\s+" + name + "\\s*\\{"))) return {};
+  const auto begin = static_cast<std::size_t>(m.position(0));
+  const auto end = text.find("};", begin);  // the project's structs do not nest
+  std::string out;
+  for (std::size_t i = begin; i < std::min(end, text.size()); ++i) {
+    if (!std::isspace(static_cast<unsigned char>(text[i]))) out += text[i];
+  }
+  return out;
+}
+
 struct Played {
   const types::TypeEntry* type = nullptr;
   std::unique_ptr<bus::RawWriter> writer;
   void* sample = nullptr;
+  bool other_layout = false;  // recorded with another IDL of its type than this build's
   std::uint64_t count = 0, undecodable = 0, refused = 0;
   ~Played() {
     writer.reset();
@@ -625,6 +656,17 @@ int cmd_play(BusOptions& o, const PlayArgs& a) {
       q.durability_service_depth = std::max(q.durability_service_depth, q.depth);
       p->writer = part->create_writer({ch.topic, type}, q, [&waker](const bus::Event&) { waker.notify(); });
     }
+    if (auto sc = reader->schemas().find(ch.schema_id); sc != reader->schemas().end() && !p->other_layout) {
+      const std::string recorded = struct_layout(sc->second.data, tname);
+      if (!recorded.empty() && recorded != struct_layout(schema_idl_text(), tname)) {
+        p->other_layout = true;
+        std::fprintf(stderr,
+                     "marc play: %s: the recording's %s has another layout than this build's (the IDL "
+                     "changed since it was recorded): its samples will not decode; play the file with "
+                     "the build that recorded it\n",
+                     ch.topic.c_str(), tname.c_str());
+      }
+    }
     by_channel[id] = p.get();
   }
   if (by_channel.empty()) throw bus::ConfigError("play: no playable topic in " + a.file);
@@ -697,6 +739,13 @@ int cmd_play(BusOptions& o, const PlayArgs& a) {
   if (reader->truncated()) std::printf("skipped: everything after byte %llu (%s)\n",
                                        static_cast<unsigned long long>(reader->truncation()->offset),
                                        reader->truncation()->reason.c_str());
+  std::uint64_t undecodable = 0;
+  for (const auto& [t, p] : by_topic) undecodable += p->undecodable;
+  if (played == 0 && undecodable > 0) {
+    std::fprintf(stderr, "marc play: nothing played: none of the %llu samples selected decodes with this build\n",
+                 static_cast<unsigned long long>(undecodable));
+    return 1;
+  }
   return 0;
 }
 

@@ -25,6 +25,7 @@
 
 #include "marc/record/info.hpp"
 #include "marc/record/reader.hpp"
+#include "marc/record/writer.hpp"
 #include "marc/types/types.hpp"
 #include "support/process.hpp"
 
@@ -263,6 +264,8 @@ TEST_F(RecordLockstep, PlayRepublishesTheRecordingIntoAFreshDomain) {
                 tmp("play.out"), tmp("play.err"), 90s),
             0)
       << slurp(tmp("play.err"));
+  // The recording's IDL is this build's: no layout warning.
+  EXPECT_EQ(slurp(tmp("play.err")).find("another layout"), std::string::npos) << slurp(tmp("play.err"));
   EXPECT_EQ(echo.wait(60s), 0) << slurp(tmp("echo.err"));
   EXPECT_NE(slurp(tmp("play.out")).find("played "), std::string::npos) << slurp(tmp("play.out"));
   std::istringstream lines(slurp(tmp("echo.out")));
@@ -274,6 +277,34 @@ TEST_F(RecordLockstep, PlayRepublishesTheRecordingIntoAFreshDomain) {
     EXPECT_TRUE(recorded.count(j.dump())) << "not a recorded sample: " << line;
   }
   EXPECT_EQ(seen, 30);
+}
+
+// A recording made before an IDL change of its type (here PlantTick with one field): `marc play`
+// names the topic and the type whose layout differs and the fix, and exits non-zero when nothing
+// decodes, instead of reporting "played 0" as a success.
+TEST(Record, PlayOfARecordingWithAnotherLayoutOfItsTypeSaysSoAndFails) {
+  const std::string file = tmp("old_layout.mcap");
+  {
+    marc::record::McapWriter w(file);
+    const auto schema = w.add_schema("marc::sensors::PlantTick", "omgidl",
+                                     "module marc { module sensors {\n  @final\n  struct PlantTick {\n"
+                                     "    uint32 run_id;  // an older layout\n  };\n}; };\n");
+    const auto ch = w.add_channel(schema, "marc/sim/tick", "cdr", {{"type", "marc::sensors::PlantTick"}});
+    const std::uint8_t cdr[] = {0x00, 0x01, 0x00, 0x00, 0x2a, 0x00, 0x00, 0x00};  // CDR LE header + run_id
+    for (std::uint32_t i = 0; i < 3; ++i) w.write(ch, i, 1000 + i, 1000 + i, cdr, sizeof cdr);
+    w.close();
+  }
+  EXPECT_EQ(run({marc(), "play", file, "--domain", "154", "--wait-readers", "0"}, tmp("old_play.out"),
+                tmp("old_play.err"), 30s),
+            1)
+      << slurp(tmp("old_play.err"));
+  const std::string err = slurp(tmp("old_play.err"));
+  EXPECT_NE(err.find("marc/sim/tick: the recording's marc::sensors::PlantTick has another layout than this "
+                     "build's"),
+            std::string::npos)
+      << err;
+  EXPECT_NE(err.find("play the file with the build that recorded it"), std::string::npos) << err;
+  EXPECT_NE(err.find("nothing played: none of the 3 samples selected decodes"), std::string::npos) << err;
 }
 
 // ------------------------------------------------------------------ SIGKILL mid-run, late start
