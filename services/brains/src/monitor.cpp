@@ -168,6 +168,18 @@ void Monitor::analyse_window() {
   mw /= static_cast<double>(kMonitorWindow);
   a = {mv / (mv + config_.mse_ref_v), mw / (mw + config_.mse_ref_omega)};
   complement_code(a, inputs_[6]);
+  // Calmer is default, per dimension: an error below the default box's floor in one dimension is
+  // judged as that floor, so being calmer there never makes a window new; the other dimension is
+  // judged by the network's vigilance as before. (Found in the Fast DDS 20 % loss soak: a box
+  // of a_v 0.22-0.91 (a catch-up after the outage) and a goal approach of a_v 0.02, a_omega
+  // 0.024: the calm speed error widened the box past the vigilance and the window was new.)
+  std::array<double, 4> judged = inputs_[6];
+  if (config_.calmer_is_default && nets_[6].num_categories() > 0) {
+    const auto w = nets_[6].weight(1);  // (u_v, u_omega, 1 - v_v, 1 - v_omega) of the box [u, v]
+    std::array<double, 2> floored{std::max(a[0], w[0]), std::max(a[1], w[1])};
+    complement_code(floored, judged);
+    a = floored;
+  }
   // Isolated: a sensor fault the estimator still fuses explains the tracking errors. Calmer than
   // the default mode allows: no fault, and not learned (MonitorConfig::calmer_is_default).
   // No task to judge (kRestSpeedRms): at rest (a NaN error is no rest), or a standstill step
@@ -178,7 +190,7 @@ void Monitor::analyse_window() {
   standstill_steps_ = 0;
   last_.f[6] = isolated || without_task || (config_.calmer_is_default && calmer_than_default(a))
                    ? 1
-                   : nets_[6].learn(inputs_[6]);
+                   : nets_[6].learn(judged);
   last_isolated_ = isolated;
   last_without_task_ = without_task;
   last_.window_index = windows_++;

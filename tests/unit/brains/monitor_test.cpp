@@ -5,6 +5,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -354,6 +355,39 @@ TEST(Monitor, ACalmWindowAfterLargeErrorsIsDefaultUnlessReadAsInTheThesis) {
   EXPECT_NE(turning[1], 1) << "calmer is default: an error beyond the default box is still new";
   EXPECT_NE(turning[2], 1) << "from zero";
   EXPECT_NEAR(calmer.last_input(MonitorNetwork::kUnc)[1], 25.0 / 30.0, 1e-9);
+}
+
+// The false f_unc at the goal of the Fast DDS 20 % loss soak (seed 2, session 10; the build of
+// session 9 too), with its measured inputs: a default box of a_v 0.22 (the start) to 0.91 (the
+// catch-up after the outage) at a_omega about 0.004-0.015, then the goal approach at a_v 0.0235,
+// a_omega 0.0243. Being calmer in speed no longer counts against the window: the approach is
+// default. A turn-rate error the box cannot take (a_omega 0.5) is still new.
+TEST(Monitor, AGoalApproachCalmerInSpeedAndALittleAboveTheBoxInTurnRateIsDefault) {
+  const MonitorConfig cfg;
+  // The errors whose window gives (a_v, a_omega): a = mse / (mse + mse_ref), mse = e^2.
+  const auto e_of = [](double a, double ref) { return std::sqrt(a * ref / (1.0 - a)); };
+  const auto run = [&](double approach_omega) {
+    Monitor m;
+    SyntheticSensors src(7);
+    int f_unc = 0;
+    const auto window = [&](double a_v, double a_w) {
+      const double ev = e_of(a_v, cfg.mse_ref_v), ew = e_of(a_w, cfg.mse_ref_omega);
+      for (std::size_t i = 0; i < kMonitorWindow; ++i) {
+        MonitorSample x = src.next();
+        x.e_v = i % 2 == 0 ? ev : -ev;
+        x.e_omega = i % 2 == 0 ? ew : -ew;
+        if (m.push(x)) f_unc = m.last()[MonitorNetwork::kUnc];
+      }
+      return f_unc;
+    };
+    EXPECT_EQ(window(0.22, 0.0145), 1) << "the first window makes the default mode";
+    EXPECT_EQ(window(0.91, 0.0042), 1) << "the catch-up after the outage: within the vigilance";
+    EXPECT_NEAR(m.last_input(MonitorNetwork::kUnc)[0], 0.91, 1e-9);
+    EXPECT_EQ(window(0.06, 0.0038), 1) << "calmer in both: default";
+    return window(0.0235, approach_omega);
+  };
+  EXPECT_EQ(run(0.0243), 1) << "the goal approach: calmer in speed, a little above the box in turn rate";
+  EXPECT_NE(run(0.5), 1) << "a turn-rate error beyond what the default box can take";
 }
 
 // Windows of a rover told to stand still and standing are no task: the unmodelled network does
