@@ -6,7 +6,6 @@ add_library(marc_service
   runtime/src/runtime.cpp
   runtime/src/convert.cpp
   runtime/src/mission.cpp
-  runtime/src/frames.cpp
   runtime/src/controller_inputs.cpp)
 add_library(marc::service ALIAS marc_service)
 target_include_directories(marc_service PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/runtime/include)

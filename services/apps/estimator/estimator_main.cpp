@@ -13,7 +13,6 @@
 
 #include "marc/plant/simulation.hpp"
 #include "marc/service/convert.hpp"
-#include "marc/service/frames.hpp"
 #include "marc/service/runtime.hpp"
 
 using namespace marc;
@@ -80,23 +79,22 @@ class EstimatorService {
       est_.reset();
       reapply_config();
       done_.reset();
-      frames_.reset();
     }
     run_id_ = t.run_id();
     if (done_ && n <= *done_) {
       if (n == *done_) out_w_.write(last_);  // the plant re-sent: our answer was lost or late
       return;
     }
-    frames_.add(t);  // the step's readings
     process(t);
   }
 
   void process(const sensors::PlantTick& t) {
     const auto n = t.stamp().step();
+    const plant::SensorFrame frame = service::sensor_frame(t);  // the step's readings
     if (!done_ && n > 1) {
       // Joining a running system (a restart): the EKF starts from this step's fix, not from
       // the initial state of the run (docs/fault-tolerance.md).
-      if (const auto x0 = est_.pose_from(frames_.at(n).frame)) {
+      if (const auto x0 = est_.pose_from(frame)) {
         est_.reset(*x0);
         reapply_config();
         ctx_.log.warn("step {}: joined a running system: initialised from the fix at ({:.2f}, {:.2f}) m, "
@@ -105,14 +103,13 @@ class EstimatorService {
         fill(n);
         out_w_.write(last_);
         done_ = n;
-        frames_.consumed(n);
         return;
       }
     }
     if (n != 0) {  // step 0: nothing sampled yet, the estimate is the initial state
       if (done_ && n != *done_ + 1) ++gaps_;
       const plant::Motor4 u{t.command()[0], t.command()[1], t.command()[2], t.command()[3]};
-      est_.step(frames_.at(n).frame, u);
+      est_.step(frame, u);
     }
     fill(n);
     if (!out_w_.write(last_)) {
@@ -120,7 +117,6 @@ class EstimatorService {
                      last_.x(), last_.y(), last_.vx());
     }
     done_ = n;
-    frames_.consumed(n);
     ctx_.status.set_step(n);
   }
 
@@ -177,7 +173,6 @@ class EstimatorService {
   bus::Writer<estimation::StateEstimate> out_w_;
   bus::Reader<sensors::PlantTick> tick_r_;
   bus::Reader<mission::SystemConfig> cfg_r_;
-  service::FrameAssembler frames_;
   std::optional<std::uint64_t> done_;
   std::optional<std::uint32_t> run_id_;
   std::optional<mission::SystemConfig> config_;

@@ -17,18 +17,17 @@
 #include "marc/brains/monitor.hpp"
 #include "marc/plant/sensors.hpp"
 #include "marc/service/convert.hpp"
-#include "marc/service/frames.hpp"
 #include "marc/train/monitor_input.hpp"
 
 using namespace marc;
 
 namespace {
 
-// What else a step needs besides its sensor frame (FrameAssembler): the tick's mask, the
-// estimate and the reference of the step.
+// What the monitor takes of step n: the sensor frame its tick carries, the estimate and the
+// reference of the step.
 struct Step {
   std::uint64_t n = UINT64_MAX;
-  std::optional<std::uint8_t> mask;
+  std::optional<plant::SensorFrame> frame;
   std::optional<estimation::StateEstimate> est;
   std::optional<estimation::Reference> ref;
   void reset(std::uint64_t k) {
@@ -129,9 +128,7 @@ class MonitorService {
     }
     sensors::PlantTick t;  // the step's sensor frame: its readings and which were sampled
     while (tick_r_.take(t)) {
-      if (stale(t.stamp().step())) continue;
-      frames_.add(t);
-      at(t.stamp().step()).mask = t.samples_mask();
+      if (!stale(t.stamp().step())) at(t.stamp().step()).frame = service::sensor_frame(t);
     }
     estimation::StateEstimate es;
     while (est_r_.take(es)) {
@@ -175,7 +172,6 @@ class MonitorService {
       } else {
         ++joined_late_;  // before the first push: not a loss, a late start
       }
-      frames_.consumed(next.n);
       steps_.erase(steps_.begin());
     }
   }
@@ -186,15 +182,14 @@ class MonitorService {
     const Step& s = steps_.begin()->second;
     std::string lacks;
     const auto add = [&](const char* what) { lacks += (lacks.empty() ? "" : ", ") + std::string(what); };
-    if (!s.mask) add("plant tick");
+    if (!s.frame) add("plant tick");
     if (!s.est) add("estimate");
     if (!s.ref) add("reference");
-    if (s.mask && !frames_.complete(s.n, *s.mask)) add("sensor samples");
     return fmt::format("{} steps pending, the oldest (step {}) lacks {}", steps_.size(), s.n,
                        lacks.empty() ? std::string("nothing") : lacks);
   }
 
-  bool ready(const Step& s) const { return s.mask && s.est && s.ref && frames_.complete(s.n, *s.mask); }
+  bool ready(const Step& s) const { return s.frame && s.est && s.ref; }
 
   void gap(std::uint64_t upto) {
     const std::uint64_t from = done_ ? *done_ + 1 : 1;
@@ -209,13 +204,12 @@ class MonitorService {
 
   void push(Step& s) {
     if (s.n == 0) {  // the initial state: nothing sampled yet (in-process runs start at step 1)
-      frames_.consumed(0);
       done_ = 0;
       return;
     }
     const double e_v = s.ref->v_ref() - s.est->vx();
     const double e_w = s.ref->omega_ref() - s.est->omega();
-    last_ = train::monitor_input(frames_.at(s.n).frame, e_v, e_w,
+    last_ = train::monitor_input(*s.frame, e_v, e_w,
                                  s.ref->v_ref() == 0.0 && s.ref->omega_ref() == 0.0, last_);
     // A window with an unhandled sensor fault, or in which the estimator's configuration
     // changed, keeps the unmodelled network out (brains::Monitor).
@@ -226,7 +220,6 @@ class MonitorService {
       excluded_ = excluded;
       monitor_.on_reconfigured(excluded);
     }
-    frames_.consumed(s.n);  // (after the frame is used: consumed steps are forgotten)
     done_ = s.n;
     ctx_.status.set_step(s.n);
     ++pushed_;
@@ -373,7 +366,6 @@ class MonitorService {
   bus::Reader<agents::AgentCommand> cmd_r_;
   bus::Reader<mission::SystemConfig> cfg_r_;
   std::map<std::uint64_t, Step> steps_;  // pending steps (not pushed yet), in order
-  service::FrameAssembler frames_;
   std::optional<std::uint64_t> done_;
   brains::MonitorSample last_{};
   agents_common::CommandInbox inbox_;

@@ -176,9 +176,8 @@ void Monitor::analyse_window() {
   std::array<double, 4> judged = inputs_[6];
   if (config_.calmer_is_default && nets_[6].num_categories() > 0) {
     const auto w = nets_[6].weight(1);  // (u_v, u_omega, 1 - v_v, 1 - v_omega) of the box [u, v]
-    std::array<double, 2> floored{std::max(a[0], w[0]), std::max(a[1], w[1])};
+    const std::array<double, 2> floored{std::max(a[0], w[0]), std::max(a[1], w[1])};
     complement_code(floored, judged);
-    a = floored;
   }
   // Isolated: a sensor fault the estimator still fuses explains the tracking errors. Calmer than
   // the default mode allows: no fault, and not learned (MonitorConfig::calmer_is_default).

@@ -207,15 +207,38 @@ std::vector<std::unique_ptr<marc::test::Child>> chain_stages(const std::string& 
   return stages;
 }
 
+// One chain run: its stage processes and this process's end of the chain (the participant and
+// the sensor writer), all on QoS profile `profile`. The stages are stopped when it goes.
+struct ChainRig {
+  std::vector<std::unique_ptr<marc::test::Child>> stages;
+  std::shared_ptr<marc::bus::QosFile> qos;
+  std::unique_ptr<marc::bus::Participant> part;
+  marc::bus::QosProfile q;
+  marc::bus::Writer<marc::sensors::GpsSample> w;
+  ChainRig(const std::string& vendor, int domain, const std::string& profile)
+      : stages(chain_stages(vendor, domain, profile)),
+        qos(std::make_shared<marc::bus::QosFile>(marc::bus::QosFile::load(marc::bus::QosFile::default_path()))),
+        part(marc::bus::make_participant({marc::bus::parse_vendor(vendor), domain, "bench-chain"}, qos)),
+        q(qos->profile(profile)),
+        w(*part, "chain/sensors", q) {}
+  ~ChainRig() {
+    for (auto& c : stages) c->signal(SIGTERM);
+    for (auto& c : stages) (void)c->wait(10s);
+  }
+  // Until the sensors reach both their readers and the 4 answers come back (at most 30 s).
+  void wait_matched(const marc::bus::Reader<marc::sensors::GpsSample>& r) {
+    const auto ready_by = std::chrono::steady_clock::now() + 30s;
+    while ((w.matched_count() < 2 || r.matched_count() < 4) && std::chrono::steady_clock::now() < ready_by) {
+      std::this_thread::sleep_for(50ms);
+    }
+  }
+};
+
 // The lockstep chain floor: the same nine processes and four hops, reliable (as every stream
 // is in lockstep), and the next sample published from the listener that took the 4th answer
 // of the last one (as the plant steps): steps/s with no work in any stage.
 Chain chain_lockstep(const std::string& vendor, int domain, std::uint64_t steps) {
-  auto stages = chain_stages(vendor, domain, "stream_reliable");
-  auto qos = std::make_shared<marc::bus::QosFile>(marc::bus::QosFile::load(marc::bus::QosFile::default_path()));
-  auto part = marc::bus::make_participant({marc::bus::parse_vendor(vendor), domain, "bench-chain"}, qos);
-  const auto q = qos->profile("stream_reliable");
-  marc::bus::Writer<marc::sensors::GpsSample> w(*part, "chain/sensors", q);
+  ChainRig rig(vendor, domain, "stream_reliable");
   std::mutex m;
   std::condition_variable cv;
   const std::uint64_t warmup = 300, last = warmup + steps;
@@ -227,10 +250,10 @@ Chain chain_lockstep(const std::string& vendor, int domain, std::uint64_t steps)
     mask = 0;
     marc::sensors::GpsSample g;
     g.stamp().step(n);
-    w.write(g);
+    rig.w.write(g);
   };
   marc::bus::Reader<marc::sensors::GpsSample> r(
-      *part, "chain/cmd", q, {}, [&](const marc::sensors::GpsSample& s, const marc::bus::SampleInfo&) {
+      *rig.part, "chain/cmd", rig.q, {}, [&](const marc::sensors::GpsSample& s, const marc::bus::SampleInfo&) {
         const int k = static_cast<int>(s.position()[2]);
         std::lock_guard<std::mutex> lk(m);
         if (s.stamp().step() != current || k < 1 || k > 4) return;
@@ -244,10 +267,7 @@ Chain chain_lockstep(const std::string& vendor, int domain, std::uint64_t steps)
         }
         publish(current + 1);
       });
-  const auto ready_by = std::chrono::steady_clock::now() + 30s;
-  while ((w.matched_count() < 2 || r.matched_count() < 4) && std::chrono::steady_clock::now() < ready_by) {
-    std::this_thread::sleep_for(50ms);
-  }
+  rig.wait_matched(r);
   std::this_thread::sleep_for(500ms);  // every hop matched both ways
   Chain out;
   {
@@ -261,17 +281,11 @@ Chain chain_lockstep(const std::string& vendor, int domain, std::uint64_t steps)
                    static_cast<unsigned long long>(current));
     }
   }
-  for (auto& c : stages) c->signal(SIGTERM);
-  for (auto& c : stages) (void)c->wait(10s);
   return out;
 }
 
 Chain chain_floor(const std::string& vendor, int domain, std::uint64_t steps) {
-  auto stages = chain_stages(vendor, domain, "stream");
-  auto qos = std::make_shared<marc::bus::QosFile>(marc::bus::QosFile::load(marc::bus::QosFile::default_path()));
-  auto part = marc::bus::make_participant({marc::bus::parse_vendor(vendor), domain, "bench-chain"}, qos);
-  const auto q = qos->profile("stream");
-  marc::bus::Writer<marc::sensors::GpsSample> w(*part, "chain/sensors", q);
+  ChainRig rig(vendor, domain, "stream");
   std::mutex m;
   std::uint64_t current = 0;
   unsigned mask = 0;
@@ -280,7 +294,7 @@ Chain chain_floor(const std::string& vendor, int domain, std::uint64_t steps) {
   lat.reserve(steps);
   bool measuring = false;
   marc::bus::Reader<marc::sensors::GpsSample> r(
-      *part, "chain/cmd", q, {}, [&](const marc::sensors::GpsSample& s, const marc::bus::SampleInfo&) {
+      *rig.part, "chain/cmd", rig.q, {}, [&](const marc::sensors::GpsSample& s, const marc::bus::SampleInfo&) {
         const auto now = std::chrono::steady_clock::now();
         const int k = static_cast<int>(s.position()[2]);
         std::lock_guard<std::mutex> lk(m);
@@ -288,10 +302,7 @@ Chain chain_floor(const std::string& vendor, int domain, std::uint64_t steps) {
         mask |= 1u << (k - 1);
         if (mask == 0xfu && measuring) lat.push_back(std::chrono::duration<double, std::micro>(now - sent).count());
       });
-  const auto ready_by = std::chrono::steady_clock::now() + 30s;
-  while ((w.matched_count() < 2 || r.matched_count() < 4) && std::chrono::steady_clock::now() < ready_by) {
-    std::this_thread::sleep_for(50ms);
-  }
+  rig.wait_matched(r);
   Chain out;
   const std::uint64_t warmup = 300;  // 3 s: every hop matched both ways
   auto next = std::chrono::steady_clock::now();
@@ -307,10 +318,8 @@ Chain chain_floor(const std::string& vendor, int domain, std::uint64_t steps) {
     marc::sensors::GpsSample g;
     g.stamp().step(n);
     sent = std::chrono::steady_clock::now();
-    w.write(g);
+    rig.w.write(g);
   }
-  for (auto& c : stages) c->signal(SIGTERM);
-  for (auto& c : stages) (void)c->wait(10s);
   std::lock_guard<std::mutex> lk(m);
   if (!lat.empty()) out.latency = marc::bench::stats_of(lat);
   return out;

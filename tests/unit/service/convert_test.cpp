@@ -135,4 +135,34 @@ TEST(Convert, LockstepMakesStreamsReliableAndKeepsStateProfiles) {
   EXPECT_THROW(service::parse_clock("fast"), bus::ConfigError);
 }
 
+// The sensor frame of a tick: exactly the modules its samples_mask names carry its readings, the
+// others are invalid (docs/services.md, "The sensor frame").
+TEST(Convert, ATickGivesTheReadingsItsMaskNamesAndNoOthers) {
+  sensors::PlantTick t;
+  t.stamp().step(12);
+  t.samples_mask(0x15);  // encoders 1 and 3, GPS; not encoders 2 and 4, not the INS
+  t.enc_omega({1.5, 2.5, 3.5, 4.5});
+  t.gps_position({10.0, 20.0, 0.5});
+  t.ins_position({7.0, 8.0, 9.0});
+  t.ins_heading(0.25);
+  const plant::SensorFrame fr = service::sensor_frame(t);
+  EXPECT_EQ(fr.step, 12);
+  EXPECT_TRUE(fr.enc[0].valid);
+  EXPECT_EQ(fr.enc[0].omega, 1.5);
+  EXPECT_FALSE(fr.enc[1].valid);
+  EXPECT_TRUE(fr.enc[2].valid);
+  EXPECT_EQ(fr.enc[2].omega, 3.5);
+  EXPECT_FALSE(fr.enc[3].valid);
+  EXPECT_TRUE(fr.gps.valid);
+  EXPECT_EQ(fr.gps.enu, plant::Vector3(10.0, 20.0, 0.5));
+  EXPECT_FALSE(fr.ins.valid);
+  t.samples_mask(0x20);  // the INS alone
+  const plant::SensorFrame ins = service::sensor_frame(t);
+  EXPECT_TRUE(ins.ins.valid);
+  EXPECT_EQ(ins.ins.enu, plant::Vector3(7.0, 8.0, 9.0));
+  EXPECT_EQ(ins.ins.heading, 0.25);
+  for (const auto& e : ins.enc) EXPECT_FALSE(e.valid);
+  EXPECT_FALSE(ins.gps.valid);
+}
+
 }  // namespace

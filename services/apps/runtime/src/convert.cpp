@@ -16,6 +16,25 @@ std::string network_name(std::size_t k) {
   return "unc";
 }
 
+plant::SensorFrame sensor_frame(const sensors::PlantTick& t) {
+  plant::SensorFrame f;
+  f.step = static_cast<std::int64_t>(t.stamp().step());
+  const auto mask = t.samples_mask();
+  for (std::size_t k = 0; k < plant::kWheels; ++k) {
+    if ((mask >> k) & 1u) f.enc[k] = {t.enc_omega()[k], true};
+  }
+  if ((mask >> 4) & 1u) {
+    f.gps.enu = plant::Vector3(t.gps_position()[0], t.gps_position()[1], t.gps_position()[2]);
+    f.gps.valid = true;
+  }
+  if ((mask >> 5) & 1u) {
+    f.ins.enu = plant::Vector3(t.ins_position()[0], t.ins_position()[1], t.ins_position()[2]);
+    f.ins.heading = t.ins_heading();
+    f.ins.valid = true;
+  }
+  return f;
+}
+
 plant::SensorModule to_plant(common::SensorModule m) {
   return static_cast<plant::SensorModule>(static_cast<int>(m));
 }

@@ -60,6 +60,10 @@ FaultConversion to_fault_request(const mission::FaultInjection& f, std::int64_t 
 // Entry k of a fault vector: the sensor modules' short names, then "unc" (unmodelled).
 std::string network_name(std::size_t k);
 
+// The sensor frame of the tick's step: module k is valid (with the tick's reading) when bit k
+// of samples_mask is set, invalid otherwise (docs/services.md, "The sensor frame").
+plant::SensorFrame sensor_frame(const sensors::PlantTick& t);
+
 plant::FaultTarget to_plant(mission::FaultTarget t);
 plant::SensorModule to_plant(common::SensorModule m);
 
