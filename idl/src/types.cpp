@@ -28,6 +28,7 @@ bool serialize_cdr(const void* p, std::vector<std::uint8_t>& out) {
 
 template <class T>
 bool deserialize_cdr(const std::uint8_t* data, std::size_t size, void* p) {
+  if (!cdr_check<T>(data, size)) return false;
   // FastBuffer wants a mutable pointer; deserialization only reads.
   eprosima::fastcdr::FastBuffer fb(reinterpret_cast<char*>(const_cast<std::uint8_t*>(data)), size);
   eprosima::fastcdr::Cdr des(fb, eprosima::fastcdr::Cdr::DEFAULT_ENDIAN,
@@ -35,7 +36,7 @@ bool deserialize_cdr(const std::uint8_t* data, std::size_t size, void* p) {
   try {
     des.read_encapsulation();
     static_cast<T*>(p)->deserialize(des);
-  } catch (const eprosima::fastcdr::exception::Exception&) {
+  } catch (...) {  // fastcdr's own exceptions, and bad_alloc / length_error from a resize
     return false;
   }
   return true;
@@ -59,6 +60,8 @@ TypeEntry make_entry() {
       },
       &serialize_cdr<T>,
       &deserialize_cdr<T>,
+      [](const std::uint8_t* d, std::size_t n, std::string* why) { return cdr_check<T>(d, n, why); },
+      &cdr_layout<T>,
   };
 }
 

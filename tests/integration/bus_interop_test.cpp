@@ -3,6 +3,7 @@
 // Writer and reader are always in different processes (this test + marc_bus_peer).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cstdio>
@@ -13,6 +14,8 @@
 #include <vector>
 
 #include "marc/bus/bus.hpp"
+#include "marc/bus/topics.hpp"
+#include "support/cdr_corpus.hpp"
 #include "support/process.hpp"
 #include "support/topics.hpp"
 
@@ -48,6 +51,7 @@ constexpr int kDomainLiveliness = 108;
 constexpr int kDomainInvalid = 112;
 constexpr int kDomainDeadline = 116;
 constexpr int kDomainListener = 124;
+constexpr int kDomainMalformed = 128;  // 128..133: reader vendor x topic
 
 std::shared_ptr<const bus::QosFile> qos() {
   static auto q = std::make_shared<bus::QosFile>(bus::QosFile::load(bus::QosFile::default_path()));
@@ -296,6 +300,136 @@ TEST_P(BusPairing, ListenerPathDeliversOnlyValidSamples) {
 }
 
 INSTANTIATE_TEST_SUITE_P(AllPairings, BusPairing, testing::ValuesIn(kPairings), name_of);
+
+// ---- undecodable samples over the wire (issue 23 item 1) --------------------------------
+// A Fast DDS peer writes raw bytes — the malformed corpus of the topic's type (bool bytes of 7,
+// sequence and string lengths past their bounds, truncated and oversized payloads, random
+// damage), each round closed by one valid sample — on the system topics whose malformed
+// samples ended every Fast DDS reader of them. The reader must survive, hand over exactly the
+// samples its vendor's decoder and validation accept (bus::decode predicts which), and count
+// every other one: what Cyclone drops before our code sees it included.
+struct MalformedCase {
+  Vendor reader;
+  std::string topic;
+  int domain;
+};
+
+class MalformedOverTheWire : public testing::TestWithParam<MalformedCase> {};
+
+template <class T>
+void expect_survives_and_counts(const MalformedCase& c) {
+  constexpr int kRounds = 3;
+  const types::TypeEntry& e = types::entry_of<T>();
+  // What the peer writes, and what a reader of this vendor must accept of it.
+  int sent = 0, written = 0, expect_accepted = 0;
+  for (int round = 0; round < kRounds; ++round) {
+    for (const auto& m : test::make_corpus(e, static_cast<std::uint64_t>(round) + 1, 8)) {
+      if (m.expect == test::Expect::kValid) continue;
+      // A DATA submessage with an empty payload is no sample: Fast DDS drops it unseen (or,
+      // on a keyed topic, hands it to deserialize), Cyclone calls the datagram malformed.
+      if (m.bytes.empty()) continue;  // (the peer does not send it)
+      if (c.reader == Vendor::kCycloneDds && m.cyclone_drops_silently) continue;
+      ++sent;
+      // Fast DDS's reader history may hold payloads of at most the type's maximum serialized
+      // size; it then drops a larger one unseen, logging an error (seen for FaultVector, not
+      // for Reference or AgentStatus; docs/bus.md): not delivered, and not countable by us.
+      if (c.reader == Vendor::kFastDds &&
+          (m.bytes.size() + 3) / 4 * 4 > T::getMaxCdrSerializedSize() + 8) {
+        continue;
+      }
+      ++written;
+      // RTPS carries a DATA submessage in whole 4-byte words: a payload arrives padded (with
+      // zeros) to a multiple of 4, and XCDR1 has no field that says how much was padding.
+      std::vector<std::uint8_t> wire = m.bytes;
+      wire.resize((wire.size() + 3) / 4 * 4, 0);
+      T s;
+      if (bus::decode(c.reader, e, wire.data(), wire.size(), &s) && types::validate(s)) {
+        ++expect_accepted;
+      }
+    }
+    ++sent;  // the round's valid sample
+    ++written;
+    ++expect_accepted;
+  }
+  auto part = participant(c.reader, c.domain);
+  bus::Waker waker;
+  std::atomic<int> undecodable_events{0};
+  std::mutex m;
+  std::vector<T> valid;
+  // Best effort, paced, taken on the listener: each datagram stands alone (a reliable stream
+  // from this writer stalls at the first payload the reader's vendor cannot store, and the
+  // later samples never come: docs/bus.md, "Undecodable samples").
+  bus::Reader<T> r(*part, c.topic, qos()->profile("stream"),
+                   {&waker, [&](const bus::Event& ev) {
+                      if (ev.kind == bus::EventKind::kInvalidSample &&
+                          ev.detail.rfind("undecodable: ", 0) == 0) {
+                        ++undecodable_events;
+                      }
+                    }},
+                   [&](const T& s, const bus::SampleInfo&) {
+                     std::lock_guard<std::mutex> lk(m);
+                     valid.push_back(s);
+                   });
+  test::Child child({peer(), "write-malformed", "--dds", "fastdds", "--domain",
+                     std::to_string(c.domain), "--topic", c.topic, "--count",
+                     std::to_string(kRounds), "--profile", "stream", "--period-ms", "5"});
+  const auto end = std::chrono::steady_clock::now() + 30s;
+  while (std::chrono::steady_clock::now() < end) {
+    const auto st = r.stats();
+    if (static_cast<int>(st.accepted + st.rejected) >= written) break;
+    waker.wait_for(100ms);
+  }
+  std::this_thread::sleep_for(300ms);  // nothing more may come
+  std::lock_guard<std::mutex> lk(m);
+  const auto st = r.stats();
+  std::printf("%s reader on %s: sent %d, countable %d, accepted %llu (expected %d), rejected %llu "
+              "of which undecodable %llu; last: %s\n",
+              std::string(bus::to_string(c.reader)).c_str(), c.topic.c_str(), sent, written,
+              static_cast<unsigned long long>(st.accepted), expect_accepted,
+              static_cast<unsigned long long>(st.rejected),
+              static_cast<unsigned long long>(st.undecodable), st.last_rejection.c_str());
+  EXPECT_EQ(static_cast<int>(st.accepted), expect_accepted);
+  // Every sample is delivered or counted, but for the oversized ones Fast DDS may drop first.
+  EXPECT_GE(static_cast<int>(st.accepted + st.rejected), written) << "a sample went uncounted";
+  EXPECT_LE(static_cast<int>(st.accepted + st.rejected), sent) << "a sample was counted twice";
+  EXPECT_GT(st.undecodable, 0u);
+  EXPECT_EQ(undecodable_events.load(), static_cast<int>(st.undecodable));
+  // Each round's valid sample came through, in order, equal to what was written.
+  int found = 0;
+  for (int round = 0; round < kRounds; ++round) {
+    T want;
+    types::fill_pattern(want, static_cast<std::uint64_t>(round) + 1000);
+    for (const auto& s : valid) found += s == want ? 1 : 0;
+  }
+  EXPECT_EQ(found, kRounds);
+  child.signal(SIGTERM);
+  EXPECT_EQ(child.wait(10s), 0);
+}
+
+TEST_P(MalformedOverTheWire, TheReaderSurvivesDeliversOnlyWhatDecodesAndCountsTheRest) {
+  const auto c = GetParam();
+  if (c.topic == topics::kReference.name) {
+    expect_survives_and_counts<estimation::Reference>(c);
+  } else if (c.topic == topics::kFaultVector.name) {
+    expect_survives_and_counts<monitor::FaultVector>(c);
+  } else {
+    expect_survives_and_counts<agents::AgentStatus>(c);
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    SystemTopics, MalformedOverTheWire,
+    testing::Values(MalformedCase{Vendor::kFastDds, std::string(topics::kReference.name), kDomainMalformed},
+                    MalformedCase{Vendor::kCycloneDds, std::string(topics::kReference.name), kDomainMalformed + 1},
+                    MalformedCase{Vendor::kFastDds, std::string(topics::kFaultVector.name), kDomainMalformed + 2},
+                    MalformedCase{Vendor::kCycloneDds, std::string(topics::kFaultVector.name), kDomainMalformed + 3},
+                    MalformedCase{Vendor::kFastDds, std::string(topics::kAgentStatus.name), kDomainMalformed + 4},
+                    MalformedCase{Vendor::kCycloneDds, std::string(topics::kAgentStatus.name), kDomainMalformed + 5}),
+    [](const testing::TestParamInfo<MalformedCase>& p) {
+      std::string leaf = p.param.topic.substr(p.param.topic.rfind('/') + 1);
+      leaf.erase(std::remove(leaf.begin(), leaf.end(), '_'), leaf.end());
+      return (p.param.reader == Vendor::kFastDds ? std::string("FastReader") : std::string("CycloneReader")) + "_" + leaf;
+    });
 
 // ---- deadline: a silent stream is reported ------------------------------------------
 class BusVendor : public testing::TestWithParam<Vendor> {};

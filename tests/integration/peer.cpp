@@ -2,6 +2,10 @@
 //   write-all     write N pattern samples of every IDL type, then stay until signalled
 //   alive         write one AgentStatus (liveliness profile), then stay until killed
 //   write-invalid write valid and malformed EncoderSamples alternately, bypassing validation
+//   write-malformed  on --topic (a system topic: its type and QoS from the tables), through a
+//                 Fast DDS BytesWriter: --count rounds of the malformed corpus of the topic's type
+//                 (tests/support/cdr_corpus.hpp), each round followed by one valid sample with
+//                 stamp.step = round (when the type has a stamp); prints "malformed M valid V"
 //   pong          echo every GpsSample on test/ping back on test/pong (round-trip benchmark)
 //   pong-listener the same, answered on the listener thread (the in-listener delivery path)
 //   stream        wait for a reader of --topic, then write --count GpsSamples (steps 1..count);
@@ -25,6 +29,8 @@
 #include <vector>
 
 #include "marc/bus/bus.hpp"
+#include "marc/bus/topics.hpp"
+#include "support/cdr_corpus.hpp"
 #include "support/topics.hpp"
 
 using namespace marc;
@@ -45,6 +51,7 @@ struct Args {
   std::string reliability = "reliable";
   std::string echo_topic;
   std::string profile = "stream";
+  bool profile_given = false;
 };
 
 Args parse(int argc, char** argv) {
@@ -63,7 +70,7 @@ Args parse(int argc, char** argv) {
     else if (k == "--depth") a.depth = std::stoi(v);
     else if (k == "--reliability") a.reliability = v;
     else if (k == "--echo-topic") a.echo_topic = v;
-    else if (k == "--profile") a.profile = v;
+    else if (k == "--profile") a.profile = v, a.profile_given = true;
     else throw std::runtime_error("unknown option " + k);
   }
   return a;
@@ -131,6 +138,32 @@ int main(int argc, char** argv) try {
     s.pid(static_cast<std::uint32_t>(::getpid()));
     w.write(s);
     std::printf("alive %d\n", static_cast<int>(::getpid()));
+    std::fflush(stdout);
+    wait_for_signal(a.linger_ms);
+  } else if (a.mode == "write-malformed") {
+    const types::TypeEntry* type = nullptr;
+    for (const auto& t : topics::all()) {
+      if (t.name == a.topic) type = types::find_type(t.type);
+    }
+    if (!type) throw std::runtime_error("write-malformed: " + a.topic + " is not a system topic");
+    auto w = part->create_bytes_writer(
+        {a.topic, type}, a.profile_given ? qos->profile(a.profile) : qos->profile_for_topic(a.topic));
+    const auto until = std::chrono::steady_clock::now() + 10s;
+    while (w->matched_count() < 1 && std::chrono::steady_clock::now() < until) {
+      std::this_thread::sleep_for(10ms);
+    }
+    int malformed = 0, valid = 0;
+    for (int round = 0; round < a.count; ++round) {
+      for (const auto& m : test::make_corpus(*type, static_cast<std::uint64_t>(round) + 1, 8)) {
+        if (m.expect == test::Expect::kValid || m.bytes.empty()) continue;  // empty: no sample
+        if (w->write(m.bytes.data(), m.bytes.size())) ++malformed;
+        if (a.period_ms > 0) std::this_thread::sleep_for(std::chrono::milliseconds(a.period_ms));
+      }
+      // One valid sample per round: its fill pattern's seed is the round number + 1000.
+      const auto good = test::valid_bytes(*type, static_cast<std::uint64_t>(round) + 1000);
+      if (w->write(good.data(), good.size())) ++valid;
+    }
+    std::printf("malformed %d valid %d\n", malformed, valid);
     std::fflush(stdout);
     wait_for_signal(a.linger_ms);
   } else if (a.mode == "write-invalid") {

@@ -4,11 +4,22 @@
 // Interop rules applied here: XCDR1 data representation only (never XCDR2: a one-sided match
 // with Fast DDS), durability_service history depth set from the profile (Cyclone defaults to
 // 1), one pinned interface, unicast peers with ParticipantIndex auto when multicast is off.
+//
+// Malformed samples: Cyclone decodes (normalizes) every sample on its receive thread and drops
+// one it cannot decode before any reader sees it, saying so only in a log line. A process-wide
+// log sink (LogSink below) counts those lines per topic (and writer) as each reader's
+// `undecodable` and reports them as kInvalidSample; it also rate-limits what Cyclone writes to
+// stderr (a 500 datagram/s flood of bad samples made 400-590 lines per process per 10 s).
 #include <dds/dds.h>
+#include <dds/ddsi/ddsi_cdrstream.h>
+#include <dds/ddsrt/endian.h>
 
+#include <cstdio>
 #include <cstdlib>
 #include <map>
 #include <mutex>
+#include <optional>
+#include <set>
 #include <stdexcept>
 
 #include "../src/backends.hpp"
@@ -153,6 +164,13 @@ class GuidCache {
     return g;
   }
 
+  std::optional<Guid> cached(dds_instance_handle_t ih) {
+    std::lock_guard<std::mutex> lk(m_);
+    auto it = map_.find(ih);
+    if (it == map_.end()) return std::nullopt;
+    return it->second;
+  }
+
  private:
   std::mutex m_;
   std::map<dds_instance_handle_t, Guid> map_;
@@ -170,10 +188,138 @@ struct ReaderCtx {
   std::string topic;
   ReaderHooks hooks;
   GuidCache guids;
+  std::mutex m;                  // guards the three below
+  std::uint64_t undecodable = 0;
+  std::string last_undecodable;
+  std::set<Guid> writers;        // matched, as the subscription-matched listener saw them
   void emit(const Event& e) const {
     if (hooks.on_event) hooks.on_event(e);
     if (hooks.waker) hooks.waker->notify();
   }
+};
+
+// Parses "... : <4 hex words> #<seq>: deserialization <topic>/<type> failed (<why>)".
+struct DroppedSample {
+  std::string topic;
+  std::string why;
+  Guid writer;
+};
+bool parse_dropped(const char* msg, DroppedSample& out) {
+  const std::string m(msg);
+  const auto d = m.find("deserialization ");
+  const auto f = m.find(" failed", d == std::string::npos ? 0 : d);
+  if (d == std::string::npos || f == std::string::npos) return false;
+  const std::string what = m.substr(d + 16, f - d - 16);  // "<topic>/<type>"
+  const auto slash = what.rfind('/');
+  if (slash == std::string::npos) return false;
+  out.topic = what.substr(0, slash);
+  const auto open = m.find('(', f);
+  const auto close = m.rfind(')');
+  out.why = "Cyclone DDS could not deserialize it (" +
+            (open != std::string::npos && close != std::string::npos && close > open
+                 ? m.substr(open + 1, close - open - 1)
+                 : std::string("no reason given")) +
+            ")";
+  const auto colon = m.find("): ");
+  unsigned w[4];
+  if (colon != std::string::npos &&
+      std::sscanf(m.c_str() + colon + 3, "%x:%x:%x:%x", &w[0], &w[1], &w[2], &w[3]) == 4) {
+    for (int i = 0; i < 4; ++i) {
+      for (int b = 0; b < 4; ++b) out.writer.bytes[4 * i + b] = static_cast<std::uint8_t>(w[i] >> (24 - 8 * b));
+    }
+  }
+  return true;
+}
+
+// The one log sink of the process (dds_set_log_sink is global).
+class LogSink {
+ public:
+  static LogSink& instance() {
+    static LogSink* s = [] {
+      auto* sink = new LogSink();  // never destroyed: Cyclone may log until the process ends
+      dds_set_log_sink(&LogSink::write, sink);
+      return sink;
+    }();
+    return *s;
+  }
+  void add(ReaderCtx* c) {
+    std::lock_guard<std::mutex> lk(m_);
+    readers_.insert(c);
+  }
+  void remove(ReaderCtx* c) {
+    std::lock_guard<std::mutex> lk(m_);
+    readers_.erase(c);
+  }
+
+  // Lines written to stderr per window; the rest are counted and the count said once after.
+  static constexpr int kLinesPerWindow = 20;
+  static constexpr std::int64_t kWindowNs = 10'000'000'000;
+
+ private:
+  static void write(void* self, const dds_log_data_t* d) { static_cast<LogSink*>(self)->on(d); }
+
+  void on(const dds_log_data_t* d) {
+    DroppedSample ds;
+    if (d->message && parse_dropped(d->message, ds)) count(ds);
+    limited_print(d->message ? d->message : "", d->size);
+  }
+
+  // Cyclone's log data carries no usable domain id here (0 for every domain of a process
+  // configured with Domain id="any"): a reader of the topic counts the drop; where several
+  // readers of it exist (several domains or participants), those matched with the writer do.
+  void count(const DroppedSample& ds) {
+    std::lock_guard<std::mutex> lk(m_);  // held while reporting: a reader is not deleted meanwhile
+    std::vector<ReaderCtx*> of_topic, of_writer;
+    for (ReaderCtx* c : readers_) {
+      if (c->topic != ds.topic) continue;
+      of_topic.push_back(c);
+      std::lock_guard<std::mutex> lc(c->m);
+      if (c->writers.count(ds.writer)) of_writer.push_back(c);
+    }
+    for (ReaderCtx* c : of_writer.empty() ? of_topic : of_writer) {
+      std::uint64_t n;
+      {
+        std::lock_guard<std::mutex> lc(c->m);
+        n = ++c->undecodable;
+        c->last_undecodable = ds.why;
+      }
+      Event e{EventKind::kInvalidSample, c->topic};
+      e.total = static_cast<std::int32_t>(n);
+      e.remote = ds.writer;
+      e.detail = "undecodable: " + ds.why;
+      c->emit(e);
+    }
+  }
+
+  void limited_print(const char* msg, std::size_t size) {
+    std::lock_guard<std::mutex> lk(print_m_);
+    const std::int64_t now = now_ns();
+    if (now - window_start_ >= kWindowNs) {
+      if (suppressed_ > 0) {
+        std::fprintf(stderr, "marc: %llu Cyclone DDS log lines suppressed in the last %lld s (at most %d per %lld s)\n",
+                     static_cast<unsigned long long>(suppressed_),
+                     static_cast<long long>((now - window_start_) / 1'000'000'000), kLinesPerWindow,
+                     static_cast<long long>(kWindowNs / 1'000'000'000));
+      }
+      window_start_ = now;
+      printed_ = 0;
+      suppressed_ = 0;
+    }
+    if (printed_ >= kLinesPerWindow) {
+      ++suppressed_;
+      return;
+    }
+    ++printed_;
+    std::fwrite(msg, 1, size, stderr);
+    if (size == 0 || msg[size - 1] != '\n') std::fputc('\n', stderr);
+  }
+
+  std::mutex m_;
+  std::set<ReaderCtx*> readers_;
+  std::mutex print_m_;
+  std::int64_t window_start_ = 0;
+  int printed_ = 0;
+  std::uint64_t suppressed_ = 0;
 };
 
 class CyWriter : public RawWriter {
@@ -279,7 +425,14 @@ class CyReader : public RawReader {
       e.total = static_cast<int32_t>(s.total_count);
       e.current = static_cast<int32_t>(s.current_count);
       e.change = s.current_count_change;
-      if (s.current_count_change > 0) e.remote = c->guids.lookup(r, s.last_publication_handle);
+      if (s.current_count_change > 0) {
+        e.remote = c->guids.lookup(r, s.last_publication_handle);
+        std::lock_guard<std::mutex> lk(c->m);
+        c->writers.insert(e.remote);
+      } else if (const auto g = c->guids.cached(s.last_publication_handle)) {
+        std::lock_guard<std::mutex> lk(c->m);
+        c->writers.erase(*g);
+      }
       c->emit(e);
     });
     dds_lset_liveliness_changed(l, [](dds_entity_t r, const dds_liveliness_changed_status_t s, void* a) {
@@ -325,10 +478,17 @@ class CyReader : public RawReader {
       throw ConfigError("Cyclone DDS refused the reader QoS of profile '" + p.name + "' on topic " +
                         topic_name + ": " + dds_strretcode(r_));
     }
+    LogSink::instance().add(ctx_.get());
   }
   ~CyReader() override {
+    LogSink::instance().remove(ctx_.get());
     dds_set_listener(r_, nullptr);
     dds_delete(r_);
+  }
+  std::uint64_t undecodable(std::string* last) const override {
+    std::lock_guard<std::mutex> lk(ctx_->m);
+    if (last) *last = ctx_->last_undecodable;
+    return ctx_->undecodable;
   }
   bool take(void* out, SampleInfo& info) override {
     void* samples[1] = {nullptr};
@@ -511,6 +671,36 @@ class CyParticipant : public Participant {
 };
 
 }  // namespace
+
+// What Cyclone's receive path does with a payload (serdata_default_from_ser: the encoding
+// identifier, then dds_stream_normalize over the type's ops), then what take() does
+// (dds_stream_read into idlc's struct, then the converter).
+bool decode_as_reader(const types::TypeEntry& type, const std::uint8_t* cdr, std::size_t size,
+                    void* out, std::string* why) {
+  const auto& ts = support_for(type.name);
+  auto fail = [&](const std::string& w) {
+    if (why) *why = w;
+    return false;
+  };
+  if (size < 4) return fail("payload shorter than the encapsulation header");
+  if (cdr[0] != 0 || cdr[1] > 1) return fail("encoding identifier not plain CDR (XCDR1)");
+  std::vector<char> body(cdr + 4, cdr + size);
+  const bool bswap = (cdr[1] == 1) != (DDSRT_ENDIAN == DDSRT_LITTLE_ENDIAN);
+  uint32_t off = 0;
+  if (body.empty() || dds_stream_normalize_data(body.data(), &off, static_cast<uint32_t>(body.size()),
+                                                bswap, 1, ts.desc->m_ops) == nullptr) {
+    return fail("Cyclone DDS could not deserialize it (normalize)");
+  }
+  void* sample = dds_alloc(ts.c_size);
+  std::memset(sample, 0, ts.c_size);
+  dds_istream_t is;
+  dds_istream_init(&is, static_cast<uint32_t>(body.size()), body.data(), 1);
+  dds_stream_read(&is, static_cast<char*>(sample), ts.desc->m_ops);
+  dds_istream_fini(&is);
+  ts.from_c(sample, out);
+  dds_sample_free(sample, ts.desc, DDS_FREE_ALL);
+  return true;
+}
 
 std::unique_ptr<Participant> make_participant(const ParticipantConfig& cfg,
                                               const ParticipantSettings& s,

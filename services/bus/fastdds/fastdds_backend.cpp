@@ -5,7 +5,12 @@
 //    SIGKILLed process leaves nothing in /dev/shm;
 //  - reliable writers heartbeat every ParticipantSettings::heartbeat_period (100 ms, not 3 s);
 //  - unicast discovery through initial peers with a port range wide enough for every agent;
-//  - participant lease from the QoS file (default 20 s is far too slow to notice a dead agent).
+//  - participant lease from the QoS file (default 20 s is far too slow to notice a dead agent);
+//  - every fastddsgen type is registered behind GuardedType: fastddsgen's deserialize() catches
+//    only NotEnoughMemoryException, so one sample with a bool byte of 7 threw from inside
+//    take_next_sample() and ended every Fast DDS reader of the topic (issue 23 item 1). Here a
+//    payload is checked (marc::types::cdr_check) before fastcdr sees it, any exception is
+//    caught, and the reader drops, counts and reports the sample.
 #include <fastdds/dds/domain/DomainParticipant.hpp>
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fastdds/dds/domain/DomainParticipantListener.hpp>
@@ -21,6 +26,8 @@
 #include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
 #include <fastrtps/utils/IPLocator.h>
 
+#include <atomic>
+#include <cstring>
 #include <map>
 #include <mutex>
 #include <stdexcept>
@@ -122,6 +129,117 @@ QosProfile read_common(const Q& q, const std::string& name) {
   return p;
 }
 
+// Why the latest deserialize() on this thread failed. Fast DDS 2.9.1 decodes inside
+// take_next_sample() on the caller's thread; when deserialize() returns false it removes the
+// change and answers NO_DATA, saying nothing of why. FastReader::take() clears this before
+// each take and reads it after.
+struct DecodeFailure {
+  bool failed = false;
+  std::string why;
+};
+thread_local DecodeFailure t_decode;
+
+// A fastddsgen TopicDataType that never throws and never lets a malformed payload reach fastcdr.
+class GuardedType : public dds::TopicDataType {
+ public:
+  GuardedType(dds::TopicDataType* inner, const types::TypeEntry& entry)
+      : inner_(inner), entry_(entry) {
+    setName(inner_->getName());
+    m_typeSize = inner_->m_typeSize;
+    m_isGetKeyDefined = inner_->m_isGetKeyDefined;
+    auto_fill_type_object(inner_->auto_fill_type_object());
+    auto_fill_type_information(inner_->auto_fill_type_information());
+  }
+  bool serialize(void* data, rtps::SerializedPayload_t* payload) override {
+    try {
+      return inner_->serialize(data, payload);
+    } catch (...) {
+      return false;
+    }
+  }
+  bool deserialize(rtps::SerializedPayload_t* payload, void* data) override {
+    std::string why;
+    if (!entry_.check_cdr(payload->data, payload->length, &why)) return failed(std::move(why));
+    try {
+      if (inner_->deserialize(payload, data)) return true;
+      why = "fastcdr: payload shorter than the sample";
+    } catch (const std::exception& e) {
+      why = std::string("fastcdr: ") + e.what();
+    } catch (...) {
+      why = "fastcdr: unknown exception";
+    }
+    return failed(std::move(why));
+  }
+  std::function<uint32_t()> getSerializedSizeProvider(void* data) override {
+    return inner_->getSerializedSizeProvider(data);
+  }
+  void* createData() override { return inner_->createData(); }
+  void deleteData(void* data) override { inner_->deleteData(data); }
+  bool getKey(void* data, rtps::InstanceHandle_t* handle, bool force_md5) override {
+    return inner_->getKey(data, handle, force_md5);
+  }
+  bool is_bounded() const override { return inner_->is_bounded(); }
+  bool is_plain() const override { return inner_->is_plain(); }
+  bool construct_sample(void* memory) const override { return inner_->construct_sample(memory); }
+
+ private:
+  static bool failed(std::string why) {
+    t_decode.failed = true;
+    t_decode.why = std::move(why);
+    return false;
+  }
+  std::unique_ptr<dds::TopicDataType> inner_;
+  const types::TypeEntry& entry_;
+};
+
+const types::TypeEntry& entry_named(const std::string& type) {
+  const types::TypeEntry* e = types::find_type(type);
+  if (!e) throw std::logic_error("Fast DDS backend: no marc type " + type);
+  return *e;
+}
+
+dds::TopicDataType* guarded(const std::string& type) {
+  const FastTypeSupport* sup = find_support(type);
+  if (!sup) throw std::logic_error("Fast DDS backend: no type support for " + type);
+  return new GuardedType(sup->make(), entry_named(type));
+}
+
+// Serialized bytes as the sample: the type of a BytesWriter, registered under the real type's
+// name so that the topic matches its readers. The data object is a std::vector<uint8_t>.
+class BytesType : public dds::TopicDataType {
+ public:
+  BytesType(const std::string& name, bool keyed) {
+    setName(name.c_str());
+    m_typeSize = 1u << 16;
+    m_isGetKeyDefined = keyed;
+    auto_fill_type_object(false);
+    auto_fill_type_information(false);
+  }
+  bool serialize(void* data, rtps::SerializedPayload_t* payload) override {
+    const auto& b = *static_cast<const std::vector<std::uint8_t>*>(data);
+    if (b.size() > payload->max_size) return false;
+    if (!b.empty()) std::memcpy(payload->data, b.data(), b.size());
+    payload->length = static_cast<uint32_t>(b.size());
+    payload->encapsulation = b.size() >= 2 && b[1] == 0 ? CDR_BE : CDR_LE;
+    return true;
+  }
+  bool deserialize(rtps::SerializedPayload_t* payload, void* data) override {
+    auto& b = *static_cast<std::vector<std::uint8_t>*>(data);
+    b.assign(payload->data, payload->data + payload->length);
+    return true;
+  }
+  std::function<uint32_t()> getSerializedSizeProvider(void* data) override {
+    return [data] { return static_cast<uint32_t>(static_cast<std::vector<std::uint8_t>*>(data)->size()); };
+  }
+  void* createData() override { return new std::vector<std::uint8_t>(); }
+  void deleteData(void* data) override { delete static_cast<std::vector<std::uint8_t>*>(data); }
+  bool getKey(void*, rtps::InstanceHandle_t* handle, bool) override {
+    if (!m_isGetKeyDefined) return false;
+    *handle = rtps::InstanceHandle_t();  // one instance: the bytes carry no key we could trust
+    return true;
+  }
+};
+
 class FastParticipant;
 
 class WriterListener : public dds::DataWriterListener {
@@ -213,6 +331,8 @@ class ReaderListener : public dds::DataReaderListener {
     e.change = s.total_count_change;
     emit(e);
   }
+  const std::string& topic() const { return topic_; }
+  void report(const Event& e) { emit(e); }
 
  private:
   void emit(const Event& e) {
@@ -263,6 +383,7 @@ class FastWriter : public RawWriter {
 
 class FastReader : public RawReader {
  public:
+  static constexpr int kMaxUndecodablePerTake = 1024;
   FastReader(dds::Subscriber* sub, dds::DataReader* r, std::unique_ptr<ReaderListener> l,
              std::string profile)
       : sub_(sub), r_(r), listener_(std::move(l)), profile_(std::move(profile)) {}
@@ -271,21 +392,47 @@ class FastReader : public RawReader {
     sub_->delete_datareader(r_);
   }
   bool take(void* sample, SampleInfo& info) override {
-    dds::SampleInfo si;
-    if (r_->take_next_sample(sample, &si) != ReturnCode_t::RETCODE_OK) return false;
-    info.valid_data = si.valid_data;
-    info.instance_state = si.instance_state == dds::ALIVE_INSTANCE_STATE ? InstanceState::kAlive
-                          : si.instance_state == dds::NOT_ALIVE_DISPOSED_INSTANCE_STATE
-                              ? InstanceState::kDisposed
-                              : InstanceState::kNoWriters;
-    info.source_timestamp_ns =
-        static_cast<std::int64_t>(si.source_timestamp.seconds()) * 1000000000 +
-        si.source_timestamp.nanosec();
-    info.reception_timestamp_ns = now_ns();
-    // A data sample names its writer; an instance-state change only has the handle.
-    info.writer = si.valid_data ? to_guid(si.sample_identity.writer_guid())
-                                : to_guid(si.publication_handle);
-    return true;
+    // Each undecodable sample is removed from the history by the failed take that met it, so
+    // the loop ends; the bound only guards against a Fast DDS that would keep it.
+    for (int undecodable_in_a_row = 0; undecodable_in_a_row < kMaxUndecodablePerTake;) {
+      dds::SampleInfo si;
+      t_decode.failed = false;
+      ReturnCode_t rc;
+      try {
+        rc = r_->take_next_sample(sample, &si);
+      } catch (const std::exception& e) {  // not from GuardedType: it never throws
+        undecodable_seen(Guid{}, std::string("take: ") + e.what());
+        return false;
+      }
+      if (t_decode.failed) {
+        // NO_DATA for the undecodable one (Fast DDS 2.9.1), or valid_data on a sample we
+        // must not hand over (a Fast DDS that ignores deserialize()'s result).
+        const bool named = rc == ReturnCode_t::RETCODE_OK && si.valid_data;
+        undecodable_seen(named ? to_guid(si.sample_identity.writer_guid()) : Guid{}, t_decode.why);
+        ++undecodable_in_a_row;
+        continue;
+      }
+      if (rc != ReturnCode_t::RETCODE_OK) return false;
+      info.valid_data = si.valid_data;
+      info.instance_state = si.instance_state == dds::ALIVE_INSTANCE_STATE ? InstanceState::kAlive
+                            : si.instance_state == dds::NOT_ALIVE_DISPOSED_INSTANCE_STATE
+                                ? InstanceState::kDisposed
+                                : InstanceState::kNoWriters;
+      info.source_timestamp_ns =
+          static_cast<std::int64_t>(si.source_timestamp.seconds()) * 1000000000 +
+          si.source_timestamp.nanosec();
+      info.reception_timestamp_ns = now_ns();
+      // A data sample names its writer; an instance-state change only has the handle.
+      info.writer = si.valid_data ? to_guid(si.sample_identity.writer_guid())
+                                  : to_guid(si.publication_handle);
+      return true;
+    }
+    return false;
+  }
+  std::uint64_t undecodable(std::string* last) const override {
+    std::lock_guard<std::mutex> lk(undecodable_m_);
+    if (last) *last = last_undecodable_;
+    return undecodable_;
   }
   int matched_count() const override {
     dds::SubscriptionMatchedStatus s;
@@ -301,10 +448,45 @@ class FastReader : public RawReader {
   Guid guid() const override { return to_guid(r_->guid()); }
 
  private:
+  void undecodable_seen(const Guid& writer, std::string why) {
+    std::uint64_t n;
+    {
+      std::lock_guard<std::mutex> lk(undecodable_m_);
+      n = ++undecodable_;
+      last_undecodable_ = why;
+    }
+    Event e{EventKind::kInvalidSample, listener_->topic()};
+    e.total = static_cast<std::int32_t>(n);
+    e.remote = writer;
+    e.detail = "undecodable: " + why;
+    listener_->report(e);
+  }
   dds::Subscriber* sub_;
   dds::DataReader* r_;
   std::unique_ptr<ReaderListener> listener_;
   std::string profile_;
+  mutable std::mutex undecodable_m_;
+  std::uint64_t undecodable_ = 0;
+  std::string last_undecodable_;
+};
+
+class FastBytesWriter : public BytesWriter {
+ public:
+  FastBytesWriter(dds::Publisher* pub, dds::DataWriter* w) : pub_(pub), w_(w) {}
+  ~FastBytesWriter() override { pub_->delete_datawriter(w_); }
+  bool write(const std::uint8_t* cdr, std::size_t size) override {
+    std::vector<std::uint8_t> b(cdr, cdr + size);
+    return w_->write(&b);
+  }
+  int matched_count() const override {
+    dds::PublicationMatchedStatus s;
+    w_->get_publication_matched_status(s);
+    return s.current_count;
+  }
+
+ private:
+  dds::Publisher* pub_;
+  dds::DataWriter* w_;
 };
 
 class DiscoveryListener : public dds::DomainParticipantListener {
@@ -471,6 +653,36 @@ class FastParticipant : public Participant {
 
   std::vector<DiscoveredEndpoint> discovered_endpoints() override { return discovery_.snapshot(); }
 
+  std::unique_ptr<BytesWriter> create_bytes_writer(const TopicSpec& t, const QosProfile& p) override {
+    const std::string type(t.type->name);
+    dds::Topic* topic = nullptr;
+    {
+      std::lock_guard<std::mutex> lk(m_);
+      if (types_.count(type)) {
+        throw ConfigError("a BytesWriter of " + type + " needs a participant without typed " +
+                          "endpoints of that type (create one for it)");
+      }
+      if (!bytes_types_.count(type)) {
+        dds::TypeSupport ts(new BytesType(type, t.type->keyed));
+        if (ts.register_type(participant_, type) != ReturnCode_t::RETCODE_OK) {
+          throw std::runtime_error("Fast DDS: register_type (bytes) " + type);
+        }
+        bytes_types_[type] = ts;
+      }
+      auto it = topics_.find(t.name);
+      topic = it != topics_.end() ? it->second
+                                  : participant_->create_topic(t.name, type, dds::TOPIC_QOS_DEFAULT);
+      if (!topic) throw ConfigError("Fast DDS: cannot create topic '" + t.name + "'");
+      topics_[t.name] = topic;
+    }
+    dds::DataWriterQos q = dds::DATAWRITER_QOS_DEFAULT;
+    apply_common(p, q);
+    q.reliable_writer_qos().times.heartbeatPeriod = to_fast(heartbeat_);
+    dds::DataWriter* w = publisher_->create_datawriter(topic, q, nullptr, dds::StatusMask::none());
+    if (!w) throw ConfigError("Fast DDS refused the bytes writer QoS on topic " + t.name);
+    return std::make_unique<FastBytesWriter>(publisher_, w);
+  }
+
  private:
   dds::Topic* topic_for(const TopicSpec& t) {
     std::lock_guard<std::mutex> lk(m_);
@@ -482,10 +694,12 @@ class FastParticipant : public Participant {
       return it->second;
     }
     const std::string type(t.type->name);
+    if (bytes_types_.count(type)) {
+      throw ConfigError("topic " + t.name + ": type " + type +
+                        " is registered for raw bytes in this participant (a BytesWriter)");
+    }
     if (!types_.count(type)) {
-      const FastTypeSupport* sup = find_support(type);
-      if (!sup) throw std::logic_error("Fast DDS backend: no type support for " + type);
-      dds::TypeSupport ts(sup->make());
+      dds::TypeSupport ts(guarded(type));
       if (ts.register_type(participant_, type) != ReturnCode_t::RETCODE_OK) {
         throw std::runtime_error("Fast DDS: register_type " + type);
       }
@@ -507,6 +721,7 @@ class FastParticipant : public Participant {
   std::mutex m_;
   std::map<std::string, dds::Topic*> topics_;
   std::map<std::string, dds::TypeSupport> types_;
+  std::map<std::string, dds::TypeSupport> bytes_types_;
 };
 
 }  // namespace
@@ -516,6 +731,26 @@ const FastTypeSupport* find_support(const std::string& type_name) {
     if (s.name == type_name) return &s;
   }
   return nullptr;
+}
+
+bool decode_as_reader(const types::TypeEntry& type, const std::uint8_t* cdr, std::size_t size,
+                      void* out, std::string* why) {
+  static std::mutex m;
+  static std::map<std::string, std::unique_ptr<dds::TopicDataType>> cache;
+  dds::TopicDataType* t;
+  {
+    std::lock_guard<std::mutex> lk(m);
+    auto& slot = cache[std::string(type.name)];
+    if (!slot) slot.reset(guarded(std::string(type.name)));
+    t = slot.get();
+  }
+  rtps::SerializedPayload_t payload(static_cast<uint32_t>(size));
+  if (size) std::memcpy(payload.data, cdr, size);
+  payload.length = static_cast<uint32_t>(size);
+  t_decode.failed = false;
+  const bool ok = t->deserialize(&payload, out);
+  if (!ok && why) *why = t_decode.why;
+  return ok;
 }
 
 std::unique_ptr<Participant> make_participant(const ParticipantConfig& cfg,

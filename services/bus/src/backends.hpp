@@ -13,11 +13,15 @@ namespace fastdds {
 std::unique_ptr<Participant> make_participant(const ParticipantConfig& cfg,
                                               const ParticipantSettings& s,
                                               std::shared_ptr<const QosFile> qos);
+bool decode_as_reader(const types::TypeEntry& type, const std::uint8_t* cdr, std::size_t size,
+                      void* out, std::string* why);
 }
 namespace cyclone {
 std::unique_ptr<Participant> make_participant(const ParticipantConfig& cfg,
                                               const ParticipantSettings& s,
                                               std::shared_ptr<const QosFile> qos);
+bool decode_as_reader(const types::TypeEntry& type, const std::uint8_t* cdr, std::size_t size,
+                      void* out, std::string* why);
 }
 
 // Name of an RTPS vendor id (first two bytes of the vendor id).

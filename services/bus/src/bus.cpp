@@ -105,6 +105,19 @@ std::unique_ptr<Participant> make_participant(const ParticipantConfig& cfg,
   return cyclone::make_participant(cfg, settings, std::move(qos));
 }
 
+std::unique_ptr<BytesWriter> Participant::create_bytes_writer(const TopicSpec& topic,
+                                                               const QosProfile&) {
+  throw ConfigError("raw CDR writes on " + topic.name + " need the Fast DDS backend (--dds fastdds): " +
+                    std::string(to_string(vendor())) +
+                    " decodes every sample it is given to send and refuses a malformed one");
+}
+
+bool decode(Vendor vendor, const types::TypeEntry& type, const std::uint8_t* cdr, std::size_t size,
+            void* out, std::string* why) {
+  return vendor == Vendor::kFastDds ? fastdds::decode_as_reader(type, cdr, size, out, why)
+                                    : cyclone::decode_as_reader(type, cdr, size, out, why);
+}
+
 std::string vendor_name_of(std::uint8_t hi, std::uint8_t lo) {
   if (hi == 0x01 && lo == 0x0f) return "fastdds";
   if (hi == 0x01 && lo == 0x10) return "cyclonedds";

@@ -16,6 +16,7 @@
 #include <string_view>
 #include <vector>
 
+#include "marc/types/cdr_check.hpp"
 #include "marc/types/reflect_base.hpp"
 #include "marc/types/reflect_gen.hpp"
 
@@ -367,7 +368,12 @@ struct TypeEntry {
   // Classic CDR (XCDR1), little endian, with the 4-byte encapsulation header: the bytes both
   // vendors put on the wire for these @final types.
   bool (*serialize)(const void*, std::vector<std::uint8_t>&);
+  // cdr_check() first (a malformed payload never reaches fastcdr), then fastcdr; false on any
+  // problem, never an exception. The sample may be partly written when it returns false.
   bool (*deserialize)(const std::uint8_t*, std::size_t, void*);
+  // The structural check alone (marc/types/cdr_check.hpp), with the problem in `why`.
+  bool (*check_cdr)(const std::uint8_t*, std::size_t, std::string*);
+  std::vector<CdrField> (*cdr_layout)(const std::uint8_t*, std::size_t);
 };
 
 const std::vector<TypeEntry>& type_registry();

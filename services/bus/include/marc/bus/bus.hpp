@@ -64,7 +64,8 @@ enum class EventKind {
   kSampleLost,
   kSampleRejected,        // by DDS resource limits
   kIncompatibleQos,
-  kInvalidSample,         // by our edge validation (marc::types::validate)
+  kInvalidSample,         // by our edge: undecodable (cdr_check / the vendor's decoder, detail
+                          // starts "undecodable: ") or invalid (marc::types::validate)
 };
 std::string_view to_string(EventKind k);
 
@@ -141,6 +142,21 @@ class RawReader {
   virtual int matched_count() const = 0;
   virtual QosProfile actual_qos() const = 0;
   virtual Guid guid() const = 0;
+  // Samples that arrived and could not be decoded (malformed CDR: a bool byte of 7, a
+  // sequence past its bound, a truncated payload, ...). They are never handed to take(); each
+  // one is also reported as kInvalidSample. `last` gets the latest reason when given.
+  virtual std::uint64_t undecodable(std::string* last = nullptr) const = 0;
+};
+
+// Writes serialized samples as they are, with no encoding or check: a misbehaving peer for
+// the robustness tests, and a faithful replay of recorded bytes. `cdr` starts with the 4-byte
+// encapsulation header. Only the Fast DDS backend has one (Cyclone DDS decodes every sample it
+// is given to send, and refuses a malformed one before it reaches the wire).
+class BytesWriter {
+ public:
+  virtual ~BytesWriter() = default;
+  virtual bool write(const std::uint8_t* cdr, std::size_t size) = 0;
+  virtual int matched_count() const = 0;
 };
 
 struct ReaderHooks {
@@ -184,6 +200,9 @@ class Participant {
                                                    ReaderHooks hooks) = 0;
   // Endpoints of other participants seen by discovery so far (topic list, topic hz, ...).
   virtual std::vector<DiscoveredEndpoint> discovered_endpoints() = 0;
+  // See BytesWriter. Throws ConfigError on a backend that has none.
+  virtual std::unique_ptr<BytesWriter> create_bytes_writer(const TopicSpec& topic,
+                                                           const QosProfile& qos);
   // The QoS file this participant resolves topic profiles from.
   const QosFile& qos() const { return *qos_; }
 
@@ -200,10 +219,18 @@ std::unique_ptr<Participant> make_participant(const ParticipantConfig& cfg,
 
 std::int64_t now_ns();  // UNIX epoch, the clock of SampleInfo timestamps
 
+// Decodes one serialized sample (CDR, 4-byte encapsulation header first) the way a reader of
+// that vendor's backend does — the same checks, the same decoder — into `out`, the type's C++
+// object: false, with the reason in `why`, where such a reader would drop it as undecodable.
+// No participant and no network: the fuzz tests' entry to both backends' decoders.
+bool decode(Vendor vendor, const types::TypeEntry& type, const std::uint8_t* cdr,
+            std::size_t size, void* out, std::string* why = nullptr);
+
 // ---- typed layer ----------------------------------------------------------------------
 struct ReaderStats {
   std::uint64_t accepted = 0;
-  std::uint64_t rejected = 0;  // failed validation: never handed to the caller
+  std::uint64_t rejected = 0;     // never handed to the caller: undecodable + invalid
+  std::uint64_t undecodable = 0;  // of which the backend could not decode (RawReader)
   std::string last_rejection;
 };
 
@@ -341,8 +368,16 @@ class Reader {
   QosProfile actual_qos() const { return raw_->actual_qos(); }
   // A copy: the listener thread may be updating the counters.
   ReaderStats stats() const {
-    std::lock_guard<std::mutex> lk(take_mutex_);
-    return stats_;
+    ReaderStats s;
+    {
+      std::lock_guard<std::mutex> lk(take_mutex_);
+      s = stats_;
+    }
+    std::string last;
+    s.undecodable = raw_->undecodable(&last);
+    s.rejected += s.undecodable;
+    if (s.last_rejection.empty() && !last.empty()) s.last_rejection = "undecodable: " + last;
+    return s;
   }
   const std::string& topic() const { return topic_; }
   Guid guid() const { return raw_->guid(); }
