@@ -1,7 +1,7 @@
 # Benchmarks (Google Benchmark or JSON-lines drivers); run by scripts/bench SUITE.
 set(_suites)
 if(MARC_BUILD_DDS)
-  list(APPEND _suites bus)
+  list(APPEND _suites bus types)
   if(MARC_BUILD_RECORD)
     list(APPEND _suites record)
   endif()

@@ -147,6 +147,9 @@ void Supervisor::start(Child& c) {
           : "launch: " + c.spec.name + ": rt_priority " + std::to_string(c.spec.rt_priority) +
                 ": SCHED_FIFO refused (it needs root, CAP_SYS_NICE or `ulimit -r` >= " +
                 std::to_string(c.spec.rt_priority) + "): running with the normal scheduler\n";
+  // Built before fork: between fork and exec the child may only make async-signal-safe calls
+  // (the supervisor has other threads; stdio's lock may be held by one of them at the fork).
+  const std::string exec_failed = "launch: cannot execute " + argv[0] + ": ";
   const pid_t pid = ::fork();
   if (pid == 0) {
     sigset_t none;
@@ -169,7 +172,11 @@ void Supervisor::start(Child& c) {
       }
     }
     ::execve(a[0], a.data(), env.data());
-    std::fprintf(stderr, "launch: cannot execute %s: %s\n", a[0], std::strerror(errno));
+    const char* err = ::strerrorname_np(errno);  // a static name ("ENOENT"): no locale, no lock
+    if (err == nullptr) err = "unknown error";
+    [[maybe_unused]] auto w1 = ::write(2, exec_failed.data(), exec_failed.size());
+    [[maybe_unused]] auto w2 = ::write(2, err, std::strlen(err));
+    [[maybe_unused]] auto w3 = ::write(2, "\n", 1);
     ::_exit(127);
   }
   if (pid < 0) {
