@@ -394,6 +394,7 @@ void expect_survives_and_counts(const MalformedCase& c) {
   EXPECT_LE(static_cast<int>(st.accepted + st.rejected), sent) << "a sample was counted twice";
   EXPECT_GT(st.undecodable, 0u);
   EXPECT_EQ(undecodable_events.load(), static_cast<int>(st.undecodable));
+  EXPECT_EQ(r.rejected(), st.rejected);  // the count-only path the agents' status uses
   // Each round's valid sample came through, in order, equal to what was written.
   int found = 0;
   for (int round = 0; round < kRounds; ++round) {

@@ -4,8 +4,11 @@
 //   write-invalid write valid and malformed EncoderSamples alternately, bypassing validation
 //   write-malformed  on --topic (a system topic: its type and QoS from the tables), through a
 //                 Fast DDS BytesWriter: --count rounds of the malformed corpus of the topic's type
-//                 (tests/support/cdr_corpus.hpp), each round followed by one valid sample with
-//                 stamp.step = round (when the type has a stamp); prints "malformed M valid V"
+//                 (tests/support/cdr_corpus.hpp), each round followed by one valid sample
+//                 (fill pattern of seed round + 1000; --valid 0: none; --refused-only 1: only
+//                 the mutants both vendors' readers refuse as they arrive, padded to 4-byte
+//                 words; the others decode as valid, forged samples); prints
+//                 "malformed M valid V"
 //   pong          echo every GpsSample on test/ping back on test/pong (round-trip benchmark)
 //   pong-listener the same, answered on the listener thread (the in-listener delivery path)
 //   stream        wait for a reader of --topic, then write --count GpsSamples (steps 1..count);
@@ -52,6 +55,8 @@ struct Args {
   std::string echo_topic;
   std::string profile = "stream";
   bool profile_given = false;
+  int valid = 1;
+  bool refused_only = false;
 };
 
 Args parse(int argc, char** argv) {
@@ -71,6 +76,8 @@ Args parse(int argc, char** argv) {
     else if (k == "--reliability") a.reliability = v;
     else if (k == "--echo-topic") a.echo_topic = v;
     else if (k == "--profile") a.profile = v, a.profile_given = true;
+    else if (k == "--valid") a.valid = std::stoi(v);
+    else if (k == "--refused-only") a.refused_only = std::stoi(v) != 0;
     else throw std::runtime_error("unknown option " + k);
   }
   return a;
@@ -84,6 +91,19 @@ void wait_for_signal(int linger_ms) {
   sigaddset(&set, SIGINT);
   timespec ts{linger_ms / 1000, (linger_ms % 1000) * 1000000L};
   sigtimedwait(&set, nullptr, &ts);
+}
+
+// Whether a reader of either vendor refuses these bytes as they arrive (RTPS pads a payload
+// to whole 4-byte words with zeros).
+bool refused_by_both(const types::TypeEntry& e, std::vector<std::uint8_t> b) {
+  b.resize((b.size() + 3) / 4 * 4, 0);
+  for (const auto v : {bus::Vendor::kFastDds, bus::Vendor::kCycloneDds}) {
+    void* s = e.create();
+    const bool valid = bus::decode(v, e, b.data(), b.size(), s) && e.validate(s, nullptr);
+    e.destroy(s);
+    if (valid) return false;
+  }
+  return true;
 }
 
 struct AnyWriter {
@@ -156,12 +176,15 @@ int main(int argc, char** argv) try {
     for (int round = 0; round < a.count; ++round) {
       for (const auto& m : test::make_corpus(*type, static_cast<std::uint64_t>(round) + 1, 8)) {
         if (m.expect == test::Expect::kValid || m.bytes.empty()) continue;  // empty: no sample
+        if (a.refused_only && !refused_by_both(*type, m.bytes)) continue;
         if (w->write(m.bytes.data(), m.bytes.size())) ++malformed;
         if (a.period_ms > 0) std::this_thread::sleep_for(std::chrono::milliseconds(a.period_ms));
       }
       // One valid sample per round: its fill pattern's seed is the round number + 1000.
-      const auto good = test::valid_bytes(*type, static_cast<std::uint64_t>(round) + 1000);
-      if (w->write(good.data(), good.size())) ++valid;
+      if (a.valid > 0) {
+        const auto good = test::valid_bytes(*type, static_cast<std::uint64_t>(round) + 1000);
+        if (w->write(good.data(), good.size())) ++valid;
+      }
     }
     std::printf("malformed %d valid %d\n", malformed, valid);
     std::fflush(stdout);

@@ -124,7 +124,6 @@ TEST(CdrCheck, BigEndianSamplesAreReadWithTheirOwnByteOrder) {
   sensors::GpsSample g;
   types::fill_pattern(g, 2);
   std::vector<std::uint8_t> be(4 + 64, 0);
-  be[1] = 0x00;
   eprosima::fastcdr::FastBuffer fb(reinterpret_cast<char*>(be.data()), be.size());
   eprosima::fastcdr::Cdr ser(fb, eprosima::fastcdr::Cdr::BIG_ENDIANNESS, eprosima::fastcdr::Cdr::DDS_CDR);
   ser.serialize_encapsulation();

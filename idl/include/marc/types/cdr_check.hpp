@@ -109,17 +109,7 @@ class Walker {
       if constexpr (FixedString<U>) bnd = static_cast<std::uint32_t>(U::max_size);
       string(bnd);
     } else if constexpr (IsStdArray<U>::value) {
-      using E = typename U::value_type;
-      constexpr std::size_t n = std::tuple_size_v<U>;
-      if constexpr (std::is_arithmetic_v<E> && !std::is_same_v<E, bool>) {
-        bulk(n, sizeof(E));
-      } else {
-        for (std::size_t i = 0; i < n && !failed_; ++i) {
-          index(static_cast<std::int64_t>(i));
-          walk<E>(0);
-        }
-        index(-1);
-      }
+      elements<typename U::value_type>(std::tuple_size_v<U>);
     } else if constexpr (IsStdVector<U>::value) {
       using E = typename U::value_type;
       const std::size_t at = pos_;
@@ -137,20 +127,27 @@ class Walker {
                         std::to_string(size_ - pos_) + " remaining bytes");
         return;
       }
-      if constexpr (std::is_arithmetic_v<E> && !std::is_same_v<E, bool>) {
-        if (n > 0) bulk(n, sizeof(E));
-      } else {
-        for (std::uint32_t i = 0; i < n && !failed_; ++i) {
-          index(i);
-          walk<E>(0);
-        }
-        index(-1);
-      }
+      elements<E>(n);
     } else if constexpr (kIsReflected<U>) {
       static const U proto{};
       Reflect<U>::visit(proto, *this);
     } else {
       static_assert(sizeof(U) == 0, "type not handled by marc::types::cdr_check");
+    }
+  }
+
+  // n elements of an array or a sequence: those of a fixed-size arithmetic type in one step,
+  // the others (bools, enums, strings, structs) one by one, each named by its index.
+  template <class E>
+  void elements(std::size_t n) {
+    if constexpr (std::is_arithmetic_v<E> && !std::is_same_v<E, bool>) {
+      if (n > 0) bulk(n, sizeof(E));
+    } else {
+      for (std::size_t i = 0; i < n && !failed_; ++i) {
+        index(static_cast<std::int64_t>(i));
+        walk<E>(0);
+      }
+      index(-1);
     }
   }
 

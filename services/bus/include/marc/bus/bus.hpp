@@ -366,6 +366,16 @@ class Reader {
   }
   int matched_count() const { return raw_->matched_count(); }
   QosProfile actual_qos() const { return raw_->actual_qos(); }
+  // Samples never handed to the caller (undecodable + invalid), without the copies of stats():
+  // what an agent's status reports every pass.
+  std::uint64_t rejected() const {
+    std::uint64_t invalid;
+    {
+      std::lock_guard<std::mutex> lk(take_mutex_);
+      invalid = stats_.rejected;
+    }
+    return invalid + raw_->undecodable();
+  }
   // A copy: the listener thread may be updating the counters.
   ReaderStats stats() const {
     ReaderStats s;

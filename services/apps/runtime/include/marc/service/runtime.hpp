@@ -200,10 +200,10 @@ int run(int argc, char** argv, std::string_view description, Options& opt,
 // Stamp of control step n (sim time = n T_s, plant::kTs).
 common::Stamp stamp_of(std::uint64_t step);
 
-// The number of rejected samples over readers, for the status.
+// The number of rejected samples over readers, for the status (every pass: no string copies).
 template <class... R>
 std::uint64_t rejected_of(const R&... r) {
-  return (std::uint64_t{0} + ... + r.stats().rejected);
+  return (std::uint64_t{0} + ... + r.rejected());
 }
 
 }  // namespace marc::service
