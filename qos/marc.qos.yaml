@@ -25,6 +25,22 @@ profiles:
     history: keep_last
     depth: 4
     deadline: 30ms
+  # The streams the monitor analyses in windows of 64 steps (tick, estimate, reference): their
+  # writers also keep the last 256 steps (four windows), reliably. A reader that asks for this
+  # profile (the monitor: service::topic_qos) gets every step repaired under loss and, when it
+  # (re)starts, the 256 steps written before it matched: a monitor killed at any step of a window
+  # and back within 192 steps (1.92 s: a fourth restart's 800 ms back-off and a slow start) still
+  # has every step of that window. Every other reader
+  # asks `stream` (best effort, the newest sample, no wait for a repair: the topics' `reader:`).
+  # max_blocking_time: a writer never waits long for a slow reliable reader (KEEP_LAST
+  # replaces the oldest sample; Cyclone throttles a writer whose unacknowledged bytes pile up).
+  stream_kept:
+    base: stream
+    reliability: reliable
+    max_blocking_time: 1ms
+    durability: transient_local
+    depth: 256
+    durability_service_depth: 256
   # Same streams in lockstep runs: nothing may be lost, the plant waits for all four commands.
   stream_reliable:
     base: stream
@@ -97,9 +113,9 @@ topics:
   marc/sensors/gps: stream
   marc/sensors/ins: stream
   marc/sim/ground_truth: stream
-  marc/sim/tick: stream
-  marc/estimation/state: stream
-  marc/estimation/reference: stream
+  marc/sim/tick: {writer: stream_kept, reader: stream}
+  marc/estimation/state: {writer: stream_kept, reader: stream}
+  marc/estimation/reference: {writer: stream_kept, reader: stream}
   marc/control/wheel_command: stream_exclusive
   marc/control/controller: memory_owned
   marc/control/learned: events

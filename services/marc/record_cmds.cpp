@@ -295,7 +295,7 @@ int cmd_record(BusOptions& o, const RecordArgs& a) {
     r->topic = name;
     r->type = type;
     r->upfront = true;
-    const auto dur = part->qos().topics().count(name) ? part->qos().profile_for_topic(name).durability
+    const auto dur = part->qos().topics().count(name) ? part->qos().reader_profile_for_topic(name).durability
                                                       : bus::Durability::kVolatile;
     // The reliable reader for a lockstep system's writers (they offer no deadline), the
     // best-effort twin for a realtime one's (the profile's deadline: on an EXCLUSIVE topic what
@@ -329,8 +329,14 @@ int cmd_record(BusOptions& o, const RecordArgs& a) {
       // The weakest policies every discovered writer offers: all of them match, and a
       // TRANSIENT_LOCAL topic's history comes to us when they all keep it.
       const bus::Offered offered = bus::weakest_offered(eps, e.topic);
+      // A system topic's history only where its plain readers ask for it: the streams' writers keep
+      // 64 steps for the monitor (stream_kept), and that history, delivered beside the live steps,
+      // put steps out of order in a Fast DDS recording.
       const auto rel = offered.reliability;
-      const auto dur = offered.durability;
+      const auto dur = part->qos().topics().count(e.topic) &&
+                               part->qos().reader_profile_for_topic(e.topic).durability == bus::Durability::kVolatile
+                           ? bus::Durability::kVolatile
+                           : offered.durability;
       const bool all_reliable = rel == bus::Reliability::kReliable;
       const bool all_durable = dur == bus::Durability::kTransientLocal;
       const std::set<std::string>& writers = offered.guids;

@@ -36,14 +36,14 @@ const types::TypeEntry& type_of_topic(bus::Participant& p, const std::string& to
                          std::to_string(wait.count()) + " ms; `marc topic list` shows what exists");
 }
 
-// A system topic reads with its profile; any other topic with the weakest policies its
+// A system topic reads with its plain readers' profile; any other topic with the weakest policies its
 // discovered writers all offer (so it matches every one, and gets latched samples if all keep them).
 bus::QosProfile reader_qos(bus::Participant& p, const std::string& topic) {
   const bus::Offered offered = bus::weakest_offered(p.discovered_endpoints(), topic);
   if (p.qos().topics().count(topic)) {
     // A tool requests no deadline (a writer offering none, a lockstep stream, is still matched),
     // but on an EXCLUSIVE topic what the writers offer: it passes a dead owner's instance on.
-    auto q = p.qos().profile_for_topic(topic);
+    auto q = p.qos().reader_profile_for_topic(topic);
     q.deadline = q.ownership == bus::Ownership::kExclusive ? offered.deadline : bus::kInfinite;
     return q;
   }

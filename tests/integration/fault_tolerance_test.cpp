@@ -385,7 +385,7 @@ TEST(FaultTolerance, TheEstimatorKilledMidMissionRejoinsFromTheNextFix) {
 // restores its networks from --state, publishes again the last fault vector saved there, begins
 // at the next window boundary (windows are steps 64(w-1)+1 .. 64w) and flags the switched-off
 // encoder again.
-TEST(FaultTolerance, TheMonitorKilledInALockstepRunJoinsAtTheFirstWholeStepAndDetectsAgain) {
+TEST(FaultTolerance, TheMonitorKilledInALockstepRunResumesAfterItsLastWindowAndDetectsAgain) {
   const fs::path dir = fs::temp_directory_path() / ("marc_ft_monitor_" + std::to_string(::getpid()));
   fs::create_directories(dir);
   const auto controller = marc::test::train_controller(dir);
@@ -400,9 +400,11 @@ TEST(FaultTolerance, TheMonitorKilledInALockstepRunJoinsAtTheFirstWholeStepAndDe
   ASSERT_FALSE(alarm.empty()) << slurp(log);
   const auto before_kill = slurp(log).size();
   ASSERT_EQ(::kill(std::stoi(pid), SIGKILL), 0);
-  const auto joined = wait_for(log, R"(step (\d+): joined: first whole step)", 30s, before_kill);
-  ASSERT_FALSE(joined.empty()) << slurp(log).substr(before_kill);
-  EXPECT_GT(std::stoul(joined), 64u) << "the restarted monitor began at the start of the run";
+  // It resumes after the last window the killed one analysed (the writers' history brings
+  // that window's steps again: they are not learned twice).
+  const auto resumed = wait_for(log, R"(resuming after step (\d+) )", 30s, before_kill);
+  ASSERT_FALSE(resumed.empty()) << slurp(log).substr(before_kill);
+  EXPECT_GE(std::stoul(resumed), 64u * std::stoul(alarm)) << "the restarted monitor began before the alarm's window";
   EXPECT_FALSE(wait_for(log, R"(restored the networks from)", 1s, before_kill).empty());
   // Before anything else it published again the last fault vector the killed one had saved:
   // the alarm's window or a later one.

@@ -382,7 +382,10 @@ Steps steps_of(const std::vector<nlohmann::json>& samples) {
   }
   s.first = v.front();
   s.last = v.back();
-  s.count = v.size();
+  // Distinct steps: a lockstep plant re-sends the tick of a step whose commands are late, and
+  // the estimator answers it with that step's estimate again (docs/services.md): a repeat, not
+  // a step more.
+  s.count = std::set<std::uint64_t>(v.begin(), v.end()).size();
   return s;
 }
 

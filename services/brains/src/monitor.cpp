@@ -224,7 +224,8 @@ bool Monitor::save(const Snapshot& s, const std::string& path, std::string* why)
   }
   if (s.last_published) {
     j["last_published"] = {{"window", s.last_published->window_index},
-                           {"f", std::vector<int>(s.last_published->f.begin(), s.last_published->f.end())}};
+                           {"f", std::vector<int>(s.last_published->f.begin(), s.last_published->f.end())},
+                           {"run", s.last_run}};
   }
   const std::string tmp = path + ".tmp";
   {
@@ -296,6 +297,7 @@ Monitor::Snapshot Monitor::load(const std::string& path) {
         v.f[i] = fs[i];
       }
       s.last_published = v;
+      if (const auto r = it->find("run"); r != it->end()) s.last_run = r->get<std::uint32_t>();
     }
   } catch (const std::exception& e) {
     throw std::runtime_error("monitor snapshot " + path + ": " + e.what());

@@ -258,25 +258,6 @@ void run(Notification& n) {
   if (r.hooks.waker) r.hooks.waker->notify();
 }
 
-int rank(Reliability r) { return r == Reliability::kReliable ? 1 : 0; }
-int rank(Durability d) { return d == Durability::kTransientLocal ? 1 : 0; }
-int rank(LivelinessKind k) {
-  return k == LivelinessKind::kAutomatic ? 0 : k == LivelinessKind::kManualByParticipant ? 1 : 2;
-}
-
-// Request-offered: the first policy the writer's offer does not satisfy, or nullptr.
-const char* incompatible(const QosProfile& w, const QosProfile& r) {
-  if (rank(w.reliability) < rank(r.reliability)) return "reliability";
-  if (rank(w.durability) < rank(r.durability)) return "durability";
-  if (w.deadline > r.deadline) return "deadline";
-  if (rank(w.liveliness) < rank(r.liveliness) || w.liveliness_lease > r.liveliness_lease) {
-    return "liveliness";
-  }
-  if (w.ownership != r.ownership) return "ownership";
-  if (w.latency_budget > r.latency_budget) return "latency_budget";
-  return nullptr;
-}
-
 Event event(EventKind k, const std::string& topic, std::int32_t total, std::int32_t current,
             std::int32_t change, const Guid& remote) {
   Event e{k, topic};
@@ -378,7 +359,7 @@ void state_change(ReaderCore& r, WriterCore& w, std::uint64_t key, bus::Instance
 void match(WriterCore& w, ReaderCore& r) {
   if (w.dead || r.dead || w.topic != r.topic || w.type->name != r.type->name) return;
   if (w.matched.count(&r)) return;
-  if (const char* policy = incompatible(w.qos, r.qos)) {
+  if (const char* policy = unmet_request(w.qos, r.qos)) {
     Event ew = event(EventKind::kIncompatibleQos, w.topic, ++w.incompatible_total, 0, 1, r.guid);
     ew.detail = policy;
     Event er = event(EventKind::kIncompatibleQos, r.topic, ++r.incompatible_total, 0, 1, w.guid);

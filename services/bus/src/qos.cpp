@@ -323,13 +323,33 @@ QosFile QosFile::parse(const std::string& text, const std::string& origin) {
   }
   if (const auto topics = root["topics"]) {
     if (!topics.IsMap()) fail(origin, topics, "'topics:' must map topic names to profile names");
+    const auto known = [&](const std::string& topic, const YAML::Node& n) {
+      const auto prof = n.as<std::string>();
+      if (!f.profiles_.count(prof)) {
+        fail(origin, n, "topic '" + topic + "': unknown profile '" + prof + "'");
+      }
+      return prof;
+    };
     for (const auto& kv : topics) {
       const auto topic = kv.first.as<std::string>();
-      const auto prof = kv.second.as<std::string>();
-      if (!f.profiles_.count(prof)) {
-        fail(origin, kv.second, "topic '" + topic + "': unknown profile '" + prof + "'");
+      if (kv.second.IsScalar()) {
+        f.topics_[topic] = known(topic, kv.second);
+        continue;
       }
-      f.topics_[topic] = prof;
+      // {writer: A, reader: B}: the writers offer A, a plain reader asks B, which A must satisfy.
+      if (!kv.second.IsMap() || !kv.second["writer"] || !kv.second["reader"] || kv.second.size() != 2) {
+        fail(origin, kv.second,
+             "topic '" + topic + "': give a profile name, or {writer: PROFILE, reader: PROFILE}");
+      }
+      const auto w = known(topic, kv.second["writer"]);
+      const auto r = known(topic, kv.second["reader"]);
+      if (const char* policy = unmet_request(f.profiles_.at(w), f.profiles_.at(r))) {
+        fail(origin, kv.second["reader"],
+             "topic '" + topic + "': reader profile '" + r + "' asks for more (" + policy + ") than writer profile '" + w +
+                 "' offers: its readers would never match; weaken the reader's or strengthen the writer's");
+      }
+      f.topics_[topic] = w;
+      if (r != w) f.reader_topics_[topic] = r;
     }
   }
   return f;
@@ -351,6 +371,31 @@ const QosProfile& QosFile::profile(const std::string& name) const {
     throw ConfigError(origin_ + ": unknown QoS profile '" + name + "'; defined: " + list);
   }
   return it->second;
+}
+
+namespace {
+int rank(Reliability r) { return r == Reliability::kReliable ? 1 : 0; }
+int rank(Durability d) { return d == Durability::kTransientLocal ? 1 : 0; }
+int rank(LivelinessKind k) {
+  return k == LivelinessKind::kAutomatic ? 0 : k == LivelinessKind::kManualByParticipant ? 1 : 2;
+}
+}  // namespace
+
+const char* unmet_request(const QosProfile& w, const QosProfile& r) {
+  if (rank(w.reliability) < rank(r.reliability)) return "reliability";
+  if (rank(w.durability) < rank(r.durability)) return "durability";
+  if (w.deadline > r.deadline) return "deadline";
+  if (rank(w.liveliness) < rank(r.liveliness) || w.liveliness_lease > r.liveliness_lease) {
+    return "liveliness";
+  }
+  if (w.ownership != r.ownership) return "ownership";
+  if (w.latency_budget > r.latency_budget) return "latency_budget";
+  return nullptr;
+}
+
+const QosProfile& QosFile::reader_profile_for_topic(const std::string& topic) const {
+  auto it = reader_topics_.find(topic);
+  return it == reader_topics_.end() ? profile_for_topic(topic) : profile(it->second);
 }
 
 const QosProfile& QosFile::profile_for_topic(const std::string& topic) const {

@@ -18,6 +18,7 @@
 #include <thread>
 
 #include "marc/brains/memory_store.hpp"
+#include "marc/brains/monitor.hpp"
 #include "marc/bus/topics.hpp"
 
 #include <nlohmann/json.hpp>
@@ -59,15 +60,15 @@ class Observer {
         part_(bus::make_participant({bus::parse_vendor(vendor), domain, "chaos"}, qos_)),
         status_r_(*part_, std::string(topics::kAgentStatus.name), {&waker_, {}}),
         wheel_r_(*part_, std::string(topics::kWheelCommand.name),
-                 service::topic_qos(*qos_, topics::kWheelCommand.name, clock_), {&waker_, {}}),
+                 service::reader_qos(*qos_, topics::kWheelCommand.name, clock_), {&waker_, {}}),
         est_r_(*part_, std::string(topics::kEstimate.name),
-               service::topic_qos(*qos_, topics::kEstimate.name, clock_), {&waker_, {}}),
+               service::reader_qos(*qos_, topics::kEstimate.name, clock_), {&waker_, {}}),
         ref_r_(*part_, std::string(topics::kReference.name),
-               service::topic_qos(*qos_, topics::kReference.name, clock_), {&waker_, {}}),
+               service::reader_qos(*qos_, topics::kReference.name, clock_), {&waker_, {}}),
         fv_r_(*part_, std::string(topics::kFaultVector.name), {&waker_, {}}),
         memory_r_(*part_, std::string(topics::kControllerMemory.name), {&waker_, {}}),
         truth_r_(*part_, std::string(topics::kGroundTruth.name),
-                 service::topic_qos(*qos_, topics::kGroundTruth.name, clock_), {&waker_, {}}),
+                 service::reader_qos(*qos_, topics::kGroundTruth.name, clock_), {&waker_, {}}),
         inject_r_(*part_, std::string(topics::kFaultInjection.name), {&waker_, {}}),
         thread_([this] { loop(); }) {}
 
@@ -105,6 +106,30 @@ class Observer {
     const auto t = std::lower_bound(it->second.begin(), it->second.end(), after);
     if (t == it->second.end()) return std::nullopt;
     return *t;
+  }
+
+  // The first window published after `after`: its lateness behind the estimate of its last
+  // step, and how many windows between the last one published before `after` and it never came.
+  struct NewWindow {
+    double late_ms = -1;
+    int lost = -1;
+  };
+  NewWindow window_after(Clock::time_point after) {
+    std::lock_guard<std::mutex> lk(mu_);
+    NewWindow out;
+    std::optional<std::uint32_t> before;
+    for (const auto& [w, t] : window_at_) {
+      if (t < after) {
+        before = w;
+        continue;
+      }
+      if (const auto e = window_end_.find(w); e != window_end_.end()) {
+        out.late_ms = std::max(0.0, std::chrono::duration<double, std::milli>(t - e->second).count());
+      }
+      if (before) out.lost = static_cast<int>(w - *before - 1);
+      break;
+    }
+    return out;
   }
 
   std::map<std::string, Status> statuses() {
@@ -152,7 +177,13 @@ class Observer {
       }
       estimation::StateEstimate e;
       while (est_r_.take(e, &si)) {
-        if (si.valid_data) seen("estimate", si.writer);
+        if (!si.valid_data) continue;
+        seen("estimate", si.writer);
+        const auto n = e.stamp().step();
+        if (n > 0 && n % brains::kMonitorWindow == 0) {
+          std::lock_guard<std::mutex> lk(mu_);
+          window_end_.emplace(static_cast<std::uint32_t>(n / brains::kMonitorWindow), Clock::now());
+        }
       }
       estimation::Reference r;
       while (ref_r_.take(r, &si)) {
@@ -165,6 +196,8 @@ class Observer {
         if (!max_window_ || f.window() > *max_window_) {  // not a re-published one
           max_window_ = f.window();
           seen("fault_window", si.writer);
+          std::lock_guard<std::mutex> lk(mu_);
+          window_at_.emplace(f.window(), Clock::now());
         }
       }
       control::Controller c;
@@ -204,6 +237,8 @@ class Observer {
   std::mutex mu_;
   std::uint32_t injected_ = 0;
   std::optional<std::uint32_t> max_window_;  // of the fault vectors (only the loop thread)
+  std::map<std::uint32_t, Clock::time_point> window_end_;  // window -> its last step's estimate seen
+  std::map<std::uint32_t, Clock::time_point> window_at_;   // window -> its fault vector seen
   std::map<std::string, std::map<bus::Guid, Clock::time_point>> first_;
   std::map<std::string, bus::Guid> latest_;
   static constexpr std::size_t kMaxArrivals = 2000000;  // ~16 MB: an hour of every output at 100 Hz
@@ -556,6 +591,9 @@ ChaosRun run_plan(SystemSpec spec, const ChaosOptions& opt, const ChaosPlan& pla
       if (const auto w = obs.first_new("fault_window", k.old_window_writer, k.at)) {
         k.rec.new_window_ms = ms_between(k.at, *w);
       }
+      const auto nw = obs.window_after(k.at);
+      k.rec.new_window_late_ms = nw.late_ms;
+      k.rec.windows_lost = nw.lost;
     }
     if (t) k.rec.recovery_ms = ms_between(k.at, *t);
     run.kills.push_back(k.rec);
@@ -751,10 +789,11 @@ std::string ChaosReport::text() const {
     const auto& k = kills[i];
     char recovery[32] = "never";
     if (k.recovery_ms >= 0) std::snprintf(recovery, sizeof recovery, "%.0f ms", k.recovery_ms);
-    char fresh[48] = "";
+    char fresh[112] = "";
     if (k.role == "monitor") {
       if (k.new_window_ms >= 0) {
-        std::snprintf(fresh, sizeof fresh, " (first new window %.0f ms)", k.new_window_ms);
+        std::snprintf(fresh, sizeof fresh, " (first new window %.0f ms, %.0f ms after its last step; %d window(s) lost)",
+                      k.new_window_ms, k.new_window_late_ms, k.windows_lost);
       } else {
         std::snprintf(fresh, sizeof fresh, " (no new window)");
       }
@@ -767,6 +806,7 @@ std::string ChaosReport::text() const {
   for (const auto& k : kills) {
     if (k.recovery_ms >= 0) per_role[k.role].push_back(k.recovery_ms);
     if (k.new_window_ms >= 0) per_role["(new window) " + k.role].push_back(k.new_window_ms);
+    if (k.new_window_late_ms >= 0) per_role["(window late) " + k.role].push_back(k.new_window_late_ms);
   }
   for (const auto& [role, v] : per_role) {
     std::snprintf(line, sizeof line, "recovery %-10s n %-3zu p50 %6.0f ms  p99 %6.0f ms  max %6.0f ms\n", role.c_str(),
@@ -803,7 +843,11 @@ std::string ChaosReport::to_json() const {
   J kills = J::array();
   for (const auto& k : run.kills) {
     J e = {{"process", k.process}, {"role", k.role}, {"pid", k.pid}, {"at_s", k.at_s}, {"recovery_ms", k.recovery_ms}};
-    if (k.role == "monitor") e["new_window_ms"] = k.new_window_ms;
+    if (k.role == "monitor") {
+      e["new_window_ms"] = k.new_window_ms;
+      e["new_window_late_ms"] = k.new_window_late_ms;
+      e["windows_lost"] = k.windows_lost;
+    }
     kills.push_back(std::move(e));
   }
   J net = J::array();

@@ -141,3 +141,38 @@ TEST(Qos, ReceiveBufferTakesASizeWithAUnit) {
     EXPECT_NE(e.find("write e.g. 1MiB"), std::string::npos) << e;
   }
 }
+
+// A topic's writers and its plain readers may ask different profiles (issue 23 §7: the
+// monitor's streams are kept reliably by their writers, read best effort by everyone else).
+TEST(Qos, ATopicCanGiveItsWritersAndItsReadersDifferentProfilesIfTheyMatch) {
+  const auto f = QosFile::load(QosFile::default_path());
+  for (const char* t : {"marc/sim/tick", "marc/estimation/state", "marc/estimation/reference"}) {
+    const auto& w = f.profile_for_topic(t);
+    const auto& r = f.reader_profile_for_topic(t);
+    EXPECT_EQ(w.name, "stream_kept") << t;
+    EXPECT_EQ(w.reliability, Reliability::kReliable) << t;
+    EXPECT_EQ(w.durability, Durability::kTransientLocal) << t;
+    EXPECT_EQ(w.durability_service_depth, 256) << t;
+    EXPECT_EQ(r.name, "stream") << t;
+    EXPECT_EQ(r.reliability, Reliability::kBestEffort) << t;
+    EXPECT_EQ(unmet_request(w, r), nullptr) << t;  // every plain reader matches the writers
+    EXPECT_EQ(unmet_request(w, w), nullptr) << t;
+    EXPECT_STREQ(unmet_request(r, w), "reliability") << t;  // a plain writer would not serve the monitor
+  }
+  // One profile: readers and writers alike.
+  EXPECT_EQ(&f.reader_profile_for_topic("marc/sensors/gps"), &f.profile_for_topic("marc/sensors/gps"));
+
+  const std::string head = "version: 1\nprofiles:\n  be: {reliability: best_effort}\n  rel: {reliability: reliable}\n"
+                           "topics:\n";
+  const auto e1 = error_of(head + "  t: {writer: be, reader: rel}\n");
+  EXPECT_NE(e1.find("test.qos.yaml:6"), std::string::npos) << e1;
+  EXPECT_NE(e1.find("topic 't': reader profile 'rel' asks for more (reliability) than writer profile 'be'"),
+            std::string::npos) << e1;
+  const auto e2 = error_of(head + "  t: {writer: rel}\n");
+  EXPECT_NE(e2.find("give a profile name, or {writer: PROFILE, reader: PROFILE}"), std::string::npos) << e2;
+  const auto e3 = error_of(head + "  t: {writer: rel, reader: nope}\n");
+  EXPECT_NE(e3.find("topic 't': unknown profile 'nope'"), std::string::npos) << e3;
+  const auto ok = QosFile::parse(head + "  t: {writer: rel, reader: be}\n", "ok");
+  EXPECT_EQ(ok.profile_for_topic("t").name, "rel");
+  EXPECT_EQ(ok.reader_profile_for_topic("t").name, "be");
+}

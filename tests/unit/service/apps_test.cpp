@@ -4,15 +4,18 @@
 #include <spdlog/sinks/null_sink.h>
 
 #include <algorithm>
+#include <filesystem>
 #include <atomic>
 #include <cmath>
 #include <memory>
 #include <optional>
+#include <set>
 #include <string>
 #include <thread>
 
 #include "marc/apps/estimator.hpp"
 #include "marc/apps/fbl.hpp"
+#include "marc/apps/monitor.hpp"
 #include "marc/apps/navigator.hpp"
 #include "marc/apps/plant.hpp"
 #include "marc/bus/memory.hpp"
@@ -61,6 +64,10 @@ struct Host {
   std::atomic<bool> stop{false};
   service::Context ctx;
 };
+
+// Steps before an allocation count starts: the writers of the monitor's streams keep a history
+// of 256 steps (stream_kept), whose slots get their buffers while it fills.
+constexpr std::uint64_t kWarm = 300;
 
 template <class App>
 void pass(App& app, Host& h) {
@@ -117,8 +124,8 @@ TEST(Apps, TheEstimatorAppGivesTheLibrarysEstimateEveryStepAndAPassAllocatesNoth
   const plant::Motor4 u{0.3, 0.3, 0.35, 0.35};
   estimation::StateEstimate e;
   std::unique_ptr<test::AllocationScope> measured;
-  for (std::uint64_t n = 0; n <= 300; ++n) {
-    if (n == 100) measured = std::make_unique<test::AllocationScope>();
+  for (std::uint64_t n = 0; n <= kWarm + 200; ++n) {
+    if (n == kWarm) measured = std::make_unique<test::AllocationScope>();
     const sensors::PlantTick t = tick(n, u);
     ASSERT_TRUE(tick_w.write(t));
     pass(app, h);
@@ -135,7 +142,7 @@ TEST(Apps, TheEstimatorAppGivesTheLibrarysEstimateEveryStepAndAPassAllocatesNoth
   }
   EXPECT_GT(e.vx(), 0.1);  // the run moved: the comparison above compared something
   EXPECT_EQ(measured->allocations(), 0u) << "allocations in 201 passes (tick write, pass, take)";
-  EXPECT_EQ(h.status.current().stamp().step(), 300u);
+  EXPECT_EQ(h.status.current().stamp().step(), kWarm + 200);
 }
 
 // A tick stamped far in the future (issue 23 §2: one such sample stalled the lockstep, every
@@ -178,8 +185,8 @@ TEST(Apps, TheFblAppWritesTheFourCommandsOfTheLibraryAndRunStopsOnItsFlag) {
   plant::FblController fbl(cfg.rover, cfg.motor, cfg.fbl);
   plant::ActionFilter filter;
   std::unique_ptr<test::AllocationScope> measured;
-  for (std::uint64_t n = 1; n <= 200; ++n) {
-    if (n == 100) measured = std::make_unique<test::AllocationScope>();
+  for (std::uint64_t n = 1; n <= kWarm + 100; ++n) {
+    if (n == kWarm) measured = std::make_unique<test::AllocationScope>();
     estimation::StateEstimate e;
     e.stamp(service::stamp_of(n));
     e.vx(0.005 * static_cast<double>(n));
@@ -270,8 +277,8 @@ TEST(Apps, TheNavigatorAppsPassAllocatesNothingWhileItTracksAGoal) {
   auto& [h, app, est_p, est_w, ref_r] = rig;
   std::unique_ptr<test::AllocationScope> measured;
   estimation::Reference r;
-  for (std::uint64_t n = 0; n <= 300; ++n) {
-    if (n == 100) measured = std::make_unique<test::AllocationScope>();
+  for (std::uint64_t n = 0; n <= kWarm + 200; ++n) {
+    if (n == kWarm) measured = std::make_unique<test::AllocationScope>();
     estimation::StateEstimate e;  // the rover creeping along the diagonal
     e.stamp(service::stamp_of(n));
     e.x(0.01 * static_cast<double>(n));
@@ -483,6 +490,148 @@ TEST(Apps, TheFblLockstepSystemAsFourAppsInOneProcessEqualsTheSimulationBitForBi
   EXPECT_GT(x[plant::kX], 1.0);  // the rover moved toward the goal
   std::printf("%llu lockstep steps of four Apps on the memory bus in %.3f s wall (%.0f steps/s)\n",
               static_cast<unsigned long long>(kSteps), wall_s, static_cast<double>(kSteps) / wall_s);
+}
+
+// ---- monitor ----------------------------------------------------------------------------------
+// The monitor's window inputs (tick, estimate, reference) outlive it (issue 23 §7): the writers
+// keep the last 64 steps (stream_kept) and the monitor's readers ask for them. A monitor
+// restarted mid-window gets the steps of its outage and analyses that window; under loss its
+// readers are reliable and every window is whole.
+struct MonitorFeed {
+  explicit MonitorFeed(int domain)
+      : p(bus::make_participant({bus::Vendor::kMemory, domain, "system"}, qos())),
+        tick_w(service::make_writer(*p, topics::kTick, service::ClockMode::kRealtime)),
+        est_w(service::make_writer(*p, topics::kEstimate, service::ClockMode::kRealtime)),
+        ref_w(service::make_writer(*p, topics::kReference, service::ClockMode::kRealtime)),
+        fv_r(*p, std::string(topics::kFaultVector.name)) {}
+  // Step n of a rover driving straight at about 1 m/s, the estimate close to the reference.
+  void step(std::uint64_t n) {
+    sensors::PlantTick k = tick(n, {0.3, 0.3, 0.3, 0.3});
+    k.run_id(run);
+    ASSERT_TRUE(tick_w.write(k));
+    estimation::StateEstimate e;
+    e.stamp(service::stamp_of(n));
+    e.x(0.01 * static_cast<double>(n));
+    e.vx(1.0 + 0.01 * std::sin(0.3 * static_cast<double>(n)));
+    e.omega(0.01 * std::cos(0.2 * static_cast<double>(n)));
+    e.sensors_in_use(0x3f);
+    ASSERT_TRUE(est_w.write(e));
+    estimation::Reference r;
+    r.stamp(service::stamp_of(n));
+    r.v_ref(1.0);
+    r.goal_id(1);
+    ASSERT_TRUE(ref_w.write(r));
+  }
+  // The windows of the fault vectors published since the last call.
+  std::vector<std::uint32_t> windows() {
+    std::vector<std::uint32_t> w;
+    monitor::FaultVector f;
+    while (fv_r.take(f)) w.push_back(f.window());
+    return w;
+  }
+  std::uint32_t run = 7;  // the plant's run id
+  std::unique_ptr<bus::Participant> p;
+  bus::Writer<sensors::PlantTick> tick_w;
+  bus::Writer<estimation::StateEstimate> est_w;
+  bus::Writer<estimation::Reference> ref_w;
+  bus::Reader<monitor::FaultVector> fv_r;
+};
+
+struct MonitorHost {
+  MonitorHost(int domain, const std::string& state) : h(domain, "monitor", common::Role::ROLE_MONITOR), app(h.ctx, state, {}) {}
+  Host h;
+  apps::Monitor app;
+};
+
+TEST(Apps, AMonitorRestartedMidWindowGetsTheOutagesStepsFromTheWritersAndAnalysesThatWindow) {
+  const auto dir = std::filesystem::temp_directory_path() / ("marc-monitor-" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  const std::string state = (dir / "monitor.state").string();
+  MonitorFeed feed(18);
+  std::uint64_t n = 1;
+  {
+    MonitorHost first(18, state);
+    for (; n <= 100; ++n) {
+      feed.step(n);
+      pass(first.app, first.h);
+    }
+    EXPECT_EQ(feed.windows(), (std::vector<std::uint32_t>{1}));
+  }  // killed at step 100: window 2 (steps 65..128) is a third gathered
+  for (; n <= 110; ++n) feed.step(n);  // 10 steps with no monitor (more than a window may miss)
+  MonitorHost second(18, state);
+  pass(second.app, second.h);
+  // The restored output of window 1 again (its durable sample died with the first), and
+  // nothing analysed yet: window 1's steps came again with the history and are not re-learned.
+  EXPECT_EQ(feed.windows(), (std::vector<std::uint32_t>{1}));
+  for (; n <= 128; ++n) {
+    feed.step(n);
+    pass(second.app, second.h);
+  }
+  // Window 2 whole: 36 steps the first saw, 10 of the outage, 18 after, the 46 before the
+  // restart from the writers' history. (Before stream_kept: not analysed, 46 steps missing;
+  // the first window after the restart was 3, at step 192.)
+  EXPECT_EQ(feed.windows(), (std::vector<std::uint32_t>{2}));
+  EXPECT_EQ(brains::Monitor::load(state).last_published->window_index, 2u);
+  EXPECT_EQ(second.h.status.current().stamp().step(), 128u);
+  std::filesystem::remove_all(dir);
+}
+
+// The state file of an earlier launch (another plant run) restores the networks, not the place:
+// the new run's windows are analysed from its first step.
+TEST(Apps, AMonitorStartedOnTheStateFileOfAnEarlierRunAnalysesTheNewRunFromItsStart) {
+  const auto dir = std::filesystem::temp_directory_path() / ("marc-monitor-run-" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  const std::string state = (dir / "monitor.state").string();
+  {
+    MonitorFeed feed(20);
+    MonitorHost first(20, state);
+    std::vector<std::uint32_t> got;
+    for (std::uint64_t n = 1; n <= 200; ++n) {
+      feed.step(n);
+      pass(first.app, first.h);
+      for (auto w : feed.windows()) got.push_back(w);
+    }
+    EXPECT_EQ(got, (std::vector<std::uint32_t>{1, 2, 3}));
+  }
+  ASSERT_EQ(brains::Monitor::load(state).last_run, 7u);
+  MonitorFeed feed(21);
+  feed.run = 8;
+  MonitorHost second(21, state);
+  std::vector<std::uint32_t> got;
+  for (std::uint64_t n = 1; n <= 128; ++n) {
+    feed.step(n);
+    pass(second.app, second.h);
+    for (auto w : feed.windows()) got.push_back(w);
+  }
+  // Window 3 re-published at the start (the restored output), then the new run's 1 and 2.
+  EXPECT_EQ(got, (std::vector<std::uint32_t>{3, 1, 2}));
+  EXPECT_EQ(brains::Monitor::load(state).last_run, 8u);
+  std::filesystem::remove_all(dir);
+}
+
+TEST(Apps, UnderLossOfAFifthOfTheStreamsTheMonitorsReadersStillGetEveryStepAndAnalyseEveryWindow) {
+  MonitorFeed feed(19);
+  MonitorHost m(19, "");
+  // What the plain (best-effort) readers of the same streams get under the same loss.
+  bus::Reader<estimation::StateEstimate> plain(*feed.p, std::string(topics::kEstimate.name));
+  for (const auto& t : {topics::kTick.name, topics::kEstimate.name, topics::kReference.name}) {
+    bus::memory::set_loss(19, std::string(t), 0.2);
+  }
+  std::size_t plain_got = 0;
+  std::vector<std::uint32_t> got;
+  for (std::uint64_t n = 1; n <= 640; ++n) {
+    feed.step(n);
+    pass(m.app, m.h);
+    estimation::StateEstimate e;
+    while (plain.take(e)) ++plain_got;
+    for (auto w : feed.windows()) got.push_back(w);
+  }
+  for (const auto& t : {topics::kTick.name, topics::kEstimate.name, topics::kReference.name}) {
+    bus::memory::set_loss(19, std::string(t), 0.0);
+  }
+  EXPECT_LT(plain_got, 560u) << "the loss did not apply: the test shows nothing";
+  EXPECT_GT(plain_got, 440u);
+  EXPECT_EQ(got, (std::vector<std::uint32_t>{1, 2, 3, 4, 5, 6, 7, 8, 9, 10}));
 }
 
 }  // namespace

@@ -52,7 +52,7 @@ class Estimator::Impl {
   }
 
   bus::QosProfile qos(std::string_view topic) const {
-    return service::topic_qos(ctx_.participant.qos(), topic, ctx_.opt.clock);
+    return service::reader_qos(ctx_.participant.qos(), topic, ctx_.opt.clock);
   }
   void drain() {
     mission::SystemConfig c;

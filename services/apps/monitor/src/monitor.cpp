@@ -9,6 +9,7 @@
 // published, which a restarted instance publishes again at once (reassert()).
 #include "marc/apps/monitor.hpp"
 
+#include <algorithm>
 #include <filesystem>
 #include <array>
 #include <map>
@@ -31,6 +32,7 @@ namespace {
 struct Step {
   std::uint64_t n = UINT64_MAX;
   std::optional<plant::SensorFrame> frame;
+  std::uint32_t run = 0;  // the plant's run id (its tick's)
   std::optional<estimation::StateEstimate> est;
   std::optional<estimation::Reference> ref;
   void reset(std::uint64_t k) {
@@ -47,18 +49,21 @@ class Monitor::Impl {
   Impl(service::Context& ctx, std::string state, const brains::MonitorConfig& config)
       : ctx_(ctx),
         state_(std::move(state)),
-        give_up_(ctx.opt.clock == service::ClockMode::kLockstep ? 64 : 16),
+        give_up_(qos(topics::kTick.name).reliability == bus::Reliability::kReliable ? 64 : 16),
         monitor_(config),
         fv_w_(ctx.participant, std::string(topics::kFaultVector.name)),
         tick_r_(ctx.participant, std::string(topics::kTick.name), qos(topics::kTick.name), ctx.drive.hooks()),
         est_r_(ctx.participant, std::string(topics::kEstimate.name), qos(topics::kEstimate.name), ctx.drive.hooks()),
         ref_r_(ctx.participant, std::string(topics::kReference.name), qos(topics::kReference.name), ctx.drive.hooks()),
         cmd_r_(ctx.participant, std::string(topics::kAgentCommand.name), {&ctx.waker, {}}),
-        cfg_r_(ctx.participant, std::string(topics::kSystemConfig.name), {&ctx.waker, {}}) {}
+        cfg_r_(ctx.participant, std::string(topics::kSystemConfig.name), {&ctx.waker, {}}) {
+    restore();
+  }
 
   ~Impl() { ctx_.drive.stop(); }  // before the members a listener's pass uses go
 
-  int run() {
+  // The networks and the last output of the state file, before any pass (the constructor).
+  void restore() {
     ctx_.log.info(std::string("step 0: the unmodelled network's default mode starts at ") +
                   (monitor_.config().unmodelled_from_zero ? "zero tracking error" : "the first window") +
                   (monitor_.config().calmer_is_default ? "; a calmer window is default"
@@ -73,11 +78,23 @@ class Monitor::Impl {
         }
         ctx_.log.warn("step 0: restored the networks from {} ({} categories in all): a restart, not a new run", state_,
                       categories);
-        if (snap.last_published) reassert(*snap.last_published);
+        if (snap.last_published) {
+          reassert(*snap.last_published);
+          // The networks have learned up to that window: its steps, and those before it, come
+          // again with the writers' history (stream_kept) and are not analysed twice.
+          done_ = snap.last_published->window_index * brains::kMonitorWindow;
+          resumed_ = done_;
+          resumed_run_ = snap.last_run;
+          ctx_.log.info("step 0: resuming after step {} (window {}, the last analysed)", *done_,
+                        snap.last_published->window_index);
+        }
       } catch (const std::exception& e) {
         ctx_.log.error("step 0: {}: starting from the defaults", e.what());
       }
     }
+  }
+
+  int run() {
     ctx_.status.set_mode(agents::AgentMode::MODE_RUNNING, "monitoring");
     // With the listener delivery a stream sample runs the pass on the vendor's listener thread
     // (no wake-up of this thread per sample: three samples a step); commands, the configuration
@@ -112,10 +129,42 @@ class Monitor::Impl {
   }
 
  private:
+  // The writers' profile (stream_kept: reliable, their last 64 steps for a late joiner), with a
+  // reader history eight windows deep: the 256 steps of the history and the live ones after them
+  // arrive before the first take (the state file is loaded meanwhile), and a reader as deep as
+  // the writers' history dropped the oldest of them (steps of the restart's window lost).
   bus::QosProfile qos(std::string_view topic) const {
-    return service::topic_qos(ctx_.participant.qos(), topic, ctx_.opt.clock);
+    bus::QosProfile q = service::topic_qos(ctx_.participant.qos(), topic, ctx_.opt.clock);
+    if (q.history == bus::HistoryKind::kKeepLast) q.depth = std::max(q.depth, 8 * static_cast<int>(brains::kMonitorWindow));
+    return q;
   }
   bool stale(std::uint64_t n) const { return done_ && n <= *done_; }
+  // Whether step n (of the plant's run `run`, 0 when the sample does not say) is still to be
+  // analysed. After a restore the steps up to the last window analysed are not, unless they are
+  // of another run than that window (the state file of an earlier launch: a new run, analysed
+  // from its start with the networks restored). Without the run's id (a state file of an older
+  // version), a step further back than the writers' history reaches is taken for a new run.
+  bool fresh(std::uint64_t n, std::uint32_t run = 0) {
+    if (resumed_) {
+      const bool other_run = run != 0 && resumed_run_ != 0 && run != resumed_run_;
+      const bool far_back = resumed_run_ == 0 && n + history_reach() <= *resumed_;
+      if (other_run || far_back) {
+        ctx_.log.warn("step {}: {} the saved state's last window (its step {}): a new run, analysed from its "
+                      "start with the networks restored",
+                      n, other_run ? fmt::format("the plant's run {:#x} is not that of", run)
+                                   : fmt::format("the streams are at step {}, far before", n),
+                      *resumed_);
+        done_.reset();
+        resumed_.reset();
+      } else if (n > *resumed_) {
+        resumed_.reset();
+      }
+    }
+    return !stale(n);
+  }
+  std::uint64_t history_reach() const {
+    return static_cast<std::uint64_t>(std::max(0, qos(topics::kTick.name).depth)) + 2 * brains::kMonitorWindow;
+  }
   Step& at(std::uint64_t n) {
     Step& s = steps_[n];
     s.n = n;
@@ -142,17 +191,20 @@ class Monitor::Impl {
     // make all later real ones stale.
     while (tick_r_.take(t)) {
       const auto n = t.stamp().step();
-      if (!stale(n) && tick_guard_.admit(n)) at(n).frame = service::sensor_frame(t);
+      if (fresh(n, t.run_id()) && tick_guard_.admit(n)) {
+        at(n).frame = service::sensor_frame(t);
+        at(n).run = t.run_id();
+      }
     }
     estimation::StateEstimate es;
     while (est_r_.take(es)) {
       const auto n = es.stamp().step();
-      if (!stale(n) && est_guard_.admit(n)) at(n).est = es;
+      if (fresh(n) && est_guard_.admit(n)) at(n).est = es;
     }
     estimation::Reference r;
     while (ref_r_.take(r)) {
       const auto n = r.stamp().step();
-      if (!stale(n) && ref_guard_.admit(n)) at(n).ref = r;
+      if (fresh(n) && ref_guard_.admit(n)) at(n).ref = r;
     }
     // Steps are pushed in order once complete. Every stream is one writer delivering in order,
     // so once a later step is complete an incomplete one will not complete any more; it is
@@ -237,6 +289,7 @@ class Monitor::Impl {
       monitor_.on_reconfigured(excluded);
     }
     done_ = s.n;
+    run_ = s.run;
     ctx_.status.set_step(s.n);
     ++pushed_;
     if (!monitor_.enabled()) {  // disabled during learning: nothing is gathered
@@ -310,6 +363,7 @@ class Monitor::Impl {
       brains::Monitor::Snapshot snap = monitor_.snapshot();
       snap.last_published = f;
       snap.last_published->window_index = index;
+      snap.last_run = run_;
       if (!brains::Monitor::save(snap, state_, &why) && !state_warned_) {
         state_warned_ = true;
         ctx_.log.error("step {}: state not saved: {}", end, why);
@@ -365,7 +419,9 @@ class Monitor::Impl {
 
   service::Context& ctx_;
   std::string state_;
-  std::uint64_t give_up_ = 16;  // steps (realtime); lockstep: 64 (one window)
+  // Steps: a window (64) when the streams come reliably (the writers' kept history, or
+  // lockstep), where a step that is late is a repair on the way; 16 when they come best effort.
+  std::uint64_t give_up_ = 16;
   bool state_warned_ = false;
   static constexpr std::size_t kMaxMissing = 6;  // steps of a window that may be missing (~10 %)
   struct Window {
@@ -383,6 +439,9 @@ class Monitor::Impl {
   bus::Reader<mission::SystemConfig> cfg_r_;
   std::map<std::uint64_t, Step> steps_;  // pending steps (not pushed yet), in order
   std::optional<std::uint64_t> done_;
+  std::optional<std::uint64_t> resumed_;  // done_ as restored, until a later step comes
+  std::uint32_t resumed_run_ = 0;         // the run of the restored window (0: unknown)
+  std::uint32_t run_ = 0;                 // the run of the last step analysed
   brains::MonitorSample last_{};
   agents_common::CommandInbox inbox_;
   // Per stream: the guard against the newest step the stream brought (the steps analysed move

@@ -117,7 +117,7 @@ class Navigator::Impl {
         out_w_(service::make_writer(ctx.participant, topics::kReference, ctx.opt.clock)),
         goal_w_(ctx.participant, std::string(topics::kGoal.name)),
         est_r_(ctx.participant, std::string(topics::kEstimate.name),
-               service::topic_qos(ctx.participant.qos(), topics::kEstimate.name, ctx.opt.clock),
+               service::reader_qos(ctx.participant.qos(), topics::kEstimate.name, ctx.opt.clock),
                ctx.drive.hooks()),
         goal_r_(ctx.participant, std::string(topics::kGoal.name), {&ctx.waker, {}}),
         command_r_(ctx.participant, std::string(topics::kAgentCommand.name), {&ctx.waker, {}}) {

@@ -68,7 +68,7 @@ class Planner::Impl {
     // lockstep: there every sample is a datagram per step more (docs/benchmarks.md).
     if (ctx.opt.clock == service::ClockMode::kRealtime) {
       wheel_r_.emplace(ctx.participant, std::string(topics::kWheelCommand.name),
-                       service::topic_qos(ctx.participant.qos(), topics::kWheelCommand.name, ctx.opt.clock),
+                       service::reader_qos(ctx.participant.qos(), topics::kWheelCommand.name, ctx.opt.clock),
                        bus::ReaderHooks{},
                        [this](const control::WheelCommand& c, const bus::SampleInfo&) {
                          const auto k = static_cast<std::size_t>(c.wheel()) - 1;  // 1..4 at the edge

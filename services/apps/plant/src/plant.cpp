@@ -103,7 +103,7 @@ class Plant::Impl {
         tick_w_(service::make_writer(ctx.participant, topics::kTick, ctx.opt.clock)),
         result_w_(ctx.participant, std::string(topics::kFaultResult.name)),
         cmd_r_(ctx.participant, std::string(topics::kWheelCommand.name),
-               service::topic_qos(ctx.participant.qos(), topics::kWheelCommand.name, ctx.opt.clock),
+               service::reader_qos(ctx.participant.qos(), topics::kWheelCommand.name, ctx.opt.clock),
                ctx.drive.hooks()),
         inj_r_(ctx.participant, std::string(topics::kFaultInjection.name), {&ctx.waker, {}}) {
     run_id_ = static_cast<std::uint32_t>(Clock::now().time_since_epoch().count() & 0xffffffffu);

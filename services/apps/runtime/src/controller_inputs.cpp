@@ -3,8 +3,8 @@
 namespace marc::service {
 
 ControllerInputs::ControllerInputs(bus::Participant& p, ClockMode clock, const bus::ReaderHooks& hooks)
-    : est_r_(p, std::string(topics::kEstimate.name), topic_qos(p.qos(), topics::kEstimate.name, clock), hooks),
-      ref_r_(p, std::string(topics::kReference.name), topic_qos(p.qos(), topics::kReference.name, clock), hooks) {}
+    : est_r_(p, std::string(topics::kEstimate.name), reader_qos(p.qos(), topics::kEstimate.name, clock), hooks),
+      ref_r_(p, std::string(topics::kReference.name), reader_qos(p.qos(), topics::kReference.name, clock), hooks) {}
 
 ControllerInputs::Due ControllerInputs::poll() {
   estimation::StateEstimate e;

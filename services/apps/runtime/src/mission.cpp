@@ -15,10 +15,10 @@ Outcome wait_for_goal(bus::Participant& p, ClockMode clock,
   bus::Waker waker;
   StopSignal::Scoped attached(&waker);
   bus::Reader<estimation::Reference> ref_r(p, std::string(topics::kReference.name),
-                                           topic_qos(p.qos(), topics::kReference.name, clock),
+                                           reader_qos(p.qos(), topics::kReference.name, clock),
                                            {&waker, {}});
   bus::Reader<sensors::GroundTruth> truth_r(p, std::string(topics::kGroundTruth.name),
-                                            topic_qos(p.qos(), topics::kGroundTruth.name, clock),
+                                            reader_qos(p.qos(), topics::kGroundTruth.name, clock),
                                             {&waker, {}});
   bus::Reader<mission::Goal> goal_r(p, std::string(topics::kGoal.name), {&waker, {}});
   bus::Reader<monitor::FaultVector> fv_r(p, std::string(topics::kFaultVector.name), {&waker, {}});

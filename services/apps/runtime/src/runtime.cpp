@@ -134,9 +134,15 @@ ClockMode parse_clock(std::string_view s, std::string_view origin) {
                          "' is not a clock; use realtime | lockstep");
 }
 
-bus::QosProfile topic_qos(const bus::QosFile& qos, std::string_view topic, ClockMode clock) {
-  bus::QosProfile p = qos.profile_for_topic(std::string(topic));
-  if (clock == ClockMode::kLockstep && p.reliability == bus::Reliability::kBestEffort) {
+namespace {
+// A stream is a topic whose plain readers take it best effort in real time (its writers may
+// keep a reliable history besides: stream_kept); in lockstep all its endpoints become reliable
+// and deep.
+bool is_stream(const bus::QosFile& qos, std::string_view topic) {
+  return qos.reader_profile_for_topic(std::string(topic)).reliability == bus::Reliability::kBestEffort;
+}
+bus::QosProfile for_clock(bus::QosProfile p, bool stream, ClockMode clock) {
+  if (clock == ClockMode::kLockstep && stream) {
     p.name += "+lockstep";
     p.reliability = bus::Reliability::kReliable;
     p.max_blocking_time = std::chrono::milliseconds(50);
@@ -149,6 +155,15 @@ bus::QosProfile topic_qos(const bus::QosFile& qos, std::string_view topic, Clock
     p.deadline = bus::kInfinite;
   }
   return p;
+}
+}  // namespace
+
+bus::QosProfile topic_qos(const bus::QosFile& qos, std::string_view topic, ClockMode clock) {
+  return for_clock(qos.profile_for_topic(std::string(topic)), is_stream(qos, topic), clock);
+}
+
+bus::QosProfile reader_qos(const bus::QosFile& qos, std::string_view topic, ClockMode clock) {
+  return for_clock(qos.reader_profile_for_topic(std::string(topic)), is_stream(qos, topic), clock);
 }
 
 // ---- stop signal -----------------------------------------------------------------------------

@@ -202,6 +202,9 @@ class Monitor {
     // instance re-asserts it at once (its TRANSIENT_LOCAL sample died with the killed writer).
     // Not part of the networks: snapshot() leaves it empty and restore() ignores it.
     std::optional<FaultVector> last_published;
+    // The caller's label of the run that window belongs to (the service: the plant's run id),
+    // 0 when unknown; kept with last_published.
+    std::uint32_t last_run = 0;
   };
   Snapshot snapshot() const;
   // Throws std::invalid_argument when a network's snapshot does not fit it (feature count,

@@ -322,7 +322,7 @@ class Reader {
   }
   Reader(Participant& p, const std::string& topic, ReaderHooks hooks = {},
          SampleHandler<T> on_sample = {})
-      : Reader(p, topic, p.qos().profile_for_topic(topic), std::move(hooks),
+      : Reader(p, topic, p.qos().reader_profile_for_topic(topic), std::move(hooks),
                std::move(on_sample)) {}
   Reader(const Reader&) = delete;
   Reader& operator=(const Reader&) = delete;

@@ -89,7 +89,12 @@ class QosFile {
   static std::string default_path();
 
   const QosProfile& profile(const std::string& name) const;  // throws ConfigError if unknown
+  // What the topic's writers offer (also what a reader asks that wants all the writer keeps:
+  // its reliability, its durable history). Throws ConfigError if the topic has no profile.
   const QosProfile& profile_for_topic(const std::string& topic) const;
+  // What a plain reader of the topic asks: the topic's `reader:` profile where the file gives
+  // one (`topic: {writer: A, reader: B}`), else the writer's.
+  const QosProfile& reader_profile_for_topic(const std::string& topic) const;
   bool has_profile(const std::string& name) const { return profiles_.count(name) != 0; }
   const std::map<std::string, QosProfile>& profiles() const { return profiles_; }
   const std::map<std::string, std::string>& topics() const { return topics_; }
@@ -100,9 +105,15 @@ class QosFile {
  private:
   std::string origin_;
   std::map<std::string, QosProfile> profiles_;
-  std::map<std::string, std::string> topics_;  // topic -> profile
+  std::map<std::string, std::string> topics_;         // topic -> profile (its writers')
+  std::map<std::string, std::string> reader_topics_;  // topic -> its plain readers' profile, if not the same
   ParticipantSettings participant_;
 };
+
+// DDS request-offered compatibility: the first policy of `requested` (a reader's) that the
+// `offered` (a writer's) does not satisfy — "reliability", "durability", "deadline",
+// "liveliness", "ownership", "latency_budget" — or nullptr when they match.
+const char* unmet_request(const QosProfile& offered, const QosProfile& requested);
 
 // "250ms", "2s", "1.5s", "100us", "infinite" -> Duration; nullopt when malformed.
 std::optional<Duration> parse_duration(const std::string& text);

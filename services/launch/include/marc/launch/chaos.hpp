@@ -112,6 +112,11 @@ struct KillRecord {
   // The monitor only: kill -> the new instance's first fault vector of a window not published
   // before (its first output is the restored vector re-published; -1: never or another role).
   double new_window_ms = -1;
+  // The monitor: how much later than its last step the first new window's fault vector came
+  // (a window whose end passed during the outage comes when the restarted monitor has it), and
+  // the windows between the last one before the kill and that one that never came.
+  double new_window_late_ms = -1;
+  int windows_lost = -1;
 };
 
 struct NetRecord {

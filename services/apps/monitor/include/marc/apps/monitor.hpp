@@ -19,7 +19,8 @@ class Monitor {
   Monitor& operator=(const Monitor&) = delete;
   // Until ctx.stopping(); the process's exit code.
   int run();
-  // One pass: what came on every reader, then what is due. The caller holds a
+  // One pass: what came on every reader, then what is due (the constructor restored the
+  // state file: a test drives a restarted monitor with pass() alone). The caller holds a
   // service::Drive::Pass of ctx.drive (run() does).
   void pass();
 

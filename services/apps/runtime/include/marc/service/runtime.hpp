@@ -56,7 +56,12 @@ Delivery parse_delivery(std::string_view s, std::string_view origin = "--deliver
 // last 64, writers block up to 50 ms) and loses its deadline: nothing may be lost, and pacing is
 // not real time. Every process of one system must use the same clock (a mismatch shows up as an
 // incompatible-QoS event, never as silent loss).
+// The profile is what the topic's writers offer; reader_qos is what a plain reader asks
+// (the file's `reader:` profile of the topic, e.g. best effort where the writers also keep a
+// reliable history for the monitor: docs/qos.md). A reader that wants all the writers keep
+// (the monitor's window) asks topic_qos.
 bus::QosProfile topic_qos(const bus::QosFile& qos, std::string_view topic, ClockMode clock);
+bus::QosProfile reader_qos(const bus::QosFile& qos, std::string_view topic, ClockMode clock);
 
 template <class T>
 bus::Writer<T> make_writer(bus::Participant& p, topics::Topic<T> t, ClockMode c,
