@@ -112,6 +112,18 @@ TEST(MARC_CHAOS_SUITE, LossDelayAndAPartitionOnTheHubAndTheMissionStillReachesIt
   const auto lost_at = planner.find("control.2 lost: the liveliness");
   ASSERT_NE(lost_at, std::string::npos) << planner;
   EXPECT_NE(planner.find("control.2 back: alive again", lost_at), std::string::npos) << planner;
+  // The monitor under the loss (issue 23 §7): its streams come reliably from the writers' history
+  // and a step a stage skipped is held, so windows are analysed, its kill loses no window, and
+  // case 1 raises no alarm. Before: it analysed no window with more than 6 steps missing (at
+  // 20 % loss it never analysed), and the window of a restart was always lost.
+  ASSERT_TRUE(std::regex_search(o, m, std::regex(R"(monitor +monitor +\d+ +\d+ ms \(first new window \d+ ms, \d+ ms after its last step; (-?\d+) window\(s\) lost\))")))
+      << o;
+  EXPECT_EQ(m[1].str(), "0") << o;
+  const auto monitor = marc::test::slurp((run / "logs" / "monitor.log").string());
+  EXPECT_EQ(monitor.find("fault vector ["), std::string::npos) << monitor;  // no alarm in case 1
+  ASSERT_TRUE(std::regex_search(monitor, m, std::regex(R"(summary: steps \d+, windows (\d+),.* windows not analysed \(over 6 steps missing\) (\d+))")))
+      << monitor;
+  EXPECT_GE(std::stoi(m[1].str()), 4 * std::stoi(m[2].str())) << monitor;  // at most 1 in 5 windows lost
   // Every namespace of the run is gone.
   std::error_code ec;
   for (const auto& e : fs::directory_iterator("/run/netns", ec)) {

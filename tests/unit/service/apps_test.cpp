@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <filesystem>
+#include <functional>
 #include <atomic>
 #include <cmath>
 #include <memory>
@@ -505,10 +506,15 @@ struct MonitorFeed {
         ref_w(service::make_writer(*p, topics::kReference, service::ClockMode::kRealtime)),
         fv_r(*p, std::string(topics::kFaultVector.name)) {}
   // Step n of a rover driving straight at about 1 m/s, the estimate close to the reference.
-  void step(std::uint64_t n) {
+  // est / ref false: the estimator / navigator skipped the step (it never wrote it).
+  void step(std::uint64_t n, bool est = true, bool ref = true) {
     sensors::PlantTick k = tick(n, {0.3, 0.3, 0.3, 0.3});
     k.run_id(run);
     ASSERT_TRUE(tick_w.write(k));
+    if (est) write_estimate(n);
+    if (ref) write_reference(n);
+  }
+  void write_estimate(std::uint64_t n) {
     estimation::StateEstimate e;
     e.stamp(service::stamp_of(n));
     e.x(0.01 * static_cast<double>(n));
@@ -516,6 +522,8 @@ struct MonitorFeed {
     e.omega(0.01 * std::cos(0.2 * static_cast<double>(n)));
     e.sensors_in_use(0x3f);
     ASSERT_TRUE(est_w.write(e));
+  }
+  void write_reference(std::uint64_t n) {
     estimation::Reference r;
     r.stamp(service::stamp_of(n));
     r.v_ref(1.0);
@@ -539,6 +547,18 @@ struct MonitorFeed {
 
 struct MonitorHost {
   MonitorHost(int domain, const std::string& state) : h(domain, "monitor", common::Role::ROLE_MONITOR), app(h.ctx, state, {}) {}
+  // Steps from..to, a pass after each; the windows published meanwhile. skip(n) -> {est, ref}.
+  std::vector<std::uint32_t> drive(MonitorFeed& feed, std::uint64_t from, std::uint64_t to,
+                                   const std::function<std::pair<bool, bool>(std::uint64_t)>& skip = {}) {
+    std::vector<std::uint32_t> got;
+    for (std::uint64_t n = from; n <= to; ++n) {
+      const auto [est, ref] = skip ? skip(n) : std::pair<bool, bool>{true, true};
+      feed.step(n, est, ref);
+      pass(app, h);
+      for (auto w : feed.windows()) got.push_back(w);
+    }
+    return got;
+  }
   Host h;
   apps::Monitor app;
 };
@@ -585,28 +605,34 @@ TEST(Apps, AMonitorStartedOnTheStateFileOfAnEarlierRunAnalysesTheNewRunFromItsSt
   {
     MonitorFeed feed(20);
     MonitorHost first(20, state);
-    std::vector<std::uint32_t> got;
-    for (std::uint64_t n = 1; n <= 200; ++n) {
-      feed.step(n);
-      pass(first.app, first.h);
-      for (auto w : feed.windows()) got.push_back(w);
-    }
-    EXPECT_EQ(got, (std::vector<std::uint32_t>{1, 2, 3}));
+    EXPECT_EQ(first.drive(feed, 1, 200), (std::vector<std::uint32_t>{1, 2, 3}));
   }
   ASSERT_EQ(brains::Monitor::load(state).last_run, 7u);
   MonitorFeed feed(21);
   feed.run = 8;
   MonitorHost second(21, state);
-  std::vector<std::uint32_t> got;
-  for (std::uint64_t n = 1; n <= 128; ++n) {
-    feed.step(n);
-    pass(second.app, second.h);
-    for (auto w : feed.windows()) got.push_back(w);
-  }
   // Window 3 re-published at the start (the restored output), then the new run's 1 and 2.
-  EXPECT_EQ(got, (std::vector<std::uint32_t>{3, 1, 2}));
+  EXPECT_EQ(feed.windows(), (std::vector<std::uint32_t>{3}));
+  EXPECT_EQ(second.drive(feed, 1, 128), (std::vector<std::uint32_t>{1, 2}));
   EXPECT_EQ(brains::Monitor::load(state).last_run, 8u);
   std::filesystem::remove_all(dir);
+}
+
+// Under loss between hosts the estimator skips the steps whose tick it lost and the navigator
+// those whose estimate it lost (~20 % and ~36 % at 20 % loss): those steps never come on the
+// monitor's reliable streams, and their windows had more than 6 steps missing. A step whose
+// tick came takes the step before's estimate / reference (as the controllers do) once a later
+// one shows it was not written; a stage gone longer than 16 steps is not made up.
+TEST(Apps, StepsAStageSkippedAreAnalysedWithTheStepBeforesAndAStageGoneLongerIsNot) {
+  MonitorFeed feed(22);
+  MonitorHost m(22, "");
+  const auto skipped = [](std::uint64_t n) { return std::pair<bool, bool>{n % 5 != 0, n % 3 != 1}; };
+  // Window 5 ends at step 320, whose estimate was skipped: held once a later one comes.
+  EXPECT_EQ(m.drive(feed, 1, 320, skipped), (std::vector<std::uint32_t>{1, 2, 3, 4}));
+  // Steps 321..360 without an estimate (the estimator restarting): 320 and 16 more held, 24
+  // missing (window 6 not analysed), then whole steps again.
+  const auto gone = [](std::uint64_t n) { return std::pair<bool, bool>{n > 360, true}; };
+  EXPECT_EQ(m.drive(feed, 321, 640, gone), (std::vector<std::uint32_t>{5, 7, 8, 9, 10}));
 }
 
 TEST(Apps, UnderLossOfAFifthOfTheStreamsTheMonitorsReadersStillGetEveryStepAndAnalyseEveryWindow) {

@@ -33,6 +33,7 @@ struct Step {
   std::uint64_t n = UINT64_MAX;
   std::optional<plant::SensorFrame> frame;
   std::uint32_t run = 0;  // the plant's run id (its tick's)
+  bool held_est = false, held_ref = false;  // the step before's (Monitor::hold)
   std::optional<estimation::StateEstimate> est;
   std::optional<estimation::Reference> ref;
   void reset(std::uint64_t k) {
@@ -57,6 +58,8 @@ class Monitor::Impl {
         ref_r_(ctx.participant, std::string(topics::kReference.name), qos(topics::kReference.name), ctx.drive.hooks()),
         cmd_r_(ctx.participant, std::string(topics::kAgentCommand.name), {&ctx.waker, {}}),
         cfg_r_(ctx.participant, std::string(topics::kSystemConfig.name), {&ctx.waker, {}}) {
+    hold_ = qos(topics::kEstimate.name).reliability == bus::Reliability::kReliable &&
+            qos(topics::kReference.name).reliability == bus::Reliability::kReliable;
     restore();
   }
 
@@ -112,9 +115,10 @@ class Monitor::Impl {
     }
     ctx_.drive.stop();
     ctx_.log.info("summary: steps {}, windows {}, alarms {}, steps lost on the way {}, skipped at the start {}, "
-                  "windows not analysed (over {} steps missing) {}, missing steps held in analysed windows {}",
+                  "windows not analysed (over {} steps missing) {}, missing steps held in analysed windows {}, steps "
+                  "analysed with the estimate or reference of the step before (not written) {}",
                   pushed_, monitor_.windows_analysed(), alarms_, gaps_, joined_late_, kMaxMissing, windows_skipped_,
-                  held_);
+                  held_, held_inputs_);
     if (pushed_ == 0) ctx_.log.warn("summary: no step analysed: {}", pending_summary());
     return 0;
   }
@@ -217,6 +221,7 @@ class Monitor::Impl {
       while (!steps_.empty() && stale(steps_.begin()->first)) steps_.erase(steps_.begin());
       if (steps_.empty()) break;
       Step& next = steps_.begin()->second;  // the oldest pending step
+      if (!ready(next)) hold(next);
       if (ready(next)) {
         if (!done_ && next.n > 0) {
           ctx_.log.info("step {}: joined: first whole step{}", next.n,
@@ -235,7 +240,7 @@ class Monitor::Impl {
       }
       if (!later_complete) break;
       if (done_) {
-        gap(next.n + 1);  // next never completes: skip it
+        gap(next.n + 1, lacks(next));  // next never completes: skip it
         done_ = next.n;
       } else {
         ++joined_late_;  // before the first push: not a loss, a late start
@@ -248,25 +253,49 @@ class Monitor::Impl {
   std::string pending_summary() const {
     if (steps_.empty()) return "nothing received";
     const Step& s = steps_.begin()->second;
-    std::string lacks;
-    const auto add = [&](const char* what) { lacks += (lacks.empty() ? "" : ", ") + std::string(what); };
+    return fmt::format("{} steps pending, the oldest (step {}) lacks {}", steps_.size(), s.n, lacks(s));
+  }
+  static std::string lacks(const Step& s) {
+    std::string out;
+    const auto add = [&](const char* what) { out += (out.empty() ? "" : ", ") + std::string(what); };
     if (!s.frame) add("plant tick");
     if (!s.est) add("estimate");
     if (!s.ref) add("reference");
-    return fmt::format("{} steps pending, the oldest (step {}) lacks {}", steps_.size(), s.n,
-                       lacks.empty() ? std::string("nothing") : lacks);
+    return out.empty() ? std::string("nothing") : out;
   }
 
   bool ready(const Step& s) const { return s.frame && s.est && s.ref; }
 
-  void gap(std::uint64_t upto) {
+  // A step whose sensor frame came but whose estimate (or reference) never will — the stage
+  // that writes it skipped the step (the estimator did not get that tick, the navigator that
+  // estimate: under 20 % loss between the hosts the estimator skips ~20 % of the steps and the
+  // navigator ~36 %), and a later one of that stream is here (each stream is one writer, in
+  // order) — takes the last step's estimate (reference), as the controllers do. Not before a
+  // first step was pushed (nothing to hold), and only on the monitor's reliable streams
+  // (stream_kept), where a later sample means this one was never written, not lost on the way.
+  // At most kMaxHeld steps in a row per stream: a longer hole is a stage that was gone (a
+  // restart), whose steps are not made up (given up as before).
+  void hold(Step& s) {
+    if (!hold_ || !s.frame || !done_ || *done_ + 1 != s.n || !last_est_ || !last_ref_) return;
+    const bool est_never = !s.est && est_guard_.newest && *est_guard_.newest > s.n && est_held_ < kMaxHeld;
+    const bool ref_never = !s.ref && ref_guard_.newest && *ref_guard_.newest > s.n && ref_held_ < kMaxHeld;
+    if ((!s.est && !est_never) || (!s.ref && !ref_never)) return;
+    if (est_never) s.est = *last_est_;
+    if (ref_never) s.ref = *last_ref_;
+    s.held_est = est_never;
+    s.held_ref = ref_never;
+    ++held_inputs_;
+  }
+
+  void gap(std::uint64_t upto, const std::string& lacking = "everything") {
     const std::uint64_t from = done_ ? *done_ + 1 : 1;
     if (upto <= from) return;
     gaps_ += upto - from;
     if (gap_logs_ < 10) {
       ++gap_logs_;
-      ctx_.log.warn("step {}: steps {}..{} never complete here (lost on the way): skipped ({} in all)", upto, from,
-                    upto - 1, gaps_);
+      ctx_.log.warn("step {}: steps {}..{} never complete here (lost on the way; the last lacks {}): skipped ({} in "
+                    "all)",
+                    upto, from, upto - 1, lacking, gaps_);
     }
   }
 
@@ -290,6 +319,10 @@ class Monitor::Impl {
     }
     done_ = s.n;
     run_ = s.run;
+    last_est_ = s.est;
+    last_ref_ = s.ref;
+    est_held_ = s.held_est ? est_held_ + 1 : 0;
+    ref_held_ = s.held_ref ? ref_held_ + 1 : 0;
     ctx_.status.set_step(s.n);
     ++pushed_;
     if (!monitor_.enabled()) {  // disabled during learning: nothing is gathered
@@ -442,6 +475,12 @@ class Monitor::Impl {
   std::optional<std::uint64_t> resumed_;  // done_ as restored, until a later step comes
   std::uint32_t resumed_run_ = 0;         // the run of the restored window (0: unknown)
   std::uint32_t run_ = 0;                 // the run of the last step analysed
+  bool hold_ = false;  // hold() on: the streams come reliably
+  std::optional<estimation::StateEstimate> last_est_;  // of the last step pushed
+  std::optional<estimation::Reference> last_ref_;
+  std::uint64_t held_inputs_ = 0;  // steps analysed with the estimate or reference of the step before
+  std::uint64_t est_held_ = 0, ref_held_ = 0;  // steps held in a row up to the last pushed, per stream
+  static constexpr std::uint64_t kMaxHeld = 16;  // 160 ms in real time
   brains::MonitorSample last_{};
   agents_common::CommandInbox inbox_;
   // Per stream: the guard against the newest step the stream brought (the steps analysed move
