@@ -9,7 +9,7 @@ add_library(marc_service
   runtime/src/controller_inputs.cpp)
 add_library(marc::service ALIAS marc_service)
 target_include_directories(marc_service PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/runtime/include)
-target_link_libraries(marc_service PUBLIC marc::bus marc::plant CLI11::CLI11 spdlog::spdlog
+target_link_libraries(marc_service PUBLIC marc::base marc::bus marc::plant CLI11::CLI11 spdlog::spdlog
                       PRIVATE marc::warnings)
 
 # marc::apps — each role's logic as a class (services/apps/<role>/{include,src}), which a test

@@ -35,7 +35,8 @@ struct LaunchArgs {
   std::string log_dir;
   std::optional<std::string> dds;
   std::optional<int> domain;
-  bool no_mission = false, dry_run = false, list = false;
+  bool no_mission = false, dry_run = false, list = false, show_args = false;
+  std::vector<std::string> set;  // NAME=VALUE
 };
 
 int cmd_launch(const LaunchArgs& a) {
@@ -44,6 +45,11 @@ int cmd_launch(const LaunchArgs& a) {
     return a.list ? 0 : 2;
   }
   auto spec = launch::load_system(launch::resolve_system(a.system));
+  for (const auto& s : a.set) launch::set_argument(spec, s);
+  if (a.show_args) {
+    std::printf("%s", launch::describe_arguments(spec).c_str());
+    return 0;
+  }
   launch::SupervisorOptions o;
   o.bin_dir = self_dir();
   o.host = a.host;
@@ -355,10 +361,12 @@ struct ChaosArgs {
   std::string log_dir, report;
   bool allow_shutdown = false;
   bool plan_only = false;
+  std::vector<std::string> set;  // NAME=VALUE
 };
 
 int cmd_chaos(const ChaosArgs& a) {
   auto spec = launch::load_system(launch::resolve_system(a.system));
+  for (const auto& s : a.set) launch::set_argument(spec, s);
   launch::ChaosOptions o;
   o.seed = a.seed;
   o.duration = std::chrono::milliseconds(static_cast<long>(a.duration_s * 1000));
@@ -409,6 +417,8 @@ void add_launch_commands(CLI::App& app, int& exit_code) {
                  "network fault, repeatable: 'loss P%', 'delay Dms', 'partition HOST Ts' (the hosts become network "
                  "namespaces on a hub that applies them; a one-host system: one per process; needs root)")
       ->expected(1)->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
+  ch->add_option("--set", ca->set, "NAME=VALUE, repeatable: the value of the system's ${NAME} (as marc launch --set)")
+      ->expected(1)->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
   ch->add_flag("--allow-shutdown", ca->allow_shutdown, "a safe shutdown is a correct end (a case with an unlearnable fault)");
   ch->add_flag("--plan-only", ca->plan_only,
                "print the seed's schedule (kills, network faults) and exit without starting anything; --report: as JSON");
@@ -450,6 +460,10 @@ void add_launch_commands(CLI::App& app, int& exit_code) {
   l->add_flag("--no-mission", a->no_mission, "do not send the goal; run until signalled");
   l->add_flag("--dry-run", a->dry_run, "print the command of every process and exit");
   l->add_flag("--list", a->list, "list the shipped systems");
+  l->add_option("--set", a->set, "NAME=VALUE, repeatable: the value of the system's ${NAME} (before the environment "
+                                 "variable NAME and the default under args:)")
+      ->expected(1)->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
+  l->add_flag("--show-args", a->show_args, "list the system's arguments: each one's value and where it comes from, its help");
   l->callback([a, &exit_code] { exit_code = cmd_launch(*a); });
 }
 

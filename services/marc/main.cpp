@@ -3,11 +3,15 @@
 #include <stdexcept>
 
 #include "cli.hpp"
+#include "marc/base/cli.hpp"
+#include "marc/bus/bus.hpp"
 #include "marc/train/train_cli.hpp"
 
 int main(int argc, char** argv) {
   CLI::App app{"marc: distributed multi-agent reconfigurable control (thesis of Abu Bakar, 2013) on DDS"};
   app.require_subcommand(1);
+  app.set_version_flag("--version", std::string("marc ") + MARC_VERSION + " (" + marc::bus::vendor_versions() + ")");
+  app.footer(marc::kExitTable);
   marc::cli::BusOptions opts;
   int exit_code = 0;
   marc::cli::add_topic_commands(app, opts);
@@ -19,7 +23,7 @@ int main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return app.exit(e);
+    return marc::exit_of(app, e);
   } catch (const marc::bus::ConfigError& e) {
     std::fprintf(stderr, "marc: %s\n", e.what());
     return 2;

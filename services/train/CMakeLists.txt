@@ -23,4 +23,4 @@ target_compile_features(marc_train PUBLIC cxx_std_20)
 
 # marc_delay_sweep (build/bin): the delay sweeps of docs/thesis-results.md, in-process.
 add_executable(marc_delay_sweep tools/delay_sweep_main.cpp)
-target_link_libraries(marc_delay_sweep PRIVATE marc::train marc::warnings)
+target_link_libraries(marc_delay_sweep PRIVATE marc::base marc::train marc::warnings)

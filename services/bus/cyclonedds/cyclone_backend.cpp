@@ -11,6 +11,7 @@
 // `undecodable` and reports them as kInvalidSample; it also rate-limits what Cyclone writes to
 // stderr (a 500 datagram/s flood of bad samples made 400-590 lines per process per 10 s).
 #include <dds/dds.h>
+#include <dds/version.h>
 #include <dds/ddsi/ddsi_cdrstream.h>
 #include <dds/ddsrt/endian.h>
 
@@ -702,6 +703,8 @@ bool decode_as_reader(const types::TypeEntry& type, const std::uint8_t* cdr, std
   dds_sample_free(sample, ts.desc, DDS_FREE_ALL);
   return true;
 }
+
+const char* version() { return DDS_VERSION; }
 
 std::unique_ptr<Participant> make_participant(const ParticipantConfig& cfg,
                                               const ParticipantSettings& s,

@@ -12,6 +12,7 @@
 //    payload is checked (marc::types::cdr_check) before fastcdr sees it, any exception is
 //    caught, and the reader drops, counts and reports the sample.
 #include <fastdds/dds/domain/DomainParticipant.hpp>
+#include <fastrtps/config.h>
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fastdds/dds/domain/DomainParticipantListener.hpp>
 #include <fastdds/dds/publisher/DataWriter.hpp>
@@ -755,6 +756,8 @@ bool decode_as_reader(const types::TypeEntry& type, const std::uint8_t* cdr, std
   if (!ok && why) *why = t_decode.why;
   return ok;
 }
+
+const char* version() { return FASTRTPS_VERSION_STR; }
 
 std::unique_ptr<Participant> make_participant(const ParticipantConfig& cfg,
                                               const ParticipantSettings& s,

@@ -10,6 +10,7 @@
 
 namespace marc::bus {
 namespace fastdds {
+const char* version();
 std::unique_ptr<Participant> make_participant(const ParticipantConfig& cfg,
                                               const ParticipantSettings& s,
                                               std::shared_ptr<const QosFile> qos);
@@ -17,6 +18,7 @@ bool decode_as_reader(const types::TypeEntry& type, const std::uint8_t* cdr, std
                       void* out, std::string* why);
 }
 namespace cyclone {
+const char* version();
 std::unique_ptr<Participant> make_participant(const ParticipantConfig& cfg,
                                               const ParticipantSettings& s,
                                               std::shared_ptr<const QosFile> qos);

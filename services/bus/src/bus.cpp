@@ -13,6 +13,10 @@
 
 namespace marc::bus {
 
+std::string vendor_versions() {
+  return std::string("Fast DDS ") + fastdds::version() + ", Cyclone DDS " + cyclone::version();
+}
+
 std::string_view to_string(Vendor v) {
   switch (v) {
     case Vendor::kFastDds: return "fastdds";

@@ -112,8 +112,9 @@ std::vector<std::string> Supervisor::command_of(const Child& c) const {
   return argv;
 }
 
-// ${NAME} in an argument is replaced by the environment variable NAME (e.g. a run directory or
-// the controller file a scenario trained); an unset one is an error naming it.
+// ${NAME} in an argument is replaced by the system's argument NAME (--set, the environment, the
+// default under args:; e.g. a run directory or the controller file a scenario trained); one with
+// no value is an error naming it.
 std::string Supervisor::expand(const std::string& arg, const Child& c) const {
   std::string out;
   for (std::size_t i = 0; i < arg.size(); ++i) {
@@ -121,13 +122,13 @@ std::string Supervisor::expand(const std::string& arg, const Child& c) const {
       const auto end = arg.find('}', i + 2);
       if (end == std::string::npos) break;
       const std::string name = arg.substr(i + 2, end - i - 2);
-      const char* v = std::getenv(name.c_str());
+      const auto v = argument_value(spec_, name);
       if (!v) {
         throw bus::ConfigError(spec_.origin + ":" + std::to_string(c.spec.line) + ": process '" +
-                               c.spec.name + "': argument '" + arg + "' needs the environment variable " +
-                               name + "; set it or change the argument");
+                               c.spec.name + "': argument '" + arg + "' needs " + name + ": give --set " + name +
+                               "=VALUE, set the environment variable " + name + ", or a default under args:");
       }
-      out += v;
+      out += *v;
       i = end;
     } else {
       out += arg[i];

@@ -4,6 +4,10 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include <algorithm>
+#include <cctype>
+#include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <set>
@@ -88,6 +92,17 @@ class Map {
 
 const std::vector<std::string> kVendors{"fastdds", "cyclonedds"};
 
+bool is_argument_name(const std::string& n) {
+  if (n.empty() || std::isdigit(static_cast<unsigned char>(n[0]))) return false;
+  return std::all_of(n.begin(), n.end(), [](char c) { return std::isalnum(static_cast<unsigned char>(c)) || c == '_'; });
+}
+
+std::string fmt_line(const std::string& name, const std::string& from, const std::string& help) {
+  char b[512];
+  std::snprintf(b, sizeof b, "%-18s %-40s %s\n", name.c_str(), from.c_str(), help.c_str());
+  return b;
+}
+
 }  // namespace
 
 SystemSpec parse_system(const std::string& text, const std::string& origin) {
@@ -100,7 +115,7 @@ SystemSpec parse_system(const std::string& text, const std::string& origin) {
   if (!root.IsMap()) throw bus::ConfigError(origin + ":1: a system file is a mapping with 'processes:'");
   bus::refuse_duplicate_keys(root, origin);
   Map top(origin, root, "the system",
-          {"version", "name", "domain", "dds", "clock", "qos", "hosts", "processes", "mission"});
+          {"version", "name", "domain", "dds", "clock", "qos", "hosts", "processes", "mission", "args"});
   SystemSpec s;
   s.origin = origin;
   if (top.integer("version", 1, 1, 1) != 1) top.fail(root["version"], "version must be 1");
@@ -214,7 +229,82 @@ SystemSpec parse_system(const std::string& text, const std::string& origin) {
     s.mission.host = m.str("host", "local");
     if (!s.hosts.count(s.mission.host)) m.fail(m.node("host"), "host '" + s.mission.host + "' is not defined");
   }
+  if (top.has("args")) {
+    const auto an = top.node("args");
+    if (!an.IsMap()) top.fail(an, "key 'args' must map argument names to {default: VALUE, help: TEXT}");
+    for (const auto& kv : an) {
+      const auto name = kv.first.as<std::string>();
+      if (!is_argument_name(name)) {
+        top.fail(kv.first, "argument '" + name + "': a name is letters, digits and '_', not starting with a digit");
+      }
+      ArgSpec a;
+      a.name = name;
+      a.line = kv.first.Mark().line + 1;
+      if (kv.second.IsScalar()) {
+        a.default_value = kv.second.as<std::string>();
+      } else if (!kv.second.IsNull()) {
+        Map m(origin, kv.second, "argument '" + name + "'", {"default", "help"});
+        if (m.has("default")) a.default_value = m.str("default");
+        a.help = m.str("help");
+      }
+      s.args[name] = std::move(a);
+    }
+  }
+  // The ${NAME}s the processes use: each one an argument (declared or not).
+  for (const auto& p : s.processes) {
+    for (const auto& arg : p.args) {
+      for (auto i = arg.find("${"); i != std::string::npos; i = arg.find("${", i + 2)) {
+        const auto end = arg.find('}', i + 2);
+        if (end == std::string::npos) break;
+        const auto name = arg.substr(i + 2, end - i - 2);
+        if (!s.args.count(name)) s.args[name] = ArgSpec{name, std::nullopt, "", std::nullopt, 0};
+      }
+    }
+  }
   return s;
+}
+
+void set_argument(SystemSpec& s, const std::string& text) {
+  const auto eq = text.find('=');
+  const std::string name = text.substr(0, eq);
+  if (eq == std::string::npos || !is_argument_name(name)) {
+    throw bus::ConfigError("--set '" + text + "': give NAME=VALUE (a name is letters, digits and '_')");
+  }
+  auto it = s.args.find(name);
+  if (it == s.args.end()) {
+    std::string list;
+    for (const auto& [n, a] : s.args) list += (list.empty() ? "" : ", ") + n;
+    throw bus::ConfigError("--set " + name + ": system '" + s.name + "' (" + s.origin + ") has no argument " + name +
+                           "; its arguments: " + (list.empty() ? "none" : list) + " (marc launch " + s.name +
+                           " --show-args)");
+  }
+  it->second.set = text.substr(eq + 1);
+}
+
+std::optional<std::string> argument_value(const SystemSpec& s, const std::string& name) {
+  const auto it = s.args.find(name);
+  if (it != s.args.end() && it->second.set) return it->second.set;
+  if (const char* v = std::getenv(name.c_str())) return std::string(v);
+  if (it != s.args.end() && it->second.default_value) return it->second.default_value;
+  return std::nullopt;
+}
+
+std::string describe_arguments(const SystemSpec& s) {
+  std::string out;
+  for (const auto& [name, a] : s.args) {
+    std::string from;
+    if (a.set) {
+      from = "= " + *a.set + " (--set)";
+    } else if (const char* v = std::getenv(name.c_str())) {
+      from = "= " + std::string(v) + " (environment)";
+    } else if (a.default_value) {
+      from = "= " + *a.default_value + " (default)";
+    } else {
+      from = "required: --set " + name + "=VALUE";
+    }
+    out += fmt_line(name, from, a.help.empty() && a.line == 0 ? "(used, not declared under args:)" : a.help);
+  }
+  return out.empty() ? "no arguments\n" : out;
 }
 
 SystemSpec load_system(const std::string& path) {

@@ -5,6 +5,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include "marc/base/cli.hpp"
 #include "marc/train/delay_sweep_cli.hpp"
 
 int main(int argc, char** argv) {
@@ -15,7 +16,7 @@ int main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return app.exit(e);
+    return marc::exit_of(app, e);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "marc_delay_sweep: %s\n", e.what());
     return 2;

@@ -54,3 +54,43 @@ TEST(ChaosPlanOnly, PrintsTheSeedsScheduleAndWritesItsJsonWithoutStartingAnythin
 }
 
 }  // namespace
+
+namespace {
+
+// One exit-code table (issue 21): every parse error of every binary is 2 (CLI11's own codes were
+// 105 validation, 106 required, 109 extras), --help and --version are 0 and say the versions.
+TEST(ExitCodes, EveryParseErrorIsTwoAndHelpAndVersionAreZero) {
+  const fs::path dir = fs::temp_directory_path() / ("marc_exit_codes_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  const auto out = (dir / "out").string(), err = (dir / "err").string();
+  const auto run = [&](std::vector<std::string> argv) {
+    argv[0] = marc::test::bin_dir() + "/" + argv[0];
+    marc::test::Child c(argv, out, err);
+    return c.wait(20s);
+  };
+  EXPECT_EQ(run({"marc", "launch", "--bogus"}), 2);                             // extras (109)
+  EXPECT_EQ(run({"marc", "chaos"}), 2);                                          // required (106)
+  EXPECT_EQ(run({"marc", "chaos", "agents", "--kills", "-3"}), 2);               // validation (105)
+  EXPECT_EQ(run({"marc-planner", "--resume", "bogus"}), 2);                      // a process's option
+  EXPECT_EQ(run({"marc", "launch", "agents", "--set", "NOPE=1", "--dry-run"}), 2);  // an unknown argument
+  EXPECT_NE(marc::test::slurp(err).find("has no argument NOPE"), std::string::npos) << marc::test::slurp(err);
+  EXPECT_EQ(run({"marc", "--help"}), 0);
+  EXPECT_NE(marc::test::slurp(out).find("Exit status: 0 done; 1 the job failed"), std::string::npos);
+  for (const char* bin : {"marc", "marc-plant", "marc-monitor"}) {
+    EXPECT_EQ(run({bin, "--version"}), 0) << bin;
+    EXPECT_NE(marc::test::slurp(out).find(std::string(bin) + " 0."), std::string::npos) << marc::test::slurp(out);
+    EXPECT_NE(marc::test::slurp(out).find("Fast DDS 2."), std::string::npos) << marc::test::slurp(out);
+    EXPECT_NE(marc::test::slurp(out).find("Cyclone DDS 0."), std::string::npos) << marc::test::slurp(out);
+  }
+  // --set reaches the processes' arguments (--dry-run prints each command).
+  EXPECT_EQ(run({"marc", "launch", "agents", "--dry-run", "--set", "MARC_RUN_DIR=/r", "--set",
+                 "MARC_CONTROLLER=/c.json", "--set", "MARC_CASE=3c"}),
+            0)
+      << marc::test::slurp(err);
+  const auto cmds = marc::test::slurp(out);
+  EXPECT_NE(cmds.find("--case 3c --seed 1 --delay 3"), std::string::npos) << cmds;
+  EXPECT_NE(cmds.find("--memory /r/planner.db --controller /c.json"), std::string::npos) << cmds;
+  fs::remove_all(dir);
+}
+
+}  // namespace

@@ -128,6 +128,67 @@ processes:
   }
 }
 
+// The system's arguments (issue 21): ${NAME} takes --set, then the environment, then the
+// default under args:; one with none is an error naming the three ways.
+TEST(SystemYaml, ArgumentsComeFromSetThenTheEnvironmentThenTheirDefault) {
+  const std::string yaml = R"(processes:
+  - {name: plant, role: plant, args: [--case, "${MARC_T_CASE}", --seed, "${MARC_T_SEED}", --state, "${MARC_T_DIR}/p"]}
+args:
+  MARC_T_CASE: {default: "1", help: "thesis case"}
+  MARC_T_SEED: "7"
+)";
+  ::unsetenv("MARC_T_CASE");
+  ::unsetenv("MARC_T_SEED");
+  ::unsetenv("MARC_T_DIR");
+  auto s = parse_system(yaml, "sys.yaml");
+  ASSERT_EQ(s.args.size(), 3u);  // two declared, one only used
+  EXPECT_EQ(s.args.at("MARC_T_CASE").help, "thesis case");
+  EXPECT_EQ(s.args.at("MARC_T_DIR").line, 0);
+  launch::SupervisorOptions o;
+  o.bin_dir = "/b";
+  {
+    launch::Supervisor sup(s, o);
+    try {
+      (void)sup.command_of(sup.children()[0]);
+      FAIL() << "MARC_T_DIR has no value";
+    } catch (const bus::ConfigError& e) {
+      EXPECT_NE(std::string(e.what()).find("needs MARC_T_DIR: give --set MARC_T_DIR=VALUE, set the environment "
+                                           "variable MARC_T_DIR, or a default under args:"),
+                std::string::npos)
+          << e.what();
+    }
+  }
+  launch::set_argument(s, "MARC_T_DIR=/run/x");
+  ::setenv("MARC_T_SEED", "9", 1);  // the environment before the default
+  launch::set_argument(s, "MARC_T_CASE=3c");
+  ::setenv("MARC_T_CASE", "2", 1);  // --set before the environment
+  {
+    launch::Supervisor sup(s, o);
+    EXPECT_EQ(sup.command_of(sup.children()[0]),
+              (std::vector<std::string>{"/b/marc-plant", "--name", "plant", "--dds", "cyclonedds", "--domain", "0",
+                                        "--clock", "realtime", "--case", "3c", "--seed", "9", "--state", "/run/x/p"}));
+  }
+  const auto shown = launch::describe_arguments(s);
+  EXPECT_NE(shown.find("= 3c (--set)"), std::string::npos) << shown;
+  EXPECT_NE(shown.find("= 9 (environment)"), std::string::npos) << shown;
+  ::unsetenv("MARC_T_SEED");
+  ::unsetenv("MARC_T_CASE");
+  EXPECT_NE(launch::describe_arguments(s).find("= 7 (default)"), std::string::npos);
+  // --set of a name the system does not have, or not NAME=VALUE.
+  try {
+    launch::set_argument(s, "MARC_T_CAES=2");
+    FAIL() << "an unknown argument was taken";
+  } catch (const bus::ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("has no argument MARC_T_CAES; its arguments: MARC_T_CASE, MARC_T_DIR, MARC_T_SEED"),
+              std::string::npos)
+        << e.what();
+  }
+  EXPECT_THROW(launch::set_argument(s, "MARC_T_CASE"), bus::ConfigError);
+  EXPECT_NE(error_of("processes: [{role: plant}]\nargs: {9X: {default: 1}}\n").find("argument '9X'"), std::string::npos);
+  EXPECT_NE(error_of("processes: [{role: plant}]\nargs: {A: {defualt: 1}}\n").find("unknown key 'defualt'"),
+            std::string::npos);
+}
+
 TEST(SystemYaml, AStandbyRunsOnItsOwnHostWhenOneIsNamed) {
   const auto s = parse_system(R"(hosts: {a: {netns: ns-a}, b: {netns: ns-b}}
 processes:

@@ -11,6 +11,8 @@
 #include <utility>
 #include <vector>
 
+#include "marc/base/cli.hpp"
+
 #include <spdlog/sinks/stdout_color_sinks.h>
 
 #include "marc/plant/params.hpp"
@@ -310,10 +312,13 @@ int run(int argc, char** argv, std::string_view description, Options& opt,
   app.add_option("--log-level", opt.log_level, "trace | debug | info | warn | error")
       ->capture_default_str();
   if (add_options) add_options(app);
+  const std::string program = argc > 0 ? std::string(argv[0]).substr(std::string(argv[0]).find_last_of('/') + 1) : "marc";
+  app.set_version_flag("--version", program + " " + MARC_VERSION + " (" + bus::vendor_versions() + ")");
+  app.footer(kExitTable);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return app.exit(e);
+    return exit_of(app, e);
   }
   auto log = spdlog::stderr_color_mt(opt.agent_id);
   log->set_pattern("%H:%M:%S.%e %n %^%l%$ %v");

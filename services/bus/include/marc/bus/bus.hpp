@@ -36,6 +36,9 @@ Vendor resolve_vendor(const std::optional<std::string>& cli);
 // --domain value if given, else $MARC_DOMAIN, else 0; checked against 0..232.
 int resolve_domain(const std::optional<int>& cli);
 inline constexpr Vendor kDefaultVendor = Vendor::kCycloneDds;
+// "Fast DDS 2.9.1, Cyclone DDS 0.10.2": the versions of the vendors this build is linked with
+// (from their headers), for --version.
+std::string vendor_versions();
 
 // RTPS GUID (prefix + entity id) of a remote writer/reader/participant.
 struct Guid {

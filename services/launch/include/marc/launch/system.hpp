@@ -22,6 +22,9 @@
 //       standby: true          # control agents, planner: a hot standby "<name>.standby" (strength 50)
 //       standby_host: b        # where the standby runs (default: the primary's host)
 //       handback: true         # the restarted primary takes its wheel back (false: strength 25)
+//   args:                      # optional: the ${NAME}s of the processes' args, declared
+//     MARC_CASE: {default: "1", help: "thesis case"}   # a default makes it optional
+//     MARC_RUN_DIR: {help: "run directory"}             # none: must be given
 //   mission:
 //     goal: [35, 35]
 //     tolerance: 0.25
@@ -86,6 +89,16 @@ struct MissionSpec {
   std::string host = "local";  // where the supervisor that runs the mission is
 };
 
+// An argument of the system: ${NAME} in a process's args takes, in this order, the value given
+// with `marc launch --set NAME=VALUE`, the environment variable NAME, the default here.
+struct ArgSpec {
+  std::string name;
+  std::optional<std::string> default_value;
+  std::string help;
+  std::optional<std::string> set;  // --set NAME=VALUE
+  int line = 0;  // where it is declared (0: not declared, only used)
+};
+
 struct SystemSpec {
   std::string origin;  // file name
   std::string name;
@@ -96,7 +109,18 @@ struct SystemSpec {
   std::map<std::string, HostSpec> hosts;  // always has "local"
   std::vector<ProcessSpec> processes;
   MissionSpec mission;
+  // Every ${NAME} used in the processes' args, declared under `args:` or not (then no default,
+  // no help).
+  std::map<std::string, ArgSpec> args;
 };
+
+// `--set NAME=VALUE` on a loaded system: the value its ${NAME}s take. Throws ConfigError when the
+// text is not NAME=VALUE or the system has no argument NAME (naming the ones it has).
+void set_argument(SystemSpec& s, const std::string& name_eq_value);
+// The value ${NAME} takes (--set, then the environment, then the default); nullopt when none.
+std::optional<std::string> argument_value(const SystemSpec& s, const std::string& name);
+// One line per argument: NAME, where its value comes from, its help ("marc launch --show-args").
+std::string describe_arguments(const SystemSpec& s);
 
 // Throws bus::ConfigError "<file>:<line>: key '<key>': <problem>; <fix>".
 SystemSpec load_system(const std::string& path);
