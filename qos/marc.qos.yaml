@@ -62,6 +62,13 @@ profiles:
     history: keep_last
     depth: 1
     durability_service_depth: 1
+  # The readers of the fault vectors: the writer keeps the current one (state_durable: a late
+  # joiner gets the last window only), a reader keeps 8, so that a burst is not cut to its last:
+  # a monitor back from an outage publishes the windows that ended meanwhile at once, and a
+  # reader 1 deep (the planner's) kept only the newest of them.
+  state_burst:
+    base: state_durable
+    depth: 8
   # Keyed memories (controller memory M_s): every key's latest value survives for late joiners.
   state_memory:
     base: state_durable
@@ -122,7 +129,7 @@ topics:
   marc/control/active: state_owned
   marc/agents/command: events
   marc/agents/status: status_liveliness
-  marc/monitor/fault_vector: state_durable
+  marc/monitor/fault_vector: {writer: state_durable, reader: state_burst}
   marc/monitor/snapshot: snapshot
   marc/mission/goal: state_durable
   marc/mission/system_config: state_owned

@@ -621,11 +621,17 @@ int cmd_play(BusOptions& o, const PlayArgs& a) {
       p = std::make_unique<Played>();
       p->type = type;
       p->sample = type->create();
-      auto q = tool_qos(part->qos(), ch.topic,
-                        md("reliability") == "reliable" ? bus::Reliability::kReliable
-                                                        : bus::Reliability::kBestEffort,
-                        md("durability") == "transient_local" ? bus::Durability::kTransientLocal
-                                                              : bus::Durability::kVolatile);
+      auto rel = md("reliability") == "reliable" ? bus::Reliability::kReliable : bus::Reliability::kBestEffort;
+      auto dur = md("durability") == "transient_local" ? bus::Durability::kTransientLocal : bus::Durability::kVolatile;
+      // A system topic's player offers at least what the system's writers offer: the recorder
+      // reads the streams the monitor analyses volatile, their writers keep a reliable history
+      // (stream_kept), and a monitor asking for it matches no writer that offers less.
+      if (part->qos().topics().count(ch.topic)) {
+        const auto& w = part->qos().profile_for_topic(ch.topic);
+        if (w.reliability == bus::Reliability::kReliable) rel = w.reliability;
+        if (w.durability == bus::Durability::kTransientLocal) dur = w.durability;
+      }
+      auto q = tool_qos(part->qos(), ch.topic, rel, dur);
       // The recorded history too (the recorder's: at least 1000 deep). A reliable keep-last
       // writer drops what its readers have not acknowledged beyond its depth: with the profile's
       // 4 a reader that fell a few samples behind (a loaded monitor) would lose steps.

@@ -122,12 +122,24 @@ TEST(Convert, AStartTimeBecomesTheFirstStepAtThatSimTime) {
 
 TEST(Convert, LockstepMakesStreamsReliableAndKeepsStateProfiles) {
   const auto qos = bus::QosFile::load(bus::QosFile::default_path());
-  const auto rt = service::topic_qos(qos, topics::kTick.name, service::ClockMode::kRealtime);
-  const auto ls = service::topic_qos(qos, topics::kTick.name, service::ClockMode::kLockstep);
+  // A plain reader of a stream: best effort in real time, reliable and deep in lockstep.
+  const auto rt = service::reader_qos(qos, topics::kTick.name, service::ClockMode::kRealtime);
+  const auto ls = service::reader_qos(qos, topics::kTick.name, service::ClockMode::kLockstep);
   EXPECT_EQ(rt.reliability, bus::Reliability::kBestEffort);
   EXPECT_EQ(ls.reliability, bus::Reliability::kReliable);
   EXPECT_EQ(ls.deadline, bus::kInfinite);
   EXPECT_GE(ls.depth, 64);
+  // Its writers (stream_kept): reliable with a durable history in both; in lockstep as deep as
+  // the readers and without deadline, and every plain reader matches them.
+  for (const auto clock : {service::ClockMode::kRealtime, service::ClockMode::kLockstep}) {
+    const auto w = service::topic_qos(qos, topics::kTick.name, clock);
+    EXPECT_EQ(w.reliability, bus::Reliability::kReliable);
+    EXPECT_EQ(w.durability, bus::Durability::kTransientLocal);
+    EXPECT_EQ(w.durability_service_depth, 256);
+    EXPECT_EQ(bus::unmet_request(w, service::reader_qos(qos, topics::kTick.name, clock)), nullptr);
+  }
+  EXPECT_EQ(service::topic_qos(qos, topics::kTick.name, service::ClockMode::kLockstep).deadline, bus::kInfinite);
+  EXPECT_GE(service::topic_qos(qos, topics::kTick.name, service::ClockMode::kLockstep).depth, 1024);
   const auto cmd = service::topic_qos(qos, topics::kWheelCommand.name, service::ClockMode::kLockstep);
   EXPECT_EQ(cmd.ownership, bus::Ownership::kExclusive);  // hot standby still works in lockstep
   const auto goal = service::topic_qos(qos, topics::kGoal.name, service::ClockMode::kLockstep);
