@@ -133,7 +133,7 @@ class Monitor::Impl {
   }
 
  private:
-  // The writers' profile (stream_kept: reliable, their last 64 steps for a late joiner), with a
+  // The writers' profile (stream_kept: reliable, their last 256 steps for a late joiner), with a
   // reader history eight windows deep: the 256 steps of the history and the live ones after them
   // arrive before the first take (the state file is loaded meanwhile), and a reader as deep as
   // the writers' history dropped the oldest of them (steps of the restart's window lost).
@@ -166,8 +166,10 @@ class Monitor::Impl {
     }
     return !stale(n);
   }
+  // Steps the writers' history can bring from before a restart, and two windows of margin.
   std::uint64_t history_reach() const {
-    return static_cast<std::uint64_t>(std::max(0, qos(topics::kTick.name).depth)) + 2 * brains::kMonitorWindow;
+    const auto kept = service::topic_qos(ctx_.participant.qos(), topics::kTick.name, ctx_.opt.clock).durability_service_depth;
+    return static_cast<std::uint64_t>(std::max(0, kept)) + 2 * brains::kMonitorWindow;
   }
   Step& at(std::uint64_t n) {
     Step& s = steps_[n];
