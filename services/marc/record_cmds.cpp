@@ -27,6 +27,7 @@
 #include <vector>
 
 #include "cli.hpp"
+#include "marc/base/cli.hpp"
 #include "marc/bus/tool_qos.hpp"
 #include "marc/bus/topics.hpp"
 #include "marc/record/info.hpp"
@@ -506,7 +507,14 @@ int cmd_record(BusOptions& o, const RecordArgs& a) {
               topics_recorded, secs);
   for (const auto& f : sink.files()) std::printf(" %s", f.c_str());
   std::printf("%s\n", service::StopSignal::requested() ? " (stopped by a signal)" : "");
-  return 0;
+  if (total == 0) {  // the job's own failure (exit-code table): the file holds nothing asked for
+    std::fprintf(stderr,
+                 "marc record: nothing recorded: no sample of the selected topics on domain %d in %.1f s (`marc "
+                 "topic list --domain %d` shows what is there; --topics / --exclude select)\n",
+                 part->domain(), secs, part->domain());
+    return kExitFailed;
+  }
+  return kExitOk;
 }
 
 // ================================================================= bag info

@@ -82,6 +82,9 @@ TEST(ExitCodes, EveryParseErrorIsTwoAndHelpAndVersionAreZero) {
     EXPECT_NE(marc::test::slurp(out).find("Fast DDS 2."), std::string::npos) << marc::test::slurp(out);
     EXPECT_NE(marc::test::slurp(out).find("Cyclone DDS 0."), std::string::npos) << marc::test::slurp(out);
   }
+  // A recording that holds nothing is the job's own failure (a domain no test uses).
+  EXPECT_EQ(run({"marc", "record", "--dds", "cyclonedds", "--domain", "231", "--duration", "0.5", "--out", (dir / "empty.mcap").string()}), 1);
+  EXPECT_NE(marc::test::slurp(err).find("nothing recorded"), std::string::npos) << marc::test::slurp(err);
   // --set reaches the processes' arguments (--dry-run prints each command).
   EXPECT_EQ(run({"marc", "launch", "agents", "--dry-run", "--set", "MARC_RUN_DIR=/r", "--set",
                  "MARC_CONTROLLER=/c.json", "--set", "MARC_CASE=3c"}),
