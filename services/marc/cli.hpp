@@ -14,7 +14,15 @@ namespace marc::cli {
 
 using service::BusOptions;
 
-void add_topic_commands(CLI::App& app, BusOptions& opts);
+inline std::string_view reliability_name(bus::Reliability r) {
+  return r == bus::Reliability::kReliable ? "reliable" : "best_effort";
+}
+inline std::string_view durability_name(bus::Durability d) {
+  return d == bus::Durability::kTransientLocal ? "transient_local" : "volatile";
+}
+
+// topic list | info | echo | hz, types; `exit_code` is set by `topic info` (1: nothing discovered).
+void add_topic_commands(CLI::App& app, BusOptions& opts, int& exit_code);
 // goal, inject, outcome; `exit_code` is set by commands whose result is an exit status.
 void add_mission_commands(CLI::App& app, BusOptions& opts, int& exit_code);
 // launch: the supervisor.

@@ -14,7 +14,7 @@ int main(int argc, char** argv) {
   app.footer(marc::kExitTable);
   marc::cli::BusOptions opts;
   int exit_code = 0;
-  marc::cli::add_topic_commands(app, opts);
+  marc::cli::add_topic_commands(app, opts, exit_code);
   marc::cli::add_mission_commands(app, opts, exit_code);
   marc::cli::add_launch_commands(app, exit_code);
   marc::cli::add_record_commands(app, opts, exit_code);

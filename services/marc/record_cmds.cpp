@@ -44,13 +44,6 @@ namespace {
 using namespace std::chrono_literals;
 using Clock = std::chrono::steady_clock;
 
-std::string_view reliability_name(bus::Reliability r) {
-  return r == bus::Reliability::kReliable ? "reliable" : "best_effort";
-}
-std::string_view durability_name(bus::Durability d) {
-  return d == bus::Durability::kTransientLocal ? "transient_local" : "volatile";
-}
-
 const types::TypeEntry* type_for(const std::string& topic, const std::string& discovered_type) {
   const auto* t = topics::system_type(topic);
   return t ? t : types::find_type(discovered_type);

@@ -7,8 +7,10 @@
 #include <memory>
 #include <set>
 #include <thread>
+#include <tuple>
 
 #include "cli.hpp"
+#include "marc/base/cli.hpp"
 #include "marc/bus/tool_qos.hpp"
 #include "marc/bus/topics.hpp"
 
@@ -107,6 +109,77 @@ void cmd_list(BusOptions& o, double wait_s) {
   }
 }
 
+std::string policies(bus::Reliability r, bus::Durability d, bus::Duration deadline) {
+  return std::string(reliability_name(r)) + ", " + std::string(durability_name(d)) + ", deadline " +
+         bus::format_duration(deadline);
+}
+
+std::string policies(const bus::QosProfile& q) {
+  std::string s = q.name + " (" + policies(q.reliability, q.durability, q.deadline) + ", ";
+  s += q.history == bus::HistoryKind::kKeepAll ? "keep_all" : "keep_last " + std::to_string(q.depth);
+  if (q.durability == bus::Durability::kTransientLocal) s += ", service depth " + std::to_string(q.durability_service_depth);
+  if (q.ownership == bus::Ownership::kExclusive) s += ", exclusive " + std::to_string(q.ownership_strength);
+  return s + ")";
+}
+
+// `marc topic info TOPIC`: the topic's profiles in the QoS file and every discovered endpoint with
+// what it offers or requests, and for each reader the writers it does not match and why (the
+// DDS request-offered rules on reliability, durability and deadline, what discovery carries).
+int cmd_info(BusOptions& o, const std::string& topic, double wait_s) {
+  auto part = o.connect("marc-cli");
+  bus::Waker idle;
+  idle.wait_for(std::chrono::milliseconds(static_cast<int>(wait_s * 1000)));
+  std::vector<bus::DiscoveredEndpoint> eps;
+  for (const auto& e : part->discovered_endpoints()) {
+    if (e.topic == topic) eps.push_back(e);
+  }
+  std::sort(eps.begin(), eps.end(), [](const auto& a, const auto& b) {
+    return std::tie(b.is_writer, a.participant_name, a.guid) < std::tie(a.is_writer, b.participant_name, b.guid);
+  });
+  const auto* type = topics::system_type(topic);
+  std::printf("topic %s, type %s\n", topic.c_str(),
+              type ? std::string(type->name).c_str() : (eps.empty() ? "?" : eps.front().type.c_str()));
+  const auto& file = part->qos();
+  if (file.topics().count(topic)) {
+    std::printf("QoS file %s: writers offer %s\n", file.origin().c_str(), policies(file.profile_for_topic(topic)).c_str());
+    std::printf("  plain readers ask %s\n", policies(file.reader_profile_for_topic(topic)).c_str());
+  } else {
+    std::printf("QoS file %s: not a system topic (tools read it with what its writers offer)\n", file.origin().c_str());
+  }
+  if (eps.empty()) {
+    std::printf("no endpoint of %s discovered on domain %d in %.1f s\n", topic.c_str(), part->domain(), wait_s);
+    return kExitFailed;
+  }
+  std::printf("%-6s %-18s %-11s %-42s %s\n", "KIND", "PARTICIPANT", "VENDOR", "OFFERS / ASKS", "GUID");
+  const auto as_profile = [](const bus::DiscoveredEndpoint& e) {
+    bus::QosProfile q;
+    q.reliability = e.reliability;
+    q.durability = e.durability;
+    q.deadline = e.deadline;
+    return q;
+  };
+  for (const auto& e : eps) {
+    const std::string who = e.participant_name.empty() ? e.participant.str().substr(0, 17) : e.participant_name;
+    std::printf("%-6s %-18s %-11s %-42s %s\n", e.is_writer ? "writer" : "reader", who.c_str(), e.vendor.c_str(),
+                policies(e.reliability, e.durability, e.deadline).c_str(), e.guid.str().c_str());
+  }
+  int unmatched = 0;
+  for (const auto& r : eps) {
+    if (r.is_writer) continue;
+    for (const auto& w : eps) {
+      if (!w.is_writer) continue;
+      if (const char* policy = bus::unmet_request(as_profile(w), as_profile(r))) {
+        ++unmatched;
+        std::printf("reader %s does not match writer %s: it asks more %s than offered\n",
+                    (r.participant_name.empty() ? r.guid.str() : r.participant_name).c_str(),
+                    (w.participant_name.empty() ? w.guid.str() : w.participant_name).c_str(), policy);
+      }
+    }
+  }
+  if (unmatched == 0) std::printf("every reader matches every writer (reliability, durability, deadline)\n");
+  return kExitOk;
+}
+
 void cmd_echo(BusOptions& o, const std::string& topic, int count, bool json, double timeout_s) {
   auto part = o.connect("marc-cli");
   const auto& type = type_of_topic(*part, topic, 3000ms);
@@ -178,10 +251,11 @@ void cmd_hz(BusOptions& o, const std::string& topic, double duration_s) {
 
 }  // namespace
 
-void add_topic_commands(CLI::App& app, BusOptions& opts) {
+void add_topic_commands(CLI::App& app, BusOptions& opts, int& exit_code) {
   // The sub-commands' option values live as long as the callbacks that read them.
   struct Values {
     double list_wait = 2.0;
+    std::string info_topic;
     std::string echo_topic;
     int echo_count = 0;
     bool echo_json = false;
@@ -190,13 +264,20 @@ void add_topic_commands(CLI::App& app, BusOptions& opts) {
     double hz_duration = 5.0;
   };
   auto v = std::make_shared<Values>();
-  auto* topic = app.add_subcommand("topic", "inspect topics on the domain: list, echo, hz");
+  auto* topic = app.add_subcommand("topic", "inspect topics on the domain: list, info, echo, hz");
   topic->require_subcommand(1);
 
   auto* list = topic->add_subcommand("list", "topics discovered on the domain, with type and the vendor of each endpoint");
   list->add_option("--wait", v->list_wait, "seconds to listen to discovery")->check(CLI::Range(0.1, 60.0));
   opts.add_to(*list);
   list->callback([&opts, v] { cmd_list(opts, v->list_wait); });
+
+  auto* info = topic->add_subcommand("info", "one topic: its profiles in the QoS file, every endpoint with what it offers "
+                                             "or asks, and the readers that do not match a writer (and why)");
+  info->add_option("TOPIC", v->info_topic, "topic name, e.g. marc/estimation/state")->required();
+  info->add_option("--wait", v->list_wait, "seconds to listen to discovery")->check(CLI::Range(0.1, 60.0))->capture_default_str();
+  opts.add_to(*info);
+  info->callback([&opts, v, &exit_code] { exit_code = cmd_info(opts, v->info_topic, v->list_wait); });
 
   auto* echo = topic->add_subcommand("echo", "print the samples of one topic (validated; rejects reported)");
   echo->add_option("TOPIC", v->echo_topic, "topic name, e.g. marc/agents/status")->required();

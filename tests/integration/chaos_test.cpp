@@ -116,7 +116,7 @@ TEST(MARC_CHAOS_SUITE, LossDelayAndAPartitionOnTheHubAndTheMissionStillReachesIt
   // and a step a stage skipped is held, so windows are analysed, its kill loses no window, and
   // case 1 raises no alarm. Before: it analysed no window with more than 6 steps missing (at
   // 20 % loss it never analysed), and the window of a restart was always lost.
-  ASSERT_TRUE(std::regex_search(o, m, std::regex(R"(monitor +monitor +\d+ +\d+ ms \(first new window \d+ ms, \d+ ms after its last step; (-?\d+) window\(s\) lost\))")))
+  ASSERT_TRUE(std::regex_search(o, m, std::regex(R"(monitor +monitor +\d+ +\d+ ms \(first new window \d+ ms, -?\d+ ms after its last step; (-?\d+) window\(s\) lost\))")))
       << o;
   EXPECT_EQ(m[1].str(), "0") << o;
   const auto monitor = marc::test::slurp((run / "logs" / "monitor.log").string());

@@ -279,6 +279,34 @@ TEST_F(RecordLockstep, PlayRepublishesTheRecordingIntoAFreshDomain) {
   EXPECT_EQ(seen, 30);
 }
 
+// `marc topic info`: the topic's two profiles, each endpoint with what it offers or asks, and
+// whether every reader matches every writer — here `marc play` as the writer (it offers the
+// system writers' stream_kept) and `marc topic echo` as a plain reader (stream).
+TEST_F(RecordLockstep, TopicInfoShowsEachEndpointsQosAndThatTheyMatch) {
+  ASSERT_EQ(rec_exit_, 0);
+  // Both stay while `topic info` listens (it shows the endpoints present at the end of its wait).
+  marc::test::Child echo({marc(), "topic", "echo", "marc/estimation/state", "--timeout", "10", "--domain", "163"},
+                         tmp("info_echo.out"), tmp("info_echo.err"));
+  marc::test::Child play({marc(), "play", file_, "--domain", "163", "--topics", "^marc/estimation/state$", "--loop"},
+                         tmp("info_play.out"), tmp("info_play.err"));
+  EXPECT_EQ(run({marc(), "topic", "info", "marc/estimation/state", "--domain", "163", "--wait", "2.5"},
+                tmp("info.out"), tmp("info.err"), 30s),
+            0)
+      << slurp(tmp("info.out")) << slurp(tmp("info.err"));
+  play.signal(SIGTERM);
+  echo.signal(SIGTERM);
+  (void)play.wait(20s);
+  (void)echo.wait(20s);
+  const auto o = slurp(tmp("info.out"));
+  EXPECT_NE(o.find("writers offer stream_kept (reliable, transient_local, deadline 30ms, keep_last 256"), std::string::npos) << o;
+  EXPECT_NE(o.find("plain readers ask stream (best_effort, volatile"), std::string::npos) << o;
+  // The player offers the system writers' profile (reliable, transient local), echo asks best effort.
+  EXPECT_NE(o.find("reliable, transient_local"), o.rfind("reliable, transient_local")) << o;  // the file's and the writer's
+  EXPECT_NE(o.find("writer "), std::string::npos) << o;
+  EXPECT_NE(o.find("reader "), std::string::npos) << o;
+  EXPECT_NE(o.find("every reader matches every writer"), std::string::npos) << o;
+}
+
 // A recording made before an IDL change of its type (here PlantTick with one field): `marc play`
 // names the topic and the type whose layout differs and the fix, and exits non-zero when nothing
 // decodes, instead of reporting "played 0" as a success.

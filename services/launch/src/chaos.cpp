@@ -179,11 +179,12 @@ class Observer {
       while (est_r_.take(e, &si)) {
         if (!si.valid_data) continue;
         seen("estimate", si.writer);
-        const auto n = e.stamp().step();
-        if (n > 0 && n % brains::kMonitorWindow == 0) {
-          std::lock_guard<std::mutex> lk(mu_);
-          window_end_.emplace(static_cast<std::uint32_t>(n / brains::kMonitorWindow), Clock::now());
-        }
+        // The windows whose last step this estimate reaches (the observer reads best effort: a
+        // window's last step lost on the way is dated by the next estimate that came).
+        const auto ended = static_cast<std::uint32_t>(std::min<std::uint64_t>(e.stamp().step() / brains::kMonitorWindow, UINT32_MAX));
+        std::lock_guard<std::mutex> lk(mu_);
+        if (ended > windows_ended_ + 1000) windows_ended_ = ended - 1;  // a jump (a late start, a forged step): not filled
+        while (windows_ended_ < ended) window_end_.emplace(++windows_ended_, Clock::now());
       }
       estimation::Reference r;
       while (ref_r_.take(r, &si)) {
@@ -238,6 +239,7 @@ class Observer {
   std::uint32_t injected_ = 0;
   std::optional<std::uint32_t> max_window_;  // of the fault vectors (only the loop thread)
   std::map<std::uint32_t, Clock::time_point> window_end_;  // window -> its last step's estimate seen
+  std::uint32_t windows_ended_ = 0;  // the newest window in window_end_
   std::map<std::uint32_t, Clock::time_point> window_at_;   // window -> its fault vector seen
   std::map<std::string, std::map<bus::Guid, Clock::time_point>> first_;
   std::map<std::string, bus::Guid> latest_;
