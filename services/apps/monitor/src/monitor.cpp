@@ -242,7 +242,7 @@ class Monitor::Impl {
       }
       if (!later_complete) break;
       if (done_) {
-        gap(next.n + 1, lacks(next));  // next never completes: skip it
+        gap(next.n + 1, &next);  // next never completes: skip it
         done_ = next.n;
       } else {
         ++joined_late_;  // before the first push: not a loss, a late start
@@ -289,7 +289,9 @@ class Monitor::Impl {
     ++held_inputs_;
   }
 
-  void gap(std::uint64_t upto, const std::string& lacking = "everything") {
+  // Steps done+1 .. upto-1 are skipped; `last` is upto-1's pending step if there is one (what
+  // it lacked is logged; the text is made only for the lines logged).
+  void gap(std::uint64_t upto, const Step* last = nullptr) {
     const std::uint64_t from = done_ ? *done_ + 1 : 1;
     if (upto <= from) return;
     gaps_ += upto - from;
@@ -297,7 +299,7 @@ class Monitor::Impl {
       ++gap_logs_;
       ctx_.log.warn("step {}: steps {}..{} never complete here (lost on the way; the last lacks {}): skipped ({} in "
                     "all)",
-                    upto, from, upto - 1, lacking, gaps_);
+                    upto, from, upto - 1, last ? lacks(*last) : std::string("everything"), gaps_);
     }
   }
 
