@@ -36,9 +36,8 @@ std::uint32_t fresh_id() {
 // Writes one durable sample and stays until `min_readers` readers matched and acknowledged it
 // (TRANSIENT_LOCAL data lives as long as its writer: the reader must have it before we go).
 template <class T>
-void publish_and_confirm(bus::Participant& p, std::string_view topic, const T& sample,
+void publish_and_confirm(bus::Writer<T>& w, bus::Participant& p, std::string_view topic, const T& sample,
                          int min_readers, double wait_s, const char* what) {
-  bus::Writer<T> w(p, std::string(topic));
   if (!w.write(sample)) {
     throw bus::ConfigError(std::string(what) + ": the sample is out of range (see `marc types`)");
   }
@@ -64,6 +63,39 @@ struct GoalArgs {
   std::uint32_t id = 0;
 };
 
+// "12.5" -> "12.5"; shows what the user typed (NaN, -1) in a message without 6 fixed decimals.
+std::string number(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%g", v);
+  return buf;
+}
+
+// The navigator latches the goal it pursues on the same topic: the goal is taken when that copy
+// (same id, another writer) comes back. An acknowledgement alone was not enough: one in eight
+// runs under load (Cyclone, a navigator started 0.1 s before), the navigator's reader acked the
+// goal and never delivered it — historical data still being caught up when this writer left —
+// and the rover never moved (Record.KilledWithSigkill…, 2026-12-24). Until the copy comes the
+// goal is written again every second (the navigator takes an id once: a repeat is harmless).
+bool wait_until_taken(bus::Participant& p, bus::Writer<mission::Goal>& w, const mission::Goal& g,
+                      Clock::time_point end, int* rewrites) {
+  bus::Waker waker;
+  bus::Reader<mission::Goal> r(p, std::string(topics::kGoal.name), {&waker, {}});
+  auto next = Clock::now() + 1s;
+  while (Clock::now() < end) {
+    mission::Goal got;
+    bus::SampleInfo si;
+    while (r.take(got, &si)) {
+      if (got.id() == g.id() && si.writer != w.guid()) return true;
+    }
+    if (Clock::now() >= next) {
+      if (w.write(g)) ++*rewrites;
+      next = Clock::now() + 1s;
+    }
+    waker.wait_for(50ms);
+  }
+  return false;
+}
+
 void cmd_goal(BusOptions& o, const GoalArgs& a) {
   mission::Goal g;
   g.id(a.id ? a.id : fresh_id());
@@ -76,7 +108,19 @@ void cmd_goal(BusOptions& o, const GoalArgs& a) {
   }
   auto p = o.connect("marc-cli");
   std::printf("goal %u: (%.3f, %.3f) m, tolerance %.3f m\n", g.id(), g.x(), g.y(), g.tolerance());
-  publish_and_confirm(*p, topics::kGoal.name, g, 1, a.wait_s, "goal");
+  const auto end = Clock::now() + std::chrono::milliseconds(static_cast<int>(a.wait_s * 1000));
+  bus::Writer<mission::Goal> w(*p, std::string(topics::kGoal.name));
+  publish_and_confirm(w, *p, topics::kGoal.name, g, 1, a.wait_s, "goal");
+  int rewrites = 0;
+  if (!wait_until_taken(*p, w, g, std::max(end, Clock::now() + 500ms), &rewrites)) {
+    throw std::runtime_error("goal: acknowledged by " + std::to_string(w.matched_count()) +
+                             " reader(s), but no navigator took it within " + number(a.wait_s) +
+                             " s (a navigator re-publishes the goal it pursues; is it running on domain " +
+                             std::to_string(p->domain()) + ", and does it get estimates? see `marc topic info " +
+                             std::string(topics::kGoal.name) + "`)");
+  }
+  std::printf("goal: taken by the navigator%s\n",
+              rewrites ? (" (after " + std::to_string(rewrites) + " repeat(s))").c_str() : "");
 }
 
 struct InjectArgs {
@@ -88,12 +132,6 @@ struct InjectArgs {
   std::uint32_t id = 0;
 };
 
-// "12.5" -> "12.5"; shows what the user typed (NaN, -1) in a message without 6 fixed decimals.
-std::string number(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%g", v);
-  return buf;
-}
 
 // Exit status: 0 applied by the plant; 2 refused here before sending (name or range);
 // 3 refused by the plant (its reason on stderr); 1 no plant answered.

@@ -45,8 +45,12 @@ bus::QosProfile reader_qos(bus::Participant& p, const std::string& topic) {
   if (p.qos().topics().count(topic)) {
     // A tool requests no deadline (a writer offering none, a lockstep stream, is still matched),
     // but on an EXCLUSIVE topic what the writers offer: it passes a dead owner's instance on.
+    // Nor liveliness: `marc play` offers AUTOMATIC (bus::tool_qos), and the status topic's
+    // MANUAL_BY_TOPIC request made echo match no player (Cyclone: incompatible policy 8).
     auto q = p.qos().reader_profile_for_topic(topic);
     q.deadline = q.ownership == bus::Ownership::kExclusive ? offered.deadline : bus::kInfinite;
+    q.liveliness = bus::LivelinessKind::kAutomatic;
+    q.liveliness_lease = bus::kInfinite;
     return q;
   }
   bus::QosProfile q;

@@ -44,7 +44,11 @@ add_dependencies(marc_integration_fault_tolerance marc marc_bus_peer marc_svc_pl
 
 # marc record | bag info | play against lockstep missions on both vendors (issue 7); the Node
 # check runs `npm ci` of tests/tools/mcap_node into the build dir (registry or warm cache).
+# Record.RecordsOnFastDdsToo runs alone: beside another lockstep mission its Fast DDS recorder
+# lost 25 % of the steps in 3 of 10 runs (the kernel dropped its datagrams, RcvbufErrors), alone
+# 0 of 8 (2026-12-24).
 marc_add_gtest(marc_integration_record LABEL integration TIMEOUT 600
+  SERIAL Record.RecordsOnFastDdsToo
   SOURCES record_test.cpp
   LIBS marc::record marc::types)
 target_include_directories(marc_integration_record PRIVATE ${PROJECT_SOURCE_DIR}/tests)

@@ -15,6 +15,7 @@
 #include <string>
 #include <thread>
 
+#include "support/domains.hpp"
 #include "support/process.hpp"
 
 using namespace std::chrono_literals;
@@ -81,6 +82,28 @@ TEST(Launch, SigtermStopsEveryChildItStarted) {
   EXPECT_EQ(sup.wait(30s), 0) << slurp(tmp("c.out"));
   for (const pid_t p : pids) EXPECT_FALSE(alive(p)) << "pid " << p << " still running";
   EXPECT_NE(slurp(tmp("c.out")).find("signal 15: stopping every process"), std::string::npos);
+}
+
+// `marc goal` succeeds when a navigator took the goal (it re-publishes the goal it pursues), not
+// when a reader acknowledged it: here the only reader is `marc topic echo`, which acknowledges
+// and pursues nothing, so the goal fails (exit 1) and says what to check. The path where the
+// navigator takes it: Record.KilledWithSigkillTheFinishedChunksStayReadable.
+TEST(Launch, AGoalAcknowledgedButTakenByNoNavigatorFails) {
+  const auto domain = marc::test::lease_domain();
+  const std::string d = std::to_string(domain.id());
+  marc::test::Child echo({marc(), "topic", "echo", "marc/mission/goal", "--domain", d, "--timeout", "20"},
+                         tmp("g_echo.out"), tmp("g_echo.err"));
+  marc::test::Child goal({marc(), "goal", "3", "4", "--domain", d, "--wait", "3"}, tmp("g.out"), tmp("g.err"));
+  EXPECT_EQ(goal.wait(30s), 1) << slurp(tmp("g.out")) << slurp(tmp("g.err"));
+  EXPECT_NE(slurp(tmp("g.out")).find("goal: delivered to 1 reader(s) of marc/mission/goal"), std::string::npos)
+      << slurp(tmp("g.out"));
+  EXPECT_NE(slurp(tmp("g.err")).find("acknowledged by 1 reader(s), but no navigator took it within 3 s"),
+            std::string::npos)
+      << slurp(tmp("g.err"));
+  // The echo saw the goal: the first write and the repeats of the same id.
+  echo.signal(SIGTERM);
+  (void)echo.wait(20s);
+  EXPECT_NE(slurp(tmp("g_echo.out")).find("\"x\": 3.0"), std::string::npos) << slurp(tmp("g_echo.out"));
 }
 
 // What the supervisor gives a process besides its command line: MARC_LAUNCH_ID, the same across

@@ -346,6 +346,10 @@ TEST(Record, KilledWithSigkillTheFinishedChunksStayReadable) {
       << slurp(tmp("kill_launch.out"));
   ASSERT_EQ(run({marc(), "goal", "5", "5", "--domain", "151"}, tmp("kill_goal.out"), tmp("kill_goal.err")), 0)
       << slurp(tmp("kill_goal.err"));
+  // Taken, not only acknowledged: 1 in 8 runs under load the navigator's reader had acked it and
+  // never delivered it, and this test waited 30 s for a goal nobody pursued.
+  EXPECT_NE(slurp(tmp("kill_goal.out")).find("goal: taken by the navigator"), std::string::npos)
+      << slurp(tmp("kill_goal.out"));
   std::this_thread::sleep_for(1s);
   auto rec = start_recorder("kill", "cyclonedds", 151, {"--chunk-size", "16384"});
   // Kill only once a few chunks are on disk (read back as the test reads them at the end): a
@@ -363,6 +367,16 @@ TEST(Record, KilledWithSigkillTheFinishedChunksStayReadable) {
   };
   const auto until = std::chrono::steady_clock::now() + 30s;
   while (!enough() && std::chrono::steady_clock::now() < until) std::this_thread::sleep_for(100ms);
+  if (!enough()) {
+    // What each endpoint of the two topics the navigator needs offers and matches, while the
+    // system still runs: the evidence for a run that did not start.
+    for (const char* t : {"marc/estimation/state", "marc/mission/goal", "marc/estimation/reference"}) {
+      (void)run({marc(), "topic", "info", t, "--domain", "151", "--wait", "2"}, tmp("kill_topic.out"),
+                tmp("kill_topic.err"), 20s);
+      ADD_FAILURE() << "not started; marc topic info " << t << ":\n" << slurp(tmp("kill_topic.out"))
+                    << slurp(tmp("kill_topic.err"));
+    }
+  }
   std::this_thread::sleep_for(300ms);  // a chunk more, so the kill lands while one is being filled
   rec->signal(SIGKILL);
   EXPECT_EQ(rec->wait(10s), 128 + SIGKILL);

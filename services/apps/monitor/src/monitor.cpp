@@ -116,9 +116,10 @@ class Monitor::Impl {
     ctx_.drive.stop();
     ctx_.log.info("summary: steps {}, windows {}, alarms {}, steps lost on the way {}, skipped at the start {}, "
                   "windows not analysed (over {} steps missing) {}, missing steps held in analysed windows {}, steps "
-                  "analysed with the estimate or reference of the step before (not written) {}",
+                  "analysed with the estimate or reference of the step before (not written) {}, windows published "
+                  "before every reader acknowledged the one before (100 ms waited) {}",
                   pushed_, monitor_.windows_analysed(), alarms_, gaps_, joined_late_, kMaxMissing, windows_skipped_,
-                  held_, held_inputs_);
+                  held_, held_inputs_, unacked_);
     if (pushed_ == 0) ctx_.log.warn("summary: no step analysed: {}", pending_summary());
     return 0;
   }
@@ -437,6 +438,14 @@ class Monitor::Impl {
     for (std::size_t k = 0; k < st.size(); ++k) st[k] = f.f[k];
     out.status(st);
     out.enabled(monitor_.enabled());
+    // The writer keeps one window (a late joiner gets the current one only), reliable: a window
+    // no reader has acknowledged yet — lost on the way, or a reader still fetching the writer's
+    // history just after matching — is replaced by the next one and never reaches it. Seen: the
+    // window published 20 ms after a restart's re-published one, lost to the chaos observer under
+    // 10 % loss ("1 window(s) lost"). So the next window waits, bounded, for the acknowledgement
+    // of the one before; at 640 ms apart in real time it has long come and nothing waits.
+    if (published_ && !fv_w_.wait_for_acks(std::chrono::milliseconds(100))) ++unacked_;
+    published_ = true;
     if (!fv_w_.write(out)) ctx_.log.error("window {}: fault vector refused (not published)", out.window());
     return out;
   }
@@ -460,6 +469,8 @@ class Monitor::Impl {
   // lockstep), where a step that is late is a repair on the way; 16 when they come best effort.
   std::uint64_t give_up_ = 16;
   bool state_warned_ = false;
+  bool published_ = false;     // a fault vector was written (the next waits for its acknowledgement)
+  std::uint64_t unacked_ = 0;  // windows written although the one before was not acknowledged
   static constexpr std::size_t kMaxMissing = 6;  // steps of a window that may be missing (~10 %)
   struct Window {
     std::uint64_t index = 0;

@@ -150,6 +150,8 @@ class Navigator::Impl {
           ctx_.log.info("step {}: goal {} noted; pursued when the learning session ends", done_.value_or(0), g.id());
         } else if (!done_) {
           pending_start_ = true;  // from the first estimate's position (not from 0, 0)
+          ctx_.log.info("goal {} ({:.2f}, {:.2f}) m taken; the task starts at the next estimate", g.id(), g.x(),
+                        g.y());
         } else {
           start(g, x_, y_);
         }
