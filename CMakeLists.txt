@@ -59,3 +59,4 @@ if(MARC_BUILD_LIBS)
 endif()
 add_subdirectory(services)  # bus layer, agent brains (no DDS), processes, CLI
 add_subdirectory(tests)
+include(MarcInstall)        # install() and cpack -G DEB (docs/deployment.md)

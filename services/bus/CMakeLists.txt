@@ -13,7 +13,7 @@ add_library(marc::bus ALIAS marc_bus)
 add_dependencies(marc_bus marc_idl_gen)
 target_include_directories(marc_bus PUBLIC include PRIVATE fastdds cyclonedds)
 target_link_libraries(marc_bus PUBLIC marc::types Threads::Threads
-                      PRIVATE yaml-cpp fastrtps CycloneDDS::ddsc)
+                      PRIVATE marc::base yaml-cpp fastrtps CycloneDDS::ddsc)
 target_compile_definitions(marc_bus PRIVATE
   MARC_SOURCE_QOS_FILE="${PROJECT_SOURCE_DIR}/qos/marc.qos.yaml")
 target_compile_features(marc_bus PUBLIC cxx_std_20)

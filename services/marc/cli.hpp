@@ -2,12 +2,14 @@
 #pragma once
 
 #include <CLI/CLI.hpp>
+#include <nlohmann/json_fwd.hpp>
 
 #include <memory>
 #include <optional>
 #include <string>
 
 #include "marc/bus/bus.hpp"
+#include "marc/service/mission.hpp"
 #include "marc/service/runtime.hpp"
 
 namespace marc::cli {
@@ -20,6 +22,9 @@ inline std::string_view reliability_name(bus::Reliability r) {
 inline std::string_view durability_name(bus::Durability d) {
   return d == bus::Durability::kTransientLocal ? "transient_local" : "volatile";
 }
+
+// One run's outcome (service::wait_for_goal) as JSON: the --json rows of scenario and outcome.
+nlohmann::json outcome_json(const service::Outcome& r);
 
 // topic list | info | echo | hz, types; `exit_code` is set by `topic info` (1: nothing discovered).
 void add_topic_commands(CLI::App& app, BusOptions& opts, int& exit_code);

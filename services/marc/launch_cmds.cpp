@@ -12,21 +12,40 @@
 #include <sstream>
 
 #include "cli.hpp"
+#include "marc/base/paths.hpp"
 #include "marc/launch/chaos.hpp"
 #include "marc/launch/supervisor.hpp"
+#include "marc/launch/systemd.hpp"
 #include "marc/plant/faults.hpp"
 #include "marc/service/mission.hpp"
 #include "marc/train/delay_sweep_cli.hpp"
 #include "marc/train/train.hpp"
 
 namespace marc::cli {
+
+// One run's outcome as a --json row (scenario, compare-delay, outcome).
+nlohmann::json outcome_json(const service::Outcome& r) {
+  return {{"reached", r.reached},
+          {"refused_reached_claims", r.refused_claims},
+          {"given_up", r.given_up},
+          {"time_to_goal_s", r.reached ? nlohmann::json(r.time_to_goal) : nlohmann::json(nullptr)},
+          {"final_error_m", r.final_error >= 0 ? nlohmann::json(r.final_error) : nlohmann::json(nullptr)},
+          {"steps", r.steps},
+          {"first_alarm_s", r.first_alarm_time >= 0 ? nlohmann::json(r.first_alarm_time) : nlohmann::json(nullptr)},
+          {"alarm_networks", r.alarm_networks},
+          {"actions", r.actions},
+          {"shutdown", r.shutdown},
+          {"shutdown_reason", r.shutdown_reason}};
+}
 namespace {
 
-std::string self_dir() {
-  char buf[4096];
-  const ssize_t n = ::readlink("/proc/self/exe", buf, sizeof buf - 1);
-  if (n <= 0) return ".";
-  return std::filesystem::path(std::string(buf, static_cast<std::size_t>(n))).parent_path().string();
+// `text` and a newline into `path` (nothing when no path was given): --json, --report.
+void write_text(const std::string& path, const std::string& text, const char* what) {
+  if (path.empty()) return;
+  std::ofstream f(path);
+  if (!f) throw std::runtime_error(std::string(what) + ": cannot write " + path);
+  f << text << "\n";
+  if (!f.flush()) throw std::runtime_error(std::string(what) + ": writing " + path + " failed");
 }
 
 struct LaunchArgs {
@@ -36,6 +55,7 @@ struct LaunchArgs {
   std::optional<std::string> dds;
   std::optional<int> domain;
   bool no_mission = false, dry_run = false, list = false, show_args = false;
+  std::string emit_systemd;  // DIR
   std::vector<std::string> set;  // NAME=VALUE
 };
 
@@ -51,7 +71,7 @@ int cmd_launch(const LaunchArgs& a) {
     return 0;
   }
   launch::SupervisorOptions o;
-  o.bin_dir = self_dir();
+  o.bin_dir = self_exe_dir();
   o.host = a.host;
   o.dds = a.dds;
   if (a.dds) (void)bus::parse_vendor(*a.dds);
@@ -61,6 +81,20 @@ int cmd_launch(const LaunchArgs& a) {
                                    ("marc-" + spec.name + "-" + std::to_string(::getpid()))).string()
                                 : a.log_dir;
   launch::Supervisor sup(std::move(spec), o);
+  if (!a.emit_systemd.empty()) {
+    const auto units = launch::systemd_units(sup, a.host, self_exe_dir() + "/marc");
+    std::filesystem::create_directories(a.emit_systemd);
+    for (const auto& [name, text] : units) {
+      const auto path = std::filesystem::path(a.emit_systemd) / name;
+      write_text(path.string(), text, "--emit-systemd");
+      std::printf("%s\n", path.c_str());
+    }
+    const std::string target = "marc-" + sup.spec().name + ".target";
+    std::printf("%zu unit(s) for host %s; install them with: cp %s/marc-* /etc/systemd/system/ && systemctl "
+                "daemon-reload && systemctl enable --now %s\n",
+                units.size(), a.host.c_str(), a.emit_systemd.c_str(), target.c_str());
+    return 0;
+  }
   if (a.dry_run) {
     for (const auto& c : sup.children()) {
       // rt_priority as the shell would say it (the supervisor sets it between fork and exec).
@@ -108,29 +142,6 @@ bool met(const service::Outcome& r, const Expected& e) {
   return r.shutdown && !r.reached;
 }
 
-nlohmann::json row_json(const service::Outcome& r) {
-  return {{"reached", r.reached},
-          {"refused_reached_claims", r.refused_claims},
-          {"given_up", r.given_up},
-          {"time_to_goal_s", r.reached ? nlohmann::json(r.time_to_goal) : nlohmann::json(nullptr)},
-          {"final_error_m", r.final_error >= 0 ? nlohmann::json(r.final_error) : nlohmann::json(nullptr)},
-          {"steps", r.steps},
-          {"first_alarm_s", r.first_alarm_time >= 0 ? nlohmann::json(r.first_alarm_time) : nlohmann::json(nullptr)},
-          {"alarm_networks", r.alarm_networks},
-          {"actions", r.actions},
-          {"shutdown", r.shutdown},
-          {"shutdown_reason", r.shutdown_reason}};
-}
-
-// `text` and a newline into `path` (nothing when no path was given): --json, --report.
-void write_text(const std::string& path, const std::string& text, const char* what) {
-  if (path.empty()) return;
-  std::ofstream f(path);
-  if (!f) throw std::runtime_error(std::string(what) + ": cannot write " + path);
-  f << text << "\n";
-  if (!f.flush()) throw std::runtime_error(std::string(what) + ": writing " + path + " failed");
-}
-
 // The thesis's figure for each case (SPEC §6), printed beside ours.
 const char* thesis_figure(const std::string& c) {
   if (c == "1") return "arrives ~15 s, stops ~29 s; fault vector all 1 the whole run";
@@ -156,7 +167,7 @@ service::Outcome run_seed(launch::SystemSpec spec, const ScenarioArgs& a, const 
   ::setenv("MARC_SEED", std::to_string(seed).c_str(), 1);
   ::setenv("MARC_RUN_DIR", dir.c_str(), 1);
   launch::SupervisorOptions o;
-  o.bin_dir = self_dir();
+  o.bin_dir = self_exe_dir();
   o.log_dir = (dir / "logs").string();
   if (!a.dds.empty()) o.dds = a.dds;
   o.domain = a.domain;
@@ -235,10 +246,10 @@ int cmd_compare_delay(const ScenarioArgs& a, const std::string& controller, cons
       shutdowns += last_rl.shutdown ? 1 : 0;
       const bool rl_met = met(last_rl, rl_expected);
       missed += rl_met ? 0 : 1;
-      auto rl_row = row_json(last_rl);
+      auto rl_row = outcome_json(last_rl);
       rl_row.update({{"delay_ts", k}, {"seed", seed}, {"controller", "rl"}, {"expected", rl_expected.text},
                      {"met", rl_met}});
-      auto fbl_row = row_json(last_fbl);
+      auto fbl_row = outcome_json(last_fbl);
       fbl_row.update({{"delay_ts", k}, {"seed", seed}, {"controller", "fbl"},
                       {"thesis", k >= 4 ? "fails" : "holds"}});
       rows.push_back(std::move(rl_row));
@@ -314,7 +325,7 @@ int cmd_scenario(const ScenarioArgs& a) {
     std::printf("%-5llu %s%s\n", static_cast<unsigned long long>(seed), service::scenario_row(r).c_str(),
                 ok ? "" : "  MISSED");
     std::fflush(stdout);
-    auto row = row_json(r);
+    auto row = outcome_json(r);
     row.update({{"seed", seed}, {"met", ok}});
     rows.push_back(std::move(row));
     if (r.reached) {
@@ -375,7 +386,7 @@ int cmd_chaos(const ChaosArgs& a) {
   o.only = a.only;
   o.allow_shutdown = a.allow_shutdown;
   for (const auto& n : a.net) o.net.push_back(launch::parse_net_fault(n));
-  o.supervisor.bin_dir = self_dir();
+  o.supervisor.bin_dir = self_exe_dir();
   o.supervisor.dds = a.dds;
   if (a.dds) (void)bus::parse_vendor(*a.dds);
   o.supervisor.domain = a.domain;
@@ -459,6 +470,9 @@ void add_launch_commands(CLI::App& app, int& exit_code) {
   l->add_option("--domain", a->domain, "DDS domain id (overrides the file)")->check(CLI::Range(0, 232));
   l->add_flag("--no-mission", a->no_mission, "do not send the goal; run until signalled");
   l->add_flag("--dry-run", a->dry_run, "print the command of every process and exit");
+  l->add_option("--emit-systemd", a->emit_systemd,
+                "write this host's processes as systemd units (and a target, and the mission's goal) into DIR and "
+                "exit: the host boots into its share of the system without a supervisor (docs/deployment.md)");
   l->add_flag("--list", a->list, "list the shipped systems");
   l->add_option("--set", a->set, "NAME=VALUE, repeatable: the value of the system's ${NAME} (before the environment "
                                  "variable NAME and the default under args:)")

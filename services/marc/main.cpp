@@ -10,6 +10,7 @@
 int main(int argc, char** argv) {
   CLI::App app{"marc: distributed multi-agent reconfigurable control (thesis of Abu Bakar, 2013) on DDS"};
   app.require_subcommand(1);
+  marc::show_defaults(app);
   app.set_version_flag("--version", std::string("marc ") + MARC_VERSION + " (" + marc::bus::vendor_versions() + ")");
   app.footer(marc::kExitTable);
   marc::cli::BusOptions opts;

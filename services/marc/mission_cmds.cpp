@@ -8,6 +8,8 @@
 
 #include <unistd.h>
 
+#include <nlohmann/json.hpp>
+
 #include "cli.hpp"
 #include "marc/bus/topics.hpp"
 #include "marc/service/convert.hpp"
@@ -278,6 +280,7 @@ struct OutcomeArgs {
   double timeout_s = 120;
   std::vector<double> goal;
   std::string clock = "realtime";
+  bool json = false;
 };
 
 // Waits for the navigator's goal_reached, then prints time to goal and the final position error
@@ -288,7 +291,11 @@ int cmd_outcome(BusOptions& o, const OutcomeArgs& a) {
   if (a.goal.size() == 2) goal = std::make_pair(a.goal[0], a.goal[1]);
   const auto r = service::wait_for_goal(*p, service::parse_clock(a.clock), goal,
                                         std::chrono::milliseconds(static_cast<int>(a.timeout_s * 1000)), {});
-  std::printf("%s\n%s\n", service::outcome_header().c_str(), service::outcome_row(r).c_str());
+  if (a.json) {
+    std::printf("%s\n", outcome_json(r).dump().c_str());
+  } else {
+    std::printf("%s\n%s\n", service::outcome_header().c_str(), service::outcome_row(r).c_str());
+  }
   return r.reached ? 0 : 1;
 }
 
@@ -342,6 +349,7 @@ void add_mission_commands(CLI::App& app, BusOptions& opts, int& exit_code) {
   out->add_option("--timeout", oa->timeout_s, "give up after S seconds (exit 1)")->capture_default_str();
   out->add_option("--goal", oa->goal, "the goal X Y if it was not sent on the goal topic")->expected(2);
   out->add_option("--clock", oa->clock, "realtime | lockstep (the system's)")->capture_default_str();
+  out->add_flag("--json", oa->json, "the outcome as one JSON object (the fields of marc scenario's --json rows)");
   opts.add_to(*out);
   out->callback([&opts, oa, &exit_code] { exit_code = cmd_outcome(opts, *oa); });
 }

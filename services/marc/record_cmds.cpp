@@ -26,6 +26,8 @@
 #include <string>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
 #include "cli.hpp"
 #include "marc/base/cli.hpp"
 #include "marc/bus/tool_qos.hpp"
@@ -511,10 +513,45 @@ int cmd_record(BusOptions& o, const RecordArgs& a) {
 }
 
 // ================================================================= bag info
-int cmd_bag_info(const std::vector<std::string>& files) {
+// `marc bag info --json`: what the text says, one object per file and line.
+nlohmann::json info_json(const record::BagInfo& b) {
+  nlohmann::json topics = nlohmann::json::array();
+  for (const auto& t : b.topics) {
+    topics.push_back({{"topic", t.topic}, {"type", t.type}, {"encoding", t.message_encoding},
+                      {"messages", t.message_count}, {"rate_hz", t.rate_hz}, {"metadata", t.metadata}});
+  }
+  nlohmann::json metadata = nlohmann::json::object();
+  for (const auto& m : b.metadata) metadata[m.name] = m.entries;
+  return {{"path", b.path.string()},
+          {"size_bytes", b.file_size},
+          {"profile", b.profile},
+          {"library", b.library},
+          {"messages", b.message_count},
+          {"start_ns", b.start_time},
+          {"end_ns", b.end_time},
+          {"duration_s", b.duration_s},
+          {"topics", topics},
+          {"chunks", b.chunk_count},
+          {"chunks_by_compression", b.chunks_by_compression},
+          {"compressed_bytes", b.compressed_bytes},
+          {"uncompressed_bytes", b.uncompressed_bytes},
+          {"compression_ratio", b.compression_ratio},
+          {"metadata", metadata},
+          {"summary", b.has_summary},
+          {"truncated", b.truncated},
+          {"truncation", b.truncation},
+          {"problems", b.problems}};
+}
+
+int cmd_bag_info(const std::vector<std::string>& files, bool json) {
   for (const auto& f : files) {
     try {
-      std::fputs(record::render_info(record::info(f)).c_str(), stdout);
+      const auto b = record::info(f);
+      if (json) {
+        std::printf("%s\n", info_json(b).dump().c_str());
+      } else {
+        std::fputs(record::render_info(b).c_str(), stdout);
+      }
     } catch (const record::Error& e) {
       throw bus::ConfigError(e.what());  // exit 2: not a file we can read
     }
@@ -683,6 +720,10 @@ int cmd_play(BusOptions& o, const PlayArgs& a) {
                                        : std::numeric_limits<std::uint64_t>::max();
   std::uint64_t played = 0;
   int round = 0;
+  // A progress line on stderr every 5 s of wall time (a long recording played at its rate was
+  // silent for minutes): recording time reached of the span selected, messages so far.
+  const double span_s = (std::min<std::uint64_t>(to, std::max(st.message_end_time, from)) - from) / 1e9;
+  auto next_progress = Clock::now() + 5s;
   do {
     ++round;
     bool first = true;
@@ -713,6 +754,11 @@ int cmd_play(BusOptions& o, const PlayArgs& a) {
         ++played;
       } else {
         ++p.refused;
+      }
+      if (Clock::now() >= next_progress) {
+        next_progress = Clock::now() + 5s;
+        std::fprintf(stderr, "marc play: round %d, %.1f of %.1f s of the recording, %llu message(s) played\n", round,
+                     (m.log_time - from) / 1e9, span_s, static_cast<unsigned long long>(played));
       }
       return true;
     });
@@ -765,7 +811,9 @@ void add_record_commands(CLI::App& app, BusOptions& opts, int& exit_code) {
   bag->require_subcommand(1);
   auto* info = bag->add_subcommand("info", "duration, topics, types, counts, rates, lost samples, compression");
   info->add_option("FILE", *files, "MCAP file(s)")->required();
-  info->callback([&exit_code, files] { exit_code = cmd_bag_info(*files); });
+  auto info_json_flag = std::make_shared<bool>(false);
+  info->add_flag("--json", *info_json_flag, "one JSON object per file and line (the same facts as the text)");
+  info->callback([&exit_code, files, info_json_flag] { exit_code = cmd_bag_info(*files, *info_json_flag); });
 
   auto pa = std::make_shared<PlayArgs>();
   auto* play = app.add_subcommand("play", "republish a recording on its topics with the recorded QoS");

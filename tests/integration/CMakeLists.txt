@@ -107,3 +107,14 @@ target_include_directories(marc_integration_capture PRIVATE ${PROJECT_SOURCE_DIR
 target_compile_definitions(marc_integration_capture PRIVATE
   MARC_CAPTURE_SCRIPT="${PROJECT_SOURCE_DIR}/scripts/capture")
 add_dependencies(marc_integration_capture marc_bus_peer)
+
+# install() and cpack -G DEB (issue 21): a scratch prefix and an extracted package run.
+# One at a time (both write the build tree's install_manifest.txt).
+marc_add_gtest(marc_integration_install LABEL integration TIMEOUT 900
+  PROPERTIES RESOURCE_LOCK marc_install
+  SOURCES install_test.cpp)
+target_include_directories(marc_integration_install PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+target_compile_definitions(marc_integration_install PRIVATE
+  MARC_CMAKE="${CMAKE_COMMAND}" MARC_CPACK="${CMAKE_CPACK_COMMAND}" MARC_BUILD_DIR="${CMAKE_BINARY_DIR}")
+add_dependencies(marc_integration_install marc marc_svc_plant marc_svc_estimator marc_svc_navigator marc_svc_fbl
+                 marc_svc_planner marc_svc_monitor marc_svc_control)

@@ -484,6 +484,24 @@ TEST(Record, RecordsOnFastDdsToo) {
 
 }  // namespace
 
+// marc bag info --json: the facts of the text, machine-readable (issue 21 item 4).
+TEST_F(RecordLockstep, BagInfoJsonGivesWhatTheTextSays) {
+  ASSERT_EQ(run({marc::test::bin_dir() + "/marc", "bag", "info", "--json", file_}, tmp("info.json")), 0);
+  const auto j = nlohmann::json::parse(slurp(tmp("info.json")));
+  const auto b = marc::record::info(file_);
+  EXPECT_EQ(j["messages"].get<std::uint64_t>(), b.message_count);
+  EXPECT_EQ(j["path"].get<std::string>(), file_);
+  EXPECT_FALSE(j["truncated"].get<bool>());
+  EXPECT_TRUE(j["summary"].get<bool>());
+  ASSERT_EQ(j["topics"].size(), b.topics.size());
+  for (std::size_t i = 0; i < b.topics.size(); ++i) {
+    EXPECT_EQ(j["topics"][i]["topic"].get<std::string>(), b.topics[i].topic);
+    EXPECT_EQ(j["topics"][i]["messages"].get<std::uint64_t>(), b.topics[i].message_count);
+    EXPECT_EQ(j["topics"][i]["metadata"]["durability"], b.topics[i].metadata.at("durability"));
+  }
+  EXPECT_EQ(j["chunks"].get<std::uint32_t>(), b.chunk_count);
+}
+
 // marc report: the figures and the summary of the recorded Fbl mission (case 1 to (35, 35)).
 TEST_F(RecordLockstep, ReportDrawsTheRunAndSummarisesIt) {
   const std::string out = tmp("cyc-report");

@@ -1,3 +1,4 @@
+#include "marc/base/paths.hpp"
 #include "marc/bus/qos.hpp"
 #include "marc/bus/yaml_keys.hpp"
 
@@ -357,6 +358,7 @@ QosFile QosFile::parse(const std::string& text, const std::string& origin) {
 
 std::string QosFile::default_path() {
   if (const char* env = std::getenv("MARC_QOS_FILE"); env && *env) return env;
+  if (auto installed = installed_data("qos/marc.qos.yaml")) return *installed;
 #ifdef MARC_SOURCE_QOS_FILE
   if (std::filesystem::exists(MARC_SOURCE_QOS_FILE)) return MARC_SOURCE_QOS_FILE;
 #endif

@@ -1,3 +1,4 @@
+#include "marc/base/paths.hpp"
 #include "marc/launch/system.hpp"
 
 #include "marc/bus/yaml_keys.hpp"
@@ -322,6 +323,7 @@ SystemSpec load_system(const std::string& path) {
 namespace {
 std::string systems_dir() {
   if (const char* d = std::getenv("MARC_SYSTEMS_DIR"); d && *d) return d;
+  if (auto installed = installed_data("systems")) return *installed;
 #ifdef MARC_SOURCE_SYSTEMS_DIR
   return MARC_SOURCE_SYSTEMS_DIR;
 #else

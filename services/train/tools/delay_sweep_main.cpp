@@ -12,6 +12,7 @@ int main(int argc, char** argv) {
   CLI::App app{
       "delay sweeps to failure over seeds (thesis §6.4.3, case 4), in-process: the tracking and "
       "goal tasks with Fbl-KP, Fbl-simple and Rl-default (docs/thesis-results.md)"};
+  marc::show_defaults(app);
   marc::train::configure_delay_sweep(app);
   try {
     app.parse(argc, argv);

@@ -76,6 +76,15 @@ TEST(ExitCodes, EveryParseErrorIsTwoAndHelpAndVersionAreZero) {
   EXPECT_NE(marc::test::slurp(err).find("has no argument NOPE"), std::string::npos) << marc::test::slurp(err);
   EXPECT_EQ(run({"marc", "--help"}), 0);
   EXPECT_NE(marc::test::slurp(out).find("Exit status: 0 done; 1 the job failed"), std::string::npos);
+  // Every option's default is in --help (CLI11 shows one only where asked).
+  EXPECT_EQ(run({"marc", "record", "--help"}), 0);
+  for (const char* d : {"--out TEXT=marc.mcap", "{zstd,lz4,none}=zstd", "=1048576"}) {
+    EXPECT_NE(marc::test::slurp(out).find(d), std::string::npos) << d << "\n" << marc::test::slurp(out);
+  }
+  EXPECT_EQ(run({"marc", "play", "--help"}), 0);
+  EXPECT_NE(marc::test::slurp(out).find("--rate FLOAT=1"), std::string::npos) << marc::test::slurp(out);
+  EXPECT_EQ(run({"marc-plant", "--help"}), 0);  // a process's own option (before: no default shown)
+  EXPECT_NE(marc::test::slurp(out).find("--max-steps UINT=0"), std::string::npos) << marc::test::slurp(out);
   for (const char* bin : {"marc", "marc-plant", "marc-monitor"}) {
     EXPECT_EQ(run({bin, "--version"}), 0) << bin;
     EXPECT_NE(marc::test::slurp(out).find(std::string(bin) + " 0."), std::string::npos) << marc::test::slurp(out);
@@ -85,6 +94,11 @@ TEST(ExitCodes, EveryParseErrorIsTwoAndHelpAndVersionAreZero) {
   // A recording that holds nothing is the job's own failure (a domain no test uses).
   EXPECT_EQ(run({"marc", "record", "--dds", "cyclonedds", "--domain", "231", "--duration", "0.5", "--out", (dir / "empty.mcap").string()}), 1);
   EXPECT_NE(marc::test::slurp(err).find("nothing recorded"), std::string::npos) << marc::test::slurp(err);
+  // No rover on the domain: not reached (1), said as JSON with --json.
+  EXPECT_EQ(run({"marc", "outcome", "--json", "--timeout", "0.5", "--domain", "231"}), 1);
+  const auto o = nlohmann::json::parse(marc::test::slurp(out));
+  EXPECT_FALSE(o["reached"].get<bool>()) << o.dump();
+  EXPECT_TRUE(o["time_to_goal_s"].is_null()) << o.dump();
   // --set reaches the processes' arguments (--dry-run prints each command).
   EXPECT_EQ(run({"marc", "launch", "agents", "--dry-run", "--set", "MARC_RUN_DIR=/r", "--set",
                  "MARC_CONTROLLER=/c.json", "--set", "MARC_CASE=3c"}),

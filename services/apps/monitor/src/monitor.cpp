@@ -10,8 +10,10 @@
 #include "marc/apps/monitor.hpp"
 
 #include <algorithm>
-#include <filesystem>
 #include <array>
+#include <chrono>
+#include <deque>
+#include <filesystem>
 #include <map>
 #include <optional>
 #include <string>
@@ -107,19 +109,22 @@ class Monitor::Impl {
       return false;
     });
     while (!ctx_.stopping()) {
+      bool held = false;
       {
         service::Drive::Pass p(ctx_.drive);
         pass();
+        held = !fv_held_.empty();
       }
-      ctx_.waker.wait_for(std::chrono::milliseconds(200));
+      // A fault vector held for an acknowledgement goes out within 10 ms of it.
+      ctx_.waker.wait_for(std::chrono::milliseconds(held ? 10 : 200));
     }
     ctx_.drive.stop();
     ctx_.log.info("summary: steps {}, windows {}, alarms {}, steps lost on the way {}, skipped at the start {}, "
                   "windows not analysed (over {} steps missing) {}, missing steps held in analysed windows {}, steps "
-                  "analysed with the estimate or reference of the step before (not written) {}, windows published "
-                  "before every reader acknowledged the one before (100 ms waited) {}",
+                  "analysed with the estimate or reference of the step before (not written) {}, fault vectors held "
+                  "for the acknowledgement of the one before {} (written unacknowledged after 100 ms {})",
                   pushed_, monitor_.windows_analysed(), alarms_, gaps_, joined_late_, kMaxMissing, windows_skipped_,
-                  held_, held_inputs_, unacked_);
+                  held_, held_inputs_, fv_held_total_, fv_unacked_);
     if (pushed_ == 0) ctx_.log.warn("summary: no step analysed: {}", pending_summary());
     return 0;
   }
@@ -179,6 +184,7 @@ class Monitor::Impl {
   }
 
   void drain() {
+    flush_fault_vectors();
     // The planner's system configuration: logged only. Which sensors the estimator excludes is
     // taken from each step's estimate (sensors_in_use, in push()): the configuration arrives
     // whenever this loop happens to drain it, the estimate says at which step it took effect,
@@ -438,16 +444,41 @@ class Monitor::Impl {
     for (std::size_t k = 0; k < st.size(); ++k) st[k] = f.f[k];
     out.status(st);
     out.enabled(monitor_.enabled());
-    // The writer keeps one window (a late joiner gets the current one only), reliable: a window
-    // no reader has acknowledged yet — lost on the way, or a reader still fetching the writer's
-    // history just after matching — is replaced by the next one and never reaches it. Seen: the
-    // window published 20 ms after a restart's re-published one, lost to the chaos observer under
-    // 10 % loss ("1 window(s) lost"). So the next window waits, bounded, for the acknowledgement
-    // of the one before; at 640 ms apart in real time it has long come and nothing waits.
-    if (published_ && !fv_w_.wait_for_acks(std::chrono::milliseconds(100))) ++unacked_;
+    send(out);
+    return out;
+  }
+
+  // The writer keeps one window (a late joiner gets the current one only), reliable: a window no
+  // reader has acknowledged yet — lost on the way, or a reader still fetching the writer's
+  // history just after matching — is replaced by the next one and never reaches it. Seen: the
+  // window published 20 ms after a restart's re-published one, lost to the chaos observer under
+  // 10 % loss ("1 window(s) lost"). So a window is held while the one before is unacknowledged,
+  // and written once it is (checked at every pass, never waited for: a pass runs on the
+  // participant's receive thread, which is also the one that takes the acknowledgements — a
+  // bounded wait there always ran out and stalled the lockstep monitor), or after 100 ms (a
+  // reader that died). 640 ms apart in real time, a window's predecessor has long been acked.
+  void send(const monitor::FaultVector& out) {
+    if (fv_held_.empty() && (!published_ || fv_w_.wait_for_acks(bus::Duration(0)))) {
+      write_fault_vector(out);
+      return;
+    }
+    if (fv_held_.empty()) fv_head_since_ = std::chrono::steady_clock::now();
+    fv_held_.push_back(out);
+    ++fv_held_total_;
+  }
+  void flush_fault_vectors() {
+    while (!fv_held_.empty()) {
+      const bool acked = fv_w_.wait_for_acks(bus::Duration(0));
+      if (!acked && std::chrono::steady_clock::now() - fv_head_since_ < std::chrono::milliseconds(100)) return;
+      if (!acked) ++fv_unacked_;
+      write_fault_vector(fv_held_.front());
+      fv_held_.pop_front();
+      fv_head_since_ = std::chrono::steady_clock::now();
+    }
+  }
+  void write_fault_vector(const monitor::FaultVector& out) {
     published_ = true;
     if (!fv_w_.write(out)) ctx_.log.error("window {}: fault vector refused (not published)", out.window());
-    return out;
   }
 
   void apply(const agents::AgentCommand& c) {
@@ -469,8 +500,10 @@ class Monitor::Impl {
   // lockstep), where a step that is late is a repair on the way; 16 when they come best effort.
   std::uint64_t give_up_ = 16;
   bool state_warned_ = false;
-  bool published_ = false;     // a fault vector was written (the next waits for its acknowledgement)
-  std::uint64_t unacked_ = 0;  // windows written although the one before was not acknowledged
+  bool published_ = false;  // a fault vector was written (the next is held until it is acknowledged)
+  std::deque<monitor::FaultVector> fv_held_;              // waiting for the one before's acknowledgement
+  std::chrono::steady_clock::time_point fv_head_since_;  // when the first held one became first
+  std::uint64_t fv_held_total_ = 0, fv_unacked_ = 0;
   static constexpr std::size_t kMaxMissing = 6;  // steps of a window that may be missing (~10 %)
   struct Window {
     std::uint64_t index = 0;

@@ -145,13 +145,22 @@ class Navigator::Impl {
     mission::Goal g;
     while (goal_r_.take(g)) {
       if (g.id() != goal_id_) {
+        // Latched at once when it is not started now: `marc goal` waits for this copy (it is how
+        // it knows a navigator took the goal), and this reader gets it back (not fresh then).
+        const bool fresh = !goal_ || goal_->id() != g.id();
         goal_ = g;
         if (in_session()) {
-          ctx_.log.info("step {}: goal {} noted; pursued when the learning session ends", done_.value_or(0), g.id());
+          if (fresh) {
+            ctx_.log.info("step {}: goal {} noted; pursued when the learning session ends", done_.value_or(0), g.id());
+            if (!goal_w_.write(g)) ctx_.log.error("goal {}: not published (refused)", g.id());
+          }
         } else if (!done_) {
           pending_start_ = true;  // from the first estimate's position (not from 0, 0)
-          ctx_.log.info("goal {} ({:.2f}, {:.2f}) m taken; the task starts at the next estimate", g.id(), g.x(),
-                        g.y());
+          if (fresh) {
+            ctx_.log.info("goal {} ({:.2f}, {:.2f}) m taken; the task starts at the next estimate", g.id(), g.x(),
+                          g.y());
+            if (!goal_w_.write(g)) ctx_.log.error("goal {}: not published (refused)", g.id());
+          }
         } else {
           start(g, x_, y_);
         }

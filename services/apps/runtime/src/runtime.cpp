@@ -301,6 +301,7 @@ int run(int argc, char** argv, std::string_view description, Options& opt,
         const std::function<int(Context&)>& body) {
   StopSignal::install();  // before any DDS thread: they inherit the blocked mask
   CLI::App app{std::string(description)};
+  show_defaults(app);
   opt.bus.add_to(app);
   app.add_option("--clock", opt.clock_name, "realtime | lockstep (every process of a system the same)")
       ->capture_default_str();

@@ -19,6 +19,10 @@ inline constexpr const char* kExitTable =
     "2 usage or configuration error; 3 refused or degraded (an injection the plant refused, a goal reached "
     "without a process the supervisor gave up on).";
 
+// Every option made from now on on `app` and its subcommands shows its default in --help
+// (CLI11 shows one only where asked: `marc record --help` said nothing of zstd or 1 MiB chunks).
+inline void show_defaults(CLI::App& app) { app.option_defaults()->always_capture_default(); }
+
 // --help and --version print and give 0; every other parse error (CLI11's own codes 105, 106,
 // 109, ...) prints CLI11's message and gives kExitUsage.
 inline int exit_of(const CLI::App& app, const CLI::ParseError& e) {

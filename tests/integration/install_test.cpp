@@ -1,0 +1,100 @@
+// Installed, not built (issue 21): `cmake --install` into a scratch prefix gives binaries that
+// find their QoS file and shipped systems under <prefix>/share/marc (not the source tree they
+// were built from) and start the processes from <prefix>/bin; a lockstep mission runs from
+// there. `cpack -G DEB` gives a package whose Depends are the Debian runtime libraries, and
+// whose extracted tree runs too.
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <filesystem>
+#include <regex>
+#include <string>
+
+#include "support/domains.hpp"
+#include "support/process.hpp"
+
+using namespace std::chrono_literals;
+namespace fs = std::filesystem;
+
+namespace {
+
+fs::path scratch() {
+  const fs::path d = fs::temp_directory_path() / ("marc_install_" + std::to_string(::getpid()));
+  fs::create_directories(d);
+  return d;
+}
+std::string slurp(const fs::path& p) { return marc::test::slurp(p.string()); }
+int run(const std::vector<std::string>& argv, const fs::path& out, std::chrono::seconds limit = 120s) {
+  marc::test::Child c(argv, out.string(), out.string() + ".err");
+  return c.wait(limit);
+}
+std::string both(const fs::path& out) { return slurp(out) + slurp(out.string() + ".err"); }
+
+TEST(Install, APrefixRunsALockstepMissionOnItsOwnDataAndBinaries) {
+  const fs::path d = scratch();
+  const fs::path prefix = d / "usr";
+  ASSERT_EQ(run({MARC_CMAKE, "--install", MARC_BUILD_DIR, "--prefix", prefix.string(), "--strip"}, d / "install.out"), 0)
+      << both(d / "install.out");
+  for (const char* f : {"bin/marc", "bin/marc-plant", "bin/marc-planner", "bin/marc-monitor", "bin/marc-control",
+                        "share/marc/qos/marc.qos.yaml", "share/marc/systems/agents-realtime.yaml",
+                        "share/marc/idl/mission.idl", "share/doc/marc/README.md"}) {
+    EXPECT_TRUE(fs::exists(prefix / f)) << f;
+  }
+  const std::string marc = (prefix / "bin/marc").string();
+  ASSERT_EQ(run({marc, "--version"}, d / "version.out"), 0) << both(d / "version.out");
+  EXPECT_NE(slurp(d / "version.out").find("marc 0.1.0"), std::string::npos) << slurp(d / "version.out");
+
+  // The QoS file and the processes: the installed ones.
+  const auto domain = marc::test::lease_domain();
+  const std::string dom = std::to_string(domain.id());
+  (void)run({marc, "topic", "info", "marc/sim/tick", "--domain", dom, "--wait", "0.2"}, d / "info.out");
+  EXPECT_NE(slurp(d / "info.out").find("QoS file " + (prefix / "share/marc/qos/marc.qos.yaml").string()),
+            std::string::npos)
+      << both(d / "info.out");
+  ASSERT_EQ(run({marc, "launch", "fbl-lockstep", "--dry-run"}, d / "dry.out"), 0) << both(d / "dry.out");
+  EXPECT_NE(slurp(d / "dry.out").find((prefix / "bin/marc-plant").string() + " --name plant"), std::string::npos)
+      << slurp(d / "dry.out");
+
+  // A mission from the installed tree, its system file from share/marc/systems.
+  ASSERT_EQ(run({marc, "launch", "fbl-lockstep", "--domain", dom, "--log-dir", (d / "logs").string()}, d / "launch.out",
+                180s),
+            0)
+      << both(d / "launch.out");
+  const std::string l = slurp(d / "launch.out");
+  EXPECT_NE(l.find("system fbl-lockstep (" + (prefix / "share/marc/systems/fbl-lockstep.yaml").string() + ")"),
+            std::string::npos)
+      << l;
+  EXPECT_NE(l.find("plant (plant, cyclonedds, host local) started"), std::string::npos) << l;
+  fs::remove_all(d);
+}
+
+TEST(Install, TheDebianPackageDependsOnTheRuntimeLibrariesAndRunsExtracted) {
+  const fs::path d = scratch();
+  ASSERT_EQ(run({MARC_CPACK, "-G", "DEB", "-B", (d / "pkg").string(), "--config",
+                 std::string(MARC_BUILD_DIR) + "/CPackConfig.cmake"},
+                d / "cpack.out", 600s),
+            0)
+      << both(d / "cpack.out");
+  fs::path deb;
+  for (const auto& e : fs::directory_iterator(d / "pkg")) {
+    if (e.path().extension() == ".deb") deb = e.path();
+  }
+  ASSERT_FALSE(deb.empty()) << both(d / "cpack.out");
+  EXPECT_NE(deb.filename().string().find("marc_0.1.0_"), std::string::npos) << deb;
+  ASSERT_EQ(run({"/usr/bin/dpkg-deb", "-f", deb.string(), "Depends"}, d / "depends.out"), 0) << both(d / "depends.out");
+  const std::string dep = slurp(d / "depends.out");
+  // The two vendors' runtime libraries and the ones our code links (by their Debian names).
+  for (const char* lib : {"libfastrtps2.9", "libddsc0", "libyaml-cpp0.7", "libsqlite3-0", "libzstd1", "liblz4-1"}) {
+    EXPECT_NE(dep.find(lib), std::string::npos) << lib << " not in Depends: " << dep;
+  }
+  EXPECT_EQ(dep.find("-dev"), std::string::npos) << "a build package in Depends: " << dep;
+  ASSERT_EQ(run({"/usr/bin/dpkg-deb", "-x", deb.string(), (d / "root").string()}, d / "x.out"), 0) << both(d / "x.out");
+  const fs::path marc = d / "root/usr/bin/marc";
+  ASSERT_EQ(run({marc.string(), "launch", "--list"}, d / "list.out"), 0) << both(d / "list.out");
+  EXPECT_NE(slurp(d / "list.out").find("agents-realtime"), std::string::npos) << slurp(d / "list.out");
+  EXPECT_TRUE(fs::exists(d / "root/usr/share/marc/qos/marc.qos.yaml"));
+  fs::remove_all(d);
+}
+
+}  // namespace
