@@ -254,6 +254,9 @@ int cmd_compare_delay(const ScenarioArgs& a, const std::string& controller, cons
                       {"thesis", k >= 4 ? "fails" : "holds"}});
       rows.push_back(std::move(rl_row));
       rows.push_back(std::move(fbl_row));
+      // A delay's row comes after all its seeds: this says where the sweep is meanwhile.
+      std::fprintf(stderr, "compare-delay: %d T_s, seed %d of %d: Rl reached %d, Fbl reached %d; Rl runs missed so far %d\n",
+                   k, i + 1, a.seeds, rl_ok, fbl_ok, missed);
     }
     char rt[16], re[16], ft[16], fe[16];
     cell(last_rl, rt, re);
@@ -338,6 +341,9 @@ int cmd_scenario(const ScenarioArgs& a) {
       t_detect.push_back(r.first_alarm_time);
     }
     if (r.shutdown) ++shutdowns;
+    // The running summary on stderr (the table on stdout stays one row per seed).
+    std::fprintf(stderr, "scenario %s: %d of %d seed(s) done: reached %d, shutdowns %d, missed %d\n",
+                 a.name.c_str(), i + 1, a.seeds, reached, shutdowns, missed);
     if (service::StopSignal::requested()) break;
   }
   std::printf("summary: reached %d/%d, time to goal median %.2f s, final error median %.3f m, "

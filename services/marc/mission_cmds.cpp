@@ -134,7 +134,6 @@ struct InjectArgs {
   std::uint32_t id = 0;
 };
 
-
 // Exit status: 0 applied by the plant; 2 refused here before sending (name or range);
 // 3 refused by the plant (its reason on stderr); 1 no plant answered.
 int cmd_inject(BusOptions& o, const InjectArgs& a) {

@@ -21,6 +21,7 @@
 #include <memory>
 #include <optional>
 #include <regex>
+#include <fstream>
 #include <set>
 #include <span>
 #include <string>
@@ -75,6 +76,7 @@ std::string command_line() {
 // ================================================================= record
 struct RecordArgs {
   std::string out = "marc.mcap";
+  std::string json;  // --json FILE: the final table
   std::string topics, exclude;
   std::string compression = "zstd";
   std::size_t chunk_size = 1024 * 1024;
@@ -481,6 +483,7 @@ int cmd_record(BusOptions& o, const RecordArgs& a) {
 
   std::uint64_t total = 0;
   std::size_t topics_recorded = 0;
+  nlohmann::json rows = nlohmann::json::array();  // --json
   // LOST: the readers' SAMPLE_LOST + SAMPLE_REJECTED; GAPS: stamp.step gaps; MISSING: what
   // marc.lost_samples says (Recorded::missing()).
   std::printf("%-32s %-34s %9s %6s %6s %7s\n", "TOPIC", "TYPE", "MESSAGES", "LOST", "GAPS", "MISSING");
@@ -488,6 +491,9 @@ int cmd_record(BusOptions& o, const RecordArgs& a) {
     if (!r->channel) continue;
     ++topics_recorded;
     total += r->count;
+    rows.push_back({{"topic", t}, {"type", std::string(r->type->name)}, {"messages", r->count},
+                    {"lost", r->vendor_lost() + r->vendor_rejected()}, {"gaps", r->step_gaps()},
+                    {"missing", r->missing()}, {"unserialisable", r->unserialisable}, {"invalid", r->invalid}});
     std::printf("%-32s %-34s %9llu %6lld %6llu %7lld\n", t.c_str(), std::string(r->type->name).c_str(),
                 static_cast<unsigned long long>(r->count),
                 static_cast<long long>(r->vendor_lost() + r->vendor_rejected()),
@@ -502,6 +508,18 @@ int cmd_record(BusOptions& o, const RecordArgs& a) {
               topics_recorded, secs);
   for (const auto& f : sink.files()) std::printf(" %s", f.c_str());
   std::printf("%s\n", service::StopSignal::requested() ? " (stopped by a signal)" : "");
+  if (!a.json.empty()) {
+    std::ofstream j(a.json);
+    j << nlohmann::json{{"domain", part->domain()},
+                        {"files", sink.files()},
+                        {"messages", total},
+                        {"seconds", secs},
+                        {"stopped_by_signal", service::StopSignal::requested()},
+                        {"topics", rows}}
+             .dump(2)
+      << "\n";
+    if (!j.flush()) throw std::runtime_error("record --json: cannot write " + a.json);
+  }
   if (total == 0) {  // the job's own failure (exit-code table): the file holds nothing asked for
     std::fprintf(stderr,
                  "marc record: nothing recorded: no sample of the selected topics on domain %d in %.1f s (`marc "
@@ -567,6 +585,7 @@ struct PlayArgs {
   double start_s = 0, end_s = 0;
   bool loop = false;
   double wait_readers_s = 5.0;
+  std::string json;  // --json FILE: the final table
 };
 
 // The definition of struct `scoped` (found by its last name) in an IDL text, with comments and
@@ -773,6 +792,18 @@ int cmd_play(BusOptions& o, const PlayArgs& a) {
   }
   std::printf("played %llu messages of %s (%d round%s)\n", static_cast<unsigned long long>(played),
               a.file.c_str(), round, round == 1 ? "" : "s");
+  if (!a.json.empty()) {
+    nlohmann::json rows = nlohmann::json::array();
+    for (const auto& [t, p] : by_topic) {
+      rows.push_back({{"topic", t}, {"played", p->count}, {"undecodable", p->undecodable}, {"refused", p->refused}});
+    }
+    std::ofstream j(a.json);
+    j << nlohmann::json{{"file", a.file}, {"played", played}, {"rounds", round}, {"topics", rows},
+                        {"problems", reader->problems()}, {"truncated", reader->truncated()}}
+             .dump(2)
+      << "\n";
+    if (!j.flush()) throw std::runtime_error("play --json: cannot write " + a.json);
+  }
   for (const auto& pr : reader->problems()) std::printf("skipped: %s\n", pr.c_str());
   if (reader->truncated()) std::printf("skipped: everything after byte %llu (%s)\n",
                                        static_cast<unsigned long long>(reader->truncation()->offset),
@@ -801,6 +832,7 @@ void add_record_commands(CLI::App& app, BusOptions& opts, int& exit_code) {
   rec->add_option("--split-size", ra->split_size_mb, "start a new file after MB")->check(CLI::NonNegativeNumber);
   rec->add_option("--split-duration", ra->split_duration_s, "start a new file after S seconds")
       ->check(CLI::NonNegativeNumber);
+  rec->add_option("--json", ra->json, "also write the final table (per topic: messages, lost, gaps, missing) to FILE");
   rec->add_option("--duration", ra->duration_s, "stop after S seconds (0: on SIGINT/SIGTERM)")
       ->check(CLI::NonNegativeNumber);
   opts.add_to(*rec);
@@ -823,6 +855,7 @@ void add_record_commands(CLI::App& app, BusOptions& opts, int& exit_code) {
   play->add_option("--start", pa->start_s, "skip the first S seconds of the recording")->check(CLI::NonNegativeNumber);
   play->add_option("--end", pa->end_s, "stop at S seconds into the recording (0: its end)")->check(CLI::NonNegativeNumber);
   play->add_flag("--loop", pa->loop, "play again from the start until stopped");
+  play->add_option("--json", pa->json, "also write the final table (per topic: played, undecodable, refused) to FILE");
   play->add_option("--wait-readers", pa->wait_readers_s, "seconds to wait for every topic to have a reader")
       ->check(CLI::NonNegativeNumber);
   opts.add_to(*play);

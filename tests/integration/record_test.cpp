@@ -135,7 +135,7 @@ class RecordLockstep : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
     const int domain = claim_domain();
-    auto rec = start_recorder("cyc", "cyclonedds", domain);
+    auto rec = start_recorder("cyc", "cyclonedds", domain, {"--json", tmp("cyc.json")});
     steps_ = run_mission("cyc", domain);
     std::this_thread::sleep_for(1s);  // the last samples reach the recorder
     rec->signal(SIGINT);
@@ -152,6 +152,21 @@ TEST_F(RecordLockstep, BagInfoShowsTheSystemTopicsAndTheLatchedGoal) {
   const auto report = slurp(tmp("cyc.out"));
   EXPECT_NE(report.find("recorded "), std::string::npos) << report;
   EXPECT_NE(report.find("(stopped by a signal)"), std::string::npos) << report;
+
+  // --json: the same table, machine-readable; its counts are the file's.
+  const auto j = nlohmann::json::parse(slurp(tmp("cyc.json")));
+  EXPECT_TRUE(j["stopped_by_signal"].get<bool>());
+  EXPECT_EQ(j["files"][0].get<std::string>(), file_);
+  std::uint64_t sum = 0;
+  const auto in_file = marc::record::info(file_);
+  for (const auto& row : j["topics"]) {
+    sum += row["messages"].get<std::uint64_t>();
+    const auto* t = topic(in_file, row["topic"].get<std::string>());
+    ASSERT_NE(t, nullptr) << row.dump();
+    EXPECT_EQ(t->message_count, row["messages"].get<std::uint64_t>()) << row.dump();
+  }
+  EXPECT_EQ(j["messages"].get<std::uint64_t>(), sum);
+  EXPECT_NE(report.find("recorded " + std::to_string(sum) + " messages"), std::string::npos) << report;
 
   ASSERT_EQ(run({marc(), "bag", "info", file_}, tmp("cyc.info")), 0);
   const auto text = slurp(tmp("cyc.info"));
@@ -260,7 +275,7 @@ TEST_F(RecordLockstep, PlayRepublishesTheRecordingIntoAFreshDomain) {
                           "--timeout", "60", "--domain", "153"},
                          tmp("echo.out"), tmp("echo.err"));
   EXPECT_EQ(run({marc(), "play", file_, "--domain", "153", "--topics", "^marc/(estimation/state|mission/goal)$",
-                 "--wait-readers", "20", "--end", "3"},
+                 "--wait-readers", "20", "--end", "3", "--json", tmp("play.json")},
                 tmp("play.out"), tmp("play.err"), 90s),
             0)
       << slurp(tmp("play.err"));
@@ -268,6 +283,11 @@ TEST_F(RecordLockstep, PlayRepublishesTheRecordingIntoAFreshDomain) {
   EXPECT_EQ(slurp(tmp("play.err")).find("another layout"), std::string::npos) << slurp(tmp("play.err"));
   EXPECT_EQ(echo.wait(60s), 0) << slurp(tmp("echo.err"));
   EXPECT_NE(slurp(tmp("play.out")).find("played "), std::string::npos) << slurp(tmp("play.out"));
+  const auto pj = nlohmann::json::parse(slurp(tmp("play.json")));
+  EXPECT_NE(slurp(tmp("play.out")).find("played " + std::to_string(pj["played"].get<std::uint64_t>()) + " messages"),
+            std::string::npos)
+      << pj.dump() << slurp(tmp("play.out"));
+  EXPECT_EQ(pj["topics"].size(), 2u) << pj.dump();  // the state and the goal
   std::istringstream lines(slurp(tmp("echo.out")));
   int seen = 0;
   for (std::string line; std::getline(lines, line);) {

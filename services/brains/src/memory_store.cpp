@@ -4,8 +4,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
 #include <sstream>
 #include <stdexcept>
+#include <utility>
 
 namespace marc::brains {
 namespace {
@@ -42,13 +44,33 @@ std::string signature_text(const FaultSignature& f) {
   return s;
 }
 
-FaultSignature parse_signature(const std::string& s) {
+// Exactly 7 comma-separated integers 0..255 (a fault vector's categories); nothing else: a
+// hand-edited "1,1,x" ended in "planner error stoi" (issue 23 §2).
+std::optional<FaultSignature> parse_signature(const std::string& s) {
   FaultSignature f = kNoFaults;
-  std::stringstream ss(s);
-  std::string tok;
-  for (std::size_t i = 0; i < f.size() && std::getline(ss, tok, ','); ++i) f[i] = std::stoi(tok);
+  std::size_t i = 0, at = 0;
+  for (; i < f.size(); ++i) {
+    const auto comma = s.find(',', at);
+    const std::string tok = s.substr(at, comma == std::string::npos ? std::string::npos : comma - at);
+    if (tok.empty() || tok.size() > 3 || tok.find_first_not_of("0123456789") != std::string::npos) return std::nullopt;
+    f[i] = std::stoi(tok);
+    if (f[i] > 255) return std::nullopt;
+    if (comma == std::string::npos) break;
+    at = comma + 1;
+  }
+  if (i != f.size() - 1 || s.find(',', at) != std::string::npos) return std::nullopt;
   return f;
 }
+
+// The queries that read the memories; at open, each is prepared against a table of ours that
+// already exists (MemoryStore's constructor).
+constexpr const char* kSelectResources = "SELECT module, r, r_nominal, excluded FROM resources;";
+constexpr const char* kSelectController = "SELECT json FROM controllers WHERE id = ?1;";
+constexpr const char* kListControllers = "SELECT id, fault_signature FROM controllers ORDER BY seq;";
+constexpr const char* kSelectMode =
+    "SELECT mode, faults, active_controller, learning_attempts, relearns, windows_on_learned, order_seq, "
+    "order_step, order_budget, launch FROM planner_mode WHERE id = 1;";
+constexpr const char* kSelectRevision = "SELECT value FROM meta WHERE key = 'revision';";
 
 // RAII prepared statement.
 class Stmt {
@@ -79,6 +101,25 @@ MemoryStore::MemoryStore(const std::filesystem::path& file) : path_(file) {
   }
   try {
     sqlite3_busy_timeout(db_, 5000);
+    // Before anything is written to the file: a table of one of our names must have our columns
+    // (another program's database under the planner's file name ended in "no such column: id"
+    // without the file's name, after the schema and WAL mode had been added to it). A missing
+    // table is made below (an older memory gains the planner's mode table).
+    const std::pair<const char*, const char*> ours[] = {{"resources", kSelectResources},
+                                                         {"controllers", kListControllers},
+                                                         {"planner_mode", kSelectMode},
+                                                         {"meta", kSelectRevision}};
+    for (const auto& [table, sql] : ours) {
+      Stmt exists(db_, "SELECT 1 FROM sqlite_master WHERE type = 'table' AND name = ?1;");
+      sqlite3_bind_text(exists.get(), 1, table, -1, SQLITE_STATIC);
+      if (sqlite3_step(exists.get()) != SQLITE_ROW) continue;
+      try {
+        Stmt probe(db_, sql);
+      } catch (const std::exception& e) {
+        throw std::runtime_error(std::string(e.what()) + ": table " + table +
+                                 " is not the one of a marc planner memory (nothing was changed)");
+      }
+    }
     // The pragma answers with the journal mode now in force. Where WAL is impossible (":memory:",
     // a VFS without shared memory) SQLite keeps the old mode without an error; the crash safety
     // (docs/brains.md §3) is argued for WAL, so anything else is refused.
@@ -184,20 +225,35 @@ StoreStatus MemoryStore::write(const ResourceMemory* res, const Controller* cont
 
 ResourceMemory MemoryStore::load_resources() const {
   ResourceMemory r;
-  Stmt q(db_, "SELECT module, r, r_nominal, excluded FROM resources;");
+  Stmt q(db_, kSelectResources);
   while (sqlite3_step(q.get()) == SQLITE_ROW) {
     const int m = sqlite3_column_int(q.get(), 0);
-    if (m < 0 || m >= static_cast<int>(kNumSensorModules)) continue;
+    // A noise variance is a number in (0, kExcludedR]: SQLite gave 'abc' as 0 and kept -5 and
+    // 1e300, which the estimator then used without a word (issue 23 §2).
+    const auto variance = [&](int col, const char* name) {
+      const int type = sqlite3_column_type(q.get(), col);
+      const double v = sqlite3_column_double(q.get(), col);
+      if ((type != SQLITE_FLOAT && type != SQLITE_INTEGER) || !std::isfinite(v) || v <= 0.0 ||
+          v > ResourceMemory::kExcludedR) {
+        const auto* t = reinterpret_cast<const char*>(sqlite3_column_text(q.get(), col));
+        throw std::runtime_error("planner memory " + path_.string() + ": table resources, module " +
+                                 std::to_string(m) + ": " + name + " '" + (t ? t : "NULL") +
+                                 "' is not a noise variance in (0, 1e8]; fix the row or delete the table's "
+                                 "rows (DELETE FROM resources;) to start from the nominal values");
+      }
+      return v;
+    };
+    if (m < 0 || m >= static_cast<int>(kNumSensorModules)) continue;  // the schema's CHECK refuses these
     const auto i = static_cast<std::size_t>(m);
-    r.r[i] = sqlite3_column_double(q.get(), 1);
-    r.r_nominal[i] = sqlite3_column_double(q.get(), 2);
+    r.r[i] = variance(1, "r");
+    r.r_nominal[i] = variance(2, "r_nominal");
     r.excluded[i] = sqlite3_column_int(q.get(), 3) != 0;
   }
   return r;
 }
 
 std::optional<Controller> MemoryStore::get_controller(const std::string& id) const {
-  Stmt q(db_, "SELECT json FROM controllers WHERE id = ?1;");
+  Stmt q(db_, kSelectController);
   sqlite3_bind_text(q.get(), 1, id.c_str(), -1, SQLITE_TRANSIENT);
   if (sqlite3_step(q.get()) != SQLITE_ROW) return std::nullopt;
   const auto* text = reinterpret_cast<const char*>(sqlite3_column_text(q.get(), 0));
@@ -206,19 +262,25 @@ std::optional<Controller> MemoryStore::get_controller(const std::string& id) con
 
 std::vector<ControllerSummary> MemoryStore::list_controllers() const {
   std::vector<ControllerSummary> out;
-  Stmt q(db_, "SELECT id, fault_signature FROM controllers ORDER BY seq;");
+  Stmt q(db_, kListControllers);
   while (sqlite3_step(q.get()) == SQLITE_ROW) {
     const auto* id = reinterpret_cast<const char*>(sqlite3_column_text(q.get(), 0));
     const auto* sig = reinterpret_cast<const char*>(sqlite3_column_text(q.get(), 1));
-    out.push_back({id ? id : "", parse_signature(sig ? sig : "")});
+    const std::string name = id ? id : "";
+    const auto f = parse_signature(sig ? sig : "");
+    if (!f) {
+      throw std::runtime_error("planner memory " + path_.string() + ": table controllers, id '" + name +
+                               "': fault_signature '" + (sig ? sig : "NULL") +
+                               "' is not 7 comma-separated integers 0..255; fix the row or delete it (DELETE FROM "
+                               "controllers WHERE id = '" + name + "';)");
+    }
+    out.push_back({name, *f});
   }
   return out;
 }
 
 std::optional<ModeRecord> MemoryStore::load_mode() const {
-  Stmt q(db_,
-         "SELECT mode, faults, active_controller, learning_attempts, relearns, windows_on_learned, order_seq, "
-         "order_step, order_budget, launch FROM planner_mode WHERE id = 1;");
+  Stmt q(db_, kSelectMode);
   if (sqlite3_step(q.get()) != SQLITE_ROW) return std::nullopt;
   const auto text = [&](int col) {
     const auto* t = reinterpret_cast<const char*>(sqlite3_column_text(q.get(), col));
@@ -233,14 +295,9 @@ std::optional<ModeRecord> MemoryStore::load_mode() const {
   if (!m) throw bad("mode '" + text(0) + "' is none of idle, running, learning, shutdown");
   r.mode = *m;
   const std::string faults = text(1);
-  try {
-    r.faults = parse_signature(faults);
-  } catch (const std::exception&) {
-    throw bad("faults '" + faults + "' is not 7 comma-separated integers");
-  }
-  if (std::count(faults.begin(), faults.end(), ',') != static_cast<long>(kFaultVectorSize) - 1) {
-    throw bad("faults '" + faults + "' is not 7 comma-separated integers");
-  }
+  const auto f = parse_signature(faults);
+  if (!f) throw bad("faults '" + faults + "' is not 7 comma-separated integers");
+  r.faults = *f;
   r.active_controller = text(2);
   r.learning_attempts = sqlite3_column_int(q.get(), 3);
   r.relearns = sqlite3_column_int(q.get(), 4);
@@ -258,7 +315,7 @@ std::optional<ModeRecord> MemoryStore::load_mode() const {
 }
 
 std::int64_t MemoryStore::revision() const {
-  Stmt q(db_, "SELECT value FROM meta WHERE key = 'revision';");
+  Stmt q(db_, kSelectRevision);
   return sqlite3_step(q.get()) == SQLITE_ROW ? sqlite3_column_int64(q.get(), 0) : -1;
 }
 

@@ -4,8 +4,11 @@
 
 #include <algorithm>
 #include <cstdio>
+#include <fstream>
 #include <memory>
 #include <string>
+
+#include <nlohmann/json.hpp>
 
 #include "marc/train/train.hpp"
 
@@ -21,6 +24,7 @@ struct Values {
   double xi_v = default_trainer_params().xi_v;
   double xi_omega = default_trainer_params().xi_omega;
   bool quiet = false;
+  std::string json;  // --json FILE
 };
 
 // Progress on stderr: a redrawn bar on a terminal, one line per controller test otherwise.
@@ -88,6 +92,32 @@ void print_goal(const char* who, const GoalTaskResult& r) {
   }
 }
 
+nlohmann::json goal_json(const GoalTaskResult& r) {
+  return {{"goal_reached", r.goal_reached}, {"t_goal_s", r.goal_reached ? nlohmann::json(r.t_goal) : nlohmann::json()},
+          {"t_within_1m_s", r.goal_reached ? nlohmann::json(r.t_within) : nlohmann::json()},
+          {"final_error_m", r.final_error}, {"mse_v", r.mse_v}, {"mse_omega", r.mse_omega}};
+}
+
+// --json FILE: what the summary lines say.
+void write_json(const Values& v, const TrainReport& r) {
+  nlohmann::json j{{"seed", v.seed},
+                   {"converged", r.converged},
+                   {"learning_episodes", r.learning_episodes},
+                   {"tests", r.tests},
+                   {"wall_s", r.wall_s},
+                   {"test_mse_v", r.test_mse_v},
+                   {"test_mse_omega", r.test_mse_omega},
+                   {"xi_v", r.xi_v},
+                   {"xi_omega", r.xi_omega},
+                   {"controller_file", r.controller_file.string()},
+                   {"curve_csv", r.curve_csv.string()},
+                   {"curve_png", r.curve_png.string()}};
+  if (r.case1 && r.case1_fbl) j["case1"] = {{"learned", goal_json(*r.case1)}, {"fbl", goal_json(*r.case1_fbl)}};
+  std::ofstream f(v.json);
+  f << j.dump(2) << "\n";
+  if (!f.flush()) throw std::runtime_error("train --json: cannot write " + v.json);
+}
+
 void run(const Values& v) {
   TrainOptions o;
   o.seed = v.seed;
@@ -119,6 +149,7 @@ void run(const Values& v) {
   if (!r.curve_png.empty()) std::printf(", %s", r.curve_png.c_str());
   std::printf("\n");
   if (!r.png_error.empty()) std::fprintf(stderr, "marc train: no PNG: %s\n", r.png_error.c_str());
+  if (!v.json.empty()) write_json(v, r);
   std::fflush(stdout);
   if (!r.converged) throw CLI::RuntimeError(1);
 }
@@ -143,6 +174,7 @@ void add_train_command(CLI::App& app) {
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
   cmd->add_flag("--quiet", v->quiet, "no progress output");
+  cmd->add_option("--json", v->json, "also write the summary (convergence, test MSE, case 1 of both controllers, files) to FILE");
   cmd->callback([v] { run(*v); });
 }
 

@@ -9,6 +9,7 @@
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
+#include <functional>
 #include <random>
 #include <thread>
 
@@ -121,6 +122,87 @@ TEST(MemoryStore, TheModeRecordRoundTripsAndABadRowIsNamed) {
     }
     EXPECT_EQ(s.revision(), 2) << "a refused row changes nothing";
   }
+  std::filesystem::remove_all(file.parent_path());
+}
+
+// Hand-edited or foreign rows are refused with the file, the table, the row and the fix — not
+// used without a word (r = 'abc' read as 0, -5, 1e300) or ended in "planner error stoi" (a bad
+// fault signature) or "no such column: id" without the file's name (another schema).
+TEST(MemoryStore, BadResourceAndControllerRowsAndAForeignSchemaAreNamed) {
+  const auto file = fresh_db("rows");
+  {
+    MemoryStore s(file);
+    ResourceMemory res;
+    res.r[4] = 10.0;
+    const Controller c = make_controller("7", 0.25);
+    ASSERT_TRUE(s.commit(&res, &c, nullptr));
+    EXPECT_EQ(s.load_resources(), res);
+    ASSERT_EQ(s.list_controllers().size(), 1u);
+    EXPECT_EQ(s.list_controllers()[0].fault_signature, (FaultSignature{1, 1, 1, 1, 2, 1, 2}));
+  }
+  const auto edit = [&](const char* sql) {
+    sqlite3* db = nullptr;
+    ASSERT_EQ(sqlite3_open(file.c_str(), &db), SQLITE_OK);
+    ASSERT_EQ(sqlite3_exec(db, sql, nullptr, nullptr, nullptr), SQLITE_OK) << sql;
+    sqlite3_close(db);
+  };
+  const auto error_of = [&](const std::function<void(MemoryStore&)>& read) {
+    MemoryStore s(file);
+    try {
+      read(s);
+    } catch (const std::runtime_error& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  for (const char* v : {"'abc'", "-5", "1e300", "0"}) {
+    const std::string sql = std::string("UPDATE resources SET r = ") + v + " WHERE module = 0;";
+    edit(sql.c_str());
+    const auto e = error_of([](MemoryStore& s) { (void)s.load_resources(); });
+    EXPECT_NE(e.find(file.string() + ": table resources, module 0: r "), std::string::npos) << v << ": " << e;
+    EXPECT_NE(e.find("DELETE FROM resources"), std::string::npos) << e;
+  }
+  edit("UPDATE resources SET r = 2.0 WHERE module = 0;");
+  EXPECT_EQ(error_of([](MemoryStore& s) { (void)s.load_resources(); }), "no error");
+  for (const char* sig : {"1,1,x", "1,1,1,1,1,1", "1,1,1,1,1,1,1,1", "1,1,1,1,1,1,999", "-1,1,1,1,1,1,1", ""}) {
+    edit((std::string("UPDATE controllers SET fault_signature = '") + sig + "' WHERE id = '7';").c_str());
+    const auto e = error_of([](MemoryStore& s) { (void)s.list_controllers(); });
+    EXPECT_NE(e.find(file.string() + ": table controllers, id '7': fault_signature '" + sig + "'"), std::string::npos)
+        << sig << ": " << e;
+    EXPECT_NE(e.find("DELETE FROM controllers WHERE id = '7';"), std::string::npos) << e;
+  }
+  // Another program's database under the planner's file name.
+  const auto foreign = file.parent_path() / "foreign.db";
+  {
+    sqlite3* db = nullptr;
+    ASSERT_EQ(sqlite3_open(foreign.c_str(), &db), SQLITE_OK);
+    ASSERT_EQ(sqlite3_exec(db, "CREATE TABLE controllers (seq INTEGER, name TEXT);", nullptr, nullptr, nullptr),
+              SQLITE_OK);
+    sqlite3_close(db);
+  }
+  try {
+    MemoryStore s(foreign);
+    ADD_FAILURE() << "a foreign schema was opened";
+  } catch (const std::runtime_error& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find(foreign.string()), std::string::npos) << what;
+    EXPECT_NE(what.find("table controllers is not the one of a marc planner memory (nothing was changed)"),
+              std::string::npos)
+        << what;
+    EXPECT_NE(what.find("delete or move the file"), std::string::npos) << what;
+  }
+  // Nothing was changed: still one table, no WAL mode.
+  {
+    sqlite3* db = nullptr;
+    ASSERT_EQ(sqlite3_open(foreign.c_str(), &db), SQLITE_OK);
+    sqlite3_stmt* q = nullptr;
+    ASSERT_EQ(sqlite3_prepare_v2(db, "SELECT count(*) FROM sqlite_master;", -1, &q, nullptr), SQLITE_OK);
+    ASSERT_EQ(sqlite3_step(q), SQLITE_ROW);
+    EXPECT_EQ(sqlite3_column_int(q, 0), 1);
+    sqlite3_finalize(q);
+    sqlite3_close(db);
+  }
+  EXPECT_FALSE(std::filesystem::exists(foreign.string() + "-wal"));
   std::filesystem::remove_all(file.parent_path());
 }
 

@@ -1,17 +1,17 @@
 # Unit tests of `marc train` (plant + brains in-process, no DDS). The trained-controller test
 # trains once (~10 s in Release); gnuplot (gnuplot-nox) is optional: the PNG test skips without.
+find_package(nlohmann_json REQUIRED)
 marc_add_gtest(marc_unit_train LABEL unit
   SOURCES
     plant_environment_test.cpp
     monitor_plant_test.cpp
     monitored_task_test.cpp
     train_test.cpp
-  LIBS marc::train marc_test_alloc
+  LIBS marc::train marc_test_alloc nlohmann_json::nlohmann_json
   TIMEOUT 300)
 
 # The trajectory-tracking task and the delay sweeps (docs/thesis-results.md): trains the default
 # controller once (marc train --seed 3, ~9 s), then ~60 runs of 60 s simulated (~20 ms each).
-find_package(nlohmann_json REQUIRED)
 marc_add_gtest(marc_unit_train_tracking LABEL unit
   SOURCES
     tracking_task_test.cpp

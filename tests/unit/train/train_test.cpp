@@ -3,6 +3,7 @@
 #include "marc/train/train.hpp"
 
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 
 #include <cstdio>
 #include <cstring>
@@ -253,8 +254,9 @@ TEST(TrainCli, ExitsNonZeroWhenNotConvergedAndWritesTheFiles) {
   add_train_command(app);
   const fs::path out = fresh_dir("cli");
   const std::string out_s = out.string();
+  const std::string json = (out / "train.json").string();
   std::vector<std::string> args{"marc", "train", "--seed", "4",      "--max-episodes",
-                                "2",    "--out", out_s,    "--quiet"};
+                                "2",    "--out", out_s,    "--quiet", "--json", json};
   std::vector<char*> argv;
   for (auto& a : args) argv.push_back(a.data());
   try {
@@ -266,6 +268,14 @@ TEST(TrainCli, ExitsNonZeroWhenNotConvergedAndWritesTheFiles) {
   }
   EXPECT_TRUE(fs::exists(out / "controller.json"));
   EXPECT_TRUE(fs::exists(out / "learning_curve.csv"));
+  // --json says the same, written before the non-zero exit.
+  std::ifstream jf(json);
+  ASSERT_TRUE(jf) << json;
+  const auto j = nlohmann::json::parse(jf);
+  EXPECT_FALSE(j["converged"].get<bool>());
+  EXPECT_EQ(j["seed"].get<std::uint64_t>(), 4u);
+  EXPECT_LE(j["learning_episodes"].get<int>(), 2);
+  EXPECT_EQ(j["controller_file"].get<std::string>(), (out / "controller.json").string());
   fs::remove_all(out);
 }
 

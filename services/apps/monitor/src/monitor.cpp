@@ -119,6 +119,7 @@ class Monitor::Impl {
       ctx_.waker.wait_for(std::chrono::milliseconds(held ? 10 : 200));
     }
     ctx_.drive.stop();
+    for (; !fv_held_.empty(); fv_held_.pop_front()) write_fault_vector(fv_held_.front());  // not lost at a stop
     ctx_.log.info("summary: steps {}, windows {}, alarms {}, steps lost on the way {}, skipped at the start {}, "
                   "windows not analysed (over {} steps missing) {}, missing steps held in analysed windows {}, steps "
                   "analysed with the estimate or reference of the step before (not written) {}, fault vectors held "
