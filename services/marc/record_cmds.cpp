@@ -384,6 +384,14 @@ int cmd_record(BusOptions& o, const RecordArgs& a) {
           {"vendor", join(r->vendors)},
           {"writers", join(r->writers)},
           {"recorder_vendor", own_vendor},
+          // What every discovered writer offers (the weakest of them), which is what `marc play`
+          // offers again; "reliability"/"durability" above are this recorder's reader.
+          {"offered_reliability", std::string(reliability_name(offered.reliability))},
+          {"offered_durability", std::string(durability_name(offered.durability))},
+          {"offered_deadline_ms",
+           offered.deadline == bus::kInfinite
+               ? std::string("infinite")
+               : std::to_string(std::chrono::duration_cast<std::chrono::milliseconds>(offered.deadline).count())},
       };
       r->channel = sink.add_channel(s->second, e.topic, std::move(md));
       std::fprintf(stderr, "marc record: recording %s (%s, %s, %s, writers: %s%s)\n", e.topic.c_str(),
@@ -678,12 +686,19 @@ int cmd_play(BusOptions& o, const PlayArgs& a) {
       p = std::make_unique<Played>();
       p->type = type;
       p->sample = type->create();
-      auto rel = md("reliability") == "reliable" ? bus::Reliability::kReliable : bus::Reliability::kBestEffort;
-      auto dur = md("durability") == "transient_local" ? bus::Durability::kTransientLocal : bus::Durability::kVolatile;
-      // A system topic's player offers at least what the system's writers offer: the recorder
-      // reads the streams the monitor analyses volatile, their writers keep a reliable history
-      // (stream_kept), and a monitor asking for it matches no writer that offers less.
-      if (part->qos().topics().count(ch.topic)) {
+      // What the recorded writers offered (recordings since 2026-12-24 say it), else what the
+      // recorder's reader asked.
+      const bool offered = !md("offered_reliability").empty();
+      auto rel = md(offered ? "offered_reliability" : "reliability") == "reliable" ? bus::Reliability::kReliable
+                                                                                  : bus::Reliability::kBestEffort;
+      auto dur = md(offered ? "offered_durability" : "durability") == "transient_local"
+                     ? bus::Durability::kTransientLocal
+                     : bus::Durability::kVolatile;
+      // An older recording of a system topic: its player offers at least what the system's
+      // writers offer: the recorder reads the streams the monitor analyses volatile, their writers
+      // keep a reliable history (stream_kept), and a monitor asking for it matches no writer that
+      // offers less.
+      if (!offered && part->qos().topics().count(ch.topic)) {
         const auto& w = part->qos().profile_for_topic(ch.topic);
         if (w.reliability == bus::Reliability::kReliable) rel = w.reliability;
         if (w.durability == bus::Durability::kTransientLocal) dur = w.durability;
