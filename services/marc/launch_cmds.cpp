@@ -5,7 +5,6 @@
 #include <cstdio>
 #include <ctime>
 #include <filesystem>
-#include <fstream>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <regex>
@@ -13,6 +12,7 @@
 
 #include "cli.hpp"
 #include "marc/base/paths.hpp"
+#include "marc/base/text_file.hpp"
 #include "marc/launch/chaos.hpp"
 #include "marc/launch/supervisor.hpp"
 #include "marc/launch/systemd.hpp"
@@ -38,15 +38,6 @@ nlohmann::json outcome_json(const service::Outcome& r) {
           {"shutdown_reason", r.shutdown_reason}};
 }
 namespace {
-
-// `text` and a newline into `path` (nothing when no path was given): --json, --report.
-void write_text(const std::string& path, const std::string& text, const char* what) {
-  if (path.empty()) return;
-  std::ofstream f(path);
-  if (!f) throw std::runtime_error(std::string(what) + ": cannot write " + path);
-  f << text << "\n";
-  if (!f.flush()) throw std::runtime_error(std::string(what) + ": writing " + path + " failed");
-}
 
 struct LaunchArgs {
   std::string system;

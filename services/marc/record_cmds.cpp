@@ -21,7 +21,6 @@
 #include <memory>
 #include <optional>
 #include <regex>
-#include <fstream>
 #include <set>
 #include <span>
 #include <string>
@@ -31,6 +30,7 @@
 
 #include "cli.hpp"
 #include "marc/base/cli.hpp"
+#include "marc/base/text_file.hpp"
 #include "marc/bus/tool_qos.hpp"
 #include "marc/bus/topics.hpp"
 #include "marc/record/info.hpp"
@@ -388,10 +388,7 @@ int cmd_record(BusOptions& o, const RecordArgs& a) {
           // offers again; "reliability"/"durability" above are this recorder's reader.
           {"offered_reliability", std::string(reliability_name(offered.reliability))},
           {"offered_durability", std::string(durability_name(offered.durability))},
-          {"offered_deadline_ms",
-           offered.deadline == bus::kInfinite
-               ? std::string("infinite")
-               : std::to_string(std::chrono::duration_cast<std::chrono::milliseconds>(offered.deadline).count())},
+          {"offered_deadline", bus::format_duration(offered.deadline)},
       };
       r->channel = sink.add_channel(s->second, e.topic, std::move(md));
       std::fprintf(stderr, "marc record: recording %s (%s, %s, %s, writers: %s%s)\n", e.topic.c_str(),
@@ -516,18 +513,15 @@ int cmd_record(BusOptions& o, const RecordArgs& a) {
               topics_recorded, secs);
   for (const auto& f : sink.files()) std::printf(" %s", f.c_str());
   std::printf("%s\n", service::StopSignal::requested() ? " (stopped by a signal)" : "");
-  if (!a.json.empty()) {
-    std::ofstream j(a.json);
-    j << nlohmann::json{{"domain", part->domain()},
-                        {"files", sink.files()},
-                        {"messages", total},
-                        {"seconds", secs},
-                        {"stopped_by_signal", service::StopSignal::requested()},
-                        {"topics", rows}}
-             .dump(2)
-      << "\n";
-    if (!j.flush()) throw std::runtime_error("record --json: cannot write " + a.json);
-  }
+  write_text(a.json,
+             nlohmann::json{{"domain", part->domain()},
+                            {"files", sink.files()},
+                            {"messages", total},
+                            {"seconds", secs},
+                            {"stopped_by_signal", service::StopSignal::requested()},
+                            {"topics", rows}}
+                 .dump(2),
+             "record --json");
   if (total == 0) {  // the job's own failure (exit-code table): the file holds nothing asked for
     std::fprintf(stderr,
                  "marc record: nothing recorded: no sample of the selected topics on domain %d in %.1f s (`marc "
@@ -807,18 +801,15 @@ int cmd_play(BusOptions& o, const PlayArgs& a) {
   }
   std::printf("played %llu messages of %s (%d round%s)\n", static_cast<unsigned long long>(played),
               a.file.c_str(), round, round == 1 ? "" : "s");
-  if (!a.json.empty()) {
-    nlohmann::json rows = nlohmann::json::array();
-    for (const auto& [t, p] : by_topic) {
-      rows.push_back({{"topic", t}, {"played", p->count}, {"undecodable", p->undecodable}, {"refused", p->refused}});
-    }
-    std::ofstream j(a.json);
-    j << nlohmann::json{{"file", a.file}, {"played", played}, {"rounds", round}, {"topics", rows},
-                        {"problems", reader->problems()}, {"truncated", reader->truncated()}}
-             .dump(2)
-      << "\n";
-    if (!j.flush()) throw std::runtime_error("play --json: cannot write " + a.json);
+  nlohmann::json rows = nlohmann::json::array();
+  for (const auto& [t, p] : by_topic) {
+    rows.push_back({{"topic", t}, {"played", p->count}, {"undecodable", p->undecodable}, {"refused", p->refused}});
   }
+  write_text(a.json,
+             nlohmann::json{{"file", a.file}, {"played", played}, {"rounds", round}, {"topics", rows},
+                            {"problems", reader->problems()}, {"truncated", reader->truncated()}}
+                 .dump(2),
+             "play --json");
   for (const auto& pr : reader->problems()) std::printf("skipped: %s\n", pr.c_str());
   if (reader->truncated()) std::printf("skipped: everything after byte %llu (%s)\n",
                                        static_cast<unsigned long long>(reader->truncation()->offset),

@@ -279,7 +279,7 @@ void add_topic_commands(CLI::App& app, BusOptions& opts, int& exit_code) {
   auto* info = topic->add_subcommand("info", "one topic: its profiles in the QoS file, every endpoint with what it offers "
                                              "or asks, and the readers that do not match a writer (and why)");
   info->add_option("TOPIC", v->info_topic, "topic name, e.g. marc/estimation/state")->required();
-  info->add_option("--wait", v->list_wait, "seconds to listen to discovery")->check(CLI::Range(0.1, 60.0))->capture_default_str();
+  info->add_option("--wait", v->list_wait, "seconds to listen to discovery")->check(CLI::Range(0.1, 60.0));
   opts.add_to(*info);
   info->callback([&opts, v, &exit_code] { exit_code = cmd_info(opts, v->info_topic, v->list_wait); });
 

@@ -189,7 +189,7 @@ TEST_F(RecordLockstep, BagInfoShowsTheSystemTopicsAndTheLatchedGoal) {
   // no deadline) apart from what this recorder's reader asked (the plain readers' volatile).
   EXPECT_EQ(st->metadata.at("offered_reliability"), "reliable");
   EXPECT_EQ(st->metadata.at("offered_durability"), "transient_local");
-  EXPECT_EQ(st->metadata.at("offered_deadline_ms"), "infinite");
+  EXPECT_EQ(st->metadata.at("offered_deadline"), "infinite");
   EXPECT_EQ(st->metadata.at("durability"), "volatile");
   // One estimate per step: the mission's steps plus what ran before the goal and after it.
   EXPECT_GE(static_cast<long>(st->message_count), steps_ * 95 / 100) << text;

@@ -2,10 +2,8 @@
 
 #include <sqlite3.h>
 
-#include <algorithm>
 #include <cmath>
 #include <optional>
-#include <sstream>
 #include <stdexcept>
 #include <utility>
 

@@ -4,12 +4,12 @@
 
 #include <algorithm>
 #include <cstdio>
-#include <fstream>
 #include <memory>
 #include <string>
 
 #include <nlohmann/json.hpp>
 
+#include "marc/base/text_file.hpp"
 #include "marc/train/train.hpp"
 
 namespace marc::train {
@@ -99,7 +99,7 @@ nlohmann::json goal_json(const GoalTaskResult& r) {
 }
 
 // --json FILE: what the summary lines say.
-void write_json(const Values& v, const TrainReport& r) {
+nlohmann::json summary_json(const Values& v, const TrainReport& r) {
   nlohmann::json j{{"seed", v.seed},
                    {"converged", r.converged},
                    {"learning_episodes", r.learning_episodes},
@@ -113,9 +113,7 @@ void write_json(const Values& v, const TrainReport& r) {
                    {"curve_csv", r.curve_csv.string()},
                    {"curve_png", r.curve_png.string()}};
   if (r.case1 && r.case1_fbl) j["case1"] = {{"learned", goal_json(*r.case1)}, {"fbl", goal_json(*r.case1_fbl)}};
-  std::ofstream f(v.json);
-  f << j.dump(2) << "\n";
-  if (!f.flush()) throw std::runtime_error("train --json: cannot write " + v.json);
+  return j;
 }
 
 void run(const Values& v) {
@@ -149,7 +147,7 @@ void run(const Values& v) {
   if (!r.curve_png.empty()) std::printf(", %s", r.curve_png.c_str());
   std::printf("\n");
   if (!r.png_error.empty()) std::fprintf(stderr, "marc train: no PNG: %s\n", r.png_error.c_str());
-  if (!v.json.empty()) write_json(v, r);
+  write_text(v.json, summary_json(v, r).dump(2), "train --json");
   std::fflush(stdout);
   if (!r.converged) throw CLI::RuntimeError(1);
 }

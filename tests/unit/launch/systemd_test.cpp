@@ -107,12 +107,11 @@ TEST(SystemdUnits, SystemdAnalyzeVerifiesThem) {
   const int rc = std::system(cmd.c_str());
   std::ifstream in(dir / "verify.out");
   const std::string out((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  // In a container without a running systemd, verify still parses every file; what it cannot
-  // check there (no D-Bus) is not ours. Every line it prints must be about that, not our keys.
+  // An unknown key or a bad value is only a warning to verify (exit 0): both are looked for too.
+  EXPECT_EQ(rc, 0) << out;
   EXPECT_EQ(out.find("Unknown key"), std::string::npos) << out;
   EXPECT_EQ(out.find("Invalid"), std::string::npos) << out;
   EXPECT_EQ(out.find("Failed to parse"), std::string::npos) << out;
-  (void)rc;
   fs::remove_all(dir);
 }
 

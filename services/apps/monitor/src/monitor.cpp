@@ -459,7 +459,7 @@ class Monitor::Impl {
   // bounded wait there always ran out and stalled the lockstep monitor), or after 100 ms (a
   // reader that died). 640 ms apart in real time, a window's predecessor has long been acked.
   void send(const monitor::FaultVector& out) {
-    if (fv_held_.empty() && (!published_ || fv_w_.wait_for_acks(bus::Duration(0)))) {
+    if (fv_held_.empty() && fv_w_.wait_for_acks(bus::Duration(0))) {  // (nothing written yet: acked)
       write_fault_vector(out);
       return;
     }
@@ -478,7 +478,6 @@ class Monitor::Impl {
     }
   }
   void write_fault_vector(const monitor::FaultVector& out) {
-    published_ = true;
     if (!fv_w_.write(out)) ctx_.log.error("window {}: fault vector refused (not published)", out.window());
   }
 
@@ -501,7 +500,6 @@ class Monitor::Impl {
   // lockstep), where a step that is late is a repair on the way; 16 when they come best effort.
   std::uint64_t give_up_ = 16;
   bool state_warned_ = false;
-  bool published_ = false;  // a fault vector was written (the next is held until it is acknowledged)
   std::deque<monitor::FaultVector> fv_held_;              // waiting for the one before's acknowledgement
   std::chrono::steady_clock::time_point fv_head_since_;  // when the first held one became first
   std::uint64_t fv_held_total_ = 0, fv_unacked_ = 0;
