@@ -413,7 +413,9 @@ int cmd_record(BusOptions& o, const RecordArgs& a) {
       const auto pub = info.source_timestamp_ns > 0 ? info.source_timestamp_ns : log;
       sink.write(r.channel, ++r.sequence, static_cast<std::uint64_t>(log),
                  static_cast<std::uint64_t>(pub), buf);
-      ++r.count;
+      // The first message of a channel: what is recorded now flows (a writer matched, not only
+      // discovered), the moment a script waits for before it starts a lockstep mission.
+      if (++r.count == 1) std::fprintf(stderr, "marc record: first message of %s\n", r.topic.c_str());
       // XCDR1 @final: a type whose first member is the Stamp has step at body offset 0. Told
       // from the first samples (one alone may match by chance, e.g. all zero bytes).
       if (r.stamp_first < 0) {

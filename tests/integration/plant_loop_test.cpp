@@ -166,7 +166,14 @@ TEST(PlantTick, CarriesTheReadingsOfItsStepsSensorSamples) {
   auto qos = std::make_shared<bus::QosFile>(bus::QosFile::load(bus::QosFile::default_path()));
   auto part = bus::make_participant({Vendor::kCycloneDds, domain, "test"}, qos);
   const auto clock = service::ClockMode::kRealtime;  // no controller needed: the watchdog zeroes
-  auto q = [&](std::string_view t) { return service::topic_qos(*qos, t, clock); };
+  // The profile's readers keep the newest 4 samples; this test, starved under load, polls late
+  // (a 20 ms poll missed 162 of 2994 samples in CI): it keeps them all, so what is lost is what
+  // the best-effort streams lost on the way.
+  auto q = [&](std::string_view t) {
+    auto x = service::topic_qos(*qos, t, clock);
+    x.depth = std::max(x.depth, 1000);
+    return x;
+  };
   bus::Waker w;
   bus::Reader<sensors::PlantTick> tick_r(*part, std::string(topics::kTick.name), q(topics::kTick.name), {&w, {}});
   bus::Reader<sensors::EncoderSample> enc_r(*part, std::string(topics::kEncoder.name), q(topics::kEncoder.name),

@@ -457,19 +457,46 @@ Steps steps_of(const std::vector<nlohmann::json>& samples) {
   return s;
 }
 
-// A Fast DDS recorder of a Cyclone lockstep mission, started first. A Fast DDS recorder makes
-// its readers on discovery (docs/recording.md §7): on a quiet machine it began at step 0 or 1 and
-// lost nothing; under ctest -j2 with two busy loops beside it (4 of 10 runs failed the old
-// "95 % of the steps, GAPS 0" check) its readers matched 34 to 760 steps into the mission, and,
-// starved, it lost steps (the kernel dropped its UDP datagrams, RcvbufErrors +13 405 in one run,
-// and the writers' 1024-deep history did not cover the repair). Neither is the recorder's to
-// fix; what it must do is say exactly what it lost and keep the rest whole. (A warm-up with the
-// system stepping without a mission is no way out: unloaded by navigation the lockstep loop runs
-// at ~3000 steps/s, 60 000 samples/s, and a Fast DDS recorder then lost 95 % of them.)
+// A Fast DDS recorder of a Cyclone lockstep mission. A Fast DDS recorder makes its readers on
+// discovery (docs/recording.md §7), so a mission started beside it runs on meanwhile: under
+// ctest -j2 with two busy loops its readers matched 34 to 760 steps into the mission, in CI
+// 1125 of 2135. The way to record a whole lockstep mission is the system without its goal
+// (nothing steps: the plant re-sends step 0 until the first commands, the navigator gives no
+// reference before a goal) and the goal once the recorder has the first message of the streams
+// of step 0. Starved, the recorder may still lose steps (the kernel dropped its UDP datagrams,
+// RcvbufErrors +13 405 in one run, and the writers' history did not cover the repair): not the
+// recorder's to fix; what it must do is say exactly what it lost and keep the rest whole.
 TEST(Record, RecordsOnFastDdsToo) {
   auto rec = start_recorder("fast", "fastdds", 152, {"--compression", "lz4"});
-  const long mission_steps = run_mission("fast", 152);
-  std::this_thread::sleep_for(1s);
+  // fbl-lockstep without its mission, and a plant that stops 65 steps after the goal (reached at
+  // step 2135, deterministic): at its goal the rover holds and lockstep would step on at ~3000
+  // steps/s. The other writers stay until the recorder has had their repairs (stopped at once,
+  // they took with them the samples it still lacked: it had 1473 to 1791 of 2135 steps).
+  {
+    std::ofstream f(tmp("fast.yaml"));
+    f << "version: 1\nname: fbl-lockstep-hold\ndomain: 152\ndds: cyclonedds\nclock: lockstep\nprocesses:\n"
+         "  - {name: plant, role: plant, args: [--max-steps, \"2200\"]}\n"
+         "  - {name: estimator, role: estimator}\n  - {name: navigator, role: navigator}\n"
+         "  - {name: fbl, role: fbl}\n";
+  }
+  marc::test::Child sup({marc(), "launch", tmp("fast.yaml"), "--no-mission", "--log-dir", tmp("fast_logs")},
+                        tmp("fast_launch.out"));
+  // Step 0 is the tick, the ground truth and the estimate (the sensors sample from step 1 on).
+  for (const char* t : {"marc/sim/tick", "marc/sim/ground_truth", "marc/estimation/state"}) {
+    ASSERT_FALSE(marc::test::wait_for_match(tmp("fast.err"), std::string("first message of ") + t, 60s).empty())
+        << t << "\n" << slurp(tmp("fast.err")) << slurp(tmp("fast_launch.out"));
+  }
+  ASSERT_EQ(run({marc(), "goal", "35", "35", "--domain", "152"}, tmp("fast_goal.out"), tmp("fast_goal.err")), 0)
+      << slurp(tmp("fast_goal.err"));
+  const std::string reached = marc::test::wait_for_match(tmp("fast_logs") + "/navigator.log",
+                                                         R"(step (\d+): goal \d+ reached at t)", 120s);
+  ASSERT_FALSE(reached.empty()) << slurp(tmp("fast_logs") + "/navigator.log");
+  const long mission_steps = std::stol(reached);
+  ASSERT_FALSE(marc::test::wait_for_match(tmp("fast_launch.out"), "launch: plant exit code 0", 60s).empty())
+      << slurp(tmp("fast_launch.out"));
+  std::this_thread::sleep_for(2s);  // the repairs of what the recorder lacks
+  sup.signal(SIGTERM);
+  EXPECT_EQ(sup.wait(30s), 0) << slurp(tmp("fast_launch.out"));
   rec->signal(SIGTERM);
   ASSERT_EQ(rec->wait(30s), 0) << slurp(tmp("fast.err"));
 
@@ -499,11 +526,19 @@ TEST(Record, RecordsOnFastDdsToo) {
     ASSERT_TRUE(gaps.count(t)) << t << "\n" << report;
     EXPECT_EQ(steps_of(all.at(t)).missing, gaps.at(t)) << t << "\n" << report;
   }
-  // The mission is in the file from the recorder's match to the end: at least half the steps
-  // (1308 of 2028 was the worst seen starved), at most 10 % of that span lost (57 of 2143).
-  const Steps s = steps_of(all.at("marc/estimation/state"));
-  EXPECT_GE(static_cast<long>(s.last - s.first + 1) * 2, mission_steps) << report;
-  EXPECT_GE(static_cast<long>(s.last) + 10, mission_steps) << report;
+  // The whole mission is in the file, from step 0 (recorded before the goal) to the goal, at
+  // most 10 % of it lost (57 of 2143 was the worst seen). What came after the goal (steps while
+  // the test saw the navigator's log and stopped the system) is not the mission's.
+  const auto& states = all.at("marc/estimation/state");
+  ASSERT_FALSE(states.empty());
+  EXPECT_GE(states.back()["stamp"]["step"].get<long>(), mission_steps) << report;
+  std::vector<nlohmann::json> mission;
+  for (const auto& j : states) {
+    if (j["stamp"]["step"].get<long>() <= mission_steps) mission.push_back(j);
+  }
+  const Steps s = steps_of(mission);
+  EXPECT_EQ(s.first, 0u) << report;
+  EXPECT_EQ(static_cast<long>(s.last), mission_steps) << report;
   EXPECT_EQ(s.last - s.first + 1, s.count + s.missing);
   EXPECT_LE(s.missing * 10, s.last - s.first + 1) << report;
 }
