@@ -14,7 +14,8 @@ add_library(marc_train
   src/train_cli.cpp
   src/tracking_task.cpp
   src/delay_sweep.cpp
-  src/delay_sweep_cli.cpp)
+  src/delay_sweep_cli.cpp
+  src/controller_check.cpp)
 add_library(marc::train ALIAS marc_train)
 target_include_directories(marc_train PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(marc_train PUBLIC marc::plant marc::brains CLI11::CLI11

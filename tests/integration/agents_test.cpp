@@ -285,4 +285,29 @@ TEST(Planner, AControllerWithATextIdInItsMemoryIsLeftOutAndThePlannerBoots) {
   EXPECT_EQ(after.list_controllers().size(), 2u);  // nothing deleted
 }
 
+// A controller file that fails the simulated test (issue 23 §2: here random weights, which drive
+// the rover nowhere near its references) does not drive: the planner exits with a configuration
+// error that names the file and the figures, and stores nothing in M_s.
+TEST(Planner, AControllerFileThatFailsTheSimulatedTestIsRefusedAtBoot) {
+  const auto dir = std::filesystem::temp_directory_path() / ("marc_planner_simtest_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  const auto db = dir / "p.db";
+  const auto file = dir / "random.json";
+  std::filesystem::remove(db);
+  const marc::brains::AgentTeam team(marc::brains::LearnerParams{}, 7);  // random initial weights
+  marc::brains::save_controller(marc::brains::export_controller(team, "random-7"), file);
+  const marc::test::DomainLease domain = marc::test::lease_domain();
+  marc::test::Child planner({bin("marc-planner"), "--domain", std::to_string(domain.id()), "--memory", db.string(),
+                             "--controller",
+                             file.string()},
+                            "", (dir / "planner.log").string());
+  EXPECT_EQ(planner.wait(30s), 2);
+  const auto log = slurp(dir / "planner.log");
+  EXPECT_NE(log.find(file.string() + ": controller 'random-7' failed its simulated test on the nominal rover: MSE v "),
+            std::string::npos)
+      << log;
+  marc::brains::MemoryStore after(db);
+  EXPECT_TRUE(after.list_controllers().empty());
+}
+
 }  // namespace

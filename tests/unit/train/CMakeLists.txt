@@ -7,6 +7,7 @@ marc_add_gtest(marc_unit_train LABEL unit
     monitor_plant_test.cpp
     monitored_task_test.cpp
     train_test.cpp
+    controller_check_test.cpp
   LIBS marc::train marc_test_alloc nlohmann_json::nlohmann_json
   TIMEOUT 300)
 

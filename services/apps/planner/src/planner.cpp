@@ -26,6 +26,7 @@
 #include "marc/brains/planner.hpp"
 #include "marc/service/convert.hpp"
 #include "marc/service/step_guard.hpp"
+#include "marc/train/controller_check.hpp"
 
 using Clock = std::chrono::steady_clock;
 
@@ -302,6 +303,11 @@ class Planner::Impl {
     st.solutions = numbered(store_.list_controllers());
     if (st.solutions.empty() && !a_.controller_file.empty()) {
       brains::Controller c = brains::load_controller_file(a_.controller_file);
+      // It drives only once it has passed the simulated test (issue 23 §2): a file that fails it
+      // is a configuration error (the next start fails the same way).
+      if (const auto chk = simulated_test(c); !chk.passed) {
+        throw bus::ConfigError(a_.controller_file + ": " + chk.message);
+      }
       c.provenance.notes = "marc train " + c.id;
       c.id = "1";
       if (auto r = store_.put_controller(c); !r.ok) throw std::runtime_error("memory: " + r.message);
@@ -633,6 +639,9 @@ class Planner::Impl {
       }
       learned.id = std::to_string(next_controller_id());
       learned.provenance.fault_signature = planner_.state().current_faults;
+      // Stored and activated only once it has passed the simulated test; a failed one is a failed
+      // session (the planner's rules retry or shut down), and the agents keep what they run.
+      if (const auto chk = simulated_test(learned); !chk.passed) throw std::runtime_error(chk.message);
       r.controller = std::move(learned);
       r.success = true;
     } catch (const std::exception& e) {
@@ -640,6 +649,20 @@ class Planner::Impl {
     }
     learned_ = r.controller;
     handle(r, "learned controller from " + from);
+  }
+
+  // train::check_controller, logged with its figures and its cost (the planner's pass waits).
+  train::ControllerCheck simulated_test(const brains::Controller& c) {
+    const auto t0 = std::chrono::steady_clock::now();
+    const train::ControllerCheck chk = train::check_controller(c);
+    const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    if (chk.passed) {
+      ctx_.log.info("step {}: controller {} passed its simulated test: MSE v {:.4f}, omega {:.4f} over {} steps "
+                    "({:.0f} ms)", step_, c.id, chk.mse_v, chk.mse_omega, chk.steps, ms);
+    } else {
+      ctx_.log.error("step {}: {} ({:.0f} ms)", step_, chk.message, ms);
+    }
+    return chk;
   }
 
   std::uint32_t next_controller_id() const {
