@@ -10,6 +10,9 @@ endif()
 if(MARC_BUILD_DDS)
   list(APPEND _dirs bus)
   if(MARC_BUILD_LIBS)
+    if(MARC_BUILD_RECORD)
+      list(APPEND _dirs record/live)  # Recorder and Player: the bus into MCAP files and back
+    endif()
     list(APPEND _dirs apps launch marc)  # the processes and the CLI wrap the plain libraries
   endif()
 endif()

@@ -13,5 +13,5 @@ add_custom_command(
   VERBATIM)
 add_executable(marc main.cpp topic_cmds.cpp mission_cmds.cpp launch_cmds.cpp record_cmds.cpp report_cmds.cpp
                ${_schema_cpp})
-target_link_libraries(marc PRIVATE marc::base marc::service marc::launch marc::train marc::record CLI11::CLI11
+target_link_libraries(marc PRIVATE marc::base marc::service marc::launch marc::train marc::record marc::record_live CLI11::CLI11
                       marc::warnings)

@@ -16,12 +16,8 @@ namespace marc::cli {
 
 using service::BusOptions;
 
-inline std::string_view reliability_name(bus::Reliability r) {
-  return r == bus::Reliability::kReliable ? "reliable" : "best_effort";
-}
-inline std::string_view durability_name(bus::Durability d) {
-  return d == bus::Durability::kTransientLocal ? "transient_local" : "volatile";
-}
+using bus::durability_name;
+using bus::reliability_name;
 
 // One run's outcome (service::wait_for_goal) as JSON: the --json rows of scenario and outcome.
 nlohmann::json outcome_json(const service::Outcome& r);

@@ -34,3 +34,10 @@ target_link_libraries(marc_mcap_conformance PRIVATE marc::record nlohmann_json::
 add_test(NAME Record.McapConformance
   COMMAND marc_mcap_conformance ${PROJECT_SOURCE_DIR}/tests/data/mcap-conformance)
 set_tests_properties(Record.McapConformance PROPERTIES LABELS unit TIMEOUT 120)
+
+# marc::record_live (Recorder, Player) on the in-memory bus: no DDS vendor, no process.
+if(TARGET marc::record_live)
+  marc_add_gtest(marc_unit_record_live LABEL unit
+    SOURCES live_test.cpp
+    LIBS marc::record_live marc::record)
+endif()

@@ -8,6 +8,7 @@
 #include <optional>
 #include <stdexcept>
 #include <string>
+#include <string_view>
 #include <vector>
 
 namespace marc::bus {
@@ -118,5 +119,12 @@ const char* unmet_request(const QosProfile& offered, const QosProfile& requested
 // "250ms", "2s", "1.5s", "100us", "infinite" -> Duration; nullopt when malformed.
 std::optional<Duration> parse_duration(const std::string& text);
 std::string format_duration(Duration d);
+// The policies' names as the QoS file writes them (and the recordings' channel metadata).
+inline std::string_view reliability_name(Reliability r) {
+  return r == Reliability::kReliable ? "reliable" : "best_effort";
+}
+inline std::string_view durability_name(Durability d) {
+  return d == Durability::kTransientLocal ? "transient_local" : "volatile";
+}
 
 }  // namespace marc::bus

@@ -1,0 +1,81 @@
+// marc::record::Recorder — DDS topics of a domain into MCAP files, behind `marc record`
+// (docs/recording.md). The CLI parses and prints; this is the transport part:
+//
+//   - one reader per topic: made at once for the system's topics (topics::all(), Cyclone DDS),
+//     on discovery for the others, or again when the writers offer less than it asks (the
+//     weakest policies every discovered writer offers, bus::weakest_offered);
+//   - every sample re-serialised to XCDR1 with its TypeEntry and written with its reception and
+//     source times; each channel's metadata says the recorder's reader QoS and what the writers
+//     offered;
+//   - per topic: messages, the vendors' lost / rejected counts, the stamp.step gaps of a
+//     strided stream, and what is missing from the file (also the file's marc.lost_samples).
+//
+//   marc::record::Recorder rec(*part, opts, &waker);
+//   while (!stop()) waker.wait_until(rec.poll());
+//   const marc::record::RecordSummary s = rec.finish();
+#pragma once
+
+#include <chrono>
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <optional>
+#include <regex>
+#include <string>
+#include <vector>
+
+#include "marc/bus/bus.hpp"
+#include "marc/record/writer.hpp"
+
+namespace marc::record {
+
+struct RecorderOptions {
+  std::string out = "marc.mcap";            ///< the file (with splitting: the parts' base name)
+  std::optional<std::regex> include;        ///< record only topics this matches (searched)
+  std::optional<std::regex> exclude;        ///< and not those this matches
+  WriterOptions writer;                     ///< compression, chunk size
+  SplitOptions split;                       ///< a new file after so many bytes / ns (0: never)
+  std::string schema_text;                  ///< every channel's schema: the build's IDL
+  std::string command;                      ///< the marc.recorder metadata's "command"
+  /// Progress and warnings, one line each without the newline (`marc record` prints them on
+  /// stderr): a channel made, its first message, an unknown type, incompatible QoS.
+  std::function<void(const std::string&)> say;
+};
+
+struct RecordedTopic {
+  std::string topic, type;
+  std::uint64_t messages = 0;
+  std::int64_t lost = 0;         ///< the readers' SAMPLE_LOST + SAMPLE_REJECTED
+  std::uint64_t gaps = 0;        ///< stamp.step gaps (a strided stream)
+  std::int64_t missing = 0;      ///< what the file lacks (marc.lost_samples)
+  std::uint64_t unserialisable = 0, invalid = 0;
+};
+
+struct RecordSummary {
+  std::vector<RecordedTopic> topics;  ///< the topics with a channel, by name
+  std::uint64_t messages = 0;
+  std::vector<std::string> files;
+};
+
+class Recorder {
+ public:
+  using Clock = std::chrono::steady_clock;
+  /// Opens the file(s) and makes the up-front readers. `waker` (may be null) is notified on every
+  /// sample and match. Throws record::Error when the file cannot be written.
+  Recorder(bus::Participant& part, RecorderOptions options, bus::Waker* waker);
+  ~Recorder();
+  Recorder(const Recorder&) = delete;
+  Recorder& operator=(const Recorder&) = delete;
+
+  /// One pass: discovery when due (every 200 ms, at once after a match), then every reader's
+  /// samples into the file. Returns when the next pass is due at the latest.
+  Clock::time_point poll();
+  /// The last discovery and pass, then the files finished (summary, metadata). Once.
+  RecordSummary finish();
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace marc::record

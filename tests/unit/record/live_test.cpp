@@ -1,0 +1,205 @@
+// marc::record::Recorder and Player on the in-memory bus (issue 17 item 5: the transport part of
+// `marc record` / `marc play` as a library): what a recording holds and says, and that playing
+// it gives a reader the same samples.
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cstring>
+#include <filesystem>
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "marc/bus/bus.hpp"
+#include "marc/bus/topics.hpp"
+#include "marc/record/player.hpp"
+#include "marc/record/reader.hpp"
+#include "marc/record/recorder.hpp"
+#include "marc/record/writer.hpp"
+
+using namespace marc;
+namespace fs = std::filesystem;
+
+namespace {
+
+std::shared_ptr<const bus::QosFile> qos() {
+  static auto q = std::make_shared<bus::QosFile>(bus::QosFile::load(bus::QosFile::default_path()));
+  return q;
+}
+
+std::unique_ptr<bus::Participant> participant(int domain, const std::string& name) {
+  return bus::make_participant({bus::Vendor::kMemory, domain, name}, qos());
+}
+
+std::string tmp(const std::string& name) {
+  return (fs::temp_directory_path() / ("marc_live_" + std::to_string(::getpid()) + "_" + name)).string();
+}
+
+const std::string kState(topics::kEstimate.name);
+
+estimation::StateEstimate state(std::uint64_t step) {
+  estimation::StateEstimate s;
+  s.stamp().step(step);
+  s.x(0.01 * static_cast<double>(step));
+  return s;
+}
+
+// A writer of the estimate writes steps 0..99 without 40..44; the recorder sees all it can.
+struct Recorded {
+  std::string file;
+  record::RecordSummary summary;
+  std::vector<std::string> said;
+};
+
+Recorded record_states(int domain, const std::string& name, record::RecorderOptions o = {}) {
+  Recorded out;
+  out.file = tmp(name + ".mcap");
+  auto rec_part = participant(domain, "recorder");
+  auto sys = participant(domain, "estimator");
+  o.out = out.file;
+  o.schema_text = "module marc { struct Test { long x; }; };";
+  o.command = "live_test";
+  o.say = [&out](const std::string& l) { out.said.push_back(l); };
+  bus::Waker waker;
+  record::Recorder rec(*rec_part, std::move(o), &waker);
+  bus::Writer<estimation::StateEstimate> w(*sys, kState, qos()->profile_for_topic(kState));
+  (void)rec.poll();  // discovers the writer, makes its reader
+  for (std::uint64_t n = 0; n < 100; ++n) {
+    if (n >= 40 && n < 45) continue;
+    EXPECT_TRUE(w.write(state(n)));
+    if (n % 10 == 0) (void)rec.poll();
+  }
+  out.summary = rec.finish();
+  return out;
+}
+
+TEST(RecorderLive, RecordsAStreamAndSaysWhatItLacks) {
+  const Recorded r = record_states(301, "stream");
+  ASSERT_EQ(r.summary.topics.size(), 1u);
+  const auto& t = r.summary.topics[0];
+  EXPECT_EQ(t.topic, kState);
+  EXPECT_EQ(t.type, "marc::estimation::StateEstimate");
+  EXPECT_EQ(t.messages, 95u);
+  EXPECT_EQ(t.gaps, 5u);     // steps 40..44
+  EXPECT_EQ(t.missing, 5);   // what marc.lost_samples says
+  EXPECT_EQ(t.invalid, 0u);
+  EXPECT_EQ(r.summary.messages, 95u);
+  ASSERT_EQ(r.summary.files.size(), 1u);
+  EXPECT_EQ(r.summary.files[0], r.file);
+  EXPECT_NE(std::find(r.said.begin(), r.said.end(), "first message of " + kState), r.said.end());
+  ASSERT_FALSE(r.said.empty());
+  EXPECT_EQ(r.said[0].rfind("recording " + kState + " (marc::estimation::StateEstimate, ", 0), 0u) << r.said[0];
+
+  record::McapReader reader(r.file);
+  ASSERT_EQ(reader.channels().size(), 1u);
+  const auto& ch = reader.channels().begin()->second;
+  EXPECT_EQ(ch.topic, kState);
+  const auto& w = qos()->profile_for_topic(kState);
+  EXPECT_EQ(ch.metadata.at("offered_reliability"), std::string(bus::reliability_name(w.reliability)));
+  EXPECT_EQ(ch.metadata.at("offered_durability"), std::string(bus::durability_name(w.durability)));
+  EXPECT_EQ(ch.metadata.at("recorder_vendor"), "memory");
+  EXPECT_EQ(reader.schemas().begin()->second.data, "module marc { struct Test { long x; }; };");
+  std::vector<std::uint64_t> steps;
+  reader.for_each_message([&](const record::MessageView& m) {
+    std::uint64_t step = 0;
+    std::memcpy(&step, m.data.data() + 4, 8);  // XCDR1: the Stamp's step first
+    steps.push_back(step);
+    return true;
+  });
+  ASSERT_EQ(steps.size(), 95u);
+  EXPECT_EQ(steps.front(), 0u);
+  EXPECT_EQ(steps.back(), 99u);
+  EXPECT_TRUE(std::is_sorted(steps.begin(), steps.end()));
+  std::map<std::string, record::StringMap> md;
+  for (const auto& m : reader.metadata()) md[m.name] = m.entries;
+  EXPECT_EQ(md["marc.lost_samples"][kState], "5");
+  EXPECT_EQ(md["marc.recorder"]["command"], "live_test");
+  EXPECT_EQ(md["marc.recorder"]["vendor"], "memory");
+  fs::remove(r.file);
+}
+
+TEST(RecorderLive, TakesOnlyTheSelectedTopics) {
+  record::RecorderOptions o;
+  o.exclude.emplace("estimation");
+  const Recorded r = record_states(302, "excluded", o);
+  EXPECT_TRUE(r.summary.topics.empty());
+  EXPECT_EQ(r.summary.messages, 0u);
+  fs::remove(r.file);
+}
+
+TEST(PlayerLive, GivesAReaderTheRecordedSamples) {
+  const Recorded r = record_states(303, "play");
+  auto part = participant(304, "player");
+  auto sub = participant(304, "monitor");
+  bus::Waker waker;
+  bus::Reader<estimation::StateEstimate> reader(*sub, kState, qos()->reader_profile_for_topic(kState), {&waker, {}});
+  record::PlayerOptions o;
+  o.file = r.file;
+  o.rate = 1000.0;  // 1 s of recording in 1 ms
+  o.wait_readers_s = 0;
+  std::vector<std::string> said;
+  o.say = [&said](const std::string& l) { said.push_back(l); };
+  record::Player player(o);
+  const record::PlaySummary s = player.play(*part, waker);
+  EXPECT_EQ(s.played, 95u);
+  EXPECT_EQ(s.rounds, 1);
+  EXPECT_FALSE(s.truncated);
+  ASSERT_EQ(s.topics.size(), 1u);
+  EXPECT_EQ(s.topics[0].topic, kState);
+  EXPECT_EQ(s.topics[0].played, 95u);
+  EXPECT_EQ(s.topics[0].undecodable, 0u);
+  // The recording's schema text is not this build's IDL: with no schema_text given, no layout is
+  // compared and nothing is said about it.
+  EXPECT_TRUE(said.empty()) << said.front();
+  std::vector<std::uint64_t> got;
+  estimation::StateEstimate e;
+  while (reader.take(e)) {
+    got.push_back(e.stamp().step());
+    EXPECT_DOUBLE_EQ(e.x(), 0.01 * static_cast<double>(e.stamp().step()));
+  }
+  // The reader's profile keeps the newest few (a stream): the last step is there, in order.
+  ASSERT_FALSE(got.empty());
+  EXPECT_EQ(got.back(), 99u);
+  EXPECT_TRUE(std::is_sorted(got.begin(), got.end()));
+  fs::remove(r.file);
+}
+
+TEST(PlayerLive, AFileItCannotReadOrPlayIsAConfigurationError) {
+  record::PlayerOptions o;
+  o.file = tmp("absent.mcap");
+  EXPECT_THROW(record::Player{o}, bus::ConfigError);
+  o.rate = 0;
+  EXPECT_THROW(record::Player{o}, bus::ConfigError);
+
+  // Every channel of a type this build does not know: nothing to play.
+  const std::string file = tmp("foreign.mcap");
+  {
+    record::McapWriter w;
+    w.open(file, {});
+    const auto sc = w.add_schema("other::Type", "omgidl", "module other { struct Type { long a; }; };");
+    const auto ch = w.add_channel(sc, "other/topic", "cdr", {{"type", "other::Type"}});
+    const std::vector<std::byte> data(8, std::byte{0});
+    w.write(ch, 1, 1, 1, data);
+    w.close();
+  }
+  o.file = file;
+  o.rate = 1;
+  std::vector<std::string> said;
+  o.say = [&said](const std::string& l) { said.push_back(l); };
+  record::Player player(o);
+  auto part = participant(305, "player");
+  bus::Waker waker;
+  try {
+    (void)player.play(*part, waker);
+    ADD_FAILURE() << "played a file of unknown types";
+  } catch (const bus::ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("no playable topic in " + file), std::string::npos) << e.what();
+  }
+  ASSERT_EQ(said.size(), 1u);
+  EXPECT_EQ(said[0], "other/topic (type 'other::Type', encoding 'cdr') is not playable by this build: skipped");
+  fs::remove(file);
+}
+
+}  // namespace
