@@ -13,6 +13,7 @@
 #include <regex>
 #include <sstream>
 #include <string>
+#include <thread>
 
 #include "marc/brains/control_agent.hpp"
 #include "marc/brains/controller.hpp"
@@ -308,6 +309,63 @@ TEST(Planner, AControllerFileThatFailsTheSimulatedTestIsRefusedAtBoot) {
       << log;
   marc::brains::MemoryStore after(db);
   EXPECT_TRUE(after.list_controllers().empty());
+}
+
+// The loss of the launcher (issue 23 §4): `marc launch` killed with SIGKILL, its planner gets the
+// parent-death SIGTERM, records the stop in its memory (the signal, that its launcher is gone,
+// the step and mode) and exits; the next planner on the memory says how the last run ended.
+TEST(Planner, KilledWithItsLauncherItRecordsTheAbortAndTheNextOneSaysSo) {
+  const auto dir = std::filesystem::temp_directory_path() / ("marc_planner_abort_" + std::to_string(::getpid()));
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  const auto db = dir / "p.db";
+  const marc::test::DomainLease domain = marc::test::lease_domain();
+  {
+    std::ofstream f(dir / "sys.yaml");
+    f << "version: 1\nname: planner-alone\ndomain: " << domain.id()
+      << "\ndds: cyclonedds\nclock: realtime\nprocesses:\n"
+         "  - {name: planner, role: planner, args: [--memory, \"" << db.string() << "\"]}\n";
+  }
+  marc::test::Child sup({bin("marc"), "launch", (dir / "sys.yaml").string(), "--no-mission", "--log-dir",
+                         (dir / "logs").string()},
+                        (dir / "launch.out").string());
+  const std::string pid = marc::test::wait_for_match((dir / "launch.out").string(),
+                                                     R"(planner \(planner, cyclonedds, host local\) started, pid (\d+))", 30s);
+  ASSERT_FALSE(pid.empty()) << slurp(dir / "launch.out");
+  const auto log = dir / "logs" / "planner.log";
+  ASSERT_FALSE(marc::test::wait_for_match(log.string(), R"(memory \S+ \(revision \d+\))", 30s).empty()) << slurp(log);
+  sup.signal(SIGKILL);
+  EXPECT_EQ(sup.wait(10s), 128 + SIGKILL);
+  const std::string recorded = marc::test::wait_for_match(log.string(), "stop recorded in [^\n]*", 20s);
+  ASSERT_FALSE(recorded.empty()) << slurp(log);
+  // Gone (reaped by init or a subreaper) before the journal is read.
+  const auto gone = std::chrono::steady_clock::now() + 10s;
+  while (::kill(std::stoi(pid), 0) == 0 && std::chrono::steady_clock::now() < gone) std::this_thread::sleep_for(50ms);
+  EXPECT_NE(::kill(std::stoi(pid), 0), 0) << "the planner outlived its launcher";
+
+  marc::brains::MemoryStore store(db);
+  const auto stops = store.stops();
+  ASSERT_EQ(stops.size(), 1u);
+  EXPECT_EQ(stops[0].cause.rfind("signal 15 (Terminated); its launcher is gone (parent " +
+                                     std::to_string(sup.pid()) + " -> ", 0), 0u)
+      << stops[0].cause;
+  EXPECT_FALSE(stops[0].launch.empty());  // MARC_LAUNCH_ID
+  EXPECT_FALSE(stops[0].mode.empty());
+  EXPECT_EQ(stops[0].time.size(), 20u) << stops[0].time;  // 2026-12-24T08:40:00Z
+
+  // The next planner on this memory, stopped by its own SIGTERM (its parent, this test, lives on).
+  marc::test::Child next({bin("marc-planner"), "--domain", std::to_string(domain.id()), "--memory", db.string()}, "",
+                         (dir / "next.log").string());
+  EXPECT_FALSE(marc::test::wait_for_match((dir / "next.log").string(),
+                                          "the last stop on record: [^\n]*its launcher is gone", 30s)
+                   .empty())
+      << slurp(dir / "next.log");
+  next.signal(SIGTERM);
+  EXPECT_EQ(next.wait(10s), 0);
+  const auto after = marc::brains::MemoryStore(db).stops();
+  ASSERT_EQ(after.size(), 2u);
+  EXPECT_EQ(after[1].cause, "signal 15 (Terminated)");
+  std::filesystem::remove_all(dir);
 }
 
 }  // namespace

@@ -24,6 +24,9 @@ CREATE TABLE IF NOT EXISTS planner_mode (
   active_controller TEXT NOT NULL, learning_attempts INTEGER NOT NULL, relearns INTEGER NOT NULL,
   windows_on_learned INTEGER NOT NULL, order_seq INTEGER NOT NULL, order_step INTEGER NOT NULL,
   order_budget REAL NOT NULL, launch TEXT NOT NULL);
+CREATE TABLE IF NOT EXISTS stops (
+  seq INTEGER PRIMARY KEY AUTOINCREMENT, time TEXT NOT NULL, launch TEXT NOT NULL,
+  step INTEGER NOT NULL CHECK (step >= 0), mode TEXT NOT NULL, cause TEXT NOT NULL);
 )sql";
 
 std::optional<PlannerMode> mode_of_text(const std::string& s) {
@@ -69,6 +72,8 @@ constexpr const char* kSelectMode =
     "SELECT mode, faults, active_controller, learning_attempts, relearns, windows_on_learned, order_seq, "
     "order_step, order_budget, launch FROM planner_mode WHERE id = 1;";
 constexpr const char* kSelectRevision = "SELECT value FROM meta WHERE key = 'revision';";
+constexpr const char* kSelectStops =
+    "SELECT time, launch, step, mode, cause FROM (SELECT * FROM stops ORDER BY seq DESC LIMIT ?1) ORDER BY seq;";
 
 // RAII prepared statement.
 class Stmt {
@@ -106,7 +111,8 @@ MemoryStore::MemoryStore(const std::filesystem::path& file) : path_(file) {
     const std::pair<const char*, const char*> ours[] = {{"resources", kSelectResources},
                                                          {"controllers", kListControllers},
                                                          {"planner_mode", kSelectMode},
-                                                         {"meta", kSelectRevision}};
+                                                         {"meta", kSelectRevision},
+                                                         {"stops", kSelectStops}};
     for (const auto& [table, sql] : ours) {
       Stmt exists(db_, "SELECT 1 FROM sqlite_master WHERE type = 'table' AND name = ?1;");
       sqlite3_bind_text(exists.get(), 1, table, -1, SQLITE_STATIC);
@@ -219,6 +225,52 @@ StoreStatus MemoryStore::write(const ResourceMemory* res, const Controller* cont
     return {false, path_.string() + ": commit failed: " + e.what()};
   }
   return {};
+}
+
+StoreStatus MemoryStore::record_stop(const StopRecord& stop) {
+  try {
+    exec("BEGIN IMMEDIATE;");
+    try {
+      Stmt ins(db_, "INSERT INTO stops(time, launch, step, mode, cause) VALUES (?1, ?2, ?3, ?4, ?5);");
+      sqlite3_bind_text(ins.get(), 1, stop.time.c_str(), -1, SQLITE_TRANSIENT);
+      sqlite3_bind_text(ins.get(), 2, stop.launch.c_str(), -1, SQLITE_TRANSIENT);
+      sqlite3_bind_int64(ins.get(), 3, static_cast<sqlite3_int64>(stop.step));
+      sqlite3_bind_text(ins.get(), 4, stop.mode.c_str(), -1, SQLITE_TRANSIENT);
+      sqlite3_bind_text(ins.get(), 5, stop.cause.c_str(), -1, SQLITE_TRANSIENT);
+      if (sqlite3_step(ins.get()) != SQLITE_DONE) throw std::runtime_error(sqlite3_errmsg(db_));
+      Stmt trim(db_, "DELETE FROM stops WHERE seq <= (SELECT MAX(seq) FROM stops) - ?1;");
+      sqlite3_bind_int64(trim.get(), 1, static_cast<sqlite3_int64>(kStopsKept));
+      if (sqlite3_step(trim.get()) != SQLITE_DONE) throw std::runtime_error(sqlite3_errmsg(db_));
+      exec("COMMIT;");
+    } catch (...) {
+      sqlite3_exec(db_, "ROLLBACK;", nullptr, nullptr, nullptr);
+      throw;
+    }
+  } catch (const std::exception& e) {
+    return {false, path_.string() + ": the stop was not recorded: " + e.what()};
+  }
+  return {};
+}
+
+std::vector<StopRecord> MemoryStore::stops(std::size_t n) const {
+  Stmt q(db_, kSelectStops);
+  sqlite3_bind_int64(q.get(), 1, static_cast<sqlite3_int64>(n));
+  std::vector<StopRecord> out;
+  const auto text = [&](int col) {
+    const auto* t = reinterpret_cast<const char*>(sqlite3_column_text(q.get(), col));
+    return std::string(t ? t : "");
+  };
+  while (sqlite3_step(q.get()) == SQLITE_ROW) {
+    StopRecord r;
+    r.time = text(0);
+    r.launch = text(1);
+    const sqlite3_int64 step = sqlite3_column_int64(q.get(), 2);
+    r.step = step > 0 ? static_cast<std::uint64_t>(step) : 0;
+    r.mode = text(3);
+    r.cause = text(4);
+    out.push_back(std::move(r));
+  }
+  return out;
 }
 
 ResourceMemory MemoryStore::load_resources() const {

@@ -1,5 +1,6 @@
 #include "marc/train/train.hpp"
 
+#include "marc/base/utc.hpp"
 #include "marc/brains/online_learning.hpp"
 
 #include <fcntl.h>
@@ -47,15 +48,6 @@ brains::TrainerParams default_trainer_params() {
 brains::LearnerParams default_learner_params() { return brains::trained_learner_params(); }
 
 namespace {
-
-std::string utc_now() {
-  const std::time_t t = std::time(nullptr);
-  std::tm tm{};
-  gmtime_r(&t, &tm);
-  std::array<char, 32> buf{};
-  (void)std::strftime(buf.data(), buf.size(), "%Y-%m-%dT%H:%M:%SZ", &tm);
-  return buf.data();
-}
 
 std::string format(const char* fmt, auto... args) {
   std::array<char, 1024> buf{};  // (the longest use, the provenance notes, is ~300)
@@ -250,7 +242,7 @@ TrainReport train(const TrainOptions& o, const ProgressCallback& progress) {
   rep.controller = brains::export_controller(
       team, format("marc-train-seed%llu", static_cast<unsigned long long>(o.seed)));
   auto& pv = rep.controller.provenance;
-  pv.created_utc = utc_now();
+  pv.created_utc = marc::utc_now();
   pv.seed = o.seed;
   pv.notes = format(
       "marc train: %d learning episodes, %d tests, test MSE v %.6g (m/s)^2 omega %.6g (rad/s)^2 "

@@ -206,6 +206,50 @@ TEST(MemoryStore, BadResourceAndControllerRowsAndAForeignSchemaAreNamed) {
   std::filesystem::remove_all(file.parent_path());
 }
 
+// The journal of stops (issue 23 §4): oldest first, the newest kStopsKept kept, the revision
+// untouched, and across a reopen; a foreign `stops` table is refused like the others.
+TEST(MemoryStore, TheJournalOfStopsKeepsTheNewestAndSurvivesAReopen) {
+  const auto file = fresh_db("stops");
+  std::int64_t revision = 0;
+  {
+    MemoryStore s(file);
+    EXPECT_TRUE(s.stops().empty());
+    revision = s.revision();
+    for (std::uint64_t i = 0; i < kStopsKept + 5; ++i) {
+      StopRecord r{"2026-12-24T08:00:00Z", "sys-" + std::to_string(i), i * 10, "running", "signal 15 (Terminated)"};
+      ASSERT_TRUE(s.record_stop(r).ok);
+    }
+    EXPECT_EQ(s.revision(), revision);
+  }
+  MemoryStore s(file);
+  const auto all = s.stops();
+  ASSERT_EQ(all.size(), kStopsKept);
+  EXPECT_EQ(all.front().launch, "sys-5");  // the first 5 are gone
+  EXPECT_EQ(all.back().launch, "sys-" + std::to_string(kStopsKept + 4));
+  EXPECT_EQ(all.back().step, (kStopsKept + 4) * 10);
+  EXPECT_EQ(all.back().mode, "running");
+  EXPECT_EQ(all.back().cause, "signal 15 (Terminated)");
+  const auto last = s.stops(1);
+  ASSERT_EQ(last.size(), 1u);
+  EXPECT_EQ(last[0].launch, all.back().launch);
+
+  const auto foreign = file.parent_path() / "foreign.db";
+  {
+    sqlite3* db = nullptr;
+    ASSERT_EQ(sqlite3_open(foreign.c_str(), &db), SQLITE_OK);
+    ASSERT_EQ(sqlite3_exec(db, "CREATE TABLE stops (id INTEGER, what TEXT);", nullptr, nullptr, nullptr), SQLITE_OK);
+    sqlite3_close(db);
+  }
+  try {
+    MemoryStore f(foreign);
+    ADD_FAILURE() << "a foreign stops table was opened";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("table stops is not the one of a marc planner memory"), std::string::npos)
+        << e.what();
+  }
+  std::filesystem::remove_all(file.parent_path());
+}
+
 TEST(MemoryStore, OpenFailureNamesTheFile) {
   try {
     MemoryStore s("/nonexistent_dir_marc/planner.db");

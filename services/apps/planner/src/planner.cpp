@@ -6,11 +6,14 @@
 // planner comes back with what it had stored.
 #include "marc/apps/planner.hpp"
 
+#include <unistd.h>
+
 #include <algorithm>
 #include <array>
 #include <atomic>
 #include <chrono>
 #include <cstdlib>
+#include <cstring>
 #include <deque>
 #include <map>
 #include <mutex>
@@ -20,6 +23,7 @@
 #include <vector>
 
 #include "agents_common.hpp"
+#include "marc/base/utc.hpp"
 #include "marc/brains/planner_ft.hpp"
 #include "marc/brains/memory_store.hpp"
 #include "marc/brains/monitor.hpp"
@@ -83,6 +87,12 @@ class Planner::Impl {
   int run() {
     ctx_.status.set_strength(static_cast<std::uint32_t>(strength_));
     started_ = Clock::now();
+    // How the last run on this memory ended (a launcher killed mid-mission leaves it here).
+    if (const auto last = store_.stops(1); !last.empty()) {
+      const auto& l = last.back();
+      ctx_.log.info("step 0: the last stop on record: {} (launch {}), step {}, mode {}: {}", l.time,
+                    l.launch.empty() ? "-" : l.launch, l.step, l.mode, l.cause);
+    }
     if (a_.peer.empty()) {
       take_over("");
     } else {
@@ -94,7 +104,28 @@ class Planner::Impl {
       pass();
       ctx_.waker.wait_until(wake_);
     }
+    record_stop();
     return 0;
+  }
+
+  // The stop on record (issue 23 §4): when, where, in which mode, and why — a signal, and whether
+  // the launcher that started this planner is gone (its parent-death signal is a SIGTERM too).
+  void record_stop() {
+    brains::StopRecord r;
+    r.time = marc::utc_now();
+    r.launch = launch_;
+    r.step = step_;
+    r.mode = active_ ? std::string(brains::to_string(planner_.state().mode)) : std::string("standby");
+    const int sig = service::StopSignal::signal_number();
+    r.cause = sig != 0 ? "signal " + std::to_string(sig) + " (" + ::strsignal(sig) + ")" : std::string("stopped");
+    if (const pid_t parent = ::getppid(); parent != parent_) {
+      r.cause += "; its launcher is gone (parent " + std::to_string(parent_) + " -> " + std::to_string(parent) + ")";
+    }
+    if (const auto st = store_.record_stop(r); !st) {
+      ctx_.log.error("step {}: {}", step_, st.message);
+    } else {
+      ctx_.log.info("step {}: stop recorded in {}: mode {}, {}", step_, a_.memory, r.mode, r.cause);
+    }
   }
 
   // One pass: what came on every reader, the leases, the holds, the standby arbitration and the
@@ -854,6 +885,7 @@ class Planner::Impl {
   };
   std::deque<HeldVector> held_fv_;  // alarms waiting for hold_ (and the vectors behind them)
   std::string launch_;  // MARC_LAUNCH_ID
+  const pid_t parent_ = ::getppid();  // the launcher's PID while it lives
   std::uint64_t seq_;
   brains::ModeRecord saved_mode_;                   // what the store holds (as far as this instance wrote it)
   std::optional<brains::ModeRecord> resume_order_;  // during a resume: the stored learning order

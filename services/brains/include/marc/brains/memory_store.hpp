@@ -23,6 +23,17 @@ namespace marc::brains {
 // What a store operation gives back: the project's one Status (marc/base/status.hpp).
 using StoreStatus = marc::Status;
 
+// Why and where a planner stopped (issue 23 §4): appended as it exits, read at the next start,
+// so a mission ended by the loss of its launcher is on record. `time` UTC, ISO 8601.
+struct StopRecord {
+  std::string time;
+  std::string launch;  // MARC_LAUNCH_ID ("" without one)
+  std::uint64_t step = 0;
+  std::string mode;    // the planner's mode then (idle, running, learning, shutdown; standby)
+  std::string cause;   // e.g. "signal 15 (Terminated); its launcher is gone (parent 4711 -> 1)"
+};
+inline constexpr std::size_t kStopsKept = 100;  // the journal's oldest rows beyond go
+
 class MemoryStore {
  public:
   explicit MemoryStore(const std::filesystem::path& file);
@@ -50,6 +61,11 @@ class MemoryStore {
   // unknown mode, a bad signature: edited by hand) throws std::runtime_error naming the file,
   // the column and the fix; nothing is changed.
   std::optional<ModeRecord> load_mode() const;
+
+  // Appends to the journal of stops (the newest kStopsKept are kept); the revision stays.
+  [[nodiscard]] StoreStatus record_stop(const StopRecord& stop);
+  // The last `n` stops, oldest first.
+  std::vector<StopRecord> stops(std::size_t n = kStopsKept) const;
 
   ResourceMemory load_resources() const;  // defaults when never written
   std::optional<Controller> get_controller(const std::string& id) const;
