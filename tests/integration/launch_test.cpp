@@ -66,6 +66,43 @@ TEST(Launch, AKilledChildIsRestartedAndTheMissionStillEndsWell) {
   EXPECT_NE(out.find("fbl            fbl        fastdds     local   stopped     1"), std::string::npos) << out;
 }
 
+// A controller whose process did not run for 2 s (SIGSTOP, then SIGCONT) answers none of the
+// backlog that queued meanwhile (issue 23 §3): before, marc-fbl sent 791 commands for steps long
+// past (4 wheels x 198 steps), which the plant refused as late. On both vendors.
+void a_resumed_controller_answers_no_backlog(const std::string& vendor, const std::string& tag) {
+  const marc::test::DomainLease domain = marc::test::lease_domain();
+  marc::test::Child sup({marc(), "launch", "fbl-realtime", "--dds", vendor, "--domain", std::to_string(domain.id()),
+                         "--no-mission", "--log-dir", tmp(tag)},
+                        tmp(tag + ".out"));
+  const std::string pid =
+      wait_for(tmp(tag + ".out"), R"(fbl \(fbl, \w+, host local\) started, pid (\d+))", 30s);
+  ASSERT_FALSE(pid.empty()) << slurp(tmp(tag + ".out"));
+  const std::string plant_log = tmp(tag) + "/plant.log", fbl_log = tmp(tag) + "/fbl.log";
+  // The commands flow (the watchdog released the wheels), then 1 s of them: the inputs' floor.
+  ASSERT_FALSE(wait_for(plant_log, R"(wheels zeroed mask 0x0 \(was 0xf\))", 30s).empty()) << slurp(plant_log);
+  std::this_thread::sleep_for(1s);
+  ASSERT_EQ(::kill(std::stoi(pid), SIGSTOP), 0);
+  std::this_thread::sleep_for(2s);
+  ASSERT_EQ(::kill(std::stoi(pid), SIGCONT), 0);
+  const std::string skipped =
+      wait_for(fbl_log, R"(did not run for \d+ ms \(stopped, or starved of the CPU\): (\d+) stale input)", 10s);
+  ASSERT_FALSE(skipped.empty()) << slurp(fbl_log);
+  EXPECT_GE(std::stoi(skipped), 150) << slurp(fbl_log);  // ~198 steps of 10 ms
+  std::this_thread::sleep_for(1s);  // commanding again
+  sup.signal(SIGTERM);
+  EXPECT_EQ(sup.wait(30s), 0) << slurp(tmp(tag + ".out"));
+  const std::string late = wait_for(plant_log, R"(summary: [^\n]*late commands (\d+))", 5s);
+  ASSERT_FALSE(late.empty()) << slurp(plant_log);
+  EXPECT_LE(std::stoi(late), 8) << slurp(plant_log);  // at most the last 2 steps' of 4 wheels
+}
+
+TEST(Launch, AControllerResumedAfterAStallAnswersNoneOfItsBacklog) {
+  a_resumed_controller_answers_no_backlog("fastdds", "stall_fast");
+}
+TEST(Launch, OnCycloneAControllerResumedAfterAStallAnswersNoneOfItsBacklog) {
+  a_resumed_controller_answers_no_backlog("cyclonedds", "stall_cyc");
+}
+
 TEST(Launch, SigtermStopsEveryChildItStarted) {
   marc::test::Child sup({marc(), "launch", "fbl-lockstep", "--domain", "148", "--no-mission",
                          "--log-dir", tmp("c")},

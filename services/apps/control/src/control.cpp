@@ -25,6 +25,8 @@
 
 namespace marc::apps {
 
+constexpr std::chrono::milliseconds kIdle{200};  // the longest wait for a sample between passes (a stall is longer)
+
 using agents::AgentMode;
 
 class Control::Impl {
@@ -38,7 +40,7 @@ class Control::Impl {
         agent_id_(ctx.opt.agent_id.substr(0, 32)),
         cmd_w_(ctx.participant, std::string(topics::kWheelCommand.name), command_qos(ctx, strength)),
         learned_w_(ctx.participant, std::string(topics::kLearnedController.name)),
-        in_(ctx.participant, ctx.opt.clock, ctx.drive.hooks()),
+        in_(ctx.participant, ctx.opt.clock, ctx.drive.hooks(), kIdle),
         active_r_(ctx.participant, std::string(topics::kActiveController.name), {&ctx.waker, {}}),
         memory_r_(ctx.participant, std::string(topics::kControllerMemory.name), {&ctx.waker, {}}),
         command_r_(ctx.participant, std::string(topics::kAgentCommand.name), {&ctx.waker, {}}) {}
@@ -50,7 +52,7 @@ class Control::Impl {
       service::Drive::Pass p(ctx_.drive);
       set_mode(AgentMode::MODE_IDLE, "waiting for the planner (task enable + active controller)");
     }
-    service::serve(ctx_, [this] { pass(); }, std::chrono::milliseconds(200));
+    service::serve(ctx_, [this] { pass(); }, kIdle);
     return 0;
   }
 
@@ -173,6 +175,7 @@ class Control::Impl {
 
   void step() {
     const auto due = in_.poll();
+    in_.log_resumed(ctx_.log);
     if (due == service::ControllerInputs::Due::kNothing) return;
     if (due == service::ControllerInputs::Due::kNewStep && !ready_for_lockstep()) return;
     const auto n = in_.step();

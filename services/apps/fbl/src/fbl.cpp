@@ -14,13 +14,15 @@
 
 namespace marc::apps {
 
+constexpr std::chrono::milliseconds kIdle{500};  // the longest wait for a sample between passes (a stall is longer)
+
 class Fbl::Impl {
  public:
   explicit Impl(service::Context& ctx)
       : ctx_(ctx),
         fbl_(cfg_.rover, cfg_.motor, cfg_.fbl),
         cmd_w_(service::make_writer(ctx.participant, topics::kWheelCommand, ctx.opt.clock)),
-        in_(ctx.participant, ctx.opt.clock, ctx.drive.hooks()) {}
+        in_(ctx.participant, ctx.opt.clock, ctx.drive.hooks(), kIdle) {}
 
   ~Impl() { ctx_.drive.stop(); }  // before the members a listener's pass uses go
 
@@ -29,7 +31,7 @@ class Fbl::Impl {
       service::Drive::Pass p(ctx_.drive);
       ctx_.status.set_mode(agents::AgentMode::MODE_RUNNING, "baseline fbl");
     }
-    service::serve(ctx_, [this] { pass(); }, std::chrono::milliseconds(500));
+    service::serve(ctx_, [this] { pass(); }, kIdle);
     return 0;
   }
 
@@ -41,6 +43,7 @@ class Fbl::Impl {
 
   void step() {
     const auto due = in_.poll();
+    in_.log_resumed(ctx_.log);
     if (due == service::ControllerInputs::Due::kNothing) return;
     const auto n = in_.step();
     if (due == service::ControllerInputs::Due::kResend) {
