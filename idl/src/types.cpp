@@ -97,6 +97,8 @@ TypeEntry make_entry() {
       [](const std::uint8_t* d, std::size_t n, std::string* why) { return cdr_check<T>(d, n, why); },
       &cdr_layout<T>,
       &key_hash<T>,
+      Reflect<T>::kSchemaIdl,
+      Reflect<T>::kLayoutHash,
   };
 }
 

@@ -68,7 +68,6 @@ int cmd_record(BusOptions& o, const RecordArgs& a) {
   ro.writer.chunk_size = a.chunk_size;
   ro.split.max_bytes = static_cast<std::uint64_t>(a.split_size_mb * 1024.0 * 1024.0);
   ro.split.max_duration_ns = static_cast<std::uint64_t>(a.split_duration_s * 1e9);
-  ro.schema_text = std::string(schema_idl_text());
   ro.command = command_line();
   ro.say = [](const std::string& line) { std::fprintf(stderr, "marc record: %s\n", line.c_str()); };
 

@@ -14,6 +14,7 @@
 
 #include "marc/bus/bus.hpp"
 #include "marc/bus/topics.hpp"
+#include "marc/types/types.hpp"
 #include "marc/record/player.hpp"
 #include "marc/record/reader.hpp"
 #include "marc/record/recorder.hpp"
@@ -59,7 +60,6 @@ Recorded record_states(int domain, const std::string& name, record::RecorderOpti
   auto rec_part = participant(domain, "recorder");
   auto sys = participant(domain, "estimator");
   o.out = out.file;
-  o.schema_text = "module marc { struct Test { long x; }; };";
   o.command = "live_test";
   o.say = [&out](const std::string& l) { out.said.push_back(l); };
   bus::Waker waker;
@@ -100,7 +100,11 @@ TEST(RecorderLive, RecordsAStreamAndSaysWhatItLacks) {
   EXPECT_EQ(ch.metadata.at("offered_reliability"), std::string(bus::reliability_name(w.reliability)));
   EXPECT_EQ(ch.metadata.at("offered_durability"), std::string(bus::durability_name(w.durability)));
   EXPECT_EQ(ch.metadata.at("recorder_vendor"), "memory");
-  EXPECT_EQ(reader.schemas().begin()->second.data, "module marc { struct Test { long x; }; };");
+  // The schema is the type's own IDL, and the channel names its layout.
+  const auto& entry = types::entry_of<estimation::StateEstimate>();
+  EXPECT_EQ(reader.schemas().begin()->second.data, std::string(entry.schema_idl));
+  EXPECT_EQ(reader.schemas().begin()->second.encoding, "omgidl");
+  EXPECT_EQ(ch.metadata.at("layout_hash"), record::layout_hash_text(entry.layout_hash));
   std::vector<std::uint64_t> steps;
   reader.for_each_message([&](const record::MessageView& m) {
     std::uint64_t step = 0;
@@ -150,9 +154,7 @@ TEST(PlayerLive, GivesAReaderTheRecordedSamples) {
   EXPECT_EQ(s.topics[0].topic, kState);
   EXPECT_EQ(s.topics[0].played, 95u);
   EXPECT_EQ(s.topics[0].undecodable, 0u);
-  // The recording's schema text is not this build's IDL: with no schema_text given, no layout is
-  // compared and nothing is said about it.
-  EXPECT_TRUE(said.empty()) << said.front();
+  EXPECT_TRUE(said.empty()) << said.front();  // the same layout: nothing to say
   std::vector<std::uint64_t> got;
   estimation::StateEstimate e;
   while (reader.take(e)) {
@@ -164,6 +166,39 @@ TEST(PlayerLive, GivesAReaderTheRecordedSamples) {
   EXPECT_EQ(got.back(), 99u);
   EXPECT_TRUE(std::is_sorted(got.begin(), got.end()));
   fs::remove(r.file);
+}
+
+// A recording whose layout hash is not this build's (the IDL changed since): the player says so
+// for the topic, and its samples, which do not decode, are counted, not played.
+TEST(PlayerLive, ARecordingOfAnotherLayoutIsNamedAndItsSamplesCounted) {
+  const std::string file = tmp("other_layout.mcap");
+  const auto& entry = types::entry_of<estimation::StateEstimate>();
+  {
+    record::McapWriter w;
+    w.open(file, {});
+    const auto sc = w.add_schema(std::string(entry.name), "omgidl", std::string(entry.schema_idl));
+    const auto ch = w.add_channel(sc, kState, "cdr",
+                                  {{"type", std::string(entry.name)}, {"layout_hash", "0123456789abcdef"},
+                                   {"offered_reliability", "reliable"}, {"offered_durability", "volatile"}});
+    const std::vector<std::byte> data(12, std::byte{0});  // too short for a StateEstimate
+    w.write(ch, 1, 1, 1, data);
+    w.close();
+  }
+  record::PlayerOptions o;
+  o.file = file;
+  o.wait_readers_s = 0;
+  std::vector<std::string> said;
+  o.say = [&said](const std::string& l) { said.push_back(l); };
+  record::Player player(o);
+  auto part = participant(306, "player");
+  bus::Waker waker;
+  const record::PlaySummary s = player.play(*part, waker);
+  EXPECT_EQ(s.played, 0u);
+  EXPECT_EQ(s.undecodable, 1u);
+  ASSERT_FALSE(said.empty());
+  EXPECT_EQ(said[0].rfind(kState + ": the recording's marc::estimation::StateEstimate has another layout", 0), 0u)
+      << said[0];
+  fs::remove(file);
 }
 
 TEST(PlayerLive, AFileItCannotReadOrPlayIsAConfigurationError) {

@@ -377,6 +377,12 @@ struct TypeEntry {
   // A hash of the @key fields' values (0 for a type without keys): the instance a sample
   // belongs to, for a backend that keeps history per instance (the in-memory bus).
   std::uint64_t (*key_hash)(const void*);
+  // The type's own IDL (it, and the structs and enums it uses, dependencies first, fully scoped):
+  // a recording's schema for its channels (docs/recording.md), ~0.2-1.2 KB instead of all 17 KB.
+  std::string_view schema_idl;
+  // FNV-1a 64 of what the bytes depend on (field names, types, bounds, enumerators; not @range),
+  // as the generator computed it: the same on both sides means the same layout.
+  std::uint64_t layout_hash;
 };
 
 const std::vector<TypeEntry>& type_registry();

@@ -33,6 +33,12 @@ struct Played {
 
 }  // namespace
 
+std::string layout_hash_text(std::uint64_t hash) {
+  char b[17];
+  std::snprintf(b, sizeof b, "%016llx", static_cast<unsigned long long>(hash));
+  return b;
+}
+
 std::string struct_layout(std::string_view idl, std::string_view scoped) {
   const auto colon = scoped.rfind("::");
   const std::string name(colon == std::string_view::npos ? scoped : scoped.substr(colon + 2));
@@ -137,10 +143,18 @@ struct Player::Impl {
         }
         p->writer = part.create_writer({ch.topic, type}, q, [&waker](const bus::Event&) { waker.notify(); });
       }
-      if (auto sc = reader->schemas().find(ch.schema_id);
-          sc != reader->schemas().end() && !p->other_layout && !opt.schema_text.empty()) {
-        const std::string recorded = struct_layout(sc->second.data, tname);
-        if (!recorded.empty() && recorded != struct_layout(opt.schema_text, tname)) {
+      // Another layout than this build's: the recording's layout hash (files since 2026-12-24),
+      // else its schema's struct definition against this build's whole IDL.
+      if (!p->other_layout) {
+        bool other = false;
+        if (const std::string h = md("layout_hash"); !h.empty()) {
+          other = h != layout_hash_text(type->layout_hash);
+        } else if (auto sc = reader->schemas().find(ch.schema_id);
+                   sc != reader->schemas().end() && !opt.schema_text.empty()) {
+          const std::string recorded = struct_layout(sc->second.data, tname);
+          other = !recorded.empty() && recorded != struct_layout(opt.schema_text, tname);
+        }
+        if (other) {
           p->other_layout = true;
           say(ch.topic + ": the recording's " + tname +
               " has another layout than this build's (the IDL changed since it was recorded): its samples will "

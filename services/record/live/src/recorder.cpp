@@ -13,6 +13,7 @@
 #include "marc/bus/tool_qos.hpp"
 #include "marc/bus/topics.hpp"
 #include "marc/record/info.hpp"
+#include "marc/record/player.hpp"
 
 namespace marc::record {
 
@@ -307,7 +308,7 @@ struct Recorder::Impl {
       r->vendors = offered.vendors;
       const std::string tname(type->name);
       auto s = schemas.find(tname);
-      if (s == schemas.end()) s = schemas.emplace(tname, sink.add_schema(tname, opt.schema_text)).first;
+      if (s == schemas.end()) s = schemas.emplace(tname, sink.add_schema(tname, std::string(type->schema_idl))).first;
       const auto rel_name = [](bus::Reliability x) { return std::string(bus::reliability_name(x)); };
       const auto dur_name = [](bus::Durability x) { return std::string(bus::durability_name(x)); };
       StringMap md{
@@ -326,6 +327,8 @@ struct Recorder::Impl {
           {"offered_reliability", rel_name(offered.reliability)},
           {"offered_durability", dur_name(offered.durability)},
           {"offered_deadline", bus::format_duration(offered.deadline)},
+          // The schema's layout (TypeEntry::layout_hash): what `marc play` compares with its build's.
+          {"layout_hash", layout_hash_text(type->layout_hash)},
       };
       r->channel = sink.add_channel(s->second, e.topic, std::move(md));
       say("recording " + e.topic + " (" + tname + ", " + rel_name(r->qos.reliability) + ", " +

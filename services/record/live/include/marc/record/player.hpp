@@ -28,7 +28,7 @@ struct PlayerOptions {
   double start_s = 0, end_s = 0;      ///< the span of the recording (end 0: to its end)
   bool loop = false;                  ///< again from the start until stop()
   double wait_readers_s = 5.0;        ///< bounded wait for every writer to have a reader
-  std::string schema_text;            ///< this build's IDL: a recorded layout that differs is named
+  std::string schema_text;            ///< this build's whole IDL: the layout check of files without layout_hash
   std::function<void(const std::string&)> say;  ///< warnings and the progress line (stderr)
   std::function<bool()> stop;                   ///< asked between messages (null: never)
 };
@@ -64,6 +64,9 @@ class Player {
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };
+
+/// A layout hash as the channel metadata writes it: 16 lower-case hex digits.
+std::string layout_hash_text(std::uint64_t hash);
 
 /// The definition of struct `scoped` (found by its last name) in an IDL text, with comments and
 /// whitespace removed; empty when the text has none. A recording's layout of a type and this

@@ -5,8 +5,8 @@
 //     on discovery for the others, or again when the writers offer less than it asks (the
 //     weakest policies every discovered writer offers, bus::weakest_offered);
 //   - every sample re-serialised to XCDR1 with its TypeEntry and written with its reception and
-//     source times; each channel's metadata says the recorder's reader QoS and what the writers
-//     offered;
+//     source times; a type's schema is its own IDL (TypeEntry::schema_idl), each channel's
+//     metadata says the recorder's reader QoS, what the writers offered and the layout hash;
 //   - per topic: messages, the vendors' lost / rejected counts, the stamp.step gaps of a
 //     strided stream, and what is missing from the file (also the file's marc.lost_samples).
 //
@@ -35,7 +35,6 @@ struct RecorderOptions {
   std::optional<std::regex> exclude;        ///< and not those this matches
   WriterOptions writer;                     ///< compression, chunk size
   SplitOptions split;                       ///< a new file after so many bytes / ns (0: never)
-  std::string schema_text;                  ///< every channel's schema: the build's IDL
   std::string command;                      ///< the marc.recorder metadata's "command"
   /// Progress and warnings, one line each without the newline (`marc record` prints them on
   /// stderr): a channel made, its first message, an unknown type, incompatible QoS.
