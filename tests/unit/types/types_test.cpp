@@ -3,6 +3,7 @@
 
 #include <cmath>
 #include <limits>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -121,6 +122,35 @@ TEST(Types, IdlTextIsEmbeddedForRecordings) {
   const auto t = types::idl_text();
   EXPECT_NE(t.find("struct EncoderSample"), std::string::npos);
   EXPECT_NE(t.find("module agents"), std::string::npos);
+}
+
+// Every type's own schema (issue 22 item 3): it defines the type and what it uses, and no other
+// top-level struct; the layout hashes tell the 20 types apart.
+TEST(Types, EachTypeHasItsOwnSchemaAndLayoutHash) {
+  std::set<std::uint64_t> hashes;
+  for (const auto& e : types::type_registry()) {
+    const std::string name(e.name);
+    const std::string last = name.substr(name.rfind("::") + 2);
+    const std::string idl(e.schema_idl);
+    EXPECT_NE(idl.find("@final struct " + last + " {"), std::string::npos) << name << "\n" << idl;
+    EXPECT_EQ(idl.find("//"), std::string::npos) << name;  // no comments
+    EXPECT_LT(idl.size(), 2000u) << name;                  // the whole IDL is 17 KB
+    EXPECT_NE(e.layout_hash, 0u) << name;
+    hashes.insert(e.layout_hash);
+  }
+  EXPECT_EQ(hashes.size(), types::type_registry().size());
+  // What a type uses comes first, fully scoped; what it does not use is not there.
+  const std::string c(types::entry_of<control::Controller>().schema_idl);
+  const auto stamp = c.find("@final struct Stamp {"), origin = c.find("enum ControllerOrigin {"),
+             self = c.find("@final struct Controller {");
+  ASSERT_NE(stamp, std::string::npos) << c;
+  ASSERT_NE(origin, std::string::npos) << c;
+  EXPECT_LT(stamp, self);
+  EXPECT_LT(origin, self);
+  EXPECT_NE(c.find("marc::control::ControllerOrigin origin;"), std::string::npos) << c;
+  EXPECT_NE(c.find("sequence<double, 1024> weights;"), std::string::npos) << c;
+  EXPECT_NE(c.find("@key uint32 id;"), std::string::npos) << c;
+  EXPECT_EQ(c.find("struct StateEstimate"), std::string::npos) << c;
 }
 
 // TypeEntry::key_hash is the instance a sample belongs to (the memory bus keeps history per
