@@ -12,16 +12,24 @@
 
 namespace marc::test {
 
-inline std::filesystem::path train_controller(const std::filesystem::path& dir) {
+inline marc::train::TrainReport train_seed3(const std::filesystem::path& out_dir = {}) {
   marc::train::TrainOptions t;
   t.seed = 3;
-  t.out_dir = dir / "train";
+  t.out_dir = out_dir;
   t.evaluate_case1 = false;
   t.write_png = false;
-  const auto r = marc::train::train(t);
-  if (!r.converged) throw std::runtime_error("marc train --seed 3 did not converge (" + dir.string() + ")");
-  return r.controller_file;
+  auto r = marc::train::train(t);
+  if (!r.converged) throw std::runtime_error("marc train --seed 3 did not converge (" + out_dir.string() + ")");
+  return r;
 }
+
+// Its file, in dir/train.
+inline std::filesystem::path train_controller(const std::filesystem::path& dir) {
+  return train_seed3(dir / "train").controller_file;
+}
+
+// The controller itself (unit tests: no file).
+inline marc::brains::Controller trained_controller() { return train_seed3().controller; }
 
 // The variables the shipped agents* systems expand (${MARC_CASE} ...): one thesis case run of
 // `marc launch` / `marc chaos` in directory `run` with `controller`.

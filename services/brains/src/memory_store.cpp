@@ -167,89 +167,85 @@ void MemoryStore::exec(const char* sql) const {
   }
 }
 
-StoreStatus MemoryStore::write(const ResourceMemory* res, const Controller* controller, const ModeRecord* mode) {
+StoreStatus MemoryStore::transaction(const std::function<void()>& body, const char* failed) {
   try {
     exec("BEGIN IMMEDIATE;");
     try {
-      if (res) {
-        Stmt up(db_,
-                "INSERT INTO resources(module, r, r_nominal, excluded) VALUES (?1, ?2, ?3, ?4) "
-                "ON CONFLICT(module) DO UPDATE SET r = ?2, r_nominal = ?3, excluded = ?4;");
-        for (std::size_t i = 0; i < kNumSensorModules; ++i) {
-          sqlite3_reset(up.get());
-          sqlite3_bind_int(up.get(), 1, static_cast<int>(i));
-          sqlite3_bind_double(up.get(), 2, res->r[i]);
-          sqlite3_bind_double(up.get(), 3, res->r_nominal[i]);
-          sqlite3_bind_int(up.get(), 4, res->excluded[i] ? 1 : 0);
-          if (sqlite3_step(up.get()) != SQLITE_DONE) throw std::runtime_error(sqlite3_errmsg(db_));
-        }
-      }
-      if (controller) {
-        Stmt ins(db_, "INSERT INTO controllers(id, fault_signature, json) VALUES (?1, ?2, ?3) "
-                      "ON CONFLICT(id) DO UPDATE SET fault_signature = ?2, json = ?3;");
-        const std::string sig = signature_text(controller->provenance.fault_signature);
-        const std::string json = to_json(*controller);
-        sqlite3_bind_text(ins.get(), 1, controller->id.c_str(), -1, SQLITE_TRANSIENT);
-        sqlite3_bind_text(ins.get(), 2, sig.c_str(), -1, SQLITE_TRANSIENT);
-        sqlite3_bind_text(ins.get(), 3, json.c_str(), -1, SQLITE_TRANSIENT);
-        if (sqlite3_step(ins.get()) != SQLITE_DONE) throw std::runtime_error(sqlite3_errmsg(db_));
-      }
-      if (mode) {
-        Stmt up(db_,
-                "INSERT INTO planner_mode(id, mode, faults, active_controller, learning_attempts, relearns, "
-                "windows_on_learned, order_seq, order_step, order_budget, launch) "
-                "VALUES (1, ?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10) ON CONFLICT(id) DO UPDATE SET mode = ?1, "
-                "faults = ?2, active_controller = ?3, learning_attempts = ?4, relearns = ?5, windows_on_learned = ?6, "
-                "order_seq = ?7, order_step = ?8, order_budget = ?9, launch = ?10;");
-        const std::string faults = signature_text(mode->faults);
-        sqlite3_bind_text(up.get(), 1, to_string(mode->mode), -1, SQLITE_STATIC);
-        sqlite3_bind_text(up.get(), 2, faults.c_str(), -1, SQLITE_TRANSIENT);
-        sqlite3_bind_text(up.get(), 3, mode->active_controller.c_str(), -1, SQLITE_TRANSIENT);
-        sqlite3_bind_int(up.get(), 4, mode->learning_attempts);
-        sqlite3_bind_int(up.get(), 5, mode->relearns);
-        sqlite3_bind_int(up.get(), 6, mode->windows_on_learned);
-        // Sequence numbers are microseconds since 1970 (< 2^63 until the year 292277).
-        sqlite3_bind_int64(up.get(), 7, static_cast<sqlite3_int64>(mode->order_seq));
-        sqlite3_bind_int64(up.get(), 8, static_cast<sqlite3_int64>(mode->order_step));
-        sqlite3_bind_double(up.get(), 9, mode->order_budget);
-        sqlite3_bind_text(up.get(), 10, mode->launch.c_str(), -1, SQLITE_TRANSIENT);
-        if (sqlite3_step(up.get()) != SQLITE_DONE) throw std::runtime_error(sqlite3_errmsg(db_));
-      }
-      exec("UPDATE meta SET value = value + 1 WHERE key = 'revision';");
+      body();
       exec("COMMIT;");
     } catch (...) {
       sqlite3_exec(db_, "ROLLBACK;", nullptr, nullptr, nullptr);
       throw;
     }
   } catch (const std::exception& e) {
-    return {false, path_.string() + ": commit failed: " + e.what()};
+    return {false, path_.string() + ": " + failed + ": " + e.what()};
   }
   return {};
 }
 
-StoreStatus MemoryStore::record_stop(const StopRecord& stop) {
-  try {
-    exec("BEGIN IMMEDIATE;");
-    try {
-      Stmt ins(db_, "INSERT INTO stops(time, launch, step, mode, cause) VALUES (?1, ?2, ?3, ?4, ?5);");
-      sqlite3_bind_text(ins.get(), 1, stop.time.c_str(), -1, SQLITE_TRANSIENT);
-      sqlite3_bind_text(ins.get(), 2, stop.launch.c_str(), -1, SQLITE_TRANSIENT);
-      sqlite3_bind_int64(ins.get(), 3, static_cast<sqlite3_int64>(stop.step));
-      sqlite3_bind_text(ins.get(), 4, stop.mode.c_str(), -1, SQLITE_TRANSIENT);
-      sqlite3_bind_text(ins.get(), 5, stop.cause.c_str(), -1, SQLITE_TRANSIENT);
-      if (sqlite3_step(ins.get()) != SQLITE_DONE) throw std::runtime_error(sqlite3_errmsg(db_));
-      Stmt trim(db_, "DELETE FROM stops WHERE seq <= (SELECT MAX(seq) FROM stops) - ?1;");
-      sqlite3_bind_int64(trim.get(), 1, static_cast<sqlite3_int64>(kStopsKept));
-      if (sqlite3_step(trim.get()) != SQLITE_DONE) throw std::runtime_error(sqlite3_errmsg(db_));
-      exec("COMMIT;");
-    } catch (...) {
-      sqlite3_exec(db_, "ROLLBACK;", nullptr, nullptr, nullptr);
-      throw;
+StoreStatus MemoryStore::write(const ResourceMemory* res, const Controller* controller, const ModeRecord* mode) {
+  return transaction([&] {
+    if (res) {
+      Stmt up(db_,
+              "INSERT INTO resources(module, r, r_nominal, excluded) VALUES (?1, ?2, ?3, ?4) "
+              "ON CONFLICT(module) DO UPDATE SET r = ?2, r_nominal = ?3, excluded = ?4;");
+      for (std::size_t i = 0; i < kNumSensorModules; ++i) {
+        sqlite3_reset(up.get());
+        sqlite3_bind_int(up.get(), 1, static_cast<int>(i));
+        sqlite3_bind_double(up.get(), 2, res->r[i]);
+        sqlite3_bind_double(up.get(), 3, res->r_nominal[i]);
+        sqlite3_bind_int(up.get(), 4, res->excluded[i] ? 1 : 0);
+        if (sqlite3_step(up.get()) != SQLITE_DONE) throw std::runtime_error(sqlite3_errmsg(db_));
+      }
     }
-  } catch (const std::exception& e) {
-    return {false, path_.string() + ": the stop was not recorded: " + e.what()};
-  }
-  return {};
+    if (controller) {
+      Stmt ins(db_, "INSERT INTO controllers(id, fault_signature, json) VALUES (?1, ?2, ?3) "
+                    "ON CONFLICT(id) DO UPDATE SET fault_signature = ?2, json = ?3;");
+      const std::string sig = signature_text(controller->provenance.fault_signature);
+      const std::string json = to_json(*controller);
+      sqlite3_bind_text(ins.get(), 1, controller->id.c_str(), -1, SQLITE_TRANSIENT);
+      sqlite3_bind_text(ins.get(), 2, sig.c_str(), -1, SQLITE_TRANSIENT);
+      sqlite3_bind_text(ins.get(), 3, json.c_str(), -1, SQLITE_TRANSIENT);
+      if (sqlite3_step(ins.get()) != SQLITE_DONE) throw std::runtime_error(sqlite3_errmsg(db_));
+    }
+    if (mode) {
+      Stmt up(db_,
+              "INSERT INTO planner_mode(id, mode, faults, active_controller, learning_attempts, relearns, "
+              "windows_on_learned, order_seq, order_step, order_budget, launch) "
+              "VALUES (1, ?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10) ON CONFLICT(id) DO UPDATE SET mode = ?1, "
+              "faults = ?2, active_controller = ?3, learning_attempts = ?4, relearns = ?5, windows_on_learned = ?6, "
+              "order_seq = ?7, order_step = ?8, order_budget = ?9, launch = ?10;");
+      const std::string faults = signature_text(mode->faults);
+      sqlite3_bind_text(up.get(), 1, to_string(mode->mode), -1, SQLITE_STATIC);
+      sqlite3_bind_text(up.get(), 2, faults.c_str(), -1, SQLITE_TRANSIENT);
+      sqlite3_bind_text(up.get(), 3, mode->active_controller.c_str(), -1, SQLITE_TRANSIENT);
+      sqlite3_bind_int(up.get(), 4, mode->learning_attempts);
+      sqlite3_bind_int(up.get(), 5, mode->relearns);
+      sqlite3_bind_int(up.get(), 6, mode->windows_on_learned);
+      // Sequence numbers are microseconds since 1970 (< 2^63 until the year 292277).
+      sqlite3_bind_int64(up.get(), 7, static_cast<sqlite3_int64>(mode->order_seq));
+      sqlite3_bind_int64(up.get(), 8, static_cast<sqlite3_int64>(mode->order_step));
+      sqlite3_bind_double(up.get(), 9, mode->order_budget);
+      sqlite3_bind_text(up.get(), 10, mode->launch.c_str(), -1, SQLITE_TRANSIENT);
+      if (sqlite3_step(up.get()) != SQLITE_DONE) throw std::runtime_error(sqlite3_errmsg(db_));
+    }
+    exec("UPDATE meta SET value = value + 1 WHERE key = 'revision';");
+  }, "commit failed");
+}
+
+StoreStatus MemoryStore::record_stop(const StopRecord& stop) {
+  return transaction([&] {
+    Stmt ins(db_, "INSERT INTO stops(time, launch, step, mode, cause) VALUES (?1, ?2, ?3, ?4, ?5);");
+    sqlite3_bind_text(ins.get(), 1, stop.time.c_str(), -1, SQLITE_TRANSIENT);
+    sqlite3_bind_text(ins.get(), 2, stop.launch.c_str(), -1, SQLITE_TRANSIENT);
+    sqlite3_bind_int64(ins.get(), 3, static_cast<sqlite3_int64>(stop.step));
+    sqlite3_bind_text(ins.get(), 4, stop.mode.c_str(), -1, SQLITE_TRANSIENT);
+    sqlite3_bind_text(ins.get(), 5, stop.cause.c_str(), -1, SQLITE_TRANSIENT);
+    if (sqlite3_step(ins.get()) != SQLITE_DONE) throw std::runtime_error(sqlite3_errmsg(db_));
+    Stmt trim(db_, "DELETE FROM stops WHERE seq <= (SELECT MAX(seq) FROM stops) - ?1;");
+    sqlite3_bind_int64(trim.get(), 1, static_cast<sqlite3_int64>(kStopsKept));
+    if (sqlite3_step(trim.get()) != SQLITE_DONE) throw std::runtime_error(sqlite3_errmsg(db_));
+  }, "the stop was not recorded");
 }
 
 std::vector<StopRecord> MemoryStore::stops(std::size_t n) const {

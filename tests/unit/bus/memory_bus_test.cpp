@@ -10,19 +10,15 @@
 #include "marc/bus/bus.hpp"
 #include "marc/bus/memory.hpp"
 #include "support/alloc_counter.hpp"
+#include "support/memory_bus.hpp"
 
 using namespace marc;
 
 namespace {
 
-std::shared_ptr<const bus::QosFile> qos() {
-  static auto q = std::make_shared<bus::QosFile>(bus::QosFile::load(bus::QosFile::default_path()));
-  return q;
-}
-
-// In-process only: every test its own id so nothing leaks between them.
+std::shared_ptr<const bus::QosFile> qos() { return test::shipped_qos(); }
 std::unique_ptr<bus::Participant> participant(int domain, const std::string& name) {
-  return bus::make_participant({bus::Vendor::kMemory, domain, name}, qos());
+  return test::memory_participant(domain, name);
 }
 
 struct Recorder {

@@ -40,4 +40,5 @@ if(TARGET marc::record_live)
   marc_add_gtest(marc_unit_record_live LABEL unit
     SOURCES live_test.cpp
     LIBS marc::record_live marc::record)
+  target_include_directories(marc_unit_record_live PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 endif()

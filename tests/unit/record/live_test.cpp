@@ -19,19 +19,16 @@
 #include "marc/record/reader.hpp"
 #include "marc/record/recorder.hpp"
 #include "marc/record/writer.hpp"
+#include "support/memory_bus.hpp"
 
 using namespace marc;
 namespace fs = std::filesystem;
 
 namespace {
 
-std::shared_ptr<const bus::QosFile> qos() {
-  static auto q = std::make_shared<bus::QosFile>(bus::QosFile::load(bus::QosFile::default_path()));
-  return q;
-}
-
+std::shared_ptr<const bus::QosFile> qos() { return test::shipped_qos(); }
 std::unique_ptr<bus::Participant> participant(int domain, const std::string& name) {
-  return bus::make_participant({bus::Vendor::kMemory, domain, name}, qos());
+  return test::memory_participant(domain, name);
 }
 
 std::string tmp(const std::string& name) {

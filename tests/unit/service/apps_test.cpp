@@ -25,15 +25,13 @@
 #include "marc/service/convert.hpp"
 #include "marc/service/runtime.hpp"
 #include "support/alloc_counter.hpp"
+#include "support/memory_bus.hpp"
 
 using namespace marc;
 
 namespace {
 
-std::shared_ptr<const bus::QosFile> qos() {
-  static auto q = std::make_shared<bus::QosFile>(bus::QosFile::load(bus::QosFile::default_path()));
-  return q;
-}
+std::shared_ptr<const bus::QosFile> qos() { return test::shipped_qos(); }
 
 // What service::run() builds for a process, for one App in this process: its own memory
 // participant, a silent logger, its status, its waker and Drive (waker delivery: the test's

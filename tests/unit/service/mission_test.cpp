@@ -11,16 +11,14 @@
 #include "marc/service/mission.hpp"
 #include "marc/service/runtime.hpp"
 #include "marc/bus/topics.hpp"
+#include "support/memory_bus.hpp"
 
 using namespace marc;
 using namespace std::chrono_literals;
 
 namespace {
 
-std::shared_ptr<const bus::QosFile> qos() {
-  static auto q = std::make_shared<bus::QosFile>(bus::QosFile::load(bus::QosFile::default_path()));
-  return q;
-}
+std::shared_ptr<const bus::QosFile> qos() { return test::shipped_qos(); }
 
 sensors::GroundTruth truth(std::uint64_t step, double x, double y) {
   sensors::GroundTruth t;

@@ -10,6 +10,7 @@ marc_add_gtest(marc_unit_train LABEL unit
     controller_check_test.cpp
   LIBS marc::train marc_test_alloc nlohmann_json::nlohmann_json
   TIMEOUT 300)
+target_include_directories(marc_unit_train PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 
 # The trajectory-tracking task and the delay sweeps (docs/thesis-results.md): trains the default
 # controller once (marc train --seed 3, ~9 s), then ~60 runs of 60 s simulated (~20 ms each).
@@ -18,3 +19,4 @@ marc_add_gtest(marc_unit_train_tracking LABEL unit
     tracking_task_test.cpp
   LIBS marc::train nlohmann_json::nlohmann_json
   TIMEOUT 120)
+target_include_directories(marc_unit_train_tracking PRIVATE ${PROJECT_SOURCE_DIR}/tests)

@@ -8,19 +8,10 @@
 
 #include "marc/brains/rng.hpp"
 #include "marc/train/train.hpp"
+#include "support/trained.hpp"
 
 namespace marc::train {
 namespace {
-
-brains::Controller trained() {
-  TrainOptions t;
-  t.seed = 3;
-  t.evaluate_case1 = false;
-  t.write_png = false;
-  const TrainReport r = train(t);
-  EXPECT_TRUE(r.converged);
-  return r.controller;
-}
 
 void print(const char* what, const ControllerCheck& c, double ms) {
   std::printf("[check] %-28s MSE v %8.4f  omega %8.4f  steps %5d  %s  %.0f ms\n", what, c.mse_v, c.mse_omega, c.steps,
@@ -39,7 +30,7 @@ ControllerCheck timed(const char* what, const brains::Controller& c) {
 // 5.2 / 5.5; random +-2 8.7 / 3.8; all +100 11.8 / 9.6. The bounds 0.15 / 1.0 sit 4x / 9x above
 // the trained controller and 25x below the nearest refused one.
 TEST(ControllerCheck, PassesALearnedControllerAndRefusesOnesThatCannotDrive) {
-  const brains::Controller good = trained();
+  const brains::Controller good = test::trained_controller();
   const ControllerCheck g = timed("trained (seed 3)", good);
   EXPECT_TRUE(g.passed) << g.message;
   EXPECT_TRUE(g.message.empty());

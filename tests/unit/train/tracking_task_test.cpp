@@ -17,20 +17,13 @@
 #include "marc/train/delay_sweep.hpp"
 #include "marc/train/tracking_task.hpp"
 #include "marc/train/train.hpp"
+#include "support/trained.hpp"
 
 namespace marc::train {
 namespace {
 
 const brains::Controller& default_controller() {
-  static const brains::Controller c = [] {
-    TrainOptions t;
-    t.seed = 3;
-    t.evaluate_case1 = false;
-    t.write_png = false;
-    const TrainReport r = train(t);
-    EXPECT_TRUE(r.converged);
-    return r.controller;
-  }();
+  static const brains::Controller c = test::trained_controller();
   return c;
 }
 

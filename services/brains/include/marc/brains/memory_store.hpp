@@ -8,6 +8,7 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <optional>
 #include <string>
 #include <vector>
@@ -78,6 +79,9 @@ class MemoryStore {
  private:
   // One transaction: M_r, the controller, the mode record (each when given), revision + 1.
   StoreStatus write(const ResourceMemory* resources, const Controller* controller, const ModeRecord* mode);
+  // `body` in one IMMEDIATE transaction, rolled back when it throws; the status names the file
+  // and what `failed`.
+  StoreStatus transaction(const std::function<void()>& body, const char* failed);
   void exec(const char* sql) const;
   std::filesystem::path path_;
   sqlite3* db_ = nullptr;
