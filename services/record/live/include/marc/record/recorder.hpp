@@ -37,7 +37,8 @@ struct RecorderOptions {
   SplitOptions split;                       ///< a new file after so many bytes / ns (0: never)
   std::string command;                      ///< the marc.recorder metadata's "command"
   /// Progress and warnings, one line each without the newline (`marc record` prints them on
-  /// stderr): a channel made, its first message, an unknown type, incompatible QoS.
+  /// stderr): a channel made, its first message, an unknown type, incompatible QoS. Called from
+  /// poll() / finish(), and for incompatible QoS from the vendor's listener thread.
   std::function<void(const std::string&)> say;
 };
 
