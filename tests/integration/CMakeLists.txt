@@ -115,6 +115,7 @@ marc_add_gtest(marc_integration_install LABEL integration TIMEOUT 900
   SOURCES install_test.cpp)
 target_include_directories(marc_integration_install PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 target_compile_definitions(marc_integration_install PRIVATE
-  MARC_CMAKE="${CMAKE_COMMAND}" MARC_CPACK="${CMAKE_CPACK_COMMAND}" MARC_BUILD_DIR="${CMAKE_BINARY_DIR}")
+  MARC_CMAKE="${CMAKE_COMMAND}" MARC_CPACK="${CMAKE_CPACK_COMMAND}" MARC_BUILD_DIR="${CMAKE_BINARY_DIR}"
+  MARC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(marc_integration_install marc marc_svc_plant marc_svc_estimator marc_svc_navigator marc_svc_fbl
                  marc_svc_planner marc_svc_monitor marc_svc_control)

@@ -69,6 +69,44 @@ TEST(Install, APrefixRunsALockstepMissionOnItsOwnDataAndBinaries) {
   fs::remove_all(d);
 }
 
+// The installed tree alone: the source tree and the build tree (inside it) hidden under an empty
+// tmpfs in a mount namespace of the mission's own (unshare -m), so a fallback to the paths the
+// binaries were built from has nothing to find. Skipped where mount namespaces are not allowed.
+TEST(Install, AnInstalledTreeRunsAMissionWithTheSourceTreeHidden) {
+  const fs::path d = scratch() / "hidden";
+  fs::create_directories(d);
+  const fs::path prefix = d / "usr";
+  ASSERT_EQ(run({MARC_CMAKE, "--install", MARC_BUILD_DIR, "--prefix", prefix.string(), "--strip"}, d / "install.out"), 0)
+      << both(d / "install.out");
+  const std::string src = MARC_SOURCE_DIR;
+  ASSERT_FALSE(prefix.string().rfind(src, 0) == 0) << "the prefix must lie outside the source tree";
+  if (run({"/usr/bin/unshare", "-m", "--propagation", "private", "/bin/sh", "-c",
+           "mount -t tmpfs marc-probe '" + src + "'"},
+          d / "probe.out") != 0) {
+    GTEST_SKIP() << "no mount namespace or tmpfs mount here: " << both(d / "probe.out");
+  }
+  const auto domain = marc::test::lease_domain();
+  // The shell fails (exit 97) unless the source tree is really gone in the namespace; the mission
+// runs from / (a working directory inside the hidden tree would still see it).
+  const std::string script = "mount -t tmpfs marc-hidden '" + src + "' && ! test -e '" + src +
+                             "/CMakeLists.txt' || exit 97; cd / && exec '" + (prefix / "bin/marc").string() +
+                             "' launch fbl-lockstep --domain " + std::to_string(domain.id()) + " --log-dir '" +
+                             (d / "logs").string() + "'";
+  const int rc = run({"/usr/bin/unshare", "-m", "--propagation", "private", "/bin/sh", "-c", script}, d / "launch.out",
+                     180s);
+  ASSERT_NE(rc, 97) << "the source tree was still visible: " << both(d / "launch.out");
+  ASSERT_EQ(rc, 0) << both(d / "launch.out");
+  const std::string l = slurp(d / "launch.out");
+  EXPECT_NE(l.find("system fbl-lockstep (" + (prefix / "share/marc/systems/fbl-lockstep.yaml").string() + ")"),
+            std::string::npos)
+      << l;
+  EXPECT_NE(l.find("reached"), std::string::npos) << l;
+  // The processes found the installed QoS file too: with no QoS file they exit 2 and the
+  // launch with them. Outside the namespace the source tree is all there.
+  EXPECT_TRUE(fs::exists(src + "/CMakeLists.txt"));
+  fs::remove_all(d);
+}
+
 TEST(Install, TheDebianPackageDependsOnTheRuntimeLibrariesAndRunsExtracted) {
   const fs::path d = scratch();
   ASSERT_EQ(run({MARC_CPACK, "-G", "DEB", "-B", (d / "pkg").string(), "--config",

@@ -78,8 +78,12 @@ void a_resumed_controller_answers_no_backlog(const std::string& vendor, const st
       wait_for(tmp(tag + ".out"), R"(fbl \(fbl, \w+, host local\) started, pid (\d+))", 30s);
   ASSERT_FALSE(pid.empty()) << slurp(tmp(tag + ".out"));
   const std::string plant_log = tmp(tag) + "/plant.log", fbl_log = tmp(tag) + "/fbl.log";
-  // The commands flow (the watchdog released the wheels), then 1 s of them: the inputs' floor.
-  ASSERT_FALSE(wait_for(plant_log, R"(wheels zeroed mask 0x0 \(was 0xf\))", 30s).empty()) << slurp(plant_log);
+  // The commands flow (a tool sees them; the plant's watchdog may never have zeroed a wheel when
+  // they came in time), then 1 s of them: the inputs' floor.
+  marc::test::Child echo({marc(), "topic", "echo", "marc/control/wheel_command", "--count", "4", "--timeout", "30",
+                          "--dds", vendor, "--domain", std::to_string(domain.id())},
+                         tmp(tag + ".echo"), tmp(tag + ".echo.err"));
+  ASSERT_EQ(echo.wait(40s), 0) << slurp(tmp(tag + ".echo.err")) << slurp(plant_log);
   std::this_thread::sleep_for(1s);
   ASSERT_EQ(::kill(std::stoi(pid), SIGSTOP), 0);
   std::this_thread::sleep_for(2s);
