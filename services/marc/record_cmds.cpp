@@ -20,9 +20,6 @@
 
 namespace marc::cli {
 
-// services/marc/embed_idl.cmake: idl/*.idl as one self-contained IDL document.
-std::string_view schema_idl_text();
-
 namespace {
 
 using namespace std::chrono_literals;
@@ -199,7 +196,6 @@ int cmd_play(BusOptions& o, const PlayArgs& a) {
   po.end_s = a.end_s;
   po.loop = a.loop;
   po.wait_readers_s = a.wait_readers_s;
-  po.schema_text = std::string(schema_idl_text());
   po.say = [](const std::string& line) { std::fprintf(stderr, "marc play: %s\n", line.c_str()); };
   po.stop = [] { return service::StopSignal::requested(); };
   record::Player player(std::move(po));  // the file is read before any DDS

@@ -165,22 +165,27 @@ TEST(PlayerLive, GivesAReaderTheRecordedSamples) {
   fs::remove(r.file);
 }
 
+// A file written by hand: one channel of `type` on `topic`, one message of `bytes` zero bytes.
+void write_one_message(const std::string& file, const std::string& type, const std::string& schema,
+                       const std::string& topic, record::StringMap metadata, std::size_t bytes) {
+  record::McapWriter w;
+  w.open(file, {});
+  const auto sc = w.add_schema(type, "omgidl", schema);
+  const auto ch = w.add_channel(sc, topic, "cdr", std::move(metadata));
+  const std::vector<std::byte> data(bytes, std::byte{0});
+  w.write(ch, 1, 1, 1, data);
+  w.close();
+}
+
 // A recording whose layout hash is not this build's (the IDL changed since): the player says so
 // for the topic, and its samples, which do not decode, are counted, not played.
 TEST(PlayerLive, ARecordingOfAnotherLayoutIsNamedAndItsSamplesCounted) {
   const std::string file = tmp("other_layout.mcap");
   const auto& entry = types::entry_of<estimation::StateEstimate>();
-  {
-    record::McapWriter w;
-    w.open(file, {});
-    const auto sc = w.add_schema(std::string(entry.name), "omgidl", std::string(entry.schema_idl));
-    const auto ch = w.add_channel(sc, kState, "cdr",
-                                  {{"type", std::string(entry.name)}, {"layout_hash", "0123456789abcdef"},
-                                   {"offered_reliability", "reliable"}, {"offered_durability", "volatile"}});
-    const std::vector<std::byte> data(12, std::byte{0});  // too short for a StateEstimate
-    w.write(ch, 1, 1, 1, data);
-    w.close();
-  }
+  write_one_message(file, std::string(entry.name), std::string(entry.schema_idl), kState,
+                    {{"type", std::string(entry.name)}, {"layout_hash", "0123456789abcdef"},
+                     {"offered_reliability", "reliable"}, {"offered_durability", "volatile"}},
+                    12);  // too short for a StateEstimate
   record::PlayerOptions o;
   o.file = file;
   o.wait_readers_s = 0;
@@ -207,15 +212,8 @@ TEST(PlayerLive, AFileItCannotReadOrPlayIsAConfigurationError) {
 
   // Every channel of a type this build does not know: nothing to play.
   const std::string file = tmp("foreign.mcap");
-  {
-    record::McapWriter w;
-    w.open(file, {});
-    const auto sc = w.add_schema("other::Type", "omgidl", "module other { struct Type { long a; }; };");
-    const auto ch = w.add_channel(sc, "other/topic", "cdr", {{"type", "other::Type"}});
-    const std::vector<std::byte> data(8, std::byte{0});
-    w.write(ch, 1, 1, 1, data);
-    w.close();
-  }
+  write_one_message(file, "other::Type", "module other { struct Type { long a; }; };", "other/topic",
+                    {{"type", "other::Type"}}, 8);
   o.file = file;
   o.rate = 1;
   std::vector<std::string> said;

@@ -11,6 +11,7 @@
 #include "marc/bus/qos.hpp"
 #include "marc/bus/tool_qos.hpp"
 #include "marc/record/reader.hpp"
+#include "marc/types/types.hpp"
 
 namespace marc::record {
 
@@ -31,14 +32,9 @@ struct Played {
   }
 };
 
-}  // namespace
-
-std::string layout_hash_text(std::uint64_t hash) {
-  char b[17];
-  std::snprintf(b, sizeof b, "%016llx", static_cast<unsigned long long>(hash));
-  return b;
-}
-
+// The definition of struct `scoped` (found by its last name) in an IDL text, with comments and
+// whitespace removed; empty when the text has none. A recording's layout of a type and this
+// build's are the same when these are equal (the recording keeps the IDL it was made with).
 std::string struct_layout(std::string_view idl, std::string_view scoped) {
   const auto colon = scoped.rfind("::");
   const std::string name(colon == std::string_view::npos ? scoped : scoped.substr(colon + 2));
@@ -63,6 +59,14 @@ std::string struct_layout(std::string_view idl, std::string_view scoped) {
     if (!std::isspace(static_cast<unsigned char>(text[i]))) out += text[i];
   }
   return out;
+}
+
+}  // namespace
+
+std::string layout_hash_text(std::uint64_t hash) {
+  char b[17];
+  std::snprintf(b, sizeof b, "%016llx", static_cast<unsigned long long>(hash));
+  return b;
 }
 
 struct Player::Impl {
@@ -144,15 +148,14 @@ struct Player::Impl {
         p->writer = part.create_writer({ch.topic, type}, q, [&waker](const bus::Event&) { waker.notify(); });
       }
       // Another layout than this build's: the recording's layout hash (files since 2026-12-24),
-      // else its schema's struct definition against this build's whole IDL.
+      // else its schema's struct definition against this build's whole IDL (types::idl_text).
       if (!p->other_layout) {
         bool other = false;
         if (const std::string h = md("layout_hash"); !h.empty()) {
           other = h != layout_hash_text(type->layout_hash);
-        } else if (auto sc = reader->schemas().find(ch.schema_id);
-                   sc != reader->schemas().end() && !opt.schema_text.empty()) {
+        } else if (auto sc = reader->schemas().find(ch.schema_id); sc != reader->schemas().end()) {
           const std::string recorded = struct_layout(sc->second.data, tname);
-          other = !recorded.empty() && recorded != struct_layout(opt.schema_text, tname);
+          other = !recorded.empty() && recorded != struct_layout(types::idl_text(), tname);
         }
         if (other) {
           p->other_layout = true;

@@ -1,7 +1,9 @@
 // marc::record::Player — an MCAP recording republished on its topics, behind `marc play`
 // (docs/recording.md): every playable channel gets a writer with what the recorded writers offered
 // (older recordings: the recorder's reader QoS, at least the system profile's) and the recorded
-// history depth; messages go out with their log-time spacing divided by `rate`.
+// history depth; messages go out with their log-time spacing divided by `rate`. A channel whose
+// layout (its `layout_hash`; older files: its schema's struct against this build's IDL,
+// types::idl_text()) is not this build's is named: its samples will not decode.
 //
 //   marc::record::Player player(opts);           // opens and checks the file (no DDS yet)
 //   auto part = bus_options.connect("marc-play");
@@ -14,7 +16,6 @@
 #include <optional>
 #include <regex>
 #include <string>
-#include <string_view>
 #include <vector>
 
 #include "marc/bus/bus.hpp"
@@ -28,7 +29,6 @@ struct PlayerOptions {
   double start_s = 0, end_s = 0;      ///< the span of the recording (end 0: to its end)
   bool loop = false;                  ///< again from the start until stop()
   double wait_readers_s = 5.0;        ///< bounded wait for every writer to have a reader
-  std::string schema_text;            ///< this build's whole IDL: the layout check of files without layout_hash
   std::function<void(const std::string&)> say;  ///< warnings and the progress line (stderr)
   std::function<bool()> stop;                   ///< asked between messages (null: never)
 };
@@ -67,10 +67,5 @@ class Player {
 
 /// A layout hash as the channel metadata writes it: 16 lower-case hex digits.
 std::string layout_hash_text(std::uint64_t hash);
-
-/// The definition of struct `scoped` (found by its last name) in an IDL text, with comments and
-/// whitespace removed; empty when the text has none. A recording's layout of a type and this
-/// build's are the same when these are equal (the recording keeps the IDL it was made with).
-std::string struct_layout(std::string_view idl, std::string_view scoped);
 
 }  // namespace marc::record
