@@ -1,4 +1,5 @@
 marc_add_gtest(marc_unit_service LABEL unit SOURCES convert_test.cpp drive_test.cpp mission_test.cpp backlog_guard_test.cpp
+  controller_inputs_test.cpp
   LIBS marc::service)
 target_include_directories(marc_unit_service PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 marc_add_gtest(marc_unit_agents_common LABEL unit SOURCES assemble_parts_test.cpp controller_idl_test.cpp inbox_test.cpp

@@ -18,7 +18,7 @@ ControllerInputs::Due ControllerInputs::poll() {
     if (!est_guard_.admit(step_of(est_), e.stamp().step())) continue;  // far in the future
     if (!est_ || e.stamp().step() >= est_->stamp().step()) {
       est_ = e;
-      est_lateness_ = info.reception_timestamp_ns - info.source_timestamp_ns;
+      est_source_ns_ = info.source_timestamp_ns;
     }
   }
   estimation::Reference r;
@@ -31,7 +31,11 @@ ControllerInputs::Due ControllerInputs::poll() {
   const auto n = est_->stamp().step();
   if (!done_ || n > *done_) {
     // Left unanswered (the plant refuses a command this late), as if done: not judged again.
-    if (realtime_ && backlog_.skip(est_lateness_)) {
+    // Its lateness is judged now, when it would be answered, not when it was taken: an estimate
+    // taken just before the process stopped, whose reference came after it resumed, is as old
+    // as the backlog behind it (before, it ended the stall unskipped and the whole backlog was
+    // answered: 792 late commands in CI).
+    if (realtime_ && backlog_.skip(bus::now_ns() - est_source_ns_)) {
       done_ = n;
       return Due::kNothing;
     }

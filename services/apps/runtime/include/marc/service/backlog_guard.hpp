@@ -7,7 +7,8 @@
 //   - a stall: the gap since the previous pass is longer than `stall`; the apps pass at every
 //     sample and at least once per idle period (200 ms control, 500 ms fbl) while no sample
 //     comes, so `stall` is their idle period + 250 ms: a paused stream is no stall;
-//   - after a stall, an input is stale when its lateness (reception - source timestamp) exceeds
+//   - after a stall, an input is stale when its lateness (the reader's clock when the input is
+//     about to be answered - the writer's source timestamp) exceeds
 //     the least lateness of the last 64 inputs before the stall by more than `stale`. The
 //     difference of two latenesses is free of any offset between the writer's and the reader's
 //     clocks (other hosts), so only the transport's delay counts;
@@ -51,7 +52,7 @@ class BacklogGuard {
     last_pass_ = now;
   }
 
-  // An input about to be answered, `lateness_ns` its reception - source timestamp. True: it is
+  // An input about to be answered, `lateness_ns` now - its source timestamp. True: it is
   // stale, skip it.
   bool skip(std::int64_t lateness_ns) {
     if (stalled_) {

@@ -45,7 +45,7 @@ class ControllerInputs {
   bool resend_ = false;
   StepGuard est_guard_, ref_guard_;
   const bool realtime_;
-  std::int64_t est_lateness_ = 0;  // reception - source of est_
+  std::int64_t est_source_ns_ = 0;  // the writer's timestamp of est_
   BacklogGuard backlog_;
 };
 
