@@ -61,7 +61,10 @@ add_library(marc_types
   ${gen}/marc/types/reflect_gen.hpp
   src/types.cpp)
 add_library(marc::types ALIAS marc_types)
-target_include_directories(marc_types PUBLIC ${gen} ${CMAKE_CURRENT_SOURCE_DIR}/include)
+# Installed (find_package(marc)): include/marc/types/*.hpp, and fastddsgen's class headers under
+# include/marc/generated/fastdds (not include/fastdds, which is Fast DDS's own directory).
+target_include_directories(marc_types PUBLIC $<BUILD_INTERFACE:${gen}> $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+                           $<INSTALL_INTERFACE:include> $<INSTALL_INTERFACE:include/marc/generated>)
 target_link_libraries(marc_types PUBLIC fastcdr)
 find_package(nlohmann_json 3 REQUIRED)
 target_link_libraries(marc_types PUBLIC nlohmann_json::nlohmann_json)

@@ -31,7 +31,8 @@ target_link_libraries(marc_brains_planner PUBLIC marc::brains_control
 
 foreach(part monitor control planner)
   add_library(marc::brains_${part} ALIAS marc_brains_${part})
-  target_include_directories(marc_brains_${part} PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+  target_include_directories(marc_brains_${part} PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+                             $<INSTALL_INTERFACE:include>)
   target_compile_features(marc_brains_${part} PUBLIC cxx_std_20)
 endforeach()
 

@@ -11,7 +11,8 @@ set(own_srcs src/bus.cpp src/qos.cpp src/net.cpp src/tool_qos.cpp src/yaml_keys.
 add_library(marc_bus ${own_srcs} ${MARC_FASTDDS_GEN_SRCS} ${MARC_CYCLONE_GEN_SRCS})
 add_library(marc::bus ALIAS marc_bus)
 add_dependencies(marc_bus marc_idl_gen)
-target_include_directories(marc_bus PUBLIC include PRIVATE fastdds cyclonedds)
+target_include_directories(marc_bus PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>
+                           PRIVATE fastdds cyclonedds)
 target_link_libraries(marc_bus PUBLIC marc::types Threads::Threads
                       PRIVATE marc::base yaml-cpp fastrtps CycloneDDS::ddsc)
 target_compile_definitions(marc_bus PRIVATE

@@ -107,6 +107,59 @@ TEST(Install, AnInstalledTreeRunsAMissionWithTheSourceTreeHidden) {
   fs::remove_all(d);
 }
 
+// An agent of your own (issue 21 item 1): the example installed with marc's docs
+// (share/doc/marc/examples/odometer) is configured with find_package(marc) against the prefix,
+// built, installed into it, and run beside a lockstep mission of the installed tree: it gets its
+// estimates over the bus. Where mount namespaces are allowed, all of it with the source tree
+// hidden (so nothing of the build can come from there).
+TEST(Install, AnAgentOfYourOwnBuildsAgainstTheInstalledPackageAndReadsAMission) {
+  const fs::path d = scratch() / "agent";
+  fs::create_directories(d);
+  const fs::path prefix = d / "usr";
+  ASSERT_EQ(run({MARC_CMAKE, "--install", MARC_BUILD_DIR, "--prefix", prefix.string(), "--strip"}, d / "install.out"), 0)
+      << both(d / "install.out");
+  for (const char* f : {"lib/cmake/marc/marcConfig.cmake", "lib/cmake/marc/marcTargets.cmake", "lib/libmarc_bus.a",
+                        "include/marc/bus/bus.hpp", "include/marc/types/reflect_gen.hpp",
+                        "include/marc/generated/fastdds/mission.h", "share/doc/marc/examples/odometer/CMakeLists.txt"}) {
+    EXPECT_TRUE(fs::exists(prefix / f)) << f;
+  }
+  EXPECT_FALSE(fs::exists(prefix / "include/fastdds")) << "fastddsgen's headers belong under include/marc/generated";
+  const std::string src = MARC_SOURCE_DIR;
+  const bool hide = run({"/usr/bin/unshare", "-m", "--propagation", "private", "/bin/sh", "-c",
+                         "mount -t tmpfs marc-probe '" + src + "'"},
+                        d / "probe.out") == 0;
+  const auto domain = marc::test::lease_domain();
+  const std::string dom = std::to_string(domain.id()), p = prefix.string(), cmake = MARC_CMAKE;
+  // The odometer waits for 500 estimates (60 s at most) while the mission runs; its exit code is
+  // the script's unless the mission failed (exit 96). 97: the source tree was still visible.
+  const std::string script =
+      std::string(hide ? "mount -t tmpfs marc-hidden '" + src + "' && ! test -e '" + src + "/CMakeLists.txt' || exit 97; " : "") +
+      "cd / && '" + cmake + "' -S '" + p + "/share/doc/marc/examples/odometer' -B '" + (d / "odo").string() +
+      "' -DCMAKE_PREFIX_PATH='" + p + "' && '" + cmake + "' --build '" + (d / "odo").string() + "' -j2 && '" + cmake +
+      "' --install '" + (d / "odo").string() + "' --prefix '" + p + "' || exit 95; '" + p +
+      "/bin/marc-odometer' --domain " + dom + " --count 500 --timeout 60 & o=$!; sleep 1; '" + p +
+      "/bin/marc' launch fbl-lockstep --domain " + dom + " --log-dir '" + (d / "logs").string() +
+      "' > '" + (d / "launch.out").string() + "' 2>&1 || { kill $o; exit 96; }; wait $o";
+  const std::vector<std::string> argv = hide ? std::vector<std::string>{"/usr/bin/unshare", "-m", "--propagation",
+                                                                        "private", "/bin/sh", "-c", script}
+                                             : std::vector<std::string>{"/bin/sh", "-c", script};
+  const int rc = run(argv, d / "agent.out", 240s);
+  ASSERT_NE(rc, 97) << "the source tree was still visible: " << both(d / "agent.out");
+  ASSERT_NE(rc, 96) << "the mission failed: " << slurp(d / "launch.out");
+  ASSERT_NE(rc, 95) << "the example did not build against the installed package: " << both(d / "agent.out");
+  ASSERT_EQ(rc, 0) << both(d / "agent.out");
+  const std::string out = slurp(d / "agent.out");
+  EXPECT_NE(out.find("QoS file " + p + "/share/marc/qos/marc.qos.yaml"), std::string::npos) << out;
+  std::smatch m;
+  ASSERT_TRUE(std::regex_search(out, m, std::regex(R"(odometer: 500 estimates, steps (\d+)\.\.(\d+), moved ([0-9.]+) m)")))
+      << out;
+  EXPECT_EQ(std::stoi(m[2].str()) - std::stoi(m[1].str()), 499) << out;  // a lockstep reader misses none here
+  EXPECT_GT(std::stod(m[3].str()), 5.0) << out;  // ~9.9 m in the mission's first 5 s
+  EXPECT_NE(slurp(d / "launch.out").find("reached"), std::string::npos) << slurp(d / "launch.out");
+  if (!hide) std::printf("note: mount namespaces not allowed here; built with the source tree visible\n");
+  fs::remove_all(d);
+}
+
 TEST(Install, TheDebianPackageDependsOnTheRuntimeLibrariesAndRunsExtracted) {
   const fs::path d = scratch();
   ASSERT_EQ(run({MARC_CPACK, "-G", "DEB", "-B", (d / "pkg").string(), "--config",
@@ -114,12 +167,24 @@ TEST(Install, TheDebianPackageDependsOnTheRuntimeLibrariesAndRunsExtracted) {
                 d / "cpack.out", 600s),
             0)
       << both(d / "cpack.out");
-  fs::path deb;
+  fs::path deb, dev;
   for (const auto& e : fs::directory_iterator(d / "pkg")) {
-    if (e.path().extension() == ".deb") deb = e.path();
+    const std::string n = e.path().filename().string();
+    if (n.rfind("marc_0.1.0_", 0) == 0 && e.path().extension() == ".deb") deb = e.path();
+    if (n.rfind("marc-dev_0.1.0_", 0) == 0 && e.path().extension() == ".deb") dev = e.path();
   }
   ASSERT_FALSE(deb.empty()) << both(d / "cpack.out");
-  EXPECT_NE(deb.filename().string().find("marc_0.1.0_"), std::string::npos) << deb;
+  ASSERT_FALSE(dev.empty()) << both(d / "cpack.out");
+  // marc-dev: the headers, libraries and CMake package, on top of marc and the -dev packages.
+  ASSERT_EQ(run({"/usr/bin/dpkg-deb", "-f", dev.string(), "Depends"}, d / "dev_depends.out"), 0);
+  for (const char* pkg : {"marc (= 0.1.0)", "libfastrtps-dev", "cyclonedds-dev", "libeigen3-dev"}) {
+    EXPECT_NE(slurp(d / "dev_depends.out").find(pkg), std::string::npos) << pkg << ": " << slurp(d / "dev_depends.out");
+  }
+  ASSERT_EQ(run({"/usr/bin/dpkg-deb", "-c", dev.string()}, d / "dev_list.out"), 0);
+  EXPECT_NE(slurp(d / "dev_list.out").find("./usr/lib/cmake/marc/marcConfig.cmake"), std::string::npos);
+  EXPECT_EQ(slurp(d / "dev_list.out").find("./usr/bin/"), std::string::npos) << "binaries belong to marc";
+  ASSERT_EQ(run({"/usr/bin/dpkg-deb", "-c", deb.string()}, d / "list_deb.out"), 0);
+  EXPECT_EQ(slurp(d / "list_deb.out").find("./usr/include/"), std::string::npos) << "headers belong to marc-dev";
   ASSERT_EQ(run({"/usr/bin/dpkg-deb", "-f", deb.string(), "Depends"}, d / "depends.out"), 0) << both(d / "depends.out");
   const std::string dep = slurp(d / "depends.out");
   // The two vendors' runtime libraries and the ones our code links (by their Debian names).
