@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <map>
 #include <memory>
+#include <regex>
 #include <string>
 #include <vector>
 
@@ -230,6 +231,62 @@ TEST(PlayerLive, AFileItCannotReadOrPlayIsAConfigurationError) {
   ASSERT_EQ(said.size(), 1u);
   EXPECT_EQ(said[0], "other/topic (type 'other::Type', encoding 'cdr') is not playable by this build: skipped");
   fs::remove(file);
+}
+
+}  // namespace
+
+namespace {
+
+// The progress line (issue 21 item 6): a recording of 95 states 10 ms apart (0.94 s) played at
+// twice its rate, a line every 100 ms: each names the round, how far into the recording it is
+// and the messages played so far, both growing.
+TEST(PlayerLive, SaysHowFarItIsWhileItPlays) {
+  const Recorded r = record_states(307, "progress");
+  const std::string spread = tmp("progress_spread.mcap");
+  {
+    record::McapReader in(r.file);
+    record::McapWriter out;
+    out.open(spread, {});
+    const auto& sc = in.schemas().begin()->second;
+    const auto& ch = in.channels().begin()->second;
+    const auto cid = out.add_channel(out.add_schema(sc.name, sc.encoding, sc.data), ch.topic, ch.message_encoding,
+                                     ch.metadata);
+    std::uint32_t i = 0;
+    in.for_each_message([&](const record::MessageView& m) {
+      const std::uint64_t t = 1'000'000'000ull + 10'000'000ull * i;
+      out.write(cid, ++i, t, t, m.data);
+      return true;
+    });
+    out.close();
+  }
+  record::PlayerOptions o;
+  o.file = spread;
+  o.rate = 2.0;
+  o.wait_readers_s = 0;
+  o.progress_every = std::chrono::milliseconds(100);
+  std::vector<std::string> said;
+  o.say = [&said](const std::string& l) { said.push_back(l); };
+  record::Player player(o);
+  auto part = participant(308, "player");
+  bus::Waker waker;
+  const record::PlaySummary s = player.play(*part, waker);
+  EXPECT_EQ(s.played, 95u);
+  const std::regex line(R"(round 1, ([0-9.]+) of 0\.9 s of the recording, ([0-9]+) message\(s\) played)");
+  std::vector<std::pair<double, int>> progress;
+  for (const auto& l : said) {
+    if (l == "no reader of " + kState + " yet") continue;  // none here: the bus is this test's
+    std::smatch m;
+    ASSERT_TRUE(std::regex_match(l, m, line)) << "[" << l << "]";
+    progress.emplace_back(std::stod(m[1].str()), std::stoi(m[2].str()));
+  }
+  ASSERT_GE(progress.size(), 2u) << "a 0.47 s play, a line every 0.1 s";
+  for (std::size_t k = 1; k < progress.size(); ++k) {
+    EXPECT_GT(progress[k].first, progress[k - 1].first);
+    EXPECT_GT(progress[k].second, progress[k - 1].second);
+  }
+  EXPECT_LT(progress.back().second, 95);
+  fs::remove(r.file);
+  fs::remove(spread);
 }
 
 }  // namespace

@@ -210,10 +210,10 @@ PlaySummary Player::play(bus::Participant& part, bus::Waker& waker) {
   const std::uint64_t to = a.end_s > 0 ? bag_start + static_cast<std::uint64_t>(a.end_s * 1e9)
                                        : std::numeric_limits<std::uint64_t>::max();
   PlaySummary s;
-  // A progress line every 5 s of wall time (a long recording played at its rate was silent for
+  // A progress line every 5 s of wall time (progress_every; a long recording played at its rate was silent for
   // minutes): recording time reached of the span selected, messages so far.
   const double span_s = (std::min<std::uint64_t>(to, std::max(st.message_end_time, from)) - from) / 1e9;
-  auto next_progress = Clock::now() + 5s;
+  auto next_progress = Clock::now() + a.progress_every;
   do {
     ++s.rounds;
     bool first = true;
@@ -246,7 +246,7 @@ PlaySummary Player::play(bus::Participant& part, bus::Waker& waker) {
         ++p.refused;
       }
       if (Clock::now() >= next_progress) {
-        next_progress = Clock::now() + 5s;
+        next_progress = Clock::now() + a.progress_every;
         char line[160];
         std::snprintf(line, sizeof line, "round %d, %.1f of %.1f s of the recording, %llu message(s) played", s.rounds,
                       (msg.log_time - from) / 1e9, span_s, static_cast<unsigned long long>(s.played));

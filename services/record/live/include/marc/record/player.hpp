@@ -11,6 +11,7 @@
 #pragma once
 
 #include <cstdint>
+#include <chrono>
 #include <functional>
 #include <memory>
 #include <optional>
@@ -30,6 +31,7 @@ struct PlayerOptions {
   bool loop = false;                  ///< again from the start until stop()
   double wait_readers_s = 5.0;        ///< bounded wait for every writer to have a reader
   std::function<void(const std::string&)> say;  ///< warnings and the progress line (stderr)
+  std::chrono::milliseconds progress_every{5000};  ///< wall time between two progress lines
   std::function<bool()> stop;                   ///< asked between messages (null: never)
 };
 
