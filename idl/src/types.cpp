@@ -14,8 +14,7 @@ bool serialize_cdr(const void* p, std::vector<std::uint8_t>& out) {
   const T& s = *static_cast<const T*>(p);
   out.resize(T::getMaxCdrSerializedSize() + 4);
   eprosima::fastcdr::FastBuffer fb(reinterpret_cast<char*>(out.data()), out.size());
-  eprosima::fastcdr::Cdr ser(fb, eprosima::fastcdr::Cdr::DEFAULT_ENDIAN,
-                             eprosima::fastcdr::Cdr::DDS_CDR);
+  eprosima::fastcdr::Cdr ser(fb, eprosima::fastcdr::Cdr::DEFAULT_ENDIAN, eprosima::fastcdr::Cdr::DDS_CDR);
   try {
     ser.serialize_encapsulation();
     s.serialize(ser);
@@ -31,8 +30,7 @@ bool deserialize_cdr(const std::uint8_t* data, std::size_t size, void* p) {
   if (!cdr_check<T>(data, size)) return false;
   // FastBuffer wants a mutable pointer; deserialization only reads.
   eprosima::fastcdr::FastBuffer fb(reinterpret_cast<char*>(const_cast<std::uint8_t*>(data)), size);
-  eprosima::fastcdr::Cdr des(fb, eprosima::fastcdr::Cdr::DEFAULT_ENDIAN,
-                             eprosima::fastcdr::Cdr::DDS_CDR);
+  eprosima::fastcdr::Cdr des(fb, eprosima::fastcdr::Cdr::DEFAULT_ENDIAN, eprosima::fastcdr::Cdr::DDS_CDR);
   try {
     des.read_encapsulation();
     static_cast<T*>(p)->deserialize(des);
@@ -84,14 +82,10 @@ TypeEntry make_entry() {
       [] { return static_cast<void*>(new T()); },
       [](void* p) { delete static_cast<T*>(p); },
       [](const void* p) { return to_json(*static_cast<const T*>(p)); },
-      [](const nlohmann::json& j, void* p, std::string* why) {
-        return from_json(j, *static_cast<T*>(p), why);
-      },
+      [](const nlohmann::json& j, void* p, std::string* why) { return from_json(j, *static_cast<T*>(p), why); },
       [](const void* p, std::string* why) { return validate(*static_cast<const T*>(p), why); },
       [](void* p, std::uint64_t seed) { fill_pattern(*static_cast<T*>(p), seed); },
-      [](const void* a, const void* b) {
-        return *static_cast<const T*>(a) == *static_cast<const T*>(b);
-      },
+      [](const void* a, const void* b) { return *static_cast<const T*>(a) == *static_cast<const T*>(b); },
       &serialize_cdr<T>,
       &deserialize_cdr<T>,
       [](const std::uint8_t* d, std::size_t n, std::string* why) { return cdr_check<T>(d, n, why); },

@@ -127,8 +127,8 @@ const KpTrackingOutput& KpTrackingController::step(double t, const RoverVector& 
   const double v_r = e * omega_r + uc2 + vd * cz1;
 
   // ---- the error's actual derivatives (from the estimated velocities) ----
-  const double u1 = om - wd;                 // z1'
-  const double u2 = v - e * om - vd * cz1;   // z2'
+  const double u1 = om - wd;                // z1'
+  const double u2 = v - e * om - vd * cz1;  // z2'
   const double w_dot = u1 * z2 - u2 * z1 + f;
   const double e_dot = -vd * sz1 + om * z2;
   const double rate = alpha + w * omega1;
@@ -139,10 +139,10 @@ const KpTrackingOutput& KpTrackingController::step(double t, const RoverVector& 
   const double alpha_dot = g_dot / d2 - 2.0 * g * delta_dot / (d2 * delta);
   const double omega1_dot =
       (delta_ddot * delta - delta_dot * delta_dot) / d2 + w_dot * alpha + w * alpha_dot;
-  const double uc1_dot = -alpha_dot * zd2_ - alpha * zd2_dot + omega1_dot * zd1_ +
-                         omega1 * zd1_dot - c.k2 * u1;
-  const double uc2_dot = alpha_dot * zd1_ + alpha * zd1_dot + omega1_dot * zd2_ +
-                         omega1 * zd2_dot - c.k2 * u2;
+  const double uc1_dot =
+      -alpha_dot * zd2_ - alpha * zd2_dot + omega1_dot * zd1_ + omega1 * zd1_dot - c.k2 * u1;
+  const double uc2_dot =
+      alpha_dot * zd1_ + alpha * zd1_dot + omega1_dot * zd2_ + omega1 * zd2_dot - c.k2 * u2;
   const double omega_r_dot = ref.omega_dot + uc1_dot;
   const double v_r_dot =
       e_dot * omega_r + e * omega_r_dot + uc2_dot + ref.v_dot * cz1 - vd * sz1 * u1;
@@ -152,9 +152,9 @@ const KpTrackingOutput& KpTrackingController::step(double t, const RoverVector& 
   const double omt = omega_r - om;
   const double zt1 = zd1_ - z1;
   const double zt2 = zd2_ - z2;
-  const double q1 = w * z2 - zt1;   // q = w J^T z - z~,  J^T z = [z2, -z1]
+  const double q1 = w * z2 - zt1;  // q = w J^T z - z~,  J^T z = [z2, -z1]
   const double q2 = -w * z1 - zt2;
-  const double tq1 = q2;            // T^T q,  T = T^T = [0 1; 1 -e]
+  const double tq1 = q2;  // T^T q,  T = T^T = [0 1; 1 -e]
   const double tq2 = q1 - e * q2;
   const double jz = p.yaw_inertia();
   const Resistive res = resistive_forces(p, v, om);
@@ -190,10 +190,10 @@ const KpTrackingOutput& KpTrackingController::step(double t, const RoverVector& 
   out_.zd2 = zd2_;
   out_.delta = delta;
   out_.position_error = std::hypot(xt, yt);
-  out_.lyapunov = 0.5 * w * w + 0.5 * (zt1 * zt1 + zt2 * zt2) +
-                  0.5 * (p.m * vt * vt + jz * omt * omt);
-  out_.lyapunov_rate = -c.k1 * w * w - c.k2 * (zt1 * zt1 + zt2 * zt2) - c.k_v * vt * vt -
-                       c.k_omega * omt * omt;
+  out_.lyapunov =
+      0.5 * w * w + 0.5 * (zt1 * zt1 + zt2 * zt2) + 0.5 * (p.m * vt * vt + jz * omt * omt);
+  out_.lyapunov_rate =
+      -c.k1 * w * w - c.k2 * (zt1 * zt1 + zt2 * zt2) - c.k_v * vt * vt - c.k_omega * omt * omt;
 
   t_prev_ = t;
   rate_prev_ = rate;

@@ -81,9 +81,9 @@ TrajectoryPoint Trajectory::at(double t) const noexcept {
   p.y_ddot = c.y[2];
   const double v2 = c.x[1] * c.x[1] + c.y[1] * c.y[1];  // > 0 on both shapes
   const double v = std::sqrt(v2);
-  const double cross = c.x[1] * c.y[2] - c.y[1] * c.x[2];        // x' y'' - y' x''
-  const double dot = c.x[1] * c.x[2] + c.y[1] * c.y[2];          // x' x'' + y' y''
-  const double cross_dot = c.x[1] * c.y[3] - c.y[1] * c.x[3];    // d/dt of cross
+  const double cross = c.x[1] * c.y[2] - c.y[1] * c.x[2];      // x' y'' - y' x''
+  const double dot = c.x[1] * c.x[2] + c.y[1] * c.y[2];        // x' x'' + y' y''
+  const double cross_dot = c.x[1] * c.y[3] - c.y[1] * c.x[3];  // d/dt of cross
   p.theta = std::atan2(c.y[1], c.x[1]);
   p.v = v;
   p.omega = cross / v2;

@@ -46,7 +46,7 @@ struct LaunchArgs {
   std::optional<std::string> dds;
   std::optional<int> domain;
   bool no_mission = false, dry_run = false, list = false, show_args = false;
-  std::string emit_systemd;  // DIR
+  std::string emit_systemd;      // DIR
   std::vector<std::string> set;  // NAME=VALUE
 };
 
@@ -68,9 +68,10 @@ int cmd_launch(const LaunchArgs& a) {
   if (a.dds) (void)bus::parse_vendor(*a.dds);
   o.domain = a.domain;
   o.run_mission = !a.no_mission;
-  o.log_dir = a.log_dir.empty() ? (std::filesystem::temp_directory_path() /
-                                   ("marc-" + spec.name + "-" + std::to_string(::getpid()))).string()
-                                : a.log_dir;
+  o.log_dir =
+      a.log_dir.empty()
+          ? (std::filesystem::temp_directory_path() / ("marc-" + spec.name + "-" + std::to_string(::getpid()))).string()
+          : a.log_dir;
   launch::Supervisor sup(std::move(spec), o);
   if (!a.emit_systemd.empty()) {
     const auto units = launch::systemd_units(sup, a.host, self_exe_dir() + "/marc");
@@ -81,9 +82,10 @@ int cmd_launch(const LaunchArgs& a) {
       std::printf("%s\n", path.c_str());
     }
     const std::string target = "marc-" + sup.spec().name + ".target";
-    std::printf("%zu unit(s) for host %s; install them with: cp %s/marc-* /etc/systemd/system/ && systemctl "
-                "daemon-reload && systemctl enable --now %s\n",
-                units.size(), a.host.c_str(), a.emit_systemd.c_str(), target.c_str());
+    std::printf(
+        "%zu unit(s) for host %s; install them with: cp %s/marc-* /etc/systemd/system/ && systemctl "
+        "daemon-reload && systemctl enable --now %s\n",
+        units.size(), a.host.c_str(), a.emit_systemd.c_str(), target.c_str());
     return 0;
   }
   if (a.dry_run) {
@@ -203,11 +205,12 @@ int cmd_compare_delay(const ScenarioArgs& a, const std::string& controller, cons
   ::setenv("MARC_CASE", "4", 1);
   ::setenv("MARC_CONTROLLER", std::filesystem::absolute(controller).c_str(), 1);
   std::printf("compare-delay: case 4 (all motors delayed by k T_s from step 500), seeds %llu..%llu, clock %s\n",
-              static_cast<unsigned long long>(a.first_seed), static_cast<unsigned long long>(a.first_seed + a.seeds - 1),
-              rl.clock.c_str());
-  std::printf("%-6s %-8s %-10s %-12s %-10s | %-8s %-10s %-12s\n", "delay", "Rl", "time", "error", "shutdown", "Fbl", "time",
-              "error");
-  auto run_one = [&](launch::SystemSpec spec, const std::filesystem::path& dir, std::uint64_t seed, int k, bool is_fbl) {
+              static_cast<unsigned long long>(a.first_seed),
+              static_cast<unsigned long long>(a.first_seed + a.seeds - 1), rl.clock.c_str());
+  std::printf("%-6s %-8s %-10s %-12s %-10s | %-8s %-10s %-12s\n", "delay", "Rl", "time", "error", "shutdown", "Fbl",
+              "time", "error");
+  auto run_one = [&](launch::SystemSpec spec, const std::filesystem::path& dir, std::uint64_t seed, int k,
+                     bool is_fbl) {
     ::setenv("MARC_DELAY", std::to_string(k).c_str(), 1);
     if (is_fbl) {
       for (auto& p : spec.processes) {
@@ -238,16 +241,16 @@ int cmd_compare_delay(const ScenarioArgs& a, const std::string& controller, cons
       const bool rl_met = met(last_rl, rl_expected);
       missed += rl_met ? 0 : 1;
       auto rl_row = outcome_json(last_rl);
-      rl_row.update({{"delay_ts", k}, {"seed", seed}, {"controller", "rl"}, {"expected", rl_expected.text},
-                     {"met", rl_met}});
+      rl_row.update(
+          {{"delay_ts", k}, {"seed", seed}, {"controller", "rl"}, {"expected", rl_expected.text}, {"met", rl_met}});
       auto fbl_row = outcome_json(last_fbl);
-      fbl_row.update({{"delay_ts", k}, {"seed", seed}, {"controller", "fbl"},
-                      {"thesis", k >= 4 ? "fails" : "holds"}});
+      fbl_row.update({{"delay_ts", k}, {"seed", seed}, {"controller", "fbl"}, {"thesis", k >= 4 ? "fails" : "holds"}});
       rows.push_back(std::move(rl_row));
       rows.push_back(std::move(fbl_row));
       // A delay's row comes after all its seeds: this says where the sweep is meanwhile.
-      std::fprintf(stderr, "compare-delay: %d T_s, seed %d of %d: Rl reached %d, Fbl reached %d; Rl runs missed so far %d\n",
-                   k, i + 1, a.seeds, rl_ok, fbl_ok, missed);
+      std::fprintf(stderr,
+                   "compare-delay: %d T_s, seed %d of %d: Rl reached %d, Fbl reached %d; Rl runs missed so far %d\n", k,
+                   i + 1, a.seeds, rl_ok, fbl_ok, missed);
     }
     char rt[16], re[16], ft[16], fe[16];
     cell(last_rl, rt, re);
@@ -260,10 +263,11 @@ int cmd_compare_delay(const ScenarioArgs& a, const std::string& controller, cons
   }
   std::printf("(time and error: the last seed's run; Rl/Fbl: runs that reached the goal)\n");
   std::printf("thesis (§6.4.3): Fbl fails from T_d = 4 T_s; Rl tolerates up to 9 T_s\nlogs: %s\n", run_dir.c_str());
-  write_text(a.json,
-             nlohmann::json{{"scenario", "compare-delay"}, {"rows", rows}, {"rl_runs_missing_the_thesis_outcome", missed}}
-                 .dump(2),
-             "scenario --json");
+  write_text(
+      a.json,
+      nlohmann::json{{"scenario", "compare-delay"}, {"rows", rows}, {"rl_runs_missing_the_thesis_outcome", missed}}
+          .dump(2),
+      "scenario --json");
   // Judged: Rl against the thesis's case 4 (goal up to 9 T_s, shutdown from 10); Fbl is reported.
   if (missed > 0) {
     std::printf("%d Rl run(s) missed the thesis's outcome (goal up to 9 T_s, safe shutdown from 10 T_s)\n", missed);
@@ -279,8 +283,10 @@ int cmd_scenario(const ScenarioArgs& a) {
     throw bus::ConfigError(std::string("scenario: ") + e.what());
   }
   const auto run_dir = std::filesystem::path(
-      a.out.empty() ? (std::filesystem::temp_directory_path() / ("marc-scenario-" + a.name + "-" + std::to_string(::getpid()))).string()
-                    : a.out);
+      a.out.empty()
+          ? (std::filesystem::temp_directory_path() / ("marc-scenario-" + a.name + "-" + std::to_string(::getpid())))
+                .string()
+          : a.out);
   std::filesystem::create_directories(run_dir);
   std::string controller = a.controller;
   if (controller.empty()) {
@@ -303,8 +309,8 @@ int cmd_scenario(const ScenarioArgs& a) {
   ::setenv("MARC_DELAY", std::to_string(a.delay).c_str(), 1);
   ::setenv("MARC_CONTROLLER", std::filesystem::absolute(controller).c_str(), 1);
   std::printf("scenario case %s%s: %d seed(s), clock %s, %s\n", a.name.c_str(),
-              a.name == "4" ? (" (delay " + std::to_string(a.delay) + " Ts)").c_str() : "", a.seeds,
-              spec.clock.c_str(), a.mixed ? "vendors mixed" : (a.dds.empty() ? spec.dds.c_str() : a.dds.c_str()));
+              a.name == "4" ? (" (delay " + std::to_string(a.delay) + " Ts)").c_str() : "", a.seeds, spec.clock.c_str(),
+              a.mixed ? "vendors mixed" : (a.dds.empty() ? spec.dds.c_str() : a.dds.c_str()));
   std::printf("%-5s %s\n", "seed", service::scenario_header().c_str());
   std::fflush(stdout);
   std::vector<double> t_goal, err, t_detect;
@@ -333,16 +339,16 @@ int cmd_scenario(const ScenarioArgs& a) {
     }
     if (r.shutdown) ++shutdowns;
     // The running summary on stderr (the table on stdout stays one row per seed).
-    std::fprintf(stderr, "scenario %s: %d of %d seed(s) done: reached %d, shutdowns %d, missed %d\n",
-                 a.name.c_str(), i + 1, a.seeds, reached, shutdowns, missed);
+    std::fprintf(stderr, "scenario %s: %d of %d seed(s) done: reached %d, shutdowns %d, missed %d\n", a.name.c_str(),
+                 i + 1, a.seeds, reached, shutdowns, missed);
     if (service::StopSignal::requested()) break;
   }
-  std::printf("summary: reached %d/%d, time to goal median %.2f s, final error median %.3f m, "
-              "alarms %d (first at median %.2f s), shutdowns %d\n",
-              reached, a.seeds, median(t_goal), median(err), detected, median(t_detect), shutdowns);
-  std::printf("thesis (one run): %s\nexpected of every seed: %s; missed by %d of %d\nlogs: %s\n",
-              thesis_figure(a.name), expected.text.c_str(), missed, static_cast<int>(rows.size()),
-              run_dir.c_str());
+  std::printf(
+      "summary: reached %d/%d, time to goal median %.2f s, final error median %.3f m, "
+      "alarms %d (first at median %.2f s), shutdowns %d\n",
+      reached, a.seeds, median(t_goal), median(err), detected, median(t_detect), shutdowns);
+  std::printf("thesis (one run): %s\nexpected of every seed: %s; missed by %d of %d\nlogs: %s\n", thesis_figure(a.name),
+              expected.text.c_str(), missed, static_cast<int>(rows.size()), run_dir.c_str());
   write_text(a.json,
              nlohmann::json{{"scenario", a.name},
                             {"delay_ts", a.name == "4" ? nlohmann::json(a.delay) : nlohmann::json(nullptr)},
@@ -387,9 +393,11 @@ int cmd_chaos(const ChaosArgs& a) {
   o.supervisor.dds = a.dds;
   if (a.dds) (void)bus::parse_vendor(*a.dds);
   o.supervisor.domain = a.domain;
-  o.supervisor.log_dir = a.log_dir.empty() ? (std::filesystem::temp_directory_path() /
-                                              ("marc-chaos-" + spec.name + "-" + std::to_string(::getpid()))).string()
-                                           : a.log_dir;
+  o.supervisor.log_dir =
+      a.log_dir.empty()
+          ? (std::filesystem::temp_directory_path() / ("marc-chaos-" + spec.name + "-" + std::to_string(::getpid())))
+                .string()
+          : a.log_dir;
   if (a.plan_only) {  // the seed's schedule; nothing is started
     const auto plan = launch::make_plan(spec, o);
     std::printf("%s", plan.text().c_str());
@@ -407,14 +415,19 @@ int cmd_chaos(const ChaosArgs& a) {
 
 void add_launch_commands(CLI::App& app, int& exit_code) {
   auto ca = std::make_shared<ChaosArgs>();
-  auto* ch = app.add_subcommand("chaos", "run a system's mission under a seeded nemesis (kill -9 of its agents, network loss, delay, "
-                                         "partitions) and check "
-                                         "the invariants: goal or safe shutdown, every agent back, M_s intact, no shm left");
+  auto* ch =
+      app.add_subcommand("chaos",
+                         "run a system's mission under a seeded nemesis (kill -9 of its agents, network loss, delay, "
+                         "partitions) and check "
+                         "the invariants: goal or safe shutdown, every agent back, M_s intact, no shm left");
   ch->add_option("SYSTEM", ca->system, "file or shipped system name")->required();
   ch->add_option("--seed", ca->seed, "seed of the nemesis (which process, when)")->capture_default_str();
   ch->add_option("--duration", ca->duration_s, "kills are spread over [warm-up, duration] seconds of the mission")
-      ->check(CLI::Range(0.5, 86400.0))->capture_default_str();
-  ch->add_option("--warmup", ca->warmup_s, "no kill before this [s]")->check(CLI::Range(0.0, 86400.0))->capture_default_str();
+      ->check(CLI::Range(0.5, 86400.0))
+      ->capture_default_str();
+  ch->add_option("--warmup", ca->warmup_s, "no kill before this [s]")
+      ->check(CLI::Range(0.0, 86400.0))
+      ->capture_default_str();
   ch->add_option("--kills", ca->kills, "number of kills")->check(CLI::Range(0, 100000))->capture_default_str();
   ch->add_option("--only", ca->only, "kill only these processes (names in the file)")->delimiter(',');
   ch->add_option("--dds", ca->dds, "every process on this vendor (overrides the file)");
@@ -424,16 +437,21 @@ void add_launch_commands(CLI::App& app, int& exit_code) {
   ch->add_option("--net", ca->net,
                  "network fault, repeatable: 'loss P%', 'delay Dms', 'partition HOST Ts' (the hosts become network "
                  "namespaces on a hub that applies them; a one-host system: one per process; needs root)")
-      ->expected(1)->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
+      ->expected(1)
+      ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
   ch->add_option("--set", ca->set, "NAME=VALUE, repeatable: the value of the system's ${NAME} (as marc launch --set)")
-      ->expected(1)->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
-  ch->add_flag("--allow-shutdown", ca->allow_shutdown, "a safe shutdown is a correct end (a case with an unlearnable fault)");
-  ch->add_flag("--plan-only", ca->plan_only,
-               "print the seed's schedule (kills, network faults) and exit without starting anything; --report: as JSON");
+      ->expected(1)
+      ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
+  ch->add_flag("--allow-shutdown", ca->allow_shutdown,
+               "a safe shutdown is a correct end (a case with an unlearnable fault)");
+  ch->add_flag(
+      "--plan-only", ca->plan_only,
+      "print the seed's schedule (kills, network faults) and exit without starting anything; --report: as JSON");
   ch->callback([ca, &exit_code] { exit_code = cmd_chaos(*ca); });
 
   auto sa = std::make_shared<ScenarioArgs>();
-  auto* sc = app.add_subcommand("scenario", "run a thesis case with every agent a process, over seeds: outcome table beside the thesis's figure");
+  auto* sc = app.add_subcommand(
+      "scenario", "run a thesis case with every agent a process, over seeds: outcome table beside the thesis's figure");
   sc->add_option("CASE", sa->name, "1 2 3a 3b-flfr 3b-flrr 3c 4, or compare-delay (Rl vs Fbl, §6.4.3)")->required();
   sc->add_option("--delays", sa->delays, "compare-delay: delays in periods, A..B or A,B,C")->capture_default_str();
   sc->add_option("--seeds", sa->seeds, "number of seeds")->check(CLI::Range(1, 1000))->capture_default_str();
@@ -442,24 +460,31 @@ void add_launch_commands(CLI::App& app, int& exit_code) {
   sc->add_flag("--mixed", sa->mixed, "vendors mixed across the processes (agents-mixed)");
   sc->add_option("--clock", sa->clock, "lockstep | realtime")->capture_default_str();
   sc->add_option("--controller", sa->controller, "controller file of `marc train` (default: train one)");
-  sc->add_option("--delay", sa->delay, "case 4: actuator delay in periods")->check(CLI::Range(0, 63))->capture_default_str();
+  sc->add_option("--delay", sa->delay, "case 4: actuator delay in periods")
+      ->check(CLI::Range(0, 63))
+      ->capture_default_str();
   sc->add_option("--domain", sa->domain, "DDS domain id")->check(CLI::Range(0, 232))->capture_default_str();
   sc->add_option("--out", sa->out, "run directory (logs, planner memories per seed)");
-  sc->add_option("--json", sa->json, "also write every seed's row (and whether it met the case's expected outcome) to this file");
-  sc->footer("Exit status: 0 when every seed met the case's expected outcome (the thesis's: the goal in 1, 2, 3a, "
-             "3b, 4 up to 9 T_s, without an alarm in 1; a safe shutdown in 3c and 4 from 10 T_s; compare-delay "
-             "judges Rl by case 4's), 1 when a seed missed it, 2 on a configuration error.");
+  sc->add_option("--json", sa->json,
+                 "also write every seed's row (and whether it met the case's expected outcome) to this file");
+  sc->footer(
+      "Exit status: 0 when every seed met the case's expected outcome (the thesis's: the goal in 1, 2, 3a, "
+      "3b, 4 up to 9 T_s, without an alarm in 1; a safe shutdown in 3c and 4 from 10 T_s; compare-delay "
+      "judges Rl by case 4's), 1 when a seed missed it, 2 on a configuration error.");
   sc->callback([sa, &exit_code] { exit_code = cmd_scenario(*sa); });
 
-  auto* sw = app.add_subcommand("sweep", "delay sweeps to failure over seeds, in-process (no DDS): the tracking and goal "
-                                         "tasks with Fbl-KP, Fbl-simple and Rl-default (docs/thesis-results.md)");
+  auto* sw = app.add_subcommand("sweep",
+                                "delay sweeps to failure over seeds, in-process (no DDS): the tracking and goal "
+                                "tasks with Fbl-KP, Fbl-simple and Rl-default (docs/thesis-results.md)");
   train::configure_delay_sweep(*sw);
 
   auto a = std::make_shared<LaunchArgs>();
-  auto* l = app.add_subcommand("launch", "start a system (SYSTEM.yaml or a shipped name), supervise it, run its mission");
-  l->footer("Every process gets MARC_LAUNCH_ID, the same across its restarts (a restarted planner resumes its "
-            "stored mode only within one launch); set it in the environment to make the supervisors of several "
-            "hosts one launch.");
+  auto* l =
+      app.add_subcommand("launch", "start a system (SYSTEM.yaml or a shipped name), supervise it, run its mission");
+  l->footer(
+      "Every process gets MARC_LAUNCH_ID, the same across its restarts (a restarted planner resumes its "
+      "stored mode only within one launch); set it in the environment to make the supervisors of several "
+      "hosts one launch.");
   l->add_option("SYSTEM", a->system, "file or shipped system name (--list shows them)");
   l->add_option("--host", a->host, "start this host's share of the system")->capture_default_str();
   l->add_option("--log-dir", a->log_dir, "one log per process (default: a new temp directory)");
@@ -471,10 +496,13 @@ void add_launch_commands(CLI::App& app, int& exit_code) {
                 "write this host's processes as systemd units (and a target, and the mission's goal) into DIR and "
                 "exit: the host boots into its share of the system without a supervisor (docs/deployment.md)");
   l->add_flag("--list", a->list, "list the shipped systems");
-  l->add_option("--set", a->set, "NAME=VALUE, repeatable: the value of the system's ${NAME} (before the environment "
-                                 "variable NAME and the default under args:)")
-      ->expected(1)->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
-  l->add_flag("--show-args", a->show_args, "list the system's arguments: each one's value and where it comes from, its help");
+  l->add_option("--set", a->set,
+                "NAME=VALUE, repeatable: the value of the system's ${NAME} (before the environment "
+                "variable NAME and the default under args:)")
+      ->expected(1)
+      ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
+  l->add_flag("--show-args", a->show_args,
+              "list the system's arguments: each one's value and where it comes from, its help");
   l->callback([a, &exit_code] { exit_code = cmd_launch(*a); });
 }
 

@@ -24,9 +24,9 @@ using Clock = std::chrono::steady_clock;
 // A default id: the wall clock in ms mixed with the process id (two CLI runs in the same
 // second get different ids; the plant answers each injection by its id).
 std::uint32_t fresh_id() {
-  const auto ms = static_cast<std::uint64_t>(std::chrono::duration_cast<std::chrono::milliseconds>(
-                                                 std::chrono::system_clock::now().time_since_epoch())
-                                                 .count());
+  const auto ms = static_cast<std::uint64_t>(
+      std::chrono::duration_cast<std::chrono::milliseconds>(std::chrono::system_clock::now().time_since_epoch())
+          .count());
   std::uint64_t z = ms ^ (static_cast<std::uint64_t>(::getpid()) << 42);
   z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;  // splitmix64 finalizer
   z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
@@ -53,11 +53,10 @@ void publish_and_confirm(bus::Writer<T>& w, bus::Participant& p, std::string_vie
   }
   const auto left = std::max<Clock::duration>(end - Clock::now(), 500ms);
   if (!w.wait_for_acks(std::chrono::duration_cast<bus::Duration>(left))) {
-    throw std::runtime_error(std::string(what) + ": not acknowledged by every reader within " +
-                             std::to_string(wait_s) + " s");
+    throw std::runtime_error(std::string(what) + ": not acknowledged by every reader within " + std::to_string(wait_s) +
+                             " s");
   }
-  std::printf("%s: delivered to %d reader(s) of %s\n", what, w.matched_count(),
-              std::string(topic).c_str());
+  std::printf("%s: delivered to %d reader(s) of %s\n", what, w.matched_count(), std::string(topic).c_str());
 }
 
 struct GoalArgs {
@@ -78,8 +77,8 @@ std::string number(double v) {
 // goal and never delivered it — historical data still being caught up when this writer left —
 // and the rover never moved (Record.KilledWithSigkill…, 2026-12-24). Until the copy comes the
 // goal is written again every second (the navigator takes an id once: a repeat is harmless).
-bool wait_until_taken(bus::Participant& p, bus::Writer<mission::Goal>& w, const mission::Goal& g,
-                      Clock::time_point end, int* rewrites) {
+bool wait_until_taken(bus::Participant& p, bus::Writer<mission::Goal>& w, const mission::Goal& g, Clock::time_point end,
+                      int* rewrites) {
   bus::Waker waker;
   bus::Reader<mission::Goal> r(p, std::string(topics::kGoal.name), {&waker, {}});
   auto next = Clock::now() + 1s;
@@ -128,7 +127,7 @@ void cmd_goal(BusOptions& o, const GoalArgs& a) {
 struct InjectArgs {
   std::string kind, target;
   std::uint64_t at = 0;
-  double at_time = 0;                       // s of sim time (with at_time_given)
+  double at_time = 0;  // s of sim time (with at_time_given)
   bool at_given = false, at_time_given = false;
   double magnitude = 0, duration = 0, wait_s = 10;
   std::uint32_t id = 0;
@@ -150,12 +149,12 @@ int cmd_inject(BusOptions& o, const InjectArgs& a) {
   // Ranges checked here with messages that say what is expected (CLI11's NonNegativeNumber
   // printed DBL_MAX in full).
   if (!std::isfinite(a.duration) || a.duration < 0 || a.duration > 1.0e6) {
-    throw bus::ConfigError("inject: --duration: seconds, > 0 (0: permanent), at most 1e+06; got " +
-                           number(a.duration));
+    throw bus::ConfigError("inject: --duration: seconds, > 0 (0: permanent), at most 1e+06; got " + number(a.duration));
   }
   if (a.at_given && a.at_time_given) {
-    throw bus::ConfigError("inject: --at STEP and --at-time S are exclusive: the fault starts at a step "
-                           "or at a sim time, give one");
+    throw bus::ConfigError(
+        "inject: --at STEP and --at-time S are exclusive: the fault starts at a step "
+        "or at a sim time, give one");
   }
   if (a.at_time_given && plant::first_step_at(a.at_time) < 0) {
     throw bus::ConfigError("inject: --at-time: seconds of sim time, finite, >= 0 and <= " +
@@ -182,8 +181,8 @@ int cmd_inject(BusOptions& o, const InjectArgs& a) {
   } else if (a.at > 0) {
     when = "at step " + std::to_string(a.at);
   }
-  std::printf("fault %u: %s on %s %s, magnitude %g, duration %g s\n", f.id(), a.kind.c_str(),
-              a.target.c_str(), when.c_str(), a.magnitude, a.duration);
+  std::printf("fault %u: %s on %s %s, magnitude %g, duration %g s\n", f.id(), a.kind.c_str(), a.target.c_str(),
+              when.c_str(), a.magnitude, a.duration);
   std::fflush(stdout);
   // The plant answers every injection on the result topic with its id: applied or refused (with
   // the reason). A DDS ack alone is not enough: between vendors a reader's first ACKNACK may
@@ -240,7 +239,8 @@ void cmd_operator(BusOptions& o, const OperatorArgs& a) {
     throw bus::ConfigError("operator: unknown action '" + a.action + "'; use start, learn or reset");
   }
   c.seq(static_cast<std::uint64_t>(
-      std::chrono::duration_cast<std::chrono::milliseconds>(std::chrono::system_clock::now().time_since_epoch()).count()));
+      std::chrono::duration_cast<std::chrono::milliseconds>(std::chrono::system_clock::now().time_since_epoch())
+          .count()));
   c.issuer("cli");
   c.target("planner");
   c.target_role(common::Role::ROLE_PLANNER);
@@ -259,8 +259,8 @@ void cmd_operator(BusOptions& o, const OperatorArgs& a) {
     agents::AgentStatus s;
     while (status.take(s)) {
       if (s.role() == common::Role::ROLE_PLANNER && s.last_command_seq() >= c.seq()) {
-        std::printf("operator: %s acknowledged by %s (pid %u): %s\n", a.action.c_str(), std::string(s.agent_id()).c_str(),
-                    s.pid(), std::string(s.detail()).c_str());
+        std::printf("operator: %s acknowledged by %s (pid %u): %s\n", a.action.c_str(),
+                    std::string(s.agent_id()).c_str(), s.pid(), std::string(s.detail()).c_str());
         return;
       }
     }
@@ -312,9 +312,9 @@ void add_mission_commands(CLI::App& app, BusOptions& opts, int& exit_code) {
   goal->callback([&opts, ga] { cmd_goal(opts, *ga); });
 
   auto ia = std::make_shared<InjectArgs>();
-  auto* inj = app.add_subcommand(
-      "inject", "inject a fault into the plant: KIND " + service::short_names<mission::FaultKind>() +
-                    "; TARGET " + service::short_names<mission::FaultTarget>());
+  auto* inj =
+      app.add_subcommand("inject", "inject a fault into the plant: KIND " + service::short_names<mission::FaultKind>() +
+                                       "; TARGET " + service::short_names<mission::FaultTarget>());
   inj->add_option("KIND", ia->kind, "fault kind")->required();
   inj->add_option("TARGET", ia->target, "sensor module or motor")->required();
   auto* at = inj->add_option("--at", ia->at, "first faulty step (0: now)");
@@ -334,8 +334,11 @@ void add_mission_commands(CLI::App& app, BusOptions& opts, int& exit_code) {
   });
 
   auto opa = std::make_shared<OperatorArgs>();
-  auto* op = app.add_subcommand("operator", "operator commands to the planner: start the task, order learning, reset a shutdown");
-  op->add_option("ACTION", opa->action, "start | learn | reset")->required()->check(CLI::IsMember({"start", "learn", "reset"}));
+  auto* op = app.add_subcommand("operator",
+                                "operator commands to the planner: start the task, order learning, reset a shutdown");
+  op->add_option("ACTION", opa->action, "start | learn | reset")
+      ->required()
+      ->check(CLI::IsMember({"start", "learn", "reset"}));
   op->add_option("--budget", opa->budget_s, "learn: time budget [s of sim time] (0: the planner's --learn-budget)")
       ->check(CLI::Range(0.0, 1.0e5));
   op->add_option("--reason", opa->reason, "logged by the planner and the agents (up to 128 characters)");

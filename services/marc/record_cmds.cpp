@@ -90,16 +90,21 @@ int cmd_record(BusOptions& o, const RecordArgs& a) {
   // marc.lost_samples says.
   std::printf("%-32s %-34s %9s %6s %6s %7s\n", "TOPIC", "TYPE", "MESSAGES", "LOST", "GAPS", "MISSING");
   for (const auto& r : sum.topics) {
-    rows.push_back({{"topic", r.topic}, {"type", r.type}, {"messages", r.messages}, {"lost", r.lost},
-                    {"gaps", r.gaps}, {"missing", r.missing}, {"unserialisable", r.unserialisable},
+    rows.push_back({{"topic", r.topic},
+                    {"type", r.type},
+                    {"messages", r.messages},
+                    {"lost", r.lost},
+                    {"gaps", r.gaps},
+                    {"missing", r.missing},
+                    {"unserialisable", r.unserialisable},
                     {"invalid", r.invalid}});
     std::printf("%-32s %-34s %9llu %6lld %6llu %7lld\n", r.topic.c_str(), r.type.c_str(),
                 static_cast<unsigned long long>(r.messages), static_cast<long long>(r.lost),
                 static_cast<unsigned long long>(r.gaps), static_cast<long long>(r.missing));
-    if (r.unserialisable) std::printf("  %llu samples could not be serialised\n",
-                                      static_cast<unsigned long long>(r.unserialisable));
-    if (r.invalid) std::printf("  %llu samples failed validation (recorded anyway)\n",
-                               static_cast<unsigned long long>(r.invalid));
+    if (r.unserialisable)
+      std::printf("  %llu samples could not be serialised\n", static_cast<unsigned long long>(r.unserialisable));
+    if (r.invalid)
+      std::printf("  %llu samples failed validation (recorded anyway)\n", static_cast<unsigned long long>(r.invalid));
   }
   const double secs = std::chrono::duration<double>(Clock::now() - start).count();
   std::printf("recorded %llu messages of %zu topics in %.1f s into", static_cast<unsigned long long>(sum.messages),
@@ -130,8 +135,12 @@ int cmd_record(BusOptions& o, const RecordArgs& a) {
 nlohmann::json info_json(const record::BagInfo& b) {
   nlohmann::json topics = nlohmann::json::array();
   for (const auto& t : b.topics) {
-    topics.push_back({{"topic", t.topic}, {"type", t.type}, {"encoding", t.message_encoding},
-                      {"messages", t.message_count}, {"rate_hz", t.rate_hz}, {"metadata", t.metadata}});
+    topics.push_back({{"topic", t.topic},
+                      {"type", t.type},
+                      {"encoding", t.message_encoding},
+                      {"messages", t.message_count},
+                      {"rate_hz", t.rate_hz},
+                      {"metadata", t.metadata}});
   }
   nlohmann::json metadata = nlohmann::json::object();
   for (const auto& m : b.metadata) metadata[m.name] = m.entries;
@@ -212,16 +221,21 @@ int cmd_play(BusOptions& o, const PlayArgs& a) {
                 static_cast<unsigned long long>(t.undecodable), static_cast<unsigned long long>(t.refused));
     rows.push_back({{"topic", t.topic}, {"played", t.played}, {"undecodable", t.undecodable}, {"refused", t.refused}});
   }
-  std::printf("played %llu messages of %s (%d round%s)\n", static_cast<unsigned long long>(s.played),
-              a.file.c_str(), s.rounds, s.rounds == 1 ? "" : "s");
+  std::printf("played %llu messages of %s (%d round%s)\n", static_cast<unsigned long long>(s.played), a.file.c_str(),
+              s.rounds, s.rounds == 1 ? "" : "s");
   write_text(a.json,
-             nlohmann::json{{"file", a.file}, {"played", s.played}, {"rounds", s.rounds}, {"topics", rows},
-                            {"problems", s.problems}, {"truncated", s.truncated}}
+             nlohmann::json{{"file", a.file},
+                            {"played", s.played},
+                            {"rounds", s.rounds},
+                            {"topics", rows},
+                            {"problems", s.problems},
+                            {"truncated", s.truncated}}
                  .dump(2),
              "play --json");
   for (const auto& pr : s.problems) std::printf("skipped: %s\n", pr.c_str());
-  if (s.truncated) std::printf("skipped: everything after byte %llu (%s)\n",
-                               static_cast<unsigned long long>(s.truncated_at), s.truncation.c_str());
+  if (s.truncated)
+    std::printf("skipped: everything after byte %llu (%s)\n", static_cast<unsigned long long>(s.truncated_at),
+                s.truncation.c_str());
   if (s.played == 0 && s.undecodable > 0) {
     std::fprintf(stderr, "marc play: nothing played: none of the %llu samples selected decodes with this build\n",
                  static_cast<unsigned long long>(s.undecodable));
@@ -265,7 +279,8 @@ void add_record_commands(CLI::App& app, BusOptions& opts, int& exit_code) {
   play->add_option("--rate", pa->rate, "speed factor on the recorded timing (2: twice as fast)");
   play->add_option("--topics", pa->topics, "play only topics matching this regex (searched)");
   play->add_option("--start", pa->start_s, "skip the first S seconds of the recording")->check(CLI::NonNegativeNumber);
-  play->add_option("--end", pa->end_s, "stop at S seconds into the recording (0: its end)")->check(CLI::NonNegativeNumber);
+  play->add_option("--end", pa->end_s, "stop at S seconds into the recording (0: its end)")
+      ->check(CLI::NonNegativeNumber);
   play->add_flag("--loop", pa->loop, "play again from the start until stopped");
   play->add_option("--json", pa->json, "also write the final table (per topic: played, undecodable, refused) to FILE");
   play->add_option("--wait-readers", pa->wait_readers_s, "seconds to wait for every topic to have a reader")

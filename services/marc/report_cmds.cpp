@@ -51,7 +51,8 @@ std::string fmt(const char* f, double v) {
 
 int cmd_report(const ReportArgs& a) {
   record::McapReader r(a.file);
-  const fs::path out = a.out.empty() ? fs::path(fs::path(a.file).replace_extension("").string() + "-report") : fs::path(a.out);
+  const fs::path out =
+      a.out.empty() ? fs::path(fs::path(a.file).replace_extension("").string() + "-report") : fs::path(a.out);
   fs::create_directories(out);
   std::map<std::uint64_t, StepRow> steps;
   std::vector<monitor::FaultVector> fvs;
@@ -81,7 +82,8 @@ int cmd_report(const ReportArgs& a) {
     return true;
   });
   if (steps.empty()) {
-    throw bus::ConfigError("report: " + a.file + " has no marc/estimation/state, reference or ground truth samples to plot");
+    throw bus::ConfigError("report: " + a.file +
+                           " has no marc/estimation/state, reference or ground truth samples to plot");
   }
 
   // The series, one line per step with whatever was recorded for it (missing: empty cells).
@@ -96,8 +98,9 @@ int cmd_report(const ReportArgs& a) {
       f << ',';
     };
     for (const auto& [n, s] : steps) {
-      const double t = s.truth ? s.truth->stamp().sim_time() : s.est ? s.est->stamp().sim_time()
-                                                                     : s.ref->stamp().sim_time();
+      const double t = s.truth ? s.truth->stamp().sim_time()
+                       : s.est ? s.est->stamp().sim_time()
+                               : s.ref->stamp().sim_time();
       f << fmt("%.4f", t) << ',';
       const bool e = s.est.has_value(), rf = s.ref.has_value(), tr = s.truth.has_value();
       cell(e, e ? s.est->x() : 0);
@@ -152,35 +155,59 @@ int cmd_report(const ReportArgs& a) {
     g << "# marc report: regenerate with `gnuplot " << gp.filename().string() << "`\n"
       << "set datafile separator ','\nset datafile missing ''\nset grid\nset key outside right\n"
       << "set terminal png size 1100,800\n";
-    g << "set output " << q(out / "velocity.png") << "\nset multiplot layout 2,1 title 'velocities and references (thesis figs 6.12-6.13)'\n"
-      << "set ylabel 'v [m/s]'\nplot " << q(csv) << " every ::1 using 1:5 with lines title 'v estimate', '' every ::1 using 1:10 with lines dt 2 title 'v_{ref}', '' every ::1 using 1:15 with lines title 'v truth'\n"
-      << "set ylabel 'omega [rad/s]'\nset xlabel 't [s]'\nplot " << q(csv) << " every ::1 using 1:6 with lines title 'omega estimate', '' every ::1 using 1:11 with lines dt 2 title 'omega_{ref}', '' every ::1 using 1:16 with lines title 'omega truth'\n"
+    g << "set output " << q(out / "velocity.png")
+      << "\nset multiplot layout 2,1 title 'velocities and references (thesis figs 6.12-6.13)'\n"
+      << "set ylabel 'v [m/s]'\nplot " << q(csv)
+      << " every ::1 using 1:5 with lines title 'v estimate', '' every ::1 using 1:10 with lines dt 2 title 'v_{ref}', "
+         "'' every ::1 using 1:15 with lines title 'v truth'\n"
+      << "set ylabel 'omega [rad/s]'\nset xlabel 't [s]'\nplot " << q(csv)
+      << " every ::1 using 1:6 with lines title 'omega estimate', '' every ::1 using 1:11 with lines dt 2 title "
+         "'omega_{ref}', '' every ::1 using 1:16 with lines title 'omega truth'\n"
       << "unset multiplot\nunset xlabel\n";
-    g << "set output " << q(out / "pose.png") << "\nset multiplot layout 3,1 title 'pose and references (thesis figs 6.14-6.16)'\n"
-      << "set ylabel 'theta [rad]'\nplot " << q(csv) << " every ::1 using 1:4 with lines title 'theta estimate', '' every ::1 using 1:9 with lines dt 2 title 'theta_{ref}', '' every ::1 using 1:14 with lines title 'theta truth'\n"
-      << "set ylabel 'X [m]'\nplot " << q(csv) << " every ::1 using 1:2 with lines title 'X estimate', '' every ::1 using 1:7 with lines dt 2 title 'X_{ref}', '' every ::1 using 1:12 with lines title 'X truth'\n"
-      << "set ylabel 'Y [m]'\nset xlabel 't [s]'\nplot " << q(csv) << " every ::1 using 1:3 with lines title 'Y estimate', '' every ::1 using 1:8 with lines dt 2 title 'Y_{ref}', '' every ::1 using 1:13 with lines title 'Y truth'\n"
+    g << "set output " << q(out / "pose.png")
+      << "\nset multiplot layout 3,1 title 'pose and references (thesis figs 6.14-6.16)'\n"
+      << "set ylabel 'theta [rad]'\nplot " << q(csv)
+      << " every ::1 using 1:4 with lines title 'theta estimate', '' every ::1 using 1:9 with lines dt 2 title "
+         "'theta_{ref}', '' every ::1 using 1:14 with lines title 'theta truth'\n"
+      << "set ylabel 'X [m]'\nplot " << q(csv)
+      << " every ::1 using 1:2 with lines title 'X estimate', '' every ::1 using 1:7 with lines dt 2 title 'X_{ref}', "
+         "'' every ::1 using 1:12 with lines title 'X truth'\n"
+      << "set ylabel 'Y [m]'\nset xlabel 't [s]'\nplot " << q(csv)
+      << " every ::1 using 1:3 with lines title 'Y estimate', '' every ::1 using 1:8 with lines dt 2 title 'Y_{ref}', "
+         "'' every ::1 using 1:13 with lines title 'Y truth'\n"
       << "unset multiplot\nunset xlabel\n";
-    g << "set terminal png size 900,900\nset output " << q(out / "path.png") << "\nset size ratio -1\nset title 'XY path (thesis fig 6.9)'\n"
-      << "set xlabel 'X [m]'\nset ylabel 'Y [m]'\nplot " << q(csv) << " every ::1 using 12:13 with lines title 'truth', '' every ::1 using 2:3 with lines title 'estimate', '' every ::1 using 7:8 with lines dt 2 title 'reference'";
-    if (goal) g << ", '-' using 1:2 with points pt 7 ps 2 title 'goal'\n" << goal->x() << "," << goal->y() << "\ne\n";
-    else g << "\n";
+    g << "set terminal png size 900,900\nset output " << q(out / "path.png")
+      << "\nset size ratio -1\nset title 'XY path (thesis fig 6.9)'\n"
+      << "set xlabel 'X [m]'\nset ylabel 'Y [m]'\nplot " << q(csv)
+      << " every ::1 using 12:13 with lines title 'truth', '' every ::1 using 2:3 with lines title 'estimate', '' "
+         "every ::1 using 7:8 with lines dt 2 title 'reference'";
+    if (goal)
+      g << ", '-' using 1:2 with points pt 7 ps 2 title 'goal'\n" << goal->x() << "," << goal->y() << "\ne\n";
+    else
+      g << "\n";
     g << "set size noratio\nunset title\nset terminal png size 1100,800\n";
-    g << "set output " << q(out / "fault_vector.png") << "\nset title 'fault vector (1: default mode; thesis figs 6.17-6.25); shaded: a fault injected'\n"
-      << "set xlabel 't [s]'\nset ylabel 'category (offset per network)'\nset yrange [0:24]\nset ytics ('enc1' 1, 'enc2' 4, 'enc3' 7, 'enc4' 10, 'gps' 13, 'ins' 16, 'unc' 19)\n"
-      << "plot " << q(csv) << " every ::1 using 1:($21 > 0 ? 23.5 : 1/0) with impulses lc rgb '#ffcccc' title 'fault active'";
+    g << "set output " << q(out / "fault_vector.png")
+      << "\nset title 'fault vector (1: default mode; thesis figs 6.17-6.25); shaded: a fault injected'\n"
+      << "set xlabel 't [s]'\nset ylabel 'category (offset per network)'\nset yrange [0:24]\nset ytics ('enc1' 1, "
+         "'enc2' 4, 'enc3' 7, 'enc4' 10, 'gps' 13, 'ins' 16, 'unc' 19)\n"
+      << "plot " << q(csv)
+      << " every ::1 using 1:($21 > 0 ? 23.5 : 1/0) with impulses lc rgb '#ffcccc' title 'fault active'";
     const char* names[] = {"enc1", "enc2", "enc3", "enc4", "gps", "ins", "unc"};
     for (int k = 0; k < 7; ++k) {
-      g << ", " << q(fcsv) << " every ::1 using 1:($" << (3 + k) << " + " << 3 * k << " - 1) with steps lw 2 title '" << names[k] << "'";
+      g << ", " << q(fcsv) << " every ::1 using 1:($" << (3 + k) << " + " << 3 * k << " - 1) with steps lw 2 title '"
+        << names[k] << "'";
     }
     g << "\nset yrange [*:*]\nset ytics autofreq\nunset title\n";
     g << "set output " << q(out / "torques.png") << "\nset title 'motor torques (applied)'\nset ylabel 'torque [N m]'\n"
-      << "plot " << q(csv) << " every ::1 using 1:17 with lines title 'u1 RL', '' every ::1 using 1:18 with lines title 'u2 FL', '' every ::1 using 1:19 with lines title 'u3 FR', '' every ::1 using 1:20 with lines title 'u4 RR'\n";
+      << "plot " << q(csv)
+      << " every ::1 using 1:17 with lines title 'u1 RL', '' every ::1 using 1:18 with lines title 'u2 FL', '' every "
+         "::1 using 1:19 with lines title 'u3 FR', '' every ::1 using 1:20 with lines title 'u4 RR'\n";
   }
   const fs::path exe = train::find_program(a.gnuplot);
   std::string plot_note;
   if (exe.empty()) {
-    plot_note = "gnuplot ('" + a.gnuplot + "') not found: install gnuplot-nox; the CSV files and " + gp.string() + " were written";
+    plot_note = "gnuplot ('" + a.gnuplot + "') not found: install gnuplot-nox; the CSV files and " + gp.string() +
+                " were written";
   } else if (auto st = train::run_gnuplot(exe, gp, out / "gnuplot.log"); !st.ok) {
     plot_note = st.message;
   }
@@ -196,7 +223,8 @@ int cmd_report(const ReportArgs& a) {
       {"recording", a.file + (r.truncated() ? " (truncated: " + r.truncation()->reason + ")" : "")},
       {"steps", std::to_string(steps.begin()->first) + " .. " + std::to_string(steps.rbegin()->first)},
       {"goal", goal ? fmt("(%.2f, ", goal->x()) + fmt("%.2f) m", goal->y()) : "-"},
-      {"time to goal", reached_at ? fmt("%.2f s", *reached_at) + " (step " + std::to_string(*reached_step) + ")" : "not reached"},
+      {"time to goal",
+       reached_at ? fmt("%.2f s", *reached_at) + " (step " + std::to_string(*reached_step) + ")" : "not reached"},
       {"final position error (truth)", final_error >= 0 ? fmt("%.3f m", final_error) : "-"},
       {"first alarm", first_alarm ? fmt("%.2f s", *first_alarm) + " (" + alarm_nets + ")" : "none"},
       {"fault-vector windows", std::to_string(fvs.size())},
@@ -207,7 +235,8 @@ int cmd_report(const ReportArgs& a) {
     md << "# marc report: " << fs::path(a.file).filename().string() << "\n\n| | |\n|---|---|\n";
     for (const auto& row : rows) md << "| " << row.k << " | " << row.v << " |\n";
     md << "\n";
-    for (const char* png : {"path", "velocity", "pose", "fault_vector", "torques"}) md << "![" << png << "](" << png << ".png)\n";
+    for (const char* png : {"path", "velocity", "pose", "fault_vector", "torques"})
+      md << "![" << png << "](" << png << ".png)\n";
     if (!plot_note.empty()) md << "\nFigures: " << plot_note << "\n";
   }
   {

@@ -20,8 +20,7 @@ namespace {
 using namespace std::chrono_literals;
 
 // The type of a topic: the system's table first, then what discovery saw.
-const types::TypeEntry& type_of_topic(bus::Participant& p, const std::string& topic,
-                                      std::chrono::milliseconds wait) {
+const types::TypeEntry& type_of_topic(bus::Participant& p, const std::string& topic, std::chrono::milliseconds wait) {
   if (const auto* t = topics::system_type(topic)) return *t;
   const auto end = std::chrono::steady_clock::now() + wait;
   bus::Waker idle;
@@ -64,8 +63,7 @@ bus::QosProfile reader_qos(bus::Participant& p, const std::string& topic) {
 // A writer we cannot match is said, not silently missing (e.g. a deadline it does not offer).
 void report_incompatible_qos(const bus::Event& e) {
   if (e.kind == bus::EventKind::kIncompatibleQos) {
-    std::fprintf(stderr, "marc: a writer of %s has incompatible QoS (%s)\n", e.topic.c_str(),
-                 e.detail.c_str());
+    std::fprintf(stderr, "marc: a writer of %s has incompatible QoS (%s)\n", e.topic.c_str(), e.detail.c_str());
   }
 }
 
@@ -92,8 +90,8 @@ void cmd_list(BusOptions& o, double wait_s) {
     if (e.topic.rfind("DCPS", 0) == 0) continue;
     auto& r = rows[e.topic];
     r.type = e.type;
-    const std::string who = (e.participant_name.empty() ? e.participant.str().substr(0, 17)
-                                                        : e.participant_name) + "(" + e.vendor + ")";
+    const std::string who =
+        (e.participant_name.empty() ? e.participant.str().substr(0, 17) : e.participant_name) + "(" + e.vendor + ")";
     (e.is_writer ? r.writers : r.readers).push_back(who);
   }
   std::printf("%-32s %-34s %-7s %s\n", "TOPIC", "TYPE", "W/R", "ENDPOINTS (participant(vendor))");
@@ -103,13 +101,14 @@ void cmd_list(BusOptions& o, double wait_s) {
     std::string eps;
     for (const auto& w : r.writers) eps += "W:" + w + " ";
     for (const auto& x : r.readers) eps += "R:" + x + " ";
-    std::printf("%-32s %-34s %zu/%-5zu %s\n", topic.c_str(), r.type.c_str(), r.writers.size(),
-                r.readers.size(), eps.c_str());
+    std::printf("%-32s %-34s %zu/%-5zu %s\n", topic.c_str(), r.type.c_str(), r.writers.size(), r.readers.size(),
+                eps.c_str());
   }
   if (rows.empty()) {
-    std::printf("(nothing discovered on domain %d with %s in %.1f s: check --domain, --dds is not "
-                "needed to see either vendor, and --iface)\n",
-                part->domain(), std::string(bus::to_string(part->vendor())).c_str(), wait_s);
+    std::printf(
+        "(nothing discovered on domain %d with %s in %.1f s: check --domain, --dds is not "
+        "needed to see either vendor, and --iface)\n",
+        part->domain(), std::string(bus::to_string(part->vendor())).c_str(), wait_s);
   }
 }
 
@@ -121,7 +120,8 @@ std::string policies(bus::Reliability r, bus::Durability d, bus::Duration deadli
 std::string policies(const bus::QosProfile& q) {
   std::string s = q.name + " (" + policies(q.reliability, q.durability, q.deadline) + ", ";
   s += q.history == bus::HistoryKind::kKeepAll ? "keep_all" : "keep_last " + std::to_string(q.depth);
-  if (q.durability == bus::Durability::kTransientLocal) s += ", service depth " + std::to_string(q.durability_service_depth);
+  if (q.durability == bus::Durability::kTransientLocal)
+    s += ", service depth " + std::to_string(q.durability_service_depth);
   if (q.ownership == bus::Ownership::kExclusive) s += ", exclusive " + std::to_string(q.ownership_strength);
   return s + ")";
 }
@@ -145,7 +145,8 @@ int cmd_info(BusOptions& o, const std::string& topic, double wait_s) {
               type ? std::string(type->name).c_str() : (eps.empty() ? "?" : eps.front().type.c_str()));
   const auto& file = part->qos();
   if (file.topics().count(topic)) {
-    std::printf("QoS file %s: writers offer %s\n", file.origin().c_str(), policies(file.profile_for_topic(topic)).c_str());
+    std::printf("QoS file %s: writers offer %s\n", file.origin().c_str(),
+                policies(file.profile_for_topic(topic)).c_str());
     std::printf("  plain readers ask %s\n", policies(file.reader_profile_for_topic(topic)).c_str());
   } else {
     std::printf("QoS file %s: not a system topic (tools read it with what its writers offer)\n", file.origin().c_str());
@@ -188,13 +189,12 @@ void cmd_echo(BusOptions& o, const std::string& topic, int count, bool json, dou
   auto part = o.connect("marc-cli");
   const auto& type = type_of_topic(*part, topic, 3000ms);
   bus::Waker waker;
-  auto reader = part->create_reader({topic, &type}, reader_qos(*part, topic),
-                                    {&waker, report_incompatible_qos});
+  auto reader = part->create_reader({topic, &type}, reader_qos(*part, topic), {&waker, report_incompatible_qos});
   Anything s(type);
   int shown = 0, rejected = 0;
-  const auto end = timeout_s > 0 ? std::chrono::steady_clock::now() +
-                                       std::chrono::milliseconds(static_cast<int>(timeout_s * 1000))
-                                 : std::chrono::steady_clock::time_point::max();
+  const auto end =
+      timeout_s > 0 ? std::chrono::steady_clock::now() + std::chrono::milliseconds(static_cast<int>(timeout_s * 1000))
+                    : std::chrono::steady_clock::time_point::max();
   while ((count <= 0 || shown < count) && std::chrono::steady_clock::now() < end) {
     waker.wait_for(200ms);
     bus::SampleInfo info;
@@ -217,9 +217,8 @@ void cmd_echo(BusOptions& o, const std::string& topic, int count, bool json, dou
     }
   }
   if (count > 0 && shown < count) {
-    throw std::runtime_error("echo: " + std::to_string(shown) + " of " + std::to_string(count) +
-                             " samples of " + topic + " before the timeout (" +
-                             std::to_string(rejected) + " rejected)");
+    throw std::runtime_error("echo: " + std::to_string(shown) + " of " + std::to_string(count) + " samples of " +
+                             topic + " before the timeout (" + std::to_string(rejected) + " rejected)");
   }
 }
 
@@ -227,8 +226,7 @@ void cmd_hz(BusOptions& o, const std::string& topic, double duration_s) {
   auto part = o.connect("marc-cli");
   const auto& type = type_of_topic(*part, topic, 3000ms);
   bus::Waker waker;
-  auto reader = part->create_reader({topic, &type}, reader_qos(*part, topic),
-                                    {&waker, report_incompatible_qos});
+  auto reader = part->create_reader({topic, &type}, reader_qos(*part, topic), {&waker, report_incompatible_qos});
   Anything s(type);
   const auto start = std::chrono::steady_clock::now();
   auto window = start;
@@ -271,13 +269,15 @@ void add_topic_commands(CLI::App& app, BusOptions& opts, int& exit_code) {
   auto* topic = app.add_subcommand("topic", "inspect topics on the domain: list, info, echo, hz");
   topic->require_subcommand(1);
 
-  auto* list = topic->add_subcommand("list", "topics discovered on the domain, with type and the vendor of each endpoint");
+  auto* list =
+      topic->add_subcommand("list", "topics discovered on the domain, with type and the vendor of each endpoint");
   list->add_option("--wait", v->list_wait, "seconds to listen to discovery")->check(CLI::Range(0.1, 60.0));
   opts.add_to(*list);
   list->callback([&opts, v] { cmd_list(opts, v->list_wait); });
 
-  auto* info = topic->add_subcommand("info", "one topic: its profiles in the QoS file, every endpoint with what it offers "
-                                             "or asks, and the readers that do not match a writer (and why)");
+  auto* info = topic->add_subcommand("info",
+                                     "one topic: its profiles in the QoS file, every endpoint with what it offers "
+                                     "or asks, and the readers that do not match a writer (and why)");
   info->add_option("TOPIC", v->info_topic, "topic name, e.g. marc/estimation/state")->required();
   info->add_option("--wait", v->list_wait, "seconds to listen to discovery")->check(CLI::Range(0.1, 60.0));
   opts.add_to(*info);
@@ -285,7 +285,8 @@ void add_topic_commands(CLI::App& app, BusOptions& opts, int& exit_code) {
 
   auto* echo = topic->add_subcommand("echo", "print the samples of one topic (validated; rejects reported)");
   echo->add_option("TOPIC", v->echo_topic, "topic name, e.g. marc/agents/status")->required();
-  echo->add_option("--count", v->echo_count, "stop after N samples (0: run until stopped)")->check(CLI::NonNegativeNumber);
+  echo->add_option("--count", v->echo_count, "stop after N samples (0: run until stopped)")
+      ->check(CLI::NonNegativeNumber);
   echo->add_flag("--json", v->echo_json, "one JSON object per line");
   echo->add_option("--timeout", v->echo_timeout, "give up after S seconds (0: never)")->check(CLI::NonNegativeNumber);
   opts.add_to(*echo);
@@ -299,7 +300,8 @@ void add_topic_commands(CLI::App& app, BusOptions& opts, int& exit_code) {
 
   auto* types_cmd = app.add_subcommand("types", "the system's topics and the IDL type of each");
   types_cmd->callback([] {
-    for (const auto& t : topics::all()) std::printf("%-32s %s\n", std::string(t.name).c_str(), std::string(t.type).c_str());
+    for (const auto& t : topics::all())
+      std::printf("%-32s %s\n", std::string(t.name).c_str(), std::string(t.type).c_str());
   });
 }
 

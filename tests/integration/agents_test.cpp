@@ -39,9 +39,10 @@ class Agents : public testing::Test {
   // Runs `marc scenario` and returns its output (stdout).
   static std::string scenario(const std::string& c, int seed, int domain, const std::string& tag,
                               std::vector<std::string> extra = {}) {
-    std::vector<std::string> argv{bin("marc"), "scenario", c, "--first-seed", std::to_string(seed),
-                                  "--controller", controller_, "--domain", std::to_string(domain),
-                                  "--out", (dir_ / tag).string()};
+    std::vector<std::string> argv{bin("marc"),    "scenario",           c,
+                                  "--first-seed", std::to_string(seed), "--controller",
+                                  controller_,    "--domain",           std::to_string(domain),
+                                  "--out",        (dir_ / tag).string()};
     argv.insert(argv.end(), extra.begin(), extra.end());
     marc::test::Child run(argv, (dir_ / (tag + ".out")).string(), (dir_ / (tag + ".err")).string());
     EXPECT_EQ(run.wait(240s), 0) << slurp(dir_ / (tag + ".err"));
@@ -120,9 +121,21 @@ TEST_F(Agents, TheExitStatusAndTheJsonRowsSayWhetherEverySeedMetTheThesisOutcome
   const marc::test::DomainLease domain = marc::test::lease_domain();
   const auto json = dir_ / "case4-10.json";
   const std::string tag = "case4-10";
-  std::vector<std::string> argv{bin("marc"), "scenario", "4", "--delay", "10", "--first-seed", "3",
-                                "--controller", controller_, "--domain", std::to_string(domain.id()),
-                                "--out", (dir_ / tag).string(), "--json", json.string()};
+  std::vector<std::string> argv{bin("marc"),
+                                "scenario",
+                                "4",
+                                "--delay",
+                                "10",
+                                "--first-seed",
+                                "3",
+                                "--controller",
+                                controller_,
+                                "--domain",
+                                std::to_string(domain.id()),
+                                "--out",
+                                (dir_ / tag).string(),
+                                "--json",
+                                json.string()};
   marc::test::Child run(argv, (dir_ / (tag + ".out")).string(), (dir_ / (tag + ".err")).string());
   const int rc = run.wait(240s);
   const auto out = slurp(dir_ / (tag + ".out"));
@@ -169,7 +182,8 @@ TEST_F(Agents, AnOrderedLearningSessionRunsOnTheFourAgentsAndIsStored) {
          "  - {name: navigator, role: navigator, args: [--learn-horizon, '300', --learn-test-every, '1', "
          "--learn-no-test-first]}\n"
          "  - {name: monitor, role: monitor}\n"
-         "  - {name: planner, role: planner, args: [--memory, '" << (run / "planner.db").string()
+         "  - {name: planner, role: planner, args: [--memory, '"
+      << (run / "planner.db").string()
       // The session's thresholds are above the thesis's (0.04 / 0.16): this test is about the
       // protocol. On this 300-step schedule the online tests do not get better with more
       // episodes (from step 0: omega 0.27 -> 0.35 -> 0.47, and v 0.033 / 0.043 in two runs of
@@ -189,18 +203,18 @@ TEST_F(Agents, AnOrderedLearningSessionRunsOnTheFourAgentsAndIsStored) {
                         out.string(), (run / "launch.err").string());
   ASSERT_FALSE(marc::test::wait_for_match((run / "logs" / "planner.log").string(), "action task_enable", 30s).empty())
       << slurp(run / "launch.err");
-  marc::test::Child op({bin("marc"), "operator", "learn", "--budget", "60", "--reason", "integration test",
-                        "--domain", "94"},
-                       (run / "operator.out").string(), (run / "operator.err").string());
+  marc::test::Child op(
+      {bin("marc"), "operator", "learn", "--budget", "60", "--reason", "integration test", "--domain", "94"},
+      (run / "operator.out").string(), (run / "operator.err").string());
   EXPECT_EQ(op.wait(30s), 0) << slurp(run / "operator.err");
-  ASSERT_FALSE(marc::test::wait_for_match((run / "logs" / "navigator.log").string(), R"(session 1 (converged|failed))",
-                                          120s)
-                   .empty())
+  ASSERT_FALSE(
+      marc::test::wait_for_match((run / "logs" / "navigator.log").string(), R"(session 1 (converged|failed))", 120s)
+          .empty())
       << slurp(run / "logs" / "navigator.log");
   // The planner stored it and resumed the task with it (g2); the mission after it is the
   // scenarios' business.
-  EXPECT_FALSE(marc::test::wait_for_match((run / "logs" / "planner.log").string(), "g2: resume the task with 2", 30s)
-                   .empty())
+  EXPECT_FALSE(
+      marc::test::wait_for_match((run / "logs" / "planner.log").string(), "g2: resume the task with 2", 30s).empty())
       << slurp(run / "logs" / "planner.log");
   EXPECT_FALSE(marc::test::wait_for_match((run / "logs" / "control.1.log").string(), "runs controller 2", 30s).empty());
   sup.signal(SIGTERM);
@@ -215,7 +229,8 @@ TEST_F(Agents, AnOrderedLearningSessionRunsOnTheFourAgentsAndIsStored) {
   for (int k = 1; k <= 4; ++k) {
     const auto ctl = slurp(run / "logs" / ("control." + std::to_string(k) + ".log"));
     std::smatch m;
-    ASSERT_TRUE(std::regex_search(ctl, m, std::regex(R"(session 1 converged after (\d+ learning episodes, test MSE v \S+ omega \S+))")))
+    ASSERT_TRUE(std::regex_search(
+        ctl, m, std::regex(R"(session 1 converged after (\d+ learning episodes, test MSE v \S+ omega \S+))")))
         << ctl;
     if (k == 1) seen = m[1].str();
     EXPECT_EQ(m[1].str(), seen) << "control." << k;
@@ -241,18 +256,19 @@ TEST_F(Agents, AnOrderedLearningSessionRunsOnTheFourAgentsAndIsStored) {
 TEST(Planner, ACommandToAgentsThatAreNotThereIsRetriedThenReported) {
   const auto dir = std::filesystem::temp_directory_path() / ("marc_planner_alone_" + std::to_string(::getpid()));
   std::filesystem::create_directories(dir);
-  marc::test::Child planner({bin("marc-planner"), "--domain", "93", "--memory", (dir / "p.db").string(),
-                             "--retry-ms", "50", "--retries", "4"},
+  marc::test::Child planner({bin("marc-planner"), "--domain", "93", "--memory", (dir / "p.db").string(), "--retry-ms",
+                             "50", "--retries", "4"},
                             "", (dir / "planner.log").string());
   const auto end = std::chrono::steady_clock::now() + 20s;
   std::string log;
   while (std::chrono::steady_clock::now() < end) {
     log = slurp(dir / "planner.log");
-    if (log.find("not acknowledged by control.1, control.2, control.3, control.4 after 4 tries") != std::string::npos) break;
+    if (log.find("not acknowledged by control.1, control.2, control.3, control.4 after 4 tries") != std::string::npos)
+      break;
     std::this_thread::sleep_for(50ms);
   }
-  EXPECT_NE(log.find("not acknowledged by control.1, control.2, control.3, control.4 after 4 tries"),
-            std::string::npos) << log;
+  EXPECT_NE(log.find("not acknowledged by control.1, control.2, control.3, control.4 after 4 tries"), std::string::npos)
+      << log;
   planner.signal(SIGTERM);
   EXPECT_EQ(planner.wait(10s), 0);
 }
@@ -272,9 +288,9 @@ TEST(Planner, AControllerWithATextIdInItsMemoryIsLeftOutAndThePlannerBoots) {
     ASSERT_TRUE(store.put_controller(marc::brains::export_controller(team, "1")).ok);
     ASSERT_TRUE(store.put_controller(marc::brains::export_controller(team, "my-best")).ok);
   }
-  marc::test::Child planner({bin("marc-planner"), "--domain", "97", "--memory", db.string(), "--retry-ms", "50",
-                             "--retries", "2"},
-                            "", (dir / "planner.log").string());
+  marc::test::Child planner(
+      {bin("marc-planner"), "--domain", "97", "--memory", db.string(), "--retry-ms", "50", "--retries", "2"}, "",
+      (dir / "planner.log").string());
   const std::string booted = R"(memory \S+ \(revision \d+\): 1 controller\(s\))";
   EXPECT_FALSE(marc::test::wait_for_match((dir / "planner.log").string(), booted, 20s).empty())
       << slurp(dir / "planner.log");
@@ -299,8 +315,7 @@ TEST(Planner, AControllerFileThatFailsTheSimulatedTestIsRefusedAtBoot) {
   marc::brains::save_controller(marc::brains::export_controller(team, "random-7"), file);
   const marc::test::DomainLease domain = marc::test::lease_domain();
   marc::test::Child planner({bin("marc-planner"), "--domain", std::to_string(domain.id()), "--memory", db.string(),
-                             "--controller",
-                             file.string()},
+                             "--controller", file.string()},
                             "", (dir / "planner.log").string());
   EXPECT_EQ(planner.wait(30s), 2);
   const auto log = slurp(dir / "planner.log");
@@ -324,13 +339,14 @@ TEST(Planner, KilledWithItsLauncherItRecordsTheAbortAndTheNextOneSaysSo) {
     std::ofstream f(dir / "sys.yaml");
     f << "version: 1\nname: planner-alone\ndomain: " << domain.id()
       << "\ndds: cyclonedds\nclock: realtime\nprocesses:\n"
-         "  - {name: planner, role: planner, args: [--memory, \"" << db.string() << "\"]}\n";
+         "  - {name: planner, role: planner, args: [--memory, \""
+      << db.string() << "\"]}\n";
   }
-  marc::test::Child sup({bin("marc"), "launch", (dir / "sys.yaml").string(), "--no-mission", "--log-dir",
-                         (dir / "logs").string()},
-                        (dir / "launch.out").string());
-  const std::string pid = marc::test::wait_for_match((dir / "launch.out").string(),
-                                                     R"(planner \(planner, cyclonedds, host local\) started, pid (\d+))", 30s);
+  marc::test::Child sup(
+      {bin("marc"), "launch", (dir / "sys.yaml").string(), "--no-mission", "--log-dir", (dir / "logs").string()},
+      (dir / "launch.out").string());
+  const std::string pid = marc::test::wait_for_match(
+      (dir / "launch.out").string(), R"(planner \(planner, cyclonedds, host local\) started, pid (\d+))", 30s);
   ASSERT_FALSE(pid.empty()) << slurp(dir / "launch.out");
   const auto log = dir / "logs" / "planner.log";
   ASSERT_FALSE(marc::test::wait_for_match(log.string(), R"(memory \S+ \(revision \d+\))", 30s).empty()) << slurp(log);
@@ -346,8 +362,9 @@ TEST(Planner, KilledWithItsLauncherItRecordsTheAbortAndTheNextOneSaysSo) {
   marc::brains::MemoryStore store(db);
   const auto stops = store.stops();
   ASSERT_EQ(stops.size(), 1u);
-  EXPECT_EQ(stops[0].cause.rfind("signal 15 (Terminated); its launcher is gone (parent " +
-                                     std::to_string(sup.pid()) + " -> ", 0), 0u)
+  EXPECT_EQ(stops[0].cause.rfind(
+                "signal 15 (Terminated); its launcher is gone (parent " + std::to_string(sup.pid()) + " -> ", 0),
+            0u)
       << stops[0].cause;
   EXPECT_FALSE(stops[0].launch.empty());  // MARC_LAUNCH_ID
   EXPECT_FALSE(stops[0].mode.empty());

@@ -8,9 +8,9 @@
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
-#include <optional>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <string>
 #include <thread>
 #include <vector>
@@ -99,8 +99,8 @@ struct TypedCheck : AnyCheck {
         if (!matched[i] && s == expected[i]) matched[i] = found = true;
       }
       if (!found) {
-        bad += std::string(types::Reflect<T>::kTypeName) + ": a sample equal to none sent: " +
-               types::to_json(s).dump().substr(0, 400) + "\n";
+        bad += std::string(types::Reflect<T>::kTypeName) +
+               ": a sample equal to none sent: " + types::to_json(s).dump().substr(0, 400) + "\n";
       }
       ++got;
     }
@@ -124,14 +124,16 @@ TEST_P(BusPairing, EveryTypeEveryFieldArrivesIntact) {
   bus::Waker waker;
   std::vector<std::unique_ptr<AnyCheck>> checks;
   int index = 0;
-#define MARC_C(T) checks.push_back(std::make_unique<TypedCheck<T>>(*part, qos()->profile("events"), &waker, index++, kCount));
+#define MARC_C(T) \
+  checks.push_back(std::make_unique<TypedCheck<T>>(*part, qos()->profile("events"), &waker, index++, kCount));
   MARC_FOR_EACH_TYPE(MARC_C)
 #undef MARC_C
   test::Child child({peer(), "write-all", "--dds", std::string(bus::to_string(pr.writer)), "--domain",
                      std::to_string(domain), "--count", std::to_string(kCount)});
   const auto end = std::chrono::steady_clock::now() + 20s;
   auto complete = [&] {
-    for (auto& c : checks) if (c->received() < kCount) return false;
+    for (auto& c : checks)
+      if (c->received() < kCount) return false;
     return true;
   };
   while (!complete() && std::chrono::steady_clock::now() < end) {
@@ -180,13 +182,13 @@ TEST_P(BusPairing, KilledWriterLosesLivelinessWithinLease) {
   std::mutex m;
   std::vector<std::pair<std::chrono::steady_clock::time_point, bus::Event>> events;
   bus::Waker waker;
-  bus::Reader<agents::AgentStatus> r(*part, "test/alive", profile,
-                                     {&waker, [&](const bus::Event& e) {
-                                        std::lock_guard<std::mutex> lk(m);
-                                        events.emplace_back(std::chrono::steady_clock::now(), e);
-                                      }});
-  test::Child child({peer(), "alive", "--dds", std::string(bus::to_string(pr.writer)), "--domain",
-                     std::to_string(domain)});
+  bus::Reader<agents::AgentStatus> r(*part, "test/alive", profile, {&waker, [&](const bus::Event& e) {
+                                                                      std::lock_guard<std::mutex> lk(m);
+                                                                      events.emplace_back(
+                                                                          std::chrono::steady_clock::now(), e);
+                                                                    }});
+  test::Child child(
+      {peer(), "alive", "--dds", std::string(bus::to_string(pr.writer)), "--domain", std::to_string(domain)});
   // Wait for the writer's sample (it is alive and matched).
   agents::AgentStatus s;
   bool got = false;
@@ -215,9 +217,9 @@ TEST_P(BusPairing, KilledWriterLosesLivelinessWithinLease) {
   }
   ASSERT_NE(lost, std::chrono::steady_clock::time_point{}) << "liveliness loss never reported";
   const auto ms = std::chrono::duration_cast<std::chrono::milliseconds>(lost - killed).count();
-  std::printf("liveliness lost %lld ms after kill -9 (lease %lld ms)\n", static_cast<long long>(ms),
-              static_cast<long long>(std::chrono::duration_cast<std::chrono::milliseconds>(
-                                         profile.liveliness_lease).count()));
+  std::printf(
+      "liveliness lost %lld ms after kill -9 (lease %lld ms)\n", static_cast<long long>(ms),
+      static_cast<long long>(std::chrono::duration_cast<std::chrono::milliseconds>(profile.liveliness_lease).count()));
   EXPECT_LE(ms, std::chrono::duration_cast<std::chrono::milliseconds>(profile.liveliness_lease).count() + 50);
 }
 
@@ -239,8 +241,8 @@ TEST_P(BusPairing, MalformedSamplesAreRejectedAndCounted) {
                                              last_detail = e.detail;
                                            }
                                          }});
-  test::Child child({peer(), "write-invalid", "--dds", std::string(bus::to_string(pr.writer)),
-                     "--domain", std::to_string(domain), "--count", std::to_string(kCount)});
+  test::Child child({peer(), "write-invalid", "--dds", std::string(bus::to_string(pr.writer)), "--domain",
+                     std::to_string(domain), "--count", std::to_string(kCount)});
   std::vector<sensors::EncoderSample> accepted;
   const auto end = std::chrono::steady_clock::now() + 15s;
   while (r.stats().accepted + r.stats().rejected < kCount && std::chrono::steady_clock::now() < end) {
@@ -274,17 +276,16 @@ TEST_P(BusPairing, ListenerPathDeliversOnlyValidSamples) {
   std::vector<double> omegas;
   std::atomic<int> on_test_thread{0};
   const auto test_thread = std::this_thread::get_id();
-  bus::Reader<sensors::EncoderSample> r(
-      *part, "test/invalid", qos()->profile("events"), {&done, {}},
-      [&](const sensors::EncoderSample& s, const bus::SampleInfo& info) {
-        if (std::this_thread::get_id() == test_thread) ++on_test_thread;
-        std::lock_guard<std::mutex> lk(m);
-        steps.push_back(s.stamp().step());
-        omegas.push_back(s.omega());
-        EXPECT_TRUE(info.valid_data);
-      });
-  test::Child child({peer(), "write-invalid", "--dds", std::string(bus::to_string(pr.writer)),
-                     "--domain", std::to_string(domain), "--count", std::to_string(kCount)});
+  bus::Reader<sensors::EncoderSample> r(*part, "test/invalid", qos()->profile("events"), {&done, {}},
+                                        [&](const sensors::EncoderSample& s, const bus::SampleInfo& info) {
+                                          if (std::this_thread::get_id() == test_thread) ++on_test_thread;
+                                          std::lock_guard<std::mutex> lk(m);
+                                          steps.push_back(s.stamp().step());
+                                          omegas.push_back(s.omega());
+                                          EXPECT_TRUE(info.valid_data);
+                                        });
+  test::Child child({peer(), "write-invalid", "--dds", std::string(bus::to_string(pr.writer)), "--domain",
+                     std::to_string(domain), "--count", std::to_string(kCount)});
   const auto end = std::chrono::steady_clock::now() + 15s;
   while (std::chrono::steady_clock::now() < end) {
     const auto st = r.stats();
@@ -337,8 +338,7 @@ void expect_survives_and_counts(const MalformedCase& c) {
       // Fast DDS's reader history may hold payloads of at most the type's maximum serialized
       // size; it then drops a larger one unseen, logging an error (seen for FaultVector, not
       // for Reference or AgentStatus; docs/bus.md): not delivered, and not countable by us.
-      if (c.reader == Vendor::kFastDds &&
-          (m.bytes.size() + 3) / 4 * 4 > T::getMaxCdrSerializedSize() + 8) {
+      if (c.reader == Vendor::kFastDds && (m.bytes.size() + 3) / 4 * 4 > T::getMaxCdrSerializedSize() + 8) {
         continue;
       }
       ++written;
@@ -364,9 +364,9 @@ void expect_survives_and_counts(const MalformedCase& c) {
   // from this writer stalls at the first payload the reader's vendor cannot store, and the
   // later samples never come: docs/bus.md, "Undecodable samples").
   bus::Reader<T> r(*part, c.topic, qos()->profile("stream"),
-                   {&waker, [&](const bus::Event& ev) {
-                      if (ev.kind == bus::EventKind::kInvalidSample &&
-                          ev.detail.rfind("undecodable: ", 0) == 0) {
+                   {&waker,
+                    [&](const bus::Event& ev) {
+                      if (ev.kind == bus::EventKind::kInvalidSample && ev.detail.rfind("undecodable: ", 0) == 0) {
                         ++undecodable_events;
                       }
                     }},
@@ -374,9 +374,8 @@ void expect_survives_and_counts(const MalformedCase& c) {
                      std::lock_guard<std::mutex> lk(m);
                      valid.push_back(s);
                    });
-  test::Child child({peer(), "write-malformed", "--dds", "fastdds", "--domain",
-                     std::to_string(c.domain), "--topic", c.topic, "--count",
-                     std::to_string(kRounds), "--profile", "stream", "--period-ms", "5"});
+  test::Child child({peer(), "write-malformed", "--dds", "fastdds", "--domain", std::to_string(c.domain), "--topic",
+                     c.topic, "--count", std::to_string(kRounds), "--profile", "stream", "--period-ms", "5"});
   const auto end = std::chrono::steady_clock::now() + 30s;
   while (std::chrono::steady_clock::now() < end) {
     const auto st = r.stats();
@@ -386,12 +385,12 @@ void expect_survives_and_counts(const MalformedCase& c) {
   std::this_thread::sleep_for(300ms);  // nothing more may come
   std::lock_guard<std::mutex> lk(m);
   const auto st = r.stats();
-  std::printf("%s reader on %s: sent %d, countable %d, accepted %llu (expected %d), rejected %llu "
-              "of which undecodable %llu; last: %s\n",
-              std::string(bus::to_string(c.reader)).c_str(), c.topic.c_str(), sent, written,
-              static_cast<unsigned long long>(st.accepted), expect_accepted,
-              static_cast<unsigned long long>(st.rejected),
-              static_cast<unsigned long long>(st.undecodable), st.last_rejection.c_str());
+  std::printf(
+      "%s reader on %s: sent %d, countable %d, accepted %llu (expected %d), rejected %llu "
+      "of which undecodable %llu; last: %s\n",
+      std::string(bus::to_string(c.reader)).c_str(), c.topic.c_str(), sent, written,
+      static_cast<unsigned long long>(st.accepted), expect_accepted, static_cast<unsigned long long>(st.rejected),
+      static_cast<unsigned long long>(st.undecodable), st.last_rejection.c_str());
   EXPECT_EQ(static_cast<int>(st.accepted), expect_accepted);
   // Every sample is delivered or counted, but for the oversized ones Fast DDS may drop first.
   EXPECT_GE(static_cast<int>(st.accepted + st.rejected), written) << "a sample went uncounted";
@@ -433,7 +432,8 @@ INSTANTIATE_TEST_SUITE_P(
     [](const testing::TestParamInfo<MalformedCase>& p) {
       std::string leaf = p.param.topic.substr(p.param.topic.rfind('/') + 1);
       leaf.erase(std::remove(leaf.begin(), leaf.end(), '_'), leaf.end());
-      return (p.param.reader == Vendor::kFastDds ? std::string("FastReader") : std::string("CycloneReader")) + "_" + leaf;
+      return (p.param.reader == Vendor::kFastDds ? std::string("FastReader") : std::string("CycloneReader")) + "_" +
+             leaf;
     });
 
 // ---- deadline: a silent stream is reported ------------------------------------------
@@ -449,8 +449,9 @@ TEST_P(BusVendor, DeadlineMissIsReported) {
   std::atomic<int> missed{0};
   bus::Waker waker;
   bus::Reader<sensors::GpsSample> r(*pr, "test/deadline", q, {&waker, [&](const bus::Event& e) {
-                                      if (e.kind == bus::EventKind::kRequestedDeadlineMissed) ++missed;
-                                    }});
+                                                                if (e.kind == bus::EventKind::kRequestedDeadlineMissed)
+                                                                  ++missed;
+                                                              }});
   bus::Writer<sensors::GpsSample> w(*pw, "test/deadline", q);
   const auto end = std::chrono::steady_clock::now() + 15s;
   while (r.matched_count() == 0 && std::chrono::steady_clock::now() < end) waker.wait_for(50ms);
@@ -466,11 +467,11 @@ TEST_P(BusVendor, DeadlineMissIsReported) {
   const int before = missed.load();
   const auto silent = std::chrono::steady_clock::now();
   while (missed.load() == before && std::chrono::steady_clock::now() - silent < 2s) waker.wait_for(20ms);
-  const auto ms = std::chrono::duration_cast<std::chrono::milliseconds>(std::chrono::steady_clock::now() - silent).count();
+  const auto ms =
+      std::chrono::duration_cast<std::chrono::milliseconds>(std::chrono::steady_clock::now() - silent).count();
   EXPECT_GT(missed.load(), before) << "no deadline miss reported after the writer went silent";
   EXPECT_LE(ms, 200) << "deadline miss reported late";
-  std::printf("deadline miss reported %lld ms after the last sample (deadline 30 ms)\n",
-              static_cast<long long>(ms));
+  std::printf("deadline miss reported %lld ms after the last sample (deadline 30 ms)\n", static_cast<long long>(ms));
 }
 
 // ---- a tool's reader of an EXCLUSIVE topic follows the owner's death as the system does ----
@@ -498,12 +499,10 @@ TEST_P(BusVendor, AToolReaderOfAnExclusiveTopicGetsTheNextWriterSoonAfterTheOwne
   ASSERT_EQ(offered.writers, 2);
   ASSERT_EQ(offered.deadline, qos()->profile_for_topic(topic).deadline);  // 30 ms, both offer it
   bus::Waker waker;
-  bus::Reader<control::WheelCommand> tool(*p, topic, bus::tool_qos(*qos(), topic, offered.reliability,
-                                                                     offered.durability, offered.deadline),
-                                          {&waker, {}});
-  bus::Reader<control::WheelCommand> old(*p, topic, bus::tool_qos(*qos(), topic, offered.reliability,
-                                                                    offered.durability, bus::kInfinite),
-                                         {&waker, {}});
+  bus::Reader<control::WheelCommand> tool(
+      *p, topic, bus::tool_qos(*qos(), topic, offered.reliability, offered.durability, offered.deadline), {&waker, {}});
+  bus::Reader<control::WheelCommand> old(
+      *p, topic, bus::tool_qos(*qos(), topic, offered.reliability, offered.durability, bus::kInfinite), {&waker, {}});
   // Both readers get the owner's commands (torque 0.1) first.
   control::WheelCommand c;
   bool tool_owner = false, old_owner = false;
@@ -520,7 +519,8 @@ TEST_P(BusVendor, AToolReaderOfAnExclusiveTopicGetsTheNextWriterSoonAfterTheOwne
   std::optional<long long> tool_ms, old_ms;
   while ((!tool_ms || !old_ms) && std::chrono::steady_clock::now() - killed < 6s) {
     waker.wait_for(10ms);
-    const auto ms = std::chrono::duration_cast<std::chrono::milliseconds>(std::chrono::steady_clock::now() - killed).count();
+    const auto ms =
+        std::chrono::duration_cast<std::chrono::milliseconds>(std::chrono::steady_clock::now() - killed).count();
     while (tool.take(c)) {
       if (c.torque() == 0.05 && !tool_ms) tool_ms = ms;
     }
@@ -536,8 +536,7 @@ TEST_P(BusVendor, AToolReaderOfAnExclusiveTopicGetsTheNextWriterSoonAfterTheOwne
   weak.wait(5s);
 }
 
-INSTANTIATE_TEST_SUITE_P(BothVendors, BusVendor,
-                         testing::Values(Vendor::kFastDds, Vendor::kCycloneDds),
+INSTANTIATE_TEST_SUITE_P(BothVendors, BusVendor, testing::Values(Vendor::kFastDds, Vendor::kCycloneDds),
                          [](const testing::TestParamInfo<Vendor>& p) {
                            return p.param == Vendor::kFastDds ? "Fast" : "Cyclone";
                          });

@@ -24,20 +24,19 @@ TEST_P(QosReadback, EveryProfileIsAppliedAsWritten) {
     bus::Writer<agents::AgentStatus> w(*part, "test/qos/" + name, profile);
     bus::Reader<agents::AgentStatus> r(*part, "test/qos/" + name, profile);
     const auto wq = w.actual_qos();
-    EXPECT_TRUE(wq.same_policies(profile)) << "writer got:\n" << wq.describe() << "file says:\n"
-                                           << profile.describe();
+    EXPECT_TRUE(wq.same_policies(profile)) << "writer got:\n" << wq.describe() << "file says:\n" << profile.describe();
     // Reader-side view: no ownership strength, the durability service is a writer policy.
     bus::QosProfile expect_r = profile;
     expect_r.ownership_strength = 0;
     expect_r.durability_service_depth = profile.depth;
     const auto rq = r.actual_qos();
-    EXPECT_TRUE(rq.same_policies(expect_r)) << "reader got:\n" << rq.describe() << "file says:\n"
+    EXPECT_TRUE(rq.same_policies(expect_r)) << "reader got:\n"
+                                            << rq.describe() << "file says:\n"
                                             << expect_r.describe();
   }
 }
 
-INSTANTIATE_TEST_SUITE_P(BothVendors, QosReadback,
-                         testing::Values(bus::Vendor::kFastDds, bus::Vendor::kCycloneDds),
+INSTANTIATE_TEST_SUITE_P(BothVendors, QosReadback, testing::Values(bus::Vendor::kFastDds, bus::Vendor::kCycloneDds),
                          [](const testing::TestParamInfo<bus::Vendor>& p) {
                            return p.param == bus::Vendor::kFastDds ? "Fast" : "Cyclone";
                          });

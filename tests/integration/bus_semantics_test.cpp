@@ -49,9 +49,8 @@ struct Events {
   }
   int count(bus::EventKind k, std::function<bool(const bus::Event&)> also = {}) {
     std::lock_guard<std::mutex> lk(m);
-    return static_cast<int>(std::count_if(seen.begin(), seen.end(), [&](const bus::Event& e) {
-      return e.kind == k && (!also || also(e));
-    }));
+    return static_cast<int>(std::count_if(seen.begin(), seen.end(),
+                                          [&](const bus::Event& e) { return e.kind == k && (!also || also(e)); }));
   }
 };
 
@@ -65,9 +64,12 @@ class BusSemantics : public testing::TestWithParam<Vendor> {
 
 std::string vendor_name(const testing::TestParamInfo<Vendor>& p) {
   switch (p.param) {
-    case Vendor::kFastDds: return "Fast";
-    case Vendor::kCycloneDds: return "Cyclone";
-    case Vendor::kMemory: return "Memory";
+    case Vendor::kFastDds:
+      return "Fast";
+    case Vendor::kCycloneDds:
+      return "Cyclone";
+    case Vendor::kMemory:
+      return "Memory";
   }
   return "?";
 }
@@ -110,8 +112,8 @@ struct TypedCheck : AnyCheck {
     while (r.take(s)) {
       auto it = std::find(expected.begin(), expected.end(), s);
       if (it == expected.end() || got_index[static_cast<std::size_t>(it - expected.begin())]) {
-        bad += std::string(types::Reflect<T>::kTypeName) + ": unexpected " +
-               types::to_json(s).dump().substr(0, 200) + "\n";
+        bad += std::string(types::Reflect<T>::kTypeName) + ": unexpected " + types::to_json(s).dump().substr(0, 200) +
+               "\n";
       } else {
         got_index[static_cast<std::size_t>(it - expected.begin())] = true;
       }
@@ -233,7 +235,13 @@ TEST_P(BusSemantics, ExclusiveOwnershipDeliversTheStrongestWriterThenHandsOver) 
   }
   ASSERT_TRUE(strong->wait_for_acks(5s));
   ASSERT_TRUE(weak.wait_for_acks(5s));
-  eventually(waker, [&] { drain(); return got.size() >= 10; }, 3s);
+  eventually(
+      waker,
+      [&] {
+        drain();
+        return got.size() >= 10;
+      },
+      3s);
   waker.wait_for(100ms);
   drain();
   // DDS lets the weak writer own the instance until the reader has seen the strong one.
@@ -248,7 +256,10 @@ TEST_P(BusSemantics, ExclusiveOwnershipDeliversTheStrongestWriterThenHandsOver) 
   strong.reset();  // the owner leaves: the instance passes to the weak writer
   ASSERT_TRUE(eventually(waker, [&] { return r.matched_count() == 1; }));
   for (std::uint64_t i = 100; i < 105; ++i) ASSERT_TRUE(weak.write(command(1, i)));
-  ASSERT_TRUE(eventually(waker, [&] { drain(); return got.size() >= 5; }));
+  ASSERT_TRUE(eventually(waker, [&] {
+    drain();
+    return got.size() >= 5;
+  }));
   EXPECT_EQ(got, (std::vector<std::uint64_t>{100, 101, 102, 103, 104}));
 }
 
@@ -268,8 +279,7 @@ TEST_P(BusSemantics, MatchDiscoveryAndDisposeAreReported) {
   ASSERT_TRUE(eventually(waker, [&] {
     for (const auto& e : rp->discovered_endpoints()) {
       if (e.is_writer && e.topic == "test/events" && e.participant_name == "the_writer" &&
-          e.type == "marc::control::WheelCommand" &&
-          e.reliability == bus::Reliability::kReliable &&
+          e.type == "marc::control::WheelCommand" && e.reliability == bus::Reliability::kReliable &&
           e.durability == bus::Durability::kTransientLocal) {
         return true;
       }
@@ -315,8 +325,7 @@ TEST_P(BusSemantics, IncompatibleQosIsReportedAndNothingIsDelivered) {
   bus::Reader<control::WheelCommand> r(*rp, "test/incompatible", reliable, {&waker, rev.handler()});
   bus::Writer<control::WheelCommand> w(*wp, "test/incompatible", best_effort, wev.handler());
   EXPECT_TRUE(eventually(waker, [&] {
-    return rev.count(bus::EventKind::kIncompatibleQos) >= 1 &&
-           wev.count(bus::EventKind::kIncompatibleQos) >= 1;
+    return rev.count(bus::EventKind::kIncompatibleQos) >= 1 && wev.count(bus::EventKind::kIncompatibleQos) >= 1;
   })) << "incompatible reliability not reported on both sides";
   ASSERT_TRUE(w.write(command(1, 1)));
   waker.wait_for(200ms);
@@ -363,7 +372,6 @@ TEST_P(BusSemantics, AMalformedPayloadIsCountedAndTheNextValidOneDelivered) {
 }
 
 INSTANTIATE_TEST_SUITE_P(ThreeBackends, BusSemantics,
-                         testing::Values(Vendor::kFastDds, Vendor::kCycloneDds, Vendor::kMemory),
-                         vendor_name);
+                         testing::Values(Vendor::kFastDds, Vendor::kCycloneDds, Vendor::kMemory), vendor_name);
 
 }  // namespace

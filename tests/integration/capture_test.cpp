@@ -21,7 +21,8 @@ namespace fs = std::filesystem;
 namespace {
 
 std::string tmp(const std::string& n) {
-  return (std::filesystem::temp_directory_path() / ("marc_capture_test_" + std::to_string(::getpid()) + "_" + n)).string();
+  return (std::filesystem::temp_directory_path() / ("marc_capture_test_" + std::to_string(::getpid()) + "_" + n))
+      .string();
 }
 
 // packets, DATA submessages, packets with DATA of user writers: the summary's row of a vendor.
@@ -52,10 +53,10 @@ TEST(Capture, SeesDataOfBothVendorsOnTheWire) {
   marc::test::Child pong({marc::test::bin_dir() + "/marc_bus_peer", "pong", "--dds", "cyclonedds", "--domain", "143",
                           "--linger-ms", "6000"},
                          tmp("pong.out"), tmp("pong.err"));
-  marc::test::Child ping({marc::test::bin_dir() + "/marc_bus_peer", "stream", "--dds", "fastdds", "--domain", "143",
-                          "--topic", "test/ping", "--echo-topic", "test/pong", "--count", "40", "--period-ms", "20",
-                          "--linger-ms", "5000"},
-                         tmp("ping.out"), tmp("ping.err"));
+  marc::test::Child ping(
+      {marc::test::bin_dir() + "/marc_bus_peer", "stream", "--dds", "fastdds", "--domain", "143", "--topic",
+       "test/ping", "--echo-topic", "test/pong", "--count", "40", "--period-ms", "20", "--linger-ms", "5000"},
+      tmp("ping.out"), tmp("ping.err"));
   EXPECT_EQ(ping.wait(20s), 0) << marc::test::slurp(tmp("ping.err"));
   const std::string p = marc::test::slurp(tmp("ping.out"));
   EXPECT_NE(p.find("published 40"), std::string::npos) << p;
@@ -85,7 +86,8 @@ TEST(Capture, SeesDataOfBothVendorsOnTheWire) {
   EXPECT_GE(cyc.data, cyc.user_data) << s;
   // Only domain 143's ports are in the file (the domain-144 peer is not).
   const std::string ports = tmp("ports.txt");
-  const std::string cmd = "tshark -r '" + out + "' -T fields -e udp.srcport -e udp.dstport > '" + ports + "' 2>/dev/null";
+  const std::string cmd =
+      "tshark -r '" + out + "' -T fields -e udp.srcport -e udp.dstport > '" + ports + "' 2>/dev/null";
   ASSERT_EQ(std::system(cmd.c_str()), 0);
   const std::string pl = marc::test::slurp(ports);
   // Every packet has one end in the domain's range (the other may be an ephemeral port).
@@ -96,8 +98,10 @@ TEST(Capture, SeesDataOfBothVendorsOnTheWire) {
     if (!std::regex_search(line, pm, std::regex(R"((\d+)\s+(\d+))"))) continue;
     const long a = std::stol(pm[1].str()), b = std::stol(pm[2].str());
     auto dom = [](long port) { return port >= 7400 + 250 * 143 && port <= 7400 + 250 * 143 + 249; };
-    if (dom(a) || dom(b)) ++in;
-    else ++outside;
+    if (dom(a) || dom(b))
+      ++in;
+    else
+      ++outside;
   }
   EXPECT_GT(in, 40);
   EXPECT_EQ(outside, 0);

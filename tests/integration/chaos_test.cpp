@@ -10,8 +10,8 @@
 #include <regex>
 #include <string>
 
-#include "support/trained.hpp"
 #include "support/process.hpp"
+#include "support/trained.hpp"
 
 using namespace std::chrono_literals;
 namespace fs = std::filesystem;
@@ -81,28 +81,49 @@ TEST(MARC_CHAOS_SUITE, LossDelayAndAPartitionOnTheHubAndTheMissionStillReachesIt
   const auto controller = marc::test::train_controller(run);
   marc::test::set_scenario_env("1", 1, run, controller);
   const fs::path out = run / "chaos.out";
-  marc::test::Child c({bin("marc"), "chaos", "agents-realtime", "--seed", "3", "--kills", "2", "--only",
-                       "estimator,monitor", "--duration", "20", "--net", "loss 10%", "--net", "delay 2ms", "--net",
-                       "partition control.2 2s", "--domain", std::to_string(MARC_CHAOS_NET_DOMAIN), "--log-dir",
-                       (run / "logs").string(), "--report", (run / "report.json").string()},
+  marc::test::Child c({bin("marc"),
+                       "chaos",
+                       "agents-realtime",
+                       "--seed",
+                       "3",
+                       "--kills",
+                       "2",
+                       "--only",
+                       "estimator,monitor",
+                       "--duration",
+                       "20",
+                       "--net",
+                       "loss 10%",
+                       "--net",
+                       "delay 2ms",
+                       "--net",
+                       "partition control.2 2s",
+                       "--domain",
+                       std::to_string(MARC_CHAOS_NET_DOMAIN),
+                       "--log-dir",
+                       (run / "logs").string(),
+                       "--report",
+                       (run / "report.json").string()},
                       out.string(), (run / "chaos.err").string());
   const int pid = c.pid();
   const int rc = c.wait(180s);
   const std::string o = marc::test::slurp(out.string());
   EXPECT_EQ(rc, 0) << o << marc::test::slurp((run / "chaos.err").string());
-  for (const char* inv : {"PASS mission: goal reached", "PASS recovered", "PASS agents", "PASS memory", "PASS shm",
-                          "PASS network"}) {
+  for (const char* inv :
+       {"PASS mission: goal reached", "PASS recovered", "PASS agents", "PASS memory", "PASS shm", "PASS network"}) {
     EXPECT_NE(o.find(inv), std::string::npos) << inv << ":\n" << o;
   }
   std::smatch m;
-  ASSERT_TRUE(std::regex_search(o, m, std::regex(R"(hub: (\d+) frames, (\d+) delivered, (\d+) lost, (\d+) delayed, (\d+) cut off)")))
+  ASSERT_TRUE(std::regex_search(
+      o, m, std::regex(R"(hub: (\d+) frames, (\d+) delivered, (\d+) lost, (\d+) delayed, (\d+) cut off)")))
       << o;
   const double frames = std::stod(m[1].str()), lost = std::stod(m[3].str());
   EXPECT_GT(std::stod(m[4].str()), 0.0) << o;  // delayed
   EXPECT_GT(std::stod(m[5].str()), 0.0) << o;  // cut off
-  EXPECT_GT(lost / frames, 0.05) << o;        // 10 % over most of the run
+  EXPECT_GT(lost / frames, 0.05) << o;         // 10 % over most of the run
   EXPECT_LT(lost / frames, 0.15) << o;
-  ASSERT_TRUE(std::regex_search(o, m, std::regex(R"(net  partition control\.2 2s +([0-9.]+) s \.\. +([0-9.]+) s)"))) << o;
+  ASSERT_TRUE(std::regex_search(o, m, std::regex(R"(net  partition control\.2 2s +([0-9.]+) s \.\. +([0-9.]+) s)")))
+      << o;
   EXPECT_NEAR(std::stod(m[2].str()) - std::stod(m[1].str()), 2.0, 0.3) << o;
   // Its wheel commands (best effort, every 10 ms) are back at the observer soon after the heal.
   ASSERT_TRUE(std::regex_search(o, m, std::regex(R"(control\.2 back after (\d+) ms)"))) << o;
@@ -116,12 +137,17 @@ TEST(MARC_CHAOS_SUITE, LossDelayAndAPartitionOnTheHubAndTheMissionStillReachesIt
   // and a step a stage skipped is held, so windows are analysed, its kill loses no window, and
   // case 1 raises no alarm. Before: it analysed no window with more than 6 steps missing (at
   // 20 % loss it never analysed), and the window of a restart was always lost.
-  ASSERT_TRUE(std::regex_search(o, m, std::regex(R"(monitor +monitor +\d+ +\d+ ms \(first new window \d+ ms, -?\d+ ms after its last step; (-?\d+) window\(s\) lost\))")))
+  ASSERT_TRUE(std::regex_search(
+      o, m,
+      std::regex(
+          R"(monitor +monitor +\d+ +\d+ ms \(first new window \d+ ms, -?\d+ ms after its last step; (-?\d+) window\(s\) lost\))")))
       << o;
   EXPECT_EQ(m[1].str(), "0") << o;
   const auto monitor = marc::test::slurp((run / "logs" / "monitor.log").string());
   EXPECT_EQ(monitor.find("fault vector ["), std::string::npos) << monitor;  // no alarm in case 1
-  ASSERT_TRUE(std::regex_search(monitor, m, std::regex(R"(summary: steps \d+, windows (\d+),.* windows not analysed \(over 6 steps missing\) (\d+))")))
+  ASSERT_TRUE(std::regex_search(
+      monitor, m,
+      std::regex(R"(summary: steps \d+, windows (\d+),.* windows not analysed \(over 6 steps missing\) (\d+))")))
       << monitor;
   EXPECT_GE(std::stoi(m[1].str()), 4 * std::stoi(m[2].str())) << monitor;  // at most 1 in 5 windows lost
   // Every namespace of the run is gone.
@@ -145,9 +171,10 @@ TEST(MARC_CHAOS_SUITE, AnExclusionWithoutAnInjectedSensorFaultFailsTheRun) {
   for (int i = 0; i < 2; ++i) {
     marc::test::set_scenario_env(i == 0 ? "2" : "1", 1, run, controller);
     const fs::path out = run / ("chaos" + std::to_string(i) + ".out");
-    marc::test::Child c({bin("marc"), "chaos", "agents", "--kills", "0", "--domain",
-                         std::to_string(MARC_CHAOS_EXCL_DOMAIN), "--log-dir", (run / ("logs" + std::to_string(i))).string()},
-                        out.string(), (run / "chaos.err").string());
+    marc::test::Child c(
+        {bin("marc"), "chaos", "agents", "--kills", "0", "--domain", std::to_string(MARC_CHAOS_EXCL_DOMAIN),
+         "--log-dir", (run / ("logs" + std::to_string(i))).string()},
+        out.string(), (run / "chaos.err").string());
     rcs[i] = c.wait(120s);
     outs[i] = marc::test::slurp(out.string());
   }

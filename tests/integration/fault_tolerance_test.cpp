@@ -21,8 +21,8 @@
 #include "marc/brains/memory_store.hpp"
 #include "marc/bus/bus.hpp"
 #include "marc/service/runtime.hpp"
-#include "support/trained.hpp"
 #include "support/process.hpp"
+#include "support/trained.hpp"
 
 using namespace std::chrono_literals;
 namespace fs = std::filesystem;
@@ -49,7 +49,8 @@ fs::path system_file(const fs::path& dir, const std::string& name, int domain, c
                      const fs::path& controller, const std::map<std::string, std::string>& more = {}) {
   const fs::path yaml = dir / (name + ".yaml");
   std::ofstream f(yaml);
-  f << "version: 1\nname: " << name << "\ndomain: " << domain << "\ndds: " << vendor << "\nclock: realtime\nprocesses:\n";
+  f << "version: 1\nname: " << name << "\ndomain: " << domain << "\ndds: " << vendor
+    << "\nclock: realtime\nprocesses:\n";
   auto entry = [&](const std::string& n, const std::string& role, const std::string& args) {
     f << "  - {name: " << n << ", role: " << role << (args.empty() ? "" : ", args: [" + args + "]");
     if (const auto m = more.find(n); m != more.end()) f << ", " << m->second;
@@ -59,7 +60,8 @@ fs::path system_file(const fs::path& dir, const std::string& name, int domain, c
   entry("estimator", "estimator", "");
   entry("navigator", "navigator", "");
   entry("monitor", "monitor", "");
-  entry("planner", "planner", "--memory, '" + (dir / "planner.db").string() + "', --controller, '" + controller.string() + "'");
+  entry("planner", "planner",
+        "--memory, '" + (dir / "planner.db").string() + "', --controller, '" + controller.string() + "'");
   for (int k = 1; k <= 4; ++k) entry("control." + std::to_string(k), "control", "--wheel, '" + std::to_string(k) + "'");
   f << "mission:\n  goal: [35, 35]\n  timeout: 120s\n";
   return yaml;
@@ -87,9 +89,8 @@ TEST(FaultTolerance, ThePlannerKilledMidMissionComesBackWithItsMemory) {
   const auto controller = marc::test::train_controller(dir);
   marc::test::set_scenario_env("2", 2, dir, controller);
   const fs::path out = dir / "launch.out";
-  marc::test::Child sup({bin("marc"), "launch", "agents-realtime", "--domain", "81", "--log-dir",
-                         (dir / "logs").string()},
-                        out.string());
+  marc::test::Child sup(
+      {bin("marc"), "launch", "agents-realtime", "--domain", "81", "--log-dir", (dir / "logs").string()}, out.string());
   // After the planner excluded enc1 (the fault is at 5 s), kill it with SIGKILL.
   ASSERT_FALSE(wait_for(dir / "logs" / "planner.log", "action set_sensor_r: mode 3", 40s).empty())
       << slurp(dir / "logs" / "planner.log");
@@ -99,7 +100,9 @@ TEST(FaultTolerance, ThePlannerKilledMidMissionComesBackWithItsMemory) {
   // The supervisor restarts it; it reloads M_r from SQLite: enc1 still excluded.
   EXPECT_FALSE(wait_for(out, R"(planner \(planner, cyclonedds, host local\) started, pid \d+, restart 1)", 15s).empty())
       << slurp(out);
-  EXPECT_FALSE(wait_for(dir / "logs" / "planner.log", R"(revision \d+\): 1 controller\(s\), excluded sensors mask 0x1)", 15s).empty())
+  EXPECT_FALSE(
+      wait_for(dir / "logs" / "planner.log", R"(revision \d+\): 1 controller\(s\), excluded sensors mask 0x1)", 15s)
+          .empty())
       << slurp(dir / "logs" / "planner.log");
   EXPECT_EQ(sup.wait(90s), 0) << slurp(out);
   const auto o = slurp(out);
@@ -123,8 +126,14 @@ TEST(FaultTolerance, ThePlannerNoticesKilledAgentsThroughLivelinessAndCarriesOn)
   // (200 ms) expire first, so the planner's failure detector declares them lost.
   const std::string again = "respawn: on-failure", later = "respawn: on-failure, backoff: 1s";
   const fs::path yaml = system_file(dir, "liveness", 83, "cyclonedds", 5, controller,
-                                    {{"estimator", again}, {"navigator", again}, {"monitor", later}, {"planner", again},
-                                     {"control.1", again}, {"control.2", later}, {"control.3", again}, {"control.4", again}});
+                                    {{"estimator", again},
+                                     {"navigator", again},
+                                     {"monitor", later},
+                                     {"planner", again},
+                                     {"control.1", again},
+                                     {"control.2", later},
+                                     {"control.3", again},
+                                     {"control.4", again}});
   marc::test::Child sup({bin("marc"), "launch", yaml.string(), "--log-dir", (dir / "logs").string()}, out.string());
   ASSERT_FALSE(wait_for(plog, "action task_enable", 40s).empty()) << slurp(out);
   ASSERT_FALSE(wait_for(dir / "logs" / "navigator.log", R"(goal \d+ \(35\.00)", 20s).empty());
@@ -138,7 +147,8 @@ TEST(FaultTolerance, ThePlannerNoticesKilledAgentsThroughLivelinessAndCarriesOn)
     const auto lost = wait_for(plog, "(" + who + " lost: the liveliness)", 5s, from);
     const auto dt = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     EXPECT_FALSE(lost.empty()) << slurp(plog);
-    std::printf("[liveness] %s: kill -9 -> planner noticed (%s) after <= %.0f ms\n", who.c_str(), lost.c_str(), dt * 1000);
+    std::printf("[liveness] %s: kill -9 -> planner noticed (%s) after <= %.0f ms\n", who.c_str(), lost.c_str(),
+                dt * 1000);
     EXPECT_LT(dt, 2.0);  // loose bound for a loaded machine (figures: docs/fault-tolerance.md)
     EXPECT_FALSE(wait_for(plog, who + " back: a new instance", 15s, from).empty()) << slurp(plog);
   }
@@ -166,9 +176,9 @@ TEST(FaultTolerance, ThePlannerNoticesKilledAgentsThroughLivelinessAndCarriesOn)
 // The alarm hold, deterministically: right after the kill (before the loss can be noticed, and
 // before the monitor's own vector of that window, due 80 ms later at step 64(k+1)) the test
 // publishes the window's fault vector with f_unc raised, as the monitor does when a dead motor
-// disturbs a window (chaos seed 19 of 2026-12-15). The planner holds the alarm (--alarm-hold-ms 300), takes the loss first, and
-// must call the alarm explained by the outage: no learning, no shutdown, the goal reached.
-// With --alarm-hold-ms 0 the planner ordered learning on it (measured, in the closing note).
+// disturbs a window (chaos seed 19 of 2026-12-15). The planner holds the alarm (--alarm-hold-ms 300), takes the loss
+// first, and must call the alarm explained by the outage: no learning, no shutdown, the goal reached. With
+// --alarm-hold-ms 0 the planner ordered learning on it (measured, in the closing note).
 TEST(FaultTolerance, OnFastDdsAKilledAgentIsNoticedWithinItsLeaseInAWholeSystem) {
   const fs::path dir = fs::temp_directory_path() / ("marc_ft_lease_" + std::to_string(::getpid()));
   fs::create_directories(dir);
@@ -178,9 +188,14 @@ TEST(FaultTolerance, OnFastDdsAKilledAgentIsNoticedWithinItsLeaseInAWholeSystem)
   const int domain = 62;
   const std::string again = "respawn: on-failure";
   const fs::path yaml = system_file(dir, "hold", domain, "fastdds", 3, controller,
-                                    {{"estimator", again}, {"navigator", again}, {"monitor", again}, {"planner", again},
-                                     {"control.1", again}, {"control.2", again},
-                                     {"control.3", "respawn: on-failure, backoff: 1s"}, {"control.4", again}});
+                                    {{"estimator", again},
+                                     {"navigator", again},
+                                     {"monitor", again},
+                                     {"planner", again},
+                                     {"control.1", again},
+                                     {"control.2", again},
+                                     {"control.3", "respawn: on-failure, backoff: 1s"},
+                                     {"control.4", again}});
   marc::test::Child sup({bin("marc"), "launch", yaml.string(), "--log-dir", (dir / "logs").string()}, out.string());
   ASSERT_FALSE(wait_for(plog, "action task_enable", 60s).empty()) << slurp(out);
   const auto pid = wait_for(out, R"(control\.3 \(\w+, fastdds, host local\) started, pid (\d+))", 10s);
@@ -234,9 +249,9 @@ TEST(FaultTolerance, OnFastDdsAKilledAgentIsNoticedWithinItsLeaseInAWholeSystem)
 
 // A starved planner: SIGSTOP for 700 ms mid-mission (realtime, Cyclone). When it runs again
 // every status lease it watches has expired at once, and the agents come back within a few
-// hundred ms. The loss that would leave a side without torque is held (--loss-hold-ms 250 ms, stretched after a late run)
-// instead of shutting the rover down; with --loss-hold-ms 0 this run ended in a safe shutdown
-// (measured: NOT REACHED, "action safe_shutdown ... control agents of one side lost").
+// hundred ms. The loss that would leave a side without torque is held (--loss-hold-ms 250 ms, stretched after a late
+// run) instead of shutting the rover down; with --loss-hold-ms 0 this run ended in a safe shutdown (measured: NOT
+// REACHED, "action safe_shutdown ... control agents of one side lost").
 TEST(FaultTolerance, AStarvedPlannerThatSeesEveryLeaseExpireAtOnceDoesNotShutDown) {
   const fs::path dir = fs::temp_directory_path() / ("marc_ft_starved_" + std::to_string(::getpid()));
   fs::create_directories(dir);
@@ -325,8 +340,9 @@ TEST(FaultTolerance, BothAgentsOfASideKilledWithAHotStandbyOnOneIsNoSideWithoutT
   const fs::path dir = fs::temp_directory_path() / ("marc_ft_driven_" + std::to_string(::getpid()));
   fs::create_directories(dir);
   const auto controller = marc::test::train_controller(dir);
-  const fs::path yaml = system_file(dir, "driven", 65, "cyclonedds", 2, controller,
-                                    {{"control.2", "standby: true"}, {"control.1", "respawn: on-failure, backoff: 1s"}});
+  const fs::path yaml =
+      system_file(dir, "driven", 65, "cyclonedds", 2, controller,
+                  {{"control.2", "standby: true"}, {"control.1", "respawn: on-failure, backoff: 1s"}});
   const fs::path out = dir / "launch.out", plog = dir / "logs" / "planner.log";
   marc::test::Child sup({bin("marc"), "launch", yaml.string(), "--log-dir", (dir / "logs").string()}, out.string());
   ASSERT_FALSE(wait_for(dir / "logs" / "navigator.log", R"(goal \d+ \(35\.00)", 40s).empty()) << slurp(out);
@@ -353,8 +369,7 @@ TEST(FaultTolerance, TheEstimatorKilledMidMissionRejoinsFromTheNextFix) {
   const fs::path dir = fs::temp_directory_path() / ("marc_ft_estimator_" + std::to_string(::getpid()));
   fs::create_directories(dir);
   const fs::path out = dir / "launch.out";
-  marc::test::Child sup({bin("marc"), "launch", "fbl-realtime", "--domain", "82", "--log-dir",
-                         (dir / "logs").string()},
+  marc::test::Child sup({bin("marc"), "launch", "fbl-realtime", "--domain", "82", "--log-dir", (dir / "logs").string()},
                         out.string());
   const auto pid = wait_for(out, R"(estimator \(estimator, fastdds, host local\) started, pid (\d+))", 20s);
   ASSERT_FALSE(pid.empty()) << slurp(out);
@@ -365,9 +380,9 @@ TEST(FaultTolerance, TheEstimatorKilledMidMissionRejoinsFromTheNextFix) {
   // join (near the start); only what the restarted instance writes counts.
   const auto before_kill = slurp(dir / "logs" / "estimator.log").size();
   ASSERT_EQ(::kill(std::stoi(pid), SIGKILL), 0);
-  const auto joined = wait_for(dir / "logs" / "estimator.log",
-                               R"(joined a running system: initialised from the fix at \(([0-9.]+), )", 20s,
-                               before_kill);
+  const auto joined =
+      wait_for(dir / "logs" / "estimator.log", R"(joined a running system: initialised from the fix at \(([0-9.]+), )",
+               20s, before_kill);
   ASSERT_FALSE(joined.empty()) << slurp(dir / "logs" / "estimator.log");
   EXPECT_GT(std::stod(joined), 1.0);  // not the initial state (0, 0)
   EXPECT_EQ(sup.wait(90s), 0) << slurp(out);
@@ -437,7 +452,8 @@ TEST(FaultTolerance, AHotStandbyPlannerTakesOverWithTheLatchedExclusionAndHandsB
   std::string sys = marc::test::slurp(MARC_SYSTEMS_DIR "/agents-realtime.yaml");
   const std::string from = "  - {name: planner, role: planner, respawn: on-failure,";
   ASSERT_NE(sys.find(from), std::string::npos);
-  sys.replace(sys.find(from), from.size(), "  - {name: planner, role: planner, respawn: on-failure, standby: true, backoff: 2s,");
+  sys.replace(sys.find(from), from.size(),
+              "  - {name: planner, role: planner, respawn: on-failure, standby: true, backoff: 2s,");
   const fs::path yaml = dir / "standby.yaml";
   std::ofstream(yaml) << sys;
   marc::test::set_scenario_env("2", 2, dir, controller);
@@ -477,13 +493,15 @@ TEST(FaultTolerance, AHotStandbyPlannerTakesOverWithTheLatchedExclusionAndHandsB
 // controller. With `--resume never` (a restart taken for a new mission, the behaviour before)
 // the session's result was never stored (docs/fault-tolerance.md).
 void planner_killed_mid_learning(const std::string& vendor, int domain) {
-  const fs::path dir = fs::temp_directory_path() / ("marc_ft_planner_learning_" + vendor + "_" + std::to_string(::getpid()));
+  const fs::path dir =
+      fs::temp_directory_path() / ("marc_ft_planner_learning_" + vendor + "_" + std::to_string(::getpid()));
   fs::create_directories(dir / "logs");
   const auto controller = marc::test::train_controller(dir);
   const auto yaml = dir / "learn.yaml";
   {
     std::ofstream f(yaml);
-    f << "version: 1\nname: learn\ndomain: " << domain << "\ndds: " << vendor << "\nclock: lockstep\nprocesses:\n"
+    f << "version: 1\nname: learn\ndomain: " << domain << "\ndds: " << vendor
+      << "\nclock: lockstep\nprocesses:\n"
          "  - {name: plant, role: plant, args: [--case, '1', --seed, '4']}\n"
          "  - {name: estimator, role: estimator}\n"
          "  - {name: navigator, role: navigator, args: [--learn-horizon, '300', --learn-test-every, '1', "
@@ -500,8 +518,9 @@ void planner_killed_mid_learning(const std::string& vendor, int domain) {
   marc::test::Child sup({bin("marc"), "launch", yaml.string(), "--no-mission", "--log-dir", (dir / "logs").string()},
                         out.string(), (dir / "launch.err").string());
   ASSERT_FALSE(wait_for(planner, "action task_enable", 30s).empty()) << slurp(dir / "launch.err");
-  marc::test::Child op({bin("marc"), "operator", "learn", "--budget", "60", "--reason", "ft test", "--domain", std::to_string(domain)},
-                       (dir / "operator.out").string(), (dir / "operator.err").string());
+  marc::test::Child op(
+      {bin("marc"), "operator", "learn", "--budget", "60", "--reason", "ft test", "--domain", std::to_string(domain)},
+      (dir / "operator.out").string(), (dir / "operator.err").string());
   EXPECT_EQ(op.wait(30s), 0) << slurp(dir / "operator.err");
   ASSERT_FALSE(wait_for(dir / "logs" / "control.1.log", "learning session 1 begins", 60s).empty())
       << slurp(dir / "logs" / "control.1.log");
@@ -509,21 +528,24 @@ void planner_killed_mid_learning(const std::string& vendor, int domain) {
   ASSERT_FALSE(pid.empty()) << slurp(out);
   const auto killed_at = slurp(planner).size();
   ASSERT_EQ(::kill(std::stoi(pid), SIGKILL), 0);
-  EXPECT_FALSE(wait_for(out, "planner \\(planner, " + vendor + R"(, host local\) started, pid \d+, restart 1)", 15s).empty())
+  EXPECT_FALSE(
+      wait_for(out, "planner \\(planner, " + vendor + R"(, host local\) started, pid \d+, restart 1)", 15s).empty())
       << slurp(out);
   // The restarted planner resumes the stored mode and the order.
-  const auto resumed = wait_for(planner, R"(stored mode learning \(launch '[^']+'\) resumed: a restart, learning order (\d+))",
-                                15s, killed_at);
+  const auto resumed = wait_for(
+      planner, R"(stored mode learning \(launch '[^']+'\) resumed: a restart, learning order (\d+))", 15s, killed_at);
   ASSERT_FALSE(resumed.empty()) << slurp(planner).substr(killed_at);
   EXPECT_FALSE(wait_for(planner, "learning order " + resumed + " of step \\d+ again", 5s, killed_at).empty());
   // The session's result, stored and run by the restarted planner.
   EXPECT_FALSE(wait_for(planner, "learned controller from the 4 control agents, session 1", 120s, killed_at).empty())
       << slurp(planner).substr(killed_at) << slurp(dir / "logs" / "navigator.log");
-  EXPECT_FALSE(wait_for(planner, "g2: resume the task with 2", 30s, killed_at).empty()) << slurp(planner).substr(killed_at);
+  EXPECT_FALSE(wait_for(planner, "g2: resume the task with 2", 30s, killed_at).empty())
+      << slurp(planner).substr(killed_at);
   EXPECT_FALSE(wait_for(dir / "logs" / "control.1.log", "runs controller 2", 30s).empty());
   // Killed again while it runs the learned controller: it comes back running controller 2, not
   // the default controller 1 that a start would send.
-  const auto pid2 = wait_for(out, "planner \\(planner, " + vendor + R"(, host local\) started, pid (\d+), restart 1)", 5s);
+  const auto pid2 =
+      wait_for(out, "planner \\(planner, " + vendor + R"(, host local\) started, pid (\d+), restart 1)", 5s);
   ASSERT_FALSE(pid2.empty()) << slurp(out);
   const auto killed2_at = slurp(planner).size();
   const auto ctl_at = slurp(dir / "logs" / "control.1.log").size();

@@ -34,7 +34,8 @@ std::string both(const fs::path& out) { return slurp(out) + slurp(out.string() +
 TEST(Install, APrefixRunsALockstepMissionOnItsOwnDataAndBinaries) {
   const fs::path d = scratch();
   const fs::path prefix = d / "usr";
-  ASSERT_EQ(run({MARC_CMAKE, "--install", MARC_BUILD_DIR, "--prefix", prefix.string(), "--strip"}, d / "install.out"), 0)
+  ASSERT_EQ(run({MARC_CMAKE, "--install", MARC_BUILD_DIR, "--prefix", prefix.string(), "--strip"}, d / "install.out"),
+            0)
       << both(d / "install.out");
   for (const char* f : {"bin/marc", "bin/marc-plant", "bin/marc-planner", "bin/marc-monitor", "bin/marc-control",
                         "share/marc/qos/marc.qos.yaml", "share/marc/systems/agents-realtime.yaml",
@@ -76,7 +77,8 @@ TEST(Install, AnInstalledTreeRunsAMissionWithTheSourceTreeHidden) {
   const fs::path d = scratch() / "hidden";
   fs::create_directories(d);
   const fs::path prefix = d / "usr";
-  ASSERT_EQ(run({MARC_CMAKE, "--install", MARC_BUILD_DIR, "--prefix", prefix.string(), "--strip"}, d / "install.out"), 0)
+  ASSERT_EQ(run({MARC_CMAKE, "--install", MARC_BUILD_DIR, "--prefix", prefix.string(), "--strip"}, d / "install.out"),
+            0)
       << both(d / "install.out");
   const std::string src = MARC_SOURCE_DIR;
   ASSERT_FALSE(prefix.string().rfind(src, 0) == 0) << "the prefix must lie outside the source tree";
@@ -87,13 +89,13 @@ TEST(Install, AnInstalledTreeRunsAMissionWithTheSourceTreeHidden) {
   }
   const auto domain = marc::test::lease_domain();
   // The shell fails (exit 97) unless the source tree is really gone in the namespace; the mission
-// runs from / (a working directory inside the hidden tree would still see it).
+  // runs from / (a working directory inside the hidden tree would still see it).
   const std::string script = "mount -t tmpfs marc-hidden '" + src + "' && ! test -e '" + src +
                              "/CMakeLists.txt' || exit 97; cd / && exec '" + (prefix / "bin/marc").string() +
                              "' launch fbl-lockstep --domain " + std::to_string(domain.id()) + " --log-dir '" +
                              (d / "logs").string() + "'";
-  const int rc = run({"/usr/bin/unshare", "-m", "--propagation", "private", "/bin/sh", "-c", script}, d / "launch.out",
-                     180s);
+  const int rc =
+      run({"/usr/bin/unshare", "-m", "--propagation", "private", "/bin/sh", "-c", script}, d / "launch.out", 180s);
   ASSERT_NE(rc, 97) << "the source tree was still visible: " << both(d / "launch.out");
   ASSERT_EQ(rc, 0) << both(d / "launch.out");
   const std::string l = slurp(d / "launch.out");
@@ -116,11 +118,13 @@ TEST(Install, AnAgentOfYourOwnBuildsAgainstTheInstalledPackageAndReadsAMission) 
   const fs::path d = scratch() / "agent";
   fs::create_directories(d);
   const fs::path prefix = d / "usr";
-  ASSERT_EQ(run({MARC_CMAKE, "--install", MARC_BUILD_DIR, "--prefix", prefix.string(), "--strip"}, d / "install.out"), 0)
+  ASSERT_EQ(run({MARC_CMAKE, "--install", MARC_BUILD_DIR, "--prefix", prefix.string(), "--strip"}, d / "install.out"),
+            0)
       << both(d / "install.out");
-  for (const char* f : {"lib/cmake/marc/marcConfig.cmake", "lib/cmake/marc/marcTargets.cmake", "lib/libmarc_bus.a",
-                        "include/marc/bus/bus.hpp", "include/marc/types/reflect_gen.hpp",
-                        "include/marc/generated/fastdds/mission.h", "share/doc/marc/examples/odometer/CMakeLists.txt"}) {
+  for (const char* f :
+       {"lib/cmake/marc/marcConfig.cmake", "lib/cmake/marc/marcTargets.cmake", "lib/libmarc_bus.a",
+        "include/marc/bus/bus.hpp", "include/marc/types/reflect_gen.hpp", "include/marc/generated/fastdds/mission.h",
+        "share/doc/marc/examples/odometer/CMakeLists.txt"}) {
     EXPECT_TRUE(fs::exists(prefix / f)) << f;
   }
   EXPECT_FALSE(fs::exists(prefix / "include/fastdds")) << "fastddsgen's headers belong under include/marc/generated";
@@ -132,17 +136,19 @@ TEST(Install, AnAgentOfYourOwnBuildsAgainstTheInstalledPackageAndReadsAMission) 
   const std::string dom = std::to_string(domain.id()), p = prefix.string(), cmake = MARC_CMAKE;
   // The odometer waits for 500 estimates (60 s at most) while the mission runs; its exit code is
   // the script's unless the mission failed (exit 96). 97: the source tree was still visible.
-  const std::string script =
-      std::string(hide ? "mount -t tmpfs marc-hidden '" + src + "' && ! test -e '" + src + "/CMakeLists.txt' || exit 97; " : "") +
-      "cd / && '" + cmake + "' -S '" + p + "/share/doc/marc/examples/odometer' -B '" + (d / "odo").string() +
-      "' -DCMAKE_PREFIX_PATH='" + p + "' && '" + cmake + "' --build '" + (d / "odo").string() + "' -j2 && '" + cmake +
-      "' --install '" + (d / "odo").string() + "' --prefix '" + p + "' || exit 95; '" + p +
-      "/bin/marc-odometer' --domain " + dom + " --count 500 --timeout 60 & o=$!; sleep 1; '" + p +
-      "/bin/marc' launch fbl-lockstep --domain " + dom + " --log-dir '" + (d / "logs").string() +
-      "' > '" + (d / "launch.out").string() + "' 2>&1 || { kill $o; exit 96; }; wait $o";
-  const std::vector<std::string> argv = hide ? std::vector<std::string>{"/usr/bin/unshare", "-m", "--propagation",
-                                                                        "private", "/bin/sh", "-c", script}
-                                             : std::vector<std::string>{"/bin/sh", "-c", script};
+  const std::string script = std::string(hide ? "mount -t tmpfs marc-hidden '" + src + "' && ! test -e '" + src +
+                                                    "/CMakeLists.txt' || exit 97; "
+                                              : "") +
+                             "cd / && '" + cmake + "' -S '" + p + "/share/doc/marc/examples/odometer' -B '" +
+                             (d / "odo").string() + "' -DCMAKE_PREFIX_PATH='" + p + "' && '" + cmake + "' --build '" +
+                             (d / "odo").string() + "' -j2 && '" + cmake + "' --install '" + (d / "odo").string() +
+                             "' --prefix '" + p + "' || exit 95; '" + p + "/bin/marc-odometer' --domain " + dom +
+                             " --count 500 --timeout 60 & o=$!; sleep 1; '" + p +
+                             "/bin/marc' launch fbl-lockstep --domain " + dom + " --log-dir '" + (d / "logs").string() +
+                             "' > '" + (d / "launch.out").string() + "' 2>&1 || { kill $o; exit 96; }; wait $o";
+  const std::vector<std::string> argv =
+      hide ? std::vector<std::string>{"/usr/bin/unshare", "-m", "--propagation", "private", "/bin/sh", "-c", script}
+           : std::vector<std::string>{"/bin/sh", "-c", script};
   const int rc = run(argv, d / "agent.out", 240s);
   ASSERT_NE(rc, 97) << "the source tree was still visible: " << both(d / "agent.out");
   ASSERT_NE(rc, 96) << "the mission failed: " << slurp(d / "launch.out");
@@ -151,10 +157,11 @@ TEST(Install, AnAgentOfYourOwnBuildsAgainstTheInstalledPackageAndReadsAMission) 
   const std::string out = slurp(d / "agent.out");
   EXPECT_NE(out.find("QoS file " + p + "/share/marc/qos/marc.qos.yaml"), std::string::npos) << out;
   std::smatch m;
-  ASSERT_TRUE(std::regex_search(out, m, std::regex(R"(odometer: 500 estimates, steps (\d+)\.\.(\d+), moved ([0-9.]+) m)")))
+  ASSERT_TRUE(
+      std::regex_search(out, m, std::regex(R"(odometer: 500 estimates, steps (\d+)\.\.(\d+), moved ([0-9.]+) m)")))
       << out;
   EXPECT_EQ(std::stoi(m[2].str()) - std::stoi(m[1].str()), 499) << out;  // a lockstep reader misses none here
-  EXPECT_GT(std::stod(m[3].str()), 5.0) << out;  // ~9.9 m in the mission's first 5 s
+  EXPECT_GT(std::stod(m[3].str()), 5.0) << out;                          // ~9.9 m in the mission's first 5 s
   EXPECT_NE(slurp(d / "launch.out").find("reached"), std::string::npos) << slurp(d / "launch.out");
   if (!hide) std::printf("note: mount namespaces not allowed here; built with the source tree visible\n");
   fs::remove_all(d);

@@ -8,10 +8,10 @@
 
 #include <algorithm>
 #include <chrono>
+#include <filesystem>
 #include <fstream>
 #include <regex>
 #include <sstream>
-#include <filesystem>
 #include <string>
 #include <thread>
 
@@ -26,7 +26,8 @@ std::string marc() { return marc::test::bin_dir() + "/marc"; }
 // Per test process: a file left by an earlier run must never be read as this run's output (the
 // child truncates it only after fork, so the parent could read the old one first).
 std::string tmp(const std::string& n) {
-  return (std::filesystem::temp_directory_path() / ("marc_launch_test_" + std::to_string(::getpid()) + "_" + n)).string();
+  return (std::filesystem::temp_directory_path() / ("marc_launch_test_" + std::to_string(::getpid()) + "_" + n))
+      .string();
 }
 std::string slurp(const std::filesystem::path& p) { return marc::test::slurp(p.string()); }
 std::string wait_for(const std::filesystem::path& path, const std::string& re, std::chrono::seconds limit) {
@@ -35,8 +36,7 @@ std::string wait_for(const std::filesystem::path& path, const std::string& re, s
 bool alive(pid_t p) { return ::kill(p, 0) == 0; }
 
 TEST(Launch, AShippedSystemReachesItsGoalAndExitsZero) {
-  marc::test::Child sup({marc(), "launch", "fbl-mixed", "--domain", "146", "--log-dir", tmp("a")},
-                        tmp("a.out"));
+  marc::test::Child sup({marc(), "launch", "fbl-mixed", "--domain", "146", "--log-dir", tmp("a")}, tmp("a.out"));
   EXPECT_EQ(sup.wait(120s), 0) << slurp(tmp("a.out"));
   const auto out = slurp(tmp("a.out"));
   // 21.35 s when the goal reaches the navigator before its first step (as in-process); the
@@ -52,8 +52,7 @@ TEST(Launch, AShippedSystemReachesItsGoalAndExitsZero) {
 }
 
 TEST(Launch, AKilledChildIsRestartedAndTheMissionStillEndsWell) {
-  marc::test::Child sup({marc(), "launch", "fbl-realtime", "--domain", "147", "--log-dir", tmp("b")},
-                        tmp("b.out"));
+  marc::test::Child sup({marc(), "launch", "fbl-realtime", "--domain", "147", "--log-dir", tmp("b")}, tmp("b.out"));
   const std::string pid = wait_for(tmp("b.out"), R"(fbl \(fbl, fastdds, host local\) started, pid (\d+))", 30s);
   ASSERT_FALSE(pid.empty()) << slurp(tmp("b.out"));
   std::this_thread::sleep_for(2s);  // mid-run
@@ -74,8 +73,7 @@ void a_resumed_controller_answers_no_backlog(const std::string& vendor, const st
   marc::test::Child sup({marc(), "launch", "fbl-realtime", "--dds", vendor, "--domain", std::to_string(domain.id()),
                          "--no-mission", "--log-dir", tmp(tag)},
                         tmp(tag + ".out"));
-  const std::string pid =
-      wait_for(tmp(tag + ".out"), R"(fbl \(fbl, \w+, host local\) started, pid (\d+))", 30s);
+  const std::string pid = wait_for(tmp(tag + ".out"), R"(fbl \(fbl, \w+, host local\) started, pid (\d+))", 30s);
   ASSERT_FALSE(pid.empty()) << slurp(tmp(tag + ".out"));
   const std::string plant_log = tmp(tag) + "/plant.log", fbl_log = tmp(tag) + "/fbl.log";
   // The commands flow (a tool sees them; the plant's watchdog may never have zeroed a wheel when
@@ -92,7 +90,7 @@ void a_resumed_controller_answers_no_backlog(const std::string& vendor, const st
       wait_for(fbl_log, R"(did not run for \d+ ms \(stopped, or starved of the CPU\): (\d+) stale input)", 10s);
   ASSERT_FALSE(skipped.empty()) << slurp(fbl_log);
   EXPECT_GE(std::stoi(skipped), 150) << slurp(fbl_log);  // ~198 steps of 10 ms
-  std::this_thread::sleep_for(1s);  // commanding again
+  std::this_thread::sleep_for(1s);                       // commanding again
   sup.signal(SIGTERM);
   EXPECT_EQ(sup.wait(30s), 0) << slurp(tmp(tag + ".out"));
   const std::string late = wait_for(plant_log, R"(summary: [^\n]*late commands (\d+))", 5s);
@@ -108,12 +106,12 @@ TEST(Launch, OnCycloneAControllerResumedAfterAStallAnswersNoneOfItsBacklog) {
 }
 
 TEST(Launch, SigtermStopsEveryChildItStarted) {
-  marc::test::Child sup({marc(), "launch", "fbl-lockstep", "--domain", "148", "--no-mission",
-                         "--log-dir", tmp("c")},
+  marc::test::Child sup({marc(), "launch", "fbl-lockstep", "--domain", "148", "--no-mission", "--log-dir", tmp("c")},
                         tmp("c.out"));
   std::vector<pid_t> pids;
   for (const char* role : {"plant", "estimator", "navigator", "fbl"}) {
-    const auto p = wait_for(tmp("c.out"), std::string(role) + R"( \(\w+, cyclonedds, host local\) started, pid (\d+))", 30s);
+    const auto p =
+        wait_for(tmp("c.out"), std::string(role) + R"( \(\w+, cyclonedds, host local\) started, pid (\d+))", 30s);
     ASSERT_FALSE(p.empty()) << role << "\n" << slurp(tmp("c.out"));
     pids.push_back(std::stoi(p));
   }
@@ -155,7 +153,8 @@ TEST(Launch, AProcessKeepsItsLaunchIdAcrossRestartsAndGetsItsRtPriority) {
   std::ofstream(yaml) << "version: 1\nname: envtest\nprocesses:\n"
                          "  - {name: once, exec: /bin/sh, role: custom, respawn: on-failure, max_restarts: 1, "
                          "backoff: 100ms, args: [-c, 'echo \"$MARC_LAUNCH_ID\" >> "
-                      << ids << "; exit 3']}\n"
+                      << ids
+                      << "; exit 3']}\n"
                          "  - {name: rt, exec: /bin/sleep, role: custom, rt_priority: 7, args: ['20']}\n"
                          "  - {name: plain, exec: /bin/sleep, role: custom, args: ['20']}\n";
   for (int launch = 0; launch < 2; ++launch) {
@@ -192,21 +191,19 @@ TEST(Launch, AProcessKeepsItsLaunchIdAcrossRestartsAndGetsItsRtPriority) {
 }
 
 TEST(Launch, ASupervisorKilledWithSigkillLeavesNoOrphans) {
-  marc::test::Child sup({marc(), "launch", "fbl-lockstep", "--domain", "149", "--no-mission",
-                         "--log-dir", tmp("d")},
+  marc::test::Child sup({marc(), "launch", "fbl-lockstep", "--domain", "149", "--no-mission", "--log-dir", tmp("d")},
                         tmp("d.out"));
   std::vector<pid_t> pids;
   for (const char* role : {"plant", "estimator", "navigator", "fbl"}) {
-    const auto p = wait_for(tmp("d.out"), std::string(role) + R"( \(\w+, cyclonedds, host local\) started, pid (\d+))", 30s);
+    const auto p =
+        wait_for(tmp("d.out"), std::string(role) + R"( \(\w+, cyclonedds, host local\) started, pid (\d+))", 30s);
     ASSERT_FALSE(p.empty()) << role << "\n" << slurp(tmp("d.out"));
     pids.push_back(std::stoi(p));
   }
   sup.signal(SIGKILL);
   EXPECT_EQ(sup.wait(10s), 128 + SIGKILL);
   const auto end = std::chrono::steady_clock::now() + 15s;
-  auto any_alive = [&] {
-    return std::any_of(pids.begin(), pids.end(), [](pid_t p) { return alive(p); });
-  };
+  auto any_alive = [&] { return std::any_of(pids.begin(), pids.end(), [](pid_t p) { return alive(p); }); };
   while (any_alive() && std::chrono::steady_clock::now() < end) std::this_thread::sleep_for(50ms);
   for (const pid_t p : pids) EXPECT_FALSE(alive(p)) << "orphan pid " << p;
 }
@@ -218,7 +215,8 @@ TEST(Launch, ABrokenSystemFileIsRefusedWithFileLineAndKey) {
   }
   marc::test::Child c({marc(), "launch", tmp("bad.yaml")}, "", tmp("bad.err"));
   EXPECT_EQ(c.wait(10s), 2);
-  EXPECT_NE(slurp(tmp("bad.err")).find(tmp("bad.yaml") + ":3: key 'respawn' in a process: 'sometimes' is not one of never | on-failure"),
+  EXPECT_NE(slurp(tmp("bad.err"))
+                .find(tmp("bad.yaml") + ":3: key 'respawn' in a process: 'sometimes' is not one of never | on-failure"),
             std::string::npos)
       << slurp(tmp("bad.err"));
 }

@@ -54,11 +54,20 @@ std::string two_host_system(const Hosts& h, int domain, const fs::path& qos, con
                             const std::string& vendor_b) {
   return "version: 1\nname: two-hosts\ndomain: " + std::to_string(domain) +
          "\ndds: cyclonedds\nclock: lockstep\nqos: " + qos.string() + "\nhosts:\n  a: {netns: " + h.ns(1) +
-         ", iface: v1}\n  b: {netns: " + h.ns(2) + ", iface: v2}\nprocesses:\n"
-         "  - {name: plant, role: plant, host: a, dds: " + vendor_a + "}\n"
-         "  - {name: estimator, role: estimator, host: a, dds: " + vendor_b + "}\n"
-         "  - {name: navigator, role: navigator, host: b, dds: " + vendor_a + "}\n"
-         "  - {name: fbl, role: fbl, host: b, dds: " + vendor_b + "}\n"
+         ", iface: v1}\n  b: {netns: " + h.ns(2) +
+         ", iface: v2}\nprocesses:\n"
+         "  - {name: plant, role: plant, host: a, dds: " +
+         vendor_a +
+         "}\n"
+         "  - {name: estimator, role: estimator, host: a, dds: " +
+         vendor_b +
+         "}\n"
+         "  - {name: navigator, role: navigator, host: b, dds: " +
+         vendor_a +
+         "}\n"
+         "  - {name: fbl, role: fbl, host: b, dds: " +
+         vendor_b +
+         "}\n"
          "mission:\n  goal: [35, 35]\n  host: a\n  timeout: 90s\n";
 }
 
@@ -78,14 +87,15 @@ fs::path qos_for(const fs::path& dir, const Hosts& h, bool multicast) {
 // `marc launch` of `yaml` in both namespaces: host b's share first (no mission), then host a's,
 // which runs the mission. Output and logs in `dir` (b.out, a.out, logs-b/, logs-a/).
 std::pair<std::unique_ptr<marc::test::Child>, std::unique_ptr<marc::test::Child>> launch_both(const Hosts& h,
-                                                                                          const fs::path& yaml,
-                                                                                          const fs::path& dir) {
+                                                                                              const fs::path& yaml,
+                                                                                              const fs::path& dir) {
   auto on = [&](int k, const std::string& host, bool mission) {
-    std::vector<std::string> argv{"/usr/sbin/ip", "netns", "exec", h.ns(k), bin("marc"), "launch", yaml.string(),
-                                  "--host", host};
+    std::vector<std::string> argv{"/usr/sbin/ip", "netns",       "exec",   h.ns(k), bin("marc"),
+                                  "launch",       yaml.string(), "--host", host};
     if (!mission) argv.push_back("--no-mission");
     argv.insert(argv.end(), {"--log-dir", (dir / ("logs-" + host)).string()});
-    return std::make_unique<marc::test::Child>(argv, (dir / (host + ".out")).string(), (dir / (host + ".err")).string());
+    return std::make_unique<marc::test::Child>(argv, (dir / (host + ".out")).string(),
+                                               (dir / (host + ".err")).string());
   };
   auto b = on(2, "b", false);
   return {std::move(b), on(1, "a", true)};
@@ -145,8 +155,8 @@ TEST(MultiHost, APlannerStandbyOnAnotherHostTakesOverWithTheLatchedExclusionAndH
     ASSERT_NE(at, std::string::npos) << from;
     sys.replace(at, from.size(), to);
   };
-  replace("domain: 42\n", "domain: 162\nqos: " + qos_for(dir, h, false).string() + "\nhosts:\n  a: {netns: " +
-                               h.ns(1) + ", iface: v1}\n  b: {netns: " + h.ns(2) + ", iface: v2}\n");
+  replace("domain: 42\n", "domain: 162\nqos: " + qos_for(dir, h, false).string() + "\nhosts:\n  a: {netns: " + h.ns(1) +
+                              ", iface: v1}\n  b: {netns: " + h.ns(2) + ", iface: v2}\n");
   replace("  - {name: planner, role: planner, respawn: on-failure,",
           "  - {name: planner, role: planner, respawn: on-failure, backoff: 2s, dds: fastdds, standby: true, "
           "standby_host: b,");
@@ -169,10 +179,12 @@ TEST(MultiHost, APlannerStandbyOnAnotherHostTakesOverWithTheLatchedExclusionAndH
   ASSERT_FALSE(pid.empty()) << tail(dir / "a.out");
   ASSERT_EQ(::kill(std::stoi(pid), SIGKILL), 0);
   EXPECT_FALSE(marc::test::wait_for_match(standby.string(), R"(active: planner lost)", 10s).empty()) << tail(standby);
-  EXPECT_FALSE(marc::test::wait_for_match(standby.string(), R"(controller\(s\), excluded sensors mask 0x1)", 5s).empty())
+  EXPECT_FALSE(
+      marc::test::wait_for_match(standby.string(), R"(controller\(s\), excluded sensors mask 0x1)", 5s).empty())
       << tail(standby);
   EXPECT_FALSE(
-      marc::test::wait_for_match(primary.string(), R"(active: taking the role back from planner\.standby)", 30s).empty())
+      marc::test::wait_for_match(primary.string(), R"(active: taking the role back from planner\.standby)", 30s)
+          .empty())
       << tail(primary);
   EXPECT_FALSE(
       marc::test::wait_for_match(standby.string(), R"(standing by: planner is active with strength 100)", 10s).empty())

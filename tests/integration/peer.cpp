@@ -66,21 +66,36 @@ Args parse(int argc, char** argv) {
   a.mode = argv[1];
   for (int i = 2; i + 1 < argc; i += 2) {
     const std::string k = argv[i], v = argv[i + 1];
-    if (k == "--dds") a.dds = v;
-    else if (k == "--domain") a.domain = std::stoi(v);
-    else if (k == "--count") a.count = std::stoi(v);
-    else if (k == "--linger-ms") a.linger_ms = std::stoi(v);
-    else if (k == "--first") a.first = std::stoi(v);
-    else if (k == "--topic") a.topic = v;
-    else if (k == "--period-ms") a.period_ms = std::stoi(v);
-    else if (k == "--depth") a.depth = std::stoi(v);
-    else if (k == "--reliability") a.reliability = v;
-    else if (k == "--echo-topic") a.echo_topic = v;
-    else if (k == "--profile") a.profile = v, a.profile_given = true;
-    else if (k == "--valid") a.valid = std::stoi(v);
-    else if (k == "--refused-only") a.refused_only = std::stoi(v) != 0;
-    else if (k == "--strength") a.strength = std::stoi(v);
-    else throw std::runtime_error("unknown option " + k);
+    if (k == "--dds")
+      a.dds = v;
+    else if (k == "--domain")
+      a.domain = std::stoi(v);
+    else if (k == "--count")
+      a.count = std::stoi(v);
+    else if (k == "--linger-ms")
+      a.linger_ms = std::stoi(v);
+    else if (k == "--first")
+      a.first = std::stoi(v);
+    else if (k == "--topic")
+      a.topic = v;
+    else if (k == "--period-ms")
+      a.period_ms = std::stoi(v);
+    else if (k == "--depth")
+      a.depth = std::stoi(v);
+    else if (k == "--reliability")
+      a.reliability = v;
+    else if (k == "--echo-topic")
+      a.echo_topic = v;
+    else if (k == "--profile")
+      a.profile = v, a.profile_given = true;
+    else if (k == "--valid")
+      a.valid = std::stoi(v);
+    else if (k == "--refused-only")
+      a.refused_only = std::stoi(v) != 0;
+    else if (k == "--strength")
+      a.strength = std::stoi(v);
+    else
+      throw std::runtime_error("unknown option " + k);
   }
   return a;
 }
@@ -116,8 +131,7 @@ struct AnyWriter {
 
 template <class T>
 struct TypedWriter : AnyWriter {
-  TypedWriter(bus::Participant& p, const bus::QosProfile& q)
-      : w(p, test::all_types_topic<T>(), q) {}
+  TypedWriter(bus::Participant& p, const bus::QosProfile& q) : w(p, test::all_types_topic<T>(), q) {}
   void write_pattern(int index, int count) override {
     for (int i = 0; i < count; ++i) {
       T s;
@@ -168,8 +182,8 @@ int main(int argc, char** argv) try {
       if (t.name == a.topic) type = types::find_type(t.type);
     }
     if (!type) throw std::runtime_error("write-malformed: " + a.topic + " is not a system topic");
-    auto w = part->create_bytes_writer(
-        {a.topic, type}, a.profile_given ? qos->profile(a.profile) : qos->profile_for_topic(a.topic));
+    auto w = part->create_bytes_writer({a.topic, type},
+                                       a.profile_given ? qos->profile(a.profile) : qos->profile_for_topic(a.topic));
     const auto until = std::chrono::steady_clock::now() + 10s;
     while (w->matched_count() < 1 && std::chrono::steady_clock::now() < until) {
       std::this_thread::sleep_for(10ms);
@@ -193,8 +207,8 @@ int main(int argc, char** argv) try {
     wait_for_signal(a.linger_ms);
   } else if (a.mode == "write-invalid") {
     // The raw writer skips the typed layer's validation: this is a misbehaving remote peer.
-    auto raw = part->create_writer({"test/invalid", &types::entry_of<sensors::EncoderSample>()},
-                                   qos->profile("events"), {});
+    auto raw =
+        part->create_writer({"test/invalid", &types::entry_of<sensors::EncoderSample>()}, qos->profile("events"), {});
     for (int i = 0; i < a.count; ++i) {
       sensors::EncoderSample s;
       s.wheel(1);
@@ -202,9 +216,15 @@ int main(int argc, char** argv) try {
       s.omega(1.0 + i);
       if (i % 2 == 1) {
         switch ((i / 2) % 3) {
-          case 0: s.omega(std::numeric_limits<double>::quiet_NaN()); break;
-          case 1: s.wheel(9); break;  // unknown wheel id
-          case 2: s.omega(std::numeric_limits<double>::infinity()); break;
+          case 0:
+            s.omega(std::numeric_limits<double>::quiet_NaN());
+            break;
+          case 1:
+            s.wheel(9);
+            break;  // unknown wheel id
+          case 2:
+            s.omega(std::numeric_limits<double>::infinity());
+            break;
         }
       }
       raw->write(&s);

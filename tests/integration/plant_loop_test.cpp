@@ -8,16 +8,16 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <fstream>
-#include <memory>
-#include <array>
-#include <optional>
-#include <map>
-#include <sstream>
 #include <filesystem>
+#include <fstream>
+#include <map>
+#include <memory>
+#include <optional>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -50,24 +50,20 @@ struct Mix {
 // The four pipeline stages of one system; the plant is started by the test itself.
 struct Stages {
   std::unique_ptr<test::Child> estimator, navigator, fbl;
-  Stages(const Mix& m, const std::string& clock, const std::vector<std::string>& nav_extra,
-         const std::string& tag) {
+  Stages(const Mix& m, const std::string& clock, const std::vector<std::string>& nav_extra, const std::string& tag) {
     const std::string d = std::to_string(m.domain);
     estimator = std::make_unique<test::Child>(
-        std::vector<std::string>{bin("marc-estimator"), "--dds", vname(m.estimator), "--domain", d,
-                                 "--clock", clock},
+        std::vector<std::string>{bin("marc-estimator"), "--dds", vname(m.estimator), "--domain", d, "--clock", clock},
         "", tmp(tag + ".estimator.log"));
-    std::vector<std::string> nav{bin("marc-navigator"), "--dds", vname(m.navigator), "--domain", d,
-                                 "--clock", clock};
+    std::vector<std::string> nav{bin("marc-navigator"), "--dds", vname(m.navigator), "--domain", d, "--clock", clock};
     nav.insert(nav.end(), nav_extra.begin(), nav_extra.end());
     navigator = std::make_unique<test::Child>(nav, "", tmp(tag + ".navigator.log"));
     start_fbl(m, clock, tag);
   }
   void start_fbl(const Mix& m, const std::string& clock, const std::string& tag) {
-    fbl = std::make_unique<test::Child>(
-        std::vector<std::string>{bin("marc-fbl"), "--dds", vname(m.fbl), "--domain",
-                                 std::to_string(m.domain), "--clock", clock},
-        "", tmp(tag + ".fbl.log"));
+    fbl = std::make_unique<test::Child>(std::vector<std::string>{bin("marc-fbl"), "--dds", vname(m.fbl), "--domain",
+                                                                 std::to_string(m.domain), "--clock", clock},
+                                        "", tmp(tag + ".fbl.log"));
   }
   void stop() {
     for (auto* c : {estimator.get(), navigator.get(), fbl.get()}) {
@@ -86,8 +82,8 @@ std::array<double, 5> final_state_of(const std::string& plant_stdout) {
   long long step = 0;
   const auto pos = plant_stdout.find("plant: final step");
   if (pos == std::string::npos) return {NAN, NAN, NAN, NAN, NAN};
-  std::sscanf(plant_stdout.c_str() + pos, "plant: final step %lld x %lf y %lf theta %lf vx %lf omega %lf",
-              &step, &x[0], &x[1], &x[2], &x[3], &x[4]);
+  std::sscanf(plant_stdout.c_str() + pos, "plant: final step %lld x %lf y %lf theta %lf vx %lf omega %lf", &step, &x[0],
+              &x[1], &x[2], &x[3], &x[4]);
   return x;
 }
 
@@ -100,8 +96,8 @@ TEST_P(LockstepMix, EqualsTheInProcessSimulationBitForBit) {
   constexpr int kSteps = 600;
   const std::string tag = std::string("lockstep_") + m.name;
   Stages stages(m, "lockstep", {"--goal", "35", "35"}, tag);
-  test::Child plant({bin("marc-plant"), "--dds", vname(m.plant), "--domain", std::to_string(m.domain),
-                     "--clock", "lockstep", "--max-steps", std::to_string(kSteps), "--seed", "7"},
+  test::Child plant({bin("marc-plant"), "--dds", vname(m.plant), "--domain", std::to_string(m.domain), "--clock",
+                     "lockstep", "--max-steps", std::to_string(kSteps), "--seed", "7"},
                     tmp(tag + ".plant.out"), tmp(tag + ".plant.log"));
   ASSERT_EQ(plant.wait(120s), 0) << slurp(tmp(tag + ".plant.log"));
   stages.stop();
@@ -114,7 +110,7 @@ TEST_P(LockstepMix, EqualsTheInProcessSimulationBitForBit) {
   const auto& t = sim.output().truth;
   for (int i = 0; i < 5; ++i) {
     EXPECT_EQ(got[static_cast<std::size_t>(i)], t[i]) << "state " << i << " differs; plant log:\n"
-                                                     << slurp(tmp(tag + ".plant.log"));
+                                                      << slurp(tmp(tag + ".plant.log"));
   }
   EXPECT_GT(t[plant::kX], 1.0);  // the rover did move toward the goal
   const std::string log = slurp(tmp(tag + ".plant.log"));
@@ -123,7 +119,8 @@ TEST_P(LockstepMix, EqualsTheInProcessSimulationBitForBit) {
 
 INSTANTIATE_TEST_SUITE_P(
     Vendors, LockstepMix,
-    testing::Values(Mix{"cyclone", Vendor::kCycloneDds, Vendor::kCycloneDds, Vendor::kCycloneDds, Vendor::kCycloneDds, 140},
+    testing::Values(Mix{"cyclone", Vendor::kCycloneDds, Vendor::kCycloneDds, Vendor::kCycloneDds, Vendor::kCycloneDds,
+                        140},
                     Mix{"fastdds", Vendor::kFastDds, Vendor::kFastDds, Vendor::kFastDds, Vendor::kFastDds, 141},
                     Mix{"mixed", Vendor::kFastDds, Vendor::kCycloneDds, Vendor::kFastDds, Vendor::kCycloneDds, 142}),
     [](const testing::TestParamInfo<Mix>& i) { return std::string(i.param.name); });
@@ -137,9 +134,9 @@ struct TickWatch {
   TickWatch(Vendor v, int domain, service::ClockMode clock) {
     auto qos = std::make_shared<bus::QosFile>(bus::QosFile::load(bus::QosFile::default_path()));
     part = bus::make_participant({v, domain, "test"}, qos);
-    r = std::make_unique<bus::Reader<sensors::PlantTick>>(
-        *part, std::string(topics::kTick.name), service::topic_qos(*qos, topics::kTick.name, clock),
-        bus::ReaderHooks{&waker, {}});
+    r = std::make_unique<bus::Reader<sensors::PlantTick>>(*part, std::string(topics::kTick.name),
+                                                          service::topic_qos(*qos, topics::kTick.name, clock),
+                                                          bus::ReaderHooks{&waker, {}});
   }
   // Waits until a tick satisfies `pred`; returns it (or nullopt at the timeout).
   template <class P>
@@ -180,8 +177,7 @@ TEST(PlantTick, CarriesTheReadingsOfItsStepsSensorSamples) {
                                             {&w, {}});
   bus::Reader<sensors::GpsSample> gps_r(*part, std::string(topics::kGps.name), q(topics::kGps.name), {&w, {}});
   bus::Reader<sensors::InsSample> ins_r(*part, std::string(topics::kIns.name), q(topics::kIns.name), {&w, {}});
-  test::Child plant({bin("marc-plant"), "--dds", "fastdds", "--domain", d, "--clock", "realtime", "--max-steps",
-                     "500"},
+  test::Child plant({bin("marc-plant"), "--dds", "fastdds", "--domain", d, "--clock", "realtime", "--max-steps", "500"},
                     tmp("tick.plant.out"), tmp("tick.plant.log"));
   // From step 250 on, 30 steps without a GPS fix: the samples of steps 251..280 (a fault from
   // step s acts on the step s -> s + 1). The injection is taken well before (2.5 s).
@@ -257,8 +253,7 @@ TEST(PlantRealtime, WatchdogZeroesALostControllerAndReleasesItWhenBack) {
   ASSERT_TRUE(t);
   const auto ms = std::chrono::duration_cast<std::chrono::milliseconds>(Clock::now() - killed_at).count();
   EXPECT_LT(ms, 200) << "watchdog took " << ms << " ms";
-  std::printf("watchdog zeroed all wheels %lld ms after kill -9 of the controller\n",
-              static_cast<long long>(ms));
+  std::printf("watchdog zeroed all wheels %lld ms after kill -9 of the controller\n", static_cast<long long>(ms));
   EXPECT_EQ(t->command()[0], 0.0);
   // Restarted, it takes over again.
   stages.start_fbl(m, "realtime", "rt2");
@@ -273,8 +268,8 @@ TEST(PlantLockstep, StepsOnAfterTheTimeoutAndRecoversWhenTheControllerIsBack) {
   const Mix m{"ls", Vendor::kFastDds, Vendor::kCycloneDds, Vendor::kCycloneDds, Vendor::kFastDds, 212};
   TickWatch watch(Vendor::kCycloneDds, m.domain, service::ClockMode::kLockstep);
   Stages stages(m, "lockstep", {"--goal", "35", "35"}, "ls");
-  test::Child plant({bin("marc-plant"), "--dds", "fastdds", "--domain", std::to_string(m.domain),
-                     "--clock", "lockstep", "--lockstep-timeout-ms", "100", "--max-steps", "100000"},
+  test::Child plant({bin("marc-plant"), "--dds", "fastdds", "--domain", std::to_string(m.domain), "--clock", "lockstep",
+                     "--lockstep-timeout-ms", "100", "--max-steps", "100000"},
                     tmp("ls.plant.out"), tmp("ls.plant.log"));
   auto t = watch.until([](const sensors::PlantTick& k) { return k.stamp().step() >= 200; }, 60s);
   ASSERT_TRUE(t);
@@ -288,8 +283,7 @@ TEST(PlantLockstep, StepsOnAfterTheTimeoutAndRecoversWhenTheControllerIsBack) {
   const auto t0 = Clock::now();
   t = watch.until([&](const sensors::PlantTick& k) { return k.stamp().step() >= zero_step + 5; }, 10s);
   ASSERT_TRUE(t);
-  const double per_step_ms =
-      std::chrono::duration<double, std::milli>(Clock::now() - t0).count() / 5.0;
+  const double per_step_ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count() / 5.0;
   EXPECT_GT(per_step_ms, 60.0);
   EXPECT_EQ(t->watchdog_mask(), 0xf);
   EXPECT_EQ(t->command()[1], 0.0);
@@ -322,8 +316,8 @@ TEST(MarcInject, AFaultReachesThePlantAndABadOneIsRefusedWithTheValidNames) {
     EXPECT_NE(slurp(tmp("inj.bad2.err")).find("motor1 | motor2"), std::string::npos);
   }
   {
-    test::Child c({bin("marc"), "inject", "motor_gain", "motor2", "--magnitude", "1.5", "--domain", d},
-                  "", tmp("inj.bad3.err"));
+    test::Child c({bin("marc"), "inject", "motor_gain", "motor2", "--magnitude", "1.5", "--domain", d}, "",
+                  tmp("inj.bad3.err"));
     EXPECT_EQ(c.wait(10s), 2);
     EXPECT_NE(slurp(tmp("inj.bad3.err")).find("[0, 1]"), std::string::npos) << slurp(tmp("inj.bad3.err"));
     // named as the CLI names it
@@ -344,8 +338,8 @@ TEST(MarcInject, AFaultReachesThePlantAndABadOneIsRefusedWithTheValidNames) {
   }
   // A start by step and by time together; a negative or NaN time.
   {
-    test::Child c({bin("marc"), "inject", "sensor_off", "enc1", "--at", "500", "--at-time", "5", "--domain", d},
-                  "", tmp("inj.bad5.err"));
+    test::Child c({bin("marc"), "inject", "sensor_off", "enc1", "--at", "500", "--at-time", "5", "--domain", d}, "",
+                  tmp("inj.bad5.err"));
     EXPECT_EQ(c.wait(10s), 2);
     const auto err = slurp(tmp("inj.bad5.err"));
     EXPECT_NE(err.find("--at STEP and --at-time S are exclusive"), std::string::npos) << err;
@@ -365,10 +359,8 @@ TEST(MarcInject, AFaultReachesThePlantAndABadOneIsRefusedWithTheValidNames) {
   bus::Waker w;
   bus::Reader<sensors::GroundTruth> truth(*part, std::string(topics::kGroundTruth.name), {&w, {}});
   bus::Reader<sensors::EncoderSample> enc(*part, std::string(topics::kEncoder.name), {&w, {}});
-  test::Child plant({bin("marc-plant"), "--dds", "fastdds", "--domain", d}, tmp("inj.plant.out"),
-                    tmp("inj.plant.log"));
-  test::Child inj({bin("marc"), "inject", "sensor_off", "enc1", "--domain", d}, tmp("inj.out"),
-                  tmp("inj.err"));
+  test::Child plant({bin("marc-plant"), "--dds", "fastdds", "--domain", d}, tmp("inj.plant.out"), tmp("inj.plant.log"));
+  test::Child inj({bin("marc"), "inject", "sensor_off", "enc1", "--domain", d}, tmp("inj.out"), tmp("inj.err"));
   ASSERT_EQ(inj.wait(30s), 0) << slurp(tmp("inj.err"));
   const auto end = Clock::now() + 10s;
   bool marked = false;
@@ -404,12 +396,13 @@ TEST(MarcInject, AFaultReachesThePlantAndABadOneIsRefusedWithTheValidNames) {
                       tmp("inj.time.out"), tmp("inj.time.err"));
   ASSERT_EQ(by_time.wait(30s), 0) << slurp(tmp("inj.time.err"));
   const auto out = slurp(tmp("inj.time.out"));
-  EXPECT_NE(out.find("sensor_bias on gps at t = " + std::string(at_arg) + " s (step " +
-                     std::to_string(expect_step) + ")"),
-            std::string::npos)
+  EXPECT_NE(
+      out.find("sensor_bias on gps at t = " + std::string(at_arg) + " s (step " + std::to_string(expect_step) + ")"),
+      std::string::npos)
       << out;
   EXPECT_NE(out.find("applied by the plant at step"), std::string::npos) << out;
-  EXPECT_NE(out.find("sensor_bias on gps from step " + std::to_string(expect_step) + " (t >= " + at_arg), std::string::npos)
+  EXPECT_NE(out.find("sensor_bias on gps from step " + std::to_string(expect_step) + " (t >= " + at_arg),
+            std::string::npos)
       << out;
   std::uint64_t last_unmarked = 0, first_marked = 0;
   const auto end_time = Clock::now() + 15s;
@@ -488,8 +481,8 @@ TEST(MarcInject, ARefusalByThePlantExitsNonZeroWithItsReasonAndTheNextGoodOneSuc
 
   // The 33rd, from the CLI, while the 32 are active: refused, exit 3, the plant's reason on stderr.
   {
-    test::Child c({bin("marc"), "inject", "sensor_off", "enc1", "--domain", d, "--wait", "20"},
-                  tmp("full.33.out"), tmp("full.33.err"));
+    test::Child c({bin("marc"), "inject", "sensor_off", "enc1", "--domain", d, "--wait", "20"}, tmp("full.33.out"),
+                  tmp("full.33.err"));
     EXPECT_EQ(c.wait(30s), 3) << slurp(tmp("full.33.err"));
     const auto err = slurp(tmp("full.33.err"));
     EXPECT_NE(err.find("refused by the plant"), std::string::npos) << err;
@@ -499,8 +492,8 @@ TEST(MarcInject, ARefusalByThePlantExitsNonZeroWithItsReasonAndTheNextGoodOneSuc
   // After the window the 32 have ended; the next injection is applied (exit 0).
   ASSERT_TRUE(watch.until([&](const sensors::PlantTick& k) { return k.stamp().step() > first + kWindowSteps; }, 60s));
   {
-    test::Child c({bin("marc"), "inject", "sensor_off", "enc1", "--domain", d, "--wait", "20"},
-                  tmp("full.34.out"), tmp("full.34.err"));
+    test::Child c({bin("marc"), "inject", "sensor_off", "enc1", "--domain", d, "--wait", "20"}, tmp("full.34.out"),
+                  tmp("full.34.err"));
     EXPECT_EQ(c.wait(30s), 0) << slurp(tmp("full.34.err"));
     const auto out = slurp(tmp("full.34.out"));
     EXPECT_NE(out.find("inject: applied by the plant"), std::string::npos) << out;

@@ -3,16 +3,16 @@
 // Node (@foxglove/omgidl-serialization against the schema text in the file), a recorder killed
 // with SIGKILL, a recording played into a fresh domain. Domain ids 150..159 (this file only:
 // the RecordLockstep processes claim one of 150, 155..159 each).
+#include <fcntl.h>
 #include <gtest/gtest.h>
 #include <signal.h>
-#include <fcntl.h>
 #include <sys/file.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
-#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -36,7 +36,8 @@ namespace {
 
 std::string marc() { return marc::test::bin_dir() + "/marc"; }
 std::string tmp(const std::string& n) {
-  return (std::filesystem::temp_directory_path() / ("marc_record_test_" + std::to_string(::getpid()) + "_" + n)).string();
+  return (std::filesystem::temp_directory_path() / ("marc_record_test_" + std::to_string(::getpid()) + "_" + n))
+      .string();
 }
 std::string slurp(const std::string& p) { return marc::test::slurp(p); }
 
@@ -48,10 +49,11 @@ const marc::record::TopicInfo* topic(const marc::record::BagInfo& b, const std::
 }
 
 // Starts a recorder, waits until its participant is up.
-std::unique_ptr<marc::test::Child> start_recorder(const std::string& tag, const std::string& vendor,
-                                                  int domain, std::vector<std::string> extra = {}) {
-  std::vector<std::string> argv{marc(), "record", "--out", tmp(tag + ".mcap"), "--dds", vendor,
-                                "--domain", std::to_string(domain), "--duration", "150"};
+std::unique_ptr<marc::test::Child> start_recorder(const std::string& tag, const std::string& vendor, int domain,
+                                                  std::vector<std::string> extra = {}) {
+  std::vector<std::string> argv{marc(),       "record", "--out",    tmp(tag + ".mcap"),
+                                "--dds",      vendor,   "--domain", std::to_string(domain),
+                                "--duration", "150"};
   argv.insert(argv.end(), extra.begin(), extra.end());
   auto c = std::make_unique<marc::test::Child>(argv, tmp(tag + ".out"), tmp(tag + ".err"));
   EXPECT_FALSE(marc::test::wait_for_match(tmp(tag + ".err"), "marc record: domain", 20s).empty())
@@ -61,9 +63,9 @@ std::unique_ptr<marc::test::Child> start_recorder(const std::string& tag, const 
 
 // A lockstep mission to its goal (exit 0); returns the steps it took (reached time / T_s).
 long run_mission(const std::string& tag, int domain) {
-  marc::test::Child sup({marc(), "launch", "fbl-lockstep", "--domain", std::to_string(domain),
-                         "--log-dir", tmp(tag + "_logs")},
-                        tmp(tag + "_launch.out"));
+  marc::test::Child sup(
+      {marc(), "launch", "fbl-lockstep", "--domain", std::to_string(domain), "--log-dir", tmp(tag + "_logs")},
+      tmp(tag + "_launch.out"));
   EXPECT_EQ(sup.wait(150s), 0) << slurp(tmp(tag + "_launch.out"));
   std::smatch m;
   const auto out = slurp(tmp(tag + "_launch.out"));
@@ -82,8 +84,7 @@ int run(const std::vector<std::string>& argv, const std::string& out, const std:
 
 // Every message of `file`: deserialised with its TypeEntry, validated. Returns topic -> JSON of
 // each sample in log-time order.
-std::map<std::string, std::vector<nlohmann::json>> decode_all(const std::string& file,
-                                                              std::uint64_t* count = nullptr) {
+std::map<std::string, std::vector<nlohmann::json>> decode_all(const std::string& file, std::uint64_t* count = nullptr) {
   marc::record::McapReader r(file);
   std::map<std::string, std::vector<nlohmann::json>> out;
   std::map<std::string, void*> samples;
@@ -170,8 +171,8 @@ TEST_F(RecordLockstep, BagInfoShowsTheSystemTopicsAndTheLatchedGoal) {
 
   ASSERT_EQ(run({marc(), "bag", "info", file_}, tmp("cyc.info")), 0);
   const auto text = slurp(tmp("cyc.info"));
-  for (const char* t : {"marc/estimation/state", "marc/estimation/reference", "marc/sensors/encoder",
-                        "marc/sim/tick", "marc/control/wheel_command", "marc/mission/goal"}) {
+  for (const char* t : {"marc/estimation/state", "marc/estimation/reference", "marc/sensors/encoder", "marc/sim/tick",
+                        "marc/control/wheel_command", "marc/mission/goal"}) {
     EXPECT_NE(text.find(t), std::string::npos) << t << "\n" << text;
   }
   EXPECT_NE(text.find("truncated:    no"), std::string::npos) << text;
@@ -245,8 +246,8 @@ TEST_F(RecordLockstep, NodeDecodesEveryMessageAgainstTheSchemaInTheFile) {
     ASSERT_EQ(std::system(npm.c_str()), 0) << "npm ci failed (the npm registry or a warm cache is needed)\n"
                                            << slurp(work + "/npm.log");
   }
-  const std::string cmd = "cd '" + work + "' && node decode_recording.mjs '" + file_ + "' > '" +
-                          tmp("node.json") + "' 2> '" + tmp("node.err") + "'";
+  const std::string cmd = "cd '" + work + "' && node decode_recording.mjs '" + file_ + "' > '" + tmp("node.json") +
+                          "' 2> '" + tmp("node.err") + "'";
   ASSERT_EQ(std::system(cmd.c_str()), 0) << slurp(tmp("node.err"));
   const auto j = nlohmann::json::parse(slurp(tmp("node.json")));
   const auto cpp = decode_all(file_);
@@ -277,8 +278,8 @@ TEST_F(RecordLockstep, PlayRepublishesTheRecordingIntoAFreshDomain) {
   const auto all = decode_all(file_);
   std::set<std::string> recorded;
   for (const auto& s : all.at("marc/estimation/state")) recorded.insert(s.dump());
-  marc::test::Child echo({marc(), "topic", "echo", "marc/estimation/state", "--json", "--count", "30",
-                          "--timeout", "60", "--domain", "153"},
+  marc::test::Child echo({marc(), "topic", "echo", "marc/estimation/state", "--json", "--count", "30", "--timeout",
+                          "60", "--domain", "153"},
                          tmp("echo.out"), tmp("echo.err"));
   EXPECT_EQ(run({marc(), "play", file_, "--domain", "153", "--topics", "^marc/(estimation/state|mission/goal)$",
                  "--wait-readers", "20", "--end", "3", "--json", tmp("play.json")},
@@ -315,8 +316,8 @@ TEST_F(RecordLockstep, TopicInfoShowsEachEndpointsQosAndThatTheyMatch) {
                          tmp("info_echo.out"), tmp("info_echo.err"));
   marc::test::Child play({marc(), "play", file_, "--domain", "163", "--topics", "^marc/estimation/state$", "--loop"},
                          tmp("info_play.out"), tmp("info_play.err"));
-  EXPECT_EQ(run({marc(), "topic", "info", "marc/estimation/state", "--domain", "163", "--wait", "2.5"},
-                tmp("info.out"), tmp("info.err"), 30s),
+  EXPECT_EQ(run({marc(), "topic", "info", "marc/estimation/state", "--domain", "163", "--wait", "2.5"}, tmp("info.out"),
+                tmp("info.err"), 30s),
             0)
       << slurp(tmp("info.out")) << slurp(tmp("info.err"));
   play.signal(SIGTERM);
@@ -324,10 +325,13 @@ TEST_F(RecordLockstep, TopicInfoShowsEachEndpointsQosAndThatTheyMatch) {
   (void)play.wait(20s);
   (void)echo.wait(20s);
   const auto o = slurp(tmp("info.out"));
-  EXPECT_NE(o.find("writers offer stream_kept (reliable, transient_local, deadline 30ms, keep_last 256"), std::string::npos) << o;
+  EXPECT_NE(o.find("writers offer stream_kept (reliable, transient_local, deadline 30ms, keep_last 256"),
+            std::string::npos)
+      << o;
   EXPECT_NE(o.find("plain readers ask stream (best_effort, volatile"), std::string::npos) << o;
   // The player offers the system writers' profile (reliable, transient local), echo asks best effort.
-  EXPECT_NE(o.find("reliable, transient_local"), o.rfind("reliable, transient_local")) << o;  // the file's and the writer's
+  EXPECT_NE(o.find("reliable, transient_local"), o.rfind("reliable, transient_local"))
+      << o;  // the file's and the writer's
   EXPECT_NE(o.find("writer "), std::string::npos) << o;
   EXPECT_NE(o.find("reader "), std::string::npos) << o;
   EXPECT_NE(o.find("every reader matches every writer"), std::string::npos) << o;
@@ -365,10 +369,11 @@ TEST(Record, PlayOfARecordingWithAnotherLayoutOfItsTypeSaysSoAndFails) {
 TEST(Record, KilledWithSigkillTheFinishedChunksStayReadable) {
   // The system first (stepping with no mission), a goal sent and taken, the recorder later: the
   // goal is in the file only as the navigator's latched TRANSIENT_LOCAL history.
-  marc::test::Child sup({marc(), "launch", "fbl-lockstep", "--domain", "151", "--no-mission",
-                         "--log-dir", tmp("kill_logs")},
-                        tmp("kill_launch.out"));
-  ASSERT_FALSE(marc::test::wait_for_match(tmp("kill_launch.out"), R"(fbl \(\w+, cyclonedds, host local\) started)", 30s).empty())
+  marc::test::Child sup(
+      {marc(), "launch", "fbl-lockstep", "--domain", "151", "--no-mission", "--log-dir", tmp("kill_logs")},
+      tmp("kill_launch.out"));
+  ASSERT_FALSE(
+      marc::test::wait_for_match(tmp("kill_launch.out"), R"(fbl \(\w+, cyclonedds, host local\) started)", 30s).empty())
       << slurp(tmp("kill_launch.out"));
   ASSERT_EQ(run({marc(), "goal", "5", "5", "--domain", "151"}, tmp("kill_goal.out"), tmp("kill_goal.err")), 0)
       << slurp(tmp("kill_goal.err"));
@@ -399,8 +404,8 @@ TEST(Record, KilledWithSigkillTheFinishedChunksStayReadable) {
     for (const char* t : {"marc/estimation/state", "marc/mission/goal", "marc/estimation/reference"}) {
       (void)run({marc(), "topic", "info", t, "--domain", "151", "--wait", "2"}, tmp("kill_topic.out"),
                 tmp("kill_topic.err"), 20s);
-      ADD_FAILURE() << "not started; marc topic info " << t << ":\n" << slurp(tmp("kill_topic.out"))
-                    << slurp(tmp("kill_topic.err"));
+      ADD_FAILURE() << "not started; marc topic info " << t << ":\n"
+                    << slurp(tmp("kill_topic.out")) << slurp(tmp("kill_topic.err"));
     }
   }
   std::this_thread::sleep_for(300ms);  // a chunk more, so the kill lands while one is being filled
@@ -443,8 +448,9 @@ Steps steps_of(const std::vector<nlohmann::json>& samples) {
     if (v[i] > v[i - 1]) ++deltas[v[i] - v[i - 1]];
   }
   const std::uint64_t stride =
-      deltas.empty() ? 1
-                     : std::max_element(deltas.begin(), deltas.end(), [](auto& a, auto& b) { return a.second < b.second; })->first;
+      deltas.empty()
+          ? 1
+          : std::max_element(deltas.begin(), deltas.end(), [](auto& a, auto& b) { return a.second < b.second; })->first;
   for (std::size_t i = 1; i < v.size(); ++i) {
     if (v[i] > v[i - 1]) s.missing += (v[i] - v[i - 1]) / stride - 1;
   }
@@ -484,12 +490,13 @@ TEST(Record, RecordsOnFastDdsToo) {
   // Step 0 is the tick, the ground truth and the estimate (the sensors sample from step 1 on).
   for (const char* t : {"marc/sim/tick", "marc/sim/ground_truth", "marc/estimation/state"}) {
     ASSERT_FALSE(marc::test::wait_for_match(tmp("fast.err"), std::string("first message of ") + t, 60s).empty())
-        << t << "\n" << slurp(tmp("fast.err")) << slurp(tmp("fast_launch.out"));
+        << t << "\n"
+        << slurp(tmp("fast.err")) << slurp(tmp("fast_launch.out"));
   }
   ASSERT_EQ(run({marc(), "goal", "35", "35", "--domain", "152"}, tmp("fast_goal.out"), tmp("fast_goal.err")), 0)
       << slurp(tmp("fast_goal.err"));
-  const std::string reached = marc::test::wait_for_match(tmp("fast_logs") + "/navigator.log",
-                                                         R"(step (\d+): goal \d+ reached at t)", 120s);
+  const std::string reached =
+      marc::test::wait_for_match(tmp("fast_logs") + "/navigator.log", R"(step (\d+): goal \d+ reached at t)", 120s);
   ASSERT_FALSE(reached.empty()) << slurp(tmp("fast_logs") + "/navigator.log");
   const long mission_steps = std::stol(reached);
   ASSERT_FALSE(marc::test::wait_for_match(tmp("fast_launch.out"), "launch: plant exit code 0", 60s).empty())
@@ -520,8 +527,8 @@ TEST(Record, RecordsOnFastDdsToo) {
   for (std::sregex_iterator it(report.begin(), report.end(), gaps_row), e; it != e; ++it) {
     gaps[(*it)[1].str()] = std::stoull((*it)[2].str());
   }
-  for (const char* t : {"marc/estimation/state", "marc/estimation/reference", "marc/sensors/gps",
-                        "marc/sensors/ins", "marc/sim/tick", "marc/sim/ground_truth"}) {
+  for (const char* t : {"marc/estimation/state", "marc/estimation/reference", "marc/sensors/gps", "marc/sensors/ins",
+                        "marc/sim/tick", "marc/sim/ground_truth"}) {
     ASSERT_TRUE(all.count(t)) << t << "\n" << report;
     ASSERT_TRUE(gaps.count(t)) << t << "\n" << report;
     EXPECT_EQ(steps_of(all.at(t)).missing, gaps.at(t)) << t << "\n" << report;
@@ -567,7 +574,8 @@ TEST_F(RecordLockstep, BagInfoJsonGivesWhatTheTextSays) {
 TEST_F(RecordLockstep, ReportDrawsTheRunAndSummarisesIt) {
   const std::string out = tmp("cyc-report");
   std::filesystem::remove_all(out);
-  marc::test::Child rep({marc::test::bin_dir() + "/marc", "report", file_, "--out", out}, tmp("report.out"), tmp("report.err"));
+  marc::test::Child rep({marc::test::bin_dir() + "/marc", "report", file_, "--out", out}, tmp("report.out"),
+                        tmp("report.err"));
   const int rc = rep.wait(60s);
   const std::string o = marc::test::slurp(tmp("report.out"));
   ASSERT_EQ(rc, 0) << o << marc::test::slurp(tmp("report.err"));
@@ -591,7 +599,8 @@ TEST_F(RecordLockstep, ReportDrawsTheRunAndSummarisesIt) {
   const std::string csv = marc::test::slurp(out + "/series.csv");
   EXPECT_GE(std::count(csv.begin(), csv.end(), '\n'), steps_ * 9 / 10);
   // Not an MCAP file: a clear error.
-  marc::test::Child bad({marc::test::bin_dir() + "/marc", "report", tmp("report.out")}, tmp("report-bad.out"), tmp("report-bad.err"));
+  marc::test::Child bad({marc::test::bin_dir() + "/marc", "report", tmp("report.out")}, tmp("report-bad.out"),
+                        tmp("report-bad.err"));
   EXPECT_NE(bad.wait(20s), 0);
   EXPECT_NE(marc::test::slurp(tmp("report-bad.err")).find("not an MCAP file"), std::string::npos)
       << marc::test::slurp(tmp("report-bad.err"));

@@ -10,11 +10,11 @@
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
-#include <fstream>
 #include <filesystem>
+#include <fstream>
 #include <map>
-#include <ostream>
 #include <nlohmann/json.hpp>
+#include <ostream>
 #include <regex>
 #include <set>
 #include <string>
@@ -96,9 +96,9 @@ TEST(Replay, ACase2RecordingReplayedIntoAFreshMonitorGivesTheRecordedFaultVector
 
   // 1. The original run on domain 220, the recorder started first.
   const fs::path orig = dir / "orig.mcap";
-  marc::test::Child rec({bin("marc"), "record", "--out", orig.string(), "--dds", "cyclonedds", "--domain", "220",
-                         "--duration", "240"},
-                        (dir / "rec.out").string(), (dir / "rec.err").string());
+  marc::test::Child rec(
+      {bin("marc"), "record", "--out", orig.string(), "--dds", "cyclonedds", "--domain", "220", "--duration", "240"},
+      (dir / "rec.out").string(), (dir / "rec.err").string());
   ASSERT_FALSE(wait_for(dir / "rec.err", "marc record: domain", 20s).empty()) << slurp(dir / "rec.err");
   {
     marc::test::Child sup({bin("marc"), "launch", "agents", "--domain", "220", "--log-dir", (dir / "logs").string()},
@@ -129,10 +129,11 @@ TEST(Replay, ACase2RecordingReplayedIntoAFreshMonitorGivesTheRecordedFaultVector
   // Consecutive from its first step: the recording lost nothing on the way.
   EXPECT_EQ(est_steps.size(), *est_steps.rbegin() - *est_steps.begin() + 1);
   const std::uint32_t first_whole = static_cast<std::uint32_t>((first_step - 1 + 63) / 64 + 1);
-  std::printf("[replay] recording begins at step %llu (window %u is the first whole one); original monitor: "
-              "%zu fault vectors, windows %u..%u\n",
-              static_cast<unsigned long long>(first_step), first_whole, original.size(),
-              original.empty() ? 0 : original.begin()->first, original.empty() ? 0 : original.rbegin()->first);
+  std::printf(
+      "[replay] recording begins at step %llu (window %u is the first whole one); original monitor: "
+      "%zu fault vectors, windows %u..%u\n",
+      static_cast<unsigned long long>(first_step), first_whole, original.size(),
+      original.empty() ? 0 : original.begin()->first, original.empty() ? 0 : original.rbegin()->first);
 
   // 2. A fresh monitor (no --state) alone on domain 221, its fault vectors recorded.
   const fs::path replay = dir / "replay.mcap";
@@ -144,12 +145,11 @@ TEST(Replay, ACase2RecordingReplayedIntoAFreshMonitorGivesTheRecordedFaultVector
                         (dir / "monitor2.out").string(), (dir / "monitor2.err").string());
   ASSERT_FALSE(wait_for(dir / "rec2.err", "recording marc/monitor/fault_vector", 20s).empty())
       << slurp(dir / "rec2.err");
-  const int played = marc::test::Child({bin("marc"), "play", orig.string(), "--dds", "cyclonedds", "--domain", "221",
-                                        "--topics",
-                                        "^marc/(sim/tick|estimation/(state|reference))$",
-                                        "--wait-readers", "20"},
-                                       (dir / "play.out").string(), (dir / "play.err").string())
-                         .wait(240s);
+  const int played =
+      marc::test::Child({bin("marc"), "play", orig.string(), "--dds", "cyclonedds", "--domain", "221", "--topics",
+                         "^marc/(sim/tick|estimation/(state|reference))$", "--wait-readers", "20"},
+                        (dir / "play.out").string(), (dir / "play.err").string())
+          .wait(240s);
   ASSERT_EQ(played, 0) << slurp(dir / "play.err");
   std::this_thread::sleep_for(1s);
   mon.signal(SIGTERM);
@@ -234,22 +234,22 @@ TEST(Replay, ACase2RecordingReplayedIntoAFreshMonitorGivesTheRecordedFaultVector
 // ------------------------------------------------------------------ a starved recorder
 // A recorder stopped (SIGSTOP) for 4 s while a peer writes 6000 GpsSamples (steps 1..6000, one
 // every ms, keep-last depth 8): its socket buffer overflows (Cyclone asks for 1 MiB) and the
-// writer's history cannot hold what the recorder does not acknowledge, so samples are lost; what is in the file plus what the recorder counted as lost
-// (marc.lost_samples) is what was published.
+// writer's history cannot hold what the recorder does not acknowledge, so samples are lost; what is in the file plus
+// what the recorder counted as lost (marc.lost_samples) is what was published.
 struct Starve {
   std::string recorder_vendor, writer_vendor, reliability;
   int domain;  // one per case: ctest may run them at once
 };
 void PrintTo(const Starve& s, std::ostream* os) {
-  *os << s.recorder_vendor << " recorder, " << s.writer_vendor << " " << s.reliability << " writer, domain " << s.domain;
+  *os << s.recorder_vendor << " recorder, " << s.writer_vendor << " " << s.reliability << " writer, domain "
+      << s.domain;
 }
 class StarvedRecorder : public ::testing::TestWithParam<Starve> {};
 
 TEST_P(StarvedRecorder, CountsWhatItLost) {
   const auto& p = GetParam();
-  const fs::path dir = fs::temp_directory_path() /
-                       ("marc_starve_" + std::to_string(::getpid()) + "_" + p.recorder_vendor + "_" + p.writer_vendor +
-                        "_" + p.reliability);
+  const fs::path dir = fs::temp_directory_path() / ("marc_starve_" + std::to_string(::getpid()) + "_" +
+                                                    p.recorder_vendor + "_" + p.writer_vendor + "_" + p.reliability);
   fs::remove_all(dir);
   fs::create_directories(dir);
   const fs::path file = dir / "starved.mcap";
@@ -269,9 +269,9 @@ TEST_P(StarvedRecorder, CountsWhatItLost) {
                          std::to_string(p.domain), "--topics", "^test/stream$", "--duration", "60"},
                         (dir / "rec.out").string(), (dir / "rec.err").string());
   ASSERT_FALSE(wait_for(dir / "rec.err", "marc record: domain", 20s).empty()) << slurp(dir / "rec.err");
-  marc::test::Child peer({bin("marc_bus_peer"), "stream", "--dds", p.writer_vendor, "--domain", std::to_string(p.domain), "--topic",
-                          "test/stream", "--count", "6000", "--period-ms", "1", "--depth", "8", "--reliability",
-                          p.reliability, "--linger-ms", "20000"},
+  marc::test::Child peer({bin("marc_bus_peer"), "stream", "--dds", p.writer_vendor, "--domain",
+                          std::to_string(p.domain), "--topic", "test/stream", "--count", "6000", "--period-ms", "1",
+                          "--depth", "8", "--reliability", p.reliability, "--linger-ms", "20000"},
                          (dir / "peer.out").string(), (dir / "peer.err").string());
   ASSERT_FALSE(wait_for(dir / "rec.err", "recording test/stream", 20s).empty()) << slurp(dir / "rec.err");
   std::this_thread::sleep_for(700ms);  // the peer's match wait (200 ms) and ~500 samples
@@ -294,14 +294,15 @@ TEST_P(StarvedRecorder, CountsWhatItLost) {
   }
   long lost = -1;
   for (const auto& md : b.metadata) {
-    if (md.name == "marc.lost_samples" && md.entries.count("test/stream")) lost = std::stol(md.entries.at("test/stream"));
+    if (md.name == "marc.lost_samples" && md.entries.count("test/stream"))
+      lost = std::stol(md.entries.at("test/stream"));
   }
   const auto steps = steps_of(decode(file, {"test/stream"})["test/stream"]);
-  std::printf("[starve] %s recorder, %s %s writer: published %ld, recorded %ld (steps %zu distinct, last %llu), "
-              "counted lost %ld\n%s",
-              p.recorder_vendor.c_str(), p.writer_vendor.c_str(), p.reliability.c_str(), published, recorded,
-              steps.size(), steps.empty() ? 0ull : static_cast<unsigned long long>(*steps.rbegin()), lost,
-              slurp(dir / "rec.out").c_str());
+  std::printf(
+      "[starve] %s recorder, %s %s writer: published %ld, recorded %ld (steps %zu distinct, last %llu), "
+      "counted lost %ld\n%s",
+      p.recorder_vendor.c_str(), p.writer_vendor.c_str(), p.reliability.c_str(), published, recorded, steps.size(),
+      steps.empty() ? 0ull : static_cast<unsigned long long>(*steps.rbegin()), lost, slurp(dir / "rec.out").c_str());
   EXPECT_EQ(published, 6000) << po;
   ASSERT_GE(lost, 0) << marc::record::render_info(b);
   EXPECT_LT(recorded, published) << "the recorder was not starved: nothing was lost";

@@ -50,8 +50,7 @@ inline std::vector<std::uint8_t> valid_bytes(const types::TypeEntry& e, std::uin
   return out;
 }
 
-inline std::vector<Mutant> make_corpus(const types::TypeEntry& e, std::uint64_t seed = 1,
-                                       int random_count = 24) {
+inline std::vector<Mutant> make_corpus(const types::TypeEntry& e, std::uint64_t seed = 1, int random_count = 24) {
   std::vector<Mutant> out;
   const std::vector<std::uint8_t> good = valid_bytes(e, seed);
   out.push_back({"valid", good, Expect::kValid});
@@ -69,35 +68,28 @@ inline std::vector<Mutant> make_corpus(const types::TypeEntry& e, std::uint64_t 
         break;
       case types::CdrFieldKind::kEnum:
         with(f.path + " enum 1000", Expect::kReject, [&](auto& b) { put_u32(b, f.offset, 1000); });
-        with(f.path + " enum 2^32-1", Expect::kReject,
-             [&](auto& b) { put_u32(b, f.offset, 0xffffffffu); });
+        with(f.path + " enum 2^32-1", Expect::kReject, [&](auto& b) { put_u32(b, f.offset, 0xffffffffu); });
         break;
       case types::CdrFieldKind::kSequenceLength:
         if (f.bound) {
           with(f.path + " sequence length bound+1", Expect::kReject,
                [&](auto& b) { put_u32(b, f.offset, f.bound + 1); });
         }
-        with(f.path + " sequence length 2^32-1", Expect::kReject,
-             [&](auto& b) { put_u32(b, f.offset, 0xffffffffu); });
-        with(f.path + " sequence length 2^28", Expect::kReject,
-             [&](auto& b) { put_u32(b, f.offset, 1u << 28); });
+        with(f.path + " sequence length 2^32-1", Expect::kReject, [&](auto& b) { put_u32(b, f.offset, 0xffffffffu); });
+        with(f.path + " sequence length 2^28", Expect::kReject, [&](auto& b) { put_u32(b, f.offset, 1u << 28); });
         break;
       case types::CdrFieldKind::kStringLength: {
         const std::uint32_t n = get_u32(good, f.offset);
         if (f.bound) {
-          with(f.path + " string length bound+2", Expect::kReject,
-               [&](auto& b) { put_u32(b, f.offset, f.bound + 2); });
+          with(f.path + " string length bound+2", Expect::kReject, [&](auto& b) { put_u32(b, f.offset, f.bound + 2); });
         }
-        with(f.path + " string length 2^32-1", Expect::kReject,
-             [&](auto& b) { put_u32(b, f.offset, 0xffffffffu); });
+        with(f.path + " string length 2^32-1", Expect::kReject, [&](auto& b) { put_u32(b, f.offset, 0xffffffffu); });
         if (n >= 1) {
-          with(f.path + " string without its NUL", Expect::kReject,
-               [&](auto& b) { b[f.offset + 4 + n - 1] = 'A'; });
+          with(f.path + " string without its NUL", Expect::kReject, [&](auto& b) { b[f.offset + 4 + n - 1] = 'A'; });
         }
         if (n >= 3) {
           // Cyclone keeps the C string, which ends at the first NUL: a shorter valid string.
-          with(f.path + " string with a NUL inside", Expect::kRejectFast,
-               [&](auto& b) { b[f.offset + 4] = 0; });
+          with(f.path + " string with a NUL inside", Expect::kRejectFast, [&](auto& b) { b[f.offset + 4] = 0; });
         }
         break;
       }
@@ -105,15 +97,12 @@ inline std::vector<Mutant> make_corpus(const types::TypeEntry& e, std::uint64_t 
         break;
     }
   }
-  for (std::size_t cut : {std::size_t{0}, std::size_t{2}, std::size_t{4}, good.size() / 2,
-                          good.size() - 1}) {
+  for (std::size_t cut : {std::size_t{0}, std::size_t{2}, std::size_t{4}, good.size() / 2, good.size() - 1}) {
     if (cut >= good.size()) continue;
     out.push_back({"truncated to " + std::to_string(cut) + " bytes",
-                   std::vector<std::uint8_t>(good.begin(), good.begin() + static_cast<long>(cut)),
-                   Expect::kReject});
+                   std::vector<std::uint8_t>(good.begin(), good.begin() + static_cast<long>(cut)), Expect::kReject});
   }
-  with("64 bytes past the end", Expect::kRejectFast,
-       [&](auto& b) { b.insert(b.end(), 64, std::uint8_t{0x5a}); });
+  with("64 bytes past the end", Expect::kRejectFast, [&](auto& b) { b.insert(b.end(), 64, std::uint8_t{0x5a}); });
   with("encapsulation PL_CDR_LE", Expect::kRejectFast, [&](auto& b) { b[1] = 0x03; });
   with("encapsulation XCDR2 (D_CDR2_LE)", Expect::kRejectFast, [&](auto& b) { b[1] = 0x09; });
   with("encapsulation 0xffff", Expect::kReject, [&](auto& b) { b[0] = b[1] = 0xff; });

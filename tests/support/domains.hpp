@@ -69,8 +69,9 @@ inline DomainLease lease_domain() {
     }
     ::close(fd);
   }
-  throw std::runtime_error("lease_domain: every domain id of the test pool (10..41, 43..59) is "
-                           "held by another test process; run fewer tests in parallel");
+  throw std::runtime_error(
+      "lease_domain: every domain id of the test pool (10..41, 43..59) is "
+      "held by another test process; run fewer tests in parallel");
 }
 
 }  // namespace marc::test

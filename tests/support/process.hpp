@@ -2,16 +2,16 @@
 // a bounded wait.
 #pragma once
 
+#include <fcntl.h>
 #include <signal.h>
 #include <sys/wait.h>
-#include <fcntl.h>
 #include <unistd.h>
 
 #include <chrono>
+#include <cstdlib>
 #include <fstream>
 #include <regex>
 #include <sstream>
-#include <cstdlib>
 #include <string>
 #include <thread>
 #include <vector>
@@ -41,8 +41,8 @@ inline std::string slurp(const std::string& path) {
 // "" at the limit.
 // from: only what was written at or after this byte offset counts (a file that already holds
 // an earlier instance's matching line, e.g. a log appended to across restarts).
-inline std::string wait_for_match(const std::string& path, const std::string& re,
-                                  std::chrono::milliseconds limit, std::size_t from = 0) {
+inline std::string wait_for_match(const std::string& path, const std::string& re, std::chrono::milliseconds limit,
+                                  std::size_t from = 0) {
   const auto end = std::chrono::steady_clock::now() + limit;
   const std::regex rx(re);
   while (std::chrono::steady_clock::now() < end) {

@@ -27,8 +27,8 @@ class ScratchRoot {
     root_ = base / ("marc_test_" + std::to_string(::getpid()));
     std::filesystem::remove_all(root_, ec);  // a directory of an earlier process with this pid
     if (!std::filesystem::create_directories(root_, ec) || ::setenv("TMPDIR", root_.c_str(), 1) != 0) {
-      std::fprintf(stderr, "[scratch] cannot make %s (%s): tests write to %s\n", root_.c_str(),
-                   ec.message().c_str(), base.c_str());
+      std::fprintf(stderr, "[scratch] cannot make %s (%s): tests write to %s\n", root_.c_str(), ec.message().c_str(),
+                   base.c_str());
       root_.clear();
     }
   }

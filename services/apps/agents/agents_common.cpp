@@ -60,9 +60,9 @@ brains::Controller from_idl(const control::Controller& c) {
   if (o.topology.inputs != expect.inputs || o.topology.hidden != expect.hidden ||
       o.topology.outputs != expect.outputs ||
       c.weights().size() != brains::Controller::kWeightsPerAgent * brains::kNumControlAgents) {
-    throw std::invalid_argument("controller " + std::to_string(c.id()) + ": topology " +
-                                std::to_string(c.inputs()) + "-" + std::to_string(c.hidden()) + "-" +
-                                std::to_string(c.outputs()) + " with " + std::to_string(c.weights().size()) +
+    throw std::invalid_argument("controller " + std::to_string(c.id()) + ": topology " + std::to_string(c.inputs()) +
+                                "-" + std::to_string(c.hidden()) + "-" + std::to_string(c.outputs()) + " with " +
+                                std::to_string(c.weights().size()) +
                                 " weights does not fit this build (5-4-4, 100 weights)");
   }
   o.weights = c.weights();
@@ -98,7 +98,8 @@ brains::Controller assemble_parts(const std::array<control::Controller, brains::
                                   ", " + std::to_string(p0.mse_omega()) + ": the agents did not run the same session");
     }
     const auto first = static_cast<long>(brains::Controller::kWeightsPerAgent * k);
-    std::copy(c.weights.begin() + first, c.weights.begin() + first + static_cast<long>(brains::Controller::kWeightsPerAgent),
+    std::copy(c.weights.begin() + first,
+              c.weights.begin() + first + static_cast<long>(brains::Controller::kWeightsPerAgent),
               out.weights.begin() + first);
   }
   out.provenance.notes = "learned online, session " + std::to_string(p0.session()) + " (4 agents)";

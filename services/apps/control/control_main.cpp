@@ -26,8 +26,9 @@ int main(int argc, char** argv) {
       },
       [&](service::Context& ctx) {
         ctx.status.set_strength(static_cast<std::uint32_t>(
-            strength > 0 ? strength
-                         : ctx.participant.qos().profile_for_topic(std::string(topics::kWheelCommand.name)).ownership_strength));
+            strength > 0
+                ? strength
+                : ctx.participant.qos().profile_for_topic(std::string(topics::kWheelCommand.name)).ownership_strength));
         apps::Control s(ctx, wheel, strength);
         return s.run();
       });

@@ -6,10 +6,9 @@ using namespace marc;
 
 int main(int argc, char** argv) {
   service::Options opt{"estimator", common::Role::ROLE_ESTIMATOR};
-  return service::run(
-      argc, argv, "marc_estimator: encoder filters + 16-state EKF on DDS", opt, {},
-      [&](service::Context& ctx) {
-        apps::Estimator e(ctx);
-        return e.run();
-      });
+  return service::run(argc, argv, "marc_estimator: encoder filters + 16-state EKF on DDS", opt, {},
+                      [&](service::Context& ctx) {
+                        apps::Estimator e(ctx);
+                        return e.run();
+                      });
 }

@@ -8,8 +8,8 @@ using namespace marc;
 
 int main(int argc, char** argv) {
   service::Options opt{"fbl", common::Role::ROLE_CONTROL};
-  return service::run(argc, argv, "marc_fbl: baseline feedback-linearization controller on DDS",
-                      opt, {}, [&](service::Context& ctx) {
+  return service::run(argc, argv, "marc_fbl: baseline feedback-linearization controller on DDS", opt, {},
+                      [&](service::Context& ctx) {
                         apps::Fbl f(ctx);
                         return f.run();
                       });

@@ -18,18 +18,25 @@ int main(int argc, char** argv) {
         app.add_option("--goal", goal, "start with this goal X Y [m] (as goal id 1), before any on the topic")
             ->expected(2);
         app.add_option("--tolerance", tolerance, "goal tolerance [m] of --goal")
-            ->check(CLI::Range(0.01, 100.0))->capture_default_str();
+            ->check(CLI::Range(0.01, 100.0))
+            ->capture_default_str();
         app.add_option("--learn-horizon", learn.horizon, "learning sessions: steps per learning episode")
-            ->check(CLI::Range(1, 100000))->capture_default_str();
+            ->check(CLI::Range(1, 100000))
+            ->capture_default_str();
         app.add_option("--learn-test-every", learn.test_every, "learning sessions: learning episodes between tests")
-            ->check(CLI::Range(1, 10000))->capture_default_str();
-        app.add_option("--learn-test-horizon", learn.test_horizon, "learning sessions: at most this many steps per test")
-            ->check(CLI::Range(1, 100000))->capture_default_str();
+            ->check(CLI::Range(1, 10000))
+            ->capture_default_str();
+        app.add_option("--learn-test-horizon", learn.test_horizon,
+                       "learning sessions: at most this many steps per test")
+            ->check(CLI::Range(1, 100000))
+            ->capture_default_str();
         app.add_option("--learn-budget", learn.time_budget,
                        "learning sessions: default time budget [s of sim time] (a CMD_LEARN's own budget wins)")
-            ->check(CLI::Range(0.01, 1.0e5))->capture_default_str();
-        app.add_option("--state", state_path,
-                       "file of the task's progress (rewritten every step): a restarted navigator resumes its goal from it");
+            ->check(CLI::Range(0.01, 1.0e5))
+            ->capture_default_str();
+        app.add_option(
+            "--state", state_path,
+            "file of the task's progress (rewritten every step): a restarted navigator resumes its goal from it");
         app.add_flag("--learn-no-test-first", no_test_first,
                      "learning sessions: explore at once instead of testing the starting controller first");
       },

@@ -15,19 +15,25 @@ int main(int argc, char** argv) {
       [&](CLI::App& app) {
         app.add_option("--max-steps", a.max_steps, "stop after this many steps (0: until signalled)");
         app.add_option("--watchdog-ms", a.watchdog_ms, "realtime: a wheel command older than this gets 0")
-            ->check(CLI::Range(10, 10000))->capture_default_str();
+            ->check(CLI::Range(10, 10000))
+            ->capture_default_str();
         app.add_option("--lockstep-timeout-ms", a.lockstep_timeout_ms,
                        "lockstep: step with 0 for missing wheels after this")
-            ->check(CLI::Range(10, 600000))->capture_default_str();
+            ->check(CLI::Range(10, 600000))
+            ->capture_default_str();
         app.add_option("--resend-ms", a.resend_ms, "lockstep: re-send the step's samples this often while waiting")
-            ->check(CLI::Range(5, 60000))->capture_default_str();
+            ->check(CLI::Range(5, 60000))
+            ->capture_default_str();
         app.add_option("--start-timeout-s", a.start_timeout_s, "lockstep: wait this long for the first commands")
-            ->check(CLI::Range(0.1, 3600.0))->capture_default_str();
+            ->check(CLI::Range(0.1, 3600.0))
+            ->capture_default_str();
         app.add_option("--case", a.thesis_case, "preset faults of a thesis case: 1 2 3a 3b-flfr 3b-flrr 3c 4");
         app.add_option("--delay", a.delay_steps, "case 4: actuator delay in control periods")
-            ->check(CLI::Range(0, plant::kMaxDelaySteps))->capture_default_str();
+            ->check(CLI::Range(0, plant::kMaxDelaySteps))
+            ->capture_default_str();
         app.add_option("--fault-start", a.fault_start, "actuator cases: first faulty step")
-            ->check(CLI::Range(0, 100000000))->capture_default_str();
+            ->check(CLI::Range(0, 100000000))
+            ->capture_default_str();
         app.add_option("--latency-json", a.latency_json,
                        "write the run's timing (steps/s; realtime: control-path latency, missed periods) to this file");
       },

@@ -30,16 +30,14 @@ double ControlAgent::step(const PolicyInput& s, double reward, bool learning) {
 }
 
 namespace {
-std::array<ControlAgent, kNumControlAgents> make_agents(const LearnerParams& p,
-                                                        std::uint64_t seed) {
+std::array<ControlAgent, kNumControlAgents> make_agents(const LearnerParams& p, std::uint64_t seed) {
   // distinct, reproducible streams per agent
-  return {ControlAgent(0, p, seed * 4 + 1), ControlAgent(1, p, seed * 4 + 2),
-          ControlAgent(2, p, seed * 4 + 3), ControlAgent(3, p, seed * 4 + 4)};
+  return {ControlAgent(0, p, seed * 4 + 1), ControlAgent(1, p, seed * 4 + 2), ControlAgent(2, p, seed * 4 + 3),
+          ControlAgent(3, p, seed * 4 + 4)};
 }
 }  // namespace
 
-AgentTeam::AgentTeam(const LearnerParams& params, std::uint64_t seed)
-    : agents_(make_agents(params, seed)) {}
+AgentTeam::AgentTeam(const LearnerParams& params, std::uint64_t seed) : agents_(make_agents(params, seed)) {}
 
 void AgentTeam::step(double v_x, double omega, double e_v, double e_omega, bool learning,
                      std::span<double, kNumControlAgents> actions) {

@@ -12,14 +12,10 @@ namespace marc::brains {
 namespace {
 void check_topology(const Controller& c) {
   const ControllerTopology expected;
-  if (c.topology != expected ||
-      c.weights.size() != Controller::kWeightsPerAgent * kNumControlAgents) {
-    throw std::invalid_argument("controller '" + c.id + "': topology " +
-                                std::to_string(c.topology.inputs) + "-" +
-                                std::to_string(c.topology.hidden) + "-" +
-                                std::to_string(c.topology.outputs) + " (" +
-                                c.topology.hidden_layout + ") with " +
-                                std::to_string(c.weights.size()) +
+  if (c.topology != expected || c.weights.size() != Controller::kWeightsPerAgent * kNumControlAgents) {
+    throw std::invalid_argument("controller '" + c.id + "': topology " + std::to_string(c.topology.inputs) + "-" +
+                                std::to_string(c.topology.hidden) + "-" + std::to_string(c.topology.outputs) + " (" +
+                                c.topology.hidden_layout + ") with " + std::to_string(c.weights.size()) +
                                 " weights does not match 5-4-4 per_agent with 100 weights");
   }
   // Every weight finite and within the stated bound: a controller of 1e300 weights (a forged
@@ -40,8 +36,7 @@ AgentNetwork::Weights agent_weights(const Controller& c, int k) {
   check_topology(c);
   AgentNetwork::Weights w;
   for (std::size_t i = 0; i < Controller::kWeightsPerAgent; ++i) {
-    w(static_cast<Eigen::Index>(i)) =
-        c.weights[static_cast<std::size_t>(k) * Controller::kWeightsPerAgent + i];
+    w(static_cast<Eigen::Index>(i)) = c.weights[static_cast<std::size_t>(k) * Controller::kWeightsPerAgent + i];
   }
   return w;
 }

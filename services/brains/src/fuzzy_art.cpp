@@ -1,8 +1,8 @@
 #include "marc/brains/fuzzy_art.hpp"
 
 #include <algorithm>
-#include "marc/base/check.hpp"
 #include <stdexcept>
+#include "marc/base/check.hpp"
 
 namespace marc::brains {
 
@@ -15,8 +15,7 @@ void complement_code(std::span<const double> a, std::span<double> out) {
   }
 }
 
-FuzzyArt::FuzzyArt(const FuzzyArtParams& params)
-    : params_(params), dim_(2 * params.num_features) {
+FuzzyArt::FuzzyArt(const FuzzyArtParams& params) : params_(params), dim_(2 * params.num_features) {
   if (params.num_features == 0) throw std::invalid_argument("FuzzyArt: num_features must be > 0");
   if (!(params.alpha > 0.0)) throw std::invalid_argument("FuzzyArt: alpha must be > 0");
   if (!(params.rho > 0.0 && params.rho <= 1.0)) {
@@ -31,8 +30,7 @@ FuzzyArt::FuzzyArt(const FuzzyArtParams& params)
 
 std::span<const double> FuzzyArt::weight(int category) const {
   MARC_CHECK(category >= 1 && static_cast<std::size_t>(category) <= num_categories_);
-  return std::span<const double>(weights_).subspan(static_cast<std::size_t>(category - 1) * dim_,
-                                                    dim_);
+  return std::span<const double>(weights_).subspan(static_cast<std::size_t>(category - 1) * dim_, dim_);
 }
 
 namespace {
@@ -107,14 +105,12 @@ FuzzyArtSnapshot FuzzyArt::snapshot() const {
   FuzzyArtSnapshot s;
   s.params = params_;
   s.num_categories = static_cast<std::uint32_t>(num_categories_);
-  s.weights.assign(weights_.begin(),
-                   weights_.begin() + static_cast<std::ptrdiff_t>(num_categories_ * dim_));
+  s.weights.assign(weights_.begin(), weights_.begin() + static_cast<std::ptrdiff_t>(num_categories_ * dim_));
   return s;
 }
 
 void FuzzyArt::restore(const FuzzyArtSnapshot& s) {
-  if (s.params.num_features != params_.num_features ||
-      s.num_categories > s.params.max_categories ||
+  if (s.params.num_features != params_.num_features || s.num_categories > s.params.max_categories ||
       s.weights.size() != static_cast<std::size_t>(s.num_categories) * dim_) {
     throw std::invalid_argument("FuzzyArt::restore: snapshot sizes do not match the network");
   }

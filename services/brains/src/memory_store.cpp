@@ -95,8 +95,7 @@ class Stmt {
 }  // namespace
 
 MemoryStore::MemoryStore(const std::filesystem::path& file) : path_(file) {
-  if (sqlite3_open_v2(file.c_str(), &db_, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE, nullptr) !=
-      SQLITE_OK) {
+  if (sqlite3_open_v2(file.c_str(), &db_, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE, nullptr) != SQLITE_OK) {
     const std::string msg = db_ ? sqlite3_errmsg(db_) : "out of memory";
     sqlite3_close(db_);
     db_ = nullptr;
@@ -109,10 +108,10 @@ MemoryStore::MemoryStore(const std::filesystem::path& file) : path_(file) {
     // without the file's name, after the schema and WAL mode had been added to it). A missing
     // table is made below (an older memory gains the planner's mode table).
     const std::pair<const char*, const char*> ours[] = {{"resources", kSelectResources},
-                                                         {"controllers", kListControllers},
-                                                         {"planner_mode", kSelectMode},
-                                                         {"meta", kSelectRevision},
-                                                         {"stops", kSelectStops}};
+                                                        {"controllers", kListControllers},
+                                                        {"planner_mode", kSelectMode},
+                                                        {"meta", kSelectRevision},
+                                                        {"stops", kSelectStops}};
     for (const auto& [table, sql] : ours) {
       Stmt exists(db_, "SELECT 1 FROM sqlite_master WHERE type = 'table' AND name = ?1;");
       sqlite3_bind_text(exists.get(), 1, table, -1, SQLITE_STATIC);
@@ -153,8 +152,7 @@ MemoryStore::~MemoryStore() {
   if (db_) sqlite3_close(db_);
 }
 
-MemoryStore::MemoryStore(MemoryStore&& other) noexcept
-    : path_(std::move(other.path_)), db_(other.db_) {
+MemoryStore::MemoryStore(MemoryStore&& other) noexcept : path_(std::move(other.path_)), db_(other.db_) {
   other.db_ = nullptr;
 }
 
@@ -184,68 +182,74 @@ StoreStatus MemoryStore::transaction(const std::function<void()>& body, const ch
 }
 
 StoreStatus MemoryStore::write(const ResourceMemory* res, const Controller* controller, const ModeRecord* mode) {
-  return transaction([&] {
-    if (res) {
-      Stmt up(db_,
-              "INSERT INTO resources(module, r, r_nominal, excluded) VALUES (?1, ?2, ?3, ?4) "
-              "ON CONFLICT(module) DO UPDATE SET r = ?2, r_nominal = ?3, excluded = ?4;");
-      for (std::size_t i = 0; i < kNumSensorModules; ++i) {
-        sqlite3_reset(up.get());
-        sqlite3_bind_int(up.get(), 1, static_cast<int>(i));
-        sqlite3_bind_double(up.get(), 2, res->r[i]);
-        sqlite3_bind_double(up.get(), 3, res->r_nominal[i]);
-        sqlite3_bind_int(up.get(), 4, res->excluded[i] ? 1 : 0);
-        if (sqlite3_step(up.get()) != SQLITE_DONE) throw std::runtime_error(sqlite3_errmsg(db_));
-      }
-    }
-    if (controller) {
-      Stmt ins(db_, "INSERT INTO controllers(id, fault_signature, json) VALUES (?1, ?2, ?3) "
-                    "ON CONFLICT(id) DO UPDATE SET fault_signature = ?2, json = ?3;");
-      const std::string sig = signature_text(controller->provenance.fault_signature);
-      const std::string json = to_json(*controller);
-      sqlite3_bind_text(ins.get(), 1, controller->id.c_str(), -1, SQLITE_TRANSIENT);
-      sqlite3_bind_text(ins.get(), 2, sig.c_str(), -1, SQLITE_TRANSIENT);
-      sqlite3_bind_text(ins.get(), 3, json.c_str(), -1, SQLITE_TRANSIENT);
-      if (sqlite3_step(ins.get()) != SQLITE_DONE) throw std::runtime_error(sqlite3_errmsg(db_));
-    }
-    if (mode) {
-      Stmt up(db_,
+  return transaction(
+      [&] {
+        if (res) {
+          Stmt up(db_,
+                  "INSERT INTO resources(module, r, r_nominal, excluded) VALUES (?1, ?2, ?3, ?4) "
+                  "ON CONFLICT(module) DO UPDATE SET r = ?2, r_nominal = ?3, excluded = ?4;");
+          for (std::size_t i = 0; i < kNumSensorModules; ++i) {
+            sqlite3_reset(up.get());
+            sqlite3_bind_int(up.get(), 1, static_cast<int>(i));
+            sqlite3_bind_double(up.get(), 2, res->r[i]);
+            sqlite3_bind_double(up.get(), 3, res->r_nominal[i]);
+            sqlite3_bind_int(up.get(), 4, res->excluded[i] ? 1 : 0);
+            if (sqlite3_step(up.get()) != SQLITE_DONE) throw std::runtime_error(sqlite3_errmsg(db_));
+          }
+        }
+        if (controller) {
+          Stmt ins(db_,
+                   "INSERT INTO controllers(id, fault_signature, json) VALUES (?1, ?2, ?3) "
+                   "ON CONFLICT(id) DO UPDATE SET fault_signature = ?2, json = ?3;");
+          const std::string sig = signature_text(controller->provenance.fault_signature);
+          const std::string json = to_json(*controller);
+          sqlite3_bind_text(ins.get(), 1, controller->id.c_str(), -1, SQLITE_TRANSIENT);
+          sqlite3_bind_text(ins.get(), 2, sig.c_str(), -1, SQLITE_TRANSIENT);
+          sqlite3_bind_text(ins.get(), 3, json.c_str(), -1, SQLITE_TRANSIENT);
+          if (sqlite3_step(ins.get()) != SQLITE_DONE) throw std::runtime_error(sqlite3_errmsg(db_));
+        }
+        if (mode) {
+          Stmt up(
+              db_,
               "INSERT INTO planner_mode(id, mode, faults, active_controller, learning_attempts, relearns, "
               "windows_on_learned, order_seq, order_step, order_budget, launch) "
               "VALUES (1, ?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10) ON CONFLICT(id) DO UPDATE SET mode = ?1, "
               "faults = ?2, active_controller = ?3, learning_attempts = ?4, relearns = ?5, windows_on_learned = ?6, "
               "order_seq = ?7, order_step = ?8, order_budget = ?9, launch = ?10;");
-      const std::string faults = signature_text(mode->faults);
-      sqlite3_bind_text(up.get(), 1, to_string(mode->mode), -1, SQLITE_STATIC);
-      sqlite3_bind_text(up.get(), 2, faults.c_str(), -1, SQLITE_TRANSIENT);
-      sqlite3_bind_text(up.get(), 3, mode->active_controller.c_str(), -1, SQLITE_TRANSIENT);
-      sqlite3_bind_int(up.get(), 4, mode->learning_attempts);
-      sqlite3_bind_int(up.get(), 5, mode->relearns);
-      sqlite3_bind_int(up.get(), 6, mode->windows_on_learned);
-      // Sequence numbers are microseconds since 1970 (< 2^63 until the year 292277).
-      sqlite3_bind_int64(up.get(), 7, static_cast<sqlite3_int64>(mode->order_seq));
-      sqlite3_bind_int64(up.get(), 8, static_cast<sqlite3_int64>(mode->order_step));
-      sqlite3_bind_double(up.get(), 9, mode->order_budget);
-      sqlite3_bind_text(up.get(), 10, mode->launch.c_str(), -1, SQLITE_TRANSIENT);
-      if (sqlite3_step(up.get()) != SQLITE_DONE) throw std::runtime_error(sqlite3_errmsg(db_));
-    }
-    exec("UPDATE meta SET value = value + 1 WHERE key = 'revision';");
-  }, "commit failed");
+          const std::string faults = signature_text(mode->faults);
+          sqlite3_bind_text(up.get(), 1, to_string(mode->mode), -1, SQLITE_STATIC);
+          sqlite3_bind_text(up.get(), 2, faults.c_str(), -1, SQLITE_TRANSIENT);
+          sqlite3_bind_text(up.get(), 3, mode->active_controller.c_str(), -1, SQLITE_TRANSIENT);
+          sqlite3_bind_int(up.get(), 4, mode->learning_attempts);
+          sqlite3_bind_int(up.get(), 5, mode->relearns);
+          sqlite3_bind_int(up.get(), 6, mode->windows_on_learned);
+          // Sequence numbers are microseconds since 1970 (< 2^63 until the year 292277).
+          sqlite3_bind_int64(up.get(), 7, static_cast<sqlite3_int64>(mode->order_seq));
+          sqlite3_bind_int64(up.get(), 8, static_cast<sqlite3_int64>(mode->order_step));
+          sqlite3_bind_double(up.get(), 9, mode->order_budget);
+          sqlite3_bind_text(up.get(), 10, mode->launch.c_str(), -1, SQLITE_TRANSIENT);
+          if (sqlite3_step(up.get()) != SQLITE_DONE) throw std::runtime_error(sqlite3_errmsg(db_));
+        }
+        exec("UPDATE meta SET value = value + 1 WHERE key = 'revision';");
+      },
+      "commit failed");
 }
 
 StoreStatus MemoryStore::record_stop(const StopRecord& stop) {
-  return transaction([&] {
-    Stmt ins(db_, "INSERT INTO stops(time, launch, step, mode, cause) VALUES (?1, ?2, ?3, ?4, ?5);");
-    sqlite3_bind_text(ins.get(), 1, stop.time.c_str(), -1, SQLITE_TRANSIENT);
-    sqlite3_bind_text(ins.get(), 2, stop.launch.c_str(), -1, SQLITE_TRANSIENT);
-    sqlite3_bind_int64(ins.get(), 3, static_cast<sqlite3_int64>(stop.step));
-    sqlite3_bind_text(ins.get(), 4, stop.mode.c_str(), -1, SQLITE_TRANSIENT);
-    sqlite3_bind_text(ins.get(), 5, stop.cause.c_str(), -1, SQLITE_TRANSIENT);
-    if (sqlite3_step(ins.get()) != SQLITE_DONE) throw std::runtime_error(sqlite3_errmsg(db_));
-    Stmt trim(db_, "DELETE FROM stops WHERE seq <= (SELECT MAX(seq) FROM stops) - ?1;");
-    sqlite3_bind_int64(trim.get(), 1, static_cast<sqlite3_int64>(kStopsKept));
-    if (sqlite3_step(trim.get()) != SQLITE_DONE) throw std::runtime_error(sqlite3_errmsg(db_));
-  }, "the stop was not recorded");
+  return transaction(
+      [&] {
+        Stmt ins(db_, "INSERT INTO stops(time, launch, step, mode, cause) VALUES (?1, ?2, ?3, ?4, ?5);");
+        sqlite3_bind_text(ins.get(), 1, stop.time.c_str(), -1, SQLITE_TRANSIENT);
+        sqlite3_bind_text(ins.get(), 2, stop.launch.c_str(), -1, SQLITE_TRANSIENT);
+        sqlite3_bind_int64(ins.get(), 3, static_cast<sqlite3_int64>(stop.step));
+        sqlite3_bind_text(ins.get(), 4, stop.mode.c_str(), -1, SQLITE_TRANSIENT);
+        sqlite3_bind_text(ins.get(), 5, stop.cause.c_str(), -1, SQLITE_TRANSIENT);
+        if (sqlite3_step(ins.get()) != SQLITE_DONE) throw std::runtime_error(sqlite3_errmsg(db_));
+        Stmt trim(db_, "DELETE FROM stops WHERE seq <= (SELECT MAX(seq) FROM stops) - ?1;");
+        sqlite3_bind_int64(trim.get(), 1, static_cast<sqlite3_int64>(kStopsKept));
+        if (sqlite3_step(trim.get()) != SQLITE_DONE) throw std::runtime_error(sqlite3_errmsg(db_));
+      },
+      "the stop was not recorded");
 }
 
 std::vector<StopRecord> MemoryStore::stops(std::size_t n) const {
@@ -282,8 +286,8 @@ ResourceMemory MemoryStore::load_resources() const {
       if ((type != SQLITE_FLOAT && type != SQLITE_INTEGER) || !std::isfinite(v) || v <= 0.0 ||
           v > ResourceMemory::kExcludedR) {
         const auto* t = reinterpret_cast<const char*>(sqlite3_column_text(q.get(), col));
-        throw std::runtime_error("planner memory " + path_.string() + ": table resources, module " +
-                                 std::to_string(m) + ": " + name + " '" + (t ? t : "NULL") +
+        throw std::runtime_error("planner memory " + path_.string() + ": table resources, module " + std::to_string(m) +
+                                 ": " + name + " '" + (t ? t : "NULL") +
                                  "' is not a noise variance in (0, 1e8]; fix the row or delete the table's "
                                  "rows (DELETE FROM resources;) to start from the nominal values");
       }
@@ -318,7 +322,8 @@ std::vector<ControllerSummary> MemoryStore::list_controllers() const {
       throw std::runtime_error("planner memory " + path_.string() + ": table controllers, id '" + name +
                                "': fault_signature '" + (sig ? sig : "NULL") +
                                "' is not 7 comma-separated integers 0..255; fix the row or delete it (DELETE FROM "
-                               "controllers WHERE id = '" + name + "';)");
+                               "controllers WHERE id = '" +
+                               name + "';)");
     }
     out.push_back({name, *f});
   }

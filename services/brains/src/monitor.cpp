@@ -7,14 +7,13 @@
 #include <stdexcept>
 
 #include <algorithm>
-#include "marc/base/check.hpp"
 #include <cmath>
 #include <stdexcept>
+#include "marc/base/check.hpp"
 
 namespace marc::brains {
 
-ChannelFeatures::ChannelFeatures(std::size_t n, bool detrend, NoiseEstimator estimator,
-                                 FeatureKind kind)
+ChannelFeatures::ChannelFeatures(std::size_t n, bool detrend, NoiseEstimator estimator, FeatureKind kind)
     : detrend_(detrend),
       kind_(kind),
       denoiser_(n, 4, estimator, Extension::kSymmetric),
@@ -111,22 +110,18 @@ bool Monitor::push(const MonitorSample& s) {
   return true;
 }
 
-std::span<const double> Monitor::last_input(MonitorNetwork n) const {
-  return inputs_[static_cast<std::size_t>(n)];
-}
+std::span<const double> Monitor::last_input(MonitorNetwork n) const { return inputs_[static_cast<std::size_t>(n)]; }
 
 void Monitor::analyse_window() {
   std::array<double, kNumMonitorChannels> a_spike{};
   std::array<double, kNumMonitorChannels> a_live{};
   std::array<ChannelFeatures::Result, kNumMonitorChannels> raw{};
   for (std::size_t c = 0; c < kNumMonitorChannels; ++c) {
-    raw[c] = features_.analyse(
-        std::span<const double>(buffer_).subspan(c * kMonitorWindow, kMonitorWindow));
+    raw[c] = features_.analyse(std::span<const double>(buffer_).subspan(c * kMonitorWindow, kMonitorWindow));
   }
   if (!calibrated_) {
     for (std::size_t c = 0; c < kNumMonitorChannels; ++c) {
-      sigma_ref_[c] = config_.sigma_ref[c] > 0.0 ? config_.sigma_ref[c]
-                                                 : std::max(raw[c].rms, config_.sigma_floor[c]);
+      sigma_ref_[c] = config_.sigma_ref[c] > 0.0 ? config_.sigma_ref[c] : std::max(raw[c].rms, config_.sigma_floor[c]);
     }
     calibrated_ = true;
   }
@@ -141,8 +136,7 @@ void Monitor::analyse_window() {
     a_live[c] = raw[c].rms / (raw[c].rms + config_.live_scale * ref);
   }
   // module -> channel range
-  constexpr std::array<std::array<std::size_t, 2>, 6> kRange{
-      {{0, 1}, {1, 2}, {2, 3}, {3, 4}, {4, 7}, {7, 11}}};
+  constexpr std::array<std::array<std::size_t, 2>, 6> kRange{{{0, 1}, {1, 2}, {2, 3}, {3, 4}, {4, 7}, {7, 11}}};
   std::array<double, 2> a{};
   bool isolated = reconfigured_in_window_;
   reconfigured_in_window_ = false;
@@ -187,9 +181,8 @@ void Monitor::analyse_window() {
                        mw < kRestTurnRateRms * kRestTurnRateRms;
   const bool without_task = at_rest || (standstill_steps_ > 0 && nets_[6].num_categories() == 0);
   standstill_steps_ = 0;
-  last_.f[6] = isolated || without_task || (config_.calmer_is_default && calmer_than_default(a))
-                   ? 1
-                   : nets_[6].learn(judged);
+  last_.f[6] =
+      isolated || without_task || (config_.calmer_is_default && calmer_than_default(a)) ? 1 : nets_[6].learn(judged);
   last_isolated_ = isolated;
   last_without_task_ = without_task;
   last_.window_index = windows_++;
@@ -218,9 +211,13 @@ bool Monitor::save(const Snapshot& s, const std::string& path, std::string* why)
   j["sigma_ref"] = std::vector<double>(s.sigma_ref.begin(), s.sigma_ref.end());
   auto& nets = j["networks"];
   for (const auto& n : s.nets) {
-    nets.push_back({{"num_features", n.params.num_features}, {"alpha", n.params.alpha}, {"rho", n.params.rho},
-                    {"beta", n.params.beta}, {"max_categories", n.params.max_categories},
-                    {"num_categories", n.num_categories}, {"weights", n.weights}});
+    nets.push_back({{"num_features", n.params.num_features},
+                    {"alpha", n.params.alpha},
+                    {"rho", n.params.rho},
+                    {"beta", n.params.beta},
+                    {"max_categories", n.params.max_categories},
+                    {"num_categories", n.num_categories},
+                    {"weights", n.weights}});
   }
   if (s.last_published) {
     j["last_published"] = {{"window", s.last_published->window_index},
@@ -255,10 +252,12 @@ Monitor::Snapshot Monitor::load(const std::string& path) {
     if (j.at("format") != "marc-monitor-snapshot-1") throw std::runtime_error("unknown format");
     s.calibrated = j.at("calibrated").get<bool>();
     const auto sig = j.at("sigma_ref").get<std::vector<double>>();
-    if (sig.size() != s.sigma_ref.size()) throw std::runtime_error("sigma_ref has " + std::to_string(sig.size()) + " entries");
+    if (sig.size() != s.sigma_ref.size())
+      throw std::runtime_error("sigma_ref has " + std::to_string(sig.size()) + " entries");
     std::copy(sig.begin(), sig.end(), s.sigma_ref.begin());
     const auto& nets = j.at("networks");
-    if (nets.size() != s.nets.size()) throw std::runtime_error("networks: " + std::to_string(nets.size()) + " instead of 7");
+    if (nets.size() != s.nets.size())
+      throw std::runtime_error("networks: " + std::to_string(nets.size()) + " instead of 7");
     for (std::size_t i = 0; i < s.nets.size(); ++i) {
       auto& n = s.nets[i];
       n.params.num_features = nets[i].at("num_features").get<std::size_t>();

@@ -17,8 +17,7 @@ LearnerParams trained_learner_params() {
   return p;
 }
 
-void polyak_update(AgentNetwork::Weights& avg, const AgentNetwork::Weights& w, int episode,
-                   int window) {
+void polyak_update(AgentNetwork::Weights& avg, const AgentNetwork::Weights& w, int episode, int window) {
   if (episode <= 1) {
     avg = w;
     return;
@@ -42,17 +41,20 @@ void validate(const OnlineLearningParams& p) {
        "zero_reference_probability must be in [0, 1]");
   need(p.test_distance_min > 0.0 && p.test_distance_max >= p.test_distance_min,
        "test distances must satisfy 0 < test_distance_min <= test_distance_max");
-  need(p.test_bearing_max >= 0.0 && p.test_bearing_max <= std::numbers::pi,
-       "test_bearing_max must be in [0, pi]");
+  need(p.test_bearing_max >= 0.0 && p.test_bearing_max <= std::numbers::pi, "test_bearing_max must be in [0, pi]");
   need(p.ts > 0.0, "ts must be > 0 s");
 }
 
 const char* to_string(OnlinePhase p) {
   switch (p) {
-    case OnlinePhase::kLearn: return "learn";
-    case OnlinePhase::kTest: return "test";
-    case OnlinePhase::kConverged: return "converged";
-    case OnlinePhase::kFailed: return "failed";
+    case OnlinePhase::kLearn:
+      return "learn";
+    case OnlinePhase::kTest:
+      return "test";
+    case OnlinePhase::kConverged:
+      return "converged";
+    case OnlinePhase::kFailed:
+      return "failed";
   }
   return "?";
 }
@@ -77,8 +79,8 @@ const OnlineEpisode& OnlineSession::start(double x, double y, double theta) {
 
 void OnlineSession::begin(OnlinePhase phase, double x, double y, double theta) {
   if (phase == OnlinePhase::kLearn && learning_done_ >= p_.max_episodes) {
-    finish(OnlinePhase::kFailed, "no test below the thresholds after " +
-                                     std::to_string(learning_done_) + " learning episodes");
+    finish(OnlinePhase::kFailed,
+           "no test below the thresholds after " + std::to_string(learning_done_) + " learning episodes");
     return;
   }
   OnlineEpisode e;
@@ -117,8 +119,7 @@ void OnlineSession::finish(OnlinePhase phase, std::string why) {
   why_ = std::move(why);
 }
 
-bool OnlineSession::record(double e_v, double e_omega, bool goal_reached, double x, double y,
-                           double theta) {
+bool OnlineSession::record(double e_v, double e_omega, bool goal_reached, double x, double y, double theta) {
   if (finished()) return false;
   ++steps_;
   ++ep_steps_;
@@ -139,8 +140,8 @@ bool OnlineSession::record(double e_v, double e_omega, bool goal_reached, double
   if (is_test && over) {
     last_test_ = r;
     if (r.mse_v < p_.xi_v && r.mse_omega < p_.xi_omega) {
-      finish(OnlinePhase::kConverged, "test MSE below the thresholds after " +
-                                          std::to_string(learning_done_) + " learning episodes");
+      finish(OnlinePhase::kConverged,
+             "test MSE below the thresholds after " + std::to_string(learning_done_) + " learning episodes");
       return true;
     }
   }
@@ -191,8 +192,8 @@ void OnlineLearner::end_episode() {
   }
 }
 
-double OnlineLearner::step(std::uint32_t episode, OnlinePhase phase, double v_x, double omega,
-                           double e_v, double e_omega, const StateRanges& ranges) {
+double OnlineLearner::step(std::uint32_t episode, OnlinePhase phase, double v_x, double omega, double e_v,
+                           double e_omega, const StateRanges& ranges) {
   if (episode != episode_) {
     end_episode();
     episode_ = episode;
@@ -207,10 +208,16 @@ double OnlineLearner::step(std::uint32_t episode, OnlinePhase phase, double v_x,
   const PolicyInput s = normalize_state(v_x, omega, e_v, e_omega, ranges);
   double a = 0.0;
   switch (phase_) {
-    case OnlinePhase::kLearn: a = learner_.step(s, shared_reward(e_v, e_omega), true); break;
+    case OnlinePhase::kLearn:
+      a = learner_.step(s, shared_reward(e_v, e_omega), true);
+      break;
     case OnlinePhase::kTest:
-    case OnlinePhase::kConverged: a = exec_.step(s, 0.0, false); break;
-    case OnlinePhase::kFailed: a = 0.0; break;
+    case OnlinePhase::kConverged:
+      a = exec_.step(s, 0.0, false);
+      break;
+    case OnlinePhase::kFailed:
+      a = 0.0;
+      break;
   }
   if (phase_ == OnlinePhase::kLearn || phase_ == OnlinePhase::kTest) {
     ++ep_steps_;

@@ -7,11 +7,9 @@ namespace marc::brains {
 namespace {
 
 constexpr std::size_t kUnc = kFaultVectorSize - 1;
-const char* const kModuleNames[kFaultVectorSize] = {"enc1", "enc2", "enc3", "enc4",
-                                                     "gps",  "ins",  "unc"};
+const char* const kModuleNames[kFaultVectorSize] = {"enc1", "enc2", "enc3", "enc4", "gps", "ins", "unc"};
 
-Action act(ActionKind k, std::string reason, std::string id = {}, int module = -1,
-           double value = 0.0) {
+Action act(ActionKind k, std::string reason, std::string id = {}, int module = -1, double value = 0.0) {
   return Action{k, std::move(reason), std::move(id), module, value};
 }
 
@@ -35,22 +33,20 @@ FaultSignature effective_signature(const FaultSignature& f, const ResourceMemory
 
 // The starting point is `preferred` when it is still stored (a resumed order's), else the
 // closest stored controller to `sig`, else none.
-void begin_learning(Decision& d, const FaultSignature& sig, const std::string& why,
-                    const std::string& preferred = {}) {
+void begin_learning(Decision& d, const FaultSignature& sig, const std::string& why, const std::string& preferred = {}) {
   PlannerState& s = d.next;
   d.actions.push_back(act(ActionKind::kDisableMonitor, "monitor off while learning: " + why));
   const auto kept = std::find_if(s.solutions.begin(), s.solutions.end(),
                                  [&](const ControllerSummary& c) { return !preferred.empty() && c.id == preferred; });
   const auto closest = kept != s.solutions.end() ? std::optional(*kept) : closest_controller(s.solutions, sig);
   const std::string start = closest ? closest->id : std::string{};
-  d.actions.push_back(act(ActionKind::kSendController,
-                          closest ? "starting point: " + std::string(kept != s.solutions.end() ? "the order's" : "closest") +
-                                        " stored controller " + start + " (signature " +
-                                        fv_string(closest->fault_signature) + ")"
-                                  : "no stored controller: learn from scratch",
-                          start));
-  d.actions.push_back(act(ActionKind::kStartLearning, "learn a controller for " + fv_string(sig),
-                          start));
+  d.actions.push_back(
+      act(ActionKind::kSendController,
+          closest ? "starting point: " + std::string(kept != s.solutions.end() ? "the order's" : "closest") +
+                        " stored controller " + start + " (signature " + fv_string(closest->fault_signature) + ")"
+                  : "no stored controller: learn from scratch",
+          start));
+  d.actions.push_back(act(ActionKind::kStartLearning, "learn a controller for " + fv_string(sig), start));
   s.mode = PlannerMode::kLearning;
   s.current_faults = sig;
   s.active_controller = start;
@@ -109,19 +105,18 @@ struct Rules {
     const bool unc = e.f[kUnc] != 1;
     // The window covers steps [end - 63, end]; does it overlap the outage's [from, to]?
     const std::uint64_t window_start = e.end_step < 63 ? 0 : e.end_step - 63;
-    const bool disturbed = e.end_step != 0 && in.outage_to != 0 && e.end_step >= in.outage_from &&
-                           window_start <= in.outage_to;
+    const bool disturbed =
+        e.end_step != 0 && in.outage_to != 0 && e.end_step >= in.outage_from && window_start <= in.outage_to;
     if ((!new_sensor_faults.empty() || unc) && disturbed) {
-      d.reason = "alarm " + fv_string(e.f) + " of window " + std::to_string(e.window_index) +
-                 " (steps to " + std::to_string(e.end_step) + ") explained by the agent outage of steps " +
+      d.reason = "alarm " + fv_string(e.f) + " of window " + std::to_string(e.window_index) + " (steps to " +
+                 std::to_string(e.end_step) + ") explained by the agent outage of steps " +
                  std::to_string(in.outage_from) + ".." + std::to_string(in.outage_to) + ": not acted on";
       return;
     }
     const bool fresh = in.windows_on_learned >= 0 && in.windows_on_learned < kRelearnWindows;
     if (in.windows_on_learned >= 0) d.next.windows_on_learned = in.windows_on_learned + 1;
     if (new_sensor_faults.empty() && !unc) {
-      d.reason = "mode 1 (default): no new fault " + fv_string(e.f) +
-                 ", keep the strategy (latched exclusions stay)";
+      d.reason = "mode 1 (default): no new fault " + fv_string(e.f) + ", keep the strategy (latched exclusions stay)";
       if (in.windows_on_learned >= 0 && !fresh) {  // the learned controller held: it solved the fault
         d.next.relearns = 0;
         d.next.windows_on_learned = -1;
@@ -135,15 +130,14 @@ struct Rules {
         d.reason = "mode 4: f_unc " + fv_string(e.f) + " came back within " + std::to_string(kRelearnWindows) +
                    " windows of each of the last " + std::to_string(d.next.relearns) +
                    " learned controllers: no controller solves it, safe shutdown";
-        shutdown(d, "unlearnable fault " + fv_string(in.current_faults) + " (relearned " +
-                        std::to_string(in.relearns) + " times)");
+        shutdown(d, "unlearnable fault " + fv_string(in.current_faults) + " (relearned " + std::to_string(in.relearns) +
+                        " times)");
         return;
       }
     }
-    d.reason = "mode 2 (fault detected) " + fv_string(e.f) + " window " +
-               std::to_string(e.window_index);
-    d.actions.push_back(act(ActionKind::kTaskDisable,
-                            "g3: fault " + fv_string(e.f) + ", agents save parameters and stop"));
+    d.reason = "mode 2 (fault detected) " + fv_string(e.f) + " window " + std::to_string(e.window_index);
+    d.actions.push_back(
+        act(ActionKind::kTaskDisable, "g3: fault " + fv_string(e.f) + ", agents save parameters and stop"));
     for (std::size_t i : new_sensor_faults) {
       d.next.resources.r[i] = ResourceMemory::kExcludedR;
       d.next.resources.excluded[i] = true;
@@ -171,8 +165,7 @@ struct Rules {
       const Controller& c = *e.controller;
       d.reason = "mode 4: learned " + c.id + ", store it in M_s and resume";
       d.next.solutions.push_back({c.id, in.current_faults});
-      d.actions.push_back(act(ActionKind::kStoreController,
-                              "new solution for " + fv_string(in.current_faults), c.id));
+      d.actions.push_back(act(ActionKind::kStoreController, "new solution for " + fv_string(in.current_faults), c.id));
       d.actions.push_back(act(ActionKind::kSendController, "run the learned controller", c.id));
       d.actions.push_back(act(ActionKind::kEnableMonitor, "learning done: monitor again"));
       d.actions.push_back(act(ActionKind::kTaskEnable, "g2: resume the task with " + c.id));
@@ -186,8 +179,7 @@ struct Rules {
     if (d.next.learning_attempts < in.max_learning_attempts) {
       d.reason = "learning failed (" + e.detail + "), retry from scratch";
       d.actions.push_back(act(ActionKind::kSendController, "retry: start from scratch"));
-      d.actions.push_back(act(ActionKind::kStartLearning,
-                              "retry " + std::to_string(d.next.learning_attempts + 1)));
+      d.actions.push_back(act(ActionKind::kStartLearning, "retry " + std::to_string(d.next.learning_attempts + 1)));
       return;
     }
     d.reason = "mode 4: no controller can be learned (" + e.detail + "): safe shutdown";
@@ -201,8 +193,7 @@ struct Rules {
     }
     d.next.agents[static_cast<std::size_t>(e.agent)] = e.status;
     d.reason = "agent " + std::to_string(e.agent + 1) + " status recorded";
-    if (e.status == AgentStatus::kFailed &&
-        (in.mode == PlannerMode::kLearning || in.mode == PlannerMode::kRunning)) {
+    if (e.status == AgentStatus::kFailed && (in.mode == PlannerMode::kLearning || in.mode == PlannerMode::kRunning)) {
       d.reason = "control agent " + std::to_string(e.agent + 1) + " failed: safe shutdown";
       shutdown(d, "control agent " + std::to_string(e.agent + 1) + " failed");
     }
@@ -260,8 +251,9 @@ struct Rules {
       shutdown(d, "control agents of one side lost");
       return;
     }
-    d.reason = who + " lost (liveliness): the plant's watchdog zeroes its motor; one motor is "
-                     "tolerated (case 3a), carry on until it is back";
+    d.reason = who +
+               " lost (liveliness): the plant's watchdog zeroes its motor; one motor is "
+               "tolerated (case 3a), carry on until it is back";
   }
 
   void operator()(const Resume& e) {
@@ -313,9 +305,8 @@ struct Rules {
     d.reason = "operator reset: clear the exclusion latches, back to idle";
     for (std::size_t i = 0; i < kNumSensorModules; ++i) {
       if (in.resources.excluded[i]) {
-        d.actions.push_back(act(ActionKind::kSetSensorR,
-                                std::string("operator reset: re-enable ") + kModuleNames[i], {},
-                                static_cast<int>(i), in.resources.r_nominal[i]));
+        d.actions.push_back(act(ActionKind::kSetSensorR, std::string("operator reset: re-enable ") + kModuleNames[i],
+                                {}, static_cast<int>(i), in.resources.r_nominal[i]));
       }
       d.next.resources.excluded[i] = false;
       d.next.resources.r[i] = in.resources.r_nominal[i];
@@ -351,8 +342,7 @@ ModeRecord mode_record(const PlannerState& s, const ModeRecord& order) {
   return r;
 }
 
-std::optional<ControllerSummary> closest_controller(const std::vector<ControllerSummary>& ms,
-                                                    const FaultSignature& f) {
+std::optional<ControllerSummary> closest_controller(const std::vector<ControllerSummary>& ms, const FaultSignature& f) {
   std::optional<ControllerSummary> best;
   int best_d = 1 << 30;
   for (const auto& c : ms) {  // oldest first; "<=" lets the most recent win ties
@@ -426,26 +416,40 @@ std::optional<LossHold::Time> LossHold::next_due() const {
 
 const char* to_string(ActionKind k) {
   switch (k) {
-    case ActionKind::kSendController: return "send_controller";
-    case ActionKind::kTaskEnable: return "task_enable(g2)";
-    case ActionKind::kTaskDisable: return "task_disable(g3)";
-    case ActionKind::kSetSensorR: return "set_sensor_r";
-    case ActionKind::kEnableMonitor: return "enable_monitor";
-    case ActionKind::kDisableMonitor: return "disable_monitor";
-    case ActionKind::kStartLearning: return "start_learning";
-    case ActionKind::kStoreController: return "store_controller";
-    case ActionKind::kSafeShutdown: return "safe_shutdown";
-    case ActionKind::kAwaitOperator: return "await_operator";
+    case ActionKind::kSendController:
+      return "send_controller";
+    case ActionKind::kTaskEnable:
+      return "task_enable(g2)";
+    case ActionKind::kTaskDisable:
+      return "task_disable(g3)";
+    case ActionKind::kSetSensorR:
+      return "set_sensor_r";
+    case ActionKind::kEnableMonitor:
+      return "enable_monitor";
+    case ActionKind::kDisableMonitor:
+      return "disable_monitor";
+    case ActionKind::kStartLearning:
+      return "start_learning";
+    case ActionKind::kStoreController:
+      return "store_controller";
+    case ActionKind::kSafeShutdown:
+      return "safe_shutdown";
+    case ActionKind::kAwaitOperator:
+      return "await_operator";
   }
   return "?";
 }
 
 const char* to_string(PlannerMode m) {
   switch (m) {
-    case PlannerMode::kIdle: return "idle";
-    case PlannerMode::kRunning: return "running";
-    case PlannerMode::kLearning: return "learning";
-    case PlannerMode::kShutdown: return "shutdown";
+    case PlannerMode::kIdle:
+      return "idle";
+    case PlannerMode::kRunning:
+      return "running";
+    case PlannerMode::kLearning:
+      return "learning";
+    case PlannerMode::kShutdown:
+      return "shutdown";
   }
   return "?";
 }

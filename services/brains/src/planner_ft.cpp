@@ -2,14 +2,12 @@
 
 namespace marc::brains {
 
-StandbyDecision arbitrate(bool active, int own_strength, const PeerView& peer,
-                          const std::function<bool()>& in_sync,
+StandbyDecision arbitrate(bool active, int own_strength, const PeerView& peer, const std::function<bool()>& in_sync,
                           std::chrono::milliseconds since_start, std::chrono::milliseconds grace,
                           const std::string& peer_name) {
   using Kind = StandbyDecision::Kind;
   const bool live = peer.seen && !peer.lost;
-  const bool peer_active =
-      live && peer.mode != PeerView::Mode::kStandby && peer.mode != PeerView::Mode::kStarting;
+  const bool peer_active = live && peer.mode != PeerView::Mode::kStandby && peer.mode != PeerView::Mode::kStarting;
   const std::string ps = std::to_string(peer.strength);
   if (active) {
     if (peer_active && peer.strength > own_strength) {
@@ -30,8 +28,7 @@ StandbyDecision arbitrate(bool active, int own_strength, const PeerView& peer,
     return {Kind::kTakeOver, false, peer_name + " stands by with less strength (" + ps + ")"};
   }
   if (!peer.seen && since_start > grace) {
-    return {Kind::kTakeOver, false,
-            "no " + peer_name + " within " + std::to_string(grace.count()) + " ms"};
+    return {Kind::kTakeOver, false, "no " + peer_name + " within " + std::to_string(grace.count()) + " ms"};
   }
   return {};
 }

@@ -5,8 +5,7 @@
 
 namespace marc::brains {
 
-PolicyInput normalize_state(double v_x, double omega, double e_v, double e_omega,
-                            const StateRanges& r) {
+PolicyInput normalize_state(double v_x, double omega, double e_v, double e_omega, const StateRanges& r) {
   PolicyInput s;
   s << 1.0, std::clamp(v_x / r.v_x, -1.0, 1.0), std::clamp(omega / r.omega, -1.0, 1.0),
       std::clamp(e_v / r.e_v, -1.0, 1.0), std::clamp(e_omega / r.e_omega, -1.0, 1.0);
@@ -49,8 +48,7 @@ AgentNetwork::Weights AgentNetwork::gradient(const PolicyInput& s) const {
   return g;
 }
 
-double AgentNetwork::train_toward(const PolicyInput& s, double target, double rate,
-                                  double momentum) {
+double AgentNetwork::train_toward(const PolicyInput& s, double target, double rate, double momentum) {
   // A control agent trains at s_{t-1}, the state of its previous forward(): reuse that pass.
   const double out = (cached_ && s == s_) ? out_ : forward(s);
   const double delta_o = target - out;  // output error signal (moves a_bar toward target)

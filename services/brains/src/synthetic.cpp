@@ -4,8 +4,7 @@
 
 namespace marc::brains {
 
-SyntheticSensors::SyntheticSensors(std::uint64_t seed, const SyntheticSensorConfig& cfg)
-    : cfg_(cfg), rng_(seed) {
+SyntheticSensors::SyntheticSensors(std::uint64_t seed, const SyntheticSensorConfig& cfg) : cfg_(cfg), rng_(seed) {
   for (double& b : enc_bias_) b = rng_.gaussian(0.0, cfg_.encoder_bias);
   for (double& g : gps_gm_) g = rng_.gaussian(0.0, cfg_.gps_gm_sigma);
   th_ = rng_.uniform(-3.0, 3.0);

@@ -18,8 +18,7 @@ EpisodeSpec Trainer::random_spec(bool test) {
     s.omega_ref = rng_.uniform(-params_.omega_ref_max, params_.omega_ref_max);
     if (test || env_.reference_feasible(s.v_ref, s.omega_ref)) break;
   }
-  if (!test && params_.zero_reference_probability > 0.0 &&
-      rng_.uniform() < params_.zero_reference_probability) {
+  if (!test && params_.zero_reference_probability > 0.0 && rng_.uniform() < params_.zero_reference_probability) {
     s.v_ref = 0.0;
     s.omega_ref = 0.0;
   }
@@ -71,8 +70,8 @@ EpisodeRecord Trainer::test() {
 void Trainer::update_average() {
   if (params_.average_episodes <= 0) return;
   for (int k = 0; k < kNumControlAgents; ++k) {
-    polyak_update(average_[static_cast<std::size_t>(k)], team_.agent(k).network().weights(),
-                  learning_episodes_, params_.average_episodes);
+    polyak_update(average_[static_cast<std::size_t>(k)], team_.agent(k).network().weights(), learning_episodes_,
+                  params_.average_episodes);
   }
 }
 

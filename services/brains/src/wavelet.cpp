@@ -1,9 +1,9 @@
 #include "marc/brains/wavelet.hpp"
 
 #include <algorithm>
-#include "marc/base/check.hpp"
 #include <cmath>
 #include <stdexcept>
+#include "marc/base/check.hpp"
 
 namespace marc::brains {
 namespace {
@@ -42,9 +42,8 @@ inline std::size_t periodic_index(long i, long n) {
 
 const WaveletFilters& db4() {
   // pywt.Wavelet('db4').dec_lo (PyWavelets 1.1.1).
-  static const double kDecLo[8] = {-0.010597401785069032, 0.0328830116668852,
-                                   0.030841381835560764,  -0.18703481171909309,
-                                   -0.027983769416859854, 0.6308807679298589,
+  static const double kDecLo[8] = {-0.010597401785069032, 0.0328830116668852,    0.030841381835560764,
+                                   -0.18703481171909309,  -0.027983769416859854, 0.6308807679298589,
                                    0.7148465705529157,    0.2303778133088965};
   static const WaveletFilters f = make_filters(kDecLo);
   return f;
@@ -112,8 +111,8 @@ void dwt(const WaveletFilters& f, Extension ext, std::span<const double> x, std:
   }
 }
 
-void idwt(const WaveletFilters& f, Extension ext, std::span<const double> ca,
-          std::span<const double> cd, std::span<double> out) {
+void idwt(const WaveletFilters& f, Extension ext, std::span<const double> ca, std::span<const double> cd,
+          std::span<double> out) {
   MARC_CHECK(ca.size() == cd.size());
   const long l = static_cast<long>(ca.size());
   const long taps = static_cast<long>(f.taps);
@@ -149,8 +148,7 @@ void idwt(const WaveletFilters& f, Extension ext, std::span<const double> ca,
 
 // ---- MultilevelDwt ---------------------------------------------------------------------------
 
-MultilevelDwt::MultilevelDwt(std::size_t n, int levels, Extension ext,
-                             const WaveletFilters& filters)
+MultilevelDwt::MultilevelDwt(std::size_t n, int levels, Extension ext, const WaveletFilters& filters)
     : n_(n), levels_(levels), ext_(ext), filters_(&filters) {
   if (levels < 1) throw std::invalid_argument("MultilevelDwt: levels must be >= 1");
   if (n < 2) throw std::invalid_argument("MultilevelDwt: signal length must be >= 2");
@@ -224,8 +222,7 @@ double median_inplace(std::span<double> v) {
   return 0.5 * (lower + upper);
 }
 
-WaveletDenoiser::WaveletDenoiser(std::size_t n, int levels, NoiseEstimator estimator,
-                                 Extension ext)
+WaveletDenoiser::WaveletDenoiser(std::size_t n, int levels, NoiseEstimator estimator, Extension ext)
     : estimator_(estimator), dwt_(n, levels, ext, db4()) {
   const WaveletFilters& f = (estimator == NoiseEstimator::kHaarLevel1) ? haar() : db4();
   const std::size_t l1 = dwt_length(n, f.taps, ext);

@@ -11,9 +11,9 @@
 // `undecodable` and reports them as kInvalidSample; it also rate-limits what Cyclone writes to
 // stderr (a 500 datagram/s flood of bad samples made 400-590 lines per process per 10 s).
 #include <dds/dds.h>
-#include <dds/version.h>
 #include <dds/ddsi/ddsi_cdrstream.h>
 #include <dds/ddsrt/endian.h>
+#include <dds/version.h>
 
 #include <cstdio>
 #include <cstdlib>
@@ -53,28 +53,25 @@ struct QosHandle {
 };
 
 void apply(const QosProfile& p, dds_qos_t* q, bool writer) {
-  dds_qset_reliability(q, p.reliability == Reliability::kReliable ? DDS_RELIABILITY_RELIABLE
-                                                                   : DDS_RELIABILITY_BEST_EFFORT,
+  dds_qset_reliability(q,
+                       p.reliability == Reliability::kReliable ? DDS_RELIABILITY_RELIABLE : DDS_RELIABILITY_BEST_EFFORT,
                        to_cy(p.max_blocking_time));
-  dds_qset_durability(q, p.durability == Durability::kTransientLocal ? DDS_DURABILITY_TRANSIENT_LOCAL
-                                                                      : DDS_DURABILITY_VOLATILE);
-  const dds_history_kind_t hk =
-      p.history == HistoryKind::kKeepAll ? DDS_HISTORY_KEEP_ALL : DDS_HISTORY_KEEP_LAST;
+  dds_qset_durability(
+      q, p.durability == Durability::kTransientLocal ? DDS_DURABILITY_TRANSIENT_LOCAL : DDS_DURABILITY_VOLATILE);
+  const dds_history_kind_t hk = p.history == HistoryKind::kKeepAll ? DDS_HISTORY_KEEP_ALL : DDS_HISTORY_KEEP_LAST;
   dds_qset_history(q, hk, p.depth);
   if (writer) {
-    dds_qset_durability_service(q, 0, hk, p.durability_service_depth, p.max_samples,
-                                p.max_instances, p.max_samples_per_instance);
+    dds_qset_durability_service(q, 0, hk, p.durability_service_depth, p.max_samples, p.max_instances,
+                                p.max_samples_per_instance);
     dds_qset_ownership_strength(q, p.ownership_strength);
   }
   dds_qset_deadline(q, to_cy(p.deadline));
   dds_qset_liveliness(q,
-                      p.liveliness == LivelinessKind::kAutomatic ? DDS_LIVELINESS_AUTOMATIC
-                      : p.liveliness == LivelinessKind::kManualByParticipant
-                          ? DDS_LIVELINESS_MANUAL_BY_PARTICIPANT
-                          : DDS_LIVELINESS_MANUAL_BY_TOPIC,
+                      p.liveliness == LivelinessKind::kAutomatic             ? DDS_LIVELINESS_AUTOMATIC
+                      : p.liveliness == LivelinessKind::kManualByParticipant ? DDS_LIVELINESS_MANUAL_BY_PARTICIPANT
+                                                                             : DDS_LIVELINESS_MANUAL_BY_TOPIC,
                       to_cy(p.liveliness_lease));
-  dds_qset_ownership(q, p.ownership == Ownership::kExclusive ? DDS_OWNERSHIP_EXCLUSIVE
-                                                             : DDS_OWNERSHIP_SHARED);
+  dds_qset_ownership(q, p.ownership == Ownership::kExclusive ? DDS_OWNERSHIP_EXCLUSIVE : DDS_OWNERSHIP_SHARED);
   dds_qset_latency_budget(q, to_cy(p.latency_budget));
   dds_qset_lifespan(q, to_cy(p.lifespan));
   dds_qset_resource_limits(q, p.max_samples, p.max_instances, p.max_samples_per_instance);
@@ -95,8 +92,7 @@ QosProfile read_back(dds_entity_t e, const std::string& name, bool writer) {
   }
   dds_durability_kind_t dk;
   if (dds_qget_durability(h.q, &dk)) {
-    p.durability = dk == DDS_DURABILITY_TRANSIENT_LOCAL ? Durability::kTransientLocal
-                                                        : Durability::kVolatile;
+    p.durability = dk == DDS_DURABILITY_TRANSIENT_LOCAL ? Durability::kTransientLocal : Durability::kVolatile;
   }
   dds_history_kind_t hk;
   int32_t depth;
@@ -119,7 +115,7 @@ QosProfile read_back(dds_entity_t e, const std::string& name, bool writer) {
   if (dds_qget_deadline(h.q, &d)) p.deadline = from_cy(d);
   dds_liveliness_kind_t lk;
   if (dds_qget_liveliness(h.q, &lk, &d)) {
-    p.liveliness = lk == DDS_LIVELINESS_AUTOMATIC ? LivelinessKind::kAutomatic
+    p.liveliness = lk == DDS_LIVELINESS_AUTOMATIC               ? LivelinessKind::kAutomatic
                    : lk == DDS_LIVELINESS_MANUAL_BY_PARTICIPANT ? LivelinessKind::kManualByParticipant
                                                                 : LivelinessKind::kManualByTopic;
     p.liveliness_lease = from_cy(d);
@@ -189,10 +185,10 @@ struct ReaderCtx {
   std::string topic;
   ReaderHooks hooks;
   GuidCache guids;
-  std::mutex m;                  // guards the three below
+  std::mutex m;  // guards the three below
   std::uint64_t undecodable = 0;
   std::string last_undecodable;
-  std::set<Guid> writers;        // matched, as the subscription-matched listener saw them
+  std::set<Guid> writers;  // matched, as the subscription-matched listener saw them
   void emit(const Event& e) const {
     if (hooks.on_event) hooks.on_event(e);
     if (hooks.waker) hooks.waker->notify();
@@ -216,11 +212,11 @@ bool parse_dropped(const char* msg, DroppedSample& out) {
   out.topic = what.substr(0, slash);
   const auto open = m.find('(', f);
   const auto close = m.rfind(')');
-  out.why = "Cyclone DDS could not deserialize it (" +
-            (open != std::string::npos && close != std::string::npos && close > open
-                 ? m.substr(open + 1, close - open - 1)
-                 : std::string("no reason given")) +
-            ")";
+  out.why =
+      "Cyclone DDS could not deserialize it (" +
+      (open != std::string::npos && close != std::string::npos && close > open ? m.substr(open + 1, close - open - 1)
+                                                                               : std::string("no reason given")) +
+      ")";
   const auto colon = m.find("): ");
   unsigned w[4];
   if (colon != std::string::npos &&
@@ -325,8 +321,8 @@ class LogSink {
 
 class CyWriter : public RawWriter {
  public:
-  CyWriter(dds_entity_t participant, dds_entity_t topic, const CTypeSupport& ts,
-           const QosProfile& p, EventHandler h, const std::string& topic_name)
+  CyWriter(dds_entity_t participant, dds_entity_t topic, const CTypeSupport& ts, const QosProfile& p, EventHandler h,
+           const std::string& topic_name)
       : ts_(ts), profile_(p.name) {
     ctx_ = std::make_unique<WriterCtx>(WriterCtx{topic_name, std::move(h)});
     QosHandle q;
@@ -359,8 +355,8 @@ class CyWriter : public RawWriter {
     w_ = dds_create_writer(participant, topic, q.q, l);
     dds_delete_listener(l);
     if (w_ < 0) {
-      throw ConfigError("Cyclone DDS refused the writer QoS of profile '" + p.name + "' on topic " +
-                        topic_name + ": " + dds_strretcode(w_));
+      throw ConfigError("Cyclone DDS refused the writer QoS of profile '" + p.name + "' on topic " + topic_name + ": " +
+                        dds_strretcode(w_));
     }
     sample_ = dds_alloc(ts_.c_size);
     std::memset(sample_, 0, ts_.c_size);
@@ -406,8 +402,8 @@ class CyWriter : public RawWriter {
 
 class CyReader : public RawReader {
  public:
-  CyReader(dds_entity_t participant, dds_entity_t topic, const CTypeSupport& ts,
-           const QosProfile& p, ReaderHooks hooks, const std::string& topic_name)
+  CyReader(dds_entity_t participant, dds_entity_t topic, const CTypeSupport& ts, const QosProfile& p, ReaderHooks hooks,
+           const std::string& topic_name)
       : ts_(ts), profile_(p.name) {
     ctx_ = std::make_unique<ReaderCtx>();
     ctx_->topic = topic_name;
@@ -476,8 +472,8 @@ class CyReader : public RawReader {
     r_ = dds_create_reader(participant, topic, q.q, l);
     dds_delete_listener(l);
     if (r_ < 0) {
-      throw ConfigError("Cyclone DDS refused the reader QoS of profile '" + p.name + "' on topic " +
-                        topic_name + ": " + dds_strretcode(r_));
+      throw ConfigError("Cyclone DDS refused the reader QoS of profile '" + p.name + "' on topic " + topic_name + ": " +
+                        dds_strretcode(r_));
     }
     LogSink::instance().add(ctx_.get());
   }
@@ -497,10 +493,9 @@ class CyReader : public RawReader {
     const dds_return_t n = dds_take(r_, samples, si, 1, 1);
     if (n <= 0) return false;
     info.valid_data = si[0].valid_data;
-    info.instance_state = si[0].instance_state == DDS_IST_ALIVE ? InstanceState::kAlive
-                          : si[0].instance_state == DDS_IST_NOT_ALIVE_DISPOSED
-                              ? InstanceState::kDisposed
-                              : InstanceState::kNoWriters;
+    info.instance_state = si[0].instance_state == DDS_IST_ALIVE                ? InstanceState::kAlive
+                          : si[0].instance_state == DDS_IST_NOT_ALIVE_DISPOSED ? InstanceState::kDisposed
+                                                                               : InstanceState::kNoWriters;
     info.source_timestamp_ns = si[0].source_timestamp;
     info.reception_timestamp_ns = now_ns();
     info.writer = ctx_->guids.lookup(r_, si[0].publication_handle);
@@ -528,9 +523,9 @@ class CyReader : public RawReader {
 };
 
 std::string config_xml(const ParticipantSettings& s) {
-  std::string x = "<CycloneDDS><Domain id=\"any\"><General><Interfaces><NetworkInterface name=\"" +
-                  s.interface + "\"/></Interfaces><AllowMulticast>" +
-                  (s.multicast ? "spdp" : "false") + "</AllowMulticast></General><Discovery>";
+  std::string x = "<CycloneDDS><Domain id=\"any\"><General><Interfaces><NetworkInterface name=\"" + s.interface +
+                  "\"/></Interfaces><AllowMulticast>" + (s.multicast ? "spdp" : "false") +
+                  "</AllowMulticast></General><Discovery>";
   if (!s.multicast) {
     x += "<ParticipantIndex>auto</ParticipantIndex><MaxAutoParticipantIndex>" +
          std::to_string(s.max_participants_per_host) + "</MaxAutoParticipantIndex><Peers>";
@@ -538,17 +533,15 @@ std::string config_xml(const ParticipantSettings& s) {
     x += "</Peers>";
   }
   x += "<LeaseDuration>" + format_duration(s.lease_duration) + "</LeaseDuration><SPDPInterval>" +
-       format_duration(s.announcement_period) + "</SPDPInterval></Discovery><Internal>" +
-       "<HeartbeatInterval>" + format_duration(s.heartbeat_period) + "</HeartbeatInterval>" +
-       "<SocketReceiveBufferSize max=\"" + std::to_string(s.receive_buffer) + "B\"/>" +
-       "</Internal></Domain></CycloneDDS>";
+       format_duration(s.announcement_period) + "</SPDPInterval></Discovery><Internal>" + "<HeartbeatInterval>" +
+       format_duration(s.heartbeat_period) + "</HeartbeatInterval>" + "<SocketReceiveBufferSize max=\"" +
+       std::to_string(s.receive_buffer) + "B\"/>" + "</Internal></Domain></CycloneDDS>";
   return x;
 }
 
 class CyParticipant : public Participant {
  public:
-  CyParticipant(const ParticipantConfig& cfg, const ParticipantSettings& s,
-                std::shared_ptr<const QosFile> qos)
+  CyParticipant(const ParticipantConfig& cfg, const ParticipantSettings& s, std::shared_ptr<const QosFile> qos)
       : Participant(std::move(qos)), name_(cfg.name), domain_(cfg.domain) {
     interface_ipv4(s.interface);  // a clear error for a wrong interface name, before Cyclone's
     std::string conf = config_xml(s);
@@ -559,8 +552,8 @@ class CyParticipant : public Participant {
     // Once per domain and process; a second participant on the domain reuses its config.
     const dds_entity_t dom = dds_create_domain(static_cast<dds_domainid_t>(cfg.domain), conf.c_str());
     if (dom < 0 && dom != DDS_RETCODE_PRECONDITION_NOT_MET) {
-      throw ConfigError("Cyclone DDS: cannot create domain " + std::to_string(cfg.domain) +
-                        " on interface " + s.interface + ": " + dds_strretcode(dom));
+      throw ConfigError("Cyclone DDS: cannot create domain " + std::to_string(cfg.domain) + " on interface " +
+                        s.interface + ": " + dds_strretcode(dom));
     }
     QosHandle pq;
     const std::string ud = participant_user_data(cfg.name, Vendor::kCycloneDds);
@@ -568,8 +561,8 @@ class CyParticipant : public Participant {
     dds_qset_entity_name(pq.q, cfg.name.c_str());
     p_ = dds_create_participant(static_cast<dds_domainid_t>(cfg.domain), pq.q, nullptr);
     if (p_ < 0) {
-      throw std::runtime_error("Cyclone DDS: create participant on domain " +
-                               std::to_string(cfg.domain) + ": " + dds_strretcode(p_));
+      throw std::runtime_error("Cyclone DDS: create participant on domain " + std::to_string(cfg.domain) + ": " +
+                               dds_strretcode(p_));
     }
     pubs_ = dds_create_reader(p_, DDS_BUILTIN_TOPIC_DCPSPUBLICATION, nullptr, nullptr);
     subs_ = dds_create_reader(p_, DDS_BUILTIN_TOPIC_DCPSSUBSCRIPTION, nullptr, nullptr);
@@ -584,13 +577,11 @@ class CyParticipant : public Participant {
     dds_get_guid(p_, &g);
     return to_guid(g);
   }
-  std::unique_ptr<RawWriter> create_writer(const TopicSpec& t, const QosProfile& q,
-                                           EventHandler h) override {
+  std::unique_ptr<RawWriter> create_writer(const TopicSpec& t, const QosProfile& q, EventHandler h) override {
     const auto& ts = support_for(t.type->name);
     return std::make_unique<CyWriter>(p_, topic_for(t, ts), ts, q, std::move(h), t.name);
   }
-  std::unique_ptr<RawReader> create_reader(const TopicSpec& t, const QosProfile& q,
-                                           ReaderHooks hooks) override {
+  std::unique_ptr<RawReader> create_reader(const TopicSpec& t, const QosProfile& q, ReaderHooks hooks) override {
     const auto& ts = support_for(t.type->name);
     return std::make_unique<CyReader>(p_, topic_for(t, ts), ts, q, std::move(hooks), t.name);
   }
@@ -611,9 +602,13 @@ class CyParticipant : public Participant {
     for (const bool writer : {true, false}) {
       read_all(writer ? pubs_ : subs_, [&](void* s) {
         auto* e = static_cast<dds_builtintopic_endpoint_t*>(s);
-        DiscoveredEndpoint d{writer, e->topic_name ? e->topic_name : "",
-                             e->type_name ? e->type_name : "", to_guid(e->key),
-                             to_guid(e->participant_key), {}, {}};
+        DiscoveredEndpoint d{writer,
+                             e->topic_name ? e->topic_name : "",
+                             e->type_name ? e->type_name : "",
+                             to_guid(e->key),
+                             to_guid(e->participant_key),
+                             {},
+                             {}};
         auto it = part_ud.find(d.participant);
         if (it != part_ud.end()) {
           d.participant_name = user_data_field(it->second, "name");
@@ -657,8 +652,8 @@ class CyParticipant : public Participant {
     if (it != topics_.end()) return it->second;
     const dds_entity_t topic = dds_create_topic(p_, ts.desc, t.name.c_str(), nullptr, nullptr);
     if (topic < 0) {
-      throw ConfigError("Cyclone DDS: cannot create topic '" + t.name + "' of type " + ts.name +
-                        ": " + dds_strretcode(topic));
+      throw ConfigError("Cyclone DDS: cannot create topic '" + t.name + "' of type " + ts.name + ": " +
+                        dds_strretcode(topic));
     }
     topics_[t.name] = topic;
     return topic;
@@ -677,8 +672,8 @@ class CyParticipant : public Participant {
 // What Cyclone's receive path does with a payload (serdata_default_from_ser: the encoding
 // identifier, then dds_stream_normalize over the type's ops), then what take() does
 // (dds_stream_read into idlc's struct, then the converter).
-bool decode_as_reader(const types::TypeEntry& type, const std::uint8_t* cdr, std::size_t size,
-                    void* out, std::string* why) {
+bool decode_as_reader(const types::TypeEntry& type, const std::uint8_t* cdr, std::size_t size, void* out,
+                      std::string* why) {
   const auto& ts = support_for(type.name);
   auto fail = [&](const std::string& w) {
     if (why) *why = w;
@@ -689,8 +684,8 @@ bool decode_as_reader(const types::TypeEntry& type, const std::uint8_t* cdr, std
   std::vector<char> body(cdr + 4, cdr + size);
   const bool bswap = (cdr[1] == 1) != (DDSRT_ENDIAN == DDSRT_LITTLE_ENDIAN);
   uint32_t off = 0;
-  if (body.empty() || dds_stream_normalize_data(body.data(), &off, static_cast<uint32_t>(body.size()),
-                                                bswap, 1, ts.desc->m_ops) == nullptr) {
+  if (body.empty() || dds_stream_normalize_data(body.data(), &off, static_cast<uint32_t>(body.size()), bswap, 1,
+                                                ts.desc->m_ops) == nullptr) {
     return fail("Cyclone DDS could not deserialize it (normalize)");
   }
   void* sample = dds_alloc(ts.c_size);
@@ -706,8 +701,7 @@ bool decode_as_reader(const types::TypeEntry& type, const std::uint8_t* cdr, std
 
 const char* version() { return DDS_VERSION; }
 
-std::unique_ptr<Participant> make_participant(const ParticipantConfig& cfg,
-                                              const ParticipantSettings& s,
+std::unique_ptr<Participant> make_participant(const ParticipantConfig& cfg, const ParticipantSettings& s,
                                               std::shared_ptr<const QosFile> qos) {
   return std::make_unique<CyParticipant>(cfg, s, std::move(qos));
 }

@@ -11,8 +11,10 @@
 //    take_next_sample() and ended every Fast DDS reader of the topic (issue 23 item 1). Here a
 //    payload is checked (marc::types::cdr_check) before fastcdr sees it, any exception is
 //    caught, and the reader drops, counts and reports the sample.
-#include <fastdds/dds/domain/DomainParticipant.hpp>
+#include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
 #include <fastrtps/config.h>
+#include <fastrtps/utils/IPLocator.h>
+#include <fastdds/dds/domain/DomainParticipant.hpp>
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fastdds/dds/domain/DomainParticipantListener.hpp>
 #include <fastdds/dds/publisher/DataWriter.hpp>
@@ -24,8 +26,6 @@
 #include <fastdds/dds/subscriber/Subscriber.hpp>
 #include <fastdds/dds/topic/Topic.hpp>
 #include <fastdds/dds/topic/TypeSupport.hpp>
-#include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
-#include <fastrtps/utils/IPLocator.h>
 
 #include <atomic>
 #include <cstring>
@@ -69,14 +69,12 @@ Guid to_guid(const dds::InstanceHandle_t& h) {
 
 template <class Q>
 void apply_common(const QosProfile& p, Q& q) {
-  q.reliability().kind = p.reliability == Reliability::kReliable ? dds::RELIABLE_RELIABILITY_QOS
-                                                                 : dds::BEST_EFFORT_RELIABILITY_QOS;
+  q.reliability().kind =
+      p.reliability == Reliability::kReliable ? dds::RELIABLE_RELIABILITY_QOS : dds::BEST_EFFORT_RELIABILITY_QOS;
   q.reliability().max_blocking_time = to_fast(p.max_blocking_time);
-  q.durability().kind = p.durability == Durability::kTransientLocal
-                            ? dds::TRANSIENT_LOCAL_DURABILITY_QOS
-                            : dds::VOLATILE_DURABILITY_QOS;
-  q.history().kind = p.history == HistoryKind::kKeepAll ? dds::KEEP_ALL_HISTORY_QOS
-                                                        : dds::KEEP_LAST_HISTORY_QOS;
+  q.durability().kind =
+      p.durability == Durability::kTransientLocal ? dds::TRANSIENT_LOCAL_DURABILITY_QOS : dds::VOLATILE_DURABILITY_QOS;
+  q.history().kind = p.history == HistoryKind::kKeepAll ? dds::KEEP_ALL_HISTORY_QOS : dds::KEEP_LAST_HISTORY_QOS;
   q.history().depth = p.depth;
   q.deadline().period = to_fast(p.deadline);
   q.liveliness().kind = p.liveliness == LivelinessKind::kAutomatic ? dds::AUTOMATIC_LIVELINESS_QOS
@@ -86,17 +84,14 @@ void apply_common(const QosProfile& p, Q& q) {
   q.liveliness().lease_duration = to_fast(p.liveliness_lease);
   // Fast DDS needs announcement_period < lease: assert 4 times per lease.
   q.liveliness().announcement_period =
-      p.liveliness_lease == kInfinite ? eprosima::fastrtps::c_TimeInfinite
-                                      : to_fast(p.liveliness_lease / 4);
-  q.ownership().kind = p.ownership == Ownership::kExclusive ? dds::EXCLUSIVE_OWNERSHIP_QOS
-                                                            : dds::SHARED_OWNERSHIP_QOS;
+      p.liveliness_lease == kInfinite ? eprosima::fastrtps::c_TimeInfinite : to_fast(p.liveliness_lease / 4);
+  q.ownership().kind = p.ownership == Ownership::kExclusive ? dds::EXCLUSIVE_OWNERSHIP_QOS : dds::SHARED_OWNERSHIP_QOS;
   q.latency_budget().duration = to_fast(p.latency_budget);
   q.lifespan().duration = to_fast(p.lifespan);
   // Fast DDS uses 0 for "unlimited" (LENGTH_UNLIMITED = -1 also accepted in 2.9).
   q.resource_limits().max_samples = p.max_samples > 0 ? p.max_samples : 0;
   q.resource_limits().max_instances = p.max_instances > 0 ? p.max_instances : 0;
-  q.resource_limits().max_samples_per_instance =
-      p.max_samples_per_instance > 0 ? p.max_samples_per_instance : 0;
+  q.resource_limits().max_samples_per_instance = p.max_samples_per_instance > 0 ? p.max_samples_per_instance : 0;
   q.data_sharing().off();
 }
 
@@ -104,14 +99,12 @@ template <class Q>
 QosProfile read_common(const Q& q, const std::string& name) {
   QosProfile p;
   p.name = name;
-  p.reliability = q.reliability().kind == dds::RELIABLE_RELIABILITY_QOS ? Reliability::kReliable
-                                                                        : Reliability::kBestEffort;
+  p.reliability =
+      q.reliability().kind == dds::RELIABLE_RELIABILITY_QOS ? Reliability::kReliable : Reliability::kBestEffort;
   p.max_blocking_time = from_fast(q.reliability().max_blocking_time);
-  p.durability = q.durability().kind == dds::TRANSIENT_LOCAL_DURABILITY_QOS
-                     ? Durability::kTransientLocal
-                     : Durability::kVolatile;
-  p.history = q.history().kind == dds::KEEP_ALL_HISTORY_QOS ? HistoryKind::kKeepAll
-                                                            : HistoryKind::kKeepLast;
+  p.durability =
+      q.durability().kind == dds::TRANSIENT_LOCAL_DURABILITY_QOS ? Durability::kTransientLocal : Durability::kVolatile;
+  p.history = q.history().kind == dds::KEEP_ALL_HISTORY_QOS ? HistoryKind::kKeepAll : HistoryKind::kKeepLast;
   p.depth = q.history().depth;
   p.deadline = from_fast(q.deadline().period);
   p.liveliness = q.liveliness().kind == dds::AUTOMATIC_LIVELINESS_QOS ? LivelinessKind::kAutomatic
@@ -119,8 +112,7 @@ QosProfile read_common(const Q& q, const std::string& name) {
                      ? LivelinessKind::kManualByParticipant
                      : LivelinessKind::kManualByTopic;
   p.liveliness_lease = from_fast(q.liveliness().lease_duration);
-  p.ownership = q.ownership().kind == dds::EXCLUSIVE_OWNERSHIP_QOS ? Ownership::kExclusive
-                                                                   : Ownership::kShared;
+  p.ownership = q.ownership().kind == dds::EXCLUSIVE_OWNERSHIP_QOS ? Ownership::kExclusive : Ownership::kShared;
   p.latency_budget = from_fast(q.latency_budget().duration);
   p.lifespan = from_fast(q.lifespan().duration);
   auto lim = [](int32_t v) { return v > 0 ? v : -1; };
@@ -143,8 +135,7 @@ thread_local DecodeFailure t_decode;
 // A fastddsgen TopicDataType that never throws and never lets a malformed payload reach fastcdr.
 class GuardedType : public dds::TopicDataType {
  public:
-  GuardedType(dds::TopicDataType* inner, const types::TypeEntry& entry)
-      : inner_(inner), entry_(entry) {
+  GuardedType(dds::TopicDataType* inner, const types::TypeEntry& entry) : inner_(inner), entry_(entry) {
     setName(inner_->getName());
     m_typeSize = inner_->m_typeSize;
     m_isGetKeyDefined = inner_->m_isGetKeyDefined;
@@ -254,15 +245,13 @@ class WriterListener : public dds::DataWriterListener {
     e.remote = to_guid(s.last_subscription_handle);
     emit(e);
   }
-  void on_offered_deadline_missed(dds::DataWriter*,
-                                  const dds::OfferedDeadlineMissedStatus& s) override {
+  void on_offered_deadline_missed(dds::DataWriter*, const dds::OfferedDeadlineMissedStatus& s) override {
     Event e{EventKind::kOfferedDeadlineMissed, topic_};
     e.total = s.total_count;
     e.change = s.total_count_change;
     emit(e);
   }
-  void on_offered_incompatible_qos(dds::DataWriter*,
-                                   const dds::OfferedIncompatibleQosStatus& s) override {
+  void on_offered_incompatible_qos(dds::DataWriter*, const dds::OfferedIncompatibleQosStatus& s) override {
     Event e{EventKind::kIncompatibleQos, topic_};
     e.total = s.total_count;
     e.detail = "policy id " + std::to_string(s.last_policy_id);
@@ -284,8 +273,7 @@ class WriterListener : public dds::DataWriterListener {
 
 class ReaderListener : public dds::DataReaderListener {
  public:
-  ReaderListener(std::string topic, ReaderHooks hooks)
-      : topic_(std::move(topic)), hooks_(std::move(hooks)) {}
+  ReaderListener(std::string topic, ReaderHooks hooks) : topic_(std::move(topic)), hooks_(std::move(hooks)) {}
   void on_data_available(dds::DataReader*) override {
     if (hooks_.on_data) hooks_.on_data();
     if (hooks_.waker) hooks_.waker->notify();
@@ -298,8 +286,7 @@ class ReaderListener : public dds::DataReaderListener {
     e.remote = to_guid(s.last_publication_handle);
     emit(e);
   }
-  void on_requested_deadline_missed(dds::DataReader*,
-                                    const dds::RequestedDeadlineMissedStatus& s) override {
+  void on_requested_deadline_missed(dds::DataReader*, const dds::RequestedDeadlineMissedStatus& s) override {
     Event e{EventKind::kRequestedDeadlineMissed, topic_};
     e.total = s.total_count;
     e.change = s.total_count_change;
@@ -319,8 +306,7 @@ class ReaderListener : public dds::DataReaderListener {
     e.change = s.total_count_change;
     emit(e);
   }
-  void on_requested_incompatible_qos(dds::DataReader*,
-                                     const dds::RequestedIncompatibleQosStatus& s) override {
+  void on_requested_incompatible_qos(dds::DataReader*, const dds::RequestedIncompatibleQosStatus& s) override {
     Event e{EventKind::kIncompatibleQos, topic_};
     e.total = s.total_count;
     e.detail = "policy id " + std::to_string(s.last_policy_id);
@@ -346,8 +332,7 @@ class ReaderListener : public dds::DataReaderListener {
 
 class FastWriter : public RawWriter {
  public:
-  FastWriter(dds::Publisher* pub, dds::DataWriter* w, std::unique_ptr<WriterListener> l,
-             std::string profile)
+  FastWriter(dds::Publisher* pub, dds::DataWriter* w, std::unique_ptr<WriterListener> l, std::string profile)
       : pub_(pub), w_(w), listener_(std::move(l)), profile_(std::move(profile)) {}
   ~FastWriter() override {
     w_->set_listener(nullptr);
@@ -385,8 +370,7 @@ class FastWriter : public RawWriter {
 class FastReader : public RawReader {
  public:
   static constexpr int kMaxUndecodablePerTake = 1024;
-  FastReader(dds::Subscriber* sub, dds::DataReader* r, std::unique_ptr<ReaderListener> l,
-             std::string profile)
+  FastReader(dds::Subscriber* sub, dds::DataReader* r, std::unique_ptr<ReaderListener> l, std::string profile)
       : sub_(sub), r_(r), listener_(std::move(l)), profile_(std::move(profile)) {}
   ~FastReader() override {
     r_->set_listener(nullptr);
@@ -415,17 +399,14 @@ class FastReader : public RawReader {
       }
       if (rc != ReturnCode_t::RETCODE_OK) return false;
       info.valid_data = si.valid_data;
-      info.instance_state = si.instance_state == dds::ALIVE_INSTANCE_STATE ? InstanceState::kAlive
-                            : si.instance_state == dds::NOT_ALIVE_DISPOSED_INSTANCE_STATE
-                                ? InstanceState::kDisposed
-                                : InstanceState::kNoWriters;
+      info.instance_state = si.instance_state == dds::ALIVE_INSTANCE_STATE                ? InstanceState::kAlive
+                            : si.instance_state == dds::NOT_ALIVE_DISPOSED_INSTANCE_STATE ? InstanceState::kDisposed
+                                                                                          : InstanceState::kNoWriters;
       info.source_timestamp_ns =
-          static_cast<std::int64_t>(si.source_timestamp.seconds()) * 1000000000 +
-          si.source_timestamp.nanosec();
+          static_cast<std::int64_t>(si.source_timestamp.seconds()) * 1000000000 + si.source_timestamp.nanosec();
       info.reception_timestamp_ns = now_ns();
       // A data sample names its writer; an instance-state change only has the handle.
-      info.writer = si.valid_data ? to_guid(si.sample_identity.writer_guid())
-                                  : to_guid(si.publication_handle);
+      info.writer = si.valid_data ? to_guid(si.sample_identity.writer_guid()) : to_guid(si.publication_handle);
       return true;
     }
     return false;
@@ -449,7 +430,7 @@ class FastReader : public RawReader {
   Guid guid() const override { return to_guid(r_->guid()); }
 
  private:
-  void undecodable_seen(const Guid& writer, std::string why) {
+  void undecodable_seen(const Guid& writer, const std::string& why) {
     std::uint64_t n;
     {
       std::lock_guard<std::mutex> lk(undecodable_m_);
@@ -492,8 +473,7 @@ class FastBytesWriter : public BytesWriter {
 
 class DiscoveryListener : public dds::DomainParticipantListener {
  public:
-  void on_participant_discovery(dds::DomainParticipant*,
-                                rtps::ParticipantDiscoveryInfo&& info) override {
+  void on_participant_discovery(dds::DomainParticipant*, rtps::ParticipantDiscoveryInfo&& info) override {
     std::lock_guard<std::mutex> lk(m_);
     const Guid g = to_guid(info.info.m_guid);
     if (info.status == rtps::ParticipantDiscoveryInfo::DISCOVERED_PARTICIPANT ||
@@ -508,19 +488,19 @@ class DiscoveryListener : public dds::DomainParticipantListener {
     }
   }
   void on_publisher_discovery(dds::DomainParticipant*, rtps::WriterDiscoveryInfo&& info) override {
-    endpoint(true, info.status == rtps::WriterDiscoveryInfo::DISCOVERED_WRITER ||
-                       info.status == rtps::WriterDiscoveryInfo::CHANGED_QOS_WRITER,
-             to_guid(info.info.guid()), info.info.topicName().to_string(),
-             info.info.typeName().to_string(),
+    endpoint(true,
+             info.status == rtps::WriterDiscoveryInfo::DISCOVERED_WRITER ||
+                 info.status == rtps::WriterDiscoveryInfo::CHANGED_QOS_WRITER,
+             to_guid(info.info.guid()), info.info.topicName().to_string(), info.info.typeName().to_string(),
              info.info.m_qos.m_reliability.kind == dds::RELIABLE_RELIABILITY_QOS,
              info.info.m_qos.m_durability.kind == dds::TRANSIENT_LOCAL_DURABILITY_QOS,
              from_fast(info.info.m_qos.m_deadline.period));
   }
   void on_subscriber_discovery(dds::DomainParticipant*, rtps::ReaderDiscoveryInfo&& info) override {
-    endpoint(false, info.status == rtps::ReaderDiscoveryInfo::DISCOVERED_READER ||
-                        info.status == rtps::ReaderDiscoveryInfo::CHANGED_QOS_READER,
-             to_guid(info.info.guid()), info.info.topicName().to_string(),
-             info.info.typeName().to_string(),
+    endpoint(false,
+             info.status == rtps::ReaderDiscoveryInfo::DISCOVERED_READER ||
+                 info.status == rtps::ReaderDiscoveryInfo::CHANGED_QOS_READER,
+             to_guid(info.info.guid()), info.info.topicName().to_string(), info.info.typeName().to_string(),
              info.info.m_qos.m_reliability.kind == dds::RELIABLE_RELIABILITY_QOS,
              info.info.m_qos.m_durability.kind == dds::TRANSIENT_LOCAL_DURABILITY_QOS,
              from_fast(info.info.m_qos.m_deadline.period));
@@ -545,8 +525,8 @@ class DiscoveryListener : public dds::DomainParticipantListener {
     std::string user_data;
     std::string vendor;
   };
-  void endpoint(bool writer, bool alive, const Guid& g, std::string topic, std::string type,
-                bool reliable, bool durable, Duration deadline) {
+  void endpoint(bool writer, bool alive, const Guid& g, std::string topic, std::string type, bool reliable,
+                bool durable, Duration deadline) {
     std::lock_guard<std::mutex> lk(m_);
     if (!alive) {
       eps_.erase(g);
@@ -565,8 +545,7 @@ class DiscoveryListener : public dds::DomainParticipantListener {
 
 class FastParticipant : public Participant {
  public:
-  FastParticipant(const ParticipantConfig& cfg, const ParticipantSettings& s,
-                  std::shared_ptr<const QosFile> qos)
+  FastParticipant(const ParticipantConfig& cfg, const ParticipantSettings& s, std::shared_ptr<const QosFile> qos)
       : Participant(std::move(qos)), name_(cfg.name), domain_(cfg.domain) {
     auto* factory = dds::DomainParticipantFactory::get_instance();
     dds::DomainParticipantQos pq = dds::PARTICIPANT_QOS_DEFAULT;
@@ -597,11 +576,11 @@ class FastParticipant : public Participant {
         pq.wire_protocol().builtin.initialPeersList.push_back(loc);
       }
     }
-    participant_ = factory->create_participant(static_cast<dds::DomainId_t>(cfg.domain), pq,
-                                               &discovery_, dds::StatusMask::none());
+    participant_ =
+        factory->create_participant(static_cast<dds::DomainId_t>(cfg.domain), pq, &discovery_, dds::StatusMask::none());
     if (!participant_) {
-      throw std::runtime_error("Fast DDS: create_participant failed on domain " +
-                               std::to_string(cfg.domain) + " (interface " + s.interface + ")");
+      throw std::runtime_error("Fast DDS: create_participant failed on domain " + std::to_string(cfg.domain) +
+                               " (interface " + s.interface + ")");
     }
     heartbeat_ = s.heartbeat_period;
     publisher_ = participant_->create_publisher(dds::PUBLISHER_QOS_DEFAULT);
@@ -621,8 +600,7 @@ class FastParticipant : public Participant {
   const std::string& name() const override { return name_; }
   Guid guid() const override { return to_guid(participant_->guid()); }
 
-  std::unique_ptr<RawWriter> create_writer(const TopicSpec& t, const QosProfile& p,
-                                           EventHandler h) override {
+  std::unique_ptr<RawWriter> create_writer(const TopicSpec& t, const QosProfile& p, EventHandler h) override {
     dds::Topic* topic = topic_for(t);
     dds::DataWriterQos q = dds::DATAWRITER_QOS_DEFAULT;
     apply_common(p, q);
@@ -635,22 +613,20 @@ class FastParticipant : public Participant {
     auto l = std::make_unique<WriterListener>(t.name, std::move(h));
     dds::DataWriter* w = publisher_->create_datawriter(topic, q, l.get(), dds::StatusMask::all());
     if (!w) {
-      throw ConfigError("Fast DDS refused the writer QoS of profile '" + p.name + "' on topic " +
-                        t.name + " (see its log above)");
+      throw ConfigError("Fast DDS refused the writer QoS of profile '" + p.name + "' on topic " + t.name +
+                        " (see its log above)");
     }
     return std::make_unique<FastWriter>(publisher_, w, std::move(l), p.name);
   }
 
-  std::unique_ptr<RawReader> create_reader(const TopicSpec& t, const QosProfile& p,
-                                           ReaderHooks hooks) override {
+  std::unique_ptr<RawReader> create_reader(const TopicSpec& t, const QosProfile& p, ReaderHooks hooks) override {
     dds::Topic* topic = topic_for(t);
     dds::DataReaderQos q = dds::DATAREADER_QOS_DEFAULT;
     apply_common(p, q);
     auto l = std::make_unique<ReaderListener>(t.name, std::move(hooks));
     dds::DataReader* r = subscriber_->create_datareader(topic, q, l.get(), dds::StatusMask::all());
     if (!r) {
-      throw ConfigError("Fast DDS refused the reader QoS of profile '" + p.name + "' on topic " +
-                        t.name);
+      throw ConfigError("Fast DDS refused the reader QoS of profile '" + p.name + "' on topic " + t.name);
     }
     return std::make_unique<FastReader>(subscriber_, r, std::move(l), p.name);
   }
@@ -674,8 +650,7 @@ class FastParticipant : public Participant {
         bytes_types_[type] = ts;
       }
       auto it = topics_.find(t.name);
-      topic = it != topics_.end() ? it->second
-                                  : participant_->create_topic(t.name, type, dds::TOPIC_QOS_DEFAULT);
+      topic = it != topics_.end() ? it->second : participant_->create_topic(t.name, type, dds::TOPIC_QOS_DEFAULT);
       if (!topic) throw ConfigError("Fast DDS: cannot create topic '" + t.name + "'");
       topics_[t.name] = topic;
     }
@@ -737,8 +712,8 @@ const FastTypeSupport* find_support(const std::string& type_name) {
   return nullptr;
 }
 
-bool decode_as_reader(const types::TypeEntry& type, const std::uint8_t* cdr, std::size_t size,
-                      void* out, std::string* why) {
+bool decode_as_reader(const types::TypeEntry& type, const std::uint8_t* cdr, std::size_t size, void* out,
+                      std::string* why) {
   static std::mutex m;
   static std::map<std::string, std::unique_ptr<dds::TopicDataType>> cache;
   dds::TopicDataType* t;
@@ -759,8 +734,7 @@ bool decode_as_reader(const types::TypeEntry& type, const std::uint8_t* cdr, std
 
 const char* version() { return FASTRTPS_VERSION_STR; }
 
-std::unique_ptr<Participant> make_participant(const ParticipantConfig& cfg,
-                                              const ParticipantSettings& s,
+std::unique_ptr<Participant> make_participant(const ParticipantConfig& cfg, const ParticipantSettings& s,
                                               std::shared_ptr<const QosFile> qos) {
   return std::make_unique<FastParticipant>(cfg, s, std::move(qos));
 }

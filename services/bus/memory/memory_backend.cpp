@@ -162,7 +162,7 @@ struct WriterCore : EndpointCore, std::enable_shared_from_this<WriterCore> {
   bool alive = true;
   std::set<ReaderCore*> matched;
   std::int32_t lost_total = 0;
-  Ring history;  // TRANSIENT_LOCAL: what a late joiner gets
+  Ring history;     // TRANSIENT_LOCAL: what a late joiner gets
   std::mutex cb_m;  // serializes this writer's event listener
 };
 
@@ -258,8 +258,8 @@ void run(Notification& n) {
   if (r.hooks.waker) r.hooks.waker->notify();
 }
 
-Event event(EventKind k, const std::string& topic, std::int32_t total, std::int32_t current,
-            std::int32_t change, const Guid& remote) {
+Event event(EventKind k, const std::string& topic, std::int32_t total, std::int32_t current, std::int32_t change,
+            const Guid& remote) {
   Event e{k, topic};
   e.total = total;
   e.current = current;
@@ -270,27 +270,23 @@ Event event(EventKind k, const std::string& topic, std::int32_t total, std::int3
 
 void liveliness_event(const std::shared_ptr<ReaderCore>& r, const WriterCore& w, int change) {
   const int alive = r->alive_writers();
-  Event e = event(EventKind::kLivelinessChanged, r->topic, ++r->liveliness_total, alive, change,
-                  w.guid);
+  Event e = event(EventKind::kLivelinessChanged, r->topic, ++r->liveliness_total, alive, change, w.guid);
   e.not_alive = static_cast<std::int32_t>(r->matched.size()) - alive;
   queue_event(r, std::move(e));
 }
 
 // Puts one sample (or instance-state change) into r's queue under its history QoS. Caller holds
 // the domain's mutex. False when the reader's resource limits refused it.
-bool enqueue(ReaderCore& r, const std::uint8_t* cdr, std::size_t size, const SampleInfo& info,
-             std::uint64_t key) {
+bool enqueue(ReaderCore& r, const std::uint8_t* cdr, std::size_t size, const SampleInfo& info, std::uint64_t key) {
   std::lock_guard<std::mutex> lk(r.q_m);
   const bool data = size > 0;
   if (data && r.qos.history == HistoryKind::kKeepLast) {
     const auto depth = static_cast<std::size_t>(std::max(1, r.qos.depth));
     while (r.queue.count_key(key) >= depth) r.queue.erase(r.queue.oldest_of(key));
   } else if (data) {
-    const bool full = r.qos.max_samples > 0 &&
-                      r.queue.size() >= static_cast<std::size_t>(r.qos.max_samples);
+    const bool full = r.qos.max_samples > 0 && r.queue.size() >= static_cast<std::size_t>(r.qos.max_samples);
     const bool inst_full = r.qos.max_samples_per_instance > 0 &&
-                           r.queue.count_key(key) >=
-                               static_cast<std::size_t>(r.qos.max_samples_per_instance);
+                           r.queue.count_key(key) >= static_cast<std::size_t>(r.qos.max_samples_per_instance);
     if (full || inst_full) return false;
   }
   Slot& s = r.queue.push();
@@ -316,11 +312,9 @@ bool owns(ReaderCore& r, const WriterCore& w, std::uint64_t key) {
   return owner == &w;
 }
 
-
 // What a reader of this backend does with a payload: the checked decode (cdr_check inside
 // TypeEntry::deserialize), and only when it fails the structural check again for the reason.
-bool decode(const types::TypeEntry& type, const std::uint8_t* cdr, std::size_t size, void* out,
-            std::string* why) {
+bool decode(const types::TypeEntry& type, const std::uint8_t* cdr, std::size_t size, void* out, std::string* why) {
   if (type.deserialize(cdr, size, out)) return true;
   if (why && type.check_cdr(cdr, size, why)) *why = "the decoder refused the payload";
   return false;
@@ -337,13 +331,12 @@ SampleInfo info_of(const WriterCore& w, bool valid, bus::InstanceState state, st
 }
 
 // One sample of `w` to one matched reader. Caller holds the domain's mutex.
-void deliver(ReaderCore& r, WriterCore& w, const std::uint8_t* cdr, std::size_t size,
-             std::uint64_t key, std::int64_t source_ns) {
+void deliver(ReaderCore& r, WriterCore& w, const std::uint8_t* cdr, std::size_t size, std::uint64_t key,
+             std::int64_t source_ns) {
   r.instances[key].writers.insert(&w);  // allocates for a new instance or writer only
   if (!owns(r, w, key)) return;
   if (!enqueue(r, cdr, size, info_of(w, true, bus::InstanceState::kAlive, source_ns), key)) {
-    queue_event(r.shared_from_this(),
-                event(EventKind::kSampleRejected, r.topic, ++r.rejected_total, 0, 1, w.guid));
+    queue_event(r.shared_from_this(), event(EventKind::kSampleRejected, r.topic, ++r.rejected_total, 0, 1, w.guid));
     return;
   }
   queue_data(r.shared_from_this());
@@ -370,15 +363,12 @@ void match(WriterCore& w, ReaderCore& r) {
   }
   w.matched.insert(&r);
   r.matched.insert(&w);
-  queue_event(w.shared_from_this(),
-              event(EventKind::kPublicationMatched, w.topic, ++w.matched_total,
-                    static_cast<std::int32_t>(w.matched.size()), 1, r.guid));
-  queue_event(r.shared_from_this(),
-              event(EventKind::kSubscriptionMatched, r.topic, ++r.matched_total,
-                    static_cast<std::int32_t>(r.matched.size()), 1, w.guid));
+  queue_event(w.shared_from_this(), event(EventKind::kPublicationMatched, w.topic, ++w.matched_total,
+                                          static_cast<std::int32_t>(w.matched.size()), 1, r.guid));
+  queue_event(r.shared_from_this(), event(EventKind::kSubscriptionMatched, r.topic, ++r.matched_total,
+                                          static_cast<std::int32_t>(r.matched.size()), 1, w.guid));
   if (w.alive) liveliness_event(r.shared_from_this(), w, +1);
-  if (w.qos.durability == Durability::kTransientLocal &&
-      r.qos.durability == Durability::kTransientLocal) {
+  if (w.qos.durability == Durability::kTransientLocal && r.qos.durability == Durability::kTransientLocal) {
     for (std::size_t i = 0; i < w.history.size(); ++i) {
       Slot& s = w.history.at(i);
       deliver(r, w, s.cdr.data(), s.cdr.size(), s.key, s.info.source_timestamp_ns);
@@ -390,8 +380,7 @@ void unmatch(WriterCore& w, ReaderCore& r) {
   if (!w.matched.count(&r)) return;
   if (w.alive) {  // the writer leaves the alive count; it was never among the not-alive ones
     const int alive = r.alive_writers();
-    Event e = event(EventKind::kLivelinessChanged, r.topic, ++r.liveliness_total, alive - 1, -1,
-                    w.guid);
+    Event e = event(EventKind::kLivelinessChanged, r.topic, ++r.liveliness_total, alive - 1, -1, w.guid);
     e.not_alive = static_cast<std::int32_t>(r.matched.size()) - alive;
     queue_event(r.shared_from_this(), std::move(e));
   }
@@ -402,12 +391,10 @@ void unmatch(WriterCore& w, ReaderCore& r) {
       state_change(r, w, key, bus::InstanceState::kNoWriters);
     }
   }
-  queue_event(w.shared_from_this(),
-              event(EventKind::kPublicationMatched, w.topic, w.matched_total,
-                    static_cast<std::int32_t>(w.matched.size()), -1, r.guid));
-  queue_event(r.shared_from_this(),
-              event(EventKind::kSubscriptionMatched, r.topic, r.matched_total,
-                    static_cast<std::int32_t>(r.matched.size()), -1, w.guid));
+  queue_event(w.shared_from_this(), event(EventKind::kPublicationMatched, w.topic, w.matched_total,
+                                          static_cast<std::int32_t>(w.matched.size()), -1, r.guid));
+  queue_event(r.shared_from_this(), event(EventKind::kSubscriptionMatched, r.topic, r.matched_total,
+                                          static_cast<std::int32_t>(r.matched.size()), -1, w.guid));
 }
 
 // The writer is alive again (a write or an assertion after memory::stall).
@@ -421,8 +408,7 @@ void lose_liveliness(WriterCore& w) {
   if (!w.alive) return;
   w.alive = false;
   for (ReaderCore* r : w.matched) liveliness_event(r->shared_from_this(), w, -1);
-  queue_event(w.shared_from_this(),
-              event(EventKind::kLivelinessLost, w.topic, ++w.lost_total, 0, 1, {}));
+  queue_event(w.shared_from_this(), event(EventKind::kLivelinessLost, w.topic, ++w.lost_total, 0, 1, {}));
 }
 
 void remove_writer(Domain& d, WriterCore& w) {
@@ -504,8 +490,7 @@ int matched_count_of(const Core& c) {
 // What a typed writer and a bytes writer share: registration, publishing bytes, removal.
 class WriterHandle {
  public:
-  WriterHandle(const std::shared_ptr<PartCore>& part, const TopicSpec& t, const QosProfile& q,
-               EventHandler h)
+  WriterHandle(const std::shared_ptr<PartCore>& part, const TopicSpec& t, const QosProfile& q, EventHandler h)
       : core_(std::make_shared<WriterCore>()) {
     core_->on_event = std::move(h);
     attach(*core_, part, t, q);
@@ -540,8 +525,7 @@ class WriterHandle {
     std::lock_guard<std::mutex> lk(d.m);
     WriterCore& w = *core_;
     if (w.dead || w.part->stalled) return false;
-    for (std::size_t i = w.history.oldest_of(key); i < w.history.size();
-         i = w.history.oldest_of(key)) {
+    for (std::size_t i = w.history.oldest_of(key); i < w.history.size(); i = w.history.oldest_of(key)) {
       w.history.erase(i);
     }
     for (ReaderCore* r : w.matched) {
@@ -558,14 +542,11 @@ class WriterHandle {
   const WriterCore& core() const { return *core_; }
 
  private:
-  static void keep(WriterCore& w, const std::uint8_t* cdr, std::size_t size, std::uint64_t key,
-                   std::int64_t src) {
+  static void keep(WriterCore& w, const std::uint8_t* cdr, std::size_t size, std::uint64_t key, std::int64_t src) {
     if (w.qos.history == HistoryKind::kKeepLast) {
-      const auto depth = static_cast<std::size_t>(
-          std::max(1, std::max(w.qos.depth, w.qos.durability_service_depth)));
+      const auto depth = static_cast<std::size_t>(std::max(1, std::max(w.qos.depth, w.qos.durability_service_depth)));
       while (w.history.count_key(key) >= depth) w.history.erase(w.history.oldest_of(key));
-    } else if (w.qos.max_samples > 0 &&
-               w.history.size() >= static_cast<std::size_t>(w.qos.max_samples)) {
+    } else if (w.qos.max_samples > 0 && w.history.size() >= static_cast<std::size_t>(w.qos.max_samples)) {
       w.history.erase(0);
     }
     Slot& s = w.history.push();
@@ -578,8 +559,7 @@ class WriterHandle {
 
 class MemWriter : public RawWriter {
  public:
-  MemWriter(const std::shared_ptr<PartCore>& part, const TopicSpec& t, const QosProfile& q,
-            EventHandler h)
+  MemWriter(const std::shared_ptr<PartCore>& part, const TopicSpec& t, const QosProfile& q, EventHandler h)
       : h_(part, t, q, std::move(h)), type_(t.type) {}
   bool write(const void* sample) override {
     if (!type_->serialize(sample, buf_)) return false;
@@ -608,8 +588,7 @@ class MemBytesWriter : public BytesWriter {
   MemBytesWriter(const MemBytesWriter&) = delete;
   MemBytesWriter& operator=(const MemBytesWriter&) = delete;
   bool write(const std::uint8_t* cdr, std::size_t size) override {
-    const std::uint64_t key =
-        type_->keyed && type_->deserialize(cdr, size, scratch_) ? type_->key_hash(scratch_) : 0;
+    const std::uint64_t key = type_->keyed && type_->deserialize(cdr, size, scratch_) ? type_->key_hash(scratch_) : 0;
     return h_.publish(cdr, size, key);
   }
   int matched_count() const override { return h_.matched_count(); }
@@ -622,8 +601,7 @@ class MemBytesWriter : public BytesWriter {
 
 class MemReader : public RawReader {
  public:
-  MemReader(const std::shared_ptr<PartCore>& part, const TopicSpec& t, const QosProfile& q,
-            ReaderHooks hooks)
+  MemReader(const std::shared_ptr<PartCore>& part, const TopicSpec& t, const QosProfile& q, ReaderHooks hooks)
       : core_(std::make_shared<ReaderCore>()) {
     core_->hooks = std::move(hooks);
     attach(*core_, part, t, q);
@@ -681,13 +659,22 @@ class MemParticipant : public Participant {
     const auto pid = static_cast<std::uint32_t>(::getpid());
     const std::uint32_t n = d.next_participant++;
     Guid& g = core_->guid;
-    g.bytes = {0x4d, 0x45,  // "ME": not an RTPS vendor id
-               static_cast<std::uint8_t>(pid >> 24), static_cast<std::uint8_t>(pid >> 16),
-               static_cast<std::uint8_t>(pid >> 8), static_cast<std::uint8_t>(pid),
-               static_cast<std::uint8_t>(n >> 24), static_cast<std::uint8_t>(n >> 16),
-               static_cast<std::uint8_t>(n >> 8), static_cast<std::uint8_t>(n),
-               static_cast<std::uint8_t>(cfg.domain >> 8), static_cast<std::uint8_t>(cfg.domain),
-               0x00, 0x00, 0x01, 0xc1};
+    g.bytes = {0x4d,
+               0x45,  // "ME": not an RTPS vendor id
+               static_cast<std::uint8_t>(pid >> 24),
+               static_cast<std::uint8_t>(pid >> 16),
+               static_cast<std::uint8_t>(pid >> 8),
+               static_cast<std::uint8_t>(pid),
+               static_cast<std::uint8_t>(n >> 24),
+               static_cast<std::uint8_t>(n >> 16),
+               static_cast<std::uint8_t>(n >> 8),
+               static_cast<std::uint8_t>(n),
+               static_cast<std::uint8_t>(cfg.domain >> 8),
+               static_cast<std::uint8_t>(cfg.domain),
+               0x00,
+               0x00,
+               0x01,
+               0xc1};
     d.parts.push_back(core_.get());
   }
   ~MemParticipant() override {
@@ -699,16 +686,13 @@ class MemParticipant : public Participant {
   int domain() const override { return core_->domain->id; }
   const std::string& name() const override { return core_->name; }
   Guid guid() const override { return core_->guid; }
-  std::unique_ptr<RawWriter> create_writer(const TopicSpec& t, const QosProfile& q,
-                                           EventHandler h) override {
+  std::unique_ptr<RawWriter> create_writer(const TopicSpec& t, const QosProfile& q, EventHandler h) override {
     return std::make_unique<MemWriter>(core_, t, q, std::move(h));
   }
-  std::unique_ptr<RawReader> create_reader(const TopicSpec& t, const QosProfile& q,
-                                           ReaderHooks hooks) override {
+  std::unique_ptr<RawReader> create_reader(const TopicSpec& t, const QosProfile& q, ReaderHooks hooks) override {
     return std::make_unique<MemReader>(core_, t, q, std::move(hooks));
   }
-  std::unique_ptr<BytesWriter> create_bytes_writer(const TopicSpec& t,
-                                                   const QosProfile& q) override {
+  std::unique_ptr<BytesWriter> create_bytes_writer(const TopicSpec& t, const QosProfile& q) override {
     return std::make_unique<MemBytesWriter>(core_, t, q);
   }
   std::vector<DiscoveredEndpoint> discovered_endpoints() override {
@@ -717,9 +701,8 @@ class MemParticipant : public Participant {
     std::lock_guard<std::mutex> lk(d.m);
     auto add = [&](bool is_writer, const auto& e) {
       if (e.part == core_) return;
-      DiscoveredEndpoint de{is_writer, e.topic, std::string(e.type->name), e.guid,
-                            e.part->guid, e.part->name, "memory", e.qos.reliability,
-                            e.qos.durability, e.qos.deadline};
+      DiscoveredEndpoint de{is_writer,    e.topic,  std::string(e.type->name), e.guid,           e.part->guid,
+                            e.part->name, "memory", e.qos.reliability,         e.qos.durability, e.qos.deadline};
       out.push_back(std::move(de));
     };
     for (const auto& w : d.writers) add(true, *w);
@@ -735,8 +718,7 @@ class MemParticipant : public Participant {
 MemParticipant& memory_participant(Participant& p) {
   auto* m = dynamic_cast<MemParticipant*>(&p);
   if (!m) {
-    throw ConfigError("bus::memory: participant '" + p.name() + "' is a " +
-                      std::string(to_string(p.vendor())) +
+    throw ConfigError("bus::memory: participant '" + p.name() + "' is a " + std::string(to_string(p.vendor())) +
                       " participant; only --dds memory participants can be killed or stalled");
   }
   return *m;
@@ -744,13 +726,12 @@ MemParticipant& memory_participant(Participant& p) {
 
 }  // namespace
 
-std::unique_ptr<Participant> make_participant(const ParticipantConfig& cfg,
-                                              std::shared_ptr<const QosFile> qos) {
+std::unique_ptr<Participant> make_participant(const ParticipantConfig& cfg, std::shared_ptr<const QosFile> qos) {
   return std::make_unique<MemParticipant>(cfg, std::move(qos));
 }
 
-bool decode_as_reader(const types::TypeEntry& type, const std::uint8_t* cdr, std::size_t size,
-                      void* out, std::string* why) {
+bool decode_as_reader(const types::TypeEntry& type, const std::uint8_t* cdr, std::size_t size, void* out,
+                      std::string* why) {
   return decode(type, cdr, size, out, why);
 }
 
@@ -800,8 +781,8 @@ void resume(Participant& p) {
 
 void set_loss(int domain, const std::string& topic, double fraction) {
   if (!(fraction >= 0.0 && fraction <= 1.0)) {
-    throw ConfigError("bus::memory::set_loss: fraction " + std::to_string(fraction) + " on " +
-                      topic + " is outside 0..1");
+    throw ConfigError("bus::memory::set_loss: fraction " + std::to_string(fraction) + " on " + topic +
+                      " is outside 0..1");
   }
   Domain& d = domain_of(domain);
   std::lock_guard<std::mutex> lk(d.m);

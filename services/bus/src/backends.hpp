@@ -11,27 +11,24 @@
 namespace marc::bus {
 namespace fastdds {
 const char* version();
-std::unique_ptr<Participant> make_participant(const ParticipantConfig& cfg,
-                                              const ParticipantSettings& s,
+std::unique_ptr<Participant> make_participant(const ParticipantConfig& cfg, const ParticipantSettings& s,
                                               std::shared_ptr<const QosFile> qos);
-bool decode_as_reader(const types::TypeEntry& type, const std::uint8_t* cdr, std::size_t size,
-                      void* out, std::string* why);
-}
+bool decode_as_reader(const types::TypeEntry& type, const std::uint8_t* cdr, std::size_t size, void* out,
+                      std::string* why);
+}  // namespace fastdds
 namespace cyclone {
 const char* version();
-std::unique_ptr<Participant> make_participant(const ParticipantConfig& cfg,
-                                              const ParticipantSettings& s,
+std::unique_ptr<Participant> make_participant(const ParticipantConfig& cfg, const ParticipantSettings& s,
                                               std::shared_ptr<const QosFile> qos);
-bool decode_as_reader(const types::TypeEntry& type, const std::uint8_t* cdr, std::size_t size,
-                      void* out, std::string* why);
-}
+bool decode_as_reader(const types::TypeEntry& type, const std::uint8_t* cdr, std::size_t size, void* out,
+                      std::string* why);
+}  // namespace cyclone
 
 namespace memory {
-std::unique_ptr<Participant> make_participant(const ParticipantConfig& cfg,
-                                              std::shared_ptr<const QosFile> qos);
-bool decode_as_reader(const types::TypeEntry& type, const std::uint8_t* cdr, std::size_t size,
-                      void* out, std::string* why);
-}
+std::unique_ptr<Participant> make_participant(const ParticipantConfig& cfg, std::shared_ptr<const QosFile> qos);
+bool decode_as_reader(const types::TypeEntry& type, const std::uint8_t* cdr, std::size_t size, void* out,
+                      std::string* why);
+}  // namespace memory
 
 // Name of an RTPS vendor id (first two bytes of the vendor id).
 std::string vendor_name_of(std::uint8_t hi, std::uint8_t lo);

@@ -19,9 +19,12 @@ std::string vendor_versions() {
 
 std::string_view to_string(Vendor v) {
   switch (v) {
-    case Vendor::kFastDds: return "fastdds";
-    case Vendor::kCycloneDds: return "cyclonedds";
-    case Vendor::kMemory: return "memory";
+    case Vendor::kFastDds:
+      return "fastdds";
+    case Vendor::kCycloneDds:
+      return "cyclonedds";
+    case Vendor::kMemory:
+      return "memory";
   }
   return "?";
 }
@@ -65,9 +68,9 @@ int resolve_domain(const std::optional<int>& cli) {
 
 std::string Guid::str() const {
   char buf[40];
-  std::snprintf(buf, sizeof buf, "%02x%02x%02x%02x.%02x%02x%02x%02x.%02x%02x%02x%02x.%02x%02x%02x%02x",
-                bytes[0], bytes[1], bytes[2], bytes[3], bytes[4], bytes[5], bytes[6], bytes[7],
-                bytes[8], bytes[9], bytes[10], bytes[11], bytes[12], bytes[13], bytes[14], bytes[15]);
+  std::snprintf(buf, sizeof buf, "%02x%02x%02x%02x.%02x%02x%02x%02x.%02x%02x%02x%02x.%02x%02x%02x%02x", bytes[0],
+                bytes[1], bytes[2], bytes[3], bytes[4], bytes[5], bytes[6], bytes[7], bytes[8], bytes[9], bytes[10],
+                bytes[11], bytes[12], bytes[13], bytes[14], bytes[15]);
   return buf;
 }
 
@@ -82,28 +85,36 @@ Guid Guid::participant() const {
 
 std::string_view to_string(EventKind k) {
   switch (k) {
-    case EventKind::kPublicationMatched: return "publication_matched";
-    case EventKind::kSubscriptionMatched: return "subscription_matched";
-    case EventKind::kLivelinessChanged: return "liveliness_changed";
-    case EventKind::kLivelinessLost: return "liveliness_lost";
-    case EventKind::kRequestedDeadlineMissed: return "requested_deadline_missed";
-    case EventKind::kOfferedDeadlineMissed: return "offered_deadline_missed";
-    case EventKind::kSampleLost: return "sample_lost";
-    case EventKind::kSampleRejected: return "sample_rejected";
-    case EventKind::kIncompatibleQos: return "incompatible_qos";
-    case EventKind::kInvalidSample: return "invalid_sample";
+    case EventKind::kPublicationMatched:
+      return "publication_matched";
+    case EventKind::kSubscriptionMatched:
+      return "subscription_matched";
+    case EventKind::kLivelinessChanged:
+      return "liveliness_changed";
+    case EventKind::kLivelinessLost:
+      return "liveliness_lost";
+    case EventKind::kRequestedDeadlineMissed:
+      return "requested_deadline_missed";
+    case EventKind::kOfferedDeadlineMissed:
+      return "offered_deadline_missed";
+    case EventKind::kSampleLost:
+      return "sample_lost";
+    case EventKind::kSampleRejected:
+      return "sample_rejected";
+    case EventKind::kIncompatibleQos:
+      return "incompatible_qos";
+    case EventKind::kInvalidSample:
+      return "invalid_sample";
   }
   return "?";
 }
 
 std::int64_t now_ns() {
-  return std::chrono::duration_cast<std::chrono::nanoseconds>(
-             std::chrono::system_clock::now().time_since_epoch())
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch())
       .count();
 }
 
-std::unique_ptr<Participant> make_participant(const ParticipantConfig& cfg,
-                                              std::shared_ptr<const QosFile> qos) {
+std::unique_ptr<Participant> make_participant(const ParticipantConfig& cfg, std::shared_ptr<const QosFile> qos) {
   if (!qos) throw ConfigError("make_participant: no QoS file given");
   ParticipantSettings settings = cfg.settings ? *cfg.settings : qos->participant();
   // $MARC_IFACE pins the interface when nothing more specific did (a host's processes started
@@ -112,26 +123,31 @@ std::unique_ptr<Participant> make_participant(const ParticipantConfig& cfg,
     if (const char* i = std::getenv("MARC_IFACE"); i != nullptr && *i != '\0') settings.interface = i;
   }
   switch (cfg.vendor) {
-    case Vendor::kFastDds: return fastdds::make_participant(cfg, settings, std::move(qos));
-    case Vendor::kCycloneDds: return cyclone::make_participant(cfg, settings, std::move(qos));
-    case Vendor::kMemory: return memory::make_participant(cfg, std::move(qos));
+    case Vendor::kFastDds:
+      return fastdds::make_participant(cfg, settings, std::move(qos));
+    case Vendor::kCycloneDds:
+      return cyclone::make_participant(cfg, settings, std::move(qos));
+    case Vendor::kMemory:
+      return memory::make_participant(cfg, std::move(qos));
   }
   throw ConfigError("make_participant: unknown vendor");
 }
 
-std::unique_ptr<BytesWriter> Participant::create_bytes_writer(const TopicSpec& topic,
-                                                               const QosProfile&) {
-  throw ConfigError("raw CDR writes on " + topic.name + " need the Fast DDS backend (--dds fastdds): " +
-                    std::string(to_string(vendor())) +
+std::unique_ptr<BytesWriter> Participant::create_bytes_writer(const TopicSpec& topic, const QosProfile&) {
+  throw ConfigError("raw CDR writes on " + topic.name +
+                    " need the Fast DDS backend (--dds fastdds): " + std::string(to_string(vendor())) +
                     " decodes every sample it is given to send and refuses a malformed one");
 }
 
-bool decode(Vendor vendor, const types::TypeEntry& type, const std::uint8_t* cdr, std::size_t size,
-            void* out, std::string* why) {
+bool decode(Vendor vendor, const types::TypeEntry& type, const std::uint8_t* cdr, std::size_t size, void* out,
+            std::string* why) {
   switch (vendor) {
-    case Vendor::kFastDds: return fastdds::decode_as_reader(type, cdr, size, out, why);
-    case Vendor::kCycloneDds: return cyclone::decode_as_reader(type, cdr, size, out, why);
-    case Vendor::kMemory: return memory::decode_as_reader(type, cdr, size, out, why);
+    case Vendor::kFastDds:
+      return fastdds::decode_as_reader(type, cdr, size, out, why);
+    case Vendor::kCycloneDds:
+      return cyclone::decode_as_reader(type, cdr, size, out, why);
+    case Vendor::kMemory:
+      return memory::decode_as_reader(type, cdr, size, out, why);
   }
   return false;
 }
@@ -158,7 +174,6 @@ std::string user_data_field(const std::string& ud, const std::string& key) {
   const auto e = ud.find(';', p + k.size());
   return ud.substr(p + k.size(), e == std::string::npos ? std::string::npos : e - p - k.size());
 }
-
 
 namespace detail {
 namespace {

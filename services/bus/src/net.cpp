@@ -24,8 +24,8 @@ std::string interface_ipv4(const std::string& name) {
   }
   freeifaddrs(list);
   if (found.empty()) {
-    throw ConfigError("network interface '" + name + "' has no IPv4 address here; interfaces: " +
-                      names + " (set participant.interface in the QoS file or --iface)");
+    throw ConfigError("network interface '" + name + "' has no IPv4 address here; interfaces: " + names +
+                      " (set participant.interface in the QoS file or --iface)");
   }
   return found;
 }

@@ -1,5 +1,5 @@
-#include "marc/base/paths.hpp"
 #include "marc/bus/qos.hpp"
+#include "marc/base/paths.hpp"
 #include "marc/bus/yaml_keys.hpp"
 
 #include <yaml-cpp/yaml.h>
@@ -45,8 +45,8 @@ Duration duration_of(const std::string& origin, const YAML::Node& n, const std::
   return *d;
 }
 
-std::int32_t int_of(const std::string& origin, const YAML::Node& n, const std::string& key,
-                    std::int64_t lo, std::int64_t hi) {
+std::int32_t int_of(const std::string& origin, const YAML::Node& n, const std::string& key, std::int64_t lo,
+                    std::int64_t hi) {
   std::int64_t v = 0;
   if (!n.IsScalar() || !YAML::convert<std::int64_t>::decode(n, v) || v < lo || v > hi) {
     fail(origin, n,
@@ -67,11 +67,15 @@ std::int64_t bytes_of(const std::string& origin, const YAML::Node& n, const std:
     v = -1;
   }
   const std::string unit = v >= 0 ? text.substr(used) : "";
-  if (unit == "KiB") v <<= 10;
-  else if (unit == "MiB") v <<= 20;
-  else if (!unit.empty() && unit != "B") v = -1;
+  if (unit == "KiB")
+    v <<= 10;
+  else if (unit == "MiB")
+    v <<= 20;
+  else if (!unit.empty() && unit != "B")
+    v = -1;
   if (v < (64 << 10) || v > (256ll << 20)) {
-    fail(origin, n, "key '" + key + "': '" + text + "' must be a size in [64KiB, 256MiB]; write e.g. 1MiB, 512KiB or 1048576");
+    fail(origin, n,
+         "key '" + key + "': '" + text + "' must be a size in [64KiB, 256MiB]; write e.g. 1MiB, 512KiB or 1048576");
   }
   return v;
 }
@@ -97,14 +101,12 @@ void check_keys(const std::string& origin, const YAML::Node& map, const std::str
   }
 }
 
-void apply_profile(const std::string& origin, const std::string& pname, const YAML::Node& p,
-                   QosProfile& q) {
+void apply_profile(const std::string& origin, const std::string& pname, const YAML::Node& p, QosProfile& q) {
   const std::string ctx = "profile '" + pname + "'";
   check_keys(origin, p, ctx,
-             {"base", "reliability", "max_blocking_time", "durability", "history", "depth",
-              "durability_service_depth", "deadline", "liveliness", "liveliness_lease", "liveliness_assert",
-              "ownership", "ownership_strength", "latency_budget", "lifespan", "max_samples",
-              "max_instances", "max_samples_per_instance"});
+             {"base", "reliability", "max_blocking_time", "durability", "history", "depth", "durability_service_depth",
+              "deadline", "liveliness", "liveliness_lease", "liveliness_assert", "ownership", "ownership_strength",
+              "latency_budget", "lifespan", "max_samples", "max_instances", "max_samples_per_instance"});
   bool service_set = false;
   for (const auto& kv : p) {
     const auto k = kv.first.as<std::string>();
@@ -113,19 +115,16 @@ void apply_profile(const std::string& origin, const std::string& pname, const YA
     if (k == "base") continue;
     if (!v.IsScalar()) fail(origin, v, "key '" + key + "' must be a single value");
     if (k == "reliability") {
-      q.reliability = pick<Reliability>(origin, v, key,
-                                        {{"best_effort", Reliability::kBestEffort},
-                                         {"reliable", Reliability::kReliable}});
+      q.reliability = pick<Reliability>(
+          origin, v, key, {{"best_effort", Reliability::kBestEffort}, {"reliable", Reliability::kReliable}});
     } else if (k == "max_blocking_time") {
       q.max_blocking_time = duration_of(origin, v, key);
     } else if (k == "durability") {
-      q.durability = pick<Durability>(origin, v, key,
-                                      {{"volatile", Durability::kVolatile},
-                                       {"transient_local", Durability::kTransientLocal}});
+      q.durability = pick<Durability>(
+          origin, v, key, {{"volatile", Durability::kVolatile}, {"transient_local", Durability::kTransientLocal}});
     } else if (k == "history") {
       q.history = pick<HistoryKind>(origin, v, key,
-                                    {{"keep_last", HistoryKind::kKeepLast},
-                                     {"keep_all", HistoryKind::kKeepAll}});
+                                    {{"keep_last", HistoryKind::kKeepLast}, {"keep_all", HistoryKind::kKeepAll}});
     } else if (k == "depth") {
       q.depth = int_of(origin, v, key, 1, 100000);
     } else if (k == "durability_service_depth") {
@@ -134,19 +133,17 @@ void apply_profile(const std::string& origin, const std::string& pname, const YA
     } else if (k == "deadline") {
       q.deadline = duration_of(origin, v, key);
     } else if (k == "liveliness") {
-      q.liveliness = pick<LivelinessKind>(
-          origin, v, key,
-          {{"automatic", LivelinessKind::kAutomatic},
-           {"manual_by_participant", LivelinessKind::kManualByParticipant},
-           {"manual_by_topic", LivelinessKind::kManualByTopic}});
+      q.liveliness = pick<LivelinessKind>(origin, v, key,
+                                          {{"automatic", LivelinessKind::kAutomatic},
+                                           {"manual_by_participant", LivelinessKind::kManualByParticipant},
+                                           {"manual_by_topic", LivelinessKind::kManualByTopic}});
     } else if (k == "liveliness_lease") {
       q.liveliness_lease = duration_of(origin, v, key);
     } else if (k == "liveliness_assert") {
       q.liveliness_assert = duration_of(origin, v, key);
     } else if (k == "ownership") {
-      q.ownership = pick<Ownership>(origin, v, key,
-                                    {{"shared", Ownership::kShared},
-                                     {"exclusive", Ownership::kExclusive}});
+      q.ownership =
+          pick<Ownership>(origin, v, key, {{"shared", Ownership::kShared}, {"exclusive", Ownership::kExclusive}});
     } else if (k == "ownership_strength") {
       q.ownership_strength = int_of(origin, v, key, 0, 1000000);
     } else if (k == "latency_budget") {
@@ -167,20 +164,23 @@ void apply_profile(const std::string& origin, const std::string& pname, const YA
   }
   if (q.liveliness_assert > Duration::zero()) {
     if (q.liveliness != LivelinessKind::kManualByTopic) {
-      fail(origin, p, ctx + ": liveliness_assert needs liveliness: manual_by_topic (automatic liveliness is "
-                            "asserted by the vendor itself)");
+      fail(origin, p,
+           ctx +
+               ": liveliness_assert needs liveliness: manual_by_topic (automatic liveliness is "
+               "asserted by the vendor itself)");
     }
     if (q.liveliness_assert == kInfinite || q.liveliness_lease == kInfinite ||
         q.liveliness_assert * 2 > q.liveliness_lease) {
-      fail(origin, p, ctx + ": liveliness_assert must be at most half of a finite liveliness_lease (e.g. lease "
-                            "200ms, assert 50ms)");
+      fail(origin, p,
+           ctx +
+               ": liveliness_assert must be at most half of a finite liveliness_lease (e.g. lease "
+               "200ms, assert 50ms)");
     }
   }
   if (q.max_samples > 0 && q.max_samples_per_instance > q.max_samples) {
     fail(origin, p, ctx + ": max_samples_per_instance exceeds max_samples");
   }
-  if (q.history == HistoryKind::kKeepLast && q.max_samples_per_instance > 0 &&
-      q.depth > q.max_samples_per_instance) {
+  if (q.history == HistoryKind::kKeepLast && q.max_samples_per_instance > 0 && q.depth > q.max_samples_per_instance) {
     fail(origin, p, ctx + ": depth exceeds max_samples_per_instance");
   }
 }
@@ -198,11 +198,16 @@ std::optional<Duration> parse_duration(const std::string& text) {
   }
   const std::string unit = text.substr(pos);
   double scale = 0;
-  if (unit == "s") scale = 1e9;
-  else if (unit == "ms") scale = 1e6;
-  else if (unit == "us") scale = 1e3;
-  else if (unit == "ns") scale = 1;
-  else return std::nullopt;
+  if (unit == "s")
+    scale = 1e9;
+  else if (unit == "ms")
+    scale = 1e6;
+  else if (unit == "us")
+    scale = 1e3;
+  else if (unit == "ns")
+    scale = 1;
+  else
+    return std::nullopt;
   if (!std::isfinite(v) || v < 0 || v * scale > 9.0e18) return std::nullopt;
   return Duration(static_cast<std::int64_t>(std::llround(v * scale)));
 }
@@ -229,28 +234,27 @@ std::string QosProfile::describe() const {
   s << "reliability: " << (reliability == Reliability::kReliable ? "reliable" : "best_effort")
     << "\nmax_blocking_time: " << format_duration(max_blocking_time)
     << "\ndurability: " << (durability == Durability::kTransientLocal ? "transient_local" : "volatile")
-    << "\nhistory: " << (history == HistoryKind::kKeepAll ? "keep_all" : "keep_last")
-    << "\ndepth: " << depth << "\ndurability_service_depth: " << durability_service_depth
-    << "\ndeadline: " << format_duration(deadline) << "\nliveliness: "
-    << (liveliness == LivelinessKind::kAutomatic ? "automatic"
+    << "\nhistory: " << (history == HistoryKind::kKeepAll ? "keep_all" : "keep_last") << "\ndepth: " << depth
+    << "\ndurability_service_depth: " << durability_service_depth << "\ndeadline: " << format_duration(deadline)
+    << "\nliveliness: "
+    << (liveliness == LivelinessKind::kAutomatic             ? "automatic"
         : liveliness == LivelinessKind::kManualByParticipant ? "manual_by_participant"
                                                              : "manual_by_topic")
     << "\nliveliness_lease: " << format_duration(liveliness_lease)
     << "\nliveliness_assert: " << format_duration(liveliness_assert)
     << "\nownership: " << (ownership == Ownership::kExclusive ? "exclusive" : "shared")
-    << "\nownership_strength: " << ownership_strength
-    << "\nlatency_budget: " << format_duration(latency_budget)
+    << "\nownership_strength: " << ownership_strength << "\nlatency_budget: " << format_duration(latency_budget)
     << "\nlifespan: " << format_duration(lifespan) << "\nmax_samples: " << max_samples
-    << "\nmax_instances: " << max_instances
-    << "\nmax_samples_per_instance: " << max_samples_per_instance << "\n";
+    << "\nmax_instances: " << max_instances << "\nmax_samples_per_instance: " << max_samples_per_instance << "\n";
   return s.str();
 }
 
 QosFile QosFile::load(const std::string& path) {
   std::ifstream in(path);
   if (!in) {
-    throw ConfigError(path + ": cannot open the QoS file; pass --qos FILE or set MARC_QOS_FILE "
-                             "to an existing file (the default is qos/marc.qos.yaml)");
+    throw ConfigError(path +
+                      ": cannot open the QoS file; pass --qos FILE or set MARC_QOS_FILE "
+                      "to an existing file (the default is qos/marc.qos.yaml)");
   }
   std::stringstream ss;
   ss << in.rdbuf();
@@ -262,8 +266,7 @@ QosFile QosFile::parse(const std::string& text, const std::string& origin) {
   try {
     root = YAML::Load(text);
   } catch (const YAML::Exception& e) {
-    throw ConfigError(origin + ":" + std::to_string(e.mark.line + 1) +
-                      ": not valid YAML: " + e.msg);
+    throw ConfigError(origin + ":" + std::to_string(e.mark.line + 1) + ": not valid YAML: " + e.msg);
   }
   QosFile f;
   f.origin_ = origin;
@@ -275,8 +278,8 @@ QosFile QosFile::parse(const std::string& text, const std::string& origin) {
   }
   if (const auto p = root["participant"]) {
     check_keys(origin, p, "participant",
-               {"interface", "multicast", "peers", "lease_duration", "announcement_period",
-                "heartbeat_period", "max_participants_per_host", "receive_buffer"});
+               {"interface", "multicast", "peers", "lease_duration", "announcement_period", "heartbeat_period",
+                "max_participants_per_host", "receive_buffer"});
     auto& s = f.participant_;
     if (p["interface"]) s.interface = p["interface"].as<std::string>();
     if (p["multicast"]) s.multicast = bool_of(origin, p["multicast"], "participant: multicast");
@@ -285,16 +288,14 @@ QosFile QosFile::parse(const std::string& text, const std::string& origin) {
       s.peers.clear();
       for (const auto& e : p["peers"]) s.peers.push_back(e.as<std::string>());
     }
-    if (p["lease_duration"])
-      s.lease_duration = duration_of(origin, p["lease_duration"], "participant: lease_duration");
+    if (p["lease_duration"]) s.lease_duration = duration_of(origin, p["lease_duration"], "participant: lease_duration");
     if (p["announcement_period"])
-      s.announcement_period =
-          duration_of(origin, p["announcement_period"], "participant: announcement_period");
+      s.announcement_period = duration_of(origin, p["announcement_period"], "participant: announcement_period");
     if (p["heartbeat_period"])
       s.heartbeat_period = duration_of(origin, p["heartbeat_period"], "participant: heartbeat_period");
     if (p["max_participants_per_host"])
-      s.max_participants_per_host = int_of(origin, p["max_participants_per_host"],
-                                           "participant: max_participants_per_host", 1, 120);
+      s.max_participants_per_host =
+          int_of(origin, p["max_participants_per_host"], "participant: max_participants_per_host", 1, 120);
     if (p["receive_buffer"]) s.receive_buffer = bytes_of(origin, p["receive_buffer"], "participant: receive_buffer");
     if (s.announcement_period >= s.lease_duration) {
       fail(origin, p, "participant: announcement_period must be shorter than lease_duration");
@@ -313,8 +314,7 @@ QosFile QosFile::parse(const std::string& text, const std::string& origin) {
       const auto base = kv.second["base"].as<std::string>();
       auto it = f.profiles_.find(base);
       if (it == f.profiles_.end()) {
-        fail(origin, kv.second["base"],
-             "profile '" + name + "': base '" + base + "' is not defined above it");
+        fail(origin, kv.second["base"], "profile '" + name + "': base '" + base + "' is not defined above it");
       }
       q = it->second;
     }
@@ -339,15 +339,14 @@ QosFile QosFile::parse(const std::string& text, const std::string& origin) {
       }
       // {writer: A, reader: B}: the writers offer A, a plain reader asks B, which A must satisfy.
       if (!kv.second.IsMap() || !kv.second["writer"] || !kv.second["reader"] || kv.second.size() != 2) {
-        fail(origin, kv.second,
-             "topic '" + topic + "': give a profile name, or {writer: PROFILE, reader: PROFILE}");
+        fail(origin, kv.second, "topic '" + topic + "': give a profile name, or {writer: PROFILE, reader: PROFILE}");
       }
       const auto w = known(topic, kv.second["writer"]);
       const auto r = known(topic, kv.second["reader"]);
       if (const char* policy = unmet_request(f.profiles_.at(w), f.profiles_.at(r))) {
         fail(origin, kv.second["reader"],
-             "topic '" + topic + "': reader profile '" + r + "' asks for more (" + policy + ") than writer profile '" + w +
-                 "' offers: its readers would never match; weaken the reader's or strengthen the writer's");
+             "topic '" + topic + "': reader profile '" + r + "' asks for more (" + policy + ") than writer profile '" +
+                 w + "' offers: its readers would never match; weaken the reader's or strengthen the writer's");
       }
       f.topics_[topic] = w;
       if (r != w) f.reader_topics_[topic] = r;
@@ -403,8 +402,7 @@ const QosProfile& QosFile::reader_profile_for_topic(const std::string& topic) co
 const QosProfile& QosFile::profile_for_topic(const std::string& topic) const {
   auto it = topics_.find(topic);
   if (it == topics_.end()) {
-    throw ConfigError(origin_ + ": topic '" + topic +
-                      "' has no profile; add it under 'topics:' in the QoS file");
+    throw ConfigError(origin_ + ": topic '" + topic + "' has no profile; add it under 'topics:' in the QoS file");
   }
   return profile(it->second);
 }

@@ -23,8 +23,7 @@ Offered weakest_offered(const std::vector<DiscoveredEndpoint>& endpoints, const 
   return o;
 }
 
-QosProfile tool_qos(const QosFile& file, const std::string& topic, Reliability rel, Durability dur,
-                    Duration deadline) {
+QosProfile tool_qos(const QosFile& file, const std::string& topic, Reliability rel, Durability dur, Duration deadline) {
   QosProfile q;
   if (file.topics().count(topic)) {
     q = file.profile_for_topic(topic);

@@ -91,11 +91,12 @@ int main(int argc, char** argv) {
       std::printf("odometer: no estimate in %.1f s\n", a.timeout_s);
       return 1;
     }
-    std::printf("odometer: %ld estimates, steps %llu..%llu, moved %.3f m to x %.3f y %.3f, mean vx %.3f m/s; rejected %llu\n",
-                n, static_cast<unsigned long long>(first->stamp().step()),
-                static_cast<unsigned long long>(last->stamp().step()),
-                std::hypot(last->x() - first->x(), last->y() - first->y()), last->x(), last->y(),
-                sum_vx / static_cast<double>(n), static_cast<unsigned long long>(reader.stats().rejected));
+    std::printf(
+        "odometer: %ld estimates, steps %llu..%llu, moved %.3f m to x %.3f y %.3f, mean vx %.3f m/s; rejected %llu\n",
+        n, static_cast<unsigned long long>(first->stamp().step()),
+        static_cast<unsigned long long>(last->stamp().step()),
+        std::hypot(last->x() - first->x(), last->y() - first->y()), last->x(), last->y(),
+        sum_vx / static_cast<double>(n), static_cast<unsigned long long>(reader.stats().rejected));
     return n >= a.count ? 0 : 1;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "marc-odometer: %s\n", e.what());

@@ -21,8 +21,8 @@
 #include "marc/brains/monitor.hpp"
 #include "marc/bus/topics.hpp"
 
-#include <nlohmann/json.hpp>
 #include <yaml-cpp/yaml.h>
+#include <nlohmann/json.hpp>
 
 namespace marc::launch {
 namespace {
@@ -61,8 +61,8 @@ class Observer {
         status_r_(*part_, std::string(topics::kAgentStatus.name), {&waker_, {}}),
         wheel_r_(*part_, std::string(topics::kWheelCommand.name),
                  service::reader_qos(*qos_, topics::kWheelCommand.name, clock_), {&waker_, {}}),
-        est_r_(*part_, std::string(topics::kEstimate.name),
-               service::reader_qos(*qos_, topics::kEstimate.name, clock_), {&waker_, {}}),
+        est_r_(*part_, std::string(topics::kEstimate.name), service::reader_qos(*qos_, topics::kEstimate.name, clock_),
+               {&waker_, {}}),
         ref_r_(*part_, std::string(topics::kReference.name),
                service::reader_qos(*qos_, topics::kReference.name, clock_), {&waker_, {}}),
         fv_r_(*part_, std::string(topics::kFaultVector.name), {&waker_, {}}),
@@ -181,9 +181,11 @@ class Observer {
         seen("estimate", si.writer);
         // The windows whose last step this estimate reaches (the observer reads best effort: a
         // window's last step lost on the way is dated by the next estimate that came).
-        const auto ended = static_cast<std::uint32_t>(std::min<std::uint64_t>(e.stamp().step() / brains::kMonitorWindow, UINT32_MAX));
+        const auto ended =
+            static_cast<std::uint32_t>(std::min<std::uint64_t>(e.stamp().step() / brains::kMonitorWindow, UINT32_MAX));
         std::lock_guard<std::mutex> lk(mu_);
-        if (ended > windows_ended_ + 1000) windows_ended_ = ended - 1;  // a jump (a late start, a forged step): not filled
+        if (ended > windows_ended_ + 1000)
+          windows_ended_ = ended - 1;  // a jump (a late start, a forged step): not filled
         while (windows_ended_ < ended) window_end_.emplace(++windows_ended_, Clock::now());
       }
       estimation::Reference r;
@@ -237,9 +239,9 @@ class Observer {
   bus::Reader<mission::FaultInjection> inject_r_;
   std::mutex mu_;
   std::uint32_t injected_ = 0;
-  std::optional<std::uint32_t> max_window_;  // of the fault vectors (only the loop thread)
+  std::optional<std::uint32_t> max_window_;                // of the fault vectors (only the loop thread)
   std::map<std::uint32_t, Clock::time_point> window_end_;  // window -> its last step's estimate seen
-  std::uint32_t windows_ended_ = 0;  // the newest window in window_end_
+  std::uint32_t windows_ended_ = 0;                        // the newest window in window_end_
   std::map<std::uint32_t, Clock::time_point> window_at_;   // window -> its fault vector seen
   std::map<std::string, std::map<bus::Guid, Clock::time_point>> first_;
   std::map<std::string, bus::Guid> latest_;
@@ -280,7 +282,6 @@ struct PendingKill {
   Clock::time_point at{};
 };
 
-
 std::string join_sep(const std::string& acc, const std::string& sep) { return acc.empty() ? "" : sep; }
 
 std::string seconds(double s) {
@@ -314,7 +315,8 @@ nlohmann::ordered_json plan_json(const ChaosPlan& p) {
   for (const auto& f : p.faults) faults.push_back(f.text);
   nlohmann::ordered_json net = nlohmann::ordered_json::array();
   for (const auto& e : p.net) {
-    net.push_back({{"at_s", e.at_s()}, {"fault", e.fault < p.faults.size() ? p.faults[e.fault].text : ""}, {"on", e.on}});
+    net.push_back(
+        {{"at_s", e.at_s()}, {"fault", e.fault < p.faults.size() ? p.faults[e.fault].text : ""}, {"on", e.on}});
   }
   return {{"seed", p.seed},
           {"system", p.system},
@@ -333,8 +335,9 @@ nlohmann::ordered_json plan_json(const ChaosPlan& p) {
 
 ChaosPlan make_plan(const SystemSpec& spec, const ChaosOptions& opt) {
   if (opt.kills < 0) throw bus::ConfigError("chaos: --kills must be >= 0");
-  if (opt.duration <= opt.warmup) throw bus::ConfigError("chaos: --duration must be longer than the warm-up (" +
-                                                          std::to_string(opt.warmup.count()) + " ms)");
+  if (opt.duration <= opt.warmup)
+    throw bus::ConfigError("chaos: --duration must be longer than the warm-up (" + std::to_string(opt.warmup.count()) +
+                           " ms)");
   if (!opt.net.empty()) {
     bool per_process = false;
     const auto hosts = lab_hosts(spec, &per_process);
@@ -346,7 +349,8 @@ ChaosPlan make_plan(const SystemSpec& spec, const ChaosOptions& opt) {
                                (per_process ? "one host: each process is one; " : "") + "valid: " + valid + ")");
       }
       if (f.kind == NetFault::Kind::kPartition && f.duration >= opt.duration - opt.warmup) {
-        throw bus::ConfigError("chaos: --net '" + f.text + "': the partition must be shorter than --duration minus --warmup");
+        throw bus::ConfigError("chaos: --net '" + f.text +
+                               "': the partition must be shorter than --duration minus --warmup");
       }
     }
   }
@@ -365,7 +369,8 @@ ChaosPlan make_plan(const SystemSpec& spec, const ChaosOptions& opt) {
     }
   }
   if (eligible.empty() && opt.kills > 0) {
-    throw bus::ConfigError("chaos: " + spec.origin + " has no process with respawn: on-failure to kill (the plant is never killed)");
+    throw bus::ConfigError("chaos: " + spec.origin +
+                           " has no process with respawn: on-failure to kill (the plant is never killed)");
   }
 
   ChaosPlan plan;
@@ -445,7 +450,8 @@ std::string ChaosPlan::to_json() const { return dump(plan_json(*this)); }
 
 ChaosRun run_plan(SystemSpec spec, const ChaosOptions& opt, const ChaosPlan& plan) {
   for (const auto& k : plan.kills) {
-    if (std::none_of(spec.processes.begin(), spec.processes.end(), [&](const ProcessSpec& p) { return p.name == k.process; })) {
+    if (std::none_of(spec.processes.begin(), spec.processes.end(),
+                     [&](const ProcessSpec& p) { return p.name == k.process; })) {
       throw bus::ConfigError("chaos: the plan kills " + k.process + ", which is no process of " + spec.origin);
     }
   }
@@ -473,8 +479,8 @@ ChaosRun run_plan(SystemSpec spec, const ChaosOptions& opt, const ChaosPlan& pla
       root["participant"]["multicast"] = true;
       root["participant"]["peers"] = YAML::Node(YAML::NodeType::Sequence);
       std::filesystem::create_directories(so.log_dir);
-      const auto out = std::filesystem::path(so.log_dir) /
-                       ("chaos-net." + std::filesystem::path(src).filename().string());
+      const auto out =
+          std::filesystem::path(so.log_dir) / ("chaos-net." + std::filesystem::path(src).filename().string());
       std::ofstream f(out);
       f << "# " << src << " for marc chaos --net: multicast discovery on the hub's port " << NetLab::kIface << "\n"
         << YAML::Dump(root) << "\n";
@@ -640,7 +646,8 @@ ChaosRun run_plan(SystemSpec spec, const ChaosOptions& opt, const ChaosPlan& pla
 Verdict check_mission(const ChaosPlan& plan, const ChaosRun& run) {
   const auto& out = run.outcome;
   // The planner's case-3c rule acting on a side the nemesis really left without torque.
-  const bool side_rule = out.shutdown && run.side_down && out.shutdown_reason.find("one side lost") != std::string::npos;
+  const bool side_rule =
+      out.shutdown && run.side_down && out.shutdown_reason.find("one side lost") != std::string::npos;
   const bool ok = out.reached || (plan.allow_shutdown && out.shutdown) || side_rule;
   std::string d = out.reached    ? "goal reached"
                   : out.shutdown ? "safe shutdown ordered by the planner"
@@ -794,8 +801,9 @@ std::string ChaosReport::text() const {
     char fresh[112] = "";
     if (k.role == "monitor") {
       if (k.new_window_ms >= 0) {
-        std::snprintf(fresh, sizeof fresh, " (first new window %.0f ms, %.0f ms after its last step; %d window(s) lost)",
-                      k.new_window_ms, k.new_window_late_ms, k.windows_lost);
+        std::snprintf(fresh, sizeof fresh,
+                      " (first new window %.0f ms, %.0f ms after its last step; %d window(s) lost)", k.new_window_ms,
+                      k.new_window_late_ms, k.windows_lost);
       } else {
         std::snprintf(fresh, sizeof fresh, " (no new window)");
       }
@@ -870,8 +878,8 @@ std::string ChaosReport::to_json() const {
          {"net", net}};
   if (run.hub) {
     const auto& h = *run.hub;
-    j["hub"] = {{"frames", h.frames}, {"delivered", h.delivered}, {"lost", h.lost},
-                {"delayed", h.delayed}, {"cut", h.cut},             {"overflow", h.overflow}};
+    j["hub"] = {{"frames", h.frames}, {"delivered", h.delivered}, {"lost", h.lost}, {"delayed", h.delayed},
+                {"cut", h.cut},       {"overflow", h.overflow}};
   }
   j["invariants"] = invariants;
   j["outcome"] = {{"reached", out.reached},
@@ -908,7 +916,8 @@ std::optional<SideDown> side_without_torque(const std::vector<KillRecord>& kills
     for (std::size_t i = 0; i + 1 < p.args.size(); ++i) {
       if (p.args[i] != "--wheel") continue;
       const std::string& w = p.args[i + 1];
-      if (w.size() == 1 && w[0] >= '1' && w[0] <= '4') instances[static_cast<std::size_t>(w[0] - '1')].push_back(p.name);
+      if (w.size() == 1 && w[0] >= '1' && w[0] <= '4')
+        instances[static_cast<std::size_t>(w[0] - '1')].push_back(p.name);
     }
   }
   // Down at t: killed at or before t and not back by t.

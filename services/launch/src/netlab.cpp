@@ -258,9 +258,7 @@ void NetLab::leave() {
   home_ns_ = -1;
 }
 
-void NetLab::set_loss(double p) {
-  loss_ppm_ = static_cast<std::uint32_t>(std::lround(std::clamp(p, 0.0, 1.0) * 1e6));
-}
+void NetLab::set_loss(double p) { loss_ppm_ = static_cast<std::uint32_t>(std::lround(std::clamp(p, 0.0, 1.0) * 1e6)); }
 void NetLab::set_delay(std::chrono::milliseconds d) { delay_us_ = d.count() * 1000; }
 void NetLab::set_cut(const std::string& host, bool cut) { ports_.at(port_of_.at(host))->cut = cut; }
 
@@ -329,8 +327,8 @@ void NetLab::run_hub() {
             continue;
           }
           ++c_delayed_;
-          held.push_back({now + std::chrono::microseconds(d), k,
-                          std::vector<std::uint8_t>(buf.begin(), buf.begin() + n)});
+          held.push_back(
+              {now + std::chrono::microseconds(d), k, std::vector<std::uint8_t>(buf.begin(), buf.begin() + n)});
         } else {
           deliver(k, buf.data(), static_cast<std::size_t>(n));
         }

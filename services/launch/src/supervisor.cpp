@@ -27,11 +27,16 @@ using Clock = std::chrono::steady_clock;
 
 const char* to_string(ChildState s) {
   switch (s) {
-    case ChildState::kRunning: return "running";
-    case ChildState::kBackoff: return "restarting";
-    case ChildState::kExited: return "exited";
-    case ChildState::kFailed: return "failed";
-    case ChildState::kStopped: return "stopped";
+    case ChildState::kRunning:
+      return "running";
+    case ChildState::kBackoff:
+      return "restarting";
+    case ChildState::kExited:
+      return "exited";
+    case ChildState::kFailed:
+      return "failed";
+    case ChildState::kStopped:
+      return "stopped";
   }
   return "?";
 }
@@ -62,8 +67,7 @@ std::string describe_status(int st) {
   if (st >= 128) return "killed by signal " + std::to_string(st - 128) + " (" + strsignal(st - 128) + ")";
   return "exit code " + std::to_string(st);
 }
-const std::vector<std::string> kMarcRoles{"plant", "estimator", "navigator", "fbl",
-                                          "planner", "monitor", "control"};
+const std::vector<std::string> kMarcRoles{"plant", "estimator", "navigator", "fbl", "planner", "monitor", "control"};
 bool is_marc_role(const std::string& r) {
   return std::find(kMarcRoles.begin(), kMarcRoles.end(), r) != kMarcRoles.end();
 }
@@ -86,8 +90,9 @@ Supervisor::Supervisor(SystemSpec spec, SupervisorOptions opt) : spec_(std::move
     c.domain = opt_.domain ? *opt_.domain : (p.domain ? *p.domain : spec_.domain);
     c.next_backoff = p.backoff;
     if (p.exec.empty() && !is_marc_role(p.role)) {
-      throw bus::ConfigError(spec_.origin + ":" + std::to_string(p.line) + ": role '" + p.role +
-                             "' has no marc-" + p.role + " executable; give 'exec:' or one of plant, "
+      throw bus::ConfigError(spec_.origin + ":" + std::to_string(p.line) + ": role '" + p.role + "' has no marc-" +
+                             p.role +
+                             " executable; give 'exec:' or one of plant, "
                              "estimator, navigator, fbl, planner, monitor, control");
     }
     children_.push_back(std::move(c));
@@ -100,8 +105,8 @@ std::vector<std::string> Supervisor::command_of(const Child& c) const {
   if (!host.netns.empty()) argv = {"/usr/sbin/ip", "netns", "exec", host.netns};
   argv.push_back(c.spec.exec.empty() ? opt_.bin_dir + "/marc-" + c.spec.role : c.spec.exec);
   if (c.spec.exec.empty()) {  // our processes take the common options
-    argv.insert(argv.end(), {"--name", c.spec.name, "--dds", c.vendor, "--domain",
-                             std::to_string(c.domain), "--clock", spec_.clock});
+    argv.insert(argv.end(), {"--name", c.spec.name, "--dds", c.vendor, "--domain", std::to_string(c.domain), "--clock",
+                             spec_.clock});
     if (!host.iface.empty()) argv.insert(argv.end(), {"--iface", host.iface});
     const std::string qos = c.spec.qos.empty() ? spec_.qos : c.spec.qos;
     if (!qos.empty()) argv.insert(argv.end(), {"--qos", qos});
@@ -124,8 +129,8 @@ std::string Supervisor::expand(const std::string& arg, const Child& c) const {
       const std::string name = arg.substr(i + 2, end - i - 2);
       const auto v = argument_value(spec_, name);
       if (!v) {
-        throw bus::ConfigError(spec_.origin + ":" + std::to_string(c.spec.line) + ": process '" +
-                               c.spec.name + "': argument '" + arg + "' needs " + name + ": give --set " + name +
+        throw bus::ConfigError(spec_.origin + ":" + std::to_string(c.spec.line) + ": process '" + c.spec.name +
+                               "': argument '" + arg + "' needs " + name + ": give --set " + name +
                                "=VALUE, set the environment variable " + name + ", or a default under args:");
       }
       out += *v;
@@ -154,11 +159,10 @@ void Supervisor::start(Child& c) {
   for (const auto& s : argv) a.push_back(const_cast<char*>(s.c_str()));
   a.push_back(nullptr);
   const std::string rt_refused =
-      c.spec.rt_priority == 0
-          ? std::string()
-          : "launch: " + c.spec.name + ": rt_priority " + std::to_string(c.spec.rt_priority) +
-                ": SCHED_FIFO refused (it needs root, CAP_SYS_NICE or `ulimit -r` >= " +
-                std::to_string(c.spec.rt_priority) + "): running with the normal scheduler\n";
+      c.spec.rt_priority == 0 ? std::string()
+                              : "launch: " + c.spec.name + ": rt_priority " + std::to_string(c.spec.rt_priority) +
+                                    ": SCHED_FIFO refused (it needs root, CAP_SYS_NICE or `ulimit -r` >= " +
+                                    std::to_string(c.spec.rt_priority) + "): running with the normal scheduler\n";
   // Built before fork: between fork and exec the child may only make async-signal-safe calls
   // (the supervisor has other threads; stdio's lock may be held by one of them at the fork).
   const std::string exec_failed = "launch: cannot execute " + argv[0] + ": ";
@@ -167,7 +171,7 @@ void Supervisor::start(Child& c) {
     sigset_t none;
     sigemptyset(&none);
     pthread_sigmask(SIG_SETMASK, &none, nullptr);  // the supervisor blocks INT/TERM/CHLD
-    ::setpgid(0, 0);  // a terminal's Ctrl-C reaches the supervisor, which forwards it
+    ::setpgid(0, 0);                               // a terminal's Ctrl-C reaches the supervisor, which forwards it
     // If the supervisor dies (even by SIGKILL) its processes are told to stop: no orphans.
     ::prctl(PR_SET_PDEATHSIG, SIGTERM);
     if (::getppid() != parent) ::_exit(0);  // it died before prctl took effect
@@ -199,9 +203,8 @@ void Supervisor::start(Child& c) {
   c.pid = pid;
   c.state = ChildState::kRunning;
   c.started_at = Clock::now();
-  say("%s", c.spec.name + " (" + c.spec.role + ", " + c.vendor + ", host " + c.spec.host +
-                ") started, pid " + std::to_string(pid) +
-                (c.restarts ? ", restart " + std::to_string(c.restarts) : "") +
+  say("%s", c.spec.name + " (" + c.spec.role + ", " + c.vendor + ", host " + c.spec.host + ") started, pid " +
+                std::to_string(pid) + (c.restarts ? ", restart " + std::to_string(c.restarts) : "") +
                 (c.spec.rt_priority ? ", SCHED_FIFO " + std::to_string(c.spec.rt_priority) : ""));
 }
 
@@ -223,8 +226,8 @@ void Supervisor::reap() {
         c.state = ChildState::kFailed;
         config_error_ = true;
         const std::string log = opt_.log_dir + "/" + c.spec.name + ".log";
-        say("%s", c.spec.name + " exited with a configuration error (exit code 2): " + last_line(log) +
-                      " (" + log + "); stopping the launch");
+        say("%s", c.spec.name + " exited with a configuration error (exit code 2): " + last_line(log) + " (" + log +
+                      "); stopping the launch");
       } else if (failed && c.spec.respawn == Respawn::kOnFailure &&
                  (Clock::now() - c.started_at >= kStableRun || c.recent_restarts < c.spec.max_restarts)) {
         if (Clock::now() - c.started_at >= kStableRun) {  // it had been running well
@@ -234,8 +237,8 @@ void Supervisor::reap() {
         c.state = ChildState::kBackoff;
         c.respawn_at = Clock::now() + c.next_backoff;
         say("%s", c.spec.name + " " + describe_status(c.last_status) + ": restart " +
-                      std::to_string(c.recent_restarts + 1) + "/" + std::to_string(c.spec.max_restarts) +
-                      " in " + std::to_string(c.next_backoff.count()) + " ms");
+                      std::to_string(c.recent_restarts + 1) + "/" + std::to_string(c.spec.max_restarts) + " in " +
+                      std::to_string(c.next_backoff.count()) + " ms");
         ++c.recent_restarts;
         // Doubling, from at least 100 ms when the first restart was immediate (backoff 0).
         c.next_backoff = std::min(std::max(c.next_backoff * 2, std::chrono::milliseconds(100)), c.spec.max_backoff);
@@ -282,11 +285,11 @@ void Supervisor::stop_all() {
 }
 
 void Supervisor::print_table() const {
-  std::printf("%-14s %-10s %-11s %-7s %-11s %-8s %s\n", "PROCESS", "ROLE", "VENDOR", "HOST", "STATE",
-              "RESTARTS", "LAST EXIT");
+  std::printf("%-14s %-10s %-11s %-7s %-11s %-8s %s\n", "PROCESS", "ROLE", "VENDOR", "HOST", "STATE", "RESTARTS",
+              "LAST EXIT");
   for (const auto& c : children_) {
-    std::printf("%-14s %-10s %-11s %-7s %-11s %-8d %s\n", c.spec.name.c_str(), c.spec.role.c_str(),
-                c.vendor.c_str(), c.spec.host.c_str(), to_string(c.state), c.restarts,
+    std::printf("%-14s %-10s %-11s %-7s %-11s %-8d %s\n", c.spec.name.c_str(), c.spec.role.c_str(), c.vendor.c_str(),
+                c.spec.host.c_str(), to_string(c.state), c.restarts,
                 c.state == ChildState::kRunning ? "-" : describe_status(c.last_status).c_str());
   }
   std::fflush(stdout);
@@ -301,8 +304,8 @@ int Supervisor::run() {
   }
   for (const auto& c : children_) (void)command_of(c);  // every argument resolves before anything starts
   std::filesystem::create_directories(opt_.log_dir);
-  say("%s", "system " + spec_.name + " (" + spec_.origin + "), host " + opt_.host + ", clock " +
-                spec_.clock + ", logs in " + opt_.log_dir);
+  say("%s", "system " + spec_.name + " (" + spec_.origin + "), host " + opt_.host + ", clock " + spec_.clock +
+                ", logs in " + opt_.log_dir);
   bus::Waker waker;
   service::StopSignal::Scoped attached(&waker);
   for (auto& c : children_) start(c);
@@ -311,13 +314,13 @@ int Supervisor::run() {
   std::atomic<bool> mission_done{false};
   service::Outcome outcome;
   std::thread mission;
-  const bool has_mission = opt_.run_mission && (opt_.all_hosts || spec_.mission.host == opt_.host) &&
-                           spec_.mission.goal.has_value();
+  const bool has_mission =
+      opt_.run_mission && (opt_.all_hosts || spec_.mission.host == opt_.host) && spec_.mission.goal.has_value();
   if (has_mission) {
     mission = std::thread([&] {
       try {
-        auto qos = std::make_shared<bus::QosFile>(bus::QosFile::load(
-            spec_.qos.empty() ? bus::QosFile::default_path() : spec_.qos));
+        auto qos = std::make_shared<bus::QosFile>(
+            bus::QosFile::load(spec_.qos.empty() ? bus::QosFile::default_path() : spec_.qos));
         const int domain = opt_.domain ? *opt_.domain : spec_.domain;
         bus::ParticipantConfig pc{bus::parse_vendor(opt_.dds ? *opt_.dds : spec_.dds), domain, "launch"};
         if (const auto& h = spec_.hosts.at(opt_.host); !h.iface.empty()) {
@@ -334,9 +337,9 @@ int Supervisor::run() {
         bus::Writer<mission::Goal> gw(*part, std::string(topics::kGoal.name));
         // Durable: the navigator gets it whenever it (re)joins while we run.
         if (!gw.write(g)) std::fprintf(stderr, "launch: mission: the goal was refused (out of range)\n");
-        outcome = service::wait_for_goal(*part, service::parse_clock(spec_.clock),
-                                         spec_.mission.goal, spec_.mission.timeout,
-                                         [this] { return service::StopSignal::requested() || config_error_; });
+        outcome =
+            service::wait_for_goal(*part, service::parse_clock(spec_.clock), spec_.mission.goal, spec_.mission.timeout,
+                                   [this] { return service::StopSignal::requested() || config_error_; });
       } catch (const std::exception& e) {
         std::fprintf(stderr, "launch: mission: %s\n", e.what());
       }
@@ -366,8 +369,8 @@ int Supervisor::run() {
   }
   if (mission_done && opt_.on_mission_end) opt_.on_mission_end(*this);
   if (service::StopSignal::requested()) {
-    say("%s", std::string("signal ") + std::to_string(service::StopSignal::signal_number()) +
-                  ": stopping every process");
+    say("%s",
+        std::string("signal ") + std::to_string(service::StopSignal::signal_number()) + ": stopping every process");
   }
   stop_all();
   if (mission.joinable()) mission.join();
@@ -376,14 +379,13 @@ int Supervisor::run() {
   // not as planned. A primary whose hot standby runs on, or a standby whose primary does, is
   // covered (what the standby is for), though it is in the table.
   const auto alive = [&](const std::string& name) {
-    return std::any_of(children_.begin(), children_.end(), [&](const Child& o) {
-      return o.spec.name == name && o.state != ChildState::kFailed;
-    });
+    return std::any_of(children_.begin(), children_.end(),
+                       [&](const Child& o) { return o.spec.name == name && o.state != ChildState::kFailed; });
   };
   for (const auto& c : children_) {
     if (c.state != ChildState::kFailed) continue;
-    const bool covered = (c.spec.standby && alive(c.spec.name + ".standby")) ||
-                         (!c.spec.standby_of.empty() && alive(c.spec.standby_of));
+    const bool covered =
+        (c.spec.standby && alive(c.spec.name + ".standby")) || (!c.spec.standby_of.empty() && alive(c.spec.standby_of));
     if (!covered || config_error_) outcome.given_up += (outcome.given_up.empty() ? "" : ", ") + c.spec.name;
   }
   outcome_ = outcome;
@@ -399,9 +401,8 @@ int Supervisor::run() {
     if (!outcome.reached) return 1;
     return outcome.given_up.empty() ? 0 : 3;
   }
-  const bool clean = std::all_of(children_.begin(), children_.end(), [](const Child& c) {
-    return c.last_status == 0 || c.last_status == 128 + SIGTERM;
-  });
+  const bool clean = std::all_of(children_.begin(), children_.end(),
+                                 [](const Child& c) { return c.last_status == 0 || c.last_status == 128 + SIGTERM; });
   return clean ? 0 : 1;
 }
 

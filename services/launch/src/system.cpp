@@ -1,5 +1,5 @@
-#include "marc/base/paths.hpp"
 #include "marc/launch/system.hpp"
+#include "marc/base/paths.hpp"
 
 #include "marc/bus/yaml_keys.hpp"
 
@@ -22,8 +22,7 @@ namespace {
 // Reads one mapping with the keys it knows; anything else is an error naming the known keys.
 class Map {
  public:
-  Map(const std::string& origin, const YAML::Node& n, std::string what,
-      std::set<std::string> known)
+  Map(const std::string& origin, const YAML::Node& n, std::string what, std::set<std::string> known)
       : origin_(origin), n_(n), what_(std::move(what)) {
     if (!n.IsMap()) fail(n, what_ + " must be a mapping");
     for (const auto& kv : n) {
@@ -51,8 +50,8 @@ class Map {
     if (!v) return def;
     long long x = 0;
     if (!v.IsScalar() || !YAML::convert<long long>::decode(v, x) || x < lo || x > hi) {
-      fail(v, "key '" + std::string(k) + "' in " + what_ + " must be an integer in [" +
-                  std::to_string(lo) + ", " + std::to_string(hi) + "]");
+      fail(v, "key '" + std::string(k) + "' in " + what_ + " must be an integer in [" + std::to_string(lo) + ", " +
+                  std::to_string(hi) + "]");
     }
     return x;
   }
@@ -61,8 +60,8 @@ class Map {
     if (!v) return def;
     double x = 0;
     if (!v.IsScalar() || !YAML::convert<double>::decode(v, x) || !(x >= lo && x <= hi)) {
-      fail(v, "key '" + std::string(k) + "' in " + what_ + " must be a number in [" +
-                  std::to_string(lo) + ", " + std::to_string(hi) + "]");
+      fail(v, "key '" + std::string(k) + "' in " + what_ + " must be a number in [" + std::to_string(lo) + ", " +
+                  std::to_string(hi) + "]");
     }
     return x;
   }
@@ -95,7 +94,8 @@ const std::vector<std::string> kVendors{"fastdds", "cyclonedds"};
 
 bool is_argument_name(const std::string& n) {
   if (n.empty() || std::isdigit(static_cast<unsigned char>(n[0]))) return false;
-  return std::all_of(n.begin(), n.end(), [](char c) { return std::isalnum(static_cast<unsigned char>(c)) || c == '_'; });
+  return std::all_of(n.begin(), n.end(),
+                     [](char c) { return std::isalnum(static_cast<unsigned char>(c)) || c == '_'; });
 }
 
 std::string fmt_line(const std::string& name, const std::string& from, const std::string& help) {
@@ -131,8 +131,8 @@ SystemSpec parse_system(const std::string& text, const std::string& origin) {
     if (!hn.IsMap()) top.fail(hn, "key 'hosts' must map host names to {netns: NAME, iface: IFACE}");
     for (const auto& kv : hn) {
       const auto name = kv.first.as<std::string>();
-      Map h(origin, kv.second.IsNull() ? YAML::Node(YAML::NodeType::Map) : kv.second,
-            "host '" + name + "'", {"netns", "iface"});
+      Map h(origin, kv.second.IsNull() ? YAML::Node(YAML::NodeType::Map) : kv.second, "host '" + name + "'",
+            {"netns", "iface"});
       s.hosts[name] = HostSpec{name, h.str("netns"), h.str("iface")};
     }
   }
@@ -143,15 +143,17 @@ SystemSpec parse_system(const std::string& text, const std::string& origin) {
   std::set<std::string> names;
   for (const auto& item : pn) {
     Map p(origin, item, "a process",
-          {"name", "role", "exec", "args", "dds", "domain", "qos", "host", "respawn", "backoff",
-           "max_backoff", "max_restarts", "standby", "standby_host", "handback", "rt_priority"});
+          {"name", "role", "exec", "args", "dds", "domain", "qos", "host", "respawn", "backoff", "max_backoff",
+           "max_restarts", "standby", "standby_host", "handback", "rt_priority"});
     ProcessSpec ps;
     ps.line = item.Mark().line + 1;
     ps.role = p.str("role");
-    if (ps.role.empty()) p.fail(item, "a process needs 'role:' (plant, estimator, navigator, fbl, planner, monitor, control)");
+    if (ps.role.empty())
+      p.fail(item, "a process needs 'role:' (plant, estimator, navigator, fbl, planner, monitor, control)");
     ps.name = p.str("name", ps.role);
     if (!names.insert(ps.name).second) {
-      p.fail(item["name"] ? item["name"] : item, "process name '" + ps.name + "' is used twice; names are agent ids and must be unique");
+      p.fail(item["name"] ? item["name"] : item,
+             "process name '" + ps.name + "' is used twice; names are agent ids and must be unique");
     }
     ps.exec = p.str("exec");
     if (p.has("args")) {
@@ -166,8 +168,8 @@ SystemSpec parse_system(const std::string& text, const std::string& origin) {
     if (!s.hosts.count(ps.host)) {
       p.fail(item["host"], "host '" + ps.host + "' is not defined under 'hosts:'");
     }
-    ps.respawn = p.choice("respawn", "never", {"never", "on-failure"}) == "never" ? Respawn::kNever
-                                                                                 : Respawn::kOnFailure;
+    ps.respawn =
+        p.choice("respawn", "never", {"never", "on-failure"}) == "never" ? Respawn::kNever : Respawn::kOnFailure;
     ps.backoff = p.duration("backoff", ps.backoff);
     ps.max_backoff = p.duration("max_backoff", ps.max_backoff);
     ps.max_restarts = static_cast<int>(p.integer("max_restarts", ps.max_restarts, 0, 1000));
@@ -181,8 +183,10 @@ SystemSpec parse_system(const std::string& text, const std::string& origin) {
     ps.standby = flag("standby", false);
     ps.handback = flag("handback", true);
     if (ps.standby && ps.role != "control" && ps.role != "planner") {
-      p.fail(item["standby"], "'standby: true' is built for control agents and the planner (role control or "
-                              "planner), not '" + ps.role + "'");
+      p.fail(item["standby"],
+             "'standby: true' is built for control agents and the planner (role control or "
+             "planner), not '" +
+                 ps.role + "'");
     }
     if (p.has("standby_host")) {
       ps.standby_host = p.str("standby_host");

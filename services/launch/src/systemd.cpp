@@ -10,12 +10,29 @@ std::string systemd_word(const std::string& arg) {
   bool quote = arg.empty();
   for (char ch : arg) {
     switch (ch) {
-      case '%': body += "%%"; break;
-      case '$': body += "$$"; break;
-      case '"': body += "\\\""; quote = true; break;
-      case '\\': body += "\\\\"; quote = true; break;
-      case ' ': case '\t': case '\'': case ';': body += ch; quote = true; break;
-      default: body += ch;
+      case '%':
+        body += "%%";
+        break;
+      case '$':
+        body += "$$";
+        break;
+      case '"':
+        body += "\\\"";
+        quote = true;
+        break;
+      case '\\':
+        body += "\\\\";
+        quote = true;
+        break;
+      case ' ':
+      case '\t':
+      case '\'':
+      case ';':
+        body += ch;
+        quote = true;
+        break;
+      default:
+        body += ch;
     }
   }
   return quote ? "\"" + body + "\"" : body;
@@ -34,7 +51,8 @@ std::string exec_line(const std::vector<std::string>& argv) {
 }
 
 std::string header(const std::string& what) {
-  return "# " + what + "\n# Written by `marc launch --emit-systemd` (marc " MARC_VERSION
+  return "# " + what +
+         "\n# Written by `marc launch --emit-systemd` (marc " MARC_VERSION
          "); regenerate it after a change of the system file.\n";
 }
 
@@ -69,8 +87,8 @@ std::map<std::string, std::string> systemd_units(const Supervisor& sup, const st
     u += "Environment=MARC_LAUNCH_ID=" + spec.name + "-%b\n";
     u += "ExecStart=" + exec_line(sup.command_of(c)) + "\n";
     if (c.spec.respawn == Respawn::kOnFailure) {
-      u += "Restart=on-failure\nRestartSec=" + std::to_string(std::max<long long>(c.spec.backoff.count(), 100)) +
-           "ms\n";
+      u +=
+          "Restart=on-failure\nRestartSec=" + std::to_string(std::max<long long>(c.spec.backoff.count(), 100)) + "ms\n";
       // Exit code 2 is a configuration error: the same files fail the same way (the supervisor
       // does not restart it either).
       u += "RestartPreventExitStatus=2\n";
@@ -91,9 +109,18 @@ std::map<std::string, std::string> systemd_units(const Supervisor& sup, const st
     // On the vendor and domain of the host's first process (the system's when it has none).
     const std::string vendor = sup.children().empty() ? spec.dds : sup.children().front().vendor;
     const int domain = sup.children().empty() ? spec.domain : sup.children().front().domain;
-    std::vector<std::string> argv{marc_bin, "goal", number(m.goal->first), number(m.goal->second), "--tolerance",
-                                  number(m.tolerance), "--dds", vendor, "--domain", std::to_string(domain),
-                                  "--wait", "120"};
+    std::vector<std::string> argv{marc_bin,
+                                  "goal",
+                                  number(m.goal->first),
+                                  number(m.goal->second),
+                                  "--tolerance",
+                                  number(m.tolerance),
+                                  "--dds",
+                                  vendor,
+                                  "--domain",
+                                  std::to_string(domain),
+                                  "--wait",
+                                  "120"};
     std::string u = header(unit + ": the mission of system " + spec.name + " (its goal, once per boot)");
     u += "[Unit]\nDescription=marc " + spec.name + ": mission goal (" + number(m.goal->first) + ", " +
          number(m.goal->second) + ") m\nPartOf=" + target + "\n";

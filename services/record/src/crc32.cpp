@@ -40,9 +40,8 @@ std::uint32_t crc32(const void* data, std::size_t size, std::uint32_t previous) 
       hi = __builtin_bswap32(hi);
     }
     lo ^= c;
-    c = kTables[7][lo & 0xFFU] ^ kTables[6][(lo >> 8) & 0xFFU] ^ kTables[5][(lo >> 16) & 0xFFU] ^
-        kTables[4][lo >> 24] ^ kTables[3][hi & 0xFFU] ^ kTables[2][(hi >> 8) & 0xFFU] ^
-        kTables[1][(hi >> 16) & 0xFFU] ^ kTables[0][hi >> 24];
+    c = kTables[7][lo & 0xFFU] ^ kTables[6][(lo >> 8) & 0xFFU] ^ kTables[5][(lo >> 16) & 0xFFU] ^ kTables[4][lo >> 24] ^
+        kTables[3][hi & 0xFFU] ^ kTables[2][(hi >> 8) & 0xFFU] ^ kTables[1][(hi >> 16) & 0xFFU] ^ kTables[0][hi >> 24];
     p += 8;
     size -= 8;
   }

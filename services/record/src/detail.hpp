@@ -154,7 +154,6 @@ class Compressor {
 
 /// Decompresses `in` (compression `name`: "", "zstd", "lz4") into exactly `out.size()` bytes.
 /// Returns "" or a description of the failure.
-std::string decompress(std::string_view name, std::span<const unsigned char> in,
-                       std::span<unsigned char> out);
+std::string decompress(std::string_view name, std::span<const unsigned char> in, std::span<unsigned char> out);
 
 }  // namespace marc::record::detail

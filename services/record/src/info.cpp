@@ -44,9 +44,9 @@ BagInfo info(const std::filesystem::path& path) {
     b.compressed_bytes += c.index.compressed_size;
     b.uncompressed_bytes += c.index.uncompressed_size;
   }
-  b.compression_ratio = b.compressed_bytes > 0 ? static_cast<double>(b.uncompressed_bytes) /
-                                                     static_cast<double>(b.compressed_bytes)
-                                               : 1.0;
+  b.compression_ratio = b.compressed_bytes > 0
+                            ? static_cast<double>(b.uncompressed_bytes) / static_cast<double>(b.compressed_bytes)
+                            : 1.0;
   b.metadata = r.metadata();
   b.has_summary = r.has_summary();
   b.truncated = r.truncated();
@@ -120,8 +120,8 @@ std::string render_info(const BagInfo& b) {
   }
   o << "\n";
   if (b.compressed_bytes > 0) {
-    o << "compression:  " << human_bytes(b.uncompressed_bytes) << " -> "
-      << human_bytes(b.compressed_bytes) << " (ratio " << fixed(b.compression_ratio, 2) << ")\n";
+    o << "compression:  " << human_bytes(b.uncompressed_bytes) << " -> " << human_bytes(b.compressed_bytes)
+      << " (ratio " << fixed(b.compression_ratio, 2) << ")\n";
   }
   o << "summary:      " << (b.has_summary ? "yes" : "no") << "\n";
   o << "truncated:    " << (b.truncated ? "yes" : "no");
@@ -136,8 +136,8 @@ std::string render_info(const BagInfo& b) {
   for (const auto& t : b.topics) {
     o << "  " << t.topic << std::string(w_topic - t.topic.size(), ' ') << "  "
       << (t.type.empty() ? std::string("-") : t.type)
-      << std::string(w_type - std::max<std::size_t>(t.type.size(), 1), ' ') << "  "
-      << t.message_count << " msgs  " << fixed(t.rate_hz, 2) << " Hz\n";
+      << std::string(w_type - std::max<std::size_t>(t.type.size(), 1), ' ') << "  " << t.message_count << " msgs  "
+      << fixed(t.rate_hz, 2) << " Hz\n";
   }
   if (!b.metadata.empty()) {
     o << "metadata:     " << b.metadata.size() << "\n";

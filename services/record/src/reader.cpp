@@ -22,27 +22,42 @@ using detail::Cursor;
 
 namespace {
 
-constexpr std::uint64_t kRecordHead = 9;   // opcode + uint64 length
-constexpr std::uint64_t kFooterLen = 29;   // opcode, length, 8 + 8 + 4
+constexpr std::uint64_t kRecordHead = 9;    // opcode + uint64 length
+constexpr std::uint64_t kFooterLen = 29;    // opcode, length, 8 + 8 + 4
 constexpr std::uint64_t kMessageHead = 22;  // channel, sequence, log_time, publish_time
 
 std::string op_name(std::uint8_t op) {
   switch (static_cast<Op>(op)) {
-    case Op::Header: return "Header";
-    case Op::Footer: return "Footer";
-    case Op::Schema: return "Schema";
-    case Op::Channel: return "Channel";
-    case Op::Message: return "Message";
-    case Op::Chunk: return "chunk";
-    case Op::MessageIndex: return "Message Index";
-    case Op::ChunkIndex: return "Chunk Index";
-    case Op::Attachment: return "Attachment";
-    case Op::AttachmentIndex: return "Attachment Index";
-    case Op::Statistics: return "Statistics";
-    case Op::Metadata: return "Metadata";
-    case Op::MetadataIndex: return "Metadata Index";
-    case Op::SummaryOffset: return "Summary Offset";
-    case Op::DataEnd: return "Data End";
+    case Op::Header:
+      return "Header";
+    case Op::Footer:
+      return "Footer";
+    case Op::Schema:
+      return "Schema";
+    case Op::Channel:
+      return "Channel";
+    case Op::Message:
+      return "Message";
+    case Op::Chunk:
+      return "chunk";
+    case Op::MessageIndex:
+      return "Message Index";
+    case Op::ChunkIndex:
+      return "Chunk Index";
+    case Op::Attachment:
+      return "Attachment";
+    case Op::AttachmentIndex:
+      return "Attachment Index";
+    case Op::Statistics:
+      return "Statistics";
+    case Op::Metadata:
+      return "Metadata";
+    case Op::MetadataIndex:
+      return "Metadata Index";
+    case Op::SummaryOffset:
+      return "Summary Offset";
+    case Op::DataEnd:
+      return "Data End";
   }
   return "record of opcode " + std::to_string(op);
 }
@@ -106,7 +121,7 @@ struct McapReader::Impl {
   std::map<std::uint16_t, Channel> channels;
   std::vector<Metadata> metadata;
   std::vector<ChunkInfo> chunks;
-  std::vector<bool> damaged;  // per chunk: known bad, skipped
+  std::vector<bool> damaged;         // per chunk: known bad, skipped
   std::vector<std::uint64_t> loose;  // offsets of Message records outside chunks
   Statistics stats;
   bool has_summary = false;
@@ -146,8 +161,8 @@ struct McapReader::Impl {
         throw Error(name() + ": cut inside the leading magic (" + std::to_string(size) +
                     " bytes): not a readable MCAP file");
       }
-      throw Error(name() + " is not an MCAP file (" +
-                  (size == 0 ? std::string("empty") : std::string("bad magic")) + ")");
+      throw Error(name() + " is not an MCAP file (" + (size == 0 ? std::string("empty") : std::string("bad magic")) +
+                  ")");
     }
     if (std::memcmp(data, kMagic, sizeof kMagic) != 0) {
       throw Error(name() + " is not an MCAP file (bad magic)");
@@ -181,8 +196,7 @@ struct McapReader::Impl {
     if (size < 8 + kFooterLen + 8) return false;
     if (std::memcmp(data + size - 8, kMagic, 8) != 0) return false;
     const std::uint64_t fpos = size - 8 - kFooterLen;
-    if (data[fpos] != static_cast<std::uint8_t>(Op::Footer) ||
-        detail::get_le<std::uint64_t>(data + fpos + 1) != 20) {
+    if (data[fpos] != static_cast<std::uint8_t>(Op::Footer) || detail::get_le<std::uint64_t>(data + fpos + 1) != 20) {
       return false;
     }
     const std::uint64_t summary_start = detail::get_le<std::uint64_t>(data + fpos + 9);
@@ -210,8 +224,7 @@ struct McapReader::Impl {
     for (std::uint64_t pos = summary_start; pos < fpos;) {
       const auto r = record_at(pos);
       if (!r || r->pos + kRecordHead + r->len > fpos) {
-        problem("malformed summary record at byte " + std::to_string(pos) +
-                "; scanning the data section");
+        problem("malformed summary record at byte " + std::to_string(pos) + "; scanning the data section");
         return false;
       }
       Cursor c(r->content, r->len);
@@ -261,7 +274,8 @@ struct McapReader::Impl {
           mi.push_back(std::move(m));
           break;
         }
-        default: break;  // SummaryOffset, AttachmentIndex, unknown: not needed
+        default:
+          break;  // SummaryOffset, AttachmentIndex, unknown: not needed
       }
       if (!c.ok()) {
         problem("malformed summary " + op_name(r->op) + " record at byte " + std::to_string(pos) +
@@ -293,8 +307,7 @@ struct McapReader::Impl {
     for (const auto& m : mi) {
       const auto r = record_at(m.offset);
       if (!r || r->op != static_cast<std::uint8_t>(Op::Metadata)) {
-        problem("metadata index points at byte " + std::to_string(m.offset) +
-                ", where there is no Metadata record");
+        problem("metadata index points at byte " + std::to_string(m.offset) + ", where there is no Metadata record");
         continue;
       }
       Cursor c(r->content, r->len);
@@ -311,8 +324,8 @@ struct McapReader::Impl {
     // messages, channels or metadata were missing. Such a file is scanned; its Statistics
     // record, the file's own, is kept.
     const bool messages = have_stats ? st.message_count > 0 : true;
-    bool complete = (!messages || !ck.empty()) && (!have_stats || st.chunk_count == ck.size()) &&
-                    (!messages || !ch.empty());
+    bool complete =
+        (!messages || !ck.empty()) && (!have_stats || st.chunk_count == ck.size()) && (!messages || !ch.empty());
     for (const auto& [id, c] : ch) complete = complete && (c.schema_id == 0 || sc.count(c.schema_id) != 0);
     if (have_stats && (st.channel_count != ch.size() || st.metadata_count != mi.size())) complete = false;
     if (!complete) {
@@ -356,14 +369,12 @@ struct McapReader::Impl {
     }
     out.resize(x.uncompressed_size);
     const std::string err = detail::decompress(
-        x.compression, {data + info.records_offset, static_cast<std::size_t>(x.compressed_size)},
-        out);
+        x.compression, {data + info.records_offset, static_cast<std::size_t>(x.compressed_size)}, out);
     if (!err.empty()) return fail(err);
     if (options.check_crc && info.uncompressed_crc != 0) {
       const std::uint32_t crc = crc32(out.data(), out.size());
       if (crc != info.uncompressed_crc) {
-        return fail("CRC mismatch (stored " + hex32(info.uncompressed_crc) + ", computed " +
-                    hex32(crc) + ")");
+        return fail("CRC mismatch (stored " + hex32(info.uncompressed_crc) + ", computed " + hex32(crc) + ")");
       }
     }
     return true;
@@ -388,8 +399,7 @@ struct McapReader::Impl {
         v.sequence = c.u32();
         v.log_time = c.u64();
         v.publish_time = c.u64();
-        v.data = {reinterpret_cast<const std::byte*>(p + kMessageHead),
-                  static_cast<std::size_t>(len - kMessageHead)};
+        v.data = {reinterpret_cast<const std::byte*>(p + kMessageHead), static_cast<std::size_t>(len - kMessageHead)};
         on_message(v, pos);
       } else if (op == static_cast<std::uint8_t>(Op::Schema)) {
         auto s = parse_schema(c);
@@ -401,9 +411,8 @@ struct McapReader::Impl {
       pos += kRecordHead + len;
     }
     if (pos != buf.size()) {
-      problem("chunk at byte " + std::to_string(chunks[i].index.chunk_start_offset) +
-              ": malformed record at offset " + std::to_string(pos) +
-              " of its records; the rest of the chunk is skipped");
+      problem("chunk at byte " + std::to_string(chunks[i].index.chunk_start_offset) + ": malformed record at offset " +
+              std::to_string(pos) + " of its records; the rest of the chunk is skipped");
       return false;
     }
     return true;
@@ -465,8 +474,8 @@ struct McapReader::Impl {
         break;
       }
       if (size - pos < kRecordHead) {
-        stop("cut inside a record header at byte " + std::to_string(size) +
-             " (the record starts at byte " + std::to_string(pos) + ")");
+        stop("cut inside a record header at byte " + std::to_string(size) + " (the record starts at byte " +
+             std::to_string(pos) + ")");
         break;
       }
       const std::uint8_t op = data[pos];
@@ -476,9 +485,8 @@ struct McapReader::Impl {
       }
       const auto r = record_at(pos);
       if (!r) {
-        stop("cut inside a " + op_name(op) + " at byte " + std::to_string(size) +
-             " (the record starts at byte " + std::to_string(pos) + ", " +
-             std::to_string(detail::get_le<std::uint64_t>(data + pos + 1) + kRecordHead) +
+        stop("cut inside a " + op_name(op) + " at byte " + std::to_string(size) + " (the record starts at byte " +
+             std::to_string(pos) + ", " + std::to_string(detail::get_le<std::uint64_t>(data + pos + 1) + kRecordHead) +
              " bytes long)");
         break;
       }
@@ -523,9 +531,7 @@ struct McapReader::Impl {
           const std::size_t i = chunks.size() - 1;
           if (load_chunk(i, buf)) {
             const auto before = schemas.size();
-            parse_chunk_records(i, buf, [&](const MessageView& v, std::uint64_t) {
-              count_message(v);
-            });
+            parse_chunk_records(i, buf, [&](const MessageView& v, std::uint64_t) { count_message(v); });
             if (schemas.size() != before) {
               for (const auto& [id, s] : schemas) schema_ids.insert(id);
             }
@@ -538,10 +544,15 @@ struct McapReader::Impl {
           if (!bad) metadata.push_back(std::move(m));
           break;
         }
-        case Op::Attachment: ++stats.attachment_count; break;
-        case Op::DataEnd: data_end = true; break;
-        case Op::Footer: data_end = true; break;  // no Data End: a footer also ends the data
-        default: break;  // Header, MessageIndex, summary records, unknown opcodes
+        case Op::Attachment:
+          ++stats.attachment_count;
+          break;
+        case Op::DataEnd:
+        case Op::Footer:  // no Data End: a footer also ends the data
+          data_end = true;
+          break;
+        default:
+          break;  // Header, MessageIndex, summary records, unknown opcodes
       }
       if (bad) problem("malformed " + op_name(op) + " record at byte " + std::to_string(pos));
       pos += kRecordHead + r->len;
@@ -561,8 +572,7 @@ struct McapReader::Impl {
   bool footer_present() const {
     if (size < 8 + kFooterLen + 8) return false;
     const std::uint64_t fpos = size - 8 - kFooterLen;
-    return std::memcmp(data + size - 8, kMagic, 8) == 0 &&
-           data[fpos] == static_cast<std::uint8_t>(Op::Footer) &&
+    return std::memcmp(data + size - 8, kMagic, 8) == 0 && data[fpos] == static_cast<std::uint8_t>(Op::Footer) &&
            detail::get_le<std::uint64_t>(data + fpos + 1) == 20;
   }
 
@@ -677,8 +687,7 @@ struct McapReader::Impl {
   }
 };
 
-McapReader::McapReader(const std::filesystem::path& path, ReadOptions options)
-    : impl_(std::make_unique<Impl>()) {
+McapReader::McapReader(const std::filesystem::path& path, ReadOptions options) : impl_(std::make_unique<Impl>()) {
   impl_->path = path;
   impl_->options = options;
   impl_->open_file();
@@ -702,10 +711,8 @@ bool McapReader::truncated() const { return impl_->truncation.has_value(); }
 const std::optional<Truncation>& McapReader::truncation() const { return impl_->truncation; }
 const std::vector<std::string>& McapReader::problems() const { return impl_->problems; }
 
-std::uint64_t McapReader::for_each_message(const std::function<bool(const MessageView&)>& fn,
-                                           ReadOrder order) {
-  return order == ReadOrder::File ? impl_->for_each_file_order(fn)
-                                  : impl_->for_each_log_time(fn);
+std::uint64_t McapReader::for_each_message(const std::function<bool(const MessageView&)>& fn, ReadOrder order) {
+  return order == ReadOrder::File ? impl_->for_each_file_order(fn) : impl_->for_each_log_time(fn);
 }
 
 std::vector<std::string> McapReader::verify() {

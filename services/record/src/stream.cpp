@@ -33,46 +33,109 @@ bool parse(Op op, Cursor& c, StreamedRecord& r) {
   auto bytes64 = [&](const char* n) { add(n, to_bytes(c.bytes(c.u64()))); };
   r.op = op;
   switch (op) {
-    case Op::Header: r.type = "Header"; str("profile"); str("library"); return true;
-    case Op::Footer: r.type = "Footer"; u64("summary_start"); u64("summary_offset_start"); u32("summary_crc"); return true;
-    case Op::Schema: r.type = "Schema"; u16("id"); str("name"); str("encoding"); bytes32("data"); return true;
+    case Op::Header:
+      r.type = "Header";
+      str("profile");
+      str("library");
+      return true;
+    case Op::Footer:
+      r.type = "Footer";
+      u64("summary_start");
+      u64("summary_offset_start");
+      u32("summary_crc");
+      return true;
+    case Op::Schema:
+      r.type = "Schema";
+      u16("id");
+      str("name");
+      str("encoding");
+      bytes32("data");
+      return true;
     case Op::Channel:
-      r.type = "Channel"; u16("id"); u16("schema_id"); str("topic"); str("message_encoding"); map("metadata");
+      r.type = "Channel";
+      u16("id");
+      u16("schema_id");
+      str("topic");
+      str("message_encoding");
+      map("metadata");
       return true;
     case Op::Message: {
-      r.type = "Message"; u16("channel_id"); u32("sequence"); u64("log_time"); u64("publish_time");
+      r.type = "Message";
+      u16("channel_id");
+      u32("sequence");
+      u64("log_time");
+      u64("publish_time");
       // The data runs to the end of the record: no padding can follow it.
       add("data", to_bytes(c.bytes(c.left())));
       return true;
     }
     case Op::ChunkIndex:
-      r.type = "ChunkIndex"; u64("message_start_time"); u64("message_end_time"); u64("chunk_start_offset");
-      u64("chunk_length"); u16map("message_index_offsets"); u64("message_index_length"); str("compression");
-      u64("compressed_size"); u64("uncompressed_size");
+      r.type = "ChunkIndex";
+      u64("message_start_time");
+      u64("message_end_time");
+      u64("chunk_start_offset");
+      u64("chunk_length");
+      u16map("message_index_offsets");
+      u64("message_index_length");
+      str("compression");
+      u64("compressed_size");
+      u64("uncompressed_size");
       return true;
     case Op::Attachment:
-      r.type = "Attachment"; u64("log_time"); u64("create_time"); str("name"); str("media_type"); bytes64("data");
+      r.type = "Attachment";
+      u64("log_time");
+      u64("create_time");
+      str("name");
+      str("media_type");
+      bytes64("data");
       c.u32();  // crc: checked by the caller
       return true;
     case Op::AttachmentIndex:
-      r.type = "AttachmentIndex"; u64("offset"); u64("length"); u64("log_time"); u64("create_time");
-      u64("data_size"); str("name"); str("media_type");
+      r.type = "AttachmentIndex";
+      u64("offset");
+      u64("length");
+      u64("log_time");
+      u64("create_time");
+      u64("data_size");
+      str("name");
+      str("media_type");
       return true;
     case Op::Statistics:
-      r.type = "Statistics"; u64("message_count"); u16("schema_count"); u32("channel_count");
-      u32("attachment_count"); u32("metadata_count"); u32("chunk_count"); u64("message_start_time");
-      u64("message_end_time"); u16map("channel_message_counts");
+      r.type = "Statistics";
+      u64("message_count");
+      u16("schema_count");
+      u32("channel_count");
+      u32("attachment_count");
+      u32("metadata_count");
+      u32("chunk_count");
+      u64("message_start_time");
+      u64("message_end_time");
+      u16map("channel_message_counts");
       return true;
-    case Op::Metadata: r.type = "Metadata"; str("name"); map("metadata"); return true;
-    case Op::MetadataIndex: r.type = "MetadataIndex"; u64("offset"); u64("length"); str("name"); return true;
+    case Op::Metadata:
+      r.type = "Metadata";
+      str("name");
+      map("metadata");
+      return true;
+    case Op::MetadataIndex:
+      r.type = "MetadataIndex";
+      u64("offset");
+      u64("length");
+      str("name");
+      return true;
     case Op::SummaryOffset:
       r.type = "SummaryOffset";
       add("group_opcode", std::uint64_t{c.u8()});
-      u64("group_start"); u64("group_length");
+      u64("group_start");
+      u64("group_length");
       return true;
-    case Op::DataEnd: r.type = "DataEnd"; u32("data_section_crc"); return true;
+    case Op::DataEnd:
+      r.type = "DataEnd";
+      u32("data_section_crc");
+      return true;
     case Op::Chunk:
-    case Op::MessageIndex: break;
+    case Op::MessageIndex:
+      break;
   }
   return false;
 }
@@ -103,7 +166,8 @@ void walk(const unsigned char* data, std::size_t size, std::size_t begin, std::u
       const auto compressed = c.bytes(c.u64());
       if (!c.ok()) throw Error(offset_text(where) + ": a chunk record whose fields run past its end");
       if (compression != "" && compression != "zstd" && compression != "lz4") {
-        throw Error(offset_text(where) + ": chunk compression '" + compression + "' is not one this reader knows "
+        throw Error(offset_text(where) + ": chunk compression '" + compression +
+                    "' is not one this reader knows "
                     "(none, zstd, lz4)");
       }
       std::vector<unsigned char> records(static_cast<std::size_t>(uncompressed));

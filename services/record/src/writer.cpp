@@ -296,9 +296,8 @@ void McapWriter::open(const std::filesystem::path& path, WriterOptions options) 
   detail::put_raw(b, kMagic, sizeof kMagic);
   const auto at = detail::begin_record(b, Op::Header);
   detail::put_string(b, d.options.profile);
-  detail::put_string(b, d.options.library.empty()
-                            ? std::string("marc ") + MARC_RECORD_VERSION + " (marc::record)"
-                            : d.options.library);
+  detail::put_string(b, d.options.library.empty() ? std::string("marc ") + MARC_RECORD_VERSION + " (marc::record)"
+                                                  : d.options.library);
   detail::end_record(b, at);
   d.write_all(b);
 }
@@ -321,8 +320,7 @@ std::uint16_t McapWriter::add_schema(const Schema& schema) {
   for (const auto& x : d.schemas) {
     if (x.id == s.id) {
       if (x.name == s.name && x.encoding == s.encoding && x.data == s.data) return s.id;
-      throw Error(d.path.string() + ": schema id " + std::to_string(s.id) + " already used by " +
-                  x.name);
+      throw Error(d.path.string() + ": schema id " + std::to_string(s.id) + " already used by " + x.name);
     }
   }
   Buffer b;
@@ -333,8 +331,7 @@ std::uint16_t McapWriter::add_schema(const Schema& schema) {
   return d.schemas.back().id;
 }
 
-std::uint16_t McapWriter::add_schema(std::string name, std::string encoding, std::string data,
-                                     std::uint16_t id) {
+std::uint16_t McapWriter::add_schema(std::string name, std::string encoding, std::string data, std::uint16_t id) {
   return add_schema(Schema{id, std::move(name), std::move(encoding), std::move(data)});
 }
 
@@ -343,8 +340,7 @@ std::uint16_t McapWriter::add_channel(const Channel& channel) {
   d.require_open();
   Channel c = channel;
   if (c.schema_id != 0 &&
-      std::none_of(d.schemas.begin(), d.schemas.end(),
-                   [&](const Schema& s) { return s.id == c.schema_id; })) {
+      std::none_of(d.schemas.begin(), d.schemas.end(), [&](const Schema& s) { return s.id == c.schema_id; })) {
     throw Error(d.path.string() + ": channel " + c.topic + " refers to unknown schema id " +
                 std::to_string(c.schema_id));
   }
@@ -371,11 +367,9 @@ std::uint16_t McapWriter::add_channel(const Channel& channel) {
   return d.channels.back().id;
 }
 
-std::uint16_t McapWriter::add_channel(std::uint16_t schema_id, std::string topic,
-                                      std::string message_encoding, StringMap metadata,
-                                      std::uint16_t id) {
-  return add_channel(
-      Channel{id, schema_id, std::move(topic), std::move(message_encoding), std::move(metadata)});
+std::uint16_t McapWriter::add_channel(std::uint16_t schema_id, std::string topic, std::string message_encoding,
+                                      StringMap metadata, std::uint16_t id) {
+  return add_channel(Channel{id, schema_id, std::move(topic), std::move(message_encoding), std::move(metadata)});
 }
 
 void McapWriter::write(std::uint16_t channel_id, std::uint32_t sequence, std::uint64_t log_time,
@@ -460,8 +454,7 @@ const std::vector<Channel>& McapWriter::channels() const { return impl_->channel
 
 // ---- SplittingWriter ---------------------------------------------------------------------
 
-SplittingWriter::SplittingWriter(std::filesystem::path base, SplitOptions split,
-                                 WriterOptions options)
+SplittingWriter::SplittingWriter(std::filesystem::path base, SplitOptions split, WriterOptions options)
     : base_(std::move(base)), split_(split), options_(std::move(options)) {
   files_.push_back(part_path(base_, 1));
   writer_.open(files_.back(), options_);
@@ -474,8 +467,7 @@ SplittingWriter::~SplittingWriter() {
   }
 }
 
-std::filesystem::path SplittingWriter::part_path(const std::filesystem::path& base,
-                                                 unsigned index) {
+std::filesystem::path SplittingWriter::part_path(const std::filesystem::path& base, unsigned index) {
   char num[16];
   std::snprintf(num, sizeof num, "_%04u", index);
   std::filesystem::path p = base;
@@ -484,16 +476,13 @@ std::filesystem::path SplittingWriter::part_path(const std::filesystem::path& ba
   return p;
 }
 
-std::uint16_t SplittingWriter::add_schema(std::string name, std::string encoding,
-                                          std::string data, std::uint16_t id) {
+std::uint16_t SplittingWriter::add_schema(std::string name, std::string encoding, std::string data, std::uint16_t id) {
   return writer_.add_schema(std::move(name), std::move(encoding), std::move(data), id);
 }
 
-std::uint16_t SplittingWriter::add_channel(std::uint16_t schema_id, std::string topic,
-                                           std::string message_encoding, StringMap metadata,
-                                           std::uint16_t id) {
-  return writer_.add_channel(schema_id, std::move(topic), std::move(message_encoding),
-                             std::move(metadata), id);
+std::uint16_t SplittingWriter::add_channel(std::uint16_t schema_id, std::string topic, std::string message_encoding,
+                                           StringMap metadata, std::uint16_t id) {
+  return writer_.add_channel(schema_id, std::move(topic), std::move(message_encoding), std::move(metadata), id);
 }
 
 void SplittingWriter::roll() {
@@ -508,9 +497,8 @@ void SplittingWriter::roll() {
   has_message_ = false;
 }
 
-void SplittingWriter::write(std::uint16_t channel_id, std::uint32_t sequence,
-                            std::uint64_t log_time, std::uint64_t publish_time,
-                            std::span<const std::byte> data) {
+void SplittingWriter::write(std::uint16_t channel_id, std::uint32_t sequence, std::uint64_t log_time,
+                            std::uint64_t publish_time, std::span<const std::byte> data) {
   if (has_message_) {
     const bool full = split_.max_bytes != 0 && writer_.bytes_written() >= split_.max_bytes;
     const bool long_enough = split_.max_duration_ns != 0 && log_time >= first_log_time_ &&
@@ -524,13 +512,9 @@ void SplittingWriter::write(std::uint16_t channel_id, std::uint32_t sequence,
   writer_.write(channel_id, sequence, log_time, publish_time, data);
 }
 
-void SplittingWriter::write_metadata(const Metadata& metadata) {
-  writer_.write_metadata(metadata);
-}
+void SplittingWriter::write_metadata(const Metadata& metadata) { writer_.write_metadata(metadata); }
 
-void SplittingWriter::on_close(std::function<void(McapWriter&)> callback) {
-  on_close_ = std::move(callback);
-}
+void SplittingWriter::on_close(std::function<void(McapWriter&)> callback) { on_close_ = std::move(callback); }
 
 void SplittingWriter::close() {
   if (closed_) return;

@@ -37,8 +37,8 @@ ControllerCheck check_controller(const brains::Controller& c, const ControllerCh
     r.message = e.what();
     return r;
   }
-  r.passed = std::isfinite(r.mse_v) && std::isfinite(r.mse_omega) && r.mse_v <= o.max_mse_v &&
-             r.mse_omega <= o.max_mse_omega;
+  r.passed =
+      std::isfinite(r.mse_v) && std::isfinite(r.mse_omega) && r.mse_v <= o.max_mse_v && r.mse_omega <= o.max_mse_omega;
   if (!r.passed) {
     r.message = "controller '" + c.id + "' failed its simulated test on the nominal rover: MSE v " + fixed(r.mse_v) +
                 " (m/s)^2 (at most " + fixed(o.max_mse_v) + "), MSE omega " + fixed(r.mse_omega) +

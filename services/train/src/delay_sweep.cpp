@@ -14,9 +14,7 @@
 
 namespace marc::train {
 
-std::string_view to_string(SweepTask t) {
-  return t == SweepTask::kTracking ? "tracking" : "goal";
-}
+std::string_view to_string(SweepTask t) { return t == SweepTask::kTracking ? "tracking" : "goal"; }
 
 namespace {
 
@@ -31,8 +29,7 @@ double lower_median(std::vector<double> v) {
 // The goal task runs the navigator's law with Fbl-simple or Rl: the "/nav" variants are the
 // same runs there, and K&P needs a trajectory.
 bool applies(SweepTask task, TrackingController c) {
-  return task == SweepTask::kTracking || c == TrackingController::kFblSimple ||
-         c == TrackingController::kRl;
+  return task == SweepTask::kTracking || c == TrackingController::kFblSimple || c == TrackingController::kRl;
 }
 
 int thesis_fails_from(TrackingController c) {
@@ -46,8 +43,7 @@ struct SeedOutcome {
   double final_error = kInf;
 };
 
-SeedOutcome run_one(const DelaySweepOptions& opt, SweepTask task, TrackingController c, int k,
-                    std::uint64_t seed) {
+SeedOutcome run_one(const DelaySweepOptions& opt, SweepTask task, TrackingController c, int k, std::uint64_t seed) {
   const std::vector<plant::FaultSpec> faults =
       k > 0 ? plant::thesis_case_faults(plant::ThesisCase::kCase4, k, opt.delay_start_step)
             : std::vector<plant::FaultSpec>{};
@@ -66,8 +62,7 @@ SeedOutcome run_one(const DelaySweepOptions& opt, SweepTask task, TrackingContro
   GoalTaskOptions g = opt.goal;
   g.sim.seed = seed;
   g.faults.insert(g.faults.end(), faults.begin(), faults.end());
-  const GoalTaskResult r =
-      c == TrackingController::kRl ? run_goal_task(opt.rl, g) : run_goal_task_fbl(g);
+  const GoalTaskResult r = c == TrackingController::kRl ? run_goal_task(opt.rl, g) : run_goal_task_fbl(g);
   s.metric = r.goal_reached ? r.t_goal : kInf;
   s.final_error = std::isfinite(r.final_error) ? r.final_error : kInf;
   s.max_error = s.final_error;
@@ -107,14 +102,12 @@ DelaySweepResult run_delay_sweep(const DelaySweepOptions& opt, const SweepProgre
   if (opt.delays.empty()) throw std::invalid_argument("delay sweep: no delays given");
   for (int k : opt.delays) {
     if (k < 0 || k > plant::kMaxDelaySteps) {
-      throw std::invalid_argument("delay sweep: delay " + std::to_string(k) +
-                                  " T_s outside [0, " + std::to_string(plant::kMaxDelaySteps) +
-                                  "]");
+      throw std::invalid_argument("delay sweep: delay " + std::to_string(k) + " T_s outside [0, " +
+                                  std::to_string(plant::kMaxDelaySteps) + "]");
     }
   }
-  const bool rl = std::any_of(opt.controllers.begin(), opt.controllers.end(), [](auto c) {
-    return c == TrackingController::kRl || c == TrackingController::kRlNav;
-  });
+  const bool rl = std::any_of(opt.controllers.begin(), opt.controllers.end(),
+                              [](auto c) { return c == TrackingController::kRl || c == TrackingController::kRlNav; });
   if (rl && opt.rl.weights.empty()) {
     throw std::invalid_argument(
         "delay sweep: Rl-default needs a controller (DelaySweepOptions::rl; e.g. marc train "
@@ -156,8 +149,7 @@ DelaySweepResult run_delay_sweep(const DelaySweepOptions& opt, const SweepProgre
     }
     if (opt.stop_when_all_failed) {
       const std::vector<DelayThreshold> th = delay_thresholds(res.rows);
-      if (!th.empty() && std::all_of(th.begin(), th.end(),
-                                     [](const DelayThreshold& t) { return t.first_none >= 0; })) {
+      if (!th.empty() && std::all_of(th.begin(), th.end(), [](const DelayThreshold& t) { return t.first_none >= 0; })) {
         break;
       }
     }
@@ -171,38 +163,36 @@ std::string to_json(const DelaySweepResult& r, const DelaySweepOptions& opt) {
   using nlohmann::json;
   json j;
   const TrackingCriterion& c = opt.tracking.criterion;
-  j["criterion"] = {
-      {"tracking",
-       {{"metric", "RMS of the COM error to the COM reference for t >= settle_time [m]"},
-        {"settle_time_s", c.settle_time},
-        {"fail_if_rms_above_m", c.max_rms},
-        {"fail_if_any_error_after_settling_above_m", c.max_error},
-        {"fail_if_state_not_finite", true}}},
-      {"goal",
-       {{"metric", "time of the navigator's goal flag [s]"},
-        {"fail_if_no_goal_flag_by_s", opt.goal_time_limit},
-        {"fail_if_state_not_finite", true}}}};
+  j["criterion"] = {{"tracking",
+                     {{"metric", "RMS of the COM error to the COM reference for t >= settle_time [m]"},
+                      {"settle_time_s", c.settle_time},
+                      {"fail_if_rms_above_m", c.max_rms},
+                      {"fail_if_any_error_after_settling_above_m", c.max_error},
+                      {"fail_if_state_not_finite", true}}},
+                    {"goal",
+                     {{"metric", "time of the navigator's goal flag [s]"},
+                      {"fail_if_no_goal_flag_by_s", opt.goal_time_limit},
+                      {"fail_if_state_not_finite", true}}}};
   const plant::TrajectoryConfig& tc = opt.tracking.trajectory;
-  j["options"] = {
-      {"first_seed", opt.first_seed},
-      {"seeds", opt.seeds},
-      {"delay_start_step", opt.delay_start_step},
-      {"delays", opt.delays},
-      {"fault", "actuator_delay on all_motors (thesis case 4)"},
-      {"tracking",
-       {{"trajectory", tc.shape == plant::TrajectoryShape::kCircle ? "circle" : "figure_eight"},
-        {"size_m", tc.size},
-        {"period_s", tc.period},
-        {"steps", opt.tracking.steps},
-        {"action_filter", opt.tracking.action_filter},
-        {"kp_epsilon1", opt.tracking.kp.epsilon1}}},
-      {"goal",
-       {{"goal_x_m", opt.goal.sim.goal_x},
-        {"goal_y_m", opt.goal.sim.goal_y},
-        {"steps", opt.goal.steps},
-        {"action_filter", opt.goal.action_filter}}},
-      {"rl_controller_id", opt.rl.id},
-      {"rl_controller_seed", opt.rl.provenance.seed}};
+  j["options"] = {{"first_seed", opt.first_seed},
+                  {"seeds", opt.seeds},
+                  {"delay_start_step", opt.delay_start_step},
+                  {"delays", opt.delays},
+                  {"fault", "actuator_delay on all_motors (thesis case 4)"},
+                  {"tracking",
+                   {{"trajectory", tc.shape == plant::TrajectoryShape::kCircle ? "circle" : "figure_eight"},
+                    {"size_m", tc.size},
+                    {"period_s", tc.period},
+                    {"steps", opt.tracking.steps},
+                    {"action_filter", opt.tracking.action_filter},
+                    {"kp_epsilon1", opt.tracking.kp.epsilon1}}},
+                  {"goal",
+                   {{"goal_x_m", opt.goal.sim.goal_x},
+                    {"goal_y_m", opt.goal.sim.goal_y},
+                    {"steps", opt.goal.steps},
+                    {"action_filter", opt.goal.action_filter}}},
+                  {"rl_controller_id", opt.rl.id},
+                  {"rl_controller_seed", opt.rl.provenance.seed}};
   json rows = json::array();
   for (const DelaySweepRow& row : r.rows) {
     json m = json::array();
@@ -240,8 +230,7 @@ std::string to_json(const DelaySweepResult& r, const DelaySweepOptions& opt) {
   return j.dump(2);
 }
 
-void write_json(const DelaySweepResult& r, const DelaySweepOptions& opt,
-                const std::filesystem::path& file) {
+void write_json(const DelaySweepResult& r, const DelaySweepOptions& opt, const std::filesystem::path& file) {
   std::ofstream out(file);
   if (!out) throw std::runtime_error("delay sweep: cannot write " + file.string());
   out << to_json(r, opt) << "\n";
@@ -266,9 +255,7 @@ std::vector<int> parse_delay_list(const std::string& s) {
       out.push_back(std::stoi(t));
     }
   }
-  if (out.empty() || std::any_of(out.begin(), out.end(), [](int k) {
-        return k < 0 || k > plant::kMaxDelaySteps;
-      })) {
+  if (out.empty() || std::any_of(out.begin(), out.end(), [](int k) { return k < 0 || k > plant::kMaxDelaySteps; })) {
     throw bad();
   }
   return out;

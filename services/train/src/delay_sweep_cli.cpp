@@ -35,11 +35,9 @@ std::string cell(double x, const char* fmt) {
 
 void print_row(const DelaySweepRow& r) {
   const bool tracking = r.task == SweepTask::kTracking;
-  std::printf("%-8s %-14s %5d %5d/%-3d %5.2f  %10s %10s %10s  %6.3f\n",
-              std::string(to_string(r.task)).c_str(), std::string(to_string(r.controller)).c_str(),
-              r.delay_steps, r.passed, r.seeds, r.pass_fraction,
-              cell(r.median, tracking ? "%.3f m" : "%.2f s").c_str(),
-              cell(r.median_max_error, "%.3f m").c_str(),
+  std::printf("%-8s %-14s %5d %5d/%-3d %5.2f  %10s %10s %10s  %6.3f\n", std::string(to_string(r.task)).c_str(),
+              std::string(to_string(r.controller)).c_str(), r.delay_steps, r.passed, r.seeds, r.pass_fraction,
+              cell(r.median, tracking ? "%.3f m" : "%.2f s").c_str(), cell(r.median_max_error, "%.3f m").c_str(),
               cell(r.median_final_error, "%.3f m").c_str(), r.wall_s / r.seeds);
   std::fflush(stdout);
 }
@@ -82,26 +80,24 @@ void run(const Values& v) {
       "settling > %.2f m, or state not finite\n"
       "  goal (%.0f m, %.0f m): fail if no goal flag by %.0f s (2 x nominal 20 s)\n",
       static_cast<long long>(o.delay_start_step), static_cast<unsigned long long>(o.first_seed),
-      static_cast<unsigned long long>(o.first_seed + static_cast<std::uint64_t>(o.seeds) - 1),
-      v.trajectory.c_str(), c.settle_time, c.max_rms, c.max_error, o.goal.sim.goal_x,
-      o.goal.sim.goal_y, o.goal_time_limit);
-  std::printf("%-8s %-14s %5s %9s %5s  %10s %10s %10s  %6s\n", "task", "controller", "delay",
-              "passed", "frac", "median", "med max", "med final", "s/seed");
-  const DelaySweepResult r =
-      run_delay_sweep(o, [&v](const DelaySweepRow& row) { if (!v.quiet) print_row(row); });
-  std::printf("thresholds (first delay [T_s] with < half / no seed within bounds; thesis: fails "
-              "from):\n");
+      static_cast<unsigned long long>(o.first_seed + static_cast<std::uint64_t>(o.seeds) - 1), v.trajectory.c_str(),
+      c.settle_time, c.max_rms, c.max_error, o.goal.sim.goal_x, o.goal.sim.goal_y, o.goal_time_limit);
+  std::printf("%-8s %-14s %5s %9s %5s  %10s %10s %10s  %6s\n", "task", "controller", "delay", "passed", "frac",
+              "median", "med max", "med final", "s/seed");
+  const DelaySweepResult r = run_delay_sweep(o, [&v](const DelaySweepRow& row) {
+    if (!v.quiet) print_row(row);
+  });
+  std::printf(
+      "thresholds (first delay [T_s] with < half / no seed within bounds; thesis: fails "
+      "from):\n");
   for (const DelayThreshold& t : r.thresholds) {
-    const auto k = [&t](int d) {
-      return d >= 0 ? std::to_string(d) : "> " + std::to_string(t.last_delay);
-    };
-    std::printf("  %-8s %-14s  < half: %-6s  none: %-6s  thesis: %d\n",
-                std::string(to_string(t.task)).c_str(),
-                std::string(to_string(t.controller)).c_str(), k(t.first_below_half).c_str(),
-                k(t.first_none).c_str(), t.thesis_fails_from);
+    const auto k = [&t](int d) { return d >= 0 ? std::to_string(d) : "> " + std::to_string(t.last_delay); };
+    std::printf("  %-8s %-14s  < half: %-6s  none: %-6s  thesis: %d\n", std::string(to_string(t.task)).c_str(),
+                std::string(to_string(t.controller)).c_str(), k(t.first_below_half).c_str(), k(t.first_none).c_str(),
+                t.thesis_fails_from);
   }
-  std::printf("%d runs in %.1f s wall: %.3f s per run (one seed, one controller, one delay)\n",
-              r.runs, r.wall_s, r.wall_per_run_s());
+  std::printf("%d runs in %.1f s wall: %.3f s per run (one seed, one controller, one delay)\n", r.runs, r.wall_s,
+              r.wall_per_run_s());
   if (!v.json.empty()) {
     write_json(r, o, v.json);
     std::printf("wrote %s\n", v.json.c_str());
@@ -116,17 +112,13 @@ void configure_delay_sweep(CLI::App& cmd) {
   cmd.add_option("--task", v->task, "tracking, goal or both")
       ->check(CLI::IsMember({"tracking", "goal", "both"}))
       ->capture_default_str();
-  cmd.add_option("--delays", v->delays, "delays in periods T_s: A..B or A,B,C (0..63)")
-      ->capture_default_str();
-  cmd.add_option("--seeds", v->seeds, "seeds per delay")
-      ->check(CLI::PositiveNumber)
-      ->capture_default_str();
+  cmd.add_option("--delays", v->delays, "delays in periods T_s: A..B or A,B,C (0..63)")->capture_default_str();
+  cmd.add_option("--seeds", v->seeds, "seeds per delay")->check(CLI::PositiveNumber)->capture_default_str();
   cmd.add_option("--first-seed", v->first_seed, "first seed (sensor noise)")->capture_default_str();
   cmd.add_option("--trajectory", v->trajectory, "tracking reference: figure-eight or circle")
       ->check(CLI::IsMember({"figure-eight", "circle"}))
       ->capture_default_str();
-  cmd.add_option("--controller", v->controller,
-                 "learned controller JSON (default: train one, marc train --seed 3)")
+  cmd.add_option("--controller", v->controller, "learned controller JSON (default: train one, marc train --seed 3)")
       ->check(CLI::ExistingFile);
   cmd.add_flag("--until-all-fail", v->until_all_fail,
                "stop after the delay at which every controller has had no seed passing");

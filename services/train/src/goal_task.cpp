@@ -10,8 +10,8 @@ namespace {
 
 // Runs the task; command(sim) gives the (unfiltered) actions of one step.
 template <class Command>
-GoalTaskResult run(const GoalTaskOptions& opt, const StepObserver& observer,
-                   const TaskSupervisor& supervisor, Command&& command) {
+GoalTaskResult run(const GoalTaskOptions& opt, const StepObserver& observer, const TaskSupervisor& supervisor,
+                   Command&& command) {
   plant::Simulation sim(opt.sim);
   for (const plant::FaultSpec& f : opt.faults) sim.faults().add(f);
   GoalTaskResult r;
@@ -26,8 +26,7 @@ GoalTaskResult run(const GoalTaskOptions& opt, const StepObserver& observer,
     const plant::StepOutput& out = sim.step(u);
     if (observer) observer(out);
     disabled = supervisor ? supervisor(sim, out) : false;
-    const double d =
-        std::hypot(out.truth[plant::kX] - opt.sim.goal_x, out.truth[plant::kY] - opt.sim.goal_y);
+    const double d = std::hypot(out.truth[plant::kX] - opt.sim.goal_x, out.truth[plant::kY] - opt.sim.goal_y);
     if (r.t_within < 0.0 && d < opt.arrive_radius) r.t_within = out.time;
     if (!r.goal_reached) {
       const brains::EnvObservation o = observe_estimate(out);
@@ -42,8 +41,7 @@ GoalTaskResult run(const GoalTaskOptions& opt, const StepObserver& observer,
     }
   }
   const plant::StepOutput& out = sim.output();
-  r.final_error =
-      std::hypot(out.truth[plant::kX] - opt.sim.goal_x, out.truth[plant::kY] - opt.sim.goal_y);
+  r.final_error = std::hypot(out.truth[plant::kX] - opt.sim.goal_x, out.truth[plant::kY] - opt.sim.goal_y);
   r.final_speed = std::abs(out.truth[plant::kVx]);
   r.mse_v = n > 0 ? sv / n : 0.0;
   r.mse_omega = n > 0 ? sw / n : 0.0;
@@ -52,8 +50,8 @@ GoalTaskResult run(const GoalTaskOptions& opt, const StepObserver& observer,
 
 }  // namespace
 
-GoalTaskResult run_goal_task(brains::AgentTeam& team, const GoalTaskOptions& opt,
-                             const StepObserver& observer, const TaskSupervisor& supervisor) {
+GoalTaskResult run_goal_task(brains::AgentTeam& team, const GoalTaskOptions& opt, const StepObserver& observer,
+                             const TaskSupervisor& supervisor) {
   team.reset_episode();
   return run(opt, observer, supervisor, [&team](const plant::Simulation& sim) {
     const brains::EnvObservation o = observe_estimate(sim.output());
@@ -72,8 +70,7 @@ GoalTaskResult run_goal_task(const brains::Controller& controller, const GoalTas
 
 GoalTaskResult run_goal_task_fbl(const GoalTaskOptions& opt, const StepObserver& observer,
                                  const TaskSupervisor& supervisor) {
-  return run(opt, observer, supervisor,
-             [](const plant::Simulation& sim) { return sim.fbl_action(); });
+  return run(opt, observer, supervisor, [](const plant::Simulation& sim) { return sim.fbl_action(); });
 }
 
 }  // namespace marc::train

@@ -25,8 +25,7 @@ brains::MonitorSample monitor_input(const plant::SensorFrame& f, double e_v, dou
   return s;
 }
 
-brains::MonitorSample monitor_input(const plant::StepOutput& out,
-                                    const brains::MonitorSample& previous) noexcept {
+brains::MonitorSample monitor_input(const plant::StepOutput& out, const brains::MonitorSample& previous) noexcept {
   return monitor_input(out.sensors, out.reference.v_ref - out.estimate[plant::kVx],
                        out.reference.omega_ref - out.estimate[plant::kOmega],
                        out.reference.v_ref == 0.0 && out.reference.omega_ref == 0.0, previous);

@@ -66,17 +66,14 @@ MonitoredTaskResult run_monitored(const MonitoredTaskOptions& opt, Run&& run) {
 
 }  // namespace
 
-MonitoredTaskResult run_monitored_task(const brains::Controller& controller,
-                                       const MonitoredTaskOptions& opt) {
-  return run_monitored(opt, [&](const StepObserver& o, const TaskSupervisor& s) {
-    return run_goal_task(controller, opt.task, o, s);
-  });
+MonitoredTaskResult run_monitored_task(const brains::Controller& controller, const MonitoredTaskOptions& opt) {
+  return run_monitored(
+      opt, [&](const StepObserver& o, const TaskSupervisor& s) { return run_goal_task(controller, opt.task, o, s); });
 }
 
 MonitoredTaskResult run_monitored_task_fbl(const MonitoredTaskOptions& opt) {
-  return run_monitored(opt, [&](const StepObserver& o, const TaskSupervisor& s) {
-    return run_goal_task_fbl(opt.task, o, s);
-  });
+  return run_monitored(
+      opt, [&](const StepObserver& o, const TaskSupervisor& s) { return run_goal_task_fbl(opt.task, o, s); });
 }
 
 }  // namespace marc::train

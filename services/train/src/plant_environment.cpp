@@ -44,8 +44,8 @@ brains::EnvObservation PlantEnvironment::reset(const brains::EpisodeSpec& spec) 
   if (spec.test) {
     // End position from the episode seed (own stream: independent of the sensor noise).
     brains::Rng rng(spec.seed ^ 0x5445535445504953ULL);
-    const double bearing = cfg_.sim.initial_state[plant::kTheta] +
-                           rng.uniform(-cfg_.test_bearing_max, cfg_.test_bearing_max);
+    const double bearing =
+        cfg_.sim.initial_state[plant::kTheta] + rng.uniform(-cfg_.test_bearing_max, cfg_.test_bearing_max);
     const double dist = rng.uniform(cfg_.test_distance_min, cfg_.test_distance_max);
     goal_x_ = cfg_.sim.initial_state[plant::kX] + dist * std::cos(bearing);
     goal_y_ = cfg_.sim.initial_state[plant::kY] + dist * std::sin(bearing);
@@ -58,8 +58,7 @@ brains::EnvObservation PlantEnvironment::reset(const brains::EpisodeSpec& spec) 
   return observe(sim_.output());
 }
 
-brains::EnvObservation PlantEnvironment::step(
-    std::span<const double, brains::kNumControlAgents> a) {
+brains::EnvObservation PlantEnvironment::step(std::span<const double, brains::kNumControlAgents> a) {
   plant::Motor4 u{a[0], a[1], a[2], a[3]};
   if (filter_) u = sim_.filter_action(u);
   return observe(sim_.step(u));

@@ -64,9 +64,8 @@ TrackingTaskResult run(const TrackingTaskOptions& opt, TrackingFeed feed, Comman
     const plant::KpTrackingOutput& k = kp.step(now.time, now.estimate, ref);
     if (feed == TrackingFeed::kNavigatorLaw) {
       const plant::TrajectoryPoint c = plant::com_reference(ref, x_icr);
-      const std::array<double, 2> vw =
-          navigator_law(opt.sim.navigator, now.estimate[plant::kX], now.estimate[plant::kY],
-                        now.estimate[plant::kTheta], c.x, c.y);
+      const std::array<double, 2> vw = navigator_law(opt.sim.navigator, now.estimate[plant::kX],
+                                                     now.estimate[plant::kY], now.estimate[plant::kTheta], c.x, c.y);
       (void)sim.hold_velocity(vw[0], vw[1]);
     } else {
       hold_kinematic_reference(sim, k);
@@ -111,34 +110,30 @@ TrackingTaskResult run(const TrackingTaskOptions& opt, TrackingFeed feed, Comman
 
 }  // namespace
 
-std::array<double, 2> navigator_law(const plant::NavigatorConfig& nav, double x, double y,
-                                    double th, double x_ref, double y_ref) {
+std::array<double, 2> navigator_law(const plant::NavigatorConfig& nav, double x, double y, double th, double x_ref,
+                                    double y_ref) {
   const double ex = x_ref - x;
   const double ey = y_ref - y;
   const double v = nav.k_x * ex * std::cos(th) + nav.k_y * ey * std::sin(th);
-  const double w = std::hypot(ex, ey) > nav.heading_deadband
-                       ? nav.k_theta * plant::wrap_angle(std::atan2(ey, ex) - th)
-                       : 0.0;
+  const double w =
+      std::hypot(ex, ey) > nav.heading_deadband ? nav.k_theta * plant::wrap_angle(std::atan2(ey, ex) - th) : 0.0;
   return {std::clamp(v, -nav.v_max, nav.v_max), std::clamp(w, -nav.omega_max, nav.omega_max)};
 }
 
 TrackingTaskResult run_tracking_task_kp(const TrackingTaskOptions& opt) {
   // The references are set (for logging, e_v / e_w) but K&P uses the trajectory itself.
-  return run(opt, TrackingFeed::kKpKinematic,
-             [](plant::Simulation&, const plant::KpTrackingOutput& k) { return k.u; });
+  return run(opt, TrackingFeed::kKpKinematic, [](plant::Simulation&, const plant::KpTrackingOutput& k) { return k.u; });
 }
 
 TrackingTaskResult run_tracking_task_fbl(const TrackingTaskOptions& opt, TrackingFeed feed) {
-  return run(opt, feed,
-             [](plant::Simulation& sim, const plant::KpTrackingOutput&) { return sim.fbl_action(); });
+  return run(opt, feed, [](plant::Simulation& sim, const plant::KpTrackingOutput&) { return sim.fbl_action(); });
 }
 
 TrackingTaskResult run_tracking_task_fbl(const TrackingTaskOptions& opt) {
   return run_tracking_task_fbl(opt, TrackingFeed::kKpKinematic);
 }
 
-TrackingTaskResult run_tracking_task(brains::AgentTeam& team, const TrackingTaskOptions& opt,
-                                     TrackingFeed feed) {
+TrackingTaskResult run_tracking_task(brains::AgentTeam& team, const TrackingTaskOptions& opt, TrackingFeed feed) {
   team.reset_episode();
   return run(opt, feed, [&team](plant::Simulation& sim, const plant::KpTrackingOutput&) {
     const brains::EnvObservation o = observe_estimate(sim.output());
@@ -152,8 +147,7 @@ TrackingTaskResult run_tracking_task(brains::AgentTeam& team, const TrackingTask
   return run_tracking_task(team, opt, TrackingFeed::kKpKinematic);
 }
 
-TrackingTaskResult run_tracking_task(const brains::Controller& controller,
-                                     const TrackingTaskOptions& opt) {
+TrackingTaskResult run_tracking_task(const brains::Controller& controller, const TrackingTaskOptions& opt) {
   brains::AgentTeam team(brains::LearnerParams{}, 0);
   brains::load_controller(controller, team);
   return run_tracking_task(team, opt);

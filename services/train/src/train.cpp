@@ -70,10 +70,8 @@ void check_options(const TrainOptions& o) {
   if (o.xi_v < 0.0 || o.xi_omega < 0.0) {
     throw std::invalid_argument("train: xi_v and xi_omega must be >= 0 (0: default)");
   }
-  if (o.trainer.test_every < 1 || o.trainer.test_episodes < 1 || o.trainer.horizon < 1 ||
-      o.trainer.test_horizon < 1) {
-    throw std::invalid_argument(
-        "train: trainer horizon, test_horizon, test_every and test_episodes must be >= 1");
+  if (o.trainer.test_every < 1 || o.trainer.test_episodes < 1 || o.trainer.horizon < 1 || o.trainer.test_horizon < 1) {
+    throw std::invalid_argument("train: trainer horizon, test_horizon, test_every and test_episodes must be >= 1");
   }
 }
 
@@ -99,8 +97,7 @@ fs::path find_program(const std::string& name) {
 
 void write_curve_csv(std::span<const brains::EpisodeRecord> curve, const fs::path& file) {
   std::ofstream f(file, std::ios::trunc);
-  if (!f)
-    throw std::runtime_error("train: cannot write the learning curve '" + file.string() + "'");
+  if (!f) throw std::runtime_error("train: cannot write the learning curve '" + file.string() + "'");
   f << "episode,test,steps,mse_v,mse_omega,v_ref,omega_ref\n";
   for (const brains::EpisodeRecord& r : curve) {
     f << format("%d,%d,%d,%.17g,%.17g,", r.index, r.test ? 1 : 0, r.steps, r.mse_v, r.mse_omega);
@@ -111,8 +108,7 @@ void write_curve_csv(std::span<const brains::EpisodeRecord> curve, const fs::pat
     f << '\n';
   }
   f.flush();
-  if (!f)
-    throw std::runtime_error("train: cannot write the learning curve '" + file.string() + "'");
+  if (!f) throw std::runtime_error("train: cannot write the learning curve '" + file.string() + "'");
 }
 
 PlotStatus run_gnuplot(const fs::path& exe, const fs::path& script, const fs::path& log) {
@@ -140,8 +136,8 @@ PlotStatus run_gnuplot(const fs::path& exe, const fs::path& script, const fs::pa
   return {};
 }
 
-PlotStatus plot_curve(const fs::path& csv, const fs::path& png, const std::string& gnuplot,
-                      double xi_v, double xi_omega) {
+PlotStatus plot_curve(const fs::path& csv, const fs::path& png, const std::string& gnuplot, double xi_v,
+                      double xi_omega) {
   const fs::path exe = find_program(gnuplot);
   if (exe.empty()) {
     return {false, "gnuplot ('" + gnuplot +
@@ -157,8 +153,8 @@ PlotStatus plot_curve(const fs::path& csv, const fs::path& png, const std::strin
   log.replace_extension(".gnuplot.log");
   {
     std::ofstream s(script, std::ios::trunc);
-    s << "# marc train: learning curves (thesis figs 6.7 / 6.8). Regenerate: gnuplot "
-      << script.filename().string() << "\n"
+    s << "# marc train: learning curves (thesis figs 6.7 / 6.8). Regenerate: gnuplot " << script.filename().string()
+      << "\n"
       << "set terminal png size 1000,800\n"
       << "set output " << gp_quote(png) << "\n"
       << "set datafile separator ','\n"
@@ -173,10 +169,8 @@ PlotStatus plot_curve(const fs::path& csv, const fs::path& png, const std::strin
       << " every ::1 using ($2 == 0 ? $1 : 1/0):4 with points pt 7 ps 0.4 lc rgb '#8888bb' "
          "title 'learning episode', \\\n     '' every ::1 using ($2 == 1 ? $1 : 1/0):4 with "
          "points pt 7 ps 1.2 lc rgb '#cc0000' title 'controller test'"
-      << (xi_v > 0.0
-              ? format(", \\\n     %.17g with lines dt 2 lc rgb 'black' title 'threshold xi_{v}'",
-                       xi_v)
-              : std::string())
+      << (xi_v > 0.0 ? format(", \\\n     %.17g with lines dt 2 lc rgb 'black' title 'threshold xi_{v}'", xi_v)
+                     : std::string())
       << "\n"
       << "set xlabel 'learning episodes'\n"
       << "set ylabel 'MSE(omega) [(rad/s)^2]'\n"
@@ -185,9 +179,7 @@ PlotStatus plot_curve(const fs::path& csv, const fs::path& png, const std::strin
          "title 'learning episode', \\\n     '' every ::1 using ($2 == 1 ? $1 : 1/0):5 with "
          "points pt 7 ps 1.2 lc rgb '#cc0000' title 'controller test'"
       << (xi_omega > 0.0
-              ? format(
-                    ", \\\n     %.17g with lines dt 2 lc rgb 'black' title 'threshold xi_{omega}'",
-                    xi_omega)
+              ? format(", \\\n     %.17g with lines dt 2 lc rgb 'black' title 'threshold xi_{omega}'", xi_omega)
               : std::string())
       << "\n"
       << "unset multiplot\n";
@@ -220,9 +212,7 @@ TrainReport train(const TrainOptions& o, const ProgressCallback& progress) {
   brains::Trainer trainer(team, env, tp);
 
   const auto t0 = std::chrono::steady_clock::now();
-  const auto elapsed = [&t0] {
-    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  };
+  const auto elapsed = [&t0] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(); };
   int learning = 0;
   const brains::TrainingResult res = trainer.train([&](const brains::EpisodeRecord& r) {
     if (!r.test) ++learning;
@@ -239,8 +229,8 @@ TrainReport train(const TrainOptions& o, const ProgressCallback& progress) {
   rep.curve = res.curve;
   for (const auto& r : rep.curve) rep.tests += r.test ? 1 : 0;
 
-  rep.controller = brains::export_controller(
-      team, format("marc-train-seed%llu", static_cast<unsigned long long>(o.seed)));
+  rep.controller =
+      brains::export_controller(team, format("marc-train-seed%llu", static_cast<unsigned long long>(o.seed)));
   auto& pv = rep.controller.provenance;
   pv.created_utc = marc::utc_now();
   pv.seed = o.seed;
@@ -249,9 +239,8 @@ TrainReport train(const TrainOptions& o, const ProgressCallback& progress) {
       "(xi %.3g / %.3g), %s, wall %.2f s; rate %.3g momentum %.3g sigma %.3g, action filter "
       "learning %s test %s, %zu training faults",
       rep.learning_episodes, rep.tests, rep.test_mse_v, rep.test_mse_omega, tp.xi_v, tp.xi_omega,
-      rep.converged ? "converged" : "NOT converged", rep.wall_s, o.learner.rate, o.learner.momentum,
-      o.learner.sigma, o.env.learning_action_filter ? "on" : "off",
-      o.env.test_action_filter ? "on" : "off", o.faults.size());
+      rep.converged ? "converged" : "NOT converged", rep.wall_s, o.learner.rate, o.learner.momentum, o.learner.sigma,
+      o.env.learning_action_filter ? "on" : "off", o.env.test_action_filter ? "on" : "off", o.faults.size());
   rep.controller.metrics.learning_episodes = rep.learning_episodes;
   rep.controller.metrics.mse_v = rep.test_mse_v;
   rep.controller.metrics.mse_omega = rep.test_mse_omega;

@@ -43,25 +43,22 @@ class ProgressPrinter {
         std::fprintf(stderr,
                      "train: %4d episodes  test MSE v %.5f (xi %.3g)  omega %.5f (xi %.3g)  "
                      "%.1f s\n",
-                     p.learning_episodes, p.record.mse_v, xi_v_, p.record.mse_omega, xi_w_,
-                     p.elapsed_s);
+                     p.learning_episodes, p.record.mse_v, xi_v_, p.record.mse_omega, xi_w_, p.elapsed_s);
         return;
       }
     }
     if (!tty_ || (p.elapsed_s - last_draw_ < 0.1 && !p.record.test)) return;
     last_draw_ = p.elapsed_s;
     constexpr int kWidth = 28;
-    const double frac =
-        p.max_episodes > 0 ? static_cast<double>(p.learning_episodes) / p.max_episodes : 0.0;
+    const double frac = p.max_episodes > 0 ? static_cast<double>(p.learning_episodes) / p.max_episodes : 0.0;
     const int fill = std::clamp(static_cast<int>(frac * kWidth + 0.5), 0, kWidth);
     std::string bar(static_cast<std::size_t>(fill), '#');
     bar.resize(kWidth, '.');
     // Upper bound: the run stops earlier when a test meets the thresholds.
-    const double eta = p.learning_episodes > 0 ? p.elapsed_s / p.learning_episodes *
-                                                     (p.max_episodes - p.learning_episodes)
-                                               : 0.0;
-    std::fprintf(stderr, "\r[%s] %4d/%d episodes  %6.1f s  ETA <= %5.0f s", bar.c_str(),
-                 p.learning_episodes, p.max_episodes, p.elapsed_s, eta);
+    const double eta =
+        p.learning_episodes > 0 ? p.elapsed_s / p.learning_episodes * (p.max_episodes - p.learning_episodes) : 0.0;
+    std::fprintf(stderr, "\r[%s] %4d/%d episodes  %6.1f s  ETA <= %5.0f s", bar.c_str(), p.learning_episodes,
+                 p.max_episodes, p.elapsed_s, eta);
     if (has_test_) std::fprintf(stderr, "  test MSE v %.4f omega %.4f", last_v_, last_w_);
     std::fprintf(stderr, "\033[K");
     std::fflush(stderr);
@@ -93,9 +90,12 @@ void print_goal(const char* who, const GoalTaskResult& r) {
 }
 
 nlohmann::json goal_json(const GoalTaskResult& r) {
-  return {{"goal_reached", r.goal_reached}, {"t_goal_s", r.goal_reached ? nlohmann::json(r.t_goal) : nlohmann::json()},
+  return {{"goal_reached", r.goal_reached},
+          {"t_goal_s", r.goal_reached ? nlohmann::json(r.t_goal) : nlohmann::json()},
           {"t_within_1m_s", r.goal_reached ? nlohmann::json(r.t_within) : nlohmann::json()},
-          {"final_error_m", r.final_error}, {"mse_v", r.mse_v}, {"mse_omega", r.mse_omega}};
+          {"final_error_m", r.final_error},
+          {"mse_v", r.mse_v},
+          {"mse_omega", r.mse_omega}};
 }
 
 // --json FILE: what the summary lines say.
@@ -129,17 +129,16 @@ void run(const Values& v) {
   const TrainReport r = train(o, [&printer](const TrainProgress& p) { printer(p); });
   printer.finish();
   std::printf("marc train (seed %llu): %s after %d learning episodes and %d tests, %.1f s wall\n",
-              static_cast<unsigned long long>(v.seed), r.converged ? "converged" : "NOT converged",
-              r.learning_episodes, r.tests, r.wall_s);
-  std::printf("  test MSE v %.5f (m/s)^2 (xi_v %.3g), omega %.5f (rad/s)^2 (xi_omega %.3g)\n",
-              r.test_mse_v, r.xi_v, r.test_mse_omega, r.xi_omega);
+              static_cast<unsigned long long>(v.seed), r.converged ? "converged" : "NOT converged", r.learning_episodes,
+              r.tests, r.wall_s);
+  std::printf("  test MSE v %.5f (m/s)^2 (xi_v %.3g), omega %.5f (rad/s)^2 (xi_omega %.3g)\n", r.test_mse_v, r.xi_v,
+              r.test_mse_omega, r.xi_omega);
   if (r.case1 && r.case1_fbl) {
-    std::printf("  case 1 (goal 35 m, 35 m, seed %llu):\n",
-                static_cast<unsigned long long>(v.seed));
+    std::printf("  case 1 (goal 35 m, 35 m, seed %llu):\n", static_cast<unsigned long long>(v.seed));
     print_goal("learned", *r.case1);
     if (r.case1_stop) {
-      std::printf("  %-8s agents stop at the goal flag (thesis §6.4.2.1): final error %.3f m\n",
-                  "learned", r.case1_stop->final_error);
+      std::printf("  %-8s agents stop at the goal flag (thesis §6.4.2.1): final error %.3f m\n", "learned",
+                  r.case1_stop->final_error);
     }
     print_goal("Fbl", *r.case1_fbl);
   }
@@ -156,10 +155,9 @@ void run(const Values& v) {
 
 void add_train_command(CLI::App& app) {
   auto v = std::make_shared<Values>();
-  auto* cmd = app.add_subcommand(
-      "train",
-      "learn a controller on the simulated rover (in-process, no DDS): writes the "
-      "controller JSON and the learning curves (CSV, PNG)");
+  auto* cmd = app.add_subcommand("train",
+                                 "learn a controller on the simulated rover (in-process, no DDS): writes the "
+                                 "controller JSON and the learning curves (CSV, PNG)");
   cmd->add_option("--seed", v->seed, "random seed (same seed, same controller)")->capture_default_str();
   cmd->add_option("--out", v->out, "output directory")->capture_default_str();
   cmd->add_option("--max-episodes", v->max_episodes, "learning episodes before giving up")
@@ -172,7 +170,8 @@ void add_train_command(CLI::App& app) {
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
   cmd->add_flag("--quiet", v->quiet, "no progress output");
-  cmd->add_option("--json", v->json, "also write the summary (convergence, test MSE, case 1 of both controllers, files) to FILE");
+  cmd->add_option("--json", v->json,
+                  "also write the summary (convergence, test MSE, case 1 of both controllers, files) to FILE");
   cmd->callback([v] { run(*v); });
 }
 

@@ -4,8 +4,8 @@
 
 #include <algorithm>
 #include <array>
-#include <cmath>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <vector>
@@ -126,12 +126,18 @@ int json_lines() {
   const double window_us = median_ns([&] { m.one_window(); }, 201, 5) / 1000.0;
   const double step_us = median_ns([&] { p.one_step(); }, 201, 1000) / 1000.0;
   const double wavedec_us = median_ns([&] { dwt.decompose(x); }, 201, 100) / 1000.0;
-  std::printf("{\"suite\":\"brains\",\"metric\":\"monitor_window_7_networks\",\"value\":%.3f,"
-              "\"unit\":\"us\"}\n", window_us);
-  std::printf("{\"suite\":\"brains\",\"metric\":\"policy_step_4_agents\",\"value\":%.4f,"
-              "\"unit\":\"us\"}\n", step_us);
-  std::printf("{\"suite\":\"brains\",\"metric\":\"wavedec_db4_64_level4\",\"value\":%.4f,"
-              "\"unit\":\"us\"}\n", wavedec_us);
+  std::printf(
+      "{\"suite\":\"brains\",\"metric\":\"monitor_window_7_networks\",\"value\":%.3f,"
+      "\"unit\":\"us\"}\n",
+      window_us);
+  std::printf(
+      "{\"suite\":\"brains\",\"metric\":\"policy_step_4_agents\",\"value\":%.4f,"
+      "\"unit\":\"us\"}\n",
+      step_us);
+  std::printf(
+      "{\"suite\":\"brains\",\"metric\":\"wavedec_db4_64_level4\",\"value\":%.4f,"
+      "\"unit\":\"us\"}\n",
+      wavedec_us);
   std::fflush(stdout);
   // Training wall time to the thresholds: median over 3 seeds (a run that does not converge
   // counts with its full time and is reported in train_runs_converged).
@@ -146,12 +152,18 @@ int json_lines() {
   }
   std::sort(wall.begin(), wall.end());
   std::sort(episodes.begin(), episodes.end());
-  std::printf("{\"suite\":\"brains\",\"metric\":\"train_wall_to_thresholds\",\"value\":%.2f,"
-              "\"unit\":\"s\"}\n", wall[1]);
-  std::printf("{\"suite\":\"brains\",\"metric\":\"train_episodes_to_thresholds\",\"value\":%.0f,"
-              "\"unit\":\"episodes\"}\n", episodes[1]);
-  std::printf("{\"suite\":\"brains\",\"metric\":\"train_runs_converged\",\"value\":%d,"
-              "\"unit\":\"runs of 3\"}\n", converged);
+  std::printf(
+      "{\"suite\":\"brains\",\"metric\":\"train_wall_to_thresholds\",\"value\":%.2f,"
+      "\"unit\":\"s\"}\n",
+      wall[1]);
+  std::printf(
+      "{\"suite\":\"brains\",\"metric\":\"train_episodes_to_thresholds\",\"value\":%.0f,"
+      "\"unit\":\"episodes\"}\n",
+      episodes[1]);
+  std::printf(
+      "{\"suite\":\"brains\",\"metric\":\"train_runs_converged\",\"value\":%d,"
+      "\"unit\":\"runs of 3\"}\n",
+      converged);
   return 0;
 }
 

@@ -3,16 +3,16 @@
 // floor. One JSON object per line: {"suite","metric","value","unit"[,"baseline","ratio"]}.
 #include <algorithm>
 #include <atomic>
-#include <cstring>
 #include <chrono>
 #include <cstdio>
+#include <cstring>
 #include <memory>
 #include <mutex>
 #include <string>
 #include <vector>
 
-#include "marc/bus/bus.hpp"
 #include "bench/common/ddsperf.hpp"
+#include "marc/bus/bus.hpp"
 #include "support/process.hpp"
 
 using namespace marc;
@@ -21,14 +21,15 @@ using Clock = std::chrono::steady_clock;
 
 namespace {
 
-using bench::Stats;
 using bench::ddsperf_floor;
+using bench::Stats;
 using bench::stats_of;
 
 void line(const std::string& metric, double value, const char* unit, double baseline = -1) {
   if (baseline > 0) {
-    std::printf("{\"suite\":\"bus\",\"metric\":\"%s\",\"value\":%.2f,\"unit\":\"%s\",\"baseline\":%.2f,\"ratio\":%.3f}\n",
-                metric.c_str(), value, unit, baseline, value / baseline);
+    std::printf(
+        "{\"suite\":\"bus\",\"metric\":\"%s\",\"value\":%.2f,\"unit\":\"%s\",\"baseline\":%.2f,\"ratio\":%.3f}\n",
+        metric.c_str(), value, unit, baseline, value / baseline);
   } else {
     std::printf("{\"suite\":\"bus\",\"metric\":\"%s\",\"value\":%.2f,\"unit\":\"%s\"}\n", metric.c_str(), value, unit);
   }
@@ -42,8 +43,7 @@ void line(const std::string& metric, double value, const char* unit, double base
 // the chain and restarts it if a ping is lost (1 s without progress).
 Stats ping_pong(bus::Vendor pinger, bus::Vendor ponger, int domain, int count, bool listener) {
   test::Child peer({test::bin_dir() + "/marc_bus_peer", listener ? "pong-listener" : "pong", "--dds",
-                    std::string(bus::to_string(ponger)), "--domain", std::to_string(domain),
-                    "--linger-ms", "120000"});
+                    std::string(bus::to_string(ponger)), "--domain", std::to_string(domain), "--linger-ms", "120000"});
   auto qos = std::make_shared<bus::QosFile>(bus::QosFile::load(bus::QosFile::default_path()));
   auto part = bus::make_participant({pinger, domain, "bench-ping"}, qos);
   const auto q = qos->profile("stream_reliable");
@@ -81,8 +81,7 @@ Stats ping_pong(bus::Vendor pinger, bus::Vendor ponger, int domain, int count, b
     };
   }
   // Listener path: the waker is not a reader hook (no wake-up per sample).
-  bus::Reader<sensors::GpsSample> r(*part, "test/pong", q,
-                                    listener ? bus::ReaderHooks{} : bus::ReaderHooks{&waker, {}},
+  bus::Reader<sensors::GpsSample> r(*part, "test/pong", q, listener ? bus::ReaderHooks{} : bus::ReaderHooks{&waker, {}},
                                     on_pong);
   sensors::GpsSample back;
   auto take_step = [&](std::uint64_t step) {
@@ -168,7 +167,10 @@ int main(int argc, char** argv) {
     // The check that ddsperf's printed figures are half a round trip: its rate gives the round trip.
     line("ddsperf_rtt_from_rate", dp.rate_rtt_us, "us", 2 * dp.printed_mean_us);
   }
-  struct P { bus::Vendor a, b; const char* name; };
+  struct P {
+    bus::Vendor a, b;
+    const char* name;
+  };
   const P pairs[] = {{bus::Vendor::kCycloneDds, bus::Vendor::kCycloneDds, "cyclone_cyclone"},
                      {bus::Vendor::kFastDds, bus::Vendor::kFastDds, "fast_fast"},
                      {bus::Vendor::kFastDds, bus::Vendor::kCycloneDds, "fast_cyclone"},

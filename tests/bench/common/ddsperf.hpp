@@ -26,7 +26,6 @@ inline Stats stats_of(std::vector<double> v) {
   return {at(0.50), at(0.99), v.back()};
 }
 
-
 // ddsperf ping-pong on loopback, same interface pinning as ours: median of its per-second
 // p50 and p99 lines, as round trips.
 //
@@ -36,8 +35,8 @@ inline Stats stats_of(std::vector<double> v) {
 // percentile is doubled here, and `rate_rtt_us` (1 s / cnt, the mean round trip implied by the
 // rate) is kept as a check that the doubling is right on the ddsperf in use.
 struct DdsperfFloor {
-  Stats rtt;           // round trip: 2 x ddsperf's printed percentiles
-  double rate_rtt_us;  // median over seconds of 1e6 / cnt
+  Stats rtt;               // round trip: 2 x ddsperf's printed percentiles
+  double rate_rtt_us;      // median over seconds of 1e6 / cnt
   double printed_mean_us;  // median over seconds of ddsperf's own "mean"
 };
 
@@ -50,7 +49,8 @@ inline bool ddsperf_floor(int domain, double seconds, DdsperfFloor& out, int rat
       "<AllowMulticast>false</AllowMulticast></General><Discovery><ParticipantIndex>auto</ParticipantIndex>"
       "<Peers><Peer address=\"127.0.0.1\"/></Peers></Discovery></Domain></CycloneDDS>";
   ::setenv("CYCLONEDDS_URI", uri.c_str(), 1);
-  marc::test::Child pong({"/usr/bin/ddsperf", "-i", std::to_string(domain), "pong"}, "/dev/null", "/dev/null");  // stdout: JSON lines only
+  marc::test::Child pong({"/usr/bin/ddsperf", "-i", std::to_string(domain), "pong"}, "/dev/null",
+                         "/dev/null");  // stdout: JSON lines only
   const std::string cmd = "/usr/bin/ddsperf -i " + std::to_string(domain) + " -D " +
                           std::to_string(static_cast<int>(seconds)) + " ping" +
                           (rate_hz > 0 ? " " + std::to_string(rate_hz) + "Hz" : std::string()) + " 2>&1";
@@ -62,8 +62,10 @@ inline bool ddsperf_floor(int domain, double seconds, DdsperfFloor& out, int rat
   while (std::fgets(buf, sizeof buf, f)) {
     double mean, mn, p50, p90, p99, mx, cnt;
     const char* s = std::strstr(buf, "mean ");
-    if (s && std::sscanf(s, "mean %lfus min %lfus 50%% %lfus 90%% %lfus 99%% %lfus max %lfus cnt %lf",
-                         &mean, &mn, &p50, &p90, &p99, &mx, &cnt) == 7 && cnt > 0) {
+    if (s &&
+        std::sscanf(s, "mean %lfus min %lfus 50%% %lfus 90%% %lfus 99%% %lfus max %lfus cnt %lf", &mean, &mn, &p50,
+                    &p90, &p99, &mx, &cnt) == 7 &&
+        cnt > 0) {
       p50s.push_back(2 * p50), p99s.push_back(2 * p99), maxs.push_back(2 * mx);
       rate_rtts.push_back(1e6 / cnt);
       means.push_back(mean);
@@ -78,6 +80,5 @@ inline bool ddsperf_floor(int domain, double seconds, DdsperfFloor& out, int rat
   out.printed_mean_us = stats_of(means).p50;
   return true;
 }
-
 
 }  // namespace marc::bench

@@ -18,8 +18,8 @@
 #include <string>
 #include <vector>
 
-#include "support/alloc_counter.hpp"
 #include "marc/plant/simulation.hpp"
+#include "support/alloc_counter.hpp"
 
 namespace {
 
@@ -68,8 +68,7 @@ EkfTrace record_ekf_inputs(int n) {
   for (int i = 0; i < n; ++i) {
     const Motor4& u = pattern()[static_cast<std::size_t>(i % kPattern)];
     const auto& o = sim.step(u);
-    t.z.push_back(
-        marc::plant::ekf_measurement(o.sensors, sim.encoder_fusion(), sim.config().rover.r));
+    t.z.push_back(marc::plant::ekf_measurement(o.sensors, sim.encoder_fusion(), sim.config().rover.r));
     t.u.push_back(u);
   }
   return t;
@@ -147,8 +146,7 @@ double time_ns_per_step(F&& body, int steps) {
 }
 
 void emit(const char* metric, double value, const char* unit) {
-  std::printf("{\"suite\":\"plant\",\"metric\":\"%s\",\"value\":%.6g,\"unit\":\"%s\"}\n", metric,
-              value, unit);
+  std::printf("{\"suite\":\"plant\",\"metric\":\"%s\",\"value\":%.6g,\"unit\":\"%s\"}\n", metric, value, unit);
 }
 
 int run_json_lines(int reps, int steps) {
@@ -161,8 +159,8 @@ int run_json_lines(int reps, int steps) {
         sim.step(pattern()[static_cast<std::size_t>(i % kPattern)]);
       }
       const std::uint64_t a0 = marc::test::allocation_count();
-      const double ns = time_ns_per_step(
-          [&](int i) { sim.step(pattern()[static_cast<std::size_t>(i % kPattern)]); }, steps);
+      const double ns =
+          time_ns_per_step([&](int i) { sim.step(pattern()[static_cast<std::size_t>(i % kPattern)]); }, steps);
       const std::uint64_t a1 = marc::test::allocation_count();
       sim_ns.push_back(ns);
       allocs.push_back(static_cast<double>(a1 - a0) / steps);
@@ -182,9 +180,7 @@ int run_json_lines(int reps, int steps) {
       Rover rover(marc::plant::RoverParams{}, marc::plant::MotorParams{}, 2);
       const Motor4 gain{1, 1, 1, 1};
       rover_ns.push_back(time_ns_per_step(
-          [&](int i) {
-            rover.step(pattern()[static_cast<std::size_t>(i % kPattern)], gain, marc::plant::kTs);
-          },
+          [&](int i) { rover.step(pattern()[static_cast<std::size_t>(i % kPattern)], gain, marc::plant::kTs); },
           steps));
       benchmark::DoNotOptimize(rover.state().data());
     }

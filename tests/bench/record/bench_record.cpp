@@ -41,7 +41,8 @@ marc::estimation::StateEstimate sample(std::uint64_t i) {
   s.vx(0.8 + 0.05 * std::sin(t));
   s.omega(0.05 + 0.01 * std::cos(0.3 * t));
   for (std::size_t k = 0; k < 11; ++k) s.error_states()[k] = 1e-3 * std::sin(t + static_cast<double>(k));
-  for (std::size_t k = 0; k < 16; ++k) s.covariance_diag()[k] = 1e-2 / (1.0 + 0.001 * t) + 1e-4 * static_cast<double>(k);
+  for (std::size_t k = 0; k < 16; ++k)
+    s.covariance_diag()[k] = 1e-2 / (1.0 + 0.001 * t) + 1e-4 * static_cast<double>(k);
   s.v_left(s.vx() - 0.1 * s.omega());
   s.v_right(s.vx() + 0.1 * s.omega());
   s.sensors_in_use(63);
@@ -72,9 +73,12 @@ int main(int argc, char** argv) {
   int reps = 5;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
-    if (a == "--messages" && i + 1 < argc) n = std::strtoull(argv[++i], nullptr, 10);
-    else if (a == "--repetitions" && i + 1 < argc) reps = std::max(1, std::atoi(argv[++i]));
-    else if (a == "--json-lines") continue;
+    if (a == "--messages" && i + 1 < argc)
+      n = std::strtoull(argv[++i], nullptr, 10);
+    else if (a == "--repetitions" && i + 1 < argc)
+      reps = std::max(1, std::atoi(argv[++i]));
+    else if (a == "--json-lines")
+      continue;
     else {
       std::fprintf(stderr, "usage: marc_bench_record [--messages N] [--repetitions R]\n");
       return 2;
@@ -89,8 +93,8 @@ int main(int argc, char** argv) {
     type.serialize(&samples.back(), payloads[i]);
   }
   const std::string idl(marc::types::idl_text());
-  const auto path = std::filesystem::temp_directory_path() /
-                    ("marc_bench_record_" + std::to_string(::getpid()) + ".mcap");
+  const auto path =
+      std::filesystem::temp_directory_path() / ("marc_bench_record_" + std::to_string(::getpid()) + ".mcap");
 
   // One run: n messages over 8 channels; returns msg/s of CPU time (one core).
   auto run = [&](marc::record::Compression c, bool serialise) {

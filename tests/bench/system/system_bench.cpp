@@ -18,7 +18,6 @@
 #include <chrono>
 #include <condition_variable>
 #include <cstdio>
-#include <stdexcept>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -26,13 +25,14 @@
 #include <optional>
 #include <regex>
 #include <sstream>
+#include <stdexcept>
 #include <string>
 #include <thread>
 
 #include "bench/common/ddsperf.hpp"
 #include "marc/bus/bus.hpp"
-#include "support/trained.hpp"
 #include "support/process.hpp"
+#include "support/trained.hpp"
 
 using namespace std::chrono_literals;
 namespace fs = std::filesystem;
@@ -43,10 +43,12 @@ std::string bin(const std::string& n) { return marc::test::bin_dir() + "/" + n; 
 
 void line(const std::string& metric, double value, const char* unit, double baseline = -1) {
   if (baseline > 0) {
-    std::printf("{\"suite\":\"system\",\"metric\":\"%s\",\"value\":%.2f,\"unit\":\"%s\",\"baseline\":%.2f,\"ratio\":%.3f}\n",
-                metric.c_str(), value, unit, baseline, value / baseline);
+    std::printf(
+        "{\"suite\":\"system\",\"metric\":\"%s\",\"value\":%.2f,\"unit\":\"%s\",\"baseline\":%.2f,\"ratio\":%.3f}\n",
+        metric.c_str(), value, unit, baseline, value / baseline);
   } else {
-    std::printf("{\"suite\":\"system\",\"metric\":\"%s\",\"value\":%.2f,\"unit\":\"%s\"}\n", metric.c_str(), value, unit);
+    std::printf("{\"suite\":\"system\",\"metric\":\"%s\",\"value\":%.2f,\"unit\":\"%s\"}\n", metric.c_str(), value,
+                unit);
   }
   std::fflush(stdout);
 }
@@ -193,18 +195,18 @@ std::vector<std::unique_ptr<marc::test::Child>> chain_stages(const std::string& 
   using marc::test::Child;
   const std::string d = std::to_string(domain);
   auto relay = [&](const std::string& in, const std::string& out, int mark) {
-    return std::make_unique<Child>(std::vector<std::string>{bin("marc_bus_peer"), "relay", "--dds", vendor, "--domain", d,
-                                                            "--topic", in, "--echo-topic", out, "--first",
-                                                            std::to_string(mark), "--profile", profile, "--linger-ms",
-                                                            "600000"},
-                                   "/dev/null", "/dev/null");
+    return std::make_unique<Child>(
+        std::vector<std::string>{bin("marc_bus_peer"), "relay", "--dds", vendor, "--domain", d, "--topic", in,
+                                 "--echo-topic", out, "--first", std::to_string(mark), "--profile", profile,
+                                 "--linger-ms", "600000"},
+        "/dev/null", "/dev/null");
   };
   std::vector<std::unique_ptr<Child>> stages;
-  stages.push_back(relay("chain/sensors", "chain/estimate", 0));    // estimator
-  stages.push_back(relay("chain/estimate", "chain/reference", 0));  // navigator
+  stages.push_back(relay("chain/sensors", "chain/estimate", 0));                            // estimator
+  stages.push_back(relay("chain/estimate", "chain/reference", 0));                          // navigator
   for (int k = 1; k <= 4; ++k) stages.push_back(relay("chain/reference", "chain/cmd", k));  // control k
-  stages.push_back(relay("chain/sensors", "", 0));                  // monitor: reads, answers nothing
-  stages.push_back(relay("chain/idle", "", 0));                     // planner: idle
+  stages.push_back(relay("chain/sensors", "", 0));  // monitor: reads, answers nothing
+  stages.push_back(relay("chain/idle", "", 0));     // planner: idle
   return stages;
 }
 
@@ -253,21 +255,21 @@ Chain chain_lockstep(const std::string& vendor, int domain, std::uint64_t steps)
     g.stamp().step(n);
     if (!rig.w.write(g)) throw std::runtime_error("chain: sample refused");
   };
-  marc::bus::Reader<marc::sensors::GpsSample> r(
-      *rig.part, "chain/cmd", rig.q, {}, [&](const marc::sensors::GpsSample& s, const marc::bus::SampleInfo&) {
-        const int k = static_cast<int>(s.position()[2]);
-        std::lock_guard<std::mutex> lk(m);
-        if (s.stamp().step() != current || k < 1 || k > 4) return;
-        mask |= 1u << (k - 1);
-        if (mask != 0xfu) return;
-        if (current == warmup) t_warm = std::chrono::steady_clock::now();
-        if (current == last) {
-          t_end = std::chrono::steady_clock::now();
-          cv.notify_all();
-          return;
-        }
-        publish(current + 1);
-      });
+  marc::bus::Reader<marc::sensors::GpsSample> r(*rig.part, "chain/cmd", rig.q, {},
+                                                [&](const marc::sensors::GpsSample& s, const marc::bus::SampleInfo&) {
+                                                  const int k = static_cast<int>(s.position()[2]);
+                                                  std::lock_guard<std::mutex> lk(m);
+                                                  if (s.stamp().step() != current || k < 1 || k > 4) return;
+                                                  mask |= 1u << (k - 1);
+                                                  if (mask != 0xfu) return;
+                                                  if (current == warmup) t_warm = std::chrono::steady_clock::now();
+                                                  if (current == last) {
+                                                    t_end = std::chrono::steady_clock::now();
+                                                    cv.notify_all();
+                                                    return;
+                                                  }
+                                                  publish(current + 1);
+                                                });
   rig.wait_matched(r);
   std::this_thread::sleep_for(500ms);  // every hop matched both ways
   Chain out;
@@ -404,8 +406,9 @@ int main(int argc, char** argv) {
       ::setenv("MARC_DELIVERY", delivery.c_str(), 1);  // every service of this run (inherited)
       Recorder rec(vendor, domain, run);
       rec.mark();
-      marc::test::Child sup({bin("marc"), "launch", yaml.string(), "--no-mission", "--log-dir", (run / "logs").string()},
-                            (run / "launch.out").string(), (run / "launch.err").string());
+      marc::test::Child sup(
+          {bin("marc"), "launch", yaml.string(), "--no-mission", "--log-dir", (run / "logs").string()},
+          (run / "launch.out").string(), (run / "launch.err").string());
       ::unsetenv("MARC_DELIVERY");
       // Drive somewhere far (the control path is the same at rest, but a moving rover is the job).
       std::this_thread::sleep_for(2s);

@@ -60,14 +60,18 @@ void run(const char* name, int reps, int samples) {
   }
   (void)sink;
   const double mb = median(base), mg = median(guarded), mc = median(check);
-  std::printf("{\"suite\":\"types\",\"metric\":\"%s_decode_checked_ns\",\"value\":%.1f,\"unit\":\"ns\","
-              "\"baseline\":%.1f,\"ratio\":%.3f}\n", name, mg, mb, mg / mb);
-  std::printf("{\"suite\":\"types\",\"metric\":\"%s_cdr_check_ns\",\"value\":%.1f,\"unit\":\"ns\","
-              "\"baseline\":%.1f,\"ratio\":%.3f}\n", name, mc, mb, mc / mb);
+  std::printf(
+      "{\"suite\":\"types\",\"metric\":\"%s_decode_checked_ns\",\"value\":%.1f,\"unit\":\"ns\","
+      "\"baseline\":%.1f,\"ratio\":%.3f}\n",
+      name, mg, mb, mg / mb);
+  std::printf(
+      "{\"suite\":\"types\",\"metric\":\"%s_cdr_check_ns\",\"value\":%.1f,\"unit\":\"ns\","
+      "\"baseline\":%.1f,\"ratio\":%.3f}\n",
+      name, mc, mb, mc / mb);
   const auto before = test::allocation_count();
   sink = types::cdr_check<T>(b.data(), b.size());
-  std::printf("{\"suite\":\"types\",\"metric\":\"%s_cdr_check_allocations\",\"value\":%llu,\"unit\":\"count\"}\n",
-              name, static_cast<unsigned long long>(test::allocation_count() - before));
+  std::printf("{\"suite\":\"types\",\"metric\":\"%s_cdr_check_allocations\",\"value\":%llu,\"unit\":\"count\"}\n", name,
+              static_cast<unsigned long long>(test::allocation_count() - before));
   std::printf("{\"suite\":\"types\",\"metric\":\"%s_payload_bytes\",\"value\":%zu,\"unit\":\"bytes\"}\n", name,
               b.size());
 }
@@ -78,8 +82,10 @@ int main(int argc, char** argv) {
   int reps = 7, samples = 100000;
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string a = argv[i];
-    if (a == "--repetitions") reps = std::max(1, std::stoi(argv[i + 1]));
-    else if (a == "--samples") samples = std::max(1, std::stoi(argv[i + 1]));
+    if (a == "--repetitions")
+      reps = std::max(1, std::stoi(argv[i + 1]));
+    else if (a == "--samples")
+      samples = std::max(1, std::stoi(argv[i + 1]));
     else {
       std::fprintf(stderr, "marc_bench_types: unknown option %s (--repetitions N, --samples N)\n", a.c_str());
       return 2;

@@ -86,8 +86,7 @@ TEST(FuzzyArt, SearchInDescendingChoiceWithReset) {
 // rho = 0.7: both pass, T2 > T1 -> 2 (index order or best match would give 1).
 // rho = 0.9: 2 is tried first and reset, 1 resonates (stopping at the best choice would commit).
 TEST(FuzzyArt, HighestChoiceWinsAndResetContinuesTheSearch) {
-  FuzzyArtSnapshot s{.params = {.num_features = 1, .alpha = 0.1, .rho = 0.7, .beta = 1.0,
-                                .max_categories = 4},
+  FuzzyArtSnapshot s{.params = {.num_features = 1, .alpha = 0.1, .rho = 0.7, .beta = 1.0, .max_categories = 4},
                      .num_categories = 2,
                      .weights = {0.45, 0.55, 0.4, 0.4}};
   FuzzyArt loose(s.params);

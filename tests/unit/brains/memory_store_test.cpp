@@ -1,8 +1,8 @@
 #include "marc/brains/memory_store.hpp"
 
 #include <gtest/gtest.h>
-#include <sqlite3.h>
 #include <signal.h>
+#include <sqlite3.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -25,8 +25,7 @@ std::string controller_id(std::int64_t n) {
 }
 
 std::filesystem::path fresh_db(const std::string& name) {
-  const auto dir = std::filesystem::temp_directory_path() /
-                   ("marc_brains_" + name + "_" + std::to_string(::getpid()));
+  const auto dir = std::filesystem::temp_directory_path() / ("marc_brains_" + name + "_" + std::to_string(::getpid()));
   std::filesystem::remove_all(dir);
   std::filesystem::create_directories(dir);
   return dir / "planner.db";
@@ -100,14 +99,15 @@ TEST(MemoryStore, TheModeRecordRoundTripsAndABadRowIsNamed) {
   EXPECT_TRUE(s.get_controller("4").has_value());
   EXPECT_EQ(s.revision(), 2);
   // Hand-edited rows.
-  for (const char* edit : {"UPDATE planner_mode SET mode = 'dancing';", "UPDATE planner_mode SET faults = '1,2';",
-                           "UPDATE planner_mode SET faults = '1,1,1,x,1,1,1';",
-                           "UPDATE planner_mode SET relearns = -4;"}) {
+  for (const char* edit :
+       {"UPDATE planner_mode SET mode = 'dancing';", "UPDATE planner_mode SET faults = '1,2';",
+        "UPDATE planner_mode SET faults = '1,1,1,x,1,1,1';", "UPDATE planner_mode SET relearns = -4;"}) {
     {
       sqlite3* db = nullptr;
       ASSERT_EQ(sqlite3_open(file.c_str(), &db), SQLITE_OK);
       ASSERT_EQ(sqlite3_exec(db, "UPDATE planner_mode SET mode = 'shutdown', faults = '1,1,1,1,2,1,2', relearns = 2;",
-                             nullptr, nullptr, nullptr), SQLITE_OK);
+                             nullptr, nullptr, nullptr),
+                SQLITE_OK);
       ASSERT_EQ(sqlite3_exec(db, edit, nullptr, nullptr, nullptr), SQLITE_OK);
       sqlite3_close(db);
     }
@@ -295,7 +295,8 @@ TEST(MemoryStore, RefusesADatabaseWhereWalDoesNotTakeEffect) {
         r.r[i] = static_cast<double>(n);
         r.excluded[i] = (n % 2) == 1;
       }
-      const Controller c = make_controller(controller_id(n), 1e-3 * static_cast<double>(n));  // within kMaxControllerWeight
+      const Controller c =
+          make_controller(controller_id(n), 1e-3 * static_cast<double>(n));  // within kMaxControllerWeight
       if (!s.commit(r, &c)) _exit(3);
     }
   } catch (...) {

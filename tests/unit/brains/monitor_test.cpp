@@ -12,8 +12,8 @@
 #include <iterator>
 #include <string>
 
-#include "support/alloc_counter.hpp"
 #include "marc/brains/synthetic.hpp"
+#include "support/alloc_counter.hpp"
 
 namespace marc::brains {
 namespace {
@@ -93,15 +93,14 @@ TEST_P(DeadSensor, FlaggedWithinOneWindow) {
   }
 }
 
-INSTANTIATE_TEST_SUITE_P(
-    Sensors, DeadSensor,
-    ::testing::Values(DeadSensorCase{"enc1", 0, false, false, MonitorNetwork::kEnc1},
-                      DeadSensorCase{"enc2", 1, false, false, MonitorNetwork::kEnc2},
-                      DeadSensorCase{"enc3", 2, false, false, MonitorNetwork::kEnc3},
-                      DeadSensorCase{"enc4", 3, false, false, MonitorNetwork::kEnc4},
-                      DeadSensorCase{"gps", -1, true, false, MonitorNetwork::kGps},
-                      DeadSensorCase{"ins", -1, false, true, MonitorNetwork::kIns}),
-    [](const auto& param_info) { return std::string(param_info.param.name); });
+INSTANTIATE_TEST_SUITE_P(Sensors, DeadSensor,
+                         ::testing::Values(DeadSensorCase{"enc1", 0, false, false, MonitorNetwork::kEnc1},
+                                           DeadSensorCase{"enc2", 1, false, false, MonitorNetwork::kEnc2},
+                                           DeadSensorCase{"enc3", 2, false, false, MonitorNetwork::kEnc3},
+                                           DeadSensorCase{"enc4", 3, false, false, MonitorNetwork::kEnc4},
+                                           DeadSensorCase{"gps", -1, true, false, MonitorNetwork::kGps},
+                                           DeadSensorCase{"ins", -1, false, true, MonitorNetwork::kIns}),
+                         [](const auto& param_info) { return std::string(param_info.param.name); });
 
 TEST(Monitor, UnmodelledFaultFlagged) {
   Monitor m;
@@ -172,7 +171,7 @@ TEST(Monitor, SensorFaultIsolatesTheUnmodelledNetworkUntilReconfigured) {
 TEST(Monitor, ReconfigurationNoticeIsIdempotent) {
   Monitor m;
   SyntheticSensors s(7);
-  m.on_reconfigured(0);  // the configuration it already has
+  m.on_reconfigured(0);     // the configuration it already has
   m.on_reconfigured(0xC0);  // bits above the 6 sensor modules are ignored
   EXPECT_EQ(m.excluded_mask(), 0);
   (void)push_window(m, s);
@@ -592,10 +591,10 @@ TEST(Monitor, TuningReport) {
   const MonitorConfig cfg;
   for (std::size_t n = 0; n < 7; ++n) {
     const double match = 1.0 - 0.5 * ((hi_s[n] - lo_s[n]) + (hi_l[n] - lo_l[n]));
-    std::printf("[tuning] %-4s fault-free a1 in [%.3f, %.3f] (w %.3f)  a2 in [%.3f, %.3f] (w %.3f)"
-                " -> match >= %.3f\n",
-                names[n], lo_s[n], hi_s[n], hi_s[n] - lo_s[n], lo_l[n], hi_l[n], hi_l[n] - lo_l[n],
-                match);
+    std::printf(
+        "[tuning] %-4s fault-free a1 in [%.3f, %.3f] (w %.3f)  a2 in [%.3f, %.3f] (w %.3f)"
+        " -> match >= %.3f\n",
+        names[n], lo_s[n], hi_s[n], hi_s[n] - lo_s[n], lo_l[n], hi_l[n], hi_l[n] - lo_l[n], match);
     const double rho = n < 6 ? cfg.sensor_art.rho : cfg.unmodelled_art.rho;
     EXPECT_GE(match, rho + 0.09) << names[n];
   }
@@ -610,8 +609,8 @@ TEST(Monitor, TuningReport) {
       if (m.push(s.next())) {
         for (std::size_t n : {0u, 4u}) {
           const auto in = m.last_input(static_cast<MonitorNetwork>(n));
-          std::printf("[tuning] dead %s window %d: a1 %.3f a2 %.3f -> f = %d\n",
-                      names[n], w, in[0], in[1], m.last().f[n]);
+          std::printf("[tuning] dead %s window %d: a1 %.3f a2 %.3f -> f = %d\n", names[n], w, in[0], in[1],
+                      m.last().f[n]);
           EXPECT_NE(m.last().f[n], 1) << "dead " << names[n] << " window " << w;
         }
       }

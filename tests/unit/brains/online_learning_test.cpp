@@ -7,8 +7,8 @@
 #include <gtest/gtest.h>
 
 #include <array>
-#include <functional>
 #include <cmath>
+#include <functional>
 #include <numbers>
 
 #include "marc/brains/trainer.hpp"
@@ -52,9 +52,8 @@ struct Harness {
 
   // Runs the session to its end (bounded); returns the number of steps. on_end: called with the
   // session after each episode that ends.
-  int run(OnlineSession& s, std::uint32_t session, const std::optional<AgentNetwork::Weights>& start,
-          int max_steps, int average_episodes = 100,
-          const std::function<void(const OnlineSession&)>& on_end = {}) {
+  int run(OnlineSession& s, std::uint32_t session, const std::optional<AgentNetwork::Weights>& start, int max_steps,
+          int average_episodes = 100, const std::function<void(const OnlineSession&)>& on_end = {}) {
     for (auto& a : agents) a.begin(session, start, average_episodes);
     s.start(x, y, theta);
     int n = 0;
@@ -64,8 +63,8 @@ struct Harness {
       const double e_v = r.v - o.v_x, e_w = r.w - o.omega;
       std::array<double, kNumControlAgents> a{};
       for (int k = 0; k < kNumControlAgents; ++k) {
-        a[static_cast<std::size_t>(k)] = agents[static_cast<std::size_t>(k)].step(
-            static_cast<std::uint32_t>(ep.index), ep.phase, o.v_x, o.omega, e_v, e_w);
+        a[static_cast<std::size_t>(k)] = agents[static_cast<std::size_t>(k)].step(static_cast<std::uint32_t>(ep.index),
+                                                                                  ep.phase, o.v_x, o.omega, e_v, e_w);
       }
       if (s.record(e_v, e_w, r.reached, x, y, theta) && on_end) on_end(s);
       o = env.step(a);
@@ -75,7 +74,8 @@ struct Harness {
       ++n;
     }
     // The announcement of the end reaches the agents with the next step.
-    for (auto& ag : agents) (void)ag.step(static_cast<std::uint32_t>(s.episode().index), s.episode().phase, o.v_x, o.omega, 0, 0);
+    for (auto& ag : agents)
+      (void)ag.step(static_cast<std::uint32_t>(s.episode().index), s.episode().phase, o.v_x, o.omega, 0, 0);
     return n;
   }
 };
@@ -199,7 +199,7 @@ TEST(OnlineSession, ReferencesAreFeasibleAndTestGoalsLieAroundTheVehicle) {
   }
   EXPECT_EQ(learn, 400);
   EXPECT_GT(tests, 300);
-  EXPECT_GT(zero, 60);   // ~25 % of 400
+  EXPECT_GT(zero, 60);  // ~25 % of 400
   EXPECT_LT(zero, 140);
 }
 

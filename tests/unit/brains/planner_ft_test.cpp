@@ -34,8 +34,7 @@ TEST(StandbyArbiter, APrimaryAndItsStandbySettleTheRoleTakeOverOnLossAndHandBack
   using K = StandbyDecision::Kind;
   const auto grace = 2000ms;
   // The standby (50) sees the active primary (100): stays passive.
-  EXPECT_EQ(arbitrate(false, 50, peer(PeerView::Mode::kActive, 100), yes, 10ms, grace, "planner").kind,
-            K::kNone);
+  EXPECT_EQ(arbitrate(false, 50, peer(PeerView::Mode::kActive, 100), yes, 10ms, grace, "planner").kind, K::kNone);
   // The primary is lost: the standby takes over, from a peer that was active.
   auto d = arbitrate(false, 50, peer(PeerView::Mode::kActive, 100, true), yes, 3000ms, grace, "planner");
   EXPECT_EQ(d.kind, K::kTakeOver);

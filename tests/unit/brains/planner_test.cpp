@@ -77,39 +77,64 @@ PlannerState shutdown_state() {
 INSTANTIATE_TEST_SUITE_P(
     Modes, PlannerTable,
     ::testing::Values(
-        Row{"start_default", [] { auto s = running_with_default(); s.mode = PlannerMode::kIdle; return s; }(),
-            StartTask{}, {K::kSendController, K::kEnableMonitor, K::kTaskEnable},
+        Row{"start_default",
+            [] {
+              auto s = running_with_default();
+              s.mode = PlannerMode::kIdle;
+              return s;
+            }(),
+            StartTask{},
+            {K::kSendController, K::kEnableMonitor, K::kTaskEnable},
             PlannerMode::kRunning},
-        Row{"start_empty_memory_learns_first", PlannerState{}, StartTask{},
-            {K::kDisableMonitor, K::kSendController, K::kStartLearning}, PlannerMode::kLearning},
-        Row{"default_keeps_strategy", running_with_default(), fv({1, 1, 1, 1, 1, 1, 1}), {},
+        Row{"start_empty_memory_learns_first",
+            PlannerState{},
+            StartTask{},
+            {K::kDisableMonitor, K::kSendController, K::kStartLearning},
+            PlannerMode::kLearning},
+        Row{"default_keeps_strategy", running_with_default(), fv({1, 1, 1, 1, 1, 1, 1}), {}, PlannerMode::kRunning},
+        Row{"sensor_fault_excludes_and_resumes",
+            running_with_default(),
+            fv({2, 1, 1, 1, 1, 1, 1}),
+            {K::kTaskDisable, K::kSetSensorR, K::kTaskEnable},
             PlannerMode::kRunning},
-        Row{"sensor_fault_excludes_and_resumes", running_with_default(), fv({2, 1, 1, 1, 1, 1, 1}),
-            {K::kTaskDisable, K::kSetSensorR, K::kTaskEnable}, PlannerMode::kRunning},
-        Row{"gps_and_ins_fault", running_with_default(), fv({1, 1, 1, 1, 2, 3, 1}),
+        Row{"gps_and_ins_fault",
+            running_with_default(),
+            fv({1, 1, 1, 1, 2, 3, 1}),
             {K::kTaskDisable, K::kSetSensorR, K::kSetSensorR, K::kTaskEnable},
             PlannerMode::kRunning},
-        Row{"full_network_minus_one_is_a_fault", running_with_default(), fv({1, 1, 1, -1, 1, 1, 1}),
-            {K::kTaskDisable, K::kSetSensorR, K::kTaskEnable}, PlannerMode::kRunning},
-        Row{"unmodelled_fault_orders_learning", running_with_default(), fv({1, 1, 1, 1, 1, 1, 2}),
+        Row{"full_network_minus_one_is_a_fault",
+            running_with_default(),
+            fv({1, 1, 1, -1, 1, 1, 1}),
+            {K::kTaskDisable, K::kSetSensorR, K::kTaskEnable},
+            PlannerMode::kRunning},
+        Row{"unmodelled_fault_orders_learning",
+            running_with_default(),
+            fv({1, 1, 1, 1, 1, 1, 2}),
             {K::kTaskDisable, K::kDisableMonitor, K::kSendController, K::kStartLearning},
             PlannerMode::kLearning},
-        Row{"learned_stores_and_resumes", learning_state(),
+        Row{"learned_stores_and_resumes",
+            learning_state(),
             LearningResult{true, learned("c1"), "converged"},
             {K::kStoreController, K::kSendController, K::kEnableMonitor, K::kTaskEnable},
             PlannerMode::kRunning},
-        Row{"unlearnable_shuts_down", learning_state(), LearningResult{false, {}, "limit"},
-            {K::kTaskDisable, K::kSafeShutdown, K::kAwaitOperator}, PlannerMode::kShutdown},
-        Row{"failed_learning_retries_from_scratch", learning_with_retry(),
-            LearningResult{false, {}, "limit"}, {K::kSendController, K::kStartLearning},
+        Row{"unlearnable_shuts_down",
+            learning_state(),
+            LearningResult{false, {}, "limit"},
+            {K::kTaskDisable, K::kSafeShutdown, K::kAwaitOperator},
+            PlannerMode::kShutdown},
+        Row{"failed_learning_retries_from_scratch",
+            learning_with_retry(),
+            LearningResult{false, {}, "limit"},
+            {K::kSendController, K::kStartLearning},
             PlannerMode::kLearning},
-        Row{"faults_ignored_while_learning", learning_state(), fv({2, 2, 1, 1, 1, 1, 2}), {},
-            PlannerMode::kLearning},
-        Row{"agent_failure_shuts_down", learning_state(), AgentStatusEvent{2, AgentStatus::kFailed},
-            {K::kTaskDisable, K::kSafeShutdown, K::kAwaitOperator}, PlannerMode::kShutdown},
+        Row{"faults_ignored_while_learning", learning_state(), fv({2, 2, 1, 1, 1, 1, 2}), {}, PlannerMode::kLearning},
+        Row{"agent_failure_shuts_down",
+            learning_state(),
+            AgentStatusEvent{2, AgentStatus::kFailed},
+            {K::kTaskDisable, K::kSafeShutdown, K::kAwaitOperator},
+            PlannerMode::kShutdown},
         Row{"shutdown_ignores_start", shutdown_state(), StartTask{}, {}, PlannerMode::kShutdown},
-        Row{"operator_reset_leaves_shutdown", shutdown_state(), OperatorReset{}, {},
-            PlannerMode::kIdle}),
+        Row{"operator_reset_leaves_shutdown", shutdown_state(), OperatorReset{}, {}, PlannerMode::kIdle}),
     [](const auto& param_info) { return param_info.param.name; });
 
 TEST(Planner, SensorExclusionIsLatched) {
@@ -169,7 +194,6 @@ TEST(Planner, FullScenarioLearnThenFaultThenShutdown) {
   EXPECT_EQ(p.state().active_controller, "c1");
 }
 
-
 // The relearn guard: a learned controller rejected by f_unc within kRelearnWindows windows did
 // not solve the fault; after max_relearns of them in a row the fault is unlearnable.
 constexpr FaultSignature kUncOnly{1, 1, 1, 1, 1, 1, 2};
@@ -177,7 +201,7 @@ constexpr FaultSignature kQuiet{1, 1, 1, 1, 1, 1, 1};
 
 TEST(PlannerRelearn, ControllersRejectedSoonAfterTheyWentInEndInSafeShutdown) {
   Planner p(running_with_default());  // max_relearns = 2
-  (void)p.handle(fv(kUncOnly));         // the fault: first learning order
+  (void)p.handle(fv(kUncOnly));       // the fault: first learning order
   ASSERT_EQ(p.state().mode, PlannerMode::kLearning);
   for (int k = 1; k <= 3; ++k) {
     (void)p.handle(LearningResult{true, learned("c" + std::to_string(k)), ""});
@@ -354,9 +378,9 @@ TEST(PlannerLiveness, OneLostMotorIsCarriedAndBothOfOneSideShutDown) {
   EXPECT_NE(p.last_reason().find("carry on"), std::string::npos) << p.last_reason();
   EXPECT_TRUE(p.handle(LivenessEvent{W::kControl, 2, false}).empty());  // FR too: one per side
   EXPECT_EQ(p.state().mode, PlannerMode::kRunning);
-  EXPECT_TRUE(p.handle(LivenessEvent{W::kControl, 1, true}).empty());   // FL back
+  EXPECT_TRUE(p.handle(LivenessEvent{W::kControl, 1, true}).empty());  // FL back
   EXPECT_FALSE(p.state().lost[1]);
-  const auto a = p.handle(LivenessEvent{W::kControl, 3, false});        // FR + RR: right side gone
+  const auto a = p.handle(LivenessEvent{W::kControl, 3, false});  // FR + RR: right side gone
   EXPECT_EQ(kinds(a), (std::vector<K>{K::kTaskDisable, K::kSafeShutdown, K::kAwaitOperator}));
   EXPECT_EQ(p.state().mode, PlannerMode::kShutdown);
   EXPECT_NE(p.last_reason().find("right side"), std::string::npos) << p.last_reason();

@@ -5,17 +5,16 @@
 #include <cmath>
 #include <filesystem>
 
-#include "support/alloc_counter.hpp"
 #include "marc/brains/control_agent.hpp"
 #include "marc/brains/controller.hpp"
 #include "marc/brains/policy_network.hpp"
+#include "support/alloc_counter.hpp"
 
 namespace marc::brains {
 namespace {
 
 TEST(Policy, NormalisationUsesTable63Ranges) {
-  const PolicyInput s =
-      normalize_state(1.5, std::numbers::pi / 2, -3.0, 10.0, StateRanges::thesis_table_6_3());
+  const PolicyInput s = normalize_state(1.5, std::numbers::pi / 2, -3.0, 10.0, StateRanges::thesis_table_6_3());
   EXPECT_DOUBLE_EQ(s(0), 1.0);
   EXPECT_DOUBLE_EQ(s(1), 0.5);
   EXPECT_DOUBLE_EQ(s(2), 0.5);
@@ -120,8 +119,7 @@ TEST(Policy, ControllerSaveLoadReproducesActions) {
   Controller c = export_controller(team, "c1");
   c.provenance.created_utc = "2026-01-01T00:00:00Z";
   c.provenance.fault_signature = {1, 1, 1, 1, 1, 1, 2};
-  c.metrics = {.learning_episodes = 12, .mse_v = 0.001234567890123, .mse_omega = 1e-17,
-               .converged = true};
+  c.metrics = {.learning_episodes = 12, .mse_v = 0.001234567890123, .mse_omega = 1e-17, .converged = true};
   const auto file = std::filesystem::temp_directory_path() / "marc_brains_controller_test.json";
   save_controller(c, file);
   const Controller back = load_controller_file(file);

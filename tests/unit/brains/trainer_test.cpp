@@ -33,12 +33,11 @@ TEST(Trainer, LearningReducesTrackingMseOnFirstOrderEnv) {
   const double before = mean_test_mse(trainer, 3);
   const TrainingResult res = trainer.train();
   const double after = mean_test_mse(trainer, 3);
-  std::printf("[learning] test mse before %.4f after %.4f, %d episodes, converged %d\n", before,
-              after, res.learning_episodes, res.converged ? 1 : 0);
+  std::printf("[learning] test mse before %.4f after %.4f, %d episodes, converged %d\n", before, after,
+              res.learning_episodes, res.converged ? 1 : 0);
   for (const auto& r : res.curve) {
     if (r.test) {
-      std::printf("[learning] after %3d episodes: test mse_v %.5f mse_w %.5f\n", r.index, r.mse_v,
-                  r.mse_omega);
+      std::printf("[learning] after %3d episodes: test mse_v %.5f mse_w %.5f\n", r.index, r.mse_v, r.mse_omega);
     }
   }
   EXPECT_LT(after, 0.2 * before);
@@ -200,8 +199,8 @@ TEST(Trainer, DISABLED_Sweep) {
             (void)trainer.train();
             sum_after += mean_test_mse(trainer, 5);
           }
-          std::printf("[sweep] rate %.3f sigma %.2f mom %.1f term %d: before %.4f after %.4f\n",
-                      rate, sigma, mom, term ? 1 : 0, sum_before / 3, sum_after / 3);
+          std::printf("[sweep] rate %.3f sigma %.2f mom %.1f term %d: before %.4f after %.4f\n", rate, sigma, mom,
+                      term ? 1 : 0, sum_before / 3, sum_after / 3);
         }
       }
     }

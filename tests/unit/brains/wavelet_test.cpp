@@ -81,10 +81,9 @@ const std::vector<GoldenCase>& golden_cases() {
 
 // Every golden test starts with ASSERT_GOLDEN(): no file (or one without cases) fails the test
 // naming the file instead of comparing nothing.
-#define ASSERT_GOLDEN()                                                                    \
-  ASSERT_FALSE(golden_cases().empty()) << "golden file " << MARC_PYWT_GOLDEN               \
-                                       << (std::ifstream(MARC_PYWT_GOLDEN) ? " has no cases" \
-                                                                           : kGoldenMissing)
+#define ASSERT_GOLDEN()                                                      \
+  ASSERT_FALSE(golden_cases().empty()) << "golden file " << MARC_PYWT_GOLDEN \
+                                       << (std::ifstream(MARC_PYWT_GOLDEN) ? " has no cases" : kGoldenMissing)
 
 TEST(Wavelet, Db4FilterBankIsOrthonormal) {
   const auto& f = db4();
@@ -132,9 +131,8 @@ TEST(Wavelet, WavedecMatchesPyWavelets) {
     ASSERT_EQ(c.coeffs.size(), static_cast<std::size_t>(c.level) + 1);
     // pywt order: cA_L, cD_L, ..., cD_1
     for (std::size_t b = 0; b < c.coeffs.size(); ++b) {
-      std::span<const double> mine =
-          b == 0 ? std::span<const double>(dwt.approx())
-                 : std::span<const double>(dwt.detail(c.level + 1 - static_cast<int>(b)));
+      std::span<const double> mine = b == 0 ? std::span<const double>(dwt.approx())
+                                            : std::span<const double>(dwt.detail(c.level + 1 - static_cast<int>(b)));
       ASSERT_EQ(mine.size(), c.coeffs[b].size()) << "block " << b;
       for (std::size_t i = 0; i < mine.size(); ++i) {
         EXPECT_NEAR(mine[i], c.coeffs[b][i], 1e-10 * (1.0 + std::fabs(c.coeffs[b][i])))
@@ -208,8 +206,7 @@ TEST(Wavelet, DenoisingANoisySineReducesTheError) {
     e_out += (out[i] - clean[i]) * (out[i] - clean[i]);
   }
   EXPECT_NEAR(r.sigma, 0.3, 0.08);
-  EXPECT_LT(e_out, 0.35 * e_noisy) << "rmse noisy " << std::sqrt(e_noisy / n) << " denoised "
-                                   << std::sqrt(e_out / n);
+  EXPECT_LT(e_out, 0.35 * e_noisy) << "rmse noisy " << std::sqrt(e_noisy / n) << " denoised " << std::sqrt(e_out / n);
 }
 
 TEST(Wavelet, DenoiseDoesNotAllocate) {

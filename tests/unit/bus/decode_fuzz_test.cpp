@@ -68,12 +68,13 @@ TEST_P(DecodeFuzz, NoMalformedSampleOfAnyTypeComesOutValidAndNoneCrashes) {
     }
     e.destroy(original);
   }
-  std::printf("%s: valid %d/%d decoded; malformed %d/%d refused; fast-only %d/%d refused; "
-              "random %d/%d refused\n",
-              std::string(bus::to_string(v)).c_str(), seen[test::Expect::kValid] - refused[test::Expect::kValid],
-              seen[test::Expect::kValid], refused[test::Expect::kReject], seen[test::Expect::kReject],
-              refused[test::Expect::kRejectFast], seen[test::Expect::kRejectFast],
-              refused[test::Expect::kNoCrash], seen[test::Expect::kNoCrash]);
+  std::printf(
+      "%s: valid %d/%d decoded; malformed %d/%d refused; fast-only %d/%d refused; "
+      "random %d/%d refused\n",
+      std::string(bus::to_string(v)).c_str(), seen[test::Expect::kValid] - refused[test::Expect::kValid],
+      seen[test::Expect::kValid], refused[test::Expect::kReject], seen[test::Expect::kReject],
+      refused[test::Expect::kRejectFast], seen[test::Expect::kRejectFast], refused[test::Expect::kNoCrash],
+      seen[test::Expect::kNoCrash]);
   EXPECT_EQ(seen[test::Expect::kValid], static_cast<int>(types::type_registry().size()));
 }
 
@@ -99,9 +100,7 @@ TEST_P(DecodeFuzz, AnUndecodableSampleSaysWhy) {
   }
 }
 
-INSTANTIATE_TEST_SUITE_P(BothVendors, DecodeFuzz,
-                         testing::Values(Vendor::kFastDds, Vendor::kCycloneDds),
+INSTANTIATE_TEST_SUITE_P(BothVendors, DecodeFuzz, testing::Values(Vendor::kFastDds, Vendor::kCycloneDds),
                          [](const testing::TestParamInfo<Vendor>& p) {
-                           return p.param == Vendor::kFastDds ? std::string("FastDds")
-                                                              : std::string("CycloneDds");
+                           return p.param == Vendor::kFastDds ? std::string("FastDds") : std::string("CycloneDds");
                          });

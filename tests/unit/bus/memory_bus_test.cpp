@@ -90,8 +90,7 @@ TEST(MemoryBus, AStalledWriterLosesLivelinessWritesNothingAndIsAliveAgainWhenRes
   Recorder rr, wr;
   bus::Reader<agents::AgentStatus> r(*planner, "test/status", qos()->profile("status_liveliness"),
                                      {nullptr, rr.handler()});
-  bus::Writer<agents::AgentStatus> w(*agent, "test/status", qos()->profile("status_liveliness"),
-                                     wr.handler());
+  bus::Writer<agents::AgentStatus> w(*agent, "test/status", qos()->profile("status_liveliness"), wr.handler());
   bus::memory::stall(*agent);
   ASSERT_EQ(rr.of(bus::EventKind::kLivelinessChanged).size(), 2u);
   EXPECT_EQ(rr.of(bus::EventKind::kLivelinessChanged).back().current, 0);
@@ -137,7 +136,7 @@ TEST(MemoryBus, LossDropsThatFractionOfBestEffortSamplesOnlyAndIsDeterministic) 
   bus::memory::set_loss(3, "test/lossy_rel", 0.3);
   const auto first = run();
   EXPECT_NEAR(first.first, 700, 60);
-  EXPECT_EQ(first.second, 1000);  // reliable: never dropped
+  EXPECT_EQ(first.second, 1000);                // reliable: never dropped
   bus::memory::set_loss(3, "test/lossy", 0.3);  // restarts the sequence
   EXPECT_EQ(run().first, first.first);
   bus::memory::set_loss(3, "test/lossy", 0.0);
@@ -152,19 +151,19 @@ TEST(MemoryBus, AWriteFromInsideAListenerIsDeliveredAfterItReturnsNotInsideIt) {
   bus::Writer<control::WheelCommand> second_w(*p, "test/second", q);
   int depth = 0, max_depth = 0;
   std::vector<std::string> order;
-  bus::Reader<control::WheelCommand> second_r(
-      *p, "test/second", q, {}, [&](const control::WheelCommand&, const bus::SampleInfo&) {
-        max_depth = std::max(max_depth, depth + 1);
-        order.push_back("second");
-      });
-  bus::Reader<control::WheelCommand> first_r(
-      *p, "test/first", q, {}, [&](const control::WheelCommand& c, const bus::SampleInfo&) {
-        ++depth;
-        max_depth = std::max(max_depth, depth);
-        EXPECT_TRUE(second_w.write(c));
-        order.push_back("first done");
-        --depth;
-      });
+  bus::Reader<control::WheelCommand> second_r(*p, "test/second", q, {},
+                                              [&](const control::WheelCommand&, const bus::SampleInfo&) {
+                                                max_depth = std::max(max_depth, depth + 1);
+                                                order.push_back("second");
+                                              });
+  bus::Reader<control::WheelCommand> first_r(*p, "test/first", q, {},
+                                             [&](const control::WheelCommand& c, const bus::SampleInfo&) {
+                                               ++depth;
+                                               max_depth = std::max(max_depth, depth);
+                                               EXPECT_TRUE(second_w.write(c));
+                                               order.push_back("first done");
+                                               --depth;
+                                             });
   bus::Writer<control::WheelCommand> first_w(*p, "test/first", q);
   control::WheelCommand c;
   c.wheel(2);

@@ -22,8 +22,8 @@ std::string error_of(const std::string& text) {
 
 TEST(Qos, ProjectFileLoadsWithEveryRoleAndTopic) {
   const auto f = QosFile::load(QosFile::default_path());
-  for (const char* p : {"stream", "stream_reliable", "stream_exclusive", "state_durable",
-                        "state_memory", "events", "status_liveliness", "snapshot"}) {
+  for (const char* p : {"stream", "stream_reliable", "stream_exclusive", "state_durable", "state_memory", "events",
+                        "status_liveliness", "snapshot"}) {
     EXPECT_TRUE(f.has_profile(p)) << p;
   }
   const auto& status = f.profile_for_topic("marc/agents/status");
@@ -58,8 +58,9 @@ TEST(Qos, DurationsParse) {
 
 TEST(Qos, BadValueNamesFileLineAndKey) {
   const auto e = error_of("profiles:\n  a:\n    reliability: reliabel\n");
-  EXPECT_EQ(e, "test.qos.yaml:3: key 'profile 'a': reliability': 'reliabel' is not one of "
-               "best_effort | reliable");
+  EXPECT_EQ(e,
+            "test.qos.yaml:3: key 'profile 'a': reliability': 'reliabel' is not one of "
+            "best_effort | reliable");
 }
 
 TEST(Qos, UnknownKeyListsTheKnownOnes) {
@@ -69,11 +70,10 @@ TEST(Qos, UnknownKeyListsTheKnownOnes) {
 }
 
 TEST(Qos, BadDurationAndRange) {
-  EXPECT_NE(error_of("profiles:\n  a:\n    deadline: 30\n").find(
-                "test.qos.yaml:3: key 'profile 'a': deadline': '30' is not a duration"),
+  EXPECT_NE(error_of("profiles:\n  a:\n    deadline: 30\n")
+                .find("test.qos.yaml:3: key 'profile 'a': deadline': '30' is not a duration"),
             std::string::npos);
-  EXPECT_NE(error_of("profiles:\n  a:\n    depth: 0\n").find("must be an integer in [1, 100000]"),
-            std::string::npos);
+  EXPECT_NE(error_of("profiles:\n  a:\n    depth: 0\n").find("must be an integer in [1, 100000]"), std::string::npos);
 }
 
 TEST(Qos, BrokenYamlGivesTheLine) {
@@ -83,8 +83,8 @@ TEST(Qos, BrokenYamlGivesTheLine) {
 }
 
 TEST(Qos, UnknownProfileAndUndefinedBase) {
-  EXPECT_NE(error_of("profiles:\n  a:\n    base: nothing\n").find(
-                "test.qos.yaml:3: profile 'a': base 'nothing' is not defined above it"),
+  EXPECT_NE(error_of("profiles:\n  a:\n    base: nothing\n")
+                .find("test.qos.yaml:3: profile 'a': base 'nothing' is not defined above it"),
             std::string::npos);
   EXPECT_NE(error_of("profiles:\n  a: {}\ntopics:\n  t: b\n").find("topic 't': unknown profile 'b'"),
             std::string::npos);
@@ -162,12 +162,14 @@ TEST(Qos, ATopicCanGiveItsWritersAndItsReadersDifferentProfilesIfTheyMatch) {
   // One profile: readers and writers alike.
   EXPECT_EQ(&f.reader_profile_for_topic("marc/sensors/gps"), &f.profile_for_topic("marc/sensors/gps"));
 
-  const std::string head = "version: 1\nprofiles:\n  be: {reliability: best_effort}\n  rel: {reliability: reliable}\n"
-                           "topics:\n";
+  const std::string head =
+      "version: 1\nprofiles:\n  be: {reliability: best_effort}\n  rel: {reliability: reliable}\n"
+      "topics:\n";
   const auto e1 = error_of(head + "  t: {writer: be, reader: rel}\n");
   EXPECT_NE(e1.find("test.qos.yaml:6"), std::string::npos) << e1;
   EXPECT_NE(e1.find("topic 't': reader profile 'rel' asks for more (reliability) than writer profile 'be'"),
-            std::string::npos) << e1;
+            std::string::npos)
+      << e1;
   const auto e2 = error_of(head + "  t: {writer: rel}\n");
   EXPECT_NE(e2.find("give a profile name, or {writer: PROFILE, reader: PROFILE}"), std::string::npos) << e2;
   const auto e3 = error_of(head + "  t: {writer: rel, reader: nope}\n");

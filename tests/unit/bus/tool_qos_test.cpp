@@ -25,18 +25,17 @@ TEST(ToolQos, TheWeakestOfferedIsWhatEveryWriterMatchesAndTheLongestDeadline) {
   const std::string t = "marc/control/wheel_command";
   using R = bus::Reliability;
   using D = bus::Durability;
-  auto o = bus::weakest_offered({writer(t, R::kReliable, D::kTransientLocal, 30ms, 1),
-                                 writer(t, R::kReliable, D::kVolatile, 50ms, 2),
-                                 writer("other", R::kBestEffort, D::kVolatile, 10ms, 3)},
-                                t);
+  auto o = bus::weakest_offered(
+      {writer(t, R::kReliable, D::kTransientLocal, 30ms, 1), writer(t, R::kReliable, D::kVolatile, 50ms, 2),
+       writer("other", R::kBestEffort, D::kVolatile, 10ms, 3)},
+      t);
   EXPECT_EQ(o.writers, 2);
   EXPECT_EQ(o.reliability, R::kReliable);
   EXPECT_EQ(o.durability, D::kVolatile);
   EXPECT_EQ(o.deadline, bus::Duration(50ms));
   // One writer without a deadline (a lockstep stream): none requested.
-  o = bus::weakest_offered({writer(t, R::kReliable, D::kVolatile, 30ms, 1),
-                            writer(t, R::kBestEffort, D::kVolatile, bus::kInfinite, 2)},
-                           t);
+  o = bus::weakest_offered(
+      {writer(t, R::kReliable, D::kVolatile, 30ms, 1), writer(t, R::kBestEffort, D::kVolatile, bus::kInfinite, 2)}, t);
   EXPECT_EQ(o.reliability, R::kBestEffort);
   EXPECT_EQ(o.deadline, bus::kInfinite);
   EXPECT_EQ(bus::weakest_offered({}, t).deadline, bus::kInfinite);  // nobody writes: nothing asked
@@ -49,12 +48,12 @@ TEST(ToolQos, OnlyAnExclusiveTopicKeepsTheOfferedDeadline) {
   EXPECT_EQ(wheel.ownership, bus::Ownership::kExclusive);
   EXPECT_EQ(wheel.deadline, bus::Duration(30ms));
   EXPECT_EQ(wheel.liveliness_lease, bus::kInfinite);
-  const auto est = bus::tool_qos(file, "marc/estimation/state", bus::Reliability::kBestEffort,
-                                 bus::Durability::kVolatile, 30ms);
+  const auto est =
+      bus::tool_qos(file, "marc/estimation/state", bus::Reliability::kBestEffort, bus::Durability::kVolatile, 30ms);
   EXPECT_EQ(est.ownership, bus::Ownership::kShared);
   EXPECT_EQ(est.deadline, bus::kInfinite);  // a shared stream: a tool asks no deadline
-  const auto adapted = bus::tool_qos(file, "someone/else", bus::Reliability::kReliable,
-                                     bus::Durability::kTransientLocal, 30ms);
+  const auto adapted =
+      bus::tool_qos(file, "someone/else", bus::Reliability::kReliable, bus::Durability::kTransientLocal, 30ms);
   EXPECT_EQ(adapted.name, "adapted");
   EXPECT_EQ(adapted.depth, 64);
   EXPECT_EQ(adapted.deadline, bus::kInfinite);

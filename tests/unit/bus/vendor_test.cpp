@@ -18,8 +18,9 @@ TEST(Vendor, CliBeatsEnvironmentBeatsDefault) {
     resolve_vendor(std::nullopt);
     FAIL();
   } catch (const ConfigError& e) {
-    EXPECT_STREQ(e.what(), "MARC_DDS_VENDOR: unknown DDS vendor 'opendds'; use fastdds, cyclonedds "
-                           "or memory (in-process only)");
+    EXPECT_STREQ(e.what(),
+                 "MARC_DDS_VENDOR: unknown DDS vendor 'opendds'; use fastdds, cyclonedds "
+                 "or memory (in-process only)");
   }
   EXPECT_EQ(resolve_vendor(std::string("memory")), Vendor::kMemory);
   EXPECT_EQ(to_string(Vendor::kMemory), "memory");

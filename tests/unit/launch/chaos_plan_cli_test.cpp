@@ -68,10 +68,10 @@ TEST(ExitCodes, EveryParseErrorIsTwoAndHelpAndVersionAreZero) {
     marc::test::Child c(argv, out, err);
     return c.wait(20s);
   };
-  EXPECT_EQ(run({"marc", "launch", "--bogus"}), 2);                             // extras (109)
-  EXPECT_EQ(run({"marc", "chaos"}), 2);                                          // required (106)
-  EXPECT_EQ(run({"marc", "chaos", "agents", "--kills", "-3"}), 2);               // validation (105)
-  EXPECT_EQ(run({"marc-planner", "--resume", "bogus"}), 2);                      // a process's option
+  EXPECT_EQ(run({"marc", "launch", "--bogus"}), 2);                                 // extras (109)
+  EXPECT_EQ(run({"marc", "chaos"}), 2);                                             // required (106)
+  EXPECT_EQ(run({"marc", "chaos", "agents", "--kills", "-3"}), 2);                  // validation (105)
+  EXPECT_EQ(run({"marc-planner", "--resume", "bogus"}), 2);                         // a process's option
   EXPECT_EQ(run({"marc", "launch", "agents", "--set", "NOPE=1", "--dry-run"}), 2);  // an unknown argument
   EXPECT_NE(marc::test::slurp(err).find("has no argument NOPE"), std::string::npos) << marc::test::slurp(err);
   EXPECT_EQ(run({"marc", "--help"}), 0);
@@ -92,7 +92,9 @@ TEST(ExitCodes, EveryParseErrorIsTwoAndHelpAndVersionAreZero) {
     EXPECT_NE(marc::test::slurp(out).find("Cyclone DDS 0."), std::string::npos) << marc::test::slurp(out);
   }
   // A recording that holds nothing is the job's own failure (a domain no test uses).
-  EXPECT_EQ(run({"marc", "record", "--dds", "cyclonedds", "--domain", "231", "--duration", "0.5", "--out", (dir / "empty.mcap").string()}), 1);
+  EXPECT_EQ(run({"marc", "record", "--dds", "cyclonedds", "--domain", "231", "--duration", "0.5", "--out",
+                 (dir / "empty.mcap").string()}),
+            1);
   EXPECT_NE(marc::test::slurp(err).find("nothing recorded"), std::string::npos) << marc::test::slurp(err);
   // No rover on the domain: not reached (1), said as JSON with --json.
   EXPECT_EQ(run({"marc", "outcome", "--json", "--timeout", "0.5", "--domain", "231"}), 1);

@@ -31,7 +31,8 @@ launch::SystemSpec five() {
   - {name: control.1, role: control, args: [--wheel, "1"], respawn: on-failure}
   - {name: control.2, role: control, args: [--wheel, "2"], respawn: on-failure}
   - {name: tool, role: tool, exec: /bin/true}
-)", "five.yaml");
+)",
+                              "five.yaml");
 }
 
 ChaosOptions options(std::uint64_t seed, int kills) {
@@ -112,10 +113,12 @@ TEST(ChaosPlan, OptionsThatCannotRunAreRefusedBeforeAnythingStarts) {
   EXPECT_EQ(plan_error(spec, o), "chaos: --duration must be longer than the warm-up (2000 ms)");
   o = options(1, 2);
   o.only = {"plant"};
-  EXPECT_EQ(plan_error(spec, o), "chaos: --only plant: no such process with respawn: on-failure on host local in five.yaml");
+  EXPECT_EQ(plan_error(spec, o),
+            "chaos: --only plant: no such process with respawn: on-failure on host local in five.yaml");
   o.only = {"tool"};
   EXPECT_NE(plan_error(spec, o).find("--only tool: no such process"), std::string::npos);
-  const auto nothing = launch::parse_system("processes:\n  - {name: plant, role: plant, respawn: on-failure}\n", "p.yaml");
+  const auto nothing =
+      launch::parse_system("processes:\n  - {name: plant, role: plant, respawn: on-failure}\n", "p.yaml");
   EXPECT_EQ(plan_error(nothing, options(1, 1)),
             "chaos: p.yaml has no process with respawn: on-failure to kill (the plant is never killed)");
   EXPECT_EQ(plan_error(nothing, options(1, 0)), "");  // no kill asked: a run of the mission alone
@@ -474,7 +477,7 @@ TEST(ChaosReport, TheJsonEscapesEveryStringAndKeepsTheFieldsOfBefore) {
   rep.verdicts.push_back({"mission", false, "the planner said \"no\"\nthen\ttabbed \\ and \x01 and \xff"});
   const std::string s = rep.to_json();
   EXPECT_EQ(s.find('\n'), std::string::npos) << s;  // one line
-  const auto j = nlohmann::json::parse(s);            // valid JSON, whatever the strings held
+  const auto j = nlohmann::json::parse(s);          // valid JSON, whatever the strings held
   EXPECT_EQ(j["seed"], 2);
   EXPECT_EQ(j["ok"], false);
   EXPECT_EQ(j["reached"], true);

@@ -30,7 +30,7 @@ launch::SupervisorOptions options(const std::string& tag, int domain) {
   launch::SupervisorOptions o;
   o.bin_dir = "/nonexistent";  // every process here has its own exec
   o.log_dir = log_dir(tag);
-  o.dds = "memory";            // the mission's participant: in this process
+  o.dds = "memory";  // the mission's participant: in this process
   o.domain = domain;
   o.quiet = true;
   return o;
@@ -43,7 +43,8 @@ processes:
   - {name: typo, role: estimator, exec: /bin/sh, respawn: on-failure,
      args: [-c, "echo 'qos/x.yaml:12: topic marc/estimation/stat is not a topic; use one of ...' >&2; exit 2"]}
 mission: {goal: [35, 35], timeout: 60s}
-)", "sys.yaml");
+)",
+                                         "sys.yaml");
   launch::Supervisor sup(spec, options("config", 31));
   const auto t0 = std::chrono::steady_clock::now();
   EXPECT_EQ(sup.run(), 2);
@@ -62,7 +63,8 @@ processes:
   - {name: control.3, role: control, exec: /bin/sh, args: [-c, "exit 1"], respawn: on-failure,
      max_restarts: 2, backoff: 0ms}
 mission: {goal: [35, 35], tolerance: 0.25, timeout: 30s}
-)", "sys.yaml");
+)",
+                                         "sys.yaml");
   launch::Supervisor sup(spec, options("loop", 32));
   // Before any thread of ours: threads inherit the blocked mask, and SIGCHLD must reach the
   // supervisor's signal thread (as marc chaos does before its observer starts).
@@ -111,10 +113,11 @@ processes:
   - {name: control.2, role: control, exec: /bin/sh, standby: true,
      args: [-c, 'if [ "$1" = 50 ]; then sleep 1; exit 0; fi; exit 1']}
   - {name: lonely, role: monitor, exec: /bin/sh, args: [-c, "exit 1"]}
-)", "sys.yaml");
+)",
+                                         "sys.yaml");
   launch::Supervisor sup(spec, options("standby", 33));
   ASSERT_EQ(sup.children().size(), 3u);  // control.2, control.2.standby, lonely
-  EXPECT_EQ(sup.run(), 1);  // no mission: not every process ended cleanly
+  EXPECT_EQ(sup.run(), 1);               // no mission: not every process ended cleanly
   EXPECT_EQ(sup.children()[0].state, launch::ChildState::kFailed);
   EXPECT_EQ(sup.children()[1].state, launch::ChildState::kExited);
   EXPECT_EQ(sup.outcome().given_up, "lonely");

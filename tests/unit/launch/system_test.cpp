@@ -40,7 +40,8 @@ mission:
   goal: [35, 35]
   tolerance: 0.5
   timeout: 90s
-)", "sys.yaml");
+)",
+                              "sys.yaml");
   EXPECT_EQ(s.name, "demo");
   EXPECT_EQ(s.domain, 7);
   EXPECT_EQ(s.dds, "fastdds");
@@ -70,14 +71,14 @@ TEST(SystemYaml, ErrorsNameTheLineTheKeyAndTheFix) {
             "sys.yaml:2: host 'far' is not defined under 'hosts:'");
   EXPECT_EQ(error_of("processes:\n  - {role: plant, backoff: soon}\n"),
             "sys.yaml:2: key 'backoff' in a process must be a duration such as 500ms or 2s");
-  EXPECT_NE(error_of("processes:\n  - {role: plant, colour: red}\n").find("unknown key 'colour' in a process; known: args, backoff"),
+  EXPECT_NE(error_of("processes:\n  - {role: plant, colour: red}\n")
+                .find("unknown key 'colour' in a process; known: args, backoff"),
             std::string::npos);
   EXPECT_EQ(error_of("processes:\n  - {role: plant, rt_priority: 120}\n"),
             "sys.yaml:2: key 'rt_priority' in a process must be an integer in [0, 99]");
   EXPECT_EQ(error_of("domain: 300\nprocesses: [{role: plant}]\n"),
             "sys.yaml:1: key 'domain' in the system must be an integer in [0, 232]");
-  EXPECT_EQ(error_of("processes: []\n"),
-            "sys.yaml:1: key 'processes' must be a non-empty list of {name, role, ...}");
+  EXPECT_EQ(error_of("processes: []\n"), "sys.yaml:1: key 'processes' must be a non-empty list of {name, role, ...}");
   EXPECT_EQ(error_of("processes: [{role: plant}]\nmission: {goal: [1]}\n"),
             "sys.yaml:2: key 'goal' must be [X, Y] in metres, each a number within +-1e5");
   // A NaN or infinite goal was accepted and the goal silently never sent (issue 23 §2).
@@ -102,22 +103,22 @@ hosts: {a: {netns: ns-a}}
 processes:
   - {name: plant, role: plant, dds: fastdds, args: [--case, "2"]}
   - {name: est, role: estimator, host: a}
-)", "sys.yaml");
+)",
+                              "sys.yaml");
   launch::SupervisorOptions o;
   o.bin_dir = "/opt/marc/bin";
   launch::Supervisor local(s, o);
   ASSERT_EQ(local.children().size(), 1u);  // only this host's share
   EXPECT_EQ(local.command_of(local.children()[0]),
-            (std::vector<std::string>{"/opt/marc/bin/marc-plant", "--name", "plant", "--dds", "fastdds",
-                                      "--domain", "5", "--clock", "lockstep", "--case", "2"}));
+            (std::vector<std::string>{"/opt/marc/bin/marc-plant", "--name", "plant", "--dds", "fastdds", "--domain",
+                                      "5", "--clock", "lockstep", "--case", "2"}));
   o.host = "a";
   o.domain = 9;
   launch::Supervisor on_a(s, o);
   ASSERT_EQ(on_a.children().size(), 1u);
   EXPECT_EQ(on_a.command_of(on_a.children()[0]),
-            (std::vector<std::string>{"/usr/sbin/ip", "netns", "exec", "ns-a", "/opt/marc/bin/marc-estimator",
-                                      "--name", "est", "--dds", "cyclonedds", "--domain", "9", "--clock",
-                                      "lockstep"}));
+            (std::vector<std::string>{"/usr/sbin/ip", "netns", "exec", "ns-a", "/opt/marc/bin/marc-estimator", "--name",
+                                      "est", "--dds", "cyclonedds", "--domain", "9", "--clock", "lockstep"}));
   // A role without an executable is refused with the list.
   const auto bad = parse_system("processes: [{role: painter}]\n", "sys.yaml");
   try {
@@ -179,12 +180,14 @@ args:
     launch::set_argument(s, "MARC_T_CAES=2");
     FAIL() << "an unknown argument was taken";
   } catch (const bus::ConfigError& e) {
-    EXPECT_NE(std::string(e.what()).find("has no argument MARC_T_CAES; its arguments: MARC_T_CASE, MARC_T_DIR, MARC_T_SEED"),
-              std::string::npos)
+    EXPECT_NE(
+        std::string(e.what()).find("has no argument MARC_T_CAES; its arguments: MARC_T_CASE, MARC_T_DIR, MARC_T_SEED"),
+        std::string::npos)
         << e.what();
   }
   EXPECT_THROW(launch::set_argument(s, "MARC_T_CASE"), bus::ConfigError);
-  EXPECT_NE(error_of("processes: [{role: plant}]\nargs: {9X: {default: 1}}\n").find("argument '9X'"), std::string::npos);
+  EXPECT_NE(error_of("processes: [{role: plant}]\nargs: {9X: {default: 1}}\n").find("argument '9X'"),
+            std::string::npos);
   EXPECT_NE(error_of("processes: [{role: plant}]\nargs: {A: {defualt: 1}}\n").find("unknown key 'defualt'"),
             std::string::npos);
 }
@@ -194,13 +197,15 @@ TEST(SystemYaml, AStandbyRunsOnItsOwnHostWhenOneIsNamed) {
 processes:
   - {name: planner, role: planner, host: a, standby: true, standby_host: b, args: [--memory, p.db]}
   - {name: control.1, role: control, host: a, standby: true}
-)", "sys.yaml");
+)",
+                              "sys.yaml");
   ASSERT_EQ(s.processes.size(), 4u);
   EXPECT_EQ(s.processes[0].host, "a");
   EXPECT_EQ(s.processes[1].name, "planner.standby");
   EXPECT_EQ(s.processes[1].host, "b");
   EXPECT_EQ(s.processes[1].standby_of, "planner");
-  EXPECT_EQ(s.processes[1].args, (std::vector<std::string>{"--memory", "p.db.standby", "--strength", "50", "--peer", "planner"}));
+  EXPECT_EQ(s.processes[1].args,
+            (std::vector<std::string>{"--memory", "p.db.standby", "--strength", "50", "--peer", "planner"}));
   EXPECT_EQ(s.processes[3].name, "control.1.standby");
   EXPECT_EQ(s.processes[3].host, "a");  // default: the primary's host
   launch::SupervisorOptions o;
@@ -224,7 +229,8 @@ TEST(ChaosChecker, ASideIsWithoutTorqueOnlyWhileEveryInstanceOfBothItsAgentsIsDo
   - {name: control.2, role: control, args: [--wheel, "2"], standby: true}
   - {name: control.3, role: control, args: [--wheel, "3"]}
   - {name: control.4, role: control, args: [--wheel, "4"]}
-)", "sys.yaml");
+)",
+                                 "sys.yaml");
   const auto kill = [](const std::string& p, double at, double rec) {
     launch::KillRecord k;
     k.process = p;
@@ -281,9 +287,9 @@ TEST(NetFault, TheThreeFormsParse) {
 }
 
 TEST(NetFault, BadTextIsRefusedWithTheValidForms) {
-  for (const char* bad : {"", "loss 20", "loss 0%", "loss 150%", "loss x%", "loss 1e-400%", "delay 50", "delay -5ms",
-                          "delay 20s", "delay nanms", "partition a", "partition a 2", "partition a 0s", "jitter 5ms",
-                          "loss 10% extra"}) {
+  for (const char* bad :
+       {"", "loss 20", "loss 0%", "loss 150%", "loss x%", "loss 1e-400%", "delay 50", "delay -5ms", "delay 20s",
+        "delay nanms", "partition a", "partition a 2", "partition a 0s", "jitter 5ms", "loss 10% extra"}) {
     try {
       (void)marc::launch::parse_net_fault(bad);
       ADD_FAILURE() << "accepted '" << bad << "'";

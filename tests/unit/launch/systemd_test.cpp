@@ -28,7 +28,8 @@ processes:
   - {name: navigator, role: navigator, host: arm}
   - {name: planner, role: planner, host: base, dds: fastdds, respawn: on-failure}
 mission: {goal: [35, 12.5], tolerance: 0.5, host: arm}
-)", "rover.yaml");
+)",
+                              "rover.yaml");
 }
 
 launch::Supervisor on(const launch::SystemSpec& s, const std::string& host) {
@@ -58,8 +59,9 @@ TEST(SystemdUnits, OneUnitPerProcessOfTheHostWithItsCommandRestartAndScheduler) 
   EXPECT_NE(n.find("Restart=no\n"), std::string::npos) << n;
   EXPECT_EQ(n.find("CPUScheduling"), std::string::npos) << n;
   const std::string& m = u.at("marc-rover-mission.service");
-  EXPECT_NE(m.find("ExecStart=/opt/marc/bin/marc goal 35 12.5 --tolerance 0.5 --dds cyclonedds --domain 7 --wait 120\n"),
-            std::string::npos)
+  EXPECT_NE(
+      m.find("ExecStart=/opt/marc/bin/marc goal 35 12.5 --tolerance 0.5 --dds cyclonedds --domain 7 --wait 120\n"),
+      std::string::npos)
       << m;
   EXPECT_NE(m.find("After=marc-rover-navigator.service\n"), std::string::npos) << m;
   EXPECT_NE(m.find("Type=oneshot\n"), std::string::npos) << m;
@@ -73,8 +75,9 @@ TEST(SystemdUnits, OneUnitPerProcessOfTheHostWithItsCommandRestartAndScheduler) 
   const auto base = on(s, "base");
   const auto b = launch::systemd_units(base, "base", "/opt/marc/bin/marc");
   ASSERT_EQ(b.size(), 2u);
-  EXPECT_NE(b.at("marc-rover-planner.service").find("ExecStart=/opt/marc/bin/marc-planner --name planner --dds fastdds "),
-            std::string::npos);
+  EXPECT_NE(
+      b.at("marc-rover-planner.service").find("ExecStart=/opt/marc/bin/marc-planner --name planner --dds fastdds "),
+      std::string::npos);
   EXPECT_FALSE(b.count("marc-rover-mission.service"));
 }
 
@@ -102,8 +105,8 @@ TEST(SystemdUnits, SystemdAnalyzeVerifiesThem) {
     std::ofstream(dir / name) << text;
     files += " " + (dir / name).string();
   }
-  const std::string cmd = "cd " + dir.string() + " && SYSTEMD_LOG_LEVEL=warning /usr/bin/systemd-analyze verify" + files +
-                          " > " + (dir / "verify.out").string() + " 2>&1";
+  const std::string cmd = "cd " + dir.string() + " && SYSTEMD_LOG_LEVEL=warning /usr/bin/systemd-analyze verify" +
+                          files + " > " + (dir / "verify.out").string() + " 2>&1";
   const int rc = std::system(cmd.c_str());
   std::ifstream in(dir / "verify.out");
   const std::string out((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());

@@ -8,9 +8,9 @@
 #include <limits>
 #include <vector>
 
-#include "support/alloc_counter.hpp"
 #include "marc/plant/simulation.hpp"
 #include "plant_test_util.hpp"
+#include "support/alloc_counter.hpp"
 
 namespace marc::plant {
 namespace {
@@ -256,11 +256,10 @@ TEST(ClosedLoop, FblOnThesisCasesTable) {
     const double rms_omega = std::sqrt(sum_omega2 / static_cast<double>(n_after));
     const double rms_vx = std::sqrt(sum_vx2 / static_cast<double>(n_after));
     if (t_goal > 0) {
-      std::printf("| %s | %.2f | %.3f | %.3f / %.4f | %.4f |\n", r.name, t_goal, d, max_omega, rms_omega,
-                  rms_vx);
+      std::printf("| %s | %.2f | %.3f | %.3f / %.4f | %.4f |\n", r.name, t_goal, d, max_omega, rms_omega, rms_vx);
     } else {
-      std::printf("| %s | not reached in 60 s | %.3f | %.3f / %.4f | %.4f |\n", r.name, d, max_omega,
-                  rms_omega, rms_vx);
+      std::printf("| %s | not reached in 60 s | %.3f | %.3f / %.4f | %.4f |\n", r.name, d, max_omega, rms_omega,
+                  rms_vx);
     }
     pos_lo = std::min(pos_lo, max_pos);
     pos_hi = std::max(pos_hi, max_pos);
@@ -277,8 +276,8 @@ TEST(ClosedLoop, FblOnThesisCasesTable) {
       final_3b_flrr = o.truth;
     }
   }
-  std::printf("max position estimate error: %.6f .. %.6f m over the rows (last at step %lld)\n", pos_lo,
-              pos_hi, static_cast<long long>(pos_at));
+  std::printf("max position estimate error: %.6f .. %.6f m over the rows (last at step %lld)\n", pos_lo, pos_hi,
+              static_cast<long long>(pos_at));
   // docs/plant.md: the position estimate is a per-step fusion of the GPS and INS fixes (Q_rov of
   // X, Y = 2 m^2 per step), so its error is set by the seed's sensor noise, not by the faults:
   // the same in every row to 1e-4 m. The omega column does respond: an encoder read as 0

@@ -177,12 +177,11 @@ TEST(Ekf, ConsistencyOverTwentySeeds) {
   }
   const double mean_total = nees_total / n;
   const double mean_pose = nees_pose / n;
-  std::printf("EKF NEES over %d seeds x %d steps: 8 states %.3f (dof 8), pose %.3f (dof 3)\n",
-              kSeeds, kSteps, mean_total, mean_pose);
+  std::printf("EKF NEES over %d seeds x %d steps: 8 states %.3f (dof 8), pose %.3f (dof 3)\n", kSeeds, kSteps,
+              mean_total, mean_pose);
   const char* names[] = {"X", "Y", "theta", "v_x", "omega", "gpsN", "gpsE", "gpsD"};
   for (int i = 0; i < 8; ++i) {
-    std::printf("  normalized error^2 %-6s %.3f\n", names[i],
-                nees_per_block[static_cast<std::size_t>(i)] / n);
+    std::printf("  normalized error^2 %-6s %.3f\n", names[i], nees_per_block[static_cast<std::size_t>(i)] / n);
   }
   // Documented check (docs/plant.md): the filter must not be over-confident. The seed average of
   // NEES at one step is chi2(8 * 20) / 20; its 99 % upper bound is 10.1. We average over time
@@ -239,8 +238,7 @@ TEST(Ekf, ErrorWithEachModuleExcluded) {
   constexpr int kSeeds = 5;
   std::vector<ExclusionRow> rows;
   rows.push_back(run_exclusion("all sensors", -1, kSeeds));
-  const char* names[] = {"without enc1", "without enc2", "without enc3",
-                         "without enc4", "without gps",  "without ins"};
+  const char* names[] = {"without enc1", "without enc2", "without enc3", "without enc4", "without gps", "without ins"};
   for (int m = 0; m < kSensorModules; ++m) {
     rows.push_back(run_exclusion(names[m], m, kSeeds));
   }
@@ -248,8 +246,7 @@ TEST(Ekf, ErrorWithEachModuleExcluded) {
       "| configuration | position RMS [m] | v_x RMS [m/s] | omega RMS [rad/s] | "
       "theta RMS [rad] |\n|---|---|---|---|---|\n");
   for (const auto& r : rows) {
-    std::printf("| %s | %.4f | %.4f | %.4f | %.4f |\n", r.name, r.pos_rms, r.vx_rms, r.omega_rms,
-                r.theta_rms);
+    std::printf("| %s | %.4f | %.4f | %.4f | %.4f |\n", r.name, r.pos_rms, r.vx_rms, r.omega_rms, r.theta_rms);
   }
   const ExclusionRow& all = rows[0];
   for (int m = 1; m <= 4; ++m) {
@@ -298,8 +295,8 @@ TEST(EncoderFilter, EncoderOffDegradesGracefullyWhenItsRIsRaised) {
     }
   });
   const double rms_nominal = std::sqrt(sum / n);
-  std::printf("v_L RMS error: nominal %.4f, enc1 off %.4f, enc1 off + R raised %.4f m/s\n",
-              rms_nominal, rms_fault, rms_reconf);
+  std::printf("v_L RMS error: nominal %.4f, enc1 off %.4f, enc1 off + R raised %.4f m/s\n", rms_nominal, rms_fault,
+              rms_reconf);
   EXPECT_GT(rms_fault, 0.5);
   EXPECT_LT(rms_reconf, 2.0 * rms_nominal);
   EXPECT_TRUE(reached_reconf);

@@ -68,8 +68,7 @@ TEST(Faults, FinishedFaultsFreeTheirSlotsAndAFullScheduleRefusesThe33rd) {
   }
   FaultStatus st = full.try_add({FaultKind::kSensorOff, FaultTarget::kEnc1, 0, 40, 0, 0}, 40);
   EXPECT_FALSE(st.ok);
-  EXPECT_NE(st.message.find("fault schedule full: 32 faults pending or active"), std::string::npos)
-      << st.message;
+  EXPECT_NE(st.message.find("fault schedule full: 32 faults pending or active"), std::string::npos) << st.message;
   EXPECT_EQ(full.size(), kMaxFaults);
   // Permanent ones never finish; when the 1000-step ones end, there is room again.
   EXPECT_FALSE(full.try_add({FaultKind::kSensorOff, FaultTarget::kEnc1, 0, 999, 0, 0}, 999).ok);

@@ -95,11 +95,11 @@ TEST(Trajectory, FigureEightIsAGeronoLemniscateWithBoundedSpeed) {
     w_lo = std::min(w_lo, p.omega);
     w_hi = std::max(w_hi, p.omega);
   }
-  std::printf("figure eight A = 5 m, 40 s: v_d in [%.3f, %.3f] m/s, w_d in [%.3f, %.3f] rad/s\n",
-              v_lo, v_hi, w_lo, w_hi);
+  std::printf("figure eight A = 5 m, 40 s: v_d in [%.3f, %.3f] m/s, w_d in [%.3f, %.3f] rad/s\n", v_lo, v_hi, w_lo,
+              w_hi);
   EXPECT_NEAR(v_lo, std::sqrt(7.0 / 16.0) * aw, 1e-4);  // min over cos^2(phi) = 3/8
   EXPECT_NEAR(v_hi, std::sqrt(2.0) * aw, 1e-4);         // at the crossing
-  EXPECT_LT(w_lo, -0.3);                                  // both turning directions
+  EXPECT_LT(w_lo, -0.3);                                // both turning directions
   EXPECT_GT(w_hi, 0.3);
   EXPECT_NEAR(tr.at(0.0).theta, kPi / 4.0, 1e-12);
 }
@@ -139,26 +139,25 @@ TEST(Trajectory, RejectsInvalidConfig) {
 // ---------------------------------------------------------------- closed loop on the truth
 
 struct RunStats {
-  double max_err = 0.0;        ///< max COM position error over the run [m]
-  double max_err_late = 0.0;   ///< max COM error for t >= t_late [m]
-  double min_err_late = 1e9;   ///< min COM error for t >= t_late [m]
-  double rms_late = 0.0;       ///< RMS COM error for t >= t_late [m]
-  double final_err = 0.0;      ///< COM error at the end [m]
-  double settle = 0.0;         ///< last time the COM error exceeded 0.1 m [s]
+  double max_err = 0.0;       ///< max COM position error over the run [m]
+  double max_err_late = 0.0;  ///< max COM error for t >= t_late [m]
+  double min_err_late = 1e9;  ///< min COM error for t >= t_late [m]
+  double rms_late = 0.0;      ///< RMS COM error for t >= t_late [m]
+  double final_err = 0.0;     ///< COM error at the end [m]
+  double settle = 0.0;        ///< last time the COM error exceeded 0.1 m [s]
   int saturated_steps = 0;
-  double v0 = 0.0;             ///< V at t = 0
-  double v_end = 0.0;          ///< V at the end
-  double v_at_20 = 0.0;        ///< V at t = 20 s
-  double max_dv = -1e9;        ///< max V_{k+1} - V_k
-  double max_v_rate = -1e9;    ///< max design V' over the run
+  double v0 = 0.0;                 ///< V at t = 0
+  double v_end = 0.0;              ///< V at the end
+  double v_at_20 = 0.0;            ///< V at t = 20 s
+  double max_dv = -1e9;            ///< max V_{k+1} - V_k
+  double max_v_rate = -1e9;        ///< max design V' over the run
   double max_rate_mismatch = 0.0;  ///< max |finite-difference V' - design V'| / (|V'| + 1e-6 V0)
 };
 
 /// Rover (true state fed back, RK4 with 2 substeps per control step h) tracking `tcfg` from the
 /// trajectory's COM start offset by (dx, dy, dth); `moving`: starting at the reference speeds.
-RunStats run_truth(const TrajectoryConfig& tcfg, double dx, double dy, double dth, bool moving,
-                   double duration, double h = kTs, double t_late = 30.0,
-                   const KpTrackingConfig& kcfg = {}) {
+RunStats run_truth(const TrajectoryConfig& tcfg, double dx, double dy, double dth, bool moving, double duration,
+                   double h = kTs, double t_late = 30.0, const KpTrackingConfig& kcfg = {}) {
   const Trajectory tr(tcfg);
   const RoverParams rp;
   const MotorParams mp;
@@ -198,8 +197,7 @@ RunStats run_truth(const TrajectoryConfig& tcfg, double dx, double dy, double dt
       const double fd = (o.lyapunov - v_prev) / h;
       const double design = 0.5 * (o.lyapunov_rate + rate_prev);
       if (t <= 10.0) {  // while V is well above rounding
-        r.max_rate_mismatch = std::max(r.max_rate_mismatch,
-                                       std::abs(fd - design) / (std::abs(design) + 1e-6 * r.v0));
+        r.max_rate_mismatch = std::max(r.max_rate_mismatch, std::abs(fd - design) / (std::abs(design) + 1e-6 * r.v0));
       }
     }
     r.max_v_rate = std::max(r.max_v_rate, o.lyapunov_rate);
@@ -218,8 +216,8 @@ void print_run(const char* name, const RunStats& r) {
       "%s: COM error max %.3f m, t>=30 s RMS %.4f / max %.4f / min %.4f m, final %.4f m, "
       "< 0.1 m from %.2f s, saturated steps %d, V0 %.3f, V(20 s) %.3g, V(end) %.3g, "
       "max dV/step %.3g, max V' %.3g\n",
-      name, r.max_err, r.rms_late, r.max_err_late, r.min_err_late, r.final_err, r.settle,
-      r.saturated_steps, r.v0, r.v_at_20, r.v_end, r.max_dv, r.max_v_rate);
+      name, r.max_err, r.rms_late, r.max_err_late, r.min_err_late, r.final_err, r.settle, r.saturated_steps, r.v0,
+      r.v_at_20, r.v_end, r.max_dv, r.max_v_rate);
 }
 
 // Bound after settling (docs/plant.md §8b): with w, z~, eta~ -> 0, |z| = delta_d -> eps1, and
@@ -281,9 +279,8 @@ TEST(KpTracking, LyapunovDecreasesAlongANominalRun) {
 // The region the tuning was chosen for: from rest, offsets up to 1.6 m and 1.5 rad, both shapes,
 // every run converges to the eps1 ring (saturation only in the first 1.5 s).
 TEST(KpTracking, RecoversFromLargeOffsetsFromRest) {
-  const double offsets[][3] = {{0.3, -0.4, 0.3}, {-0.5, 0.5, -0.5}, {1.0, 0.0, 0.0},
-                               {0.0, 1.0, 0.5},  {-1.0, -1.0, 1.0}, {0.0, 0.0, 0.0},
-                               {0.5, 0.5, 1.5},  {-1.5, 0.5, -1.0}};
+  const double offsets[][3] = {{0.3, -0.4, 0.3},  {-0.5, 0.5, -0.5}, {1.0, 0.0, 0.0}, {0.0, 1.0, 0.5},
+                               {-1.0, -1.0, 1.0}, {0.0, 0.0, 0.0},   {0.5, 0.5, 1.5}, {-1.5, 0.5, -1.0}};
   double worst_max = 0.0, worst_late = 0.0, worst_settle = 0.0;
   int worst_sat = 0;
   for (const TrajectoryConfig& tc : {circle_config(), eight_config()}) {
@@ -342,8 +339,8 @@ TEST(KpTracking, TracksOnTheEkfEstimate) {
       std::printf(
           "K&P on the estimate, %s, seed %llu, eps1 %.2f: COM error t>=20 s RMS %.3f m, max %.3f "
           "m, final %.3f m, saturated steps %d\n",
-          tc.shape == TrajectoryShape::kCircle ? "circle" : "figure eight",
-          static_cast<unsigned long long>(seed), kc.epsilon1, rms, max_err, final_err, sat);
+          tc.shape == TrajectoryShape::kCircle ? "circle" : "figure eight", static_cast<unsigned long long>(seed),
+          kc.epsilon1, rms, max_err, final_err, sat);
       EXPECT_LT(rms, 1.2 * kc.epsilon1);
       EXPECT_LT(max_err, 1.3 * kc.epsilon1);
       EXPECT_LT(sat, 50);

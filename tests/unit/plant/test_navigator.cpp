@@ -63,7 +63,7 @@ TEST(Navigator, KinematicLawSignsAndMagnitudesForHandWorkedPoses) {
     Navigator nav = at_goal_reference(1.0, 0.5);
     const NavigatorOutput& o = nav.update(0.0, 0.0, 0.0);
     EXPECT_NEAR(o.theta_ref, std::atan2(0.5, 1.0), 1e-15);
-    EXPECT_NEAR(o.v_ref, 1.0, 1e-15);                         // K_X e_X cos 0 + K_Y e_Y sin 0
+    EXPECT_NEAR(o.v_ref, 1.0, 1e-15);                             // K_X e_X cos 0 + K_Y e_Y sin 0
     EXPECT_NEAR(o.omega_ref, 2.0 * std::atan2(0.5, 1.0), 1e-15);  // 0.9273 rad/s
   }
   {  // goal ahead and to the right: forward, turn right (w < 0)
@@ -77,7 +77,7 @@ TEST(Navigator, KinematicLawSignsAndMagnitudesForHandWorkedPoses) {
     const double th = kPi / 6;
     const NavigatorOutput& o = nav.update(0.1, -0.1, th);
     EXPECT_NEAR(o.v_ref, 0.5 * std::cos(th) + 0.3 * std::sin(th), 1e-15);  // 0.5830 m/s
-    EXPECT_NEAR(o.omega_ref, 2.0 * (std::atan2(0.3, 0.5) - th), 1e-15);     // 0.0337 rad/s
+    EXPECT_NEAR(o.omega_ref, 2.0 * (std::atan2(0.3, 0.5) - th), 1e-15);    // 0.0337 rad/s
     EXPECT_GT(o.omega_ref, 0.0);
   }
   {  // goal straight behind: back up (v < 0), the heading error is pi -> w saturated at pi

@@ -128,8 +128,7 @@ TEST(Rover, OneDeadSideVeersTowardsIt) {
   }
   // Only left torque: the rover veers right (CW). Lateral friction (about 12.8 N m of yaw
   // moment) limits the turn once back-EMF has reduced the left torque at speed.
-  std::printf("right side dead: min omega %.3f rad/s, Y after 3 s %.3f m\n", min_omega,
-              r.state()[kY]);
+  std::printf("right side dead: min omega %.3f rad/s, Y after 3 s %.3f m\n", min_omega, r.state()[kY]);
   EXPECT_LT(min_omega, -0.01);
   EXPECT_LT(r.state()[kY], 0.0);
   EXPECT_GT(r.state()[kX], 2.0);
@@ -148,14 +147,10 @@ TEST(Rover, ResistiveJacobianMatchesFiniteDifferences) {
     };
     auto rx = [&](double a, double b) { return resistive_forces(p, a, b).f_rx; };
     const double h = 1e-7;
-    EXPECT_NEAR(j.drx_dvx, (rx(vx + h, w) - rx(vx - h, w)) / (2 * h),
-                1e-4 * (1 + std::abs(j.drx_dvx)));
-    EXPECT_NEAR(j.drx_dw, (rx(vx, w + h) - rx(vx, w - h)) / (2 * h),
-                1e-4 * (1 + std::abs(j.drx_dw)));
-    EXPECT_NEAR(j.dry_dvx, (ry(vx + h, w) - ry(vx - h, w)) / (2 * h),
-                1e-4 * (1 + std::abs(j.dry_dvx)));
-    EXPECT_NEAR(j.dry_dw, (ry(vx, w + h) - ry(vx, w - h)) / (2 * h),
-                1e-4 * (1 + std::abs(j.dry_dw)));
+    EXPECT_NEAR(j.drx_dvx, (rx(vx + h, w) - rx(vx - h, w)) / (2 * h), 1e-4 * (1 + std::abs(j.drx_dvx)));
+    EXPECT_NEAR(j.drx_dw, (rx(vx, w + h) - rx(vx, w - h)) / (2 * h), 1e-4 * (1 + std::abs(j.drx_dw)));
+    EXPECT_NEAR(j.dry_dvx, (ry(vx + h, w) - ry(vx - h, w)) / (2 * h), 1e-4 * (1 + std::abs(j.dry_dvx)));
+    EXPECT_NEAR(j.dry_dw, (ry(vx, w + h) - ry(vx, w - h)) / (2 * h), 1e-4 * (1 + std::abs(j.dry_dw)));
   }
 }
 

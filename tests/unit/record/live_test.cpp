@@ -15,11 +15,11 @@
 
 #include "marc/bus/bus.hpp"
 #include "marc/bus/topics.hpp"
-#include "marc/types/types.hpp"
 #include "marc/record/player.hpp"
 #include "marc/record/reader.hpp"
 #include "marc/record/recorder.hpp"
 #include "marc/record/writer.hpp"
+#include "marc/types/types.hpp"
 #include "support/memory_bus.hpp"
 
 using namespace marc;
@@ -80,8 +80,8 @@ TEST(RecorderLive, RecordsAStreamAndSaysWhatItLacks) {
   EXPECT_EQ(t.topic, kState);
   EXPECT_EQ(t.type, "marc::estimation::StateEstimate");
   EXPECT_EQ(t.messages, 95u);
-  EXPECT_EQ(t.gaps, 5u);     // steps 40..44
-  EXPECT_EQ(t.missing, 5);   // what marc.lost_samples says
+  EXPECT_EQ(t.gaps, 5u);    // steps 40..44
+  EXPECT_EQ(t.missing, 5);  // what marc.lost_samples says
   EXPECT_EQ(t.invalid, 0u);
   EXPECT_EQ(r.summary.messages, 95u);
   ASSERT_EQ(r.summary.files.size(), 1u);
@@ -184,8 +184,10 @@ TEST(PlayerLive, ARecordingOfAnotherLayoutIsNamedAndItsSamplesCounted) {
   const std::string file = tmp("other_layout.mcap");
   const auto& entry = types::entry_of<estimation::StateEstimate>();
   write_one_message(file, std::string(entry.name), std::string(entry.schema_idl), kState,
-                    {{"type", std::string(entry.name)}, {"layout_hash", "0123456789abcdef"},
-                     {"offered_reliability", "reliable"}, {"offered_durability", "volatile"}},
+                    {{"type", std::string(entry.name)},
+                     {"layout_hash", "0123456789abcdef"},
+                     {"offered_reliability", "reliable"},
+                     {"offered_durability", "volatile"}},
                     12);  // too short for a StateEstimate
   record::PlayerOptions o;
   o.file = file;
@@ -249,8 +251,8 @@ TEST(PlayerLive, SaysHowFarItIsWhileItPlays) {
     out.open(spread, {});
     const auto& sc = in.schemas().begin()->second;
     const auto& ch = in.channels().begin()->second;
-    const auto cid = out.add_channel(out.add_schema(sc.name, sc.encoding, sc.data), ch.topic, ch.message_encoding,
-                                     ch.metadata);
+    const auto cid =
+        out.add_channel(out.add_schema(sc.name, sc.encoding, sc.data), ch.topic, ch.message_encoding, ch.metadata);
     std::uint32_t i = 0;
     in.for_each_message([&](const record::MessageView& m) {
       const std::uint64_t t = 1'000'000'000ull + 10'000'000ull * i;

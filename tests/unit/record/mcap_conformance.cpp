@@ -116,14 +116,19 @@ std::string indexed(const fs::path& mcap, const json& want_all, bool& checked) {
   // ids as the suite's strings sort as strings: so do ours.
   std::map<std::string, json> gs, gc;
   for (const auto& [id, s] : r.schemas()) {
-    gs[num(id)] = record_json("Schema", {{"id", num(s.id)}, {"name", s.name}, {"encoding", s.encoding},
+    gs[num(id)] = record_json("Schema", {{"id", num(s.id)},
+                                         {"name", s.name},
+                                         {"encoding", s.encoding},
                                          {"data", bytes_json(s.data.data(), s.data.size())}});
   }
   for (const auto& [id, c] : r.channels()) {
     json md = json::object();
     for (const auto& [k, v] : c.metadata) md[k] = v;
-    gc[num(id)] = record_json("Channel", {{"id", num(c.id)}, {"schema_id", num(c.schema_id)}, {"topic", c.topic},
-                                          {"message_encoding", c.message_encoding}, {"metadata", md}});
+    gc[num(id)] = record_json("Channel", {{"id", num(c.id)},
+                                          {"schema_id", num(c.schema_id)},
+                                          {"topic", c.topic},
+                                          {"message_encoding", c.message_encoding},
+                                          {"metadata", md}});
   }
   for (auto& [id, s] : gs) got.push_back(s);
   for (auto& [id, c] : gc) got.push_back(c);

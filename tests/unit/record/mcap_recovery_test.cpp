@@ -107,8 +107,7 @@ TEST_P(Truncation, EveryByteOffsetRecoversTheCompleteChunks) {
       for (const auto& c : full.chunks()) {
         const auto b = c.index.chunk_start_offset, e = b + c.index.chunk_length;
         if (cut > b + 9 && cut < e) {
-          EXPECT_NE(r->truncation()->reason.find("cut inside a chunk at byte " +
-                                                 std::to_string(cut)),
+          EXPECT_NE(r->truncation()->reason.find("cut inside a chunk at byte " + std::to_string(cut)),
                     std::string::npos)
               << r->truncation()->reason;
         }
@@ -121,9 +120,7 @@ TEST_P(Truncation, EveryByteOffsetRecoversTheCompleteChunks) {
   }
 }
 
-INSTANTIATE_TEST_SUITE_P(Record, Truncation,
-                         ::testing::Values(Compression::Zstd, Compression::Lz4,
-                                           Compression::None),
+INSTANTIATE_TEST_SUITE_P(Record, Truncation, ::testing::Values(Compression::Zstd, Compression::Lz4, Compression::None),
                          [](const auto& param_info) {
                            const auto n = compression_name(param_info.param);
                            return n.empty() ? std::string("none") : std::string(n);
@@ -144,8 +141,7 @@ TEST(Record, TruncatedInfoSaysWhere) {
   EXPECT_EQ(bi.chunk_count, 2U);
   EXPECT_EQ(bi.topics.size(), 3U);
   const auto text = render_info(bi);
-  EXPECT_NE(text.find("truncated:    yes (cut inside a chunk at byte " + std::to_string(cut)),
-            std::string::npos)
+  EXPECT_NE(text.find("truncated:    yes (cut inside a chunk at byte " + std::to_string(cut)), std::string::npos)
       << text;
 }
 
@@ -205,8 +201,7 @@ TEST(Record, CorruptedCrcIsDetectedAndOtherChunksStayReadable) {
   EXPECT_LT(read_all(zr).size(), total);
   EXPECT_GT(read_all(zr).size(), 0U);
   ASSERT_FALSE(zr.problems().empty());
-  EXPECT_NE(zr.problems().front().find("chunk at byte " + std::to_string(zoff)),
-            std::string::npos)
+  EXPECT_NE(zr.problems().front().find("chunk at byte " + std::to_string(zoff)), std::string::npos)
       << zr.problems().front();
 }
 
@@ -226,8 +221,7 @@ TEST(Record, NotAnMcapFile) {
     McapReader r(dir / "missing.mcap");
     FAIL() << "expected an error";
   } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("missing.mcap: cannot open"), std::string::npos)
-        << e.what();
+    EXPECT_NE(std::string(e.what()).find("missing.mcap: cannot open"), std::string::npos) << e.what();
   }
   EXPECT_THROW((void)info(dir / "t.txt"), Error);
 }
@@ -296,8 +290,7 @@ TEST(Record, SigkillMidWriteKeepsEveryFinishedChunk) {
   ASSERT_GE(got.size(), last);
   std::uint64_t per_chunk = 0;
   for (const auto& c : r.chunks()) {
-    const std::uint64_t n =
-        (c.index.message_end_time - c.index.message_start_time) / 1'000'000ULL + 1;
+    const std::uint64_t n = (c.index.message_end_time - c.index.message_start_time) / 1'000'000ULL + 1;
     per_chunk = std::max(per_chunk, n);
   }
   EXPECT_LE(got.size(), last + per_chunk);

@@ -47,8 +47,7 @@ Written write_sample(McapWriter& w, int n, std::size_t size_base) {
 }
 
 void expect_same(const std::vector<Got>& got, std::vector<Got> want) {
-  std::stable_sort(want.begin(), want.end(),
-                   [](const Got& a, const Got& b) { return a.log_time < b.log_time; });
+  std::stable_sort(want.begin(), want.end(), [](const Got& a, const Got& b) { return a.log_time < b.log_time; });
   ASSERT_EQ(got.size(), want.size());
   for (std::size_t i = 0; i < got.size(); ++i) {
     ASSERT_EQ(got[i].log_time, want[i].log_time) << i;
@@ -104,9 +103,7 @@ TEST_P(RoundTrip, ManyMessagesOnSeveralChannels) {
   EXPECT_TRUE(r.verify().empty());
 }
 
-INSTANTIATE_TEST_SUITE_P(Record, RoundTrip,
-                         ::testing::Values(Compression::Zstd, Compression::Lz4,
-                                           Compression::None),
+INSTANTIATE_TEST_SUITE_P(Record, RoundTrip, ::testing::Values(Compression::Zstd, Compression::Lz4, Compression::None),
                          [](const auto& param_info) {
                            const auto n = compression_name(param_info.param);
                            return n.empty() ? std::string("none") : std::string(n);
@@ -245,8 +242,7 @@ TEST(Record, SplittingBySize) {
   std::uint32_t n = 0;
   int closes = 0;
   {
-    SplittingWriter w(base, {.max_bytes = 200 * 1024},
-                      {.compression = Compression::Zstd, .chunk_size = 32 * 1024});
+    SplittingWriter w(base, {.max_bytes = 200 * 1024}, {.compression = Compression::Zstd, .chunk_size = 32 * 1024});
     w.on_close([&](McapWriter& f) {
       ++closes;
       f.write_metadata({"marc.part", {{"messages", std::to_string(f.statistics().message_count)}}});

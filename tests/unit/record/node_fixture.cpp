@@ -146,8 +146,7 @@ int check(const std::string& json_path) {
     if (st.at("messageCount") != std::to_string(kMessages)) fail(std::string(file) + ": statistics");
     if (fj.at("chunks").get<int>() < 5) fail(std::string(file) + ": chunk count");
     const auto& md = fj.at("metadata");
-    if (md.size() != 1 || md.at(0).at("name") != "marc.lost_samples" ||
-        md.at(0).at("metadata").at(kTopics[1]) != "4") {
+    if (md.size() != 1 || md.at(0).at("name") != "marc.lost_samples" || md.at(0).at("metadata").at(kTopics[1]) != "4") {
       fail(std::string(file) + ": metadata " + md.dump());
     }
   }

@@ -20,8 +20,7 @@ namespace marc::record::test {
 class ScratchDir {
  public:
   explicit ScratchDir(const std::string& name)
-      : dir_(std::filesystem::temp_directory_path() /
-             ("marc_record_" + name + "_" + std::to_string(::getpid()))) {
+      : dir_(std::filesystem::temp_directory_path() / ("marc_record_" + name + "_" + std::to_string(::getpid()))) {
     std::filesystem::remove_all(dir_);
     std::filesystem::create_directories(dir_);
   }
@@ -82,8 +81,7 @@ inline std::vector<unsigned char> file_bytes(const std::filesystem::path& p) {
   return {std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>()};
 }
 
-inline void write_bytes(const std::filesystem::path& p, const unsigned char* data,
-                        std::size_t n) {
+inline void write_bytes(const std::filesystem::path& p, const unsigned char* data, std::size_t n) {
   std::ofstream f(p, std::ios::binary | std::ios::trunc);
   f.write(reinterpret_cast<const char*>(data), static_cast<std::streamsize>(n));
 }

@@ -4,10 +4,10 @@
 #include <spdlog/sinks/null_sink.h>
 
 #include <algorithm>
-#include <filesystem>
-#include <functional>
 #include <atomic>
 #include <cmath>
+#include <filesystem>
+#include <functional>
 #include <memory>
 #include <optional>
 #include <set>
@@ -414,8 +414,7 @@ TEST(Apps, ARealtimePlantAskedToStopBringsTheRoverToRestFirst) {
       speed_at_stop = last.vx();
       plant_h.request_stop();
     }
-    done = stopped_at && plant_h.stop && last_tick.stamp().step() > stopped_at + 50 &&
-           std::abs(last.vx()) < 0.01;
+    done = stopped_at && plant_h.stop && last_tick.stamp().step() > stopped_at + 50 && std::abs(last.vx()) < 0.01;
   }
   plant_t.join();
   while (tick_r.take(last_tick)) {
@@ -443,9 +442,8 @@ TEST(Apps, TheFblLockstepSystemAsFourAppsInOneProcessEqualsTheSimulationBitForBi
   Host nav_h(kDomain, "navigator", common::Role::ROLE_NAVIGATOR, lockstep, kSeed);
   Host fbl_h(kDomain, "fbl", common::Role::ROLE_CONTROL, lockstep, kSeed);
   auto watch_p = bus::make_participant({bus::Vendor::kMemory, kDomain, "test"}, qos());
-  bus::Reader<sensors::GroundTruth> truth_r(
-      *watch_p, std::string(topics::kGroundTruth.name),
-      service::topic_qos(watch_p->qos(), topics::kGroundTruth.name, lockstep));
+  bus::Reader<sensors::GroundTruth> truth_r(*watch_p, std::string(topics::kGroundTruth.name),
+                                            service::topic_qos(watch_p->qos(), topics::kGroundTruth.name, lockstep));
   apps::PlantArgs pa;
   pa.max_steps = kSteps;
   apps::Plant plant_app(plant_h.ctx, pa);
@@ -544,7 +542,8 @@ struct MonitorFeed {
 };
 
 struct MonitorHost {
-  MonitorHost(int domain, const std::string& state) : h(domain, "monitor", common::Role::ROLE_MONITOR), app(h.ctx, state, {}) {}
+  MonitorHost(int domain, const std::string& state)
+      : h(domain, "monitor", common::Role::ROLE_MONITOR), app(h.ctx, state, {}) {}
   // Steps from..to, a pass after each; the windows published meanwhile. skip(n) -> {est, ref}.
   std::vector<std::uint32_t> drive(MonitorFeed& feed, std::uint64_t from, std::uint64_t to,
                                    const std::function<std::pair<bool, bool>(std::uint64_t)>& skip = {}) {
@@ -574,7 +573,7 @@ TEST(Apps, AMonitorRestartedMidWindowGetsTheOutagesStepsFromTheWritersAndAnalyse
       pass(first.app, first.h);
     }
     EXPECT_EQ(feed.windows(), (std::vector<std::uint32_t>{1}));
-  }  // killed at step 100: window 2 (steps 65..128) is a third gathered
+  }                                    // killed at step 100: window 2 (steps 65..128) is a third gathered
   for (; n <= 110; ++n) feed.step(n);  // 10 steps with no monitor (more than a window may miss)
   MonitorHost second(18, state);
   pass(second.app, second.h);

@@ -11,7 +11,8 @@ std::array<control::Controller, 4> parts() {
   for (std::size_t k = 0; k < 4; ++k) {
     brains::Controller c;
     c.weights.assign(100, -1.0);  // the other agents' blocks: not meant
-    for (std::size_t i = 0; i < 25; ++i) c.weights[25 * k + i] = static_cast<double>(k + 1) + 0.01 * static_cast<double>(i);
+    for (std::size_t i = 0; i < 25; ++i)
+      c.weights[25 * k + i] = static_cast<double>(k + 1) + 0.01 * static_cast<double>(i);
     c.provenance.parent_id = "1";
     c.metrics.learning_episodes = 6;
     c.metrics.mse_v = 0.0123;

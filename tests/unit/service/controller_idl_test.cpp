@@ -128,8 +128,7 @@ TEST(ControllerIdl, FaultSignaturesKeepWhichEntriesAreFaulty) {
   using FS = brains::FaultSignature;
   // Vectors of 1 and 2 (the monitor's first fault category, the planner's latched sensor)
   // come back exactly.
-  for (const FS& f : {brains::kNoFaults, FS{2, 1, 1, 1, 1, 1, 1}, FS{1, 1, 1, 1, 2, 2, 2},
-                      FS{2, 2, 2, 2, 2, 2, 2}}) {
+  for (const FS& f : {brains::kNoFaults, FS{2, 1, 1, 1, 1, 1, 1}, FS{1, 1, 1, 1, 2, 2, 2}, FS{2, 2, 2, 2, 2, 2, 2}}) {
     EXPECT_EQ(agents_common::signature_of(agents_common::signature_bits(f)), f);
   }
   // Higher categories and -1 (network full) are faults too: the bit is set, they come back as
@@ -144,7 +143,8 @@ TEST(ControllerIdl, FaultSignaturesKeepWhichEntriesAreFaulty) {
 
 TEST(ControllerIdl, AParentIdThatIsNotAnMsIdGoesAsNone) {
   brains::Controller c = trained_like(4);
-  for (const std::string parent : {"marc-train-seed1", "-1", "12a", " 12", "+5", "4294967296", "99999999999999999999"}) {
+  for (const std::string parent :
+       {"marc-train-seed1", "-1", "12a", " 12", "+5", "4294967296", "99999999999999999999"}) {
     SCOPED_TRACE(parent);
     c.provenance.parent_id = parent;
     control::Controller wire;

@@ -20,8 +20,7 @@ TEST(Convert, IdlAndPlantEnumsAgreeByName) {
     EXPECT_EQ(service::short_name(m), plant::to_string(service::to_plant(m)));
   }
   EXPECT_EQ(service::short_name(mission::FaultKind::FAULT_SENSOR_OFF), "sensor_off");
-  EXPECT_EQ(service::parse_short_name<mission::FaultKind>("actuator_delay"),
-            mission::FaultKind::FAULT_ACTUATOR_DELAY);
+  EXPECT_EQ(service::parse_short_name<mission::FaultKind>("actuator_delay"), mission::FaultKind::FAULT_ACTUATOR_DELAY);
   EXPECT_FALSE(service::parse_short_name<mission::FaultKind>("FAULT_SENSOR_OFF"));
 }
 

@@ -22,14 +22,14 @@ agents::AgentCommand command(std::uint64_t seq, const char* issuer = "planner") 
 TEST(CommandInbox, ASeqFromBeyondTheClockIsRefusedCountedAndDoesNotHideTheRealOnes) {
   agents_common::CommandInbox in;
   const auto now = std::chrono::system_clock::now();
-  const auto us = static_cast<std::uint64_t>(
-      std::chrono::duration_cast<std::chrono::microseconds>(now.time_since_epoch()).count());
+  const auto us =
+      static_cast<std::uint64_t>(std::chrono::duration_cast<std::chrono::microseconds>(now.time_since_epoch()).count());
   EXPECT_TRUE(in.accept(command(us), now));  // the planner's first command: its start clock
   EXPECT_FALSE(in.accept(command(std::numeric_limits<std::uint64_t>::max()), now));
   EXPECT_FALSE(in.accept(command(us + 2 * agents_common::CommandInbox::kMaxClockLeadUs), now));
   EXPECT_EQ(in.refused(), 2u);
-  EXPECT_EQ(in.ack(), us);  // not acknowledged: nothing the planner sent looks taken
-  EXPECT_TRUE(in.accept(command(us + 1), now));  // the planner's next order still applies
+  EXPECT_EQ(in.ack(), us);                        // not acknowledged: nothing the planner sent looks taken
+  EXPECT_TRUE(in.accept(command(us + 1), now));   // the planner's next order still applies
   EXPECT_FALSE(in.accept(command(us + 1), now));  // a re-send: a duplicate, not a refusal
   EXPECT_EQ(in.refused(), 2u);
   // Within the stated skew (another host's clock 59 min ahead): accepted.
@@ -59,10 +59,10 @@ TEST(StepGuard, OneSampleFarAheadIsRefusedAStreamThatReallyMovedOnIsTaken) {
   EXPECT_TRUE(g.admit(std::nullopt, 123456));  // anything follows nothing (a consumer joining)
   EXPECT_TRUE(g.admit(100, 101));
   EXPECT_TRUE(g.admit(100, 300));
-  EXPECT_TRUE(g.admit(100, 50));                // older: the caller's rule (a re-send)
-  EXPECT_FALSE(g.admit(100, 1'000'000'000));    // the forged tick of issue 23
+  EXPECT_TRUE(g.admit(100, 50));              // older: the caller's rule (a re-send)
+  EXPECT_FALSE(g.admit(100, 1'000'000'000));  // the forged tick of issue 23
   EXPECT_EQ(g.refused(), 1u);
-  EXPECT_TRUE(g.admit(100, 102));               // the real stream goes on
+  EXPECT_TRUE(g.admit(100, 102));  // the real stream goes on
   // A consumer stopped for 5 s: the first step after is refused, its successor taken.
   EXPECT_FALSE(g.admit(102, 602));
   EXPECT_TRUE(g.admit(102, 603));

@@ -8,9 +8,9 @@
 #include <thread>
 
 #include "marc/bus/bus.hpp"
+#include "marc/bus/topics.hpp"
 #include "marc/service/mission.hpp"
 #include "marc/service/runtime.hpp"
-#include "marc/bus/topics.hpp"
 #include "support/memory_bus.hpp"
 
 using namespace marc;
@@ -60,9 +60,9 @@ service::Outcome run(int d, const std::function<void(bus::Participant&)>& feed) 
 TEST(Mission, AReachedClaimTheGroundTruthContradictsIsRefusedAndTheRealArrivalCounts) {
   const auto o = run(3, [](bus::Participant& p) {
     const auto q = service::topic_qos(p.qos(), topics::kReference.name, service::ClockMode::kLockstep);
-    bus::Writer<sensors::GroundTruth> tw(p, std::string(topics::kGroundTruth.name),
-                                         service::topic_qos(p.qos(), topics::kGroundTruth.name,
-                                                            service::ClockMode::kLockstep));
+    bus::Writer<sensors::GroundTruth> tw(
+        p, std::string(topics::kGroundTruth.name),
+        service::topic_qos(p.qos(), topics::kGroundTruth.name, service::ClockMode::kLockstep));
     bus::Writer<estimation::Reference> rw(p, std::string(topics::kReference.name), q);
     // The forged claim: step 570, the rover 38 m from the goal.
     EXPECT_TRUE(rw.write(reached(570)));
@@ -80,9 +80,9 @@ TEST(Mission, AReachedClaimTheGroundTruthContradictsIsRefusedAndTheRealArrivalCo
 
 TEST(Mission, AClaimAloneWithTheRoverFarFromTheGoalIsNotReached) {
   const auto o = run(4, [](bus::Participant& p) {
-    bus::Writer<sensors::GroundTruth> tw(p, std::string(topics::kGroundTruth.name),
-                                         service::topic_qos(p.qos(), topics::kGroundTruth.name,
-                                                            service::ClockMode::kLockstep));
+    bus::Writer<sensors::GroundTruth> tw(
+        p, std::string(topics::kGroundTruth.name),
+        service::topic_qos(p.qos(), topics::kGroundTruth.name, service::ClockMode::kLockstep));
     bus::Writer<estimation::Reference> rw(
         p, std::string(topics::kReference.name),
         service::topic_qos(p.qos(), topics::kReference.name, service::ClockMode::kLockstep));

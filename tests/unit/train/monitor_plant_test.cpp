@@ -27,10 +27,9 @@ TEST(MonitorOnPlant, FblFaultFreeRunsRaiseNoAlarmOverTwentySeeds) {
       ++windows;
       if (!monitor.last().all_default()) {
         ++alarms;
-        ADD_FAILURE() << "seed " << seed << " step " << out.step << ": fault vector "
-                      << monitor.last().f[0] << monitor.last().f[1] << monitor.last().f[2]
-                      << monitor.last().f[3] << monitor.last().f[4] << monitor.last().f[5]
-                      << monitor.last().f[6];
+        ADD_FAILURE() << "seed " << seed << " step " << out.step << ": fault vector " << monitor.last().f[0]
+                      << monitor.last().f[1] << monitor.last().f[2] << monitor.last().f[3] << monitor.last().f[4]
+                      << monitor.last().f[5] << monitor.last().f[6];
       }
     });
     EXPECT_TRUE(r.goal_reached) << seed;
@@ -92,19 +91,17 @@ TEST_P(ModuleOffOnPlant, FlaggedWithinOneWindowAndStaysFlagged) {
       worst_delay = std::max(worst_delay, static_cast<int>(detected - start));
     }
   }
-  std::printf("[monitor] %s off: flagged in every run, worst delay %d steps\n", c.name,
-              worst_delay);
+  std::printf("[monitor] %s off: flagged in every run, worst delay %d steps\n", c.name, worst_delay);
 }
 
-INSTANTIATE_TEST_SUITE_P(
-    Plant, ModuleOffOnPlant,
-    ::testing::Values(DeadModule{"enc1", plant::FaultTarget::kEnc1, brains::MonitorNetwork::kEnc1},
-                      DeadModule{"enc2", plant::FaultTarget::kEnc2, brains::MonitorNetwork::kEnc2},
-                      DeadModule{"enc3", plant::FaultTarget::kEnc3, brains::MonitorNetwork::kEnc3},
-                      DeadModule{"enc4", plant::FaultTarget::kEnc4, brains::MonitorNetwork::kEnc4},
-                      DeadModule{"gps", plant::FaultTarget::kGps, brains::MonitorNetwork::kGps},
-                      DeadModule{"ins", plant::FaultTarget::kIns, brains::MonitorNetwork::kIns}),
-    [](const auto& param_info) { return std::string(param_info.param.name); });
+INSTANTIATE_TEST_SUITE_P(Plant, ModuleOffOnPlant,
+                         ::testing::Values(DeadModule{"enc1", plant::FaultTarget::kEnc1, brains::MonitorNetwork::kEnc1},
+                                           DeadModule{"enc2", plant::FaultTarget::kEnc2, brains::MonitorNetwork::kEnc2},
+                                           DeadModule{"enc3", plant::FaultTarget::kEnc3, brains::MonitorNetwork::kEnc3},
+                                           DeadModule{"enc4", plant::FaultTarget::kEnc4, brains::MonitorNetwork::kEnc4},
+                                           DeadModule{"gps", plant::FaultTarget::kGps, brains::MonitorNetwork::kGps},
+                                           DeadModule{"ins", plant::FaultTarget::kIns, brains::MonitorNetwork::kIns}),
+                         [](const auto& param_info) { return std::string(param_info.param.name); });
 
 // A side without torque (thesis case 3c) driven by Fbl, in the thesis's reading of the unmodelled
 // network (calmer_is_default off): f_unc leaves 1 after the fault. With Fbl the fault's speed
@@ -123,8 +120,7 @@ TEST(MonitorOnPlant, NoTorqueOnOneSideRaisesTheUnmodelledFault) {
   opt.faults = plant::thesis_case_faults(plant::ThesisCase::kCase3c);
   double t_flag = -1.0;
   (void)run_goal_task_fbl(opt, [&](const plant::StepOutput& out) {
-    if (feed.push(monitor, out) && t_flag < 0 &&
-        monitor.last()[brains::MonitorNetwork::kUnc] != 1) {
+    if (feed.push(monitor, out) && t_flag < 0 && monitor.last()[brains::MonitorNetwork::kUnc] != 1) {
       t_flag = out.time;
     }
   });

@@ -74,8 +74,7 @@ void expect_case_two(const char* who, bool learned, Run&& run) {
     for (std::size_t m = 1; m < 6; ++m) EXPECT_EQ(r.excluded_at[m], -1) << who << " " << m;
     worst_delay = std::max(worst_delay, static_cast<int>(flag - kFaultStep));
     const int a = r.alarms_except(kEnc1, kSteps);
-    EXPECT_EQ(a, 0) << who << " case 2 seed " << seed << ": first f_unc != 1 at step "
-                    << r.first_flag[kUnc];
+    EXPECT_EQ(a, 0) << who << " case 2 seed " << seed << ": first f_unc != 1 at step " << r.first_flag[kUnc];
     other += a;
     // Isolated: the flagging window and the one in which the estimator was reconfigured.
     int isolated = 0;
@@ -86,9 +85,10 @@ void expect_case_two(const char* who, bool learned, Run&& run) {
       EXPECT_LT(r.task.final_error, 1.0) << seed;
     }
   }
-  std::printf("[monitored] %s case 2: enc1 flagged in %d / %d runs, worst delay %d steps, "
-              "%d other alarm windows through 40 s\n",
-              who, kSeeds, kSeeds, worst_delay, other);
+  std::printf(
+      "[monitored] %s case 2: enc1 flagged in %d / %d runs, worst delay %d steps, "
+      "%d other alarm windows through 40 s\n",
+      who, kSeeds, kSeeds, worst_delay, other);
 }
 
 TEST(MonitoredTask, FblCaseOneRaisesNoAlarm) {
@@ -99,9 +99,7 @@ TEST(MonitoredTask, FblCaseOneRaisesNoAlarm) {
 }
 
 TEST(MonitoredTask, FblCaseTwoFlagsEncoderOneAndNothingElse) {
-  expect_case_two("Fbl", false, [](const MonitoredTaskOptions& o) {
-    return run_monitored_task_fbl(o);
-  });
+  expect_case_two("Fbl", false, [](const MonitoredTaskOptions& o) { return run_monitored_task_fbl(o); });
 }
 
 // What the isolation prevents with Fbl: the fault window's tracking errors (the dead encoder
@@ -126,8 +124,7 @@ TEST(MonitoredTask, FblFaultWindowWouldFailTheUnmodelledVigilance) {
       break;
     }
   }
-  std::printf("[monitored] Fbl case 2: fault window outside the f_unc default box in %d / %d\n",
-              outside, kSeeds);
+  std::printf("[monitored] Fbl case 2: fault window outside the f_unc default box in %d / %d\n", outside, kSeeds);
   EXPECT_GE(outside, kSeeds / 2);
 }
 
@@ -147,9 +144,7 @@ TEST(MonitoredTask, WithoutTheNoticeTheUnmodelledNetworkStaysIsolated) {
 TEST(MonitoredTask, LearnedControllerCasesOneTwoAndThreeC) {
   const TrainReport& trained = learned_controller();
   ASSERT_TRUE(trained.converged);
-  const auto run = [&](const MonitoredTaskOptions& o) {
-    return run_monitored_task(trained.controller, o);
-  };
+  const auto run = [&](const MonitoredTaskOptions& o) { return run_monitored_task(trained.controller, o); };
   expect_case_one("learned", run);
   expect_case_two("learned", true, run);
 
@@ -174,8 +169,8 @@ TEST(MonitoredTask, LearnedControllerCasesOneTwoAndThreeC) {
     t_min = std::min(t_min, 0.01 * static_cast<double>(r.first_flag[kUnc]));
     t_max = std::max(t_max, 0.01 * static_cast<double>(r.first_flag[kUnc]));
   }
-  std::printf("[monitored] learned case 3c: f_unc raised in %d / %d runs, first at %.2f .. %.2f s\n",
-              flagged, kSeeds, t_min, t_max);
+  std::printf("[monitored] learned case 3c: f_unc raised in %d / %d runs, first at %.2f .. %.2f s\n", flagged, kSeeds,
+              t_min, t_max);
   EXPECT_EQ(flagged, kSeeds);
 }
 
@@ -191,9 +186,12 @@ TEST(MonitoredTask, TheShippedUnmodelledReadingKeepsEveryThesisVerdict) {
     plant::ThesisCase c;
     const char* name;
   };
-  const Case cases[] = {{plant::ThesisCase::kCase1, "1"},          {plant::ThesisCase::kCase2, "2"},
-                        {plant::ThesisCase::kCase3a, "3a"},        {plant::ThesisCase::kCase3bFlFr, "3b-flfr"},
-                        {plant::ThesisCase::kCase3bFlRr, "3b-flrr"}, {plant::ThesisCase::kCase3c, "3c"},
+  const Case cases[] = {{plant::ThesisCase::kCase1, "1"},
+                        {plant::ThesisCase::kCase2, "2"},
+                        {plant::ThesisCase::kCase3a, "3a"},
+                        {plant::ThesisCase::kCase3bFlFr, "3b-flfr"},
+                        {plant::ThesisCase::kCase3bFlRr, "3b-flrr"},
+                        {plant::ThesisCase::kCase3c, "3c"},
                         {plant::ThesisCase::kCase4, "4"}};
   const char* readings[3] = {"thesis", "calmer is default", "from zero"};
   for (const Case& c : cases) {
@@ -216,8 +214,8 @@ TEST(MonitoredTask, TheShippedUnmodelledReadingKeepsEveryThesisVerdict) {
       }
     }
     for (int k = 0; k < 3; ++k) {
-      std::printf("[monitored] learned case %-7s %-17s f_unc raised in %2d / %d runs", c.name, readings[k],
-                  flagged[k], kSeeds);
+      std::printf("[monitored] learned case %-7s %-17s f_unc raised in %2d / %d runs", c.name, readings[k], flagged[k],
+                  kSeeds);
       if (flagged[k] > 0) std::printf(", first at %.2f .. %.2f s", t_min[k], t_max[k]);
       std::printf("\n");
     }

@@ -80,10 +80,8 @@ TEST(PlantEnvironment, TestEpisodeDrivesToARandomGoalAndEndsThere) {
 
 TEST(PlantEnvironment, FaultsPersistAcrossEpisodes) {
   PlantEnvironment env;
-  ASSERT_TRUE(
-      env.inject({plant::FaultKind::kMotorLoss, plant::FaultTarget::kMotor3, 0.25, 0, 0, 0}).ok);
-  EXPECT_FALSE(
-      env.inject({plant::FaultKind::kMotorLoss, plant::FaultTarget::kMotor3, 2.0, 0, 0, 0}).ok);
+  ASSERT_TRUE(env.inject({plant::FaultKind::kMotorLoss, plant::FaultTarget::kMotor3, 0.25, 0, 0, 0}).ok);
+  EXPECT_FALSE(env.inject({plant::FaultKind::kMotorLoss, plant::FaultTarget::kMotor3, 2.0, 0, 0, 0}).ok);
   for (std::uint64_t seed : {1u, 2u}) {
     brains::EpisodeSpec spec;
     spec.v_ref = 1.0;

@@ -8,8 +8,8 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <numbers>
 #include <nlohmann/json.hpp>
+#include <numbers>
 #include <stdexcept>
 #include <vector>
 
@@ -52,8 +52,8 @@ void print(const char* who, const TrackingTaskResult& r) {
   std::printf(
       "%-16s %s: RMS (t >= 20 s) %.3f m, max %.3f m, max over the run %.3f m, final %.3f m, "
       "saturated steps %d, MSE v %.4f omega %.4f\n",
-      who, r.passed ? "pass" : "FAIL", r.rms_error, r.max_error, r.max_error_all, r.final_error,
-      r.saturated_steps, r.mse_v, r.mse_omega);
+      who, r.passed ? "pass" : "FAIL", r.rms_error, r.max_error, r.max_error_all, r.final_error, r.saturated_steps,
+      r.mse_v, r.mse_omega);
 }
 
 // Nominal rover, seed 500, figure eight, 60 s. The figures are those of the sweep's delay-0
@@ -64,10 +64,8 @@ TEST(TrackingTask, NominalRoverEachController) {
   const TrackingTaskResult kp = run_tracking_task_kp(o);
   const TrackingTaskResult fbl = run_tracking_task_fbl(o);
   const TrackingTaskResult rl = run_tracking_task(default_controller(), o);
-  const TrackingTaskResult fbl_nav =
-      run_tracking_task(TrackingController::kFblSimpleNav, o, default_controller());
-  const TrackingTaskResult rl_nav =
-      run_tracking_task(TrackingController::kRlNav, o, default_controller());
+  const TrackingTaskResult fbl_nav = run_tracking_task(TrackingController::kFblSimpleNav, o, default_controller());
+  const TrackingTaskResult rl_nav = run_tracking_task(TrackingController::kRlNav, o, default_controller());
   print("Fbl-KP", kp);
   print("Fbl-simple", fbl);
   print("Rl-default", rl);
@@ -154,17 +152,15 @@ TEST(DelaySweep, RowStructureAndDeterminism) {
   ASSERT_EQ(a.rows.size(), 14U);  // per delay: 5 tracking + 2 goal
   ASSERT_EQ(b.rows.size(), a.rows.size());
   EXPECT_EQ(a.runs, 28);
-  const TrackingController tracking[] = {
-      TrackingController::kFblKp, TrackingController::kFblSimple, TrackingController::kRl,
-      TrackingController::kFblSimpleNav, TrackingController::kRlNav};
+  const TrackingController tracking[] = {TrackingController::kFblKp, TrackingController::kFblSimple,
+                                         TrackingController::kRl, TrackingController::kFblSimpleNav,
+                                         TrackingController::kRlNav};
   for (std::size_t i = 0; i < a.rows.size(); ++i) {
     const DelaySweepRow& r = a.rows[i];
     const std::size_t j = i % 7;
     EXPECT_EQ(r.delay_steps, o.delays[i / 7]);
     EXPECT_EQ(r.task, j < 5 ? SweepTask::kTracking : SweepTask::kGoal);
-    EXPECT_EQ(r.controller, j < 5 ? tracking[j]
-                                  : (j == 5 ? TrackingController::kFblSimple
-                                            : TrackingController::kRl));
+    EXPECT_EQ(r.controller, j < 5 ? tracking[j] : (j == 5 ? TrackingController::kFblSimple : TrackingController::kRl));
     EXPECT_EQ(r.seeds, 2);
     ASSERT_EQ(r.seed_list.size(), 2U);
     EXPECT_EQ(r.seed_list[0], 500U);

@@ -21,8 +21,7 @@ namespace {
 namespace fs = std::filesystem;
 
 fs::path fresh_dir(const std::string& name) {
-  const fs::path d =
-      fs::temp_directory_path() / ("marc_train_test_" + name + "_" + std::to_string(::getpid()));
+  const fs::path d = fs::temp_directory_path() / ("marc_train_test_" + name + "_" + std::to_string(::getpid()));
   fs::remove_all(d);
   return d;
 }
@@ -58,8 +57,7 @@ TrainOptions small_budget(std::uint64_t seed) {
   return o;
 }
 
-bool same_curve(const std::vector<brains::EpisodeRecord>& a,
-                const std::vector<brains::EpisodeRecord>& b) {
+bool same_curve(const std::vector<brains::EpisodeRecord>& a, const std::vector<brains::EpisodeRecord>& b) {
   if (a.size() != b.size()) return false;
   for (std::size_t i = 0; i < a.size(); ++i) {
     const auto& x = a[i];
@@ -146,8 +144,8 @@ TEST(Train, DefaultTrainingConvergesAndTheControllerDrivesCaseOne) {
   std::printf(
       "[train] case 1 learned: goal flag %.2f s, error at flag %.3f m, at 60 s %.3f m "
       "(stopping at the goal %.3f m); Fbl: %.2f s, %.3f m\n",
-      r.case1->t_goal, r.case1->error_at_goal, r.case1->final_error, r.case1_stop->final_error,
-      r.case1_fbl->t_goal, r.case1_fbl->final_error);
+      r.case1->t_goal, r.case1->error_at_goal, r.case1->final_error, r.case1_stop->final_error, r.case1_fbl->t_goal,
+      r.case1_fbl->final_error);
   EXPECT_TRUE(r.case1->goal_reached);
   EXPECT_LT(r.case1->t_goal, 30.0);
   EXPECT_LT(r.case1->error_at_goal, 0.6);
@@ -255,8 +253,8 @@ TEST(TrainCli, ExitsNonZeroWhenNotConvergedAndWritesTheFiles) {
   const fs::path out = fresh_dir("cli");
   const std::string out_s = out.string();
   const std::string json = (out / "train.json").string();
-  std::vector<std::string> args{"marc", "train", "--seed", "4",      "--max-episodes",
-                                "2",    "--out", out_s,    "--quiet", "--json", json};
+  std::vector<std::string> args{"marc", "train",   "--seed", "4", "--max-episodes", "2", "--out",
+                                out_s,  "--quiet", "--json", json};
   std::vector<char*> argv;
   for (auto& a : args) argv.push_back(a.data());
   try {

@@ -51,19 +51,16 @@ TEST(CdrCheck, ABoolByteOfSevenIsNamedAndFastcdrWouldThrowOnIt) {
   estimation::Reference r;
   r.goal_reached(true);
   auto b = bytes_of(r);
-  const auto at = offset_of(types::entry_of<estimation::Reference>().cdr_layout(b.data(), b.size()),
-                            "goal_reached");
+  const auto at = offset_of(types::entry_of<estimation::Reference>().cdr_layout(b.data(), b.size()), "goal_reached");
   ASSERT_EQ(b[at], 1);
   b[at] = 7;
   std::string why;
   EXPECT_FALSE(types::entry_of<estimation::Reference>().check_cdr(b.data(), b.size(), &why));
-  EXPECT_NE(why.find("field 'goal_reached' = 7: a boolean byte must be 0 or 1"), std::string::npos)
-      << why;
+  EXPECT_NE(why.find("field 'goal_reached' = 7: a boolean byte must be 0 or 1"), std::string::npos) << why;
   // What the check stands in front of: fastcdr throws from inside the vendor's reader.
   estimation::Reference out;
   eprosima::fastcdr::FastBuffer fb(reinterpret_cast<char*>(b.data()), b.size());
-  eprosima::fastcdr::Cdr des(fb, eprosima::fastcdr::Cdr::DEFAULT_ENDIAN,
-                             eprosima::fastcdr::Cdr::DDS_CDR);
+  eprosima::fastcdr::Cdr des(fb, eprosima::fastcdr::Cdr::DEFAULT_ENDIAN, eprosima::fastcdr::Cdr::DDS_CDR);
   des.read_encapsulation();
   EXPECT_ANY_THROW(out.deserialize(des));
   // And the registry's decoder, which runs the check first, refuses without throwing.
@@ -94,8 +91,7 @@ TEST(CdrCheck, SequenceAndStringLengthsPastTheirBoundOrThePayloadAreRefusedBefor
   const auto id_at = offset_of(se.cdr_layout(sb.data(), sb.size()), "agent_id");
   test::put_u32(sb, id_at, 200);  // string<32>: the 199 characters of issue 23's table
   EXPECT_FALSE(se.check_cdr(sb.data(), sb.size(), &why));
-  EXPECT_NE(why.find("field 'agent_id': string of 199 characters, bound is 32"), std::string::npos)
-      << why;
+  EXPECT_NE(why.find("field 'agent_id': string of 199 characters, bound is 32"), std::string::npos) << why;
 }
 
 TEST(CdrCheck, HeaderTruncationAndTrailingBytesAreRefusedWithTheirReason) {

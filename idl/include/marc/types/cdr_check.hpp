@@ -19,9 +19,9 @@
 
 #include <algorithm>
 #include <bit>
-#include <cstdio>
 #include <cstddef>
 #include <cstdint>
+#include <cstdio>
 #include <cstring>
 #include <string>
 #include <type_traits>
@@ -35,11 +35,11 @@ namespace marc::types {
 enum class CdrFieldKind { kBool, kEnum, kScalar, kStringLength, kSequenceLength };
 
 struct CdrField {
-  std::string path;        // "stamp.step", "networks[2].weights"
+  std::string path;  // "stamp.step", "networks[2].weights"
   CdrFieldKind kind;
-  std::size_t offset;      // from the first byte of the payload (the encapsulation header)
-  std::size_t size;        // bytes of the scalar or length word
-  std::uint32_t bound = 0; // strings and sequences: the IDL bound (0: unbounded)
+  std::size_t offset;       // from the first byte of the payload (the encapsulation header)
+  std::size_t size;         // bytes of the scalar or length word
+  std::uint32_t bound = 0;  // strings and sequences: the IDL bound (0: unbounded)
 };
 
 namespace cdr_detail {
@@ -51,8 +51,8 @@ class Walker {
 
   // The encapsulation header; false (with the problem) when it is not plain CDR.
   bool header() {
-    if (size_ < 4) return fail("payload of " + std::to_string(size_) +
-                               " bytes: shorter than the 4-byte encapsulation header");
+    if (size_ < 4)
+      return fail("payload of " + std::to_string(size_) + " bytes: shorter than the 4-byte encapsulation header");
     if (data_[0] != 0 || data_[1] > 1) {
       char buf[8];
       std::snprintf(buf, sizeof buf, "%02x%02x", data_[0], data_[1]);
@@ -116,15 +116,14 @@ class Walker {
       std::uint32_t n = 0;
       if (!scalar(&n, 4, CdrFieldKind::kSequenceLength, bound)) return;
       if (bound && n > bound) {
-        fail_at(at, ": sequence of " + std::to_string(n) + " elements, bound is " +
-                        std::to_string(bound));
+        fail_at(at, ": sequence of " + std::to_string(n) + " elements, bound is " + std::to_string(bound));
         return;
       }
       // Every element takes at least one byte: a length past what is left is a lie, caught
       // before anything walks (or allocates) that many elements.
       if (n > size_ - pos_) {
-        fail_at(at, ": sequence of " + std::to_string(n) + " elements in " +
-                        std::to_string(size_ - pos_) + " remaining bytes");
+        fail_at(at, ": sequence of " + std::to_string(n) + " elements in " + std::to_string(size_ - pos_) +
+                        " remaining bytes");
         return;
       }
       elements<E>(n);
@@ -157,8 +156,8 @@ class Walker {
     align(std::min<std::size_t>(elem, 8));
     if (failed_) return;
     if (static_cast<std::uint64_t>(n) * elem > size_ - pos_) {
-      fail_at(pos_, ": " + std::to_string(n) + " elements of " + std::to_string(elem) +
-                        " bytes in " + std::to_string(size_ - pos_) + " remaining bytes");
+      fail_at(pos_, ": " + std::to_string(n) + " elements of " + std::to_string(elem) + " bytes in " +
+                        std::to_string(size_ - pos_) + " remaining bytes");
       return;
     }
     if (layout_) layout_->push_back(CdrField{joined(), CdrFieldKind::kScalar, pos_, elem, 0});
@@ -171,13 +170,12 @@ class Walker {
     if (!scalar(&n, 4, CdrFieldKind::kStringLength, bound)) return;
     if (n == 0) return;  // fastcdr and Cyclone both read a length of 0 as ""
     if (bound && n > bound + 1) {
-      fail_at(at, ": string of " + std::to_string(n - 1) + " characters, bound is " +
-                      std::to_string(bound));
+      fail_at(at, ": string of " + std::to_string(n - 1) + " characters, bound is " + std::to_string(bound));
       return;
     }
     if (n > size_ - pos_) {
-      fail_at(at, ": string of " + std::to_string(n) + " bytes in " +
-                      std::to_string(size_ - pos_) + " remaining bytes");
+      fail_at(at,
+              ": string of " + std::to_string(n) + " bytes in " + std::to_string(size_ - pos_) + " remaining bytes");
       return;
     }
     const std::uint8_t* s = data_ + pos_;
@@ -196,8 +194,8 @@ class Walker {
     align(std::min<std::size_t>(n, 8));
     if (failed_) return false;
     if (size_ - pos_ < n) {
-      fail_at(pos_, ": truncated (" + std::to_string(n) + " bytes needed at offset " +
-                        std::to_string(pos_) + ", " + std::to_string(size_ - pos_) + " left)");
+      fail_at(pos_, ": truncated (" + std::to_string(n) + " bytes needed at offset " + std::to_string(pos_) + ", " +
+                        std::to_string(size_ - pos_) + " left)");
       return false;
     }
     if (layout_) layout_->push_back(CdrField{joined(), kind, pos_, n, bound});
@@ -213,8 +211,7 @@ class Walker {
     const std::size_t rel = pos_ - 4;  // XCDR1 aligns from the first byte after the header
     const std::size_t pad = rel % a ? a - rel % a : 0;
     if (size_ - pos_ < pad) {
-      fail_at(pos_, ": truncated (payload ends in alignment padding at offset " +
-                        std::to_string(pos_) + ")");
+      fail_at(pos_, ": truncated (payload ends in alignment padding at offset " + std::to_string(pos_) + ")");
       return;
     }
     pos_ += pad;

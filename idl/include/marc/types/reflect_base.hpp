@@ -14,8 +14,8 @@ namespace marc::types {
 // One field of an IDL struct, as declared (annotations and the trailing unit comment).
 struct FieldInfo {
   const char* name;
-  bool key;         // @key
-  bool has_range;   // @range(min, max) present
+  bool key;        // @key
+  bool has_range;  // @range(min, max) present
   double min;
   double max;
   std::uint32_t bound;  // string<N> / sequence<T, N> bound, or array length; 0 otherwise

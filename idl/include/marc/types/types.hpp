@@ -94,8 +94,7 @@ void check_value(const FieldInfo& fi, const T& x, Problem& p) {
   } else if constexpr (std::is_enum_v<U>) {
     const auto v = static_cast<std::uint64_t>(x);
     if (v >= EnumInfo<U>::kNames.size()) {
-      p.report(" = ", std::to_string(v), ": not a value of enum ",
-               std::string(EnumInfo<U>::kTypeName));
+      p.report(" = ", std::to_string(v), ": not a value of enum ", std::string(EnumInfo<U>::kTypeName));
     }
   } else if constexpr (FixedString<U>) {
     if (std::memchr(x.c_str(), '\0', x.size()) != nullptr) {
@@ -103,16 +102,14 @@ void check_value(const FieldInfo& fi, const T& x, Problem& p) {
     }
   } else if constexpr (std::is_same_v<U, std::string>) {
     if (fi.bound && x.size() > fi.bound) {
-      p.report(": string of ", std::to_string(x.size()), " characters, bound is ",
-               std::to_string(fi.bound));
+      p.report(": string of ", std::to_string(x.size()), " characters, bound is ", std::to_string(fi.bound));
     } else if (std::memchr(x.data(), '\0', x.size()) != nullptr) {
       p.report(": string contains a NUL character");
     }
   } else if constexpr (IsStdArray<U>::value || IsStdVector<U>::value) {
     if constexpr (IsStdVector<U>::value) {
       if (fi.bound && x.size() > fi.bound) {
-        p.report(": sequence of ", std::to_string(x.size()), " elements, bound is ",
-                 std::to_string(fi.bound));
+        p.report(": sequence of ", std::to_string(x.size()), " elements, bound is ", std::to_string(fi.bound));
         return;
       }
     }
@@ -168,9 +165,7 @@ nlohmann::json value_to_json(const T& x) {
     return a;
   } else if constexpr (kIsReflected<U>) {
     nlohmann::json o = nlohmann::json::object();
-    Reflect<U>::visit(x, [&o](const FieldInfo& fi, const auto& v) {
-      o[fi.name] = value_to_json(v);
-    });
+    Reflect<U>::visit(x, [&o](const FieldInfo& fi, const auto& v) { o[fi.name] = value_to_json(v); });
     return o;
   } else {
     static_assert(sizeof(U) == 0, "type not handled by marc::types::to_json");
@@ -228,14 +223,12 @@ void value_from_json(const FieldInfo& fi, const nlohmann::json& j, T& x, Problem
     } else {
       const auto v = j.get<std::int64_t>();
       if (v < static_cast<std::int64_t>(std::numeric_limits<U>::min()) ||
-          (v > 0 && static_cast<std::uint64_t>(v) >
-                        static_cast<std::uint64_t>(std::numeric_limits<U>::max())))
+          (v > 0 && static_cast<std::uint64_t>(v) > static_cast<std::uint64_t>(std::numeric_limits<U>::max())))
         return p.report(" = ", std::to_string(v), ": out of range for its type");
       x = static_cast<U>(v);
     }
   } else if constexpr (std::is_enum_v<U>) {
-    if (!j.is_string()) return p.report(": expected one of the names of ",
-                                        std::string(EnumInfo<U>::kTypeName));
+    if (!j.is_string()) return p.report(": expected one of the names of ", std::string(EnumInfo<U>::kTypeName));
     const auto name = j.get<std::string>();
     const auto& names = EnumInfo<U>::kNames;
     for (std::size_t i = 0; i < names.size(); ++i) {
@@ -251,8 +244,7 @@ void value_from_json(const FieldInfo& fi, const nlohmann::json& j, T& x, Problem
     if (!j.is_string()) return p.report(": expected a string");
     const auto v = j.get<std::string>();
     if (v.size() > U::max_size)
-      return p.report(": string of ", std::to_string(v.size()), " characters, bound is ",
-                      std::to_string(U::max_size));
+      return p.report(": string of ", std::to_string(v.size()), " characters, bound is ", std::to_string(U::max_size));
     x = v;
   } else if constexpr (std::is_same_v<U, std::string>) {
     if (!j.is_string()) return p.report(": expected a string");
@@ -319,8 +311,7 @@ void fill_value(const FieldInfo& fi, T& x, Lcg& g) {
     double hi = static_cast<double>(std::numeric_limits<U>::max());
     if (fi.has_range) lo = fi.min, hi = fi.max;
     const auto span = static_cast<std::uint64_t>(hi - lo);
-    const std::uint64_t r =
-        span == std::numeric_limits<std::uint64_t>::max() ? g.next() : g.next() % (span + 1);
+    const std::uint64_t r = span == std::numeric_limits<std::uint64_t>::max() ? g.next() : g.next() % (span + 1);
     x = static_cast<U>(static_cast<std::int64_t>(lo) + static_cast<std::int64_t>(r));
   } else if constexpr (std::is_enum_v<U>) {
     x = static_cast<U>(g.next() % EnumInfo<U>::kNames.size());

@@ -77,17 +77,18 @@ struct KpTrackingConfig {
 
 /// Everything one control step computed (for logging and tests).
 struct KpTrackingOutput {
-  Motor4 u{};              ///< normalized motor commands, clamped to [-1, 1]
-  bool saturated = false;  ///< some |u_k| exceeded 1 before clamping
+  Motor4 u{};                                   ///< normalized motor commands, clamped to [-1, 1]
+  bool saturated = false;                       ///< some |u_k| exceeded 1 before clamping
   double v_ref = 0.0, omega_ref = 0.0;          ///< kinematic level eta_r [m/s], [rad/s]
   double v_ref_dot = 0.0, omega_ref_dot = 0.0;  ///< eta_r' [m/s^2], [rad/s^2]
-  double force = 0.0, moment = 0.0;  ///< generalized forces (tau_L+tau_R)/r [N], c(tau_R-tau_L)/r [N m]
-  double w = 0.0, z1 = 0.0, z2 = 0.0;      ///< transformed error [m^2|m rad], [rad], [m]
-  double zd1 = 0.0, zd2 = 0.0;             ///< oscillator state z_d [m|rad]
-  double delta = 0.0;                      ///< delta_d [m|rad]
-  double position_error = 0.0;             ///< |P - P_d| [m]
-  double lyapunov = 0.0;       ///< V = w^2/2 + |z~|^2/2 + eta~^T M eta~ / 2
-  double lyapunov_rate = 0.0;  ///< V' = -k1 w^2 - k2 |z~|^2 - eta~^T K eta~ (design value)
+  double force = 0.0,
+         moment = 0.0;  ///< generalized forces (tau_L+tau_R)/r [N], c(tau_R-tau_L)/r [N m]
+  double w = 0.0, z1 = 0.0, z2 = 0.0;  ///< transformed error [m^2|m rad], [rad], [m]
+  double zd1 = 0.0, zd2 = 0.0;         ///< oscillator state z_d [m|rad]
+  double delta = 0.0;                  ///< delta_d [m|rad]
+  double position_error = 0.0;         ///< |P - P_d| [m]
+  double lyapunov = 0.0;               ///< V = w^2/2 + |z~|^2/2 + eta~^T M eta~ / 2
+  double lyapunov_rate = 0.0;          ///< V' = -k1 w^2 - k2 |z~|^2 - eta~^T K eta~ (design value)
 };
 
 class KpTrackingController {
@@ -114,7 +115,7 @@ class KpTrackingController {
 
   /// P = (X, Y) + x_ICR [cos th, sin th] for a rover state.
   [[nodiscard]] static std::array<double, 2> icr_point(const RoverParams& p,
-                                                      const RoverVector& s) noexcept;
+                                                       const RoverVector& s) noexcept;
 
  private:
   RoverParams rover_;

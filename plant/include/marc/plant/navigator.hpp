@@ -39,7 +39,7 @@ struct NavigatorOutput {
   double omega_ref = 0.0;           ///< [rad/s]
   bool reference_at_end = false;
   bool goal_reached = false;
-  bool holding = false;  ///< velocity hold (fixed v_ref, w_ref), see Navigator::hold
+  bool holding = false;           ///< velocity hold (fixed v_ref, w_ref), see Navigator::hold
   double distance_to_goal = 0.0;  ///< [m]
 };
 

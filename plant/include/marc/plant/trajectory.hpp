@@ -40,15 +40,15 @@ struct TrajectoryConfig {
 
 /// The reference at one instant (all SI, ENU world frame, heading from east counter-clockwise).
 struct TrajectoryPoint {
-  double t = 0.0;                    ///< [s]
-  double x = 0.0, y = 0.0;           ///< position of the reference point [m]
-  double x_dot = 0.0, y_dot = 0.0;   ///< [m/s]
-  double x_ddot = 0.0, y_ddot = 0.0; ///< [m/s^2]
-  double theta = 0.0;                ///< heading, wrapped to (-pi, pi] [rad]
-  double v = 0.0;                    ///< forward speed [m/s]
-  double omega = 0.0;                ///< yaw rate [rad/s]
-  double v_dot = 0.0;                ///< [m/s^2]
-  double omega_dot = 0.0;            ///< [rad/s^2]
+  double t = 0.0;                     ///< [s]
+  double x = 0.0, y = 0.0;            ///< position of the reference point [m]
+  double x_dot = 0.0, y_dot = 0.0;    ///< [m/s]
+  double x_ddot = 0.0, y_ddot = 0.0;  ///< [m/s^2]
+  double theta = 0.0;                 ///< heading, wrapped to (-pi, pi] [rad]
+  double v = 0.0;                     ///< forward speed [m/s]
+  double omega = 0.0;                 ///< yaw rate [rad/s]
+  double v_dot = 0.0;                 ///< [m/s^2]
+  double omega_dot = 0.0;             ///< [rad/s^2]
 };
 
 class Trajectory {

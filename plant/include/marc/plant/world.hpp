@@ -37,9 +37,9 @@ struct WorldOutput {
   std::int64_t step = 0;  ///< completed steps
   double time = 0.0;      ///< [s]
   RoverVector truth = RoverVector::Zero();
-  Motor4 commanded{};     ///< the sanitized commands of the last step (what the EKF predicts with)
-  Motor4 applied{};       ///< what the motors applied after faults
-  Motor4 torques{};       ///< motor torques at the start of the step [N m]
+  Motor4 commanded{};  ///< the sanitized commands of the last step (what the EKF predicts with)
+  Motor4 applied{};    ///< what the motors applied after faults
+  Motor4 torques{};    ///< motor torques at the start of the step [N m]
   SensorFrame sensors{};
 };
 

@@ -16,12 +16,12 @@
 #include <string>
 
 #include "agents_common.hpp"
-#include "marc/service/step_guard.hpp"
 #include "marc/brains/control_agent.hpp"
 #include "marc/brains/online_learning.hpp"
 #include "marc/plant/action_filter.hpp"
 #include "marc/service/controller_inputs.hpp"
 #include "marc/service/convert.hpp"
+#include "marc/service/step_guard.hpp"
 
 namespace marc::apps {
 
@@ -52,7 +52,8 @@ class Control::Impl {
       service::Drive::Pass p(ctx_.drive);
       set_mode(AgentMode::MODE_IDLE, "waiting for the planner (task enable + active controller)");
     }
-    service::serve(ctx_, [this] { pass(); }, kIdle);
+    service::serve(
+        ctx_, [this] { pass(); }, kIdle);
     return 0;
   }
 
@@ -66,8 +67,8 @@ class Control::Impl {
       if (agents_common::plausible_successor(last, a.version(), agents_common::kMaxVersionJump)) {
         active_ = a;
       } else if (a.version() > active_->version() && service::worth_logging(++implausible_)) {
-        ctx_.log.warn("step {}: active controller version {} refused: more than {} ahead of {} ({} so far)",
-                      now_step(), a.version(), agents_common::kMaxVersionJump, active_->version(), implausible_);
+        ctx_.log.warn("step {}: active controller version {} refused: more than {} ahead of {} ({} so far)", now_step(),
+                      a.version(), agents_common::kMaxVersionJump, active_->version(), implausible_);
       }
     }
     load_active();
@@ -86,7 +87,8 @@ class Control::Impl {
 
   std::uint64_t now_step() const { return in_.last_done().value_or(0); }
   void set_mode(AgentMode m, const std::string& why) {
-    if (m != mode_) ctx_.log.info("step {}: mode {} -> {}: {}", now_step(), service::short_name(mode_), service::short_name(m), why);
+    if (m != mode_)
+      ctx_.log.info("step {}: mode {} -> {}: {}", now_step(), service::short_name(mode_), service::short_name(m), why);
     mode_ = m;
     ctx_.status.set_mode(m, why);
   }
@@ -120,8 +122,8 @@ class Control::Impl {
 
   void apply(const agents::AgentCommand& c) {
     using K = agents::CommandKind;
-    const std::string why = "command " + std::to_string(c.seq()) + " from " + std::string(c.issuer()) +
-                            ": " + service::short_name(c.kind()) +
+    const std::string why = "command " + std::to_string(c.seq()) + " from " + std::string(c.issuer()) + ": " +
+                            service::short_name(c.kind()) +
                             (std::string(c.reason()).empty() ? "" : " (" + std::string(c.reason()) + ")");
     ctx_.log.info("step {}: {}", now_step(), why);
     switch (c.kind()) {
@@ -137,9 +139,15 @@ class Control::Impl {
         ctx_.status.set_learning(agents::LearningStatus::LEARN_NOT_LEARNING);
         set_mode(AgentMode::MODE_RUNNING, why);
         break;
-      case K::CMD_TASK_DISABLE: set_mode(AgentMode::MODE_STOPPED, why); break;
-      case K::CMD_SHUTDOWN: set_mode(AgentMode::MODE_SHUTDOWN, why); break;
-      case K::CMD_OPERATOR_RESET: set_mode(AgentMode::MODE_IDLE, why); break;
+      case K::CMD_TASK_DISABLE:
+        set_mode(AgentMode::MODE_STOPPED, why);
+        break;
+      case K::CMD_SHUTDOWN:
+        set_mode(AgentMode::MODE_SHUTDOWN, why);
+        break;
+      case K::CMD_OPERATOR_RESET:
+        set_mode(AgentMode::MODE_IDLE, why);
+        break;
       case K::CMD_LEARN:
         if (mode_ == AgentMode::MODE_SHUTDOWN) {
           ctx_.log.warn("step {}: ignored in shutdown; an operator reset comes first", now_step());
@@ -150,7 +158,8 @@ class Control::Impl {
         ctx_.status.set_learning(agents::LearningStatus::LEARN_LEARNING);
         set_mode(AgentMode::MODE_LEARNING, why);
         break;
-      default: break;  // monitor commands are not for us
+      default:
+        break;  // monitor commands are not for us
     }
   }
 
@@ -226,10 +235,14 @@ class Control::Impl {
   static brains::OnlinePhase online_phase(estimation::LearnPhase p) {
     using P = estimation::LearnPhase;
     switch (p) {
-      case P::PHASE_LEARN: return brains::OnlinePhase::kLearn;
-      case P::PHASE_TEST: return brains::OnlinePhase::kTest;
-      case P::PHASE_CONVERGED: return brains::OnlinePhase::kConverged;
-      default: return brains::OnlinePhase::kFailed;
+      case P::PHASE_LEARN:
+        return brains::OnlinePhase::kLearn;
+      case P::PHASE_TEST:
+        return brains::OnlinePhase::kTest;
+      case P::PHASE_CONVERGED:
+        return brains::OnlinePhase::kConverged;
+      default:
+        return brains::OnlinePhase::kFailed;
     }
   }
 
@@ -253,8 +266,10 @@ class Control::Impl {
           return std::nullopt;
         }
         if (Clock::now() - *waiting_since_ < std::chrono::milliseconds(500)) return std::nullopt;
-        ctx_.log.warn("step {}: the reference opened learning session {} without a learning order to this agent "
-                      "within 500 ms: joining it from the running controller", n, r.session());
+        ctx_.log.warn(
+            "step {}: the reference opened learning session {} without a learning order to this agent "
+            "within 500 ms: joining it from the running controller",
+            n, r.session());
         learn_order_ = LearnOrder{loaded_id_};
         ctx_.status.set_learning(agents::LearningStatus::LEARN_LEARNING);
         set_mode(AgentMode::MODE_LEARNING, "joined learning session " + std::to_string(r.session()));
@@ -310,7 +325,8 @@ class Control::Impl {
     brains::Controller c = start_.value_or(brains::Controller{});
     c.weights.resize(brains::Controller::kWeightsPerAgent * brains::kNumControlAgents, 0.0);
     const auto w = learner_.result();
-    std::copy(w.begin(), w.end(), c.weights.begin() + static_cast<long>(brains::Controller::kWeightsPerAgent) * (wheel_ - 1));
+    std::copy(w.begin(), w.end(),
+              c.weights.begin() + static_cast<long>(brains::Controller::kWeightsPerAgent) * (wheel_ - 1));
     c.id = "learned";
     c.provenance.parent_id = start_ ? start_->id : "";
     c.provenance.notes = agent_id_;
@@ -326,10 +342,11 @@ class Control::Impl {
     out.part(static_cast<std::uint8_t>(wheel_));
     if (!learned_w_.write(out)) ctx_.log.error("step {}: learned part refused by validation", n);
     ctx_.status.set_learning(agents::LearningStatus::LEARN_LEARNED);
-    ctx_.log.info("step {}: learning session {} converged after {} learning episodes, test MSE v {:.5g} omega {:.5g}: "
-                  "part {} published; executing it until the planner activates the stored controller",
-                  n, learner_.session(), learner_.learning_episodes(), learner_.last_test_mse_v(),
-                  learner_.last_test_mse_omega(), wheel_);
+    ctx_.log.info(
+        "step {}: learning session {} converged after {} learning episodes, test MSE v {:.5g} omega {:.5g}: "
+        "part {} published; executing it until the planner activates the stored controller",
+        n, learner_.session(), learner_.learning_episodes(), learner_.last_test_mse_v(), learner_.last_test_mse_omega(),
+        wheel_);
     executing_learned_ = true;
   }
 

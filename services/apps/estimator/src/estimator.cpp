@@ -38,9 +38,10 @@ class Estimator::Impl {
       service::Drive::Pass p(ctx_.drive);
       ctx_.status.set_mode(agents::AgentMode::MODE_RUNNING, "estimating");
     }
-    service::serve(ctx_, [this] { pass(); }, std::chrono::milliseconds(500));
-    ctx_.log.info("summary: steps {}, gaps {}, plant restarts {}, rejected {}", done_ ? *done_ : 0, gaps_,
-                  restarts_, service::rejected_of(tick_r_, cfg_r_));
+    service::serve(
+        ctx_, [this] { pass(); }, std::chrono::milliseconds(500));
+    ctx_.log.info("summary: steps {}, gaps {}, plant restarts {}, rejected {}", done_ ? *done_ : 0, gaps_, restarts_,
+                  service::rejected_of(tick_r_, cfg_r_));
     return 0;
   }
 
@@ -73,9 +74,10 @@ class Estimator::Impl {
     run_id_ = t.run_id();
     if (!guard_.admit(done_, n)) {
       if (const auto k = guard_.refused(); service::worth_logging(k)) {
-        ctx_.log.warn("step {}: a tick for step {} refused: more than {} steps ahead (one stamped far ahead would "
-                      "make every real later one look old; {} refused so far)",
-                      done_.value_or(0), n, service::StepGuard::kDefaultMaxJump, k);
+        ctx_.log.warn(
+            "step {}: a tick for step {} refused: more than {} steps ahead (one stamped far ahead would "
+            "make every real later one look old; {} refused so far)",
+            done_.value_or(0), n, service::StepGuard::kDefaultMaxJump, k);
       }
       return;
     }
@@ -96,9 +98,10 @@ class Estimator::Impl {
       if (const auto x0 = est_.pose_from(frame)) {
         est_.reset(*x0);
         reapply_config();
-        ctx_.log.warn("step {}: joined a running system: initialised from the fix at ({:.2f}, {:.2f}) m, "
-                      "heading {:.3f} rad, v {:.2f} m/s", n, (*x0)[plant::kX], (*x0)[plant::kY],
-                      (*x0)[plant::kTheta], (*x0)[plant::kVx]);
+        ctx_.log.warn(
+            "step {}: joined a running system: initialised from the fix at ({:.2f}, {:.2f}) m, "
+            "heading {:.3f} rad, v {:.2f} m/s",
+            n, (*x0)[plant::kX], (*x0)[plant::kY], (*x0)[plant::kTheta], (*x0)[plant::kVx]);
         fill(n);
         if (!out_w_.write(last_)) ctx_.log.error("step {}: estimate from the fix refused (out of range)", n);
         done_ = n;
@@ -112,8 +115,8 @@ class Estimator::Impl {
     }
     fill(n);
     if (!out_w_.write(last_)) {
-      ctx_.log.error("step {}: estimate out of range, not published (x {} y {} vx {})", n,
-                     last_.x(), last_.y(), last_.vx());
+      ctx_.log.error("step {}: estimate out of range, not published (x {} y {} vx {})", n, last_.x(), last_.y(),
+                     last_.vx());
     }
     done_ = n;
     ctx_.status.set_step(n);
@@ -162,8 +165,8 @@ class Estimator::Impl {
         ctx_.log.warn("system config {}: {}", c.version(), st.message);
         continue;
       }
-      ctx_.log.info("step {}: R of {} = {:g}{} (system config {})", done_ ? *done_ : 0,
-                    plant::to_string(mod), r, excluded ? " (excluded)" : "", c.version());
+      ctx_.log.info("step {}: R of {} = {:g}{} (system config {})", done_ ? *done_ : 0, plant::to_string(mod), r,
+                    excluded ? " (excluded)" : "", c.version());
     }
   }
 

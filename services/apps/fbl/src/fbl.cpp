@@ -31,7 +31,8 @@ class Fbl::Impl {
       service::Drive::Pass p(ctx_.drive);
       ctx_.status.set_mode(agents::AgentMode::MODE_RUNNING, "baseline fbl");
     }
-    service::serve(ctx_, [this] { pass(); }, kIdle);
+    service::serve(
+        ctx_, [this] { pass(); }, kIdle);
     return 0;
   }
 

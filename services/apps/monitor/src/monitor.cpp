@@ -34,7 +34,7 @@ namespace {
 struct Step {
   std::uint64_t n = UINT64_MAX;
   std::optional<plant::SensorFrame> frame;
-  std::uint32_t run = 0;  // the plant's run id (its tick's)
+  std::uint32_t run = 0;                    // the plant's run id (its tick's)
   bool held_est = false, held_ref = false;  // the step before's (Monitor::hold)
   std::optional<estimation::StateEstimate> est;
   std::optional<estimation::Reference> ref;
@@ -120,12 +120,13 @@ class Monitor::Impl {
     }
     ctx_.drive.stop();
     for (; !fv_held_.empty(); fv_held_.pop_front()) write_fault_vector(fv_held_.front());  // not lost at a stop
-    ctx_.log.info("summary: steps {}, windows {}, alarms {}, steps lost on the way {}, skipped at the start {}, "
-                  "windows not analysed (over {} steps missing) {}, missing steps held in analysed windows {}, steps "
-                  "analysed with the estimate or reference of the step before (not written) {}, fault vectors held "
-                  "for the acknowledgement of the one before {} (written unacknowledged after 100 ms {})",
-                  pushed_, monitor_.windows_analysed(), alarms_, gaps_, joined_late_, kMaxMissing, windows_skipped_,
-                  held_, held_inputs_, fv_held_total_, fv_unacked_);
+    ctx_.log.info(
+        "summary: steps {}, windows {}, alarms {}, steps lost on the way {}, skipped at the start {}, "
+        "windows not analysed (over {} steps missing) {}, missing steps held in analysed windows {}, steps "
+        "analysed with the estimate or reference of the step before (not written) {}, fault vectors held "
+        "for the acknowledgement of the one before {} (written unacknowledged after 100 ms {})",
+        pushed_, monitor_.windows_analysed(), alarms_, gaps_, joined_late_, kMaxMissing, windows_skipped_, held_,
+        held_inputs_, fv_held_total_, fv_unacked_);
     if (pushed_ == 0) ctx_.log.warn("summary: no step analysed: {}", pending_summary());
     return 0;
   }
@@ -146,7 +147,8 @@ class Monitor::Impl {
   // the writers' history dropped the oldest of them (steps of the restart's window lost).
   bus::QosProfile qos(std::string_view topic) const {
     bus::QosProfile q = service::topic_qos(ctx_.participant.qos(), topic, ctx_.opt.clock);
-    if (q.history == bus::HistoryKind::kKeepLast) q.depth = std::max(q.depth, 8 * static_cast<int>(brains::kMonitorWindow));
+    if (q.history == bus::HistoryKind::kKeepLast)
+      q.depth = std::max(q.depth, 8 * static_cast<int>(brains::kMonitorWindow));
     return q;
   }
   bool stale(std::uint64_t n) const { return done_ && n <= *done_; }
@@ -160,11 +162,13 @@ class Monitor::Impl {
       const bool other_run = run != 0 && resumed_run_ != 0 && run != resumed_run_;
       const bool far_back = resumed_run_ == 0 && n + history_reach() <= *resumed_;
       if (other_run || far_back) {
-        ctx_.log.warn("step {}: {} the saved state's last window (its step {}): a new run, analysed from its "
-                      "start with the networks restored",
-                      n, other_run ? fmt::format("the plant's run {:#x} is not that of", run)
-                                   : fmt::format("the streams are at step {}, far before", n),
-                      *resumed_);
+        ctx_.log.warn(
+            "step {}: {} the saved state's last window (its step {}): a new run, analysed from its "
+            "start with the networks restored",
+            n,
+            other_run ? fmt::format("the plant's run {:#x} is not that of", run)
+                      : fmt::format("the streams are at step {}, far before", n),
+            *resumed_);
         done_.reset();
         resumed_.reset();
       } else if (n > *resumed_) {
@@ -175,7 +179,8 @@ class Monitor::Impl {
   }
   // Steps the writers' history can bring from before a restart, and two windows of margin.
   std::uint64_t history_reach() const {
-    const auto kept = service::topic_qos(ctx_.participant.qos(), topics::kTick.name, ctx_.opt.clock).durability_service_depth;
+    const auto kept =
+        service::topic_qos(ctx_.participant.qos(), topics::kTick.name, ctx_.opt.clock).durability_service_depth;
     return static_cast<std::uint64_t>(std::max(0, kept)) + 2 * brains::kMonitorWindow;
   }
   Step& at(std::uint64_t n) {
@@ -236,7 +241,8 @@ class Monitor::Impl {
         if (!done_ && next.n > 0) {
           ctx_.log.info("step {}: joined: first whole step{}", next.n,
                         joined_late_ ? fmt::format(" ({} earlier steps were partly published before this "
-                                                   "monitor matched their writers: skipped)", joined_late_)
+                                                   "monitor matched their writers: skipped)",
+                                                   joined_late_)
                                      : std::string());
         }
         if (done_ && next.n != *done_ + 1) gap(next.n);
@@ -244,8 +250,8 @@ class Monitor::Impl {
         continue;
       }
       bool later_complete = false;
-      for (auto it = steps_.upper_bound(done_ ? next.n + give_up_ : next.n);
-           it != steps_.end() && !later_complete; ++it) {
+      for (auto it = steps_.upper_bound(done_ ? next.n + give_up_ : next.n); it != steps_.end() && !later_complete;
+           ++it) {
         later_complete = ready(it->second);
       }
       if (!later_complete) break;
@@ -305,9 +311,10 @@ class Monitor::Impl {
     gaps_ += upto - from;
     if (gap_logs_ < 10) {
       ++gap_logs_;
-      ctx_.log.warn("step {}: steps {}..{} never complete here (lost on the way; the last lacks {}): skipped ({} in "
-                    "all)",
-                    upto, from, upto - 1, last ? lacks(*last) : std::string("everything"), gaps_);
+      ctx_.log.warn(
+          "step {}: steps {}..{} never complete here (lost on the way; the last lacks {}): skipped ({} in "
+          "all)",
+          upto, from, upto - 1, last ? lacks(*last) : std::string("everything"), gaps_);
     }
   }
 
@@ -318,8 +325,7 @@ class Monitor::Impl {
     }
     const double e_v = s.ref->v_ref() - s.est->vx();
     const double e_w = s.ref->omega_ref() - s.est->omega();
-    last_ = train::monitor_input(*s.frame, e_v, e_w,
-                                 s.ref->v_ref() == 0.0 && s.ref->omega_ref() == 0.0, last_);
+    last_ = train::monitor_input(*s.frame, e_v, e_w, s.ref->v_ref() == 0.0 && s.ref->omega_ref() == 0.0, last_);
     // A window with an unhandled sensor fault, or in which the estimator's configuration
     // changed, keeps the unmodelled network out (brains::Monitor).
     const auto excluded = static_cast<std::uint8_t>(~s.est->sensors_in_use() & 0x3fu);
@@ -370,12 +376,10 @@ class Monitor::Impl {
       ++windows_skipped_;
       if (windows_skipped_ <= 10 || windows_skipped_ % 50 == 0) {
         ctx_.log.warn("step {}: window {} not analysed: {} of its {} steps missing ({} windows so far)",
-                      win.index * brains::kMonitorWindow, win.index, missing, brains::kMonitorWindow,
-                      windows_skipped_);
+                      win.index * brains::kMonitorWindow, win.index, missing, brains::kMonitorWindow, windows_skipped_);
       }
-      ctx_.status.set_mode(ctx_.status.current().mode(),
-                           "window " + std::to_string(win.index) + " not analysed: " + std::to_string(missing) +
-                               " steps missing");
+      ctx_.status.set_mode(ctx_.status.current().mode(), "window " + std::to_string(win.index) + " not analysed: " +
+                                                             std::to_string(missing) + " steps missing");
       window_.reset();
       return;
     }
@@ -500,7 +504,7 @@ class Monitor::Impl {
   // lockstep), where a step that is late is a repair on the way; 16 when they come best effort.
   std::uint64_t give_up_ = 16;
   bool state_warned_ = false;
-  std::deque<monitor::FaultVector> fv_held_;              // waiting for the one before's acknowledgement
+  std::deque<monitor::FaultVector> fv_held_;             // waiting for the one before's acknowledgement
   std::chrono::steady_clock::time_point fv_head_since_;  // when the first held one became first
   std::uint64_t fv_held_total_ = 0, fv_unacked_ = 0;
   static constexpr std::size_t kMaxMissing = 6;  // steps of a window that may be missing (~10 %)
@@ -519,14 +523,14 @@ class Monitor::Impl {
   bus::Reader<mission::SystemConfig> cfg_r_;
   std::map<std::uint64_t, Step> steps_;  // pending steps (not pushed yet), in order
   std::optional<std::uint64_t> done_;
-  std::optional<std::uint64_t> resumed_;  // done_ as restored, until a later step comes
-  std::uint32_t resumed_run_ = 0;         // the run of the restored window (0: unknown)
-  std::uint32_t run_ = 0;                 // the run of the last step analysed
-  bool hold_ = false;  // hold() on: the streams come reliably
+  std::optional<std::uint64_t> resumed_;               // done_ as restored, until a later step comes
+  std::uint32_t resumed_run_ = 0;                      // the run of the restored window (0: unknown)
+  std::uint32_t run_ = 0;                              // the run of the last step analysed
+  bool hold_ = false;                                  // hold() on: the streams come reliably
   std::optional<estimation::StateEstimate> last_est_;  // of the last step pushed
   std::optional<estimation::Reference> last_ref_;
-  std::uint64_t held_inputs_ = 0;  // steps analysed with the estimate or reference of the step before
-  std::uint64_t est_held_ = 0, ref_held_ = 0;  // steps held in a row up to the last pushed, per stream
+  std::uint64_t held_inputs_ = 0;                // steps analysed with the estimate or reference of the step before
+  std::uint64_t est_held_ = 0, ref_held_ = 0;    // steps held in a row up to the last pushed, per stream
   static constexpr std::uint64_t kMaxHeld = 16;  // 160 ms in real time
   brains::MonitorSample last_{};
   agents_common::CommandInbox inbox_;

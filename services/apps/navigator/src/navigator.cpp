@@ -25,12 +25,12 @@
 #include <type_traits>
 
 #include "agents_common.hpp"
-#include "marc/service/step_guard.hpp"
 #include "marc/brains/online_learning.hpp"
 #include "marc/plant/fbl.hpp"
 #include "marc/plant/navigator.hpp"
 #include "marc/service/convert.hpp"
 #include "marc/service/runtime.hpp"
+#include "marc/service/step_guard.hpp"
 
 namespace marc::apps {
 
@@ -106,8 +106,8 @@ class TaskStateFile {
 
 class Navigator::Impl {
  public:
-  Impl(service::Context& ctx, std::optional<mission::Goal> initial,
-                   const brains::OnlineLearningParams& learn, const std::string& state_path)
+  Impl(service::Context& ctx, std::optional<mission::Goal> initial, const brains::OnlineLearningParams& learn,
+       const std::string& state_path)
       : ctx_(ctx),
         state_(state_path),
         saved_(state_.load()),
@@ -117,8 +117,7 @@ class Navigator::Impl {
         out_w_(service::make_writer(ctx.participant, topics::kReference, ctx.opt.clock)),
         goal_w_(ctx.participant, std::string(topics::kGoal.name)),
         est_r_(ctx.participant, std::string(topics::kEstimate.name),
-               service::reader_qos(ctx.participant.qos(), topics::kEstimate.name, ctx.opt.clock),
-               ctx.drive.hooks()),
+               service::reader_qos(ctx.participant.qos(), topics::kEstimate.name, ctx.opt.clock), ctx.drive.hooks()),
         goal_r_(ctx.participant, std::string(topics::kGoal.name), {&ctx.waker, {}}),
         command_r_(ctx.participant, std::string(topics::kAgentCommand.name), {&ctx.waker, {}}) {
     nav_.start(0, 0, 0, 0);
@@ -136,7 +135,8 @@ class Navigator::Impl {
       service::Drive::Pass p(ctx_.drive);
       ctx_.status.set_mode(agents::AgentMode::MODE_IDLE, "no goal");
     }
-    service::serve(ctx_, [this] { pass(); }, std::chrono::milliseconds(500));
+    service::serve(
+        ctx_, [this] { pass(); }, std::chrono::milliseconds(500));
     return 0;
   }
 
@@ -196,8 +196,8 @@ class Navigator::Impl {
     reached_logged_ = false;
     // Latched: late joiners (`marc outcome`, a recorder) see the goal pursued.
     if (!goal_w_.write(g)) ctx_.log.error("goal {}: not published (refused)", g.id());
-    ctx_.log.info("step {}: goal {} ({:.2f}, {:.2f}) m, tolerance {:.2f} m, from ({:.2f}, {:.2f})",
-                  done_ ? *done_ : 0, g.id(), g.x(), g.y(), g.tolerance(), x0, y0);
+    ctx_.log.info("step {}: goal {} ({:.2f}, {:.2f}) m, tolerance {:.2f} m, from ({:.2f}, {:.2f})", done_ ? *done_ : 0,
+                  g.id(), g.x(), g.y(), g.tolerance(), x0, y0);
     ctx_.status.set_mode(agents::AgentMode::MODE_RUNNING, "goal " + std::to_string(g.id()));
   }
 
@@ -224,10 +224,11 @@ class Navigator::Impl {
       }
       ++session_id_;
       begin_episode(session_->start(x_, y_, theta_));
-      ctx_.log.info("step {}: learning session {} (command {} from {}): budget {:.1f} s, at most {} learning "
-                    "episodes of {} steps, a test every {}{}, thresholds MSE v {:.3g} omega {:.3g}",
-                    done_.value_or(0), session_id_, c.seq(), std::string(c.issuer()), p.time_budget, p.max_episodes,
-                    p.horizon, p.test_every, p.test_first ? " (the starting controller first)" : "", p.xi_v, p.xi_omega);
+      ctx_.log.info(
+          "step {}: learning session {} (command {} from {}): budget {:.1f} s, at most {} learning "
+          "episodes of {} steps, a test every {}{}, thresholds MSE v {:.3g} omega {:.3g}",
+          done_.value_or(0), session_id_, c.seq(), std::string(c.issuer()), p.time_budget, p.max_episodes, p.horizon,
+          p.test_every, p.test_first ? " (the starting controller first)" : "", p.xi_v, p.xi_omega);
       ctx_.status.set_mode(agents::AgentMode::MODE_LEARNING, "learning session " + std::to_string(session_id_));
     } else if ((c.kind() == K::CMD_SHUTDOWN || c.kind() == K::CMD_OPERATOR_RESET) && in_session()) {
       ctx_.log.warn("step {}: learning session {} ended by {}", done_.value_or(0), session_id_,
@@ -247,15 +248,15 @@ class Navigator::Impl {
         phase_ = estimation::LearnPhase::PHASE_LEARN;
         nav_.start(x_, y_, x_, y_);
         (void)nav_.hold(ep.v_ref, ep.omega_ref);
-        ctx_.log.info("step {}: session {} episode {}: learning, hold v_ref {:.3f} m/s omega_ref {:.3f} rad/s",
-                      n, session_id_, ep.index, ep.v_ref, ep.omega_ref);
+        ctx_.log.info("step {}: session {} episode {}: learning, hold v_ref {:.3f} m/s omega_ref {:.3f} rad/s", n,
+                      session_id_, ep.index, ep.v_ref, ep.omega_ref);
         break;
       case P::kTest:
         phase_ = estimation::LearnPhase::PHASE_TEST;
         nav_ = plant::Navigator(cfg_);
         nav_.start(x_, y_, ep.goal_x, ep.goal_y);
-        ctx_.log.info("step {}: session {} episode {}: test after {} learning episodes, to ({:.2f}, {:.2f}) m",
-                      n, session_id_, ep.index, ep.learning_done, ep.goal_x, ep.goal_y);
+        ctx_.log.info("step {}: session {} episode {}: test after {} learning episodes, to ({:.2f}, {:.2f}) m", n,
+                      session_id_, ep.index, ep.learning_done, ep.goal_x, ep.goal_y);
         break;
       case P::kConverged:
         phase_ = estimation::LearnPhase::PHASE_CONVERGED;
@@ -317,9 +318,9 @@ class Navigator::Impl {
     if (learning) {
       if (session_->record(o.v_ref - e.vx(), o.omega_ref - e.omega(), o.goal_reached, e.x(), e.y(), e.theta())) {
         const auto& res = *session_->last_result();
-        ctx_.log.info("step {}: session {} episode {} ({}) done: {} steps, MSE v {:.5g} omega {:.5g}{}", n,
-                      session_id_, res.episode.index, brains::to_string(res.episode.phase), res.steps, res.mse_v,
-                      res.mse_omega, res.goal_reached ? ", at its goal" : "");
+        ctx_.log.info("step {}: session {} episode {} ({}) done: {} steps, MSE v {:.5g} omega {:.5g}{}", n, session_id_,
+                      res.episode.index, brains::to_string(res.episode.phase), res.steps, res.mse_v, res.mse_omega,
+                      res.goal_reached ? ", at its goal" : "");
         begin_episode(session_->episode());
       }
       return;
@@ -327,8 +328,8 @@ class Navigator::Impl {
     if (goal_id_ != 0) state_.save(goal_id_, n, nav_.state());
     if (o.goal_reached && !reached_logged_) {
       reached_logged_ = true;
-      ctx_.log.info("step {}: goal {} reached at t = {:.2f} s, distance {:.3f} m", n, goal_id_,
-                    e.stamp().sim_time(), o.distance_to_goal);
+      ctx_.log.info("step {}: goal {} reached at t = {:.2f} s, distance {:.3f} m", n, goal_id_, e.stamp().sim_time(),
+                    o.distance_to_goal);
       ctx_.status.set_mode(agents::AgentMode::MODE_IDLE, "goal " + std::to_string(goal_id_) + " reached");
     }
   }
@@ -361,7 +362,8 @@ class Navigator::Impl {
   bool reached_logged_ = false;
 };
 
-Navigator::Navigator(service::Context& ctx, std::optional<mission::Goal> initial, const brains::OnlineLearningParams& learn, const std::string& state_path)
+Navigator::Navigator(service::Context& ctx, std::optional<mission::Goal> initial,
+                     const brains::OnlineLearningParams& learn, const std::string& state_path)
     : impl_(std::make_unique<Impl>(ctx, std::move(initial), learn, state_path)) {}
 Navigator::~Navigator() = default;
 int Navigator::run() { return impl_->run(); }

@@ -24,10 +24,10 @@
 
 #include "agents_common.hpp"
 #include "marc/base/utc.hpp"
-#include "marc/brains/planner_ft.hpp"
 #include "marc/brains/memory_store.hpp"
 #include "marc/brains/monitor.hpp"
 #include "marc/brains/planner.hpp"
+#include "marc/brains/planner_ft.hpp"
 #include "marc/service/convert.hpp"
 #include "marc/service/step_guard.hpp"
 #include "marc/train/controller_check.hpp"
@@ -41,18 +41,19 @@ class Planner::Impl {
   Impl(service::Context& ctx, const PlannerArgs& a)
       : ctx_(ctx),
         a_(a),
-        strength_(a.strength > 0 ? a.strength
-                                 : ctx.participant.qos().profile_for_topic(std::string(topics::kSystemConfig.name))
-                                       .ownership_strength),
+        strength_(
+            a.strength > 0
+                ? a.strength
+                : ctx.participant.qos().profile_for_topic(std::string(topics::kSystemConfig.name)).ownership_strength),
         hold_(ctx.opt.clock == service::ClockMode::kRealtime ? a.alarm_hold_ms : 0),
         loss_hold_(std::chrono::milliseconds(a.loss_hold_ms)),
         launch_(std::getenv("MARC_LAUNCH_ID") ? std::getenv("MARC_LAUNCH_ID") : ""),
         // Command sequence numbers go on from the last instance's: a restarted or standby planner
         // starts from the clock (microseconds), above anything an earlier instance sent, so
         // the agents' per-issuer inbox does not take its commands for old ones.
-        seq_(static_cast<std::uint64_t>(std::chrono::duration_cast<std::chrono::microseconds>(
-                                            std::chrono::system_clock::now().time_since_epoch())
-                                            .count())),
+        seq_(static_cast<std::uint64_t>(
+            std::chrono::duration_cast<std::chrono::microseconds>(std::chrono::system_clock::now().time_since_epoch())
+                .count())),
         store_(a.memory),
         cmd_w_(ctx.participant, std::string(topics::kAgentCommand.name)),
         config_w_(ctx.participant, std::string(topics::kSystemConfig.name), owned(topics::kSystemConfig.name)),
@@ -74,8 +75,7 @@ class Planner::Impl {
     if (ctx.opt.clock == service::ClockMode::kRealtime) {
       wheel_r_.emplace(ctx.participant, std::string(topics::kWheelCommand.name),
                        service::reader_qos(ctx.participant.qos(), topics::kWheelCommand.name, ctx.opt.clock),
-                       bus::ReaderHooks{},
-                       [this](const control::WheelCommand& c, const bus::SampleInfo&) {
+                       bus::ReaderHooks{}, [this](const control::WheelCommand& c, const bus::SampleInfo&) {
                          const auto k = static_cast<std::size_t>(c.wheel()) - 1;  // 1..4 at the edge
                          if (k < wheel_at_.size()) {
                            wheel_at_[k].store(Clock::now().time_since_epoch().count(), std::memory_order_relaxed);
@@ -136,10 +136,11 @@ class Planner::Impl {
     if (const auto late = Clock::now() - wake_; wake_ != Clock::time_point{} && late > std::chrono::milliseconds(200)) {
       const auto until = Clock::now() + late + std::chrono::milliseconds(500);
       loss_hold_.stretch(until);
-      ctx_.log.warn("step {}: this planner ran {} ms late (starved of the CPU or stopped): the leases it watches "
-                    "may all expire at once; a loss of a side is held {} ms",
-                    step_, std::chrono::duration_cast<std::chrono::milliseconds>(late).count(),
-                    std::chrono::duration_cast<std::chrono::milliseconds>(until - Clock::now()).count());
+      ctx_.log.warn(
+          "step {}: this planner ran {} ms late (starved of the CPU or stopped): the leases it watches "
+          "may all expire at once; a loss of a side is held {} ms",
+          step_, std::chrono::duration_cast<std::chrono::milliseconds>(late).count(),
+          std::chrono::duration_cast<std::chrono::milliseconds>(until - Clock::now()).count());
     }
     monitor::FaultVector f;
     bus::SampleInfo fi;
@@ -172,10 +173,11 @@ class Planner::Impl {
       handle(h.loss, h.loss.name + " lost");
     }
     for (const auto& h : held_again) {
-      ctx_.log.warn("step {}: {} still lost after the loss hold, but its side is still driven (wheel commands at "
-                    "the plant in the last {} ms: a hot standby, or an agent whose status lease lapsed): not a "
-                    "side without torque; held until the agent is back or the side is not driven",
-                    step_, h.loss.name, kDrivenMs);
+      ctx_.log.warn(
+          "step {}: {} still lost after the loss hold, but its side is still driven (wheel commands at "
+          "the plant in the last {} ms: a hot standby, or an agent whose status lease lapsed): not a "
+          "side without torque; held until the agent is back or the side is not driven",
+          step_, h.loss.name, kDrivenMs);
     }
     while (!held_fv_.empty() && held_fv_.front().due <= Clock::now()) {
       const auto h = held_fv_.front();
@@ -280,8 +282,8 @@ class Planner::Impl {
                                                        : Mode::kActive;
     pv.strength = static_cast<int>(peer_.ownership_strength());
     const auto since = std::chrono::duration_cast<std::chrono::milliseconds>(Clock::now() - started_);
-    const auto d = brains::arbitrate(active_, strength_, pv, [this] { return in_sync(); }, since,
-                                     std::chrono::milliseconds(a_.grace_ms), a_.peer);
+    const auto d = brains::arbitrate(
+        active_, strength_, pv, [this] { return in_sync(); }, since, std::chrono::milliseconds(a_.grace_ms), a_.peer);
     if (d.kind == brains::StandbyDecision::Kind::kTakeOver) take_over(d.why, d.from_peer);
     if (d.kind == brains::StandbyDecision::Kind::kStepDown) step_down(d.why);
   }
@@ -317,9 +319,10 @@ class Planner::Impl {
       if (agents_common::wire_id(c.id)) {
         out.push_back(std::move(c));
       } else {
-        ctx_.log.error("step 0: memory {}: controller id '{}' is not a number (1..4294967295): left out of M_s; "
-                       "give it a free number or delete it",
-                       a_.memory, c.id);
+        ctx_.log.error(
+            "step 0: memory {}: controller id '{}' is not a number (1..4294967295): left out of M_s; "
+            "give it a free number or delete it",
+            a_.memory, c.id);
       }
     }
     return out;
@@ -346,8 +349,8 @@ class Planner::Impl {
       ctx_.log.info("step 0: M_s was empty: stored controller 1 from {}", a_.controller_file);
     }
     planner_ = brains::Planner(st);
-    ctx_.log.info("step {}: memory {} (revision {}): {} controller(s), excluded sensors mask {:#x}", step_,
-                  a_.memory, store_.revision(), st.solutions.size(), excluded_mask());
+    ctx_.log.info("step {}: memory {} (revision {}): {} controller(s), excluded sensors mask {:#x}", step_, a_.memory,
+                  store_.revision(), st.solutions.size(), excluded_mask());
     for (const auto& s : st.solutions) publish_controller(s.id);
     publish_config();
     ctx_.status.set_mode(agents::AgentMode::MODE_RUNNING, "planning");
@@ -377,18 +380,20 @@ class Planner::Impl {
       return std::nullopt;
     }
     if (!rec) return std::nullopt;
-    const std::string what = std::string("stored mode ") + brains::to_string(rec->mode) + " (launch '" + rec->launch + "')";
+    const std::string what =
+        std::string("stored mode ") + brains::to_string(rec->mode) + " (launch '" + rec->launch + "')";
     if (a_.resume == "never" || (a_.resume == "auto" && (rec->launch.empty() || rec->launch != launch_))) {
       ctx_.log.info("step {}: {} not resumed: {}", step_, what,
-                    a_.resume == "never" ? std::string("--resume never")
-                                         : "this is launch '" + launch_ + "', a new mission (--resume always resumes it)");
+                    a_.resume == "never"
+                        ? std::string("--resume never")
+                        : "this is launch '" + launch_ + "', a new mission (--resume always resumes it)");
       return std::nullopt;
     }
-    ctx_.log.info("step {}: {} resumed: a restart{}", step_, what,
-                  rec->mode == brains::PlannerMode::kLearning && rec->order_seq != 0
-                      ? ", learning order " + std::to_string(rec->order_seq) + " of step " +
-                            std::to_string(rec->order_step)
-                      : std::string());
+    ctx_.log.info(
+        "step {}: {} resumed: a restart{}", step_, what,
+        rec->mode == brains::PlannerMode::kLearning && rec->order_seq != 0
+            ? ", learning order " + std::to_string(rec->order_seq) + " of step " + std::to_string(rec->order_step)
+            : std::string());
     return rec;
   }
 
@@ -398,9 +403,14 @@ class Planner::Impl {
   std::optional<brains::ModeRecord> peer_mode() const {
     brains::ModeRecord r;
     switch (peer_.mode()) {
-      case agents::AgentMode::MODE_SHUTDOWN: r.mode = brains::PlannerMode::kShutdown; break;
-      case agents::AgentMode::MODE_RUNNING: r.mode = brains::PlannerMode::kRunning; break;
-      default: return std::nullopt;
+      case agents::AgentMode::MODE_SHUTDOWN:
+        r.mode = brains::PlannerMode::kShutdown;
+        break;
+      case agents::AgentMode::MODE_RUNNING:
+        r.mode = brains::PlannerMode::kRunning;
+        break;
+      default:
+        return std::nullopt;
     }
     if (peer_.active_controller_id() != 0) {
       r.active_controller = std::to_string(peer_.active_controller_id());
@@ -524,9 +534,10 @@ class Planner::Impl {
     bool to_rules = true;
     if (ev.who == brains::LivenessEvent::Who::kControl && !alive &&
         loss_hold_.hold(planner_.state(), ev, Clock::now())) {
-      ctx_.log.warn("step {}: {} lost with its partner on the same side: held before the rules see it (its motor "
-                    "is zeroed by the plant's watchdog meanwhile)",
-                    step_, id);
+      ctx_.log.warn(
+          "step {}: {} lost with its partner on the same side: held before the rules see it (its motor "
+          "is zeroed by the plant's watchdog meanwhile)",
+          step_, id);
       to_rules = false;
     } else if (ev.who == brains::LivenessEvent::Who::kControl && alive) {
       if (const auto h = loss_hold_.cancel(ev.agent)) {
@@ -552,8 +563,12 @@ class Planner::Impl {
     const std::string who = "operator command " + std::to_string(c.seq()) + " from " + std::string(c.issuer());
     using K = agents::CommandKind;
     switch (c.kind()) {
-      case K::CMD_TASK_ENABLE: handle(brains::StartTask{}, who + ": start"); break;
-      case K::CMD_OPERATOR_RESET: handle(brains::OperatorReset{}, who + ": reset"); break;
+      case K::CMD_TASK_ENABLE:
+        handle(brains::StartTask{}, who + ": start");
+        break;
+      case K::CMD_OPERATOR_RESET:
+        handle(brains::OperatorReset{}, who + ": reset");
+        break;
       case K::CMD_LEARN:
         // The operator's budget holds for the learning order this request makes, if it makes one.
         if (c.time_budget() > 0.0) operator_budget_ = c.time_budget();
@@ -576,8 +591,8 @@ class Planner::Impl {
     if (!stamped || !window_guard_.admit(last_window_, f.window())) {
       if (!stamped) ++unstamped_;
       if (const auto k = unstamped_ + window_guard_.refused(); service::worth_logging(k)) {
-        ctx_.log.warn("step {}: fault vector of window {} (stamp step {}) refused: {} ({} so far)", step_,
-                      f.window(), f.stamp().step(),
+        ctx_.log.warn("step {}: fault vector of window {} (stamp step {}) refused: {} ({} so far)", step_, f.window(),
+                      f.stamp().step(),
                       stamped ? "more than " + std::to_string(agents_common::kMaxWindowJump) + " windows after " +
                                     std::to_string(last_window_.value_or(0))
                               : std::string("not stamped with its window's last step"),
@@ -612,11 +627,17 @@ class Planner::Impl {
     if (s.role() != common::Role::ROLE_CONTROL || k < 0) return;
     brains::AgentStatus b = brains::AgentStatus::kIdle;
     switch (s.learning()) {
-      case agents::LearningStatus::LEARN_LEARNED: b = brains::AgentStatus::kLearned; break;
-      case agents::LearningStatus::LEARN_FAILED: b = brains::AgentStatus::kFailed; break;
-      case agents::LearningStatus::LEARN_LEARNING: b = brains::AgentStatus::kLearning; break;
-      default: b = s.mode() == agents::AgentMode::MODE_RUNNING ? brains::AgentStatus::kRunning
-                                                               : brains::AgentStatus::kIdle;
+      case agents::LearningStatus::LEARN_LEARNED:
+        b = brains::AgentStatus::kLearned;
+        break;
+      case agents::LearningStatus::LEARN_FAILED:
+        b = brains::AgentStatus::kFailed;
+        break;
+      case agents::LearningStatus::LEARN_LEARNING:
+        b = brains::AgentStatus::kLearning;
+        break;
+      default:
+        b = s.mode() == agents::AgentMode::MODE_RUNNING ? brains::AgentStatus::kRunning : brains::AgentStatus::kIdle;
     }
     if (b == learning_[static_cast<std::size_t>(k)]) return;
     learning_[static_cast<std::size_t>(k)] = b;
@@ -628,8 +649,9 @@ class Planner::Impl {
       return;
     }
     if (b == brains::AgentStatus::kLearned || b == brains::AgentStatus::kFailed) {
-      handle(brains::AgentStatusEvent{k, b}, id + " reports " + service::short_name(s.learning()) +
-                                                 (std::string(s.detail()).empty() ? "" : ": " + std::string(s.detail())));
+      handle(brains::AgentStatusEvent{k, b},
+             id + " reports " + service::short_name(s.learning()) +
+                 (std::string(s.detail()).empty() ? "" : ": " + std::string(s.detail())));
     }
   }
 
@@ -641,8 +663,10 @@ class Planner::Impl {
     // The learned topic keeps its history (TRANSIENT_LOCAL): a restarted planner also gets the
     // parts of sessions before the order in force.
     if (c.stamp().step() < order_step_) {
-      ctx_.log.debug("step {}: learned part {} of session {} from {} ignored: stamped at step {}, before the order "
-                     "of step {}", step_, c.part(), c.session(), from, c.stamp().step(), order_step_);
+      ctx_.log.debug(
+          "step {}: learned part {} of session {} from {} ignored: stamped at step {}, before the order "
+          "of step {}",
+          step_, c.part(), c.session(), from, c.stamp().step(), order_step_);
       return;
     }
     try {
@@ -659,8 +683,8 @@ class Planner::Impl {
         auto& parts = parts_[c.session()];
         parts[c.part() - 1u] = c;
         const auto have = std::count_if(parts.begin(), parts.end(), [](const auto& p) { return p.has_value(); });
-        ctx_.log.info("step {}: learned part {} of session {} from {} ({} of 4)", step_, c.part(), c.session(),
-                      from, have);
+        ctx_.log.info("step {}: learned part {} of session {} from {} ({} of 4)", step_, c.part(), c.session(), from,
+                      have);
         if (have < brains::kNumControlAgents) return;
         std::array<control::Controller, brains::kNumControlAgents> all;
         for (std::size_t k = 0; k < all.size(); ++k) all[k] = *parts[k];
@@ -685,11 +709,13 @@ class Planner::Impl {
   // train::check_controller, logged with its figures and its cost (the planner's pass waits).
   train::ControllerCheck simulated_test(const brains::Controller& c) {
     const auto t0 = std::chrono::steady_clock::now();
-    const train::ControllerCheck chk = train::check_controller(c);
+    train::ControllerCheck chk = train::check_controller(c);
     const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     if (chk.passed) {
-      ctx_.log.info("step {}: controller {} passed its simulated test: MSE v {:.4f}, omega {:.4f} over {} steps "
-                    "({:.0f} ms)", step_, c.id, chk.mse_v, chk.mse_omega, chk.steps, ms);
+      ctx_.log.info(
+          "step {}: controller {} passed its simulated test: MSE v {:.4f}, omega {:.4f} over {} steps "
+          "({:.0f} ms)",
+          step_, c.id, chk.mse_v, chk.mse_omega, chk.steps, ms);
     } else {
       ctx_.log.error("step {}: {} ({:.0f} ms)", step_, chk.message, ms);
     }
@@ -714,10 +740,14 @@ class Planner::Impl {
 
   static agents::AgentMode mode_of(brains::PlannerMode m) {
     switch (m) {
-      case brains::PlannerMode::kRunning: return agents::AgentMode::MODE_RUNNING;
-      case brains::PlannerMode::kLearning: return agents::AgentMode::MODE_LEARNING;
-      case brains::PlannerMode::kShutdown: return agents::AgentMode::MODE_SHUTDOWN;
-      default: return agents::AgentMode::MODE_IDLE;
+      case brains::PlannerMode::kRunning:
+        return agents::AgentMode::MODE_RUNNING;
+      case brains::PlannerMode::kLearning:
+        return agents::AgentMode::MODE_LEARNING;
+      case brains::PlannerMode::kShutdown:
+        return agents::AgentMode::MODE_SHUTDOWN;
+      default:
+        return agents::AgentMode::MODE_IDLE;
     }
   }
 
@@ -771,13 +801,26 @@ class Planner::Impl {
           ctx_.status.set_active_controller(ac.controller_id());  // a standby mirrors it before taking back
           break;
         }
-        case AK::kTaskEnable: command(CK::CMD_TASK_ENABLE, common::Role::ROLE_CONTROL, a); break;
-        case AK::kTaskDisable: command(CK::CMD_TASK_DISABLE, common::Role::ROLE_CONTROL, a); break;
-        case AK::kSafeShutdown: command(CK::CMD_SHUTDOWN, common::Role::ROLE_CONTROL, a); break;
-        case AK::kStartLearning: learning_order(a); break;
-        case AK::kEnableMonitor: command(CK::CMD_MONITOR_ENABLE, common::Role::ROLE_MONITOR, a); break;
-        case AK::kDisableMonitor: command(CK::CMD_MONITOR_DISABLE, common::Role::ROLE_MONITOR, a); break;
-        case AK::kSetSensorR: break;  // saved above, published below
+        case AK::kTaskEnable:
+          command(CK::CMD_TASK_ENABLE, common::Role::ROLE_CONTROL, a);
+          break;
+        case AK::kTaskDisable:
+          command(CK::CMD_TASK_DISABLE, common::Role::ROLE_CONTROL, a);
+          break;
+        case AK::kSafeShutdown:
+          command(CK::CMD_SHUTDOWN, common::Role::ROLE_CONTROL, a);
+          break;
+        case AK::kStartLearning:
+          learning_order(a);
+          break;
+        case AK::kEnableMonitor:
+          command(CK::CMD_MONITOR_ENABLE, common::Role::ROLE_MONITOR, a);
+          break;
+        case AK::kDisableMonitor:
+          command(CK::CMD_MONITOR_DISABLE, common::Role::ROLE_MONITOR, a);
+          break;
+        case AK::kSetSensorR:
+          break;  // saved above, published below
         case AK::kStoreController:
           if (!learned_ || learned_->id != a.controller_id) {
             ctx_.log.error("step {}: no learned controller {} to store", step_, a.controller_id);
@@ -787,7 +830,9 @@ class Planner::Impl {
             publish_controller(a.controller_id);  // before kSendController names it
           }
           break;
-        case AK::kAwaitOperator: ctx_.log.warn("step {}: waiting for an operator reset", step_); break;
+        case AK::kAwaitOperator:
+          ctx_.log.warn("step {}: waiting for an operator reset", step_);
+          break;
       }
     }
     if (config_changed) publish_config();
@@ -883,8 +928,8 @@ class Planner::Impl {
     monitor::FaultVector f;
     Clock::time_point due;
   };
-  std::deque<HeldVector> held_fv_;  // alarms waiting for hold_ (and the vectors behind them)
-  std::string launch_;  // MARC_LAUNCH_ID
+  std::deque<HeldVector> held_fv_;    // alarms waiting for hold_ (and the vectors behind them)
+  std::string launch_;                // MARC_LAUNCH_ID
   const pid_t parent_ = ::getppid();  // the launcher's PID while it lives
   std::uint64_t seq_;
   brains::ModeRecord saved_mode_;                   // what the store holds (as far as this instance wrote it)
@@ -912,10 +957,10 @@ class Planner::Impl {
   static constexpr int kDrivenMs = 100;  // the plant's motor watchdog is 30 ms
   std::array<std::atomic<Clock::rep>, brains::kNumControlAgents> wheel_at_{};
   std::optional<bus::Reader<control::WheelCommand>> wheel_r_;
-  agents_common::CommandInbox inbox_;           // operator commands to the planner
-  std::optional<double> operator_budget_;       // of an operator's learning order
+  agents_common::CommandInbox inbox_;                      // operator commands to the planner
+  std::optional<double> operator_budget_;                  // of an operator's learning order
   brains::CommandTracker<agents::AgentCommand> commands_;  // sent, not yet acknowledged by all
-  std::optional<brains::Controller> learned_;  // the last learning result, until stored
+  std::optional<brains::Controller> learned_;              // the last learning result, until stored
   std::map<std::uint32_t, std::array<std::optional<control::Controller>, brains::kNumControlAgents>> parts_;
   std::array<brains::AgentStatus, brains::kNumControlAgents> learning_{};
   std::optional<std::uint32_t> last_window_;
@@ -926,8 +971,7 @@ class Planner::Impl {
   std::uint32_t config_version_ = 0, active_version_ = 0;
 };
 
-Planner::Planner(service::Context& ctx, const PlannerArgs& a)
-    : impl_(std::make_unique<Impl>(ctx, a)) {}
+Planner::Planner(service::Context& ctx, const PlannerArgs& a) : impl_(std::make_unique<Impl>(ctx, a)) {}
 Planner::~Planner() = default;
 int Planner::run() { return impl_->run(); }
 void Planner::pass() { impl_->pass(); }

@@ -117,8 +117,7 @@ class Plant::Impl {
       for (const auto& f : plant::thesis_case_faults(c, a.delay_steps, a.fault_start)) {
         world_.faults().add(f);
       }
-      ctx.log.info("step 0: preset faults of thesis case {} ({} faults)", plant::to_string(c),
-                   world_.faults().size());
+      ctx.log.info("step 0: preset faults of thesis case {} ({} faults)", plant::to_string(c), world_.faults().size());
     }
   }
 
@@ -148,13 +147,13 @@ class Plant::Impl {
         "summary: steps {}, sim time {:.2f} s, watchdog zeroed {} wheel-steps, lockstep timeouts {}, "
         "overruns {}, faults injected {} refused {}, rejected samples {}, late commands {}, commands for "
         "future steps {}, invalid commands {}, outputs refused {}",
-        world_.output().step, world_.output().time, watchdog_wheel_steps_, lockstep_timeouts_,
-        overruns_, injected_, refused_, service::rejected_of(cmd_r_, inj_r_), late_commands_, future_commands_,
+        world_.output().step, world_.output().time, watchdog_wheel_steps_, lockstep_timeouts_, overruns_, injected_,
+        refused_, service::rejected_of(cmd_r_, inj_r_), late_commands_, future_commands_,
         world_.invalid_action_count() + world_.clamped_action_count(), refused_outputs_);
     const auto& t = world_.output().truth;
     std::printf("plant: final step %lld x %.17g y %.17g theta %.17g vx %.17g omega %.17g\n",
-                static_cast<long long>(world_.output().step), t[plant::kX], t[plant::kY],
-                t[plant::kTheta], t[plant::kVx], t[plant::kOmega]);
+                static_cast<long long>(world_.output().step), t[plant::kX], t[plant::kY], t[plant::kTheta],
+                t[plant::kVx], t[plant::kOmega]);
     std::fflush(stdout);
     return rc;
   }
@@ -166,8 +165,7 @@ class Plant::Impl {
     return c;
   }
   bool done() const {
-    return ctx_.stopping() ||
-           (a_.max_steps && static_cast<std::uint64_t>(world_.output().step) >= a_.max_steps);
+    return ctx_.stopping() || (a_.max_steps && static_cast<std::uint64_t>(world_.output().step) >= a_.max_steps);
   }
 
   // Commands and injections that arrived.
@@ -220,8 +218,8 @@ class Plant::Impl {
     }
     if (conv.request->clear) {
       const int n = world_.faults().clear_target(conv.request->spec.target);
-      const std::string what = "cleared " + std::to_string(n) + " fault(s) on " +
-                               std::string(plant::to_string(conv.request->spec.target));
+      const std::string what =
+          "cleared " + std::to_string(n) + " fault(s) on " + std::string(plant::to_string(conv.request->spec.target));
       ctx_.log.info("step {}: {} (injection {})", step, what, f.id());
       answer(f.id(), step, mission::FaultOutcome::OUTCOME_APPLIED, 0, what);
       return;
@@ -233,13 +231,12 @@ class Plant::Impl {
     }
     ++injected_;
     const std::string what =
-        std::string(plant::to_string(s.kind)) + " on " + std::string(plant::to_string(s.target)) +
-        " from step " + std::to_string(s.start_step) +
+        std::string(plant::to_string(s.kind)) + " on " + std::string(plant::to_string(s.target)) + " from step " +
+        std::to_string(s.start_step) +
         (f.start_time() > 0 ? " (t >= " + shortest(f.start_time()) + " s)" : std::string()) + " (" +
-        (s.duration_steps ? std::to_string(s.duration_steps) + " steps" : std::string("permanent")) +
-        ")";
-    ctx_.log.info("step {}: fault {}, magnitude {}, delay {} (injection {})", step, what, s.magnitude,
-                  s.delay_steps, f.id());
+        (s.duration_steps ? std::to_string(s.duration_steps) + " steps" : std::string("permanent")) + ")";
+    ctx_.log.info("step {}: fault {}, magnitude {}, delay {} (injection {})", step, what, s.magnitude, s.delay_steps,
+                  f.id());
     answer(f.id(), step, mission::FaultOutcome::OUTCOME_APPLIED, s.start_step, what);
   }
 
@@ -262,10 +259,11 @@ class Plant::Impl {
 
   void report_latency(double wall_s) {
     const auto steps = static_cast<double>(world_.output().step > 0 ? world_.output().step - 1 : 0);
-    ctx_.log.info("timing: {} steps in {:.3f} s of wall time ({:.0f} steps/s); control path (sensors published -> "
-                  "4 commands back) p50 {:.0f} us p99 {:.0f} us max {:.0f} us over {} steps, missed periods {}",
-                  world_.output().step, wall_s, wall_s > 0 ? steps / wall_s : 0.0, latency_->percentile(0.5),
-                  latency_->percentile(0.99), latency_->max_us(), latency_->count(), latency_->missed());
+    ctx_.log.info(
+        "timing: {} steps in {:.3f} s of wall time ({:.0f} steps/s); control path (sensors published -> "
+        "4 commands back) p50 {:.0f} us p99 {:.0f} us max {:.0f} us over {} steps, missed periods {}",
+        world_.output().step, wall_s, wall_s > 0 ? steps / wall_s : 0.0, latency_->percentile(0.5),
+        latency_->percentile(0.99), latency_->max_us(), latency_->count(), latency_->missed());
     ctx_.log.info("timing: longest gap between two commands of wheel 1..4: {:.1f} {:.1f} {:.1f} {:.1f} ms",
                   max_gap_ms_[0], max_gap_ms_[1], max_gap_ms_[2], max_gap_ms_[3]);
     if (a_.latency_json.empty()) return;
@@ -388,8 +386,7 @@ class Plant::Impl {
     if (zeroed) {
       ++lockstep_timeouts_;
       if (zeroed != watchdog_mask_) {
-        ctx_.log.warn("step {}: lockstep timeout ({} ms): wheels mask {:#x} get 0", n,
-                      a_.lockstep_timeout_ms, zeroed);
+        ctx_.log.warn("step {}: lockstep timeout ({} ms): wheels mask {:#x} get 0", n, a_.lockstep_timeout_ms, zeroed);
       }
     } else if (watchdog_mask_) {
       ctx_.log.info("step {}: all four wheel commands back", n);
@@ -409,8 +406,8 @@ class Plant::Impl {
   // delivery), and the deadlines of the step in progress, which may be a newer one than at the
   // last wake-up (a listener's pass stepped meanwhile).
   int run_lockstep() {
-    const auto start_by = Clock::now() + std::chrono::duration_cast<Clock::duration>(
-                                             std::chrono::duration<double>(a_.start_timeout_s));
+    const auto start_by =
+        Clock::now() + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(a_.start_timeout_s));
     {
       service::Drive::Pass p(ctx_.drive);
       step_began_ = Clock::now();
@@ -429,9 +426,10 @@ class Plant::Impl {
         if (now >= timeout) {
           const std::uint8_t have = have_mask(static_cast<std::uint64_t>(n));
           if (n == 0) {
-            ctx_.log.error("step 0: no complete set of wheel commands within {} s (have mask {:#x}); "
-                           "is a controller running on this domain with --clock lockstep?",
-                           a_.start_timeout_s, have);
+            ctx_.log.error(
+                "step 0: no complete set of wheel commands within {} s (have mask {:#x}); "
+                "is a controller running on this domain with --clock lockstep?",
+                a_.start_timeout_s, have);
             return 3;
           }
           advance(have);
@@ -471,10 +469,12 @@ class Plant::Impl {
       std::this_thread::sleep_until(next);
     }
     const auto& t = world_.output().truth;
-    ctx_.log.info("step {}: stop requested at {:.2f} m/s: the rover {} with zero torque in {} steps, at ({:.2f}, {:.2f}) m",
-                  world_.output().step, v0, at_rest() ? "is at rest" : "is NOT at rest (5 s passed)",
-                  world_.output().step - from, t[plant::kX], t[plant::kY]);
-    ctx_.status.set_mode(agents::AgentMode::MODE_STOPPED, at_rest() ? "stopped: rover at rest" : "stopped: rover moving");
+    ctx_.log.info(
+        "step {}: stop requested at {:.2f} m/s: the rover {} with zero torque in {} steps, at ({:.2f}, {:.2f}) m",
+        world_.output().step, v0, at_rest() ? "is at rest" : "is NOT at rest (5 s passed)", world_.output().step - from,
+        t[plant::kX], t[plant::kY]);
+    ctx_.status.set_mode(agents::AgentMode::MODE_STOPPED,
+                         at_rest() ? "stopped: rover at rest" : "stopped: rover moving");
     ctx_.status.publish_now();
   }
 
@@ -499,8 +499,8 @@ class Plant::Impl {
         }
       }
       if (mask != watchdog_mask_) {
-        ctx_.log.info("step {}: watchdog ({} ms): wheels zeroed mask {:#x} (was {:#x})",
-                      world_.output().step, a_.watchdog_ms, mask, watchdog_mask_);
+        ctx_.log.info("step {}: watchdog ({} ms): wheels zeroed mask {:#x} (was {:#x})", world_.output().step,
+                      a_.watchdog_ms, mask, watchdog_mask_);
       }
       watchdog_mask_ = mask;
       step_with(u);
@@ -544,8 +544,7 @@ class Plant::Impl {
   std::unique_ptr<LatencyMeter> latency_ = std::make_unique<LatencyMeter>();  // 80 kB: not on the stack
 };
 
-Plant::Plant(service::Context& ctx, const PlantArgs& a)
-    : impl_(std::make_unique<Impl>(ctx, a)) {}
+Plant::Plant(service::Context& ctx, const PlantArgs& a) : impl_(std::make_unique<Impl>(ctx, a)) {}
 Plant::~Plant() = default;
 int Plant::run() { return impl_->run(); }
 

@@ -48,9 +48,10 @@ ControllerInputs::Due ControllerInputs::poll() {
 
 void ControllerInputs::log_resumed(spdlog::logger& log) {
   if (const auto r = backlog_.take_resumed()) {
-    log.warn("step {}: this process did not run for {} ms (stopped, or starved of the CPU): {} stale input(s) of "
-             "the backlog left unanswered ({} so far)",
-             step(), r->gap.count(), r->skipped, backlog_.skipped());
+    log.warn(
+        "step {}: this process did not run for {} ms (stopped, or starved of the CPU): {} stale input(s) of "
+        "the backlog left unanswered ({} so far)",
+        step(), r->gap.count(), r->skipped, backlog_.skipped());
   }
 }
 

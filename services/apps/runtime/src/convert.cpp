@@ -35,9 +35,7 @@ plant::SensorFrame sensor_frame(const sensors::PlantTick& t) {
   return f;
 }
 
-plant::SensorModule to_plant(common::SensorModule m) {
-  return static_cast<plant::SensorModule>(static_cast<int>(m));
-}
+plant::SensorModule to_plant(common::SensorModule m) { return static_cast<plant::SensorModule>(static_cast<int>(m)); }
 
 FaultConversion to_fault_request(const mission::FaultInjection& f, std::int64_t current_step) {
   using K = mission::FaultKind;
@@ -48,16 +46,36 @@ FaultConversion to_fault_request(const mission::FaultInjection& f, std::int64_t 
                               " is unknown; valid: " + short_names<mission::FaultTarget>()};
   }
   switch (f.kind()) {
-    case K::FAULT_CLEAR: r.clear = true; return {r, {}};
-    case K::FAULT_SENSOR_OFF: r.spec.kind = plant::FaultKind::kSensorOff; break;
-    case K::FAULT_SENSOR_STUCK: r.spec.kind = plant::FaultKind::kSensorStuck; break;
-    case K::FAULT_SENSOR_BIAS: r.spec.kind = plant::FaultKind::kSensorBias; break;
-    case K::FAULT_SENSOR_NOISE: r.spec.kind = plant::FaultKind::kSensorNoise; break;
-    case K::FAULT_SENSOR_DROPOUT: r.spec.kind = plant::FaultKind::kSensorDropout; break;
-    case K::FAULT_MOTOR_OFF: r.spec.kind = plant::FaultKind::kMotorOff; break;
-    case K::FAULT_MOTOR_STUCK: r.spec.kind = plant::FaultKind::kMotorStuck; break;
-    case K::FAULT_MOTOR_GAIN: r.spec.kind = plant::FaultKind::kMotorLoss; break;
-    case K::FAULT_ACTUATOR_DELAY: r.spec.kind = plant::FaultKind::kActuatorDelay; break;
+    case K::FAULT_CLEAR:
+      r.clear = true;
+      return {r, {}};
+    case K::FAULT_SENSOR_OFF:
+      r.spec.kind = plant::FaultKind::kSensorOff;
+      break;
+    case K::FAULT_SENSOR_STUCK:
+      r.spec.kind = plant::FaultKind::kSensorStuck;
+      break;
+    case K::FAULT_SENSOR_BIAS:
+      r.spec.kind = plant::FaultKind::kSensorBias;
+      break;
+    case K::FAULT_SENSOR_NOISE:
+      r.spec.kind = plant::FaultKind::kSensorNoise;
+      break;
+    case K::FAULT_SENSOR_DROPOUT:
+      r.spec.kind = plant::FaultKind::kSensorDropout;
+      break;
+    case K::FAULT_MOTOR_OFF:
+      r.spec.kind = plant::FaultKind::kMotorOff;
+      break;
+    case K::FAULT_MOTOR_STUCK:
+      r.spec.kind = plant::FaultKind::kMotorStuck;
+      break;
+    case K::FAULT_MOTOR_GAIN:
+      r.spec.kind = plant::FaultKind::kMotorLoss;
+      break;
+    case K::FAULT_ACTUATOR_DELAY:
+      r.spec.kind = plant::FaultKind::kActuatorDelay;
+      break;
     default:
       return {std::nullopt, "kind " + std::to_string(static_cast<int>(f.kind())) +
                                 " is unknown; valid: " + short_names<mission::FaultKind>()};
@@ -68,9 +86,10 @@ FaultConversion to_fault_request(const mission::FaultInjection& f, std::int64_t 
   if (r.spec.kind == plant::FaultKind::kActuatorDelay) {
     const double k = f.magnitude();
     if (k != std::floor(k) || k < 0 || k > plant::kMaxDelaySteps) {
-      return {std::nullopt, "actuator_delay: magnitude is the delay in control periods, an integer "
-                            "0.." + std::to_string(plant::kMaxDelaySteps) + "; got " +
-                                std::to_string(k)};
+      return {std::nullopt,
+              "actuator_delay: magnitude is the delay in control periods, an integer "
+              "0.." +
+                  std::to_string(plant::kMaxDelaySteps) + "; got " + std::to_string(k)};
     }
     r.spec.delay_steps = static_cast<int>(k);
   } else {

@@ -8,18 +8,15 @@
 
 namespace marc::service {
 
-Outcome wait_for_goal(bus::Participant& p, ClockMode clock,
-                      std::optional<std::pair<double, double>> goal,
+Outcome wait_for_goal(bus::Participant& p, ClockMode clock, std::optional<std::pair<double, double>> goal,
                       std::chrono::milliseconds timeout, const std::function<bool()>& stop) {
   using Clock = std::chrono::steady_clock;
   bus::Waker waker;
   StopSignal::Scoped attached(&waker);
   bus::Reader<estimation::Reference> ref_r(p, std::string(topics::kReference.name),
-                                           reader_qos(p.qos(), topics::kReference.name, clock),
-                                           {&waker, {}});
+                                           reader_qos(p.qos(), topics::kReference.name, clock), {&waker, {}});
   bus::Reader<sensors::GroundTruth> truth_r(p, std::string(topics::kGroundTruth.name),
-                                            reader_qos(p.qos(), topics::kGroundTruth.name, clock),
-                                            {&waker, {}});
+                                            reader_qos(p.qos(), topics::kGroundTruth.name, clock), {&waker, {}});
   bus::Reader<mission::Goal> goal_r(p, std::string(topics::kGoal.name), {&waker, {}});
   bus::Reader<monitor::FaultVector> fv_r(p, std::string(topics::kFaultVector.name), {&waker, {}});
   bus::Reader<agents::AgentCommand> cmd_r(p, std::string(topics::kAgentCommand.name), {&waker, {}});
@@ -49,8 +46,8 @@ Outcome wait_for_goal(bus::Participant& p, ClockMode clock,
     estimation::Reference r;
     while (ref_r.take(r)) {
       // A learning session's test goals are not the mission's.
-      const bool session = r.phase() == estimation::LearnPhase::PHASE_LEARN ||
-                           r.phase() == estimation::LearnPhase::PHASE_TEST;
+      const bool session =
+          r.phase() == estimation::LearnPhase::PHASE_LEARN || r.phase() == estimation::LearnPhase::PHASE_TEST;
       if (r.goal_reached() && !session && !reached && goal) reached = r;
     }
     monitor::FaultVector f;
@@ -88,8 +85,9 @@ Outcome wait_for_goal(bus::Participant& p, ClockMode clock,
       const double err = std::hypot(last.x() - goal->first, last.y() - goal->second);  // a claim has a goal
       if (err <= tolerance + kReachedTruthMargin) break;
       ++o.refused_claims;
-      std::fprintf(stderr, "mission: a reference claimed the goal reached at %.2f s (step %llu) with the rover "
-                           "%.2f m from it (accepted within %.2f m): refused\n",
+      std::fprintf(stderr,
+                   "mission: a reference claimed the goal reached at %.2f s (step %llu) with the rover "
+                   "%.2f m from it (accepted within %.2f m): refused\n",
                    reached->stamp().sim_time(), static_cast<unsigned long long>(reached->stamp().step()), err,
                    tolerance + kReachedTruthMargin);
       reached.reset();
@@ -115,8 +113,8 @@ std::string outcome_header() {
 
 std::string scenario_header() {
   char b[200];
-  std::snprintf(b, sizeof b, "%s %-12s %-10s %-26s %-8s", outcome_header().c_str(), "detected at",
-                "by", "planner action", "shutdown");
+  std::snprintf(b, sizeof b, "%s %-12s %-10s %-26s %-8s", outcome_header().c_str(), "detected at", "by",
+                "planner action", "shutdown");
   return b;
 }
 
@@ -124,8 +122,8 @@ std::string scenario_row(const Outcome& o) {
   char d[32] = "-", b[320];
   if (o.first_alarm_time >= 0) std::snprintf(d, sizeof d, "%.2f s", o.first_alarm_time);
   std::snprintf(b, sizeof b, "%s %-12s %-10s %-26s %-8s", outcome_row(o).c_str(), d,
-                o.alarm_networks.empty() ? "-" : o.alarm_networks.c_str(),
-                o.actions.empty() ? "-" : o.actions.c_str(), o.shutdown ? "yes" : "no");
+                o.alarm_networks.empty() ? "-" : o.alarm_networks.c_str(), o.actions.empty() ? "-" : o.actions.c_str(),
+                o.shutdown ? "yes" : "no");
   return b;
 }
 

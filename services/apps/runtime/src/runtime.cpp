@@ -28,8 +28,7 @@ void BusOptions::add_to(CLI::App& app) {
 }
 
 std::shared_ptr<const bus::QosFile> BusOptions::load_qos() const {
-  return std::make_shared<bus::QosFile>(
-      bus::QosFile::load(qos_file.empty() ? bus::QosFile::default_path() : qos_file));
+  return std::make_shared<bus::QosFile>(bus::QosFile::load(qos_file.empty() ? bus::QosFile::default_path() : qos_file));
 }
 
 std::unique_ptr<bus::Participant> BusOptions::connect(const std::string& name) const {
@@ -132,8 +131,7 @@ int serve(Context& ctx, const std::function<void()>& pass, std::chrono::millisec
 ClockMode parse_clock(std::string_view s, std::string_view origin) {
   if (s == "realtime") return ClockMode::kRealtime;
   if (s == "lockstep") return ClockMode::kLockstep;
-  throw bus::ConfigError(std::string(origin) + ": '" + std::string(s) +
-                         "' is not a clock; use realtime | lockstep");
+  throw bus::ConfigError(std::string(origin) + ": '" + std::string(s) + "' is not a clock; use realtime | lockstep");
 }
 
 namespace {
@@ -230,8 +228,7 @@ std::string host_name() {
 }
 }  // namespace
 
-StatusReporter::StatusReporter(bus::Participant& p, const Options& o,
-                               std::chrono::milliseconds period)
+StatusReporter::StatusReporter(bus::Participant& p, const Options& o, std::chrono::milliseconds period)
     : w_(p, std::string(topics::kAgentStatus.name)), period_(period) {
   s_.agent_id(o.agent_id);
   s_.role(o.role);
@@ -284,7 +281,8 @@ void StatusReporter::tick(std::chrono::steady_clock::time_point now) {
 
 void StatusReporter::publish_now() {
   s_.heartbeat(s_.heartbeat() + 1);
-  if (!w_.write(s_)) spdlog::error("{}: status refused (a field out of range), not published", s_.agent_id().to_string());
+  if (!w_.write(s_))
+    spdlog::error("{}: status refused (a field out of range), not published", s_.agent_id().to_string());
   dirty_ = false;
 }
 
@@ -297,8 +295,7 @@ common::Stamp stamp_of(std::uint64_t step) {
 }
 
 int run(int argc, char** argv, std::string_view description, Options& opt,
-        const std::function<void(CLI::App&)>& add_options,
-        const std::function<int(Context&)>& body) {
+        const std::function<void(CLI::App&)>& add_options, const std::function<int(Context&)>& body) {
   StopSignal::install();  // before any DDS thread: they inherit the blocked mask
   CLI::App app{std::string(description)};
   show_defaults(app);
@@ -310,10 +307,10 @@ int run(int argc, char** argv, std::string_view description, Options& opt,
                  "thread, no hand-off; default: $MARC_DELIVERY, else listener)");
   app.add_option("--name", opt.agent_id, "agent id in marc/agents/status")->capture_default_str();
   app.add_option("--seed", opt.seed, "scenario seed")->capture_default_str();
-  app.add_option("--log-level", opt.log_level, "trace | debug | info | warn | error")
-      ->capture_default_str();
+  app.add_option("--log-level", opt.log_level, "trace | debug | info | warn | error")->capture_default_str();
   if (add_options) add_options(app);
-  const std::string program = argc > 0 ? std::string(argv[0]).substr(std::string(argv[0]).find_last_of('/') + 1) : "marc";
+  const std::string program =
+      argc > 0 ? std::string(argv[0]).substr(std::string(argv[0]).find_last_of('/') + 1) : "marc";
   app.set_version_flag("--version", program + " " + MARC_VERSION + " (" + bus::vendor_versions() + ")");
   app.footer(kExitTable);
   try {

@@ -110,7 +110,7 @@ struct Player::Impl {
         // recorder's reader asked.
         const bool offered = !md("offered_reliability").empty();
         auto rel = md(offered ? "offered_reliability" : "reliability") == "reliable" ? bus::Reliability::kReliable
-                                                                                    : bus::Reliability::kBestEffort;
+                                                                                     : bus::Reliability::kBestEffort;
         auto dur = md(offered ? "offered_durability" : "durability") == "transient_local"
                        ? bus::Durability::kTransientLocal
                        : bus::Durability::kVolatile;
@@ -207,8 +207,8 @@ PlaySummary Player::play(bus::Participant& part, bus::Waker& waker) {
   const auto& st = m.reader->statistics();
   const std::uint64_t bag_start = st.message_start_time;
   const std::uint64_t from = bag_start + static_cast<std::uint64_t>(a.start_s * 1e9);
-  const std::uint64_t to = a.end_s > 0 ? bag_start + static_cast<std::uint64_t>(a.end_s * 1e9)
-                                       : std::numeric_limits<std::uint64_t>::max();
+  const std::uint64_t to =
+      a.end_s > 0 ? bag_start + static_cast<std::uint64_t>(a.end_s * 1e9) : std::numeric_limits<std::uint64_t>::max();
   PlaySummary s;
   // A progress line every 5 s of wall time (progress_every; a long recording played at its rate was silent for
   // minutes): recording time reached of the span selected, messages so far.
@@ -230,8 +230,8 @@ PlaySummary Player::play(bus::Participant& part, bus::Waker& waker) {
         t0 = msg.log_time;
         wall0 = Clock::now();
       }
-      const auto due = wall0 + std::chrono::nanoseconds(static_cast<std::int64_t>(
-                                   static_cast<double>(msg.log_time - t0) / a.rate));
+      const auto due =
+          wall0 + std::chrono::nanoseconds(static_cast<std::int64_t>(static_cast<double>(msg.log_time - t0) / a.rate));
       while (Clock::now() < due && !m.stopped()) waker.wait_until(due);
       if (m.stopped()) return false;
       Played& p = *it->second;

@@ -153,8 +153,12 @@ class Sink {
 
 struct Recorder::Impl {
   Impl(bus::Participant& p, RecorderOptions o, bus::Waker* w)
-      : part(p), opt(std::move(o)), waker(w), sink(opt.out, opt.split, opt.writer),
-        own_vendor(bus::to_string(p.vendor())), started(format_time(static_cast<std::uint64_t>(bus::now_ns()))) {}
+      : part(p),
+        opt(std::move(o)),
+        waker(w),
+        sink(opt.out, opt.split, opt.writer),
+        own_vendor(bus::to_string(p.vendor())),
+        started(format_time(static_cast<std::uint64_t>(bus::now_ns()))) {}
 
   bus::Participant& part;
   RecorderOptions opt;

@@ -15,5 +15,4 @@ namespace marc::detail {
 }
 }  // namespace marc::detail
 
-#define MARC_CHECK(cond) \
-  ((cond) ? static_cast<void>(0) : ::marc::detail::check_failed(#cond, __FILE__, __LINE__))
+#define MARC_CHECK(cond) ((cond) ? static_cast<void>(0) : ::marc::detail::check_failed(#cond, __FILE__, __LINE__))

@@ -25,8 +25,6 @@ inline void show_defaults(CLI::App& app) { app.option_defaults()->always_capture
 
 // --help and --version print and give 0; every other parse error (CLI11's own codes 105, 106,
 // 109, ...) prints CLI11's message and gives kExitUsage.
-inline int exit_of(const CLI::App& app, const CLI::ParseError& e) {
-  return app.exit(e) == 0 ? kExitOk : kExitUsage;
-}
+inline int exit_of(const CLI::App& app, const CLI::ParseError& e) { return app.exit(e) == 0 ? kExitOk : kExitUsage; }
 
 }  // namespace marc

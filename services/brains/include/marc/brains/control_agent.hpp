@@ -21,10 +21,10 @@
 namespace marc::brains {
 
 struct LearnerParams {
-  double rate = 0.05;        // alpha, backprop learning rate
-  double momentum = 0.5;     // momentum on the weight increments (§5.2)
-  double sigma = 0.2;        // exploration std of the Gaussian policy (normalised torque)
-  double init_scale = 0.1;   // initial weights uniform in [-init_scale, init_scale]
+  double rate = 0.05;                  // alpha, backprop learning rate
+  double momentum = 0.5;               // momentum on the weight increments (§5.2)
+  double sigma = 0.2;                  // exploration std of the Gaussian policy (normalised torque)
+  double init_scale = 0.1;             // initial weights uniform in [-init_scale, init_scale]
   bool scale_by_reward_delta = false;  // multiply the step by delta_r (literal eq. 4.6)
 };
 

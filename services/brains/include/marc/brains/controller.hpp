@@ -20,8 +20,8 @@ using FaultSignature = std::array<int, kFaultVectorSize>;
 inline constexpr FaultSignature kNoFaults{1, 1, 1, 1, 1, 1, 1};  // the default mode
 
 struct ControllerTopology {
-  int inputs = kPolicyInputs;     // incl. bias
-  int hidden = kPolicyHidden;     // per agent
+  int inputs = kPolicyInputs;  // incl. bias
+  int hidden = kPolicyHidden;  // per agent
   int outputs = kNumControlAgents;
   std::string hidden_layout = "per_agent";  // each agent owns a 5-4-1 net
   friend bool operator==(const ControllerTopology&, const ControllerTopology&) = default;

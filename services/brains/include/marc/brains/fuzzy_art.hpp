@@ -18,11 +18,11 @@
 namespace marc::brains {
 
 struct FuzzyArtParams {
-  std::size_t num_features = 1;     // M (the complement-coded input has 2M entries)
-  double alpha = 0.001;             // choice parameter (> 0, small: prefer the tightest box)
-  double rho = 0.75;                // vigilance in (0, 1]
-  double beta = 1.0;                // learning rate in (0, 1]
-  std::size_t max_categories = 8;   // committed categories at most
+  std::size_t num_features = 1;    // M (the complement-coded input has 2M entries)
+  double alpha = 0.001;            // choice parameter (> 0, small: prefer the tightest box)
+  double rho = 0.75;               // vigilance in (0, 1]
+  double beta = 1.0;               // learning rate in (0, 1]
+  std::size_t max_categories = 8;  // committed categories at most
 };
 
 inline constexpr int kNoCategory = -1;  // "network full, input unlike every category"

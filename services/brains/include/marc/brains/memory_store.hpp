@@ -30,8 +30,8 @@ struct StopRecord {
   std::string time;
   std::string launch;  // MARC_LAUNCH_ID ("" without one)
   std::uint64_t step = 0;
-  std::string mode;    // the planner's mode then (idle, running, learning, shutdown; standby)
-  std::string cause;   // e.g. "signal 15 (Terminated); its launcher is gone (parent 4711 -> 1)"
+  std::string mode;   // the planner's mode then (idle, running, learning, shutdown; standby)
+  std::string cause;  // e.g. "signal 15 (Terminated); its launcher is gone (parent 4711 -> 1)"
 };
 inline constexpr std::size_t kStopsKept = 100;  // the journal's oldest rows beyond go
 
@@ -45,8 +45,7 @@ class MemoryStore {
   MemoryStore& operator=(MemoryStore&&) = delete;
 
   // Atomically: write M_r, optionally add/replace one controller, bump the revision.
-  [[nodiscard]] StoreStatus commit(const ResourceMemory& resources,
-                                   const Controller* controller = nullptr) {
+  [[nodiscard]] StoreStatus commit(const ResourceMemory& resources, const Controller* controller = nullptr) {
     return write(&resources, controller, nullptr);
   }
   // Atomically, each part when given: M_r, one controller, the planner's mode record.

@@ -49,19 +49,18 @@ inline constexpr std::size_t kNumEncoders = 4;
 inline constexpr std::size_t kNumGpsChannels = 3;  // E, N, U position [m]
 inline constexpr std::size_t kNumInsChannels = 4;  // E, N, U position [m], heading [rad]
 // Channel order: enc1..4, gps E/N/U, ins E/N/U/heading.
-inline constexpr std::size_t kNumMonitorChannels =
-    kNumEncoders + kNumGpsChannels + kNumInsChannels;
+inline constexpr std::size_t kNumMonitorChannels = kNumEncoders + kNumGpsChannels + kNumInsChannels;
 
 // Index of each network in the fault vector.
 enum class MonitorNetwork : std::uint8_t { kEnc1, kEnc2, kEnc3, kEnc4, kGps, kIns, kUnc };
 
 // One time step of monitor input.
 struct MonitorSample {
-  std::array<double, kNumEncoders> encoder{};     // wheel angular speeds [rad/s]
-  std::array<double, kNumGpsChannels> gps{};      // GPS position [m]
-  std::array<double, kNumInsChannels> ins{};      // INS position [m] and heading [rad]
-  double e_v = 0.0;                               // v_ref - v_x [m/s]
-  double e_omega = 0.0;                           // omega_ref - omega [rad/s]
+  std::array<double, kNumEncoders> encoder{};  // wheel angular speeds [rad/s]
+  std::array<double, kNumGpsChannels> gps{};   // GPS position [m]
+  std::array<double, kNumInsChannels> ins{};   // INS position [m] and heading [rad]
+  double e_v = 0.0;                            // v_ref - v_x [m/s]
+  double e_omega = 0.0;                        // omega_ref - omega [rad/s]
   // The reference asks the rover to stand still at this step (v_ref = omega_ref = 0: no goal
   // yet, or at the goal).
   bool standstill_asked = false;
@@ -98,12 +97,10 @@ enum class FeatureKind { kMeanAbsDetail, kMeanDetail };
 
 struct MonitorConfig {
   // Sensor networks (6) and the unmodelled-fault network: 2 features each.
-  FuzzyArtParams sensor_art{.num_features = 2, .alpha = 0.001, .rho = 0.75, .beta = 1.0,
-                            .max_categories = 16};
+  FuzzyArtParams sensor_art{.num_features = 2, .alpha = 0.001, .rho = 0.75, .beta = 1.0, .max_categories = 16};
   // rho 0.6 (not the sensors' 0.75): fault-free plant runs span a wide box (start transient,
   // cruising, stopping, standing still; docs/brains.md "Monitor on the plant").
-  FuzzyArtParams unmodelled_art{.num_features = 2, .alpha = 0.001, .rho = 0.60, .beta = 1.0,
-                                .max_categories = 16};
+  FuzzyArtParams unmodelled_art{.num_features = 2, .alpha = 0.001, .rho = 0.60, .beta = 1.0, .max_categories = 16};
   FeatureKind feature = FeatureKind::kMeanAbsDetail;
   bool detrend = true;
   NoiseEstimator noise_estimator = NoiseEstimator::kHaarLevel1;
@@ -114,12 +111,12 @@ struct MonitorConfig {
   // Per-channel reference noise level sigma_ref (0 = calibrate on the first window).
   std::array<double, kNumMonitorChannels> sigma_ref{};
   // Floor for calibrated sigma_ref, same order (units of the channel).
-  std::array<double, kNumMonitorChannels> sigma_floor{
-      0.05, 0.05, 0.05, 0.05, 0.02, 0.02, 0.02, 0.01, 0.01, 0.01, 0.001};
+  std::array<double, kNumMonitorChannels> sigma_floor{0.05, 0.05, 0.05, 0.05, 0.02, 0.02,
+                                                      0.02, 0.01, 0.01, 0.01, 0.001};
   // Unmodelled network a = MSE / (MSE + mse_ref). Fault-free plant windows reach MSE(v) 0.35
   // (m/s)^2 and MSE(omega) 1.0 (rad/s)^2 (start transient), a no-torque side 1.7 .. 35.
-  double mse_ref_v = 0.5;       // (m/s)^2: 0.71 m/s rms maps to 0.5
-  double mse_ref_omega = 5.0;   // (rad/s)^2: 2.2 rad/s rms maps to 0.5
+  double mse_ref_v = 0.5;      // (m/s)^2: 0.71 m/s rms maps to 0.5
+  double mse_ref_omega = 5.0;  // (rad/s)^2: 2.2 rad/s rms maps to 0.5
   // A window with less tracking error than the unmodelled network's default mode allows
   // (a_v and a_omega each at most the default box's upper edge) is answered 1 (default) and not
   // learned, whatever its distance from the box (a deviation from the thesis, on by default,
@@ -226,7 +223,7 @@ class Monitor {
   MonitorConfig config_;
   bool enabled_ = true;
   bool calibrated_ = false;
-  std::uint8_t excluded_ = 0;        // sensor modules the estimator does not use
+  std::uint8_t excluded_ = 0;            // sensor modules the estimator does not use
   bool reconfigured_in_window_ = false;  // the excluded mask changed during the current window
   bool last_isolated_ = false;
   bool last_without_task_ = false;

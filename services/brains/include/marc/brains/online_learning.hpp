@@ -42,26 +42,25 @@ LearnerParams trained_learner_params();
 // Polyak-Ruppert iterate averaging as brains::Trainer does it: the plain mean over the first
 // `window` learning episodes, then an exponential average with weight 1/window.
 // episode: 1-based count of learning episodes so far (1: avg = w).
-void polyak_update(AgentNetwork::Weights& avg, const AgentNetwork::Weights& w, int episode,
-                   int window);
+void polyak_update(AgentNetwork::Weights& avg, const AgentNetwork::Weights& w, int episode, int window);
 
 struct OnlineLearningParams {
-  int horizon = 1000;         // steps per learning episode (10 s)
-  int test_horizon = 3000;    // at most this many steps per test episode
-  int test_every = 2;         // learning episodes between tests
-  bool test_first = true;     // test the starting controller before exploring
-  double xi_v = 0.04;         // (m/s)^2 test MSE thresholds (marc train's)
-  double xi_omega = 0.16;     // (rad/s)^2
-  double time_budget = 100.0; // s of sim time for the whole session
-  int max_episodes = 1000;    // learning episodes
-  double v_ref_max = 3.0;     // m/s (Table 6.3)
+  int horizon = 1000;          // steps per learning episode (10 s)
+  int test_horizon = 3000;     // at most this many steps per test episode
+  int test_every = 2;          // learning episodes between tests
+  bool test_first = true;      // test the starting controller before exploring
+  double xi_v = 0.04;          // (m/s)^2 test MSE thresholds (marc train's)
+  double xi_omega = 0.16;      // (rad/s)^2
+  double time_budget = 100.0;  // s of sim time for the whole session
+  int max_episodes = 1000;     // learning episodes
+  double v_ref_max = 3.0;      // m/s (Table 6.3)
   double omega_ref_max = std::numbers::pi;
   double zero_reference_probability = 0.2;
   double test_distance_min = 5.0;   // m
   double test_distance_max = 15.0;  // m
   double test_bearing_max = std::numbers::pi / 2;
   int average_episodes = 100;
-  double ts = 0.01;           // s per step
+  double ts = 0.01;  // s per step
   std::uint64_t seed = 1;
 };
 
@@ -73,11 +72,11 @@ const char* to_string(OnlinePhase p);
 
 struct OnlineEpisode {
   OnlinePhase phase = OnlinePhase::kLearn;
-  int index = 0;           // 1-based, learning and test episodes together
-  int learning_done = 0;   // learning episodes finished before this one
-  double v_ref = 0.0;      // learning: held references
+  int index = 0;          // 1-based, learning and test episodes together
+  int learning_done = 0;  // learning episodes finished before this one
+  double v_ref = 0.0;     // learning: held references
   double omega_ref = 0.0;
-  double goal_x = 0.0;     // test: end position [m]
+  double goal_x = 0.0;  // test: end position [m]
   double goal_y = 0.0;
 };
 
@@ -122,7 +121,7 @@ class OnlineSession {
   OnlineEpisode ep_;
   std::optional<OnlineEpisodeResult> last_, last_test_;
   int learning_done_ = 0;
-  long steps_ = 0;           // steps of the whole session
+  long steps_ = 0;  // steps of the whole session
   int ep_steps_ = 0;
   double sv_ = 0.0, sw_ = 0.0;
   std::string why_;
@@ -136,16 +135,15 @@ class OnlineLearner {
   OnlineLearner(int index, const LearnerParams& params, std::uint64_t seed);
 
   // Starts a session from these weights (a stored controller) or, without, from random ones.
-  void begin(std::uint32_t session, const std::optional<AgentNetwork::Weights>& start,
-             int average_episodes);
+  void begin(std::uint32_t session, const std::optional<AgentNetwork::Weights>& start, int average_episodes);
   std::uint32_t session() const { return session_; }
 
   // One step: the announced episode/phase of this step's reference, the raw state and errors.
   // Returns the action a_t (unfiltered). kConverged / kFailed: the session's end (executes the
   // result, or 0 on failure). Episode changes reset the learner's step memory and, after a
   // learning episode, update the average.
-  double step(std::uint32_t episode, OnlinePhase phase, double v_x, double omega, double e_v,
-              double e_omega, const StateRanges& ranges = {});
+  double step(std::uint32_t episode, OnlinePhase phase, double v_x, double omega, double e_v, double e_omega,
+              const StateRanges& ranges = {});
 
   // The result: the averaged weights (the starting ones when nothing was explored).
   AgentNetwork::Weights result() const;

@@ -61,18 +61,18 @@ enum class AgentStatus : std::uint8_t { kIdle, kRunning, kLearning, kLearned, kF
 struct PlannerState {
   PlannerMode mode = PlannerMode::kIdle;
   ResourceMemory resources;
-  std::vector<ControllerSummary> solutions;  // M_s index, oldest first
-  std::string active_controller;             // "" = none
+  std::vector<ControllerSummary> solutions;   // M_s index, oldest first
+  std::string active_controller;              // "" = none
   FaultSignature current_faults = kNoFaults;  // what learning was ordered for
-  int learning_attempts = 0;                 // for the current fault
+  int learning_attempts = 0;                  // for the current fault
   int max_learning_attempts = 1;
   // Relearn guard: a learned controller that the unmodelled network rejects within
   // kRelearnWindows windows of being put in did not solve the fault. After max_relearns such
   // controllers in a row the fault is unlearnable: safe shutdown (instead of a relearn loop,
   // seen once in a chaos soak: each resumed controller raised f_unc again).
-  int relearns = 0;               // learned controllers in a row rejected soon after
+  int relearns = 0;  // learned controllers in a row rejected soon after
   int max_relearns = 2;
-  int windows_on_learned = -1;    // windows since the latest learned controller went in (-1: none)
+  int windows_on_learned = -1;  // windows since the latest learned controller went in (-1: none)
   std::array<AgentStatus, kNumControlAgents> agents{};
   // Failure detector (liveliness of the agents' status writers): which control agents are
   // lost now, and whether fault detection (the monitor) is there.
@@ -85,23 +85,23 @@ struct PlannerState {
 };
 
 // ---- events -----------------------------------------------------------------------------------
-struct StartTask {};                 // operator: run the task
-struct FaultVectorEvent {            // monitor output
+struct StartTask {};       // operator: run the task
+struct FaultVectorEvent {  // monitor output
   FaultSignature f = kNoFaults;
   std::uint64_t window_index = 0;
-  std::uint64_t end_step = 0;        // last step of the window (0: unknown)
+  std::uint64_t end_step = 0;  // last step of the window (0: unknown)
 };
-struct LearningResult {              // from the control agents (g1 + controller)
+struct LearningResult {  // from the control agents (g1 + controller)
   bool success = false;
   std::optional<Controller> controller;
   std::string detail;
 };
-struct AgentStatusEvent {            // g1 learning_status of one agent
+struct AgentStatusEvent {  // g1 learning_status of one agent
   int agent = 0;
   AgentStatus status = AgentStatus::kIdle;
 };
-struct OperatorReset {};             // operator: clear latches, leave shutdown
-struct LearnRequest {                // operator: learn a controller for the current state now
+struct OperatorReset {};  // operator: clear latches, leave shutdown
+struct LearnRequest {     // operator: learn a controller for the current state now
   std::string why;
 };
 // The liveliness of an agent changed (its status writer's lease expired, or it is back).
@@ -154,15 +154,15 @@ ModeRecord mode_record(const PlannerState& s, const ModeRecord& order = {});
 struct Resume {
   ModeRecord record;
 };
-using PlannerEvent = std::variant<StartTask, FaultVectorEvent, LearningResult, AgentStatusEvent,
-                                  OperatorReset, LearnRequest, LivenessEvent, Resume>;
+using PlannerEvent = std::variant<StartTask, FaultVectorEvent, LearningResult, AgentStatusEvent, OperatorReset,
+                                  LearnRequest, LivenessEvent, Resume>;
 
 // ---- actions ----------------------------------------------------------------------------------
 enum class ActionKind : std::uint8_t {
-  kSendController,   // controller_id to the control agents ("" = start from scratch)
-  kTaskEnable,       // g2: (re)start / resume the task
-  kTaskDisable,      // g3: save parameters and stop the task
-  kSetSensorR,       // module, value: estimator measurement noise R of a sensor module
+  kSendController,  // controller_id to the control agents ("" = start from scratch)
+  kTaskEnable,      // g2: (re)start / resume the task
+  kTaskDisable,     // g3: save parameters and stop the task
+  kSetSensorR,      // module, value: estimator measurement noise R of a sensor module
   kEnableMonitor,
   kDisableMonitor,
   kStartLearning,    // controller_id = starting point ("" = none)
@@ -189,8 +189,7 @@ struct Decision {
 
 // Closest stored controller to the fault vector f (see the file comment); nullopt when M_s is
 // empty.
-std::optional<ControllerSummary> closest_controller(const std::vector<ControllerSummary>& ms,
-                                                    const FaultSignature& f);
+std::optional<ControllerSummary> closest_controller(const std::vector<ControllerSummary>& ms, const FaultSignature& f);
 
 const char* to_string(ActionKind k);
 const char* to_string(PlannerMode m);
@@ -228,8 +227,8 @@ class LossHold {
   using Time = std::chrono::steady_clock::time_point;
   struct Held {
     LivenessEvent loss;
-    Time since;  // noticed
-    Time due;    // given to the rules then, unless the agent is back
+    Time since;           // noticed
+    Time due;             // given to the rules then, unless the agent is back
     bool driven = false;  // held again at least once because its side was still driven
   };
   // Which wheels still get commands at the plant, wheel index 0..3 (the caller's evidence: a

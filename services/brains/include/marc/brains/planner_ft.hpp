@@ -25,10 +25,10 @@ using SteadyTime = std::chrono::steady_clock::time_point;
 // What this instance knows of its peer (the other planner of the pair) from its status.
 struct PeerView {
   enum class Mode { kStarting, kStandby, kLearning, kActive };
-  bool seen = false;   // a status sample of the peer arrived once
-  bool lost = false;   // its status writer's liveliness is gone
+  bool seen = false;  // a status sample of the peer arrived once
+  bool lost = false;  // its status writer's liveliness is gone
   Mode mode = Mode::kStarting;
-  int strength = 0;    // the ownership strength it reports
+  int strength = 0;  // the ownership strength it reports
 };
 
 struct StandbyDecision {
@@ -44,8 +44,7 @@ struct StandbyDecision {
 // passive one takes the role back from a weaker active peer only when it has mirrored the
 // peer's state (`in_sync`, asked only then: it reads the memory) and the peer is not in a
 // learning session.
-StandbyDecision arbitrate(bool active, int own_strength, const PeerView& peer,
-                          const std::function<bool()>& in_sync,
+StandbyDecision arbitrate(bool active, int own_strength, const PeerView& peer, const std::function<bool()>& in_sync,
                           std::chrono::milliseconds since_start, std::chrono::milliseconds grace,
                           const std::string& peer_name);
 
@@ -69,8 +68,7 @@ class LivenessTracker {
   };
 
   // A status sample of `id` from `writer` (the caller leaves out its own).
-  std::optional<Event> sample(const std::string& id, Role role, const WriterId& writer,
-                              std::uint32_t pid) {
+  std::optional<Event> sample(const std::string& id, Role role, const WriterId& writer, std::uint32_t pid) {
     auto& w = writers_[writer];
     w.id = id;
     w.role = role;

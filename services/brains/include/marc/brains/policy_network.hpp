@@ -37,18 +37,15 @@ using PolicyInput = Eigen::Matrix<double, kPolicyInputs, 1>;
 // test MSE 1.09 -> 1.1..2.3 with Table 6.3, 1.09 -> 0.02..0.04 with +-1; docs/brains.md).
 // Larger errors saturate at +-1, i.e. full authority. thesis_table_6_3() gives the printed set.
 struct StateRanges {
-  double v_x = 3.0;                        // m/s
-  double omega = std::numbers::pi;         // rad/s
-  double e_v = 1.0;                        // m/s
-  double e_omega = 1.0;                    // rad/s
-  static StateRanges thesis_table_6_3() {
-    return {3.0, std::numbers::pi, 6.0, 2.0 * std::numbers::pi};
-  }
+  double v_x = 3.0;                 // m/s
+  double omega = std::numbers::pi;  // rad/s
+  double e_v = 1.0;                 // m/s
+  double e_omega = 1.0;             // rad/s
+  static StateRanges thesis_table_6_3() { return {3.0, std::numbers::pi, 6.0, 2.0 * std::numbers::pi}; }
 };
 
 // s = [1, v_x / R_v, omega / R_w, e_v / R_ev, e_omega / R_ew], each clamped to [-1, 1].
-PolicyInput normalize_state(double v_x, double omega, double e_v, double e_omega,
-                            const StateRanges& ranges = {});
+PolicyInput normalize_state(double v_x, double omega, double e_v, double e_omega, const StateRanges& ranges = {});
 
 class AgentNetwork {
  public:

@@ -13,21 +13,21 @@
 namespace marc::brains {
 
 struct SyntheticSensorConfig {
-  double v_mean = 2.0;            // m/s
-  double v_amp = 0.6;             // m/s, speed variation amplitude
-  double v_period = 23.0;         // s
-  double omega_amp = 0.3;         // rad/s
-  double omega_period = 17.0;     // s
-  double encoder_noise = 0.5;     // rad/s white
-  double encoder_bias = 0.2;      // rad/s random constant (eq. 6.19)
-  double gps_white = 0.3;         // m
-  double gps_gm_sigma = 0.5;      // m, Gauss-Markov steady-state std
-  double gps_tau = 37.0;          // s
-  double ins_white = 0.1;         // m
-  double ins_walk = 0.002;        // m per sqrt(step)
-  double heading_noise = 0.01;    // rad
-  double tracking_noise = 0.05;   // m/s and rad/s white tracking error
-  double ts = 0.01;               // s
+  double v_mean = 2.0;           // m/s
+  double v_amp = 0.6;            // m/s, speed variation amplitude
+  double v_period = 23.0;        // s
+  double omega_amp = 0.3;        // rad/s
+  double omega_period = 17.0;    // s
+  double encoder_noise = 0.5;    // rad/s white
+  double encoder_bias = 0.2;     // rad/s random constant (eq. 6.19)
+  double gps_white = 0.3;        // m
+  double gps_gm_sigma = 0.5;     // m, Gauss-Markov steady-state std
+  double gps_tau = 37.0;         // s
+  double ins_white = 0.1;        // m
+  double ins_walk = 0.002;       // m per sqrt(step)
+  double heading_noise = 0.01;   // rad
+  double tracking_noise = 0.05;  // m/s and rad/s white tracking error
+  double ts = 0.01;              // s
 };
 
 class SyntheticSensors {

@@ -27,10 +27,10 @@ struct EnvObservation {
 };
 
 struct EpisodeSpec {
-  bool test = false;        // controller-test episode (the environment may run its own
-                            // reference generator, e.g. the kinematic loop)
-  double v_ref = 0.0;       // m/s
-  double omega_ref = 0.0;   // rad/s
+  bool test = false;       // controller-test episode (the environment may run its own
+                           // reference generator, e.g. the kinematic loop)
+  double v_ref = 0.0;      // m/s
+  double omega_ref = 0.0;  // rad/s
   std::uint64_t seed = 0;
 };
 
@@ -46,9 +46,9 @@ class Environment {
 inline constexpr int kMaxReferenceDraws = 1000;
 
 struct TrainerParams {
-  int horizon = 4000;          // steps per learning episode (40 s)
-  int test_horizon = 1000;     // steps per test episode
-  int min_steps = 10;          // no early termination before this many steps
+  int horizon = 4000;       // steps per learning episode (40 s)
+  int test_horizon = 1000;  // steps per test episode
+  int min_steps = 10;       // no early termination before this many steps
   bool terminate_on_reach = true;
   double eps_v = 0.02;         // m/s
   double eps_omega = 0.02;     // rad/s
@@ -64,27 +64,27 @@ struct TrainerParams {
   // tests run the averaged policy and the team holds it when train() returns. The learner
   // itself keeps exploring from its raw weights. 0 = off (the tested policy is the raw one).
   int average_episodes = 0;
-  int max_episodes = 200;      // learning episodes before giving up
+  int max_episodes = 200;  // learning episodes before giving up
   int test_every = 5;
-  int test_episodes = 3;       // averaged per test
+  int test_episodes = 3;  // averaged per test
   std::uint64_t seed = 1;
 };
 
 struct EpisodeRecord {
-  int index = 0;               // learning-episode count when it ran
+  int index = 0;  // learning-episode count when it ran
   bool test = false;
   int steps = 0;
   double mse_v = 0.0;
   double mse_omega = 0.0;
   double v_ref = 0.0;
   double omega_ref = 0.0;
-  bool reached = false;        // |e| below eps at the end
+  bool reached = false;  // |e| below eps at the end
 };
 
 struct TrainingResult {
   bool converged = false;
   int learning_episodes = 0;
-  double test_mse_v = 0.0;      // last test
+  double test_mse_v = 0.0;  // last test
   double test_mse_omega = 0.0;
   std::vector<EpisodeRecord> curve;  // all episodes in order (learning and test)
 };

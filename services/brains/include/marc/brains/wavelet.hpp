@@ -42,11 +42,10 @@ std::size_t idwt_length(std::size_t l, std::size_t taps, Extension ext);
 
 // One analysis step: ca = (x * dec_lo) downsampled, cd = (x * dec_hi) downsampled.
 // ca.size() == cd.size() == dwt_length(x.size()). Symmetric: y[o] = sum_j h[j] x_ext[2o+1-j].
-void dwt(const WaveletFilters& f, Extension ext, std::span<const double> x, std::span<double> ca,
-         std::span<double> cd);
+void dwt(const WaveletFilters& f, Extension ext, std::span<const double> x, std::span<double> ca, std::span<double> cd);
 // One synthesis step; writes out.size() <= idwt_length(ca.size()) samples (pywt.idwt truncated).
-void idwt(const WaveletFilters& f, Extension ext, std::span<const double> ca,
-          std::span<const double> cd, std::span<double> out);
+void idwt(const WaveletFilters& f, Extension ext, std::span<const double> ca, std::span<const double> cd,
+          std::span<double> out);
 
 // Multilevel decomposition of a fixed-length signal: pywt.wavedec(x, wavelet, mode, level)
 // and pywt.waverec(coeffs)[:n]. For n = 64, db4, symmetric, 4 levels: detail lengths are
@@ -82,7 +81,7 @@ class MultilevelDwt {
   int levels_;
   Extension ext_;
   const WaveletFilters* filters_;
-  std::vector<std::size_t> offset_;  // block b = [offset_[b], offset_[b+1]), b 0 = cA_L
+  std::vector<std::size_t> offset_;           // block b = [offset_[b], offset_[b+1]), b 0 = cA_L
   std::vector<std::size_t> length_at_level_;  // signal length entering level l (index l-1)
   std::vector<double> coeffs_;
   std::vector<double> work_a_;
@@ -90,7 +89,7 @@ class MultilevelDwt {
 };
 
 enum class NoiseEstimator {
-  kHaarLevel1,  // MATLAB ddencmp('den','wv',x): median|cD1| of a level-1 db1 decomposition
+  kHaarLevel1,    // MATLAB ddencmp('den','wv',x): median|cD1| of a level-1 db1 decomposition
   kDetailLevel1,  // median|cD1| of the analysing wavelet (db4) itself
 };
 
@@ -104,8 +103,7 @@ struct DenoiseResult {
 // approximation, reconstruct.
 class WaveletDenoiser {
  public:
-  explicit WaveletDenoiser(std::size_t n, int levels = 4,
-                           NoiseEstimator estimator = NoiseEstimator::kHaarLevel1,
+  explicit WaveletDenoiser(std::size_t n, int levels = 4, NoiseEstimator estimator = NoiseEstimator::kHaarLevel1,
                            Extension ext = Extension::kSymmetric);
 
   // clean.size() == x.size() == n. Does not allocate.
@@ -116,8 +114,8 @@ class WaveletDenoiser {
  private:
   NoiseEstimator estimator_;
   MultilevelDwt dwt_;
-  std::vector<double> d1_;       // level-1 details for the noise estimate
-  std::vector<double> a1_;       // scratch approximation of the noise-estimate step
+  std::vector<double> d1_;  // level-1 details for the noise estimate
+  std::vector<double> a1_;  // scratch approximation of the noise-estimate step
 };
 
 // Median of v (v is reordered). MATLAB convention: mean of the two middle values for even n.

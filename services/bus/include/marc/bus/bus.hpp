@@ -52,37 +52,37 @@ struct Guid {
 enum class InstanceState { kAlive, kDisposed, kNoWriters };
 
 struct SampleInfo {
-  bool valid_data = true;                  // false: an instance-state change, no data
+  bool valid_data = true;  // false: an instance-state change, no data
   InstanceState instance_state = InstanceState::kAlive;
-  std::int64_t source_timestamp_ns = 0;    // writer's clock (UNIX epoch)
-  std::int64_t reception_timestamp_ns = 0; // our clock, when the backend handed it over
+  std::int64_t source_timestamp_ns = 0;     // writer's clock (UNIX epoch)
+  std::int64_t reception_timestamp_ns = 0;  // our clock, when the backend handed it over
   Guid writer;
 };
 
 enum class EventKind {
-  kPublicationMatched,    // writer: a reader matched/unmatched
-  kSubscriptionMatched,   // reader: a writer matched/unmatched
-  kLivelinessChanged,     // reader: a writer became alive / not alive
-  kLivelinessLost,        // writer: we failed to assert liveliness
+  kPublicationMatched,   // writer: a reader matched/unmatched
+  kSubscriptionMatched,  // reader: a writer matched/unmatched
+  kLivelinessChanged,    // reader: a writer became alive / not alive
+  kLivelinessLost,       // writer: we failed to assert liveliness
   kRequestedDeadlineMissed,
   kOfferedDeadlineMissed,
   kSampleLost,
-  kSampleRejected,        // by DDS resource limits
+  kSampleRejected,  // by DDS resource limits
   kIncompatibleQos,
-  kInvalidSample,         // by our edge: undecodable (cdr_check / the vendor's decoder, detail
-                          // starts "undecodable: ") or invalid (marc::types::validate)
+  kInvalidSample,  // by our edge: undecodable (cdr_check / the vendor's decoder, detail
+                   // starts "undecodable: ") or invalid (marc::types::validate)
 };
 std::string_view to_string(EventKind k);
 
 struct Event {
   EventKind kind;
   std::string topic;
-  std::int32_t total = 0;     // cumulative count of this event kind
-  std::int32_t current = 0;   // matched count, or alive writers
-  std::int32_t change = 0;    // +1 / -1 for matched and alive changes
-  std::int32_t not_alive = 0; // liveliness: writers known but not alive
-  Guid remote;                // the writer/reader concerned, when the vendor says
-  std::string detail;         // e.g. the validation problem
+  std::int32_t total = 0;      // cumulative count of this event kind
+  std::int32_t current = 0;    // matched count, or alive writers
+  std::int32_t change = 0;     // +1 / -1 for matched and alive changes
+  std::int32_t not_alive = 0;  // liveliness: writers known but not alive
+  Guid remote;                 // the writer/reader concerned, when the vendor says
+  std::string detail;          // e.g. the validation problem
 };
 using EventHandler = std::function<void(const Event&)>;
 
@@ -165,8 +165,8 @@ class BytesWriter {
 };
 
 struct ReaderHooks {
-  Waker* waker = nullptr;   // notified on data and on every event
-  EventHandler on_event;    // called on the vendor's listener thread
+  Waker* waker = nullptr;  // notified on data and on every event
+  EventHandler on_event;   // called on the vendor's listener thread
   // Called on the vendor's listener thread when samples are available (before the waker).
   // The in-listener delivery path: Reader<T> with a SampleHandler takes and hands over each
   // sample here, with no thread hand-off (see docs/bus.md, "Delivery paths").
@@ -179,8 +179,8 @@ struct DiscoveredEndpoint {
   std::string type;
   Guid guid;
   Guid participant;
-  std::string participant_name;  // from participant user data (marc) or empty
-  std::string vendor;            // "fastdds", "cyclonedds", or "vendor 0x....": RTPS vendor id
+  std::string participant_name;                        // from participant user data (marc) or empty
+  std::string vendor;                                  // "fastdds", "cyclonedds", or "vendor 0x....": RTPS vendor id
   Reliability reliability = Reliability::kBestEffort;  // as the endpoint offers/requests
   Durability durability = Durability::kVolatile;
   Duration deadline = kInfinite;  // offered (writer) / requested (reader) period
@@ -189,7 +189,7 @@ struct DiscoveredEndpoint {
 struct ParticipantConfig {
   Vendor vendor = kDefaultVendor;
   int domain = 0;
-  std::string name = "marc";  // role/agent id; published in participant user data
+  std::string name = "marc";                    // role/agent id; published in participant user data
   std::optional<ParticipantSettings> settings;  // default: the QoS file's participant section
 };
 
@@ -207,8 +207,7 @@ class Participant {
   // Endpoints of other participants seen by discovery so far (topic list, topic hz, ...).
   virtual std::vector<DiscoveredEndpoint> discovered_endpoints() = 0;
   // See BytesWriter. Throws ConfigError on a backend that has none.
-  virtual std::unique_ptr<BytesWriter> create_bytes_writer(const TopicSpec& topic,
-                                                           const QosProfile& qos);
+  virtual std::unique_ptr<BytesWriter> create_bytes_writer(const TopicSpec& topic, const QosProfile& qos);
   // The QoS file this participant resolves topic profiles from.
   const QosFile& qos() const { return *qos_; }
 
@@ -220,8 +219,7 @@ class Participant {
 };
 
 // Creates a participant of the configured vendor. Throws ConfigError / std::runtime_error.
-std::unique_ptr<Participant> make_participant(const ParticipantConfig& cfg,
-                                              std::shared_ptr<const QosFile> qos);
+std::unique_ptr<Participant> make_participant(const ParticipantConfig& cfg, std::shared_ptr<const QosFile> qos);
 
 std::int64_t now_ns();  // UNIX epoch, the clock of SampleInfo timestamps
 
@@ -229,8 +227,8 @@ std::int64_t now_ns();  // UNIX epoch, the clock of SampleInfo timestamps
 // that vendor's backend does — the same checks, the same decoder — into `out`, the type's C++
 // object: false, with the reason in `why`, where such a reader would drop it as undecodable.
 // No participant and no network: the fuzz tests' entry to both backends' decoders.
-bool decode(Vendor vendor, const types::TypeEntry& type, const std::uint8_t* cdr,
-            std::size_t size, void* out, std::string* why = nullptr);
+bool decode(Vendor vendor, const types::TypeEntry& type, const std::uint8_t* cdr, std::size_t size, void* out,
+            std::string* why = nullptr);
 
 // ---- typed layer ----------------------------------------------------------------------
 struct ReaderStats {
@@ -323,10 +321,8 @@ class Reader {
     }
     if (on_sample_) deliver();  // what arrived (e.g. TRANSIENT_LOCAL history) before we were ready
   }
-  Reader(Participant& p, const std::string& topic, ReaderHooks hooks = {},
-         SampleHandler<T> on_sample = {})
-      : Reader(p, topic, p.qos().reader_profile_for_topic(topic), std::move(hooks),
-               std::move(on_sample)) {}
+  Reader(Participant& p, const std::string& topic, ReaderHooks hooks = {}, SampleHandler<T> on_sample = {})
+      : Reader(p, topic, p.qos().reader_profile_for_topic(topic), std::move(hooks), std::move(on_sample)) {}
   Reader(const Reader&) = delete;
   Reader& operator=(const Reader&) = delete;
   // No handler runs once this returns its first statement; then the backend's listener goes.

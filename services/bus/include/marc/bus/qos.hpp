@@ -66,13 +66,13 @@ struct QosProfile {
 
 // Participant-level, vendor-neutral transport and discovery settings.
 struct ParticipantSettings {
-  std::string interface = "lo";          // name of the one network interface to use
-  bool multicast = false;                // multicast discovery (false: unicast peers)
-  std::vector<std::string> peers{"127.0.0.1"};  // unicast discovery peers (IPv4)
-  Duration lease_duration = std::chrono::seconds(3);       // participant liveliness lease
+  std::string interface = "lo";                       // name of the one network interface to use
+  bool multicast = false;                             // multicast discovery (false: unicast peers)
+  std::vector<std::string> peers{"127.0.0.1"};        // unicast discovery peers (IPv4)
+  Duration lease_duration = std::chrono::seconds(3);  // participant liveliness lease
   Duration announcement_period = std::chrono::milliseconds(500);
   Duration heartbeat_period = std::chrono::milliseconds(100);  // reliable writers
-  int max_participants_per_host = 48;    // unicast port probing range (both vendors)
+  int max_participants_per_host = 48;                          // unicast port probing range (both vendors)
   // UDP socket receive buffer to ask for, in bytes (both vendors; the kernel caps it at
   // net.core.rmem_max). Cyclone's default is 1 MiB; Fast DDS 2.9 keeps the OS default
   // (208 KiB here), and a Fast DDS recorder of a lockstep run lost samples with it.

@@ -13,10 +13,10 @@
 namespace marc::bus {
 
 struct Offered {
-  int writers = 0;  // discovered writers of the topic
+  int writers = 0;                                     // discovered writers of the topic
   Reliability reliability = Reliability::kBestEffort;  // kReliable when every one is reliable
   Durability durability = Durability::kVolatile;       // kTransientLocal when every one keeps history
-  Duration deadline = kInfinite;  // the longest period offered (kInfinite when one offers none)
+  Duration deadline = kInfinite;                       // the longest period offered (kInfinite when one offers none)
   std::set<std::string> guids, vendors;
 };
 

@@ -44,9 +44,7 @@ struct TopicInfo {
 inline const std::vector<TopicInfo>& all() {
   static const std::vector<TopicInfo> list = [] {
     std::vector<TopicInfo> v;
-    auto add = [&v](auto t) {
-      v.push_back({t.name, types::Reflect<typename decltype(t)::Type>::kTypeName});
-    };
+    auto add = [&v](auto t) { v.push_back({t.name, types::Reflect<typename decltype(t)::Type>::kTypeName}); };
     add(kEncoder), add(kGps), add(kIns), add(kGroundTruth), add(kTick), add(kEstimate), add(kReference);
     add(kWheelCommand), add(kControllerMemory), add(kLearnedController), add(kActiveController);
     add(kAgentCommand), add(kAgentStatus), add(kFaultVector), add(kMonitorSnapshot), add(kGoal);

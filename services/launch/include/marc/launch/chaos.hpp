@@ -51,8 +51,8 @@ struct ChaosOptions {
   std::chrono::milliseconds duration{20000};  // kills are spread over [warmup, duration]
   std::chrono::milliseconds warmup{3000};     // from the start of the mission
   int kills = 4;
-  std::vector<std::string> only;              // process names to kill (empty: all eligible)
-  bool allow_shutdown = false;                // a safe shutdown is a correct end of this mission
+  std::vector<std::string> only;  // process names to kill (empty: all eligible)
+  bool allow_shutdown = false;    // a safe shutdown is a correct end of this mission
   // Network faults (marc chaos --net): the system runs with its hosts as network namespaces on
   // a hub that applies them (NetLab; a one-host system gets one namespace per process). Loss
   // and delay hold over [warmup, duration]; a partition starts at a seeded time in it.
@@ -120,7 +120,7 @@ struct KillRecord {
 };
 
 struct NetRecord {
-  std::string fault;  // as given
+  std::string fault;              // as given
   double from_s = -1, to_s = -1;  // when it was on (since the start); -1: never
   // A partition: each process of the host, and how long after the heal the observer had its
   // output again (ms; -1: never).
@@ -132,9 +132,9 @@ struct NetRecord {
 // back (from its kill to its new instance's first output). Then the planner's safe shutdown
 // ("control agents of one side lost", thesis case 3c) is a correct end of the run.
 struct SideDown {
-  double at_s = 0;    // since the start
-  std::string side;   // "left" | "right"
-  std::string who;    // the kills that did it, e.g. "control.4 killed at 15.62 s, control.3 killed at 21.01 s"
+  double at_s = 0;   // since the start
+  std::string side;  // "left" | "right"
+  std::string who;   // the kills that did it, e.g. "control.4 killed at 15.62 s, control.3 killed at 21.01 s"
 };
 std::optional<SideDown> side_without_torque(const std::vector<KillRecord>& kills, const SystemSpec& spec);
 
@@ -163,14 +163,14 @@ struct ChaosRun {
   std::vector<KillRecord> kills;        // done, in order (a kill waits while its target is in backoff)
   std::map<std::string, int> restarts;  // per process: the supervisor's count at the mission's end
   service::Outcome outcome;
-  std::optional<SideDown> side_down;    // side_without_torque(kills, spec)
+  std::optional<SideDown> side_down;  // side_without_torque(kills, spec)
   std::vector<AgentAtEnd> agents;
-  std::optional<MemoryAtEnd> memory;    // none: no planner started with --memory
+  std::optional<MemoryAtEnd> memory;              // none: no planner started with --memory
   std::set<std::uint32_t> published_controllers;  // ids seen on the controller memory topic
-  std::uint32_t injected_kinds = 0;     // bit (1 << mission::FaultKind): plant presets + marc inject
-  std::set<std::string> shm_before, shm_after;  // DDS files in /dev/shm
-  std::vector<NetRecord> net;           // one per ChaosPlan::faults
-  std::optional<NetLab::Counters> hub;  // with network faults
+  std::uint32_t injected_kinds = 0;               // bit (1 << mission::FaultKind): plant presets + marc inject
+  std::set<std::string> shm_before, shm_after;    // DDS files in /dev/shm
+  std::vector<NetRecord> net;                     // one per ChaosPlan::faults
+  std::optional<NetLab::Counters> hub;            // with network faults
 };
 
 // Runs the system once under the plan (make_plan's of the same spec and options): starts it

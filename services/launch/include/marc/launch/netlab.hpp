@@ -24,11 +24,11 @@ namespace marc::launch {
 struct NetFault {
   enum class Kind : std::uint8_t { kLoss, kDelay, kPartition };
   Kind kind = Kind::kLoss;
-  double loss = 0;                       // kLoss: probability a frame is dropped, (0, 1]
-  std::chrono::milliseconds delay{0};    // kDelay: one way, every frame
-  std::string host;                      // kPartition: the host cut off
-  std::chrono::milliseconds duration{0}; // kPartition: how long
-  std::string text;                      // as given
+  double loss = 0;                        // kLoss: probability a frame is dropped, (0, 1]
+  std::chrono::milliseconds delay{0};     // kDelay: one way, every frame
+  std::string host;                       // kPartition: the host cut off
+  std::chrono::milliseconds duration{0};  // kPartition: how long
+  std::string text;                       // as given
 };
 
 // "loss 20%", "delay 50ms", "partition HOST 2s". Throws bus::ConfigError naming the valid forms.

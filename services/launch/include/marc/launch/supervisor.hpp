@@ -21,12 +21,12 @@ namespace marc::launch {
 class Supervisor;
 
 struct SupervisorOptions {
-  std::string bin_dir;            // where marc-<role> live (beside `marc`)
-  std::string host = "local";     // start only this host's processes (--host)
-  bool all_hosts = false;         // start every host's processes (marc chaos --net: hosts are namespaces here)
-  std::string log_dir;            // one <name>.log per process
-  std::optional<std::string> dds; // override every process's vendor
-  std::optional<int> domain;      // override the system's domain
+  std::string bin_dir;             // where marc-<role> live (beside `marc`)
+  std::string host = "local";      // start only this host's processes (--host)
+  bool all_hosts = false;          // start every host's processes (marc chaos --net: hosts are namespaces here)
+  std::string log_dir;             // one <name>.log per process
+  std::optional<std::string> dds;  // override every process's vendor
+  std::optional<int> domain;       // override the system's domain
   std::chrono::milliseconds grace{10000};
   bool run_mission = true;
   bool quiet = false;  // no state lines, no tables (marc scenario prints its own)
@@ -46,9 +46,9 @@ struct Child {
   int domain = 0;
   pid_t pid = -1;
   ChildState state = ChildState::kExited;
-  int restarts = 0;        // all restarts (shown)
-  int recent_restarts = 0; // since it last ran stably (>= kStableRun): what max_restarts limits
-  int last_status = 0;  // exit code, or 128 + signal
+  int restarts = 0;         // all restarts (shown)
+  int recent_restarts = 0;  // since it last ran stably (>= kStableRun): what max_restarts limits
+  int last_status = 0;      // exit code, or 128 + signal
   std::chrono::steady_clock::time_point started_at{};
   std::chrono::steady_clock::time_point respawn_at{};
   std::chrono::milliseconds next_backoff{0};

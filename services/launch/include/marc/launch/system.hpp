@@ -52,10 +52,10 @@ struct HostSpec {
 
 struct ProcessSpec {
   std::string name;
-  std::string role;        // plant | estimator | navigator | fbl | planner | monitor | control | ...
-  std::string exec;        // explicit executable (else marc-<role> beside marc)
+  std::string role;  // plant | estimator | navigator | fbl | planner | monitor | control | ...
+  std::string exec;  // explicit executable (else marc-<role> beside marc)
   std::vector<std::string> args;
-  std::string dds;         // "" = the system's
+  std::string dds;  // "" = the system's
   std::optional<int> domain;
   std::string qos;
   std::string host = "local";
@@ -96,7 +96,7 @@ struct ArgSpec {
   std::optional<std::string> default_value;
   std::string help;
   std::optional<std::string> set;  // --set NAME=VALUE
-  int line = 0;  // where it is declared (0: not declared, only used)
+  int line = 0;                    // where it is declared (0: not declared, only used)
 };
 
 struct SystemSpec {

@@ -33,8 +33,8 @@ struct BagInfo {
   std::vector<TopicInfo> topics;  ///< sorted by topic name
   std::uint32_t chunk_count = 0;
   std::map<std::string, std::uint32_t> chunks_by_compression;  ///< "" : uncompressed
-  std::uint64_t compressed_bytes = 0, uncompressed_bytes = 0;   ///< chunk records
-  double compression_ratio = 1.0;  ///< uncompressed / compressed
+  std::uint64_t compressed_bytes = 0, uncompressed_bytes = 0;  ///< chunk records
+  double compression_ratio = 1.0;                              ///< uncompressed / compressed
   std::vector<Metadata> metadata;
   bool has_summary = false;
   bool truncated = false;

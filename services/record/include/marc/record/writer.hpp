@@ -29,7 +29,7 @@ struct WriterOptions {
   Compression compression = Compression::Zstd;
   /// A chunk is closed and written once its uncompressed records reach this size.
   std::size_t chunk_size = 1024 * 1024;
-  int zstd_level = 3;  ///< 1 (fastest) .. 19; 3 is zstd's default
+  int zstd_level = 3;   ///< 1 (fastest) .. 19; 3 is zstd's default
   std::string profile;  ///< Header.profile ("" : no well-known profile)
   std::string library;  ///< Header.library; "" : "marc <version> (marc::record)"
 };
@@ -51,22 +51,20 @@ class McapWriter {
   [[nodiscard]] const std::filesystem::path& path() const;
 
   /// Registers a schema; `id` 0 picks the next free id. Returns the id. Written at once.
-  std::uint16_t add_schema(std::string name, std::string encoding, std::string data,
-                           std::uint16_t id = 0);
+  std::uint16_t add_schema(std::string name, std::string encoding, std::string data, std::uint16_t id = 0);
   std::uint16_t add_schema(const Schema& schema);
   /// Registers a channel (schema_id 0: no schema); `id` 0 picks the next free id (ids start
   /// at 1). Returns the id. Throws Error for an unknown schema id or a reused channel id.
-  std::uint16_t add_channel(std::uint16_t schema_id, std::string topic,
-                            std::string message_encoding, StringMap metadata = {},
-                            std::uint16_t id = 0);
+  std::uint16_t add_channel(std::uint16_t schema_id, std::string topic, std::string message_encoding,
+                            StringMap metadata = {}, std::uint16_t id = 0);
   std::uint16_t add_channel(const Channel& channel);
 
   /// Appends one message to the current chunk (writing the chunk out when it is full).
   /// Throws Error only for an unknown channel id (a programming error) or an I/O error.
-  void write(std::uint16_t channel_id, std::uint32_t sequence, std::uint64_t log_time,
-             std::uint64_t publish_time, std::span<const std::byte> data);
-  void write(std::uint16_t channel_id, std::uint32_t sequence, std::uint64_t log_time,
-             std::uint64_t publish_time, const void* data, std::size_t size);
+  void write(std::uint16_t channel_id, std::uint32_t sequence, std::uint64_t log_time, std::uint64_t publish_time,
+             std::span<const std::byte> data);
+  void write(std::uint16_t channel_id, std::uint32_t sequence, std::uint64_t log_time, std::uint64_t publish_time,
+             const void* data, std::size_t size);
 
   /// A Metadata record (data section, outside chunks; indexed in the summary).
   void write_metadata(const Metadata& metadata);
@@ -111,16 +109,13 @@ class SplittingWriter {
   SplittingWriter& operator=(const SplittingWriter&) = delete;
 
   /// The name of part `index` (1-based): base "out/run.mcap" -> "out/run_0003.mcap".
-  [[nodiscard]] static std::filesystem::path part_path(const std::filesystem::path& base,
-                                                       unsigned index);
+  [[nodiscard]] static std::filesystem::path part_path(const std::filesystem::path& base, unsigned index);
 
-  std::uint16_t add_schema(std::string name, std::string encoding, std::string data,
-                           std::uint16_t id = 0);
-  std::uint16_t add_channel(std::uint16_t schema_id, std::string topic,
-                            std::string message_encoding, StringMap metadata = {},
-                            std::uint16_t id = 0);
-  void write(std::uint16_t channel_id, std::uint32_t sequence, std::uint64_t log_time,
-             std::uint64_t publish_time, std::span<const std::byte> data);
+  std::uint16_t add_schema(std::string name, std::string encoding, std::string data, std::uint16_t id = 0);
+  std::uint16_t add_channel(std::uint16_t schema_id, std::string topic, std::string message_encoding,
+                            StringMap metadata = {}, std::uint16_t id = 0);
+  void write(std::uint16_t channel_id, std::uint32_t sequence, std::uint64_t log_time, std::uint64_t publish_time,
+             std::span<const std::byte> data);
   /// Into the current file.
   void write_metadata(const Metadata& metadata);
   /// Called with the file about to be closed (a roll or close()), e.g. to add Metadata.

@@ -43,10 +43,10 @@ struct DelaySweepOptions {
   std::int64_t delay_start_step = 500;  ///< as compare-delay
   std::vector<SweepTask> tasks{SweepTask::kTracking, SweepTask::kGoal};
   /// Controllers per task (the goal task runs kFblSimple and kRl only).
-  std::vector<TrackingController> controllers{
-      TrackingController::kFblKp, TrackingController::kFblSimple, TrackingController::kRl,
-      TrackingController::kFblSimpleNav, TrackingController::kRlNav};
-  brains::Controller rl;  ///< the learned controller (required when kRl is swept)
+  std::vector<TrackingController> controllers{TrackingController::kFblKp, TrackingController::kFblSimple,
+                                              TrackingController::kRl, TrackingController::kFblSimpleNav,
+                                              TrackingController::kRlNav};
+  brains::Controller rl;           ///< the learned controller (required when kRl is swept)
   TrackingTaskOptions tracking{};  ///< faults and sim.seed are set per run
   GoalTaskOptions goal{};          ///< faults and sim.seed are set per run
   double goal_time_limit = 40.0;   ///< [s] 2 x the nominal 20 s
@@ -65,7 +65,7 @@ struct DelaySweepRow {
   /// Lower median over all seeds: RMS COM error after settling [m] (tracking; inf: not finite)
   /// or time of the goal flag [s] (goal; inf: never raised in the run).
   double median = 0.0;
-  double median_max_error = 0.0;  ///< tracking: median of the max error after settling [m]
+  double median_max_error = 0.0;    ///< tracking: median of the max error after settling [m]
   double median_final_error = 0.0;  ///< median final error [m] (goal: to the goal)
   std::vector<std::uint64_t> seed_list;
   std::vector<double> metric;  ///< per seed (inf: never / not finite)
@@ -104,8 +104,7 @@ DelaySweepResult run_delay_sweep(const DelaySweepOptions& opt, const SweepProgre
 /// "wall_s", "runs", "wall_per_run_s"}; inf / NaN are written as null.
 [[nodiscard]] std::string to_json(const DelaySweepResult& r, const DelaySweepOptions& opt);
 /// Writes to_json(); throws std::runtime_error naming the file when it cannot be written.
-void write_json(const DelaySweepResult& r, const DelaySweepOptions& opt,
-                const std::filesystem::path& file);
+void write_json(const DelaySweepResult& r, const DelaySweepOptions& opt, const std::filesystem::path& file);
 
 /// "A..B" or "A,B,C" -> delays; throws std::invalid_argument naming the accepted forms.
 [[nodiscard]] std::vector<int> parse_delay_list(const std::string& s);

@@ -45,13 +45,11 @@ using StepObserver = std::function<void(const plant::StepOutput&)>;
 using TaskSupervisor = std::function<bool(plant::Simulation&, const plant::StepOutput&)>;
 
 /// Learned controller: the team's mean policies (team.step(..., learning = false)).
-GoalTaskResult run_goal_task(brains::AgentTeam& team, const GoalTaskOptions& opt,
-                             const StepObserver& observer = {},
+GoalTaskResult run_goal_task(brains::AgentTeam& team, const GoalTaskOptions& opt, const StepObserver& observer = {},
                              const TaskSupervisor& supervisor = {});
 /// Loads `controller` into a fresh team and runs it.
 GoalTaskResult run_goal_task(const brains::Controller& controller, const GoalTaskOptions& opt,
-                             const StepObserver& observer = {},
-                             const TaskSupervisor& supervisor = {});
+                             const StepObserver& observer = {}, const TaskSupervisor& supervisor = {});
 /// The model-based baseline Fbl (plant::FblController) on the same task.
 GoalTaskResult run_goal_task_fbl(const GoalTaskOptions& opt, const StepObserver& observer = {},
                                  const TaskSupervisor& supervisor = {});

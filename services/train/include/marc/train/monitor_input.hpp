@@ -19,8 +19,8 @@
 
 namespace marc::train {
 
-[[nodiscard]] brains::MonitorSample monitor_input(const plant::SensorFrame& frame, double e_v,
-                                                  double e_omega, bool standstill_asked,
+[[nodiscard]] brains::MonitorSample monitor_input(const plant::SensorFrame& frame, double e_v, double e_omega,
+                                                  bool standstill_asked,
                                                   const brains::MonitorSample& previous) noexcept;
 
 /// From a simulation step: its sensor frame and the tracking errors of the estimate.

@@ -31,12 +31,12 @@
 namespace marc::train {
 
 struct PlantEnvironmentConfig {
-  plant::SimulationConfig sim{};        ///< seed is replaced per episode by EpisodeSpec::seed
-  bool learning_action_filter = false;  ///< §6.4.2.1 low-pass filter in learning episodes
-  bool test_action_filter = true;       ///< and in controller-test episodes
-  double max_steady_action = 0.9;       ///< feasible learning references: |u_ss| <= this
-  double test_distance_min = 10.0;      ///< [m]
-  double test_distance_max = 50.0;      ///< [m] (case 1 is 49.5 m)
+  plant::SimulationConfig sim{};                   ///< seed is replaced per episode by EpisodeSpec::seed
+  bool learning_action_filter = false;             ///< §6.4.2.1 low-pass filter in learning episodes
+  bool test_action_filter = true;                  ///< and in controller-test episodes
+  double max_steady_action = 0.9;                  ///< feasible learning references: |u_ss| <= this
+  double test_distance_min = 10.0;                 ///< [m]
+  double test_distance_max = 50.0;                 ///< [m] (case 1 is 49.5 m)
   double test_bearing_max = std::numbers::pi / 2;  ///< [rad] from the initial heading
 };
 

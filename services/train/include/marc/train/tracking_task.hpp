@@ -65,20 +65,20 @@ struct TrackingCriterion {
 [[nodiscard]] plant::KpTrackingConfig kp_config_on_estimate();
 
 struct TrackingTaskOptions {
-  plant::SimulationConfig sim{};  ///< initial_state: SPEC (zero); seed drives sensor noise
+  plant::SimulationConfig sim{};         ///< initial_state: SPEC (zero); seed drives sensor noise
   plant::TrajectoryConfig trajectory{};  ///< figure eight, A = 5 m, 40 s per loop
   std::vector<plant::FaultSpec> faults;
-  int steps = 6000;           ///< 60 s: 1.5 loops, 40 s (one full loop) after settling
-  bool action_filter = true;  ///< §6.4.2.1 low-pass on the actions (every controller)
+  int steps = 6000;                                      ///< 60 s: 1.5 loops, 40 s (one full loop) after settling
+  bool action_filter = true;                             ///< §6.4.2.1 low-pass on the actions (every controller)
   plant::KpTrackingConfig kp = kp_config_on_estimate();  ///< also the kinematic level of b, c
   TrackingCriterion criterion{};
 };
 
 struct TrackingTaskResult {
-  bool passed = false;       ///< the criterion held
-  bool finite = true;        ///< the true state stayed finite
-  double rms_error = 0.0;    ///< [m] COM error, RMS over t >= settle_time (inf: not finite)
-  double max_error = 0.0;    ///< [m] COM error, max over t >= settle_time
+  bool passed = false;         ///< the criterion held
+  bool finite = true;          ///< the true state stayed finite
+  double rms_error = 0.0;      ///< [m] COM error, RMS over t >= settle_time (inf: not finite)
+  double max_error = 0.0;      ///< [m] COM error, max over t >= settle_time
   double max_error_all = 0.0;  ///< [m] COM error, max over the whole run
   double final_error = 0.0;    ///< [m] COM error at the last step
   int steps = 0;               ///< steps run (< options.steps when the state went non-finite)
@@ -95,21 +95,18 @@ TrackingTaskResult run_tracking_task_fbl(const TrackingTaskOptions& opt);
 TrackingTaskResult run_tracking_task(brains::AgentTeam& team, const TrackingTaskOptions& opt);
 /// Which kinematic law feeds Fbl-simple / Rl.
 enum class TrackingFeed : std::uint8_t {
-  kKpKinematic,  ///< the K&P kinematic level's (v_r, w_r) (default)
+  kKpKinematic,   ///< the K&P kinematic level's (v_r, w_r) (default)
   kNavigatorLaw,  ///< the navigator's proportional law aimed at the COM reference
 };
 TrackingTaskResult run_tracking_task_fbl(const TrackingTaskOptions& opt, TrackingFeed feed);
-TrackingTaskResult run_tracking_task(brains::AgentTeam& team, const TrackingTaskOptions& opt,
-                                     TrackingFeed feed);
+TrackingTaskResult run_tracking_task(brains::AgentTeam& team, const TrackingTaskOptions& opt, TrackingFeed feed);
 /// The navigator's law (plant::Navigator::update, without the goal logic) toward a reference
 /// point (x_ref, y_ref) from the pose (x, y, th): v = K_X ex cos th + K_Y ey sin th,
 /// w = K_th wrap(atan2(ey, ex) - th) (0 within heading_deadband), clamped to v_max, omega_max.
-[[nodiscard]] std::array<double, 2> navigator_law(const plant::NavigatorConfig& nav, double x,
-                                                  double y, double th, double x_ref,
-                                                  double y_ref);
+[[nodiscard]] std::array<double, 2> navigator_law(const plant::NavigatorConfig& nav, double x, double y, double th,
+                                                  double x_ref, double y_ref);
 /// Loads `controller` into a fresh team and runs it.
-TrackingTaskResult run_tracking_task(const brains::Controller& controller,
-                                     const TrackingTaskOptions& opt);
+TrackingTaskResult run_tracking_task(const brains::Controller& controller, const TrackingTaskOptions& opt);
 /// Dispatch by kind; `controller` is used for kRl only.
 TrackingTaskResult run_tracking_task(TrackingController kind, const TrackingTaskOptions& opt,
                                      const brains::Controller& controller);

@@ -75,10 +75,10 @@ struct TrainReport {
   brains::Controller controller;
   std::vector<brains::EpisodeRecord> curve;
   std::filesystem::path controller_file, curve_csv, curve_png;  ///< empty: not written
-  std::string png_error;                     ///< why curve_png is empty although requested
-  std::optional<GoalTaskResult> case1;       ///< learned controller on case 1, 60 s
-  std::optional<GoalTaskResult> case1_stop;  ///< same, the agents stop at the goal flag
-  std::optional<GoalTaskResult> case1_fbl;   ///< Fbl on the same run, 60 s
+  std::string png_error;                                        ///< why curve_png is empty although requested
+  std::optional<GoalTaskResult> case1;                          ///< learned controller on case 1, 60 s
+  std::optional<GoalTaskResult> case1_stop;                     ///< same, the agents stop at the goal flag
+  std::optional<GoalTaskResult> case1_fbl;                      ///< Fbl on the same run, 60 s
 };
 
 /// Runs the training. Throws std::invalid_argument for bad options and std::runtime_error when a
@@ -86,15 +86,13 @@ struct TrainReport {
 TrainReport train(const TrainOptions& options, const ProgressCallback& progress = {});
 
 /// The CSV of the learning curve (header + one row per record).
-void write_curve_csv(std::span<const brains::EpisodeRecord> curve,
-                     const std::filesystem::path& file);
+void write_curve_csv(std::span<const brains::EpisodeRecord> curve, const std::filesystem::path& file);
 
 using PlotStatus = marc::Status;  // marc/base/status.hpp
 /// Writes `png` from `csv` by running gnuplot on a script written beside the PNG (.gp); the
 /// thresholds are drawn as dashed lines when > 0.
 PlotStatus plot_curve(const std::filesystem::path& csv, const std::filesystem::path& png,
-                      const std::string& gnuplot = "gnuplot", double xi_v = 0.0,
-                      double xi_omega = 0.0);
+                      const std::string& gnuplot = "gnuplot", double xi_v = 0.0, double xi_omega = 0.0);
 
 /// Program found on PATH (or the path itself if it contains '/' and is executable); empty if
 /// not found.

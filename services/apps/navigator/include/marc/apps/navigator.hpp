@@ -1,6 +1,6 @@
-// marc::apps::Navigator — the reference generator, kinematic tracking law and task state (goals, learning sessions) as a service.
-// The process (services/apps/navigator/navigator_main.cpp) is options -> Navigator -> run(); a test runs
-// one in-process on any bus (the memory backend too) and calls pass() itself.
+// marc::apps::Navigator — the reference generator, kinematic tracking law and task state (goals, learning sessions) as
+// a service. The process (services/apps/navigator/navigator_main.cpp) is options -> Navigator -> run(); a test runs one
+// in-process on any bus (the memory backend too) and calls pass() itself.
 #pragma once
 
 #include <memory>
@@ -14,7 +14,8 @@ namespace marc::apps {
 
 class Navigator {
  public:
-  Navigator(service::Context& ctx, std::optional<mission::Goal> initial, const brains::OnlineLearningParams& learn, const std::string& state_path);
+  Navigator(service::Context& ctx, std::optional<mission::Goal> initial, const brains::OnlineLearningParams& learn,
+            const std::string& state_path);
   ~Navigator();
   Navigator(const Navigator&) = delete;
   Navigator& operator=(const Navigator&) = delete;

@@ -16,8 +16,7 @@ class ControllerInputs {
  public:
   // hooks: both readers drive the controller's pass (Drive::hooks()); idle: the longest the
   // controller waits between passes without a sample (serve()'s), what a stall exceeds.
-  ControllerInputs(bus::Participant& p, ClockMode clock, const bus::ReaderHooks& hooks,
-                   std::chrono::milliseconds idle);
+  ControllerInputs(bus::Participant& p, ClockMode clock, const bus::ReaderHooks& hooks, std::chrono::milliseconds idle);
 
   enum class Due { kNothing, kNewStep, kResend };
   // Takes what arrived and says what to do: compute step() (then done()), write the commands of

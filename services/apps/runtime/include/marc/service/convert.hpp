@@ -44,8 +44,8 @@ std::string short_names() {
 
 // A fault injection from the wire, checked against what the plant can do.
 struct FaultRequest {
-  bool clear = false;             // FAULT_CLEAR: remove the faults on `spec.target`
-  plant::FaultSpec spec;          // otherwise: the fault to add
+  bool clear = false;     // FAULT_CLEAR: remove the faults on `spec.target`
+  plant::FaultSpec spec;  // otherwise: the fault to add
 };
 struct [[nodiscard]] FaultConversion {
   std::optional<FaultRequest> request;

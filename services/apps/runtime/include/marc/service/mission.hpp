@@ -33,7 +33,7 @@ struct Outcome {
   std::string alarm_networks;      // "enc1", "unc", ...
   std::string actions;             // "exclude enc1, learn, shutdown"
   bool shutdown = false;
-  std::string shutdown_reason;     // the planner's reason on its first shutdown command
+  std::string shutdown_reason;  // the planner's reason on its first shutdown command
   // Set by the supervisor: the processes it gave up on (no restarts left, or failed and not
   // restarted), "control.3, monitor"; a reached goal is then degraded (marc launch exits 3).
   std::string given_up;
@@ -41,8 +41,7 @@ struct Outcome {
 
 // Waits until the goal is reached, `timeout` passes or `stop()` returns true. The goal comes
 // from the goal topic (the navigator latches it) unless given.
-Outcome wait_for_goal(bus::Participant& p, ClockMode clock,
-                      std::optional<std::pair<double, double>> goal,
+Outcome wait_for_goal(bus::Participant& p, ClockMode clock, std::optional<std::pair<double, double>> goal,
                       std::chrono::milliseconds timeout, const std::function<bool()>& stop);
 
 // "reached      21.35 s        0.389 m          2135" (header: outcome_header()).

@@ -10,14 +10,14 @@
 //   }
 #pragma once
 
-#include <CLI/CLI.hpp>
 #include <spdlog/spdlog.h>
+#include <CLI/CLI.hpp>
 
 #include <atomic>
 #include <chrono>
 #include <cstdint>
-#include <functional>
 #include <exception>
+#include <functional>
 #include <memory>
 #include <mutex>
 #include <optional>
@@ -64,8 +64,7 @@ bus::QosProfile topic_qos(const bus::QosFile& qos, std::string_view topic, Clock
 bus::QosProfile reader_qos(const bus::QosFile& qos, std::string_view topic, ClockMode clock);
 
 template <class T>
-bus::Writer<T> make_writer(bus::Participant& p, topics::Topic<T> t, ClockMode c,
-                           bus::EventHandler h = {}) {
+bus::Writer<T> make_writer(bus::Participant& p, topics::Topic<T> t, ClockMode c, bus::EventHandler h = {}) {
   return bus::Writer<T>(p, std::string(t.name), topic_qos(p.qos(), t.name, c), std::move(h));
 }
 
@@ -179,8 +178,8 @@ class Drive {
   bus::Waker& waker_;
   const Delivery delivery_;
   std::mutex m_;
-  std::function<bool()> pass_;   // guarded by m_
-  std::exception_ptr failed_;    // guarded by m_: thrown by a pass on a listener thread
+  std::function<bool()> pass_;  // guarded by m_
+  std::exception_ptr failed_;   // guarded by m_: thrown by a pass on a listener thread
   std::atomic<std::uint64_t> listener_passes_{0};
 };
 
@@ -210,8 +209,7 @@ int serve(Context& ctx, const std::function<void()>& pass, std::chrono::millisec
 // participant and the status reporter, runs `body`. Errors: bad option 2 (CLI11's message),
 // configuration 2 (bus::ConfigError: names the thing and the fix), anything else 1.
 int run(int argc, char** argv, std::string_view description, Options& opt,
-        const std::function<void(CLI::App&)>& add_options,
-        const std::function<int(Context&)>& body);
+        const std::function<void(CLI::App&)>& add_options, const std::function<int(Context&)>& body);
 
 // Stamp of control step n (sim time = n T_s, plant::kTs).
 common::Stamp stamp_of(std::uint64_t step);

@@ -10,8 +10,8 @@
 //   const marc::record::PlaySummary s = player.play(*part, waker);
 #pragma once
 
-#include <cstdint>
 #include <chrono>
+#include <cstdint>
 #include <functional>
 #include <memory>
 #include <optional>
@@ -25,14 +25,14 @@ namespace marc::record {
 
 struct PlayerOptions {
   std::string file;
-  double rate = 1.0;                  ///< speed factor on the recorded timing (> 0)
-  std::optional<std::regex> include;  ///< play only topics this matches (searched)
-  double start_s = 0, end_s = 0;      ///< the span of the recording (end 0: to its end)
-  bool loop = false;                  ///< again from the start until stop()
-  double wait_readers_s = 5.0;        ///< bounded wait for every writer to have a reader
-  std::function<void(const std::string&)> say;  ///< warnings and the progress line (stderr)
+  double rate = 1.0;                               ///< speed factor on the recorded timing (> 0)
+  std::optional<std::regex> include;               ///< play only topics this matches (searched)
+  double start_s = 0, end_s = 0;                   ///< the span of the recording (end 0: to its end)
+  bool loop = false;                               ///< again from the start until stop()
+  double wait_readers_s = 5.0;                     ///< bounded wait for every writer to have a reader
+  std::function<void(const std::string&)> say;     ///< warnings and the progress line (stderr)
   std::chrono::milliseconds progress_every{5000};  ///< wall time between two progress lines
-  std::function<bool()> stop;                   ///< asked between messages (null: never)
+  std::function<bool()> stop;                      ///< asked between messages (null: never)
 };
 
 struct PlayedTopic {
@@ -46,8 +46,8 @@ struct PlaySummary {
   int rounds = 0;
   std::vector<std::string> problems;  ///< the reader's: what it skipped
   bool truncated = false;
-  std::uint64_t truncated_at = 0;     ///< byte offset
-  std::string truncation;             ///< why
+  std::uint64_t truncated_at = 0;  ///< byte offset
+  std::string truncation;          ///< why
 };
 
 class Player {

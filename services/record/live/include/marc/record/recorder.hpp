@@ -30,12 +30,12 @@
 namespace marc::record {
 
 struct RecorderOptions {
-  std::string out = "marc.mcap";            ///< the file (with splitting: the parts' base name)
-  std::optional<std::regex> include;        ///< record only topics this matches (searched)
-  std::optional<std::regex> exclude;        ///< and not those this matches
-  WriterOptions writer;                     ///< compression, chunk size
-  SplitOptions split;                       ///< a new file after so many bytes / ns (0: never)
-  std::string command;                      ///< the marc.recorder metadata's "command"
+  std::string out = "marc.mcap";      ///< the file (with splitting: the parts' base name)
+  std::optional<std::regex> include;  ///< record only topics this matches (searched)
+  std::optional<std::regex> exclude;  ///< and not those this matches
+  WriterOptions writer;               ///< compression, chunk size
+  SplitOptions split;                 ///< a new file after so many bytes / ns (0: never)
+  std::string command;                ///< the marc.recorder metadata's "command"
   /// Progress and warnings, one line each without the newline (`marc record` prints them on
   /// stderr): a channel made, its first message, an unknown type, incompatible QoS. Called from
   /// poll() / finish(), and for incompatible QoS from the vendor's listener thread.
@@ -45,9 +45,9 @@ struct RecorderOptions {
 struct RecordedTopic {
   std::string topic, type;
   std::uint64_t messages = 0;
-  std::int64_t lost = 0;         ///< the readers' SAMPLE_LOST + SAMPLE_REJECTED
-  std::uint64_t gaps = 0;        ///< stamp.step gaps (a strided stream)
-  std::int64_t missing = 0;      ///< what the file lacks (marc.lost_samples)
+  std::int64_t lost = 0;     ///< the readers' SAMPLE_LOST + SAMPLE_REJECTED
+  std::uint64_t gaps = 0;    ///< stamp.step gaps (a strided stream)
+  std::int64_t missing = 0;  ///< what the file lacks (marc.lost_samples)
   std::uint64_t unserialisable = 0, invalid = 0;
 };
 
