@@ -47,7 +47,8 @@ ChannelFeatures::Result ChannelFeatures::analyse(std::span<const double> window)
     const double d = x_[i] - x_[i + 1];
     ss += 0.5 * d * d;
   }
-  r.rms = std::sqrt(ss / static_cast<double>(n / 2));
+  const std::size_t pairs = n / 2;
+  r.rms = std::sqrt(ss / static_cast<double>(pairs));
   r.sigma = denoiser_.denoise(x_, clean_).sigma;
   dwt_.decompose(clean_);
   const auto d4 = dwt_.detail(4);

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <string>
+#include <utility>
 
 namespace marc::brains {
 namespace {
@@ -382,10 +383,7 @@ void LossHold::stretch(Time until) {
 
 std::optional<LossHold::Held> LossHold::cancel(int agent) {
   if (agent < 0 || agent >= kNumControlAgents) return std::nullopt;
-  auto& h = held_[static_cast<std::size_t>(agent)];
-  std::optional<Held> out = std::move(h);
-  h.reset();
-  return out;
+  return std::exchange(held_[static_cast<std::size_t>(agent)], std::nullopt);
 }
 
 std::vector<LossHold::Held> LossHold::due(Time now, const Driven& driven, std::vector<Held>* held_again) {

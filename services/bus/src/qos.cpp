@@ -325,7 +325,7 @@ QosFile QosFile::parse(const std::string& text, const std::string& origin) {
   if (const auto topics = root["topics"]) {
     if (!topics.IsMap()) fail(origin, topics, "'topics:' must map topic names to profile names");
     const auto known = [&](const std::string& topic, const YAML::Node& n) {
-      const auto prof = n.as<std::string>();
+      auto prof = n.as<std::string>();
       if (!f.profiles_.count(prof)) {
         fail(origin, n, "topic '" + topic + "': unknown profile '" + prof + "'");
       }

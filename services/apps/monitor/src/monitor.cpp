@@ -45,6 +45,15 @@ struct Step {
   }
 };
 
+// The window being filled: its index and the steps it has. At namespace scope, not nested in
+// Impl: clang (clang-tidy) cannot default-construct a nested struct with member initializers
+// inside its enclosing class's definition (optional::emplace()).
+struct Window {
+  std::uint64_t index = 0;
+  std::size_t have = 0;
+  std::array<std::optional<brains::MonitorSample>, brains::kMonitorWindow> at{};
+};
+
 }  // namespace
 
 class Monitor::Impl {
@@ -508,11 +517,6 @@ class Monitor::Impl {
   std::chrono::steady_clock::time_point fv_head_since_;  // when the first held one became first
   std::uint64_t fv_held_total_ = 0, fv_unacked_ = 0;
   static constexpr std::size_t kMaxMissing = 6;  // steps of a window that may be missing (~10 %)
-  struct Window {
-    std::uint64_t index = 0;
-    std::size_t have = 0;
-    std::array<std::optional<brains::MonitorSample>, brains::kMonitorWindow> at{};
-  };
   std::optional<Window> window_;
   brains::Monitor monitor_;
   bus::Writer<monitor::FaultVector> fv_w_;
