@@ -47,7 +47,7 @@ std::string wait_for(const std::filesystem::path& path, const std::string& re, s
 // process's entry, e.g. {"control.2", "respawn: on-failure, backoff: 1s"}.
 fs::path system_file(const fs::path& dir, const std::string& name, int domain, const std::string& vendor, int seed,
                      const fs::path& controller, const std::map<std::string, std::string>& more = {}) {
-  const fs::path yaml = dir / (name + ".yaml");
+  fs::path yaml = dir / (name + ".yaml");
   std::ofstream f(yaml);
   f << "version: 1\nname: " << name << "\ndomain: " << domain << "\ndds: " << vendor
     << "\nclock: realtime\nprocesses:\n";

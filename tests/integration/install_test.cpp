@@ -20,7 +20,7 @@ namespace fs = std::filesystem;
 namespace {
 
 fs::path scratch() {
-  const fs::path d = fs::temp_directory_path() / ("marc_install_" + std::to_string(::getpid()));
+  fs::path d = fs::temp_directory_path() / ("marc_install_" + std::to_string(::getpid()));
   fs::create_directories(d);
   return d;
 }

@@ -79,7 +79,7 @@ fs::path qos_for(const fs::path& dir, const Hosts& h, bool multicast) {
                             std::string("\n  multicast: ") + (multicast ? "true" : "false"));
   text = std::regex_replace(text, std::regex(R"(\n  peers: \[[^\]]*\])"),
                             "\n  peers: [" + h.addr(1) + ", " + h.addr(2) + "]");
-  const fs::path p = dir / "qos.yaml";
+  fs::path p = dir / "qos.yaml";
   std::ofstream(p) << text;
   return p;
 }

@@ -22,7 +22,7 @@ namespace {
 // Reads one mapping with the keys it knows; anything else is an error naming the known keys.
 class Map {
  public:
-  Map(const std::string& origin, const YAML::Node& n, std::string what, std::set<std::string> known)
+  Map(const std::string& origin, const YAML::Node& n, std::string what, const std::set<std::string>& known)
       : origin_(origin), n_(n), what_(std::move(what)) {
     if (!n.IsMap()) fail(n, what_ + " must be a mapping");
     for (const auto& kv : n) {
@@ -74,8 +74,8 @@ class Map {
     }
     return std::chrono::duration_cast<Millis>(*d);
   }
-  std::string choice(const char* k, std::string def, const std::vector<std::string>& ok) const {
-    const auto s = str(k, def);
+  std::string choice(const char* k, const std::string& def, const std::vector<std::string>& ok) const {
+    auto s = str(k, def);
     for (const auto& o : ok) {
       if (o == s) return s;
     }
@@ -152,7 +152,7 @@ SystemSpec parse_system(const std::string& text, const std::string& origin) {
       p.fail(item, "a process needs 'role:' (plant, estimator, navigator, fbl, planner, monitor, control)");
     ps.name = p.str("name", ps.role);
     if (!names.insert(ps.name).second) {
-      p.fail(item["name"] ? item["name"] : item,
+      p.fail(item["name"] ? item["name"] : static_cast<const YAML::Node&>(item),
              "process name '" + ps.name + "' is used twice; names are agent ids and must be unique");
     }
     ps.exec = p.str("exec");
@@ -348,7 +348,7 @@ std::vector<std::string> shipped_systems() {
 
 std::string resolve_system(const std::string& name_or_path) {
   if (std::filesystem::exists(name_or_path)) return name_or_path;
-  const auto shipped = systems_dir() + "/" + name_or_path + ".yaml";
+  auto shipped = systems_dir() + "/" + name_or_path + ".yaml";
   if (std::filesystem::exists(shipped)) return shipped;
   return name_or_path;  // load_system reports it with the list
 }

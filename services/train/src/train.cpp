@@ -89,7 +89,7 @@ fs::path find_program(const std::string& name) {
     const std::string_view dir = rest.substr(0, colon);
     rest = colon == std::string_view::npos ? std::string_view() : rest.substr(colon + 1);
     if (dir.empty()) continue;
-    const fs::path candidate = fs::path(dir) / name;
+    fs::path candidate = fs::path(dir) / name;
     if (::access(candidate.c_str(), X_OK) == 0) return candidate;
   }
   return {};

@@ -3,6 +3,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <memory>
 #include <string>
@@ -51,7 +52,7 @@ class ProgressPrinter {
     last_draw_ = p.elapsed_s;
     constexpr int kWidth = 28;
     const double frac = p.max_episodes > 0 ? static_cast<double>(p.learning_episodes) / p.max_episodes : 0.0;
-    const int fill = std::clamp(static_cast<int>(frac * kWidth + 0.5), 0, kWidth);
+    const int fill = std::clamp(static_cast<int>(std::lround(frac * kWidth)), 0, kWidth);
     std::string bar(static_cast<std::size_t>(fill), '#');
     bar.resize(kWidth, '.');
     // Upper bound: the run stops earlier when a test meets the thresholds.

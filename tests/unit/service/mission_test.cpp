@@ -52,7 +52,7 @@ service::Outcome run(int d, const std::function<void(bus::Participant&)>& feed) 
     std::this_thread::sleep_for(100ms);  // the judge's readers exist by then
     feed(*system);
   });
-  const auto o = service::wait_for_goal(*judge, service::ClockMode::kLockstep, std::nullopt, 1500ms, {});
+  auto o = service::wait_for_goal(*judge, service::ClockMode::kLockstep, std::nullopt, 1500ms, {});
   t.join();
   return o;
 }

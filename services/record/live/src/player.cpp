@@ -83,7 +83,8 @@ struct Player::Impl {
   // A writer per playable channel's topic, with what its recorded writers offered.
   void make_writers(bus::Participant& part, bus::Waker& waker) {
     std::set<std::string> skipped_topics;
-    for (const auto& [id, ch] : reader->channels()) {
+    for (const auto& entry : reader->channels()) {
+      const Channel& ch = entry.second;  // a named reference: clang 14 cannot capture a structured binding
       if (opt.include && !std::regex_search(ch.topic, *opt.include)) continue;
       auto md = [&ch](const char* k) {
         auto it = ch.metadata.find(k);
@@ -164,7 +165,7 @@ struct Player::Impl {
               "not decode; play the file with the build that recorded it");
         }
       }
-      by_channel[id] = p.get();
+      by_channel[entry.first] = p.get();
     }
     if (by_channel.empty()) throw bus::ConfigError("play: no playable topic in " + opt.file);
   }
