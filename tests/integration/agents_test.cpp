@@ -67,6 +67,9 @@ TEST_F(Agents, Case1ReachesTheGoalWithoutAFalseAlarm) {
   EXPECT_EQ(row.rfind("reached", 0), 0u) << out;
   EXPECT_NE(out.find("alarms 0 "), std::string::npos) << out;
   EXPECT_NE(row.find(" no "), std::string::npos) << "shutdown in case 1:\n" << out;
+  // The running summary on stderr, one line per finished seed (issue 21 item 6).
+  const std::string err = slurp(dir_ / "case1.err");
+  EXPECT_NE(err.find("scenario 1: 1 of 1 seed(s) done: reached 1, shutdowns 0, missed 0"), std::string::npos) << err;
 }
 
 TEST_F(Agents, Case2EncoderDetectedExcludedLatchedAndGoalReached) {
