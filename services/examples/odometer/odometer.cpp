@@ -65,14 +65,15 @@ int main(int argc, char** argv) {
   }
   try {
     auto qos = std::make_shared<bus::QosFile>(bus::QosFile::load(bus::QosFile::default_path()));
-    auto part = bus::make_participant({bus::resolve_vendor(a.dds), bus::resolve_domain(a.domain), "odometer"}, qos);
+    const int domain = bus::resolve_domain(a.domain);
+    auto part = bus::make_participant({bus::resolve_vendor(a.dds), domain, "odometer"}, qos);
     bus::Waker waker;
     const std::string topic(marc::topics::kEstimate.name);
     bus::Reader<marc::estimation::StateEstimate> reader(
         *part, topic, bus::tool_qos(*qos, topic, bus::Reliability::kBestEffort, bus::Durability::kVolatile),
         bus::ReaderHooks{&waker});
-    std::printf("odometer on %s domain %d, QoS file %s\n", std::string(bus::to_string(part->vendor())).c_str(),
-                bus::resolve_domain(a.domain), bus::QosFile::default_path().c_str());
+    std::printf("odometer on %s domain %d, QoS file %s\n", std::string(bus::to_string(part->vendor())).c_str(), domain,
+                bus::QosFile::default_path().c_str());
     const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(a.timeout_s);
     long n = 0;
     double sum_vx = 0.0;

@@ -73,6 +73,22 @@ Recorded record_states(int domain, const std::string& name, record::RecorderOpti
   return out;
 }
 
+// `o.file` played on domain `domain` (not waiting for readers); what the player said, in order.
+struct PlayRun {
+  record::PlaySummary summary;
+  std::vector<std::string> said;
+};
+PlayRun play(int domain, record::PlayerOptions o) {
+  PlayRun out;
+  o.wait_readers_s = 0;
+  o.say = [&out](const std::string& l) { out.said.push_back(l); };
+  record::Player player(o);
+  auto part = participant(domain, "player");
+  bus::Waker waker;
+  out.summary = player.play(*part, waker);
+  return out;
+}
+
 TEST(RecorderLive, RecordsAStreamAndSaysWhatItLacks) {
   const Recorded r = record_states(301, "stream");
   ASSERT_EQ(r.summary.topics.size(), 1u);
@@ -133,18 +149,14 @@ TEST(RecorderLive, TakesOnlyTheSelectedTopics) {
 
 TEST(PlayerLive, GivesAReaderTheRecordedSamples) {
   const Recorded r = record_states(303, "play");
-  auto part = participant(304, "player");
   auto sub = participant(304, "monitor");
-  bus::Waker waker;
-  bus::Reader<estimation::StateEstimate> reader(*sub, kState, qos()->reader_profile_for_topic(kState), {&waker, {}});
+  bus::Reader<estimation::StateEstimate> reader(*sub, kState, qos()->reader_profile_for_topic(kState));
   record::PlayerOptions o;
   o.file = r.file;
   o.rate = 1000.0;  // 1 s of recording in 1 ms
-  o.wait_readers_s = 0;
-  std::vector<std::string> said;
-  o.say = [&said](const std::string& l) { said.push_back(l); };
-  record::Player player(o);
-  const record::PlaySummary s = player.play(*part, waker);
+  const PlayRun run = play(304, o);
+  const record::PlaySummary& s = run.summary;
+  const std::vector<std::string>& said = run.said;
   EXPECT_EQ(s.played, 95u);
   EXPECT_EQ(s.rounds, 1);
   EXPECT_FALSE(s.truncated);
@@ -191,13 +203,9 @@ TEST(PlayerLive, ARecordingOfAnotherLayoutIsNamedAndItsSamplesCounted) {
                     12);  // too short for a StateEstimate
   record::PlayerOptions o;
   o.file = file;
-  o.wait_readers_s = 0;
-  std::vector<std::string> said;
-  o.say = [&said](const std::string& l) { said.push_back(l); };
-  record::Player player(o);
-  auto part = participant(306, "player");
-  bus::Waker waker;
-  const record::PlaySummary s = player.play(*part, waker);
+  const PlayRun run = play(306, o);
+  const record::PlaySummary& s = run.summary;
+  const std::vector<std::string>& said = run.said;
   EXPECT_EQ(s.played, 0u);
   EXPECT_EQ(s.undecodable, 1u);
   ASSERT_FALSE(said.empty());
@@ -235,10 +243,6 @@ TEST(PlayerLive, AFileItCannotReadOrPlayIsAConfigurationError) {
   fs::remove(file);
 }
 
-}  // namespace
-
-namespace {
-
 // The progress line (issue 21 item 6): a recording of 95 states 10 ms apart (0.94 s) played at
 // twice its rate, a line every 100 ms: each names the round, how far into the recording it is
 // and the messages played so far, both growing.
@@ -264,18 +268,12 @@ TEST(PlayerLive, SaysHowFarItIsWhileItPlays) {
   record::PlayerOptions o;
   o.file = spread;
   o.rate = 2.0;
-  o.wait_readers_s = 0;
   o.progress_every = std::chrono::milliseconds(100);
-  std::vector<std::string> said;
-  o.say = [&said](const std::string& l) { said.push_back(l); };
-  record::Player player(o);
-  auto part = participant(308, "player");
-  bus::Waker waker;
-  const record::PlaySummary s = player.play(*part, waker);
-  EXPECT_EQ(s.played, 95u);
+  const PlayRun run = play(308, o);
+  EXPECT_EQ(run.summary.played, 95u);
   const std::regex line(R"(round 1, ([0-9.]+) of 0\.9 s of the recording, ([0-9]+) message\(s\) played)");
   std::vector<std::pair<double, int>> progress;
-  for (const auto& l : said) {
+  for (const auto& l : run.said) {
     if (l == "no reader of " + kState + " yet") continue;  // none here: the bus is this test's
     std::smatch m;
     ASSERT_TRUE(std::regex_match(l, m, line)) << "[" << l << "]";

@@ -8,8 +8,8 @@
 //     sample and at least once per idle period (200 ms control, 500 ms fbl) while no sample
 //     comes, so `stall` is their idle period + 250 ms: a paused stream is no stall;
 //   - after a stall, an input is stale when its lateness (the reader's clock when the input is
-//     about to be answered - the writer's source timestamp) exceeds
-//     the least lateness of the last 64 inputs before the stall by more than `stale`. The
+//     about to be answered - the writer's source timestamp) exceeds the least lateness of the
+//     last 64 inputs before the stall by more than `stale`. The
 //     difference of two latenesses is free of any offset between the writer's and the reader's
 //     clocks (other hosts), so only the transport's delay counts;
 //   - the first input that is not stale ends the stall: the backlog is behind it.
