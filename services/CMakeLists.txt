@@ -13,7 +13,7 @@ if(MARC_BUILD_DDS)
     if(MARC_BUILD_RECORD)
       list(APPEND _dirs record/live)  # Recorder and Player: the bus into MCAP files and back
     endif()
-    list(APPEND _dirs apps launch marc)  # the processes and the CLI wrap the plain libraries
+    list(APPEND _dirs security apps launch marc)  # the processes and the CLI wrap the plain libraries
   endif()
 endif()
 foreach(dir ${_dirs})

@@ -12,6 +12,10 @@
 #include "marc/service/mission.hpp"
 #include "marc/service/runtime.hpp"
 
+namespace marc::launch {
+struct SystemSpec;
+}
+
 namespace marc::cli {
 
 using service::BusOptions;
@@ -30,6 +34,11 @@ void add_mission_commands(CLI::App& app, BusOptions& opts, int& exit_code);
 void add_launch_commands(CLI::App& app, int& exit_code);
 // record, bag info, play: MCAP recordings (docs/recording.md).
 void add_record_commands(CLI::App& app, BusOptions& opts, int& exit_code);
+// security init | create | check | grants: the DDS Security keystore (docs/security.md).
+void add_security_commands(CLI::App& app, int& exit_code);
+// Before a secure system starts: its keystore has every identity its processes (on their vendors,
+// or on `dds` when given) and the mission need, valid now. Throws ConfigError listing what is not.
+void check_keystore(const launch::SystemSpec& spec, const std::optional<std::string>& dds);
 // report: figures and a summary of a recording.
 void add_report_commands(CLI::App& app, int& exit_code);
 

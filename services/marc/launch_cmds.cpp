@@ -45,6 +45,7 @@ struct LaunchArgs {
   std::string log_dir;
   std::optional<std::string> dds;
   std::optional<int> domain;
+  std::string keystore;  // --keystore: DDS Security on, over the file's security: section
   bool no_mission = false, dry_run = false, list = false, show_args = false;
   std::string emit_systemd;      // DIR
   std::vector<std::string> set;  // NAME=VALUE
@@ -57,6 +58,8 @@ int cmd_launch(const LaunchArgs& a) {
   }
   auto spec = launch::load_system(launch::resolve_system(a.system));
   for (const auto& s : a.set) launch::set_argument(spec, s);
+  if (!a.keystore.empty()) spec.keystore = std::filesystem::absolute(a.keystore).string();
+  if (!spec.keystore.empty()) check_keystore(spec, a.dds);
   if (a.show_args) {
     std::printf("%s", launch::describe_arguments(spec).c_str());
     return 0;
@@ -490,6 +493,9 @@ void add_launch_commands(CLI::App& app, int& exit_code) {
   l->add_option("--log-dir", a->log_dir, "one log per process (default: a new temp directory)");
   l->add_option("--dds", a->dds, "every process on this vendor (overrides the file)");
   l->add_option("--domain", a->domain, "DDS domain id (overrides the file)")->check(CLI::Range(0, 232));
+  l->add_option("--keystore", a->keystore,
+                "DDS Security on: every process, and the mission, with its identity in this keystore "
+                "(`marc security create DIR SYSTEM`; overrides the file's security:)");
   l->add_flag("--no-mission", a->no_mission, "do not send the goal; run until signalled");
   l->add_flag("--dry-run", a->dry_run, "print the command of every process and exit");
   l->add_option("--emit-systemd", a->emit_systemd,

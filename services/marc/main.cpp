@@ -20,6 +20,7 @@ int main(int argc, char** argv) {
   marc::cli::add_launch_commands(app, exit_code);
   marc::cli::add_record_commands(app, opts, exit_code);
   marc::cli::add_report_commands(app, exit_code);
+  marc::cli::add_security_commands(app, exit_code);
   marc::train::add_train_command(app);
   try {
     app.parse(argc, argv);

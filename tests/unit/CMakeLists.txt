@@ -1,7 +1,7 @@
 # One folder per room; each builds its own GoogleTest binary labelled `unit`.
 set(_areas)
 if(MARC_BUILD_DDS)
-  list(APPEND _areas bus types)
+  list(APPEND _areas bus types security)
 endif()
 if(MARC_BUILD_LIBS)
   list(APPEND _areas plant brains train)

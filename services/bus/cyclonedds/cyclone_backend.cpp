@@ -539,6 +539,26 @@ std::string config_xml(const ParticipantSettings& s) {
   return x;
 }
 
+// DDS Security's builtin plugins, loaded by library name, and the participant's files.
+void set_security(dds_qos_t* q, const SecurityFiles& f) {
+  const auto prop = [q](const char* name, const std::string& value) { dds_qset_prop(q, name, value.c_str()); };
+  prop("dds.sec.auth.library.path", "dds_security_auth");
+  prop("dds.sec.auth.library.init", "init_authentication");
+  prop("dds.sec.auth.library.finalize", "finalize_authentication");
+  prop("dds.sec.crypto.library.path", "dds_security_crypto");
+  prop("dds.sec.crypto.library.init", "init_crypto");
+  prop("dds.sec.crypto.library.finalize", "finalize_crypto");
+  prop("dds.sec.access.library.path", "dds_security_ac");
+  prop("dds.sec.access.library.init", "init_access_control");
+  prop("dds.sec.access.library.finalize", "finalize_access_control");
+  prop("dds.sec.auth.identity_ca", "file:" + f.identity_ca);
+  prop("dds.sec.auth.identity_certificate", "file:" + f.certificate);
+  prop("dds.sec.auth.private_key", "file:" + f.private_key);
+  prop("dds.sec.access.permissions_ca", "file:" + f.permissions_ca);
+  prop("dds.sec.access.governance", "file:" + f.governance);
+  prop("dds.sec.access.permissions", "file:" + f.permissions);
+}
+
 class CyParticipant : public Participant {
  public:
   CyParticipant(const ParticipantConfig& cfg, const ParticipantSettings& s, std::shared_ptr<const QosFile> qos)
@@ -559,10 +579,14 @@ class CyParticipant : public Participant {
     const std::string ud = participant_user_data(cfg.name, Vendor::kCycloneDds);
     dds_qset_userdata(pq.q, ud.data(), ud.size());
     dds_qset_entity_name(pq.q, cfg.name.c_str());
+    if (cfg.security) set_security(pq.q, *cfg.security);
     p_ = dds_create_participant(static_cast<dds_domainid_t>(cfg.domain), pq.q, nullptr);
     if (p_ < 0) {
-      throw std::runtime_error("Cyclone DDS: create participant on domain " + std::to_string(cfg.domain) + ": " +
-                               dds_strretcode(p_));
+      throw std::runtime_error(
+          "Cyclone DDS: create participant on domain " + std::to_string(cfg.domain) + ": " + dds_strretcode(p_) +
+          (cfg.security
+               ? " (secure, identity '" + cfg.security->enclave + "': check its files with `marc security check`)"
+               : std::string()));
     }
     pubs_ = dds_create_reader(p_, DDS_BUILTIN_TOPIC_DCPSPUBLICATION, nullptr, nullptr);
     subs_ = dds_create_reader(p_, DDS_BUILTIN_TOPIC_DCPSSUBSCRIPTION, nullptr, nullptr);

@@ -553,6 +553,23 @@ class FastParticipant : public Participant {
     const std::string ud = participant_user_data(cfg.name, Vendor::kFastDds);
     pq.user_data().data_vec(std::vector<rtps::octet>(ud.begin(), ud.end()));
     pq.transport().use_builtin_transports = false;
+    if (cfg.security) {
+      // Fast DDS 2.9 takes only file:// URIs with absolute paths (security_files makes them so).
+      auto& props = pq.properties().properties();
+      const auto prop = [&props](const std::string& name, const std::string& value) {
+        props.emplace_back(name, value);
+      };
+      const auto& f = *cfg.security;
+      prop("dds.sec.auth.plugin", "builtin.PKI-DH");
+      prop("dds.sec.auth.builtin.PKI-DH.identity_ca", "file://" + f.identity_ca);
+      prop("dds.sec.auth.builtin.PKI-DH.identity_certificate", "file://" + f.certificate);
+      prop("dds.sec.auth.builtin.PKI-DH.private_key", "file://" + f.private_key);
+      prop("dds.sec.access.plugin", "builtin.Access-Permissions");
+      prop("dds.sec.access.builtin.Access-Permissions.permissions_ca", "file://" + f.permissions_ca);
+      prop("dds.sec.access.builtin.Access-Permissions.governance", "file://" + f.governance);
+      prop("dds.sec.access.builtin.Access-Permissions.permissions", "file://" + f.permissions);
+      prop("dds.sec.crypto.plugin", "builtin.AES-GCM-GMAC");
+    }
     auto udp = std::make_shared<eprosima::fastdds::rtps::UDPv4TransportDescriptor>();
     const std::string ip = interface_ipv4(s.interface);
     udp->interfaceWhiteList.push_back(ip);
@@ -580,7 +597,10 @@ class FastParticipant : public Participant {
         factory->create_participant(static_cast<dds::DomainId_t>(cfg.domain), pq, &discovery_, dds::StatusMask::none());
     if (!participant_) {
       throw std::runtime_error("Fast DDS: create_participant failed on domain " + std::to_string(cfg.domain) +
-                               " (interface " + s.interface + ")");
+                               " (interface " + s.interface + ")" +
+                               (cfg.security ? "; secure, identity '" + cfg.security->enclave +
+                                                   "': check its files with `marc security check`"
+                                             : std::string()));
     }
     heartbeat_ = s.heartbeat_period;
     publisher_ = participant_->create_publisher(dds::PUBLISHER_QOS_DEFAULT);

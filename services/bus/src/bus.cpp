@@ -1,4 +1,5 @@
 #include "marc/bus/bus.hpp"
+#include "marc/bus/security.hpp"
 
 #include <algorithm>
 #include <chrono>
@@ -122,11 +123,13 @@ std::unique_ptr<Participant> make_participant(const ParticipantConfig& cfg, std:
   if (!cfg.settings) {
     if (const char* i = std::getenv("MARC_IFACE"); i != nullptr && *i != '\0') settings.interface = i;
   }
+  ParticipantConfig secured = cfg;
+  if (!secured.security) secured.security = security_from_environment(cfg.name, cfg.vendor);
   switch (cfg.vendor) {
     case Vendor::kFastDds:
-      return fastdds::make_participant(cfg, settings, std::move(qos));
+      return fastdds::make_participant(secured, settings, std::move(qos));
     case Vendor::kCycloneDds:
-      return cyclone::make_participant(cfg, settings, std::move(qos));
+      return cyclone::make_participant(secured, settings, std::move(qos));
     case Vendor::kMemory:
       return memory::make_participant(cfg, std::move(qos));
   }

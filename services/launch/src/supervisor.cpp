@@ -16,6 +16,7 @@
 #include <fstream>
 #include <thread>
 
+#include "marc/bus/security.hpp"
 #include "marc/service/mission.hpp"
 #include "marc/service/runtime.hpp"
 
@@ -296,6 +297,13 @@ void Supervisor::print_table() const {
 }
 
 int Supervisor::run() {
+  if (!spec_.keystore.empty()) {
+    // Before any thread: the children inherit it, and each one takes the identity of its own
+    // --name (so a user's MARC_SECURITY_ENCLAVE must not reach them); the mission's participant
+    // is "launch".
+    ::setenv(bus::kKeystoreEnv, spec_.keystore.c_str(), 1);
+    ::unsetenv(bus::kEnclaveEnv);
+  }
   g_quiet = opt_.quiet;
   service::StopSignal::install();
   if (children_.empty()) {
@@ -305,6 +313,7 @@ int Supervisor::run() {
   for (const auto& c : children_) (void)command_of(c);  // every argument resolves before anything starts
   std::filesystem::create_directories(opt_.log_dir);
   say("%s", "system " + spec_.name + " (" + spec_.origin + "), host " + opt_.host + ", clock " + spec_.clock +
+                (spec_.keystore.empty() ? std::string() : ", DDS Security with keystore " + spec_.keystore) +
                 ", logs in " + opt_.log_dir);
   bus::Waker waker;
   service::StopSignal::Scoped attached(&waker);

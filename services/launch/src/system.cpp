@@ -116,7 +116,7 @@ SystemSpec parse_system(const std::string& text, const std::string& origin) {
   if (!root.IsMap()) throw bus::ConfigError(origin + ":1: a system file is a mapping with 'processes:'");
   bus::refuse_duplicate_keys(root, origin);
   Map top(origin, root, "the system",
-          {"version", "name", "domain", "dds", "clock", "qos", "hosts", "processes", "mission", "args"});
+          {"version", "name", "domain", "dds", "clock", "qos", "security", "hosts", "processes", "mission", "args"});
   SystemSpec s;
   s.origin = origin;
   if (top.integer("version", 1, 1, 1) != 1) top.fail(root["version"], "version must be 1");
@@ -125,6 +125,16 @@ SystemSpec parse_system(const std::string& text, const std::string& origin) {
   s.dds = top.choice("dds", "cyclonedds", kVendors);
   s.clock = top.choice("clock", "realtime", {"realtime", "lockstep"});
   s.qos = top.str("qos");
+  if (top.has("security")) {
+    Map sec(origin, top.node("security"), "security", {"keystore", "enabled"});
+    const std::string ks = sec.str("keystore");
+    if (ks.empty())
+      sec.fail(top.node("security"), "key 'keystore' is required: the directory `marc security init` made");
+    if (sec.choice("enabled", "true", {"true", "false"}) == "true") {
+      const std::filesystem::path p(ks);
+      s.keystore = p.is_absolute() ? p.string() : (std::filesystem::absolute(origin).parent_path() / p).string();
+    }
+  }
   s.hosts["local"] = HostSpec{"local", ""};
   if (top.has("hosts")) {
     const auto hn = top.node("hosts");

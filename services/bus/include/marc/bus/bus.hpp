@@ -186,11 +186,25 @@ struct DiscoveredEndpoint {
   Duration deadline = kInfinite;  // offered (writer) / requested (reader) period
 };
 
+// A secure participant's files (DDS Security's builtin plugins; marc/bus/security.hpp makes
+// them from a keystore). Absolute paths.
+struct SecurityFiles {
+  std::string enclave;  // the identity's name in its keystore (for messages)
+  std::string identity_ca;
+  std::string certificate;
+  std::string private_key;
+  std::string permissions_ca;
+  std::string governance;   // signed (S/MIME)
+  std::string permissions;  // signed (S/MIME)
+};
+
 struct ParticipantConfig {
   Vendor vendor = kDefaultVendor;
   int domain = 0;
   std::string name = "marc";                    // role/agent id; published in participant user data
   std::optional<ParticipantSettings> settings;  // default: the QoS file's participant section
+  // DDS Security; default: from $MARC_SECURITY_KEYSTORE when set (marc/bus/security.hpp), else none.
+  std::optional<SecurityFiles> security;
 };
 
 class Participant {

@@ -25,6 +25,9 @@
 //   args:                      # optional: the ${NAME}s of the processes' args, declared
 //     MARC_CASE: {default: "1", help: "thesis case"}   # a default makes it optional
 //     MARC_RUN_DIR: {help: "run directory"}             # none: must be given
+//   security:                  # optional: DDS Security (docs/security.md)
+//     keystore: keys           # made by `marc security init/create`; relative: to this file
+//     enabled: true            # false: run plain with the keystore kept
 //   mission:
 //     goal: [35, 35]
 //     tolerance: 0.25
@@ -106,6 +109,9 @@ struct SystemSpec {
   std::string dds = "cyclonedds";
   std::string clock = "realtime";
   std::string qos;
+  // DDS Security: every process, the mission and marc's tools run with the identity of their
+  // name in this keystore (absolute; empty: security off). `marc launch --keystore` overrides.
+  std::string keystore;
   std::map<std::string, HostSpec> hosts;  // always has "local"
   std::vector<ProcessSpec> processes;
   MissionSpec mission;

@@ -1,0 +1,172 @@
+// marc security init | create | check | grants: the DDS Security keystore (services/security).
+#include <algorithm>
+#include <cstdio>
+#include <ctime>
+#include <optional>
+#include <set>
+#include <stdexcept>
+
+#include "cli.hpp"
+#include "marc/launch/system.hpp"
+#include "marc/security/keystore.hpp"
+
+namespace marc::cli {
+namespace {
+
+struct SecurityArgs {
+  std::string dir;
+  std::string system;
+  std::string name = "marc";
+  int days = 365;
+  std::string streams = "encrypt";
+  std::string commands = "encrypt";
+  std::string discovery = "encrypt";
+  std::vector<std::string> vendors{"cyclonedds", "fastdds"};
+};
+
+// The identities a system needs: its processes (standbys included) with their roles, the
+// supervisor's mission participant, and the tools an operator runs against it.
+std::vector<security::Enclave> enclaves_of(const launch::SystemSpec& spec) {
+  std::vector<security::Enclave> out;
+  std::set<std::string> seen;
+  const auto& roles = security::roles();
+  for (const auto& p : spec.processes) {
+    if (std::find(roles.begin(), roles.end(), p.role) == roles.end()) {
+      throw bus::ConfigError(spec.origin + ":" + std::to_string(p.line) + ": process " + p.name + " has role '" +
+                             p.role + "', which has no row in the grants table (`marc security grants`); " +
+                             "give it one of the roles there");
+    }
+    if (seen.insert(p.name).second) out.push_back({p.name, p.role});
+  }
+  for (const security::Enclave& t : std::initializer_list<security::Enclave>{{"launch", "launch"},
+                                                                             {"marc-operator", "operator"},
+                                                                             {"marc-topic", "observer"},
+                                                                             {"marc-record", "observer"},
+                                                                             {"chaos", "observer"}}) {
+    if (seen.insert(t.name).second) out.push_back(t);
+  }
+  return out;
+}
+
+std::vector<security::Enclave> enclaves_of(const std::string& system) {
+  return enclaves_of(launch::load_system(launch::resolve_system(system)));
+}
+
+std::vector<bus::Vendor> vendors_of(const std::vector<std::string>& names) {
+  std::vector<bus::Vendor> v;
+  for (const auto& n : names) {
+    const auto x = bus::parse_vendor(n, "--vendor");
+    if (x == bus::Vendor::kMemory) throw bus::ConfigError("--vendor: memory has no DDS Security");
+    v.push_back(x);
+  }
+  return v;
+}
+
+int cmd_create(const SecurityArgs& a) {
+  security::CreateOptions o;
+  o.validity.days = a.days;
+  o.vendors = vendors_of(a.vendors);
+  try {
+    o.governance.streams = security::parse_protection(a.streams, "--streams");
+    o.governance.commands = security::parse_protection(a.commands, "--commands");
+    o.governance.discovery = o.governance.liveliness = security::parse_protection(a.discovery, "--discovery");
+  } catch (const std::invalid_argument& e) {
+    throw bus::ConfigError(e.what());
+  }
+  const auto enclaves = enclaves_of(a.system);
+  for (const auto& line : security::create(a.dir, enclaves, o)) std::printf("made %s\n", line.c_str());
+  std::printf("%zu identities for %s, signed governance: streams %s, commands %s, discovery %s\n",
+              enclaves.size() * o.vendors.size(), a.system.c_str(), a.streams.c_str(), a.commands.c_str(),
+              a.discovery.c_str());
+  return 0;
+}
+
+int cmd_check(const SecurityArgs& a) {
+  const auto enclaves = enclaves_of(a.system);
+  const auto problems = security::check(a.dir, enclaves, std::time(nullptr), vendors_of(a.vendors));
+  for (const auto& p : problems) {
+    std::fprintf(stderr, "security check: %s: %s; fix: %s\n", p.file.c_str(), p.what.c_str(), p.fix.c_str());
+  }
+  if (!problems.empty()) {
+    std::fprintf(stderr, "security check: %zu problem(s) in %s for %s\n", problems.size(), a.dir.c_str(),
+                 a.system.c_str());
+    return 1;
+  }
+  std::printf("security check: %s has every file the %zu processes and tools of %s need, valid now\n", a.dir.c_str(),
+              enclaves.size(), a.system.c_str());
+  return 0;
+}
+
+void cmd_grants() {
+  std::printf("%-30s %-8s %-40s %s\n", "topic", "class", "writers", "readers (and operator, observer)");
+  for (const auto& t : security::topic_grants()) {
+    std::string w, r;
+    for (auto x : t.writers) w += (w.empty() ? "" : " ") + std::string(x);
+    for (auto x : t.readers) r += (r.empty() ? "" : " ") + std::string(x);
+    std::printf("%-30s %-8s %-40s %s\n", std::string(t.topic).c_str(),
+                t.cls == security::TopicClass::kStream ? "stream" : "command", w.c_str(), r.empty() ? "-" : r.c_str());
+  }
+}
+
+}  // namespace
+
+void check_keystore(const launch::SystemSpec& spec, const std::optional<std::string>& dds) {
+  std::vector<security::Enclave> need;
+  std::set<std::string> vendors;
+  for (const auto& e : enclaves_of(spec)) {
+    if (e.name == "launch") need.push_back(e);  // the mission; the tools are the operator's business
+  }
+  for (const auto& p : spec.processes) {
+    need.push_back({p.name, p.role});
+    vendors.insert(dds ? *dds : (p.dds.empty() ? spec.dds : p.dds));
+  }
+  vendors.insert(dds ? *dds : spec.dds);  // the mission's
+  std::string report;
+  int n = 0;
+  for (const auto& v : vendors) {
+    for (const auto& p : security::check(spec.keystore, need, std::time(nullptr), {bus::parse_vendor(v)})) {
+      if (++n <= 5) report += "\n  " + p.file + ": " + p.what + " (fix: " + p.fix + ")";
+    }
+  }
+  if (n > 0) {
+    throw bus::ConfigError(spec.origin + ": security: the keystore " + spec.keystore + " is not ready for " +
+                           spec.name + " (" + std::to_string(n) + " problem(s)):" + report);
+  }
+}
+
+void add_security_commands(CLI::App& app, int& exit_code) {
+  auto* sec = app.add_subcommand("security", "DDS Security: a keystore, an identity per process, least privilege");
+  sec->require_subcommand(1);
+  auto a = std::make_shared<SecurityArgs>();
+  auto* init = sec->add_subcommand("init", "make DIR's identity CA and permissions CA (never replaces one)");
+  init->add_option("DIR", a->dir, "keystore directory")->required();
+  init->add_option("--name", a->name, "the CAs' common name prefix")->capture_default_str();
+  init->callback([a] {
+    security::init(a->dir, a->name);
+    std::printf("keystore %s: identity CA and permissions CA made (keys in %s/private, mode 0600)\n", a->dir.c_str(),
+                a->dir.c_str());
+  });
+  auto* create = sec->add_subcommand(
+      "create", "an identity per process of SYSTEM and vendor, and per tool; permissions from the grants table");
+  create->add_option("DIR", a->dir, "keystore directory (made by init)")->required();
+  create->add_option("SYSTEM", a->system, "SYSTEM.yaml or a shipped system name")->required();
+  create->add_option("--days", a->days, "validity of the certificates and permissions")
+      ->check(CLI::Range(1, 3650))
+      ->capture_default_str();
+  create->add_option("--streams", a->streams, "protection of the 100 Hz topics: none | sign | encrypt")
+      ->capture_default_str();
+  create->add_option("--commands", a->commands, "protection of commands and configuration")->capture_default_str();
+  create->add_option("--discovery", a->discovery, "protection of discovery and liveliness")->capture_default_str();
+  create->add_option("--vendor", a->vendors, "the vendors to make identities for")->capture_default_str();
+  create->callback([a, &exit_code] { exit_code = cmd_create(*a); });
+  auto* check = sec->add_subcommand(
+      "check", "chains, validity, keys, signatures: exit 0 only when every process of SYSTEM has what it needs");
+  check->add_option("DIR", a->dir, "keystore directory")->required();
+  check->add_option("SYSTEM", a->system, "SYSTEM.yaml or a shipped system name")->required();
+  check->add_option("--vendor", a->vendors, "the vendors to check")->capture_default_str();
+  check->callback([a, &exit_code] { exit_code = cmd_check(*a); });
+  auto* grants = sec->add_subcommand("grants", "the table of who may write and read each topic");
+  grants->callback([] { cmd_grants(); });
+}
+
+}  // namespace marc::cli
