@@ -107,7 +107,7 @@ set(CPACK_DEBIAN_RUNTIME_PACKAGE_NAME marc)
 set(CPACK_DEBIAN_DEV_PACKAGE_NAME marc-dev)
 set(CPACK_DEBIAN_DEV_PACKAGE_SECTION libdevel)
 set(CPACK_DEBIAN_DEV_PACKAGE_DEPENDS
-    "marc (= ${PROJECT_VERSION}), libfastrtps-dev, libfastcdr-dev, cyclonedds-dev, libeigen3-dev, libyaml-cpp-dev, nlohmann-json3-dev, libsqlite3-dev")
+    "marc (= ${PROJECT_VERSION}), libfastrtps-dev, libfastcdr-dev, cyclonedds-dev, libeigen3-dev, libyaml-cpp-dev, nlohmann-json3-dev, libsqlite3-dev, libssl-dev")
 set(CPACK_COMPONENT_DEV_DESCRIPTION "marc's headers, static libraries and CMake package (find_package(marc))")
 set(CPACK_DEBIAN_PACKAGE_SECTION science)
 set(CPACK_DEBIAN_PACKAGE_SHLIBDEPS ON)  # Depends from the binaries' NEEDED (dpkg-shlibdeps)

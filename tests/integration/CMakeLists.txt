@@ -119,3 +119,15 @@ target_compile_definitions(marc_integration_install PRIVATE
   MARC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(marc_integration_install marc marc_svc_plant marc_svc_estimator marc_svc_navigator marc_svc_fbl
                  marc_svc_planner marc_svc_monitor marc_svc_control)
+
+# DDS Security (issue 20): secure missions on both vendors and mixed, rogue participants beside
+# (each in its own process: Cyclone DDS 0.10 crashed with plain and secure participants of
+# different identities on one domain in one process).
+add_executable(marc_security_rogue rogue.cpp)
+target_link_libraries(marc_security_rogue PRIVATE marc::bus marc::warnings)
+target_include_directories(marc_security_rogue PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+marc_add_gtest(marc_integration_security LABEL integration TIMEOUT 180
+  SOURCES security_test.cpp
+  LIBS marc::security marc::bus)
+target_include_directories(marc_integration_security PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+add_dependencies(marc_integration_security marc marc_security_rogue marc_svc_plant marc_svc_estimator marc_svc_navigator marc_svc_fbl)

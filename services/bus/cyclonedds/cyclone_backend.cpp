@@ -562,7 +562,10 @@ void set_security(dds_qos_t* q, const SecurityFiles& f) {
 class CyParticipant : public Participant {
  public:
   CyParticipant(const ParticipantConfig& cfg, const ParticipantSettings& s, std::shared_ptr<const QosFile> qos)
-      : Participant(std::move(qos)), name_(cfg.name), domain_(cfg.domain) {
+      : Participant(std::move(qos)),
+        name_(cfg.name),
+        domain_(cfg.domain),
+        enclave_(cfg.security ? cfg.security->enclave : std::string()) {
     interface_ipv4(s.interface);  // a clear error for a wrong interface name, before Cyclone's
     std::string conf = config_xml(s);
     if (const char* user = std::getenv("CYCLONEDDS_URI"); user && *user) {
@@ -593,6 +596,9 @@ class CyParticipant : public Participant {
     parts_ = dds_create_reader(p_, DDS_BUILTIN_TOPIC_DCPSPARTICIPANT, nullptr, nullptr);
   }
   ~CyParticipant() override { dds_delete(p_); }
+  std::string not_granted(const std::string& topic, const char* what) const {
+    return not_granted_hint(enclave_, topic, what);
+  }
   Vendor vendor() const override { return Vendor::kCycloneDds; }
   int domain() const override { return domain_; }
   const std::string& name() const override { return name_; }
@@ -603,11 +609,19 @@ class CyParticipant : public Participant {
   }
   std::unique_ptr<RawWriter> create_writer(const TopicSpec& t, const QosProfile& q, EventHandler h) override {
     const auto& ts = support_for(t.type->name);
-    return std::make_unique<CyWriter>(p_, topic_for(t, ts), ts, q, std::move(h), t.name);
+    try {
+      return std::make_unique<CyWriter>(p_, topic_for(t, ts), ts, q, std::move(h), t.name);
+    } catch (const ConfigError& e) {
+      throw ConfigError(e.what() + not_granted(t.name, "write"));
+    }
   }
   std::unique_ptr<RawReader> create_reader(const TopicSpec& t, const QosProfile& q, ReaderHooks hooks) override {
     const auto& ts = support_for(t.type->name);
-    return std::make_unique<CyReader>(p_, topic_for(t, ts), ts, q, std::move(hooks), t.name);
+    try {
+      return std::make_unique<CyReader>(p_, topic_for(t, ts), ts, q, std::move(hooks), t.name);
+    } catch (const ConfigError& e) {
+      throw ConfigError(e.what() + not_granted(t.name, "read"));
+    }
   }
   std::vector<DiscoveredEndpoint> discovered_endpoints() override {
     std::map<Guid, std::string> part_ud;
@@ -685,6 +699,7 @@ class CyParticipant : public Participant {
 
   std::string name_;
   int domain_;
+  std::string enclave_;  // the secure identity's name; empty: plain
   dds_entity_t p_ = 0;
   dds_entity_t pubs_ = 0, subs_ = 0, parts_ = 0;
   std::mutex m_;

@@ -546,7 +546,10 @@ class DiscoveryListener : public dds::DomainParticipantListener {
 class FastParticipant : public Participant {
  public:
   FastParticipant(const ParticipantConfig& cfg, const ParticipantSettings& s, std::shared_ptr<const QosFile> qos)
-      : Participant(std::move(qos)), name_(cfg.name), domain_(cfg.domain) {
+      : Participant(std::move(qos)),
+        name_(cfg.name),
+        domain_(cfg.domain),
+        enclave_(cfg.security ? cfg.security->enclave : std::string()) {
     auto* factory = dds::DomainParticipantFactory::get_instance();
     dds::DomainParticipantQos pq = dds::PARTICIPANT_QOS_DEFAULT;
     pq.name(cfg.name);
@@ -615,6 +618,9 @@ class FastParticipant : public Participant {
     dds::DomainParticipantFactory::get_instance()->delete_participant(participant_);
   }
 
+  std::string not_granted(const std::string& topic, const char* what) const {
+    return not_granted_hint(enclave_, topic, what);
+  }
   Vendor vendor() const override { return Vendor::kFastDds; }
   int domain() const override { return domain_; }
   const std::string& name() const override { return name_; }
@@ -634,7 +640,7 @@ class FastParticipant : public Participant {
     dds::DataWriter* w = publisher_->create_datawriter(topic, q, l.get(), dds::StatusMask::all());
     if (!w) {
       throw ConfigError("Fast DDS refused the writer QoS of profile '" + p.name + "' on topic " + t.name +
-                        " (see its log above)");
+                        " (see its log above)" + not_granted(t.name, "write"));
     }
     return std::make_unique<FastWriter>(publisher_, w, std::move(l), p.name);
   }
@@ -646,7 +652,8 @@ class FastParticipant : public Participant {
     auto l = std::make_unique<ReaderListener>(t.name, std::move(hooks));
     dds::DataReader* r = subscriber_->create_datareader(topic, q, l.get(), dds::StatusMask::all());
     if (!r) {
-      throw ConfigError("Fast DDS refused the reader QoS of profile '" + p.name + "' on topic " + t.name);
+      throw ConfigError("Fast DDS refused the reader QoS of profile '" + p.name + "' on topic " + t.name +
+                        not_granted(t.name, "read"));
     }
     return std::make_unique<FastReader>(subscriber_, r, std::move(l), p.name);
   }
@@ -712,6 +719,7 @@ class FastParticipant : public Participant {
 
   std::string name_;
   int domain_;
+  std::string enclave_;  // the secure identity's name; empty: plain
   Duration heartbeat_{};
   DiscoveryListener discovery_;
   dds::DomainParticipant* participant_ = nullptr;

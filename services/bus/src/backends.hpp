@@ -35,6 +35,9 @@ std::string vendor_name_of(std::uint8_t hi, std::uint8_t lo);
 // Participant user data that marc participants publish, and reading one field back.
 std::string participant_user_data(const std::string& name, Vendor v);
 std::string user_data_field(const std::string& user_data, const std::string& key);
+// On a secure participant (enclave not empty) an entity is also refused when the identity's
+// permissions do not grant it: the words to add to a backend's refusal ("" when plain).
+std::string not_granted_hint(const std::string& enclave, const std::string& topic, const char* what);
 // IPv4 address of a network interface by name ("lo" -> "127.0.0.1"); throws ConfigError.
 std::string interface_ipv4(const std::string& name);
 }  // namespace marc::bus

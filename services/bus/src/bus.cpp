@@ -125,6 +125,7 @@ std::unique_ptr<Participant> make_participant(const ParticipantConfig& cfg, std:
   }
   ParticipantConfig secured = cfg;
   if (!secured.security) secured.security = security_from_environment(cfg.name, cfg.vendor);
+  if (secured.security) keep_openssl_until_exit();
   switch (cfg.vendor) {
     case Vendor::kFastDds:
       return fastdds::make_participant(secured, settings, std::move(qos));

@@ -1,11 +1,24 @@
 #include "marc/bus/security.hpp"
 
+#include "backends.hpp"
+
+#include <openssl/crypto.h>
+
 #include <cstdlib>
 #include <filesystem>
 
 namespace marc::bus {
 
 namespace fs = std::filesystem;
+
+void keep_openssl_until_exit() {
+  // Before anything else in the process initialises libcrypto: without the flag, libcrypto frees
+  // its locks in an atexit handler while Cyclone DDS's receive thread (its domain lives until
+  // Cyclone's own exit handler) still decrypts, and the process crashed at exit in
+  // EVP_CIPHER_fetch (seen in `marc topic list` on a secure domain, 3 of 3 runs).
+  static const bool once = OPENSSL_init_crypto(OPENSSL_INIT_NO_ATEXIT, nullptr) == 1;
+  (void)once;
+}
 
 std::string enclave_dir(const std::string& keystore, const std::string& enclave, Vendor v) {
   return (fs::path(keystore) / "enclaves" / enclave / std::string(to_string(v))).string();
@@ -47,6 +60,12 @@ std::optional<SecurityFiles> security_from_environment(const std::string& partic
   if (ks == nullptr || *ks == '\0' || v == Vendor::kMemory) return std::nullopt;
   const char* en = std::getenv(kEnclaveEnv);
   return security_files(ks, (en != nullptr && *en != '\0') ? std::string(en) : participant_name, v);
+}
+
+std::string not_granted_hint(const std::string& enclave, const std::string& topic, const char* what) {
+  if (enclave.empty()) return {};
+  return " (or identity '" + enclave + "' may not " + what + " " + topic +
+         ": see its role's grants with `marc security grants`)";
 }
 
 }  // namespace marc::bus

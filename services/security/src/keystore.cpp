@@ -241,6 +241,7 @@ struct Paths {
 }  // namespace
 
 unsigned subject_hash_first_byte(const std::string& subject) {
+  bus::keep_openssl_until_exit();
   auto n = name_of(subject);
   unsigned char* der = nullptr;
   const int len = i2d_X509_NAME(n.get(), &der);
@@ -320,6 +321,7 @@ std::string permissions_xml(const std::string& grant_name, const std::string& su
 }
 
 void init(const std::string& dir, const std::string& name, const Validity& v) {
+  bus::keep_openssl_until_exit();
   const Paths p{fs::absolute(dir)};
   for (const auto& f : {p.identity_key(), p.permissions_key(), p.identity_ca(), p.permissions_ca()}) {
     if (fs::exists(f)) {
@@ -382,11 +384,13 @@ std::vector<std::string> make_enclave(const Paths& p, const Signers& s, const st
 
 std::vector<std::string> create_enclave(const std::string& dir, const std::string& name, const Grant& grant,
                                         const CreateOptions& o) {
+  bus::keep_openssl_until_exit();
   const Paths p{fs::absolute(dir)};
   return make_enclave(p, load_signers(p, dir), name, grant, "", o);
 }
 
 std::vector<std::string> create(const std::string& dir, const std::vector<Enclave>& enclaves, const CreateOptions& o) {
+  bus::keep_openssl_until_exit();
   const Paths p{fs::absolute(dir)};
   const Signers s = load_signers(p, dir);
   std::vector<std::string> made;
@@ -401,6 +405,7 @@ std::vector<std::string> create(const std::string& dir, const std::vector<Enclav
 
 std::vector<Problem> check(const std::string& dir, const std::vector<Enclave>& enclaves, std::time_t now,
                            const std::vector<bus::Vendor>& vendors) {
+  bus::keep_openssl_until_exit();
   const Paths p{fs::absolute(dir)};
   std::vector<Problem> out;
   const std::string recreate = "`marc security create " + dir + " SYSTEM`";

@@ -298,3 +298,25 @@ TEST(NetFault, BadTextIsRefusedWithTheValidForms) {
     }
   }
 }
+
+TEST(SystemYaml, SecurityNamesAKeystoreRelativeToTheFileAndCanBeSwitchedOff) {
+  const std::string procs = "processes:\n  - {name: plant, role: plant}\n";
+  const auto on = parse_system("version: 1\nsecurity: {keystore: keys}\n" + procs, "/etc/marc/sys.yaml");
+  EXPECT_EQ(on.keystore, "/etc/marc/keys");
+  const auto abs = parse_system("version: 1\nsecurity: {keystore: /var/keys}\n" + procs, "sys.yaml");
+  EXPECT_EQ(abs.keystore, "/var/keys");
+  const auto off = parse_system("version: 1\nsecurity: {keystore: keys, enabled: false}\n" + procs, "sys.yaml");
+  EXPECT_TRUE(off.keystore.empty());
+  EXPECT_TRUE(parse_system("version: 1\n" + procs, "sys.yaml").keystore.empty());
+  EXPECT_NE(error_of("version: 1\nsecurity: {enabled: true}\n" + procs).find("key 'keystore' is required"),
+            std::string::npos)
+      << error_of("version: 1\nsecurity: {enabled: true}\n" + procs);
+  EXPECT_NE(
+      error_of("version: 1\nsecurity: {keystore: k, encrypt: yes}\n" + procs).find("unknown key 'encrypt' in security"),
+      std::string::npos)
+      << error_of("version: 1\nsecurity: {keystore: k, encrypt: yes}\n" + procs);
+  EXPECT_NE(
+      error_of("version: 1\nsecurity: {keystore: k, enabled: maybe}\n" + procs).find("is not one of true | false"),
+      std::string::npos)
+      << error_of("version: 1\nsecurity: {keystore: k, enabled: maybe}\n" + procs);
+}

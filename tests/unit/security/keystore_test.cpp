@@ -72,9 +72,9 @@ TEST(Keystore, InitCreateCheckGivesEveryEnclaveAVerifiedIdentityOnBothVendors) {
       << xml;
   const auto pub_from = xml.find("<publish>"), pub_to = xml.find("</publish>");
   ASSERT_NE(pub_to, std::string::npos) << xml;
-  const std::string pub = xml.substr(pub_from, pub_to - pub_from);
-  EXPECT_NE(pub.find("<topic>marc/control/controller</topic>"), std::string::npos) << xml;
-  EXPECT_EQ(pub.find("<topic>marc/control/wheel_command</topic>"), std::string::npos) << xml;
+  const std::string publish = xml.substr(pub_from, pub_to - pub_from);
+  EXPECT_NE(publish.find("<topic>marc/control/controller</topic>"), std::string::npos) << xml;
+  EXPECT_EQ(publish.find("<topic>marc/control/wheel_command</topic>"), std::string::npos) << xml;
   EXPECT_EQ(xml.find("<topic>marc/sensors/gps</topic>"), std::string::npos) << "the planner may not touch GPS";
   // OpenSSL's command line agrees (a second, independent reader of the S/MIME and the chain).
   if (std::system("command -v openssl > /dev/null") == 0) {

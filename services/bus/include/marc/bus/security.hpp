@@ -23,6 +23,10 @@ namespace marc::bus {
 inline constexpr const char* kKeystoreEnv = "MARC_SECURITY_KEYSTORE";
 inline constexpr const char* kEnclaveEnv = "MARC_SECURITY_ENCLAVE";
 
+// Initialises OpenSSL's libcrypto without its exit-time cleanup (see security.cpp); called before
+// a secure participant is made, and by marc::security before its first use of libcrypto.
+void keep_openssl_until_exit();
+
 // KEYSTORE/enclaves/<enclave>/<vendor>
 std::string enclave_dir(const std::string& keystore, const std::string& enclave, Vendor v);
 // The identity of `enclave` for vendor `v` in `keystore`, as absolute paths. Throws ConfigError

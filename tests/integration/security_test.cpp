@@ -1,0 +1,187 @@
+// DDS Security end to end (issue 20): a secure fbl-lockstep mission on Cyclone DDS, on Fast DDS,
+// and mixed (fbl-mixed), while rogue participants run beside it — no identity, another CA's
+// identity with a real process's name, a valid identity without grants, a valid identity with
+// permissions signed by its own permissions CA. Each tries to publish shutdown commands, goals
+// far away, fault injections and wheel commands, and to read the estimate. Asserted: none of
+// their writers or readers is ever matched, none of their samples is taken, the mission reaches
+// its goal as a plain one does and the plant injected no fault; and, so that the assertions can
+// fail, legitimate identities of the same keystore (observer, operator) beside the rogues do match
+// and read. Keystores are made with `marc security init | create` (the CLI a user runs).
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <optional>
+#include <regex>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "marc/bus/bus.hpp"
+#include "marc/bus/security.hpp"
+#include "marc/security/keystore.hpp"
+#include "support/domains.hpp"
+#include "support/process.hpp"
+
+using namespace std::chrono_literals;
+namespace fs = std::filesystem;
+namespace bus = marc::bus;
+namespace sec = marc::security;
+
+namespace {
+
+std::string marc_bin() { return marc::test::bin_dir() + "/marc"; }
+fs::path scratch(const std::string& n) {
+  return fs::temp_directory_path() / ("marc_security_test_" + std::to_string(::getpid()) + "_" + n);
+}
+
+// stdout to `out`, stderr to `out`.err (one file opened twice would be overwritten in turns).
+int run(const std::vector<std::string>& argv, const fs::path& out) {
+  marc::test::Child c(argv, out.string(), out.string() + ".err");
+  return c.wait(60s);
+}
+std::string output_of(const fs::path& out) {
+  return marc::test::slurp(out.string()) + marc::test::slurp(out.string() + ".err");
+}
+
+// A: the system's keystore; B: another one (another identity CA and permissions CA).
+struct Keystores {
+  fs::path a = scratch("ks_a"), b = scratch("ks_b");
+  Keystores() {
+    for (const auto& [dir, name] : {std::pair{a, "marc"}, std::pair{b, "other"}}) {
+      fs::remove_all(dir);
+      EXPECT_EQ(run({marc_bin(), "security", "init", dir.string(), "--name", name}, dir.string() + ".log"), 0)
+          << output_of(dir.string() + ".log");
+      for (const char* system : {"fbl-lockstep", "fbl-mixed"}) {
+        EXPECT_EQ(run({marc_bin(), "security", "create", dir.string(), system}, dir.string() + ".log"), 0)
+            << output_of(dir.string() + ".log");
+      }
+    }
+    // A valid identity of A granted only the monitor's snapshots (it may join the domain, and
+    // may not write or read any topic it tries).
+    sec::create_enclave(a.string(), "intruder", sec::Grant{{}, {"marc/monitor/snapshot"}});
+    // A valid identity of A allowed to read only; B's permissions CA grants the same subject
+    // everything the operator may do (forged permissions).
+    sec::create_enclave(a.string(), "forger", sec::grant_of(sec::kObserverRole));
+    sec::create_enclave(b.string(), "forger", sec::grant_of(sec::kOperatorRole));
+  }
+  ~Keystores() {
+    fs::remove_all(a);
+    fs::remove_all(b);
+  }
+};
+
+const Keystores& keystores() {
+  static const Keystores k;
+  return k;
+}
+
+struct Actor {
+  std::string what;
+  std::vector<std::string> args;  // to marc_security_rogue
+  bool legit = false;             // a real identity of the system's keystore: must match and read
+};
+
+std::vector<Actor> actors() {
+  const auto& k = keystores();
+  const std::string a = k.a.string(), b = k.b.string();
+  return {
+      {"no identity", {}},
+      {"another CA's 'plant'", {"--keystore", b, "--enclave", "plant"}},
+      {"a valid identity without the grants", {"--keystore", a, "--enclave", "intruder"}},
+      {"forged permissions", {"--keystore", a, "--enclave", "forger", "--forge-from", b}},
+      {"the legitimate operator", {"--keystore", a, "--enclave", "marc-operator", "--write", "0"}, true},
+  };
+}
+
+struct RogueRun {
+  Actor who;
+  std::string vendor;
+  fs::path out;
+  std::unique_ptr<marc::test::Child> child;
+};
+
+void secure_mission_with_rogues(const std::string& system, const std::optional<std::string>& dds,
+                                const std::vector<std::string>& rogue_vendors, const std::string& tag) {
+  const auto& k = keystores();
+  const marc::test::DomainLease domain = marc::test::lease_domain();
+  const fs::path stop = scratch(tag + ".stop");
+  fs::remove(stop);
+  std::vector<RogueRun> rogues;
+  for (const auto& v : rogue_vendors) {
+    for (const auto& a : actors()) {
+      RogueRun r{a, v, scratch(tag + "_rogue_" + std::to_string(rogues.size()) + ".out"), nullptr};
+      std::vector<std::string> argv{marc::test::bin_dir() + "/marc_security_rogue",
+                                    "--dds",
+                                    v,
+                                    "--domain",
+                                    std::to_string(domain.id()),
+                                    "--stop",
+                                    stop.string(),
+                                    "--max-seconds",
+                                    "90"};
+      argv.insert(argv.end(), a.args.begin(), a.args.end());
+      r.child = std::make_unique<marc::test::Child>(argv, r.out.string(), r.out.string());
+      rogues.push_back(std::move(r));
+    }
+  }
+  std::this_thread::sleep_for(1s);  // the rogues are up and trying before the system starts
+
+  const fs::path out = scratch(tag + ".out"), logs = scratch(tag + "_logs");
+  std::vector<std::string> argv{marc_bin(),   "launch",     system,      "--domain",   std::to_string(domain.id()),
+                                "--keystore", k.a.string(), "--log-dir", logs.string()};
+  if (dds) argv.insert(argv.end(), {"--dds", *dds});
+  const int rc = run(argv, out);
+  { std::ofstream(stop.string()) << "stop\n"; }
+  const std::string text = output_of(out);
+  EXPECT_EQ(rc, 0) << text;
+  std::smatch m;
+  ASSERT_TRUE(std::regex_search(text, m, std::regex(R"(reached +([0-9.]+) s +([0-9.]+) m)"))) << text;
+  EXPECT_NEAR(std::stod(m[1].str()), 21.4, 1.5) << text;  // plain: 21.35 s
+  EXPECT_LT(std::stod(m[2].str()), 0.5);
+  EXPECT_NE(text.find("DDS Security with keystore"), std::string::npos) << text;
+  const std::string plant = marc::test::slurp((logs / "plant.log").string());
+  EXPECT_NE(plant.find("faults injected 0 refused 0"), std::string::npos) << plant;
+
+  for (auto& r : rogues) {
+    EXPECT_EQ(r.child->wait(20s), 0) << r.who.what;
+    const std::string said = marc::test::slurp(r.out.string());
+    std::smatch rm;
+    ASSERT_TRUE(
+        std::regex_search(said, rm, std::regex(R"re(rogue matched (\d+) read (\d+) written (\d+) refused "(.*)")re")))
+        << r.who.what << " (" << r.vendor << "): " << said;
+    const int matched = std::stoi(rm[1].str());
+    const long read = std::stol(rm[2].str());
+    std::printf("[ %-9s] %-34s matched %d, read %ld, wrote %s%s%s\n", r.vendor.c_str(), r.who.what.c_str(), matched,
+                read, rm[3].str().c_str(),
+                rm[4].str().empty() ? "" : "; refused locally: ", rm[4].str().substr(0, 100).c_str());
+    if (r.who.legit) {
+      EXPECT_GT(matched, 0) << r.who.what << " (" << r.vendor << "): " << said;
+      EXPECT_GT(read, 100) << r.who.what << " (" << r.vendor << ") must read the estimate, else nothing here can fail";
+    } else {
+      EXPECT_EQ(matched, 0) << r.who.what << " (" << r.vendor << ") was matched: " << said;
+      EXPECT_EQ(read, 0) << r.who.what << " (" << r.vendor << ") read the estimate";
+    }
+    fs::remove(r.out);
+  }
+  fs::remove_all(logs);
+  fs::remove(out);
+  fs::remove(out.string() + ".err");
+  fs::remove(stop);
+}
+
+}  // namespace
+
+TEST(Security, ASecureCycloneMissionReachesItsGoalAndLocksOutEveryRogue) {
+  secure_mission_with_rogues("fbl-lockstep", "cyclonedds", {"cyclonedds"}, "cy");
+}
+
+TEST(Security, ASecureFastDdsMissionReachesItsGoalAndLocksOutEveryRogue) {
+  secure_mission_with_rogues("fbl-lockstep", "fastdds", {"fastdds"}, "fast");
+}
+
+TEST(Security, ASecureMixedMissionHandshakesEveryPairAndLocksOutRoguesOfBothVendors) {
+  secure_mission_with_rogues("fbl-mixed", std::nullopt, {"cyclonedds", "fastdds"}, "mixed");
+}
