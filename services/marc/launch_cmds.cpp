@@ -13,6 +13,7 @@
 #include "cli.hpp"
 #include "marc/base/paths.hpp"
 #include "marc/base/text_file.hpp"
+#include "marc/bus/security.hpp"
 #include "marc/launch/chaos.hpp"
 #include "marc/launch/supervisor.hpp"
 #include "marc/launch/systemd.hpp"
@@ -376,6 +377,7 @@ struct ChaosArgs {
   std::optional<std::string> dds;
   std::optional<int> domain;
   std::string log_dir, report;
+  std::string keystore;  // --keystore: DDS Security on
   bool allow_shutdown = false;
   bool plan_only = false;
   std::vector<std::string> set;  // NAME=VALUE
@@ -384,6 +386,14 @@ struct ChaosArgs {
 int cmd_chaos(const ChaosArgs& a) {
   auto spec = launch::load_system(launch::resolve_system(a.system));
   for (const auto& s : a.set) launch::set_argument(spec, s);
+  if (!a.keystore.empty()) spec.keystore = std::filesystem::absolute(a.keystore).string();
+  if (!spec.keystore.empty() && !a.plan_only) {
+    check_keystore(spec, a.dds);
+    // Before the chaos observer's participant (the supervisor's identity, "launch") is made;
+    // the supervisor does the same for the processes.
+    ::setenv(bus::kKeystoreEnv, spec.keystore.c_str(), 1);
+    ::unsetenv(bus::kEnclaveEnv);
+  }
   launch::ChaosOptions o;
   o.seed = a.seed;
   o.duration = std::chrono::milliseconds(static_cast<long>(a.duration_s * 1000));
@@ -436,6 +446,9 @@ void add_launch_commands(CLI::App& app, int& exit_code) {
   ch->add_option("--dds", ca->dds, "every process on this vendor (overrides the file)");
   ch->add_option("--domain", ca->domain, "DDS domain id (overrides the file)")->check(CLI::Range(0, 232));
   ch->add_option("--log-dir", ca->log_dir, "one log per process (default: a new temp directory)");
+  ch->add_option("--keystore", ca->keystore,
+                 "DDS Security on: every process, the mission and the chaos observer with their identities in this "
+                 "keystore (as marc launch --keystore)");
   ch->add_option("--report", ca->report, "also write the report as JSON to this file");
   ch->add_option("--net", ca->net,
                  "network fault, repeatable: 'loss P%', 'delay Dms', 'partition HOST Ts' (the hosts become network "

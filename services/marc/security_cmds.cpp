@@ -41,8 +41,7 @@ std::vector<security::Enclave> enclaves_of(const launch::SystemSpec& spec) {
   for (const security::Enclave& t : std::initializer_list<security::Enclave>{{"launch", "launch"},
                                                                              {"marc-operator", "operator"},
                                                                              {"marc-topic", "observer"},
-                                                                             {"marc-record", "observer"},
-                                                                             {"chaos", "observer"}}) {
+                                                                             {"marc-record", "observer"}}) {
     if (seen.insert(t.name).second) out.push_back(t);
   }
   return out;
@@ -98,7 +97,7 @@ int cmd_check(const SecurityArgs& a) {
 }
 
 void cmd_grants() {
-  std::printf("%-30s %-8s %-40s %s\n", "topic", "class", "writers", "readers (and operator, observer)");
+  std::printf("%-30s %-8s %-40s %s\n", "topic", "class", "writers", "readers (and operator, observer, launch)");
   for (const auto& t : security::topic_grants()) {
     std::string w, r;
     for (auto x : t.writers) w += (w.empty() ? "" : " ") + std::string(x);

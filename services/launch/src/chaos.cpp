@@ -19,6 +19,7 @@
 
 #include "marc/brains/memory_store.hpp"
 #include "marc/brains/monitor.hpp"
+#include "marc/bus/security.hpp"
 #include "marc/bus/topics.hpp"
 
 #include <yaml-cpp/yaml.h>
@@ -53,11 +54,22 @@ class Observer {
     std::uint32_t active = 0;
   };
 
+  // Secure: with the supervisor's identity, "launch". Cyclone DDS 0.10 applies the access
+  // control of a domain's first secure participant in a process to the later ones (a second
+  // identity's mission participant was refused the goal writer its own grants allow), so the
+  // supervisor's process has one identity for its participants.
+  static std::unique_ptr<bus::Participant> make_observer(const std::string& vendor, int domain,
+                                                         std::shared_ptr<const bus::QosFile> qos) {
+    bus::ParticipantConfig pc{bus::parse_vendor(vendor), domain, "chaos"};
+    pc.security = bus::security_from_environment("launch", pc.vendor);
+    return bus::make_participant(pc, std::move(qos));
+  }
+
   Observer(const SystemSpec& spec, int domain, const std::string& vendor)
       : qos_(std::make_shared<bus::QosFile>(
             bus::QosFile::load(spec.qos.empty() ? bus::QosFile::default_path() : spec.qos))),
         clock_(service::parse_clock(spec.clock)),
-        part_(bus::make_participant({bus::parse_vendor(vendor), domain, "chaos"}, qos_)),
+        part_(make_observer(vendor, domain, qos_)),
         status_r_(*part_, std::string(topics::kAgentStatus.name), {&waker_, {}}),
         wheel_r_(*part_, std::string(topics::kWheelCommand.name),
                  service::reader_qos(*qos_, topics::kWheelCommand.name, clock_), {&waker_, {}}),

@@ -72,7 +72,8 @@ Grant grant_of(std::string_view role) {
     for (auto r : roles()) known += (known.empty() ? "" : " ") + std::string(r);
     throw std::invalid_argument("security: role '" + std::string(role) + "' has no grants; the roles are " + known);
   }
-  const bool reads_all = role == kOperatorRole || role == kObserverRole;
+  // launch: the supervisor's process also watches the whole system (marc chaos's observer).
+  const bool reads_all = role == kOperatorRole || role == kObserverRole || role == "launch";
   Grant g;
   for (const auto& t : topic_grants()) {
     const auto has = [role](const std::vector<std::string_view>& v) {

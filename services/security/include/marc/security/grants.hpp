@@ -23,11 +23,12 @@ struct TopicGrant {
   std::string_view topic;
   TopicClass cls;
   std::vector<std::string_view> writers;  // roles
-  std::vector<std::string_view> readers;  // roles, beside the two that read every topic
+  std::vector<std::string_view> readers;  // roles, beside the three that read every topic
 };
 
 // The roles: the processes' (plant estimator navigator monitor planner control fbl), launch (the
-// supervisor's mission: writes the goal, reads the outcome), operator (`marc goal | inject |
+// supervisor's process: its mission writes the goal, it and marc chaos's observer read every
+// topic), operator (`marc goal | inject |
 // operator | outcome`: writes goals, injections and operator orders, reads every topic) and
 // observer (`marc topic`, `marc record`, `marc chaos`: reads every topic, writes none).
 const std::vector<std::string_view>& roles();
