@@ -128,6 +128,7 @@ target_link_libraries(marc_security_rogue PRIVATE marc::bus marc::warnings)
 target_include_directories(marc_security_rogue PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 marc_add_gtest(marc_integration_security LABEL integration TIMEOUT 180
   SOURCES security_test.cpp
-  LIBS marc::security marc::bus)
+  LIBS marc::security marc::bus marc::train)
 target_include_directories(marc_integration_security PRIVATE ${PROJECT_SOURCE_DIR}/tests)
-add_dependencies(marc_integration_security marc marc_security_rogue marc_svc_plant marc_svc_estimator marc_svc_navigator marc_svc_fbl)
+add_dependencies(marc_integration_security marc marc_security_rogue marc_svc_plant marc_svc_estimator marc_svc_navigator
+                 marc_svc_fbl marc_svc_planner marc_svc_monitor marc_svc_control)

@@ -1,12 +1,11 @@
 // DDS Security end to end (issue 20): a secure fbl-lockstep mission on Cyclone DDS, on Fast DDS,
-// and mixed (fbl-mixed), while rogue participants run beside it — no identity, another CA's
-// identity with a real process's name, a valid identity without grants, a valid identity with
-// permissions signed by its own permissions CA. Each tries to publish shutdown commands, goals
-// far away, fault injections and wheel commands, and to read the estimate. Asserted: none of
-// their writers or readers is ever matched, none of their samples is taken, the mission reaches
-// its goal as a plain one does and the plant injected no fault; and, so that the assertions can
-// fail, legitimate identities of the same keystore (observer, operator) beside the rogues do match
-// and read. Keystores are made with `marc security init | create` (the CLI a user runs).
+// and mixed (fbl-mixed), and the agents' case 2 mixed, while rogue participants run beside it — no identity, another
+// CA's identity with a real process's name, a valid identity without grants, a valid identity with permissions signed
+// by its own permissions CA. Each tries to publish shutdown commands, goals far away, fault injections and wheel
+// commands, and to read the estimate. Asserted: none of their writers or readers is ever matched, none of their samples
+// is taken, the mission reaches its goal as a plain one does and the plant injected no fault; and, so that the
+// assertions can fail, legitimate identities of the same keystore (observer, operator) beside the rogues do match and
+// read. Keystores are made with `marc security init | create` (the CLI a user runs).
 #include <gtest/gtest.h>
 
 #include <chrono>
@@ -24,6 +23,7 @@
 #include "marc/security/keystore.hpp"
 #include "support/domains.hpp"
 #include "support/process.hpp"
+#include "support/trained.hpp"
 
 using namespace std::chrono_literals;
 namespace fs = std::filesystem;
@@ -54,7 +54,7 @@ struct Keystores {
       fs::remove_all(dir);
       EXPECT_EQ(run({marc_bin(), "security", "init", dir.string(), "--name", name}, dir.string() + ".log"), 0)
           << output_of(dir.string() + ".log");
-      for (const char* system : {"fbl-lockstep", "fbl-mixed"}) {
+      for (const char* system : {"fbl-lockstep", "fbl-mixed", "agents-mixed"}) {
         EXPECT_EQ(run({marc_bin(), "security", "create", dir.string(), system}, dir.string() + ".log"), 0)
             << output_of(dir.string() + ".log");
       }
@@ -103,8 +103,11 @@ struct RogueRun {
   std::unique_ptr<marc::test::Child> child;
 };
 
+// `expect_s`: the plain mission's time to goal (fbl-lockstep and fbl-mixed 21.35 s; agents-mixed
+// case 2 22.08 s); `expect_text`: a line the plain run prints too.
 void secure_mission_with_rogues(const std::string& system, const std::optional<std::string>& dds,
-                                const std::vector<std::string>& rogue_vendors, const std::string& tag) {
+                                const std::vector<std::string>& rogue_vendors, const std::string& tag,
+                                double expect_s = 21.35, const std::string& expect_text = {}) {
   const auto& k = keystores();
   const marc::test::DomainLease domain = marc::test::lease_domain();
   const fs::path stop = scratch(tag + ".stop");
@@ -139,7 +142,8 @@ void secure_mission_with_rogues(const std::string& system, const std::optional<s
   EXPECT_EQ(rc, 0) << text;
   std::smatch m;
   ASSERT_TRUE(std::regex_search(text, m, std::regex(R"(reached +([0-9.]+) s +([0-9.]+) m)"))) << text;
-  EXPECT_NEAR(std::stod(m[1].str()), 21.4, 1.5) << text;  // plain: 21.35 s
+  EXPECT_NEAR(std::stod(m[1].str()), expect_s, 1.5) << text;
+  if (!expect_text.empty()) EXPECT_NE(text.find(expect_text), std::string::npos) << text;
   EXPECT_LT(std::stod(m[2].str()), 0.5);
   EXPECT_NE(text.find("DDS Security with keystore"), std::string::npos) << text;
   const std::string plant = marc::test::slurp((logs / "plant.log").string());
@@ -184,4 +188,17 @@ TEST(Security, ASecureFastDdsMissionReachesItsGoalAndLocksOutEveryRogue) {
 
 TEST(Security, ASecureMixedMissionHandshakesEveryPairAndLocksOutRoguesOfBothVendors) {
   secure_mission_with_rogues("fbl-mixed", std::nullopt, {"cyclonedds", "fastdds"}, "mixed");
+}
+
+// The thesis's case 2 with the agents, mixed (plant, estimator, control.1/2 on Fast DDS; the rest
+// on Cyclone DDS): the monitor, the planner and the four control agents with their grants. Plain,
+// the same run reaches at 22.08 s with enc1 excluded at 5.76 s.
+TEST(Security, ASecureMixedCase2WithTheAgentsReconfiguresAndReachesWithRoguesBeside) {
+  const fs::path run_dir = scratch("case2");
+  fs::remove_all(run_dir);
+  fs::create_directories(run_dir);
+  const auto controller = marc::test::train_controller(run_dir);
+  marc::test::set_scenario_env("2", 1, run_dir, controller);
+  secure_mission_with_rogues("agents-mixed", std::nullopt, {"cyclonedds", "fastdds"}, "case2", 22.08, "exclude enc1");
+  fs::remove_all(run_dir);
 }
