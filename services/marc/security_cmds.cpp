@@ -72,6 +72,15 @@ int cmd_create(const SecurityArgs& a) {
   } catch (const std::invalid_argument& e) {
     throw bus::ConfigError(e.what());
   }
+  const bool fast = std::find(o.vendors.begin(), o.vendors.end(), bus::Vendor::kFastDds) != o.vendors.end();
+  if (fast && (o.governance.streams == security::Protection::kSign ||
+               o.governance.commands == security::Protection::kSign)) {
+    // Measured (docs/security.md): fbl-lockstep on Fast DDS made 0 steps, its readers logging
+    // "Error decoding encoded payload" for every sample.
+    throw bus::ConfigError(
+        "--streams/--commands sign: Fast DDS 2.9.1's readers cannot decode SIGN-protected samples (a Fast DDS "
+        "mission made 0 steps); use encrypt (it costs the same, docs/security.md), or --vendor cyclonedds only");
+  }
   const auto enclaves = enclaves_of(a.system);
   for (const auto& line : security::create(a.dir, enclaves, o)) std::printf("made %s\n", line.c_str());
   std::printf("%zu identities for %s, signed governance: streams %s, commands %s, discovery %s\n",

@@ -130,5 +130,6 @@ marc_add_gtest(marc_integration_security LABEL integration TIMEOUT 180
   SOURCES security_test.cpp
   LIBS marc::security marc::bus marc::train)
 target_include_directories(marc_integration_security PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+target_compile_definitions(marc_integration_security PRIVATE MARC_CAPTURE_SCRIPT="${PROJECT_SOURCE_DIR}/scripts/capture")
 add_dependencies(marc_integration_security marc marc_security_rogue marc_svc_plant marc_svc_estimator marc_svc_navigator
                  marc_svc_fbl marc_svc_planner marc_svc_monitor marc_svc_control)

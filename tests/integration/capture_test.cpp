@@ -105,6 +105,8 @@ TEST(Capture, SeesDataOfBothVendorsOnTheWire) {
   }
   EXPECT_GT(in, 40);
   EXPECT_EQ(outside, 0);
+  // Plain discovery carries the type names (what Security.ACaptureOfASecureMixedMission… finds none of).
+  EXPECT_NE(marc::test::slurp(out).find("marc::sensors::GpsSample"), std::string::npos);
 }
 
 }  // namespace

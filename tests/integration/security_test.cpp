@@ -7,8 +7,10 @@
 // assertions can fail, legitimate identities of the same keystore (observer, operator) beside the rogues do match and
 // read. Keystores are made with `marc security init | create` (the CLI a user runs).
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <chrono>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <memory>
@@ -201,4 +203,44 @@ TEST(Security, ASecureMixedCase2WithTheAgentsReconfiguresAndReachesWithRoguesBes
   marc::test::set_scenario_env("2", 1, run_dir, controller);
   secure_mission_with_rogues("agents-mixed", std::nullopt, {"cyclonedds", "fastdds"}, "case2", 22.08, "exclude enc1");
   fs::remove_all(run_dir);
+}
+
+// A wire capture of a secure mixed mission (scripts/capture, tshark's RTPS dissector): no DATA
+// submessage of a user writer in the clear on either vendor (a plain capture has hundreds:
+// Capture.SeesDataOfBothVendorsOnTheWire), and no type name anywhere in the file (a plain capture
+// holds "marc::sensors::GpsSample" in its discovery, asserted there). Topic names are not
+// searched: they are in the permissions documents of the handshake (DDS Security sends them).
+TEST(Security, ACaptureOfASecureMixedMissionHoldsNoPlaintextData) {
+  if (std::system("command -v tshark >/dev/null 2>&1") != 0) GTEST_SKIP() << "tshark is not installed (scripts/setup)";
+  if (::geteuid() != 0) GTEST_SKIP() << "capturing on lo needs root";
+  const auto& k = keystores();
+  const marc::test::DomainLease domain = marc::test::lease_domain();
+  const fs::path pcap = scratch("secure.pcapng"), cap_out = scratch("cap.out"), out = scratch("cap_mission.out");
+  marc::test::Child cap({"/bin/bash", MARC_CAPTURE_SCRIPT, "--domain", std::to_string(domain.id()), "--duration", "10",
+                         "--out", pcap.string()},
+                        cap_out.string(), cap_out.string() + ".err");
+  ASSERT_FALSE(marc::test::wait_for_match(pcap.string() + ".log", "Capturing on", 20s).empty())
+      << output_of(cap_out) << marc::test::slurp(pcap.string() + ".log");
+  EXPECT_EQ(run({marc_bin(), "launch", "fbl-mixed", "--domain", std::to_string(domain.id()), "--keystore",
+                 k.a.string(), "--log-dir", scratch("cap_logs").string()},
+                out),
+            0)
+      << output_of(out);
+  ASSERT_EQ(cap.wait(40s), 0) << output_of(cap_out);
+  const std::string summary = marc::test::slurp(cap_out.string());
+  std::smatch m;
+  ASSERT_TRUE(std::regex_search(summary, m, std::regex(R"(RTPS packets: (\d+))"))) << summary;
+  EXPECT_GT(std::stol(m[1].str()), 1000) << summary;  // the whole mission went over the wire
+  for (const char* vendor : {"01.0f", "01.10"}) {
+    ASSERT_TRUE(std::regex_search(summary, m, std::regex(std::string("  ") + vendor + R"( [A-Za-z ]+? +(\d+) +(\d+) +(\d+))")))
+        << vendor << "\n" << summary;
+    EXPECT_GT(std::stol(m[1].str()), 100) << vendor << "\n" << summary;
+    EXPECT_EQ(std::stol(m[3].str()), 0) << vendor << ": packets with DATA of user writers in the clear\n" << summary;
+  }
+  const std::string bytes = marc::test::slurp(pcap.string());
+  EXPECT_GT(bytes.size(), 100000U);
+  EXPECT_EQ(bytes.find("marc::"), std::string::npos) << "a type name is on the wire in the clear";
+  fs::remove(pcap);
+  fs::remove(pcap.string() + ".log");
+  fs::remove_all(scratch("cap_logs"));
 }
