@@ -73,8 +73,8 @@ int cmd_create(const SecurityArgs& a) {
     throw bus::ConfigError(e.what());
   }
   const bool fast = std::find(o.vendors.begin(), o.vendors.end(), bus::Vendor::kFastDds) != o.vendors.end();
-  if (fast && (o.governance.streams == security::Protection::kSign ||
-               o.governance.commands == security::Protection::kSign)) {
+  if (fast &&
+      (o.governance.streams == security::Protection::kSign || o.governance.commands == security::Protection::kSign)) {
     // Measured (docs/security.md): fbl-lockstep on Fast DDS made 0 steps, its readers logging
     // "Error decoding encoded payload" for every sample.
     throw bus::ConfigError(

@@ -221,8 +221,8 @@ TEST(Security, ACaptureOfASecureMixedMissionHoldsNoPlaintextData) {
                         cap_out.string(), cap_out.string() + ".err");
   ASSERT_FALSE(marc::test::wait_for_match(pcap.string() + ".log", "Capturing on", 20s).empty())
       << output_of(cap_out) << marc::test::slurp(pcap.string() + ".log");
-  EXPECT_EQ(run({marc_bin(), "launch", "fbl-mixed", "--domain", std::to_string(domain.id()), "--keystore",
-                 k.a.string(), "--log-dir", scratch("cap_logs").string()},
+  EXPECT_EQ(run({marc_bin(), "launch", "fbl-mixed", "--domain", std::to_string(domain.id()), "--keystore", k.a.string(),
+                 "--log-dir", scratch("cap_logs").string()},
                 out),
             0)
       << output_of(out);
@@ -232,8 +232,10 @@ TEST(Security, ACaptureOfASecureMixedMissionHoldsNoPlaintextData) {
   ASSERT_TRUE(std::regex_search(summary, m, std::regex(R"(RTPS packets: (\d+))"))) << summary;
   EXPECT_GT(std::stol(m[1].str()), 1000) << summary;  // the whole mission went over the wire
   for (const char* vendor : {"01.0f", "01.10"}) {
-    ASSERT_TRUE(std::regex_search(summary, m, std::regex(std::string("  ") + vendor + R"( [A-Za-z ]+? +(\d+) +(\d+) +(\d+))")))
-        << vendor << "\n" << summary;
+    ASSERT_TRUE(
+        std::regex_search(summary, m, std::regex(std::string("  ") + vendor + R"( [A-Za-z ]+? +(\d+) +(\d+) +(\d+))")))
+        << vendor << "\n"
+        << summary;
     EXPECT_GT(std::stol(m[1].str()), 100) << vendor << "\n" << summary;
     EXPECT_EQ(std::stol(m[3].str()), 0) << vendor << ": packets with DATA of user writers in the clear\n" << summary;
   }

@@ -255,7 +255,7 @@ unsigned subject_hash_first_byte(const std::string& subject) {
 std::string subject_for(const std::string& enclave, bus::Vendor v) {
   const bool low = v == bus::Vendor::kCycloneDds;
   for (int n = 0; n < 256; ++n) {
-    const std::string s = "CN=" + enclave + "." + std::string(bus::to_string(v)) + "." + std::to_string(n);
+    std::string s = "CN=" + enclave + "." + std::string(bus::to_string(v)) + "." + std::to_string(n);
     if ((subject_hash_first_byte(s) < 0x80) == low) return s;
   }
   throw std::runtime_error("security: no subject for " + enclave + " in 256 tries");  // p = 2^-256
