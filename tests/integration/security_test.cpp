@@ -145,7 +145,9 @@ void secure_mission_with_rogues(const std::string& system, const std::optional<s
   std::smatch m;
   ASSERT_TRUE(std::regex_search(text, m, std::regex(R"(reached +([0-9.]+) s +([0-9.]+) m)"))) << text;
   EXPECT_NEAR(std::stod(m[1].str()), expect_s, 1.5) << text;
-  if (!expect_text.empty()) EXPECT_NE(text.find(expect_text), std::string::npos) << text;
+  if (!expect_text.empty()) {
+    EXPECT_NE(text.find(expect_text), std::string::npos) << text;
+  }
   EXPECT_LT(std::stod(m[2].str()), 0.5);
   EXPECT_NE(text.find("DDS Security with keystore"), std::string::npos) << text;
   const std::string plant = marc::test::slurp((logs / "plant.log").string());
@@ -245,4 +247,32 @@ TEST(Security, ACaptureOfASecureMixedMissionHoldsNoPlaintextData) {
   fs::remove(pcap);
   fs::remove(pcap.string() + ".log");
   fs::remove_all(scratch("cap_logs"));
+}
+
+// marc chaos with security on (fbl-realtime, 8 kills of seed 7): every killed process comes back
+// and re-authenticates with its files (the mission could not reach its goal otherwise), and the
+// checker's invariants hold. Recovery against the same run without security is in
+// docs/security.md (`marc chaos ... --keystore` by hand; p99 727 against 253 ms on Cyclone).
+TEST(Security, ChaosKillsTheProcessesOfASecureSystemAndEachComesBackAuthenticated) {
+  const auto& k = keystores();
+  const marc::test::DomainLease domain = marc::test::lease_domain();
+  const fs::path out = scratch("chaos.out"), logs = scratch("chaos_logs");
+  marc::test::Child c({marc_bin(), "chaos", "fbl-realtime", "--seed", "7", "--kills", "8", "--domain",
+                       std::to_string(domain.id()), "--keystore", k.a.string(), "--log-dir", logs.string()},
+                      out.string(), out.string() + ".err");
+  const int rc = c.wait(150s);
+  const std::string o = output_of(out);
+  EXPECT_EQ(rc, 0) << o;
+  std::smatch m;
+  ASSERT_TRUE(std::regex_search(o, m, std::regex(R"(chaos: seed 7, (\d+) of 8 planned kill)"))) << o;
+  EXPECT_EQ(m[1].str(), "8") << o;
+  for (const char* inv : {"PASS mission: goal reached", "PASS recovered: 8 kill(s), every process back", "PASS agents",
+                          "PASS shm", "DDS Security with keystore"}) {
+    EXPECT_NE(o.find(inv), std::string::npos) << inv << ":\n" << o;
+  }
+  EXPECT_EQ(o.find(" never"), std::string::npos) << o;
+  for (std::sregex_iterator it(o.begin(), o.end(), std::regex(R"(recovery \S+ +n \d+ .*)")), end; it != end; ++it) {
+    std::printf("[ secure   ] %s\n", it->str().c_str());
+  }
+  fs::remove_all(logs);
 }
