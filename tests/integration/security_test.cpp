@@ -271,7 +271,8 @@ TEST(Security, ChaosKillsTheProcessesOfASecureSystemAndEachComesBackAuthenticate
     EXPECT_NE(o.find(inv), std::string::npos) << inv << ":\n" << o;
   }
   EXPECT_EQ(o.find(" never"), std::string::npos) << o;
-  for (std::sregex_iterator it(o.begin(), o.end(), std::regex(R"(recovery \S+ +n \d+ .*)")), end; it != end; ++it) {
+  const std::regex recovery(R"(recovery \S+ +n \d+ .*)");
+  for (std::sregex_iterator it(o.begin(), o.end(), recovery), end; it != end; ++it) {
     std::printf("[ secure   ] %s\n", it->str().c_str());
   }
   fs::remove_all(logs);
