@@ -119,11 +119,10 @@ void cmd_grants() {
 }  // namespace
 
 void check_keystore(const launch::SystemSpec& spec, const std::optional<std::string>& dds) {
-  std::vector<security::Enclave> need;
+  (void)enclaves_of(spec);  // every process's role has grants (else an error naming the process)
+  // The mission's identity; the tools' are the operator's business.
+  std::vector<security::Enclave> need{{"launch", "launch"}};
   std::set<std::string> vendors;
-  for (const auto& e : enclaves_of(spec)) {
-    if (e.name == "launch") need.push_back(e);  // the mission; the tools are the operator's business
-  }
   for (const auto& p : spec.processes) {
     need.push_back({p.name, p.role});
     vendors.insert(dds ? *dds : (p.dds.empty() ? spec.dds : p.dds));

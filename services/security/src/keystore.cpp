@@ -100,21 +100,17 @@ std::string pem_of(EVP_PKEY* k) {
   return bio_text(b.get());
 }
 
-Ptr<X509> load_cert(const fs::path& p) {
+// A PEM object of `p` read by `read` (PEM_read_bio_X509, PEM_read_bio_PrivateKey).
+template <class T, class Read>
+Ptr<T> load_pem(const fs::path& p, Read read, const char* what) {
   const std::string text = read_file(p);
   Ptr<BIO> b(BIO_new_mem_buf(text.data(), static_cast<int>(text.size())));
-  Ptr<X509> c(PEM_read_bio_X509(b.get(), nullptr, nullptr, nullptr));
-  if (!c) throw std::runtime_error("security: " + p.string() + " is not a PEM certificate: " + ssl_error());
-  return c;
+  Ptr<T> x(read(b.get(), nullptr, nullptr, nullptr));
+  if (!x) throw std::runtime_error("security: " + p.string() + " is not a PEM " + what + ": " + ssl_error());
+  return x;
 }
-
-Ptr<EVP_PKEY> load_key(const fs::path& p) {
-  const std::string text = read_file(p);
-  Ptr<BIO> b(BIO_new_mem_buf(text.data(), static_cast<int>(text.size())));
-  Ptr<EVP_PKEY> k(PEM_read_bio_PrivateKey(b.get(), nullptr, nullptr, nullptr));
-  if (!k) throw std::runtime_error("security: " + p.string() + " is not a PEM private key: " + ssl_error());
-  return k;
-}
+Ptr<X509> load_cert(const fs::path& p) { return load_pem<X509>(p, PEM_read_bio_X509, "certificate"); }
+Ptr<EVP_PKEY> load_key(const fs::path& p) { return load_pem<EVP_PKEY>(p, PEM_read_bio_PrivateKey, "private key"); }
 
 Ptr<X509_NAME> name_of(const std::string& subject) {
   // "CN=a,O=b": one attribute per comma-separated part (our subjects have no escaped commas).
