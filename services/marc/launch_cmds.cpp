@@ -13,7 +13,6 @@
 #include "cli.hpp"
 #include "marc/base/paths.hpp"
 #include "marc/base/text_file.hpp"
-#include "marc/bus/security.hpp"
 #include "marc/launch/chaos.hpp"
 #include "marc/launch/supervisor.hpp"
 #include "marc/launch/systemd.hpp"
@@ -387,13 +386,7 @@ int cmd_chaos(const ChaosArgs& a) {
   auto spec = launch::load_system(launch::resolve_system(a.system));
   for (const auto& s : a.set) launch::set_argument(spec, s);
   if (!a.keystore.empty()) spec.keystore = std::filesystem::absolute(a.keystore).string();
-  if (!spec.keystore.empty() && !a.plan_only) {
-    check_keystore(spec, a.dds);
-    // Before the chaos observer's participant (the supervisor's identity, "launch") is made;
-    // the supervisor does the same for the processes.
-    ::setenv(bus::kKeystoreEnv, spec.keystore.c_str(), 1);
-    ::unsetenv(bus::kEnclaveEnv);
-  }
+  if (!spec.keystore.empty() && !a.plan_only) check_keystore(spec, a.dds);
   launch::ChaosOptions o;
   o.seed = a.seed;
   o.duration = std::chrono::milliseconds(static_cast<long>(a.duration_s * 1000));

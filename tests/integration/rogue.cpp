@@ -31,6 +31,10 @@ int main(int argc, char** argv) {
   std::string dds = "cyclonedds", keystore, enclave, forge_from, stop;
   int domain = 0, max_seconds = 60;
   bool write = true;
+  if (argc % 2 == 0) {
+    std::fprintf(stderr, "rogue: options come in pairs (--name value); %s has no value\n", argv[argc - 1]);
+    return 2;
+  }
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string k = argv[i], v = argv[i + 1];
     if (k == "--dds")

@@ -54,14 +54,14 @@ class Observer {
     std::uint32_t active = 0;
   };
 
-  // Secure: with the supervisor's identity, "launch". Cyclone DDS 0.10 applies the access
-  // control of a domain's first secure participant in a process to the later ones (a second
-  // identity's mission participant was refused the goal writer its own grants allow), so the
-  // supervisor's process has one identity for its participants.
-  static std::unique_ptr<bus::Participant> make_observer(const std::string& vendor, int domain,
+  // Secure (spec.keystore): with the supervisor's identity, "launch". Cyclone DDS 0.10 applies the
+  // access control of a domain's first secure participant in a process to the later ones (a
+  // second identity's mission participant was refused the goal writer its own grants allow), so
+  // the supervisor's process has one identity for its participants.
+  static std::unique_ptr<bus::Participant> make_observer(const SystemSpec& spec, const std::string& vendor, int domain,
                                                          std::shared_ptr<const bus::QosFile> qos) {
     bus::ParticipantConfig pc{bus::parse_vendor(vendor), domain, "chaos"};
-    pc.security = bus::security_from_environment("launch", pc.vendor);
+    if (!spec.keystore.empty()) pc.security = bus::security_files(spec.keystore, "launch", pc.vendor);
     return bus::make_participant(pc, std::move(qos));
   }
 
@@ -69,7 +69,7 @@ class Observer {
       : qos_(std::make_shared<bus::QosFile>(
             bus::QosFile::load(spec.qos.empty() ? bus::QosFile::default_path() : spec.qos))),
         clock_(service::parse_clock(spec.clock)),
-        part_(make_observer(vendor, domain, qos_)),
+        part_(make_observer(spec, vendor, domain, qos_)),
         status_r_(*part_, std::string(topics::kAgentStatus.name), {&waker_, {}}),
         wheel_r_(*part_, std::string(topics::kWheelCommand.name),
                  service::reader_qos(*qos_, topics::kWheelCommand.name, clock_), {&waker_, {}}),
