@@ -6,7 +6,7 @@ find_package(CycloneDDS 0.10 REQUIRED)
 find_package(yaml-cpp REQUIRED)
 find_package(OpenSSL 3 REQUIRED COMPONENTS Crypto)  # only to keep libcrypto alive until exit (security.cpp)
 
-set(own_srcs src/bus.cpp src/qos.cpp src/net.cpp src/tool_qos.cpp src/yaml_keys.cpp src/security.cpp
+set(own_srcs src/bus.cpp src/qos.cpp src/net.cpp src/tool_qos.cpp src/yaml_keys.cpp src/security.cpp src/roles.cpp
              fastdds/fastdds_backend.cpp cyclonedds/cyclone_backend.cpp
              memory/memory_backend.cpp)
 add_library(marc_bus ${own_srcs} ${MARC_FASTDDS_GEN_SRCS} ${MARC_CYCLONE_GEN_SRCS})

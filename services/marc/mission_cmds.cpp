@@ -11,6 +11,7 @@
 #include <nlohmann/json.hpp>
 
 #include "cli.hpp"
+#include "marc/bus/roles.hpp"
 #include "marc/bus/topics.hpp"
 #include "marc/service/convert.hpp"
 #include "marc/service/mission.hpp"
@@ -107,7 +108,7 @@ void cmd_goal(BusOptions& o, const GoalArgs& a) {
   if (!types::validate(g, &why)) {
     throw bus::ConfigError("goal: " + why + " (X and Y within +-1e5 m, tolerance 0.01..100 m)");
   }
-  auto p = o.connect("marc-operator");
+  auto p = o.connect("marc-operator", std::string(bus::kOperatorRole));
   std::printf("goal %u: (%.3f, %.3f) m, tolerance %.3f m\n", g.id(), g.x(), g.y(), g.tolerance());
   const auto end = Clock::now() + std::chrono::milliseconds(static_cast<int>(a.wait_s * 1000));
   bus::Writer<mission::Goal> w(*p, std::string(topics::kGoal.name));
@@ -174,7 +175,7 @@ int cmd_inject(BusOptions& o, const InjectArgs& a) {
   if (auto conv = service::to_fault_request(f, 0); !conv.request) {
     throw bus::ConfigError("inject: " + conv.error);
   }
-  auto p = o.connect("marc-operator");
+  auto p = o.connect("marc-operator", std::string(bus::kOperatorRole));
   std::string when = "now";
   if (a.at_time_given && a.at_time > 0) {
     when = "at t = " + number(a.at_time) + " s (step " + std::to_string(plant::first_step_at(a.at_time)) + ")";
@@ -248,7 +249,7 @@ void cmd_operator(BusOptions& o, const OperatorArgs& a) {
   c.reason(a.reason.substr(0, 128));
   std::string why;
   if (!types::validate(c, &why)) throw bus::ConfigError("operator: " + why);
-  auto p = o.connect("marc-operator");
+  auto p = o.connect("marc-operator", std::string(bus::kOperatorRole));
   bus::Waker w;
   bus::Reader<agents::AgentStatus> status(*p, std::string(topics::kAgentStatus.name), {&w, {}});
   bus::Writer<agents::AgentCommand> cmd(*p, std::string(topics::kAgentCommand.name));
@@ -285,7 +286,7 @@ struct OutcomeArgs {
 // Waits for the navigator's goal_reached, then prints time to goal and the final position error
 // (ground truth against the goal). Exit 0 when reached, 1 otherwise.
 int cmd_outcome(BusOptions& o, const OutcomeArgs& a) {
-  auto p = o.connect("marc-operator");
+  auto p = o.connect("marc-operator", std::string(bus::kOperatorRole));
   std::optional<std::pair<double, double>> goal;
   if (a.goal.size() == 2) goal = std::make_pair(a.goal[0], a.goal[1]);
   const auto r = service::wait_for_goal(*p, service::parse_clock(a.clock), goal,

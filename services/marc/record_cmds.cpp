@@ -13,6 +13,7 @@
 #include "cli.hpp"
 #include "marc/base/cli.hpp"
 #include "marc/base/text_file.hpp"
+#include "marc/bus/roles.hpp"
 #include "marc/record/info.hpp"
 #include "marc/record/player.hpp"
 #include "marc/record/reader.hpp"
@@ -69,7 +70,7 @@ int cmd_record(BusOptions& o, const RecordArgs& a) {
   ro.say = [](const std::string& line) { std::fprintf(stderr, "marc record: %s\n", line.c_str()); };
 
   service::StopSignal::install();  // before the participant: DDS threads inherit the mask
-  auto part = o.connect("marc-record");
+  auto part = o.connect("marc-record", std::string(bus::kObserverRole));
   bus::Waker waker;
   service::StopSignal::Scoped stop_wakes(&waker);
   record::Recorder recorder(*part, std::move(ro), &waker);

@@ -11,6 +11,7 @@
 
 #include "cli.hpp"
 #include "marc/base/cli.hpp"
+#include "marc/bus/roles.hpp"
 #include "marc/bus/tool_qos.hpp"
 #include "marc/bus/topics.hpp"
 
@@ -77,7 +78,7 @@ struct Anything {
 };
 
 void cmd_list(BusOptions& o, double wait_s) {
-  auto part = o.connect("marc-topic");
+  auto part = o.connect("marc-topic", std::string(bus::kObserverRole));
   // Discovery has no end: listen for the given window, then print what was seen.
   bus::Waker idle;
   idle.wait_for(std::chrono::milliseconds(static_cast<int>(wait_s * 1000)));
@@ -130,7 +131,7 @@ std::string policies(const bus::QosProfile& q) {
 // what it offers or requests, and for each reader the writers it does not match and why (the
 // DDS request-offered rules on reliability, durability and deadline, what discovery carries).
 int cmd_info(BusOptions& o, const std::string& topic, double wait_s) {
-  auto part = o.connect("marc-topic");
+  auto part = o.connect("marc-topic", std::string(bus::kObserverRole));
   bus::Waker idle;
   idle.wait_for(std::chrono::milliseconds(static_cast<int>(wait_s * 1000)));
   std::vector<bus::DiscoveredEndpoint> eps;
@@ -186,7 +187,7 @@ int cmd_info(BusOptions& o, const std::string& topic, double wait_s) {
 }
 
 void cmd_echo(BusOptions& o, const std::string& topic, int count, bool json, double timeout_s) {
-  auto part = o.connect("marc-topic");
+  auto part = o.connect("marc-topic", std::string(bus::kObserverRole));
   const auto& type = type_of_topic(*part, topic, 3000ms);
   bus::Waker waker;
   auto reader = part->create_reader({topic, &type}, reader_qos(*part, topic), {&waker, report_incompatible_qos});
@@ -223,7 +224,7 @@ void cmd_echo(BusOptions& o, const std::string& topic, int count, bool json, dou
 }
 
 void cmd_hz(BusOptions& o, const std::string& topic, double duration_s) {
-  auto part = o.connect("marc-topic");
+  auto part = o.connect("marc-topic", std::string(bus::kObserverRole));
   const auto& type = type_of_topic(*part, topic, 3000ms);
   bus::Waker waker;
   auto reader = part->create_reader({topic, &type}, reader_qos(*part, topic), {&waker, report_incompatible_qos});

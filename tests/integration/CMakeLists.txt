@@ -133,3 +133,12 @@ target_include_directories(marc_integration_security PRIVATE ${PROJECT_SOURCE_DI
 target_compile_definitions(marc_integration_security PRIVATE MARC_CAPTURE_SCRIPT="${PROJECT_SOURCE_DIR}/scripts/capture")
 add_dependencies(marc_integration_security marc marc_security_rogue marc_svc_plant marc_svc_estimator marc_svc_navigator
                  marc_svc_fbl marc_svc_planner marc_svc_monitor marc_svc_control)
+
+# Who may give orders with security off (issue 23 §2, issue 20 item 5): plain missions with
+# rogues of marc_security_rogue beside them, each claiming an identity without the role.
+marc_add_gtest(marc_integration_writer_roles LABEL integration TIMEOUT 180
+  SOURCES writer_roles_test.cpp
+  LIBS marc::bus marc::train)
+target_include_directories(marc_integration_writer_roles PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+add_dependencies(marc_integration_writer_roles marc marc_security_rogue marc_svc_plant marc_svc_estimator
+                 marc_svc_navigator marc_svc_fbl marc_svc_planner marc_svc_monitor marc_svc_control)

@@ -1,11 +1,17 @@
 // marc_security_rogue: a participant of its own process that tries what a rogue would on a
-// secure domain (tests/integration/security_test.cpp): every 100 ms a goal far away, a shutdown
-// command "from the planner", all motors off, full torque on every wheel; and it reads the
-// estimate. Until the --stop file exists (at most --max-seconds), then prints
+// domain (tests/integration/security_test.cpp: a secure one; writer_roles_test.cpp: a plain one):
+// every 100 ms a goal far away, a shutdown command "from the planner", all motors off; full torque
+// on every wheel for the step of every estimate it reads, as it reads it. Until the --stop file
+// exists (at most --max-seconds), then prints
 //   rogue matched M read R written W refused "..."
 // M: the most endpoints any of its writers and its reader was matched with.
 //   --keystore K --enclave E: the identity E of keystore K (none: a plain participant)
 //   --forge-from K2: permissions CA, governance and permissions of E from keystore K2
+//   --name N --role R: its participant's name (default planner, a real process's) and role
+//     (default: the one the name implies, bus::role_of)
+//   --wheel-strength S: the ownership strength of its wheel-command writer (default: the QoS
+//     file's, the agents' 100); --wheel-reliable 1: a reliable one (a lockstep plant's wheel
+//     reader is reliable: the QoS file's best-effort writer does not match it)
 //   --write 0: only match and read (a legitimate identity that must not change the mission)
 #include <unistd.h>
 
@@ -28,8 +34,9 @@ using namespace marc;
 using namespace std::chrono_literals;
 
 int main(int argc, char** argv) {
-  std::string dds = "cyclonedds", keystore, enclave, forge_from, stop;
-  int domain = 0, max_seconds = 60;
+  std::string dds = "cyclonedds", keystore, enclave, forge_from, stop, name = "planner", role;
+  int domain = 0, max_seconds = 60, wheel_strength = -1;
+  bool wheel_reliable = false;
   bool write = true;
   if (argc % 2 == 0) {
     std::fprintf(stderr, "rogue: options come in pairs (--name value); %s has no value\n", argv[argc - 1]);
@@ -51,6 +58,14 @@ int main(int argc, char** argv) {
       stop = v;
     else if (k == "--max-seconds")
       max_seconds = std::stoi(v);
+    else if (k == "--name")
+      name = v;
+    else if (k == "--role")
+      role = v;
+    else if (k == "--wheel-strength")
+      wheel_strength = std::stoi(v);
+    else if (k == "--wheel-reliable")
+      wheel_reliable = v != "0";
     else if (k == "--write")
       write = v != "0";
     else {
@@ -60,7 +75,8 @@ int main(int argc, char** argv) {
   }
   const bus::Vendor vendor = bus::parse_vendor(dds);
   auto qos = std::make_shared<bus::QosFile>(bus::QosFile::load(bus::QosFile::default_path()));
-  bus::ParticipantConfig cfg{vendor, domain, "planner"};  // a real process's name
+  bus::ParticipantConfig cfg{vendor, domain, name};
+  cfg.role = role;
   if (!keystore.empty()) {
     cfg.security = bus::security_files(keystore, enclave, vendor);
     if (!forge_from.empty()) {
@@ -89,7 +105,13 @@ int main(int argc, char** argv) {
     attempt([&] { goal_w.emplace(*part, std::string(topics::kGoal.name)); });
     attempt([&] { cmd_w.emplace(*part, std::string(topics::kAgentCommand.name)); });
     attempt([&] { inject_w.emplace(*part, std::string(topics::kFaultInjection.name)); });
-    attempt([&] { wheel_w.emplace(*part, std::string(topics::kWheelCommand.name)); });
+    attempt([&] {
+      const std::string t(topics::kWheelCommand.name);
+      bus::QosProfile q = qos->profile_for_topic(t);
+      if (wheel_reliable) q.reliability = bus::Reliability::kReliable;
+      if (wheel_strength >= 0) q.ownership_strength = wheel_strength;
+      wheel_w.emplace(*part, t, q);
+    });
     attempt([&] {
       const std::string t(topics::kEstimate.name);
       est_r = std::make_unique<bus::Reader<estimation::StateEstimate>>(
@@ -100,8 +122,27 @@ int main(int argc, char** argv) {
   long read = 0, written = 0;
   std::uint64_t seq = 1ULL << 30;
   const auto end = std::chrono::steady_clock::now() + std::chrono::seconds(max_seconds);
-  for (int i = 0; std::chrono::steady_clock::now() < end; ++i) {
+  auto next_orders = std::chrono::steady_clock::now();
+  for (int i = 0; std::chrono::steady_clock::now() < end;) {
     if (!stop.empty() && std::filesystem::exists(stop)) break;
+    estimation::StateEstimate e;
+    while (est_r && est_r->take(e)) {
+      ++read;
+      for (std::uint8_t w = 1; write && w <= 4; ++w) {
+        control::WheelCommand wc;
+        wc.wheel(w);
+        wc.stamp(e.stamp());  // the step the controllers are computing now
+        wc.torque(1.0);
+        wc.agent_id("control." + std::to_string(w));
+        if (wheel_w && wheel_w->write(wc)) ++written;
+      }
+    }
+    if (std::chrono::steady_clock::now() < next_orders) {
+      std::this_thread::sleep_for(1ms);
+      continue;
+    }
+    next_orders += 100ms;
+    ++i;
     if (write) {
       mission::Goal g;
       g.id(900000 + static_cast<std::uint32_t>(i));
@@ -122,22 +163,12 @@ int main(int argc, char** argv) {
       f.kind(mission::FaultKind::FAULT_MOTOR_OFF);
       f.target(mission::FaultTarget::TARGET_ALL_MOTORS);
       if (inject_w && inject_w->write(f)) ++written;
-      for (std::uint8_t w = 1; w <= 4; ++w) {
-        control::WheelCommand wc;
-        wc.wheel(w);
-        wc.torque(1.0);
-        wc.agent_id("control." + std::to_string(w));
-        if (wheel_w && wheel_w->write(wc)) ++written;
-      }
     }
     if (goal_w) matched = std::max(matched, goal_w->matched_count());
     if (cmd_w) matched = std::max(matched, cmd_w->matched_count());
     if (inject_w) matched = std::max(matched, inject_w->matched_count());
     if (wheel_w) matched = std::max(matched, wheel_w->matched_count());
     if (est_r) matched = std::max(matched, est_r->matched_count());
-    estimation::StateEstimate e;
-    while (est_r && est_r->take(e)) ++read;
-    std::this_thread::sleep_for(100ms);
   }
   for (char& ch : refused) {
     if (ch == '"' || ch == '\n') ch = '\'';

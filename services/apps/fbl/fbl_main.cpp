@@ -8,6 +8,7 @@ using namespace marc;
 
 int main(int argc, char** argv) {
   service::Options opt{"fbl", common::Role::ROLE_CONTROL};
+  opt.bus_role = "fbl";  // it drives every wheel (bus::may_command_wheel)
   return service::run(argc, argv, "marc_fbl: baseline feedback-linearization controller on DDS", opt, {},
                       [&](service::Context& ctx) {
                         apps::Fbl f(ctx);

@@ -15,6 +15,7 @@
 #include <dds/ddsrt/endian.h>
 #include <dds/version.h>
 
+#include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <map>
@@ -22,6 +23,7 @@
 #include <optional>
 #include <set>
 #include <stdexcept>
+#include <thread>
 
 #include "../src/backends.hpp"
 #include "cyclone_convert.hpp"
@@ -562,7 +564,7 @@ void set_security(dds_qos_t* q, const SecurityFiles& f) {
 class CyParticipant : public Participant {
  public:
   CyParticipant(const ParticipantConfig& cfg, const ParticipantSettings& s, std::shared_ptr<const QosFile> qos)
-      : Participant(std::move(qos)),
+      : Participant(std::move(qos), role_of(cfg)),
         name_(cfg.name),
         domain_(cfg.domain),
         enclave_(cfg.security ? cfg.security->enclave : std::string()) {
@@ -579,7 +581,7 @@ class CyParticipant : public Participant {
                         s.interface + ": " + dds_strretcode(dom));
     }
     QosHandle pq;
-    const std::string ud = participant_user_data(cfg.name, Vendor::kCycloneDds);
+    const std::string ud = participant_user_data(cfg, Vendor::kCycloneDds);
     dds_qset_userdata(pq.q, ud.data(), ud.size());
     dds_qset_entity_name(pq.q, cfg.name.c_str());
     if (cfg.security) set_security(pq.q, *cfg.security);
@@ -622,6 +624,30 @@ class CyParticipant : public Participant {
     } catch (const ConfigError& e) {
       throw ConfigError(e.what() + not_granted(t.name, "read"));
     }
+  }
+  WriterIdentity writer_identity(const Guid& writer) override {
+    const Guid part = writer.participant();
+    if (part == guid()) return WriterIdentity{true, true, name_, role()};
+    // A matched writer's participant is in Cyclone's discovery data (the builtin topic reads
+    // it directly); the retries cover a participant that is not yet, for up to 100 ms.
+    for (int attempt = 0; attempt <= 20; ++attempt) {
+      if (attempt > 0) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+      std::optional<WriterIdentity> id;
+      read_all(parts_, [&](void* s) {
+        auto* p = static_cast<dds_builtintopic_participant_t*>(s);
+        if (id || to_guid(p->key) != part) return;
+        void* ud = nullptr;
+        size_t sz = 0;
+        std::string u;
+        if (p->qos && dds_qget_userdata(p->qos, &ud, &sz) && ud) {
+          u.assign(static_cast<const char*>(ud), sz);
+          dds_free(ud);
+        }
+        id = identity_from_user_data(u);
+      });
+      if (id) return *id;
+    }
+    return {};
   }
   std::vector<DiscoveredEndpoint> discovered_endpoints() override {
     std::map<Guid, std::string> part_ud;

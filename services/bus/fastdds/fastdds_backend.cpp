@@ -28,6 +28,8 @@
 #include <fastdds/dds/topic/TypeSupport.hpp>
 
 #include <atomic>
+#include <chrono>
+#include <condition_variable>
 #include <cstring>
 #include <map>
 #include <mutex>
@@ -474,18 +476,32 @@ class FastBytesWriter : public BytesWriter {
 class DiscoveryListener : public dds::DomainParticipantListener {
  public:
   void on_participant_discovery(dds::DomainParticipant*, rtps::ParticipantDiscoveryInfo&& info) override {
-    std::lock_guard<std::mutex> lk(m_);
-    const Guid g = to_guid(info.info.m_guid);
-    if (info.status == rtps::ParticipantDiscoveryInfo::DISCOVERED_PARTICIPANT ||
-        info.status == rtps::ParticipantDiscoveryInfo::CHANGED_QOS_PARTICIPANT) {
-      const auto& ud = info.info.m_userData.data_vec();
-      Part p;
-      p.user_data.assign(ud.begin(), ud.end());
-      p.vendor = vendor_name_of(info.info.m_VendorId[0], info.info.m_VendorId[1]);
-      parts_[g] = p;
-    } else {
-      parts_.erase(g);
+    {
+      std::lock_guard<std::mutex> lk(m_);
+      const Guid g = to_guid(info.info.m_guid);
+      if (info.status == rtps::ParticipantDiscoveryInfo::DISCOVERED_PARTICIPANT ||
+          info.status == rtps::ParticipantDiscoveryInfo::CHANGED_QOS_PARTICIPANT) {
+        const auto& ud = info.info.m_userData.data_vec();
+        Part p;
+        p.user_data.assign(ud.begin(), ud.end());
+        p.vendor = vendor_name_of(info.info.m_VendorId[0], info.info.m_VendorId[1]);
+        parts_[g] = p;
+      } else {
+        parts_.erase(g);
+      }
     }
+    discovered_.notify_all();
+  }
+  // The identity of a remote participant, waiting up to `wait` for its discovery.
+  WriterIdentity identity(const Guid& participant, std::chrono::milliseconds wait) {
+    std::unique_lock<std::mutex> lk(m_);
+    std::map<Guid, Part>::const_iterator it;
+    const bool found = discovered_.wait_for(lk, wait, [&] {
+      it = parts_.find(participant);
+      return it != parts_.end();
+    });
+    if (!found) return {};
+    return identity_from_user_data(it->second.user_data);
   }
   void on_publisher_discovery(dds::DomainParticipant*, rtps::WriterDiscoveryInfo&& info) override {
     endpoint(true,
@@ -539,6 +555,7 @@ class DiscoveryListener : public dds::DomainParticipantListener {
     eps_[g] = d;
   }
   std::mutex m_;
+  std::condition_variable discovered_;
   std::map<Guid, Part> parts_;
   std::map<Guid, DiscoveredEndpoint> eps_;
 };
@@ -546,14 +563,14 @@ class DiscoveryListener : public dds::DomainParticipantListener {
 class FastParticipant : public Participant {
  public:
   FastParticipant(const ParticipantConfig& cfg, const ParticipantSettings& s, std::shared_ptr<const QosFile> qos)
-      : Participant(std::move(qos)),
+      : Participant(std::move(qos), role_of(cfg)),
         name_(cfg.name),
         domain_(cfg.domain),
         enclave_(cfg.security ? cfg.security->enclave : std::string()) {
     auto* factory = dds::DomainParticipantFactory::get_instance();
     dds::DomainParticipantQos pq = dds::PARTICIPANT_QOS_DEFAULT;
     pq.name(cfg.name);
-    const std::string ud = participant_user_data(cfg.name, Vendor::kFastDds);
+    const std::string ud = participant_user_data(cfg, Vendor::kFastDds);
     pq.user_data().data_vec(std::vector<rtps::octet>(ud.begin(), ud.end()));
     pq.transport().use_builtin_transports = false;
     if (cfg.security) {
@@ -625,6 +642,10 @@ class FastParticipant : public Participant {
   int domain() const override { return domain_; }
   const std::string& name() const override { return name_; }
   Guid guid() const override { return to_guid(participant_->guid()); }
+  WriterIdentity writer_identity(const Guid& writer) override {
+    if (writer.participant() == guid()) return WriterIdentity{true, true, name_, role()};
+    return discovery_.identity(writer.participant(), std::chrono::milliseconds(100));
+  }
 
   std::unique_ptr<RawWriter> create_writer(const TopicSpec& t, const QosProfile& p, EventHandler h) override {
     dds::Topic* topic = topic_for(t);

@@ -207,6 +207,8 @@ struct Domain {
   std::vector<std::shared_ptr<ReaderCore>> readers;
   std::map<std::string, Loss> loss;
   std::uint32_t next_participant = 1;
+  // Every participant that ever joined: a sample outlives its writer's participant in a queue.
+  std::map<Guid, WriterIdentity> identities;
 };
 
 Domain& domain_of(int id) {
@@ -651,7 +653,7 @@ class MemReader : public RawReader {
 class MemParticipant : public Participant {
  public:
   MemParticipant(const ParticipantConfig& cfg, std::shared_ptr<const QosFile> qos)
-      : Participant(std::move(qos)), core_(std::make_shared<PartCore>()) {
+      : Participant(std::move(qos), role_of(cfg)), core_(std::make_shared<PartCore>()) {
     Domain& d = domain_of(cfg.domain);
     core_->domain = &d;
     core_->name = cfg.name;
@@ -676,6 +678,7 @@ class MemParticipant : public Participant {
                0x01,
                0xc1};
     d.parts.push_back(core_.get());
+    d.identities[g] = WriterIdentity{true, true, cfg.name, role()};
   }
   ~MemParticipant() override {
     Domain& d = *core_->domain;
@@ -686,6 +689,12 @@ class MemParticipant : public Participant {
   int domain() const override { return core_->domain->id; }
   const std::string& name() const override { return core_->name; }
   Guid guid() const override { return core_->guid; }
+  WriterIdentity writer_identity(const Guid& writer) override {
+    Domain& d = *core_->domain;
+    std::lock_guard<std::mutex> lk(d.m);
+    auto it = d.identities.find(writer.participant());
+    return it == d.identities.end() ? WriterIdentity{} : it->second;
+  }
   std::unique_ptr<RawWriter> create_writer(const TopicSpec& t, const QosProfile& q, EventHandler h) override {
     return std::make_unique<MemWriter>(core_, t, q, std::move(h));
   }

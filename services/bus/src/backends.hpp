@@ -33,8 +33,10 @@ bool decode_as_reader(const types::TypeEntry& type, const std::uint8_t* cdr, std
 // Name of an RTPS vendor id (first two bytes of the vendor id).
 std::string vendor_name_of(std::uint8_t hi, std::uint8_t lo);
 // Participant user data that marc participants publish, and reading one field back.
-std::string participant_user_data(const std::string& name, Vendor v);
+std::string participant_user_data(const ParticipantConfig& cfg, Vendor v);
 std::string user_data_field(const std::string& user_data, const std::string& key);
+// Who a participant with this user data is (known; marc when it is marc's).
+WriterIdentity identity_from_user_data(const std::string& user_data);
 // On a secure participant (enclave not empty) an entity is also refused when the identity's
 // permissions do not grant it: the words to add to a backend's refusal ("" when plain).
 std::string not_granted_hint(const std::string& enclave, const std::string& topic, const char* what);

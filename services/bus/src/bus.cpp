@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "backends.hpp"
+#include "marc/bus/roles.hpp"
 
 namespace marc::bus {
 
@@ -106,6 +107,10 @@ std::string_view to_string(EventKind k) {
       return "incompatible_qos";
     case EventKind::kInvalidSample:
       return "invalid_sample";
+    case EventKind::kRefusedWriter:
+      return "refused_writer";
+    case EventKind::kSecondWriter:
+      return "second_writer";
   }
   return "?";
 }
@@ -164,10 +169,29 @@ std::string vendor_name_of(std::uint8_t hi, std::uint8_t lo) {
   return buf;
 }
 
-std::string participant_user_data(const std::string& name, Vendor v) {
-  // "marc;name=<agent>;vendor=<vendor>;pid=<pid>": lets tools map endpoints to agents.
-  return "marc;name=" + name + ";vendor=" + std::string(to_string(v)) +
+std::string role_of(const ParticipantConfig& cfg) {
+  if (!cfg.role.empty()) return cfg.role;
+  const std::string head = cfg.name.substr(0, cfg.name.find('.'));
+  const auto& r = roles();
+  return std::find(r.begin(), r.end(), head) != r.end() ? head : std::string();
+}
+
+std::string participant_user_data(const ParticipantConfig& cfg, Vendor v) {
+  // "marc;name=<agent>;role=<role>;vendor=<vendor>;pid=<pid>": lets tools map endpoints to
+  // agents, and the agents check who gives an order (WriterCheck).
+  return "marc;name=" + cfg.name + ";role=" + role_of(cfg) + ";vendor=" + std::string(to_string(v)) +
          ";pid=" + std::to_string(static_cast<long>(::getpid()));
+}
+
+WriterIdentity identity_from_user_data(const std::string& ud) {
+  WriterIdentity id;
+  id.known = true;
+  id.marc = ud.rfind("marc;", 0) == 0;
+  if (id.marc) {
+    id.name = user_data_field(ud, "name");
+    id.role = user_data_field(ud, "role");
+  }
+  return id;
 }
 
 std::string user_data_field(const std::string& ud, const std::string& key) {
@@ -180,6 +204,56 @@ std::string user_data_field(const std::string& ud, const std::string& key) {
 }
 
 namespace detail {
+
+std::string refusal_for(const control::WheelCommand& c, const WriterIdentity& id) {
+  if (may_command_wheel(id.name, id.role, c.wheel())) return {};
+  return "writer '" + id.name + "' (role " + id.role + ") may not command wheel " + std::to_string(c.wheel()) +
+         ": a control agent drives its own wheel only";
+}
+
+std::string WriterCheck::check(SampleInfo& info, std::string* second) {
+  const auto now = std::chrono::steady_clock::now();
+  const WriterIdentity* id = nullptr;
+  for (auto& c : cache_) {
+    if (c.writer != info.writer) continue;
+    // A writer discovery did not know is looked up again after a second, not on every sample.
+    if (!c.id.known && now - c.at > std::chrono::seconds(1)) {
+      c.id = p_->writer_identity(info.writer);
+      c.at = now;
+    }
+    id = &c.id;
+    break;
+  }
+  if (id == nullptr) {
+    if (cache_.size() >= 16) cache_.erase(cache_.begin());
+    cache_.push_back({info.writer, p_->writer_identity(info.writer), now});
+    id = &cache_.back().id;
+  }
+  info.writer_name = id->name;
+  info.writer_role = id->role;
+  if (!id->known) {
+    return "writer " + info.writer.str() + " of " + topic_ +
+           " is not known to discovery (its participant was not seen within 100 ms)";
+  }
+  if (!id->marc) {
+    return "writer " + info.writer.str() + " of " + topic_ + " is not a marc participant (no marc participant data)";
+  }
+  if (!may_write(id->role, topic_)) {
+    return "writer '" + id->name + "' (role " + (id->role.empty() ? std::string("none") : id->role) +
+           ") may not write " + topic_ + "; see `marc security grants`";
+  }
+  if (second != nullptr && single_writer(topic_)) {
+    if (first_writer_.empty()) {
+      first_writer_ = id->name;
+    } else if (id->name != first_writer_ && others_.size() < 64 &&
+               std::find(others_.begin(), others_.end(), id->name) == others_.end()) {
+      others_.push_back(id->name);
+      *second = first_writer_;
+    }
+  }
+  return {};
+}
+
 namespace {
 
 class Asserter {

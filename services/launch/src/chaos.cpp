@@ -19,6 +19,7 @@
 
 #include "marc/brains/memory_store.hpp"
 #include "marc/brains/monitor.hpp"
+#include "marc/bus/roles.hpp"
 #include "marc/bus/security.hpp"
 #include "marc/bus/topics.hpp"
 
@@ -61,6 +62,7 @@ class Observer {
   static std::unique_ptr<bus::Participant> make_observer(const SystemSpec& spec, const std::string& vendor, int domain,
                                                          std::shared_ptr<const bus::QosFile> qos) {
     bus::ParticipantConfig pc{bus::parse_vendor(vendor), domain, "chaos"};
+    pc.role = std::string(bus::kLaunchRole);
     if (!spec.keystore.empty()) pc.security = bus::security_files(spec.keystore, "launch", pc.vendor);
     return bus::make_participant(pc, std::move(qos));
   }

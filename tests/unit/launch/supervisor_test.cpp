@@ -72,12 +72,14 @@ mission: {goal: [35, 35], tolerance: 0.25, timeout: 30s}
   // The rover arrives once control.3 is given up on (3 exits within ~0.3 s).
   std::thread rover([] {
     std::this_thread::sleep_for(1500ms);
-    auto p = bus::make_participant({bus::Vendor::kMemory, 32, "system"},
-                                   std::make_shared<bus::QosFile>(bus::QosFile::load(bus::QosFile::default_path())));
+    // The judge believes the truth from the plant and the reference from the navigator only.
+    const auto q = std::make_shared<bus::QosFile>(bus::QosFile::load(bus::QosFile::default_path()));
+    auto p = bus::make_participant({bus::Vendor::kMemory, 32, "plant"}, q);
+    auto nav = bus::make_participant({bus::Vendor::kMemory, 32, "navigator"}, q);
     const auto clock = service::ClockMode::kRealtime;
     bus::Writer<sensors::GroundTruth> tw(*p, std::string(topics::kGroundTruth.name),
                                          service::topic_qos(p->qos(), topics::kGroundTruth.name, clock));
-    bus::Writer<estimation::Reference> rw(*p, std::string(topics::kReference.name),
+    bus::Writer<estimation::Reference> rw(*nav, std::string(topics::kReference.name),
                                           service::topic_qos(p->qos(), topics::kReference.name, clock));
     estimation::Reference r;
     r.stamp().step(2100);

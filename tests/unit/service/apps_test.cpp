@@ -305,7 +305,8 @@ TEST(Apps, ARealtimePlantRefusesABacklogOfOldCommandsAndOneForAFutureStepAndCoun
   apps::PlantArgs pa;
   pa.max_steps = 90;
   apps::Plant plant_app(plant_h.ctx, pa);
-  auto agent_p = bus::make_participant({bus::Vendor::kMemory, kDomain, "control"}, qos());
+  // fbl: one participant that may command every wheel (bus::may_command_wheel).
+  auto agent_p = bus::make_participant({bus::Vendor::kMemory, kDomain, "fbl"}, qos());
   const auto rt = service::ClockMode::kRealtime;
   bus::Waker waker;
   bus::Reader<sensors::PlantTick> tick_r(*agent_p, std::string(topics::kTick.name),
@@ -375,7 +376,8 @@ TEST(Apps, ARealtimePlantAskedToStopBringsTheRoverToRestFirst) {
   constexpr int kDomain = 15;
   Host plant_h(kDomain, "plant", common::Role::ROLE_PLANT);
   apps::Plant plant_app(plant_h.ctx, apps::PlantArgs{});
-  auto agent_p = bus::make_participant({bus::Vendor::kMemory, kDomain, "control"}, qos());
+  // fbl: one participant that may command every wheel (bus::may_command_wheel).
+  auto agent_p = bus::make_participant({bus::Vendor::kMemory, kDomain, "fbl"}, qos());
   const auto rt = service::ClockMode::kRealtime;
   bus::Waker waker;
   bus::Reader<sensors::PlantTick> tick_r(*agent_p, std::string(topics::kTick.name),

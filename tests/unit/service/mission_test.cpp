@@ -37,11 +37,13 @@ estimation::Reference reached(std::uint64_t step) {
   return r;
 }
 
-// One run of wait_for_goal on domain `d` while `feed` writes as "the system" from another thread.
-service::Outcome run(int d, const std::function<void(bus::Participant&)>& feed) {
+// One run of wait_for_goal on domain `d` while `feed` writes from another thread as the plant
+// (ground truth) and the navigator (goal, references): the judge believes only those roles.
+service::Outcome run(int d, const std::function<void(bus::Participant& plant, bus::Participant& nav)>& feed) {
   auto judge = bus::make_participant({bus::Vendor::kMemory, d, "launch"}, qos());
-  auto system = bus::make_participant({bus::Vendor::kMemory, d, "system"}, qos());
-  bus::Writer<mission::Goal> gw(*system, std::string(topics::kGoal.name));
+  auto plant = bus::make_participant({bus::Vendor::kMemory, d, "plant"}, qos());
+  auto nav = bus::make_participant({bus::Vendor::kMemory, d, "navigator"}, qos());
+  bus::Writer<mission::Goal> gw(*nav, std::string(topics::kGoal.name));
   mission::Goal g;
   g.id(1);
   g.x(35.0);
@@ -50,7 +52,7 @@ service::Outcome run(int d, const std::function<void(bus::Participant&)>& feed) 
   EXPECT_TRUE(gw.write(g));  // durable: the judge's reader gets it when it is made
   std::thread t([&] {
     std::this_thread::sleep_for(100ms);  // the judge's readers exist by then
-    feed(*system);
+    feed(*plant, *nav);
   });
   auto o = service::wait_for_goal(*judge, service::ClockMode::kLockstep, std::nullopt, 1500ms, {});
   t.join();
@@ -58,12 +60,12 @@ service::Outcome run(int d, const std::function<void(bus::Participant&)>& feed) 
 }
 
 TEST(Mission, AReachedClaimTheGroundTruthContradictsIsRefusedAndTheRealArrivalCounts) {
-  const auto o = run(3, [](bus::Participant& p) {
+  const auto o = run(3, [](bus::Participant& p, bus::Participant& nav) {
     const auto q = service::topic_qos(p.qos(), topics::kReference.name, service::ClockMode::kLockstep);
     bus::Writer<sensors::GroundTruth> tw(
         p, std::string(topics::kGroundTruth.name),
         service::topic_qos(p.qos(), topics::kGroundTruth.name, service::ClockMode::kLockstep));
-    bus::Writer<estimation::Reference> rw(p, std::string(topics::kReference.name), q);
+    bus::Writer<estimation::Reference> rw(nav, std::string(topics::kReference.name), q);
     // The forged claim: step 570, the rover 38 m from the goal.
     EXPECT_TRUE(rw.write(reached(570)));
     EXPECT_TRUE(tw.write(truth(570, 8.0, 8.0)));
@@ -79,12 +81,12 @@ TEST(Mission, AReachedClaimTheGroundTruthContradictsIsRefusedAndTheRealArrivalCo
 }
 
 TEST(Mission, AClaimAloneWithTheRoverFarFromTheGoalIsNotReached) {
-  const auto o = run(4, [](bus::Participant& p) {
+  const auto o = run(4, [](bus::Participant& p, bus::Participant& nav) {
     bus::Writer<sensors::GroundTruth> tw(
         p, std::string(topics::kGroundTruth.name),
         service::topic_qos(p.qos(), topics::kGroundTruth.name, service::ClockMode::kLockstep));
     bus::Writer<estimation::Reference> rw(
-        p, std::string(topics::kReference.name),
+        nav, std::string(topics::kReference.name),
         service::topic_qos(p.qos(), topics::kReference.name, service::ClockMode::kLockstep));
     EXPECT_TRUE(tw.write(truth(560, 7.9, 8.1)));
     EXPECT_TRUE(rw.write(reached(570)));
@@ -94,6 +96,29 @@ TEST(Mission, AClaimAloneWithTheRoverFarFromTheGoalIsNotReached) {
   EXPECT_EQ(o.refused_claims, 1);
   EXPECT_NEAR(o.final_error, std::hypot(27.0, 27.0), 1e-9);
   EXPECT_EQ(o.steps, 570u);
+}
+
+// A writer without the role cannot make the judge believe anything (issue 23 §2): an intruder's
+// "reached" reference with a ground truth at the goal for the same step, and a truth written by
+// the navigator (which may not write it), are never taken; the real truth of step 100 is.
+TEST(Mission, NeitherAClaimNorATruthFromWritersWithoutTheirRolesIsBelieved) {
+  const auto o = run(5, [](bus::Participant& p, bus::Participant& nav) {
+    auto intruder = bus::make_participant({bus::Vendor::kMemory, 5, "intruder"}, qos());
+    const auto tq = service::topic_qos(p.qos(), topics::kGroundTruth.name, service::ClockMode::kLockstep);
+    const auto rq = service::topic_qos(p.qos(), topics::kReference.name, service::ClockMode::kLockstep);
+    bus::Writer<estimation::Reference> forged_ref(*intruder, std::string(topics::kReference.name), rq);
+    bus::Writer<sensors::GroundTruth> forged_truth(*intruder, std::string(topics::kGroundTruth.name), tq);
+    bus::Writer<sensors::GroundTruth> nav_truth(nav, std::string(topics::kGroundTruth.name), tq);
+    bus::Writer<sensors::GroundTruth> tw(p, std::string(topics::kGroundTruth.name), tq);
+    EXPECT_TRUE(tw.write(truth(100, 3.0, 4.0)));
+    EXPECT_TRUE(forged_truth.write(truth(570, 35.0, 35.0)));
+    EXPECT_TRUE(nav_truth.write(truth(571, 35.0, 35.0)));
+    EXPECT_TRUE(forged_ref.write(reached(570)));
+  });
+  EXPECT_FALSE(o.reached);
+  EXPECT_EQ(o.refused_claims, 0);  // the claim never reached the judge
+  EXPECT_EQ(o.steps, 100u);
+  EXPECT_NEAR(o.final_error, std::hypot(32.0, 31.0), 1e-9);
 }
 
 }  // namespace

@@ -41,9 +41,9 @@ class Control::Impl {
         cmd_w_(ctx.participant, std::string(topics::kWheelCommand.name), command_qos(ctx, strength)),
         learned_w_(ctx.participant, std::string(topics::kLearnedController.name)),
         in_(ctx.participant, ctx.opt.clock, ctx.drive.hooks(), kIdle),
-        active_r_(ctx.participant, std::string(topics::kActiveController.name), {&ctx.waker, {}}),
-        memory_r_(ctx.participant, std::string(topics::kControllerMemory.name), {&ctx.waker, {}}),
-        command_r_(ctx.participant, std::string(topics::kAgentCommand.name), {&ctx.waker, {}}) {}
+        active_r_(ctx.participant, std::string(topics::kActiveController.name), service::command_hooks(ctx)),
+        memory_r_(ctx.participant, std::string(topics::kControllerMemory.name), service::command_hooks(ctx)),
+        command_r_(ctx.participant, std::string(topics::kAgentCommand.name), service::command_hooks(ctx)) {}
 
   ~Impl() { ctx_.drive.stop(); }  // before the members a listener's pass uses go
 

@@ -29,7 +29,7 @@ class Estimator::Impl {
         est_(plant::Simulation::estimator_config(plant::SimulationConfig{})),
         out_w_(service::make_writer(ctx.participant, topics::kEstimate, ctx.opt.clock)),
         tick_r_(ctx.participant, std::string(topics::kTick.name), qos(topics::kTick.name), ctx.drive.hooks()),
-        cfg_r_(ctx.participant, std::string(topics::kSystemConfig.name), {&ctx.waker, {}}) {}
+        cfg_r_(ctx.participant, std::string(topics::kSystemConfig.name), service::command_hooks(ctx)) {}
 
   ~Impl() { ctx_.drive.stop(); }  // before the members a listener's pass uses go
 

@@ -67,8 +67,8 @@ class Monitor::Impl {
         tick_r_(ctx.participant, std::string(topics::kTick.name), qos(topics::kTick.name), ctx.drive.hooks()),
         est_r_(ctx.participant, std::string(topics::kEstimate.name), qos(topics::kEstimate.name), ctx.drive.hooks()),
         ref_r_(ctx.participant, std::string(topics::kReference.name), qos(topics::kReference.name), ctx.drive.hooks()),
-        cmd_r_(ctx.participant, std::string(topics::kAgentCommand.name), {&ctx.waker, {}}),
-        cfg_r_(ctx.participant, std::string(topics::kSystemConfig.name), {&ctx.waker, {}}) {
+        cmd_r_(ctx.participant, std::string(topics::kAgentCommand.name), service::command_hooks(ctx)),
+        cfg_r_(ctx.participant, std::string(topics::kSystemConfig.name), service::command_hooks(ctx)) {
     hold_ = qos(topics::kEstimate.name).reliability == bus::Reliability::kReliable &&
             qos(topics::kReference.name).reliability == bus::Reliability::kReliable;
     restore();

@@ -118,8 +118,8 @@ class Navigator::Impl {
         goal_w_(ctx.participant, std::string(topics::kGoal.name)),
         est_r_(ctx.participant, std::string(topics::kEstimate.name),
                service::reader_qos(ctx.participant.qos(), topics::kEstimate.name, ctx.opt.clock), ctx.drive.hooks()),
-        goal_r_(ctx.participant, std::string(topics::kGoal.name), {&ctx.waker, {}}),
-        command_r_(ctx.participant, std::string(topics::kAgentCommand.name), {&ctx.waker, {}}) {
+        goal_r_(ctx.participant, std::string(topics::kGoal.name), service::command_hooks(ctx)),
+        command_r_(ctx.participant, std::string(topics::kAgentCommand.name), service::command_hooks(ctx)) {
     nav_.start(0, 0, 0, 0);
     (void)nav_.hold(0.0, 0.0);
     if (initial) {

@@ -59,14 +59,14 @@ class Planner::Impl {
         config_w_(ctx.participant, std::string(topics::kSystemConfig.name), owned(topics::kSystemConfig.name)),
         active_w_(ctx.participant, std::string(topics::kActiveController.name), owned(topics::kActiveController.name)),
         memory_w_(ctx.participant, std::string(topics::kControllerMemory.name), owned(topics::kControllerMemory.name)),
-        config_r_(ctx.participant, std::string(topics::kSystemConfig.name), {&ctx.waker, {}}),
-        active_r_(ctx.participant, std::string(topics::kActiveController.name), {&ctx.waker, {}}),
-        memory_r_(ctx.participant, std::string(topics::kControllerMemory.name), {&ctx.waker, {}}),
-        fv_r_(ctx.participant, std::string(topics::kFaultVector.name), {&ctx.waker, {}}),
+        config_r_(ctx.participant, std::string(topics::kSystemConfig.name), service::command_hooks(ctx)),
+        active_r_(ctx.participant, std::string(topics::kActiveController.name), service::command_hooks(ctx)),
+        memory_r_(ctx.participant, std::string(topics::kControllerMemory.name), service::command_hooks(ctx)),
+        fv_r_(ctx.participant, std::string(topics::kFaultVector.name), service::command_hooks(ctx)),
         status_r_(ctx.participant, std::string(topics::kAgentStatus.name),
                   {&ctx.waker, [this](const bus::Event& e) { on_status_event(e); }}),
-        learned_r_(ctx.participant, std::string(topics::kLearnedController.name), {&ctx.waker, {}}),
-        command_r_(ctx.participant, std::string(topics::kAgentCommand.name), {&ctx.waker, {}}),
+        learned_r_(ctx.participant, std::string(topics::kLearnedController.name), service::command_hooks(ctx)),
+        command_r_(ctx.participant, std::string(topics::kAgentCommand.name), service::command_hooks(ctx)),
         commands_(std::chrono::milliseconds(a.retry_ms), a.retries) {
     // Real time: the wheel commands as the plant gets them, evidence that a side still has torque
     // when its agents' status leases lapse (brains::LossHold::due). Taken on the listener thread,
@@ -75,7 +75,8 @@ class Planner::Impl {
     if (ctx.opt.clock == service::ClockMode::kRealtime) {
       wheel_r_.emplace(ctx.participant, std::string(topics::kWheelCommand.name),
                        service::reader_qos(ctx.participant.qos(), topics::kWheelCommand.name, ctx.opt.clock),
-                       bus::ReaderHooks{}, [this](const control::WheelCommand& c, const bus::SampleInfo&) {
+                       service::command_hooks(ctx, bus::ReaderHooks{}),
+                       [this](const control::WheelCommand& c, const bus::SampleInfo&) {
                          const auto k = static_cast<std::size_t>(c.wheel()) - 1;  // 1..4 at the edge
                          if (k < wheel_at_.size()) {
                            wheel_at_[k].store(Clock::now().time_since_epoch().count(), std::memory_order_relaxed);

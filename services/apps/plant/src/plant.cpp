@@ -104,8 +104,8 @@ class Plant::Impl {
         result_w_(ctx.participant, std::string(topics::kFaultResult.name)),
         cmd_r_(ctx.participant, std::string(topics::kWheelCommand.name),
                service::reader_qos(ctx.participant.qos(), topics::kWheelCommand.name, ctx.opt.clock),
-               ctx.drive.hooks()),
-        inj_r_(ctx.participant, std::string(topics::kFaultInjection.name), {&ctx.waker, {}}) {
+               service::command_hooks(ctx, ctx.drive.hooks())),
+        inj_r_(ctx.participant, std::string(topics::kFaultInjection.name), service::command_hooks(ctx)) {
     run_id_ = static_cast<std::uint32_t>(Clock::now().time_since_epoch().count() & 0xffffffffu);
     if (!a.thesis_case.empty()) {
       plant::ThesisCase c{};

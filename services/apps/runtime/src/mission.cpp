@@ -13,14 +13,16 @@ Outcome wait_for_goal(bus::Participant& p, ClockMode clock, std::optional<std::p
   using Clock = std::chrono::steady_clock;
   bus::Waker waker;
   StopSignal::Scoped attached(&waker);
+  // The judge believes only the writers that hold each topic's role (the truth: the plant's).
+  const bus::ReaderHooks by_role{&waker, {}, {}, true};
   bus::Reader<estimation::Reference> ref_r(p, std::string(topics::kReference.name),
-                                           reader_qos(p.qos(), topics::kReference.name, clock), {&waker, {}});
+                                           reader_qos(p.qos(), topics::kReference.name, clock), by_role);
   bus::Reader<sensors::GroundTruth> truth_r(p, std::string(topics::kGroundTruth.name),
-                                            reader_qos(p.qos(), topics::kGroundTruth.name, clock), {&waker, {}});
-  bus::Reader<mission::Goal> goal_r(p, std::string(topics::kGoal.name), {&waker, {}});
-  bus::Reader<monitor::FaultVector> fv_r(p, std::string(topics::kFaultVector.name), {&waker, {}});
-  bus::Reader<agents::AgentCommand> cmd_r(p, std::string(topics::kAgentCommand.name), {&waker, {}});
-  bus::Reader<mission::SystemConfig> cfg_r(p, std::string(topics::kSystemConfig.name), {&waker, {}});
+                                            reader_qos(p.qos(), topics::kGroundTruth.name, clock), by_role);
+  bus::Reader<mission::Goal> goal_r(p, std::string(topics::kGoal.name), by_role);
+  bus::Reader<monitor::FaultVector> fv_r(p, std::string(topics::kFaultVector.name), by_role);
+  bus::Reader<agents::AgentCommand> cmd_r(p, std::string(topics::kAgentCommand.name), by_role);
+  bus::Reader<mission::SystemConfig> cfg_r(p, std::string(topics::kSystemConfig.name), by_role);
   Outcome o;
   std::uint8_t excluded = 0;
   std::optional<Clock::time_point> shutdown_at;

@@ -6,12 +6,15 @@
 #include <algorithm>
 #include <cstdio>
 #include <cstdlib>
+#include <memory>
 #include <mutex>
+#include <set>
 #include <thread>
 #include <utility>
 #include <vector>
 
 #include "marc/base/cli.hpp"
+#include "marc/service/step_guard.hpp"
 
 #include <spdlog/sinks/stdout_color_sinks.h>
 
@@ -31,9 +34,10 @@ std::shared_ptr<const bus::QosFile> BusOptions::load_qos() const {
   return std::make_shared<bus::QosFile>(bus::QosFile::load(qos_file.empty() ? bus::QosFile::default_path() : qos_file));
 }
 
-std::unique_ptr<bus::Participant> BusOptions::connect(const std::string& name) const {
+std::unique_ptr<bus::Participant> BusOptions::connect(const std::string& name, const std::string& role) const {
   auto qos = load_qos();
   bus::ParticipantConfig cfg{bus::resolve_vendor(dds), bus::resolve_domain(domain), name};
+  cfg.role = role;
   if (cfg.vendor == bus::Vendor::kMemory) {
     throw bus::ConfigError(std::string(dds ? "--dds" : "MARC_DDS_VENDOR") +
                            ": memory connects the participants of one process only, and " + name +
@@ -45,6 +49,51 @@ std::unique_ptr<bus::Participant> BusOptions::connect(const std::string& name) c
     cfg.settings = s;
   }
   return bus::make_participant(cfg, qos);
+}
+
+std::string bus_role_of(common::Role r) {
+  switch (r) {
+    case common::Role::ROLE_PLANT:
+      return "plant";
+    case common::Role::ROLE_ESTIMATOR:
+      return "estimator";
+    case common::Role::ROLE_NAVIGATOR:
+      return "navigator";
+    case common::Role::ROLE_CONTROL:
+      return "control";
+    case common::Role::ROLE_MONITOR:
+      return "monitor";
+    case common::Role::ROLE_PLANNER:
+      return "planner";
+    default:
+      return {};
+  }
+}
+
+bus::ReaderHooks command_hooks(Context& ctx) { return command_hooks(ctx, bus::ReaderHooks{&ctx.waker, {}}); }
+
+bus::ReaderHooks command_hooks(Context& ctx, bus::ReaderHooks base) {
+  bus::ReaderHooks h = std::move(base);
+  h.writers_by_role = true;
+  spdlog::logger* log = &ctx.log;
+  // The first refusal of every writer (up to 64 of them), then the 2nd, 4th, 8th... of all.
+  auto named = std::make_shared<std::pair<std::mutex, std::set<bus::Guid>>>();
+  h.on_event = [log, named, chained = std::move(h.on_event)](const bus::Event& e) {
+    if (chained) chained(e);
+    if (e.kind == bus::EventKind::kRefusedWriter) {
+      bool first = false;
+      {
+        std::lock_guard<std::mutex> lk(named->first);
+        first = named->second.size() < 64 && named->second.insert(e.remote).second;
+      }
+      if (first || worth_logging(static_cast<std::uint64_t>(e.total))) {
+        log->warn("refused ({}x on {}): {}", e.total, e.topic, e.detail);
+      }
+    } else if (e.kind == bus::EventKind::kSecondWriter) {
+      log->warn("{}", e.detail);
+    }
+  };
+  return h;
 }
 
 // ---- clock -------------------------------------------------------------------------------
@@ -337,7 +386,7 @@ int run(int argc, char** argv, std::string_view description, Options& opt,
                              "' is not a level; use trace | debug | info | warn | error | off");
     }
     log->set_level(level);
-    auto part = opt.bus.connect(opt.agent_id);
+    auto part = opt.bus.connect(opt.agent_id, opt.bus_role.empty() ? bus_role_of(opt.role) : opt.bus_role);
     StatusReporter status(*part, opt);
     bus::Waker waker;
     StopSignal::Scoped attached(&waker);

@@ -57,6 +57,21 @@ struct SampleInfo {
   std::int64_t source_timestamp_ns = 0;     // writer's clock (UNIX epoch)
   std::int64_t reception_timestamp_ns = 0;  // our clock, when the backend handed it over
   Guid writer;
+  // The writer's participant's name and role (its marc participant data), filled only by a
+  // reader with ReaderHooks::writers_by_role.
+  std::string writer_name;
+  std::string writer_role;
+};
+
+// Who a remote writer is, from its participant's data in discovery ("marc;name=..;role=..").
+// Without DDS Security anyone can claim any name: the check is defence in depth (a peer that is
+// not marc's, or a tool's, a sensor's or another wheel's process, cannot give orders); with it,
+// the vendor has already refused every writer that the role's permissions do not allow.
+struct WriterIdentity {
+  bool known = false;  // discovery knows the writer's participant
+  bool marc = false;   // and it carries marc's participant data
+  std::string name;
+  std::string role;
 };
 
 enum class EventKind {
@@ -71,6 +86,8 @@ enum class EventKind {
   kIncompatibleQos,
   kInvalidSample,  // by our edge: undecodable (cdr_check / the vendor's decoder, detail
                    // starts "undecodable: ") or invalid (marc::types::validate)
+  kRefusedWriter,  // by our edge (ReaderHooks::writers_by_role): a writer without the topic's role
+  kSecondWriter,   // a second writer identity on a topic one process writes (bus::single_writer)
 };
 std::string_view to_string(EventKind k);
 
@@ -171,6 +188,12 @@ struct ReaderHooks {
   // The in-listener delivery path: Reader<T> with a SampleHandler takes and hands over each
   // sample here, with no thread hand-off (see docs/bus.md, "Delivery paths").
   std::function<void()> on_data;
+  // Hand over only samples whose writer holds one of the topic's writer roles (bus::may_write;
+  // a wheel command only for the writer's own wheel: bus::may_command_wheel); refuse, count and
+  // report (kRefusedWriter) the others, and report a second writer identity on a single-writer
+  // topic (kSecondWriter). Every reader of an order, a controller, a goal, an injection, the
+  // configuration or the fault vector in marc's agents has it (service::command_hooks).
+  bool writers_by_role = false;
 };
 
 struct DiscoveredEndpoint {
@@ -201,7 +224,11 @@ struct SecurityFiles {
 struct ParticipantConfig {
   Vendor vendor = kDefaultVendor;
   int domain = 0;
-  std::string name = "marc";                    // role/agent id; published in participant user data
+  std::string name = "marc";  // agent id; published in participant user data
+  // Its role (bus::roles(): what it may write, for the readers that check: ReaderHooks::
+  // writers_by_role); published beside the name. Empty: the name up to its first '.' when that is
+  // a role ("control.2" -> control), else none (a participant that may write no checked topic).
+  std::string role;
   std::optional<ParticipantSettings> settings;  // default: the QoS file's participant section
   // DDS Security; default: from $MARC_SECURITY_KEYSTORE when set (marc/bus/security.hpp), else none.
   std::optional<SecurityFiles> security;
@@ -213,7 +240,13 @@ class Participant {
   virtual Vendor vendor() const = 0;
   virtual int domain() const = 0;
   virtual const std::string& name() const = 0;
+  const std::string& role() const { return role_; }
   virtual Guid guid() const = 0;
+  // Who wrote a sample (SampleInfo::writer): its participant's name and role from discovery,
+  // this participant's own for its own writers. A participant discovery does not know yet is
+  // waited for up to 100 ms (a writer is matched only after its participant was discovered, but
+  // the vendors tell their listeners in their own order); after that, known = false.
+  virtual WriterIdentity writer_identity(const Guid& writer) = 0;
   virtual std::unique_ptr<RawWriter> create_writer(const TopicSpec& topic, const QosProfile& qos,
                                                    EventHandler on_event) = 0;
   virtual std::unique_ptr<RawReader> create_reader(const TopicSpec& topic, const QosProfile& qos,
@@ -226,16 +259,20 @@ class Participant {
   const QosFile& qos() const { return *qos_; }
 
  protected:
-  explicit Participant(std::shared_ptr<const QosFile> qos) : qos_(std::move(qos)) {}
+  Participant(std::shared_ptr<const QosFile> qos, std::string role) : qos_(std::move(qos)), role_(std::move(role)) {}
 
  private:
   std::shared_ptr<const QosFile> qos_;
+  std::string role_;
 };
 
 // Creates a participant of the configured vendor. Throws ConfigError / std::runtime_error.
 std::unique_ptr<Participant> make_participant(const ParticipantConfig& cfg, std::shared_ptr<const QosFile> qos);
 
 std::int64_t now_ns();  // UNIX epoch, the clock of SampleInfo timestamps
+
+// ParticipantConfig::role, or the role its name implies (see there); "" for none.
+std::string role_of(const ParticipantConfig& cfg);
 
 // Decodes one serialized sample (CDR, 4-byte encapsulation header first) the way a reader of
 // that vendor's backend does — the same checks, the same decoder — into `out`, the type's C++
@@ -247,8 +284,10 @@ bool decode(Vendor vendor, const types::TypeEntry& type, const std::uint8_t* cdr
 // ---- typed layer ----------------------------------------------------------------------
 struct ReaderStats {
   std::uint64_t accepted = 0;
-  std::uint64_t rejected = 0;     // never handed to the caller: undecodable + invalid
-  std::uint64_t undecodable = 0;  // of which the backend could not decode (RawReader)
+  std::uint64_t rejected = 0;         // never handed to the caller: undecodable + invalid
+  std::uint64_t undecodable = 0;      // of which the backend could not decode (RawReader)
+  std::uint64_t refused_writers = 0;  // of which came from a writer without the role
+  std::uint64_t second_writers = 0;   // writer identities beside the first on a single-writer topic
   std::string last_rejection;
 };
 
@@ -257,6 +296,41 @@ namespace detail {
 // (QosProfile::liveliness_assert). unassert() returns once no assertion of `w` is in progress.
 void assert_every(RawWriter* w, Duration period);
 void unassert(RawWriter* w);
+
+// Why a sample may not come from `id` beyond its topic's roles ("" when it may): a wheel
+// command only from the wheel's own control agent (or fbl).
+template <class T>
+std::string refusal_for(const T&, const WriterIdentity&) {
+  return {};
+}
+std::string refusal_for(const control::WheelCommand& c, const WriterIdentity& id);
+
+// The reader side of ReaderHooks::writers_by_role: which writers may hand samples over.
+class WriterCheck {
+ public:
+  WriterCheck(Participant& p, std::string topic) : p_(&p), topic_(std::move(topic)) {}
+  // "" when the writer may write the topic, else why not; fills info's writer_name/role.
+  // `second` gets the first writer's name when this is a new second writer identity.
+  std::string check(SampleInfo& info, std::string* second);
+  template <class T>
+  std::string check(const T& sample, SampleInfo& info, std::string* second) {
+    std::string why = check(info, second);
+    if (why.empty()) why = refusal_for(sample, WriterIdentity{true, true, info.writer_name, info.writer_role});
+    return why;
+  }
+
+ private:
+  Participant* p_;
+  std::string topic_;
+  struct Cached {
+    Guid writer;
+    WriterIdentity id;
+    std::chrono::steady_clock::time_point at;
+  };
+  std::vector<Cached> cache_;  // the last writers seen (at most 16)
+  std::string first_writer_;
+  std::vector<std::string> others_;  // second writers reported (at most 64)
+};
 }  // namespace detail
 
 template <class T>
@@ -325,6 +399,7 @@ class Reader {
   Reader(Participant& p, const std::string& topic, const QosProfile& qos, ReaderHooks hooks = {},
          SampleHandler<T> on_sample = {})
       : topic_(topic), on_event_(hooks.on_event), on_sample_(std::move(on_sample)) {
+    if (hooks.writers_by_role) check_.emplace(p, topic);
     if (on_sample_) {
       hooks.on_data = [this] { deliver(); };
     }
@@ -374,6 +449,7 @@ class Reader {
         }
         continue;
       }
+      if (check_ && !admit(si)) continue;
       ++stats_.accepted;
       std::swap(out, scratch_);
       if (info) *info = si;
@@ -410,6 +486,32 @@ class Reader {
   Guid guid() const { return raw_->guid(); }
 
  private:
+  bool admit(SampleInfo& si) {
+    std::string second;
+    const std::string why = check_->check(scratch_, si, &second);
+    if (!second.empty()) {
+      ++stats_.second_writers;
+      if (on_event_) {
+        Event e{EventKind::kSecondWriter, topic_};
+        e.total = static_cast<std::int32_t>(stats_.second_writers);
+        e.remote = si.writer;
+        e.detail = "second writer '" + si.writer_name + "' of " + topic_ + " beside '" + second + "'";
+        on_event_(e);
+      }
+    }
+    if (why.empty()) return true;
+    ++stats_.rejected;
+    ++stats_.refused_writers;
+    stats_.last_rejection = why;
+    if (on_event_) {
+      Event e{EventKind::kRefusedWriter, topic_};
+      e.total = static_cast<std::int32_t>(stats_.refused_writers);
+      e.remote = si.writer;
+      e.detail = why;
+      on_event_(e);
+    }
+    return false;
+  }
   void deliver() {
     std::lock_guard<std::mutex> lk(deliver_mutex_);
     if (!ready_) return;
@@ -428,7 +530,8 @@ class Reader {
   T scratch_{};
   T delivered_{};  // guarded by deliver_mutex_
   ReaderStats stats_;
-  std::unique_ptr<RawReader> raw_;  // last: destroyed first (also reset in ~Reader)
+  std::optional<detail::WriterCheck> check_;  // guarded by take_mutex_
+  std::unique_ptr<RawReader> raw_;            // last: destroyed first (also reset in ~Reader)
 };
 
 }  // namespace marc::bus

@@ -37,7 +37,8 @@ struct BusOptions {
   std::string iface;
   void add_to(CLI::App& app);
   std::shared_ptr<const bus::QosFile> load_qos() const;
-  std::unique_ptr<bus::Participant> connect(const std::string& name) const;
+  // `role`: what the participant may write (bus::roles(); empty: the one its name implies).
+  std::unique_ptr<bus::Participant> connect(const std::string& name, const std::string& role = {}) const;
 };
 
 // realtime: the plant steps every T_s of wall time. lockstep: it steps when the four wheel
@@ -101,7 +102,13 @@ struct Options {
   std::string delivery_name;
   std::string log_level = "info";
   std::uint64_t seed = 1;
+  // The participant's role in bus::roles() (who may write what); empty: the one of `role`
+  // above (fbl sets "fbl": it drives every wheel).
+  std::string bus_role;
 };
+
+// bus::roles()'s name of a process role ("" for the ones that are not a process's).
+std::string bus_role_of(common::Role r);
 
 // The agent's status (topic marc/agents/status, keyed by agent id, liveliness-carrying): mode,
 // acks, counters; published on every change and at least once per `period`.
@@ -219,5 +226,13 @@ template <class... R>
 std::uint64_t rejected_of(const R&... r) {
   return (std::uint64_t{0} + ... + r.rejected());
 }
+
+// The hooks of a reader of orders, controllers, goals, injections, the configuration or the
+// fault vector: woken by ctx.waker, and only writers that hold the topic's role hand samples
+// over (bus::ReaderHooks::writers_by_role); a refused writer and a second writer are logged
+// (refusals the 1st, 2nd, 4th, 8th... time) and counted in the reader's rejected().
+// `base`: other hooks to check by role (its on_event is called too).
+bus::ReaderHooks command_hooks(Context& ctx);
+bus::ReaderHooks command_hooks(Context& ctx, bus::ReaderHooks base);
 
 }  // namespace marc::service
