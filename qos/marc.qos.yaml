@@ -115,6 +115,17 @@ profiles:
     base: state_durable
     max_blocking_time: 500ms
 
+# DDS Security's governance by topic class (marc/bus/roles.hpp: stream = the 100 Hz data,
+# command = orders, configuration, controllers, goals, injections): none | sign | encrypt.
+# `marc security create` signs it into the keystore (its options override it); a plain system
+# does not read it. Streams: encrypt measured 0.67x (Cyclone) / 0.46x (Fast DDS) the plain
+# lockstep steps/s; sign is refused with Fast DDS (2.9.1 cannot decode SIGNed samples):
+# docs/security.md.
+security:
+  discovery: encrypt         # discovery and liveliness
+  commands: encrypt
+  streams: encrypt
+
 topics:
   marc/sensors/encoder: stream
   marc/sensors/gps: stream

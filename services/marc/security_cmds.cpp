@@ -7,6 +7,7 @@
 #include <stdexcept>
 
 #include "cli.hpp"
+#include "marc/bus/qos.hpp"
 #include "marc/launch/system.hpp"
 #include "marc/security/keystore.hpp"
 
@@ -18,9 +19,9 @@ struct SecurityArgs {
   std::string system;
   std::string name = "marc";
   int days = 365;
-  std::string streams = "encrypt";
-  std::string commands = "encrypt";
-  std::string discovery = "encrypt";
+  // Default: the QoS file's `security:` section (--qos, else the default file).
+  std::optional<std::string> streams, commands, discovery;
+  std::string qos_file;
   std::vector<std::string> vendors{"cyclonedds", "fastdds"};
 };
 
@@ -65,10 +66,16 @@ int cmd_create(const SecurityArgs& a) {
   security::CreateOptions o;
   o.validity.days = a.days;
   o.vendors = vendors_of(a.vendors);
+  const auto qos = bus::QosFile::load(a.qos_file.empty() ? bus::QosFile::default_path() : a.qos_file);
+  const auto& g = qos.governance();
+  const std::string from = g.line ? qos.origin() + ":" + std::to_string(g.line) + " (security:)" : qos.origin();
+  const std::string streams = a.streams.value_or(g.streams), commands = a.commands.value_or(g.commands),
+                    discovery = a.discovery.value_or(g.discovery);
   try {
-    o.governance.streams = security::parse_protection(a.streams, "--streams");
-    o.governance.commands = security::parse_protection(a.commands, "--commands");
-    o.governance.discovery = o.governance.liveliness = security::parse_protection(a.discovery, "--discovery");
+    o.governance.streams = security::parse_protection(streams, a.streams ? "--streams" : from);
+    o.governance.commands = security::parse_protection(commands, a.commands ? "--commands" : from);
+    o.governance.discovery = o.governance.liveliness =
+        security::parse_protection(discovery, a.discovery ? "--discovery" : from);
   } catch (const std::invalid_argument& e) {
     throw bus::ConfigError(e.what());
   }
@@ -78,14 +85,16 @@ int cmd_create(const SecurityArgs& a) {
     // Measured (docs/security.md): fbl-lockstep on Fast DDS made 0 steps, its readers logging
     // "Error decoding encoded payload" for every sample.
     throw bus::ConfigError(
-        "--streams/--commands sign: Fast DDS 2.9.1's readers cannot decode SIGN-protected samples (a Fast DDS "
+        std::string(a.streams || a.commands ? "--streams/--commands" : from + ": streams/commands") +
+        " sign: Fast DDS 2.9.1's readers cannot decode SIGN-protected samples (a Fast DDS "
         "mission made 0 steps); use encrypt (it costs the same, docs/security.md), or --vendor cyclonedds only");
   }
   const auto enclaves = enclaves_of(a.system);
   for (const auto& line : security::create(a.dir, enclaves, o)) std::printf("made %s\n", line.c_str());
-  std::printf("%zu identities for %s, signed governance: streams %s, commands %s, discovery %s\n",
-              enclaves.size() * o.vendors.size(), a.system.c_str(), a.streams.c_str(), a.commands.c_str(),
-              a.discovery.c_str());
+  std::printf("%zu identities for %s, signed governance (from %s): streams %s, commands %s, discovery %s\n",
+              enclaves.size() * o.vendors.size(), a.system.c_str(),
+              a.streams || a.commands || a.discovery ? "the options and the QoS file" : from.c_str(), streams.c_str(),
+              commands.c_str(), discovery.c_str());
   return 0;
 }
 
@@ -160,10 +169,13 @@ void add_security_commands(CLI::App& app, int& exit_code) {
   create->add_option("--days", a->days, "validity of the certificates and permissions")
       ->check(CLI::Range(1, 3650))
       ->capture_default_str();
-  create->add_option("--streams", a->streams, "protection of the 100 Hz topics: none | sign | encrypt")
-      ->capture_default_str();
-  create->add_option("--commands", a->commands, "protection of commands and configuration")->capture_default_str();
-  create->add_option("--discovery", a->discovery, "protection of discovery and liveliness")->capture_default_str();
+  create->add_option("--qos", a->qos_file,
+                     "QoS file whose security: section gives the protections (default: $MARC_QOS_FILE, else "
+                     "qos/marc.qos.yaml)");
+  create->add_option("--streams", a->streams,
+                     "protection of the 100 Hz topics: none | sign | encrypt (default: the QoS file's)");
+  create->add_option("--commands", a->commands, "protection of commands and configuration (default: the QoS file's)");
+  create->add_option("--discovery", a->discovery, "protection of discovery and liveliness (default: the QoS file's)");
   create->add_option("--vendor", a->vendors, "the vendors to make identities for")->capture_default_str();
   create->callback([a, &exit_code] { exit_code = cmd_create(*a); });
   auto* check = sec->add_subcommand(

@@ -277,3 +277,52 @@ TEST(Security, ChaosKillsTheProcessesOfASecureSystemAndEachComesBackAuthenticate
   }
   fs::remove_all(logs);
 }
+
+// The governance comes from the QoS file's security: section (issue 20 item 3): a file that
+// leaves the streams unprotected gets a signed governance with NONE for every stream topic and
+// ENCRYPT for every command topic, and says where it came from; an option overrides the file; a
+// bad value in the file is a configuration error naming the file and line.
+TEST(Security, CreateSignsTheGovernanceOfTheQosFilesSecuritySection) {
+  const fs::path ks = scratch("ks_qos"), qos = scratch("governance.qos.yaml"), out = scratch("ks_qos.out");
+  fs::remove_all(ks);
+  std::string text = marc::test::slurp(bus::QosFile::default_path());
+  const auto at = text.find("  streams: encrypt");
+  ASSERT_NE(at, std::string::npos) << "the shipped QoS file has no 'streams: encrypt' under security:";
+  text.replace(at, std::string("  streams: encrypt").size(), "  streams: none");
+  { std::ofstream(qos.string()) << text; }
+  ASSERT_EQ(run({marc_bin(), "security", "init", ks.string()}, out), 0) << output_of(out);
+  ASSERT_EQ(run({marc_bin(), "security", "create", ks.string(), "fbl-lockstep", "--qos", qos.string()}, out), 0)
+      << output_of(out);
+  EXPECT_NE(output_of(out).find("signed governance (from " + qos.string() + ":"), std::string::npos) << output_of(out);
+  const auto rule = [](const std::string& gov, const std::string& topic) {
+    const auto p = gov.find("<topic_expression>" + topic + "</topic_expression>");
+    return p == std::string::npos ? std::string() : gov.substr(p, gov.find("</topic_rule>", p) - p);
+  };
+  std::string gov = marc::test::slurp((ks / "governance.p7s").string());
+  for (const char* t : {"marc/sensors/gps", "marc/estimation/state", "marc/control/wheel_command"}) {
+    EXPECT_NE(rule(gov, t).find("<data_protection_kind>NONE</data_protection_kind>"), std::string::npos) << t;
+  }
+  for (const char* t : {"marc/agents/command", "marc/mission/goal", "marc/mission/fault_injection"}) {
+    EXPECT_NE(rule(gov, t).find("<data_protection_kind>ENCRYPT</data_protection_kind>"), std::string::npos) << t;
+  }
+  // An option overrides the file.
+  ASSERT_EQ(run({marc_bin(), "security", "create", ks.string(), "fbl-lockstep", "--qos", qos.string(), "--streams",
+                 "encrypt"},
+                out),
+            0)
+      << output_of(out);
+  gov = marc::test::slurp((ks / "governance.p7s").string());
+  EXPECT_NE(rule(gov, "marc/sensors/gps").find("<data_protection_kind>ENCRYPT</data_protection_kind>"),
+            std::string::npos);
+  // A bad value: exit 2, the file and line named.
+  const auto bad_at = text.find("  streams: none");
+  text.replace(bad_at, std::string("  streams: none").size(), "  streams: secret");
+  { std::ofstream(qos.string()) << text; }
+  EXPECT_EQ(run({marc_bin(), "security", "create", ks.string(), "fbl-lockstep", "--qos", qos.string()}, out), 2);
+  EXPECT_NE(output_of(out).find(qos.string() + ":"), std::string::npos) << output_of(out);
+  EXPECT_NE(output_of(out).find("'secret' is not one of none | sign | encrypt"), std::string::npos) << output_of(out);
+  fs::remove_all(ks);
+  fs::remove(qos);
+  fs::remove(out);
+  fs::remove(out.string() + ".err");
+}

@@ -272,7 +272,7 @@ QosFile QosFile::parse(const std::string& text, const std::string& origin) {
   f.origin_ = origin;
   if (!root.IsMap()) throw ConfigError(origin + ":1: a QoS file is a mapping with 'profiles:'");
   refuse_duplicate_keys(root, origin);
-  check_keys(origin, root, "the QoS file", {"version", "participant", "profiles", "topics"});
+  check_keys(origin, root, "the QoS file", {"version", "participant", "profiles", "topics", "security"});
   if (root["version"] && int_of(origin, root["version"], "version", 1, 1) != 1) {
     fail(origin, root["version"], "unsupported version");
   }
@@ -299,6 +299,20 @@ QosFile QosFile::parse(const std::string& text, const std::string& origin) {
     if (p["receive_buffer"]) s.receive_buffer = bytes_of(origin, p["receive_buffer"], "participant: receive_buffer");
     if (s.announcement_period >= s.lease_duration) {
       fail(origin, p, "participant: announcement_period must be shorter than lease_duration");
+    }
+  }
+  if (const auto g = root["security"]) {
+    check_keys(origin, g, "security", {"discovery", "commands", "streams"});
+    auto& gs = f.governance_;
+    for (const auto& kv : root) {
+      if (kv.first.as<std::string>() == "security") gs.line = kv.first.Mark().line + 1;  // the key's line
+    }
+    for (auto [key, field] : {std::pair{"discovery", &gs.discovery}, std::pair{"commands", &gs.commands},
+                              std::pair{"streams", &gs.streams}}) {
+      const YAML::Node v = g[key];
+      if (!v) continue;
+      *field = pick<std::string>(origin, v, std::string("security: ") + key,
+                                 {{"none", "none"}, {"sign", "sign"}, {"encrypt", "encrypt"}});
     }
   }
   const auto profiles = root["profiles"];

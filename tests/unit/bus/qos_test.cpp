@@ -45,6 +45,26 @@ TEST(Qos, ProjectFileLoadsWithEveryRoleAndTopic) {
   }
 }
 
+// The governance of DDS Security by topic class (issue 20 item 3): the shipped file's choice, a
+// file that gives some classes, and a bad value or key named with its line.
+TEST(Qos, TheSecuritySectionGivesEachTopicClassItsProtection) {
+  const auto shipped = QosFile::load(QosFile::default_path());
+  EXPECT_GT(shipped.governance().line, 0);
+  EXPECT_EQ(shipped.governance().streams, "encrypt");
+  EXPECT_EQ(shipped.governance().commands, "encrypt");
+  EXPECT_EQ(shipped.governance().discovery, "encrypt");
+  const auto f = QosFile::parse("security:\n  streams: none\nprofiles:\n  a: {reliability: reliable}\n", "t.yaml");
+  EXPECT_EQ(f.governance().line, 1);
+  EXPECT_EQ(f.governance().streams, "none");
+  EXPECT_EQ(f.governance().commands, "encrypt");  // not given: the default
+  EXPECT_EQ(QosFile::parse("profiles:\n  a: {reliability: reliable}\n", "t.yaml").governance().line, 0);
+  EXPECT_EQ(error_of("security:\n  streams: secret\nprofiles:\n  a: {}\n"),
+            "test.qos.yaml:2: key 'security: streams': 'secret' is not one of none | sign | encrypt");
+  EXPECT_NE(error_of("security:\n  stream: none\nprofiles:\n  a: {}\n")
+                .find("test.qos.yaml:2: unknown key 'stream' in security; known keys: commands, discovery, streams"),
+            std::string::npos);
+}
+
 TEST(Qos, DurationsParse) {
   EXPECT_EQ(parse_duration("250ms"), Duration(250ms));
   EXPECT_EQ(parse_duration("1.5s"), Duration(1500ms));

@@ -81,6 +81,16 @@ struct ParticipantSettings {
   // off, because its SHM files survive a SIGKILL and break later runs (docs/bus.md).
 };
 
+// The QoS file's `security:` section: what DDS Security's governance protects each class of
+// topic with (bus::TopicClass) — "none" | "sign" | "encrypt". `marc security create` signs it
+// into the keystore's governance; a plain system does not read it.
+struct GovernanceSettings {
+  std::string discovery = "encrypt";  // discovery and liveliness
+  std::string commands = "encrypt";   // orders, configuration, controllers, goals, injections
+  std::string streams = "encrypt";    // the 100 Hz data (docs/security.md: measured)
+  int line = 0;                       // of the section in the file (0: not given)
+};
+
 class QosFile {
  public:
   // Loads and checks a profile file; throws ConfigError naming file:line, key and the fix.
@@ -101,6 +111,7 @@ class QosFile {
   const std::map<std::string, std::string>& topics() const { return topics_; }
   const ParticipantSettings& participant() const { return participant_; }
   ParticipantSettings& participant() { return participant_; }
+  const GovernanceSettings& governance() const { return governance_; }
   const std::string& origin() const { return origin_; }
 
  private:
@@ -109,6 +120,7 @@ class QosFile {
   std::map<std::string, std::string> topics_;         // topic -> profile (its writers')
   std::map<std::string, std::string> reader_topics_;  // topic -> its plain readers' profile, if not the same
   ParticipantSettings participant_;
+  GovernanceSettings governance_;
 };
 
 // DDS request-offered compatibility: the first policy of `requested` (a reader's) that the
