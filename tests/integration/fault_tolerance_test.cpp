@@ -202,7 +202,10 @@ TEST(FaultTolerance, OnFastDdsAKilledAgentIsNoticedWithinItsLeaseInAWholeSystem)
   ASSERT_FALSE(pid.empty()) << slurp(out);
   // The kill, at a chosen step: a reader of the plant's tick kills control.3 from its handler.
   auto qos = std::make_shared<marc::bus::QosFile>(marc::bus::QosFile::load(marc::bus::QosFile::default_path()));
-  auto part = marc::bus::make_participant({marc::bus::Vendor::kFastDds, domain, "ft-hold"}, qos);
+  // It plays the monitor's alarm: the planner takes a fault vector only from the monitor's role.
+  marc::bus::ParticipantConfig pc{marc::bus::Vendor::kFastDds, domain, "ft-hold"};
+  pc.role = "monitor";
+  auto part = marc::bus::make_participant(pc, qos);
   marc::bus::Writer<marc::monitor::FaultVector> alarm_w(*part, "marc/monitor/fault_vector");
   std::atomic<std::uint64_t> killed_at{0};
   const int victim = std::stoi(pid);

@@ -22,6 +22,7 @@
 #include <vector>
 
 #include "marc/bus/bus.hpp"
+#include "marc/bus/roles.hpp"
 #include "marc/bus/topics.hpp"
 #include "marc/plant/simulation.hpp"
 #include "marc/service/runtime.hpp"
@@ -433,7 +434,10 @@ TEST(MarcInject, ARefusalByThePlantExitsNonZeroWithItsReasonAndTheNextGoodOneSuc
   const int domain = 210;
   const std::string d = std::to_string(domain);
   auto qos = std::make_shared<bus::QosFile>(bus::QosFile::load(bus::QosFile::default_path()));
-  auto part = bus::make_participant({Vendor::kCycloneDds, domain, "test"}, qos);
+  // The operator's role: the plant takes injections from it only (docs/bus.md, "Who may write").
+  bus::ParticipantConfig pc{Vendor::kCycloneDds, domain, "test"};
+  pc.role = std::string(bus::kOperatorRole);
+  auto part = bus::make_participant(pc, qos);
   bus::Waker w;
   bus::Reader<mission::FaultResult> results(*part, std::string(topics::kFaultResult.name), {&w, {}});
   bus::Writer<mission::FaultInjection> inj(*part, std::string(topics::kFaultInjection.name));

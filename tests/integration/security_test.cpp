@@ -56,7 +56,7 @@ struct Keystores {
       fs::remove_all(dir);
       EXPECT_EQ(run({marc_bin(), "security", "init", dir.string(), "--name", name}, dir.string() + ".log"), 0)
           << output_of(dir.string() + ".log");
-      for (const char* system : {"fbl-lockstep", "fbl-mixed", "agents-mixed"}) {
+      for (const char* system : {"fbl-lockstep", "fbl-mixed", "agents-mixed", "agents"}) {
         EXPECT_EQ(run({marc_bin(), "security", "create", dir.string(), system}, dir.string() + ".log"), 0)
             << output_of(dir.string() + ".log");
       }
@@ -205,6 +205,26 @@ TEST(Security, ASecureMixedCase2WithTheAgentsReconfiguresAndReachesWithRoguesBes
   marc::test::set_scenario_env("2", 1, run_dir, controller);
   secure_mission_with_rogues("agents-mixed", std::nullopt, {"cyclonedds", "fastdds"}, "case2", 22.08, "exclude enc1");
   fs::remove_all(run_dir);
+}
+
+// The same case 2 with the agents on one vendor each (the `agents` system, lockstep; plain, seed 1
+// reaches at 22.03 s with enc1 excluded at 5.76 s: docs/agents.md).
+static void secure_case2_on(const std::string& vendor, const std::string& tag) {
+  const fs::path run_dir = scratch(tag);
+  fs::remove_all(run_dir);
+  fs::create_directories(run_dir);
+  const auto controller = marc::test::train_controller(run_dir);
+  marc::test::set_scenario_env("2", 1, run_dir, controller);
+  secure_mission_with_rogues("agents", vendor, {vendor}, tag, 22.03, "exclude enc1");
+  fs::remove_all(run_dir);
+}
+
+TEST(Security, ASecureCycloneCase2WithTheAgentsReconfiguresAndReachesWithRoguesBeside) {
+  secure_case2_on("cyclonedds", "case2cy");
+}
+
+TEST(Security, ASecureFastDdsCase2WithTheAgentsReconfiguresAndReachesWithRoguesBeside) {
+  secure_case2_on("fastdds", "case2fast");
 }
 
 // A wire capture of a secure mixed mission (scripts/capture, tshark's RTPS dissector): no DATA
