@@ -65,7 +65,9 @@ profiles:
   # The readers of the fault vectors: the writer keeps the current one (state_durable: a late
   # joiner gets the last window only), a reader keeps 8, so that a burst is not cut to its last:
   # a monitor back from an outage publishes the windows that ended meanwhile at once, and a
-  # reader 1 deep (the planner's) kept only the newest of them.
+  # reader 1 deep (the planner's) kept only the newest of them. The goal's readers too: a
+  # participant that floods the goal topic (its samples refused by the writer check: docs/bus.md)
+  # overwrote the mission's one goal in a reader 1 deep before the navigator took it.
   state_burst:
     base: state_durable
     depth: 8
@@ -142,7 +144,7 @@ topics:
   marc/agents/status: status_liveliness
   marc/monitor/fault_vector: {writer: state_durable, reader: state_burst}
   marc/monitor/snapshot: snapshot
-  marc/mission/goal: state_durable
+  marc/mission/goal: {writer: state_durable, reader: state_burst}
   marc/mission/system_config: state_owned
   marc/mission/fault_injection: events
   marc/mission/fault_result: events

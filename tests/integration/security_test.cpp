@@ -25,6 +25,7 @@
 #include "marc/security/keystore.hpp"
 #include "support/domains.hpp"
 #include "support/process.hpp"
+#include "support/rogues.hpp"
 #include "support/trained.hpp"
 
 using namespace std::chrono_literals;
@@ -98,13 +99,6 @@ std::vector<Actor> actors() {
   };
 }
 
-struct RogueRun {
-  Actor who;
-  std::string vendor;
-  fs::path out;
-  std::unique_ptr<marc::test::Child> child;
-};
-
 // `expect_s`: the plain mission's time to goal (fbl-lockstep and fbl-mixed 21.35 s; agents-mixed
 // case 2 22.08 s); `expect_text`: a line the plain run prints too.
 void secure_mission_with_rogues(const std::string& system, const std::optional<std::string>& dds,
@@ -112,72 +106,53 @@ void secure_mission_with_rogues(const std::string& system, const std::optional<s
                                 double expect_s = 21.35, const std::string& expect_text = {}) {
   const auto& k = keystores();
   const marc::test::DomainLease domain = marc::test::lease_domain();
-  const fs::path stop = scratch(tag + ".stop");
-  fs::remove(stop);
-  std::vector<RogueRun> rogues;
+  marc::test::RogueProcesses rogues(domain.id(), scratch(tag).string());
+  std::vector<std::pair<Actor, std::string>> who;  // per rogue: the actor and its vendor
   for (const auto& v : rogue_vendors) {
     for (const auto& a : actors()) {
-      RogueRun r{a, v, scratch(tag + "_rogue_" + std::to_string(rogues.size()) + ".out"), nullptr};
-      std::vector<std::string> argv{marc::test::bin_dir() + "/marc_security_rogue",
-                                    "--dds",
-                                    v,
-                                    "--domain",
-                                    std::to_string(domain.id()),
-                                    "--stop",
-                                    stop.string(),
-                                    "--max-seconds",
-                                    "90"};
-      argv.insert(argv.end(), a.args.begin(), a.args.end());
-      r.child = std::make_unique<marc::test::Child>(argv, r.out.string(), r.out.string());
-      rogues.push_back(std::move(r));
+      rogues.start(v, a.args);
+      who.emplace_back(a, v);
     }
   }
   std::this_thread::sleep_for(1s);  // the rogues are up and trying before the system starts
 
-  const fs::path out = scratch(tag + ".out"), logs = scratch(tag + "_logs");
+  const fs::path logs = scratch(tag + "_logs");
   std::vector<std::string> argv{marc_bin(),   "launch",     system,      "--domain",   std::to_string(domain.id()),
                                 "--keystore", k.a.string(), "--log-dir", logs.string()};
   if (dds) argv.insert(argv.end(), {"--dds", *dds});
-  const int rc = run(argv, out);
-  { std::ofstream(stop.string()) << "stop\n"; }
-  const std::string text = output_of(out);
-  EXPECT_EQ(rc, 0) << text;
-  std::smatch m;
-  ASSERT_TRUE(std::regex_search(text, m, std::regex(R"(reached +([0-9.]+) s +([0-9.]+) m)"))) << text;
-  EXPECT_NEAR(std::stod(m[1].str()), expect_s, 1.5) << text;
+  const auto o = marc::test::launch_mission(argv, scratch(tag + ".out").string());
+  rogues.stop();
+  EXPECT_EQ(o.rc, 0) << o.text;
+  ASSERT_TRUE(o.reached) << o.text;
+  std::printf("[ mission  ] %s: reached %.2f s, %.3f m from the goal\n", system.c_str(), o.time_s, o.error_m);
+  EXPECT_NEAR(o.time_s, expect_s, 1.5) << o.text;
   if (!expect_text.empty()) {
-    EXPECT_NE(text.find(expect_text), std::string::npos) << text;
+    EXPECT_NE(o.text.find(expect_text), std::string::npos) << o.text;
   }
-  EXPECT_LT(std::stod(m[2].str()), 0.5);
-  EXPECT_NE(text.find("DDS Security with keystore"), std::string::npos) << text;
+  EXPECT_LT(o.error_m, 0.5);
+  EXPECT_NE(o.text.find("DDS Security with keystore"), std::string::npos) << o.text;
   const std::string plant = marc::test::slurp((logs / "plant.log").string());
   EXPECT_NE(plant.find("faults injected 0 refused 0"), std::string::npos) << plant;
 
-  for (auto& r : rogues) {
-    EXPECT_EQ(r.child->wait(20s), 0) << r.who.what;
-    const std::string said = marc::test::slurp(r.out.string());
-    std::smatch rm;
-    ASSERT_TRUE(
-        std::regex_search(said, rm, std::regex(R"re(rogue matched (\d+) read (\d+) written (\d+) refused "(.*)")re")))
-        << r.who.what << " (" << r.vendor << "): " << said;
-    const int matched = std::stoi(rm[1].str());
-    const long read = std::stol(rm[2].str());
-    std::printf("[ %-9s] %-34s matched %d, read %ld, wrote %s%s%s\n", r.vendor.c_str(), r.who.what.c_str(), matched,
-                read, rm[3].str().c_str(),
-                rm[4].str().empty() ? "" : "; refused locally: ", rm[4].str().substr(0, 100).c_str());
-    if (r.who.legit) {
-      EXPECT_GT(matched, 0) << r.who.what << " (" << r.vendor << "): " << said;
-      EXPECT_GT(read, 100) << r.who.what << " (" << r.vendor << ") must read the estimate, else nothing here can fail";
+  for (std::size_t i = 0; i < rogues.size(); ++i) {
+    const auto& [actor, vendor] = who[i];
+    int rc = -1;
+    const auto said = rogues.finish(i, &rc);
+    EXPECT_EQ(rc, 0) << actor.what;
+    ASSERT_TRUE(said.parsed) << actor.what << " (" << vendor << "): " << said.text;
+    std::printf("[ %-9s] %-34s matched %d, read %ld, wrote %ld%s%s\n", vendor.c_str(), actor.what.c_str(), said.matched,
+                said.read, said.written,
+                said.refused.empty() ? "" : "; refused locally: ", said.refused.substr(0, 100).c_str());
+    if (actor.legit) {
+      EXPECT_GT(said.matched, 0) << actor.what << " (" << vendor << "): " << said.text;
+      EXPECT_GT(said.read, 100) << actor.what << " (" << vendor
+                                << ") must read the estimate, else nothing here can fail";
     } else {
-      EXPECT_EQ(matched, 0) << r.who.what << " (" << r.vendor << ") was matched: " << said;
-      EXPECT_EQ(read, 0) << r.who.what << " (" << r.vendor << ") read the estimate";
+      EXPECT_EQ(said.matched, 0) << actor.what << " (" << vendor << ") was matched: " << said.text;
+      EXPECT_EQ(said.read, 0) << actor.what << " (" << vendor << ") read the estimate";
     }
-    fs::remove(r.out);
   }
   fs::remove_all(logs);
-  fs::remove(out);
-  fs::remove(out.string() + ".err");
-  fs::remove(stop);
 }
 
 }  // namespace

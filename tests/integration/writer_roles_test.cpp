@@ -12,16 +12,14 @@
 
 #include <chrono>
 #include <filesystem>
-#include <fstream>
-#include <memory>
 #include <optional>
-#include <regex>
 #include <string>
 #include <thread>
 #include <vector>
 
 #include "support/domains.hpp"
 #include "support/process.hpp"
+#include "support/rogues.hpp"
 #include "support/trained.hpp"
 
 using namespace std::chrono_literals;
@@ -32,9 +30,6 @@ namespace {
 fs::path scratch(const std::string& n) {
   return fs::temp_directory_path() / ("marc_writer_roles_test_" + std::to_string(::getpid()) + "_" + n);
 }
-std::string output_of(const fs::path& out) {
-  return marc::test::slurp(out.string()) + marc::test::slurp(out.string() + ".err");
-}
 
 struct Rogue {
   std::string what;
@@ -42,7 +37,7 @@ struct Rogue {
   std::string shown_as;           // how the agents' refusals name it
 };
 
-std::vector<Rogue> rogues() {
+std::vector<Rogue> rogues_claiming() {
   return {{"no role", {"--name", "intruder"}, "writer 'intruder' (role none)"},
           {"a tool's identity", {"--name", "marc-topic", "--role", "observer"}, "writer 'marc-topic' (role observer)"},
           {"another process's identity", {"--name", "estimator"}, "writer 'estimator' (role estimator)"}};
@@ -54,81 +49,54 @@ void plain_mission_with_rogues(const std::string& system, const std::optional<st
                                const std::vector<std::pair<std::string, std::string>>& logs_refusing,
                                const std::string& expect_text = {}) {
   const marc::test::DomainLease domain = marc::test::lease_domain();
-  const fs::path stop = scratch(tag + ".stop");
-  fs::remove(stop);
-  struct Run {
-    Rogue who;
-    std::string vendor;
-    fs::path out;
-    std::unique_ptr<marc::test::Child> child;
-  };
-  std::vector<Run> runs;
+  marc::test::RogueProcesses rogues(domain.id(), scratch(tag).string());
+  std::vector<std::pair<Rogue, std::string>> who;  // per rogue process: who it claims to be, its vendor
   for (const auto& v : rogue_vendors) {
-    for (const auto& r : rogues()) {
-      Run run{r, v, scratch(tag + "_rogue_" + std::to_string(runs.size()) + ".out"), nullptr};
-      std::vector<std::string> argv{marc::test::bin_dir() + "/marc_security_rogue",
-                                    "--dds",
-                                    v,
-                                    "--domain",
-                                    std::to_string(domain.id()),
-                                    "--stop",
-                                    stop.string(),
-                                    "--max-seconds",
-                                    "90"};
-      argv.insert(argv.end(), r.args.begin(), r.args.end());
-      run.child = std::make_unique<marc::test::Child>(argv, run.out.string(), run.out.string());
-      runs.push_back(std::move(run));
+    for (const auto& r : rogues_claiming()) {
+      rogues.start(v, r.args);
+      who.emplace_back(r, v);
     }
   }
   std::this_thread::sleep_for(1s);  // the rogues are up and writing before the system starts
 
-  const fs::path out = scratch(tag + ".out"), logs = scratch(tag + "_logs");
+  const fs::path logs = scratch(tag + "_logs");
   std::vector<std::string> argv{marc::test::bin_dir() + "/marc", "launch",    system,       "--domain",
                                 std::to_string(domain.id()),     "--log-dir", logs.string()};
   if (dds) argv.insert(argv.end(), {"--dds", *dds});
-  int rc = -1;
-  {
-    marc::test::Child launch(argv, out.string(), out.string() + ".err");
-    rc = launch.wait(120s);
-  }
-  { std::ofstream(stop.string()) << "stop\n"; }
-  const std::string text = output_of(out);
-  EXPECT_EQ(rc, 0) << text;
-  std::smatch m;
-  ASSERT_TRUE(std::regex_search(text, m, std::regex(R"(reached +([0-9.]+) s +([0-9.]+) m)"))) << text;
-  EXPECT_NEAR(std::stod(m[1].str()), expect_s, 1.5) << text;
-  EXPECT_LT(std::stod(m[2].str()), 0.5) << text;
+  const auto o = marc::test::launch_mission(argv, scratch(tag + ".out").string());
+  rogues.stop();
+  EXPECT_EQ(o.rc, 0) << o.text;
+  ASSERT_TRUE(o.reached) << o.text;
+  std::printf("[ mission  ] %s: reached %.2f s, %.3f m from the goal\n", system.c_str(), o.time_s, o.error_m);
+  EXPECT_NEAR(o.time_s, expect_s, 1.5) << o.text;
+  EXPECT_LT(o.error_m, 0.5) << o.text;
   if (!expect_text.empty()) {
-    EXPECT_NE(text.find(expect_text), std::string::npos) << text;
+    EXPECT_NE(o.text.find(expect_text), std::string::npos) << o.text;
   }
   const std::string plant = marc::test::slurp((logs / "plant.log").string());
   EXPECT_NE(plant.find("faults injected 0 refused 0"), std::string::npos) << plant;
 
-  for (auto& r : runs) {
-    EXPECT_EQ(r.child->wait(20s), 0) << r.who.what;
-    const std::string said = marc::test::slurp(r.out.string());
-    std::smatch rm;
-    ASSERT_TRUE(std::regex_search(said, rm, std::regex(R"re(rogue matched (\d+) read (\d+) written (\d+))re")))
-        << r.who.what << " (" << r.vendor << "): " << said;
-    std::printf("[ %-10s] %-28s matched %s, read %s, wrote %s\n", r.vendor.c_str(), r.who.what.c_str(),
-                rm[1].str().c_str(), rm[2].str().c_str(), rm[3].str().c_str());
+  for (std::size_t i = 0; i < rogues.size(); ++i) {
+    const auto& [r, vendor] = who[i];
+    int rc = -1;
+    const auto said = rogues.finish(i, &rc);
+    EXPECT_EQ(rc, 0) << r.what;
+    ASSERT_TRUE(said.parsed) << r.what << " (" << vendor << "): " << said.text;
+    std::printf("[ %-10s] %-28s matched %d, read %ld, wrote %ld\n", vendor.c_str(), r.what.c_str(), said.matched,
+                said.read, said.written);
     // Plain: its writers are matched and it writes, so the assertions above can fail.
-    EXPECT_GT(std::stoi(rm[1].str()), 0) << r.who.what << " (" << r.vendor << "): " << said;
-    EXPECT_GT(std::stol(rm[3].str()), 100) << r.who.what << " (" << r.vendor << "): " << said;
-    fs::remove(r.out);
+    EXPECT_GT(said.matched, 0) << r.what << " (" << vendor << "): " << said.text;
+    EXPECT_GT(said.written, 100) << r.what << " (" << vendor << "): " << said.text;
   }
   for (const auto& [log, topic] : logs_refusing) {
     const std::string said = marc::test::slurp((logs / log).string());
-    for (const auto& r : rogues()) {
+    for (const auto& r : rogues_claiming()) {
       EXPECT_NE(said.find(r.shown_as + " may not write " + topic), std::string::npos)
           << log << " does not name " << r.what << " on " << topic << ":\n"
           << said.substr(0, 4000);
     }
   }
   fs::remove_all(logs);
-  fs::remove(out);
-  fs::remove(out.string() + ".err");
-  fs::remove(stop);
 }
 
 // Not the wheel commands: on a plain domain they never reach the plant's check — the topic's

@@ -635,15 +635,7 @@ class CyParticipant : public Participant {
       std::optional<WriterIdentity> id;
       read_all(parts_, [&](void* s) {
         auto* p = static_cast<dds_builtintopic_participant_t*>(s);
-        if (id || to_guid(p->key) != part) return;
-        void* ud = nullptr;
-        size_t sz = 0;
-        std::string u;
-        if (p->qos && dds_qget_userdata(p->qos, &ud, &sz) && ud) {
-          u.assign(static_cast<const char*>(ud), sz);
-          dds_free(ud);
-        }
-        id = identity_from_user_data(u);
+        if (!id && to_guid(p->key) == part) id = identity_from_user_data(user_data_of(p));
       });
       if (id) return *id;
     }
@@ -653,14 +645,7 @@ class CyParticipant : public Participant {
     std::map<Guid, std::string> part_ud;
     read_all(parts_, [&](void* s) {
       auto* p = static_cast<dds_builtintopic_participant_t*>(s);
-      void* ud = nullptr;
-      size_t sz = 0;
-      std::string u;
-      if (p->qos && dds_qget_userdata(p->qos, &ud, &sz) && ud) {
-        u.assign(static_cast<const char*>(ud), sz);
-        dds_free(ud);
-      }
-      part_ud[to_guid(p->key)] = u;
+      part_ud[to_guid(p->key)] = user_data_of(p);
     });
     std::vector<DiscoveredEndpoint> out;
     for (const bool writer : {true, false}) {
@@ -697,6 +682,16 @@ class CyParticipant : public Participant {
   }
 
  private:
+  static std::string user_data_of(const dds_builtintopic_participant_t* p) {
+    void* ud = nullptr;
+    size_t sz = 0;
+    std::string u;
+    if (p->qos && dds_qget_userdata(p->qos, &ud, &sz) && ud) {
+      u.assign(static_cast<const char*>(ud), sz);
+      dds_free(ud);
+    }
+    return u;
+  }
   template <class F>
   void read_all(dds_entity_t reader, F f) {
     constexpr int kMax = 64;

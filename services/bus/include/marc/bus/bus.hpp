@@ -440,13 +440,7 @@ class Reader {
       if (!types::validate(scratch_, &why)) {
         ++stats_.rejected;
         stats_.last_rejection = why;
-        if (on_event_) {
-          Event e{EventKind::kInvalidSample, topic_};
-          e.total = static_cast<std::int32_t>(stats_.rejected);
-          e.remote = si.writer;
-          e.detail = why;
-          on_event_(e);
-        }
+        report(EventKind::kInvalidSample, stats_.rejected, si.writer, why);
         continue;
       }
       if (check_ && !admit(si)) continue;
@@ -491,26 +485,23 @@ class Reader {
     const std::string why = check_->check(scratch_, si, &second);
     if (!second.empty()) {
       ++stats_.second_writers;
-      if (on_event_) {
-        Event e{EventKind::kSecondWriter, topic_};
-        e.total = static_cast<std::int32_t>(stats_.second_writers);
-        e.remote = si.writer;
-        e.detail = "second writer '" + si.writer_name + "' of " + topic_ + " beside '" + second + "'";
-        on_event_(e);
-      }
+      report(EventKind::kSecondWriter, stats_.second_writers, si.writer,
+             "second writer '" + si.writer_name + "' of " + topic_ + " beside '" + second + "'");
     }
     if (why.empty()) return true;
     ++stats_.rejected;
     ++stats_.refused_writers;
     stats_.last_rejection = why;
-    if (on_event_) {
-      Event e{EventKind::kRefusedWriter, topic_};
-      e.total = static_cast<std::int32_t>(stats_.refused_writers);
-      e.remote = si.writer;
-      e.detail = why;
-      on_event_(e);
-    }
+    report(EventKind::kRefusedWriter, stats_.refused_writers, si.writer, why);
     return false;
+  }
+  void report(EventKind kind, std::uint64_t total, const Guid& writer, const std::string& detail) {
+    if (!on_event_) return;
+    Event e{kind, topic_};
+    e.total = static_cast<std::int32_t>(total);
+    e.remote = writer;
+    e.detail = detail;
+    on_event_(e);
   }
   void deliver() {
     std::lock_guard<std::mutex> lk(deliver_mutex_);
