@@ -153,11 +153,65 @@ Stats ping_pong(bus::Vendor pinger, bus::Vendor ponger, int domain, int count, b
   return stats_of(rtt);
 }
 
+// The writer check's cost per sample (ReaderHooks::writers_by_role, docs/bus.md "Who may
+// write"): a write + take of a wheel command from control.1 on the memory bus (no network, so
+// the check is not hidden in transport noise), a checking reader against a plain one, in turns;
+// the median of `rounds` rounds of `n` samples each, ns per sample.
+std::pair<double, double> writer_check_cost(int n, int rounds) {
+  auto qos = std::make_shared<bus::QosFile>(bus::QosFile::load(bus::QosFile::default_path()));
+  const std::string topic = "marc/control/wheel_command";
+  // One domain per reader kind: each write reaches one reader only.
+  struct Side {
+    std::unique_ptr<bus::Participant> plant, agent;
+    std::unique_ptr<bus::Writer<control::WheelCommand>> w;
+    std::unique_ptr<bus::Reader<control::WheelCommand>> r;
+    std::vector<double> ns;
+  };
+  auto side = [&](int domain, bool check) {
+    Side sd;
+    sd.plant = bus::make_participant({bus::Vendor::kMemory, domain, "plant"}, qos);
+    sd.agent = bus::make_participant({bus::Vendor::kMemory, domain, "control.1"}, qos);
+    sd.w = std::make_unique<bus::Writer<control::WheelCommand>>(*sd.agent, topic);
+    bus::ReaderHooks h;
+    h.writers_by_role = check;
+    sd.r = std::make_unique<bus::Reader<control::WheelCommand>>(*sd.plant, topic, h);
+    return sd;
+  };
+  Side plain = side(7, false), checked = side(8, true);
+  control::WheelCommand c;
+  c.wheel(1);
+  c.torque(0.5);
+  c.agent_id("control.1");
+  for (int r = 0; r < rounds; ++r) {
+    for (Side* sd : {&plain, &checked}) {
+      control::WheelCommand got;
+      const auto t0 = Clock::now();
+      for (int i = 0; i < n; ++i) {
+        c.stamp().step(static_cast<std::uint64_t>(r * n + i));
+        if (!sd->w->write(c)) std::fprintf(stderr, "bench: write refused\n");
+        if (!sd->r->take(got)) std::fprintf(stderr, "bench: nothing to take\n");
+      }
+      sd->ns.push_back(std::chrono::duration<double, std::nano>(Clock::now() - t0).count() / n);
+    }
+  }
+  if (checked.r->stats().refused_writers != 0) std::fprintf(stderr, "bench: the check refused control.1\n");
+  const auto median = [](std::vector<double> v) {
+    std::sort(v.begin(), v.end());
+    return v[v.size() / 2];
+  };
+  return {median(checked.ns), median(plain.ns)};
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   const int count = argc > 1 ? std::atoi(argv[1]) : 5000;
   const std::string only = argc > 2 ? argv[2] : "";  // run only pairings whose name contains it
+  if (std::string("writer_check").find(only) != std::string::npos || only.empty()) {
+    const auto [checked, plain] = writer_check_cost(20000, 9);
+    line("write_take_ns_writer_check_memory", checked, "ns", plain);
+  }
+  if (only == "writer_check") return 0;
   bench::DdsperfFloor dp{};
   const bool have_floor = ddsperf_floor(170, 5, dp);
   const Stats floor = dp.rtt;
