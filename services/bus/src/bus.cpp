@@ -211,47 +211,52 @@ std::string refusal_for(const control::WheelCommand& c, const WriterIdentity& id
          ": a control agent drives its own wheel only";
 }
 
-std::string WriterCheck::check(SampleInfo& info, std::string* second) {
-  const auto now = std::chrono::steady_clock::now();
-  const WriterIdentity* id = nullptr;
-  for (auto& c : cache_) {
-    if (c.writer != info.writer) continue;
-    // A writer discovery did not know is looked up again after a second, not on every sample.
-    if (!c.id.known && now - c.at > std::chrono::seconds(1)) {
-      c.id = p_->writer_identity(info.writer);
-      c.at = now;
-    }
-    id = &c.id;
-    break;
-  }
-  if (id == nullptr) {
-    if (cache_.size() >= 16) cache_.erase(cache_.begin());
-    cache_.push_back({info.writer, p_->writer_identity(info.writer), now});
-    id = &cache_.back().id;
-  }
-  info.writer_name = id->name;
-  info.writer_role = id->role;
-  if (!id->known) {
-    return "writer " + info.writer.str() + " of " + topic_ +
-           " is not known to discovery (its participant was not seen within 100 ms)";
-  }
-  if (!id->marc) {
-    return "writer " + info.writer.str() + " of " + topic_ + " is not a marc participant (no marc participant data)";
-  }
-  if (!may_write(id->role, topic_)) {
-    return "writer '" + id->name + "' (role " + (id->role.empty() ? std::string("none") : id->role) +
-           ") may not write " + topic_ + "; see `marc security grants`";
-  }
-  if (second != nullptr && single_writer(topic_)) {
+WriterCheck::WriterCheck(Participant& p, std::string topic)
+    : p_(&p), topic_(std::move(topic)), single_(single_writer(topic_)) {}
+
+void WriterCheck::judge(Cached& c, std::string* second) {
+  c.id = std::make_shared<const WriterIdentity>(p_->writer_identity(c.writer));
+  c.at = std::chrono::steady_clock::now();
+  const WriterIdentity& id = *c.id;
+  if (!id.known) {
+    c.refusal = "writer " + c.writer.str() + " of " + topic_ +
+                " is not known to discovery (its participant was not seen within 100 ms)";
+  } else if (!id.marc) {
+    c.refusal = "writer " + c.writer.str() + " of " + topic_ + " is not a marc participant (no marc participant data)";
+  } else if (!may_write(id.role, topic_)) {
+    c.refusal = "writer '" + id.name + "' (role " + (id.role.empty() ? std::string("none") : id.role) +
+                ") may not write " + topic_ + "; see `marc security grants`";
+  } else {
+    c.refusal.clear();
+    if (!single_) return;
     if (first_writer_.empty()) {
-      first_writer_ = id->name;
-    } else if (id->name != first_writer_ && others_.size() < 64 &&
-               std::find(others_.begin(), others_.end(), id->name) == others_.end()) {
-      others_.push_back(id->name);
-      *second = first_writer_;
+      first_writer_ = id.name;
+    } else if (id.name != first_writer_ && others_.size() < 64 &&
+               std::find(others_.begin(), others_.end(), id.name) == others_.end()) {
+      others_.push_back(id.name);
+      if (second != nullptr) *second = first_writer_;
     }
   }
-  return {};
+}
+
+const std::string& WriterCheck::check(SampleInfo& info, std::string* second) {
+  Cached* c = nullptr;
+  for (auto& e : cache_) {
+    if (e.writer == info.writer) {
+      c = &e;
+      break;
+    }
+  }
+  if (c == nullptr) {
+    if (cache_.size() >= 16) cache_.erase(cache_.begin());
+    c = &cache_.emplace_back();
+    c->writer = info.writer;
+    judge(*c, second);
+  } else if (!c->id->known && std::chrono::steady_clock::now() - c->at > std::chrono::seconds(1)) {
+    judge(*c, second);  // a writer discovery did not know is looked up again after a second
+  }
+  info.writer_id = c->id;
+  return c->refusal;
 }
 
 namespace {

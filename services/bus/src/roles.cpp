@@ -66,8 +66,13 @@ bool single_writer(std::string_view topic) {
 bool may_command_wheel(std::string_view name, std::string_view role, int wheel) {
   if (role == "fbl") return true;
   if (role != "control" || wheel < 1 || wheel > 4) return false;
-  const std::string own = "control." + std::to_string(wheel);
-  return name == own || name == own + ".standby";
+  // "control.<wheel>" or "control.<wheel>.standby", compared in place: this runs for every wheel
+  // command the plant takes (no allocation in the control step).
+  constexpr std::string_view kPrefix = "control.";
+  if (name.size() < kPrefix.size() + 1 || name.substr(0, kPrefix.size()) != kPrefix) return false;
+  if (name[kPrefix.size()] != static_cast<char>('0' + wheel)) return false;
+  const std::string_view rest = name.substr(kPrefix.size() + 1);
+  return rest.empty() || rest == ".standby";
 }
 
 }  // namespace marc::bus

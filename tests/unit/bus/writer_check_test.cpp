@@ -120,8 +120,9 @@ TEST(WriterCheck, ACheckingReaderTakesOrdersOnlyFromTheRoleAndCountsAndNamesTheO
   bus::SampleInfo info;
   ASSERT_TRUE(checked.take(got, &info));
   EXPECT_EQ(got.seq(), 3u);
-  EXPECT_EQ(info.writer_name, "planner");
-  EXPECT_EQ(info.writer_role, "planner");
+  ASSERT_TRUE(info.writer_id);
+  EXPECT_EQ(info.writer_id->name, "planner");
+  EXPECT_EQ(info.writer_id->role, "planner");
   EXPECT_FALSE(checked.take(got));
   const auto s = checked.stats();
   EXPECT_EQ(s.accepted, 1u);
@@ -162,7 +163,7 @@ TEST(WriterCheck, AWheelCommandComesOnlyFromItsWheelsAgentItsStandbyOrFbl) {
   std::vector<std::string> taken;
   control::WheelCommand c;
   bus::SampleInfo info;
-  while (r.take(c, &info)) taken.push_back(info.writer_name + ":" + std::to_string(c.wheel()));
+  while (r.take(c, &info)) taken.push_back(info.writer_id->name + ":" + std::to_string(c.wheel()));
   EXPECT_EQ(taken, (std::vector<std::string>{"control.1:1", "control.2.standby:2", "fbl:3"}));
   const auto s = r.stats();
   EXPECT_EQ(s.refused_writers, 1u);

@@ -51,18 +51,6 @@ struct Guid {
 
 enum class InstanceState { kAlive, kDisposed, kNoWriters };
 
-struct SampleInfo {
-  bool valid_data = true;  // false: an instance-state change, no data
-  InstanceState instance_state = InstanceState::kAlive;
-  std::int64_t source_timestamp_ns = 0;     // writer's clock (UNIX epoch)
-  std::int64_t reception_timestamp_ns = 0;  // our clock, when the backend handed it over
-  Guid writer;
-  // The writer's participant's name and role (its marc participant data), filled only by a
-  // reader with ReaderHooks::writers_by_role.
-  std::string writer_name;
-  std::string writer_role;
-};
-
 // Who a remote writer is, from its participant's data in discovery ("marc;name=..;role=..").
 // Without DDS Security anyone can claim any name: the check is defence in depth (a peer that is
 // not marc's, or a tool's, a sensor's or another wheel's process, cannot give orders); with it,
@@ -72,6 +60,17 @@ struct WriterIdentity {
   bool marc = false;   // and it carries marc's participant data
   std::string name;
   std::string role;
+};
+
+struct SampleInfo {
+  bool valid_data = true;  // false: an instance-state change, no data
+  InstanceState instance_state = InstanceState::kAlive;
+  std::int64_t source_timestamp_ns = 0;     // writer's clock (UNIX epoch)
+  std::int64_t reception_timestamp_ns = 0;  // our clock, when the backend handed it over
+  Guid writer;
+  // The writer's participant's name and role (its marc participant data), set only by a reader
+  // with ReaderHooks::writers_by_role: shared with the reader's cache (no copy per sample).
+  std::shared_ptr<const WriterIdentity> writer_id;
 };
 
 enum class EventKind {
@@ -305,28 +304,31 @@ std::string refusal_for(const T&, const WriterIdentity&) {
 }
 std::string refusal_for(const control::WheelCommand& c, const WriterIdentity& id);
 
-// The reader side of ReaderHooks::writers_by_role: which writers may hand samples over.
+// The reader side of ReaderHooks::writers_by_role: which writers may hand samples over. The
+// verdict on a writer is reached once, when it is first seen, and kept with its identity.
 class WriterCheck {
  public:
-  WriterCheck(Participant& p, std::string topic) : p_(&p), topic_(std::move(topic)) {}
-  // "" when the writer may write the topic, else why not; fills info's writer_name/role.
-  // `second` gets the first writer's name when this is a new second writer identity.
-  std::string check(SampleInfo& info, std::string* second);
+  WriterCheck(Participant& p, std::string topic);
+  // "" when the writer may write the topic, else why not; sets info.writer_id. `second` gets
+  // the first writer's name when this writer is a new second identity on a single-writer topic.
+  const std::string& check(SampleInfo& info, std::string* second);
   template <class T>
   std::string check(const T& sample, SampleInfo& info, std::string* second) {
-    std::string why = check(info, second);
-    if (why.empty()) why = refusal_for(sample, WriterIdentity{true, true, info.writer_name, info.writer_role});
-    return why;
+    const std::string& why = check(info, second);
+    return why.empty() ? refusal_for(sample, *info.writer_id) : why;
   }
 
  private:
-  Participant* p_;
-  std::string topic_;
   struct Cached {
     Guid writer;
-    WriterIdentity id;
+    std::shared_ptr<const WriterIdentity> id;
+    std::string refusal;  // "" when it may write the topic
     std::chrono::steady_clock::time_point at;
   };
+  void judge(Cached& c, std::string* second);
+  Participant* p_;
+  std::string topic_;
+  bool single_;                // bus::single_writer(topic_)
   std::vector<Cached> cache_;  // the last writers seen (at most 16)
   std::string first_writer_;
   std::vector<std::string> others_;  // second writers reported (at most 64)
@@ -486,7 +488,7 @@ class Reader {
     if (!second.empty()) {
       ++stats_.second_writers;
       report(EventKind::kSecondWriter, stats_.second_writers, si.writer,
-             "second writer '" + si.writer_name + "' of " + topic_ + " beside '" + second + "'");
+             "second writer '" + si.writer_id->name + "' of " + topic_ + " beside '" + second + "'");
     }
     if (why.empty()) return true;
     ++stats_.rejected;
