@@ -2,6 +2,7 @@
 // value type and the IDL type, and the command inbox every agent runs.
 #pragma once
 
+#include <algorithm>
 #include <array>
 #include <chrono>
 #include <cstdint>
@@ -9,6 +10,8 @@
 #include <optional>
 #include <string>
 #include <string_view>
+#include <utility>
+#include <vector>
 
 #include "marc/brains/controller.hpp"
 #include "marc/service/runtime.hpp"
@@ -90,19 +93,44 @@ class CommandInbox {
       ++refused_;
       return false;
     }
-    auto& last = last_[std::string(c.issuer())];
+    const std::string issuer(c.issuer());
+    auto& last = last_[issuer];
     if (c.seq() <= last) return false;
     last = c.seq();
     max_ = std::max(max_, c.seq());
+    order_.erase(std::remove(order_.begin(), order_.end(), issuer), order_.end());
+    order_.push_back(issuer);
+    if (order_.size() > 16) order_.erase(order_.begin());
+    ++accepted_;
     return true;
   }
   std::uint64_t ack() const { return max_; }
+  // The last seq applied per issuer, the `n` issuers heard from most recently (AgentStatus.acks):
+  // a planner's command is acknowledged by the planner's own entry, never by a higher seq of
+  // another issuer (a hot standby, an operator).
+  std::vector<std::pair<std::string, std::uint64_t>> acks(std::size_t n = 4) const {
+    std::vector<std::pair<std::string, std::uint64_t>> out;
+    for (auto it = order_.rbegin(); it != order_.rend() && out.size() < n; ++it) out.emplace_back(*it, last_.at(*it));
+    return out;
+  }
   std::uint64_t refused() const { return refused_; }  // implausible seqs (not duplicates)
+  std::uint64_t accepted() const { return accepted_; }
 
  private:
+  std::uint64_t accepted_ = 0;
   std::map<std::string, std::uint64_t> last_;
+  std::vector<std::string> order_;  // issuers, the most recently heard last
   std::uint64_t max_ = 0;
   std::uint64_t refused_ = 0;
 };
+
+// The inbox's acks into the status: the highest seq, and per issuer when a command was
+// accepted since `reported` (a pass that took none allocates nothing).
+inline void report_acks(service::StatusReporter& status, const CommandInbox& inbox, std::uint64_t& reported) {
+  status.set_ack(inbox.ack());
+  if (inbox.accepted() == reported) return;
+  reported = inbox.accepted();
+  status.set_acks(inbox.acks());
+}
 
 }  // namespace marc::agents_common

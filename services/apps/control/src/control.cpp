@@ -79,7 +79,7 @@ class Control::Impl {
       }
     }
     step();
-    ctx_.status.set_ack(inbox_.ack());
+    agents_common::report_acks(ctx_.status, inbox_, acks_reported_);
     ctx_.status.set_rejected(in_.rejected() + service::rejected_of(active_r_, memory_r_, command_r_) +
                              inbox_.refused() + implausible_);
     ctx_.status.tick();
@@ -375,7 +375,8 @@ class Control::Impl {
   std::map<std::uint32_t, control::Controller> memory_;
   std::optional<control::ActiveController> active_;
   agents_common::CommandInbox inbox_;
-  std::uint64_t implausible_ = 0;  // active-controller versions refused (too far ahead)
+  std::uint64_t acks_reported_ = 0;  // CommandInbox::accepted() last put in the status
+  std::uint64_t implausible_ = 0;    // active-controller versions refused (too far ahead)
   AgentMode mode_ = AgentMode::MODE_STARTING;
   std::uint32_t loaded_id_ = 0;
   bool have_controller_ = false;

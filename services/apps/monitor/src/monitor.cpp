@@ -143,7 +143,7 @@ class Monitor::Impl {
   // One pass of this thread: what came (a listener runs drain() alone), then the status.
   void pass() {
     drain();
-    ctx_.status.set_ack(inbox_.ack());
+    agents_common::report_acks(ctx_.status, inbox_, acks_reported_);
     ctx_.status.set_rejected(service::rejected_of(tick_r_, est_r_, ref_r_, cmd_r_, cfg_r_) + tick_guard_.refused() +
                              est_guard_.refused() + ref_guard_.refused() + inbox_.refused());
     ctx_.status.tick();
@@ -538,6 +538,7 @@ class Monitor::Impl {
   static constexpr std::uint64_t kMaxHeld = 16;  // 160 ms in real time
   brains::MonitorSample last_{};
   agents_common::CommandInbox inbox_;
+  std::uint64_t acks_reported_ = 0;  // CommandInbox::accepted() last put in the status
   // Per stream: the guard against the newest step the stream brought (the steps analysed move
   // only once a step is whole).
   struct StreamGuard {

@@ -170,6 +170,7 @@ class Navigator::Impl {
     while (command_r_.take(cmd)) on_command(cmd);
     estimation::StateEstimate e;
     while (est_r_.take(e)) on_estimate(e);
+    agents_common::report_acks(ctx_.status, inbox_, acks_reported_);
     ctx_.status.set_rejected(service::rejected_of(est_r_, goal_r_, command_r_) + guard_.refused() + inbox_.refused());
     ctx_.status.tick();
   }
@@ -348,7 +349,8 @@ class Navigator::Impl {
   bus::Reader<mission::Goal> goal_r_;
   bus::Reader<agents::AgentCommand> command_r_;
   agents_common::CommandInbox inbox_;
-  service::StepGuard guard_;  // the estimates' steps
+  std::uint64_t acks_reported_ = 0;  // CommandInbox::accepted() last put in the status
+  service::StepGuard guard_;         // the estimates' steps
   std::optional<brains::OnlineSession> session_;
   std::optional<mission::Goal> goal_;  // the mission's goal (resumed after a session)
   std::uint32_t session_id_ = 0;

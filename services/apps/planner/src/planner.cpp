@@ -158,7 +158,14 @@ class Planner::Impl {
     bus::SampleInfo si;
     while (status_r_.take(s, &si)) {
       if (!si.valid_data) continue;
-      step_ = std::max(step_, s.stamp().step());
+      // The step from statuses: no one source moves it (service::StepQuorum, issue 23 §2).
+      if (!steps_.offer(std::string(s.agent_id()), s.stamp().step()) && service::worth_logging(steps_.refused())) {
+        ctx_.log.warn(
+            "step {}: status of {} stamped step {}, more than {} ahead of every other agent: its step "
+            "is not taken ({} so far)",
+            step_, s.agent_id().to_string(), s.stamp().step(), service::StepGuard::kDefaultMaxJump, steps_.refused());
+      }
+      step_ = std::max(step_, steps_.step());
       note_writer(s, si.writer);
       if (std::string(s.agent_id()) == a_.peer) {
         peer_ = s;
@@ -196,9 +203,9 @@ class Planner::Impl {
       if (active_) on_operator(cmd);
     }
     if (active_) retry();
-    ctx_.status.set_ack(inbox_.ack());
+    agents_common::report_acks(ctx_.status, inbox_, acks_reported_);
     ctx_.status.set_rejected(service::rejected_of(fv_r_, status_r_, learned_r_, command_r_) + inbox_.refused() +
-                             implausible_ + unstamped_ + window_guard_.refused());
+                             implausible_ + unstamped_ + window_guard_.refused() + steps_.refused());
     ctx_.status.tick();
     wake_ = Clock::now() + std::chrono::milliseconds(std::max(50, a_.retry_ms / 2));
     if (!held_fv_.empty()) wake_ = std::min(wake_, held_fv_.front().due);
@@ -601,7 +608,8 @@ class Planner::Impl {
       }
       return;
     }
-    step_ = std::max(step_, f.stamp().step());
+    steps_.set(f.stamp().step());
+    step_ = std::max(step_, steps_.step());
     // Windows are numbered by their steps (window w: steps 64(w-1)+1 .. 64w) by every monitor
     // instance, so a window is taken once whoever sends it: a restarted monitor publishes the
     // last vector of the killed one again (for planners that start later: that sample died
@@ -617,9 +625,13 @@ class Planner::Impl {
 
   void on_status(const agents::AgentStatus& s) {
     const std::string id(s.agent_id());
-    step_ = std::max(step_, s.stamp().step());
-    // Acks.
-    for (const auto seq : commands_.acknowledged(id, s.last_command_seq())) {
+    // Acks: this planner's own entry only (a higher seq of the other planner of a hot-standby
+    // pair, or of an operator, acknowledges none of its commands: issue 23 §2).
+    std::uint64_t ack = 0;
+    for (const auto& a : s.acks()) {
+      if (std::string(a.issuer()) == issuer_) ack = a.seq();
+    }
+    for (const auto seq : commands_.acknowledged(id, ack)) {
       ctx_.log.debug("command {} acknowledged by all", seq);
     }
     // g1 of the control agents ("control.k" exactly: a hot standby "control.k.standby" only
@@ -874,7 +886,7 @@ class Planner::Impl {
     agents::AgentCommand c;
     c.stamp(service::stamp_of(step_));
     c.seq(seq ? *seq : ++seq_);
-    c.issuer(ctx_.opt.agent_id.substr(0, 32));
+    c.issuer(issuer_);
     c.target("*");
     c.target_role(role);
     c.kind(k);
@@ -958,16 +970,19 @@ class Planner::Impl {
   static constexpr int kDrivenMs = 100;  // the plant's motor watchdog is 30 ms
   std::array<std::atomic<Clock::rep>, brains::kNumControlAgents> wheel_at_{};
   std::optional<bus::Reader<control::WheelCommand>> wheel_r_;
-  agents_common::CommandInbox inbox_;                      // operator commands to the planner
-  std::optional<double> operator_budget_;                  // of an operator's learning order
-  brains::CommandTracker<agents::AgentCommand> commands_;  // sent, not yet acknowledged by all
-  std::optional<brains::Controller> learned_;              // the last learning result, until stored
+  agents_common::CommandInbox inbox_;                           // operator commands to the planner
+  std::uint64_t acks_reported_ = 0;                             // CommandInbox::accepted() last put in the status
+  const std::string issuer_ = ctx_.opt.agent_id.substr(0, 32);  // of its commands
+  std::optional<double> operator_budget_;                       // of an operator's learning order
+  brains::CommandTracker<agents::AgentCommand> commands_;       // sent, not yet acknowledged by all
+  std::optional<brains::Controller> learned_;                   // the last learning result, until stored
   std::map<std::uint32_t, std::array<std::optional<control::Controller>, brains::kNumControlAgents>> parts_;
   std::array<brains::AgentStatus, brains::kNumControlAgents> learning_{};
   std::optional<std::uint32_t> last_window_;
   std::uint64_t implausible_ = 0;  // mirrored versions refused (too far ahead)
   std::uint64_t unstamped_ = 0;    // fault vectors not stamped with their window's last step
   service::StepGuard window_guard_{agents_common::kMaxWindowJump};
+  service::StepQuorum steps_;  // the step the agents' statuses show
   std::uint64_t step_ = 0;
   std::uint32_t config_version_ = 0, active_version_ = 0;
 };

@@ -1,11 +1,15 @@
 #include "marc/service/runtime.hpp"
 
+#include <fcntl.h>
 #include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <memory>
 #include <mutex>
 #include <set>
@@ -19,6 +23,8 @@
 #include <spdlog/sinks/stdout_color_sinks.h>
 
 #include "marc/plant/params.hpp"
+
+extern char** environ;
 
 namespace marc::service {
 
@@ -173,6 +179,7 @@ int serve(Context& ctx, const std::function<void()>& pass, std::chrono::millisec
     }
     ctx.waker.wait_for(idle);
   }
+  StopSignal::phase("closing the service's readers and writers");
   ctx.drive.stop();
   return 0;
 }
@@ -228,7 +235,73 @@ void wake_all() {
   std::lock_guard<std::mutex> lk(g_waker_mutex);
   for (auto* w : wakers()) w->notify();
 }
+
+// The stop's deadline (StopSignal::arm_deadline).
+std::atomic<long long> g_deadline_ms{0};
+std::atomic<const char*> g_phase{"starting"};
+std::atomic<int> g_body_rc{-1};
+std::once_flag g_watchdog_once;
+
+// The stack of every thread of this process by gdb, into stderr, if gdb is there; bounded.
+void dump_stacks() {
+  const char* gdb = "/usr/bin/gdb";
+  if (::access(gdb, X_OK) != 0) {
+    std::fprintf(stderr, "marc: no thread stacks (gdb is not installed)\n");
+    return;
+  }
+  const std::string pid = std::to_string(::getpid());
+  std::vector<std::string> args{gdb, "-p", pid, "-batch", "-nx", "-q", "-ex", "thread apply all bt 30"};
+  std::vector<char*> argv;
+  for (auto& a : args) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  posix_spawn_file_actions_t fa;
+  posix_spawn_file_actions_init(&fa);
+  posix_spawn_file_actions_addopen(&fa, STDIN_FILENO, "/dev/null", O_RDONLY, 0);
+  posix_spawn_file_actions_adddup2(&fa, STDERR_FILENO, STDOUT_FILENO);
+  pid_t child = -1;
+  const int e = ::posix_spawn(&child, gdb, &fa, nullptr, argv.data(), environ);
+  posix_spawn_file_actions_destroy(&fa);
+  if (e != 0) {
+    std::fprintf(stderr, "marc: gdb did not start (%s)\n", std::strerror(e));
+    return;
+  }
+  for (int i = 0; i < 100; ++i) {  // 5 s at most
+    int st = 0;
+    if (::waitpid(child, &st, WNOHANG) == child) return;
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  std::fprintf(stderr, "marc: gdb took over 5 s: stopped\n");
+  ::kill(child, SIGKILL);
+  ::waitpid(child, nullptr, 0);
+}
+
+void start_watchdog() {
+  const long long ms = g_deadline_ms.load();
+  if (ms <= 0) return;
+  std::call_once(g_watchdog_once, [ms] {
+    std::thread([ms] {
+      std::this_thread::sleep_for(std::chrono::milliseconds(ms));
+      const int rc = g_body_rc.load();
+      std::fprintf(stderr,
+                   "marc: pid %d still running %lld ms after its stop request, in phase '%s' (%s); "
+                   "the stacks of its threads follow, then it exits with code %d\n",
+                   static_cast<int>(::getpid()), ms, g_phase.load(),
+                   rc >= 0 ? "its work was done: the teardown hangs" : "its loop did not end", rc >= 0 ? rc : 1);
+      std::fflush(stderr);
+      dump_stacks();
+      std::fflush(stderr);
+      ::_exit(rc >= 0 ? rc : 1);
+    }).detach();
+  });
+}
 }  // namespace
+
+void StopSignal::arm_deadline(std::chrono::milliseconds after) {
+  g_deadline_ms = after.count();
+  if (g_stop.load()) start_watchdog();
+}
+void StopSignal::phase(const char* what) { g_phase = what; }
+void StopSignal::body_returned(int rc) { g_body_rc = rc; }
 
 void StopSignal::install() {
   static std::once_flag once;
@@ -245,6 +318,7 @@ void StopSignal::install() {
         if (sig != SIGCHLD) {
           g_signal = sig;
           g_stop = true;
+          start_watchdog();
         }
         wake_all();
       }
@@ -265,6 +339,7 @@ bool StopSignal::requested() { return g_stop.load(); }
 int StopSignal::signal_number() { return g_signal.load(); }
 void StopSignal::request() {
   g_stop = true;
+  start_watchdog();
   wake_all();
 }
 
@@ -304,6 +379,18 @@ void StatusReporter::set_ack(std::uint64_t seq) {
   if (seq != s_.last_command_seq()) dirty_ = true;
   s_.last_command_seq(seq);
 }
+void StatusReporter::set_acks(const std::vector<std::pair<std::string, std::uint64_t>>& acks) {
+  std::vector<agents::CommandAck> v;
+  for (const auto& [issuer, seq] : acks) {
+    if (v.size() == 4) break;
+    agents::CommandAck a;
+    a.issuer(issuer.substr(0, 32));
+    a.seq(seq);
+    v.push_back(a);
+  }
+  if (v != s_.acks()) dirty_ = true;
+  s_.acks(std::move(v));
+}
 void StatusReporter::set_config_version(std::uint32_t v) {
   if (v != s_.config_version()) dirty_ = true;
   s_.config_version(v);
@@ -342,6 +429,22 @@ common::Stamp stamp_of(std::uint64_t step) {
   s.sim_time(static_cast<double>(step) * plant::kTs);
   return s;
 }
+
+// MARC_STOP_DEADLINE_MS (default 4000; 0: none): within the supervisor's default grace of 10 s,
+// with room for gdb's stacks.
+namespace {
+std::chrono::milliseconds stop_deadline() {
+  const char* v = std::getenv("MARC_STOP_DEADLINE_MS");
+  if (v == nullptr || *v == '\0') return std::chrono::milliseconds(4000);
+  char* end = nullptr;
+  const long long ms = std::strtoll(v, &end, 10);
+  if (end == v || *end != '\0' || ms < 0 || ms > 3600000) {
+    throw bus::ConfigError(std::string("MARC_STOP_DEADLINE_MS: '") + v +
+                           "' is not a number of milliseconds 0..3600000 (0: no deadline)");
+  }
+  return std::chrono::milliseconds(ms);
+}
+}  // namespace
 
 int run(int argc, char** argv, std::string_view description, Options& opt,
         const std::function<void(CLI::App&)>& add_options, const std::function<int(Context&)>& body) {
@@ -386,6 +489,8 @@ int run(int argc, char** argv, std::string_view description, Options& opt,
                              "' is not a level; use trace | debug | info | warn | error | off");
     }
     log->set_level(level);
+    StopSignal::arm_deadline(stop_deadline());
+    StopSignal::phase("joining the domain");
     auto part = opt.bus.connect(opt.agent_id, opt.bus_role.empty() ? bus_role_of(opt.role) : opt.bus_role);
     StatusReporter status(*part, opt);
     bus::Waker waker;
@@ -394,10 +499,14 @@ int run(int argc, char** argv, std::string_view description, Options& opt,
     Context ctx{opt, *part, *log, status, waker, drive};
     log->info("{} on {} domain {}, clock {}, delivery {}, pid {}", opt.agent_id, bus::to_string(part->vendor()),
               part->domain(), to_string(opt.clock), to_string(opt.delivery), ::getpid());
+    StopSignal::phase("running");
     const int rc = body(ctx);
+    StopSignal::body_returned(rc);
+    StopSignal::phase("publishing its stopped status");
     status.set_mode(agents::AgentMode::MODE_STOPPED, rc == 0 ? "exited" : "failed");
     status.publish_now();
     log->info("stopped ({})", rc == 0 ? "ok" : "error " + std::to_string(rc));
+    StopSignal::phase("deleting its DDS participant and exiting");
     return rc;
   } catch (const bus::ConfigError& e) {
     log->error("{}", e.what());

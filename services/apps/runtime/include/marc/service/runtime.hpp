@@ -23,6 +23,8 @@
 #include <optional>
 #include <string>
 #include <string_view>
+#include <utility>
+#include <vector>
 
 #include "marc/bus/bus.hpp"
 #include "marc/bus/topics.hpp"
@@ -89,6 +91,16 @@ class StopSignal {
   static bool requested();
   static int signal_number();  // which one (0 if none)
   static void request();       // as if a signal arrived (tests, a service ending itself)
+
+  // The stop's deadline (a service process: run() arms it). A process still alive `after` a
+  // stop request writes to stderr the phase it is in (`phase()`) and, when gdb is installed,
+  // the stack of every thread, then ends with _exit: the code its body returned if the body
+  // had returned (its work is done; what hangs is the teardown of DDS entities), else 1. A
+  // vendor's teardown that deadlocks (e.g. Fast DDS's timer unregistration, eProsima/Fast-DDS
+  // #4026) then leaves a reason in the log instead of the supervisor's SIGKILL. 0 disarms.
+  static void arm_deadline(std::chrono::milliseconds after);
+  static void phase(const char* what);  // a string literal: kept by pointer
+  static void body_returned(int rc);
 };
 
 // Common settings of a service process, filled from the command line.
@@ -120,6 +132,8 @@ class StatusReporter {
   void set_step(std::uint64_t step);
   void set_rejected(std::uint64_t n);
   void set_ack(std::uint64_t seq);
+  // The last seq applied per issuer (AgentStatus.acks; CommandInbox::acks), at most 4.
+  void set_acks(const std::vector<std::pair<std::string, std::uint64_t>>& acks);
   void set_config_version(std::uint32_t v);
   void set_active_controller(std::uint32_t id);
   void set_learning(agents::LearningStatus l);

@@ -6,8 +6,12 @@
 // caller's to judge (re-sends). A refusal is counted.
 #pragma once
 
+#include <algorithm>
 #include <cstdint>
 #include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
 
 namespace marc::service {
 
@@ -36,6 +40,55 @@ class StepGuard {
  private:
   std::uint64_t max_jump_;
   std::optional<std::uint64_t> refused_;
+  std::uint64_t count_ = 0;
+};
+
+// The system's step as many sources report it (the planner's from every agent's status), which
+// no one source can move (issue 23 §2: one status stamped 2^63 made the planner's step, and with
+// it the step of its orders and configuration, jump there). Each source's newest step is kept;
+// the system's step is the second highest of them: a step counts once two sources have
+// reached it. A forged stamp far ahead, or one source creeping ahead sample by sample, moves
+// nothing alone. `set()` takes a step judged elsewhere (a fault vector's window, guarded by its
+// own StepGuard). The step never goes back. A source more than `max_jump` ahead of the others
+// is counted (a refusal) and false is returned.
+class StepQuorum {
+ public:
+  explicit StepQuorum(std::uint64_t max_jump = StepGuard::kDefaultMaxJump) : max_jump_(max_jump) {}
+
+  bool offer(std::string_view source, std::uint64_t step) {
+    auto it = std::find_if(latest_.begin(), latest_.end(), [&](const auto& p) { return p.first == source; });
+    if (it != latest_.end()) {
+      it->second = std::max(it->second, step);
+    } else if (latest_.size() < kMaxSources) {
+      latest_.emplace_back(std::string(source), step);
+    } else {  // full (a flood of names): the source furthest behind makes room
+      auto low = std::min_element(latest_.begin(), latest_.end(),
+                                  [](const auto& a, const auto& b) { return a.second < b.second; });
+      *low = {std::string(source), step};
+    }
+    std::uint64_t first = 0, second = 0;
+    for (const auto& [src, s] : latest_) {
+      if (s >= first) {
+        second = first;
+        first = s;
+      } else if (s > second) {
+        second = s;
+      }
+    }
+    current_ = std::max(current_, second);
+    if (latest_.size() < 2 || step <= current_ || step - current_ <= max_jump_) return true;
+    ++count_;
+    return false;
+  }
+  void set(std::uint64_t step) { current_ = std::max(current_, step); }
+  std::uint64_t step() const { return current_; }
+  std::uint64_t refused() const { return count_; }
+
+ private:
+  static constexpr std::size_t kMaxSources = 32;
+  std::uint64_t max_jump_;
+  std::uint64_t current_ = 0;
+  std::vector<std::pair<std::string, std::uint64_t>> latest_;  // each source's newest step
   std::uint64_t count_ = 0;
 };
 
