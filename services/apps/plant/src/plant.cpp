@@ -459,6 +459,8 @@ class Plant::Impl {
       return std::abs(t[plant::kVx]) < 0.01 && std::abs(t[plant::kOmega]) < 0.01;
     };
     if (at_rest()) return;
+    service::StopSignal::phase("bringing the rover to rest");
+    service::StopSignal::extend_deadline(std::chrono::milliseconds(5000));  // the loop below: 500 steps at most
     const auto& t0 = world_.output().truth;
     const double v0 = t0[plant::kVx];
     const auto from = world_.output().step;

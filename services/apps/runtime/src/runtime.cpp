@@ -238,6 +238,7 @@ void wake_all() {
 
 // The stop's deadline (StopSignal::arm_deadline).
 std::atomic<long long> g_deadline_ms{0};
+std::atomic<long long> g_extra_ms{0};  // extend_deadline()
 std::atomic<const char*> g_phase{"starting"};
 std::atomic<int> g_body_rc{-1};
 std::once_flag g_watchdog_once;
@@ -276,16 +277,21 @@ void dump_stacks() {
 }
 
 void start_watchdog() {
-  const long long ms = g_deadline_ms.load();
-  if (ms <= 0) return;
-  std::call_once(g_watchdog_once, [ms] {
-    std::thread([ms] {
-      std::this_thread::sleep_for(std::chrono::milliseconds(ms));
+  if (g_deadline_ms.load() <= 0) return;
+  std::call_once(g_watchdog_once, [] {
+    std::thread([] {
+      const auto from = std::chrono::steady_clock::now();
+      auto due = [&] { return from + std::chrono::milliseconds(g_deadline_ms.load() + g_extra_ms.load()); };
+      for (auto now = from; now < due(); now = std::chrono::steady_clock::now()) {
+        std::this_thread::sleep_for(
+            std::min<std::chrono::steady_clock::duration>(due() - now, std::chrono::milliseconds(50)));
+      }
+      const long long waited = g_deadline_ms.load() + g_extra_ms.load();
       const int rc = g_body_rc.load();
       std::fprintf(stderr,
                    "marc: pid %d still running %lld ms after its stop request, in phase '%s' (%s); "
                    "the stacks of its threads follow, then it exits with code %d\n",
-                   static_cast<int>(::getpid()), ms, g_phase.load(),
+                   static_cast<int>(::getpid()), waited, g_phase.load(),
                    rc >= 0 ? "its work was done: the teardown hangs" : "its loop did not end", rc >= 0 ? rc : 1);
       std::fflush(stderr);
       dump_stacks();
@@ -300,6 +306,7 @@ void StopSignal::arm_deadline(std::chrono::milliseconds after) {
   g_deadline_ms = after.count();
   if (g_stop.load()) start_watchdog();
 }
+void StopSignal::extend_deadline(std::chrono::milliseconds by) { g_extra_ms += by.count(); }
 void StopSignal::phase(const char* what) { g_phase = what; }
 void StopSignal::body_returned(int rc) { g_body_rc = rc; }
 

@@ -99,6 +99,9 @@ class StopSignal {
   // vendor's teardown that deadlocks (e.g. Fast DDS's timer unregistration, eProsima/Fast-DDS
   // #4026) then leaves a reason in the log instead of the supervisor's SIGKILL. 0 disarms.
   static void arm_deadline(std::chrono::milliseconds after);
+  // More time for a stop that does bounded work of its own (the realtime plant brings the
+  // rover to rest: up to 5 s), also while the deadline runs.
+  static void extend_deadline(std::chrono::milliseconds by);
   static void phase(const char* what);  // a string literal: kept by pointer
   static void body_returned(int rc);
 };
