@@ -1,5 +1,4 @@
 // marc goal | inject | operator | outcome: what an operator does to a running system.
-#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -260,10 +259,7 @@ void cmd_operator(BusOptions& o, const OperatorArgs& a) {
   while (Clock::now() < end) {
     agents::AgentStatus s;
     while (status.take(s)) {
-      const bool acked = std::any_of(s.acks().begin(), s.acks().end(), [&](const agents::CommandAck& k) {
-        return std::string(k.issuer()) == std::string(c.issuer()) && k.seq() >= c.seq();
-      });
-      if (s.role() == common::Role::ROLE_PLANNER && acked) {
+      if (s.role() == common::Role::ROLE_PLANNER && service::acked_seq(s, c.issuer().c_str()) >= c.seq()) {
         std::printf("operator: %s acknowledged by %s (pid %u): %s\n", a.action.c_str(),
                     std::string(s.agent_id()).c_str(), s.pid(), std::string(s.detail()).c_str());
         return;

@@ -8,6 +8,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <iostream>
 #include <array>
 #include <chrono>
 #include <cmath>
@@ -112,6 +113,11 @@ TEST_P(LockstepMix, EqualsTheInProcessSimulationBitForBit) {
   for (int i = 0; i < 5; ++i) {
     EXPECT_EQ(got[static_cast<std::size_t>(i)], t[i]) << "state " << i << " differs; plant log:\n"
                                                       << slurp(tmp(tag + ".plant.log"));
+  }
+  if (HasFailure()) {  // what the stages said (a refused writer, a stale input), once
+    for (const char* stage : {"estimator", "navigator", "fbl"}) {
+      std::cerr << "---- " << stage << " log:\n" << slurp(tmp(tag + "." + stage + ".log"));
+    }
   }
   EXPECT_GT(t[plant::kX], 1.0);  // the rover did move toward the goal
   const std::string log = slurp(tmp(tag + ".plant.log"));

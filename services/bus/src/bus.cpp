@@ -172,8 +172,7 @@ std::string vendor_name_of(std::uint8_t hi, std::uint8_t lo) {
 std::string role_of(const ParticipantConfig& cfg) {
   if (!cfg.role.empty()) return cfg.role;
   const std::string head = cfg.name.substr(0, cfg.name.find('.'));
-  const auto& r = roles();
-  return std::find(r.begin(), r.end(), head) != r.end() ? head : std::string();
+  return is_role(head) ? head : std::string();
 }
 
 std::string participant_user_data(const ParticipantConfig& cfg, Vendor v) {

@@ -12,6 +12,11 @@ const std::vector<std::string_view>& roles() {
   return r;
 }
 
+bool is_role(std::string_view name) {
+  const auto& r = roles();
+  return std::find(r.begin(), r.end(), name) != r.end();
+}
+
 const std::vector<TopicGrant>& topic_grants() {
   using C = TopicClass;
   static const std::vector<TopicGrant> t{

@@ -115,7 +115,7 @@ class Planner::Impl {
     brains::StopRecord r;
     r.time = marc::utc_now();
     r.launch = launch_;
-    r.step = step_;
+    r.step = step();
     r.mode = active_ ? std::string(brains::to_string(planner_.state().mode)) : std::string("standby");
     const int sig = service::StopSignal::signal_number();
     r.cause = sig != 0 ? "signal " + std::to_string(sig) + " (" + ::strsignal(sig) + ")" : std::string("stopped");
@@ -123,9 +123,9 @@ class Planner::Impl {
       r.cause += "; its launcher is gone (parent " + std::to_string(parent_) + " -> " + std::to_string(parent) + ")";
     }
     if (const auto st = store_.record_stop(r); !st) {
-      ctx_.log.error("step {}: {}", step_, st.message);
+      ctx_.log.error("step {}: {}", step(), st.message);
     } else {
-      ctx_.log.info("step {}: stop recorded in {}: mode {}, {}", step_, a_.memory, r.mode, r.cause);
+      ctx_.log.info("step {}: stop recorded in {}: mode {}, {}", step(), a_.memory, r.mode, r.cause);
     }
   }
 
@@ -140,7 +140,7 @@ class Planner::Impl {
       ctx_.log.warn(
           "step {}: this planner ran {} ms late (starved of the CPU or stopped): the leases it watches "
           "may all expire at once; a loss of a side is held {} ms",
-          step_, std::chrono::duration_cast<std::chrono::milliseconds>(late).count(),
+          step(), std::chrono::duration_cast<std::chrono::milliseconds>(late).count(),
           std::chrono::duration_cast<std::chrono::milliseconds>(until - Clock::now()).count());
     }
     monitor::FaultVector f;
@@ -159,13 +159,12 @@ class Planner::Impl {
     while (status_r_.take(s, &si)) {
       if (!si.valid_data) continue;
       // The step from statuses: no one source moves it (service::StepQuorum, issue 23 §2).
-      if (!steps_.offer(std::string(s.agent_id()), s.stamp().step()) && service::worth_logging(steps_.refused())) {
+      if (!steps_.offer(s.agent_id().c_str(), s.stamp().step()) && service::worth_logging(steps_.refused())) {
         ctx_.log.warn(
             "step {}: status of {} stamped step {}, more than {} ahead of every other agent: its step "
             "is not taken ({} so far)",
-            step_, s.agent_id().to_string(), s.stamp().step(), service::StepGuard::kDefaultMaxJump, steps_.refused());
+            step(), s.agent_id().to_string(), s.stamp().step(), service::StepGuard::kDefaultMaxJump, steps_.refused());
       }
-      step_ = std::max(step_, steps_.step());
       note_writer(s, si.writer);
       if (std::string(s.agent_id()) == a_.peer) {
         peer_ = s;
@@ -176,7 +175,7 @@ class Planner::Impl {
     check_liveliness();
     std::vector<brains::LossHold::Held> held_again;
     for (auto& h : loss_hold_.due(Clock::now(), wheels_driven(), &held_again)) {
-      ctx_.log.warn("step {}: {} still lost after the loss hold ({} ms): the rules see it now", step_, h.loss.name,
+      ctx_.log.warn("step {}: {} still lost after the loss hold ({} ms): the rules see it now", step(), h.loss.name,
                     std::chrono::duration_cast<std::chrono::milliseconds>(h.due - h.since).count());
       handle(h.loss, h.loss.name + " lost");
     }
@@ -185,7 +184,7 @@ class Planner::Impl {
           "step {}: {} still lost after the loss hold, but its side is still driven (wheel commands at "
           "the plant in the last {} ms: a hot standby, or an agent whose status lease lapsed): not a "
           "side without torque; held until the agent is back or the side is not driven",
-          step_, h.loss.name, kDrivenMs);
+          step(), h.loss.name, kDrivenMs);
     }
     while (!held_fv_.empty() && held_fv_.front().due <= Clock::now()) {
       const auto h = held_fv_.front();
@@ -244,9 +243,9 @@ class Planner::Impl {
         r.excluded[k] = (cfg.excluded_mask() >> k) & 1u;
       }
       if (auto st = store_.save_resources(r); !st.ok) {
-        ctx_.log.error("step {}: mirrored M_r not saved: {}", step_, st.message);
+        ctx_.log.error("step {}: mirrored M_r not saved: {}", step(), st.message);
       } else {
-        ctx_.log.info("step {}: mirrored system config {} (excluded mask {:#x})", step_, cfg.version(),
+        ctx_.log.info("step {}: mirrored system config {} (excluded mask {:#x})", step(), cfg.version(),
                       cfg.excluded_mask());
       }
     }
@@ -259,9 +258,9 @@ class Planner::Impl {
         auto c = agents_common::from_idl(m);
         c.id = id;
         if (auto st = store_.put_controller(c); !st.ok) throw std::runtime_error(st.message);
-        ctx_.log.info("step {}: mirrored controller {} into M_s", step_, id);
+        ctx_.log.info("step {}: mirrored controller {} into M_s", step(), id);
       } catch (const std::exception& e) {
-        ctx_.log.error("step {}: controller {} not mirrored: {}", step_, id, e.what());
+        ctx_.log.error("step {}: controller {} not mirrored: {}", step(), id, e.what());
       }
     }
     control::ActiveController ac;
@@ -307,7 +306,7 @@ class Planner::Impl {
   // whose mode (its last status), not this instance's stored one, is the system's.
   void take_over(const std::string& why, bool from_peer = false) {
     active_ = true;
-    if (!why.empty()) ctx_.log.warn("step {}: active: {}", step_, why);
+    if (!why.empty()) ctx_.log.warn("step {}: active: {}", step(), why);
     boot(from_peer);
   }
 
@@ -316,7 +315,7 @@ class Planner::Impl {
     commands_.clear();
     mirrored_config_ = 0;
     ctx_.status.set_mode(agents::AgentMode::MODE_STANDBY, "standby of " + a_.peer);
-    ctx_.log.warn("step {}: standing by: {}", step_, why);
+    ctx_.log.warn("step {}: standing by: {}", step(), why);
   }
 
   // The controllers of M_s whose id is a wire id (a number: this planner numbers what it
@@ -357,7 +356,7 @@ class Planner::Impl {
       ctx_.log.info("step 0: M_s was empty: stored controller 1 from {}", a_.controller_file);
     }
     planner_ = brains::Planner(st);
-    ctx_.log.info("step {}: memory {} (revision {}): {} controller(s), excluded sensors mask {:#x}", step_, a_.memory,
+    ctx_.log.info("step {}: memory {} (revision {}): {} controller(s), excluded sensors mask {:#x}", step(), a_.memory,
                   store_.revision(), st.solutions.size(), excluded_mask());
     for (const auto& s : st.solutions) publish_controller(s.id);
     publish_config();
@@ -384,21 +383,21 @@ class Planner::Impl {
     try {
       rec = store_.load_mode();
     } catch (const std::exception& e) {
-      ctx_.log.error("step {}: {}: the stored mode is not resumed", step_, e.what());
+      ctx_.log.error("step {}: {}: the stored mode is not resumed", step(), e.what());
       return std::nullopt;
     }
     if (!rec) return std::nullopt;
     const std::string what =
         std::string("stored mode ") + brains::to_string(rec->mode) + " (launch '" + rec->launch + "')";
     if (a_.resume == "never" || (a_.resume == "auto" && (rec->launch.empty() || rec->launch != launch_))) {
-      ctx_.log.info("step {}: {} not resumed: {}", step_, what,
+      ctx_.log.info("step {}: {} not resumed: {}", step(), what,
                     a_.resume == "never"
                         ? std::string("--resume never")
                         : "this is launch '" + launch_ + "', a new mission (--resume always resumes it)");
       return std::nullopt;
     }
     ctx_.log.info(
-        "step {}: {} resumed: a restart{}", step_, what,
+        "step {}: {} resumed: a restart{}", step(), what,
         rec->mode == brains::PlannerMode::kLearning && rec->order_seq != 0
             ? ", learning order " + std::to_string(rec->order_seq) + " of step " + std::to_string(rec->order_step)
             : std::string());
@@ -440,13 +439,13 @@ class Planner::Impl {
 
   void publish_config() {
     mission::SystemConfig c;
-    c.stamp(service::stamp_of(step_));
+    c.stamp(service::stamp_of(step()));
     c.version(++config_version_);
     std::array<double, 6> r{};
     for (std::size_t i = 0; i < r.size(); ++i) r[i] = planner_.state().resources.r[i];
     c.r(r);
     c.excluded_mask(excluded_mask());
-    if (!config_w_.write(c)) ctx_.log.error("step {}: system config {} refused, not published", step_, c.version());
+    if (!config_w_.write(c)) ctx_.log.error("step {}: system config {} refused, not published", step(), c.version());
     ctx_.status.set_config_version(c.version());
   }
 
@@ -454,7 +453,7 @@ class Planner::Impl {
     const auto c = store_.get_controller(id);
     if (!c) return;
     if (!memory_w_.write(agents_common::to_idl(*c, id_number(id)))) {
-      ctx_.log.error("step {}: controller {} of M_s refused, not published", step_, id);
+      ctx_.log.error("step {}: controller {} of M_s refused, not published", step(), id);
     }
   }
 
@@ -489,12 +488,12 @@ class Planner::Impl {
     const auto e = liveness_.sample(id, s.role(), g, s.pid());
     if (!e) return;
     if (e->change == Liveness::Change::kBack) {
-      ctx_.log.info("step {}: {} back: {}", step_, id, e->how);
+      ctx_.log.info("step {}: {} back: {}", step(), id, e->how);
       liveness(id, s.role(), true);
     } else {
       // Restarted faster than the lease: the old instance was not declared lost yet (its
       // expiry comes later and is ignored). An outage all the same.
-      ctx_.log.warn("step {}: {} restarted: {} before its predecessor's lease expired", step_, id, e->how);
+      ctx_.log.warn("step {}: {} restarted: {} before its predecessor's lease expired", step(), id, e->how);
       liveness(id, s.role(), false);
       liveness(id, s.role(), true);
     }
@@ -510,10 +509,10 @@ class Planner::Impl {
       const auto x = liveness_.liveliness(e.remote, e.change);
       if (!x) continue;
       if (x->change == Liveness::Change::kLost) {
-        ctx_.log.warn("step {}: {} lost: the liveliness of its status writer expired (or it left)", step_, x->id);
+        ctx_.log.warn("step {}: {} lost: the liveliness of its status writer expired (or it left)", step(), x->id);
         liveness(x->id, x->role, false);
       } else {
-        ctx_.log.info("step {}: {} back: {}", step_, x->id, x->how);
+        ctx_.log.info("step {}: {} back: {}", step(), x->id, x->how);
         liveness(x->id, x->role, true);
       }
     }
@@ -523,7 +522,7 @@ class Planner::Impl {
     if (!active_) return;  // a standby only watches
     brains::LivenessEvent ev;
     ev.alive = alive;
-    ev.step = step_;
+    ev.step = step();
     ev.name = id;
     if (const int k = control_index(id); role == common::Role::ROLE_CONTROL && k >= 0) {
       ev.who = brains::LivenessEvent::Who::kControl;
@@ -534,7 +533,7 @@ class Planner::Impl {
       ev.who = brains::LivenessEvent::Who::kOther;
     } else {
       if (!alive) {
-        ctx_.log.warn("step {}: {} ({}) is gone: its outputs stop until the supervisor restarts it", step_, id,
+        ctx_.log.warn("step {}: {} ({}) is gone: its outputs stop until the supervisor restarts it", step(), id,
                       service::short_name(role));
       }
       return;
@@ -545,12 +544,13 @@ class Planner::Impl {
       ctx_.log.warn(
           "step {}: {} lost with its partner on the same side: held before the rules see it (its motor "
           "is zeroed by the plant's watchdog meanwhile)",
-          step_, id);
+          step(), id);
       to_rules = false;
     } else if (ev.who == brains::LivenessEvent::Who::kControl && alive) {
       if (const auto h = loss_hold_.cancel(ev.agent)) {
         const auto ms = std::chrono::duration_cast<std::chrono::milliseconds>(Clock::now() - h->since).count();
-        ctx_.log.info("step {}: {} back after {} ms, within the loss hold: the rules never saw it lost", step_, id, ms);
+        ctx_.log.info("step {}: {} back after {} ms, within the loss hold: the rules never saw it lost", step(), id,
+                      ms);
         // Its outage still disturbed the windows around it (the motor was zeroed): an outage to the rules.
         brains::LivenessEvent o = h->loss;
         o.who = brains::LivenessEvent::Who::kOther;
@@ -585,7 +585,7 @@ class Planner::Impl {
         operator_budget_.reset();
         break;
       default:
-        ctx_.log.warn("step {}: {}: {} is not a planner command (start, learn, reset)", step_, who,
+        ctx_.log.warn("step {}: {}: {} is not a planner command (start, learn, reset)", step(), who,
                       service::short_name(c.kind()));
     }
   }
@@ -599,7 +599,7 @@ class Planner::Impl {
     if (!stamped || !window_guard_.admit(last_window_, f.window())) {
       if (!stamped) ++unstamped_;
       if (const auto k = unstamped_ + window_guard_.refused(); service::worth_logging(k)) {
-        ctx_.log.warn("step {}: fault vector of window {} (stamp step {}) refused: {} ({} so far)", step_, f.window(),
+        ctx_.log.warn("step {}: fault vector of window {} (stamp step {}) refused: {} ({} so far)", step(), f.window(),
                       f.stamp().step(),
                       stamped ? "more than " + std::to_string(agents_common::kMaxWindowJump) + " windows after " +
                                     std::to_string(last_window_.value_or(0))
@@ -609,7 +609,6 @@ class Planner::Impl {
       return;
     }
     steps_.set(f.stamp().step());
-    step_ = std::max(step_, steps_.step());
     // Windows are numbered by their steps (window w: steps 64(w-1)+1 .. 64w) by every monitor
     // instance, so a window is taken once whoever sends it: a restarted monitor publishes the
     // last vector of the killed one again (for planners that start later: that sample died
@@ -627,11 +626,7 @@ class Planner::Impl {
     const std::string id(s.agent_id());
     // Acks: this planner's own entry only (a higher seq of the other planner of a hot-standby
     // pair, or of an operator, acknowledges none of its commands: issue 23 §2).
-    std::uint64_t ack = 0;
-    for (const auto& a : s.acks()) {
-      if (std::string(a.issuer()) == issuer_) ack = a.seq();
-    }
-    for (const auto seq : commands_.acknowledged(id, ack)) {
+    for (const auto seq : commands_.acknowledged(id, service::acked_seq(s, issuer_))) {
       ctx_.log.debug("command {} acknowledged by all", seq);
     }
     // g1 of the control agents ("control.k" exactly: a hot standby "control.k.standby" only
@@ -679,7 +674,7 @@ class Planner::Impl {
       ctx_.log.debug(
           "step {}: learned part {} of session {} from {} ignored: stamped at step {}, before the order "
           "of step {}",
-          step_, c.part(), c.session(), from, c.stamp().step(), order_step_);
+          step(), c.part(), c.session(), from, c.stamp().step(), order_step_);
       return;
     }
     try {
@@ -690,13 +685,13 @@ class Planner::Impl {
         // One control agent's weights: wait for the 4 parts of the session. Only agent k's own
         // part counts (a hot standby learns alongside and publishes one too).
         if (control_index(from) != c.part() - 1) {
-          ctx_.log.debug("step {}: learned part {} from {} ignored: not control.{}", step_, c.part(), from, c.part());
+          ctx_.log.debug("step {}: learned part {} from {} ignored: not control.{}", step(), c.part(), from, c.part());
           return;
         }
         auto& parts = parts_[c.session()];
         parts[c.part() - 1u] = c;
         const auto have = std::count_if(parts.begin(), parts.end(), [](const auto& p) { return p.has_value(); });
-        ctx_.log.info("step {}: learned part {} of session {} from {} ({} of 4)", step_, c.part(), c.session(), from,
+        ctx_.log.info("step {}: learned part {} of session {} from {} ({} of 4)", step(), c.part(), c.session(), from,
                       have);
         if (have < brains::kNumControlAgents) return;
         std::array<control::Controller, brains::kNumControlAgents> all;
@@ -728,9 +723,9 @@ class Planner::Impl {
       ctx_.log.info(
           "step {}: controller {} passed its simulated test: MSE v {:.4f}, omega {:.4f} over {} steps "
           "({:.0f} ms)",
-          step_, c.id, chk.mse_v, chk.mse_omega, chk.steps, ms);
+          step(), c.id, chk.mse_v, chk.mse_omega, chk.steps, ms);
     } else {
-      ctx_.log.error("step {}: {} ({:.0f} ms)", step_, chk.message, ms);
+      ctx_.log.error("step {}: {} ({:.0f} ms)", step(), chk.message, ms);
     }
     return chk;
   }
@@ -746,7 +741,7 @@ class Planner::Impl {
   template <class E>
   void handle(const E& ev, const std::string& what) {
     const auto actions = planner_.handle(ev);
-    ctx_.log.info("step {}: {}: {}", step_, what, planner_.last_reason());
+    ctx_.log.info("step {}: {}: {}", step(), what, planner_.last_reason());
     execute(actions);
     ctx_.status.set_mode(mode_of(planner_.state().mode), brains::to_string(planner_.state().mode));
   }
@@ -794,7 +789,7 @@ class Planner::Impl {
       if (auto r = store_.commit(config_changed ? &planner_.state().resources : nullptr, to_store,
                                  mode_changed ? &mode : nullptr);
           !r.ok) {
-        ctx_.log.error("step {}: {}{}{} not saved: {}", step_, config_changed ? "M_r " : "",
+        ctx_.log.error("step {}: {}{}{} not saved: {}", step(), config_changed ? "M_r " : "",
                        to_store ? "controller " + to_store->id + " " : std::string(), mode_changed ? "mode" : "",
                        r.message);
       } else {
@@ -803,14 +798,14 @@ class Planner::Impl {
       }
     }
     for (const auto& a : actions) {
-      ctx_.log.info("step {}: action {}: {}", step_, brains::to_string(a.kind), a.reason);
+      ctx_.log.info("step {}: action {}: {}", step(), brains::to_string(a.kind), a.reason);
       switch (a.kind) {
         case AK::kSendController: {
           control::ActiveController ac;
-          ac.stamp(service::stamp_of(step_));
+          ac.stamp(service::stamp_of(step()));
           ac.controller_id(id_number(a.controller_id));
           ac.version(++active_version_);
-          if (!active_w_.write(ac)) ctx_.log.error("step {}: active controller {} refused", step_, ac.controller_id());
+          if (!active_w_.write(ac)) ctx_.log.error("step {}: active controller {} refused", step(), ac.controller_id());
           ctx_.status.set_active_controller(ac.controller_id());  // a standby mirrors it before taking back
           break;
         }
@@ -836,15 +831,15 @@ class Planner::Impl {
           break;  // saved above, published below
         case AK::kStoreController:
           if (!learned_ || learned_->id != a.controller_id) {
-            ctx_.log.error("step {}: no learned controller {} to store", step_, a.controller_id);
+            ctx_.log.error("step {}: no learned controller {} to store", step(), a.controller_id);
           } else if (!stored) {
-            ctx_.log.error("step {}: M_s: controller {} not stored (above)", step_, a.controller_id);
+            ctx_.log.error("step {}: M_s: controller {} not stored (above)", step(), a.controller_id);
           } else {
             publish_controller(a.controller_id);  // before kSendController names it
           }
           break;
         case AK::kAwaitOperator:
-          ctx_.log.warn("step {}: waiting for an operator reset", step_);
+          ctx_.log.warn("step {}: waiting for an operator reset", step());
           break;
       }
     }
@@ -862,16 +857,16 @@ class Planner::Impl {
       rec.order_seq = resume_order_->order_seq;
       rec.order_step = resume_order_->order_step;
       rec.order_budget = resume_order_->order_budget;
-      ctx_.log.info("step {}: learning order {} of step {} again (budget {:.1f} s)", step_, rec.order_seq,
+      ctx_.log.info("step {}: learning order {} of step {} again (budget {:.1f} s)", step(), rec.order_seq,
                     rec.order_step, rec.order_budget);
     } else {
       rec.order_seq = ++seq_;
-      rec.order_step = step_;
+      rec.order_step = step();
       rec.order_budget = operator_budget_.value_or(a_.learn_budget);
     }
     if (!(rec == saved_mode_)) {
       if (auto r = store_.save_mode(rec); !r.ok) {
-        ctx_.log.error("step {}: learning order {} not saved: {}", step_, rec.order_seq, r.message);
+        ctx_.log.error("step {}: learning order {} not saved: {}", step(), rec.order_seq, r.message);
       } else {
         saved_mode_ = rec;
       }
@@ -884,7 +879,7 @@ class Planner::Impl {
   void command(agents::CommandKind k, common::Role role, const brains::Action& a,
                std::optional<std::uint64_t> seq = std::nullopt, double budget = 0.0) {
     agents::AgentCommand c;
-    c.stamp(service::stamp_of(step_));
+    c.stamp(service::stamp_of(step()));
     c.seq(seq ? *seq : ++seq_);
     c.issuer(issuer_);
     c.target("*");
@@ -899,7 +894,7 @@ class Planner::Impl {
       c.mse_omega_threshold(a_.xi_omega);
     }
     if (!cmd_w_.write(c)) {
-      ctx_.log.error("step {}: command {} refused by validation", step_, c.seq());
+      ctx_.log.error("step {}: command {} refused by validation", step(), c.seq());
       return;
     }
     std::set<std::string> waiting;
@@ -917,13 +912,13 @@ class Planner::Impl {
     for (const auto& g : d.given_up) {
       std::string who;
       for (const auto& w : g.missing) who += (who.empty() ? "" : ", ") + w;
-      ctx_.log.warn("step {}: command {} ({}) not acknowledged by {} after {} tries", step_, g.seq,
+      ctx_.log.warn("step {}: command {} ({}) not acknowledged by {} after {} tries", step(), g.seq,
                     service::short_name(g.cmd.kind()), who, g.tries);
       ctx_.status.set_mode(mode_of(planner_.state().mode),
                            "unacknowledged command " + std::to_string(g.seq) + ": " + who);
     }
     for (const auto& c : d.resend) {
-      if (!cmd_w_.write(c)) ctx_.log.error("step {}: command {} not re-sent: refused by validation", step_, c.seq());
+      if (!cmd_w_.write(c)) ctx_.log.error("step {}: command {} not re-sent: refused by validation", step(), c.seq());
     }
   }
 
@@ -983,7 +978,7 @@ class Planner::Impl {
   std::uint64_t unstamped_ = 0;    // fault vectors not stamped with their window's last step
   service::StepGuard window_guard_{agents_common::kMaxWindowJump};
   service::StepQuorum steps_;  // the step the agents' statuses show
-  std::uint64_t step_ = 0;
+  std::uint64_t step() const { return steps_.step(); }
   std::uint32_t config_version_ = 0, active_version_ = 0;
 };
 

@@ -18,6 +18,8 @@
 #include <vector>
 
 #include "marc/base/cli.hpp"
+#include "marc/bus/roles.hpp"
+#include "marc/service/convert.hpp"
 #include "marc/service/step_guard.hpp"
 
 #include <spdlog/sinks/stdout_color_sinks.h>
@@ -58,22 +60,8 @@ std::unique_ptr<bus::Participant> BusOptions::connect(const std::string& name, c
 }
 
 std::string bus_role_of(common::Role r) {
-  switch (r) {
-    case common::Role::ROLE_PLANT:
-      return "plant";
-    case common::Role::ROLE_ESTIMATOR:
-      return "estimator";
-    case common::Role::ROLE_NAVIGATOR:
-      return "navigator";
-    case common::Role::ROLE_CONTROL:
-      return "control";
-    case common::Role::ROLE_MONITOR:
-      return "monitor";
-    case common::Role::ROLE_PLANNER:
-      return "planner";
-    default:
-      return {};
-  }
+  std::string n = short_name(r);  // ROLE_PLANT -> plant; recorder, cli, supervisor, test are no bus role
+  return bus::is_role(n) ? n : std::string();
 }
 
 bus::ReaderHooks command_hooks(Context& ctx) { return command_hooks(ctx, bus::ReaderHooks{&ctx.waker, {}}); }
@@ -398,6 +386,13 @@ void StatusReporter::set_acks(const std::vector<std::pair<std::string, std::uint
   if (v != s_.acks()) dirty_ = true;
   s_.acks(std::move(v));
 }
+std::uint64_t acked_seq(const agents::AgentStatus& s, std::string_view issuer) {
+  for (const auto& a : s.acks()) {
+    if (issuer == a.issuer().c_str()) return a.seq();
+  }
+  return 0;
+}
+
 void StatusReporter::set_config_version(std::uint32_t v) {
   if (v != s_.config_version()) dirty_ = true;
   s_.config_version(v);

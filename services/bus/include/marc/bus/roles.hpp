@@ -28,6 +28,7 @@ struct TopicGrant {
 // operator orders, reads every topic) and observer (`marc topic`, `marc record`, `marc chaos`:
 // reads every topic, writes none).
 const std::vector<std::string_view>& roles();
+bool is_role(std::string_view name);  // one of roles()
 const std::vector<TopicGrant>& topic_grants();
 inline constexpr std::string_view kOperatorRole = "operator";
 inline constexpr std::string_view kObserverRole = "observer";

@@ -127,6 +127,9 @@ std::string bus_role_of(common::Role r);
 
 // The agent's status (topic marc/agents/status, keyed by agent id, liveliness-carrying): mode,
 // acks, counters; published on every change and at least once per `period`.
+// The last seq of `issuer` that a status acknowledges (AgentStatus.acks; 0: none).
+std::uint64_t acked_seq(const agents::AgentStatus& s, std::string_view issuer);
+
 class StatusReporter {
  public:
   StatusReporter(bus::Participant& p, const Options& o,
