@@ -107,32 +107,16 @@ void secure_mission_with_rogues(const std::string& system, const std::optional<s
   const auto& k = keystores();
   const marc::test::DomainLease domain = marc::test::lease_domain();
   marc::test::RogueProcesses rogues(domain.id(), scratch(tag).string());
-  std::vector<std::pair<Actor, std::string>> who;  // per rogue: the actor and its vendor
-  for (const auto& v : rogue_vendors) {
-    for (const auto& a : actors()) {
-      rogues.start(v, a.args);
-      who.emplace_back(a, v);
-    }
-  }
-  std::this_thread::sleep_for(1s);  // the rogues are up and trying before the system starts
-
   const fs::path logs = scratch(tag + "_logs");
   std::vector<std::string> argv{marc_bin(),   "launch",     system,      "--domain",   std::to_string(domain.id()),
                                 "--keystore", k.a.string(), "--log-dir", logs.string()};
   if (dds) argv.insert(argv.end(), {"--dds", *dds});
-  const auto o = marc::test::launch_mission(argv, scratch(tag + ".out").string());
-  rogues.stop();
-  EXPECT_EQ(o.rc, 0) << o.text;
-  ASSERT_TRUE(o.reached) << o.text;
-  std::printf("[ mission  ] %s: reached %.2f s, %.3f m from the goal\n", system.c_str(), o.time_s, o.error_m);
-  EXPECT_NEAR(o.time_s, expect_s, 1.5) << o.text;
-  if (!expect_text.empty()) {
-    EXPECT_NE(o.text.find(expect_text), std::string::npos) << o.text;
-  }
-  EXPECT_LT(o.error_m, 0.5);
+  const auto m =
+      marc::test::mission_beside_rogues(rogues, rogue_vendors, actors(), argv, scratch(tag + ".out").string());
+  const auto& o = m.outcome;
+  const auto& who = m.who;
+  ASSERT_TRUE(marc::test::expect_mission_reached(o, system, expect_s, expect_text, logs));
   EXPECT_NE(o.text.find("DDS Security with keystore"), std::string::npos) << o.text;
-  const std::string plant = marc::test::slurp((logs / "plant.log").string());
-  EXPECT_NE(plant.find("faults injected 0 refused 0"), std::string::npos) << plant;
 
   for (std::size_t i = 0; i < rogues.size(); ++i) {
     const auto& [actor, vendor] = who[i];

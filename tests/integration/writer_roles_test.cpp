@@ -50,31 +50,14 @@ void plain_mission_with_rogues(const std::string& system, const std::optional<st
                                const std::string& expect_text = {}) {
   const marc::test::DomainLease domain = marc::test::lease_domain();
   marc::test::RogueProcesses rogues(domain.id(), scratch(tag).string());
-  std::vector<std::pair<Rogue, std::string>> who;  // per rogue process: who it claims to be, its vendor
-  for (const auto& v : rogue_vendors) {
-    for (const auto& r : rogues_claiming()) {
-      rogues.start(v, r.args);
-      who.emplace_back(r, v);
-    }
-  }
-  std::this_thread::sleep_for(1s);  // the rogues are up and writing before the system starts
-
   const fs::path logs = scratch(tag + "_logs");
   std::vector<std::string> argv{marc::test::bin_dir() + "/marc", "launch",    system,       "--domain",
                                 std::to_string(domain.id()),     "--log-dir", logs.string()};
   if (dds) argv.insert(argv.end(), {"--dds", *dds});
-  const auto o = marc::test::launch_mission(argv, scratch(tag + ".out").string());
-  rogues.stop();
-  EXPECT_EQ(o.rc, 0) << o.text;
-  ASSERT_TRUE(o.reached) << o.text;
-  std::printf("[ mission  ] %s: reached %.2f s, %.3f m from the goal\n", system.c_str(), o.time_s, o.error_m);
-  EXPECT_NEAR(o.time_s, expect_s, 1.5) << o.text;
-  EXPECT_LT(o.error_m, 0.5) << o.text;
-  if (!expect_text.empty()) {
-    EXPECT_NE(o.text.find(expect_text), std::string::npos) << o.text;
-  }
-  const std::string plant = marc::test::slurp((logs / "plant.log").string());
-  EXPECT_NE(plant.find("faults injected 0 refused 0"), std::string::npos) << plant;
+  const auto m =
+      marc::test::mission_beside_rogues(rogues, rogue_vendors, rogues_claiming(), argv, scratch(tag + ".out").string());
+  const auto& who = m.who;
+  ASSERT_TRUE(marc::test::expect_mission_reached(m.outcome, system, expect_s, expect_text, logs));
 
   for (std::size_t i = 0; i < rogues.size(); ++i) {
     const auto& [r, vendor] = who[i];

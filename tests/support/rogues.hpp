@@ -2,12 +2,17 @@
 // mission, what each said when it stopped, and one `marc launch` run with its outcome row.
 #pragma once
 
+#include <gtest/gtest.h>
+
 #include <chrono>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <memory>
 #include <regex>
 #include <string>
+#include <thread>
+#include <utility>
 #include <vector>
 
 #include "support/process.hpp"
@@ -103,6 +108,51 @@ inline LaunchOutcome launch_mission(const std::vector<std::string>& argv, const 
   std::filesystem::remove(out);
   std::filesystem::remove(out + ".err");
   return o;
+}
+
+// A mission beside rogues, as the writer-role and security tests run it: each of `actors`
+// (anything with `args`) started once per vendor of `vendors`, 1 s for them to be up and
+// writing, then `marc launch ARGV` (launch_mission); the rogues stop when it ends.
+// `who[i]`: the actor and the vendor of rogue process i.
+template <class A>
+struct MissionBesideRogues {
+  LaunchOutcome outcome;
+  std::vector<std::pair<A, std::string>> who;
+};
+template <class A>
+MissionBesideRogues<A> mission_beside_rogues(RogueProcesses& rogues, const std::vector<std::string>& vendors,
+                                             const std::vector<A>& actors, const std::vector<std::string>& argv,
+                                             const std::string& out) {
+  MissionBesideRogues<A> m;
+  for (const auto& v : vendors) {
+    for (const auto& a : actors) {
+      rogues.start(v, a.args);
+      m.who.emplace_back(a, v);
+    }
+  }
+  std::this_thread::sleep_for(std::chrono::seconds(1));
+  m.outcome = launch_mission(argv, out);
+  rogues.stop();
+  return m;
+}
+
+// What both check of such a mission: exit 0, the goal reached within 1.5 s of `expect_s` and
+// 0.5 m, `expect_text` (when given) in the output, no fault injection taken by the plant (its
+// log in `logs`). False when the goal was not reached (the caller stops there).
+inline bool expect_mission_reached(const LaunchOutcome& o, const std::string& system, double expect_s,
+                                   const std::string& expect_text, const std::filesystem::path& logs) {
+  EXPECT_EQ(o.rc, 0) << o.text;
+  EXPECT_TRUE(o.reached) << o.text;
+  if (!o.reached) return false;
+  std::printf("[ mission  ] %s: reached %.2f s, %.3f m from the goal\n", system.c_str(), o.time_s, o.error_m);
+  EXPECT_NEAR(o.time_s, expect_s, 1.5) << o.text;
+  EXPECT_LT(o.error_m, 0.5) << o.text;
+  if (!expect_text.empty()) {
+    EXPECT_NE(o.text.find(expect_text), std::string::npos) << o.text;
+  }
+  const std::string plant = slurp((logs / "plant.log").string());
+  EXPECT_NE(plant.find("faults injected 0 refused 0"), std::string::npos) << plant;
+  return true;
 }
 
 }  // namespace marc::test
