@@ -11,7 +11,7 @@ if(MARC_BUILD_DDS)
   list(APPEND _dirs bus)
   if(MARC_BUILD_LIBS)
     if(MARC_BUILD_RECORD)
-      list(APPEND _dirs record/live)  # Recorder and Player: the bus into MCAP files and back
+      list(APPEND _dirs record/live bridge)  # Recorder and Player: the bus into MCAP files and back; marc bridge
     endif()
     list(APPEND _dirs security apps launch marc)  # the processes and the CLI wrap the plain libraries
   endif()

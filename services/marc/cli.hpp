@@ -34,6 +34,8 @@ void add_mission_commands(CLI::App& app, BusOptions& opts, int& exit_code);
 void add_launch_commands(CLI::App& app, int& exit_code);
 // record, bag info, play: MCAP recordings (docs/recording.md).
 void add_record_commands(CLI::App& app, BusOptions& opts, int& exit_code);
+// bridge: the domain live over the Foxglove WebSocket protocol (docs/live-view.md).
+void add_bridge_commands(CLI::App& app, BusOptions& opts, int& exit_code);
 // security init | create | check | grants: the DDS Security keystore (docs/security.md).
 void add_security_commands(CLI::App& app, int& exit_code);
 // Before a secure system starts: its keystore has every identity its processes (on their vendors,

@@ -19,6 +19,7 @@ int main(int argc, char** argv) {
   marc::cli::add_mission_commands(app, opts, exit_code);
   marc::cli::add_launch_commands(app, exit_code);
   marc::cli::add_record_commands(app, opts, exit_code);
+  marc::cli::add_bridge_commands(app, opts, exit_code);
   marc::cli::add_report_commands(app, exit_code);
   marc::cli::add_security_commands(app, exit_code);
   marc::train::add_train_command(app);

@@ -57,6 +57,19 @@ target_compile_definitions(marc_integration_record PRIVATE
   MARC_NODE_WORK="${CMAKE_CURRENT_BINARY_DIR}/mcap_node")
 add_dependencies(marc_integration_record marc marc_svc_plant marc_svc_estimator marc_svc_navigator marc_svc_fbl)
 
+# marc bridge (issue 22): a live case-2 run through the Foxglove WebSocket protocol's own client
+# (@foxglove/ws-protocol, tests/tools/mcap_node/bridge_client.mjs) against its recording, and
+# client publishing. Its own node_modules: beside Record.* under ctest -j, no shared `npm ci`.
+marc_add_gtest(marc_integration_bridge LABEL integration TIMEOUT 400
+  SOURCES bridge_test.cpp
+  LIBS marc::record marc::types marc::train)
+target_include_directories(marc_integration_bridge PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+target_compile_definitions(marc_integration_bridge PRIVATE
+  MARC_NODE_SRC="${PROJECT_SOURCE_DIR}/tests/tools/mcap_node"
+  MARC_NODE_WORK="${CMAKE_CURRENT_BINARY_DIR}/bridge_node")
+add_dependencies(marc_integration_bridge marc marc_bus_peer marc_svc_plant marc_svc_estimator marc_svc_navigator
+                 marc_svc_planner marc_svc_monitor marc_svc_control)
+
 # marc chaos (issue 6): the short seeded variant in CI; the soak label runs 20 seeds.
 foreach(variant integration soak)
   if(variant STREQUAL "integration")

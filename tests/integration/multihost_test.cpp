@@ -170,9 +170,17 @@ TEST(MultiHost, APlannerStandbyOnAnotherHostTakesOverWithTheLatchedExclusionAndH
   const auto tail = [](const fs::path& f) { return marc::test::slurp(f.string()); };
   ASSERT_FALSE(marc::test::wait_for_match(primary.string(), "action set_sensor_r: mode 3", 60s).empty())
       << tail(primary) << tail(dir / "a.out");
+  // A CI run's standby logged its start and nothing after it (not even "hot standby pair"):
+  // stuck in its constructor. If it happens again, its stop deadline puts every thread's stack
+  // into its log before the log is printed here.
+  const auto standby_evidence = [&] {
+    const auto spid = marc::test::wait_for_match(
+        (dir / "b.out").string(), R"(planner\.standby \(planner, fastdds, host b\) started, pid (\d+))", 1s);
+    return marc::test::stacks_of(spid.empty() ? 0 : std::stoi(spid), standby.string()) + tail(dir / "b.out");
+  };
   ASSERT_FALSE(
       marc::test::wait_for_match(standby.string(), R"(mirrored system config \d+ \(excluded mask 0x1\))", 10s).empty())
-      << tail(standby);
+      << standby_evidence();
   EXPECT_EQ(tail(standby).find("active:"), std::string::npos) << "the standby acted while the primary lived";
   const auto pid = marc::test::wait_for_match((dir / "a.out").string(),
                                               R"(planner \(planner, fastdds, host a\) started, pid (\d+))", 5s);

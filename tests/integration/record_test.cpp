@@ -27,6 +27,7 @@
 #include "marc/record/reader.hpp"
 #include "marc/record/writer.hpp"
 #include "marc/types/types.hpp"
+#include "support/node_tools.hpp"
 #include "support/process.hpp"
 
 using namespace std::chrono_literals;
@@ -234,18 +235,10 @@ TEST_F(RecordLockstep, EveryMessageDeserialisesAndValidates) {
 
 TEST_F(RecordLockstep, NodeDecodesEveryMessageAgainstTheSchemaInTheFile) {
   ASSERT_EQ(rec_exit_, 0);
-  if (std::system("command -v node >/dev/null 2>&1") != 0) GTEST_SKIP() << "node is not installed";
+  if (!marc::test::have_node()) GTEST_SKIP() << "node is not installed";
   const std::string work = MARC_NODE_WORK;
-  const std::string src = MARC_NODE_SRC;
-  fs::create_directories(work);
-  for (const char* f : {"package.json", "package-lock.json", "mcap_common.mjs", "decode_recording.mjs"}) {
-    fs::copy_file(src + "/" + f, work + "/" + f, fs::copy_options::overwrite_existing);
-  }
-  if (!fs::exists(work + "/node_modules/@foxglove/omgidl-serialization")) {
-    const std::string npm = "cd '" + work + "' && npm ci --no-audit --no-fund --ignore-scripts > npm.log 2>&1";
-    ASSERT_EQ(std::system(npm.c_str()), 0) << "npm ci failed (the npm registry or a warm cache is needed)\n"
-                                           << slurp(work + "/npm.log");
-  }
+  const std::string ready = marc::test::prepare_node_tools(MARC_NODE_SRC, work, {"decode_recording.mjs"});
+  ASSERT_TRUE(ready.empty()) << ready;
   const std::string cmd = "cd '" + work + "' && node decode_recording.mjs '" + file_ + "' > '" + tmp("node.json") +
                           "' 2> '" + tmp("node.err") + "'";
   ASSERT_EQ(std::system(cmd.c_str()), 0) << slurp(tmp("node.err"));

@@ -55,6 +55,20 @@ inline std::string wait_for_match(const std::string& path, const std::string& re
   return "";
 }
 
+// Evidence from a service that seems stuck: sends it SIGTERM and waits (bounded) for its stop
+// deadline (service::run, MARC_STOP_DEADLINE_MS, 4 s by default) to write its phase and every
+// thread's stack (gdb) into its log; returns that log. A service that stops in time just says
+// so in its log. pid: the service's (a launcher's line "started, pid N"); 0 or less: the log only.
+inline std::string stacks_of(int pid, const std::string& log,
+                             std::chrono::milliseconds limit = std::chrono::seconds(15)) {
+  if (pid <= 0 || ::kill(pid, SIGTERM) != 0) return slurp(log);
+  const auto end = std::chrono::steady_clock::now() + limit;
+  while (std::chrono::steady_clock::now() < end && ::kill(pid, 0) == 0) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  return slurp(log);
+}
+
 class Child {
  public:
   // stdout_path / stderr_path: redirect the child's output to these files (empty: inherit).

@@ -180,7 +180,7 @@ struct ReaderCore : EndpointCore, std::enable_shared_from_this<ReaderCore> {
   Ring queue;
   std::uint64_t undecodable = 0;
   std::string last_undecodable;
-  std::recursive_mutex cb_m;  // held while its listeners run; a destructor waits for it
+  std::recursive_mutex cb_m;  // held while its listeners run and by take; a destructor waits for it
 
   int alive_writers() const {
     int n = 0;
@@ -614,6 +614,9 @@ class MemReader : public RawReader {
 
   bool take(void* sample, SampleInfo& info) override {
     ReaderCore& r = *core_;
+    // The lock its listeners run under, as Fast DDS 2.9.1's take and listener share the
+    // reader's mutex: a lock-order inversion against it deadlocks here as it does there.
+    std::lock_guard<std::recursive_mutex> listener(r.cb_m);
     for (;;) {
       {
         std::lock_guard<std::mutex> lk(r.q_m);

@@ -3,8 +3,15 @@
 // cases it shares with the vendors run in tests/integration/bus_semantics_test.cpp.
 #include <gtest/gtest.h>
 
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <chrono>
 #include <memory>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "marc/bus/bus.hpp"
@@ -170,6 +177,56 @@ TEST(MemoryBus, AWriteFromInsideAListenerIsDeliveredAfterItReturnsNotInsideIt) {
   ASSERT_TRUE(first_w.write(c));
   EXPECT_EQ(order, (std::vector<std::string>{"first done", "second"}));
   EXPECT_EQ(max_depth, 1);
+}
+
+// A CI run's planner hung in its constructor (gdb: the listener thread, holding Fast DDS's
+// reader lock, waited for the Reader's delivery mutex; the constructor's delivery, holding that
+// mutex, waited in take for the reader lock). The memory bus's take holds the lock its listeners
+// run under, as Fast DDS does: readers with a handler built while another thread writes must
+// never deadlock. Run in a child so that a deadlock fails the test instead of hanging it.
+TEST(MemoryBus, AReaderWithAHandlerBuiltWhileAnotherThreadWritesDoesNotDeadlock) {
+  const pid_t child = ::fork();
+  ASSERT_GE(child, 0);
+  if (child == 0) {
+    auto writer_p = participant(8, "writer");
+    auto reader_p = participant(8, "reader");
+    bus::QosProfile q = qos()->profile("state_durable");
+    bus::Writer<agents::AgentStatus> w(*writer_p, "test/inversion", q);
+    std::atomic<bool> stop{false};
+    std::atomic<std::uint64_t> written{0};
+    std::thread t([&] {
+      for (std::uint64_t i = 0; !stop.load(); ++i) {
+        (void)w.write(status("control.1", i));
+        written.store(i + 1);
+      }
+    });
+    for (int i = 0; i < 5000 && written.load() == 0; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    std::uint64_t handled = 0;
+    // At least 400 readers; more (bounded) until a handler has run: on a loaded machine the
+    // writer's thread may not have run beside the first ones.
+    for (int i = 0; i < 400 || (handled == 0 && i < 20000); ++i) {
+      bus::Reader<agents::AgentStatus> r(*reader_p, "test/inversion", q, {},
+                                         [&](const agents::AgentStatus&, const bus::SampleInfo&) { ++handled; });
+      agents::AgentStatus s;
+      (void)r.take(s);  // from this thread while the writer's thread delivers
+    }
+    stop = true;
+    t.join();
+    ::_exit(handled > 0 ? 0 : 3);
+  }
+  int st = 0;
+  pid_t done = 0;
+  for (int i = 0; i < 300 && done == 0; ++i) {  // 30 s at most
+    done = ::waitpid(child, &st, WNOHANG);
+    if (done == 0) std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  if (done == 0) {
+    ::kill(child, SIGKILL);
+    ::waitpid(child, &st, 0);
+    FAIL() << "deadlocked: 400 readers with a handler were not built and taken from within 30 s";
+  }
+  ASSERT_TRUE(WIFEXITED(st));
+  EXPECT_EQ(WEXITSTATUS(st), 0) << "3: no handler ran";
 }
 
 TEST(MemoryBus, AWriteAndTakeAllocateNothingOnceWarm) {

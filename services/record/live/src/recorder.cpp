@@ -95,11 +95,12 @@ struct Recorded {
   std::int64_t vendor_rejected() const { return alt_kept ? alt_rejected.load() : rejected.load(); }
 };
 
-// McapWriter or SplittingWriter behind one face.
+// McapWriter or SplittingWriter behind one face; with no file name, none (ids counted here).
 class Sink {
  public:
   Sink(const std::string& out, const SplitOptions& split, const WriterOptions& w)
-      : split_on_(split.max_bytes || split.max_duration_ns) {
+      : none_(out.empty()), split_on_(!none_ && (split.max_bytes || split.max_duration_ns)) {
+    if (none_) return;
     if (split_on_) {
       split_ = std::make_unique<SplittingWriter>(out, split, w);
     } else {
@@ -107,14 +108,17 @@ class Sink {
     }
   }
   std::uint16_t add_schema(const std::string& name, const std::string& data) {
+    if (none_) return ++schemas_;
     return split_on_ ? split_->add_schema(name, "omgidl", data) : single_.add_schema(name, "omgidl", data);
   }
   std::uint16_t add_channel(std::uint16_t schema, const std::string& topic, StringMap md) {
+    if (none_) return ++channels_;
     return split_on_ ? split_->add_channel(schema, topic, "cdr", std::move(md))
                      : single_.add_channel(schema, topic, "cdr", std::move(md));
   }
   void write(std::uint16_t ch, std::uint32_t seq, std::uint64_t log, std::uint64_t pub,
              const std::vector<std::uint8_t>& data) {
+    if (none_) return;
     const std::span<const std::byte> d(reinterpret_cast<const std::byte*>(data.data()), data.size());
     if (split_on_) {
       split_->write(ch, seq, log, pub, d);
@@ -128,6 +132,7 @@ class Sink {
     if (split_on_) split_->on_close(std::move(meta));
   }
   void close() {
+    if (none_) return;
     if (split_on_) {
       split_->close();
     } else {
@@ -136,6 +141,7 @@ class Sink {
     }
   }
   std::vector<std::string> files() const {
+    if (none_) return {};
     if (!split_on_) return {single_.path().string()};
     std::vector<std::string> f;
     for (const auto& p : split_->files()) f.push_back(p.string());
@@ -143,7 +149,9 @@ class Sink {
   }
 
  private:
+  bool none_;
   bool split_on_;
+  std::uint16_t schemas_ = 0, channels_ = 0;  // without a file
   McapWriter single_;
   std::unique_ptr<SplittingWriter> split_;
   std::function<void(McapWriter&)> meta_;
@@ -334,7 +342,8 @@ struct Recorder::Impl {
           // The schema's layout (TypeEntry::layout_hash): what `marc play` compares with its build's.
           {"layout_hash", layout_hash_text(type->layout_hash)},
       };
-      r->channel = sink.add_channel(s->second, e.topic, std::move(md));
+      r->channel = sink.add_channel(s->second, e.topic, md);
+      if (opt.tap.on_channel) opt.tap.on_channel({r->channel, e.topic, tname, std::string(type->schema_idl), md});
       say("recording " + e.topic + " (" + tname + ", " + rel_name(r->qos.reliability) + ", " +
           dur_name(r->qos.durability) + ", writers: " + join(r->vendors) +
           (r->upfront ? "; reader since the start" : "") + ")");
@@ -354,6 +363,7 @@ struct Recorder::Impl {
       const auto log = info.reception_timestamp_ns > 0 ? info.reception_timestamp_ns : bus::now_ns();
       const auto pub = info.source_timestamp_ns > 0 ? info.source_timestamp_ns : log;
       sink.write(r.channel, ++r.sequence, static_cast<std::uint64_t>(log), static_cast<std::uint64_t>(pub), buf);
+      if (opt.tap.on_message) opt.tap.on_message(r.channel, static_cast<std::uint64_t>(log), buf);
       // The first message of a channel: what is recorded now flows (a writer matched, not only
       // discovered), the moment a script waits for before it starts a lockstep mission.
       if (++r.count == 1) say("first message of " + r.topic);

@@ -427,31 +427,11 @@ class Reader {
 
   // Next valid sample; invalid ones are dropped, counted and reported as kInvalidSample, and
   // never touch `out`. Instance-state changes (no data) are returned only when `info` is given.
+  // With a SampleHandler, a take from another thread waits for a delivery in progress.
   bool take(T& out, SampleInfo* info = nullptr) {
-    std::lock_guard<std::mutex> lk(take_mutex_);
-    SampleInfo si;
-    while (raw_->take(&scratch_, si)) {
-      if (!si.valid_data) {
-        if (info) {
-          *info = si;
-          return true;
-        }
-        continue;
-      }
-      std::string why;
-      if (!types::validate(scratch_, &why)) {
-        ++stats_.rejected;
-        stats_.last_rejection = why;
-        report(EventKind::kInvalidSample, stats_.rejected, si.writer, why);
-        continue;
-      }
-      if (check_ && !admit(si)) continue;
-      ++stats_.accepted;
-      std::swap(out, scratch_);
-      if (info) *info = si;
-      return true;
-    }
-    return false;
+    std::unique_lock<std::mutex> d(deliver_mutex_, std::defer_lock);
+    if (on_sample_) d.lock();
+    return take_locked(out, info);
   }
   int matched_count() const { return raw_->matched_count(); }
   QosProfile actual_qos() const { return raw_->actual_qos(); }
@@ -482,6 +462,32 @@ class Reader {
   Guid guid() const { return raw_->guid(); }
 
  private:
+  bool take_locked(T& out, SampleInfo* info) {
+    std::lock_guard<std::mutex> lk(take_mutex_);
+    SampleInfo si;
+    while (raw_->take(&scratch_, si)) {
+      if (!si.valid_data) {
+        if (info) {
+          *info = si;
+          return true;
+        }
+        continue;
+      }
+      std::string why;
+      if (!types::validate(scratch_, &why)) {
+        ++stats_.rejected;
+        stats_.last_rejection = why;
+        report(EventKind::kInvalidSample, stats_.rejected, si.writer, why);
+        continue;
+      }
+      if (check_ && !admit(si)) continue;
+      ++stats_.accepted;
+      std::swap(out, scratch_);
+      if (info) *info = si;
+      return true;
+    }
+    return false;
+  }
   bool admit(SampleInfo& si) {
     std::string second;
     const std::string why = check_->check(scratch_, si, &second);
@@ -505,20 +511,30 @@ class Reader {
     e.detail = detail;
     on_event_(e);
   }
+  // Called on the vendor's listener thread, which holds the vendor reader's lock (Fast DDS
+  // 2.9.1: StatefulReader/StatelessReader::change_received), and by the constructor. It must
+  // never wait for deliver_mutex_: its holder may be waiting for that vendor lock in take (a
+  // CI run's planner deadlocked so, the constructor's delivery against the listener's). A
+  // delivery that finds another in progress leaves `pending_` set; the holder drains again.
   void deliver() {
-    std::lock_guard<std::mutex> lk(deliver_mutex_);
-    if (!ready_) return;
-    SampleInfo si;
-    while (take(delivered_, &si)) {
-      if (si.valid_data) on_sample_(delivered_, si);
+    pending_.store(true, std::memory_order_release);
+    while (pending_.load(std::memory_order_acquire)) {
+      std::unique_lock<std::mutex> lk(deliver_mutex_, std::try_to_lock);
+      if (!lk.owns_lock() || !ready_) return;
+      pending_.store(false, std::memory_order_release);
+      SampleInfo si;
+      while (take_locked(delivered_, &si)) {
+        if (si.valid_data) on_sample_(delivered_, si);
+      }
     }
   }
 
   std::string topic_;
   EventHandler on_event_;
   SampleHandler<T> on_sample_;
-  std::mutex deliver_mutex_;  // held while handing samples to on_sample_
-  bool ready_ = false;        // guarded by deliver_mutex_: constructed and not being destroyed
+  std::mutex deliver_mutex_;          // held while handing samples to on_sample_
+  bool ready_ = false;                // guarded by deliver_mutex_: constructed and not being destroyed
+  std::atomic<bool> pending_{false};  // a delivery was asked for while another ran
   mutable std::mutex take_mutex_;
   T scratch_{};
   T delivered_{};  // guarded by deliver_mutex_

@@ -29,8 +29,24 @@
 
 namespace marc::record {
 
+/// A channel as the recorder made it: what a live consumer (marc bridge) advertises.
+struct TapChannel {
+  std::uint16_t id = 0;  ///< the MCAP channel id (without a file: the recorder's own count from 1)
+  std::string topic, type;
+  std::string schema;  ///< the type's own IDL (omgidl), as in the file
+  StringMap metadata;  ///< the channel's metadata: QoS, writers, vendors, layout hash
+};
+
+/// What the recorder hands a live consumer, on the thread that calls poll() / finish(): every
+/// channel once when it is made, then every message with its reception time (ns since the epoch)
+/// and its XCDR1 bytes with the encapsulation header (the same bytes the file gets).
+struct RecorderTap {
+  std::function<void(const TapChannel&)> on_channel;
+  std::function<void(std::uint16_t channel, std::uint64_t log_ns, const std::vector<std::uint8_t>& cdr)> on_message;
+};
+
 struct RecorderOptions {
-  std::string out = "marc.mcap";      ///< the file (with splitting: the parts' base name)
+  std::string out = "marc.mcap";      ///< the file (with splitting: the parts' base name); empty: no file
   std::optional<std::regex> include;  ///< record only topics this matches (searched)
   std::optional<std::regex> exclude;  ///< and not those this matches
   WriterOptions writer;               ///< compression, chunk size
@@ -40,6 +56,7 @@ struct RecorderOptions {
   /// stderr): a channel made, its first message, an unknown type, incompatible QoS. Called from
   /// poll() / finish(), and for incompatible QoS from the vendor's listener thread.
   std::function<void(const std::string&)> say;
+  RecorderTap tap;  ///< optional: channels and messages to a live consumer beside (or instead of) the file
 };
 
 struct RecordedTopic {
@@ -60,8 +77,8 @@ struct RecordSummary {
 class Recorder {
  public:
   using Clock = std::chrono::steady_clock;
-  /// Opens the file(s) and makes the up-front readers. `waker` (may be null) is notified on every
-  /// sample and match. Throws record::Error when the file cannot be written.
+  /// Opens the file(s) (none when options.out is empty) and makes the up-front readers. `waker` (may be null) is
+  /// notified on every sample and match. Throws record::Error when the file cannot be written.
   Recorder(bus::Participant& part, RecorderOptions options, bus::Waker* waker);
   ~Recorder();
   Recorder(const Recorder&) = delete;

@@ -1,0 +1,127 @@
+// marc bridge: the domain live over the Foxglove WebSocket protocol (docs/live-view.md). The
+// options are parsed and the counts printed here; the work is marc::bridge::Bridge.
+#include <chrono>
+#include <cstdio>
+#include <regex>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "cli.hpp"
+#include "marc/base/text_file.hpp"
+#include "marc/bridge/bridge.hpp"
+#include "marc/bus/roles.hpp"
+
+namespace marc::cli {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+struct BridgeArgs {
+  std::string address = "127.0.0.1";
+  int port = 8765;
+  bool allow_publish = false;
+  std::string topics, exclude, json;
+  double duration_s = 0, stats_every_s = 0;
+};
+
+void print_stats(const char* what, const bridge::ServerStats& s, std::uint64_t messages) {
+  std::fprintf(stderr,
+               "marc bridge: %s: %llu messages from the domain; %llu clients now (%llu in all), %llu subscriptions; "
+               "%llu frames sent (%llu bytes), %llu dropped for slow clients, %llu clients timed out; %llu protocol "
+               "errors; %llu client messages published, %llu refused\n",
+               what, static_cast<unsigned long long>(messages), static_cast<unsigned long long>(s.clients),
+               static_cast<unsigned long long>(s.connections), static_cast<unsigned long long>(s.subscriptions),
+               static_cast<unsigned long long>(s.messages_sent), static_cast<unsigned long long>(s.bytes_sent),
+               static_cast<unsigned long long>(s.dropped_slow), static_cast<unsigned long long>(s.timed_out),
+               static_cast<unsigned long long>(s.protocol_errors), static_cast<unsigned long long>(s.published),
+               static_cast<unsigned long long>(s.publish_refused));
+}
+
+int cmd_bridge(BusOptions& o, const BridgeArgs& a) {
+  bridge::BridgeOptions bo;
+  try {
+    if (!a.topics.empty()) bo.include.emplace(a.topics, std::regex::ECMAScript);
+    if (!a.exclude.empty()) bo.exclude.emplace(a.exclude, std::regex::ECMAScript);
+  } catch (const std::regex_error& e) {
+    throw bus::ConfigError(std::string("--topics / --exclude: not a regular expression: ") + e.what());
+  }
+  bo.server.address = a.address;
+  bo.server.port = static_cast<std::uint16_t>(a.port);
+  bo.server.allow_publish = a.allow_publish;
+  bo.server.name = "marc bridge";
+  bo.say = [](const std::string& line) { std::fprintf(stderr, "marc bridge: %s\n", line.c_str()); };
+
+  service::StopSignal::install();  // before the participant: DDS threads inherit the mask
+  // Publishing writes the operator topics: the operator role (with security, its permissions).
+  auto part = o.connect("marc-bridge", std::string(a.allow_publish ? bus::kOperatorRole : bus::kObserverRole));
+  bus::Waker waker;
+  service::StopSignal::Scoped stop_wakes(&waker);
+  bridge::Bridge b(*part, std::move(bo), &waker);
+  std::fprintf(stderr, "marc bridge: domain %d (%s) on ws://%s:%u (foxglove.websocket.v1)%s\n", part->domain(),
+               std::string(bus::to_string(part->vendor())).c_str(), a.address.c_str(), static_cast<unsigned>(b.port()),
+               a.allow_publish ? "; clients may publish on marc/mission/goal and marc/agents/command" : "");
+  const auto start = Clock::now();
+  const auto end = a.duration_s > 0 ? start + std::chrono::milliseconds(static_cast<long>(a.duration_s * 1000))
+                                    : Clock::time_point::max();
+  const auto every = std::chrono::milliseconds(static_cast<long>(a.stats_every_s * 1000));
+  auto next_stats = a.stats_every_s > 0 ? start + every : Clock::time_point::max();
+  std::uint64_t polls = 0;
+  while (!service::StopSignal::requested() && Clock::now() < end) {
+    const auto next = b.poll();
+    ++polls;
+    if (Clock::now() >= next_stats) {
+      print_stats("so far", b.stats(), 0);
+      next_stats += every;
+    }
+    waker.wait_until(std::min({end, next, next_stats}));
+  }
+  const bridge::BridgeSummary s = b.finish();
+  print_stats(service::StopSignal::requested() ? "stopped by a signal" : "done", s.server, s.messages);
+  write_text(a.json,
+             nlohmann::json{{"domain", part->domain()},
+                            {"port", b.port()},
+                            {"channels", s.channels},
+                            {"messages", s.messages},
+                            {"connections", s.server.connections},
+                            {"messages_sent", s.server.messages_sent},
+                            {"bytes_sent", s.server.bytes_sent},
+                            {"dropped_slow", s.server.dropped_slow},
+                            {"timed_out", s.server.timed_out},
+                            {"protocol_errors", s.server.protocol_errors},
+                            {"published", s.server.published},
+                            {"publish_refused", s.server.publish_refused},
+                            {"publish_undecodable", s.publish_undecodable},
+                            {"publish_invalid", s.publish_invalid},
+                            {"seconds", std::chrono::duration<double>(Clock::now() - start).count()}}
+                 .dump(2),
+             "bridge --json");
+  return 0;
+}
+
+}  // namespace
+
+void add_bridge_commands(CLI::App& app, BusOptions& opts, int& exit_code) {
+  auto ba = std::make_shared<BridgeArgs>();
+  auto* br = app.add_subcommand(
+      "bridge", "serve the domain's topics live to Foxglove / Lichtblick (Foxglove WebSocket protocol, cdr + omgidl)");
+  br->add_option("--address", ba->address, "listen on this address (0.0.0.0: every interface)")->capture_default_str();
+  br->add_option("--port", ba->port, "TCP port (0: a free one, printed)")
+      ->check(CLI::Range(0, 65535))
+      ->capture_default_str();
+  br->add_flag("--allow-publish", ba->allow_publish,
+               "let clients publish on marc/mission/goal and marc/agents/command (decoded and validated; the "
+               "operator role)");
+  br->add_option("--topics", ba->topics, "serve only topics matching this regex (searched)");
+  br->add_option("--exclude", ba->exclude, "do not serve topics matching this regex");
+  br->add_option("--duration", ba->duration_s, "stop after S seconds (0: on SIGINT/SIGTERM)")
+      ->check(CLI::NonNegativeNumber);
+  br->add_option("--stats-every", ba->stats_every_s, "print the counts every S seconds (0: at the end only)")
+      ->check(CLI::NonNegativeNumber);
+  br->add_option("--json", ba->json, "also write the final counts to FILE");
+  opts.add_to(*br);
+  br->callback([&opts, &exit_code, ba] { exit_code = cmd_bridge(opts, *ba); });
+}
+
+}  // namespace marc::cli

@@ -1,0 +1,264 @@
+// marc bridge (issue 22 §1) against a running system, with the Foxglove WebSocket protocol's
+// own client library (@foxglove/ws-protocol, tests/tools/mcap_node/bridge_client.mjs), no
+// client of ours: a lockstep case-2 run watched live (estimate and fault vector decoded with
+// @foxglove/omgidl-serialization from the advertised schemas) and compared byte for byte with
+// the same run's recording, beside a client that subscribes to everything and vanishes; and
+// client publishing, refused without --allow-publish, validated with it. Domains: leased.
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "marc/record/reader.hpp"
+#include "marc/types/types.hpp"
+#include "support/domains.hpp"
+#include "support/node_tools.hpp"
+#include "support/process.hpp"
+#include "support/trained.hpp"
+
+using namespace std::chrono_literals;
+namespace fs = std::filesystem;
+
+namespace {
+
+std::string bin(const std::string& n) { return marc::test::bin_dir() + "/" + n; }
+std::string slurp(const fs::path& p) { return marc::test::slurp(p.string()); }
+
+std::string to_hex(const std::vector<std::byte>& b) {
+  static const char* d = "0123456789abcdef";
+  std::string s;
+  s.reserve(b.size() * 2);
+  for (std::byte x : b) {
+    s += d[std::to_integer<int>(x) >> 4];
+    s += d[std::to_integer<int>(x) & 15];
+  }
+  return s;
+}
+
+// The bridge started and listening: its port, from its first line.
+struct Bridge {
+  std::unique_ptr<marc::test::Child> child;
+  int port = 0;
+};
+Bridge start_bridge(const fs::path& dir, const std::string& tag, int domain, std::vector<std::string> extra) {
+  std::vector<std::string> argv{
+      bin("marc"), "bridge", "--dds",      "cyclonedds", "--domain", std::to_string(domain),
+      "--port",    "0",      "--duration", "300",        "--json",   (dir / (tag + ".json")).string()};
+  argv.insert(argv.end(), extra.begin(), extra.end());
+  Bridge b;
+  b.child = std::make_unique<marc::test::Child>(argv, (dir / (tag + ".out")).string(), (dir / (tag + ".err")).string());
+  const auto port = marc::test::wait_for_match((dir / (tag + ".err")).string(), R"(on ws://127\.0\.0\.1:(\d+))", 20s);
+  EXPECT_FALSE(port.empty()) << slurp(dir / (tag + ".err"));
+  b.port = port.empty() ? 0 : std::stoi(port);
+  return b;
+}
+
+std::unique_ptr<marc::test::Child> node_client(const fs::path& dir, const std::string& tag,
+                                               const std::vector<std::string>& args) {
+  std::vector<std::string> argv{"/usr/bin/env", "node", std::string(MARC_NODE_WORK) + "/bridge_client.mjs"};
+  argv.insert(argv.end(), args.begin(), args.end());
+  return std::make_unique<marc::test::Child>(argv, (dir / (tag + ".json")).string(), (dir / (tag + ".err")).string());
+}
+
+double median(std::vector<double> v) {
+  if (v.empty()) return 0;
+  std::sort(v.begin(), v.end());
+  return v[v.size() / 2];
+}
+double quantile(std::vector<double> v, double q) {
+  if (v.empty()) return 0;
+  std::sort(v.begin(), v.end());
+  return v[std::min(v.size() - 1, static_cast<std::size_t>(q * static_cast<double>(v.size())))];
+}
+
+TEST(Bridge, AFoxgloveClientWatchesACase2RunLiveWithTheRecordedBytesBesideAClientThatVanishes) {
+  if (!marc::test::have_node()) GTEST_SKIP() << "node is not installed";
+  const std::string ready = marc::test::prepare_node_tools(MARC_NODE_SRC, MARC_NODE_WORK, {"bridge_client.mjs"});
+  ASSERT_TRUE(ready.empty()) << ready;
+  const fs::path dir = fs::temp_directory_path() / ("marc_bridge_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  const auto controller = marc::test::train_controller(dir);
+  marc::test::set_scenario_env("2", 2, dir, controller);
+  const marc::test::DomainLease domain = marc::test::lease_domain();
+  const std::string d = std::to_string(domain.id());
+
+  marc::test::Child rec({bin("marc"), "record", "--out", (dir / "run.mcap").string(), "--dds", "cyclonedds", "--domain",
+                         d, "--duration", "300"},
+                        (dir / "rec.out").string(), (dir / "rec.err").string());
+  ASSERT_FALSE(marc::test::wait_for_match((dir / "rec.err").string(), "marc record: domain", 20s).empty())
+      << slurp(dir / "rec.err");
+  Bridge br = start_bridge(dir, "bridge", domain.id(), {});
+  ASSERT_GT(br.port, 0);
+  const std::string url = "ws://127.0.0.1:" + std::to_string(br.port);
+  auto client = node_client(dir, "client", {"watch", url, "marc/estimation/state,marc/monitor/fault_vector"});
+  {
+    marc::test::Child sup({bin("marc"), "launch", "agents", "--domain", d, "--log-dir", (dir / "logs").string()},
+                          (dir / "launch.out").string());
+    ASSERT_EQ(sup.wait(200s), 0) << slurp(dir / "launch.out");
+  }
+  ASSERT_NE(slurp(dir / "launch.out").find("reached"), std::string::npos) << slurp(dir / "launch.out");
+  ASSERT_EQ(client->wait(60s), 0) << slurp(dir / "client.err");
+  rec.signal(SIGINT);
+  ASSERT_EQ(rec.wait(30s), 0) << slurp(dir / "rec.err");
+  br.child->signal(SIGINT);
+  ASSERT_EQ(br.child->wait(30s), 0) << slurp(dir / "bridge.err");
+
+  const auto got = nlohmann::json::parse(slurp(dir / "client.json"));
+  const auto stats = nlohmann::json::parse(slurp(dir / "bridge.json"));
+  EXPECT_EQ(got["serverInfo"]["supportedEncodings"], nlohmann::json::array({"cdr"}));
+  EXPECT_EQ(got["serverInfo"]["capabilities"], nlohmann::json::array()) << "no clientPublish without --allow-publish";
+  // Each channel's schema is its type's own IDL, not the whole of idl/.
+  bool estimate_advertised = false;
+  for (const auto& c : got["channels"]) {
+    if (c["topic"] == "marc/estimation/state") {
+      estimate_advertised = true;
+      EXPECT_EQ(c["schemaName"], "marc::estimation::StateEstimate");
+      EXPECT_EQ(c["schemaEncoding"], "omgidl");
+      EXPECT_LT(c["schemaBytes"].get<int>(), 4096);
+    }
+  }
+  EXPECT_TRUE(estimate_advertised) << got["channels"].dump();
+
+  // The recording of the same run: topic -> step -> bytes (the last sample of a step).
+  std::map<std::string, std::map<std::uint64_t, std::string>> recorded;
+  std::map<std::string, std::map<std::uint64_t, nlohmann::json>> recorded_json;
+  marc::record::McapReader r((dir / "run.mcap").string());
+  r.for_each_message([&](const marc::record::MessageView& m) {
+    if (!m.channel || !m.schema) return true;
+    const std::string& t = m.channel->topic;
+    if (t != "marc/estimation/state" && t != "marc/monitor/fault_vector") return true;
+    const auto* type = marc::types::find_type(m.schema->name);
+    if (!type) return true;
+    void* s = type->create();
+    if (type->deserialize(reinterpret_cast<const std::uint8_t*>(m.data.data()), m.data.size(), s)) {
+      const auto j = type->to_json(s);
+      const auto step = j["stamp"]["step"].get<std::uint64_t>();
+      recorded[t][step] = to_hex(std::vector<std::byte>(m.data.begin(), m.data.end()));
+      recorded_json[t][step] = j;
+    }
+    type->destroy(s);
+    return true;
+  });
+  ASSERT_GT(recorded["marc/estimation/state"].size(), 1000u);
+
+  std::map<std::string, std::size_t> live, same;
+  std::vector<double> latency_ms;
+  std::uint64_t first_ns = 0, last_ns = 0;
+  for (const auto& m : got["messages"]) {
+    const std::string t = m["topic"];
+    const auto step = std::stoull(m["step"].get<std::string>());
+    ++live[t];
+    const auto it = recorded[t].find(step);
+    ASSERT_NE(it, recorded[t].end()) << t << " step " << step << " came live but is not in the recording";
+    same[t] += it->second == m["hex"].get<std::string>();
+    // Decoded by the registry's library as our own decoder reads the recorded bytes.
+    const auto& mine = recorded_json[t][step];
+    if (t == "marc/estimation/state") {
+      EXPECT_EQ(m["value"]["x"].get<double>(), mine["x"].get<double>()) << "step " << step;
+      EXPECT_EQ(m["value"]["theta"].get<double>(), mine["theta"].get<double>()) << "step " << step;
+    } else {
+      EXPECT_EQ(m["value"]["window"].get<std::uint32_t>(), mine["window"].get<std::uint32_t>());
+      EXPECT_EQ(m["value"]["status"], mine["status"]) << "step " << step;
+    }
+    const std::uint64_t recv = std::stoull(m["receive_ns"].get<std::string>());
+    const std::uint64_t arrive = std::stoull(m["arrive_ns"].get<std::string>());
+    latency_ms.push_back((static_cast<double>(arrive) - static_cast<double>(recv)) / 1e6);
+    first_ns = first_ns ? std::min(first_ns, arrive) : arrive;
+    last_ns = std::max(last_ns, arrive);
+  }
+  for (const std::string t : {"marc/estimation/state", "marc/monitor/fault_vector"}) {
+    EXPECT_GT(live[t], 0u) << t;
+    EXPECT_EQ(same[t], live[t]) << t << ": bytes that differ from the recording's";
+    // From the first live step on, the client missed nothing the recorder got.
+    std::uint64_t first_live = UINT64_MAX;
+    for (const auto& m : got["messages"]) {
+      if (m["topic"] == t) first_live = std::min<std::uint64_t>(first_live, std::stoull(m["step"].get<std::string>()));
+    }
+    std::size_t expected = 0;
+    for (const auto& [step, bytes] : recorded[t]) expected += step >= first_live;
+    EXPECT_GE(live[t], expected) << t << ": " << live[t] << " live of " << expected << " recorded from step "
+                                 << first_live;
+  }
+  EXPECT_GT(got["greedyMessages"].get<int>(), 0) << "the client that subscribed to everything got nothing";
+  EXPECT_GE(stats["connections"].get<int>(), 2);
+  EXPECT_EQ(stats["protocol_errors"].get<int>(), 0);
+  const double secs = static_cast<double>(last_ns - first_ns) / 1e9;
+  std::printf(
+      "[bridge] %zu messages to the watching client in %.2f s (%.0f/s), latency reception->client median "
+      "%.3f ms, p99 %.3f ms; bridge: %llu frames, %llu bytes, %llu dropped for slow clients\n",
+      got["messages"].size(), secs, secs > 0 ? static_cast<double>(got["messages"].size()) / secs : 0.0,
+      median(latency_ms), quantile(latency_ms, 0.99), stats["messages_sent"].get<unsigned long long>(),
+      stats["bytes_sent"].get<unsigned long long>(), stats["dropped_slow"].get<unsigned long long>());
+}
+
+TEST(Bridge, AClientPublishesAGoalOnlyWithAllowPublishAndWhatDoesNotValidateIsRefused) {
+  if (!marc::test::have_node()) GTEST_SKIP() << "node is not installed";
+  const std::string ready = marc::test::prepare_node_tools(MARC_NODE_SRC, MARC_NODE_WORK, {"bridge_client.mjs"});
+  ASSERT_TRUE(ready.empty()) << ready;
+  const fs::path dir = fs::temp_directory_path() / ("marc_bridge_pub_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  const fs::path schema = dir / "goal.idl";
+  std::ofstream(schema) << marc::types::find_type("marc::mission::Goal")->schema_idl;
+  const marc::test::DomainLease domain = marc::test::lease_domain();
+  const std::string d = std::to_string(domain.id());
+  const auto statuses = [](const nlohmann::json& out) {
+    std::string all;
+    for (const auto& s : out["statuses"]) all += s["message"].get<std::string>() + "\n";
+    return all;
+  };
+
+  {  // without --allow-publish: no clientPublish, the advertise refused
+    Bridge br = start_bridge(dir, "closed", domain.id(), {});
+    ASSERT_GT(br.port, 0);
+    auto c =
+        node_client(dir, "closed_client", {"publish", "ws://127.0.0.1:" + std::to_string(br.port), schema.string()});
+    ASSERT_EQ(c->wait(60s), 0) << slurp(dir / "closed_client.err");
+    br.child->signal(SIGINT);
+    ASSERT_EQ(br.child->wait(30s), 0) << slurp(dir / "closed.err");
+    const auto out = nlohmann::json::parse(slurp(dir / "closed_client.json"));
+    EXPECT_EQ(out["serverInfo"]["capabilities"], nlohmann::json::array());
+    EXPECT_NE(statuses(out).find("publishing is off (start marc bridge with --allow-publish)"), std::string::npos)
+        << statuses(out);
+    const auto st = nlohmann::json::parse(slurp(dir / "closed.json"));
+    EXPECT_EQ(st["published"].get<int>(), 0);
+  }
+
+  // With it: the goal reaches a reader on the domain; NaN, an unadvertised channel and a topic
+  // that is not an operator topic are refused, each with its reason.
+  marc::test::Child echo({bin("marc"), "topic", "echo", "marc/mission/goal", "--json", "--count", "1", "--timeout",
+                          "60", "--dds", "cyclonedds", "--domain", d},
+                         (dir / "echo.out").string(), (dir / "echo.err").string());
+  Bridge br = start_bridge(dir, "open", domain.id(), {"--allow-publish"});
+  ASSERT_GT(br.port, 0);
+  auto c = node_client(dir, "open_client", {"publish", "ws://127.0.0.1:" + std::to_string(br.port), schema.string()});
+  ASSERT_EQ(c->wait(60s), 0) << slurp(dir / "open_client.err");
+  EXPECT_EQ(echo.wait(30s), 0) << slurp(dir / "echo.err");
+  br.child->signal(SIGINT);
+  ASSERT_EQ(br.child->wait(30s), 0) << slurp(dir / "open.err");
+  const auto out = nlohmann::json::parse(slurp(dir / "open_client.json"));
+  EXPECT_EQ(out["serverInfo"]["capabilities"], nlohmann::json::array({"clientPublish"}));
+  const auto echoed = nlohmann::json::parse(slurp(dir / "echo.out"));
+  EXPECT_EQ(echoed["x"].get<double>(), 12.5) << echoed.dump();
+  EXPECT_EQ(echoed["y"].get<double>(), -3.25);
+  EXPECT_EQ(echoed["id"].get<int>(), 7);
+  const std::string all = statuses(out);
+  EXPECT_NE(all.find("marc/mission/goal: refused:"), std::string::npos) << all;
+  EXPECT_NE(all.find("not advertised"), std::string::npos) << all;
+  EXPECT_NE(all.find("advertise marc/control/wheel_command: not a topic a client may publish on"), std::string::npos)
+      << all;
+  const auto st = nlohmann::json::parse(slurp(dir / "open.json"));
+  EXPECT_EQ(st["published"].get<int>(), 10);
+  EXPECT_EQ(st["publish_invalid"].get<int>(), 1);
+  EXPECT_EQ(st["publish_refused"].get<int>(), 3);  // the wheel command's advertise, NaN, the unadvertised channel
+}
+
+}  // namespace
