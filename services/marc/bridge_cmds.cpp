@@ -21,7 +21,8 @@ using Clock = std::chrono::steady_clock;
 struct BridgeArgs {
   std::string address = "127.0.0.1";
   int port = 8765;
-  bool allow_publish = false;
+  bool allow_publish = false, foxglove = false;
+  std::vector<double> origin;
   std::string topics, exclude, json;
   double duration_s = 0, stats_every_s = 0;
 };
@@ -51,6 +52,15 @@ int cmd_bridge(BusOptions& o, const BridgeArgs& a) {
   bo.server.port = static_cast<std::uint16_t>(a.port);
   bo.server.allow_publish = a.allow_publish;
   bo.server.name = "marc bridge";
+  bo.foxglove = a.foxglove;
+  if (!a.origin.empty()) {
+    if (a.origin.size() != 2 || !(a.origin[0] >= -90 && a.origin[0] <= 90) ||
+        !(a.origin[1] >= -180 && a.origin[1] <= 180)) {
+      throw bus::ConfigError("--origin: give LAT,LON in degrees (-90..90, -180..180), e.g. --origin 53.381,-1.486");
+    }
+    bo.origin_lat = a.origin[0];
+    bo.origin_lon = a.origin[1];
+  }
   bo.say = [](const std::string& line) { std::fprintf(stderr, "marc bridge: %s\n", line.c_str()); };
 
   service::StopSignal::install();  // before the participant: DDS threads inherit the mask
@@ -84,6 +94,7 @@ int cmd_bridge(BusOptions& o, const BridgeArgs& a) {
                             {"port", b.port()},
                             {"channels", s.channels},
                             {"messages", s.messages},
+                            {"derived", s.derived},
                             {"connections", s.server.connections},
                             {"messages_sent", s.server.messages_sent},
                             {"bytes_sent", s.server.bytes_sent},
@@ -113,6 +124,12 @@ void add_bridge_commands(CLI::App& app, BusOptions& opts, int& exit_code) {
   br->add_flag("--allow-publish", ba->allow_publish,
                "let clients publish on marc/mission/goal and marc/agents/command (decoded and validated; the "
                "operator role)");
+  br->add_flag("--foxglove", ba->foxglove,
+               "also serve /foxglove/pose, /foxglove/tf, /foxglove/path and /foxglove/gps in Foxglove's well-known "
+               "schemas (JSON), for the 3D and Map panels");
+  br->add_option("--origin", ba->origin, "LAT,LON in degrees of the ENU origin for /foxglove/gps (default 0,0)")
+      ->delimiter(',')
+      ->expected(2);
   br->add_option("--topics", ba->topics, "serve only topics matching this regex (searched)");
   br->add_option("--exclude", ba->exclude, "do not serve topics matching this regex");
   br->add_option("--duration", ba->duration_s, "stop after S seconds (0: on SIGINT/SIGTERM)")

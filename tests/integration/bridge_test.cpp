@@ -96,10 +96,13 @@ TEST(Bridge, AFoxgloveClientWatchesACase2RunLiveWithTheRecordedBytesBesideAClien
                         (dir / "rec.out").string(), (dir / "rec.err").string());
   ASSERT_FALSE(marc::test::wait_for_match((dir / "rec.err").string(), "marc record: domain", 20s).empty())
       << slurp(dir / "rec.err");
-  Bridge br = start_bridge(dir, "bridge", domain.id(), {});
+  Bridge br = start_bridge(dir, "bridge", domain.id(), {"--foxglove"});
   ASSERT_GT(br.port, 0);
   const std::string url = "ws://127.0.0.1:" + std::to_string(br.port);
-  auto client = node_client(dir, "client", {"watch", url, "marc/estimation/state,marc/monitor/fault_vector"});
+  auto client = node_client(dir, "client",
+                            {"watch", url,
+                             "marc/estimation/state,marc/monitor/fault_vector,/foxglove/pose,/foxglove/tf,/"
+                             "foxglove/path,/foxglove/gps"});
   {
     marc::test::Child sup({bin("marc"), "launch", "agents", "--domain", d, "--log-dir", (dir / "logs").string()},
                           (dir / "launch.out").string());
@@ -153,8 +156,55 @@ TEST(Bridge, AFoxgloveClientWatchesACase2RunLiveWithTheRecordedBytesBesideAClien
   std::map<std::string, std::size_t> live, same;
   std::vector<double> latency_ms;
   std::uint64_t first_ns = 0, last_ns = 0;
+  // --foxglove: each message conforms to @foxglove/schemas' definition; the pose is the
+  // estimate received at the same time; the path grows; the GPS fix is near the origin (0, 0).
+  std::map<std::string, double> estimate_x_at;  // receive_ns -> x
+  std::size_t estimates = 0;
+  for (const auto& m : got["messages"]) {
+    if (m["topic"] != "marc/estimation/state") continue;
+    ++estimates;
+    estimate_x_at[m["receive_ns"].get<std::string>()] = m["value"]["x"];
+  }
+  std::size_t poses_matched = 0, longest_path = 0;
   for (const auto& m : got["messages"]) {
     const std::string t = m["topic"];
+    if (t.rfind("/foxglove/", 0) != 0) continue;
+    ++live[t];
+    EXPECT_EQ(m["schemaErrors"], nlohmann::json::array()) << t;
+    if (t == "/foxglove/pose") {
+      const auto it = estimate_x_at.find(m["receive_ns"].get<std::string>());
+      if (it != estimate_x_at.end()) poses_matched += m["value"]["pose"]["position"]["x"].get<double>() == it->second;
+    } else if (t == "/foxglove/path") {
+      longest_path = std::max(longest_path, m["value"]["poses"].size());
+    } else if (t == "/foxglove/gps") {
+      EXPECT_LT(std::abs(m["value"]["latitude"].get<double>()), 0.01);
+      EXPECT_LT(std::abs(m["value"]["longitude"].get<double>()), 0.01);
+    }
+  }
+  // The client subscribes to each channel as it is advertised, the derived ones a few estimates
+  // after the estimate's: from the first pose on, every estimate has its pose and transform.
+  std::uint64_t first_pose = UINT64_MAX, first_tf = UINT64_MAX;
+  for (const auto& m : got["messages"]) {
+    const auto at = std::stoull(m["receive_ns"].get<std::string>());
+    if (m["topic"] == "/foxglove/pose") first_pose = std::min<std::uint64_t>(first_pose, at);
+    if (m["topic"] == "/foxglove/tf") first_tf = std::min<std::uint64_t>(first_tf, at);
+  }
+  std::size_t since_pose = 0, since_tf = 0;
+  for (const auto& m : got["messages"]) {
+    if (m["topic"] != "marc/estimation/state") continue;
+    const auto at = std::stoull(m["receive_ns"].get<std::string>());
+    since_pose += at >= first_pose;
+    since_tf += at >= first_tf;
+  }
+  EXPECT_EQ(live["/foxglove/pose"], since_pose);
+  EXPECT_EQ(live["/foxglove/tf"], since_tf);
+  EXPECT_GT(live["/foxglove/pose"], estimates * 9 / 10) << "of " << estimates << " estimates";
+  EXPECT_EQ(poses_matched, live["/foxglove/pose"]);
+  EXPECT_GT(live["/foxglove/gps"], 0u);
+  EXPECT_GT(longest_path, 100u) << "the path of a ~100 m run at a pose per 5 cm";
+  for (const auto& m : got["messages"]) {
+    const std::string t = m["topic"];
+    if (t.rfind("/foxglove/", 0) == 0) continue;
     const auto step = std::stoull(m["step"].get<std::string>());
     ++live[t];
     const auto it = recorded[t].find(step);

@@ -24,6 +24,7 @@ inline std::string prepare_node_tools(const std::string& src, const std::string&
   // A node_modules of an older package.json lacks what a newer one added: the lock file decides.
   const bool current = fs::exists(work + "/node_modules/.package-lock.json") &&
                        fs::exists(work + "/node_modules/@foxglove/ws-protocol") &&
+                       fs::exists(work + "/node_modules/@foxglove/schemas") &&
                        fs::exists(work + "/node_modules/@foxglove/omgidl-serialization");
   if (current) return {};
   const std::string npm = "cd '" + work + "' && npm ci --no-audit --no-fund --ignore-scripts > npm.log 2>&1";

@@ -9,7 +9,7 @@ if(MARC_BUILD_LIBS)
     list(APPEND _areas record)
   endif()
   if(MARC_BUILD_DDS)
-    list(APPEND _areas launch service)  # wrap both the plain libraries and the bus
+    list(APPEND _areas launch service bridge)  # wrap both the plain libraries and the bus
   endif()
 endif()
 foreach(area ${_areas})

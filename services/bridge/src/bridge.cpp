@@ -4,6 +4,7 @@
 #include <string>
 #include <vector>
 
+#include "marc/bridge/well_known.hpp"
 #include "marc/bus/topics.hpp"
 #include "marc/record/recorder.hpp"
 
@@ -69,8 +70,43 @@ struct Bridge::Impl {
   std::atomic<std::uint64_t> undecodable{0}, invalid{0};
   std::unique_ptr<FoxgloveServer> server;
   std::unique_ptr<record::Recorder> recorder;
-  std::uint64_t messages = 0;
+  std::uint64_t messages = 0, derived = 0;
   std::size_t channels = 0;
+  // --foxglove: the raw channels they are made from, and where their own ids start.
+  static constexpr std::uint32_t kDerivedBase = 0x10000;  // above every MCAP channel id (uint16)
+  WellKnown well_known{opt.origin_lat, opt.origin_lon};
+  std::uint16_t estimate_ch = 0, gps_ch = 0;
+  bool derived_advertised = false;
+  estimation::StateEstimate estimate;
+  sensors::GpsSample gps;
+
+  void advertise_derived() {
+    if (derived_advertised) return;
+    derived_advertised = true;
+    const auto& wk = WellKnown::channels();
+    for (std::size_t i = 0; i < wk.size(); ++i) {
+      server->advertise(Channel{kDerivedBase + static_cast<std::uint32_t>(i), wk[i].topic, "json", wk[i].schema_name,
+                                wk[i].schema, "jsonschema"});
+    }
+  }
+  void send_derived(const std::vector<Derived>& d, std::uint64_t log_ns) {
+    for (const auto& x : d) {
+      ++derived;
+      server->send(kDerivedBase + static_cast<std::uint32_t>(x.channel), log_ns,
+                   reinterpret_cast<const std::uint8_t*>(x.json.data()), x.json.size());
+    }
+  }
+  void derive(std::uint16_t ch, std::uint64_t log_ns, const std::vector<std::uint8_t>& cdr) {
+    if (ch == estimate_ch) {
+      if (types::entry_of<estimation::StateEstimate>().deserialize(cdr.data(), cdr.size(), &estimate)) {
+        send_derived(well_known.on_estimate(estimate, log_ns), log_ns);
+      }
+    } else if (ch == gps_ch) {
+      if (types::entry_of<sensors::GpsSample>().deserialize(cdr.data(), cdr.size(), &gps)) {
+        send_derived(well_known.on_gps(gps, log_ns), log_ns);
+      }
+    }
+  }
   bool finished = false;
   BridgeSummary summary;
 };
@@ -92,10 +128,15 @@ Bridge::Bridge(bus::Participant& part, BridgeOptions options, bus::Waker* waker)
   ro.tap.on_channel = [&m](const record::TapChannel& c) {
     ++m.channels;
     m.server->advertise(Channel{c.id, c.topic, "cdr", c.type, c.schema, "omgidl"});
+    if (!m.opt.foxglove) return;
+    if (c.topic == topics::kEstimate.name) m.estimate_ch = c.id;
+    if (c.topic == topics::kGps.name) m.gps_ch = c.id;
+    if (m.estimate_ch || m.gps_ch) m.advertise_derived();
   };
   ro.tap.on_message = [&m](std::uint16_t ch, std::uint64_t log_ns, const std::vector<std::uint8_t>& cdr) {
     ++m.messages;
     m.server->send(ch, log_ns, cdr.data(), cdr.size());
+    if (m.opt.foxglove) m.derive(ch, log_ns, cdr);
   };
   m.recorder = std::make_unique<record::Recorder>(part, std::move(ro), waker);
 }
@@ -122,6 +163,7 @@ BridgeSummary Bridge::finish() {
   m.server->stop();
   m.summary.server = m.server->stats();
   m.summary.messages = m.messages;
+  m.summary.derived = m.derived;
   m.summary.channels = m.channels;
   m.summary.publish_undecodable = m.undecodable.load();
   m.summary.publish_invalid = m.invalid.load();

@@ -287,6 +287,9 @@ FoxgloveServer::FoxgloveServer(ServerOptions options, OnPublish on_publish) : im
   s.ws.init_asio();
   s.ws.set_reuse_addr(true);
   s.ws.set_pong_timeout(static_cast<long>(s.opt.pong_timeout_ms));
+  // A client's messages are JSON orders and small samples: 1 MiB is far above any of them and
+  // bounds what one client can make the server buffer (websocketpp's default is 32 MiB).
+  s.ws.set_max_message_size(1u << 20);
   s.ws.set_validate_handler([&s](Hdl h) {
     auto con = s.ws.get_con_from_hdl(h);
     const auto& protos = con->get_requested_subprotocols();
@@ -308,8 +311,8 @@ FoxgloveServer::FoxgloveServer(ServerOptions options, OnPublish on_publish) : im
       ++s.st.timed_out;
     }
     websocketpp::lib::error_code ec;
-    s.ws.get_con_from_hdl(h, ec);
-    if (!ec) s.ws.get_con_from_hdl(h)->terminate(ec);
+    const auto con = s.ws.get_con_from_hdl(h, ec);
+    if (!ec && con) con->terminate(ec);
   });
   try {
     s.ws.listen(asio::ip::tcp::endpoint(asio::ip::make_address(s.opt.address), s.opt.port));

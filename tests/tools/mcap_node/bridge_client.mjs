@@ -8,11 +8,17 @@
 //     vanishes after 1 s without a close (its TCP connection destroyed). Ends 4 s after the last
 //     message (at least one), or after 240 s. Output: { serverInfo, channels, messages: [{ topic,
 //     receive_ns (the bridge's reception), arrive_ns (here, wall clock), step, hex, value }], statuses }.
+//     A channel of a well-known schema (json + jsonschema, `marc bridge --foxglove`) is decoded as
+//     JSON and checked against @foxglove/schemas' definition: { topic, ..., value, schemaErrors }.
+//   node bridge_client.mjs measure URL TOPIC[,TOPIC...]|*
+//     the same without the second connection; * subscribes to every channel (scripts/bench bridge).
 //   node bridge_client.mjs publish URL SCHEMA_FILE
 //     advertises marc/mission/goal (schema marc::mission::Goal, cdr) and sends a valid goal, then a
 //     goal with x = NaN, then a frame on a channel it never advertised; also advertises
 //     marc/control/wheel_command, which the bridge refuses. Output: { serverInfo, statuses, sent }.
 import { readFileSync } from "node:fs";
+import { createRequire } from "node:module";
+import { dirname, join } from "node:path";
 
 import wsProtocol from "@foxglove/ws-protocol"; // CommonJS: no named exports under Node's ESM loader
 import { parseIDL } from "@foxglove/omgidl-parser";
@@ -22,6 +28,33 @@ import WebSocket from "ws";
 import { plain } from "./mcap_common.mjs";
 
 const { FoxgloveClient } = wsProtocol;
+
+// The well-known schemas' own JSON Schema definitions, from the registry's @foxglove/schemas.
+const schemasDir = join(dirname(createRequire(import.meta.url).resolve("@foxglove/schemas/package.json")),
+  "schemas/jsonschema");
+function wellKnown(name) {
+  return JSON.parse(readFileSync(join(schemasDir, `${name.replace(/^foxglove\./, "")}.json`), "utf8"));
+}
+// What a value lacks or has wrong against a JSON Schema (the keywords those files use).
+function conform(schema, value, path, errors) {
+  const t = schema.type;
+  if (schema.enum && !schema.enum.includes(value)) errors.push(`${path}: ${value} not in ${schema.enum}`);
+  if (t === "object") {
+    if (typeof value !== "object" || value === null || Array.isArray(value)) return errors.push(`${path}: not an object`);
+    for (const [k, sub] of Object.entries(schema.properties ?? {})) {
+      if (!(k in value)) errors.push(`${path}.${k}: missing`);
+      else conform(sub, value[k], `${path}.${k}`, errors);
+    }
+    for (const k of Object.keys(value)) if (!(k in (schema.properties ?? {}))) errors.push(`${path}.${k}: not in the schema`);
+  } else if (t === "array") {
+    if (!Array.isArray(value)) return errors.push(`${path}: not an array`);
+    if (schema.minItems !== undefined && value.length < schema.minItems) errors.push(`${path}: under ${schema.minItems} items`);
+    value.forEach((v, i) => conform(schema.items, v, `${path}[${i}]`, errors));
+  } else if (t === "number" && typeof value !== "number") errors.push(`${path}: not a number`);
+  else if (t === "integer" && !Number.isInteger(value)) errors.push(`${path}: not an integer`);
+  else if (t === "string" && typeof value !== "string") errors.push(`${path}: not a string`);
+  return errors;
+}
 
 const [mode, url, arg] = process.argv.slice(2);
 if (!mode || !url) throw new Error("usage: node bridge_client.mjs watch|publish URL ARG");
@@ -33,8 +66,9 @@ function connect() {
 const sleep = (ms) => new Promise((r) => setTimeout(r, ms));
 const hex = (view) => Buffer.from(view.buffer, view.byteOffset, view.byteLength).toString("hex");
 
-async function watch() {
+async function watch(greedyBeside) {
   const want = new Set(arg.split(","));
+  const all = want.has("*");
   const { client } = connect();
   const out = { serverInfo: null, channels: [], messages: [], statuses: [] };
   const readers = new Map(); // subscription id -> { topic, reader }
@@ -48,7 +82,14 @@ async function watch() {
     for (const c of channels) {
       out.channels.push({ id: c.id, topic: c.topic, encoding: c.encoding, schemaName: c.schemaName,
         schemaEncoding: c.schemaEncoding, schemaBytes: c.schema.length });
-      if (!want.has(c.topic)) continue;
+      if (!all && !want.has(c.topic)) continue;
+      if (c.encoding === "json" && c.schemaEncoding === "jsonschema") {
+        // A well-known schema: decoded as JSON, checked against the registry's definition.
+        const definition = wellKnown(c.schemaName);
+        const reader = { readMessage: (data) => JSON.parse(new TextDecoder().decode(data)), definition };
+        readers.set(client.subscribe(c.id), { topic: c.topic, reader });
+        continue;
+      }
       if (c.encoding !== "cdr" || c.schemaEncoding !== "omgidl") throw new Error(`${c.topic}: ${c.encoding}/${c.schemaEncoding}`);
       const reader = new MessageReader(c.schemaName, parseIDL(c.schema));
       readers.set(client.subscribe(c.id), { topic: c.topic, reader });
@@ -59,19 +100,26 @@ async function watch() {
     if (!r) throw new Error(`a message for subscription ${subscriptionId}, which this client never made`);
     const value = r.reader.readMessage(data);
     const arrive = BigInt(Math.round((performance.timeOrigin + performance.now()) * 1000)) * 1000n;
-    out.messages.push({ topic: r.topic, receive_ns: timestamp.toString(), arrive_ns: arrive.toString(),
-      step: value.stamp.step.toString(),
-      hex: hex(data), value: plain(value) });
+    const m = { topic: r.topic, receive_ns: timestamp.toString(), arrive_ns: arrive.toString() };
+    if (r.reader.definition) {
+      m.schemaErrors = conform(r.reader.definition, value, r.topic, []);
+      m.value = value;
+    } else {
+      Object.assign(m, { step: value.stamp.step.toString(), hex: hex(data), value: plain(value) });
+    }
+    out.messages.push(m);
     last = Date.now();
   });
 
   // The greedy client: every channel, then gone without a close.
-  const greedy = connect();
   let greedyMessages = 0;
-  greedy.client.on("advertise", (channels) => channels.forEach((c) => greedy.client.subscribe(c.id)));
-  greedy.client.on("message", () => (greedyMessages += 1));
-  greedy.client.on("error", () => {});
-  setTimeout(() => greedy.ws._socket?.destroy(), 1000);
+  if (greedyBeside) {
+    const greedy = connect();
+    greedy.client.on("advertise", (channels) => channels.forEach((c) => greedy.client.subscribe(c.id)));
+    greedy.client.on("message", () => (greedyMessages += 1));
+    greedy.client.on("error", () => {});
+    setTimeout(() => greedy.ws._socket?.destroy(), 1000);
+  }
 
   const started = Date.now();
   while (Date.now() - started < 240000) {
@@ -112,7 +160,8 @@ async function publish() {
   process.stdout.write(JSON.stringify(out, (k, v) => (typeof v === "bigint" ? v.toString() : v)) + "\n");
 }
 
-if (mode === "watch") await watch();
+if (mode === "watch") await watch(true);
+else if (mode === "measure") await watch(false);
 else if (mode === "publish") await publish();
 else throw new Error(`unknown mode ${mode}`);
 process.exit(0);

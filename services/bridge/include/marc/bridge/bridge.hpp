@@ -30,11 +30,17 @@ struct BridgeOptions {
   std::optional<std::regex> include;            ///< only topics this matches (searched)
   std::optional<std::regex> exclude;            ///< and not those this matches
   std::function<void(const std::string&)> say;  ///< progress lines (a channel made), no newline
+  /// Derived channels in Foxglove's well-known schemas beside the raw topics (WellKnown): the
+  /// pose, the transform and the path from the estimate, a LocationFix from the GPS about
+  /// origin_lat / origin_lon (degrees).
+  bool foxglove = false;
+  double origin_lat = 0.0, origin_lon = 0.0;
 };
 
 struct BridgeSummary {
   ServerStats server;
   std::uint64_t messages = 0;  ///< taken from the domain
+  std::uint64_t derived = 0;   ///< well-known messages made (--foxglove)
   std::size_t channels = 0;
   std::uint64_t publish_undecodable = 0, publish_invalid = 0;  ///< client messages refused, why
 };
