@@ -427,11 +427,17 @@ class Reader {
 
   // Next valid sample; invalid ones are dropped, counted and reported as kInvalidSample, and
   // never touch `out`. Instance-state changes (no data) are returned only when `info` is given.
-  // With a SampleHandler, a take from another thread waits for a delivery in progress.
+  // With a SampleHandler, a take from another thread waits for a delivery in progress, and
+  // hands on a delivery asked for meanwhile (the listener found the mutex taken: deliver()).
   bool take(T& out, SampleInfo* info = nullptr) {
-    std::unique_lock<std::mutex> d(deliver_mutex_, std::defer_lock);
-    if (on_sample_) d.lock();
-    return take_locked(out, info);
+    if (!on_sample_) return take_locked(out, info);
+    bool got;
+    {
+      std::lock_guard<std::mutex> d(deliver_mutex_);
+      got = take_locked(out, info);
+    }
+    if (pending_.load(std::memory_order_acquire)) deliver();
+    return got;
   }
   int matched_count() const { return raw_->matched_count(); }
   QosProfile actual_qos() const { return raw_->actual_qos(); }
