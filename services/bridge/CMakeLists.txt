@@ -16,5 +16,5 @@ target_link_libraries(marc_foxglove_ws PUBLIC Threads::Threads PRIVATE websocket
 add_library(marc_bridge src/bridge.cpp src/well_known.cpp)
 add_library(marc::bridge ALIAS marc_bridge)
 target_include_directories(marc_bridge PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(marc_bridge PUBLIC marc::foxglove_ws marc::bus PRIVATE marc::record_live nlohmann_json::nlohmann_json marc::warnings)
+target_link_libraries(marc_bridge PUBLIC marc::foxglove_ws marc::bus marc::record_live PRIVATE nlohmann_json::nlohmann_json marc::warnings)
 target_compile_features(marc_bridge PUBLIC cxx_std_20)

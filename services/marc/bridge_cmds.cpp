@@ -4,6 +4,9 @@
 #include <cstdio>
 #include <regex>
 #include <string>
+#include <tuple>
+#include <utility>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -53,14 +56,7 @@ int cmd_bridge(BusOptions& o, const BridgeArgs& a) {
   bo.server.allow_publish = a.allow_publish;
   bo.server.name = "marc bridge";
   bo.foxglove = a.foxglove;
-  if (!a.origin.empty()) {
-    if (a.origin.size() != 2 || !(a.origin[0] >= -90 && a.origin[0] <= 90) ||
-        !(a.origin[1] >= -180 && a.origin[1] <= 180)) {
-      throw bus::ConfigError("--origin: give LAT,LON in degrees (-90..90, -180..180), e.g. --origin 53.381,-1.486");
-    }
-    bo.origin_lat = a.origin[0];
-    bo.origin_lon = a.origin[1];
-  }
+  std::tie(bo.origin_lat, bo.origin_lon) = parse_origin(a.origin);
   bo.say = [](const std::string& line) { std::fprintf(stderr, "marc bridge: %s\n", line.c_str()); };
 
   service::StopSignal::install();  // before the participant: DDS threads inherit the mask
@@ -112,6 +108,14 @@ int cmd_bridge(BusOptions& o, const BridgeArgs& a) {
 }
 
 }  // namespace
+
+std::pair<double, double> parse_origin(const std::vector<double>& origin) {
+  if (origin.empty()) return {0.0, 0.0};
+  if (origin.size() != 2 || !(origin[0] >= -90 && origin[0] <= 90) || !(origin[1] >= -180 && origin[1] <= 180)) {
+    throw bus::ConfigError("--origin: give LAT,LON in degrees (-90..90, -180..180), e.g. --origin 53.381,-1.486");
+  }
+  return {origin[0], origin[1]};
+}
 
 void add_bridge_commands(CLI::App& app, BusOptions& opts, int& exit_code) {
   auto ba = std::make_shared<BridgeArgs>();

@@ -7,6 +7,8 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "marc/bus/bus.hpp"
 #include "marc/service/mission.hpp"
@@ -36,6 +38,8 @@ void add_launch_commands(CLI::App& app, int& exit_code);
 void add_record_commands(CLI::App& app, BusOptions& opts, int& exit_code);
 // bridge: the domain live over the Foxglove WebSocket protocol (docs/live-view.md).
 void add_bridge_commands(CLI::App& app, BusOptions& opts, int& exit_code);
+// --origin LAT,LON of `bridge --foxglove` and `record --foxglove`: checked, {0, 0} when not given.
+std::pair<double, double> parse_origin(const std::vector<double>& origin);
 // security init | create | check | grants: the DDS Security keystore (docs/security.md).
 void add_security_commands(CLI::App& app, int& exit_code);
 // Before a secure system starts: its keystore has every identity its processes (on their vendors,

@@ -13,6 +13,7 @@
 #include "cli.hpp"
 #include "marc/base/cli.hpp"
 #include "marc/base/text_file.hpp"
+#include "marc/bridge/well_known.hpp"
 #include "marc/bus/roles.hpp"
 #include "marc/record/info.hpp"
 #include "marc/record/player.hpp"
@@ -47,6 +48,8 @@ struct RecordArgs {
   std::string compression = "zstd";
   std::size_t chunk_size = 1024 * 1024;
   double split_size_mb = 0, split_duration_s = 0, duration_s = 0;
+  bool foxglove = false;
+  std::vector<double> origin;
 };
 
 int cmd_record(BusOptions& o, const RecordArgs& a) {
@@ -67,6 +70,10 @@ int cmd_record(BusOptions& o, const RecordArgs& a) {
   ro.split.max_bytes = static_cast<std::uint64_t>(a.split_size_mb * 1024.0 * 1024.0);
   ro.split.max_duration_ns = static_cast<std::uint64_t>(a.split_duration_s * 1e9);
   ro.command = command_line();
+  if (a.foxglove) {
+    const auto [lat, lon] = parse_origin(a.origin);
+    ro.derived = bridge::recorder_derived(lat, lon);
+  }
   ro.say = [](const std::string& line) { std::fprintf(stderr, "marc record: %s\n", line.c_str()); };
 
   service::StopSignal::install();  // before the participant: DDS threads inherit the mask
@@ -262,6 +269,12 @@ void add_record_commands(CLI::App& app, BusOptions& opts, int& exit_code) {
   rec->add_option("--json", ra->json, "also write the final table (per topic: messages, lost, gaps, missing) to FILE");
   rec->add_option("--duration", ra->duration_s, "stop after S seconds (0: on SIGINT/SIGTERM)")
       ->check(CLI::NonNegativeNumber);
+  rec->add_flag("--foxglove", ra->foxglove,
+                "also record /foxglove/pose, /foxglove/tf, /foxglove/path and /foxglove/gps in Foxglove's "
+                "well-known schemas (JSON), for its 3D and Map panels (docs/live-view.md)");
+  rec->add_option("--origin", ra->origin, "LAT,LON in degrees of the ENU origin for /foxglove/gps (default 0,0)")
+      ->delimiter(',')
+      ->expected(2);
   opts.add_to(*rec);
   rec->callback([&opts, &exit_code, ra] { exit_code = cmd_record(opts, *ra); });
 

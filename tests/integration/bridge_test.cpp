@@ -11,6 +11,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -82,7 +83,8 @@ double quantile(std::vector<double> v, double q) {
 
 TEST(Bridge, AFoxgloveClientWatchesACase2RunLiveWithTheRecordedBytesBesideAClientThatVanishes) {
   if (!marc::test::have_node()) GTEST_SKIP() << "node is not installed";
-  const std::string ready = marc::test::prepare_node_tools(MARC_NODE_SRC, MARC_NODE_WORK, {"bridge_client.mjs"});
+  const std::string ready =
+      marc::test::prepare_node_tools(MARC_NODE_SRC, MARC_NODE_WORK, {"bridge_client.mjs", "check_well_known.mjs"});
   ASSERT_TRUE(ready.empty()) << ready;
   const fs::path dir = fs::temp_directory_path() / ("marc_bridge_" + std::to_string(::getpid()));
   fs::create_directories(dir);
@@ -92,7 +94,7 @@ TEST(Bridge, AFoxgloveClientWatchesACase2RunLiveWithTheRecordedBytesBesideAClien
   const std::string d = std::to_string(domain.id());
 
   marc::test::Child rec({bin("marc"), "record", "--out", (dir / "run.mcap").string(), "--dds", "cyclonedds", "--domain",
-                         d, "--duration", "300"},
+                         d, "--duration", "300", "--foxglove"},
                         (dir / "rec.out").string(), (dir / "rec.err").string());
   ASSERT_FALSE(marc::test::wait_for_match((dir / "rec.err").string(), "marc record: domain", 20s).empty())
       << slurp(dir / "rec.err");
@@ -152,6 +154,29 @@ TEST(Bridge, AFoxgloveClientWatchesACase2RunLiveWithTheRecordedBytesBesideAClien
     return true;
   });
   ASSERT_GT(recorded["marc/estimation/state"].size(), 1000u);
+
+  // marc record --foxglove: the same derived channels in the file, each message checked by Node
+  // against @foxglove/schemas; a pose and a transform per recorded estimate.
+  std::size_t estimates_in_file = 0;
+  marc::record::McapReader(dir / "run.mcap").for_each_message([&](const marc::record::MessageView& m) {
+    estimates_in_file += m.channel && m.channel->topic == "marc/estimation/state";
+    return true;
+  });
+  {
+    const std::string cmd = "cd '" + std::string(MARC_NODE_WORK) + "' && node check_well_known.mjs '" +
+                            (dir / "run.mcap").string() + "' > '" + (dir / "wk.json").string() + "' 2> '" +
+                            (dir / "wk.err").string() + "'";
+    ASSERT_EQ(std::system(cmd.c_str()), 0) << slurp(dir / "wk.err");
+    const auto wk = nlohmann::json::parse(slurp(dir / "wk.json"))["topics"];
+    for (const char* t : {"/foxglove/pose", "/foxglove/tf", "/foxglove/path", "/foxglove/gps"}) {
+      ASSERT_TRUE(wk.contains(t)) << wk.dump();
+      EXPECT_EQ(wk[t]["errors"], nlohmann::json::array()) << t;
+    }
+    EXPECT_EQ(wk["/foxglove/pose"]["count"].get<std::size_t>(), estimates_in_file);
+    EXPECT_EQ(wk["/foxglove/tf"]["count"].get<std::size_t>(), estimates_in_file);
+    EXPECT_GT(wk["/foxglove/path"]["lastPoses"].get<int>(), 100);
+    EXPECT_GT(wk["/foxglove/gps"]["count"].get<int>(), 0);
+  }
 
   std::map<std::string, std::size_t> live, same;
   std::vector<double> latency_ms;

@@ -1,8 +1,11 @@
 #include "marc/bridge/well_known.hpp"
 
 #include <cmath>
+#include <memory>
 
 #include <nlohmann/json.hpp>
+
+#include "marc/bus/topics.hpp"
 
 namespace marc::bridge {
 
@@ -123,6 +126,25 @@ std::vector<Derived> WellKnown::on_gps(const sensors::GpsSample& g, std::uint64_
                       {"position_covariance", cov},
                       {"position_covariance_type", 0}}
                      .dump()}};
+}
+
+record::RecorderDerived recorder_derived(double origin_lat_deg, double origin_lon_deg) {
+  record::RecorderDerived d;
+  const std::string estimate(topics::kEstimate.name), gps(topics::kGps.name);
+  d.sources = {estimate, gps};
+  for (const auto& c : WellKnown::channels())
+    d.channels.push_back({c.topic, c.schema_name, "jsonschema", c.schema, "json"});
+  auto wk = std::make_shared<WellKnown>(origin_lat_deg, origin_lon_deg);
+  d.derive = [wk, estimate](const std::string& topic, const void* sample, std::uint64_t log_ns) {
+    const std::vector<Derived> made =
+        topic == estimate ? wk->on_estimate(*static_cast<const estimation::StateEstimate*>(sample), log_ns)
+                          : wk->on_gps(*static_cast<const sensors::GpsSample*>(sample), log_ns);
+    std::vector<std::pair<std::size_t, std::string>> out;
+    out.reserve(made.size());
+    for (const auto& m : made) out.emplace_back(m.channel, m.json);
+    return out;
+  };
+  return d;
 }
 
 }  // namespace marc::bridge

@@ -17,44 +17,15 @@
 //     goal with x = NaN, then a frame on a channel it never advertised; also advertises
 //     marc/control/wheel_command, which the bridge refuses. Output: { serverInfo, statuses, sent }.
 import { readFileSync } from "node:fs";
-import { createRequire } from "node:module";
-import { dirname, join } from "node:path";
 
 import wsProtocol from "@foxglove/ws-protocol"; // CommonJS: no named exports under Node's ESM loader
 import { parseIDL } from "@foxglove/omgidl-parser";
 import { MessageReader, MessageWriter } from "@foxglove/omgidl-serialization";
 import WebSocket from "ws";
 
-import { plain } from "./mcap_common.mjs";
+import { conform, plain, wellKnown } from "./mcap_common.mjs";
 
 const { FoxgloveClient } = wsProtocol;
-
-// The well-known schemas' own JSON Schema definitions, from the registry's @foxglove/schemas.
-const schemasDir = join(dirname(createRequire(import.meta.url).resolve("@foxglove/schemas/package.json")),
-  "schemas/jsonschema");
-function wellKnown(name) {
-  return JSON.parse(readFileSync(join(schemasDir, `${name.replace(/^foxglove\./, "")}.json`), "utf8"));
-}
-// What a value lacks or has wrong against a JSON Schema (the keywords those files use).
-function conform(schema, value, path, errors) {
-  const t = schema.type;
-  if (schema.enum && !schema.enum.includes(value)) errors.push(`${path}: ${value} not in ${schema.enum}`);
-  if (t === "object") {
-    if (typeof value !== "object" || value === null || Array.isArray(value)) return errors.push(`${path}: not an object`);
-    for (const [k, sub] of Object.entries(schema.properties ?? {})) {
-      if (!(k in value)) errors.push(`${path}.${k}: missing`);
-      else conform(sub, value[k], `${path}.${k}`, errors);
-    }
-    for (const k of Object.keys(value)) if (!(k in (schema.properties ?? {}))) errors.push(`${path}.${k}: not in the schema`);
-  } else if (t === "array") {
-    if (!Array.isArray(value)) return errors.push(`${path}: not an array`);
-    if (schema.minItems !== undefined && value.length < schema.minItems) errors.push(`${path}: under ${schema.minItems} items`);
-    value.forEach((v, i) => conform(schema.items, v, `${path}[${i}]`, errors));
-  } else if (t === "number" && typeof value !== "number") errors.push(`${path}: not a number`);
-  else if (t === "integer" && !Number.isInteger(value)) errors.push(`${path}: not an integer`);
-  else if (t === "string" && typeof value !== "string") errors.push(`${path}: not a string`);
-  return errors;
-}
 
 const [mode, url, arg] = process.argv.slice(2);
 if (!mode || !url) throw new Error("usage: node bridge_client.mjs watch|publish URL ARG");

@@ -2,6 +2,7 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cstring>
 #include <map>
@@ -107,14 +108,15 @@ class Sink {
       single_.open(out, w);
     }
   }
-  std::uint16_t add_schema(const std::string& name, const std::string& data) {
+  std::uint16_t add_schema(const std::string& name, const std::string& data, const std::string& encoding = "omgidl") {
     if (none_) return ++schemas_;
-    return split_on_ ? split_->add_schema(name, "omgidl", data) : single_.add_schema(name, "omgidl", data);
+    return split_on_ ? split_->add_schema(name, encoding, data) : single_.add_schema(name, encoding, data);
   }
-  std::uint16_t add_channel(std::uint16_t schema, const std::string& topic, StringMap md) {
+  std::uint16_t add_channel(std::uint16_t schema, const std::string& topic, StringMap md,
+                            const std::string& encoding = "cdr") {
     if (none_) return ++channels_;
-    return split_on_ ? split_->add_channel(schema, topic, "cdr", std::move(md))
-                     : single_.add_channel(schema, topic, "cdr", std::move(md));
+    return split_on_ ? split_->add_channel(schema, topic, encoding, std::move(md))
+                     : single_.add_channel(schema, topic, encoding, std::move(md));
   }
   void write(std::uint16_t ch, std::uint32_t seq, std::uint64_t log, std::uint64_t pub,
              const std::vector<std::uint8_t>& data) {
@@ -182,6 +184,10 @@ struct Recorder::Impl {
   std::map<std::string, std::uint16_t> schemas;
   std::set<std::string> unknown_types;
   std::vector<std::uint8_t> buf;
+  // RecorderOptions::derived: their channels (made once, with the first source's) and sequences.
+  std::vector<std::uint16_t> derived_channels;
+  std::vector<std::uint32_t> derived_sequence;
+  std::vector<std::uint8_t> derived_buf;
   Clock::time_point last_discovery{};
   bool finished = false;
 
@@ -343,6 +349,17 @@ struct Recorder::Impl {
           {"layout_hash", layout_hash_text(type->layout_hash)},
       };
       r->channel = sink.add_channel(s->second, e.topic, md);
+      const auto& dv = opt.derived;
+      if (dv.derive && derived_channels.empty() &&
+          std::find(dv.sources.begin(), dv.sources.end(), e.topic) != dv.sources.end()) {
+        for (const auto& c : dv.channels) {
+          const std::uint16_t sid = sink.add_schema(c.schema_name, c.schema, c.schema_encoding);
+          derived_channels.push_back(
+              sink.add_channel(sid, c.topic, StringMap{{"derived", "true"}}, c.message_encoding));
+          say("recording " + c.topic + " (" + c.schema_name + ", " + c.message_encoding + ", derived)");
+        }
+        derived_sequence.assign(derived_channels.size(), 0);
+      }
       if (opt.tap.on_channel) opt.tap.on_channel({r->channel, e.topic, tname, std::string(type->schema_idl), md});
       say("recording " + e.topic + " (" + tname + ", " + rel_name(r->qos.reliability) + ", " +
           dur_name(r->qos.durability) + ", writers: " + join(r->vendors) +
@@ -364,6 +381,15 @@ struct Recorder::Impl {
       const auto pub = info.source_timestamp_ns > 0 ? info.source_timestamp_ns : log;
       sink.write(r.channel, ++r.sequence, static_cast<std::uint64_t>(log), static_cast<std::uint64_t>(pub), buf);
       if (opt.tap.on_message) opt.tap.on_message(r.channel, static_cast<std::uint64_t>(log), buf);
+      if (!derived_channels.empty() &&
+          std::find(opt.derived.sources.begin(), opt.derived.sources.end(), r.topic) != opt.derived.sources.end()) {
+        for (const auto& [k, payload] : opt.derived.derive(r.topic, r.sample, static_cast<std::uint64_t>(log))) {
+          if (k >= derived_channels.size()) continue;
+          derived_buf.assign(payload.begin(), payload.end());
+          sink.write(derived_channels[k], ++derived_sequence[k], static_cast<std::uint64_t>(log),
+                     static_cast<std::uint64_t>(log), derived_buf);
+        }
+      }
       // The first message of a channel: what is recorded now flows (a writer matched, not only
       // discovered), the moment a script waits for before it starts a lockstep mission.
       if (++r.count == 1) say("first message of " + r.topic);

@@ -18,6 +18,7 @@
 #include <string>
 #include <vector>
 
+#include "marc/record/recorder.hpp"
 #include "marc/types/types.hpp"
 
 namespace marc::bridge {
@@ -50,5 +51,9 @@ class WellKnown {
   std::vector<Pose2> path_;
   std::uint64_t estimates_ = 0;
 };
+
+/// The same channels for `marc record --foxglove`: the recorder writes them beside the topics
+/// they come from (RecorderOptions::derived), JSON with their JSON Schemas.
+record::RecorderDerived recorder_derived(double origin_lat_deg, double origin_lon_deg);
 
 }  // namespace marc::bridge

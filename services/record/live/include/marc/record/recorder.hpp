@@ -45,6 +45,22 @@ struct RecorderTap {
   std::function<void(std::uint16_t channel, std::uint64_t log_ns, const std::vector<std::uint8_t>& cdr)> on_message;
 };
 
+/// Channels derived from recorded topics and written beside them (`marc record --foxglove`: the
+/// pose, path and GPS fix in Foxglove's well-known schemas). The recorder knows nothing of what
+/// they mean: `channels` are made in the file when the first topic in `sources` gets its
+/// channel, and `derive` is called with every message of a source topic (its decoded sample, its
+/// reception time) and returns what to write: (index into `channels`, payload).
+struct DerivedChannelSpec {
+  std::string topic, schema_name, schema_encoding, schema, message_encoding;
+};
+struct RecorderDerived {
+  std::vector<std::string> sources;
+  std::vector<DerivedChannelSpec> channels;
+  std::function<std::vector<std::pair<std::size_t, std::string>>(const std::string& topic, const void* sample,
+                                                                 std::uint64_t log_ns)>
+      derive;
+};
+
 struct RecorderOptions {
   std::string out = "marc.mcap";      ///< the file (with splitting: the parts' base name); empty: no file
   std::optional<std::regex> include;  ///< record only topics this matches (searched)
@@ -56,7 +72,8 @@ struct RecorderOptions {
   /// stderr): a channel made, its first message, an unknown type, incompatible QoS. Called from
   /// poll() / finish(), and for incompatible QoS from the vendor's listener thread.
   std::function<void(const std::string&)> say;
-  RecorderTap tap;  ///< optional: channels and messages to a live consumer beside (or instead of) the file
+  RecorderTap tap;          ///< optional: channels and messages to a live consumer beside (or instead of) the file
+  RecorderDerived derived;  ///< optional: channels made from recorded topics, in the file too
 };
 
 struct RecordedTopic {
