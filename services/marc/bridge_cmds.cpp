@@ -27,7 +27,8 @@ struct BridgeArgs {
   bool allow_publish = false, foxglove = false;
   std::vector<double> origin;
   std::string topics, exclude, json;
-  double duration_s = 0, stats_every_s = 0;
+  double duration_s = 0, stats_every_s = 0, max_client_buffer_mb = 8;
+  int client_socket_buffer_kb = 256;
 };
 
 void print_stats(const char* what, const bridge::ServerStats& s, std::uint64_t messages) {
@@ -54,6 +55,8 @@ int cmd_bridge(BusOptions& o, const BridgeArgs& a) {
   bo.server.address = a.address;
   bo.server.port = static_cast<std::uint16_t>(a.port);
   bo.server.allow_publish = a.allow_publish;
+  bo.server.max_buffered = static_cast<std::size_t>(a.max_client_buffer_mb * 1024.0 * 1024.0);
+  bo.server.socket_send_buffer = a.client_socket_buffer_kb * 1024;
   bo.server.name = "marc bridge";
   bo.foxglove = a.foxglove;
   std::tie(bo.origin_lat, bo.origin_lon) = parse_origin(a.origin);
@@ -134,6 +137,14 @@ void add_bridge_commands(CLI::App& app, BusOptions& opts, int& exit_code) {
   br->add_option("--origin", ba->origin, "LAT,LON in degrees of the ENU origin for /foxglove/gps (default 0,0)")
       ->delimiter(',')
       ->expected(2);
+  br->add_option("--max-client-buffer", ba->max_client_buffer_mb,
+                 "MB of frames queued for one client before its messages are dropped (a client that cannot keep up)")
+      ->check(CLI::Range(0.01, 1024.0))
+      ->capture_default_str();
+  br->add_option("--client-socket-buffer", ba->client_socket_buffer_kb,
+                 "KiB of each client socket's send buffer (SO_SNDBUF; 0: the kernel's autotuning)")
+      ->check(CLI::Range(0, 65536))
+      ->capture_default_str();
   br->add_option("--topics", ba->topics, "serve only topics matching this regex (searched)");
   br->add_option("--exclude", ba->exclude, "do not serve topics matching this regex");
   br->add_option("--duration", ba->duration_s, "stop after S seconds (0: on SIGINT/SIGTERM)")

@@ -336,4 +336,61 @@ TEST(Bridge, AClientPublishesAGoalOnlyWithAllowPublishAndWhatDoesNotValidateIsRe
   EXPECT_EQ(st["publish_refused"].get<int>(), 3);  // the wheel command's advertise, NaN, the unadvertised channel
 }
 
+// Clients that misbehave while a realtime mission streams: malformed messages are answered and
+// counted, the connection kept; a client that never answers pings is dropped at the pong
+// timeout (6 s after a ping, pings every 2 s); one that stops reading is dropped by the same
+// timeout (a blocked client answers no ping), frames beyond its buffer dropped meanwhile (here
+// 0.01 MB with a 16 KiB socket send buffer and --foxglove for more bytes). The mission is not
+// disturbed.
+TEST(Bridge, MalformedSilentAndStalledClientsAreCountedAndDroppedAndDoNotDisturbTheMission) {
+  if (!marc::test::have_node()) GTEST_SKIP() << "node is not installed";
+  const std::string ready = marc::test::prepare_node_tools(MARC_NODE_SRC, MARC_NODE_WORK, {"bridge_client.mjs"});
+  ASSERT_TRUE(ready.empty()) << ready;
+  const fs::path dir = fs::temp_directory_path() / ("marc_bridge_abuse_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  const marc::test::DomainLease domain = marc::test::lease_domain();
+  const std::string d = std::to_string(domain.id());
+  Bridge br = start_bridge(dir, "abused", domain.id(),
+                           {"--max-client-buffer", "0.01", "--client-socket-buffer", "16", "--foxglove"});
+  ASSERT_GT(br.port, 0);
+  // A realtime mission (100 Hz, ~22 s): the clients connect once it streams, so that the
+  // stalled one has every channel in its first advertise and reads nothing after it.
+  marc::test::Child sup({bin("marc"), "launch", "fbl-realtime", "--domain", d, "--log-dir", (dir / "logs").string()},
+                        (dir / "launch.out").string());
+  ASSERT_FALSE(
+      marc::test::wait_for_match((dir / "abused.err").string(), "first message of marc/estimation/state", 30s).empty())
+      << slurp(dir / "abused.err");
+  const std::string url = "ws://127.0.0.1:" + std::to_string(br.port);
+  auto stalled = node_client(dir, "stalled_client", {"stall", url, "10"});
+  auto c = node_client(dir, "abuse_client", {"abuse", url, "14"});
+  ASSERT_EQ(stalled->wait(60s), 0) << slurp(dir / "stalled_client.err");
+  ASSERT_EQ(c->wait(60s), 0) << slurp(dir / "abuse_client.err");
+  EXPECT_EQ(sup.wait(150s), 0) << slurp(dir / "launch.out");
+  br.child->signal(SIGINT);
+  ASSERT_EQ(br.child->wait(30s), 0) << slurp(dir / "abused.err");
+  EXPECT_NE(slurp(dir / "launch.out").find("reached"), std::string::npos) << slurp(dir / "launch.out");
+  const auto out = nlohmann::json::parse(slurp(dir / "abuse_client.json"));
+  const auto st = nlohmann::json::parse(slurp(dir / "abused.json"));
+  ASSERT_EQ(out["malformed"].size(), 4u) << out.dump();
+  EXPECT_NE(out["malformed"][0].get<std::string>().find("not JSON"), std::string::npos) << out.dump();
+  EXPECT_NE(out["malformed"][1].get<std::string>().find("op 'nope' is not supported"), std::string::npos);
+  EXPECT_NE(out["malformed"][2].get<std::string>().find("no channel 99999"), std::string::npos);
+  EXPECT_NE(out["malformed"][3].get<std::string>().find("binary opcode 5"), std::string::npos);
+  EXPECT_TRUE(out["badStillOpen"].get<bool>());
+  EXPECT_EQ(st["protocol_errors"].get<int>(), 4);
+  // Dropped between 6 s (the pong timeout) and 6 + 2 s (a ping period) + slack.
+  EXPECT_GE(out["silentClosedAfterMs"].get<int>(), 5500) << out.dump();
+  EXPECT_LE(out["silentClosedAfterMs"].get<int>(), 11000) << out.dump();
+  EXPECT_GE(st["timed_out"].get<int>(), 2);  // the silent client and the stalled one
+  EXPECT_GT(nlohmann::json::parse(slurp(dir / "stalled_client.json"))["subscribed"].get<int>(), 5);
+  // Not asserted: frames dropped for it. On loopback the kernel takes 1-2 MB into the stalled
+  // client's receive buffer before websocketpp's queue grows, and the pong timeout drops the
+  // client soon after: 0-18 frames dropped in 9 runs (docs/live-view.md). Its bytes are bounded
+  // either way: it is gone within 11 s.
+  std::printf(
+      "[bridge] a stalled client: %lld frames dropped, %lld sent in all; the silent client dropped after "
+      "%d ms\n",
+      st["dropped_slow"].get<long long>(), st["messages_sent"].get<long long>(), out["silentClosedAfterMs"].get<int>());
+}
+
 }  // namespace

@@ -259,14 +259,19 @@ struct FoxgloveServer::Impl {
     }
   }
 
-  // Every ping_period: a ping to each client; one whose last ping is unanswered at the pong
-  // timeout is closed by websocketpp's pong timeout handler below.
+  // Every ping_period: a ping to each client that answered its last one. websocketpp's ping()
+  // cancels the pong timer of the ping before it, so a client is not pinged again while a ping
+  // is unanswered: its timer runs out and the pong timeout handler below drops it.
   void ping_all() {
     std::vector<Hdl> hs;
     {
       std::lock_guard<std::mutex> lk(m);
       if (stopped) return;
-      for (const auto& [h, c] : clients) hs.push_back(h);
+      for (auto& [h, c] : clients) {
+        if (c.pong_pending) continue;
+        c.pong_pending = true;
+        hs.push_back(h);
+      }
     }
     for (const auto& h : hs) {
       websocketpp::lib::error_code ec;
@@ -301,10 +306,22 @@ FoxgloveServer::FoxgloveServer(ServerOptions options, OnPublish on_publish) : im
     con->select_subprotocol(kSubprotocol);
     return true;
   });
+  // Each frame goes out at once (no Nagle: a 100 Hz stream of small frames waited for the
+  // peer's delayed ACK otherwise), and the kernel's share of a slow client's backlog is bounded.
+  s.ws.set_socket_init_handler([&s](Hdl, asio::ip::tcp::socket& sock) {
+    asio::error_code ec;
+    sock.set_option(asio::ip::tcp::no_delay(true), ec);
+    if (s.opt.socket_send_buffer > 0)
+      sock.set_option(asio::socket_base::send_buffer_size(s.opt.socket_send_buffer), ec);
+  });
   s.ws.set_open_handler([&s](Hdl h) { s.on_open(h); });
   s.ws.set_close_handler([&s](Hdl h) { s.on_close(h); });
   s.ws.set_fail_handler([&s](Hdl h) { s.on_close(h); });
   s.ws.set_message_handler([&s](Hdl h, WsServer::message_ptr msg) { s.on_message(h, msg); });
+  s.ws.set_pong_handler([&s](Hdl h, std::string) {
+    std::lock_guard<std::mutex> lk(s.m);
+    if (const auto it = s.clients.find(h); it != s.clients.end()) it->second.pong_pending = false;
+  });
   s.ws.set_pong_timeout_handler([&s](Hdl h, std::string) {
     {
       std::lock_guard<std::mutex> lk(s.m);

@@ -12,6 +12,11 @@
 //     JSON and checked against @foxglove/schemas' definition: { topic, ..., value, schemaErrors }.
 //   node bridge_client.mjs measure URL TOPIC[,TOPIC...]|*
 //     the same without the second connection; * subscribes to every channel (scripts/bench bridge).
+//   node bridge_client.mjs abuse URL SECONDS
+//     one client sends malformed messages, one never answers pings; after SECONDS prints
+//     { malformed: [status messages], silentClosedAfterMs, badStillOpen }.
+//   node bridge_client.mjs stall URL SECONDS
+//     subscribes to every channel of its first advertise, then reads nothing for SECONDS.
 //   node bridge_client.mjs publish URL SCHEMA_FILE
 //     advertises marc/mission/goal (schema marc::mission::Goal, cdr) and sends a valid goal, then a
 //     goal with x = NaN, then a frame on a channel it never advertised; also advertises
@@ -131,7 +136,57 @@ async function publish() {
   process.stdout.write(JSON.stringify(out, (k, v) => (typeof v === "bigint" ? v.toString() : v)) + "\n");
 }
 
+// Two clients that misbehave, each in its own way; prints what happened to each.
+async function abuse() {
+  const out = { malformed: [], silentClosedAfterMs: -1 };
+  // 1. Malformed messages: each must come back as a status error, the connection kept.
+  const bad = new WebSocket(url, [FoxgloveClient.SUPPORTED_SUBPROTOCOL]);
+  bad.on("message", (data, isBinary) => {
+    if (isBinary) return;
+    const m = JSON.parse(data.toString());
+    if (m.op === "status") out.malformed.push(m.message);
+  });
+  await new Promise((r) => bad.on("open", r));
+  bad.send("not json at all");
+  bad.send(JSON.stringify({ op: "nope" }));
+  bad.send(JSON.stringify({ op: "subscribe", subscriptions: [{ id: 1, channelId: 99999 }] }));
+  bad.send(Buffer.from([5]));
+  // 2. A client that never answers pings (no close, its TCP connection stays open).
+  const silent = new WebSocket(url, [FoxgloveClient.SUPPORTED_SUBPROTOCOL], { autoPong: false });
+  const opened = Date.now();
+  silent.on("close", () => (out.silentClosedAfterMs = Date.now() - opened));
+  silent.on("error", () => {});
+  const started = Date.now();
+  while (Date.now() - started < Number(arg) * 1000) await sleep(100);
+  out.badStillOpen = bad.readyState === WebSocket.OPEN;
+  bad.close();
+  process.stdout.write(JSON.stringify(out) + "\n");
+}
+
+// A client that subscribes to every channel of its first advertise and then reads nothing:
+// its event loop blocked for SECONDS (pausing the socket is not enough: ws resumes it).
+async function stall() {
+  const { client } = connect();
+  let subscribed = 0;
+  client.on("error", () => {});
+  await new Promise((resolve) =>
+    client.on("advertise", (channels) => {
+      channels.forEach((c) => client.subscribe(c.id));
+      subscribed += channels.length;
+      resolve();
+    }),
+  );
+  await sleep(200); // the subscriptions go out
+  const until = Date.now() + Number(arg) * 1000;
+  while (Date.now() < until) {
+    // busy: nothing is read from the socket
+  }
+  process.stdout.write(JSON.stringify({ subscribed }) + "\n");
+}
+
 if (mode === "watch") await watch(true);
+else if (mode === "stall") await stall();
+else if (mode === "abuse") await abuse();
 else if (mode === "measure") await watch(false);
 else if (mode === "publish") await publish();
 else throw new Error(`unknown mode ${mode}`);

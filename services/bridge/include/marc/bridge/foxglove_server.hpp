@@ -34,8 +34,12 @@ struct ServerOptions {
   bool allow_publish = false;            ///< clientPublish: clients may advertise and send
   std::vector<std::string> publishable;  ///< the topics a client may publish on (when allowed)
   std::size_t max_buffered = 8u << 20;   ///< bytes queued for one client before its messages are dropped
-  int ping_period_ms = 2000;             ///< a ping to every client this often
-  int pong_timeout_ms = 6000;            ///< no pong in this long: the client is dropped
+  /// SO_SNDBUF of each client's socket (0: the kernel's autotuning, up to net.ipv4.tcp_wmem's
+  /// 4 MiB here). Bounded, a client that cannot keep up fills it and the queue above soon, so
+  /// it loses frames instead of getting them seconds late.
+  int socket_send_buffer = 256 * 1024;
+  int ping_period_ms = 2000;   ///< a ping to every client this often
+  int pong_timeout_ms = 6000;  ///< no pong in this long: the client is dropped
 };
 
 struct Channel {
