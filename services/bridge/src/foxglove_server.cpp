@@ -79,16 +79,16 @@ struct FoxgloveServer::Impl {
   std::string session =
       std::to_string(::getpid()) + "-" + std::to_string(std::chrono::system_clock::now().time_since_epoch().count());
 
-  void text(Hdl h, const json& j) {
+  void text(const Hdl& h, const json& j) {
     websocketpp::lib::error_code ec;
     ws.send(h, j.dump(), websocketpp::frame::opcode::text, ec);  // a failed send: the close handler follows
   }
   // level: 0 info, 1 warning, 2 error (the protocol's Status message)
-  void status(Hdl h, int level, const std::string& message) {
+  void status(const Hdl& h, int level, const std::string& message) {
     text(h, json{{"op", "status"}, {"level", level}, {"message", message}});
   }
 
-  void on_open(Hdl h) {
+  void on_open(const Hdl& h) {
     json chans = json::array();
     {
       std::lock_guard<std::mutex> lk(m);
@@ -107,7 +107,7 @@ struct FoxgloveServer::Impl {
     if (!chans.empty()) text(h, json{{"op", "advertise"}, {"channels", chans}});
   }
 
-  void on_close(Hdl h) {
+  void on_close(const Hdl& h) {
     std::lock_guard<std::mutex> lk(m);
     const auto it = clients.find(h);
     if (it == clients.end()) return;
@@ -116,7 +116,7 @@ struct FoxgloveServer::Impl {
   }
 
   // A protocol error: counted, told to the client, the connection kept.
-  void refuse(Hdl h, const std::string& why) {
+  void refuse(const Hdl& h, const std::string& why) {
     {
       std::lock_guard<std::mutex> lk(m);
       ++st.protocol_errors;
@@ -124,7 +124,7 @@ struct FoxgloveServer::Impl {
     status(h, 2, why);
   }
 
-  void on_text(Hdl h, const std::string& payload) {
+  void on_text(const Hdl& h, const std::string& payload) {
     json j;
     try {
       j = json::parse(payload);
@@ -154,7 +154,7 @@ struct FoxgloveServer::Impl {
     }
   }
 
-  void subscribe(Hdl h, const json& subs) {
+  void subscribe(const Hdl& h, const json& subs) {
     std::vector<std::string> errors;
     {
       std::lock_guard<std::mutex> lk(m);
@@ -177,14 +177,14 @@ struct FoxgloveServer::Impl {
     for (const auto& e : errors) status(h, 2, e);
   }
 
-  void unsubscribe(Hdl h, const json& ids) {
+  void unsubscribe(const Hdl& h, const json& ids) {
     std::lock_guard<std::mutex> lk(m);
     auto it = clients.find(h);
     if (it == clients.end()) return;
     for (const auto& i : ids) st.subscriptions -= it->second.subs.erase(i.get<std::uint32_t>());
   }
 
-  void client_advertise(Hdl h, const json& chans) {
+  void client_advertise(const Hdl& h, const json& chans) {
     std::vector<std::string> errors;
     {
       std::lock_guard<std::mutex> lk(m);
@@ -209,14 +209,14 @@ struct FoxgloveServer::Impl {
     for (const auto& e : errors) status(h, 2, e);
   }
 
-  void client_unadvertise(Hdl h, const json& ids) {
+  void client_unadvertise(const Hdl& h, const json& ids) {
     std::lock_guard<std::mutex> lk(m);
     auto it = clients.find(h);
     if (it == clients.end()) return;
     for (const auto& i : ids) it->second.published.erase(i.get<std::uint32_t>());
   }
 
-  void on_binary(Hdl h, const std::string& payload) {
+  void on_binary(const Hdl& h, const std::string& payload) {
     const auto* p = reinterpret_cast<const std::uint8_t*>(payload.data());
     if (payload.size() < 5 || p[0] != kClientMessageData) {
       refuse(h, payload.empty() ? "an empty binary message"
@@ -251,7 +251,7 @@ struct FoxgloveServer::Impl {
     if (!why.empty()) status(h, 2, cc.topic + ": " + why);
   }
 
-  void on_message(Hdl h, WsServer::message_ptr msg) {
+  void on_message(const Hdl& h, const WsServer::message_ptr& msg) {
     if (msg->get_opcode() == websocketpp::frame::opcode::text) {
       on_text(h, msg->get_payload());
     } else {
@@ -295,7 +295,7 @@ FoxgloveServer::FoxgloveServer(ServerOptions options, OnPublish on_publish) : im
   // A client's messages are JSON orders and small samples: 1 MiB is far above any of them and
   // bounds what one client can make the server buffer (websocketpp's default is 32 MiB).
   s.ws.set_max_message_size(1u << 20);
-  s.ws.set_validate_handler([&s](Hdl h) {
+  s.ws.set_validate_handler([&s](const Hdl& h) {
     auto con = s.ws.get_con_from_hdl(h);
     const auto& protos = con->get_requested_subprotocols();
     if (std::find(protos.begin(), protos.end(), kSubprotocol) == protos.end()) {
@@ -308,21 +308,21 @@ FoxgloveServer::FoxgloveServer(ServerOptions options, OnPublish on_publish) : im
   });
   // Each frame goes out at once (no Nagle: a 100 Hz stream of small frames waited for the
   // peer's delayed ACK otherwise), and the kernel's share of a slow client's backlog is bounded.
-  s.ws.set_socket_init_handler([&s](Hdl, asio::ip::tcp::socket& sock) {
+  s.ws.set_socket_init_handler([&s](const Hdl&, asio::ip::tcp::socket& sock) {
     asio::error_code ec;
     sock.set_option(asio::ip::tcp::no_delay(true), ec);
     if (s.opt.socket_send_buffer > 0)
       sock.set_option(asio::socket_base::send_buffer_size(s.opt.socket_send_buffer), ec);
   });
-  s.ws.set_open_handler([&s](Hdl h) { s.on_open(h); });
-  s.ws.set_close_handler([&s](Hdl h) { s.on_close(h); });
-  s.ws.set_fail_handler([&s](Hdl h) { s.on_close(h); });
-  s.ws.set_message_handler([&s](Hdl h, WsServer::message_ptr msg) { s.on_message(h, msg); });
-  s.ws.set_pong_handler([&s](Hdl h, std::string) {
+  s.ws.set_open_handler([&s](const Hdl& h) { s.on_open(h); });
+  s.ws.set_close_handler([&s](const Hdl& h) { s.on_close(h); });
+  s.ws.set_fail_handler([&s](const Hdl& h) { s.on_close(h); });
+  s.ws.set_message_handler([&s](const Hdl& h, const WsServer::message_ptr& msg) { s.on_message(h, msg); });
+  s.ws.set_pong_handler([&s](const Hdl& h, const std::string&) {
     std::lock_guard<std::mutex> lk(s.m);
     if (const auto it = s.clients.find(h); it != s.clients.end()) it->second.pong_pending = false;
   });
-  s.ws.set_pong_timeout_handler([&s](Hdl h, std::string) {
+  s.ws.set_pong_timeout_handler([&s](const Hdl& h, const std::string&) {
     {
       std::lock_guard<std::mutex> lk(s.m);
       ++s.st.timed_out;
