@@ -46,12 +46,8 @@ void print_stats(const char* what, const bridge::ServerStats& s, std::uint64_t m
 
 int cmd_bridge(BusOptions& o, const BridgeArgs& a) {
   bridge::BridgeOptions bo;
-  try {
-    if (!a.topics.empty()) bo.include.emplace(a.topics, std::regex::ECMAScript);
-    if (!a.exclude.empty()) bo.exclude.emplace(a.exclude, std::regex::ECMAScript);
-  } catch (const std::regex_error& e) {
-    throw bus::ConfigError(std::string("--topics / --exclude: not a regular expression: ") + e.what());
-  }
+  bo.include = topic_regex(a.topics, "--topics");
+  bo.exclude = topic_regex(a.exclude, "--exclude");
   bo.server.address = a.address;
   bo.server.port = static_cast<std::uint16_t>(a.port);
   bo.server.allow_publish = a.allow_publish;
@@ -112,6 +108,25 @@ int cmd_bridge(BusOptions& o, const BridgeArgs& a) {
 
 }  // namespace
 
+std::optional<std::regex> topic_regex(const std::string& re, const char* option) {
+  if (re.empty()) return std::nullopt;
+  try {
+    return std::regex(re, std::regex::ECMAScript);
+  } catch (const std::regex_error& e) {
+    throw bus::ConfigError(std::string(option) + " '" + re + "': not a regular expression: " + e.what());
+  }
+}
+
+void add_foxglove_options(CLI::App& cmd, const char* verb, bool& foxglove, std::vector<double>& origin) {
+  cmd.add_flag("--foxglove", foxglove,
+               std::string("also ") + verb +
+                   " /foxglove/pose, /foxglove/tf, /foxglove/path and /foxglove/gps in Foxglove's well-known schemas "
+                   "(JSON), for its 3D and Map panels (docs/live-view.md)");
+  cmd.add_option("--origin", origin, "LAT,LON in degrees of the ENU origin for /foxglove/gps (default 0,0)")
+      ->delimiter(',')
+      ->expected(2);
+}
+
 std::pair<double, double> parse_origin(const std::vector<double>& origin) {
   if (origin.empty()) return {0.0, 0.0};
   if (origin.size() != 2 || !(origin[0] >= -90 && origin[0] <= 90) || !(origin[1] >= -180 && origin[1] <= 180)) {
@@ -131,12 +146,7 @@ void add_bridge_commands(CLI::App& app, BusOptions& opts, int& exit_code) {
   br->add_flag("--allow-publish", ba->allow_publish,
                "let clients publish on marc/mission/goal and marc/agents/command (decoded and validated; the "
                "operator role)");
-  br->add_flag("--foxglove", ba->foxglove,
-               "also serve /foxglove/pose, /foxglove/tf, /foxglove/path and /foxglove/gps in Foxglove's well-known "
-               "schemas (JSON), for the 3D and Map panels");
-  br->add_option("--origin", ba->origin, "LAT,LON in degrees of the ENU origin for /foxglove/gps (default 0,0)")
-      ->delimiter(',')
-      ->expected(2);
+  add_foxglove_options(*br, "serve", ba->foxglove, ba->origin);
   br->add_option("--max-client-buffer", ba->max_client_buffer_mb,
                  "MB of frames queued for one client before its messages are dropped (a client that cannot keep up)")
       ->check(CLI::Range(0.01, 1024.0))

@@ -6,6 +6,7 @@
 
 #include <memory>
 #include <optional>
+#include <regex>
 #include <string>
 #include <utility>
 #include <vector>
@@ -38,6 +39,11 @@ void add_launch_commands(CLI::App& app, int& exit_code);
 void add_record_commands(CLI::App& app, BusOptions& opts, int& exit_code);
 // bridge: the domain live over the Foxglove WebSocket protocol (docs/live-view.md).
 void add_bridge_commands(CLI::App& app, BusOptions& opts, int& exit_code);
+// A --topics / --exclude regular expression (ECMAScript, searched): none when empty; a
+// ConfigError naming `option` when it does not compile.
+std::optional<std::regex> topic_regex(const std::string& re, const char* option);
+// --foxglove and --origin LAT,LON of `bridge` and `record` (`verb`: "serve" | "record").
+void add_foxglove_options(CLI::App& cmd, const char* verb, bool& foxglove, std::vector<double>& origin);
 // --origin LAT,LON of `bridge --foxglove` and `record --foxglove`: checked, {0, 0} when not given.
 std::pair<double, double> parse_origin(const std::vector<double>& origin);
 // security init | create | check | grants: the DDS Security keystore (docs/security.md).

@@ -58,12 +58,8 @@ int cmd_record(BusOptions& o, const RecordArgs& a) {
     throw bus::ConfigError("--compression '" + a.compression + "': not one of zstd | lz4 | none");
   }
   record::RecorderOptions ro;
-  try {
-    if (!a.topics.empty()) ro.include.emplace(a.topics, std::regex::ECMAScript);
-    if (!a.exclude.empty()) ro.exclude.emplace(a.exclude, std::regex::ECMAScript);
-  } catch (const std::regex_error& e) {
-    throw bus::ConfigError(std::string("--topics / --exclude: not a regular expression: ") + e.what());
-  }
+  ro.include = topic_regex(a.topics, "--topics");
+  ro.exclude = topic_regex(a.exclude, "--exclude");
   ro.out = a.out;
   ro.writer.compression = *compression;
   ro.writer.chunk_size = a.chunk_size;
@@ -202,11 +198,7 @@ struct PlayArgs {
 
 int cmd_play(BusOptions& o, const PlayArgs& a) {
   record::PlayerOptions po;
-  try {
-    if (!a.topics.empty()) po.include.emplace(a.topics, std::regex::ECMAScript);
-  } catch (const std::regex_error& e) {
-    throw bus::ConfigError(std::string("--topics: not a regular expression: ") + e.what());
-  }
+  po.include = topic_regex(a.topics, "--topics");
   po.file = a.file;
   po.rate = a.rate;
   po.start_s = a.start_s;
@@ -269,12 +261,7 @@ void add_record_commands(CLI::App& app, BusOptions& opts, int& exit_code) {
   rec->add_option("--json", ra->json, "also write the final table (per topic: messages, lost, gaps, missing) to FILE");
   rec->add_option("--duration", ra->duration_s, "stop after S seconds (0: on SIGINT/SIGTERM)")
       ->check(CLI::NonNegativeNumber);
-  rec->add_flag("--foxglove", ra->foxglove,
-                "also record /foxglove/pose, /foxglove/tf, /foxglove/path and /foxglove/gps in Foxglove's "
-                "well-known schemas (JSON), for its 3D and Map panels (docs/live-view.md)");
-  rec->add_option("--origin", ra->origin, "LAT,LON in degrees of the ENU origin for /foxglove/gps (default 0,0)")
-      ->delimiter(',')
-      ->expected(2);
+  add_foxglove_options(*rec, "record", ra->foxglove, ra->origin);
   opts.add_to(*rec);
   rec->callback([&opts, &exit_code, ra] { exit_code = cmd_record(opts, *ra); });
 

@@ -183,22 +183,32 @@ TEST(Bridge, AFoxgloveClientWatchesACase2RunLiveWithTheRecordedBytesBesideAClien
   std::uint64_t first_ns = 0, last_ns = 0;
   // --foxglove: each message conforms to @foxglove/schemas' definition; the pose is the
   // estimate received at the same time; the path grows; the GPS fix is near the origin (0, 0).
+  // The client subscribes to each channel as it is advertised (the derived ones with the first
+  // of the estimate and the GPS): from the latest of the three first messages on, every estimate
+  // has its pose and its transform, and every pose is its estimate.
+  const auto at = [](const nlohmann::json& m) { return std::stoull(m["receive_ns"].get<std::string>()); };
+  std::map<std::string, std::uint64_t> first;  // topic -> its first message's receive_ns
+  for (const auto& m : got["messages"]) first.try_emplace(m["topic"].get<std::string>(), at(m));
+  const std::uint64_t from = std::max({first["marc/estimation/state"], first["/foxglove/pose"], first["/foxglove/tf"]});
   std::map<std::string, double> estimate_x_at;  // receive_ns -> x
-  std::size_t estimates = 0;
+  std::size_t estimates = 0, estimates_from = 0, poses_from = 0, tfs_from = 0, poses_matched = 0, longest_path = 0;
   for (const auto& m : got["messages"]) {
     if (m["topic"] != "marc/estimation/state") continue;
     ++estimates;
+    estimates_from += at(m) >= from;
     estimate_x_at[m["receive_ns"].get<std::string>()] = m["value"]["x"];
   }
-  std::size_t poses_matched = 0, longest_path = 0;
   for (const auto& m : got["messages"]) {
     const std::string t = m["topic"];
     if (t.rfind("/foxglove/", 0) != 0) continue;
     ++live[t];
     EXPECT_EQ(m["schemaErrors"], nlohmann::json::array()) << t;
-    if (t == "/foxglove/pose") {
+    if (t == "/foxglove/pose" && at(m) >= from) {
+      ++poses_from;
       const auto it = estimate_x_at.find(m["receive_ns"].get<std::string>());
       if (it != estimate_x_at.end()) poses_matched += m["value"]["pose"]["position"]["x"].get<double>() == it->second;
+    } else if (t == "/foxglove/tf") {
+      tfs_from += at(m) >= from;
     } else if (t == "/foxglove/path") {
       longest_path = std::max(longest_path, m["value"]["poses"].size());
     } else if (t == "/foxglove/gps") {
@@ -206,25 +216,10 @@ TEST(Bridge, AFoxgloveClientWatchesACase2RunLiveWithTheRecordedBytesBesideAClien
       EXPECT_LT(std::abs(m["value"]["longitude"].get<double>()), 0.01);
     }
   }
-  // The client subscribes to each channel as it is advertised, the derived ones a few estimates
-  // after the estimate's: from the first pose on, every estimate has its pose and transform.
-  std::uint64_t first_pose = UINT64_MAX, first_tf = UINT64_MAX;
-  for (const auto& m : got["messages"]) {
-    const auto at = std::stoull(m["receive_ns"].get<std::string>());
-    if (m["topic"] == "/foxglove/pose") first_pose = std::min<std::uint64_t>(first_pose, at);
-    if (m["topic"] == "/foxglove/tf") first_tf = std::min<std::uint64_t>(first_tf, at);
-  }
-  std::size_t since_pose = 0, since_tf = 0;
-  for (const auto& m : got["messages"]) {
-    if (m["topic"] != "marc/estimation/state") continue;
-    const auto at = std::stoull(m["receive_ns"].get<std::string>());
-    since_pose += at >= first_pose;
-    since_tf += at >= first_tf;
-  }
-  EXPECT_EQ(live["/foxglove/pose"], since_pose);
-  EXPECT_EQ(live["/foxglove/tf"], since_tf);
-  EXPECT_GT(live["/foxglove/pose"], estimates * 9 / 10) << "of " << estimates << " estimates";
-  EXPECT_EQ(poses_matched, live["/foxglove/pose"]);
+  EXPECT_EQ(poses_from, estimates_from);
+  EXPECT_EQ(tfs_from, estimates_from);
+  EXPECT_EQ(poses_matched, poses_from);
+  EXPECT_GT(estimates_from, estimates * 9 / 10) << "of " << estimates << " estimates";
   EXPECT_GT(live["/foxglove/gps"], 0u);
   EXPECT_GT(longest_path, 100u) << "the path of a ~100 m run at a pose per 5 cm";
   for (const auto& m : got["messages"]) {

@@ -72,41 +72,7 @@ struct Bridge::Impl {
   std::unique_ptr<record::Recorder> recorder;
   std::uint64_t messages = 0, derived = 0;
   std::size_t channels = 0;
-  // --foxglove: the raw channels they are made from, and where their own ids start.
-  static constexpr std::uint32_t kDerivedBase = 0x10000;  // above every MCAP channel id (uint16)
-  WellKnown well_known{opt.origin_lat, opt.origin_lon};
-  std::uint16_t estimate_ch = 0, gps_ch = 0;
-  bool derived_advertised = false;
-  estimation::StateEstimate estimate;
-  sensors::GpsSample gps;
-
-  void advertise_derived() {
-    if (derived_advertised) return;
-    derived_advertised = true;
-    const auto& wk = WellKnown::channels();
-    for (std::size_t i = 0; i < wk.size(); ++i) {
-      server->advertise(Channel{kDerivedBase + static_cast<std::uint32_t>(i), wk[i].topic, "json", wk[i].schema_name,
-                                wk[i].schema, "jsonschema"});
-    }
-  }
-  void send_derived(const std::vector<Derived>& d, std::uint64_t log_ns) {
-    for (const auto& x : d) {
-      ++derived;
-      server->send(kDerivedBase + static_cast<std::uint32_t>(x.channel), log_ns,
-                   reinterpret_cast<const std::uint8_t*>(x.json.data()), x.json.size());
-    }
-  }
-  void derive(std::uint16_t ch, std::uint64_t log_ns, const std::vector<std::uint8_t>& cdr) {
-    if (ch == estimate_ch) {
-      if (types::entry_of<estimation::StateEstimate>().deserialize(cdr.data(), cdr.size(), &estimate)) {
-        send_derived(well_known.on_estimate(estimate, log_ns), log_ns);
-      }
-    } else if (ch == gps_ch) {
-      if (types::entry_of<sensors::GpsSample>().deserialize(cdr.data(), cdr.size(), &gps)) {
-        send_derived(well_known.on_gps(gps, log_ns), log_ns);
-      }
-    }
-  }
+  std::vector<bool> is_derived;  // by channel id: one of --foxglove's (counted apart)
   bool finished = false;
   BridgeSummary summary;
 };
@@ -125,18 +91,18 @@ Bridge::Bridge(bus::Participant& part, BridgeOptions options, bus::Waker* waker)
   ro.include = m.opt.include;
   ro.exclude = m.opt.exclude;
   ro.say = m.opt.say;
+  // --foxglove: the recorder derives the well-known channels from the samples it decodes, and
+  // hands them on through the tap like the topics (no file: its sink writes nothing).
+  if (m.opt.foxglove) ro.derived = recorder_derived(m.opt.origin_lat, m.opt.origin_lon);
   ro.tap.on_channel = [&m](const record::TapChannel& c) {
-    ++m.channels;
-    m.server->advertise(Channel{c.id, c.topic, "cdr", c.type, c.schema, "omgidl"});
-    if (!m.opt.foxglove) return;
-    if (c.topic == topics::kEstimate.name) m.estimate_ch = c.id;
-    if (c.topic == topics::kGps.name) m.gps_ch = c.id;
-    if (m.estimate_ch || m.gps_ch) m.advertise_derived();
+    m.channels += !c.derived;
+    if (m.is_derived.size() <= c.id) m.is_derived.resize(c.id + 1u, false);
+    m.is_derived[c.id] = c.derived;
+    m.server->advertise(Channel{c.id, c.topic, c.encoding, c.type, c.schema, c.schema_encoding});
   };
-  ro.tap.on_message = [&m](std::uint16_t ch, std::uint64_t log_ns, const std::vector<std::uint8_t>& cdr) {
-    ++m.messages;
-    m.server->send(ch, log_ns, cdr.data(), cdr.size());
-    if (m.opt.foxglove) m.derive(ch, log_ns, cdr);
+  ro.tap.on_message = [&m](std::uint16_t ch, std::uint64_t log_ns, const std::vector<std::uint8_t>& bytes) {
+    ++(ch < m.is_derived.size() && m.is_derived[ch] ? m.derived : m.messages);
+    m.server->send(ch, log_ns, bytes.data(), bytes.size());
   };
   m.recorder = std::make_unique<record::Recorder>(part, std::move(ro), waker);
 }

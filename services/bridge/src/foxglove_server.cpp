@@ -56,7 +56,6 @@ struct ClientChannel {
 };
 
 struct Client {
-  Hdl hdl;
   std::map<std::uint32_t, std::uint32_t> subs;       // subscription id -> channel id
   std::map<std::uint32_t, ClientChannel> published;  // the client's channels
   bool pong_pending = false;
@@ -92,7 +91,7 @@ struct FoxgloveServer::Impl {
     json chans = json::array();
     {
       std::lock_guard<std::mutex> lk(m);
-      clients[h].hdl = h;
+      clients.try_emplace(h);
       ++st.connections;
       for (const auto& [id, c] : channels) chans.push_back(channel_json(c));
     }
@@ -335,8 +334,8 @@ FoxgloveServer::FoxgloveServer(ServerOptions options, OnPublish on_publish) : im
     s.ws.listen(asio::ip::tcp::endpoint(asio::ip::make_address(s.opt.address), s.opt.port));
     s.ws.start_accept();
   } catch (const std::exception& e) {
-    throw std::runtime_error("marc bridge: cannot listen on " + s.opt.address + ":" + std::to_string(s.opt.port) +
-                             " (" + e.what() + "): choose another --port or --address");
+    throw std::runtime_error("cannot listen on " + s.opt.address + ":" + std::to_string(s.opt.port) + " (" + e.what() +
+                             "): choose another --port or --address");
   }
   websocketpp::lib::error_code ec;
   s.port = s.ws.get_local_endpoint(ec).port();

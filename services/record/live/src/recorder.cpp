@@ -57,6 +57,7 @@ struct Recorded {
   std::map<std::uint64_t, std::uint64_t> step_deltas;  // delta -> times seen
   std::unique_ptr<bus::RawReader> reader;
   void* sample = nullptr;
+  bool derives = false;  // a source of RecorderOptions::derived
   ~Recorded() {
     reader.reset();
     alt.reset();
@@ -349,18 +350,22 @@ struct Recorder::Impl {
           {"layout_hash", layout_hash_text(type->layout_hash)},
       };
       r->channel = sink.add_channel(s->second, e.topic, md);
+      if (opt.tap.on_channel) opt.tap.on_channel({r->channel, e.topic, tname, std::string(type->schema_idl), md});
       const auto& dv = opt.derived;
-      if (dv.derive && derived_channels.empty() &&
-          std::find(dv.sources.begin(), dv.sources.end(), e.topic) != dv.sources.end()) {
+      r->derives = dv.derive && std::find(dv.sources.begin(), dv.sources.end(), e.topic) != dv.sources.end();
+      if (r->derives && derived_channels.empty()) {
         for (const auto& c : dv.channels) {
           const std::uint16_t sid = sink.add_schema(c.schema_name, c.schema, c.schema_encoding);
-          derived_channels.push_back(
-              sink.add_channel(sid, c.topic, StringMap{{"derived", "true"}}, c.message_encoding));
+          StringMap dmd{{"derived", "true"}};
+          derived_channels.push_back(sink.add_channel(sid, c.topic, dmd, c.message_encoding));
+          if (opt.tap.on_channel) {
+            opt.tap.on_channel({derived_channels.back(), c.topic, c.schema_name, c.schema, std::move(dmd),
+                                c.message_encoding, c.schema_encoding, true});
+          }
           say("recording " + c.topic + " (" + c.schema_name + ", " + c.message_encoding + ", derived)");
         }
         derived_sequence.assign(derived_channels.size(), 0);
       }
-      if (opt.tap.on_channel) opt.tap.on_channel({r->channel, e.topic, tname, std::string(type->schema_idl), md});
       say("recording " + e.topic + " (" + tname + ", " + rel_name(r->qos.reliability) + ", " +
           dur_name(r->qos.durability) + ", writers: " + join(r->vendors) +
           (r->upfront ? "; reader since the start" : "") + ")");
@@ -381,13 +386,13 @@ struct Recorder::Impl {
       const auto pub = info.source_timestamp_ns > 0 ? info.source_timestamp_ns : log;
       sink.write(r.channel, ++r.sequence, static_cast<std::uint64_t>(log), static_cast<std::uint64_t>(pub), buf);
       if (opt.tap.on_message) opt.tap.on_message(r.channel, static_cast<std::uint64_t>(log), buf);
-      if (!derived_channels.empty() &&
-          std::find(opt.derived.sources.begin(), opt.derived.sources.end(), r.topic) != opt.derived.sources.end()) {
+      if (r.derives) {
         for (const auto& [k, payload] : opt.derived.derive(r.topic, r.sample, static_cast<std::uint64_t>(log))) {
           if (k >= derived_channels.size()) continue;
           derived_buf.assign(payload.begin(), payload.end());
           sink.write(derived_channels[k], ++derived_sequence[k], static_cast<std::uint64_t>(log),
                      static_cast<std::uint64_t>(log), derived_buf);
+          if (opt.tap.on_message) opt.tap.on_message(derived_channels[k], static_cast<std::uint64_t>(log), derived_buf);
         }
       }
       // The first message of a channel: what is recorded now flows (a writer matched, not only

@@ -31,15 +31,18 @@ namespace marc::record {
 
 /// A channel as the recorder made it: what a live consumer (marc bridge) advertises.
 struct TapChannel {
-  std::uint16_t id = 0;  ///< the MCAP channel id (without a file: the recorder's own count from 1)
-  std::string topic, type;
-  std::string schema;  ///< the type's own IDL (omgidl), as in the file
-  StringMap metadata;  ///< the channel's metadata: QoS, writers, vendors, layout hash
+  std::uint16_t id = 0;     ///< the MCAP channel id (without a file: the recorder's own count from 1)
+  std::string topic, type;  ///< type: the schema's name
+  std::string schema;       ///< a topic's: the type's own IDL, as in the file
+  StringMap metadata;       ///< a topic's: QoS, writers, vendors, layout hash
+  std::string encoding = "cdr", schema_encoding = "omgidl";
+  bool derived = false;  ///< one of RecorderOptions::derived's channels (its spec's encodings)
 };
 
 /// What the recorder hands a live consumer, on the thread that calls poll() / finish(): every
 /// channel once when it is made, then every message with its reception time (ns since the epoch)
-/// and its XCDR1 bytes with the encapsulation header (the same bytes the file gets).
+/// and the bytes the file gets: a topic's XCDR1 with the encapsulation header, a derived
+/// channel's payload.
 struct RecorderTap {
   std::function<void(const TapChannel&)> on_channel;
   std::function<void(std::uint16_t channel, std::uint64_t log_ns, const std::vector<std::uint8_t>& cdr)> on_message;
