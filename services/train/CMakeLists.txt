@@ -15,6 +15,8 @@ add_library(marc_train
   src/tracking_task.cpp
   src/delay_sweep.cpp
   src/delay_sweep_cli.cpp
+  src/fault_sweep.cpp
+  src/fault_sweep_cli.cpp
   src/controller_check.cpp)
 add_library(marc::train ALIAS marc_train)
 target_include_directories(marc_train PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
@@ -25,3 +27,7 @@ target_compile_features(marc_train PUBLIC cxx_std_20)
 # marc_delay_sweep (build/bin): the delay sweeps of docs/thesis-results.md, in-process.
 add_executable(marc_delay_sweep tools/delay_sweep_main.cpp)
 target_link_libraries(marc_delay_sweep PRIVATE marc::base marc::train marc::warnings)
+
+# marc_fault_sweep (build/bin): which actuator faults need a new controller (issue 19 item 1).
+add_executable(marc_fault_sweep tools/fault_sweep_main.cpp)
+target_link_libraries(marc_fault_sweep PRIVATE marc::base marc::train marc::warnings)

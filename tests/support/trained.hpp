@@ -31,6 +31,20 @@ inline std::filesystem::path train_controller(const std::filesystem::path& dir) 
 // The controller itself (unit tests: no file).
 inline marc::brains::Controller trained_controller() { return train_seed3().controller; }
 
+// Where any fixed weights do (a sweep's structure, determinism): a 10-episode training of the
+// same seed (~0.1 s, deterministic), made once per process.
+inline const marc::brains::Controller& quick_controller() {
+  static const marc::brains::Controller c = [] {
+    marc::train::TrainOptions t;
+    t.seed = 3;
+    t.max_episodes = 10;
+    t.evaluate_case1 = false;
+    t.write_png = false;
+    return marc::train::train(t).controller;
+  }();
+  return c;
+}
+
 // The variables the shipped agents* systems expand (${MARC_CASE} ...): one thesis case run of
 // `marc launch` / `marc chaos` in directory `run` with `controller`.
 inline void set_scenario_env(const std::string& thesis_case, int seed, const std::filesystem::path& run,

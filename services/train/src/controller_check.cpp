@@ -3,6 +3,7 @@
 #include <cmath>
 #include <cstdio>
 #include <exception>
+#include <stdexcept>
 
 #include "marc/brains/trainer.hpp"
 #include "marc/train/plant_environment.hpp"
@@ -24,6 +25,9 @@ ControllerCheck check_controller(const brains::Controller& c, const ControllerCh
     brains::AgentTeam team(default_learner_params(), o.seed);
     brains::load_controller(c, team);
     PlantEnvironment env;
+    for (const plant::FaultSpec& f : o.faults) {
+      if (const plant::FaultStatus st = env.inject(f); !st) throw std::invalid_argument(st.message);
+    }
     brains::TrainerParams tp = default_trainer_params();
     tp.test_episodes = o.episodes;
     tp.test_horizon = o.horizon;
@@ -40,7 +44,8 @@ ControllerCheck check_controller(const brains::Controller& c, const ControllerCh
   r.passed =
       std::isfinite(r.mse_v) && std::isfinite(r.mse_omega) && r.mse_v <= o.max_mse_v && r.mse_omega <= o.max_mse_omega;
   if (!r.passed) {
-    r.message = "controller '" + c.id + "' failed its simulated test on the nominal rover: MSE v " + fixed(r.mse_v) +
+    r.message = "controller '" + c.id + "' failed its simulated test on the " +
+                std::string(o.faults.empty() ? "nominal" : "faulted") + " rover: MSE v " + fixed(r.mse_v) +
                 " (m/s)^2 (at most " + fixed(o.max_mse_v) + "), MSE omega " + fixed(r.mse_omega) +
                 " (rad/s)^2 (at most " + fixed(o.max_mse_omega) + ") over " + std::to_string(r.steps) +
                 " steps; it does not drive: learn it again or restore the file";

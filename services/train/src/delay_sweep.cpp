@@ -20,12 +20,6 @@ namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
-double lower_median(std::vector<double> v) {
-  if (v.empty()) return kInf;
-  std::sort(v.begin(), v.end());
-  return v[(v.size() - 1) / 2];
-}
-
 // The goal task runs the navigator's law with Fbl-simple or Rl: the "/nav" variants are the
 // same runs there, and K&P needs a trajectory.
 bool applies(SweepTask task, TrackingController c) {
@@ -73,6 +67,12 @@ SeedOutcome run_one(const DelaySweepOptions& opt, SweepTask task, TrackingContro
 nlohmann::json num(double x) { return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json(); }
 
 }  // namespace
+
+double lower_median(std::vector<double> v) {
+  if (v.empty()) return kInf;
+  std::sort(v.begin(), v.end());
+  return v[(v.size() - 1) / 2];
+}
 
 std::vector<DelayThreshold> delay_thresholds(const std::vector<DelaySweepRow>& rows) {
   std::vector<DelayThreshold> out;

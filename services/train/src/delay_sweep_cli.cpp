@@ -55,20 +55,7 @@ void run(const Values& v) {
     o.tracking.trajectory.shape = plant::TrajectoryShape::kCircle;
     o.tracking.trajectory.center_y = o.tracking.trajectory.size;
   }
-  if (v.controller.empty()) {
-    std::printf("delay sweep: no --controller: training one in-process (marc train --seed 3)\n");
-    std::fflush(stdout);
-    TrainOptions t;
-    t.seed = 3;
-    t.evaluate_case1 = false;
-    t.write_png = false;
-    const TrainReport r = train(t);
-    if (!r.converged) throw std::runtime_error("training did not converge; pass --controller FILE");
-    o.rl = r.controller;
-    std::printf("trained in %.1f s (%d episodes)\n", r.wall_s, r.learning_episodes);
-  } else {
-    o.rl = brains::load_controller_file(v.controller);
-  }
+  o.rl = controller_or_trained(v.controller);
   if (!v.save_controller.empty()) {
     brains::save_controller(o.rl, v.save_controller);
     std::printf("wrote the learned controller to %s\n", v.save_controller.c_str());
@@ -106,6 +93,20 @@ void run(const Values& v) {
 }
 
 }  // namespace
+
+brains::Controller controller_or_trained(const std::string& file) {
+  if (!file.empty()) return brains::load_controller_file(file);
+  std::printf("no --controller: training one in-process (marc train --seed 3)\n");
+  std::fflush(stdout);
+  TrainOptions t;
+  t.seed = 3;
+  t.evaluate_case1 = false;
+  t.write_png = false;
+  const TrainReport r = train(t);
+  if (!r.converged) throw std::runtime_error("training did not converge; pass --controller FILE");
+  std::printf("trained in %.1f s (%d episodes)\n", r.wall_s, r.learning_episodes);
+  return r.controller;
+}
 
 void configure_delay_sweep(CLI::App& cmd) {
   auto v = std::make_shared<Values>();

@@ -209,6 +209,7 @@ TrainReport train(const TrainOptions& o, const ProgressCallback& progress) {
     if (!st.ok) throw std::invalid_argument("train: " + st.message);
   }
   brains::AgentTeam team(o.learner, o.seed);
+  if (o.initial) brains::load_controller(*o.initial, team);
   brains::Trainer trainer(team, env, tp);
 
   const auto t0 = std::chrono::steady_clock::now();
@@ -234,6 +235,7 @@ TrainReport train(const TrainOptions& o, const ProgressCallback& progress) {
   auto& pv = rep.controller.provenance;
   pv.created_utc = marc::utc_now();
   pv.seed = o.seed;
+  if (o.initial) pv.parent_id = o.initial->id;
   pv.notes = format(
       "marc train: %d learning episodes, %d tests, test MSE v %.6g (m/s)^2 omega %.6g (rad/s)^2 "
       "(xi %.3g / %.3g), %s, wall %.2f s; rate %.3g momentum %.3g sigma %.3g, action filter "

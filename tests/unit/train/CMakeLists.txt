@@ -17,6 +17,7 @@ target_include_directories(marc_unit_train PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 marc_add_gtest(marc_unit_train_tracking LABEL unit
   SOURCES
     tracking_task_test.cpp
+    fault_sweep_test.cpp
   LIBS marc::train nlohmann_json::nlohmann_json
   TIMEOUT 120)
 target_include_directories(marc_unit_train_tracking PRIVATE ${PROJECT_SOURCE_DIR}/tests)

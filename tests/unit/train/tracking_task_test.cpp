@@ -27,21 +27,6 @@ const brains::Controller& default_controller() {
   return c;
 }
 
-// For the sweep's structure and determinism any fixed weights do: a 10-episode training of the
-// same seed (~0.1 s, deterministic), so that each ctest process trains the full controller at
-// most once.
-const brains::Controller& quick_controller() {
-  static const brains::Controller c = [] {
-    TrainOptions t;
-    t.seed = 3;
-    t.max_episodes = 10;
-    t.evaluate_case1 = false;
-    t.write_png = false;
-    return train(t).controller;
-  }();
-  return c;
-}
-
 TrackingTaskOptions nominal(std::uint64_t seed) {
   TrackingTaskOptions o;
   o.sim.seed = seed;
@@ -145,7 +130,7 @@ TEST(DelaySweep, RowStructureAndDeterminism) {
   o.delays = {0, kKpFatalDelay};
   o.seeds = 2;
   o.first_seed = 500;
-  o.rl = quick_controller();
+  o.rl = test::quick_controller();
   ASSERT_FALSE(o.rl.weights.empty());
   const DelaySweepResult a = run_delay_sweep(o);
   const DelaySweepResult b = run_delay_sweep(o);

@@ -13,8 +13,10 @@
 
 #include <cstdint>
 #include <string>
+#include <vector>
 
 #include "marc/brains/controller.hpp"
+#include "marc/plant/faults.hpp"
 
 namespace marc::train {
 
@@ -24,6 +26,11 @@ struct ControllerCheckOptions {
   double max_mse_v = 0.15;     ///< (m/s)^2
   double max_mse_omega = 1.0;  ///< (rad/s)^2
   std::uint64_t seed = 1;      ///< of the goals and the sensor noise
+  /// The rover's faults in every test episode, start steps counted from each episode's first
+  /// step (empty: the nominal rover, the planner's gate). The fault sweep (fault_sweep.hpp)
+  /// measures a controller on a faulted rover so; a fault the plant refuses is a failed check
+  /// with the plant's reason.
+  std::vector<plant::FaultSpec> faults;
 };
 
 struct ControllerCheck {

@@ -106,6 +106,9 @@ DelaySweepResult run_delay_sweep(const DelaySweepOptions& opt, const SweepProgre
 /// Writes to_json(); throws std::runtime_error naming the file when it cannot be written.
 void write_json(const DelaySweepResult& r, const DelaySweepOptions& opt, const std::filesystem::path& file);
 
+/// Element (n-1)/2 of the sorted values (the lower median); +inf for none.
+[[nodiscard]] double lower_median(std::vector<double> v);
+
 /// "A..B" or "A,B,C" -> delays; throws std::invalid_argument naming the accepted forms.
 [[nodiscard]] std::vector<int> parse_delay_list(const std::string& s);
 

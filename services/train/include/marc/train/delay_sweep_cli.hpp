@@ -10,9 +10,20 @@
 #pragma once
 
 #include <CLI/CLI.hpp>
+#include <string>
+
+#include "marc/brains/controller.hpp"
 
 namespace marc::train {
 
 void configure_delay_sweep(CLI::App& cmd);
+/// The fault sweep's command line (fault_sweep.hpp), the same way:
+///   marc_fault_sweep [--faults NAME,...] [--seeds 20] [--first-seed 500] [--controller FILE]
+///                    [--json FILE] [--list]
+void configure_fault_sweep(CLI::App& cmd);
+
+/// The controller of `file`, or (empty) the one `marc train --seed 3` learns in-process (~10 s,
+/// said on stdout); throws std::runtime_error when that training does not converge.
+[[nodiscard]] brains::Controller controller_or_trained(const std::string& file);
 
 }  // namespace marc::train

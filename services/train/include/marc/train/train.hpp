@@ -54,6 +54,9 @@ struct TrainOptions {
   PlantEnvironmentConfig env{};
   /// Faults present while learning (e.g. actuator gain loss for relearning).
   std::vector<plant::FaultSpec> faults;
+  /// Learn on from these weights instead of the learner's random ones (relearning from the
+  /// controller that runs; the fault sweep's --relearn-from-default).
+  std::optional<brains::Controller> initial;
 };
 
 struct TrainProgress {

@@ -1,0 +1,113 @@
+// Faults that need a new controller (issue 19 item 1), in-process: for each candidate fault of
+// the plant's actuator kinds (motor gain loss, motors off, a stuck motor, actuator delay) and each
+// seed of [first_seed, first_seed + seeds), the default learned controller (Rl) and the Fbl
+// baseline drive case 1's goal task (goal_task.hpp: 35 m, 35 m, 60 s, the fault from
+// `start_step`), and Rl runs marc train's controller test (controller_check.hpp: 3 random goals
+// of 10-50 m, no exploration) on the faulted rover, the fault active from each episode's first
+// step. What a row says:
+//   reached      the navigator's goal flag by goal_time_limit (40 s = 2 x nominal) with a finite
+//                final state — the rover can still be controlled;
+//   t_goal, final error, tracking MSE of v / omega up to the goal flag (medians over seeds);
+//   test MSE v / omega on the faulted rover (Rl; mean over seeds): the figure issue 19's
+//                acceptance compares a relearned controller against (<= 0.5 x this).
+// With `relearn`, each fault's row also learns a controller offline on the faulted rover
+// (marc train's schedule, from scratch or from the default's weights, the fault from each
+// episode's first step) and runs the
+// same test and goal task with it: whether the learning rule can find a controller at most
+// 0.5 x the default's test MSE on that fault at all (issue 19 item 2's bar, offline).
+// A fault "needs a new controller" when Rl still reaches (>= 80 % of seeds) but its test MSE of
+// v or omega is at least `degraded_ratio` times the nominal row's: measurably degraded, still
+// controllable. Deterministic: the same options give the same numbers (wall times aside).
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "marc/brains/controller.hpp"
+#include "marc/plant/faults.hpp"
+#include "marc/train/controller_check.hpp"
+#include "marc/train/goal_task.hpp"
+
+namespace marc::train {
+
+struct NamedFault {
+  std::string name;  ///< e.g. "left-gain-40" (a command-line word)
+  std::string what;  ///< one line for a table
+  std::vector<plant::FaultSpec> faults;
+};
+
+/// The candidate faults, "nominal" (no fault) first, each from `start_step` (500 = 5 s, as
+/// case 4), permanent.
+[[nodiscard]] std::vector<NamedFault> candidate_faults(std::int64_t start_step = 500);
+/// The candidate of that name; throws std::invalid_argument naming the known ones.
+[[nodiscard]] NamedFault candidate_fault(const std::string& name, std::int64_t start_step = 500);
+
+struct FaultSweepOptions {
+  std::vector<NamedFault> faults;  ///< empty: candidate_faults(); the first row is the reference
+  std::uint64_t first_seed = 500;
+  int seeds = 20;
+  brains::Controller rl;              ///< the learned controller (required)
+  GoalTaskOptions goal{};             ///< faults and sim.seed are set per run
+  double goal_time_limit = 40.0;      ///< [s]
+  ControllerCheckOptions check{};     ///< faults and seed are set per run
+  double degraded_ratio = 2.0;        ///< test MSE (v or omega) against the reference row's
+  double controllable = 0.8;          ///< fraction of seeds Rl must still reach the goal in
+  bool relearn = false;               ///< learn a controller on each faulted rover (not the first row)
+  std::uint64_t relearn_seed = 3;     ///< marc train's seed
+  bool relearn_from_default = false;  ///< learn on from `rl`'s weights instead of random ones
+  int relearn_max_episodes = 4000;
+};
+
+struct FaultSweepRow {
+  std::string fault;
+  std::string what;
+  int seeds = 0;
+  int rl_reached = 0;
+  int fbl_reached = 0;
+  double rl_t_goal = 0.0;  ///< lower median [s] (inf: fewer than half reached)
+  double fbl_t_goal = 0.0;
+  double rl_final_error = 0.0;  ///< lower median [m]
+  double fbl_final_error = 0.0;
+  double rl_mse_v = 0.0;  ///< goal task, lower median, (m/s)^2
+  double rl_mse_omega = 0.0;
+  double fbl_mse_v = 0.0;
+  double fbl_mse_omega = 0.0;
+  double test_mse_v = 0.0;  ///< Rl's controller test on the faulted rover, mean over seeds
+  double test_mse_omega = 0.0;
+  double test_ratio_v = 0.0;  ///< against the reference row (the first)
+  double test_ratio_omega = 0.0;
+  bool needs_new_controller = false;  ///< degraded (ratio >= degraded_ratio) and still controllable
+  // With FaultSweepOptions::relearn (else relearn_episodes 0):
+  bool relearn_converged = false;  ///< marc train's thresholds met on the faulted rover
+  int relearn_episodes = 0;
+  double relearn_s = 0.0;         ///< wall time of the training
+  int relearned_reached = 0;      ///< goal task with the relearned controller
+  double relearned_t_goal = 0.0;  ///< lower median [s]
+  double relearned_test_mse_v = 0.0;
+  double relearned_test_mse_omega = 0.0;
+  double relearned_ratio_v = 0.0;  ///< against this row's default test MSE (the 0.5 x bar)
+  double relearned_ratio_omega = 0.0;
+  double wall_s = 0.0;
+};
+
+struct FaultSweepResult {
+  std::vector<FaultSweepRow> rows;  ///< in the order of the options' faults
+  double wall_s = 0.0;
+  int runs = 0;  ///< goal-task runs and controller tests
+};
+
+using FaultSweepProgress = std::function<void(const FaultSweepRow&)>;
+
+/// Throws std::invalid_argument for seeds < 1, a controller without weights, or a fault the
+/// plant refuses (named).
+FaultSweepResult run_fault_sweep(const FaultSweepOptions& opt, const FaultSweepProgress& progress = {});
+
+/// JSON {"options": {...}, "rows": [...], "wall_s", "runs"}; inf / NaN as null.
+[[nodiscard]] std::string to_json(const FaultSweepResult& r, const FaultSweepOptions& opt);
+/// Writes to_json(); throws std::runtime_error naming the file when it cannot be written.
+void write_json(const FaultSweepResult& r, const FaultSweepOptions& opt, const std::filesystem::path& file);
+
+}  // namespace marc::train

@@ -1,0 +1,274 @@
+#include "marc/train/fault_sweep.hpp"
+
+#include <chrono>
+#include <cmath>
+#include <fstream>
+#include <limits>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <stdexcept>
+
+#include "marc/train/delay_sweep.hpp"
+#include "marc/train/train.hpp"
+
+namespace marc::train {
+
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+plant::FaultSpec actuator(plant::FaultKind kind, plant::FaultTarget target, std::int64_t start, double magnitude = 0.0,
+                          int delay = 0) {
+  plant::FaultSpec f;
+  f.kind = kind;
+  f.target = target;
+  f.magnitude = magnitude;
+  f.start_step = start;
+  f.delay_steps = delay;
+  return f;
+}
+
+nlohmann::json num(double x) { return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json(); }
+
+struct Outcome {
+  bool reached = false;
+  double t_goal = kInf;
+  double final_error = kInf;
+  double mse_v = kInf;
+  double mse_omega = kInf;
+};
+
+Outcome outcome(const GoalTaskResult& r, double limit) {
+  Outcome o;
+  o.reached = r.goal_reached && r.t_goal <= limit && std::isfinite(r.final_error);
+  if (r.goal_reached) o.t_goal = r.t_goal;
+  if (std::isfinite(r.final_error)) o.final_error = r.final_error;
+  if (std::isfinite(r.mse_v)) o.mse_v = r.mse_v;
+  if (std::isfinite(r.mse_omega)) o.mse_omega = r.mse_omega;
+  return o;
+}
+
+double ratio(double x, double reference) { return reference > 0.0 ? x / reference : kInf; }
+
+}  // namespace
+
+std::vector<NamedFault> candidate_faults(std::int64_t start) {
+  using K = plant::FaultKind;
+  using T = plant::FaultTarget;
+  // Wheel numbering of the thesis: 1 = RL, 2 = FL, 3 = FR, 4 = RR; the left side is 1 + 2.
+  std::vector<NamedFault> v;
+  v.push_back({"nominal", "no fault", {}});
+  v.push_back(
+      {"fl-gain-40", "front-left motor at 40 % of its torque", {actuator(K::kMotorLoss, T::kMotor2, start, 0.4)}});
+  v.push_back({"left-gain-60",
+               "left side (RL + FL) at 60 % of its torque",
+               {actuator(K::kMotorLoss, T::kMotor1, start, 0.6), actuator(K::kMotorLoss, T::kMotor2, start, 0.6)}});
+  v.push_back({"left-gain-40",
+               "left side (RL + FL) at 40 % of its torque",
+               {actuator(K::kMotorLoss, T::kMotor1, start, 0.4), actuator(K::kMotorLoss, T::kMotor2, start, 0.4)}});
+  v.push_back({"left-gain-20",
+               "left side (RL + FL) at 20 % of its torque",
+               {actuator(K::kMotorLoss, T::kMotor1, start, 0.2), actuator(K::kMotorLoss, T::kMotor2, start, 0.2)}});
+  v.push_back(
+      {"all-gain-50", "every motor at 50 % of its torque", {actuator(K::kMotorLoss, T::kAllMotors, start, 0.5)}});
+  v.push_back({"fl-off", "front-left motor off (case 3a)", {actuator(K::kMotorOff, T::kMotor2, start)}});
+  v.push_back(
+      {"fl-stuck", "front-left motor stuck at its last command", {actuator(K::kMotorStuck, T::kMotor2, start)}});
+  v.push_back({"front-off",
+               "both front motors off (case 3b-flfr)",
+               {actuator(K::kMotorOff, T::kMotor2, start), actuator(K::kMotorOff, T::kMotor3, start)}});
+  v.push_back(
+      {"delay-40", "every motor delayed by 40 T_s", {actuator(K::kActuatorDelay, T::kAllMotors, start, 0.0, 40)}});
+  v.push_back({"delay-63",
+               "every motor delayed by 63 T_s (the plant's longest)",
+               {actuator(K::kActuatorDelay, T::kAllMotors, start, 0.0, plant::kMaxDelaySteps)}});
+  return v;
+}
+
+NamedFault candidate_fault(const std::string& name, std::int64_t start_step) {
+  std::string known;
+  for (NamedFault& f : candidate_faults(start_step)) {
+    if (f.name == name) return f;
+    known += (known.empty() ? "" : ", ") + f.name;
+  }
+  throw std::invalid_argument("fault '" + name + "' is not a candidate; known: " + known);
+}
+
+FaultSweepResult run_fault_sweep(const FaultSweepOptions& opt, const FaultSweepProgress& progress) {
+  if (opt.seeds < 1) throw std::invalid_argument("fault sweep: seeds must be >= 1");
+  if (opt.rl.weights.empty()) {
+    throw std::invalid_argument(
+        "fault sweep: needs the learned controller (FaultSweepOptions::rl; marc train --seed 3)");
+  }
+  const std::vector<NamedFault> faults = opt.faults.empty() ? candidate_faults() : opt.faults;
+  for (const NamedFault& nf : faults) {
+    for (const plant::FaultSpec& f : nf.faults) {
+      if (const plant::FaultStatus st = plant::validate(f); !st) {
+        throw std::invalid_argument("fault sweep: fault '" + nf.name + "': " + st.message);
+      }
+    }
+  }
+  using Clock = std::chrono::steady_clock;
+  const auto t0 = Clock::now();
+  FaultSweepResult res;
+  for (const NamedFault& nf : faults) {
+    const auto r0 = Clock::now();
+    FaultSweepRow row;
+    row.fault = nf.name;
+    row.what = nf.what;
+    row.seeds = opt.seeds;
+    std::vector<double> rl_t, fbl_t, rl_e, fbl_e, rl_v, rl_w, fbl_v, fbl_w, re_t;
+    double test_v = 0.0;
+    double test_w = 0.0;
+    double re_v = 0.0;
+    double re_w = 0.0;
+    // The fault from each episode's first step (the controller test's and the training's).
+    std::vector<plant::FaultSpec> from_start = nf.faults;
+    for (plant::FaultSpec& f : from_start) f.start_step = 0;
+    std::optional<brains::Controller> relearned;
+    if (opt.relearn && !res.rows.empty()) {
+      TrainOptions t;
+      t.seed = opt.relearn_seed;
+      t.max_episodes = opt.relearn_max_episodes;
+      t.evaluate_case1 = false;
+      t.write_png = false;
+      t.faults = from_start;
+      if (opt.relearn_from_default) t.initial = opt.rl;
+      const TrainReport tr = train(t);
+      row.relearn_converged = tr.converged;
+      row.relearn_episodes = tr.learning_episodes;
+      row.relearn_s = tr.wall_s;
+      relearned = tr.controller;
+      relearned->id = "relearned-" + nf.name;
+    }
+    const auto test = [&](const brains::Controller& c, std::uint64_t seed, double& v, double& w) {
+      ControllerCheckOptions o = opt.check;
+      o.seed = seed;
+      o.faults = from_start;
+      const ControllerCheck chk = check_controller(c, o);
+      if (chk.steps == 0) throw std::invalid_argument("fault sweep: fault '" + nf.name + "': " + chk.message);
+      v += std::isfinite(chk.mse_v) ? chk.mse_v : kInf;
+      w += std::isfinite(chk.mse_omega) ? chk.mse_omega : kInf;
+      ++res.runs;
+    };
+    for (int i = 0; i < opt.seeds; ++i) {
+      const std::uint64_t seed = opt.first_seed + static_cast<std::uint64_t>(i);
+      GoalTaskOptions g = opt.goal;
+      g.sim.seed = seed;
+      g.faults.insert(g.faults.end(), nf.faults.begin(), nf.faults.end());
+      const Outcome rl = outcome(run_goal_task(opt.rl, g), opt.goal_time_limit);
+      const Outcome fbl = outcome(run_goal_task_fbl(g), opt.goal_time_limit);
+      row.rl_reached += rl.reached ? 1 : 0;
+      row.fbl_reached += fbl.reached ? 1 : 0;
+      rl_t.push_back(rl.t_goal);
+      fbl_t.push_back(fbl.t_goal);
+      rl_e.push_back(rl.final_error);
+      fbl_e.push_back(fbl.final_error);
+      rl_v.push_back(rl.mse_v);
+      rl_w.push_back(rl.mse_omega);
+      fbl_v.push_back(fbl.mse_v);
+      fbl_w.push_back(fbl.mse_omega);
+      res.runs += 2;
+      test(opt.rl, seed, test_v, test_w);
+      if (relearned) {
+        const Outcome re = outcome(run_goal_task(*relearned, g), opt.goal_time_limit);
+        row.relearned_reached += re.reached ? 1 : 0;
+        re_t.push_back(re.t_goal);
+        ++res.runs;
+        test(*relearned, seed, re_v, re_w);
+      }
+    }
+    row.rl_t_goal = lower_median(rl_t);
+    row.fbl_t_goal = lower_median(fbl_t);
+    row.rl_final_error = lower_median(rl_e);
+    row.fbl_final_error = lower_median(fbl_e);
+    row.rl_mse_v = lower_median(rl_v);
+    row.rl_mse_omega = lower_median(rl_w);
+    row.fbl_mse_v = lower_median(fbl_v);
+    row.fbl_mse_omega = lower_median(fbl_w);
+    row.test_mse_v = test_v / opt.seeds;
+    row.test_mse_omega = test_w / opt.seeds;
+    if (relearned) {
+      row.relearned_t_goal = lower_median(re_t);
+      row.relearned_test_mse_v = re_v / opt.seeds;
+      row.relearned_test_mse_omega = re_w / opt.seeds;
+      row.relearned_ratio_v = ratio(row.relearned_test_mse_v, row.test_mse_v);
+      row.relearned_ratio_omega = ratio(row.relearned_test_mse_omega, row.test_mse_omega);
+    }
+    const FaultSweepRow& ref = res.rows.empty() ? row : res.rows.front();
+    row.test_ratio_v = ratio(row.test_mse_v, ref.test_mse_v);
+    row.test_ratio_omega = ratio(row.test_mse_omega, ref.test_mse_omega);
+    const bool degraded = row.test_ratio_v >= opt.degraded_ratio || row.test_ratio_omega >= opt.degraded_ratio;
+    row.needs_new_controller =
+        !res.rows.empty() && degraded && row.rl_reached >= opt.controllable * static_cast<double>(opt.seeds);
+    row.wall_s = std::chrono::duration<double>(Clock::now() - r0).count();
+    res.rows.push_back(std::move(row));
+    if (progress) progress(res.rows.back());
+  }
+  res.wall_s = std::chrono::duration<double>(Clock::now() - t0).count();
+  return res;
+}
+
+std::string to_json(const FaultSweepResult& r, const FaultSweepOptions& opt) {
+  using nlohmann::json;
+  json j;
+  j["options"] = {
+      {"first_seed", opt.first_seed},
+      {"seeds", opt.seeds},
+      {"goal", {{"goal_x_m", opt.goal.sim.goal_x}, {"goal_y_m", opt.goal.sim.goal_y}, {"steps", opt.goal.steps}}},
+      {"goal_time_limit_s", opt.goal_time_limit},
+      {"test", {{"episodes", opt.check.episodes}, {"horizon", opt.check.horizon}}},
+      {"degraded_ratio", opt.degraded_ratio},
+      {"controllable_fraction", opt.controllable},
+      {"relearn", opt.relearn},
+      {"relearn_seed", opt.relearn_seed},
+      {"relearn_from_default", opt.relearn_from_default},
+      {"relearn_max_episodes", opt.relearn_max_episodes},
+      {"rl_controller_id", opt.rl.id},
+      {"rl_controller_seed", opt.rl.provenance.seed}};
+  json rows = json::array();
+  for (const FaultSweepRow& w : r.rows) {
+    rows.push_back({{"fault", w.fault},
+                    {"what", w.what},
+                    {"seeds", w.seeds},
+                    {"rl_reached", w.rl_reached},
+                    {"fbl_reached", w.fbl_reached},
+                    {"rl_t_goal_s", num(w.rl_t_goal)},
+                    {"fbl_t_goal_s", num(w.fbl_t_goal)},
+                    {"rl_final_error_m", num(w.rl_final_error)},
+                    {"fbl_final_error_m", num(w.fbl_final_error)},
+                    {"rl_mse_v", num(w.rl_mse_v)},
+                    {"rl_mse_omega", num(w.rl_mse_omega)},
+                    {"fbl_mse_v", num(w.fbl_mse_v)},
+                    {"fbl_mse_omega", num(w.fbl_mse_omega)},
+                    {"test_mse_v", num(w.test_mse_v)},
+                    {"test_mse_omega", num(w.test_mse_omega)},
+                    {"test_ratio_v", num(w.test_ratio_v)},
+                    {"test_ratio_omega", num(w.test_ratio_omega)},
+                    {"needs_new_controller", w.needs_new_controller},
+                    {"relearn",
+                     {{"episodes", w.relearn_episodes},
+                      {"converged", w.relearn_converged},
+                      {"wall_s", w.relearn_s},
+                      {"reached", w.relearned_reached},
+                      {"t_goal_s", num(w.relearned_t_goal)},
+                      {"test_mse_v", num(w.relearned_test_mse_v)},
+                      {"test_mse_omega", num(w.relearned_test_mse_omega)},
+                      {"ratio_v", num(w.relearned_ratio_v)},
+                      {"ratio_omega", num(w.relearned_ratio_omega)}}},
+                    {"wall_s", w.wall_s}});
+  }
+  j["rows"] = rows;
+  j["wall_s"] = r.wall_s;
+  j["runs"] = r.runs;
+  return j.dump(2);
+}
+
+void write_json(const FaultSweepResult& r, const FaultSweepOptions& opt, const std::filesystem::path& file) {
+  std::ofstream out(file);
+  if (!out) throw std::runtime_error("fault sweep: cannot write " + file.string());
+  out << to_json(r, opt) << "\n";
+  if (!out) throw std::runtime_error("fault sweep: writing " + file.string() + " failed");
+}
+
+}  // namespace marc::train
