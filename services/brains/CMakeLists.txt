@@ -18,6 +18,7 @@ add_library(marc_brains_control
   src/control_agent.cpp
   src/trainer.cpp
   src/online_learning.cpp
+  src/episodic_search.cpp
   src/controller.cpp)
 target_link_libraries(marc_brains_control PUBLIC Eigen3::Eigen marc::base
                       PRIVATE nlohmann_json::nlohmann_json marc::warnings)

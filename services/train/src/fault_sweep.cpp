@@ -6,8 +6,11 @@
 #include <limits>
 #include <nlohmann/json.hpp>
 #include <optional>
+#include <span>
 #include <stdexcept>
+#include <utility>
 
+#include "marc/brains/episodic_search.hpp"
 #include "marc/train/delay_sweep.hpp"
 #include "marc/train/train.hpp"
 
@@ -51,6 +54,60 @@ Outcome outcome(const GoalTaskResult& r, double limit) {
 double ratio(double x, double reference) { return reference > 0.0 ? x / reference : kInf; }
 
 }  // namespace
+
+EpisodicRelearn relearn_episodic(const brains::Controller& start, const EpisodicRelearnOptions& o) {
+  if (o.candidates < 0 || o.batch < 1)
+    throw std::invalid_argument("episodic relearning: need candidates >= 0 and batch >= 1");
+  EpisodicRelearn r;
+  // The score: the mean over `batch` controller tests (their own seeds, apart from the sweep's)
+  // of MSE v + MSE omega on the faulted rover.
+  const auto score = [&](const brains::Controller& c) {
+    double s = 0.0;
+    for (int b = 0; b < o.batch; ++b) {
+      ControllerCheckOptions k = o.check;
+      k.faults = o.faults;
+      k.seed = 1000003ULL * (o.search.seed + 1) + static_cast<std::uint64_t>(b);
+      const ControllerCheck chk = check_controller(c, k);
+      if (chk.steps == 0) throw std::invalid_argument("episodic relearning: " + chk.message);
+      r.episodes += k.episodes;
+      s += chk.mse_v + chk.mse_omega;
+    }
+    return std::isfinite(s) ? s / o.batch : kInf;
+  };
+  r.controller = start;
+  r.start_score = score(start);
+  if (!std::isfinite(r.start_score))
+    throw std::invalid_argument("episodic relearning: the start controller's score is not finite");
+  // One search per agent over its own block, all told the same score (episodic_search.hpp).
+  constexpr std::size_t kBlock = 25;
+  if (start.weights.size() != kBlock * brains::kNumControlAgents) {
+    throw std::invalid_argument("episodic relearning: the controller does not have 4 x 25 weights");
+  }
+  std::vector<brains::EpisodicSearch> agents;
+  for (std::size_t k = 0; k < brains::kNumControlAgents; ++k) {
+    brains::EpisodicSearchParams p = o.search;
+    p.seed = o.search.seed * 4 + k + 1;
+    agents.emplace_back(std::span<const double>(start.weights).subspan(k * kBlock, kBlock), r.start_score, p);
+  }
+  brains::Controller candidate = start;
+  for (int i = 0; i < o.candidates; ++i) {
+    for (std::size_t k = 0; k < agents.size(); ++k) {
+      const auto w = agents[k].propose();
+      std::copy(w.begin(), w.end(), candidate.weights.begin() + static_cast<std::ptrdiff_t>(k * kBlock));
+    }
+    const double s = score(candidate);
+    bool kept = false;
+    for (auto& a : agents) kept = a.report(s);
+    if (kept) {
+      r.controller.weights = candidate.weights;
+      ++r.kept;
+    }
+  }
+  r.best_score = agents.front().best_score();
+  r.sigma = agents.front().sigma();
+  r.candidates = o.candidates;
+  return r;
+}
 
 std::vector<NamedFault> candidate_faults(std::int64_t start) {
   using K = plant::FaultKind;
@@ -125,32 +182,48 @@ FaultSweepResult run_fault_sweep(const FaultSweepOptions& opt, const FaultSweepP
     // The fault from each episode's first step (the controller test's and the training's).
     std::vector<plant::FaultSpec> from_start = nf.faults;
     for (plant::FaultSpec& f : from_start) f.start_step = 0;
-    std::optional<brains::Controller> relearned;
-    if (opt.relearn && !res.rows.empty()) {
-      TrainOptions t;
-      t.seed = opt.relearn_seed;
-      t.max_episodes = opt.relearn_max_episodes;
-      t.evaluate_case1 = false;
-      t.write_png = false;
-      t.faults = from_start;
-      if (opt.relearn_from_default) t.initial = opt.rl;
-      const TrainReport tr = train(t);
-      row.relearn_converged = tr.converged;
-      row.relearn_episodes = tr.learning_episodes;
-      row.relearn_s = tr.wall_s;
-      relearned = tr.controller;
-      relearned->id = "relearned-" + nf.name;
-    }
-    const auto test = [&](const brains::Controller& c, std::uint64_t seed, double& v, double& w) {
+    const auto test = [&](const brains::Controller& c, std::uint64_t seed) {
       ControllerCheckOptions o = opt.check;
       o.seed = seed;
       o.faults = from_start;
       const ControllerCheck chk = check_controller(c, o);
       if (chk.steps == 0) throw std::invalid_argument("fault sweep: fault '" + nf.name + "': " + chk.message);
-      v += std::isfinite(chk.mse_v) ? chk.mse_v : kInf;
-      w += std::isfinite(chk.mse_omega) ? chk.mse_omega : kInf;
       ++res.runs;
+      return std::pair{std::isfinite(chk.mse_v) ? chk.mse_v : kInf,
+                       std::isfinite(chk.mse_omega) ? chk.mse_omega : kInf};
     };
+    // A controller learned on this faulted rover (`seed`: the learning's own).
+    const auto relearn = [&](std::uint64_t seed) {
+      const auto since = Clock::now();
+      brains::Controller c;
+      if (opt.relearn_method == RelearnMethod::kEpisodic) {
+        EpisodicRelearnOptions e = opt.episodic;
+        e.search.seed = seed;
+        e.faults = from_start;
+        const EpisodicRelearn er = relearn_episodic(opt.rl, e);
+        c = er.controller;
+        row.relearn_episodes += er.episodes;
+        row.relearn_converged = row.relearn_converged || er.kept > 0;
+      } else {
+        TrainOptions t;
+        t.seed = seed;
+        t.max_episodes = opt.relearn_max_episodes;
+        t.evaluate_case1 = false;
+        t.write_png = false;
+        t.faults = from_start;
+        if (opt.relearn_from_default) t.initial = opt.rl;
+        const TrainReport tr = train(t);
+        row.relearn_converged = row.relearn_converged || tr.converged;
+        row.relearn_episodes += tr.learning_episodes;
+        c = tr.controller;
+      }
+      c.id = "relearned-" + nf.name + "-" + std::to_string(seed);
+      row.relearn_s += std::chrono::duration<double>(Clock::now() - since).count();
+      return c;
+    };
+    const bool relearning = opt.relearn && !res.rows.empty();
+    std::optional<brains::Controller> relearned;
+    if (relearning && !opt.relearn_each_seed) relearned = relearn(opt.relearn_seed);
     for (int i = 0; i < opt.seeds; ++i) {
       const std::uint64_t seed = opt.first_seed + static_cast<std::uint64_t>(i);
       GoalTaskOptions g = opt.goal;
@@ -169,13 +242,20 @@ FaultSweepResult run_fault_sweep(const FaultSweepOptions& opt, const FaultSweepP
       fbl_v.push_back(fbl.mse_v);
       fbl_w.push_back(fbl.mse_omega);
       res.runs += 2;
-      test(opt.rl, seed, test_v, test_w);
-      if (relearned) {
+      const auto [dv, dw] = test(opt.rl, seed);
+      test_v += dv;
+      test_w += dw;
+      if (relearning) {
+        if (opt.relearn_each_seed) relearned = relearn(seed);
         const Outcome re = outcome(run_goal_task(*relearned, g), opt.goal_time_limit);
         row.relearned_reached += re.reached ? 1 : 0;
         re_t.push_back(re.t_goal);
         ++res.runs;
-        test(*relearned, seed, re_v, re_w);
+        const auto [rv, rw] = test(*relearned, seed);
+        re_v += rv;
+        re_w += rw;
+        // Issue 19's bar on this seed's test episodes: the shared reward's MSE (v + omega) halved.
+        if (rv + rw <= 0.5 * (dv + dw)) ++row.relearned_halved;
       }
     }
     row.rl_t_goal = lower_median(rl_t);
@@ -188,7 +268,7 @@ FaultSweepResult run_fault_sweep(const FaultSweepOptions& opt, const FaultSweepP
     row.fbl_mse_omega = lower_median(fbl_w);
     row.test_mse_v = test_v / opt.seeds;
     row.test_mse_omega = test_w / opt.seeds;
-    if (relearned) {
+    if (relearning) {
       row.relearned_t_goal = lower_median(re_t);
       row.relearned_test_mse_v = re_v / opt.seeds;
       row.relearned_test_mse_omega = re_w / opt.seeds;
@@ -251,6 +331,7 @@ std::string to_json(const FaultSweepResult& r, const FaultSweepOptions& opt) {
                       {"converged", w.relearn_converged},
                       {"wall_s", w.relearn_s},
                       {"reached", w.relearned_reached},
+                      {"halved", w.relearned_halved},
                       {"t_goal_s", num(w.relearned_t_goal)},
                       {"test_mse_v", num(w.relearned_test_mse_v)},
                       {"test_mse_omega", num(w.relearned_test_mse_omega)},

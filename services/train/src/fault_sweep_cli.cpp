@@ -20,6 +20,10 @@ struct Values {
   bool list = false;
   bool relearn = false;
   bool from_default = false;
+  std::string method = "thesis";
+  bool each_seed = false;
+  int candidates = 300;
+  int batch = 4;
   int relearn_max_episodes = 4000;
 };
 
@@ -39,11 +43,12 @@ void print_row(const FaultSweepRow& r) {
               r.needs_new_controller ? "needs a new controller" : "");
   if (r.relearn_episodes > 0) {
     std::printf(
-        "  relearned on it: %d episodes (%s, %.1f s), reached %d/%d at %s, test %s %s = %s %s x the default's\n",
+        "  relearned on it: %d episodes (%s, %.1f s), reached %d/%d at %s, v + omega halved in %d/%d, test %s %s = "
+        "%s %s x the default's\n",
         r.relearn_episodes, r.relearn_converged ? "converged" : "not converged", r.relearn_s, r.relearned_reached,
-        r.seeds, cell(r.relearned_t_goal, "%.2f s").c_str(), cell(r.relearned_test_mse_v, "%.4f").c_str(),
-        cell(r.relearned_test_mse_omega, "%.4f").c_str(), cell(r.relearned_ratio_v, "%.2f").c_str(),
-        cell(r.relearned_ratio_omega, "%.2f").c_str());
+        r.seeds, cell(r.relearned_t_goal, "%.2f s").c_str(), r.relearned_halved, r.seeds,
+        cell(r.relearned_test_mse_v, "%.4f").c_str(), cell(r.relearned_test_mse_omega, "%.4f").c_str(),
+        cell(r.relearned_ratio_v, "%.2f").c_str(), cell(r.relearned_ratio_omega, "%.2f").c_str());
   }
   std::fflush(stdout);
 }
@@ -67,6 +72,10 @@ void run(const Values& v) {
   o.relearn = v.relearn;
   o.relearn_max_episodes = v.relearn_max_episodes;
   o.relearn_from_default = v.from_default;
+  o.relearn_method = v.method == "episodic" ? RelearnMethod::kEpisodic : RelearnMethod::kThesis;
+  o.relearn_each_seed = v.each_seed;
+  o.episodic.candidates = v.candidates;
+  o.episodic.batch = v.batch;
   o.rl = controller_or_trained(v.controller);
   std::printf(
       "fault sweep: case 1's goal (%.0f m, %.0f m), the fault from step %d, seeds %llu..%llu; reached = goal flag "
@@ -99,6 +108,19 @@ void configure_fault_sweep(CLI::App& cmd) {
                "also learn a controller offline on each faulted rover (marc train, seed 3) and test it the same way");
   cmd.add_flag("--from-default", v->from_default,
                "relearn from the default controller's weights (as the agents do online) instead of random ones");
+  cmd.add_option(
+         "--method", v->method,
+         "relearning: thesis (marc train's schedule, eq. 4.6) or episodic (direct policy search on whole tests, "
+         "from the default)")
+      ->check(CLI::IsMember({"thesis", "episodic"}))
+      ->capture_default_str();
+  cmd.add_flag("--each-seed", v->each_seed, "relearn once per seed (its learning seed), judged on that seed's test");
+  cmd.add_option("--candidates", v->candidates, "episodic: candidates per relearning")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  cmd.add_option("--batch", v->batch, "episodic: controller tests per candidate's score")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
   cmd.add_option("--relearn-max-episodes", v->relearn_max_episodes, "learning episodes per fault before giving up")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();

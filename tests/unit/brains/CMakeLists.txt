@@ -25,6 +25,7 @@ marc_add_gtest(marc_unit_brains LABEL unit
     policy_test.cpp
     trainer_test.cpp
     online_learning_test.cpp
+    episodic_search_test.cpp
     planner_test.cpp
     planner_ft_test.cpp
     memory_store_test.cpp

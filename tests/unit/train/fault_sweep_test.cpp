@@ -128,6 +128,30 @@ TEST(FaultSweep, RelearningOfflineFillsItsColumnsForEveryFaultButTheReference) {
   EXPECT_TRUE(std::isfinite(r.rows[1].relearned_test_mse_v));
   EXPECT_GT(r.rows[1].relearned_test_mse_v, 0.0);
   EXPECT_DOUBLE_EQ(r.rows[1].relearned_ratio_v, r.rows[1].relearned_test_mse_v / r.rows[1].test_mse_v);
+
+  // The episodic search, once per seed: its relearnings' test episodes are counted, and what it
+  // keeps scores no worse than the start on its own batch.
+  o.relearn_method = RelearnMethod::kEpisodic;
+  o.relearn_each_seed = true;
+  o.seeds = 2;
+  o.episodic.candidates = 4;
+  o.episodic.batch = 1;
+  o.episodic.check.episodes = 1;
+  const FaultSweepResult e = run_fault_sweep(o);
+  ASSERT_EQ(e.rows.size(), 2U);
+  EXPECT_EQ(e.rows[1].relearn_episodes, 2 * (1 + 4));  // per seed: the start and 4 candidates, 1 episode each
+  EXPECT_TRUE(std::isfinite(e.rows[1].relearned_test_mse_v));
+  EXPECT_LE(e.rows[1].relearned_halved, 2);
+  EpisodicRelearnOptions x;
+  x.candidates = 6;
+  x.batch = 1;
+  x.check.episodes = 1;
+  x.faults = candidate_fault("fl-gain-40", 0).faults;
+  const EpisodicRelearn er = relearn_episodic(o.rl, x);
+  EXPECT_LE(er.best_score, er.start_score);
+  EXPECT_EQ(er.candidates, 6);
+  EXPECT_EQ(er.episodes, 7);
+  EXPECT_EQ(er.controller.weights == o.rl.weights, er.kept == 0);
 }
 
 // TrainOptions::initial: learning goes on from those weights (one episode moves them a little),

@@ -27,6 +27,7 @@
 #include <vector>
 
 #include "marc/brains/controller.hpp"
+#include "marc/brains/episodic_search.hpp"
 #include "marc/plant/faults.hpp"
 #include "marc/train/controller_check.hpp"
 #include "marc/train/goal_task.hpp"
@@ -45,6 +46,34 @@ struct NamedFault {
 /// The candidate of that name; throws std::invalid_argument naming the known ones.
 [[nodiscard]] NamedFault candidate_fault(const std::string& name, std::int64_t start_step = 500);
 
+// Relearning by episodic direct policy search (brains::EpisodicSearch, one per agent over its
+// block, told the same score): from `start`, `candidates` candidates, each scored by the mean of
+// `batch` controller tests on the faulted rover (MSE v + MSE omega; seeds of their own, apart from
+// the sweep's held-out ones); the best is kept.
+struct EpisodicRelearnOptions {
+  int candidates = 300;
+  int batch = 4;
+  brains::EpisodicSearchParams search{};  ///< search.seed: the learning's seed
+  ControllerCheckOptions check{};         ///< faults and seed are set here
+  std::vector<plant::FaultSpec> faults;   ///< from each episode's first step
+};
+struct EpisodicRelearn {
+  brains::Controller controller;  ///< the best found (start's id and provenance)
+  double start_score = 0.0;
+  double best_score = 0.0;
+  double sigma = 0.0;  ///< at the end
+  int candidates = 0;
+  int kept = 0;
+  int episodes = 0;  ///< test episodes driven (start and candidates)
+};
+/// Throws std::invalid_argument on bad options or a controller that is not 4 x 25 weights.
+[[nodiscard]] EpisodicRelearn relearn_episodic(const brains::Controller& start, const EpisodicRelearnOptions& o);
+
+enum class RelearnMethod : std::uint8_t {
+  kThesis,    ///< marc train's schedule and eq. 4.6's reward gate (TrainOptions)
+  kEpisodic,  ///< relearn_episodic from the default
+};
+
 struct FaultSweepOptions {
   std::vector<NamedFault> faults;  ///< empty: candidate_faults(); the first row is the reference
   std::uint64_t first_seed = 500;
@@ -58,6 +87,11 @@ struct FaultSweepOptions {
   bool relearn = false;               ///< learn a controller on each faulted rover (not the first row)
   std::uint64_t relearn_seed = 3;     ///< marc train's seed
   bool relearn_from_default = false;  ///< learn on from `rl`'s weights instead of random ones
+  RelearnMethod relearn_method = RelearnMethod::kThesis;
+  EpisodicRelearnOptions episodic{};  ///< for kEpisodic (check, faults and seed set per run)
+  /// A relearning per seed (its learning seed = the sweep's seed), judged on that seed's test;
+  /// else one per fault (relearn_seed), judged on every seed's.
+  bool relearn_each_seed = false;
   int relearn_max_episodes = 4000;
 };
 
@@ -81,11 +115,12 @@ struct FaultSweepRow {
   double test_ratio_omega = 0.0;
   bool needs_new_controller = false;  ///< degraded (ratio >= degraded_ratio) and still controllable
   // With FaultSweepOptions::relearn (else relearn_episodes 0):
-  bool relearn_converged = false;  ///< marc train's thresholds met on the faulted rover
-  int relearn_episodes = 0;
-  double relearn_s = 0.0;         ///< wall time of the training
-  int relearned_reached = 0;      ///< goal task with the relearned controller
-  double relearned_t_goal = 0.0;  ///< lower median [s]
+  bool relearn_converged = false;  ///< thesis: marc train's thresholds met; episodic: a candidate kept
+  int relearn_episodes = 0;        ///< learning (thesis) or test (episodic) episodes, all relearnings
+  double relearn_s = 0.0;          ///< wall time of the relearnings
+  int relearned_reached = 0;       ///< goal task with the relearned controller
+  int relearned_halved = 0;        ///< seeds whose test MSE v + omega is <= 0.5 x the default's
+  double relearned_t_goal = 0.0;   ///< lower median [s]
   double relearned_test_mse_v = 0.0;
   double relearned_test_mse_omega = 0.0;
   double relearned_ratio_v = 0.0;  ///< against this row's default test MSE (the 0.5 x bar)
