@@ -261,6 +261,76 @@ ActiveFaults FaultSchedule::active(std::int64_t step) const {
   return a;
 }
 
+namespace {
+FaultSpec actuator(FaultKind kind, FaultTarget target, std::int64_t start, double magnitude = 0.0,
+                   int delay = 0) {
+  FaultSpec f;
+  f.kind = kind;
+  f.target = target;
+  f.magnitude = magnitude;
+  f.start_step = start;
+  f.delay_steps = delay;
+  return f;
+}
+}  // namespace
+
+std::vector<NamedFault> named_faults(std::int64_t start) {
+  using K = FaultKind;
+  using T = FaultTarget;
+  // Wheel numbering of the thesis: 1 = RL, 2 = FL, 3 = FR, 4 = RR; the left side is 1 + 2.
+  std::vector<NamedFault> v;
+  v.push_back({"nominal", "no fault", {}});
+  v.push_back({"fl-gain-40",
+               "front-left motor at 40 % of its torque",
+               {actuator(K::kMotorLoss, T::kMotor2, start, 0.4)}});
+  v.push_back({"left-gain-60",
+               "left side (RL + FL) at 60 % of its torque",
+               {actuator(K::kMotorLoss, T::kMotor1, start, 0.6),
+                actuator(K::kMotorLoss, T::kMotor2, start, 0.6)}});
+  v.push_back({"left-gain-40",
+               "left side (RL + FL) at 40 % of its torque",
+               {actuator(K::kMotorLoss, T::kMotor1, start, 0.4),
+                actuator(K::kMotorLoss, T::kMotor2, start, 0.4)}});
+  v.push_back({"left-gain-20",
+               "left side (RL + FL) at 20 % of its torque",
+               {actuator(K::kMotorLoss, T::kMotor1, start, 0.2),
+                actuator(K::kMotorLoss, T::kMotor2, start, 0.2)}});
+  v.push_back({"all-gain-50",
+               "every motor at 50 % of its torque",
+               {actuator(K::kMotorLoss, T::kAllMotors, start, 0.5)}});
+  v.push_back(
+      {"fl-off", "front-left motor off (case 3a)", {actuator(K::kMotorOff, T::kMotor2, start)}});
+  v.push_back({"fl-stuck",
+               "front-left motor stuck at its last command",
+               {actuator(K::kMotorStuck, T::kMotor2, start)}});
+  v.push_back(
+      {"front-off",
+       "both front motors off (case 3b-flfr)",
+       {actuator(K::kMotorOff, T::kMotor2, start), actuator(K::kMotorOff, T::kMotor3, start)}});
+  v.push_back({"delay-40",
+               "every motor delayed by 40 T_s",
+               {actuator(K::kActuatorDelay, T::kAllMotors, start, 0.0, 40)}});
+  v.push_back({"delay-63",
+               "every motor delayed by 63 T_s (the plant's longest)",
+               {actuator(K::kActuatorDelay, T::kAllMotors, start, 0.0, kMaxDelaySteps)}});
+  return v;
+}
+
+NamedFault named_fault(std::string_view name, std::int64_t start_step) {
+  std::string known;
+  for (NamedFault& f : named_faults(start_step)) {
+    if (f.name == name) return f;
+    known += (known.empty() ? "" : ", ") + f.name;
+  }
+  throw std::invalid_argument("fault '" + std::string(name) +
+                              "' is not a named fault; known: " + known);
+}
+
+bool is_named_fault(std::string_view name) {
+  const auto all = named_faults();
+  return std::any_of(all.begin(), all.end(), [&](const NamedFault& f) { return f.name == name; });
+}
+
 ThesisCase parse_thesis_case(std::string_view name) {
   std::string n;
   for (char ch : name) {

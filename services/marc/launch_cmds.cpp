@@ -126,8 +126,20 @@ struct Expected {
   std::string text;
 };
 
+// "fl-gain-40, left-gain-60, ..." (plant::named_faults, without "nominal").
+std::string named_fault_list() {
+  std::string s;
+  for (const auto& f : plant::named_faults()) {
+    if (f.name != "nominal") s += (s.empty() ? "" : ", ") + f.name;
+  }
+  return s;
+}
+
 Expected expected_of(const std::string& c, int delay) {
   if (c == "1") return {true, true, "goal, no alarm"};
+  // Issue 19's named faults: the rover can still be controlled, so the goal, with or without
+  // a reconfiguration on the way (no thesis figure).
+  if (plant::is_named_fault(c)) return {true, false, "goal (a named fault: controllable, no thesis figure)"};
   if (c == "3c") return {false, false, "safe shutdown"};
   if (c == "4" && delay >= 10) return {false, false, "safe shutdown (thesis: 10 T_s shuts down after 100 s)"};
   return {true, false, "goal"};
@@ -146,6 +158,7 @@ const char* thesis_figure(const std::string& c) {
   if (c.rfind("3b", 0) == 0) return "goal reached, slower, oscillating near the goal";
   if (c == "3c") return "f_unc = 2 at ~13 s, planner shuts down";
   if (c == "4") return "Td 3: fine; 5: degraded; 9: reaches goal after reconfiguration; 10: shutdown";
+  if (plant::is_named_fault(c)) return "- (not a thesis case: a fault that needs a new controller, issue 19)";
   return "-";
 }
 
@@ -281,9 +294,10 @@ int cmd_compare_delay(const ScenarioArgs& a, const std::string& controller, cons
 int cmd_scenario(const ScenarioArgs& a) {
   const bool compare = a.name == "compare-delay";
   try {
-    if (!compare) (void)plant::parse_thesis_case(a.name);
+    if (!compare && !plant::is_named_fault(a.name)) (void)plant::parse_thesis_case(a.name);
   } catch (const std::invalid_argument& e) {
-    throw bus::ConfigError(std::string("scenario: ") + e.what());
+    throw bus::ConfigError(std::string("scenario: ") + e.what() +
+                           ", compare-delay, or a named fault: " + named_fault_list());
   }
   const auto run_dir = std::filesystem::path(
       a.out.empty()
@@ -461,7 +475,10 @@ void add_launch_commands(CLI::App& app, int& exit_code) {
   auto sa = std::make_shared<ScenarioArgs>();
   auto* sc = app.add_subcommand(
       "scenario", "run a thesis case with every agent a process, over seeds: outcome table beside the thesis's figure");
-  sc->add_option("CASE", sa->name, "1 2 3a 3b-flfr 3b-flrr 3c 4, or compare-delay (Rl vs Fbl, §6.4.3)")->required();
+  sc->add_option("CASE", sa->name,
+                 "1 2 3a 3b-flfr 3b-flrr 3c 4, compare-delay (Rl vs Fbl, §6.4.3), or a named fault of issue 19 "
+                 "(left-gain-40, fl-stuck, delay-40, ...: marc_fault_sweep --list)")
+      ->required();
   sc->add_option("--delays", sa->delays, "compare-delay: delays in periods, A..B or A,B,C")->capture_default_str();
   sc->add_option("--seeds", sa->seeds, "number of seeds")->check(CLI::Range(1, 1000))->capture_default_str();
   sc->add_option("--first-seed", sa->first_seed, "first seed")->capture_default_str();

@@ -78,7 +78,8 @@ foreach(variant integration soak)
     set(_timeout 300)
   else()
     set(_t marc_soak_chaos)
-    set(_defs MARC_CHAOS_DOMAIN=87 MARC_CHAOS_NET_DOMAIN=88 MARC_CHAOS_EXCL_DOMAIN=76 MARC_CHAOS_DEFAULT_SEEDS=20 MARC_CHAOS_SUITE=ChaosSoak)
+    set(_defs MARC_CHAOS_DOMAIN=87 MARC_CHAOS_NET_DOMAIN=88 MARC_CHAOS_EXCL_DOMAIN=76 MARC_CHAOS_DEFAULT_SEEDS=20 MARC_CHAOS_SUITE=ChaosSoak
+        MARC_CHAOS_SOAK=1)
     set(_timeout 3600)
   endif()
   marc_add_gtest(${_t} LABEL ${variant} TIMEOUT ${_timeout}

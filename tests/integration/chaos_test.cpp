@@ -4,6 +4,7 @@
 // Domain ids 85, 86, 77 (CI) and 87, 88, 76 (soak); the --net runs are inside namespaces anyway.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -156,6 +157,90 @@ TEST(MARC_CHAOS_SUITE, LossDelayAndAPartitionOnTheHubAndTheMissionStillReachesIt
     EXPECT_NE(e.path().filename().string().rfind("mc" + std::to_string(pid) + "-", 0), 0u) << e.path();
   }
 }
+
+#ifdef MARC_CHAOS_SOAK
+// Issue 23's target under loss, on Fast DDS: a control agent restarted under 20 % frame loss
+// rejoins in seconds (SEDP's 1 s heartbeat is a constant of 2.9.1: docs/fault-tolerance.md), so
+// the deployment for it is a hot standby per wheel. control.2 with a standby, killed 4 times
+// under 20 % loss: the plant's longest silence on wheel 2 stays under the target (1.3 s) in every
+// seed, while the restarted primaries' own recovery is printed beside it. Seeds 1..min(N, 10).
+TEST(MARC_CHAOS_SUITE, OnFastDdsUnderLossAHotStandbyKeepsAWheelDrivenWhileItsPrimaryRestarts) {
+  const fs::path dir = fs::temp_directory_path() / ("marc_chaos_standby_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const auto controller = marc::test::train_controller(dir);
+  const fs::path yaml = dir / "standby.yaml";
+  {
+    std::ofstream f(yaml);
+    f << "version: 1\nname: agents-realtime-standby2\ndomain: " << MARC_CHAOS_NET_DOMAIN
+      << "\ndds: fastdds\nclock: realtime\nprocesses:\n"
+         "  - {name: plant, role: plant, args: [--case, '1', --seed, '${MARC_SEED}']}\n"
+         "  - {name: estimator, role: estimator, respawn: on-failure}\n"
+         "  - {name: navigator, role: navigator, respawn: on-failure, args: [--state, "
+         "'${MARC_RUN_DIR}/navigator.state']}\n"
+         "  - {name: monitor, role: monitor, respawn: on-failure, args: [--state, '${MARC_RUN_DIR}/monitor.state']}\n"
+         "  - {name: planner, role: planner, respawn: on-failure,\n"
+         "     args: [--memory, '${MARC_RUN_DIR}/planner.db', --controller, '${MARC_CONTROLLER}']}\n"
+         "  - {name: control.1, role: control, args: [--wheel, '1'], respawn: on-failure}\n"
+         "  - {name: control.2, role: control, args: [--wheel, '2'], respawn: on-failure, standby: true}\n"
+         "  - {name: control.3, role: control, args: [--wheel, '3'], respawn: on-failure}\n"
+         "  - {name: control.4, role: control, args: [--wheel, '4'], respawn: on-failure}\n"
+         "args:\n  MARC_SEED: {default: '1', help: the plant's seed}\n  MARC_RUN_DIR: {help: the agents' state}\n"
+         "  MARC_CONTROLLER: {help: the controller file}\n"
+         "mission:\n  goal: [35, 35]\n  timeout: 180s\n";
+  }
+  const char* env = std::getenv("MARC_CHAOS_SEEDS");
+  const int seeds = std::min(env ? std::atoi(env) : MARC_CHAOS_DEFAULT_SEEDS, 10);
+  ASSERT_GE(seeds, 1);
+  for (int seed = 1; seed <= seeds; ++seed) {
+    const fs::path run = dir / ("seed" + std::to_string(seed));
+    fs::create_directories(run);
+    const fs::path out = run / "chaos.out";
+    marc::test::Child c({bin("marc"),
+                         "chaos",
+                         yaml.string(),
+                         "--seed",
+                         std::to_string(seed),
+                         "--kills",
+                         "4",
+                         "--only",
+                         "control.2",
+                         "--duration",
+                         "22",
+                         "--warmup",
+                         "2",
+                         "--net",
+                         "loss 20%",
+                         "--log-dir",
+                         (run / "logs").string(),
+                         "--set",
+                         "MARC_SEED=" + std::to_string(seed),
+                         "--set",
+                         "MARC_RUN_DIR=" + run.string(),
+                         "--set",
+                         "MARC_CONTROLLER=" + controller.string()},
+                        out.string(), (run / "chaos.err").string());
+    const int rc = c.wait(240s);
+    const std::string o = marc::test::slurp(out.string());
+    EXPECT_EQ(rc, 0) << "seed " << seed << ":\n" << o;
+    EXPECT_NE(o.find("PASS mission: goal reached"), std::string::npos) << "seed " << seed << ":\n" << o;
+    std::smatch m;
+    ASSERT_TRUE(std::regex_search(o, m, std::regex(R"(recovery control +n 4 +p50 +(\d+) ms +p99 +(\d+) ms)"))) << o;
+    const std::string restart_p50 = m[1].str(), restart_p99 = m[2].str();
+    const std::string plant = marc::test::slurp((run / "logs" / "plant.log").string());
+    ASSERT_TRUE(std::regex_search(
+        plant, m,
+        std::regex(R"(longest gap between two commands of wheel 1\.\.4: ([0-9.]+) ([0-9.]+) ([0-9.]+) ([0-9.]+) ms)")))
+        << plant;
+    std::printf(
+        "[standby, 20 %% loss] seed %d: wheel 2 longest gap %s ms (wheels 1/3/4: %s %s %s ms); restarted "
+        "primary's recovery p50 %s / p99 %s ms\n",
+        seed, m[2].str().c_str(), m[1].str().c_str(), m[3].str().c_str(), m[4].str().c_str(), restart_p50.c_str(),
+        restart_p99.c_str());
+    EXPECT_LT(std::stod(m[2].str()), 1300.0) << "seed " << seed << ": wheel 2 was silent longer than the target";
+  }
+}
+#endif
 
 // The exclusions invariant: a sensor excluded in M_r when no sensor fault was injected fails the
 // run. Case 2 (enc1 off) first: its exclusion passes; then case 1 on the same planner memory,

@@ -27,7 +27,9 @@ int main(int argc, char** argv) {
         app.add_option("--start-timeout-s", a.start_timeout_s, "lockstep: wait this long for the first commands")
             ->check(CLI::Range(0.1, 3600.0))
             ->capture_default_str();
-        app.add_option("--case", a.thesis_case, "preset faults of a thesis case: 1 2 3a 3b-flfr 3b-flrr 3c 4");
+        app.add_option("--case", a.thesis_case,
+                       "preset faults of a thesis case: 1 2 3a 3b-flfr 3b-flrr 3c 4, or a named fault "
+                       "(left-gain-40, fl-stuck, delay-40, ...: marc_fault_sweep --list)");
         app.add_option("--delay", a.delay_steps, "case 4: actuator delay in control periods")
             ->check(CLI::Range(0, plant::kMaxDelaySteps))
             ->capture_default_str();

@@ -21,7 +21,7 @@ processes:
   - {name: control.3, role: control, args: [--wheel, "3"], respawn: on-failure}
   - {name: control.4, role: control, args: [--wheel, "4"], respawn: on-failure}
 args:
-  MARC_CASE: {default: "1", help: "thesis case: 1 2 3a 3b-flfr 3b-flrr 3c 4"}
+  MARC_CASE: {default: "1", help: "thesis case: 1 2 3a 3b-flfr 3b-flrr 3c 4, or a named fault (marc_fault_sweep --list)"}
   MARC_SEED: {default: "1", help: "the plant's seed (sensor noise, fault times)"}
   MARC_DELAY: {default: "3", help: "case 4: the actuator delay in periods"}
   MARC_RUN_DIR: {help: "directory of the agents' state (planner memory, monitor and navigator state)"}

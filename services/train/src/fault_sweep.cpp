@@ -20,17 +20,6 @@ namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
-plant::FaultSpec actuator(plant::FaultKind kind, plant::FaultTarget target, std::int64_t start, double magnitude = 0.0,
-                          int delay = 0) {
-  plant::FaultSpec f;
-  f.kind = kind;
-  f.target = target;
-  f.magnitude = magnitude;
-  f.start_step = start;
-  f.delay_steps = delay;
-  return f;
-}
-
 nlohmann::json num(double x) { return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json(); }
 
 struct Outcome {
@@ -109,46 +98,10 @@ EpisodicRelearn relearn_episodic(const brains::Controller& start, const Episodic
   return r;
 }
 
-std::vector<NamedFault> candidate_faults(std::int64_t start) {
-  using K = plant::FaultKind;
-  using T = plant::FaultTarget;
-  // Wheel numbering of the thesis: 1 = RL, 2 = FL, 3 = FR, 4 = RR; the left side is 1 + 2.
-  std::vector<NamedFault> v;
-  v.push_back({"nominal", "no fault", {}});
-  v.push_back(
-      {"fl-gain-40", "front-left motor at 40 % of its torque", {actuator(K::kMotorLoss, T::kMotor2, start, 0.4)}});
-  v.push_back({"left-gain-60",
-               "left side (RL + FL) at 60 % of its torque",
-               {actuator(K::kMotorLoss, T::kMotor1, start, 0.6), actuator(K::kMotorLoss, T::kMotor2, start, 0.6)}});
-  v.push_back({"left-gain-40",
-               "left side (RL + FL) at 40 % of its torque",
-               {actuator(K::kMotorLoss, T::kMotor1, start, 0.4), actuator(K::kMotorLoss, T::kMotor2, start, 0.4)}});
-  v.push_back({"left-gain-20",
-               "left side (RL + FL) at 20 % of its torque",
-               {actuator(K::kMotorLoss, T::kMotor1, start, 0.2), actuator(K::kMotorLoss, T::kMotor2, start, 0.2)}});
-  v.push_back(
-      {"all-gain-50", "every motor at 50 % of its torque", {actuator(K::kMotorLoss, T::kAllMotors, start, 0.5)}});
-  v.push_back({"fl-off", "front-left motor off (case 3a)", {actuator(K::kMotorOff, T::kMotor2, start)}});
-  v.push_back(
-      {"fl-stuck", "front-left motor stuck at its last command", {actuator(K::kMotorStuck, T::kMotor2, start)}});
-  v.push_back({"front-off",
-               "both front motors off (case 3b-flfr)",
-               {actuator(K::kMotorOff, T::kMotor2, start), actuator(K::kMotorOff, T::kMotor3, start)}});
-  v.push_back(
-      {"delay-40", "every motor delayed by 40 T_s", {actuator(K::kActuatorDelay, T::kAllMotors, start, 0.0, 40)}});
-  v.push_back({"delay-63",
-               "every motor delayed by 63 T_s (the plant's longest)",
-               {actuator(K::kActuatorDelay, T::kAllMotors, start, 0.0, plant::kMaxDelaySteps)}});
-  return v;
-}
+std::vector<NamedFault> candidate_faults(std::int64_t start_step) { return plant::named_faults(start_step); }
 
 NamedFault candidate_fault(const std::string& name, std::int64_t start_step) {
-  std::string known;
-  for (NamedFault& f : candidate_faults(start_step)) {
-    if (f.name == name) return f;
-    known += (known.empty() ? "" : ", ") + f.name;
-  }
-  throw std::invalid_argument("fault '" + name + "' is not a candidate; known: " + known);
+  return plant::named_fault(name, start_step);
 }
 
 FaultSweepResult run_fault_sweep(const FaultSweepOptions& opt, const FaultSweepProgress& progress) {

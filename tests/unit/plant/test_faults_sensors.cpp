@@ -2,7 +2,10 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <set>
+#include <stdexcept>
 #include <string>
+#include <vector>
 
 #include "marc/plant/faults.hpp"
 #include "marc/plant/sensors.hpp"
@@ -154,6 +157,42 @@ TEST(Faults, ActiveWindowAndCombination) {
   EXPECT_EQ(s.active(19).motor[0].gain, 0.5);
   EXPECT_EQ(s.active(20).motor[0].gain, 0.0);
   EXPECT_FALSE(FaultSchedule{}.active(0).any());
+}
+
+// Issue 19's named faults (the plant's and marc scenario's --case beside the thesis cases):
+// valid actuator faults from the start step given, names unique, "nominal" first and empty,
+// looked up by name, an unknown name refused with the known ones.
+TEST(Faults, NamedFaultsAreValidActuatorFaultsByNameNominalFirst) {
+  const std::vector<NamedFault> all = named_faults(700);
+  ASSERT_GE(all.size(), 4U);
+  EXPECT_EQ(all.front().name, "nominal");
+  EXPECT_TRUE(all.front().faults.empty());
+  std::set<std::string> names;
+  for (const NamedFault& f : all) {
+    EXPECT_TRUE(names.insert(f.name).second) << f.name << " twice";
+    EXPECT_FALSE(f.what.empty()) << f.name;
+    EXPECT_TRUE(is_named_fault(f.name)) << f.name;
+    for (const FaultSpec& s : f.faults) {
+      EXPECT_TRUE(static_cast<bool>(validate(s))) << f.name;
+      EXPECT_FALSE(is_sensor_fault(s.kind)) << f.name << ": actuator faults only";
+      EXPECT_EQ(s.start_step, 700) << f.name;
+    }
+  }
+  FaultSchedule left;
+  for (const FaultSpec& s : named_fault("left-gain-40", 500).faults) left.add(s);
+  EXPECT_EQ(left.active(499).motor[0].gain, 1.0);
+  EXPECT_EQ(left.active(500).motor[0].gain, 0.4);  // RL
+  EXPECT_EQ(left.active(500).motor[1].gain, 0.4);  // FL
+  EXPECT_EQ(left.active(500).motor[2].gain, 1.0);
+  EXPECT_EQ(named_fault("delay-63").faults.at(0).delay_steps, kMaxDelaySteps);
+  EXPECT_FALSE(is_named_fault("3c"));
+  EXPECT_FALSE(is_named_fault("left-gain-41"));
+  try {
+    (void)named_fault("left-gain-41");
+    FAIL() << "an unknown name was taken";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("known: nominal, fl-gain-40"), std::string::npos) << e.what();
+  }
 }
 
 TEST(Faults, ThesisPresets) {

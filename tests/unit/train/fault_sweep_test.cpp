@@ -1,5 +1,5 @@
-// Which faults need a new controller (issue 19 item 1, marc/train/fault_sweep.hpp): the
-// candidates are valid faults the plant takes; on the default controller of `marc train --seed
+// Which faults need a new controller (issue 19 item 1, marc/train/fault_sweep.hpp; the
+// candidates themselves: Faults.NamedFaults… in the plant's tests): on the default controller of `marc train --seed
 // 3` the left side at 40 % torque degrades the controller test on the faulted rover by more than
 // 2x while the goal is still reached (a fault for relearning), a whole-rover delay of 63 T_s
 // too; the same options give the same rows; the offline relearning fills its columns.
@@ -7,7 +7,6 @@
 
 #include <cmath>
 #include <nlohmann/json.hpp>
-#include <set>
 #include <stdexcept>
 
 #include "marc/train/controller_check.hpp"
@@ -17,30 +16,6 @@
 
 namespace marc::train {
 namespace {
-
-TEST(FaultSweep, TheCandidatesAreNamedValidFaultsNominalFirst) {
-  const std::vector<NamedFault> c = candidate_faults(700);
-  ASSERT_GE(c.size(), 4U);
-  EXPECT_EQ(c.front().name, "nominal");
-  EXPECT_TRUE(c.front().faults.empty());
-  std::set<std::string> names;
-  for (const NamedFault& f : c) {
-    EXPECT_TRUE(names.insert(f.name).second) << f.name << " twice";
-    EXPECT_FALSE(f.what.empty()) << f.name;
-    for (const plant::FaultSpec& s : f.faults) {
-      EXPECT_TRUE(static_cast<bool>(plant::validate(s))) << f.name;
-      EXPECT_FALSE(plant::is_sensor_fault(s.kind)) << f.name << ": actuator faults only";
-      EXPECT_EQ(s.start_step, 700) << f.name;
-    }
-  }
-  EXPECT_EQ(candidate_fault("left-gain-40", 500).faults.size(), 2U);
-  try {
-    (void)candidate_fault("left-gain-41");
-    FAIL() << "an unknown name was taken";
-  } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("known: nominal, fl-gain-40"), std::string::npos) << e.what();
-  }
-}
 
 TEST(FaultSweep, TheLeftSideAt40PercentDegradesTheDefaultControllerButStaysControllable) {
   FaultSweepOptions o;

@@ -170,6 +170,22 @@ enum class ThesisCase : std::uint8_t {
 [[nodiscard]] std::vector<FaultSpec> thesis_case_faults(ThesisCase c, int delay_steps = 3,
                                                         std::int64_t start_step = 500);
 
+/// Named actuator faults beyond the thesis's cases (issue 19: faults under which the default
+/// controller degrades but the rover can still be controlled; docs/agents.md, "Faults that need
+/// a new controller"). Wheel numbering of the thesis: 1 = RL, 2 = FL, 3 = FR, 4 = RR.
+struct NamedFault {
+  std::string name;  ///< e.g. "left-gain-40": a `--case` of the plant and of `marc scenario`
+  std::string what;  ///< one line for a table
+  std::vector<FaultSpec> faults;
+};
+/// "nominal" (no fault) first, then fl-gain-40, left-gain-60/40/20, all-gain-50, fl-off, fl-stuck,
+/// front-off, delay-40, delay-63; each from `start_step`, permanent.
+[[nodiscard]] std::vector<NamedFault> named_faults(std::int64_t start_step = 500);
+/// The named fault `name`; throws std::invalid_argument naming the known ones.
+[[nodiscard]] NamedFault named_fault(std::string_view name, std::int64_t start_step = 500);
+/// Whether `name` is one (without throwing).
+[[nodiscard]] bool is_named_fault(std::string_view name);
+
 /// Actuator fault chain: delay ring buffer -> stuck hold -> gain. Fixed storage, no allocation.
 class ActuatorChain {
  public:

@@ -107,12 +107,17 @@ class Plant::Impl {
                service::command_hooks(ctx, ctx.drive.hooks())),
         inj_r_(ctx.participant, std::string(topics::kFaultInjection.name), service::command_hooks(ctx)) {
     run_id_ = static_cast<std::uint32_t>(Clock::now().time_since_epoch().count() & 0xffffffffu);
-    if (!a.thesis_case.empty()) {
+    if (!a.thesis_case.empty() && plant::is_named_fault(a.thesis_case)) {
+      // A named fault of issue 19 (plant::named_faults), from the same start step.
+      const plant::NamedFault nf = plant::named_fault(a.thesis_case, a.fault_start);
+      for (const auto& f : nf.faults) world_.faults().add(f);
+      ctx.log.info("step 0: preset faults of {}: {} ({} faults)", nf.name, nf.what, world_.faults().size());
+    } else if (!a.thesis_case.empty()) {
       plant::ThesisCase c{};
       try {
         c = plant::parse_thesis_case(a.thesis_case);
       } catch (const std::invalid_argument& e) {
-        throw bus::ConfigError(std::string("--case: ") + e.what());
+        throw bus::ConfigError(std::string("--case: ") + e.what() + ", or a named fault (marc_fault_sweep --list)");
       }
       for (const auto& f : plant::thesis_case_faults(c, a.delay_steps, a.fault_start)) {
         world_.faults().add(f);

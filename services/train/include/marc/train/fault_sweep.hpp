@@ -34,14 +34,10 @@
 
 namespace marc::train {
 
-struct NamedFault {
-  std::string name;  ///< e.g. "left-gain-40" (a command-line word)
-  std::string what;  ///< one line for a table
-  std::vector<plant::FaultSpec> faults;
-};
+using plant::NamedFault;
 
-/// The candidate faults, "nominal" (no fault) first, each from `start_step` (500 = 5 s, as
-/// case 4), permanent.
+/// The candidate faults (plant::named_faults), "nominal" (no fault) first, each from
+/// `start_step` (500 = 5 s, as case 4), permanent.
 [[nodiscard]] std::vector<NamedFault> candidate_faults(std::int64_t start_step = 500);
 /// The candidate of that name; throws std::invalid_argument naming the known ones.
 [[nodiscard]] NamedFault candidate_fault(const std::string& name, std::int64_t start_step = 500);
