@@ -3,13 +3,13 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <fstream>
 #include <limits>
 #include <nlohmann/json.hpp>
 #include <regex>
 #include <sstream>
 #include <stdexcept>
 
+#include "marc/base/text_file.hpp"
 #include "marc/plant/faults.hpp"
 
 namespace marc::train {
@@ -231,10 +231,7 @@ std::string to_json(const DelaySweepResult& r, const DelaySweepOptions& opt) {
 }
 
 void write_json(const DelaySweepResult& r, const DelaySweepOptions& opt, const std::filesystem::path& file) {
-  std::ofstream out(file);
-  if (!out) throw std::runtime_error("delay sweep: cannot write " + file.string());
-  out << to_json(r, opt) << "\n";
-  if (!out) throw std::runtime_error("delay sweep: writing " + file.string() + " failed");
+  write_text(file.string(), to_json(r, opt), "delay sweep");
 }
 
 std::vector<int> parse_delay_list(const std::string& s) {

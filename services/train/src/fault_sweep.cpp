@@ -2,7 +2,6 @@
 
 #include <chrono>
 #include <cmath>
-#include <fstream>
 #include <limits>
 #include <nlohmann/json.hpp>
 #include <optional>
@@ -10,6 +9,7 @@
 #include <stdexcept>
 #include <utility>
 
+#include "marc/base/text_file.hpp"
 #include "marc/brains/episodic_search.hpp"
 #include "marc/train/delay_sweep.hpp"
 #include "marc/train/train.hpp"
@@ -299,10 +299,7 @@ std::string to_json(const FaultSweepResult& r, const FaultSweepOptions& opt) {
 }
 
 void write_json(const FaultSweepResult& r, const FaultSweepOptions& opt, const std::filesystem::path& file) {
-  std::ofstream out(file);
-  if (!out) throw std::runtime_error("fault sweep: cannot write " + file.string());
-  out << to_json(r, opt) << "\n";
-  if (!out) throw std::runtime_error("fault sweep: writing " + file.string() + " failed");
+  write_text(file.string(), to_json(r, opt), "fault sweep");
 }
 
 }  // namespace marc::train
