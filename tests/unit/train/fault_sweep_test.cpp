@@ -53,7 +53,7 @@ TEST(FaultSweep, TheLeftSideAt40PercentDegradesTheDefaultControllerButStaysContr
 }
 
 TEST(FaultSweep, TheControllerTestOnAFaultedRoverIsWorseAndAFaultThePlantRefusesIsNamed) {
-  const brains::Controller c = test::quick_controller();
+  const brains::Controller& c = test::quick_controller();
   ControllerCheckOptions o;
   o.episodes = 1;
   const ControllerCheck nominal = check_controller(c, o);
