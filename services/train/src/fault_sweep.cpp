@@ -40,6 +40,12 @@ Outcome outcome(const GoalTaskResult& r, double limit) {
   return o;
 }
 
+nlohmann::json per_seed(const std::vector<double>& v) {
+  nlohmann::json a = nlohmann::json::array();
+  for (double x : v) a.push_back(num(x));
+  return a;
+}
+
 double ratio(double x, double reference) { return reference > 0.0 ? x / reference : kInf; }
 
 }  // namespace
@@ -64,6 +70,7 @@ EpisodicRelearn relearn_episodic(const brains::Controller& start, const Episodic
     return std::isfinite(s) ? s / o.batch : kInf;
   };
   r.controller = start;
+  r.controller.provenance.parent_id = start.id;
   r.start_score = score(start);
   if (!std::isfinite(r.start_score))
     throw std::invalid_argument("episodic relearning: the start controller's score is not finite");
@@ -209,6 +216,8 @@ FaultSweepResult run_fault_sweep(const FaultSweepOptions& opt, const FaultSweepP
         re_w += rw;
         // Issue 19's bar on this seed's test episodes: the shared reward's MSE (v + omega) halved.
         if (rv + rw <= 0.5 * (dv + dw)) ++row.relearned_halved;
+        row.default_test_per_seed.push_back(dv + dw);
+        row.relearned_test_per_seed.push_back(rv + rw);
       }
     }
     row.rl_t_goal = lower_median(rl_t);
@@ -285,6 +294,8 @@ std::string to_json(const FaultSweepResult& r, const FaultSweepOptions& opt) {
                       {"wall_s", w.relearn_s},
                       {"reached", w.relearned_reached},
                       {"halved", w.relearned_halved},
+                      {"default_test_mse_per_seed", per_seed(w.default_test_per_seed)},
+                      {"relearned_test_mse_per_seed", per_seed(w.relearned_test_per_seed)},
                       {"t_goal_s", num(w.relearned_t_goal)},
                       {"test_mse_v", num(w.relearned_test_mse_v)},
                       {"test_mse_omega", num(w.relearned_test_mse_omega)},

@@ -117,6 +117,15 @@ TEST(FaultSweep, RelearningOfflineFillsItsColumnsForEveryFaultButTheReference) {
   EXPECT_EQ(e.rows[1].relearn_episodes, 2 * (1 + 4));  // per seed: the start and 4 candidates, 1 episode each
   EXPECT_TRUE(std::isfinite(e.rows[1].relearned_test_mse_v));
   EXPECT_LE(e.rows[1].relearned_halved, 2);
+  ASSERT_EQ(e.rows[1].relearned_test_per_seed.size(), 2U);
+  ASSERT_EQ(e.rows[1].default_test_per_seed.size(), 2U);
+  int halved = 0;
+  for (std::size_t i = 0; i < 2; ++i) {
+    halved += e.rows[1].relearned_test_per_seed[i] <= 0.5 * e.rows[1].default_test_per_seed[i] ? 1 : 0;
+  }
+  EXPECT_EQ(halved, e.rows[1].relearned_halved);
+  const nlohmann::json j = nlohmann::json::parse(to_json(e, o));
+  EXPECT_EQ(j["rows"][1]["relearn"]["relearned_test_mse_per_seed"].size(), 2U);
   EpisodicRelearnOptions x;
   x.candidates = 6;
   x.batch = 1;
@@ -127,6 +136,7 @@ TEST(FaultSweep, RelearningOfflineFillsItsColumnsForEveryFaultButTheReference) {
   EXPECT_EQ(er.candidates, 6);
   EXPECT_EQ(er.episodes, 7);
   EXPECT_EQ(er.controller.weights == o.rl.weights, er.kept == 0);
+  EXPECT_EQ(er.controller.provenance.parent_id, o.rl.id);
 }
 
 // TrainOptions::initial: learning goes on from those weights (one episode moves them a little),

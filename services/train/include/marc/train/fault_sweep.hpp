@@ -54,7 +54,7 @@ struct EpisodicRelearnOptions {
   std::vector<plant::FaultSpec> faults;   ///< from each episode's first step
 };
 struct EpisodicRelearn {
-  brains::Controller controller;  ///< the best found (start's id and provenance)
+  brains::Controller controller;  ///< the best found (start's id; provenance: parent = start)
   double start_score = 0.0;
   double best_score = 0.0;
   double sigma = 0.0;  ///< at the end
@@ -121,6 +121,10 @@ struct FaultSweepRow {
   double relearned_test_mse_omega = 0.0;
   double relearned_ratio_v = 0.0;  ///< against this row's default test MSE (the 0.5 x bar)
   double relearned_ratio_omega = 0.0;
+  /// Per seed (with relearn): the default's and the relearned controller's test MSE v + omega on
+  /// that seed's test episodes.
+  std::vector<double> default_test_per_seed;
+  std::vector<double> relearned_test_per_seed;
   double wall_s = 0.0;
 };
 
