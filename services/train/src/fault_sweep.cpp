@@ -53,6 +53,10 @@ double ratio(double x, double reference) { return reference > 0.0 ? x / referenc
 EpisodicRelearn relearn_episodic(const brains::Controller& start, const EpisodicRelearnOptions& o) {
   if (o.candidates < 0 || o.batch < 1)
     throw std::invalid_argument("episodic relearning: need candidates >= 0 and batch >= 1");
+  constexpr std::size_t kBlock = 25;
+  if (start.weights.size() != kBlock * brains::kNumControlAgents) {
+    throw std::invalid_argument("episodic relearning: the controller does not have 4 x 25 weights");
+  }
   EpisodicRelearn r;
   // The score: the mean over `batch` controller tests (their own seeds, apart from the sweep's)
   // of MSE v + MSE omega on the faulted rover.
@@ -74,11 +78,7 @@ EpisodicRelearn relearn_episodic(const brains::Controller& start, const Episodic
   r.start_score = score(start);
   if (!std::isfinite(r.start_score))
     throw std::invalid_argument("episodic relearning: the start controller's score is not finite");
-  // One search per agent over its own block, all told the same score (episodic_search.hpp).
-  constexpr std::size_t kBlock = 25;
-  if (start.weights.size() != kBlock * brains::kNumControlAgents) {
-    throw std::invalid_argument("episodic relearning: the controller does not have 4 x 25 weights");
-  }
+  // One search per agent over its own block (kBlock), all told the same score (episodic_search.hpp).
   std::vector<brains::EpisodicSearch> agents;
   for (std::size_t k = 0; k < brains::kNumControlAgents; ++k) {
     brains::EpisodicSearchParams p = o.search;
@@ -105,19 +105,13 @@ EpisodicRelearn relearn_episodic(const brains::Controller& start, const Episodic
   return r;
 }
 
-std::vector<NamedFault> candidate_faults(std::int64_t start_step) { return plant::named_faults(start_step); }
-
-NamedFault candidate_fault(const std::string& name, std::int64_t start_step) {
-  return plant::named_fault(name, start_step);
-}
-
 FaultSweepResult run_fault_sweep(const FaultSweepOptions& opt, const FaultSweepProgress& progress) {
   if (opt.seeds < 1) throw std::invalid_argument("fault sweep: seeds must be >= 1");
   if (opt.rl.weights.empty()) {
     throw std::invalid_argument(
         "fault sweep: needs the learned controller (FaultSweepOptions::rl; marc train --seed 3)");
   }
-  const std::vector<NamedFault> faults = opt.faults.empty() ? candidate_faults() : opt.faults;
+  const std::vector<NamedFault> faults = opt.faults.empty() ? plant::named_faults() : opt.faults;
   for (const NamedFault& nf : faults) {
     for (const plant::FaultSpec& f : nf.faults) {
       if (const plant::FaultStatus st = plant::validate(f); !st) {

@@ -55,7 +55,7 @@ void print_row(const FaultSweepRow& r) {
 
 void run(const Values& v) {
   if (v.list) {
-    for (const NamedFault& f : candidate_faults()) std::printf("%-13s %s\n", f.name.c_str(), f.what.c_str());
+    for (const NamedFault& f : plant::named_faults()) std::printf("%-13s %s\n", f.name.c_str(), f.what.c_str());
     return;
   }
   FaultSweepOptions o;
@@ -63,10 +63,10 @@ void run(const Values& v) {
   o.first_seed = v.first_seed;
   // The reference row first: nominal, then the faults asked for (all candidates by default).
   if (!v.faults.empty()) {
-    o.faults.push_back(candidate_fault("nominal"));
+    o.faults.push_back(plant::named_fault("nominal"));
     std::stringstream in(v.faults);
     for (std::string name; std::getline(in, name, ',');) {
-      if (name != "nominal") o.faults.push_back(candidate_fault(name));
+      if (name != "nominal") o.faults.push_back(plant::named_fault(name));
     }
   }
   o.relearn = v.relearn;

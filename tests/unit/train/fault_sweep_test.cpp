@@ -21,7 +21,7 @@ TEST(FaultSweep, TheLeftSideAt40PercentDegradesTheDefaultControllerButStaysContr
   FaultSweepOptions o;
   o.rl = test::trained_controller();
   o.seeds = 2;
-  o.faults = {candidate_fault("nominal"), candidate_fault("left-gain-40"), candidate_fault("fl-stuck")};
+  o.faults = {plant::named_fault("nominal"), plant::named_fault("left-gain-40"), plant::named_fault("fl-stuck")};
   const FaultSweepResult a = run_fault_sweep(o);
   const FaultSweepResult b = run_fault_sweep(o);
   ASSERT_EQ(a.rows.size(), 3U);
@@ -57,7 +57,7 @@ TEST(FaultSweep, TheControllerTestOnAFaultedRoverIsWorseAndAFaultThePlantRefuses
   ControllerCheckOptions o;
   o.episodes = 1;
   const ControllerCheck nominal = check_controller(c, o);
-  o.faults = candidate_fault("left-gain-20", 0).faults;
+  o.faults = plant::named_fault("left-gain-20", 0).faults;
   const ControllerCheck faulted = check_controller(c, o);
   EXPECT_GT(nominal.steps, 0);
   EXPECT_GT(faulted.steps, 0);
@@ -71,7 +71,7 @@ TEST(FaultSweep, TheControllerTestOnAFaultedRoverIsWorseAndAFaultThePlantRefuses
   FaultSweepOptions s;
   s.rl = c;
   s.seeds = 1;
-  s.faults = {candidate_fault("nominal"), candidate_fault("left-gain-20")};
+  s.faults = {plant::named_fault("nominal"), plant::named_fault("left-gain-20")};
   s.faults.back().name = "bad";
   s.faults.back().faults.front().magnitude = 1.5;
   try {
@@ -94,7 +94,7 @@ TEST(FaultSweep, RelearningOfflineFillsItsColumnsForEveryFaultButTheReference) {
   o.seeds = 1;
   o.relearn = true;
   o.relearn_max_episodes = 5;
-  o.faults = {candidate_fault("nominal"), candidate_fault("fl-gain-40")};
+  o.faults = {plant::named_fault("nominal"), plant::named_fault("fl-gain-40")};
   const FaultSweepResult r = run_fault_sweep(o);
   ASSERT_EQ(r.rows.size(), 2U);
   EXPECT_EQ(r.rows[0].relearn_episodes, 0);  // the reference row is not relearned
@@ -130,7 +130,7 @@ TEST(FaultSweep, RelearningOfflineFillsItsColumnsForEveryFaultButTheReference) {
   x.candidates = 6;
   x.batch = 1;
   x.check.episodes = 1;
-  x.faults = candidate_fault("fl-gain-40", 0).faults;
+  x.faults = plant::named_fault("fl-gain-40", 0).faults;
   const EpisodicRelearn er = relearn_episodic(o.rl, x);
   EXPECT_LE(er.best_score, er.start_score);
   EXPECT_EQ(er.candidates, 6);

@@ -36,11 +36,7 @@ namespace marc::train {
 
 using plant::NamedFault;
 
-/// The candidate faults (plant::named_faults), "nominal" (no fault) first, each from
-/// `start_step` (500 = 5 s, as case 4), permanent.
-[[nodiscard]] std::vector<NamedFault> candidate_faults(std::int64_t start_step = 500);
-/// The candidate of that name; throws std::invalid_argument naming the known ones.
-[[nodiscard]] NamedFault candidate_fault(const std::string& name, std::int64_t start_step = 500);
+// The candidates are plant::named_faults ("nominal" first).
 
 // Relearning by episodic direct policy search (brains::EpisodicSearch, one per agent over its
 // block, told the same score): from `start`, `candidates` candidates, each scored by the mean of
@@ -71,7 +67,7 @@ enum class RelearnMethod : std::uint8_t {
 };
 
 struct FaultSweepOptions {
-  std::vector<NamedFault> faults;  ///< empty: candidate_faults(); the first row is the reference
+  std::vector<NamedFault> faults;  ///< empty: plant::named_faults(); the first row is the reference
   std::uint64_t first_seed = 500;
   int seeds = 20;
   brains::Controller rl;              ///< the learned controller (required)
