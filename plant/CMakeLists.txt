@@ -13,6 +13,7 @@ add_library(marc_plant
   src/rover.cpp
   src/sensors.cpp
   src/simulation.cpp
+  src/tracking.cpp
   src/trajectory.cpp
   src/world.cpp
 )

@@ -5,6 +5,8 @@
 #include <cstdio>
 #include <ctime>
 #include <filesystem>
+#include <limits>
+#include <map>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <regex>
@@ -17,6 +19,7 @@
 #include "marc/launch/supervisor.hpp"
 #include "marc/launch/systemd.hpp"
 #include "marc/plant/faults.hpp"
+#include "marc/plant/tracking.hpp"
 #include "marc/service/mission.hpp"
 #include "marc/train/delay_sweep_cli.hpp"
 #include "marc/train/train.hpp"
@@ -35,7 +38,13 @@ nlohmann::json outcome_json(const service::Outcome& r) {
           {"alarm_networks", r.alarm_networks},
           {"actions", r.actions},
           {"shutdown", r.shutdown},
-          {"shutdown_reason", r.shutdown_reason}};
+          {"shutdown_reason", r.shutdown_reason},
+          {"tracking", r.tracking},
+          {"rms_error_m", r.tracking && r.rms_error >= 0 ? nlohmann::json(r.rms_error) : nlohmann::json(nullptr)},
+          {"max_error_m", r.tracking && r.max_error >= 0 ? nlohmann::json(r.max_error) : nlohmann::json(nullptr)},
+          {"max_error_all_m",
+           r.tracking && r.max_error_all >= 0 ? nlohmann::json(r.max_error_all) : nlohmann::json(nullptr)},
+          {"track_samples", r.track_samples}};
 }
 namespace {
 
@@ -114,8 +123,12 @@ struct ScenarioArgs {
   int domain = 60;
   std::string out;
   bool mixed = false;
-  std::string delays = "3..10";  // compare-delay
-  std::string json;              // the rows, also as JSON to this file
+  std::string delays = "3..10";        // compare-delay
+  std::string json;                    // the rows, also as JSON to this file
+  bool delays_given = false;           // --delays on the command line (track: a sweep)
+  std::string track = "figure-eight";  // track: plant::parse_track
+  std::string fault = "1";             // track: the plant's case (a thesis case or a named fault)
+  std::string controllers = "rl,fbl";  // track: rl (the agents system), fbl (fbl-lockstep)
 };
 
 // What the thesis says a case ends in (SPEC §6), the outcome every seed is held to: the exit
@@ -291,13 +304,173 @@ int cmd_compare_delay(const ScenarioArgs& a, const std::string& controller, cons
   return missed > 0 ? 1 : 0;
 }
 
+// `marc scenario track` (issue 18 item 2-3 over DDS): the trajectory-tracking task with every
+// agent a process. Rl = the shipped `agents` system (monitor, planner, four control agents: the
+// whole agent system, which may reconfigure), Fbl = `fbl-lockstep` (the simple Fbl service), both
+// fed by the navigator's --track law; the judge scores the ground truth (service::wait_for_track,
+// plant::TrackingCriterion: RMS <= 1 m and max <= 2 m after 20 s). One fault (--fault, --delay) or,
+// with --delays, a sweep of case 4's delay with the thresholds (first delay with fewer than half
+// the seeds tracked, first with none). Exit 1 when a seed without a delay (or the one fault's
+// run) is not tracked.
+int cmd_track(const ScenarioArgs& a, const std::string& controller, const std::filesystem::path& run_dir) {
+  plant::TrackTask task;
+  try {
+    task = plant::parse_track(a.track);
+  } catch (const std::invalid_argument& e) {
+    throw bus::ConfigError(std::string("scenario track: --track: ") + e.what());
+  }
+  std::vector<std::string> kinds;
+  {
+    std::stringstream in(a.controllers);
+    for (std::string t; std::getline(in, t, ',');) {
+      if (t != "rl" && t != "fbl") {
+        throw bus::ConfigError("scenario track: --controllers '" + a.controllers + "': use rl, fbl or rl,fbl");
+      }
+      if (std::find(kinds.begin(), kinds.end(), t) == kinds.end()) kinds.push_back(t);
+    }
+  }
+  if (kinds.empty()) throw bus::ConfigError("scenario track: --controllers is empty: use rl, fbl or rl,fbl");
+  if (!a.delays_given && a.fault != "4" && !plant::is_named_fault(a.fault)) {
+    try {
+      (void)plant::parse_thesis_case(a.fault);
+    } catch (const std::invalid_argument& e) {
+      throw bus::ConfigError(std::string("scenario track: --fault: ") + e.what() +
+                             ", or a named fault: " + named_fault_list());
+    }
+  }
+  const std::vector<int> delays = a.delays_given ? parse_delays(a.delays) : std::vector<int>{a.delay};
+  const std::string plant_case = a.delays_given ? "4" : a.fault;
+  std::map<std::string, launch::SystemSpec> systems;
+  for (const auto& k : kinds) {
+    auto spec = launch::load_system(launch::resolve_system(k == "rl" ? "agents" : "fbl-lockstep"));
+    spec.clock = std::string(service::to_string(service::parse_clock(a.clock)));
+    spec.mission.goal.reset();
+    spec.mission.track = task;
+    // Lockstep runs as fast as the processes go; a realtime track needs its duration and a margin.
+    spec.mission.timeout =
+        std::max(spec.mission.timeout, launch::Millis(static_cast<long>(task.duration * 3000) + 60000));
+    systems.emplace(k, std::move(spec));
+  }
+  ::setenv("MARC_CONTROLLER", std::filesystem::absolute(controller).c_str(), 1);
+  std::printf("scenario track %s: plant case %s%s, %d seed(s) from %llu, clock %s, controllers %s\n",
+              plant::to_string(task).c_str(), plant_case.c_str(),
+              a.delays_given      ? (", delays " + a.delays + " T_s").c_str()
+              : plant_case == "4" ? (", delay " + std::to_string(a.delay) + " T_s").c_str()
+                                  : "",
+              a.seeds, static_cast<unsigned long long>(a.first_seed), systems.begin()->second.clock.c_str(),
+              a.controllers.c_str());
+  std::printf(
+      "criterion: COM error to the trajectory (ground truth), RMS <= %.1f m and max <= %.1f m over t >= %.0f s\n",
+      plant::TrackingCriterion{}.max_rms, plant::TrackingCriterion{}.max_error, plant::TrackingCriterion{}.settle_time);
+  std::printf("%-6s %-5s %-4s %s\n", "delay", "ctrl", "seed", service::scenario_header(true).c_str());
+  std::fflush(stdout);
+  nlohmann::json rows = nlohmann::json::array(), summary = nlohmann::json::array();
+  struct Threshold {
+    int below_half = -1, none = -1;
+  };
+  std::map<std::string, Threshold> thresholds;
+  int missed = 0;
+  std::vector<std::string> lines;
+  for (int k : delays) {
+    const std::string delay_label = a.delays_given || plant_case == "4" ? std::to_string(k) + " Ts" : "-";
+    for (const auto& kind : kinds) {
+      int passed = 0, alarms = 0, shutdowns = 0;
+      std::vector<double> rms, mx;
+      const auto t0 = std::chrono::steady_clock::now();
+      for (int i = 0; i < a.seeds && !service::StopSignal::requested(); ++i) {
+        const auto seed = a.first_seed + static_cast<std::uint64_t>(i);
+        auto spec = systems.at(kind);
+        for (auto& p : spec.processes) {
+          if (p.role == "plant") {
+            p.args = {"--case", plant_case, "--delay", std::to_string(k), "--seed", std::to_string(seed)};
+          }
+        }
+        const auto dir = run_dir / ("d" + std::to_string(k)) / (kind + "-seed" + std::to_string(seed));
+        const auto r = run_seed(std::move(spec), a, dir, seed);
+        passed += r.reached ? 1 : 0;
+        alarms += r.first_alarm_time >= 0 ? 1 : 0;
+        shutdowns += r.shutdown ? 1 : 0;
+        rms.push_back(r.rms_error >= 0 ? r.rms_error : std::numeric_limits<double>::infinity());
+        mx.push_back(r.max_error >= 0 ? r.max_error : std::numeric_limits<double>::infinity());
+        const bool judged = k == 0 || !a.delays_given;
+        if (judged && !r.reached) ++missed;
+        std::printf("%-6s %-5s %-4llu %s%s\n", delay_label.c_str(), kind.c_str(), static_cast<unsigned long long>(seed),
+                    service::scenario_row(r).c_str(), judged && !r.reached ? "  MISSED" : "");
+        std::fflush(stdout);
+        auto row = outcome_json(r);
+        const nlohmann::json delay_json = delay_label == "-" ? nlohmann::json(nullptr) : nlohmann::json(k);
+        row.update({{"delay_ts", delay_json}, {"seed", seed}, {"controller", kind}, {"plant_case", plant_case}});
+        rows.push_back(std::move(row));
+      }
+      const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      auto& th = thresholds[kind];
+      if (th.below_half < 0 && 2 * passed < a.seeds) th.below_half = k;
+      if (th.none < 0 && passed == 0) th.none = k;
+      char b[256];
+      std::snprintf(b, sizeof b,
+                    "%-6s %-5s %2d/%-3d rms median %.3f m  max median %.3f m  alarms %d  shutdowns %d  %.1f s/seed",
+                    delay_label.c_str(), kind.c_str(), passed, a.seeds, median(rms), median(mx), alarms, shutdowns,
+                    wall / std::max(1, a.seeds));
+      lines.emplace_back(b);
+      std::fprintf(stderr, "scenario track: %s\n", b);
+      summary.push_back({{"delay_ts", delay_label == "-" ? nlohmann::json(nullptr) : nlohmann::json(k)},
+                         {"controller", kind},
+                         {"seeds", a.seeds},
+                         {"tracked", passed},
+                         {"median_rms_m", median(rms)},
+                         {"median_max_m", median(mx)},
+                         {"alarms", alarms},
+                         {"shutdowns", shutdowns},
+                         {"wall_s_per_seed", wall / std::max(1, a.seeds)}});
+    }
+    if (service::StopSignal::requested()) break;
+  }
+  std::printf("summary (tracked / seeds, medians over every seed):\n");
+  for (const auto& l : lines) std::printf("  %s\n", l.c_str());
+  nlohmann::json th_json = nlohmann::json::array();
+  if (a.delays_given) {
+    for (const auto& [kind, th] : thresholds) {
+      std::printf("  %s: fewer than half tracked from %s, none from %s (thesis: %s fails from %d T_s)\n", kind.c_str(),
+                  th.below_half < 0 ? "no delay swept" : (std::to_string(th.below_half) + " T_s").c_str(),
+                  th.none < 0 ? "no delay swept" : (std::to_string(th.none) + " T_s").c_str(),
+                  kind == "rl" ? "Rl" : "Fbl", kind == "rl" ? 10 : 4);
+      th_json.push_back(
+          {{"controller", kind},
+           {"first_below_half_ts", th.below_half < 0 ? nlohmann::json(nullptr) : nlohmann::json(th.below_half)},
+           {"first_none_ts", th.none < 0 ? nlohmann::json(nullptr) : nlohmann::json(th.none)},
+           {"thesis_fails_from_ts", kind == "rl" ? 10 : 4}});
+    }
+  }
+  std::printf("%s\nlogs: %s\n",
+              missed > 0 ? (std::to_string(missed) + " judged run(s) not tracked").c_str()
+                         : "every judged run tracked (judged: the one fault, or delay 0 of a sweep)",
+              run_dir.c_str());
+  write_text(a.json,
+             nlohmann::json{{"scenario", "track"},
+                            {"track", plant::to_string(task)},
+                            {"plant_case", plant_case},
+                            {"clock", systems.begin()->second.clock},
+                            {"criterion",
+                             {{"settle_time_s", plant::TrackingCriterion{}.settle_time},
+                              {"max_rms_m", plant::TrackingCriterion{}.max_rms},
+                              {"max_error_m", plant::TrackingCriterion{}.max_error}}},
+                            {"rows", rows},
+                            {"summary", summary},
+                            {"thresholds", th_json},
+                            {"missed", missed}}
+                 .dump(2),
+             "scenario --json");
+  return missed > 0 ? 1 : 0;
+}
+
 int cmd_scenario(const ScenarioArgs& a) {
   const bool compare = a.name == "compare-delay";
+  const bool track = a.name == "track";
   try {
-    if (!compare && !plant::is_named_fault(a.name)) (void)plant::parse_thesis_case(a.name);
+    if (!compare && !track && !plant::is_named_fault(a.name)) (void)plant::parse_thesis_case(a.name);
   } catch (const std::invalid_argument& e) {
     throw bus::ConfigError(std::string("scenario: ") + e.what() +
-                           ", compare-delay, or a named fault: " + named_fault_list());
+                           ", compare-delay, track, or a named fault: " + named_fault_list());
   }
   const auto run_dir = std::filesystem::path(
       a.out.empty()
@@ -320,6 +493,7 @@ int cmd_scenario(const ScenarioArgs& a) {
     std::printf("trained in %.1f s (%d episodes): %s\n", r.wall_s, r.learning_episodes, controller.c_str());
   }
   if (compare) return cmd_compare_delay(a, controller, run_dir);
+  if (track) return cmd_track(a, controller, run_dir);
   auto spec = launch::load_system(launch::resolve_system(a.mixed ? "agents-mixed" : "agents"));
   spec.clock = std::string(service::to_string(service::parse_clock(a.clock)));
   ::setenv("MARC_CASE", a.name.c_str(), 1);
@@ -476,10 +650,21 @@ void add_launch_commands(CLI::App& app, int& exit_code) {
   auto* sc = app.add_subcommand(
       "scenario", "run a thesis case with every agent a process, over seeds: outcome table beside the thesis's figure");
   sc->add_option("CASE", sa->name,
-                 "1 2 3a 3b-flfr 3b-flrr 3c 4, compare-delay (Rl vs Fbl, §6.4.3), or a named fault of issue 19 "
-                 "(left-gain-40, fl-stuck, delay-40, ...: marc_fault_sweep --list)")
+                 "1 2 3a 3b-flfr 3b-flrr 3c 4, compare-delay (Rl vs Fbl, §6.4.3), track (the trajectory-tracking "
+                 "task, Rl and Fbl), or a named fault of issue 19 (left-gain-40, fl-stuck, delay-40, ...: "
+                 "marc_fault_sweep --list)")
       ->required();
-  sc->add_option("--delays", sa->delays, "compare-delay: delays in periods, A..B or A,B,C")->capture_default_str();
+  auto* delays_opt = sc->add_option("--delays", sa->delays,
+                                    "compare-delay: delays in periods, A..B or A,B,C; track: sweep case 4's delay "
+                                    "over these")
+                         ->capture_default_str();
+  sc->add_option("--track", sa->track,
+                 "track: figure-eight|circle[,size=M][,period=S][,duration=S] (defaults 5 m, 40 s, 60 s)")
+      ->capture_default_str();
+  sc->add_option("--fault", sa->fault, "track: the plant's case without --delays (a thesis case or a named fault)")
+      ->capture_default_str();
+  sc->add_option("--controllers", sa->controllers, "track: rl (the agents system), fbl (fbl-lockstep) or rl,fbl")
+      ->capture_default_str();
   sc->add_option("--seeds", sa->seeds, "number of seeds")->check(CLI::Range(1, 1000))->capture_default_str();
   sc->add_option("--first-seed", sa->first_seed, "first seed")->capture_default_str();
   sc->add_option("--dds", sa->dds, "every process on this vendor (default: the system file's)");
@@ -497,7 +682,10 @@ void add_launch_commands(CLI::App& app, int& exit_code) {
       "Exit status: 0 when every seed met the case's expected outcome (the thesis's: the goal in 1, 2, 3a, "
       "3b, 4 up to 9 T_s, without an alarm in 1; a safe shutdown in 3c and 4 from 10 T_s; compare-delay "
       "judges Rl by case 4's), 1 when a seed missed it, 2 on a configuration error.");
-  sc->callback([sa, &exit_code] { exit_code = cmd_scenario(*sa); });
+  sc->callback([sa, delays_opt, &exit_code] {
+    sa->delays_given = delays_opt->count() > 0;
+    exit_code = cmd_scenario(*sa);
+  });
 
   auto* sw = app.add_subcommand("sweep",
                                 "delay sweeps to failure over seeds, in-process (no DDS): the tracking and goal "

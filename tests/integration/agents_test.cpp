@@ -18,6 +18,8 @@
 #include "marc/brains/control_agent.hpp"
 #include "marc/brains/controller.hpp"
 #include "marc/brains/memory_store.hpp"
+#include "marc/plant/tracking.hpp"
+#include "marc/train/tracking_task.hpp"
 #include "support/domains.hpp"
 #include "support/process.hpp"
 #include "support/trained.hpp"
@@ -156,6 +158,92 @@ TEST_F(Agents, TheExitStatusAndTheJsonRowsSayWhetherEverySeedMetTheThesisOutcome
   EXPECT_EQ(out.find("MISSED") != std::string::npos, !met) << out;
   std::printf("case 4 at 10 T_s, seed 3: reached %d, shutdown %d, exit %d\n", row["reached"].get<bool>(),
               row["shutdown"].get<bool>(), rc);
+}
+
+// The trajectory-tracking task over DDS (issue 18 item 2): `marc scenario track` runs the agents
+// system (Rl) and fbl-lockstep (Fbl) on the figure eight, the judge scores the ground truth, and
+// each RMS equals the in-process tracking task of the same seed with the same kinematic law
+// (train's Rl-default/nav and Fbl-simple/nav) — the processes add nothing but transport. A
+// delay far past Fbl's threshold (45 T_s; in-process none of 20 seeds passes from 35) is not
+// tracked: the judge can fail a run, and a sweep judges only its delay 0 (exit 0).
+TEST_F(Agents, TheTrackingTaskOverDdsScoresBothControllersAsTheInProcessTask) {
+  const marc::test::DomainLease domain = marc::test::lease_domain();
+  const auto json = dir_ / "track.json";
+  constexpr int kSeed = 500;
+  std::vector<std::string> argv{bin("marc"),
+                                "scenario",
+                                "track",
+                                "--first-seed",
+                                std::to_string(kSeed),
+                                "--controller",
+                                controller_,
+                                "--domain",
+                                std::to_string(domain.id()),
+                                "--out",
+                                (dir_ / "track").string(),
+                                "--json",
+                                json.string()};
+  marc::test::Child run(argv, (dir_ / "track.out").string(), (dir_ / "track.err").string());
+  const int rc = run.wait(240s);
+  const auto out = slurp(dir_ / "track.out");
+  EXPECT_EQ(rc, 0) << out << slurp(dir_ / "track.err");
+  std::ifstream in(json);
+  ASSERT_TRUE(in) << out;
+  const auto j = nlohmann::json::parse(in);
+  ASSERT_EQ(j.at("rows").size(), 2u) << j.dump(2);
+
+  marc::train::TrackingTaskOptions o;
+  o.sim.seed = kSeed;
+  o.trajectory = marc::plant::parse_track("figure-eight").trajectory;
+  const marc::brains::Controller ctl = marc::brains::load_controller_file(controller_);
+  for (const auto& row : j["rows"]) {
+    const std::string kind = row.at("controller");
+    ASSERT_TRUE(row.at("tracking").get<bool>()) << row.dump(2);
+    EXPECT_TRUE(row.at("reached").get<bool>()) << row.dump(2);
+    EXPECT_FALSE(row.at("shutdown").get<bool>()) << row.dump(2);
+    EXPECT_EQ(row.at("first_alarm_s"), nullptr) << "an alarm on the nominal eight:\n" << row.dump(2);
+    EXPECT_GE(row.at("track_samples").get<long>(), 6000) << row.dump(2);
+    const auto kindc =
+        kind == "rl" ? marc::train::TrackingController::kRlNav : marc::train::TrackingController::kFblSimpleNav;
+    const auto ip = marc::train::run_tracking_task(kindc, o, ctl);
+    const double rms = row.at("rms_error_m").get<double>();
+    EXPECT_NEAR(rms, ip.rms_error, 0.01) << kind;
+    EXPECT_NEAR(row.at("max_error_m").get<double>(), ip.max_error, 0.02) << kind;
+    std::printf("track %s seed %d: over DDS RMS %.4f m max %.4f m, in-process RMS %.4f m max %.4f m\n", kind.c_str(),
+                kSeed, rms, row.at("max_error_m").get<double>(), ip.rms_error, ip.max_error);
+  }
+
+  const auto json2 = dir_ / "track-delay.json";
+  std::vector<std::string> argv2{bin("marc"),
+                                 "scenario",
+                                 "track",
+                                 "--first-seed",
+                                 std::to_string(kSeed),
+                                 "--controllers",
+                                 "fbl",
+                                 "--delays",
+                                 "0,45",
+                                 "--controller",
+                                 controller_,
+                                 "--domain",
+                                 std::to_string(domain.id()),
+                                 "--out",
+                                 (dir_ / "track-delay").string(),
+                                 "--json",
+                                 json2.string()};
+  marc::test::Child run2(argv2, (dir_ / "track-delay.out").string(), (dir_ / "track-delay.err").string());
+  const int rc2 = run2.wait(240s);
+  const auto out2 = slurp(dir_ / "track-delay.out");
+  EXPECT_EQ(rc2, 0) << out2;
+  std::ifstream in2(json2);
+  ASSERT_TRUE(in2) << out2;
+  const auto j2 = nlohmann::json::parse(in2);
+  ASSERT_EQ(j2.at("rows").size(), 2u) << j2.dump(2);
+  EXPECT_TRUE(j2["rows"][0].at("reached").get<bool>()) << j2.dump(2);
+  EXPECT_EQ(j2["rows"][1].at("delay_ts"), 45);
+  EXPECT_FALSE(j2["rows"][1].at("reached").get<bool>()) << "Fbl tracked with 45 T_s of delay:\n" << j2.dump(2);
+  EXPECT_EQ(j2.at("thresholds").at(0).at("first_none_ts"), 45) << j2.dump(2);
+  EXPECT_NE(out2.find("fbl: fewer than half tracked from 45 T_s, none from 45 T_s"), std::string::npos) << out2;
 }
 
 // Case 2 with the vendors mixed across the agents (plant, estimator, control.1/2 on Fast DDS,

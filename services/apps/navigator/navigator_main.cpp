@@ -12,11 +12,16 @@ int main(int argc, char** argv) {
   brains::OnlineLearningParams learn;
   bool no_test_first = false;
   std::string state_path;
+  std::string track;
   return service::run(
       argc, argv, "marc_navigator: reference generator + kinematic controller on DDS", opt,
       [&](CLI::App& app) {
         app.add_option("--goal", goal, "start with this goal X Y [m] (as goal id 1), before any on the topic")
             ->expected(2);
+        app.add_option("--track", track,
+                       "the trajectory-tracking task instead of a goal: figure-eight|circle[,size=M][,period=S]"
+                       "[,duration=S] (defaults 5 m, 40 s, 60 s)")
+            ->excludes(app.get_option("--goal"));
         app.add_option("--tolerance", tolerance, "goal tolerance [m] of --goal")
             ->check(CLI::Range(0.01, 100.0))
             ->capture_default_str();
@@ -54,7 +59,15 @@ int main(int argc, char** argv) {
         learn.test_first = !no_test_first;
         learn.seed = ctx.opt.seed;
         brains::validate(learn);
-        apps::Navigator nav(ctx, g, learn, state_path);
+        std::optional<plant::TrackTask> t;
+        if (!track.empty()) {
+          try {
+            t = plant::parse_track(track);
+          } catch (const std::invalid_argument& e) {
+            throw bus::ConfigError(std::string("--track: ") + e.what());
+          }
+        }
+        apps::Navigator nav(ctx, g, learn, state_path, t);
         return nav.run();
       });
 }

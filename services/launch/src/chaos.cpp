@@ -854,7 +854,7 @@ std::string ChaosReport::text() const {
     }
     o << "\n";
   }
-  o << service::outcome_header() << "\n" << service::outcome_row(run.outcome) << "\n";
+  o << service::outcome_header(run.outcome.tracking) << "\n" << service::outcome_row(run.outcome) << "\n";
   for (const auto& v : verdicts) {
     o << (v.ok ? "PASS " : "FAIL ") << v.name << (v.detail.empty() ? "" : ": " + v.detail) << "\n";
   }

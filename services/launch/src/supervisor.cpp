@@ -113,6 +113,10 @@ std::vector<std::string> Supervisor::command_of(const Child& c) const {
     if (!qos.empty()) argv.insert(argv.end(), {"--qos", qos});
   }
   for (const auto& a : c.spec.args) argv.push_back(expand(a, c));
+  // The mission's tracking task is every navigator's (one definition: the judge scores the same).
+  if (spec_.mission.track && c.spec.role == "navigator" && c.spec.exec.empty()) {
+    argv.insert(argv.end(), {"--track", plant::to_string(*spec_.mission.track)});
+  }
   // A primary that does not take its wheel back from its hot standby comes back weaker.
   if (c.spec.standby && !c.spec.handback && c.restarts > 0) argv.insert(argv.end(), {"--strength", "25"});
   return argv;
@@ -323,8 +327,8 @@ int Supervisor::run() {
   std::atomic<bool> mission_done{false};
   service::Outcome outcome;
   std::thread mission;
-  const bool has_mission =
-      opt_.run_mission && (opt_.all_hosts || spec_.mission.host == opt_.host) && spec_.mission.goal.has_value();
+  const bool has_mission = opt_.run_mission && (opt_.all_hosts || spec_.mission.host == opt_.host) &&
+                           (spec_.mission.goal.has_value() || spec_.mission.track.has_value());
   if (has_mission) {
     mission = std::thread([&] {
       try {
@@ -338,17 +342,22 @@ int Supervisor::run() {
           pc.settings = ps;
         }
         auto part = bus::make_participant(pc, qos);
-        mission::Goal g;
-        g.id(static_cast<std::uint32_t>(std::time(nullptr) & 0x7fffffff));
-        g.x(spec_.mission.goal->first);
-        g.y(spec_.mission.goal->second);
-        g.tolerance(spec_.mission.tolerance);
-        bus::Writer<mission::Goal> gw(*part, std::string(topics::kGoal.name));
-        // Durable: the navigator gets it whenever it (re)joins while we run.
-        if (!gw.write(g)) std::fprintf(stderr, "launch: mission: the goal was refused (out of range)\n");
-        outcome =
-            service::wait_for_goal(*part, service::parse_clock(spec_.clock), spec_.mission.goal, spec_.mission.timeout,
-                                   [this] { return service::StopSignal::requested() || config_error_; });
+        const auto stop = [this] { return service::StopSignal::requested() || config_error_; };
+        if (spec_.mission.track) {
+          outcome = service::wait_for_track(*part, service::parse_clock(spec_.clock), *spec_.mission.track,
+                                            plant::TrackingCriterion{}, spec_.mission.timeout, stop);
+        } else {
+          mission::Goal g;
+          g.id(static_cast<std::uint32_t>(std::time(nullptr) & 0x7fffffff));
+          g.x(spec_.mission.goal->first);
+          g.y(spec_.mission.goal->second);
+          g.tolerance(spec_.mission.tolerance);
+          bus::Writer<mission::Goal> gw(*part, std::string(topics::kGoal.name));
+          // Durable: the navigator gets it whenever it (re)joins while we run.
+          if (!gw.write(g)) std::fprintf(stderr, "launch: mission: the goal was refused (out of range)\n");
+          outcome = service::wait_for_goal(*part, service::parse_clock(spec_.clock), spec_.mission.goal,
+                                           spec_.mission.timeout, stop);
+        }
       } catch (const std::exception& e) {
         std::fprintf(stderr, "launch: mission: %s\n", e.what());
       }
@@ -402,7 +411,8 @@ int Supervisor::run() {
   if (config_error_) return 2;
   if (has_mission) {
     if (!opt_.quiet) {
-      std::printf("%s\n%s\n", service::scenario_header().c_str(), service::scenario_row(outcome).c_str());
+      std::printf("%s\n%s\n", service::scenario_header(outcome.tracking).c_str(),
+                  service::scenario_row(outcome).c_str());
       if (!outcome.given_up.empty()) {
         std::printf("degraded: %s failed for good (see the table)\n", outcome.given_up.c_str());
       }

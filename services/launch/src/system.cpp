@@ -229,7 +229,7 @@ SystemSpec parse_system(const std::string& text, const std::string& origin) {
     s.processes.push_back(std::move(ps));
   }
   if (top.has("mission")) {
-    Map m(origin, top.node("mission"), "the mission", {"goal", "tolerance", "timeout", "host"});
+    Map m(origin, top.node("mission"), "the mission", {"goal", "track", "tolerance", "timeout", "host"});
     if (m.has("goal")) {
       const auto g = m.node("goal");
       double x = 0, y = 0;
@@ -238,6 +238,21 @@ SystemSpec parse_system(const std::string& text, const std::string& origin) {
         m.fail(g, "key 'goal' must be [X, Y] in metres, each a number within +-1e5");
       }
       s.mission.goal = std::make_pair(x, y);
+    }
+    if (m.has("track")) {
+      if (m.has("goal")) m.fail(m.node("track"), "key 'track' and key 'goal' are both given: a mission has one task");
+      try {
+        s.mission.track = plant::parse_track(m.str("track"));
+      } catch (const std::invalid_argument& e) {
+        m.fail(m.node("track"), std::string("key 'track': ") + e.what());
+      }
+      for (const auto& p : s.processes) {
+        if (p.role == "navigator" && std::find(p.args.begin(), p.args.end(), "--track") != p.args.end()) {
+          m.fail(m.node("track"), "process '" + p.name +
+                                      "' has its own --track: the mission's track is passed to every navigator; "
+                                      "remove one of the two");
+        }
+      }
     }
     s.mission.tolerance = m.number("tolerance", 0.25, 0.01, 100.0);
     s.mission.timeout = m.duration("timeout", s.mission.timeout);

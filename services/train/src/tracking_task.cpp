@@ -53,10 +53,8 @@ TrackingTaskResult run(const TrackingTaskOptions& opt, TrackingFeed feed, Comman
   for (const plant::FaultSpec& f : opt.faults) sim.faults().add(f);
   plant::KpTrackingController kp(opt.sim.rover, opt.sim.motor, opt.kp);
   const double x_icr = opt.sim.rover.x_icr;
-  const TrackingCriterion& crit = opt.criterion;
+  plant::TrackingScore score(opt.criterion);
   TrackingTaskResult r;
-  double sum2 = 0.0;
-  long n_late = 0;
   double sv = 0.0, sw = 0.0;
   for (int i = 0; i < opt.steps; ++i) {
     const plant::StepOutput& now = sim.output();
@@ -83,42 +81,24 @@ TrackingTaskResult run(const TrackingTaskOptions& opt, TrackingFeed feed, Comman
     const plant::StepOutput& out = sim.step(u);
     ++r.steps;
     if (!finite_state(out.truth)) {
-      r.finite = false;
+      score.add(out.time, std::numeric_limits<double>::infinity());
       break;
     }
     const plant::TrajectoryPoint c = plant::com_reference(tr.at(out.time), x_icr);
-    const double e = std::hypot(out.truth[plant::kX] - c.x, out.truth[plant::kY] - c.y);
-    r.max_error_all = std::max(r.max_error_all, e);
-    r.final_error = e;
-    if (out.time >= crit.settle_time - 1e-9) {
-      sum2 += e * e;
-      ++n_late;
-      r.max_error = std::max(r.max_error, e);
-    }
+    score.add(out.time, std::hypot(out.truth[plant::kX] - c.x, out.truth[plant::kY] - c.y));
   }
-  constexpr double kInf = std::numeric_limits<double>::infinity();
-  if (!r.finite) {
-    r.rms_error = r.max_error = r.max_error_all = r.final_error = kInf;
-  } else {
-    r.rms_error = n_late > 0 ? std::sqrt(sum2 / static_cast<double>(n_late)) : 0.0;
-  }
+  r.finite = score.finite();
+  r.rms_error = score.rms();
+  r.max_error = score.max();
+  r.max_error_all = score.max_all();
+  r.final_error = score.final();
   r.mse_v = r.steps > 0 ? sv / r.steps : 0.0;
   r.mse_omega = r.steps > 0 ? sw / r.steps : 0.0;
-  r.passed = r.finite && n_late > 0 && r.rms_error <= crit.max_rms && r.max_error <= crit.max_error;
+  r.passed = score.passed();
   return r;
 }
 
 }  // namespace
-
-std::array<double, 2> navigator_law(const plant::NavigatorConfig& nav, double x, double y, double th, double x_ref,
-                                    double y_ref) {
-  const double ex = x_ref - x;
-  const double ey = y_ref - y;
-  const double v = nav.k_x * ex * std::cos(th) + nav.k_y * ey * std::sin(th);
-  const double w =
-      std::hypot(ex, ey) > nav.heading_deadband ? nav.k_theta * plant::wrap_angle(std::atan2(ey, ex) - th) : 0.0;
-  return {std::clamp(v, -nav.v_max, nav.v_max), std::clamp(w, -nav.omega_max, nav.omega_max)};
-}
 
 TrackingTaskResult run_tracking_task_kp(const TrackingTaskOptions& opt) {
   // The references are set (for logging, e_v / e_w) but K&P uses the trajectory itself.

@@ -1,7 +1,9 @@
 // SYSTEM.yaml: what loads, and every error names file:line, the key and the fix.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <string>
+#include <vector>
 
 #include "marc/bus/qos.hpp"
 #include "marc/launch/chaos.hpp"
@@ -127,6 +129,43 @@ processes:
   } catch (const bus::ConfigError& e) {
     EXPECT_NE(std::string(e.what()).find("role 'painter' has no marc-painter executable"), std::string::npos);
   }
+}
+
+// The tracking task as the mission (issue 18): `track:` instead of `goal:`, one definition that
+// the supervisor passes to every navigator (and only to it) as --track and its judge scores.
+TEST(SystemYaml, AMissionTrackIsPassedToEveryNavigatorAndRefusedBesideAGoalOrANavigatorsOwn) {
+  const auto s = parse_system(R"(processes:
+  - {name: plant, role: plant}
+  - {name: navigator, role: navigator, args: [--state, nav.state]}
+mission:
+  track: circle,size=4,duration=30
+  timeout: 60s
+)",
+                              "sys.yaml");
+  ASSERT_TRUE(s.mission.track.has_value());
+  EXPECT_FALSE(s.mission.goal.has_value());
+  EXPECT_EQ(s.mission.track->trajectory.shape, plant::TrajectoryShape::kCircle);
+  EXPECT_DOUBLE_EQ(s.mission.track->trajectory.size, 4.0);
+  EXPECT_DOUBLE_EQ(s.mission.track->duration, 30.0);
+  launch::SupervisorOptions o;
+  o.bin_dir = "/b";
+  launch::Supervisor sup(s, o);
+  ASSERT_EQ(sup.children().size(), 2u);
+  const auto plant_cmd = sup.command_of(sup.children()[0]);
+  EXPECT_EQ(std::find(plant_cmd.begin(), plant_cmd.end(), "--track"), plant_cmd.end());
+  const auto nav_cmd = sup.command_of(sup.children()[1]);
+  ASSERT_GE(nav_cmd.size(), 4u);
+  EXPECT_EQ((std::vector<std::string>(nav_cmd.end() - 4, nav_cmd.end())),
+            (std::vector<std::string>{"--state", "nav.state", "--track", "circle,size=4,period=40,duration=30"}));
+
+  EXPECT_EQ(error_of("processes: [{role: navigator}]\nmission:\n  goal: [1, 2]\n  track: circle\n"),
+            "sys.yaml:4: key 'track' and key 'goal' are both given: a mission has one task");
+  EXPECT_NE(error_of("processes: [{role: navigator}]\nmission: {track: square}\n")
+                .find("sys.yaml:2: key 'track': track 'square': unknown shape 'square'; use figure-eight|circle"),
+            std::string::npos);
+  EXPECT_NE(error_of("processes: [{role: navigator, args: [--track, circle]}]\nmission: {track: figure-eight}\n")
+                .find("process 'navigator' has its own --track"),
+            std::string::npos);
 }
 
 // The system's arguments (issue 21): ${NAME} takes --set, then the environment, then the

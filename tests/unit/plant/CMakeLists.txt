@@ -7,4 +7,5 @@ marc_add_gtest(marc_unit_plant LABEL unit
     test_closed_loop.cpp
     test_navigator.cpp
     test_kp_tracking.cpp
+    test_tracking.cpp
   LIBS marc::plant marc_test_alloc)

@@ -4,6 +4,7 @@
 #include <spdlog/sinks/null_sink.h>
 
 #include <algorithm>
+#include <array>
 #include <atomic>
 #include <cmath>
 #include <filesystem>
@@ -13,6 +14,7 @@
 #include <set>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include "marc/apps/estimator.hpp"
 #include "marc/apps/fbl.hpp"
@@ -22,6 +24,7 @@
 #include "marc/bus/memory.hpp"
 #include "marc/plant/action_filter.hpp"
 #include "marc/plant/simulation.hpp"
+#include "marc/plant/tracking.hpp"
 #include "marc/service/convert.hpp"
 #include "marc/service/runtime.hpp"
 #include "support/alloc_counter.hpp"
@@ -489,6 +492,105 @@ TEST(Apps, TheFblLockstepSystemAsFourAppsInOneProcessEqualsTheSimulationBitForBi
   EXPECT_GT(x[plant::kX], 1.0);  // the rover moved toward the goal
   std::printf("%llu lockstep steps of four Apps on the memory bus in %.3f s wall (%.0f steps/s)\n",
               static_cast<unsigned long long>(kSteps), wall_s, static_cast<double>(kSteps) / wall_s);
+}
+
+// The tracking task (issue 18) on the same four Apps: the Navigator App with a track follows the
+// trajectory's COM reference with the navigator's law from step 0, ignores a goal sent while it
+// tracks, ends the task at its duration (goal_reached, references 0) — and the run equals the
+// same loop written in-process on plant::Simulation (what train's tracking task runs) bit for
+// bit, so the over-DDS tracking scenario measures what the in-process sweeps measured.
+TEST(Apps, TheNavigatorOnATrackDrivesTheFblLockstepSystemAsTheInProcessTrackingLoopBitForBit) {
+  constexpr int kDomain = 16;
+  constexpr std::uint64_t kSteps = 1700, kSeed = 11;
+  const plant::TrackTask task = plant::parse_track("figure-eight,duration=15");
+  const auto lockstep = service::ClockMode::kLockstep;
+  Host plant_h(kDomain, "plant", common::Role::ROLE_PLANT, lockstep, kSeed);
+  Host est_h(kDomain, "estimator", common::Role::ROLE_ESTIMATOR, lockstep, kSeed);
+  Host nav_h(kDomain, "navigator", common::Role::ROLE_NAVIGATOR, lockstep, kSeed);
+  Host fbl_h(kDomain, "fbl", common::Role::ROLE_CONTROL, lockstep, kSeed);
+  auto watch_p = bus::make_participant({bus::Vendor::kMemory, kDomain, "test"}, qos());
+  bus::Reader<sensors::GroundTruth> truth_r(*watch_p, std::string(topics::kGroundTruth.name),
+                                            service::topic_qos(watch_p->qos(), topics::kGroundTruth.name, lockstep));
+  bus::Reader<estimation::Reference> ref_r(*watch_p, std::string(topics::kReference.name),
+                                           service::topic_qos(watch_p->qos(), topics::kReference.name, lockstep));
+  apps::PlantArgs pa;
+  pa.max_steps = kSteps;
+  apps::Plant plant_app(plant_h.ctx, pa);
+  apps::Estimator est_app(est_h.ctx);
+  apps::Navigator nav_app(nav_h.ctx, std::nullopt, brains::OnlineLearningParams{}, "", task);
+  apps::Fbl fbl_app(fbl_h.ctx);
+  {
+    // A goal while the navigator tracks: logged and ignored (the run below would differ).
+    auto op = bus::make_participant({bus::Vendor::kMemory, kDomain, "operator"}, qos());
+    bus::Writer<mission::Goal> gw(*op, std::string(topics::kGoal.name));
+    mission::Goal g;
+    g.id(7);
+    g.x(-20.0);
+    g.y(30.0);
+    g.tolerance(0.25);
+    ASSERT_TRUE(gw.write(g));
+  }
+  std::thread est_t([&] { EXPECT_EQ(est_app.run(), 0); });
+  std::thread nav_t([&] { EXPECT_EQ(nav_app.run(), 0); });
+  std::thread fbl_t([&] { EXPECT_EQ(fbl_app.run(), 0); });
+  const int plant_rc = plant_app.run();
+  for (Host* h : {&est_h, &nav_h, &fbl_h}) h->request_stop();
+  est_t.join();
+  nav_t.join();
+  fbl_t.join();
+  ASSERT_EQ(plant_rc, 0);
+  std::optional<sensors::GroundTruth> last;
+  sensors::GroundTruth t;
+  while (truth_r.take(t)) last = t;
+  ASSERT_TRUE(last.has_value());
+  ASSERT_EQ(last->stamp().step(), kSteps);
+  std::vector<estimation::Reference> refs;
+  for (estimation::Reference r; ref_r.take(r);) refs.push_back(r);
+  ASSERT_FALSE(refs.empty());
+
+  // The same loop in-process: the navigator's law toward the COM reference on the estimate.
+  plant::SimulationConfig cfg;
+  cfg.seed = kSeed;
+  plant::Simulation sim(cfg);
+  const plant::Trajectory tr(task.trajectory);
+  const double x_icr = cfg.rover.x_icr;
+  std::optional<std::uint64_t> first_done;
+  int checked = 0;
+  for (std::uint64_t k = 0; k < kSteps; ++k) {
+    const plant::StepOutput& now = sim.output();
+    const plant::TrajectoryPoint c = plant::com_reference(tr.at(now.time), x_icr);
+    std::array<double, 2> vw = plant::navigator_law(cfg.navigator, now.estimate[plant::kX], now.estimate[plant::kY],
+                                                    now.estimate[plant::kTheta], c.x, c.y);
+    if (now.time >= task.duration - 1e-9) {
+      vw = {0.0, 0.0};
+      if (!first_done) first_done = k;
+    }
+    (void)sim.hold_velocity(vw[0], vw[1]);
+    for (const auto& r : refs) {  // the navigator's reference of this step, where the reader kept it
+      if (r.stamp().step() != k) continue;
+      EXPECT_EQ(r.x_ref(), c.x) << "step " << k;
+      EXPECT_EQ(r.y_ref(), c.y) << "step " << k;
+      EXPECT_EQ(r.v_ref(), vw[0]) << "step " << k;
+      EXPECT_EQ(r.omega_ref(), vw[1]) << "step " << k;
+      EXPECT_EQ(r.goal_reached(), now.time >= task.duration - 1e-9) << "step " << k;
+      ++checked;
+      break;
+    }
+    sim.step(sim.filter_action(sim.fbl_action()));
+  }
+  EXPECT_GT(checked, 0) << "no reference of the run was compared";
+  ASSERT_TRUE(first_done.has_value());
+  EXPECT_EQ(*first_done, 1500u);  // 15 s
+  const auto& x = sim.output().truth;
+  EXPECT_EQ(last->x(), x[plant::kX]);
+  EXPECT_EQ(last->y(), x[plant::kY]);
+  EXPECT_EQ(last->theta(), x[plant::kTheta]);
+  EXPECT_EQ(last->vx(), x[plant::kVx]);
+  // It followed the eight (not the goal at (-20, 30)): within 2 m of the COM reference at 15 s.
+  const plant::TrajectoryPoint c15 = plant::com_reference(tr.at(15.0), x_icr);
+  EXPECT_LT(std::hypot(x[plant::kX] - c15.x, x[plant::kY] - c15.y), 2.0);
+  std::printf("track on four Apps: %d references compared, final truth (%.3f, %.3f) m\n", checked, x[plant::kX],
+              x[plant::kY]);
 }
 
 // ---- monitor ----------------------------------------------------------------------------------

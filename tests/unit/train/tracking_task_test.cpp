@@ -110,19 +110,6 @@ TEST(TrackingTask, LargeDelayMakesKpFail) {
   EXPECT_TRUE(!r.finite || r.rms_error > 1.0 || r.max_error > 2.0);
 }
 
-TEST(TrackingTask, NavigatorLawMatchesTheNavigator) {
-  const plant::NavigatorConfig nav;
-  // 2 m ahead, 1 m left of a rover heading east: v = K_X * 2, w = K_th atan2(1, 2).
-  const auto vw = navigator_law(nav, 1.0, 1.0, 0.0, 3.0, 2.0);
-  EXPECT_NEAR(vw[0], 2.0, 1e-12);
-  EXPECT_NEAR(vw[1], 2.0 * std::atan2(1.0, 2.0), 1e-12);
-  const auto sat = navigator_law(nav, 0.0, 0.0, 0.0, 10.0, -10.0);
-  EXPECT_EQ(sat[0], nav.v_max);
-  EXPECT_NEAR(sat[1], 2.0 * -std::numbers::pi / 4, 1e-12);
-  const auto dead = navigator_law(nav, 0.0, 0.0, 0.0, 0.01, 0.01);  // inside the deadband
-  EXPECT_EQ(dead[1], 0.0);
-}
-
 // 2 seeds x 2 delays, both tasks, every controller: the rows (delay-major, then task, then
 // controller), the thresholds, the same numbers on a second run, the JSON.
 TEST(DelaySweep, RowStructureAndDeterminism) {

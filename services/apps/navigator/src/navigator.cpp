@@ -17,6 +17,8 @@
 #include <fcntl.h>
 #include <unistd.h>
 
+#include <array>
+#include <cmath>
 #include <cstddef>
 #include <cstdio>
 #include <cstring>
@@ -107,8 +109,9 @@ class TaskStateFile {
 class Navigator::Impl {
  public:
   Impl(service::Context& ctx, std::optional<mission::Goal> initial, const brains::OnlineLearningParams& learn,
-       const std::string& state_path)
+       const std::string& state_path, std::optional<plant::TrackTask> track)
       : ctx_(ctx),
+        track_(std::move(track)),
         state_(state_path),
         saved_(state_.load()),
         learn_(learn),
@@ -122,7 +125,11 @@ class Navigator::Impl {
         command_r_(ctx.participant, std::string(topics::kAgentCommand.name), service::command_hooks(ctx)) {
     nav_.start(0, 0, 0, 0);
     (void)nav_.hold(0.0, 0.0);
-    if (initial) {
+    if (track_) {
+      if (initial) throw bus::ConfigError("navigator: a goal and a track were both given; give one task");
+      trajectory_.emplace(track_->trajectory);
+      goal_id_ = kTrackId;
+    } else if (initial) {
       goal_ = *initial;
       start(*initial, 0.0, 0.0);
     }
@@ -133,7 +140,11 @@ class Navigator::Impl {
   int run() {
     {
       service::Drive::Pass p(ctx_.drive);
-      ctx_.status.set_mode(agents::AgentMode::MODE_IDLE, "no goal");
+      if (track_) {
+        ctx_.status.set_mode(agents::AgentMode::MODE_RUNNING, "track " + plant::to_string(*track_));
+      } else {
+        ctx_.status.set_mode(agents::AgentMode::MODE_IDLE, "no goal");
+      }
     }
     service::serve(
         ctx_, [this] { pass(); }, std::chrono::milliseconds(500));
@@ -144,6 +155,14 @@ class Navigator::Impl {
   void pass() {
     mission::Goal g;
     while (goal_r_.take(g)) {
+      if (track_) {
+        if (g.id() != ignored_goal_) {
+          ignored_goal_ = g.id();
+          ctx_.log.warn("goal {} ({:.2f}, {:.2f}) m ignored: this navigator runs the track {}", g.id(), g.x(), g.y(),
+                        plant::to_string(*track_));
+        }
+        continue;
+      }
       if (g.id() != goal_id_) {
         // Latched at once when it is not started now: `marc goal` waits for this copy (it is how
         // it knows a navigator took the goal), and this reader gets it back (not fresh then).
@@ -236,6 +255,7 @@ class Navigator::Impl {
                     service::short_name(c.kind()));
       phase_ = estimation::LearnPhase::PHASE_FAILED;
       session_.reset();
+      track_held_ = true;
       (void)nav_.hold(0.0, 0.0);
     }
   }
@@ -262,7 +282,10 @@ class Navigator::Impl {
       case P::kConverged:
         phase_ = estimation::LearnPhase::PHASE_CONVERGED;
         ctx_.log.info("step {}: session {} converged: {}", n, session_id_, session_->why());
-        if (goal_) {
+        if (track_) {
+          ctx_.log.info("step {}: the track is followed again from where the trajectory is now", n);
+          ctx_.status.set_mode(agents::AgentMode::MODE_RUNNING, "track (resumed after learning)");
+        } else if (goal_) {
           start(*goal_, x_, y_);
         } else {
           nav_.start(x_, y_, x_, y_);
@@ -273,6 +296,7 @@ class Navigator::Impl {
       case P::kFailed:
         phase_ = estimation::LearnPhase::PHASE_FAILED;
         ctx_.log.warn("step {}: session {} failed: {}; the rover is held at rest", n, session_id_, session_->why());
+        track_held_ = true;
         nav_.start(x_, y_, x_, y_);
         (void)nav_.hold(0.0, 0.0);
         ctx_.status.set_mode(agents::AgentMode::MODE_IDLE, "learning failed");
@@ -300,7 +324,10 @@ class Navigator::Impl {
     // without it: a goal discovered 127 steps late across two hosts (22.80 s instead of 21.35 s).
     if (!done_ && goal_id_ == 0 && !in_session() && ctx_.opt.clock == service::ClockMode::kLockstep) return;
     // Step 0 is the initial state: the reference as the task starts (as in-process).
-    const plant::NavigatorOutput& o = n == 0 ? nav_.output() : nav_.update(e.x(), e.y(), e.theta());
+    const bool tracking = track_ && !in_session() && !track_held_;
+    const plant::NavigatorOutput& o = tracking ? track_step(e)
+                                      : n == 0 ? nav_.output()
+                                               : nav_.update(e.x(), e.y(), e.theta());
     last_.stamp(e.stamp());
     last_.v_ref(o.v_ref);
     last_.omega_ref(o.omega_ref);
@@ -326,7 +353,7 @@ class Navigator::Impl {
       }
       return;
     }
-    if (goal_id_ != 0) state_.save(goal_id_, n, nav_.state());
+    if (goal_id_ != 0 && !track_) state_.save(goal_id_, n, nav_.state());
     if (o.goal_reached && !reached_logged_) {
       reached_logged_ = true;
       ctx_.log.info("step {}: goal {} reached at t = {:.2f} s, distance {:.3f} m", n, goal_id_, e.stamp().sim_time(),
@@ -335,7 +362,36 @@ class Navigator::Impl {
     }
   }
 
+  // The tracking task's reference at the estimate's time (as train's in-process task: the
+  // navigator's law toward the COM reference); at the duration the task ends and the rover stops.
+  // A function of time alone, so a restarted navigator needs no state to resume it.
+  const plant::NavigatorOutput& track_step(const estimation::StateEstimate& e) {
+    const double t = e.stamp().sim_time();
+    const plant::TrajectoryPoint c = plant::com_reference(trajectory_->at(t), x_icr_);
+    plant::NavigatorOutput& o = track_out_;
+    o.x_ref = c.x;
+    o.y_ref = c.y;
+    o.theta_ref = c.theta;
+    o.distance_to_goal = std::hypot(c.x - e.x(), c.y - e.y());
+    o.goal_reached = o.reference_at_end = t >= track_->duration - 1e-9;
+    if (o.goal_reached) {
+      o.v_ref = o.omega_ref = 0.0;
+    } else {
+      const std::array<double, 2> vw = plant::navigator_law(cfg_, e.x(), e.y(), e.theta(), c.x, c.y);
+      o.v_ref = vw[0];
+      o.omega_ref = vw[1];
+    }
+    return o;
+  }
+
+  static constexpr std::uint32_t kTrackId = 1;  // the reference's goal_id while tracking
   service::Context& ctx_;
+  std::optional<plant::TrackTask> track_;
+  std::optional<plant::Trajectory> trajectory_;
+  plant::NavigatorOutput track_out_{};
+  double x_icr_ = plant::RoverParams{}.x_icr;
+  bool track_held_ = false;         // a failed or ended learning session stopped the track
+  std::uint32_t ignored_goal_ = 0;  // the last goal logged as ignored while tracking
   TaskStateFile state_;
   std::optional<TaskStateFile::Record> saved_;  // what a predecessor left, until a goal uses it
   bool pending_start_ = false;
@@ -365,8 +421,9 @@ class Navigator::Impl {
 };
 
 Navigator::Navigator(service::Context& ctx, std::optional<mission::Goal> initial,
-                     const brains::OnlineLearningParams& learn, const std::string& state_path)
-    : impl_(std::make_unique<Impl>(ctx, std::move(initial), learn, state_path)) {}
+                     const brains::OnlineLearningParams& learn, const std::string& state_path,
+                     std::optional<plant::TrackTask> track)
+    : impl_(std::make_unique<Impl>(ctx, std::move(initial), learn, state_path, std::move(track))) {}
 Navigator::~Navigator() = default;
 int Navigator::run() { return impl_->run(); }
 void Navigator::pass() { impl_->pass(); }

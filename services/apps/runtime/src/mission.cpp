@@ -8,8 +8,13 @@
 
 namespace marc::service {
 
-Outcome wait_for_goal(bus::Participant& p, ClockMode clock, std::optional<std::pair<double, double>> goal,
-                      std::chrono::milliseconds timeout, const std::function<bool()>& stop) {
+namespace {
+
+// The judge of both tasks: a goal (the navigator's claim checked on the truth) or a track (the
+// truth scored against the trajectory; no claim is needed).
+Outcome watch(bus::Participant& p, ClockMode clock, std::optional<std::pair<double, double>> goal,
+              const plant::TrackTask* track, const plant::TrackingCriterion& criterion,
+              std::chrono::milliseconds timeout, const std::function<bool()>& stop) {
   using Clock = std::chrono::steady_clock;
   bus::Waker waker;
   StopSignal::Scoped attached(&waker);
@@ -32,10 +37,17 @@ Outcome wait_for_goal(bus::Participant& p, ClockMode clock, std::optional<std::p
   std::optional<estimation::Reference> reached;  // the claim being checked against the truth
   double tolerance = kDefaultGoalTolerance;
   sensors::GroundTruth last{};
+  std::optional<plant::Trajectory> trajectory;
+  if (track) trajectory.emplace(track->trajectory);
+  plant::TrackingScore score(criterion);
+  const double x_icr = plant::RoverParams{}.x_icr;
+  std::optional<std::uint64_t> scored;  // the last truth step scored (a re-sent step counts once)
+  bool track_ended = false;
   const auto end = Clock::now() + timeout;
   while (Clock::now() < end && !(stop && stop())) {
     mission::Goal g;
     while (goal_r.take(g)) {
+      if (track) continue;  // a goal beside a track is not the mission's
       goal = std::make_pair(g.x(), g.y());
       tolerance = g.tolerance();
     }
@@ -44,13 +56,23 @@ Outcome wait_for_goal(bus::Participant& p, ClockMode clock, std::optional<std::p
       last = t;
       o.have_truth = true;
       o.steps = t.stamp().step();
+      if (track && !track_ended && (!scored || t.stamp().step() > *scored)) {
+        scored = t.stamp().step();
+        const double time = t.stamp().sim_time();
+        const plant::TrajectoryPoint c = plant::com_reference(trajectory->at(time), x_icr);
+        score.add(time, std::hypot(t.x() - c.x, t.y() - c.y));
+        if (time >= track->duration - 1e-9) {
+          track_ended = true;
+          o.time_to_goal = time;
+        }
+      }
     }
     estimation::Reference r;
     while (ref_r.take(r)) {
       // A learning session's test goals are not the mission's.
       const bool session =
           r.phase() == estimation::LearnPhase::PHASE_LEARN || r.phase() == estimation::LearnPhase::PHASE_TEST;
-      if (r.goal_reached() && !session && !reached && goal) reached = r;
+      if (r.goal_reached() && !session && !reached && goal && !track) reached = r;
     }
     monitor::FaultVector f;
     while (fv_r.take(f)) {
@@ -94,7 +116,22 @@ Outcome wait_for_goal(bus::Participant& p, ClockMode clock, std::optional<std::p
                    tolerance + kReachedTruthMargin);
       reached.reset();
     }
+    if (track_ended) break;  // after this pass's alarms and commands
     waker.wait_until(std::min(end, Clock::now() + std::chrono::milliseconds(200)));
+  }
+  if (track) {
+    o.tracking = true;
+    o.have_goal = true;
+    o.track_samples = score.samples();
+    if (score.samples() > 0) {
+      o.rms_error = score.rms();
+      o.max_error = score.max();
+      o.max_error_all = score.max_all();
+      o.final_error = score.final();
+    }
+    o.reached = track_ended && score.passed() && !o.shutdown;
+    if (!track_ended) o.time_to_goal = 0.0;
+    return o;
   }
   o.have_goal = goal.has_value();
   if (o.have_goal && o.have_truth) {
@@ -107,15 +144,29 @@ Outcome wait_for_goal(bus::Participant& p, ClockMode clock, std::optional<std::p
   return o;
 }
 
-std::string outcome_header() {
+}  // namespace
+
+Outcome wait_for_goal(bus::Participant& p, ClockMode clock, std::optional<std::pair<double, double>> goal,
+                      std::chrono::milliseconds timeout, const std::function<bool()>& stop) {
+  return watch(p, clock, goal, nullptr, plant::TrackingCriterion{}, timeout, stop);
+}
+
+Outcome wait_for_track(bus::Participant& p, ClockMode clock, const plant::TrackTask& track,
+                       const plant::TrackingCriterion& criterion, std::chrono::milliseconds timeout,
+                       const std::function<bool()>& stop) {
+  return watch(p, clock, std::nullopt, &track, criterion, timeout, stop);
+}
+
+std::string outcome_header(bool tracking) {
   char b[128];
-  std::snprintf(b, sizeof b, "%-12s %-14s %-16s %-10s", "outcome", "time to goal", "final error", "steps");
+  std::snprintf(b, sizeof b, "%-12s %-14s %-16s %-10s", "outcome", tracking ? "error after 20s" : "time to goal",
+                tracking ? "" : "final error", "steps");
   return b;
 }
 
-std::string scenario_header() {
+std::string scenario_header(bool tracking) {
   char b[200];
-  std::snprintf(b, sizeof b, "%s %-12s %-10s %-26s %-8s", outcome_header().c_str(), "detected at", "by",
+  std::snprintf(b, sizeof b, "%s %-12s %-10s %-26s %-8s", outcome_header(tracking).c_str(), "detected at", "by",
                 "planner action", "shutdown");
   return b;
 }
@@ -130,7 +181,16 @@ std::string scenario_row(const Outcome& o) {
 }
 
 std::string outcome_row(const Outcome& o) {
-  char t[32] = "-", e[32] = "-", b[160];
+  char t[32] = "-", e[32] = "-", b[200];
+  if (o.tracking) {
+    // "tracked  rms 0.93 m  max 1.41 m  final 0.88 m  6000"
+    char rms[32] = "-", mx[32] = "-";
+    if (o.rms_error >= 0) std::snprintf(rms, sizeof rms, "rms %.3f m", o.rms_error);
+    if (o.max_error >= 0) std::snprintf(mx, sizeof mx, "max %.3f m", o.max_error);
+    std::snprintf(b, sizeof b, "%-12s %-14s %-16s %-10llu", o.reached ? "tracked" : "NOT TRACKED", rms, mx,
+                  static_cast<unsigned long long>(o.steps));
+    return b;
+  }
   if (o.reached) std::snprintf(t, sizeof t, "%.2f s", o.time_to_goal);
   if (o.final_error >= 0) std::snprintf(e, sizeof e, "%.3f m", o.final_error);
   std::snprintf(b, sizeof b, "%-12s %-14s %-16s %-10llu", o.reached ? "reached" : "NOT REACHED", t, e,

@@ -29,7 +29,8 @@
 //     keystore: keys           # made by `marc security init/create`; relative: to this file
 //     enabled: true            # false: run plain with the keystore kept
 //   mission:
-//     goal: [35, 35]
+//     goal: [35, 35]           # or, instead of a goal, the trajectory-tracking task (issue 18):
+//     # track: figure-eight,duration=60   # plant::parse_track; passed to every navigator as --track
 //     tolerance: 0.25
 //     timeout: 120s            # the supervisor stops the system after this
 #pragma once
@@ -40,6 +41,8 @@
 #include <optional>
 #include <string>
 #include <vector>
+
+#include "marc/plant/tracking.hpp"
 
 namespace marc::launch {
 
@@ -87,6 +90,7 @@ struct ProcessSpec {
 
 struct MissionSpec {
   std::optional<std::pair<double, double>> goal;
+  std::optional<plant::TrackTask> track;  // exclusive with goal
   double tolerance = 0.25;
   Millis timeout{120000};
   std::string host = "local";  // where the supervisor that runs the mission is

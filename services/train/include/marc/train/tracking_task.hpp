@@ -44,6 +44,7 @@
 #include "marc/plant/faults.hpp"
 #include "marc/plant/kp_tracking.hpp"
 #include "marc/plant/simulation.hpp"
+#include "marc/plant/tracking.hpp"
 #include "marc/plant/trajectory.hpp"
 
 namespace marc::train {
@@ -52,14 +53,9 @@ enum class TrackingController : std::uint8_t { kFblKp, kFblSimple, kRl, kFblSimp
 /// "Fbl-KP", "Fbl-simple", "Rl-default", "Fbl-simple/nav", "Rl-default/nav".
 [[nodiscard]] std::string_view to_string(TrackingController c);
 
-/// Failure criterion of the tracking task. Fixed before any sweep was run; the nominal figures
-/// it was set against (docs/plant.md §8b: K&P on the estimate, RMS 0.43-0.45 m, max 0.53 m for
-/// t >= 20 s) leave a factor 2 on the RMS.
-struct TrackingCriterion {
-  double settle_time = 20.0;  ///< [s] RMS / max count from here (delta_d - eps1 < 0.008 m)
-  double max_rms = 1.0;       ///< [m] RMS COM error for t >= settle_time above this: fail
-  double max_error = 2.0;     ///< [m] any step with t >= settle_time above this: fail
-};
+/// Failure criterion of the tracking task (plant/tracking.hpp: shared with the mission's judge
+/// over DDS). Fixed before any sweep was run.
+using plant::TrackingCriterion;
 
 /// K&P configuration for the estimate: the defaults with eps1 = plant::kKpEpsilonOnEstimate.
 [[nodiscard]] plant::KpTrackingConfig kp_config_on_estimate();
@@ -100,11 +96,8 @@ enum class TrackingFeed : std::uint8_t {
 };
 TrackingTaskResult run_tracking_task_fbl(const TrackingTaskOptions& opt, TrackingFeed feed);
 TrackingTaskResult run_tracking_task(brains::AgentTeam& team, const TrackingTaskOptions& opt, TrackingFeed feed);
-/// The navigator's law (plant::Navigator::update, without the goal logic) toward a reference
-/// point (x_ref, y_ref) from the pose (x, y, th): v = K_X ex cos th + K_Y ey sin th,
-/// w = K_th wrap(atan2(ey, ex) - th) (0 within heading_deadband), clamped to v_max, omega_max.
-[[nodiscard]] std::array<double, 2> navigator_law(const plant::NavigatorConfig& nav, double x, double y, double th,
-                                                  double x_ref, double y_ref);
+/// The navigator's law toward a moving reference point (plant/tracking.hpp).
+using plant::navigator_law;
 /// Loads `controller` into a fresh team and runs it.
 TrackingTaskResult run_tracking_task(const brains::Controller& controller, const TrackingTaskOptions& opt);
 /// Dispatch by kind; `controller` is used for kRl only.

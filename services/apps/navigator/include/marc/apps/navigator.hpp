@@ -8,14 +8,19 @@
 #include <string>
 
 #include "marc/brains/online_learning.hpp"
+#include "marc/plant/tracking.hpp"
 #include "marc/service/runtime.hpp"
 
 namespace marc::apps {
 
 class Navigator {
  public:
+  // `track`: the trajectory-tracking task (issue 18) instead of a goal: from the first estimate
+  // the reference is plant::navigator_law toward the trajectory's centre-of-mass reference at the
+  // estimate's sim time; at track->duration the task ends (goal_reached, the rover stops). Goals
+  // that arrive meanwhile are logged and ignored.
   Navigator(service::Context& ctx, std::optional<mission::Goal> initial, const brains::OnlineLearningParams& learn,
-            const std::string& state_path);
+            const std::string& state_path, std::optional<plant::TrackTask> track = std::nullopt);
   ~Navigator();
   Navigator(const Navigator&) = delete;
   Navigator& operator=(const Navigator&) = delete;

@@ -8,6 +8,7 @@
 #include <string>
 #include <utility>
 
+#include "marc/plant/tracking.hpp"
 #include "marc/service/runtime.hpp"
 
 namespace marc::service {
@@ -34,6 +35,15 @@ struct Outcome {
   std::string actions;             // "exclude enc1, learn, shutdown"
   bool shutdown = false;
   std::string shutdown_reason;  // the planner's reason on its first shutdown command
+  // The tracking task (wait_for_track): `reached` means the task ran to its duration within the
+  // criterion (plant::TrackingScore::passed) without a shutdown; time_to_goal is the sim time of
+  // the truth that ended it, final_error the COM error then. Errors of the centre of mass (ground
+  // truth) against the trajectory's COM reference at each truth's time, as in-process.
+  bool tracking = false;
+  double rms_error = -1.0;      // m, over t >= the criterion's settle time (-1: not tracking)
+  double max_error = -1.0;      // m, over t >= settle time
+  double max_error_all = -1.0;  // m, over the whole run
+  long track_samples = 0;       // truth samples scored (one per step seen)
   // Set by the supervisor: the processes it gave up on (no restarts left, or failed and not
   // restarted), "control.3, monitor"; a reached goal is then degraded (marc launch exits 3).
   std::string given_up;
@@ -44,11 +54,18 @@ struct Outcome {
 Outcome wait_for_goal(bus::Participant& p, ClockMode clock, std::optional<std::pair<double, double>> goal,
                       std::chrono::milliseconds timeout, const std::function<bool()>& stop);
 
+// The tracking task: scores the ground truth against `track` until its duration has passed in
+// sim time, `timeout` passes or `stop()` returns true; the agents' part as wait_for_goal.
+Outcome wait_for_track(bus::Participant& p, ClockMode clock, const plant::TrackTask& track,
+                       const plant::TrackingCriterion& criterion, std::chrono::milliseconds timeout,
+                       const std::function<bool()>& stop);
+
 // "reached      21.35 s        0.389 m          2135" (header: outcome_header()).
-std::string outcome_header();
+// `tracking`: the columns of a tracking task's row (RMS and max error instead of time and error).
+std::string outcome_header(bool tracking = false);
 std::string outcome_row(const Outcome& o);
 // With the agents' part: detected at, by, planner action, shutdown.
-std::string scenario_header();
+std::string scenario_header(bool tracking = false);
 std::string scenario_row(const Outcome& o);
 
 }  // namespace marc::service
