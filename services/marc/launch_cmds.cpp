@@ -218,7 +218,7 @@ std::vector<int> parse_delays(const std::string& s) {
   }
   if (out.empty() || out.size() > 64 ||
       std::any_of(out.begin(), out.end(), [](int k) { return k < 0 || k > plant::kMaxDelaySteps; })) {
-    throw bus::ConfigError("scenario compare-delay: --delays '" + s + "': use A..B or A,B,C with delays in 0.." +
+    throw bus::ConfigError("scenario: --delays '" + s + "': use A..B or A,B,C with delays in 0.." +
                            std::to_string(plant::kMaxDelaySteps) + " periods");
   }
   return out;
@@ -310,24 +310,26 @@ int cmd_compare_delay(const ScenarioArgs& a, const std::string& controller, cons
 // fed by the navigator's --track law; the judge scores the ground truth (service::wait_for_track,
 // plant::TrackingCriterion: RMS <= 1 m and max <= 2 m after 20 s). One fault (--fault, --delay) or,
 // with --delays, a sweep of case 4's delay with the thresholds (first delay with fewer than half
-// the seeds tracked, first with none). Exit 1 when a seed without a delay (or the one fault's
-// run) is not tracked.
-int cmd_track(const ScenarioArgs& a, const std::string& controller, const std::filesystem::path& run_dir) {
-  plant::TrackTask task;
+// the seeds tracked, first with none). Judged (MISSED, exit 1): the nominal runs only — case 1, or
+// delay 0 of a sweep — which must be tracked; a fault's runs are measured (no thesis figure says
+// how well a faulty rover tracks).
+// The track's arguments, checked before anything runs (or trains): the task, the systems.
+plant::TrackTask track_task_of(const ScenarioArgs& a) {
   try {
-    task = plant::parse_track(a.track);
+    return plant::parse_track(a.track);
   } catch (const std::invalid_argument& e) {
     throw bus::ConfigError(std::string("scenario track: --track: ") + e.what());
   }
+}
+
+std::vector<std::string> track_controllers_of(const ScenarioArgs& a) {
   std::vector<std::string> kinds;
-  {
-    std::stringstream in(a.controllers);
-    for (std::string t; std::getline(in, t, ',');) {
-      if (t != "rl" && t != "fbl") {
-        throw bus::ConfigError("scenario track: --controllers '" + a.controllers + "': use rl, fbl or rl,fbl");
-      }
-      if (std::find(kinds.begin(), kinds.end(), t) == kinds.end()) kinds.push_back(t);
+  std::stringstream in(a.controllers);
+  for (std::string t; std::getline(in, t, ',');) {
+    if (t != "rl" && t != "fbl") {
+      throw bus::ConfigError("scenario track: --controllers '" + a.controllers + "': use rl, fbl or rl,fbl");
     }
+    if (std::find(kinds.begin(), kinds.end(), t) == kinds.end()) kinds.push_back(t);
   }
   if (kinds.empty()) throw bus::ConfigError("scenario track: --controllers is empty: use rl, fbl or rl,fbl");
   if (!a.delays_given && a.fault != "4" && !plant::is_named_fault(a.fault)) {
@@ -338,6 +340,13 @@ int cmd_track(const ScenarioArgs& a, const std::string& controller, const std::f
                              ", or a named fault: " + named_fault_list());
     }
   }
+  if (a.delays_given) (void)parse_delays(a.delays);
+  return kinds;
+}
+
+int cmd_track(const ScenarioArgs& a, const std::string& controller, const std::filesystem::path& run_dir) {
+  const plant::TrackTask task = track_task_of(a);
+  const std::vector<std::string> kinds = track_controllers_of(a);
   const std::vector<int> delays = a.delays_given ? parse_delays(a.delays) : std::vector<int>{a.delay};
   const std::string plant_case = a.delays_given ? "4" : a.fault;
   std::map<std::string, launch::SystemSpec> systems;
@@ -392,7 +401,7 @@ int cmd_track(const ScenarioArgs& a, const std::string& controller, const std::f
         shutdowns += r.shutdown ? 1 : 0;
         rms.push_back(r.rms_error >= 0 ? r.rms_error : std::numeric_limits<double>::infinity());
         mx.push_back(r.max_error >= 0 ? r.max_error : std::numeric_limits<double>::infinity());
-        const bool judged = k == 0 || !a.delays_given;
+        const bool judged = a.delays_given ? k == 0 : plant_case == "1";  // the nominal rover must be tracked
         if (judged && !r.reached) ++missed;
         std::printf("%-6s %-5s %-4llu %s%s\n", delay_label.c_str(), kind.c_str(), static_cast<unsigned long long>(seed),
                     service::scenario_row(r).c_str(), judged && !r.reached ? "  MISSED" : "");
@@ -443,7 +452,7 @@ int cmd_track(const ScenarioArgs& a, const std::string& controller, const std::f
   }
   std::printf("%s\nlogs: %s\n",
               missed > 0 ? (std::to_string(missed) + " judged run(s) not tracked").c_str()
-                         : "every judged run tracked (judged: the one fault, or delay 0 of a sweep)",
+                         : "every judged run tracked (judged: the nominal runs, case 1 or delay 0 of a sweep)",
               run_dir.c_str());
   write_text(a.json,
              nlohmann::json{{"scenario", "track"},
@@ -468,6 +477,10 @@ int cmd_scenario(const ScenarioArgs& a) {
   const bool track = a.name == "track";
   try {
     if (!compare && !track && !plant::is_named_fault(a.name)) (void)plant::parse_thesis_case(a.name);
+    if (track) {
+      (void)track_task_of(a);
+      (void)track_controllers_of(a);
+    }
   } catch (const std::invalid_argument& e) {
     throw bus::ConfigError(std::string("scenario: ") + e.what() +
                            ", compare-delay, track, or a named fault: " + named_fault_list());
@@ -681,7 +694,8 @@ void add_launch_commands(CLI::App& app, int& exit_code) {
   sc->footer(
       "Exit status: 0 when every seed met the case's expected outcome (the thesis's: the goal in 1, 2, 3a, "
       "3b, 4 up to 9 T_s, without an alarm in 1; a safe shutdown in 3c and 4 from 10 T_s; compare-delay "
-      "judges Rl by case 4's), 1 when a seed missed it, 2 on a configuration error.");
+      "judges Rl by case 4's; track judges its nominal runs: tracked within RMS 1 m and max 2 m after 20 s), 1 "
+      "when a seed missed it, 2 on a configuration error.");
   sc->callback([sa, delays_opt, &exit_code] {
     sa->delays_given = delays_opt->count() > 0;
     exit_code = cmd_scenario(*sa);

@@ -46,28 +46,10 @@ int main(int argc, char** argv) {
                      "learning sessions: explore at once instead of testing the starting controller first");
       },
       [&](service::Context& ctx) {
-        std::optional<mission::Goal> g;
-        if (!goal.empty()) {
-          mission::Goal v;
-          v.id(1);
-          v.x(goal[0]);
-          v.y(goal[1]);
-          v.tolerance(tolerance);
-          if (!types::validate(v)) throw bus::ConfigError("--goal: X and Y must be within +-1e5 m");
-          g = v;
-        }
         learn.test_first = !no_test_first;
         learn.seed = ctx.opt.seed;
         brains::validate(learn);
-        std::optional<plant::TrackTask> t;
-        if (!track.empty()) {
-          try {
-            t = plant::parse_track(track);
-          } catch (const std::invalid_argument& e) {
-            throw bus::ConfigError(std::string("--track: ") + e.what());
-          }
-        }
-        apps::Navigator nav(ctx, g, learn, state_path, t);
+        apps::Navigator nav(ctx, apps::goal_option(goal, tolerance), learn, state_path, apps::track_option(track));
         return nav.run();
       });
 }

@@ -420,6 +420,27 @@ class Navigator::Impl {
   bool reached_logged_ = false;
 };
 
+std::optional<mission::Goal> goal_option(const std::vector<double>& xy, double tolerance) {
+  if (xy.empty()) return std::nullopt;
+  if (xy.size() != 2) throw bus::ConfigError("--goal: give X Y in metres");
+  mission::Goal g;
+  g.id(1);
+  g.x(xy[0]);
+  g.y(xy[1]);
+  g.tolerance(tolerance);
+  if (!types::validate(g)) throw bus::ConfigError("--goal: X and Y must be within +-1e5 m");
+  return g;
+}
+
+std::optional<plant::TrackTask> track_option(const std::string& text) {
+  if (text.empty()) return std::nullopt;
+  try {
+    return plant::parse_track(text);
+  } catch (const std::invalid_argument& e) {
+    throw bus::ConfigError(std::string("--track: ") + e.what());
+  }
+}
+
 Navigator::Navigator(service::Context& ctx, std::optional<mission::Goal> initial,
                      const brains::OnlineLearningParams& learn, const std::string& state_path,
                      std::optional<plant::TrackTask> track)

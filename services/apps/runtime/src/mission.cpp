@@ -124,10 +124,12 @@ Outcome watch(bus::Participant& p, ClockMode clock, std::optional<std::pair<doub
     o.have_goal = true;
     o.track_samples = score.samples();
     if (score.samples() > 0) {
-      o.rms_error = score.rms();
-      o.max_error = score.max();
       o.max_error_all = score.max_all();
       o.final_error = score.final();
+    }
+    if (score.settled_samples() > 0 || !score.finite()) {  // else no figure: nothing after the settle time
+      o.rms_error = score.rms();
+      o.max_error = score.max();
     }
     o.reached = track_ended && score.passed() && !o.shutdown;
     if (!track_ended) o.time_to_goal = 0.0;

@@ -6,12 +6,18 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "marc/brains/online_learning.hpp"
 #include "marc/plant/tracking.hpp"
 #include "marc/service/runtime.hpp"
 
 namespace marc::apps {
+
+// The process's task options, checked: --goal X Y with --tolerance (as goal id 1; empty: none),
+// --track TEXT (plant::parse_track; empty: none). Throw bus::ConfigError naming the option.
+std::optional<mission::Goal> goal_option(const std::vector<double>& xy, double tolerance);
+std::optional<plant::TrackTask> track_option(const std::string& text);
 
 class Navigator {
  public:
