@@ -307,7 +307,8 @@ int cmd_compare_delay(const ScenarioArgs& a, const std::string& controller, cons
 // `marc scenario track` (issue 18 item 2-3 over DDS): the trajectory-tracking task with every
 // agent a process. Rl = the shipped `agents` system (monitor, planner, four control agents: the
 // whole agent system, which may reconfigure), Fbl = `fbl-lockstep` (the simple Fbl service), both
-// fed by the navigator's --track law; the judge scores the ground truth (service::wait_for_track,
+// fed by the navigator's --track law; Fbl-KP = `fbl-lockstep` whose Fbl runs K&P's cascade on the
+// trajectory itself (marc-fbl --kp); the judge scores the ground truth (service::wait_for_track,
 // plant::TrackingCriterion: RMS <= 1 m and max <= 2 m after 20 s). One fault (--fault, --delay) or,
 // with --delays, a sweep of case 4's delay with the thresholds (first delay with fewer than half
 // the seeds tracked, first with none). Judged (MISSED, exit 1): the nominal runs only — case 1, or
@@ -326,12 +327,13 @@ std::vector<std::string> track_controllers_of(const ScenarioArgs& a) {
   std::vector<std::string> kinds;
   std::stringstream in(a.controllers);
   for (std::string t; std::getline(in, t, ',');) {
-    if (t != "rl" && t != "fbl") {
-      throw bus::ConfigError("scenario track: --controllers '" + a.controllers + "': use rl, fbl or rl,fbl");
+    if (t != "rl" && t != "fbl" && t != "fbl-kp") {
+      throw bus::ConfigError("scenario track: --controllers '" + a.controllers +
+                             "': use a comma list of rl, fbl, fbl-kp (e.g. rl,fbl)");
     }
     if (std::find(kinds.begin(), kinds.end(), t) == kinds.end()) kinds.push_back(t);
   }
-  if (kinds.empty()) throw bus::ConfigError("scenario track: --controllers is empty: use rl, fbl or rl,fbl");
+  if (kinds.empty()) throw bus::ConfigError("scenario track: --controllers is empty: use rl, fbl, fbl-kp or a list");
   if (!a.delays_given && a.fault != "4" && !plant::is_named_fault(a.fault)) {
     try {
       (void)plant::parse_thesis_case(a.fault);
@@ -371,7 +373,7 @@ int cmd_track(const ScenarioArgs& a, const std::string& controller, const std::f
   std::printf(
       "criterion: COM error to the trajectory (ground truth), RMS <= %.1f m and max <= %.1f m over t >= %.0f s\n",
       plant::TrackingCriterion{}.max_rms, plant::TrackingCriterion{}.max_error, plant::TrackingCriterion{}.settle_time);
-  std::printf("%-6s %-5s %-4s %s\n", "delay", "ctrl", "seed", service::scenario_header(true).c_str());
+  std::printf("%-6s %-6s %-4s %s\n", "delay", "ctrl", "seed", service::scenario_header(true).c_str());
   std::fflush(stdout);
   nlohmann::json rows = nlohmann::json::array(), summary = nlohmann::json::array();
   struct Threshold {
@@ -393,6 +395,7 @@ int cmd_track(const ScenarioArgs& a, const std::string& controller, const std::f
           if (p.role == "plant") {
             p.args = {"--case", plant_case, "--delay", std::to_string(k), "--seed", std::to_string(seed)};
           }
+          if (p.role == "fbl" && kind == "fbl-kp") p.args.insert(p.args.end(), {"--kp", plant::to_string(task)});
         }
         const auto dir = run_dir / ("d" + std::to_string(k)) / (kind + "-seed" + std::to_string(seed));
         const auto r = run_seed(std::move(spec), a, dir, seed);
@@ -403,7 +406,7 @@ int cmd_track(const ScenarioArgs& a, const std::string& controller, const std::f
         mx.push_back(r.max_error >= 0 ? r.max_error : std::numeric_limits<double>::infinity());
         const bool judged = a.delays_given ? k == 0 : plant_case == "1";  // the nominal rover must be tracked
         if (judged && !r.reached) ++missed;
-        std::printf("%-6s %-5s %-4llu %s%s\n", delay_label.c_str(), kind.c_str(), static_cast<unsigned long long>(seed),
+        std::printf("%-6s %-6s %-4llu %s%s\n", delay_label.c_str(), kind.c_str(), static_cast<unsigned long long>(seed),
                     service::scenario_row(r).c_str(), judged && !r.reached ? "  MISSED" : "");
         std::fflush(stdout);
         auto row = outcome_json(r);
@@ -417,7 +420,7 @@ int cmd_track(const ScenarioArgs& a, const std::string& controller, const std::f
       if (th.none < 0 && passed == 0) th.none = k;
       char b[256];
       std::snprintf(b, sizeof b,
-                    "%-6s %-5s %2d/%-3d rms median %.3f m  max median %.3f m  alarms %d  shutdowns %d  %.1f s/seed",
+                    "%-6s %-6s %2d/%-3d rms median %.3f m  max median %.3f m  alarms %d  shutdowns %d  %.1f s/seed",
                     delay_label.c_str(), kind.c_str(), passed, a.seeds, median(rms), median(mx), alarms, shutdowns,
                     wall / std::max(1, a.seeds));
       lines.emplace_back(b);
@@ -676,7 +679,9 @@ void add_launch_commands(CLI::App& app, int& exit_code) {
       ->capture_default_str();
   sc->add_option("--fault", sa->fault, "track: the plant's case without --delays (a thesis case or a named fault)")
       ->capture_default_str();
-  sc->add_option("--controllers", sa->controllers, "track: rl (the agents system), fbl (fbl-lockstep) or rl,fbl")
+  sc->add_option("--controllers", sa->controllers,
+                 "track: a comma list of rl (the agents system), fbl (fbl-lockstep), fbl-kp (fbl-lockstep with "
+                 "Kozlowski & Pazderski's cascade)")
       ->capture_default_str();
   sc->add_option("--seeds", sa->seeds, "number of seeds")->check(CLI::Range(1, 1000))->capture_default_str();
   sc->add_option("--first-seed", sa->first_seed, "first seed")->capture_default_str();

@@ -161,9 +161,9 @@ TEST_F(Agents, TheExitStatusAndTheJsonRowsSayWhetherEverySeedMetTheThesisOutcome
 }
 
 // The trajectory-tracking task over DDS (issue 18 item 2): `marc scenario track` runs the agents
-// system (Rl) and fbl-lockstep (Fbl) on the figure eight, the judge scores the ground truth, and
-// each RMS equals the in-process tracking task of the same seed with the same kinematic law
-// (train's Rl-default/nav and Fbl-simple/nav) — the processes add nothing but transport. A
+// system (Rl), fbl-lockstep (Fbl) and fbl-lockstep with K&P's cascade (Fbl-KP) on the figure eight,
+// the judge scores the ground truth, and each RMS equals the in-process tracking task of the same
+// seed (train's Rl-default/nav, Fbl-simple/nav, Fbl-KP) — the processes add nothing but transport. A
 // delay far past Fbl's threshold (45 T_s; in-process none of 20 seeds passes from 35) is not
 // tracked: the judge can fail a run, and a sweep judges only its delay 0 (exit 0).
 TEST_F(Agents, TheTrackingTaskOverDdsScoresBothControllersAsTheInProcessTask) {
@@ -175,6 +175,8 @@ TEST_F(Agents, TheTrackingTaskOverDdsScoresBothControllersAsTheInProcessTask) {
                                 "track",
                                 "--first-seed",
                                 std::to_string(kSeed),
+                                "--controllers",
+                                "rl,fbl,fbl-kp",
                                 "--controller",
                                 controller_,
                                 "--domain",
@@ -190,7 +192,7 @@ TEST_F(Agents, TheTrackingTaskOverDdsScoresBothControllersAsTheInProcessTask) {
   std::ifstream in(json);
   ASSERT_TRUE(in) << out;
   const auto j = nlohmann::json::parse(in);
-  ASSERT_EQ(j.at("rows").size(), 2u) << j.dump(2);
+  ASSERT_EQ(j.at("rows").size(), 3u) << j.dump(2);
 
   marc::train::TrackingTaskOptions o;
   o.sim.seed = kSeed;
@@ -203,8 +205,9 @@ TEST_F(Agents, TheTrackingTaskOverDdsScoresBothControllersAsTheInProcessTask) {
     EXPECT_FALSE(row.at("shutdown").get<bool>()) << row.dump(2);
     EXPECT_EQ(row.at("first_alarm_s"), nullptr) << "an alarm on the nominal eight:\n" << row.dump(2);
     EXPECT_GE(row.at("track_samples").get<long>(), 6000) << row.dump(2);
-    const auto kindc =
-        kind == "rl" ? marc::train::TrackingController::kRlNav : marc::train::TrackingController::kFblSimpleNav;
+    const auto kindc = kind == "rl"    ? marc::train::TrackingController::kRlNav
+                       : kind == "fbl" ? marc::train::TrackingController::kFblSimpleNav
+                                       : marc::train::TrackingController::kFblKp;
     const auto ip = marc::train::run_tracking_task(kindc, o, ctl);
     const double rms = row.at("rms_error_m").get<double>();
     EXPECT_NEAR(rms, ip.rms_error, 0.01) << kind;

@@ -25,12 +25,6 @@ std::string_view to_string(TrackingController c) {
   return "?";
 }
 
-plant::KpTrackingConfig kp_config_on_estimate() {
-  plant::KpTrackingConfig c;
-  c.epsilon1 = plant::kKpEpsilonOnEstimate;
-  return c;
-}
-
 namespace {
 
 bool finite_state(const plant::RoverVector& s) { return s.allFinite(); }

@@ -23,6 +23,7 @@
 #include "marc/apps/plant.hpp"
 #include "marc/bus/memory.hpp"
 #include "marc/plant/action_filter.hpp"
+#include "marc/plant/kp_tracking.hpp"
 #include "marc/plant/simulation.hpp"
 #include "marc/plant/tracking.hpp"
 #include "marc/service/convert.hpp"
@@ -219,6 +220,66 @@ TEST(Apps, TheFblAppWritesTheFourCommandsOfTheLibraryAndRunStopsOnItsFlag) {
   });
   EXPECT_EQ(app.run(), 0);
   stopper.join();
+}
+
+// Fbl-KP (issue 18): the Fbl App given a track runs Kozlowski & Pazderski's cascade on the
+// estimate and the trajectory at the estimate's sim time — the library's commands through the
+// action filter, bit for bit, 0 after the track's duration — and a pass still allocates nothing.
+TEST(Apps, TheFblAppOnATrackWritesKozlowskiPazderskisCommandsAndAPassAllocatesNothing) {
+  constexpr int kDomain = 17;
+  Host h(kDomain, "fbl", common::Role::ROLE_CONTROL);
+  const plant::TrackTask task = plant::parse_track("circle,duration=3.5");
+  apps::Fbl app(h.ctx, task);
+  auto nav_p = bus::make_participant({bus::Vendor::kMemory, kDomain, "navigator"}, qos());
+  auto est_w = service::make_writer(*nav_p, topics::kEstimate, service::ClockMode::kRealtime);
+  auto ref_w = service::make_writer(*nav_p, topics::kReference, service::ClockMode::kRealtime);
+  bus::Reader<control::WheelCommand> cmd_r(
+      *nav_p, std::string(topics::kWheelCommand.name),
+      service::topic_qos(nav_p->qos(), topics::kWheelCommand.name, service::ClockMode::kRealtime));
+  const plant::SimulationConfig cfg{};
+  plant::KpTrackingController kp(cfg.rover, cfg.motor, plant::kp_config_on_estimate());
+  const plant::Trajectory tr(task.trajectory);
+  plant::ActionFilter filter;
+  std::unique_ptr<test::AllocationScope> measured;
+  int zero_steps = 0;
+  for (std::uint64_t n = 1; n <= kWarm + 100; ++n) {
+    if (n == kWarm) measured = std::make_unique<test::AllocationScope>();
+    const double t = 0.01 * static_cast<double>(n);
+    estimation::StateEstimate e;
+    e.stamp(service::stamp_of(n));
+    e.x(0.8 * t);
+    e.y(0.02 * std::sin(t));
+    e.theta(0.05 * t);
+    e.vx(0.8);
+    e.omega(0.05);
+    estimation::Reference r;  // paces the step; its velocities are not what Fbl-KP follows
+    r.stamp(service::stamp_of(n));
+    r.v_ref(2.0);
+    r.omega_ref(-1.0);
+    ASSERT_TRUE(est_w.write(e));
+    ASSERT_TRUE(ref_w.write(r));
+    pass(app, h);
+    plant::Motor4 raw{};
+    if (e.stamp().sim_time() < task.duration - 1e-9) {
+      plant::RoverVector x;
+      x << e.x(), e.y(), e.theta(), e.vx(), e.omega();
+      raw = kp.step(e.stamp().sim_time(), x, tr.at(e.stamp().sim_time())).u;
+    } else {
+      ++zero_steps;
+    }
+    plant::Motor4 want = filter.filter(raw);
+    for (double& v : want) v = std::clamp(v, -1.0, 1.0);
+    int got = 0;
+    control::WheelCommand c;
+    while (cmd_r.take(c)) {
+      ASSERT_EQ(c.stamp().step(), n);
+      ASSERT_EQ(c.torque(), want[static_cast<std::size_t>(c.wheel() - 1)]) << "step " << n;
+      ++got;
+    }
+    ASSERT_EQ(got, 4) << "step " << n;
+  }
+  EXPECT_EQ(zero_steps, 51);  // steps 350..400: the task is over
+  EXPECT_EQ(measured->allocations(), 0u) << "allocations in the passes from step " << kWarm;
 }
 
 // A Navigator App with the goal (35, 35) on domain `domain`, the test as its estimator.

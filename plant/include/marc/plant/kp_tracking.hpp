@@ -75,6 +75,14 @@ struct KpTrackingConfig {
   double friction_compensation = 1.0;
 };
 
+/// The configuration for the EKF estimate: the defaults with epsilon1 = kKpEpsilonOnEstimate
+/// (what the tracking task in-process and the Fbl-KP service run).
+[[nodiscard]] inline KpTrackingConfig kp_config_on_estimate() {
+  KpTrackingConfig c;
+  c.epsilon1 = kKpEpsilonOnEstimate;
+  return c;
+}
+
 /// Everything one control step computed (for logging and tests).
 struct KpTrackingOutput {
   Motor4 u{};                                   ///< normalized motor commands, clamped to [-1, 1]

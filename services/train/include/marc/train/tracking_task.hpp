@@ -58,7 +58,7 @@ enum class TrackingController : std::uint8_t { kFblKp, kFblSimple, kRl, kFblSimp
 using plant::TrackingCriterion;
 
 /// K&P configuration for the estimate: the defaults with eps1 = plant::kKpEpsilonOnEstimate.
-[[nodiscard]] plant::KpTrackingConfig kp_config_on_estimate();
+using plant::kp_config_on_estimate;
 
 struct TrackingTaskOptions {
   plant::SimulationConfig sim{};         ///< initial_state: SPEC (zero); seed drives sensor noise

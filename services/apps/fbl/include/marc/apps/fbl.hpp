@@ -4,6 +4,9 @@
 #pragma once
 
 #include <memory>
+#include <optional>
+
+#include "marc/plant/tracking.hpp"
 
 #include "marc/service/runtime.hpp"
 
@@ -11,7 +14,12 @@ namespace marc::apps {
 
 class Fbl {
  public:
-  explicit Fbl(service::Context& ctx);
+  // `kp_track`: Kozlowski & Pazderski's cascade (plant::KpTrackingController on the estimate,
+  // plant::kp_config_on_estimate) fed this trajectory itself — "Fbl-KP" of the tracking task
+  // (docs/thesis-results.md) — instead of feedback linearisation of the navigator's (v_ref,
+  // omega_ref). The step's reference still paces it (ControllerInputs), and at the track's
+  // duration it commands 0, as the navigator ends the task.
+  explicit Fbl(service::Context& ctx, std::optional<plant::TrackTask> kp_track = std::nullopt);
   ~Fbl();
   Fbl(const Fbl&) = delete;
   Fbl& operator=(const Fbl&) = delete;
