@@ -271,6 +271,13 @@ class Plant::Impl {
         latency_->percentile(0.99), latency_->max_us(), latency_->count(), latency_->missed());
     ctx_.log.info("timing: longest gap between two commands of wheel 1..4: {:.1f} {:.1f} {:.1f} {:.1f} ms",
                   max_gap_ms_[0], max_gap_ms_[1], max_gap_ms_[2], max_gap_ms_[3]);
+    const double n = std::max<double>(1.0, static_cast<double>(world_.output().step));
+    ctx_.log.info(
+        "effort: mean |u| taken by the motors of wheel 1..4 (before a motor's fault gain: an off motor takes "
+        "its command and gives no torque): {:.3f} {:.3f} {:.3f} {:.3f}; steps at full command (|u| >= 0.999): {} "
+        "{} {} {} of {}",
+        effort_sum_[0] / n, effort_sum_[1] / n, effort_sum_[2] / n, effort_sum_[3] / n, saturated_[0], saturated_[1],
+        saturated_[2], saturated_[3], world_.output().step);
     if (a_.latency_json.empty()) return;
     std::FILE* f = std::fopen(a_.latency_json.c_str(), "w");
     if (f == nullptr) {
@@ -359,7 +366,12 @@ class Plant::Impl {
   }
 
   void step_with(const plant::Motor4& u) {
-    world_.step(u);
+    const plant::WorldOutput& o = world_.step(u);
+    for (std::size_t i = 0; i < plant::kWheels; ++i) {  // how hard each motor is driven
+      const double a = std::abs(o.applied[i]);
+      effort_sum_[i] += a;
+      if (a >= 0.999) ++saturated_[i];
+    }
     if (!first_step_at_) first_step_at_ = Clock::now();  // the run proper (after the start gate)
     publish_step();
   }
@@ -548,6 +560,8 @@ class Plant::Impl {
   std::optional<Clock::time_point> first_step_at_;
   Clock::time_point step_began_{}, next_resend_{};  // lockstep: the step in progress
   std::array<double, plant::kWheels> max_gap_ms_{};
+  std::array<double, plant::kWheels> effort_sum_{};       // sum of |applied command| per wheel
+  std::array<std::uint64_t, plant::kWheels> saturated_{};  // steps with |applied| >= 0.999
   std::unique_ptr<LatencyMeter> latency_ = std::make_unique<LatencyMeter>();  // 80 kB: not on the stack
 };
 
