@@ -495,6 +495,29 @@ TEST(Apps, ARealtimePlantAskedToStopBringsTheRoverToRestFirst) {
   for (int w = 0; w < 4; ++w) EXPECT_EQ(last_tick.command()[w], 0.0);
 }
 
+// The fbl-lockstep system's four hosts (plant, estimator, navigator, Fbl) on one memory domain,
+// lockstep, and its run: the estimator, navigator and Fbl Apps each on its own thread until the
+// plant App ends by itself after its steps; returns the plant's exit code.
+struct FblLockstepRig {
+  FblLockstepRig(int domain, std::uint64_t seed)
+      : plant_h(domain, "plant", common::Role::ROLE_PLANT, service::ClockMode::kLockstep, seed),
+        est_h(domain, "estimator", common::Role::ROLE_ESTIMATOR, service::ClockMode::kLockstep, seed),
+        nav_h(domain, "navigator", common::Role::ROLE_NAVIGATOR, service::ClockMode::kLockstep, seed),
+        fbl_h(domain, "fbl", common::Role::ROLE_CONTROL, service::ClockMode::kLockstep, seed) {}
+  int run(apps::Plant& plant_app, apps::Estimator& est_app, apps::Navigator& nav_app, apps::Fbl& fbl_app) {
+    std::thread est_t([&] { EXPECT_EQ(est_app.run(), 0); });
+    std::thread nav_t([&] { EXPECT_EQ(nav_app.run(), 0); });
+    std::thread fbl_t([&] { EXPECT_EQ(fbl_app.run(), 0); });
+    const int plant_rc = plant_app.run();
+    for (Host* h : {&est_h, &nav_h, &fbl_h}) h->request_stop();
+    est_t.join();
+    nav_t.join();
+    fbl_t.join();
+    return plant_rc;
+  }
+  Host plant_h, est_h, nav_h, fbl_h;
+};
+
 // The fbl-lockstep system — plant, estimator, navigator, Fbl — as four Apps in this process,
 // each on its own thread, on the memory bus: the lockstep run equals plant::Simulation bit for
 // bit, as the same four processes over Fast DDS, Cyclone DDS and mixed do
@@ -503,35 +526,25 @@ TEST(Apps, TheFblLockstepSystemAsFourAppsInOneProcessEqualsTheSimulationBitForBi
   constexpr int kDomain = 13;
   constexpr std::uint64_t kSteps = 600, kSeed = 7;
   const auto lockstep = service::ClockMode::kLockstep;
-  Host plant_h(kDomain, "plant", common::Role::ROLE_PLANT, lockstep, kSeed);
-  Host est_h(kDomain, "estimator", common::Role::ROLE_ESTIMATOR, lockstep, kSeed);
-  Host nav_h(kDomain, "navigator", common::Role::ROLE_NAVIGATOR, lockstep, kSeed);
-  Host fbl_h(kDomain, "fbl", common::Role::ROLE_CONTROL, lockstep, kSeed);
+  FblLockstepRig rig(kDomain, kSeed);
   auto watch_p = bus::make_participant({bus::Vendor::kMemory, kDomain, "test"}, qos());
   bus::Reader<sensors::GroundTruth> truth_r(*watch_p, std::string(topics::kGroundTruth.name),
                                             service::topic_qos(watch_p->qos(), topics::kGroundTruth.name, lockstep));
   apps::PlantArgs pa;
   pa.max_steps = kSteps;
-  apps::Plant plant_app(plant_h.ctx, pa);
-  apps::Estimator est_app(est_h.ctx);
+  apps::Plant plant_app(rig.plant_h.ctx, pa);
+  apps::Estimator est_app(rig.est_h.ctx);
   mission::Goal goal;
   goal.id(1);
   goal.x(35.0);
   goal.y(35.0);
   goal.tolerance(0.25);
-  apps::Navigator nav_app(nav_h.ctx, goal, brains::OnlineLearningParams{}, "");
-  apps::Fbl fbl_app(fbl_h.ctx);
+  apps::Navigator nav_app(rig.nav_h.ctx, goal, brains::OnlineLearningParams{}, "");
+  apps::Fbl fbl_app(rig.fbl_h.ctx);
 
   const auto start = std::chrono::steady_clock::now();
-  std::thread est_t([&] { EXPECT_EQ(est_app.run(), 0); });
-  std::thread nav_t([&] { EXPECT_EQ(nav_app.run(), 0); });
-  std::thread fbl_t([&] { EXPECT_EQ(fbl_app.run(), 0); });
-  const int plant_rc = plant_app.run();  // ends by itself after kSteps
+  const int plant_rc = rig.run(plant_app, est_app, nav_app, fbl_app);  // ends by itself after kSteps
   const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  for (Host* h : {&est_h, &nav_h, &fbl_h}) h->request_stop();
-  est_t.join();
-  nav_t.join();
-  fbl_t.join();
   ASSERT_EQ(plant_rc, 0);
 
   std::optional<sensors::GroundTruth> last;
@@ -565,10 +578,7 @@ TEST(Apps, TheNavigatorOnATrackDrivesTheFblLockstepSystemAsTheInProcessTrackingL
   constexpr std::uint64_t kSteps = 1700, kSeed = 11;
   const plant::TrackTask task = plant::parse_track("figure-eight,duration=15");
   const auto lockstep = service::ClockMode::kLockstep;
-  Host plant_h(kDomain, "plant", common::Role::ROLE_PLANT, lockstep, kSeed);
-  Host est_h(kDomain, "estimator", common::Role::ROLE_ESTIMATOR, lockstep, kSeed);
-  Host nav_h(kDomain, "navigator", common::Role::ROLE_NAVIGATOR, lockstep, kSeed);
-  Host fbl_h(kDomain, "fbl", common::Role::ROLE_CONTROL, lockstep, kSeed);
+  FblLockstepRig rig(kDomain, kSeed);
   auto watch_p = bus::make_participant({bus::Vendor::kMemory, kDomain, "test"}, qos());
   bus::Reader<sensors::GroundTruth> truth_r(*watch_p, std::string(topics::kGroundTruth.name),
                                             service::topic_qos(watch_p->qos(), topics::kGroundTruth.name, lockstep));
@@ -576,10 +586,10 @@ TEST(Apps, TheNavigatorOnATrackDrivesTheFblLockstepSystemAsTheInProcessTrackingL
                                            service::topic_qos(watch_p->qos(), topics::kReference.name, lockstep));
   apps::PlantArgs pa;
   pa.max_steps = kSteps;
-  apps::Plant plant_app(plant_h.ctx, pa);
-  apps::Estimator est_app(est_h.ctx);
-  apps::Navigator nav_app(nav_h.ctx, std::nullopt, brains::OnlineLearningParams{}, "", task);
-  apps::Fbl fbl_app(fbl_h.ctx);
+  apps::Plant plant_app(rig.plant_h.ctx, pa);
+  apps::Estimator est_app(rig.est_h.ctx);
+  apps::Navigator nav_app(rig.nav_h.ctx, std::nullopt, brains::OnlineLearningParams{}, "", task);
+  apps::Fbl fbl_app(rig.fbl_h.ctx);
   {
     // A goal while the navigator tracks: logged and ignored (the run below would differ).
     auto op = bus::make_participant({bus::Vendor::kMemory, kDomain, "operator"}, qos());
@@ -591,14 +601,7 @@ TEST(Apps, TheNavigatorOnATrackDrivesTheFblLockstepSystemAsTheInProcessTrackingL
     g.tolerance(0.25);
     ASSERT_TRUE(gw.write(g));
   }
-  std::thread est_t([&] { EXPECT_EQ(est_app.run(), 0); });
-  std::thread nav_t([&] { EXPECT_EQ(nav_app.run(), 0); });
-  std::thread fbl_t([&] { EXPECT_EQ(fbl_app.run(), 0); });
-  const int plant_rc = plant_app.run();
-  for (Host* h : {&est_h, &nav_h, &fbl_h}) h->request_stop();
-  est_t.join();
-  nav_t.join();
-  fbl_t.join();
+  const int plant_rc = rig.run(plant_app, est_app, nav_app, fbl_app);
   ASSERT_EQ(plant_rc, 0);
   std::optional<sensors::GroundTruth> last;
   sensors::GroundTruth t;
