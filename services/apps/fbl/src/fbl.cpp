@@ -22,7 +22,7 @@ class Fbl::Impl {
  public:
   Impl(service::Context& ctx, std::optional<plant::TrackTask> kp_track)
       : ctx_(ctx),
-        kp_track_(std::move(kp_track)),
+        kp_track_(kp_track),
         fbl_(cfg_.rover, cfg_.motor, cfg_.fbl),
         cmd_w_(service::make_writer(ctx.participant, topics::kWheelCommand, ctx.opt.clock)),
         in_(ctx.participant, ctx.opt.clock, ctx.drive.hooks(), kIdle) {
@@ -106,7 +106,7 @@ class Fbl::Impl {
 };
 
 Fbl::Fbl(service::Context& ctx, std::optional<plant::TrackTask> kp_track)
-    : impl_(std::make_unique<Impl>(ctx, std::move(kp_track))) {}
+    : impl_(std::make_unique<Impl>(ctx, kp_track)) {}
 Fbl::~Fbl() = default;
 int Fbl::run() { return impl_->run(); }
 void Fbl::pass() { impl_->pass(); }

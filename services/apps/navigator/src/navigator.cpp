@@ -111,7 +111,7 @@ class Navigator::Impl {
   Impl(service::Context& ctx, std::optional<mission::Goal> initial, const brains::OnlineLearningParams& learn,
        const std::string& state_path, std::optional<plant::TrackTask> track)
       : ctx_(ctx),
-        track_(std::move(track)),
+        track_(track),
         state_(state_path),
         saved_(state_.load()),
         learn_(learn),
@@ -444,7 +444,7 @@ std::optional<plant::TrackTask> track_option(const std::string& text) {
 Navigator::Navigator(service::Context& ctx, std::optional<mission::Goal> initial,
                      const brains::OnlineLearningParams& learn, const std::string& state_path,
                      std::optional<plant::TrackTask> track)
-    : impl_(std::make_unique<Impl>(ctx, std::move(initial), learn, state_path, std::move(track))) {}
+    : impl_(std::make_unique<Impl>(ctx, std::move(initial), learn, state_path, track)) {}
 Navigator::~Navigator() = default;
 int Navigator::run() { return impl_->run(); }
 void Navigator::pass() { impl_->pass(); }

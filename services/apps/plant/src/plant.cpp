@@ -560,8 +560,8 @@ class Plant::Impl {
   std::optional<Clock::time_point> first_step_at_;
   Clock::time_point step_began_{}, next_resend_{};  // lockstep: the step in progress
   std::array<double, plant::kWheels> max_gap_ms_{};
-  std::array<double, plant::kWheels> effort_sum_{};       // sum of |applied command| per wheel
-  std::array<std::uint64_t, plant::kWheels> saturated_{};  // steps with |applied| >= 0.999
+  std::array<double, plant::kWheels> effort_sum_{};                           // sum of |applied command| per wheel
+  std::array<std::uint64_t, plant::kWheels> saturated_{};                     // steps with |applied| >= 0.999
   std::unique_ptr<LatencyMeter> latency_ = std::make_unique<LatencyMeter>();  // 80 kB: not on the stack
 };
 
