@@ -152,9 +152,26 @@ struct Rules {
       d.actions.push_back(act(ActionKind::kTaskEnable, "g2: resume with the saved parameters"));
       return;
     }
-    d.reason += "; mode 4 (actuator/unmodelled fault): learn a new controller";
+    const FaultSignature sig = effective_signature(e.f, d.next.resources);
     d.next.learning_attempts = 0;
-    begin_learning(d, effective_signature(e.f, d.next.resources), "unmodelled fault");
+    // Solution memory (thesis §4.2): the controller learned last for this very signature is put in
+    // without learning — when the fault comes as a new one (not back within the watched windows
+    // of a controller just put in: that is a relearn) and that controller is not the one running
+    // (the fault came back on it: learn). The relearn guard watches its first windows.
+    const auto same = std::find_if(in.solutions.rbegin(), in.solutions.rend(),
+                                   [&](const ControllerSummary& c) { return c.fault_signature == sig; });
+    if (!fresh && same != in.solutions.rend() && same->id != in.active_controller) {
+      d.reason += "; mode 4 (actuator/unmodelled fault): M_s holds " + same->id + ", learned for " + fv_string(sig) +
+                  ": reuse it without learning";
+      run_controller(d, same->id, "reuse the controller stored for " + fv_string(sig) + ":");
+      d.next.mode = PlannerMode::kRunning;
+      d.next.active_controller = same->id;
+      d.next.current_faults = sig;
+      d.next.windows_on_learned = 0;
+      return;
+    }
+    d.reason += "; mode 4 (actuator/unmodelled fault): learn a new controller";
+    begin_learning(d, sig, "unmodelled fault");
   }
 
   void operator()(const LearningResult& e) {

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <string>
 #include <vector>
 
@@ -256,6 +257,51 @@ TEST(PlannerRelearn, AnAlarmAfterTheWatchedWindowsIsANewFaultNotARelearn) {
   EXPECT_EQ(p.state().mode, PlannerMode::kShutdown) << p.last_reason();
 }
 
+// Solution memory reuse (thesis §4.2, issue 19 item 4): the same unmodelled fault again, while
+// another controller runs (the default after a new launch with the same memory, or after an
+// operator reset), puts in the controller stored for that signature without learning; if it is
+// rejected within the watched windows, the planner learns as for a relearn.
+TEST(PlannerReuse, TheSameFaultAgainReusesItsStoredControllerWithoutLearning) {
+  PlannerState s = running_with_default();
+  s.solutions.push_back({"c-unc", kUncOnly});
+  s.solutions.push_back({"c-other", {1, 1, 1, 1, 1, 2, 2}});
+  Planner p(s);
+  const auto a = p.handle(fv(kUncOnly));
+  EXPECT_EQ(kinds(a), (std::vector<K>{K::kTaskDisable, K::kSendController, K::kEnableMonitor, K::kTaskEnable}))
+      << p.last_reason();
+  EXPECT_EQ(a[1].controller_id, "c-unc");
+  EXPECT_EQ(p.state().mode, PlannerMode::kRunning);
+  EXPECT_EQ(p.state().active_controller, "c-unc");
+  EXPECT_EQ(p.state().current_faults, kUncOnly);
+  EXPECT_EQ(p.state().windows_on_learned, 0);
+  EXPECT_NE(p.last_reason().find("reuse it without learning"), std::string::npos) << p.last_reason();
+  // It holds: the guard resets, nothing is learned.
+  for (int w = 0; w <= kRelearnWindows; ++w) EXPECT_TRUE(kinds(p.handle(fv(kQuiet))).empty());
+  EXPECT_EQ(p.state().windows_on_learned, -1);
+  EXPECT_EQ(p.state().solutions.size(), 3u);
+}
+
+TEST(PlannerReuse, AReusedControllerRejectedAtOnceIsRelearnedAndAnotherSignatureIsLearned) {
+  PlannerState s = running_with_default();
+  s.solutions.push_back({"c-unc", kUncOnly});
+  Planner p(s);
+  (void)p.handle(fv(kUncOnly));  // reused
+  ASSERT_EQ(p.state().active_controller, "c-unc");
+  const auto a = p.handle(fv(kUncOnly));  // back within the watched windows: it does not solve it
+  EXPECT_EQ(p.state().mode, PlannerMode::kLearning) << p.last_reason();
+  EXPECT_EQ(p.state().relearns, 1);
+  const std::vector<K> ka = kinds(a);
+  EXPECT_NE(std::find(ka.begin(), ka.end(), K::kStartLearning), ka.end());
+
+  // A stored controller of another signature is a starting point, not a reuse.
+  PlannerState t = running_with_default();
+  t.solutions.push_back({"c-gps", {1, 1, 1, 1, 2, 1, 2}});
+  Planner q(t);
+  const auto b = q.handle(fv(kUncOnly));
+  EXPECT_EQ(q.state().mode, PlannerMode::kLearning) << q.last_reason();
+  EXPECT_EQ(b.back().kind, K::kStartLearning);
+}
+
 // The mode across a restart: the record of a state and the state a Resume rebuilds from it.
 // A planner restarted from the record of any point of a learn-then-run scenario decides as the
 // one that was not restarted.
@@ -294,7 +340,8 @@ TEST(PlannerResume, RunningComesBackWithItsLearnedControllerNotTheDefault) {
 
 TEST(PlannerResume, LearningOrdersItsSessionAgainFromTheSameStartingPoint) {
   PlannerState s = running_with_default();
-  s.solutions.push_back({"c5", kUncOnly});
+  // Learned for a neighbouring signature: the closest starting point, not a reuse (PlannerReuse).
+  s.solutions.push_back({"c5", {1, 1, 1, 1, 1, 2, 2}});
   Planner p(s);
   (void)p.handle(fv(kUncOnly));
   ASSERT_EQ(p.state().mode, PlannerMode::kLearning);
