@@ -173,6 +173,20 @@ TEST(Apps, TheEstimatorRefusesATickFarInTheFutureAndEstimatesTheRealOnesOn) {
   EXPECT_EQ(h.status.current().rejected_samples(), 1u);
 }
 
+// The four wheel commands of step n on `r` are `filtered`, clamped to [-1, 1] as the Fbl App
+// clamps the action filter's overshoot.
+void expect_commands(bus::Reader<control::WheelCommand>& r, std::uint64_t n, plant::Motor4 filtered) {
+  for (double& x : filtered) x = std::clamp(x, -1.0, 1.0);
+  int got = 0;
+  control::WheelCommand c;
+  while (r.take(c)) {
+    ASSERT_EQ(c.stamp().step(), n);
+    ASSERT_EQ(c.torque(), filtered[static_cast<std::size_t>(c.wheel() - 1)]) << "step " << n;
+    ++got;
+  }
+  ASSERT_EQ(got, 4) << "step " << n;
+}
+
 TEST(Apps, TheFblAppWritesTheFourCommandsOfTheLibraryAndRunStopsOnItsFlag) {
   constexpr int kDomain = 12;
   Host h(kDomain, "fbl", common::Role::ROLE_CONTROL);
@@ -201,16 +215,8 @@ TEST(Apps, TheFblAppWritesTheFourCommandsOfTheLibraryAndRunStopsOnItsFlag) {
     ASSERT_TRUE(est_w.write(e));
     ASSERT_TRUE(ref_w.write(r));
     pass(app, h);
-    plant::Motor4 want = filter.filter(fbl.command(e.vx(), e.omega(), r.v_ref(), r.omega_ref()));
-    for (double& x : want) x = std::clamp(x, -1.0, 1.0);
-    int got = 0;
-    control::WheelCommand c;
-    while (cmd_r.take(c)) {
-      ASSERT_EQ(c.stamp().step(), n);
-      ASSERT_EQ(c.torque(), want[static_cast<std::size_t>(c.wheel() - 1)]) << "step " << n;
-      ++got;
-    }
-    ASSERT_EQ(got, 4) << "step " << n;
+    ASSERT_NO_FATAL_FAILURE(
+        expect_commands(cmd_r, n, filter.filter(fbl.command(e.vx(), e.omega(), r.v_ref(), r.omega_ref()))));
   }
   EXPECT_EQ(measured->allocations(), 0u) << "allocations in 101 passes";
   // run() is the process's loop: it ends when the flag is set and its waker notified.
@@ -267,16 +273,7 @@ TEST(Apps, TheFblAppOnATrackWritesKozlowskiPazderskisCommandsAndAPassAllocatesNo
     } else {
       ++zero_steps;
     }
-    plant::Motor4 want = filter.filter(raw);
-    for (double& v : want) v = std::clamp(v, -1.0, 1.0);
-    int got = 0;
-    control::WheelCommand c;
-    while (cmd_r.take(c)) {
-      ASSERT_EQ(c.stamp().step(), n);
-      ASSERT_EQ(c.torque(), want[static_cast<std::size_t>(c.wheel() - 1)]) << "step " << n;
-      ++got;
-    }
-    ASSERT_EQ(got, 4) << "step " << n;
+    ASSERT_NO_FATAL_FAILURE(expect_commands(cmd_r, n, filter.filter(raw)));
   }
   EXPECT_EQ(zero_steps, 51);  // steps 350..400: the task is over
   EXPECT_EQ(measured->allocations(), 0u) << "allocations in the passes from step " << kWarm;

@@ -131,8 +131,7 @@ Outcome watch(bus::Participant& p, ClockMode clock, std::optional<std::pair<doub
       o.rms_error = score.rms();
       o.max_error = score.max();
     }
-    o.reached = track_ended && score.passed() && !o.shutdown;
-    if (!track_ended) o.time_to_goal = 0.0;
+    o.reached = track_ended && score.passed() && !o.shutdown;  // time_to_goal: set where it ended
     return o;
   }
   o.have_goal = goal.has_value();
