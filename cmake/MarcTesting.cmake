@@ -14,6 +14,8 @@ function(marc_add_gtest target)
   add_executable(${target} ${ARG_SOURCES} $<TARGET_OBJECTS:marc_test_scratch>)
   target_link_libraries(${target} PRIVATE ${ARG_LIBS} GTest::gtest GTest::gtest_main GTest::gmock
                         marc::warnings)
+  # tests/support/trained.hpp keeps the seed-3 controller here, one per build of each binary.
+  target_compile_definitions(${target} PRIVATE MARC_TEST_CACHE_DIR="${CMAKE_BINARY_DIR}/test-cache")
   # SERIAL: tests whose measured figure is load-dependent run with nothing beside them
   # (RUN_SERIAL); the others of the binary discover without them (disjoint filters, same names).
   set(_filter "")

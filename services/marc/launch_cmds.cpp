@@ -58,6 +58,7 @@ struct LaunchArgs {
   bool no_mission = false, dry_run = false, list = false, show_args = false;
   std::string emit_systemd;      // DIR
   std::vector<std::string> set;  // NAME=VALUE
+  std::string goal;              // X,Y: instead of the file's mission goal or track
 };
 
 int cmd_launch(const LaunchArgs& a) {
@@ -67,6 +68,7 @@ int cmd_launch(const LaunchArgs& a) {
   }
   auto spec = launch::load_system(launch::resolve_system(a.system));
   for (const auto& s : a.set) launch::set_argument(spec, s);
+  if (!a.goal.empty()) launch::set_goal(spec, a.goal);
   if (!a.keystore.empty()) spec.keystore = std::filesystem::absolute(a.keystore).string();
   if (!spec.keystore.empty()) check_keystore(spec, a.dds);
   if (a.show_args) {
@@ -584,11 +586,13 @@ struct ChaosArgs {
   bool allow_shutdown = false;
   bool plan_only = false;
   std::vector<std::string> set;  // NAME=VALUE
+  std::string goal;              // X,Y (as marc launch --goal)
 };
 
 int cmd_chaos(const ChaosArgs& a) {
   auto spec = launch::load_system(launch::resolve_system(a.system));
   for (const auto& s : a.set) launch::set_argument(spec, s);
+  if (!a.goal.empty()) launch::set_goal(spec, a.goal);
   if (!a.keystore.empty()) spec.keystore = std::filesystem::absolute(a.keystore).string();
   if (!spec.keystore.empty() && !a.plan_only) check_keystore(spec, a.dds);
   launch::ChaosOptions o;
@@ -655,6 +659,7 @@ void add_launch_commands(CLI::App& app, int& exit_code) {
   ch->add_option("--set", ca->set, "NAME=VALUE, repeatable: the value of the system's ${NAME} (as marc launch --set)")
       ->expected(1)
       ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
+  ch->add_option("--goal", ca->goal, "X,Y: the mission drives to this goal [m] (as marc launch --goal)");
   ch->add_flag("--allow-shutdown", ca->allow_shutdown,
                "a safe shutdown is a correct end (a case with an unlearnable fault)");
   ch->add_flag(
@@ -737,6 +742,9 @@ void add_launch_commands(CLI::App& app, int& exit_code) {
                 "variable NAME and the default under args:)")
       ->expected(1)
       ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
+  l->add_option("--goal", a->goal,
+                "X,Y: the mission drives to this goal [m] instead of the file's goal or track (timeout and "
+                "tolerance stay the file's)");
   l->add_flag("--show-args", a->show_args,
               "list the system's arguments: each one's value and where it comes from, its help");
   l->callback([a, &exit_code] { exit_code = cmd_launch(*a); });

@@ -1,13 +1,28 @@
-// The controller of `marc train --seed 3` (in-process, ~10 s) that the system-level tests and
-// benchmarks give their planners (the first controller, SPEC §6.4).
+// The controller of `marc train --seed 3` (in-process, ~9 s of one core) that the system-level
+// tests and benchmarks give their planners (the first controller, SPEC §6.4).
+//
+// Trained once per build of the test binary, not once per test: ctest runs every case in a
+// process of its own, and ~40 cases of the integration binaries each spent ~9 s of CPU training
+// the same deterministic controller beside realtime missions. The file is kept in
+// MARC_TEST_CACHE_DIR under a key made of the running executable's inode, size and modification
+// time: any change to the trainer, the plant or the agents relinks the binary and so misses the
+// cache; two cases starting together train once (flock). Without MARC_TEST_CACHE_DIR (a binary
+// built outside marc_add_gtest) every call trains.
 #pragma once
+
+#include <fcntl.h>
+#include <sys/file.h>
+#include <sys/stat.h>
+#include <unistd.h>
 
 #include <filesystem>
 #include <stdexcept>
 #include <string>
+#include <system_error>
 
 #include <stdlib.h>
 
+#include "marc/brains/controller.hpp"
 #include "marc/train/train.hpp"
 
 namespace marc::test {
@@ -23,13 +38,57 @@ inline marc::train::TrainReport train_seed3(const std::filesystem::path& out_dir
   return r;
 }
 
-// Its file, in dir/train.
-inline std::filesystem::path train_controller(const std::filesystem::path& dir) {
-  return train_seed3(dir / "train").controller_file;
+// The cached controller file of this build of the running binary (trained on a miss).
+inline std::filesystem::path cached_seed3_file() {
+  namespace fs = std::filesystem;
+#ifdef MARC_TEST_CACHE_DIR
+  const fs::path dir = MARC_TEST_CACHE_DIR;
+  struct stat exe {};
+  if (::stat("/proc/self/exe", &exe) != 0) throw std::runtime_error("trained.hpp: cannot stat /proc/self/exe");
+  const std::string name = fs::read_symlink("/proc/self/exe").filename().string();
+  const std::string key = name + "-" + std::to_string(exe.st_ino) + "-" + std::to_string(exe.st_size) + "-" +
+                          std::to_string(exe.st_mtim.tv_sec) + "." + std::to_string(exe.st_mtim.tv_nsec);
+  const fs::path file = dir / ("seed3-" + key + ".json");
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  if (ec) throw std::runtime_error("trained.hpp: cannot make the test cache " + dir.string() + ": " + ec.message());
+  const fs::path lock = dir / (name + ".lock");
+  const int fd = ::open(lock.c_str(), O_CREAT | O_RDWR | O_CLOEXEC, 0644);
+  if (fd < 0 || ::flock(fd, LOCK_EX) != 0) throw std::runtime_error("trained.hpp: cannot lock " + lock.string());
+  try {
+    if (!fs::exists(file)) {
+      // Older builds' files of this binary go first: one per binary stays.
+      for (const auto& e : fs::directory_iterator(dir, ec)) {
+        const std::string f = e.path().filename().string();
+        if (f.rfind("seed3-" + name + "-", 0) == 0) fs::remove(e.path(), ec);
+      }
+      marc::brains::save_controller(train_seed3().controller, file);  // written to .tmp, renamed
+    }
+  } catch (...) {
+    ::close(fd);
+    throw;
+  }
+  ::close(fd);
+  return file;
+#else
+  const fs::path dir = fs::temp_directory_path() / "marc_trained_seed3";
+  return train_seed3(dir).controller_file;
+#endif
 }
 
-// The controller itself (unit tests: no file).
-inline marc::brains::Controller trained_controller() { return train_seed3().controller; }
+// Its file, in dir/train.
+inline std::filesystem::path train_controller(const std::filesystem::path& dir) {
+  const std::filesystem::path out = dir / "train" / marc::train::TrainOptions{}.controller_file;
+  std::filesystem::create_directories(out.parent_path());
+  std::filesystem::copy_file(cached_seed3_file(), out, std::filesystem::copy_options::overwrite_existing);
+  return out;
+}
+
+// The controller itself (unit tests: no file). Equal to the trained one weight for weight (the
+// JSON writes doubles so that they read back exactly; `TrainedCache.*` checks it).
+inline marc::brains::Controller trained_controller() {
+  return marc::brains::load_controller_file(cached_seed3_file());
+}
 
 // Where any fixed weights do (a sweep's structure, determinism): a 10-episode training of the
 // same seed (~0.1 s, deterministic), made once per process.

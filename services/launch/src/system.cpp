@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cctype>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -309,6 +310,27 @@ void set_argument(SystemSpec& s, const std::string& text) {
                            " --show-args)");
   }
   it->second.set = text.substr(eq + 1);
+}
+
+void set_goal(SystemSpec& s, const std::string& text) {
+  const auto comma = text.find(',');
+  double xy[2] = {0, 0};
+  bool ok = comma != std::string::npos && text.find(',', comma + 1) == std::string::npos;
+  for (int i = 0; ok && i < 2; ++i) {
+    const std::string part = i == 0 ? text.substr(0, comma) : text.substr(comma + 1);
+    char* end = nullptr;
+    xy[i] = std::strtod(part.c_str(), &end);
+    ok = !part.empty() && end == part.c_str() + part.size() && std::abs(xy[i]) <= 1e5;
+  }
+  if (!ok) throw bus::ConfigError("--goal '" + text + "': give X,Y in metres, each a number within +-1e5 (e.g. --goal 20,20)");
+  for (const auto& p : s.processes) {
+    if (p.role == "navigator" && std::find(p.args.begin(), p.args.end(), "--track") != p.args.end()) {
+      throw bus::ConfigError("--goal " + text + ": navigator '" + p.name + "' of system '" + s.name + "' (" + s.origin +
+                             ") tracks its own trajectory (--track in its args) and would ignore a goal");
+    }
+  }
+  s.mission.track.reset();
+  s.mission.goal = std::make_pair(xy[0], xy[1]);
 }
 
 std::optional<std::string> argument_value(const SystemSpec& s, const std::string& name) {

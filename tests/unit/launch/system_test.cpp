@@ -170,6 +170,39 @@ mission:
 
 // The system's arguments (issue 21): ${NAME} takes --set, then the environment, then the
 // default under args:; one with none is an error naming the three ways.
+// `marc launch|chaos --goal X,Y`: the mission's goal instead of the file's goal or track, the
+// rest of the mission kept; bad text and a navigator with its own track are refused.
+TEST(SystemYaml, AGoalGivenOnTheCommandLineReplacesTheFilesGoalOrTrack) {
+  auto s = parse_system("processes: [{role: navigator}]\nmission: {track: circle, timeout: 50s}\n", "sys.yaml");
+  launch::set_goal(s, "20,-7.5");
+  ASSERT_TRUE(s.mission.goal.has_value());
+  EXPECT_EQ(*s.mission.goal, std::make_pair(20.0, -7.5));
+  EXPECT_FALSE(s.mission.track.has_value());
+  EXPECT_EQ(s.mission.timeout, launch::Millis(50000));
+  launch::set_goal(s, "1e2,3");
+  EXPECT_EQ(*s.mission.goal, std::make_pair(100.0, 3.0));
+  for (const char* bad : {"20", "20,", ",3", "20,20,1", "a,1", "1,nan", "2e5,0", "1,inf", "1 ,2x"}) {
+    try {
+      launch::set_goal(s, bad);
+      ADD_FAILURE() << bad << " accepted";
+    } catch (const bus::ConfigError& e) {
+      EXPECT_EQ(std::string(e.what()), "--goal '" + std::string(bad) +
+                                           "': give X,Y in metres, each a number within +-1e5 (e.g. --goal 20,20)");
+    }
+  }
+  EXPECT_EQ(*s.mission.goal, std::make_pair(100.0, 3.0));  // a refused one changes nothing
+  auto own = parse_system("name: t\nprocesses: [{role: navigator, args: [--track, circle]}]\n", "t.yaml");
+  try {
+    launch::set_goal(own, "5,5");
+    ADD_FAILURE() << "a navigator tracking its own trajectory took a goal";
+  } catch (const bus::ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("navigator 'navigator' of system 't' (t.yaml) tracks its own trajectory"),
+              std::string::npos)
+        << e.what();
+  }
+  EXPECT_FALSE(own.mission.goal.has_value());
+}
+
 TEST(SystemYaml, ArgumentsComeFromSetThenTheEnvironmentThenTheirDefault) {
   const std::string yaml = R"(processes:
   - {name: plant, role: plant, args: [--case, "${MARC_T_CASE}", --seed, "${MARC_T_SEED}", --state, "${MARC_T_DIR}/p"]}

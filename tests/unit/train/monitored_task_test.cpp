@@ -8,7 +8,7 @@
 //            (the fault window's tracking errors had been learned into the default category)
 //            and Fbl's in the fault window itself;
 //   case 3c  no torque on the right side: still flagged by the unmodelled network.
-// The learned controller is `marc train --seed 3` (the defaults), trained here (~8 s).
+// The learned controller is `marc train --seed 3` (the defaults), tests/support/trained.hpp's.
 #include "marc/train/monitored_task.hpp"
 
 #include <gtest/gtest.h>
@@ -17,6 +17,7 @@
 #include <cstdio>
 
 #include "marc/train/train.hpp"
+#include "support/trained.hpp"
 
 namespace marc::train {
 namespace {
@@ -28,15 +29,10 @@ constexpr std::int64_t kWindow = static_cast<std::int64_t>(brains::kMonitorWindo
 constexpr int kEnc1 = static_cast<int>(brains::MonitorNetwork::kEnc1);
 constexpr int kUnc = static_cast<int>(brains::MonitorNetwork::kUnc);
 
-// `marc train --seed 3` (the defaults), trained once per test process.
-const TrainReport& learned_controller() {
-  static const TrainReport r = [] {
-    TrainOptions t;
-    t.seed = 3;
-    t.evaluate_case1 = false;
-    return train(t);
-  }();
-  return r;
+// `marc train --seed 3` (the defaults): tests/support/trained.hpp's, trained once per build.
+const brains::Controller& learned_controller() {
+  static const brains::Controller c = test::trained_controller();
+  return c;
 }
 
 MonitoredTaskOptions options(plant::ThesisCase c, std::uint64_t seed, bool learned) {
@@ -142,9 +138,8 @@ TEST(MonitoredTask, WithoutTheNoticeTheUnmodelledNetworkStaysIsolated) {
 }
 
 TEST(MonitoredTask, LearnedControllerCasesOneTwoAndThreeC) {
-  const TrainReport& trained = learned_controller();
-  ASSERT_TRUE(trained.converged);
-  const auto run = [&](const MonitoredTaskOptions& o) { return run_monitored_task(trained.controller, o); };
+  const brains::Controller& trained = learned_controller();
+  const auto run = [&](const MonitoredTaskOptions& o) { return run_monitored_task(trained, o); };
   expect_case_one("learned", run);
   expect_case_two("learned", true, run);
 
@@ -180,8 +175,7 @@ TEST(MonitoredTask, LearnedControllerCasesOneTwoAndThreeC) {
 // and 2, f_unc after the fault in every run of 3c. Prints, per case and reading, the runs with
 // f_unc raised and the first flag's range.
 TEST(MonitoredTask, TheShippedUnmodelledReadingKeepsEveryThesisVerdict) {
-  const TrainReport& trained = learned_controller();
-  ASSERT_TRUE(trained.converged);
+  const brains::Controller& trained = learned_controller();
   struct Case {
     plant::ThesisCase c;
     const char* name;
@@ -202,7 +196,7 @@ TEST(MonitoredTask, TheShippedUnmodelledReadingKeepsEveryThesisVerdict) {
         MonitoredTaskOptions o = options(c.c, seed, true);
         o.monitor.calmer_is_default = k == 1;
         o.monitor.unmodelled_from_zero = k == 2;
-        const MonitoredTaskResult r = run_monitored_task(trained.controller, o);
+        const MonitoredTaskResult r = run_monitored_task(trained, o);
         const std::int64_t first = r.first_flag[kUnc];
         if (k == 1 && c.c == plant::ThesisCase::kCase3c) {
           EXPECT_GT(first, kFaultStep) << "3c seed " << seed;

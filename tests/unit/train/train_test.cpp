@@ -14,6 +14,7 @@
 
 #include "marc/train/monitor_input.hpp"
 #include "marc/train/train_cli.hpp"
+#include "support/trained.hpp"
 
 namespace marc::train {
 namespace {
@@ -308,6 +309,31 @@ TEST(TrainCli, RejectsBadArguments) {
   std::vector<char*> argv;
   for (auto& a : args) argv.push_back(a.data());
   EXPECT_THROW(app.parse(static_cast<int>(argv.size()), argv.data()), CLI::ValidationError);
+}
+
+// tests/support/trained.hpp trains the seed-3 controller once per build of a test binary and
+// hands every later case the file: what the cases get must be what training makes, weight for
+// weight (the JSON's doubles read back exactly), and the file must be reused, not retrained.
+TEST(TrainedCache, TheCachedControllerIsTheOneTrainingMakesWeightForWeight) {
+  const brains::Controller cached = test::trained_controller();
+  const fs::path file = test::cached_seed3_file();
+  const auto written = fs::last_write_time(file);
+  const brains::Controller fresh = test::train_seed3().controller;
+  EXPECT_EQ(cached.topology.inputs, fresh.topology.inputs);
+  EXPECT_EQ(cached.topology.hidden, fresh.topology.hidden);
+  EXPECT_EQ(cached.topology.outputs, fresh.topology.outputs);
+  ASSERT_EQ(cached.weights.size(), fresh.weights.size());
+  for (std::size_t i = 0; i < fresh.weights.size(); ++i) EXPECT_EQ(cached.weights[i], fresh.weights[i]) << i;
+  EXPECT_EQ(cached.metrics.mse_v, fresh.metrics.mse_v);
+  EXPECT_EQ(cached.metrics.learning_episodes, fresh.metrics.learning_episodes);
+  // Asked again: the same file, not rewritten.
+  EXPECT_EQ(test::cached_seed3_file(), file);
+  EXPECT_EQ(fs::last_write_time(file), written);
+  // A case's own copy.
+  const fs::path dir = fresh_dir("cached");
+  const fs::path copy = test::train_controller(dir);
+  EXPECT_EQ(copy, dir / "train" / "controller.json");
+  EXPECT_EQ(brains::load_controller_file(copy).weights, fresh.weights);
 }
 
 }  // namespace

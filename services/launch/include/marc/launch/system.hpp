@@ -127,6 +127,11 @@ struct SystemSpec {
 // `--set NAME=VALUE` on a loaded system: the value its ${NAME}s take. Throws ConfigError when the
 // text is not NAME=VALUE or the system has no argument NAME (naming the ones it has).
 void set_argument(SystemSpec& s, const std::string& name_eq_value);
+// `--goal X,Y` on a loaded system: the mission drives to (X, Y) m instead of the file's goal or
+// track (timeout and tolerance stay the file's). Throws ConfigError when the text is not two
+// numbers within +-1e5 or a navigator of the system tracks a trajectory of its own (--track in its
+// args: it would ignore the goal).
+void set_goal(SystemSpec& s, const std::string& x_comma_y);
 // The value ${NAME} takes (--set, then the environment, then the default); nullopt when none.
 std::optional<std::string> argument_value(const SystemSpec& s, const std::string& name);
 // One line per argument: NAME, where its value comes from, its help ("marc launch --show-args").
