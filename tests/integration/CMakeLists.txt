@@ -11,7 +11,10 @@ target_include_directories(marc_integration_bus PRIVATE ${PROJECT_SOURCE_DIR}/te
 add_dependencies(marc_integration_bus marc_bus_peer)
 
 # The plant services closing the loop over DDS (4 processes per system).
+# THIRD (one ctest slot, a third of a core: cmake/MarcTesting.cmake): the tests of realtime
+# plants, 0.04-0.27 of a core measured (docs/development.md).
 marc_add_gtest(marc_integration_plant LABEL integration TIMEOUT 180
+  THIRD MarcInject.* PlantTick.* PlantLockstep.StepsOnAfterTheTimeoutAndRecoversWhenTheControllerIsBack
   SOURCES plant_loop_test.cpp
   LIBS marc::service marc::plant)
 target_include_directories(marc_integration_plant PRIVATE ${PROJECT_SOURCE_DIR}/tests)
@@ -19,6 +22,8 @@ add_dependencies(marc_integration_plant marc marc_svc_plant marc_svc_estimator m
 
 # marc launch: the supervisor with shipped systems.
 marc_add_gtest(marc_integration_launch LABEL integration TIMEOUT 180
+  THIRD Launch.AKilledChildIsRestartedAndTheMissionStillEndsWell Launch.AGoalAcknowledgedButTakenByNoNavigatorFails
+        Launch.*Stall*
   SOURCES launch_test.cpp
   LIBS marc::bus)
 target_include_directories(marc_integration_launch PRIVATE ${PROJECT_SOURCE_DIR}/tests)
@@ -33,7 +38,19 @@ add_dependencies(marc_integration_agents marc marc_svc_plant marc_svc_estimator 
                  marc_svc_planner marc_svc_monitor marc_svc_control)
 
 # Fault tolerance: SIGKILL of processes, restart with state (issue 6, first pieces).
+# The realtime missions take one slot on Cyclone DDS (0.13-0.32 of a core measured), two on
+# Fast DDS and with a planner standby (0.53-0.72); the lockstep ones three.
 marc_add_gtest(marc_integration_fault_tolerance LABEL integration TIMEOUT 300
+  THIRD FaultTolerance.SigkillOfAFastDdsProcessLeavesNoSharedMemory
+        FaultTolerance.ThePlannerKilledMidMissionComesBackWithItsMemory
+        FaultTolerance.ThePlannerNoticesKilledAgentsThroughLivelinessAndCarriesOn
+        FaultTolerance.AStarvedPlannerThatSeesEveryLeaseExpireAtOnceDoesNotShutDown
+        FaultTolerance.AHotStandbyTakesOverTheWheelOfAKilledControlAgent
+        FaultTolerance.BothAgentsOfASideKilledWithAHotStandbyOnOneIsNoSideWithoutTorque
+        FaultTolerance.TheEstimatorKilledMidMissionRejoinsFromTheNextFix
+  TWO_THIRDS FaultTolerance.OnFastDdsAKilledAgentIsNoticedWithinItsLeaseInAWholeSystem
+             FaultTolerance.OnFastDdsAHotStandbyTakesOverTheWheelOfAKilledControlAgent
+             FaultTolerance.AHotStandbyPlannerTakesOverWithTheLatchedExclusionAndHandsBack
   SOURCES fault_tolerance_test.cpp
   LIBS marc::train marc::service)
 target_include_directories(marc_integration_fault_tolerance PRIVATE ${PROJECT_SOURCE_DIR}/tests)
@@ -49,6 +66,8 @@ add_dependencies(marc_integration_fault_tolerance marc marc_bus_peer marc_svc_pl
 # 0 of 8 (2026-12-24).
 marc_add_gtest(marc_integration_record LABEL integration TIMEOUT 600
   SERIAL Record.RecordsOnFastDdsToo
+  THIRD RecordLockstep.PlayRepublishesTheRecordingIntoAFreshDomain
+  TWO_THIRDS RecordLockstep.TopicInfoShowsEachEndpointsQosAndThatTheyMatch Record.KilledWithSigkillTheFinishedChunksStayReadable
   SOURCES record_test.cpp
   LIBS marc::record marc::types)
 target_include_directories(marc_integration_record PRIVATE ${PROJECT_SOURCE_DIR}/tests)
@@ -61,6 +80,9 @@ add_dependencies(marc_integration_record marc marc_svc_plant marc_svc_estimator 
 # (@foxglove/ws-protocol, tests/tools/mcap_node/bridge_client.mjs) against its recording, and
 # client publishing. Its own node_modules: beside Record.* under ctest -j, no shared `npm ci`.
 marc_add_gtest(marc_integration_bridge LABEL integration TIMEOUT 400
+  THIRD Bridge.AClientPublishesAGoalOnlyWithAllowPublishAndWhatDoesNotValidateIsRefused
+  TWO_THIRDS Bridge.MalformedSilentAndStalledClientsAreCountedAndDroppedAndDoNotDisturbTheMission
+             Bridge.AFoxgloveClientWatchesACase2RunLiveWithTheRecordedBytesBesideAClientThatVanishes
   SOURCES bridge_test.cpp
   LIBS marc::record marc::types marc::train)
 target_include_directories(marc_integration_bridge PRIVATE ${PROJECT_SOURCE_DIR}/tests)
@@ -83,6 +105,9 @@ foreach(variant integration soak)
     set(_timeout 3600)
   endif()
   marc_add_gtest(${_t} LABEL ${variant} TIMEOUT ${_timeout}
+    # (LossDelayAndAPartition… keeps three slots: its hub forwards every frame in user space, and
+    # when a neighbour starved it under ctest -j6 every lease of the system expired at once.)
+    THIRD *.EveryRoleKilledOnceAndTheMissionStillReachesItsGoal
     SOURCES chaos_test.cpp
     LIBS marc::train)
   target_include_directories(${_t} PRIVATE ${PROJECT_SOURCE_DIR}/tests)
@@ -93,6 +118,7 @@ endforeach()
 
 # Several hosts as network namespaces (issue 6): needs root and iproute2.
 marc_add_gtest(marc_integration_multihost LABEL integration TIMEOUT 300
+  TWO_THIRDS MultiHost.APlannerStandbyOnAnotherHostTakesOverWithTheLatchedExclusionAndHandsBack
   SOURCES multihost_test.cpp
   LIBS marc::train marc::brains)
 target_include_directories(marc_integration_multihost PRIVATE ${PROJECT_SOURCE_DIR}/tests)
@@ -116,6 +142,7 @@ add_dependencies(marc_integration_replay marc marc_bus_peer marc_svc_plant marc_
 # scripts/capture: a Fast DDS and a Cyclone peer on the wire, seen by tshark's RTPS dissector
 # (domains 143..144; skipped without tshark or root).
 marc_add_gtest(marc_integration_capture LABEL integration TIMEOUT 120
+  THIRD Capture.SeesDataOfBothVendorsOnTheWire
   SOURCES capture_test.cpp)
 target_include_directories(marc_integration_capture PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 target_compile_definitions(marc_integration_capture PRIVATE
@@ -141,6 +168,7 @@ add_executable(marc_security_rogue rogue.cpp)
 target_link_libraries(marc_security_rogue PRIVATE marc::bus marc::warnings)
 target_include_directories(marc_security_rogue PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 marc_add_gtest(marc_integration_security LABEL integration TIMEOUT 180
+  TWO_THIRDS Security.ChaosKillsTheProcessesOfASecureSystemAndEachComesBackAuthenticated
   SOURCES security_test.cpp
   LIBS marc::security marc::bus marc::train)
 target_include_directories(marc_integration_security PRIVATE ${PROJECT_SOURCE_DIR}/tests)

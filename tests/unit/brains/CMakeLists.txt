@@ -9,7 +9,7 @@ find_program(MARC_DEBIAN_PYTHON3 python3 PATHS /usr/bin NO_DEFAULT_PATH REQUIRED
 set(_golden ${CMAKE_CURRENT_BINARY_DIR}/pywt_golden.txt)
 add_test(NAME brains.pywt_golden
          COMMAND ${MARC_DEBIAN_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/gen_pywt_golden.py ${_golden})
-set_tests_properties(brains.pywt_golden PROPERTIES FIXTURES_SETUP pywt_golden LABELS unit TIMEOUT 60)
+set_tests_properties(brains.pywt_golden PROPERTIES FIXTURES_SETUP pywt_golden LABELS unit TIMEOUT 60 PROCESSORS 3)
 
 marc_add_gtest(marc_unit_brains_wavelet LABEL unit
   SOURCES wavelet_test.cpp

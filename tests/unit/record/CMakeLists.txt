@@ -24,7 +24,7 @@ add_test(NAME Record.NodeReadsOurMcap
     -DWORK=${CMAKE_CURRENT_BINARY_DIR}/mcap_node
     -DFIXTURE=$<TARGET_FILE:marc_record_node_fixture>
     -P ${CMAKE_CURRENT_SOURCE_DIR}/node_reads_our_mcap.cmake)
-set_tests_properties(Record.NodeReadsOurMcap PROPERTIES LABELS integration TIMEOUT 300)
+set_tests_properties(Record.NodeReadsOurMcap PROPERTIES LABELS integration TIMEOUT 300 PROCESSORS 3)
 
 # The MCAP project's reader conformance inputs (tests/data/mcap-conformance, MIT, rebuilt from
 # their Git LFS pointers and JSON by tests/tools/mcap_conformance_inputs.py: README there): every
@@ -33,7 +33,7 @@ add_executable(marc_mcap_conformance mcap_conformance.cpp)
 target_link_libraries(marc_mcap_conformance PRIVATE marc::record nlohmann_json::nlohmann_json marc::warnings)
 add_test(NAME Record.McapConformance
   COMMAND marc_mcap_conformance ${PROJECT_SOURCE_DIR}/tests/data/mcap-conformance)
-set_tests_properties(Record.McapConformance PROPERTIES LABELS unit TIMEOUT 120)
+set_tests_properties(Record.McapConformance PROPERTIES LABELS unit TIMEOUT 120 PROCESSORS 3)
 
 # marc::record_live (Recorder, Player) on the in-memory bus: no DDS vendor, no process.
 if(TARGET marc::record_live)

@@ -5,7 +5,8 @@ target_include_directories(marc_unit_service PRIVATE ${PROJECT_SOURCE_DIR}/tests
 marc_add_gtest(marc_unit_agents_common LABEL unit SOURCES assemble_parts_test.cpp controller_idl_test.cpp inbox_test.cpp
   LIBS marc::apps)
 # The roles' Apps in-process on the memory bus (issue 17).
-marc_add_gtest(marc_unit_apps LABEL unit SOURCES apps_test.cpp LIBS marc::apps marc_test_alloc)
+marc_add_gtest(marc_unit_apps LABEL unit SOURCES apps_test.cpp LIBS marc::apps marc_test_alloc
+  THIRD Apps.ARealtimePlantAskedToStopBringsTheRoverToRestFirst)
 target_include_directories(marc_unit_apps PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 # The stop's deadline: a helper service process (one Cyclone participant) that does not stop
 # (StopDeadline.*).
