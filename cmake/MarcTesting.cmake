@@ -25,8 +25,17 @@ function(marc_add_gtest target)
   add_executable(${target} ${ARG_SOURCES} $<TARGET_OBJECTS:marc_test_scratch>)
   target_link_libraries(${target} PRIVATE ${ARG_LIBS} GTest::gtest GTest::gtest_main GTest::gmock
                         marc::warnings)
-  # tests/support/trained.hpp keeps the seed-3 controller here, one per build of each binary.
+  # tests/support/trained.hpp keeps the seed-3 controller here, one per build of the libraries
+  # that make it (their files' identity is the key: a change to any of them trains anew).
   target_compile_definitions(${target} PRIVATE MARC_TEST_CACHE_DIR="${CMAKE_BINARY_DIR}/test-cache")
+  if(TARGET marc_train)
+    set(_trainer_libs "")
+    foreach(_lib marc_train marc_plant marc_brains_control marc_brains_monitor marc_brains_planner)
+      list(APPEND _trainer_libs "$<TARGET_FILE:${_lib}>")
+    endforeach()
+    list(JOIN _trainer_libs ":" _trainer_libs)
+    target_compile_definitions(${target} PRIVATE MARC_TEST_TRAINER_LIBS="${_trainer_libs}")
+  endif()
   # SERIAL: tests whose measured figure is load-dependent run with nothing beside them
   # (RUN_SERIAL); THIRD and TWO_THIRDS take fewer slots; the others of the binary discover without
   # them (disjoint filters, same names).
@@ -41,6 +50,14 @@ function(marc_add_gtest target)
       TEST_FILTER "${_serial}"
       PROPERTIES LABELS ${ARG_LABEL} TIMEOUT ${ARG_TIMEOUT} RUN_SERIAL TRUE ${ARG_PROPERTIES})
   endif()
+  # COST orders a run without history (a clean clone: no Testing/Temporary/CTestCostData.txt)
+  # longest first as far as it is known: the realtime missions, then the other process tests,
+  # then the unit tests, which fill the tail. Once ctest has timed a test, its history wins.
+  if(ARG_LABEL STREQUAL "unit")
+    set(_cost 1)
+  else()
+    set(_cost 10)
+  endif()
   foreach(_group THIRD TWO_THIRDS)
     if(ARG_${_group})
       list(JOIN ARG_${_group} ":" _patterns)
@@ -53,7 +70,7 @@ function(marc_add_gtest target)
       gtest_discover_tests(${target}
         DISCOVERY_TIMEOUT 60
         TEST_FILTER "${_patterns}${_minus}"
-        PROPERTIES LABELS ${ARG_LABEL} TIMEOUT ${ARG_TIMEOUT} PROCESSORS ${_slots} ${ARG_PROPERTIES})
+        PROPERTIES LABELS ${ARG_LABEL} TIMEOUT ${ARG_TIMEOUT} PROCESSORS ${_slots} COST 20 ${ARG_PROPERTIES})
     endif()
   endforeach()
   set(_filter "")
@@ -64,7 +81,7 @@ function(marc_add_gtest target)
   gtest_discover_tests(${target}
     DISCOVERY_TIMEOUT 60
     ${_filter}
-    PROPERTIES LABELS ${ARG_LABEL} TIMEOUT ${ARG_TIMEOUT} PROCESSORS 3 ${ARG_PROPERTIES})
+    PROPERTIES LABELS ${ARG_LABEL} TIMEOUT ${ARG_TIMEOUT} PROCESSORS 3 COST ${_cost} ${ARG_PROPERTIES})
   # Tests find the other executables beside their own binary (tests/support/process.hpp).
 endfunction()
 

@@ -26,6 +26,7 @@ target_link_libraries(marc_brains_control PUBLIC Eigen3::Eigen marc::base
 add_library(marc_brains_planner
   src/planner.cpp
   src/planner_ft.cpp
+  src/write_ahead.cpp
   src/memory_store.cpp)
 target_link_libraries(marc_brains_planner PUBLIC marc::brains_control
                       PRIVATE SQLite::SQLite3 nlohmann_json::nlohmann_json marc::warnings)

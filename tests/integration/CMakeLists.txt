@@ -31,6 +31,7 @@ add_dependencies(marc_integration_launch marc marc_svc_plant marc_svc_estimator 
 
 # The agents as processes: thesis cases through `marc scenario` (9 processes per run).
 marc_add_gtest(marc_integration_agents LABEL integration TIMEOUT 600
+  PROPERTIES FIXTURES_REQUIRED marc_trained
   SOURCES agents_test.cpp
   LIBS marc::train marc::brains)
 target_include_directories(marc_integration_agents PRIVATE ${PROJECT_SOURCE_DIR}/tests)
@@ -41,6 +42,7 @@ add_dependencies(marc_integration_agents marc marc_svc_plant marc_svc_estimator 
 # The realtime missions take one slot on Cyclone DDS (0.13-0.32 of a core measured), two on
 # Fast DDS and with a planner standby (0.53-0.72); the lockstep ones three.
 marc_add_gtest(marc_integration_fault_tolerance LABEL integration TIMEOUT 300
+  PROPERTIES FIXTURES_REQUIRED marc_trained
   THIRD FaultTolerance.SigkillOfAFastDdsProcessLeavesNoSharedMemory
         FaultTolerance.ThePlannerKilledMidMissionComesBackWithItsMemory
         FaultTolerance.ThePlannerNoticesKilledAgentsThroughLivelinessAndCarriesOn
@@ -80,6 +82,7 @@ add_dependencies(marc_integration_record marc marc_svc_plant marc_svc_estimator 
 # (@foxglove/ws-protocol, tests/tools/mcap_node/bridge_client.mjs) against its recording, and
 # client publishing. Its own node_modules: beside Record.* under ctest -j, no shared `npm ci`.
 marc_add_gtest(marc_integration_bridge LABEL integration TIMEOUT 400
+  PROPERTIES FIXTURES_REQUIRED marc_trained
   THIRD Bridge.AClientPublishesAGoalOnlyWithAllowPublishAndWhatDoesNotValidateIsRefused
   TWO_THIRDS Bridge.MalformedSilentAndStalledClientsAreCountedAndDroppedAndDoNotDisturbTheMission
              Bridge.AFoxgloveClientWatchesACase2RunLiveWithTheRecordedBytesBesideAClientThatVanishes
@@ -105,6 +108,7 @@ foreach(variant integration soak)
     set(_timeout 3600)
   endif()
   marc_add_gtest(${_t} LABEL ${variant} TIMEOUT ${_timeout}
+  PROPERTIES FIXTURES_REQUIRED marc_trained
     # (LossDelayAndAPartition… keeps three slots: its hub forwards every frame in user space, and
     # when a neighbour starved it under ctest -j6 every lease of the system expired at once.)
     THIRD *.EveryRoleKilledOnceAndTheMissionStillReachesItsGoal
@@ -118,6 +122,7 @@ endforeach()
 
 # Several hosts as network namespaces (issue 6): needs root and iproute2.
 marc_add_gtest(marc_integration_multihost LABEL integration TIMEOUT 300
+  PROPERTIES FIXTURES_REQUIRED marc_trained
   TWO_THIRDS MultiHost.APlannerStandbyOnAnotherHostTakesOverWithTheLatchedExclusionAndHandsBack
   SOURCES multihost_test.cpp
   LIBS marc::train marc::brains)
@@ -132,6 +137,7 @@ add_dependencies(marc_integration_multihost marc marc_svc_plant marc_svc_estimat
 # Recordings against the live system: a case-2 run replayed into a fresh monitor gives the
 # recorded fault vectors; a starved recorder counts what it lost (domains 140..142, 145..147).
 marc_add_gtest(marc_integration_replay LABEL integration TIMEOUT 600
+  PROPERTIES FIXTURES_REQUIRED marc_trained
   SOURCES replay_test.cpp
   LIBS marc::record marc::types marc::train)
 target_include_directories(marc_integration_replay PRIVATE ${PROJECT_SOURCE_DIR}/tests)
@@ -168,6 +174,7 @@ add_executable(marc_security_rogue rogue.cpp)
 target_link_libraries(marc_security_rogue PRIVATE marc::bus marc::warnings)
 target_include_directories(marc_security_rogue PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 marc_add_gtest(marc_integration_security LABEL integration TIMEOUT 180
+  PROPERTIES FIXTURES_REQUIRED marc_trained
   TWO_THIRDS Security.ChaosKillsTheProcessesOfASecureSystemAndEachComesBackAuthenticated
   SOURCES security_test.cpp
   LIBS marc::security marc::bus marc::train)
@@ -179,6 +186,7 @@ add_dependencies(marc_integration_security marc marc_security_rogue marc_svc_pla
 # Who may give orders with security off (issue 23 §2, issue 20 item 5): plain missions with
 # rogues of marc_security_rogue beside them, each claiming an identity without the role.
 marc_add_gtest(marc_integration_writer_roles LABEL integration TIMEOUT 180
+  PROPERTIES FIXTURES_REQUIRED marc_trained
   SOURCES writer_roles_test.cpp
   LIBS marc::bus marc::train)
 target_include_directories(marc_integration_writer_roles PRIVATE ${PROJECT_SOURCE_DIR}/tests)

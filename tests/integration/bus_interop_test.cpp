@@ -286,10 +286,18 @@ TEST_P(BusPairing, ListenerPathDeliversOnlyValidSamples) {
                                         });
   test::Child child({peer(), "write-invalid", "--dds", std::string(bus::to_string(pr.writer)), "--domain",
                      std::to_string(domain), "--count", std::to_string(kCount)});
+  // Until every sample is counted and every accepted one has been through the handler: the
+  // count comes first, the handler after it on the listener thread (under ctest -j9 a check
+  // between the two once saw 4 of the 5 steps).
   const auto end = std::chrono::steady_clock::now() + 15s;
   while (std::chrono::steady_clock::now() < end) {
     const auto st = r.stats();
-    if (st.accepted + st.rejected >= kCount) break;
+    bool handled = false;
+    {
+      std::lock_guard<std::mutex> lk(m);
+      handled = steps.size() >= st.accepted;
+    }
+    if (st.accepted + st.rejected >= kCount && handled) break;
     done.wait_for(100ms);
   }
   EXPECT_EQ(r.stats().accepted, 5u);

@@ -1,7 +1,7 @@
 // Agent-level fault tolerance, first pieces (issue 6): SIGKILL of a Fast DDS process leaves no
 // shared-memory files behind (SHM transport off); the planner killed mid-mission comes back
 // from its SQLite memory with the latched exclusion and the mission still ends well.
-// Domain ids 62, 63, 65, 66, 68, 78..84, 89 (this file only).
+// Domain ids: leased at run time (tests/support/domains.hpp).
 #include <gtest/gtest.h>
 #include <signal.h>
 
@@ -21,6 +21,7 @@
 #include "marc/brains/memory_store.hpp"
 #include "marc/bus/bus.hpp"
 #include "marc/service/runtime.hpp"
+#include "support/domains.hpp"
 #include "support/process.hpp"
 #include "support/trained.hpp"
 
@@ -69,8 +70,9 @@ fs::path system_file(const fs::path& dir, const std::string& name, int domain, c
 
 TEST(FaultTolerance, SigkillOfAFastDdsProcessLeavesNoSharedMemory) {
   const auto before = shm_files();
+  const marc::test::DomainLease domain = marc::test::lease_domain();
   for (int i = 0; i < 3; ++i) {
-    marc::test::Child p({bin("marc_bus_peer"), "alive", "--dds", "fastdds", "--domain", "80"});
+    marc::test::Child p({bin("marc_bus_peer"), "alive", "--dds", "fastdds", "--domain", std::to_string(domain.id())});
     std::this_thread::sleep_for(500ms);
     p.signal(SIGKILL);
     EXPECT_EQ(p.wait(5s), 128 + SIGKILL);
@@ -89,8 +91,10 @@ TEST(FaultTolerance, ThePlannerKilledMidMissionComesBackWithItsMemory) {
   const auto controller = marc::test::train_controller(dir);
   marc::test::set_scenario_env("2", 2, dir, controller);
   const fs::path out = dir / "launch.out";
-  marc::test::Child sup(
-      {bin("marc"), "launch", "agents-realtime", "--domain", "81", "--log-dir", (dir / "logs").string()}, out.string());
+  const marc::test::DomainLease domain = marc::test::lease_domain();
+  marc::test::Child sup({bin("marc"), "launch", "agents-realtime", "--domain", std::to_string(domain.id()), "--log-dir",
+                         (dir / "logs").string()},
+                        out.string());
   // After the planner excluded enc1 (the fault is at 5 s), kill it with SIGKILL.
   ASSERT_FALSE(wait_for(dir / "logs" / "planner.log", "action set_sensor_r: mode 3", 40s).empty())
       << slurp(dir / "logs" / "planner.log");
@@ -125,7 +129,8 @@ TEST(FaultTolerance, ThePlannerNoticesKilledAgentsThroughLivelinessAndCarriesOn)
   // agents-realtime, with control.2 and the monitor restarted only after 1 s: their leases
   // (200 ms) expire first, so the planner's failure detector declares them lost.
   const std::string again = "respawn: on-failure", later = "respawn: on-failure, backoff: 1s";
-  const fs::path yaml = system_file(dir, "liveness", 83, "cyclonedds", 5, controller,
+  const marc::test::DomainLease domain = marc::test::lease_domain();
+  const fs::path yaml = system_file(dir, "liveness", domain.id(), "cyclonedds", 5, controller,
                                     {{"estimator", again},
                                      {"navigator", again},
                                      {"monitor", later},
@@ -185,7 +190,8 @@ TEST(FaultTolerance, OnFastDdsAKilledAgentIsNoticedWithinItsLeaseInAWholeSystem)
   const auto controller = marc::test::train_controller(dir);
   const fs::path out = dir / "launch.out";
   const fs::path plog = dir / "logs" / "planner.log";
-  const int domain = 62;
+  const marc::test::DomainLease lease = marc::test::lease_domain();
+  const int domain = lease.id();
   const std::string again = "respawn: on-failure";
   const fs::path yaml = system_file(dir, "hold", domain, "fastdds", 3, controller,
                                     {{"estimator", again},
@@ -261,7 +267,8 @@ TEST(FaultTolerance, AStarvedPlannerThatSeesEveryLeaseExpireAtOnceDoesNotShutDow
   const auto controller = marc::test::train_controller(dir);
   const fs::path out = dir / "launch.out";
   const fs::path plog = dir / "logs" / "planner.log";
-  const fs::path yaml = system_file(dir, "starved", 63, "cyclonedds", 3, controller);
+  const marc::test::DomainLease domain = marc::test::lease_domain();
+  const fs::path yaml = system_file(dir, "starved", domain.id(), "cyclonedds", 3, controller);
   marc::test::Child sup({bin("marc"), "launch", yaml.string(), "--log-dir", (dir / "logs").string()}, out.string());
   ASSERT_FALSE(wait_for(plog, "action task_enable", 60s).empty()) << slurp(out);
   const auto pid = wait_for(out, R"(planner \(\w+, cyclonedds, host local\) started, pid (\d+))", 10s);
@@ -292,7 +299,9 @@ TEST(FaultTolerance, AStarvedPlannerThatSeesEveryLeaseExpireAtOnceDoesNotShutDow
 // strength 100 against 50). The primary is killed for good (respawn never): the plant takes the
 // standby's commands once the primary's liveliness lease (35 ms) runs out, the mission reaches
 // its goal, and the plant's longest silence on wheel 2 is the failover gap.
-void standby_takes_over(const std::string& vendor, int domain) {
+void standby_takes_over(const std::string& vendor) {
+  const marc::test::DomainLease lease = marc::test::lease_domain();
+  const int domain = lease.id();
   const fs::path dir = fs::temp_directory_path() / ("marc_ft_standby_" + vendor + "_" + std::to_string(::getpid()));
   fs::create_directories(dir);
   const auto controller = marc::test::train_controller(dir);
@@ -325,12 +334,12 @@ void standby_takes_over(const std::string& vendor, int domain) {
   EXPECT_LT(gap, 250.0);  // and the standby took over (target 50 ms: docs/fault-tolerance.md)
 }
 
-TEST(FaultTolerance, AHotStandbyTakesOverTheWheelOfAKilledControlAgent) { standby_takes_over("cyclonedds", 79); }
+TEST(FaultTolerance, AHotStandbyTakesOverTheWheelOfAKilledControlAgent) { standby_takes_over("cyclonedds"); }
 
 // The same on Fast DDS, whose AUTOMATIC liveliness kept a killed writer alive while other
 // participants asserted theirs (eProsima/Fast-DDS#4373): the failover must not wait for the
 // 3 s participant lease.
-TEST(FaultTolerance, OnFastDdsAHotStandbyTakesOverTheWheelOfAKilledControlAgent) { standby_takes_over("fastdds", 89); }
+TEST(FaultTolerance, OnFastDdsAHotStandbyTakesOverTheWheelOfAKilledControlAgent) { standby_takes_over("fastdds"); }
 
 // Both control agents of the left side killed, one of them with a hot standby: wheel 2 is still
 // driven (by control.2.standby), so the left side has torque and the planner must not take it
@@ -338,13 +347,14 @@ TEST(FaultTolerance, OnFastDdsAHotStandbyTakesOverTheWheelOfAKilledControlAgent)
 // killed and restarted by the supervisor 1 s later. The planner holds control.1's loss, sees the
 // side still driven when the hold falls due, holds it again, and never shuts down; the goal is
 // reached. Before 2026-12-18 the planner shut down here (the loss hold handed control.1's loss
-// to the rules after 250 ms). Realtime, Cyclone, domain 65.
+// to the rules after 250 ms). Realtime, Cyclone.
 TEST(FaultTolerance, BothAgentsOfASideKilledWithAHotStandbyOnOneIsNoSideWithoutTorque) {
   const fs::path dir = fs::temp_directory_path() / ("marc_ft_driven_" + std::to_string(::getpid()));
   fs::create_directories(dir);
   const auto controller = marc::test::train_controller(dir);
+  const marc::test::DomainLease domain = marc::test::lease_domain();
   const fs::path yaml =
-      system_file(dir, "driven", 65, "cyclonedds", 2, controller,
+      system_file(dir, "driven", domain.id(), "cyclonedds", 2, controller,
                   {{"control.2", "standby: true"}, {"control.1", "respawn: on-failure, backoff: 1s"}});
   const fs::path out = dir / "launch.out", plog = dir / "logs" / "planner.log";
   marc::test::Child sup({bin("marc"), "launch", yaml.string(), "--log-dir", (dir / "logs").string()}, out.string());
@@ -372,7 +382,9 @@ TEST(FaultTolerance, TheEstimatorKilledMidMissionRejoinsFromTheNextFix) {
   const fs::path dir = fs::temp_directory_path() / ("marc_ft_estimator_" + std::to_string(::getpid()));
   fs::create_directories(dir);
   const fs::path out = dir / "launch.out";
-  marc::test::Child sup({bin("marc"), "launch", "fbl-realtime", "--domain", "82", "--log-dir", (dir / "logs").string()},
+  const marc::test::DomainLease domain = marc::test::lease_domain();
+  marc::test::Child sup({bin("marc"), "launch", "fbl-realtime", "--domain", std::to_string(domain.id()), "--log-dir",
+                         (dir / "logs").string()},
                         out.string());
   const auto pid = wait_for(out, R"(estimator \(estimator, fastdds, host local\) started, pid (\d+))", 20s);
   ASSERT_FALSE(pid.empty()) << slurp(out);
@@ -410,8 +422,10 @@ TEST(FaultTolerance, TheMonitorKilledInALockstepRunResumesAfterItsLastWindowAndD
   marc::test::set_scenario_env("2", 3, dir, controller);
   const fs::path out = dir / "launch.out";
   const fs::path log = dir / "logs" / "monitor.log";
-  marc::test::Child sup({bin("marc"), "launch", "agents", "--domain", "84", "--log-dir", (dir / "logs").string()},
-                        out.string());
+  const marc::test::DomainLease domain = marc::test::lease_domain();
+  marc::test::Child sup(
+      {bin("marc"), "launch", "agents", "--domain", std::to_string(domain.id()), "--log-dir", (dir / "logs").string()},
+      out.string());
   const auto pid = wait_for(out, R"(monitor \(monitor, cyclonedds, host local\) started, pid (\d+))", 20s);
   ASSERT_FALSE(pid.empty()) << slurp(out);
   const auto alarm = wait_for(log, R"(window (\d+): fault vector \[2 )", 60s);
@@ -461,7 +475,9 @@ TEST(FaultTolerance, AHotStandbyPlannerTakesOverWithTheLatchedExclusionAndHandsB
   std::ofstream(yaml) << sys;
   marc::test::set_scenario_env("2", 2, dir, controller);
   const fs::path out = dir / "launch.out";
-  marc::test::Child sup({bin("marc"), "launch", yaml.string(), "--domain", "78", "--log-dir", (dir / "logs").string()},
+  const marc::test::DomainLease domain = marc::test::lease_domain();
+  marc::test::Child sup({bin("marc"), "launch", yaml.string(), "--domain", std::to_string(domain.id()), "--log-dir",
+                         (dir / "logs").string()},
                         out.string());
   const fs::path primary = dir / "logs" / "planner.log", standby = dir / "logs" / "planner.standby.log";
   ASSERT_FALSE(wait_for(primary, "action set_sensor_r: mode 3", 40s).empty()) << slurp(primary);
@@ -495,7 +511,9 @@ TEST(FaultTolerance, AHotStandbyPlannerTakesOverWithTheLatchedExclusionAndHandsB
 // stores the controller and resumes the task with it; killed again, it comes back running that
 // controller. With `--resume never` (a restart taken for a new mission, the behaviour before)
 // the session's result was never stored (docs/fault-tolerance.md).
-void planner_killed_mid_learning(const std::string& vendor, int domain) {
+void planner_killed_mid_learning(const std::string& vendor) {
+  const marc::test::DomainLease lease = marc::test::lease_domain();
+  const int domain = lease.id();
   const fs::path dir =
       fs::temp_directory_path() / ("marc_ft_planner_learning_" + vendor + "_" + std::to_string(::getpid()));
   fs::create_directories(dir / "logs");
@@ -584,10 +602,10 @@ void planner_killed_mid_learning(const std::string& vendor, int domain) {
   EXPECT_EQ(st.load_mode()->active_controller, "2");
 }
 TEST(FaultTolerance, ThePlannerKilledMidLearningResumesTheSessionAndStoresItsResult) {
-  planner_killed_mid_learning("cyclonedds", 66);
+  planner_killed_mid_learning("cyclonedds");
 }
 TEST(FaultTolerance, OnFastDdsThePlannerKilledMidLearningResumesTheSessionAndStoresItsResult) {
-  planner_killed_mid_learning("fastdds", 68);
+  planner_killed_mid_learning("fastdds");
 }
 
 }  // namespace

@@ -1,13 +1,16 @@
 // The controller of `marc train --seed 3` (in-process, ~9 s of one core) that the system-level
 // tests and benchmarks give their planners (the first controller, SPEC §6.4).
 //
-// Trained once per build of the test binary, not once per test: ctest runs every case in a
-// process of its own, and ~40 cases of the integration binaries each spent ~9 s of CPU training
-// the same deterministic controller beside realtime missions. The file is kept in
-// MARC_TEST_CACHE_DIR under a key made of the running executable's inode, size and modification
-// time: any change to the trainer, the plant or the agents relinks the binary and so misses the
-// cache; two cases starting together train once (flock). Without MARC_TEST_CACHE_DIR (a binary
-// built outside marc_add_gtest) every call trains.
+// Trained once per build of the libraries that make it, not once per test: ctest runs every case
+// in a process of its own, and ~40 cases of the integration binaries each spent ~8 s of CPU
+// training the same deterministic controller beside realtime missions. The file is kept in
+// MARC_TEST_CACHE_DIR under a key made of the inode, size and modification time of each file in
+// MARC_TEST_TRAINER_LIBS (libmarc_train, libmarc_plant, libmarc_brains_*: what the training runs;
+// a change to any of them rebuilds it and so misses the cache), or of the running executable
+// where that is not given; two cases starting together train once (flock). A binary not
+// relinked after those libraries changed (a partial build) would read the newer libraries'
+// controller: build everything before ctest, as scripts/test does. Without MARC_TEST_CACHE_DIR
+// (a binary built outside marc_add_gtest) every call trains.
 #pragma once
 
 #include <fcntl.h>
@@ -15,7 +18,9 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <filesystem>
+#include <functional>
 #include <stdexcept>
 #include <string>
 #include <system_error>
@@ -38,17 +43,35 @@ inline marc::train::TrainReport train_seed3(const std::filesystem::path& out_dir
   return r;
 }
 
-// The cached controller file of this build of the running binary (trained on a miss).
+// The cached controller file of this build (trained on a miss).
 inline std::filesystem::path cached_seed3_file() {
   namespace fs = std::filesystem;
 #ifdef MARC_TEST_CACHE_DIR
   const fs::path dir = MARC_TEST_CACHE_DIR;
-  struct stat exe {};
-  if (::stat("/proc/self/exe", &exe) != 0) throw std::runtime_error("trained.hpp: cannot stat /proc/self/exe");
+  const auto identity = [](const std::string& path) {
+    struct stat st {};
+    if (::stat(path.c_str(), &st) != 0) throw std::runtime_error("trained.hpp: cannot stat " + path);
+    return std::to_string(st.st_ino) + "-" + std::to_string(st.st_size) + "-" + std::to_string(st.st_mtim.tv_sec) +
+           "." + std::to_string(st.st_mtim.tv_nsec);
+  };
+#ifdef MARC_TEST_TRAINER_LIBS
+  const std::string name = "libs";
+  std::string key;
+  {
+    const std::string libs = MARC_TEST_TRAINER_LIBS;
+    std::size_t from = 0;
+    while (from <= libs.size()) {
+      const std::size_t to = std::min(libs.find(':', from), libs.size());
+      key += identity(libs.substr(from, to - from)) + "_";
+      from = to + 1;
+    }
+  }
+  key = name + "-" + std::to_string(std::hash<std::string>{}(key));
+#else
   const std::string name = fs::read_symlink("/proc/self/exe").filename().string();
-  const std::string key = name + "-" + std::to_string(exe.st_ino) + "-" + std::to_string(exe.st_size) + "-" +
-                          std::to_string(exe.st_mtim.tv_sec) + "." + std::to_string(exe.st_mtim.tv_nsec);
-  const fs::path file = dir / ("seed3-" + key + ".json");
+  const std::string key = name + "-" + identity("/proc/self/exe");
+#endif
+  fs::path file = dir / ("seed3-" + key + ".json");
   std::error_code ec;
   fs::create_directories(dir, ec);
   if (ec) throw std::runtime_error("trained.hpp: cannot make the test cache " + dir.string() + ": " + ec.message());
@@ -57,7 +80,7 @@ inline std::filesystem::path cached_seed3_file() {
   if (fd < 0 || ::flock(fd, LOCK_EX) != 0) throw std::runtime_error("trained.hpp: cannot lock " + lock.string());
   try {
     if (!fs::exists(file)) {
-      // Older builds' files of this binary go first: one per binary stays.
+      // Older builds' files go first: one stays.
       for (const auto& e : fs::directory_iterator(dir, ec)) {
         const std::string f = e.path().filename().string();
         if (f.rfind("seed3-" + name + "-", 0) == 0) fs::remove(e.path(), ec);
@@ -78,7 +101,7 @@ inline std::filesystem::path cached_seed3_file() {
 
 // Its file, in dir/train.
 inline std::filesystem::path train_controller(const std::filesystem::path& dir) {
-  const std::filesystem::path out = dir / "train" / marc::train::TrainOptions{}.controller_file;
+  std::filesystem::path out = dir / "train" / marc::train::TrainOptions{}.controller_file;
   std::filesystem::create_directories(out.parent_path());
   std::filesystem::copy_file(cached_seed3_file(), out, std::filesystem::copy_options::overwrite_existing);
   return out;
@@ -86,9 +109,7 @@ inline std::filesystem::path train_controller(const std::filesystem::path& dir) 
 
 // The controller itself (unit tests: no file). Equal to the trained one weight for weight (the
 // JSON writes doubles so that they read back exactly; `TrainedCache.*` checks it).
-inline marc::brains::Controller trained_controller() {
-  return marc::brains::load_controller_file(cached_seed3_file());
-}
+inline marc::brains::Controller trained_controller() { return marc::brains::load_controller_file(cached_seed3_file()); }
 
 // Where any fixed weights do (a sweep's structure, determinism): a 10-episode training of the
 // same seed (~0.1 s, deterministic), made once per process.

@@ -4,6 +4,7 @@
 #include <charconv>
 #include <cmath>
 #include <stdexcept>
+#include <string>
 
 namespace marc::agents_common {
 
@@ -110,6 +111,59 @@ brains::Controller assemble_parts(const std::array<control::Controller, brains::
 bool addressed_to(const agents::AgentCommand& c, const std::string& agent_id, common::Role role) {
   const std::string t(c.target());
   return t == agent_id || (t == "*" && c.target_role() == role);
+}
+
+int control_index(std::string_view id) {
+  if (id.size() != 9 || id.substr(0, 8) != "control." || id[8] < '1' || id[8] > '4') return -1;
+  return id[8] - '1';
+}
+
+void LearnedParts::new_order(std::uint64_t order_step) {
+  order_step_ = order_step;
+  parts_.clear();  // of earlier sessions
+}
+
+LearnedParts::Result LearnedParts::add(const control::Controller& c) {
+  Result r;
+  r.from = std::string(c.learned_by());
+  if (c.stamp().step() < order_step_) {
+    r.why = "stamped at step " + std::to_string(c.stamp().step()) + ", before the order of step " +
+            std::to_string(order_step_);
+    return r;
+  }
+  try {
+    if (c.part() == 0) {
+      r.controller = from_idl(c);
+      r.kind = Kind::kComplete;
+      return r;
+    }
+    if (c.part() > brains::kNumControlAgents) {
+      r.why = "part " + std::to_string(c.part()) + " of a controller of " + std::to_string(brains::kNumControlAgents);
+      return r;
+    }
+    if (control_index(r.from) != c.part() - 1) {
+      r.why = "not control." + std::to_string(c.part());
+      return r;
+    }
+    auto& parts = parts_[c.session()];
+    parts[c.part() - 1u] = c;
+    r.have = static_cast<int>(std::count_if(parts.begin(), parts.end(), [](const auto& p) { return p.has_value(); }));
+    if (r.have < brains::kNumControlAgents) {
+      r.kind = Kind::kWaiting;
+      return r;
+    }
+    std::array<control::Controller, brains::kNumControlAgents> all;
+    for (std::size_t k = 0; k < all.size(); ++k) all[k] = *parts[k];
+    parts_.erase(c.session());
+    r.from = "the 4 control agents, session " + std::to_string(c.session());
+    r.controller = assemble_parts(all);
+    r.kind = Kind::kComplete;
+  } catch (const std::exception& e) {
+    r.controller.reset();
+    r.kind = Kind::kRefused;
+    r.why = e.what();
+  }
+  return r;
 }
 
 }  // namespace marc::agents_common

@@ -63,6 +63,42 @@ std::optional<std::uint32_t> wire_id(std::string_view id);
 brains::Controller assemble_parts(const std::array<control::Controller, brains::kNumControlAgents>& parts,
                                   double tolerance = 1e-9);
 
+// "control.k" (k = 1..4) -> k - 1; anything else -> -1.
+int control_index(std::string_view agent_id);
+
+// The planner's collection of a learning session's result (issue 17 item 2: a DDS-free unit).
+// A control agent publishes its part k of session s (control::Controller.part = k, only block k
+// meant); a part 0 is a whole controller. Parts stamped before the learning order in force are
+// of an earlier session (the learned topic keeps its history: a restarted planner gets them too)
+// and ignored; so is part k from anyone but control.k (a hot standby learns alongside and
+// publishes one too). The fourth part of a session assembles it (assemble_parts) and drops its
+// parts; a new order drops every part.
+class LearnedParts {
+ public:
+  enum class Kind {
+    kIgnored,   // stale, or not from the part's own agent: `why`
+    kWaiting,   // kept: `have` of 4 for this session
+    kComplete,  // `controller` (from `from`)
+    kRefused,   // the session's parts (or a whole controller) do not make one: `why`
+  };
+  struct Result {
+    Kind kind = Kind::kIgnored;
+    std::string why;
+    std::string from;  // "the 4 control agents, session s" or the whole controller's publisher
+    int have = 0;
+    std::optional<brains::Controller> controller;
+  };
+  // The learning order in force was given at `order_step`.
+  void new_order(std::uint64_t order_step);
+  std::uint64_t order_step() const { return order_step_; }
+  Result add(const control::Controller& c);
+  std::size_t sessions_pending() const { return parts_.size(); }
+
+ private:
+  std::uint64_t order_step_ = 0;
+  std::map<std::uint32_t, std::array<std::optional<control::Controller>, brains::kNumControlAgents>> parts_;
+};
+
 // Does a command address this agent? target "*" with the agent's role, or its id.
 bool addressed_to(const agents::AgentCommand& c, const std::string& agent_id, common::Role role);
 

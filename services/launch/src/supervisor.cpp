@@ -208,9 +208,18 @@ void Supervisor::start(Child& c) {
   c.pid = pid;
   c.state = ChildState::kRunning;
   c.started_at = Clock::now();
+  // The child sets its scheduler before exec; set it from here too, so that it holds by the time
+  // the line below says so (the child may not have run yet: under load a test read SCHED_OTHER
+  // right after the line). The same policy twice is harmless; a refusal is the child's to log.
+  std::string sched;
+  if (c.spec.rt_priority > 0) {
+    sched_param sp{};
+    sp.sched_priority = c.spec.rt_priority;
+    sched = ::sched_setscheduler(pid, SCHED_FIFO, &sp) == 0 ? ", SCHED_FIFO " + std::to_string(c.spec.rt_priority)
+                                                            : ", SCHED_FIFO refused";
+  }
   say("%s", c.spec.name + " (" + c.spec.role + ", " + c.vendor + ", host " + c.spec.host + ") started, pid " +
-                std::to_string(pid) + (c.restarts ? ", restart " + std::to_string(c.restarts) : "") +
-                (c.spec.rt_priority ? ", SCHED_FIFO " + std::to_string(c.spec.rt_priority) : ""));
+                std::to_string(pid) + (c.restarts ? ", restart " + std::to_string(c.restarts) : "") + sched);
 }
 
 void Supervisor::reap() {

@@ -322,7 +322,8 @@ void set_goal(SystemSpec& s, const std::string& text) {
     xy[i] = std::strtod(part.c_str(), &end);
     ok = !part.empty() && end == part.c_str() + part.size() && std::abs(xy[i]) <= 1e5;
   }
-  if (!ok) throw bus::ConfigError("--goal '" + text + "': give X,Y in metres, each a number within +-1e5 (e.g. --goal 20,20)");
+  if (!ok)
+    throw bus::ConfigError("--goal '" + text + "': give X,Y in metres, each a number within +-1e5 (e.g. --goal 20,20)");
   for (const auto& p : s.processes) {
     if (p.role == "navigator" && std::find(p.args.begin(), p.args.end(), "--track") != p.args.end()) {
       throw bus::ConfigError("--goal " + text + ": navigator '" + p.name + "' of system '" + s.name + "' (" + s.origin +

@@ -28,5 +28,6 @@ marc_add_gtest(marc_unit_brains LABEL unit
     episodic_search_test.cpp
     planner_test.cpp
     planner_ft_test.cpp
+    write_ahead_test.cpp
     memory_store_test.cpp
   LIBS marc::brains marc_test_alloc SQLite::SQLite3)

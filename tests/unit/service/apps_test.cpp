@@ -16,11 +16,15 @@
 #include <thread>
 #include <vector>
 
+#include "agents_common.hpp"
+#include "marc/apps/control.hpp"
 #include "marc/apps/estimator.hpp"
 #include "marc/apps/fbl.hpp"
 #include "marc/apps/monitor.hpp"
 #include "marc/apps/navigator.hpp"
+#include "marc/apps/planner.hpp"
 #include "marc/apps/plant.hpp"
+#include "marc/brains/controller.hpp"
 #include "marc/bus/memory.hpp"
 #include "marc/plant/action_filter.hpp"
 #include "marc/plant/kp_tracking.hpp"
@@ -277,6 +281,115 @@ TEST(Apps, TheFblAppOnATrackWritesKozlowskiPazderskisCommandsAndAPassAllocatesNo
   }
   EXPECT_EQ(zero_steps, 51);  // steps 350..400: the task is over
   EXPECT_EQ(measured->allocations(), 0u) << "allocations in the passes from step " << kWarm;
+}
+
+// A control agent (wheel 2) in-process, the test as its planner (the controller memory, the
+// active controller, task enable) and as its estimator and navigator. Its wheel command of every
+// step is the library's — brains::ControlAgent with the active controller's weights, through
+// wheel 2's channel of the action filter, clamped — bit for bit, 0 once the reference says the
+// goal is reached; and a pass allocates nothing (issue 17 item 3: the control agent's pass).
+TEST(Apps, TheControlAgentWritesItsPolicysCommandsBitForBitAndAPassAllocatesNothing) {
+  constexpr int kDomain = 18;
+  constexpr int kWheel = 2;
+  Host h(kDomain, "control.2", common::Role::ROLE_CONTROL);
+  apps::Control app(h.ctx, kWheel, 0);
+  brains::Controller c;
+  c.id = "1";
+  c.weights.resize(brains::Controller::kWeightsPerAgent * brains::kNumControlAgents);
+  for (std::size_t i = 0; i < c.weights.size(); ++i) c.weights[i] = 0.8 * std::sin(0.7 * static_cast<double>(i) + 0.3);
+  auto planner_p = bus::make_participant({bus::Vendor::kMemory, kDomain, "planner"}, qos());
+  bus::Writer<control::Controller> memory_w(*planner_p, std::string(topics::kControllerMemory.name));
+  bus::Writer<control::ActiveController> active_w(*planner_p, std::string(topics::kActiveController.name));
+  bus::Writer<agents::AgentCommand> command_w(*planner_p, std::string(topics::kAgentCommand.name));
+  ASSERT_TRUE(memory_w.write(agents_common::to_idl(c, 1)));
+  control::ActiveController ac;
+  ac.controller_id(1);
+  ac.version(1);
+  ASSERT_TRUE(active_w.write(ac));
+  agents::AgentCommand enable;
+  enable.seq(1);
+  enable.issuer("planner");
+  enable.target("*");
+  enable.target_role(common::Role::ROLE_CONTROL);
+  enable.kind(agents::CommandKind::CMD_TASK_ENABLE);
+  ASSERT_TRUE(command_w.write(enable));
+  auto nav_p = bus::make_participant({bus::Vendor::kMemory, kDomain, "navigator"}, qos());
+  auto est_w = service::make_writer(*nav_p, topics::kEstimate, service::ClockMode::kRealtime);
+  auto ref_w = service::make_writer(*nav_p, topics::kReference, service::ClockMode::kRealtime);
+  bus::Reader<control::WheelCommand> cmd_r(
+      *nav_p, std::string(topics::kWheelCommand.name),
+      service::topic_qos(nav_p->qos(), topics::kWheelCommand.name, service::ClockMode::kRealtime));
+
+  brains::ControlAgent reference(kWheel - 1, brains::LearnerParams{}, 99);
+  brains::load_controller(c, reference);
+  reference.reset_episode();
+  plant::ActionFilter filter;
+  constexpr std::uint64_t kGoalAt = kWarm + 150;
+  std::unique_ptr<test::AllocationScope> measured;
+  int nonzero = 0;
+  for (std::uint64_t n = 1; n <= kWarm + 200; ++n) {
+    if (n == kWarm) measured = std::make_unique<test::AllocationScope>();
+    const double t = 0.01 * static_cast<double>(n);
+    estimation::StateEstimate e;
+    e.stamp(service::stamp_of(n));
+    e.vx(0.6 * std::sin(0.4 * t) + 0.2);
+    e.omega(0.3 * std::cos(0.9 * t));
+    estimation::Reference r;
+    r.stamp(service::stamp_of(n));
+    r.v_ref(1.2);
+    r.omega_ref(-0.4 + 0.1 * std::sin(t));
+    r.goal_reached(n >= kGoalAt);
+    ASSERT_TRUE(est_w.write(e));
+    ASSERT_TRUE(ref_w.write(r));
+    pass(app, h);
+    double a = reference.step(brains::normalize_state(e.vx(), e.omega(), r.v_ref() - e.vx(), r.omega_ref() - e.omega()),
+                              0.0, false);
+    if (r.goal_reached()) a = 0.0;
+    const double want = std::clamp(filter.filter_channel(kWheel - 1, a), -1.0, 1.0);
+    control::WheelCommand got;
+    ASSERT_TRUE(cmd_r.take(got)) << "no command for step " << n;
+    ASSERT_EQ(got.stamp().step(), n);
+    ASSERT_EQ(got.wheel(), kWheel);
+    ASSERT_EQ(got.controller_id(), 1u) << "step " << n;
+    ASSERT_EQ(got.torque(), want) << "step " << n;
+    EXPECT_FALSE(cmd_r.take(got)) << "a second command for step " << n;
+    if (std::abs(want) > 1e-3) ++nonzero;
+  }
+  EXPECT_GT(nonzero, 300);  // it drove: the comparison is not of zeros
+  EXPECT_EQ(measured->allocations(), 0u) << "allocations in the passes from step " << kWarm;
+}
+
+// marc-planner's options live in the library (its main is options -> Planner -> run()): the
+// defaults hold, values land in their fields, and what is out of range or not a choice is
+// refused by CLI11 (the process then exits 2 with the message).
+TEST(Apps, ThePlannersOptionsKeepTheirDefaultsAndRefuseWhatIsOutOfRange) {
+  const auto parse = [](std::vector<std::string> args, apps::PlannerArgs& a) {
+    CLI::App app;
+    apps::add_planner_options(app, a);
+    args.insert(args.begin(), "marc-planner");
+    std::vector<const char*> argv;
+    for (const auto& x : args) argv.push_back(x.c_str());
+    app.parse(static_cast<int>(argv.size()), argv.data());
+  };
+  apps::PlannerArgs d;
+  parse({}, d);
+  EXPECT_EQ(d.memory, "marc-planner.db");
+  EXPECT_EQ(d.retry_ms, 300);
+  EXPECT_EQ(d.loss_hold_ms, 250);
+  EXPECT_EQ(d.resume, "auto");
+  apps::PlannerArgs a;
+  parse({"--memory", "m.db", "--peer", "planner.standby", "--strength", "50", "--resume", "never", "--xi-v", "0.06"},
+        a);
+  EXPECT_EQ(a.memory, "m.db");
+  EXPECT_EQ(a.peer, "planner.standby");
+  EXPECT_EQ(a.strength, 50);
+  EXPECT_EQ(a.resume, "never");
+  EXPECT_EQ(a.xi_v, 0.06);
+  for (const std::vector<std::string>& bad : std::vector<std::vector<std::string>>{
+           {"--retries", "0"}, {"--retry-ms", "5"}, {"--resume", "sometimes"}, {"--learn-budget", "-1"}}) {
+    apps::PlannerArgs b;
+    EXPECT_THROW(parse(bad, b), CLI::ParseError) << bad[0] << " " << bad[1];
+  }
 }
 
 // A Navigator App with the goal (35, 35) on domain `domain`, the test as its estimator.

@@ -1,4 +1,5 @@
-// The planner's assembly of the 4 control agents' learned parts into one controller.
+// The planner's assembly of the 4 control agents' learned parts into one controller, and its
+// collection of them as they come (LearnedParts: a DDS-free unit, issue 17 item 2).
 #include <gtest/gtest.h>
 
 #include "agents_common.hpp"
@@ -59,6 +60,81 @@ TEST(AssembleParts, AgentsThatSawADifferentSessionAreRefused) {
   p = parts();
   p[1].weights(std::vector<double>(99, 0.0));
   EXPECT_THROW((void)agents_common::assemble_parts(p), std::invalid_argument);
+}
+
+// Parts stamped at `step` (the learned topic keeps its history: a restarted planner also gets
+// the parts of sessions before the order in force).
+std::array<control::Controller, 4> parts_at(std::uint64_t step) {
+  auto p = parts();
+  for (auto& x : p) x.stamp().step(step);
+  return p;
+}
+
+TEST(LearnedParts, TheFourthPartOfTheSessionAssemblesItAndOnlyEachAgentsOwnPartCounts) {
+  agents_common::LearnedParts lp;
+  lp.new_order(500);
+  using K = agents_common::LearnedParts::Kind;
+  // Of a session before the order: ignored, saying why.
+  const auto stale = lp.add(parts_at(499)[0]);
+  EXPECT_EQ(stale.kind, K::kIgnored);
+  EXPECT_EQ(stale.why, "stamped at step 499, before the order of step 500");
+  auto p = parts_at(620);
+  // Part 2 from control.2's hot standby (or anyone but control.2): ignored.
+  auto standby = p[1];
+  standby.learned_by("control.2.standby");
+  EXPECT_EQ(lp.add(standby).kind, K::kIgnored);
+  EXPECT_EQ(lp.add(standby).why, "not control.2");
+  auto bogus = p[1];
+  bogus.part(7);
+  EXPECT_EQ(lp.add(bogus).why, "part 7 of a controller of 4");
+  for (int k = 0; k < 3; ++k) {
+    const auto r = lp.add(p[static_cast<std::size_t>(k)]);
+    EXPECT_EQ(r.kind, K::kWaiting);
+    EXPECT_EQ(r.have, k + 1);
+    EXPECT_FALSE(r.controller);
+  }
+  EXPECT_EQ(lp.add(p[1]).have, 3);  // the same part again counts once
+  const auto done = lp.add(p[3]);
+  ASSERT_EQ(done.kind, K::kComplete);
+  EXPECT_EQ(done.from, "the 4 control agents, session 2");
+  ASSERT_TRUE(done.controller);
+  EXPECT_EQ(done.controller->weights, agents_common::assemble_parts(p).weights);
+  EXPECT_EQ(lp.sessions_pending(), 0u);
+  // A whole controller (part 0) is complete by itself.
+  auto whole = agents_common::to_idl(*done.controller, 0);
+  whole.stamp().step(700);
+  whole.learned_by("marc-operator");
+  const auto w = lp.add(whole);
+  ASSERT_EQ(w.kind, K::kComplete);
+  EXPECT_EQ(w.from, "marc-operator");
+  EXPECT_EQ(w.controller->weights, done.controller->weights);
+}
+
+TEST(LearnedParts, PartsThatDisagreeAreRefusedAndANewOrderDropsWhatWasPending) {
+  agents_common::LearnedParts lp;
+  lp.new_order(10);
+  using K = agents_common::LearnedParts::Kind;
+  auto p = parts_at(100);
+  p[2].mse_v(0.0124);  // control.3 saw another test
+  for (int k = 0; k < 3; ++k) EXPECT_EQ(lp.add(p[static_cast<std::size_t>(k)]).kind, K::kWaiting);
+  const auto r = lp.add(p[3]);
+  EXPECT_EQ(r.kind, K::kRefused);
+  EXPECT_NE(r.why.find("part 3 (control.3)"), std::string::npos) << r.why;
+  EXPECT_FALSE(r.controller);
+  EXPECT_EQ(lp.sessions_pending(), 0u);  // the refused session's parts went with it
+  // Three parts of a session, then a new order: they are dropped, and that order's parts of step
+  // 150 (its own) are counted afresh.
+  auto q = parts_at(150);
+  for (int k = 0; k < 3; ++k) EXPECT_EQ(lp.add(q[static_cast<std::size_t>(k)]).kind, K::kWaiting);
+  lp.new_order(150);
+  EXPECT_EQ(lp.order_step(), 150u);
+  EXPECT_EQ(lp.sessions_pending(), 0u);
+  EXPECT_EQ(lp.add(q[3]).have, 1);
+  // A malformed whole controller is refused, not thrown.
+  auto bad = agents_common::to_idl(agents_common::assemble_parts(parts()), 0);
+  bad.stamp().step(200);
+  bad.weights(std::vector<double>(3, 0.0));
+  EXPECT_EQ(lp.add(bad).kind, K::kRefused);
 }
 
 }  // namespace

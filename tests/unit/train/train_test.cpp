@@ -311,8 +311,16 @@ TEST(TrainCli, RejectsBadArguments) {
   EXPECT_THROW(app.parse(static_cast<int>(argv.size()), argv.data()), CLI::ValidationError);
 }
 
-// tests/support/trained.hpp trains the seed-3 controller once per build of a test binary and
-// hands every later case the file: what the cases get must be what training makes, weight for
+// The suite's first step (ctest fixture marc_trained, tests/unit/train/CMakeLists.txt): the
+// cached controller made once, before the tests that use it start and would wait for it.
+TEST(TrainedCache, Warm) {
+  const auto file = test::cached_seed3_file();
+  EXPECT_TRUE(std::filesystem::exists(file)) << file;
+  EXPECT_EQ(brains::load_controller_file(file).weights.size(), 100u);
+}
+
+// tests/support/trained.hpp trains the seed-3 controller once per build of the libraries that
+// make it and hands every later case the file: what the cases get must be what training makes, weight for
 // weight (the JSON's doubles read back exactly), and the file must be reused, not retrained.
 TEST(TrainedCache, TheCachedControllerIsTheOneTrainingMakesWeightForWeight) {
   const brains::Controller cached = test::trained_controller();

@@ -28,6 +28,7 @@
 #include "marc/brains/monitor.hpp"
 #include "marc/brains/planner.hpp"
 #include "marc/brains/planner_ft.hpp"
+#include "marc/brains/write_ahead.hpp"
 #include "marc/service/convert.hpp"
 #include "marc/service/step_guard.hpp"
 #include "marc/train/controller_check.hpp"
@@ -468,11 +469,6 @@ class Planner::Impl {
     return d;
   }
 
-  static int control_index(const std::string& id) {
-    if (id.size() != 9 || id.rfind("control.", 0) != 0 || id[8] < '1' || id[8] > '4') return -1;
-    return id[8] - '1';
-  }
-
   // ---- failure detector: the liveliness of every agent's status writer (lease in qos/) ----
   // Called on the vendor's listener thread: only queue.
   void on_status_event(const bus::Event& e) {
@@ -524,7 +520,7 @@ class Planner::Impl {
     ev.alive = alive;
     ev.step = step();
     ev.name = id;
-    if (const int k = control_index(id); role == common::Role::ROLE_CONTROL && k >= 0) {
+    if (const int k = agents_common::control_index(id); role == common::Role::ROLE_CONTROL && k >= 0) {
       ev.who = brains::LivenessEvent::Who::kControl;
       ev.agent = k;
     } else if (role == common::Role::ROLE_MONITOR) {
@@ -631,7 +627,7 @@ class Planner::Impl {
     }
     // g1 of the control agents ("control.k" exactly: a hot standby "control.k.standby" only
     // stands by).
-    const int k = control_index(id);
+    const int k = agents_common::control_index(id);
     if (s.role() != common::Role::ROLE_CONTROL || k < 0) return;
     brains::AgentStatus b = brains::AgentStatus::kIdle;
     switch (s.learning()) {
@@ -666,52 +662,39 @@ class Planner::Impl {
   // A control agent's result (id 0 on the wire until stored): it gets the next free id of M_s
   // here, so the rule's kStoreController / kSendController name the id it will have.
   void on_learned(const control::Controller& c) {
-    brains::LearningResult r;
-    std::string from(c.learned_by());
-    // The learned topic keeps its history (TRANSIENT_LOCAL): a restarted planner also gets the
-    // parts of sessions before the order in force.
-    if (c.stamp().step() < order_step_) {
-      ctx_.log.debug(
-          "step {}: learned part {} of session {} from {} ignored: stamped at step {}, before the order "
-          "of step {}",
-          step(), c.part(), c.session(), from, c.stamp().step(), order_step_);
-      return;
+    auto part = parts_.add(c);
+    using K = agents_common::LearnedParts::Kind;
+    switch (part.kind) {
+      case K::kIgnored:
+        ctx_.log.debug("step {}: learned part {} of session {} from {} ignored: {}", step(), c.part(), c.session(),
+                       part.from, part.why);
+        return;
+      case K::kWaiting:
+        ctx_.log.info("step {}: learned part {} of session {} from {} ({} of 4)", step(), c.part(), c.session(),
+                      part.from, part.have);
+        return;
+      case K::kRefused:
+      case K::kComplete:
+        break;
     }
-    try {
-      brains::Controller learned;
-      if (c.part() == 0) {
-        learned = agents_common::from_idl(c);
-      } else {
-        // One control agent's weights: wait for the 4 parts of the session. Only agent k's own
-        // part counts (a hot standby learns alongside and publishes one too).
-        if (control_index(from) != c.part() - 1) {
-          ctx_.log.debug("step {}: learned part {} from {} ignored: not control.{}", step(), c.part(), from, c.part());
-          return;
-        }
-        auto& parts = parts_[c.session()];
-        parts[c.part() - 1u] = c;
-        const auto have = std::count_if(parts.begin(), parts.end(), [](const auto& p) { return p.has_value(); });
-        ctx_.log.info("step {}: learned part {} of session {} from {} ({} of 4)", step(), c.part(), c.session(), from,
-                      have);
-        if (have < brains::kNumControlAgents) return;
-        std::array<control::Controller, brains::kNumControlAgents> all;
-        for (std::size_t k = 0; k < all.size(); ++k) all[k] = *parts[k];
-        parts_.erase(c.session());
-        from = "the 4 control agents, session " + std::to_string(c.session());
-        learned = agents_common::assemble_parts(all);
-      }
+    brains::LearningResult r;
+    if (part.kind == K::kRefused) {
+      r.detail = part.why;
+    } else {
+      brains::Controller learned = std::move(*part.controller);
       learned.id = std::to_string(next_controller_id());
       learned.provenance.fault_signature = planner_.state().current_faults;
       // Stored and activated only once it has passed the simulated test; a failed one is a failed
       // session (the planner's rules retry or shut down), and the agents keep what they run.
-      if (const auto chk = simulated_test(learned); !chk.passed) throw std::runtime_error(chk.message);
-      r.controller = std::move(learned);
-      r.success = true;
-    } catch (const std::exception& e) {
-      r.detail = e.what();
+      if (const auto chk = simulated_test(learned); !chk.passed) {
+        r.detail = chk.message;
+      } else {
+        r.controller = std::move(learned);
+        r.success = true;
+      }
     }
     learned_ = r.controller;
-    handle(r, "learned controller from " + from);
+    handle(r, "learned controller from " + part.from);
   }
 
   // train::check_controller, logged with its figures and its cost (the planner's pass waits).
@@ -767,34 +750,17 @@ class Planner::Impl {
     // (the save used to come after the commands; a SIGKILL right after the log line lost it).
     // The learned controller to store and the mode record go in the same transaction: a planner
     // killed after it has decided restarts with the controller and in the mode that runs it.
-    bool config_changed = false, new_order = false;
-    const brains::Controller* to_store = nullptr;
-    for (const auto& a : actions) {
-      config_changed = config_changed || a.kind == AK::kSetSensorR;
-      new_order = new_order || a.kind == AK::kStartLearning;
-      if (a.kind == AK::kStoreController && learned_ && learned_->id == a.controller_id) to_store = &*learned_;
-    }
-    brains::ModeRecord mode = brains::mode_record(planner_.state(), saved_mode_);
-    mode.launch = launch_;
-    // A new learning order (a retry too) is decided, not sent: no order in force until
-    // learning_order() has written its number (a resume then orders it anew).
-    if (new_order && !resume_order_) {
-      mode.order_seq = 0;
-      mode.order_step = 0;
-      mode.order_budget = 0.0;
-    }
-    const bool mode_changed = !(mode == saved_mode_);
+    const brains::WriteAhead w =
+        brains::write_ahead(actions, planner_.state(), saved_mode_, launch_, resume_order_.has_value(), learned_);
     bool stored = false;
-    if (config_changed || to_store || mode_changed) {
-      if (auto r = store_.commit(config_changed ? &planner_.state().resources : nullptr, to_store,
-                                 mode_changed ? &mode : nullptr);
-          !r.ok) {
-        ctx_.log.error("step {}: {}{}{} not saved: {}", step(), config_changed ? "M_r " : "",
-                       to_store ? "controller " + to_store->id + " " : std::string(), mode_changed ? "mode" : "",
+    if (!w.empty()) {
+      if (auto r = brains::commit(store_, w); !r.ok) {
+        ctx_.log.error("step {}: {}{}{} not saved: {}", step(), w.resources ? "M_r " : "",
+                       w.controller ? "controller " + w.controller->id + " " : std::string(), w.mode ? "mode" : "",
                        r.message);
       } else {
-        stored = to_store != nullptr;
-        if (mode_changed) saved_mode_ = mode;
+        stored = w.controller != nullptr;
+        if (w.mode) saved_mode_ = *w.mode;
       }
     }
     for (const auto& a : actions) {
@@ -843,7 +809,7 @@ class Planner::Impl {
           break;
       }
     }
-    if (config_changed) publish_config();
+    if (w.resources) publish_config();
   }
 
   // The learning order, its sequence number and step in the mode record before it is sent. A
@@ -871,8 +837,7 @@ class Planner::Impl {
         saved_mode_ = rec;
       }
     }
-    order_step_ = rec.order_step;
-    parts_.clear();  // of earlier sessions
+    parts_.new_order(rec.order_step);
     command(agents::CommandKind::CMD_LEARN, common::Role::ROLE_CONTROL, a, rec.order_seq, rec.order_budget);
   }
 
@@ -942,7 +907,6 @@ class Planner::Impl {
   std::uint64_t seq_;
   brains::ModeRecord saved_mode_;                   // what the store holds (as far as this instance wrote it)
   std::optional<brains::ModeRecord> resume_order_;  // during a resume: the stored learning order
-  std::uint64_t order_step_ = 0;                    // of the learning order in force
   bool active_ = false;
   bool peer_seen_ = false;
   agents::AgentStatus peer_;
@@ -971,7 +935,7 @@ class Planner::Impl {
   std::optional<double> operator_budget_;                       // of an operator's learning order
   brains::CommandTracker<agents::AgentCommand> commands_;       // sent, not yet acknowledged by all
   std::optional<brains::Controller> learned_;                   // the last learning result, until stored
-  std::map<std::uint32_t, std::array<std::optional<control::Controller>, brains::kNumControlAgents>> parts_;
+  agents_common::LearnedParts parts_;                           // of the learning order in force
   std::array<brains::AgentStatus, brains::kNumControlAgents> learning_{};
   std::optional<std::uint32_t> last_window_;
   std::uint64_t implausible_ = 0;  // mirrored versions refused (too far ahead)
@@ -981,6 +945,55 @@ class Planner::Impl {
   std::uint64_t step() const { return steps_.step(); }
   std::uint32_t config_version_ = 0, active_version_ = 0;
 };
+
+void add_planner_options(CLI::App& app, PlannerArgs& a) {
+  app.add_option("--memory", a.memory, "SQLite file of M_r and M_s (created if missing)")->capture_default_str();
+  app.add_option("--controller", a.controller_file, "controller file of `marc train`: stored when M_s is empty");
+  app.add_option("--retry-ms", a.retry_ms, "re-send an unacknowledged command after this")
+      ->check(CLI::Range(20, 60000))
+      ->capture_default_str();
+  app.add_option("--retries", a.retries, "then report it")->check(CLI::Range(1, 1000))->capture_default_str();
+  app.add_option("--max-learning-attempts", a.max_learning_attempts)->check(CLI::Range(1, 100))->capture_default_str();
+  app.add_option("--max-relearns", a.max_relearns,
+                 "learned controllers in a row that f_unc rejects within 8 windows before the fault counts "
+                 "as unlearnable (safe shutdown)")
+      ->check(CLI::Range(0, 100))
+      ->capture_default_str();
+  app.add_option("--learn-budget", a.learn_budget, "time budget of a learning order [s of sim time]")
+      ->check(CLI::Range(0.01, 1.0e5))
+      ->capture_default_str();
+  app.add_option("--learn-max-episodes", a.learn_max_episodes,
+                 "learning episodes of a learning order (0: navigator's default)")
+      ->check(CLI::Range(0, 100000))
+      ->capture_default_str();
+  app.add_option("--xi-v", a.xi_v, "test MSE(v) threshold of a learning order [(m/s)^2] (0: navigator's default)")
+      ->check(CLI::Range(0.0, 100.0))
+      ->capture_default_str();
+  app.add_option("--peer", a.peer, "hot standby: the other instance of the planner (its agent id)");
+  app.add_option("--strength", a.strength,
+                 "ownership strength of the state outputs (default: the QoS file's, 100; a standby 50)")
+      ->check(CLI::Range(1, 1000000));
+  app.add_option("--alarm-hold-ms", a.alarm_hold_ms,
+                 "realtime: hold an alarm this long so that an agent's liveliness loss that explains it comes first")
+      ->check(CLI::Range(0, 10000))
+      ->capture_default_str();
+  app.add_option("--loss-hold-ms", a.loss_hold_ms,
+                 "hold the loss of a control agent whose side partner is lost this long before acting on it "
+                 "(0: at once)")
+      ->check(CLI::Range(0, 10000))
+      ->capture_default_str();
+  app.add_option("--standby-grace-ms", a.grace_ms, "hot standby: take the role when the peer is not seen in this")
+      ->check(CLI::Range(0, 600000))
+      ->capture_default_str();
+  app.add_option("--resume", a.resume,
+                 "the mode stored in --memory at start: auto resumes it after a restart within one marc "
+                 "launch (MARC_LAUNCH_ID), always, never")
+      ->check(CLI::IsMember({"auto", "always", "never"}))
+      ->capture_default_str();
+  app.add_option("--xi-omega", a.xi_omega, "test MSE(omega) threshold [(rad/s)^2] (0: navigator's default)")
+      ->check(CLI::Range(0.0, 100.0))
+      ->capture_default_str();
+}
 
 Planner::Planner(service::Context& ctx, const PlannerArgs& a) : impl_(std::make_unique<Impl>(ctx, a)) {}
 Planner::~Planner() = default;

@@ -43,6 +43,10 @@ struct PlannerArgs {
   std::string resume = "auto";
 };
 
+// marc-planner's options (its --help), each into its field of `a`, with the ranges they are
+// checked against.
+void add_planner_options(CLI::App& app, PlannerArgs& a);
+
 class Planner {
  public:
   Planner(service::Context& ctx, const PlannerArgs& a);
