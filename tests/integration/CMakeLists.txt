@@ -12,9 +12,13 @@ add_dependencies(marc_integration_bus marc_bus_peer)
 
 # The plant services closing the loop over DDS (4 processes per system).
 # THIRD (one ctest slot, a third of a core: cmake/MarcTesting.cmake): the tests of realtime
-# plants, 0.04-0.27 of a core measured (docs/development.md).
+# plants, 0.04-0.27 of a core measured (docs/development.md). PlantTick.Carries… counts what
+# the best-effort streams lose on the way, a load-dependent figure: alone (in the first clean
+# clone under -j6 it started beside the trainer's fixture and lost 9.6 % of its samples, bound
+# 5 %; alone and in four -j6 runs before, within the bound).
 marc_add_gtest(marc_integration_plant LABEL integration TIMEOUT 180
-  THIRD MarcInject.* PlantTick.* PlantLockstep.StepsOnAfterTheTimeoutAndRecoversWhenTheControllerIsBack
+  SERIAL PlantTick.CarriesTheReadingsOfItsStepsSensorSamples
+  THIRD MarcInject.* PlantLockstep.StepsOnAfterTheTimeoutAndRecoversWhenTheControllerIsBack
   SOURCES plant_loop_test.cpp
   LIBS marc::service marc::plant)
 target_include_directories(marc_integration_plant PRIVATE ${PROJECT_SOURCE_DIR}/tests)

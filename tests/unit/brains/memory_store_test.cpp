@@ -13,6 +13,8 @@
 #include <random>
 #include <thread>
 
+#include "fresh_db.hpp"
+
 namespace marc::brains {
 namespace {
 
@@ -24,12 +26,7 @@ std::string controller_id(std::int64_t n) {
   return id;
 }
 
-std::filesystem::path fresh_db(const std::string& name) {
-  const auto dir = std::filesystem::temp_directory_path() / ("marc_brains_" + name + "_" + std::to_string(::getpid()));
-  std::filesystem::remove_all(dir);
-  std::filesystem::create_directories(dir);
-  return dir / "planner.db";
-}
+using test::fresh_db;
 
 Controller make_controller(const std::string& id, double w) {
   Controller c;

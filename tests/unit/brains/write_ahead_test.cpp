@@ -8,17 +8,15 @@
 
 #include <filesystem>
 #include <string>
+#include <utility>
 #include <vector>
+
+#include "fresh_db.hpp"
 
 namespace marc::brains {
 namespace {
 
-std::filesystem::path fresh_db(const std::string& name) {
-  const auto dir = std::filesystem::temp_directory_path() / ("marc_wal_" + name + "_" + std::to_string(::getpid()));
-  std::filesystem::remove_all(dir);
-  std::filesystem::create_directories(dir);
-  return dir / "planner.db";
-}
+using test::fresh_db;
 
 Controller controller(const std::string& id, double w) {
   Controller c;
@@ -35,6 +33,20 @@ PlannerState running_with(const std::string& id) {
   return s;
 }
 
+// Learning for f_unc from controller 1, and the record the store holds of it: order 7, sent at
+// step 1200 with a 60 s budget, in launch `launch`.
+std::pair<PlannerState, ModeRecord> learning_with_order(const std::string& launch) {
+  PlannerState s = running_with("1");
+  s.mode = PlannerMode::kLearning;
+  s.current_faults = {1, 1, 1, 1, 1, 1, 2};
+  ModeRecord saved = mode_record(s);
+  saved.order_seq = 7;
+  saved.order_step = 1200;
+  saved.order_budget = 60.0;
+  saved.launch = launch;
+  return {s, saved};
+}
+
 bool has(const std::vector<Action>& actions, ActionKind k) {
   for (const auto& a : actions) {
     if (a.kind == k) return true;
@@ -46,7 +58,7 @@ bool has(const std::vector<Action>& actions, ActionKind k) {
 // controller 1); the "kill" comes before any action is carried out (the store is closed, nothing
 // published), and the store reopened holds the exclusion.
 TEST(WriteAhead, AnExclusionDecidedIsInTheStoreWhenThePlannerIsKilledBeforeItsSend) {
-  const auto db = fresh_db("excl");
+  const auto db = fresh_db("wal_excl");
   Planner p(running_with("1"));
   const ModeRecord saved = [&] {
     ModeRecord m = mode_record(p.state());
@@ -79,14 +91,8 @@ TEST(WriteAhead, AnExclusionDecidedIsInTheStoreWhenThePlannerIsKilledBeforeItsSe
 // before); the order fields of the finished session are cleared. A result whose id is not the
 // one the decision stores is not written (its kStoreController then fails, logged).
 TEST(WriteAhead, ALearnedControllerAndTheModeThatRunsItAreOneTransaction) {
-  const auto db = fresh_db("learned");
-  PlannerState s = running_with("1");
-  s.mode = PlannerMode::kLearning;
-  s.current_faults = {1, 1, 1, 1, 1, 1, 2};
-  ModeRecord saved = mode_record(s);
-  saved.order_seq = 7;
-  saved.order_step = 1200;
-  saved.order_budget = 60.0;
+  const auto db = fresh_db("wal_learned");
+  const auto [s, saved] = learning_with_order("");
   Planner p(s);
   Controller c2 = controller("2", 0.25);
   const auto actions = p.handle(LearningResult{true, c2, "converged"});
@@ -116,14 +122,7 @@ TEST(WriteAhead, ALearnedControllerAndTheModeThatRunsItAreOneTransaction) {
 // gone out (order_seq 0), even when the saved record had one; a restarted planner resuming the
 // stored order keeps its fields, and with nothing else changed writes nothing.
 TEST(WriteAhead, ANewOrderIsWrittenWithoutItsFieldsAndAResumedOneKeepsThem) {
-  PlannerState s = running_with("1");
-  s.mode = PlannerMode::kLearning;
-  s.current_faults = {1, 1, 1, 1, 1, 1, 2};
-  ModeRecord saved = mode_record(s);
-  saved.order_seq = 7;
-  saved.order_step = 1200;
-  saved.order_budget = 60.0;
-  saved.launch = "L";
+  const auto [s, saved] = learning_with_order("L");
   const std::vector<Action> order{{ActionKind::kStartLearning, "learn", "1"}};
   const WriteAhead fresh = write_ahead(order, s, saved, "L", false, std::nullopt);
   ASSERT_TRUE(fresh.mode.has_value());
