@@ -6,11 +6,10 @@
 // training the same deterministic controller beside realtime missions. The file is kept in
 // MARC_TEST_CACHE_DIR under a key made of the inode, size and modification time of each file in
 // MARC_TEST_TRAINER_LIBS (libmarc_train, libmarc_plant, libmarc_brains_*: what the training runs;
-// a change to any of them rebuilds it and so misses the cache), or of the running executable
-// where that is not given; two cases starting together train once (flock). A binary not
-// relinked after those libraries changed (a partial build) would read the newer libraries'
-// controller: build everything before ctest, as scripts/test does. Without MARC_TEST_CACHE_DIR
-// (a binary built outside marc_add_gtest) every call trains.
+// a change to any of them rebuilds it and so misses the cache); two cases starting together train once (flock). A
+// binary not relinked after those libraries changed (a partial build) would read the newer libraries' controller: build
+// everything before ctest, as scripts/test does. Without MARC_TEST_CACHE_DIR (a binary built outside marc_add_gtest)
+// every call trains.
 #pragma once
 
 #include <fcntl.h>
@@ -54,23 +53,17 @@ inline std::filesystem::path cached_seed3_file() {
     return std::to_string(st.st_ino) + "-" + std::to_string(st.st_size) + "-" + std::to_string(st.st_mtim.tv_sec) +
            "." + std::to_string(st.st_mtim.tv_nsec);
   };
-#ifdef MARC_TEST_TRAINER_LIBS
+  // Every binary that includes this header links the trainer, so marc_add_gtest gives it
+  // MARC_TEST_TRAINER_LIBS beside MARC_TEST_CACHE_DIR.
   const std::string name = "libs";
-  std::string key;
-  {
-    const std::string libs = MARC_TEST_TRAINER_LIBS;
-    std::size_t from = 0;
-    while (from <= libs.size()) {
-      const std::size_t to = std::min(libs.find(':', from), libs.size());
-      key += identity(libs.substr(from, to - from)) + "_";
-      from = to + 1;
-    }
+  std::string ids;
+  const std::string libs = MARC_TEST_TRAINER_LIBS;
+  for (std::size_t from = 0; from <= libs.size();) {
+    const std::size_t to = std::min(libs.find(':', from), libs.size());
+    ids += identity(libs.substr(from, to - from)) + "_";
+    from = to + 1;
   }
-  key = name + "-" + std::to_string(std::hash<std::string>{}(key));
-#else
-  const std::string name = fs::read_symlink("/proc/self/exe").filename().string();
-  const std::string key = name + "-" + identity("/proc/self/exe");
-#endif
+  const std::string key = name + "-" + std::to_string(std::hash<std::string>{}(ids));
   fs::path file = dir / ("seed3-" + key + ".json");
   std::error_code ec;
   fs::create_directories(dir, ec);
